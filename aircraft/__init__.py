@@ -1,0 +1,1 @@
+"""aircraft package."""

@@ -1,0 +1,21 @@
+"""Threat-aware path planning: threats, exposure, planners, plans and guidance laws.
+
+Pure NumPy/SciPy. SI units throughout: metres, seconds, radians; courses are true courses over
+ground, clockwise from north.
+"""
+
+from .closed_form import SingleThreatSolution, go_around_cost, single_threat
+from .errors import InfeasiblePlanError, NoOptimalPathError, PlanningError
+from .exposure import arc_length, cumulative_exposure, path_exposure, path_length, segment_exposure
+from .frame import ThreatFrame, wrap_angle
+from .plan import METHODS, ClosedFormGeometry, Plan, plan
+from .threats import PassiveSensor, Radar, Threat
+
+__all__ = [
+    "Threat", "Radar", "PassiveSensor",
+    "segment_exposure", "path_exposure", "cumulative_exposure", "path_length", "arc_length",
+    "SingleThreatSolution", "single_threat", "go_around_cost",
+    "PlanningError", "NoOptimalPathError", "InfeasiblePlanError",
+    "ThreatFrame", "wrap_angle",
+    "Plan", "ClosedFormGeometry", "plan", "METHODS",
+]

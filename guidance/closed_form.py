@@ -1,0 +1,209 @@
+"""Closed-form minimum-exposure paths around one threat (Hebert chapters III and IV).
+
+The threat sits at the origin, the start at polar ``(r0, 0)`` and the goal at ``(rf, theta_f)``.
+For a rate ``1 / r**n`` write ``k = n - 1`` (3 for a radar, 1 for a passive sensor). The map
+``w = z**-k`` of the complex plane turns the exposure into arc length,
+``|dw| = k |dz| / |z|**(k+1)``, so the optimum is the straight segment from ``w0 = r0**-k`` to
+``wf = rf**-k * exp(-i k theta_f)`` mapped back, provided the segment does not pass through
+``w = 0`` (infinite range), i.e. ``k * theta_f < pi``. Mapped back, the line is
+
+* radar (k = 3): ``R(theta) = r0 * cbrt(sin(3 theta + phi) / sin(phi))`` (Theorem 3.3.1, Eq. 3.4),
+* passive (k = 1): ``R(theta) = r0 * sin(theta + phi) / sin(phi)``, the circle through threat,
+  start and goal (Theorem 4.2.1, Eq. 4.4 rewritten),
+
+with ``phi = atan2(r0**k sin(k theta_f), rf**k - r0**k cos(k theta_f))`` (Eq. 3.5 with the branch
+taken by atan2) the departure angle from the outward radial, the heading from the radial
+``k theta + phi`` (Eq. 3.28) and the cost ``|w0 - wf| / k``, which equals Eq. 3.7/3.42 and
+Eq. 4.18.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike
+from scipy.special import ellipk, ellipkinc
+
+from .errors import NoOptimalPathError
+
+__all__ = ["SingleThreatSolution", "single_threat", "solve_departure_angle", "go_around_cost"]
+
+# Legendre form of int_0^Y dt / sqrt(1 - t^6) = F(psi, k) / (2 * 3**(1/4)) (Sec. 3.8, from [10]);
+# the parameter of scipy's ellipkinc is m = k^2 = (2 - sqrt 3) / 4 (Eq. 3.61, checked by quadrature
+# in tests: the "k = (2 - sqrt 3)/4" printed in Remark 3.8.2 is the square, not the modulus).
+_ELLIPTIC_M = (2.0 - math.sqrt(3.0)) / 4.0
+_ELLIPTIC_SCALE = 1.0 / (2.0 * 3.0**0.25)
+_SQRT3 = math.sqrt(3.0)
+
+
+def _k_of(exponent: int) -> int:
+    if exponent not in (2, 4):
+        raise ValueError(f"exponent must be 4 (radar) or 2 (passive sensor), got {exponent!r}")
+    return exponent - 1
+
+
+def solve_departure_angle(r0: float, rf: float, theta_f: float, k: int) -> float:
+    """Departure angle from the outward radial, rad (Eq. 3.5 for k = 3, Thm 4.2.1 for k = 1).
+
+    Scalar and allocation-free: it is the core of the optimal feedback law.
+    """
+    a = r0**k
+    return math.atan2(a * math.sin(k * theta_f), rf**k - a * math.cos(k * theta_f))
+
+
+def go_around_cost(r0: float, rf: float, exponent: int = 4) -> float:
+    """Infimum cost when no optimum exists: out to infinite range and back (Eq. 3.45).
+
+    ``(r0**-k + rf**-k) / k``, the limit of the optimal cost as ``k * theta_f -> pi``.
+    """
+    k = _k_of(exponent)
+    return (r0**-k + rf**-k) / k
+
+
+def _psi(x: float) -> float:
+    """Amplitude of the Legendre form for ``Y = cbrt(x)`` (Eqs. 3.62-3.63)."""
+    y2 = x ** (2.0 / 3.0)
+    return math.acos((1.0 - (1.0 + _SQRT3) * y2) / (1.0 + (_SQRT3 - 1.0) * y2))
+
+
+def _radar_length_rising(r0: float, theta_f: float, phi: float) -> float:
+    """Remark 3.8.2 (valid when rf >= r0, i.e. 0 <= phi <= pi/2), m."""
+    end = 3.0 * theta_f + phi
+    f1 = ellipkinc(_psi(math.sin(end)), _ELLIPTIC_M)
+    f2 = ellipkinc(_psi(math.sin(phi)), _ELLIPTIC_M)
+    bracket = (4.0 * ellipk(_ELLIPTIC_M) - f1 - f2) if end > math.pi / 2 else (f1 - f2)
+    return float(r0 * _ELLIPTIC_SCALE * bracket / math.sin(phi) ** (1.0 / 3.0))
+
+
+@dataclass(frozen=True)
+class SingleThreatSolution:
+    """Optimal path around one threat at the origin, in its polar frame.
+
+    Attributes
+    ----------
+    r0, rf : float
+        Start and goal range from the threat (any length unit, here called m).
+    theta_f : float
+        Polar angle from start to goal, rad, in [0, pi/k).
+    exponent : int
+        4 for a radar, 2 for a passive sensor.
+    phi : float
+        Departure angle measured from the outward radial, rad (in [0, pi]).
+    arrival_angle : float
+        Angle of the velocity from the outward radial at the goal, ``k theta_f + phi``, rad.
+    cost : float
+        Exposure of the optimal path for unit power, m**-(exponent-1).
+    length : float
+        Length of the optimal path, m.
+    r_max : float
+        Largest range from the threat along the path, m (Eq. 3.46 / 4.21).
+    """
+
+    r0: float
+    rf: float
+    theta_f: float
+    exponent: int
+    phi: float
+    arrival_angle: float
+    cost: float
+    length: float
+    r_max: float
+
+    @property
+    def k(self) -> int:
+        """``exponent - 1``: the heading from the radial is ``k * theta + phi``."""
+        return self.exponent - 1
+
+    def radius(self, theta: ArrayLike) -> np.ndarray:
+        """Range of the optimal path at polar angles ``theta`` (rad, in [0, theta_f]), m.
+
+        Eq. 3.4 (radar) or Eq. 4.4 (passive). The radial segment (``theta_f = 0``) is not a
+        function of ``theta``; use :meth:`polar_points` for it.
+        """
+        if self.theta_f == 0.0:
+            raise ValueError("theta_f = 0: the optimum is the radial segment, which is not a function "
+                             "of theta; use polar_points()")
+        th = np.asarray(theta, dtype=float)
+        if np.any(th < -1e-12) or np.any(th > self.theta_f + 1e-12):
+            raise ValueError(f"theta must lie in [0, theta_f = {self.theta_f!r}] rad")
+        ratio = np.sin(self.k * th + self.phi) / math.sin(self.phi)
+        return self.r0 * np.maximum(ratio, 0.0) ** (1.0 / self.k)
+
+    def polar_points(self, t: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
+        """Points of the path at fractions ``t`` in [0, 1] of its cost.
+
+        The path is the image of the straight segment ``w0 -> wf``; equal steps in ``t`` are
+        equal steps of exposure.
+
+        Returns
+        -------
+        r : numpy.ndarray
+            Range, m.
+        theta : numpy.ndarray
+            Polar angle, rad, from 0 (start) to ``theta_f`` (goal).
+        """
+        t = np.asarray(t, dtype=float)
+        k = self.k
+        w0 = 1.0
+        wf = (self.r0 / self.rf) ** k * np.exp(-1j * k * self.theta_f)  # scaled by r0**k
+        w = w0 + t * (wf - w0)
+        r = self.r0 * np.abs(w) ** (-1.0 / k)
+        theta = np.clip(-np.angle(w) / k, 0.0, self.theta_f)
+        return r, theta
+
+
+def single_threat(r0: float, rf: float, theta_f: float, exponent: int = 4) -> SingleThreatSolution:
+    """Closed-form minimum-exposure path around one threat at the origin.
+
+    Parameters
+    ----------
+    r0 : float
+        Start range, m (> 0).
+    rf : float
+        Goal range, m (> 0).
+    theta_f : float
+        Polar angle between start and goal, rad, ``0 <= theta_f <= pi``.
+    exponent : int
+        4 for a radar (Theorem 3.3.1), 2 for a passive sensor (Theorem 4.2.1).
+
+    Returns
+    -------
+    SingleThreatSolution
+
+    Raises
+    ------
+    NoOptimalPathError
+        When ``theta_f >= pi / (exponent - 1)`` (60 deg for a radar, 180 deg for a passive
+        sensor): no minimiser exists, only the go-around infimum.
+    ValueError
+        For non-positive ranges or an angle outside [0, pi].
+    """
+    k = _k_of(exponent)
+    for name, value in (("r0", r0), ("rf", rf)):
+        if not (math.isfinite(value) and value > 0.0):
+            raise ValueError(f"{name} must be a finite range > 0 m, got {value!r}")
+    if not (math.isfinite(theta_f) and 0.0 <= theta_f <= math.pi):
+        raise ValueError(f"theta_f must be an angle in [0, pi] rad, got {theta_f!r}")
+    if k * theta_f >= math.pi:
+        raise NoOptimalPathError(theta_f=theta_f, exponent=exponent,
+                                 infimum_cost=go_around_cost(r0, rf, exponent))
+    r0, rf, theta_f = float(r0), float(rf), float(theta_f)
+    phi = solve_departure_angle(r0, rf, theta_f, k)
+    arrival = k * theta_f + phi
+    # cost = |w0 - wf| / k (equal to Eq. 3.7 / 3.42 and Eq. 4.18)
+    rho = (r0 / rf) ** k
+    cost = math.sqrt(1.0 + rho * rho - 2.0 * rho * math.cos(k * theta_f)) / (k * r0**k)
+    if theta_f == 0.0:
+        length = abs(rf - r0)
+    elif k == 1:
+        length = r0 * theta_f / math.sin(phi)  # arc of the circumcircle: diameter times theta_f (Eq. 4.14)
+    elif rf >= r0:
+        length = _radar_length_rising(r0, theta_f, phi)
+    else:  # Remark 3.8.2 assumes rf >= r0: fly it backwards, the length is the same
+        length = _radar_length_rising(rf, theta_f, solve_departure_angle(rf, r0, theta_f, k))
+    crosses_peak = theta_f > 0.0 and phi < math.pi / 2 < arrival
+    r_max = r0 / math.sin(phi) ** (1.0 / k) if crosses_peak else max(r0, rf)  # Eq. 3.46 / 4.21
+    return SingleThreatSolution(r0=r0, rf=rf, theta_f=theta_f, exponent=exponent, phi=phi,
+                                arrival_angle=arrival, cost=cost, length=length, r_max=r_max)

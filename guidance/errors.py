@@ -1,0 +1,44 @@
+"""Errors raised by the planners."""
+
+from __future__ import annotations
+
+import math
+
+__all__ = ["PlanningError", "NoOptimalPathError", "InfeasiblePlanError"]
+
+
+class PlanningError(ValueError):
+    """A planning problem that cannot be solved as posed (a ``ValueError``)."""
+
+
+class NoOptimalPathError(PlanningError):
+    """No minimum-exposure path exists, only an infimum (Theorem 3.3.1, Theorem 4.2.1).
+
+    Attributes
+    ----------
+    theta_f : float
+        Polar angle between start and goal about the threat, rad.
+    exponent : int
+        4 for a radar, 2 for a passive sensor.
+    infimum_cost : float
+        The go-around value (Eq. 3.45), approached by ever longer paths but never attained.
+    """
+
+    def __init__(self, theta_f: float, exponent: int, infimum_cost: float) -> None:
+        self.theta_f = theta_f
+        self.exponent = exponent
+        self.infimum_cost = infimum_cost
+        k = exponent - 1
+        limit = 180.0 / k
+        sensor = "radar" if exponent == 4 else "passive sensor"
+        theorem = "Theorem 3.3.1" if exponent == 4 else "Theorem 4.2.1"
+        super().__init__(
+            f"no optimal path exists around a {sensor} for theta_f = {math.degrees(theta_f):.3f} deg "
+            f">= {limit:.0f} deg ({theorem}: the extremal only spans angles below {limit:.0f} deg; "
+            f"longer and longer paths that run out towards infinite range and back approach the "
+            f"infimum cost {infimum_cost:.6g} (Eq. 3.45) without attaining it). "
+            f"Add a path-length constraint (max_length) to make the problem well posed.")
+
+
+class InfeasiblePlanError(PlanningError):
+    """The constraints of a planning problem cannot all be met (e.g. a length below the distance)."""

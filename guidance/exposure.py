@@ -1,0 +1,153 @@
+"""Exact exposure of polylines.
+
+The exposure of a path to a threat is the line integral of its rate ``P / r**n`` over arc
+length. Along a straight segment both integrals have closed forms. Writing ``h`` for the
+distance of the threat from the segment's line and ``beta`` for the angle at the vehicle
+between the track and the line of sight (``cot(beta) = u/h`` with ``u`` the along-track
+coordinate measured from the closest point), ``ds = -h / sin(beta)**2 dbeta`` and
+
+* n = 2: ``int ds / r**2 = (beta0 - beta1) / h``,
+* n = 4: ``int ds / r**4 = (g(beta0) - g(beta1)) / h**3`` with ``g(b) = (2b - sin 2b) / 4``.
+
+Both are evaluated in a form that stays accurate when ``h -> 0`` (near-radial segments), where
+the naive antiderivatives cancel catastrophically: ``g`` uses its series for small angles and
+angles are always taken on the side of the closest point that keeps them small.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from .threats import Threat
+
+__all__ = ["segment_exposure", "path_exposure", "cumulative_exposure", "path_length", "arc_length"]
+
+# Series of (y - sin y) / 4 in y = 2b, used below this angle (rad): truncation error < 1e-20 relative.
+_SERIES_LIMIT = 0.25
+
+
+def _g_small(b: np.ndarray) -> np.ndarray:
+    """``(2b - sin 2b) / 4`` for angles in [0, pi/2], accurate to a few ulp also for tiny ``b``."""
+    y = 2.0 * b
+    y2 = y * y
+    # y - sin y = y^3/3! - y^5/5! + y^7/7! - ...  (Horner form, 7 terms)
+    series = y * y2 * (1 / 6 - y2 * (1 / 120 - y2 * (1 / 5040 - y2 * (1 / 362880 - y2 * (
+        1 / 39916800 - y2 * (1 / 6227020800 - y2 / 1307674368000))))))
+    direct = y - np.sin(y)
+    return 0.25 * np.where(b < _SERIES_LIMIT, series, direct)
+
+
+def _as_path(path: ArrayLike) -> np.ndarray:
+    p = np.asarray(path, dtype=float)
+    if p.ndim != 2 or p.shape[1] != 2 or p.shape[0] < 2:
+        raise ValueError(f"a path is an (N, 2) array of east/north points with N >= 2, got shape {p.shape}")
+    if not np.all(np.isfinite(p)):
+        raise ValueError("a path must contain only finite coordinates")
+    return p
+
+
+def segment_exposure(start: ArrayLike, end: ArrayLike, threat: Threat) -> np.ndarray:
+    """Exact exposure of straight segments to one threat.
+
+    Parameters
+    ----------
+    start, end : array_like, shape (..., 2)
+        Segment end points, east/north m.
+    threat : Threat
+        The sensor (its exponent selects the integral).
+
+    Returns
+    -------
+    numpy.ndarray, shape (...)
+        Exposure of each segment (m**-3 for a radar of power 1, m**-1 for a passive sensor);
+        ``inf`` for a segment through the threat.
+    """
+    a = np.asarray(start, dtype=float) - threat.position
+    b = np.asarray(end, dtype=float) - threat.position
+    d = b - a
+    length = np.hypot(d[..., 0], d[..., 1])
+    safe_length = np.where(length > 0.0, length, 1.0)
+    t = d / safe_length[..., None]
+    u0 = np.sum(a * t, axis=-1)  # along-track coordinates of the end points
+    u1 = u0 + length
+    h = np.abs(a[..., 0] * t[..., 1] - a[..., 1] * t[..., 0])  # distance of the line from the threat
+    # Angles between the track and the line of sight, taken on the near side (0..pi/2].
+    b0 = np.arctan2(h, np.abs(u0))
+    b1 = np.arctan2(h, np.abs(u1))
+    spans_closest = (u0 < 0.0) & (u1 > 0.0)
+    same_sign = np.where(u1 > 0.0, 1.0, -1.0)  # both ahead: beta decreases; both behind: increases
+    n = threat.exponent
+    with np.errstate(divide="ignore", invalid="ignore"):
+        if n == 2:
+            through = np.pi - b0 - b1
+            along = same_sign * (b0 - b1)
+            angle = np.where(spans_closest, through, along)
+            # h -> 0 limit: int du / u^2 on one side of the threat
+            radial = np.abs(1.0 / np.abs(u0) - 1.0 / np.abs(u1))
+            exposure = np.where(h > 1e-12 * np.maximum(np.abs(u0), np.abs(u1)), angle / h, radial)
+        elif n == 4:
+            g0, g1 = _g_small(b0), _g_small(b1)
+            through = np.pi / 2 - g0 - g1
+            along = same_sign * (g0 - g1)
+            integral = np.where(spans_closest, through, along)
+            radial = np.abs(1.0 / np.abs(u0) ** 3 - 1.0 / np.abs(u1) ** 3) / 3.0
+            exposure = np.where(h > 1e-12 * np.maximum(np.abs(u0), np.abs(u1)), integral / h**3, radial)
+        else:  # pragma: no cover - threats are defined with exponents 2 and 4 only
+            raise ValueError(f"no closed-form segment exposure for exponent {n}")
+        hits = (h <= 1e-12 * np.maximum(np.abs(u0), np.abs(u1))) & (
+            spans_closest | (u0 == 0.0) | (u1 == 0.0))
+    exposure = np.where(hits & (length > 0.0), np.inf, exposure)
+    return threat.power * np.where(length > 0.0, exposure, 0.0)
+
+
+def _threat_list(threats: Threat | Iterable[Threat]) -> Sequence[Threat]:
+    items = [threats] if isinstance(threats, Threat) else list(threats)
+    if not items:
+        raise ValueError("at least one threat is needed to evaluate exposure")
+    for item in items:
+        if not isinstance(item, Threat):
+            raise TypeError(f"threats must be Radar or PassiveSensor objects, got {type(item).__name__}")
+    return items
+
+
+def segment_exposures(path: ArrayLike, threats: Threat | Iterable[Threat]) -> np.ndarray:
+    """Exposure of each segment of a polyline to the sum of the threats, shape (N-1,)."""
+    p = _as_path(path)
+    return sum(segment_exposure(p[:-1], p[1:], threat) for threat in _threat_list(threats))
+
+
+def path_exposure(path: ArrayLike, threats: Threat | Iterable[Threat]) -> float:
+    """Exact exposure of a polyline to one or several threats.
+
+    Parameters
+    ----------
+    path : array_like, shape (N, 2)
+        East/north vertices, m.
+    threats : Threat or iterable of Threat
+        The rates of all threats are summed.
+
+    Returns
+    -------
+    float
+        Integral of the summed exposure rate over arc length (m**-3 for radars of power 1).
+    """
+    return float(np.sum(segment_exposures(path, threats)))
+
+
+def cumulative_exposure(path: ArrayLike, threats: Threat | Iterable[Threat]) -> np.ndarray:
+    """Exposure accumulated from the first vertex to each vertex, shape (N,), starting at 0."""
+    return np.concatenate([[0.0], np.cumsum(segment_exposures(path, threats))])
+
+
+def arc_length(path: ArrayLike) -> np.ndarray:
+    """Arc length from the first vertex to each vertex, m, shape (N,), starting at 0."""
+    p = _as_path(path)
+    return np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(p, axis=0).T))])
+
+
+def path_length(path: ArrayLike) -> float:
+    """Length of a polyline, m."""
+    return float(arc_length(path)[-1])

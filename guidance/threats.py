@@ -1,0 +1,89 @@
+"""Threats: point sensors whose exposure rate falls off as a power of range.
+
+A threat at planar position ``(east, north)`` (metres, local east-north-up frame) with power
+``P`` exposes a vehicle at planar range ``r`` at the rate ``P / r**exponent`` per metre of
+path. The monostatic radar has exponent 4 (two-way propagation, Hebert Eq. 3.1), the passive
+sensor exponent 2 (one-way, Eq. 4.1).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import ClassVar
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+__all__ = ["Threat", "Radar", "PassiveSensor"]
+
+
+@dataclass(frozen=True)
+class Threat:
+    """A point sensor in the plane.
+
+    Parameters
+    ----------
+    east, north : float
+        Position in the local frame, m.
+    power : float
+        Exposure-rate scale: the rate at unit range (m**(exponent-1) per m of path).
+    up : float
+        Height of the sensor above sea level, m. Planning is planar and ignores it; the flight
+        testbed uses it for the slant-range exposure.
+    """
+
+    east: float
+    north: float
+    power: float = 1.0
+    up: float = 0.0
+    exponent: ClassVar[int] = 0
+    kind: ClassVar[str] = ""
+
+    def __post_init__(self) -> None:
+        for name in ("east", "north", "power", "up"):
+            value = getattr(self, name)
+            if not np.isfinite(value):
+                raise ValueError(f"{type(self).__name__}.{name} must be finite, got {value!r}")
+        if self.power <= 0.0:
+            raise ValueError(f"{type(self).__name__}.power must be > 0, got {self.power!r}")
+        if type(self) is Threat:
+            raise TypeError("Threat is abstract: use Radar or PassiveSensor")
+
+    @property
+    def position(self) -> np.ndarray:
+        """Planar position ``[east, north]``, m."""
+        return np.array([self.east, self.north])
+
+    def rate(self, points: ArrayLike) -> np.ndarray:
+        """Exposure rate at planar points.
+
+        Parameters
+        ----------
+        points : array_like, shape (..., 2)
+            East/north positions, m.
+
+        Returns
+        -------
+        numpy.ndarray, shape (...)
+            ``power / r**exponent``, per m of path (infinite on the threat).
+        """
+        p = np.asarray(points, dtype=float)
+        r2 = (p[..., 0] - self.east) ** 2 + (p[..., 1] - self.north) ** 2
+        with np.errstate(divide="ignore"):
+            return self.power / r2 ** (self.exponent // 2)
+
+
+@dataclass(frozen=True)
+class Radar(Threat):
+    """Monostatic radar: exposure rate ``power / r**4`` (Hebert Eq. 3.1)."""
+
+    exponent: ClassVar[int] = 4
+    kind: ClassVar[str] = "radar"
+
+
+@dataclass(frozen=True)
+class PassiveSensor(Threat):
+    """Passive RF sensor: exposure rate ``power / r**2`` (Hebert Eq. 4.1)."""
+
+    exponent: ClassVar[int] = 2
+    kind: ClassVar[str] = "passive"
