@@ -18,8 +18,8 @@ from .threats import Threat
 
 __all__ = ["Plan", "ClosedFormGeometry", "plan", "METHODS", "plan_closed_form", "polyline_plan"]
 
-METHODS = ("auto", "closed-form")
-"""Planner names accepted by :func:`plan` (later planners add theirs)."""
+METHODS = ("auto", "closed-form", "constrained", "direct")
+"""Planner names accepted by :func:`plan`."""
 
 # Vertices of a closed-form path: equal steps of exposure, merged with equal steps of polar angle
 # so that low-exposure stretches far from the threat are sampled finely too.
@@ -186,8 +186,20 @@ def plan_closed_form(start: tuple[float, float], goal: tuple[float, float], thre
     return result
 
 
+def _planner(module: str, function: str):
+    """The planner function of a later module, or a clear error when this version lacks it."""
+    import importlib
+
+    try:
+        return getattr(importlib.import_module(f"{__package__}.{module}"), function)
+    except (ImportError, AttributeError) as exc:
+        raise PlanningError(f"this problem needs the {module} planner (guidance.{module}.{function}), "
+                            "which this version of rosefly does not have") from exc
+
+
 def plan(start: ArrayLike, goal: ArrayLike, threats: Threat | Iterable[Threat], *,
-         method: str = "auto", max_length: float | None = None) -> Plan:
+         method: str = "auto", max_length: float | None = None, length: float | None = None,
+         max_range: float | None = None) -> Plan:
     """Plan a minimum-exposure path from ``start`` to ``goal``.
 
     Parameters
@@ -197,9 +209,16 @@ def plan(start: ArrayLike, goal: ArrayLike, threats: Threat | Iterable[Threat], 
     threats : Threat or iterable of Threat
         The sensors to avoid.
     method : str
-        ``"auto"`` (the best available planner for the problem) or ``"closed-form"``.
+        ``"auto"`` picks the planner: the closed form for one threat when no constraint is
+        active, ``"constrained"`` for one threat with an active length constraint, ``"direct"``
+        for several threats or a range constraint. Any of the names in :data:`METHODS` forces
+        that planner.
     max_length : float, optional
         Fuel limit: the plan is no longer than this, m.
+    length : float, optional
+        Exact path length (arrival time times speed), m.
+    max_range : float, optional
+        Keep-in: the path stays within this distance of every threat, m (Sec. 5.2.2).
 
     Returns
     -------
@@ -213,7 +232,8 @@ def plan(start: ArrayLike, goal: ArrayLike, threats: Threat | Iterable[Threat], 
     NoOptimalPathError
         A radar with ``theta_f >= 60 deg`` (or a passive sensor at 180 deg) and no length limit.
     PlanningError
-        Start or goal on a threat, start equal to goal, or a problem no planner here solves.
+        Start or goal on a threat, start equal to goal, bad options, or a method that cannot
+        solve the problem as posed.
     """
     start_p, goal_p = _point(start, "start"), _point(goal, "goal")
     threat_list = (threats,) if isinstance(threats, Threat) else tuple(threats)
@@ -228,22 +248,39 @@ def plan(start: ArrayLike, goal: ArrayLike, threats: Threat | Iterable[Threat], 
         raise PlanningError(f"start and goal are the same point {start_p} m: nothing to plan")
     _check_clear_of_threats(start_p, "start", threat_list)
     _check_clear_of_threats(goal_p, "goal", threat_list)
-    if max_length is not None and not (math.isfinite(max_length) and max_length > 0.0):
-        raise PlanningError(f"max_length must be a finite length > 0 m, got {max_length!r}")
+    for name, value in (("max_length", max_length), ("length", length), ("max_range", max_range)):
+        if value is not None and not (math.isfinite(value) and value > 0.0):
+            raise PlanningError(f"{name} must be a finite length > 0 m, got {value!r}")
+    if max_length is not None and length is not None:
+        raise PlanningError("give either max_length (a fuel limit) or length (an exact length), not both")
+
+    if method == "direct" or (method == "auto" and (len(threat_list) > 1 or max_range is not None)):
+        return _planner("direct", "plan_direct")(start_p, goal_p, threat_list, max_length=max_length,
+                                                 length=length, max_range=max_range)
     if len(threat_list) != 1:
-        raise PlanningError(f"the closed-form planner handles exactly one threat, got {len(threat_list)}; "
-                            "several threats need the direct planner (method 'direct'), which this "
-                            "version does not have yet")
+        raise PlanningError(f"method {method!r} handles exactly one threat, got {len(threat_list)}; "
+                            "use method 'direct' (or 'auto') for several threats")
+    if max_range is not None:
+        raise PlanningError(f"method {method!r} does not take max_range; use method 'direct' (or 'auto')")
+    threat = threat_list[0]
+    if method == "constrained" or length is not None:
+        if method == "closed-form":
+            raise PlanningError("the closed form has no exact-length variant; use method 'constrained' "
+                                "(or 'auto') with length")
+        return _planner("constrained", "plan_constrained")(start_p, goal_p, threat,
+                                                           max_length=max_length, length=length)
     try:
-        result = plan_closed_form(start_p, goal_p, threat_list[0])
-    except NoOptimalPathError as exc:
-        if max_length is None:
+        result = plan_closed_form(start_p, goal_p, threat)
+    except NoOptimalPathError:
+        if max_length is None or method == "closed-form":
             raise
-        raise PlanningError(f"{exc} With max_length = {max_length:.6g} m the problem is well posed but needs "
-                            "the constrained planner (method 'constrained'), which this version does "
-                            "not have yet") from exc
+        # Beyond 60 deg the fuel limit is always active (Sec. 5.2.2).
+        return _planner("constrained", "plan_constrained")(start_p, goal_p, threat,
+                                                           max_length=max_length, length=None)
     if max_length is not None and result.length > max_length:
-        raise PlanningError(f"the unconstrained optimum is {result.length:.6g} m long, above max_length = "
-                            f"{max_length:.6g} m: the constraint is active and needs the constrained "
-                            "planner (method 'constrained'), which this version does not have yet")
+        if method == "closed-form":
+            raise PlanningError(f"the closed-form optimum is {result.length:.6g} m long, above max_length = "
+                                f"{max_length:.6g} m; use method 'constrained' (or 'auto')")
+        return _planner("constrained", "plan_constrained")(start_p, goal_p, threat,
+                                                           max_length=max_length, length=None)
     return result
