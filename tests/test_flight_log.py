@@ -1,0 +1,305 @@
+"""MCAP flight logs: round trip, reproducibility, failed flights, file naming, damaged files."""
+
+from __future__ import annotations
+
+import math
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from foxglove_schemas_protobuf.FrameTransform_pb2 import FrameTransform
+from foxglove_schemas_protobuf.LocationFix_pb2 import LocationFix
+from mcap.reader import make_reader
+from mcap.writer import Writer as McapWriter
+from mcap_protobuf.decoder import DecoderFactory
+from scipy.spatial.transform import Rotation
+
+import guidance
+from sim.flight_log import (STATE_FIELDS, FlightLogError, FlightLogWriter, attitude_quaternion,
+                            partial_path, read_flight_log)
+
+SCENARIO_TEXT = 'name = "two-ship"\n[[vehicles]]\nname = "uav1"\n'
+RADAR = guidance.Radar(0.0, 0.0, power=1.5, up=120.0)
+PASSIVE = guidance.PassiveSensor(-3000.0, 8000.0, power=2.0)
+
+
+@pytest.fixture(scope="module")
+def plans() -> dict[str, guidance.Plan]:
+    return {"uav1": guidance.plan((10000.0, 0.0), (7071.07, 7071.07), [RADAR]),
+            "uav2": guidance.plan((9000.0, -1000.0), (-2000.0, 9000.0), [PASSIVE])}
+
+
+def _states(seed: int, steps: int) -> np.ndarray:
+    """Plausible-looking but arbitrary state rows (the log must not care), times 0.1 s apart."""
+    rng = np.random.default_rng(seed)
+    rows = rng.normal(0.0, 1000.0, size=(steps, len(STATE_FIELDS)))
+    rows[:, 0] = 0.1 * np.arange(steps)
+    rows[::7, 5] = 0.0  # zeros are not serialised by proto3 but must still read back as 0.0
+    rows[-1, 4] = -0.0
+    return rows
+
+
+def _write(path: Path, plans: dict[str, guidance.Plan], steps: int = 40, *, fail_at: int | None = None,
+           scenario_file: Path | None = Path("scenarios/two-ship.toml")) -> dict[str, np.ndarray]:
+    """Write a two-vehicle flight; uav1 as mappings, uav2 as sequences. Returns the rows written."""
+    rows = {"uav1": _states(1, steps), "uav2": _states(2, steps)}
+    with FlightLogWriter(path, scenario_name="two-ship", scenario_file=scenario_file,
+                         scenario_text=SCENARIO_TEXT, metadata={"aircraft": "c172x"}) as log:
+        log.log_threats([RADAR, PASSIVE])
+        for name, p in plans.items():
+            log.log_plan(name, p)
+        for i in range(steps):
+            if i == fail_at:
+                log.set_status("uav1", "flying")
+                raise RuntimeError("engine out over the radar")
+            log.log_state("uav1", dict(zip(STATE_FIELDS, rows["uav1"][i].tolist())))
+            log.log_state("uav2", rows["uav2"][i])
+        log.set_status("uav1", "arrived")
+        log.set_status("uav2", "timeout")
+    return rows
+
+
+def test_state_fields_are_the_agreed_contract():
+    assert STATE_FIELDS == (
+        "time", "east", "north", "up", "latitude", "longitude", "course", "course_command",
+        "course_rate_command", "heading", "bank", "pitch", "airspeed", "ground_speed", "vertical_speed",
+        "exposure_rate", "exposure_planar", "exposure_slant", "arc_length")
+
+
+def test_round_trip(tmp_path, plans):
+    path = tmp_path / "flight.mcap"
+    rows = _write(path, plans)
+    log = read_flight_log(path)
+    assert log.path == path and log.scenario_name == "two-ship" and log.scenario_text == SCENARIO_TEXT
+    assert not log.failed and log.metadata["flight_status"] == "complete" and log.metadata["error"] == ""
+    assert log.metadata["aircraft"] == "c172x"
+    assert log.statuses == {"uav1": "arrived", "uav2": "timeout"}
+    assert [t.to_threat() for t in log.threats] == [RADAR, PASSIVE]
+    assert [t.exponent for t in log.threats] == [4, 2]
+    assert set(log.vehicles) == {"uav1", "uav2"}
+    for name, p in plans.items():
+        track = log.vehicles[name]
+        assert track.name == name
+        for i, field_name in enumerate(STATE_FIELDS):
+            np.testing.assert_array_equal(track.states[field_name], rows[name][:, i], err_msg=field_name)
+        record = track.plan
+        assert record.method == p.method and record.cost == p.cost and record.length == p.length
+        assert record.departure_course == p.departure_course and record.arrival_course == p.arrival_course
+        np.testing.assert_array_equal(record.path, p.path)
+        np.testing.assert_array_equal(record.arc_length, p.arc_length)
+        np.testing.assert_array_equal(record.cumulative_exposure, p.cumulative_exposure)
+        np.testing.assert_array_equal(record.course, p.course)
+        assert record.diagnostics == dict(p.diagnostics)
+
+
+def test_times_are_simulation_time(tmp_path, plans):
+    path = tmp_path / "flight.mcap"
+    rows = _write(path, plans, steps=25)
+    with open(path, "rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        seen = {}
+        for _, channel, message, decoded in reader.iter_decoded_messages(log_time_order=False):
+            assert message.publish_time == message.log_time
+            seen.setdefault(channel.topic, []).append(message.log_time)
+            if isinstance(decoded, (LocationFix, FrameTransform)):
+                stamp = decoded.timestamp.seconds * 1_000_000_000 + decoded.timestamp.nanos
+                assert stamp == message.log_time
+    expected = [round(t * 1e9) for t in rows["uav1"][:, 0]]
+    for topic in ("state", "location", "transform"):
+        assert seen[f"/vehicles/uav1/{topic}"] == expected
+    assert seen["/threats"] == [0] and seen["/vehicles/uav2/plan"] == [0]
+
+
+def test_same_inputs_give_identical_bytes(tmp_path, plans):
+    first, second = tmp_path / "a" / "flight.mcap", tmp_path / "b" / "flight.mcap"
+    _write(first, plans)
+    _write(second, plans)
+    assert first.read_bytes() == second.read_bytes()
+
+
+def test_failed_flight_still_gets_a_complete_log(tmp_path, plans):
+    path = tmp_path / "failed.mcap"
+    with pytest.raises(RuntimeError, match="engine out"):
+        _write(path, plans, steps=40, fail_at=13)
+    assert path.exists() and not partial_path(path).exists()
+    log = read_flight_log(path)
+    assert log.failed and log.metadata["flight_status"] == "failed"
+    assert log.metadata["error"] == "RuntimeError: engine out over the radar"
+    assert log.statuses == {"uav1": "flying", "uav2": "failed"}
+    expected = _states(1, 40)[:13]
+    np.testing.assert_array_equal(log.vehicles["uav1"].states["east"], expected[:, 1])
+    assert log.vehicles["uav2"].plan is not None
+
+
+def test_partial_name_only_while_open(tmp_path, plans):
+    path = tmp_path / "logs" / "run" / "flight.mcap"  # parent directories are created
+    writer = FlightLogWriter(path, scenario_name="s", scenario_file=None, scenario_text="",
+                             metadata={})
+    assert writer.partial_path == path.with_name("flight.mcap.partial")
+    writer.log_plan("uav1", plans["uav1"])
+    writer.log_state("uav1", _states(3, 1)[0])
+    assert writer.partial_path.exists() and not path.exists()
+    with pytest.raises(FlightLogError, match="not a complete MCAP"):
+        read_flight_log(writer.partial_path)  # what a crash would leave behind
+    assert writer.close() == path
+    assert path.exists() and not writer.partial_path.exists()
+    assert writer.close() == path  # idempotent
+    with pytest.raises(FlightLogError, match="after the log was closed"):
+        writer.log_state("uav1", _states(3, 1)[0])
+    log = read_flight_log(path)
+    assert log.statuses == {"uav1": "unknown"} and len(log.vehicles["uav1"].states["time"]) == 1
+
+
+def test_attachment_and_metadata_in_the_file(tmp_path, plans):
+    path = tmp_path / "flight.mcap"
+    _write(path, plans, steps=3)
+    with open(path, "rb") as f:
+        reader = make_reader(f)
+        attachments = list(reader.iter_attachments())
+        metadata = {m.name: m.metadata for m in reader.iter_metadata()}
+    assert len(attachments) == 1
+    (a,) = attachments
+    assert (a.name, a.media_type, a.data) == ("two-ship.toml", "application/toml", SCENARIO_TEXT.encode())
+    assert a.log_time == 0 and a.create_time == 0
+    rosefly = metadata["rosefly"]
+    assert rosefly["scenario"] == "two-ship"
+    assert rosefly["rosefly_version"] == _version("rosefly")
+    assert rosefly["jsbsim_version"] == _version("jsbsim")
+    assert rosefly["status.uav1"] == "arrived" and rosefly["status.uav2"] == "timeout"
+
+
+def _version(package: str) -> str:
+    import importlib.metadata
+
+    return importlib.metadata.version(package)
+
+
+def test_attitude_quaternion_matches_aircraft_axes():
+    def axes(heading, pitch, bank):
+        return Rotation.from_quat(attitude_quaternion(heading, pitch, bank)).as_matrix()
+
+    np.testing.assert_allclose(axes(0.0, 0.0, 0.0)[:, :2], [[0, -1], [1, 0], [0, 0]], atol=1e-15)  # nose N, left W
+    np.testing.assert_allclose(axes(math.pi / 2, 0.0, 0.0)[:, :2], [[1, 0], [0, 1], [0, 0]], atol=1e-15)
+    rng = np.random.default_rng(7)
+    for heading, pitch, bank in zip(rng.uniform(-4, 4, 20), rng.uniform(-1.4, 1.4, 20), rng.uniform(-3, 3, 20)):
+        m = axes(heading, pitch, bank)
+        nose = [math.cos(pitch) * math.sin(heading), math.cos(pitch) * math.cos(heading), math.sin(pitch)]
+        np.testing.assert_allclose(m[:, 0], nose, atol=1e-12)
+        # positive bank = right wing down = left wing (body y) up; body z tilts with it
+        assert m[2, 1] == pytest.approx(math.cos(pitch) * math.sin(bank), abs=1e-12)
+        assert m[2, 2] == pytest.approx(math.cos(pitch) * math.cos(bank), abs=1e-12)
+
+
+def test_transform_and_location_follow_the_state(tmp_path, plans):
+    path = tmp_path / "flight.mcap"
+    rows = _write(path, plans, steps=5)["uav2"]
+    col = {name: i for i, name in enumerate(STATE_FIELDS)}
+    with open(path, "rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        fixes = [m for *_, m in reader.iter_decoded_messages(topics=["/vehicles/uav2/location"])]
+        tfs = [m for *_, m in reader.iter_decoded_messages(topics=["/vehicles/uav2/transform"])]
+    assert len(fixes) == len(tfs) == len(rows)
+    for row, fix, tf in zip(rows, fixes, tfs):
+        assert (fix.latitude, fix.longitude, fix.altitude) == (row[col["latitude"]], row[col["longitude"]],
+                                                               row[col["up"]])
+        assert (tf.parent_frame_id, tf.child_frame_id) == ("enu", "uav2")
+        assert (tf.translation.x, tf.translation.y, tf.translation.z) == (row[1], row[2], row[3])
+        q = tf.rotation
+        nose = Rotation.from_quat([q.x, q.y, q.z, q.w]).apply([1.0, 0.0, 0.0])
+        h, p = row[col["heading"]], row[col["pitch"]]
+        np.testing.assert_allclose(nose, [math.cos(p) * math.sin(h), math.cos(p) * math.cos(h), math.sin(p)],
+                                   atol=1e-12)
+
+
+def test_garbage_truncated_and_foreign_files_are_rejected(tmp_path, plans):
+    garbage = tmp_path / "garbage.mcap"
+    garbage.write_bytes(b"this is not an MCAP file at all" * 10)
+    with pytest.raises(FlightLogError, match="garbage.mcap"):
+        read_flight_log(garbage)
+    good = tmp_path / "good.mcap"
+    _write(good, plans, steps=20)
+    truncated = tmp_path / "truncated.mcap"
+    truncated.write_bytes(good.read_bytes()[: good.stat().st_size // 2])
+    with pytest.raises(FlightLogError, match="truncated.mcap"):
+        read_flight_log(truncated)
+    foreign = tmp_path / "foreign.mcap"
+    with open(foreign, "wb") as f:
+        writer = McapWriter(f)
+        writer.start()
+        writer.finish()
+    with pytest.raises(FlightLogError, match="foreign.mcap.*not a rosefly flight log"):
+        read_flight_log(foreign)
+    with pytest.raises(FlightLogError, match="no such flight log"):
+        read_flight_log(tmp_path / "missing.mcap")
+    assert issubclass(FlightLogError, ValueError)
+
+
+@pytest.mark.parametrize("call, message", [
+    (lambda w: w.log_state("uav1", {"time": 0.0}), "missing fields"),
+    (lambda w: w.log_state("uav1", {**dict.fromkeys(STATE_FIELDS, 0.0), "altitude": 1.0}),
+     r"unknown fields \['altitude'\]"),
+    (lambda w: w.log_state("uav1", [0.0] * 5), "needs 19 values"),
+    (lambda w: w.log_state("uav1", [-1.0] + [0.0] * 18), "time must be a finite"),
+    (lambda w: w.log_state("uav1", [math.nan] + [0.0] * 18), "time must be a finite"),
+    (lambda w: w.log_state("uav1", ["fast"] + [0.0] * 18), "must be numbers"),
+    (lambda w: w.log_state("uav/1", [0.0] * 19), "vehicle name"),
+    (lambda w: (w.log_state("uav1", [1.0] + [0.0] * 18), w.log_state("uav1", [0.5] + [0.0] * 18)),
+     "times must not decrease"),
+    (lambda w: (w.log_threats([]), w.log_threats([])), "already logged"),
+    (lambda w: w.log_threats(["radar"]), "Radar or PassiveSensor"),
+    (lambda w: w.log_plan("uav1", "a plan"), "guidance.Plan"),
+    (lambda w: w.set_status("uav1", ""), "non-empty string"),
+])
+def test_bad_input_is_a_clear_error(tmp_path, call, message):
+    with FlightLogWriter(tmp_path / "f.mcap", scenario_name="s", scenario_file=None, scenario_text="",
+                         metadata={}) as writer:
+        with pytest.raises(FlightLogError, match=message):
+            call(writer)
+
+
+def test_reserved_metadata_keys_are_refused(tmp_path):
+    with pytest.raises(FlightLogError, match="'flight_status' is reserved"):
+        FlightLogWriter(tmp_path / "f.mcap", scenario_name="s", scenario_file=None, scenario_text="",
+                        metadata={"flight_status": "fine"})
+    assert not list(tmp_path.iterdir())  # nothing opened
+
+
+def test_plan_twice_is_refused(tmp_path, plans):
+    with FlightLogWriter(tmp_path / "f.mcap", scenario_name="s", scenario_file=None, scenario_text="",
+                         metadata={}) as writer:
+        writer.log_plan("uav1", plans["uav1"])
+        with pytest.raises(FlightLogError, match="already logged"):
+            writer.log_plan("uav1", plans["uav1"])
+
+
+def _rerun_cli() -> str | None:
+    return shutil.which("rerun", path=str(Path(sys.executable).parent)) or shutil.which("rerun")
+
+
+@pytest.mark.skipif(_rerun_cli() is None, reason="the rerun command-line tool is not installed")
+def test_rerun_decodes_the_log(tmp_path, plans):
+    path, rrd = tmp_path / "flight.mcap", tmp_path / "flight.rrd"
+    rows = _write(path, plans, steps=12)
+    env = {**os.environ, "CI": "1"}  # no usage analytics; `mcap convert` opens no ports
+    subprocess.run([_rerun_cli(), "mcap", "convert", str(path), "-o", str(rrd)], env=env, check=True,
+                   capture_output=True, timeout=60)
+    import rerun.chunk
+
+    columns: dict[str, list] = {}
+    for chunk in rerun.chunk.RrdReader(rrd).store().stream().to_chunks():
+        if chunk.is_static:
+            continue
+        batch = chunk.to_record_batch()
+        for name in batch.schema.names:
+            columns.setdefault(f"{chunk.entity_path}:{name}", []).extend(batch.column(name).to_pylist())
+    states = [cell[0] for cell in columns["/vehicles/uav1/state:rosefly.VehicleState:message"]]
+    decoded = np.array([[s[name] for name in STATE_FIELDS] for s in states])
+    np.testing.assert_array_equal(decoded[np.argsort(decoded[:, 0])], rows["uav1"])
+    positions = np.array([cell[0] for cell in columns["/vehicles/uav1/location:GeoPoints:positions"]])
+    assert sorted(map(tuple, positions)) == sorted(map(tuple, rows["uav1"][:, 4:6]))
+    translations = columns["/vehicles/uav2/transform:Transform3D:translation"]
+    assert len(translations) == 12 and "/vehicles/uav2/plan:rosefly.Plan:message" in columns
