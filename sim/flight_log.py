@@ -206,9 +206,9 @@ def attitude_quaternion(heading: float, pitch: float, bank: float) -> tuple[floa
 
 
 def _time_ns(t: float, what: str) -> int:
-    if not (isinstance(t, (int, float, np.floating, np.integer)) and math.isfinite(t) and t >= 0.0):
+    if not (math.isfinite(t) and t >= 0.0):
         raise FlightLogError(f"{what}: time must be a finite number of seconds >= 0, got {t!r}")
-    return round(float(t) * _NS_PER_S)
+    return round(t * _NS_PER_S)
 
 
 def _package_version(name: str) -> str:
@@ -287,6 +287,7 @@ class FlightLogWriter:
                                         media_type=SCENARIO_MEDIA_TYPE, data=scenario_text.encode("utf-8"))
         except BaseException:
             self._stream.close()
+            self._partial.unlink(missing_ok=True)  # holds nothing worth keeping yet
             raise
         # Reused messages: setting fields is much cheaper than constructing new ones each step.
         self._location = LocationFix()
@@ -323,7 +324,13 @@ class FlightLogWriter:
                                  "digits, '_', '.' or '-' (it becomes part of topic names)")
 
     def log_threats(self, threats: Sequence[Threat]) -> None:
-        """Write the threats once, at t = 0, on :data:`THREATS_TOPIC`."""
+        """Write the threats once, at t = 0, on :data:`THREATS_TOPIC`.
+
+        Parameters
+        ----------
+        threats : Sequence[guidance.Threat]
+            Radars and passive sensors; position m, power as in :class:`guidance.Threat`.
+        """
         self._check_open("log_threats")
         if self._threats_logged:
             raise FlightLogError(f"{self.path}: the threats were already logged")
@@ -340,7 +347,16 @@ class FlightLogWriter:
         self._threats_logged = True
 
     def log_plan(self, vehicle: str, plan: Plan) -> None:
-        """Write the plan of ``vehicle`` once, at t = 0, on ``/vehicles/<vehicle>/plan``."""
+        """Write the plan of ``vehicle`` once, at t = 0, on ``/vehicles/<vehicle>/plan``.
+
+        Parameters
+        ----------
+        vehicle : str
+            Vehicle name (letters, digits, ``_ . -``).
+        plan : guidance.Plan
+            Its path, arc length, planned cumulative exposure, cost, length, method, courses and
+            diagnostics are stored (not the closed-form geometry).
+        """
         self._check_open("log_plan")
         self._check_vehicle(vehicle)
         if not isinstance(plan, Plan):
@@ -435,7 +451,14 @@ class FlightLogWriter:
         return channels
 
     def set_status(self, vehicle: str, status: str) -> None:
-        """Record the outcome of ``vehicle`` (e.g. ``"arrived"``); stored in the metadata at close."""
+        """Record the outcome of ``vehicle``; stored in the metadata (``status.<vehicle>``) at close.
+
+        Parameters
+        ----------
+        vehicle : str
+        status : str
+            Non-empty, e.g. ``"arrived"``; a later call replaces an earlier one.
+        """
         self._check_open("set_status")
         self._check_vehicle(vehicle)
         if not isinstance(status, str) or not status:
@@ -444,7 +467,13 @@ class FlightLogWriter:
         self._statuses[vehicle] = status
 
     def mark_failed(self, error: BaseException | str) -> None:
-        """Record that the flight failed and why; :meth:`close` then writes ``flight_status = failed``."""
+        """Record that the flight failed and why; :meth:`close` then writes ``flight_status = failed``.
+
+        Parameters
+        ----------
+        error : BaseException or str
+            Stored as ``error`` metadata, an exception as ``"<type>: <message>"``.
+        """
         self._check_open("mark_failed")
         self._failure = error if isinstance(error, str) else f"{type(error).__name__}: {error}"
 
@@ -672,8 +701,5 @@ def _read(path: Path, stream: Any) -> FlightLog:
                      metadata=metadata, statuses=statuses, threats=threats, vehicles=vehicles)
 
 
-_STATE_GETTERS = tuple(STATE_FIELDS)
-
-
 def _state_row(message: Any) -> tuple[float, ...]:
-    return tuple(getattr(message, name) for name in _STATE_GETTERS)
+    return tuple(getattr(message, name) for name in STATE_FIELDS)
