@@ -288,13 +288,16 @@ class _Interval:
         return not (self.high is not None and (x > self.high or (self.high_open and x == self.high)))
 
     def describe(self) -> str:
+        def text(x: float) -> str:
+            return f"{x:.0f}" if abs(x) >= 1e5 and x == int(x) else f"{x:g}"
+
         if self.low is not None and self.high is not None:
-            return (f"in {'(' if self.low_open else '['}{self.low:g}, {self.high:g}"
+            return (f"in {'(' if self.low_open else '['}{text(self.low)}, {text(self.high)}"
                     f"{')' if self.high_open else ']'}")
         if self.low is not None:
-            return f"{'>' if self.low_open else '>='} {self.low:g}"
+            return f"{'>' if self.low_open else '>='} {text(self.low)}"
         if self.high is not None:
-            return f"{'<' if self.high_open else '<='} {self.high:g}"
+            return f"{'<' if self.high_open else '<='} {text(self.high)}"
         return "finite"
 
 
