@@ -73,6 +73,15 @@ _DEFAULT_GUIDANCE_RATE = 10.0
 class ScenarioError(ValueError):
     """A scenario file that cannot be flown as written.
 
+    Parameters
+    ----------
+    source : str
+        The file, or the label of a scenario parsed from a string.
+    field : str or None
+        Path of the offending field, or None for errors of the whole file.
+    reason : str
+        What is wrong and what is allowed.
+
     Attributes
     ----------
     source : str
@@ -655,6 +664,19 @@ def find_scenarios(paths: Sequence[str | Path]) -> list[Path]:
 
 def plan_vehicle(scenario: Scenario, index: int) -> guidance.Plan:
     """Plan the path of ``scenario.vehicles[index]`` with its planner options.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        A loaded scenario.
+    index : int
+        Position of the vehicle in ``scenario.vehicles``, from 0.
+
+    Returns
+    -------
+    guidance.Plan
+        The plan of :func:`guidance.plan` for the vehicle's start, goal and options against all the
+        scenario's threats.
 
     Raises
     ------
