@@ -1,0 +1,327 @@
+"""An aircraft: one JSBSim model, initialised, trimmed and flown by turn-rate, altitude and speed.
+
+This is the only place that drives an ``FGFDMExec``. Its inputs and outputs are SI and the local
+east-north-up frame about a world origin at sea level; feet, knots and degrees stay behind the
+property catalogue.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from types import TracebackType
+
+import jsbsim
+
+from .errors import TrimError, UnknownAircraftError
+from .geodesy import LocalFrame, ecef_to_geodetic
+from .inner_loops import InnerLoops, TrimmedControls
+from .limits import TurnLimits, turn_limits
+from .loading import available_models, new_executive
+from .models import SUPPORTED_MODELS, ModelSpec
+from .properties import (AILERON_CMD, ALTITUDE_AGL, ALTITUDE_SL, CALIBRATED_AIRSPEED, ECEF_X, ECEF_Y, ECEF_Z,
+                         ELEVATOR_CMD, ENGINE_SET_RUNNING, GEAR_CMD, GEAR_POSITION, HEADING, HEADING_RATE,
+                         IC_ALTITUDE, IC_BANK, IC_FLIGHT_PATH_ANGLE, IC_HEADING, IC_LATITUDE, IC_LONGITUDE,
+                         IC_TERRAIN_ELEVATION, IC_TRUE_AIRSPEED, MIXTURE_CMD, PITCH, ROLL, RUDDER_CMD, SIM_TIME,
+                         THROTTLE_CMD, TRUE_AIRSPEED, VELOCITY_DOWN, VELOCITY_EAST, VELOCITY_NORTH, WIND_DOWN,
+                         WIND_EAST, WIND_NORTH, BoundProperties)
+from .state import AircraftState
+
+__all__ = ["Aircraft", "DEFAULT_MAX_BANK", "DEFAULT_INNER_LOOP_RATE"]
+
+DEFAULT_MAX_BANK = math.radians(30.0)
+"""Default bank limit, rad."""
+DEFAULT_INNER_LOOP_RATE = 30.0
+"""Default rate of the inner loops, Hz (every 4th FDM step at dt = 1/120 s)."""
+
+_MAX_DT = 0.05  # s; JSBSim's models are tuned for 1/120 and stay stable to about 1/30
+
+
+def _wrap(angle: float) -> float:
+    """Angle wrapped to [-pi, pi], rad."""
+    return math.remainder(angle, 2.0 * math.pi)
+
+
+def _require_finite(**values: float) -> None:
+    for name, value in values.items():
+        if not isinstance(value, (int, float)) or not math.isfinite(value):
+            raise ValueError(f"{name} must be a finite number, got {value!r}")
+
+
+class Aircraft:
+    """One JSBSim aircraft flying in a local frame.
+
+    Parameters
+    ----------
+    model : str
+        A supported JSBSim model name (``SUPPORTED_MODELS``).
+    origin_lat_deg, origin_lon_deg : float
+        Geodetic latitude and longitude of the world origin (at sea level), degrees.
+    output_dir : path-like
+        Existing folder of the run; JSBSim writes nothing anywhere else.
+    dt : float
+        FDM time step, s (default 1/120).
+    inner_loop_rate : float
+        Rate of the inner loops, Hz; they run every ``round(1 / (dt * inner_loop_rate))`` FDM steps.
+
+    Raises
+    ------
+    UnknownAircraftError
+        If ``model`` is not bundled with JSBSim (lists the bundled ones) or not supported (lists
+        the supported ones).
+    ValueError
+        For a non-finite or out-of-range origin, ``dt`` or ``inner_loop_rate``.
+    """
+
+    def __init__(self, model: str, origin_lat_deg: float, origin_lon_deg: float,
+                 output_dir: os.PathLike[str] | str, dt: float = 1.0 / 120.0,
+                 inner_loop_rate: float = DEFAULT_INNER_LOOP_RATE) -> None:
+        bundled = available_models()
+        if model not in bundled:
+            raise UnknownAircraftError(model, tuple(bundled), f"not an aircraft bundled with JSBSim {jsbsim.__version__}")
+        if model not in SUPPORTED_MODELS:
+            raise UnknownAircraftError(model, tuple(SUPPORTED_MODELS),
+                                       "bundled with JSBSim but rosefly has no tuned inner loops for it")
+        _require_finite(origin_lat_deg=origin_lat_deg, origin_lon_deg=origin_lon_deg, dt=dt,
+                        inner_loop_rate=inner_loop_rate)
+        if not 0.0 < dt <= _MAX_DT:
+            raise ValueError(f"dt must be within (0, {_MAX_DT}] s, got {dt!r}")
+        if not 0.0 < inner_loop_rate <= 1.0 / dt:
+            raise ValueError(f"inner_loop_rate must be within (0, 1/dt = {1.0 / dt:g}] Hz, got {inner_loop_rate!r}")
+        if abs(origin_lat_deg) >= 89.0:
+            raise ValueError(f"origin_lat_deg must be within (-89, 89) deg (no polar flights), got {origin_lat_deg!r}")
+        self.spec: ModelSpec = SUPPORTED_MODELS[model]
+        self.frame = LocalFrame(origin_lat_deg, origin_lon_deg, 0.0)
+        self.dt = float(dt)
+        self.decimation = max(1, round(1.0 / (dt * inner_loop_rate)))
+        """FDM steps per inner-loop update."""
+        self._fdm: jsbsim.FGFDMExec | None = new_executive(model, output_dir, dt)
+        self._engines = self._fdm.get_propulsion().get_num_engines()
+        self.properties = BoundProperties(self._fdm, self._engines)
+        self._loops: InnerLoops | None = None
+        self._max_bank = DEFAULT_MAX_BANK
+        self._airspeed = 0.0
+        self._counter = 0
+        self._start_time = 0.0
+
+    @property
+    def model(self) -> str:
+        """JSBSim model name."""
+        return self.spec.name
+
+    @property
+    def inner_loop_period(self) -> float:
+        """Time between inner-loop updates, s."""
+        return self.decimation * self.dt
+
+    def _executive(self) -> jsbsim.FGFDMExec:
+        if self._fdm is None:
+            raise RuntimeError(f"Aircraft {self.model} is closed")
+        return self._fdm
+
+    def _check_start(self, altitude: float, airspeed: float, wind_east: float, wind_north: float,
+                     max_bank: float) -> None:
+        spec = self.spec
+        if not 0.0 < altitude <= spec.max_altitude:
+            raise ValueError(f"altitude must be within (0, {spec.max_altitude:g}] m above sea level for "
+                             f"{spec.name}, got {altitude!r}")
+        if not spec.min_airspeed <= airspeed <= spec.max_airspeed:
+            raise ValueError(f"airspeed must be within [{spec.min_airspeed:g}, {spec.max_airspeed:g}] m/s true "
+                             f"for {spec.name}, got {airspeed!r}")
+        if not 0.0 < max_bank <= math.radians(60.0):
+            raise ValueError(f"max_bank must be within (0, 60] deg, got {math.degrees(max_bank)!r} deg")
+        if math.hypot(wind_east, wind_north) >= 0.8 * airspeed:
+            raise ValueError(f"wind speed {math.hypot(wind_east, wind_north):.3g} m/s must be below 0.8 x the "
+                             f"airspeed {airspeed:g} m/s")
+
+    def initialise(self, east: float, north: float, altitude: float, airspeed: float, heading: float,
+                   wind_east: float = 0.0, wind_north: float = 0.0,
+                   max_bank: float = DEFAULT_MAX_BANK) -> AircraftState:
+        """Place the aircraft, start its engines and trim it in straight and level flight.
+
+        May be called again to restart the flight (the model stays loaded).
+
+        Parameters
+        ----------
+        east, north : float
+            Start position in the local frame, m.
+        altitude : float
+            Altitude above sea level, m.
+        airspeed : float
+            True airspeed, m/s.
+        heading : float
+            True heading, rad clockwise from north.
+        wind_east, wind_north : float
+            Constant wind, the velocity of the air mass (the direction it blows towards), m/s.
+        max_bank : float
+            Bank limit of the inner loops, rad.
+
+        Returns
+        -------
+        AircraftState
+            The trimmed state.
+
+        Raises
+        ------
+        ValueError
+            For non-finite or out-of-envelope inputs (checked before JSBSim sees them).
+        TrimError
+            If JSBSim cannot trim the aircraft there.
+        """
+        _require_finite(east=east, north=north, altitude=altitude, airspeed=airspeed, heading=heading,
+                        wind_east=wind_east, wind_north=wind_north, max_bank=max_bank)
+        self._check_start(altitude, airspeed, wind_east, wind_north, max_bank)
+        fdm = self._executive()
+        props = self.properties
+        latitude, longitude, _ = self.frame.geodetic_at(east, north, altitude)
+
+        # Wind first: the initial conditions turn the true airspeed into a ground velocity with it.
+        props.set(WIND_NORTH, wind_north)
+        props.set(WIND_EAST, wind_east)
+        props.set(WIND_DOWN, 0.0)
+        props.set(IC_TERRAIN_ELEVATION, 0.0)
+        props.set(IC_LATITUDE, latitude)
+        props.set(IC_LONGITUDE, longitude)
+        props.set(IC_ALTITUDE, altitude)
+        props.set(IC_TRUE_AIRSPEED, airspeed)
+        props.set(IC_HEADING, heading % (2.0 * math.pi))
+        props.set(IC_FLIGHT_PATH_ANGLE, 0.0)
+        props.set(IC_BANK, 0.0)
+        if self.spec.retract_gear:
+            props.set(GEAR_CMD, 0.0)
+        for surface in (AILERON_CMD, ELEVATOR_CMD, RUDDER_CMD):
+            props.set(surface, 0.0)
+        fdm.run_ic()
+        if self.spec.retract_gear:
+            props.set(GEAR_POSITION, 0.0)
+        props.set(ENGINE_SET_RUNNING, -1.0)
+        props.set(MIXTURE_CMD, 1.0)
+        props.set(THROTTLE_CMD, self.spec.throttle_guess)
+        try:
+            fdm.do_trim(1)  # full trim: straight and level
+        except jsbsim.TrimFailureError as error:
+            self._loops = None
+            raise TrimError(self.model, altitude, airspeed, f"JSBSim's trim failed ({error})") from None
+        self._check_trim(altitude, airspeed)
+
+        trim = TrimmedControls(aileron=props.get(AILERON_CMD), elevator=props.get(ELEVATOR_CMD),
+                               rudder=props.get(RUDDER_CMD), throttle=props.get(THROTTLE_CMD),
+                               pitch=props.get(PITCH))
+        self._max_bank = max_bank
+        self._airspeed = airspeed
+        self._loops = InnerLoops(props, self.spec.gains, trim, max_bank, self.inner_loop_period)
+        self._counter = 0
+        self._start_time = props.get(SIM_TIME)
+        return self.state
+
+    def _check_trim(self, altitude: float, airspeed: float) -> None:
+        """JSBSim's trim can report success on a state that is not the one asked for."""
+        props = self.properties
+        got_airspeed = props.get(TRUE_AIRSPEED)
+        got_altitude = props.get(ALTITUDE_SL)
+        climb = -props.get(VELOCITY_DOWN)
+        throttles = [node.get_double_value() for node in props.nodes(THROTTLE_CMD)]
+        problems = []
+        if not all(math.isfinite(v) for v in (got_airspeed, got_altitude, climb, *throttles)):
+            problems.append("the trimmed state is not finite")
+        else:
+            if abs(got_airspeed - airspeed) > 0.01 * airspeed:
+                problems.append(f"trimmed airspeed {got_airspeed:.2f} m/s")
+            if abs(got_altitude - altitude) > 1.0:
+                problems.append(f"trimmed altitude {got_altitude:.1f} m")
+            if abs(climb) > 0.5:
+                problems.append(f"trimmed climb rate {climb:.2f} m/s")
+            if any(not 0.0 <= t <= 1.0 for t in throttles):
+                problems.append(f"trimmed throttle {throttles} outside 0..1")
+        if problems:
+            self._loops = None
+            raise TrimError(self.model, altitude, airspeed, "; ".join(problems))
+
+    @property
+    def limits(self) -> TurnLimits:
+        """Turn limits at the commanded (or initial) true airspeed and the bank limit."""
+        if self._loops is None:
+            raise RuntimeError(f"Aircraft {self.model} is not initialised: call initialise() first")
+        return turn_limits(self._airspeed, self._max_bank)
+
+    def step(self, turn_rate: float, altitude: float, airspeed: float, steps: int = 1) -> None:
+        """Run ``steps`` FDM steps with the inner loops holding the commands.
+
+        Parameters
+        ----------
+        turn_rate : float
+            Commanded heading rate, rad/s, + right; beyond ``limits.max_turn_rate`` the bank is
+            held at the bank limit.
+        altitude : float
+            Commanded altitude above sea level, m.
+        airspeed : float
+            Commanded true airspeed, m/s.
+        steps : int
+            Number of FDM steps of ``dt`` to run (>= 1).
+        """
+        loops = self._loops
+        if loops is None:
+            raise RuntimeError(f"Aircraft {self.model} is not initialised: call initialise() first")
+        if not (math.isfinite(turn_rate) and math.isfinite(altitude) and math.isfinite(airspeed)):
+            raise ValueError(f"commands must be finite, got turn_rate={turn_rate!r}, altitude={altitude!r}, "
+                             f"airspeed={airspeed!r}")
+        if steps < 1:
+            raise ValueError(f"steps must be >= 1, got {steps!r}")
+        self._airspeed = airspeed
+        run = self._executive().run
+        update = loops.update
+        decimation = self.decimation
+        counter = self._counter
+        remaining = steps
+        while remaining:
+            if counter % decimation == 0:
+                update(turn_rate, altitude, airspeed)
+            chunk = min(remaining, decimation - counter % decimation)
+            for _ in range(chunk):
+                run()
+            counter += chunk
+            remaining -= chunk
+        self._counter = counter
+
+    @property
+    def state(self) -> AircraftState:
+        """The current state, SI units, local ENU frame (``failed`` says if the flight is over)."""
+        self._executive()
+        p = self.properties
+        x, y, z = p.get(ECEF_X), p.get(ECEF_Y), p.get(ECEF_Z)
+        v_north, v_east, v_down = p.get(VELOCITY_NORTH), p.get(VELOCITY_EAST), p.get(VELOCITY_DOWN)
+        values = dict(
+            time=p.get(SIM_TIME) - self._start_time, altitude=p.get(ALTITUDE_SL), altitude_agl=p.get(ALTITUDE_AGL),
+            heading=_wrap(p.get(HEADING)), bank=p.get(ROLL), pitch=p.get(PITCH), airspeed=p.get(TRUE_AIRSPEED),
+            calibrated_airspeed=p.get(CALIBRATED_AIRSPEED), vertical_speed=-v_down, turn_rate=p.get(HEADING_RATE))
+        raw = (x, y, z, v_north, v_east, v_down, *values.values())
+        if not all(math.isfinite(v) for v in raw):
+            bad = [k for k, v in values.items() if not math.isfinite(v)] or ["position or velocity"]
+            nan = math.nan
+            return AircraftState(east=nan, north=nan, up=nan, latitude=nan, longitude=nan, course=nan,
+                                 ground_speed=nan, **values,
+                                 failed=f"the JSBSim state is not finite ({', '.join(bad)})")
+        east, north, up = self.frame.ecef_to_enu(x, y, z)
+        latitude, longitude, _ = ecef_to_geodetic(x, y, z)
+        failed = None
+        if values["altitude_agl"] <= 0.0:
+            failed = f"crashed: height above ground {values['altitude_agl']:.1f} m"
+        elif values["calibrated_airspeed"] < self.spec.stall_speed:
+            failed = (f"stalled: calibrated airspeed {values['calibrated_airspeed']:.1f} m/s below the "
+                      f"{self.model} limit {self.spec.stall_speed:.1f} m/s")
+        return AircraftState(east=east, north=north, up=up, latitude=math.degrees(latitude),
+                             longitude=math.degrees(longitude), course=math.atan2(v_east, v_north),
+                             ground_speed=math.hypot(v_east, v_north), failed=failed, **values)
+
+    def close(self) -> None:
+        """Release the JSBSim executive. Idempotent."""
+        self._fdm = None
+        self._loops = None
+        self.properties = None  # type: ignore[assignment]
+
+    def __enter__(self) -> "Aircraft":
+        return self
+
+    def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
+                 traceback: TracebackType | None) -> None:
+        self.close()
