@@ -21,8 +21,10 @@ from .loading import available_models, new_executive
 from .models import SUPPORTED_MODELS, ModelSpec
 from .properties import (AILERON_CMD, ALTITUDE_AGL, ALTITUDE_SL, CALIBRATED_AIRSPEED, ECEF_X, ECEF_Y, ECEF_Z,
                          ELEVATOR_CMD, ENGINE_SET_RUNNING, GEAR_CMD, GEAR_POSITION, HEADING, HEADING_RATE,
-                         IC_ALTITUDE, IC_BANK, IC_FLIGHT_PATH_ANGLE, IC_HEADING, IC_LATITUDE, IC_LONGITUDE,
-                         IC_TERRAIN_ELEVATION, IC_TRUE_AIRSPEED, MIXTURE_CMD, PITCH, ROLL, RUDDER_CMD, SIM_TIME,
+                         IC_ALTITUDE, IC_ANGLE_OF_ATTACK, IC_BANK, IC_FLIGHT_PATH_ANGLE, IC_HEADING, IC_LATITUDE,
+                         IC_LONGITUDE, IC_PITCH, IC_PITCH_RATE, IC_ROLL_RATE, IC_SIDESLIP, IC_TERRAIN_ELEVATION,
+                         IC_TRUE_AIRSPEED, IC_VELOCITY_DOWN, IC_VELOCITY_EAST, IC_VELOCITY_NORTH, IC_WIND_SPEED,
+                         IC_YAW_RATE, ROLL_RATE, PITCH_RATE, YAW_RATE, WEIGHT_ON_WHEELS, MIXTURE_CMD, PITCH, ROLL, RUDDER_CMD, SIM_TIME,
                          THROTTLE_CMD, TRUE_AIRSPEED, VELOCITY_DOWN, VELOCITY_EAST, VELOCITY_NORTH, WIND_DOWN,
                          WIND_EAST, WIND_NORTH, BoundProperties)
 from .state import AircraftState
@@ -31,8 +33,8 @@ __all__ = ["Aircraft", "DEFAULT_MAX_BANK", "DEFAULT_INNER_LOOP_RATE"]
 
 DEFAULT_MAX_BANK = math.radians(30.0)
 """Default bank limit, rad."""
-DEFAULT_INNER_LOOP_RATE = 30.0
-"""Default rate of the inner loops, Hz (every 4th FDM step at dt = 1/120 s)."""
+DEFAULT_INNER_LOOP_RATE = 20.0
+"""Default rate of the inner loops, Hz (every 6th FDM step at dt = 1/120 s)."""
 
 _MAX_DT = 0.05  # s; JSBSim's models are tuned for 1/120 and stay stable to about 1/30
 
@@ -175,18 +177,18 @@ class Aircraft:
         props = self.properties
         latitude, longitude, _ = self.frame.geodetic_at(east, north, altitude)
 
-        # Wind first: the initial conditions turn the true airspeed into a ground velocity with it.
-        props.set(WIND_NORTH, wind_north)
-        props.set(WIND_EAST, wind_east)
-        props.set(WIND_DOWN, 0.0)
+        # Trim in still air; a constant wind only moves the frame, so it is added afterwards
+        # (JSBSim's run_ic and trim both reset the atmosphere's wind).
+        props.set(IC_WIND_SPEED, 0.0)
         props.set(IC_TERRAIN_ELEVATION, 0.0)
         props.set(IC_LATITUDE, latitude)
         props.set(IC_LONGITUDE, longitude)
         props.set(IC_ALTITUDE, altitude)
-        props.set(IC_TRUE_AIRSPEED, airspeed)
+        for angle_or_rate in (IC_ANGLE_OF_ATTACK, IC_SIDESLIP, IC_BANK, IC_ROLL_RATE, IC_PITCH_RATE, IC_YAW_RATE):
+            props.set(angle_or_rate, 0.0)  # nothing left over from an earlier start
         props.set(IC_HEADING, heading % (2.0 * math.pi))
+        props.set(IC_TRUE_AIRSPEED, airspeed)
         props.set(IC_FLIGHT_PATH_ANGLE, 0.0)
-        props.set(IC_BANK, 0.0)
         if self.spec.retract_gear:
             props.set(GEAR_CMD, 0.0)
         for surface in (AILERON_CMD, ELEVATOR_CMD, RUDDER_CMD):
@@ -202,6 +204,7 @@ class Aircraft:
         except jsbsim.TrimFailureError as error:
             self._loops = None
             raise TrimError(self.model, altitude, airspeed, f"JSBSim's trim failed ({error})") from None
+        self._add_wind(wind_east, wind_north)
         self._check_trim(altitude, airspeed)
 
         trim = TrimmedControls(aileron=props.get(AILERON_CMD), elevator=props.get(ELEVATOR_CMD),
@@ -213,6 +216,35 @@ class Aircraft:
         self._counter = 0
         self._start_time = props.get(SIM_TIME)
         return self.state
+
+    def _add_wind(self, wind_east: float, wind_north: float) -> None:
+        """Restart from the trimmed state with the ground velocity shifted by the wind, and set the wind.
+
+        The air-relative state, hence the trim, is unchanged: a constant wind is a moving frame.
+        """
+        props = self.properties
+        props.set(IC_WIND_SPEED, 0.0)
+        props.set(IC_PITCH, props.get(PITCH))
+        props.set(IC_BANK, props.get(ROLL))
+        props.set(IC_HEADING, props.get(HEADING))
+        props.set(IC_ROLL_RATE, props.get(ROLL_RATE))
+        props.set(IC_PITCH_RATE, props.get(PITCH_RATE))
+        props.set(IC_YAW_RATE, props.get(YAW_RATE))
+        props.set(IC_VELOCITY_NORTH, props.get(VELOCITY_NORTH) + wind_north)
+        props.set(IC_VELOCITY_EAST, props.get(VELOCITY_EAST) + wind_east)
+        props.set(IC_VELOCITY_DOWN, props.get(VELOCITY_DOWN))
+        self._executive().run_ic()
+        props.set(WIND_NORTH, wind_north)
+        props.set(WIND_EAST, wind_east)
+        props.set(WIND_DOWN, 0.0)
+        if self.spec.retract_gear:
+            props.set(GEAR_POSITION, 0.0)
+        # One step with integration suspended (dt = 0) recomputes the air data with the wind
+        # without moving the aircraft.
+        fdm = self._executive()
+        fdm.suspend_integration()
+        fdm.run()
+        fdm.resume_integration()
 
     def _check_trim(self, altitude: float, airspeed: float) -> None:
         """JSBSim's trim can report success on a state that is not the one asked for."""
@@ -304,8 +336,8 @@ class Aircraft:
         east, north, up = self.frame.ecef_to_enu(x, y, z)
         latitude, longitude, _ = ecef_to_geodetic(x, y, z)
         failed = None
-        if values["altitude_agl"] <= 0.0:
-            failed = f"crashed: height above ground {values['altitude_agl']:.1f} m"
+        if values["altitude_agl"] <= 0.0 or p.get(WEIGHT_ON_WHEELS) > 0.0:
+            failed = f"crashed: touched the ground (height above ground {values['altitude_agl']:.1f} m)"
         elif values["calibrated_airspeed"] < self.spec.stall_speed:
             failed = (f"stalled: calibrated airspeed {values['calibrated_airspeed']:.1f} m/s below the "
                       f"{self.model} limit {self.spec.stall_speed:.1f} m/s")

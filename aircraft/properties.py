@@ -31,6 +31,16 @@ __all__ = [
     "IC_HEADING",
     "IC_FLIGHT_PATH_ANGLE",
     "IC_BANK",
+    "IC_PITCH",
+    "IC_ANGLE_OF_ATTACK",
+    "IC_SIDESLIP",
+    "IC_VELOCITY_NORTH",
+    "IC_VELOCITY_EAST",
+    "IC_VELOCITY_DOWN",
+    "IC_ROLL_RATE",
+    "IC_PITCH_RATE",
+    "IC_YAW_RATE",
+    "IC_WIND_SPEED",
     "IC_TERRAIN_ELEVATION",
     # environment
     "WIND_NORTH",
@@ -66,6 +76,7 @@ __all__ = [
     "VELOCITY_EAST",
     "VELOCITY_DOWN",
     "SIDESLIP",
+    "WEIGHT_ON_WHEELS",
 ]
 
 
@@ -109,9 +120,20 @@ IC_LATITUDE = Property("ic/lat-geod-deg", "deg", "initial geodetic latitude", Tr
 IC_LONGITUDE = Property("ic/long-gc-deg", "deg", "initial longitude", True, DEGREE)
 IC_ALTITUDE = Property("ic/h-sl-ft", "ft", "initial altitude above sea level", True, FOOT)
 IC_TRUE_AIRSPEED = Property("ic/vt-fps", "ft/s", "initial true airspeed", True, _FPS)
-IC_HEADING = Property("ic/psi-true-deg", "deg", "initial true heading", True, DEGREE)
-IC_FLIGHT_PATH_ANGLE = Property("ic/gamma-deg", "deg", "initial flight path angle", True, DEGREE)
-IC_BANK = Property("ic/phi-deg", "deg", "initial bank angle", True, DEGREE)
+IC_HEADING = Property("ic/psi-true-rad", "rad", "initial true heading", True)
+IC_FLIGHT_PATH_ANGLE = Property("ic/gamma-rad", "rad", "initial flight path angle", True)
+IC_BANK = Property("ic/phi-rad", "rad", "initial bank angle", True)
+IC_PITCH = Property("ic/theta-rad", "rad", "initial pitch angle", True)
+IC_ANGLE_OF_ATTACK = Property("ic/alpha-rad", "rad", "initial angle of attack", True)
+IC_SIDESLIP = Property("ic/beta-rad", "rad", "initial sideslip angle", True)
+IC_VELOCITY_NORTH = Property("ic/vn-fps", "ft/s", "initial ground velocity, north", True, _FPS)
+IC_VELOCITY_EAST = Property("ic/ve-fps", "ft/s", "initial ground velocity, east", True, _FPS)
+IC_VELOCITY_DOWN = Property("ic/vd-fps", "ft/s", "initial ground velocity, down", True, _FPS)
+IC_ROLL_RATE = Property("ic/p-rad_sec", "rad/s", "initial body roll rate", True)
+IC_PITCH_RATE = Property("ic/q-rad_sec", "rad/s", "initial body pitch rate", True)
+IC_YAW_RATE = Property("ic/r-rad_sec", "rad/s", "initial body yaw rate", True)
+IC_WIND_SPEED = Property("ic/vw-mag-fps", "ft/s", "initial-condition wind speed (kept 0: the wind is set "
+                         "in the atmosphere after trim)", True, _FPS)
 IC_TERRAIN_ELEVATION = Property("ic/terrain-elevation-ft", "ft", "terrain elevation above sea level", True, FOOT)
 
 WIND_NORTH = Property("atmosphere/wind-north-fps", "ft/s", "wind towards north (air-mass velocity)", True, _FPS)
@@ -147,6 +169,7 @@ VELOCITY_NORTH = Property("velocities/v-north-fps", "ft/s", "ground velocity, no
 VELOCITY_EAST = Property("velocities/v-east-fps", "ft/s", "ground velocity, east", to_si=_FPS)
 VELOCITY_DOWN = Property("velocities/v-down-fps", "ft/s", "ground velocity, down", to_si=_FPS)
 SIDESLIP = Property("aero/beta-rad", "rad", "sideslip angle")
+WEIGHT_ON_WHEELS = Property("gear/wow", "bool", "1 when any landing gear touches the ground")
 
 CATALOGUE: tuple[Property, ...] = tuple(
     value for name, value in list(globals().items()) if isinstance(value, Property) and name.isupper())

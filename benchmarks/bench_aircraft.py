@@ -1,0 +1,85 @@
+"""Benchmark: FDM steps per second of a bare JSBSim loop versus a closed loop through Aircraft.step.
+
+Same model (c172x), same dt (1/120 s), same trimmed start. The closed loop runs the inner loops
+at their default rate and holds a 3 deg/s turn, stepping in chunks of 12 FDM steps as a 10 Hz
+guidance loop would (guidance and logging themselves are not included).
+"""
+
+from __future__ import annotations
+
+import math
+import tempfile
+import time
+from pathlib import Path
+
+__all__ = ["main", "measure"]
+
+_MODEL = "c172x"
+_DT = 1.0 / 120.0
+_ALTITUDE = 1500.0  # m
+_AIRSPEED = 52.0  # m/s true
+_SIM_SECONDS = 120.0
+_REPEATS = 3
+
+
+def _bare_rate(output_dir: Path) -> float:
+    """Best of a few runs of bare ``fdm.run()`` from the same trimmed state, steps/s."""
+    from aircraft import Aircraft
+
+    steps = int(_SIM_SECONDS / _DT)
+    best = 0.0
+    with Aircraft(_MODEL, 45.0, -100.0, output_dir, dt=_DT) as plane:
+        for _ in range(_REPEATS):
+            plane.initialise(0.0, 0.0, _ALTITUDE, _AIRSPEED, 0.0)
+            run = plane._executive().run  # the executive itself: nothing of rosefly in the loop
+            start = time.perf_counter()
+            for _ in range(steps):
+                run()
+            best = max(best, steps / (time.perf_counter() - start))
+    return best
+
+
+def _closed_loop_rate(output_dir: Path) -> tuple[float, float]:
+    """Best of a few closed-loop runs, steps/s, and the inner-loop rate, Hz."""
+    from aircraft import Aircraft
+
+    chunk = 12  # FDM steps per 10 Hz guidance period
+    chunks = int(_SIM_SECONDS / _DT) // chunk
+    turn_rate = math.radians(3.0)
+    best = 0.0
+    with Aircraft(_MODEL, 45.0, -100.0, output_dir, dt=_DT) as plane:
+        for _ in range(_REPEATS):
+            plane.initialise(0.0, 0.0, _ALTITUDE, _AIRSPEED, 0.0)
+            step = plane.step
+            start = time.perf_counter()
+            for _ in range(chunks):
+                step(turn_rate, _ALTITUDE, _AIRSPEED, chunk)
+            best = max(best, chunks * chunk / (time.perf_counter() - start))
+            if plane.state.failed:
+                raise RuntimeError(f"benchmark flight failed: {plane.state.failed}")
+        loop_rate = 1.0 / plane.inner_loop_period
+    return best, loop_rate
+
+
+def measure() -> dict[str, float]:
+    """Bare and closed-loop FDM step rates (steps/s), their ratio and the inner-loop rate (Hz)."""
+    with tempfile.TemporaryDirectory(prefix="rosefly-bench-aircraft-") as folder:
+        bare = _bare_rate(Path(folder))
+        closed, loop_rate = _closed_loop_rate(Path(folder))
+    return {"bare_steps_per_s": bare, "closed_loop_steps_per_s": closed, "ratio": closed / bare,
+            "inner_loop_hz": loop_rate}
+
+
+def main() -> None:
+    """Print the measurements."""
+    m = measure()
+    print(f"aircraft ({_MODEL}, dt = 1/{round(1 / _DT)} s, {_SIM_SECONDS:.0f} s flights, best of {_REPEATS}):")
+    print(f"  bare fdm.run()              {m['bare_steps_per_s']:10.0f} steps/s "
+          f"({m['bare_steps_per_s'] * _DT:.0f} x real time)")
+    print(f"  Aircraft.step, inner loops  {m['closed_loop_steps_per_s']:10.0f} steps/s "
+          f"(loops at {m['inner_loop_hz']:.0f} Hz, {m['closed_loop_steps_per_s'] * _DT:.0f} x real time)")
+    print(f"  ratio closed/bare           {m['ratio']:10.3f} (target >= 0.8 including guidance and logging)")
+
+
+if __name__ == "__main__":
+    main()
