@@ -283,7 +283,7 @@ class Aircraft:
         ----------
         turn_rate : float
             Commanded heading rate, rad/s, + right; beyond ``limits.max_turn_rate`` the bank is
-            held at the bank limit.
+            held just inside the bank limit (the turn rate reached is then about 0.96 of it).
         altitude : float
             Commanded altitude above sea level, m.
         airspeed : float
@@ -297,8 +297,8 @@ class Aircraft:
         if not (math.isfinite(turn_rate) and math.isfinite(altitude) and math.isfinite(airspeed)):
             raise ValueError(f"commands must be finite, got turn_rate={turn_rate!r}, altitude={altitude!r}, "
                              f"airspeed={airspeed!r}")
-        if steps < 1:
-            raise ValueError(f"steps must be >= 1, got {steps!r}")
+        if not isinstance(steps, int) or steps < 1:
+            raise ValueError(f"steps must be an int >= 1, got {steps!r}")
         self._airspeed = airspeed
         run = self._executive().run
         update = loops.update

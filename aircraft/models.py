@@ -92,7 +92,8 @@ class ModelSpec:
     max_altitude : float
         Highest altitude above sea level accepted by ``Aircraft.initialise``, m.
     stall_speed : float
-        Calibrated airspeed below which a flight counts as failed (stalled), m/s.
+        Calibrated airspeed below which a flight counts as failed (stalled), m/s: at or just above
+        the speed where the model mushes at full back pressure.
     retract_gear : bool
         Retract the landing gear before trimming (the OV10 cannot trim with it down).
     throttle_guess : float
@@ -118,7 +119,7 @@ SUPPORTED_MODELS: dict[str, ModelSpec] = {
         ModelSpec(
             name="c172x",
             description="Cessna 172 (JSBSim c172x): trims 3-10 kft at 80-110 KCAS",
-            min_airspeed=30.0, max_airspeed=80.0, max_altitude=4000.0, stall_speed=47.0 * KNOT,
+            min_airspeed=30.0, max_airspeed=80.0, max_altitude=4000.0, stall_speed=49.0 * KNOT,
             retract_gear=False, throttle_guess=0.6,
             gains=LoopGains(
                 turn_rate_ki=0.2, bank_kp=1.5, bank_ki=0.3, roll_rate_kd=0.3, max_roll_rate=math.radians(15.0), bank_time_constant=0.5, yaw_damper=0.0,

@@ -325,6 +325,20 @@ def test_crash_is_reported_as_failure(tmp_path) -> None:
         assert plane.state.failed is not None and plane.state.failed.startswith("crashed")
         with pytest.raises(ValueError, match="finite"):
             plane.step(math.nan, 0.0, 50.0)
+        with pytest.raises(ValueError, match="steps"):
+            plane.step(0.0, 0.0, 50.0, steps=0)
+
+
+def test_stall_is_reported_as_failure(tmp_path) -> None:
+    with Aircraft("c172x", *ORIGIN, tmp_path) as plane:
+        plane.initialise(0.0, 0.0, 1500.0, 40.0, 0.0)
+        for _ in range(400):  # at most 40 s
+            plane.step(0.0, 1600.0, 10.0, 12)  # climb while slowing down: the speed decays
+            if plane.state.failed:
+                break
+        state = plane.state
+        assert state.failed is not None and state.failed.startswith("stalled")
+        assert state.calibrated_airspeed < SUPPORTED_MODELS["c172x"].stall_speed
 
 
 def test_supported_models_are_bundled() -> None:
