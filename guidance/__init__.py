@@ -4,10 +4,13 @@ Pure NumPy/SciPy. SI units throughout: metres, seconds, radians; courses are tru
 ground, clockwise from north.
 """
 
+from .course_control import TurnRateCommand, turn_rate_command
 from .closed_form import SingleThreatSolution, go_around_cost, single_threat
 from .errors import InfeasiblePlanError, NoOptimalPathError, PlanningError
 from .exposure import arc_length, cumulative_exposure, path_exposure, path_length, segment_exposure
 from .frame import ThreatFrame, wrap_angle
+from .heading_laws import CourseCommand, FeedbackHeadingLaw, OpenLoopHeadingLaw, heading_law
+from .path_follower import FollowerCommand, PathFollower
 from .plan import METHODS, ClosedFormGeometry, Plan, plan
 from .threats import PassiveSensor, Radar, Threat
 
@@ -18,4 +21,6 @@ __all__ = [
     "PlanningError", "NoOptimalPathError", "InfeasiblePlanError",
     "ThreatFrame", "wrap_angle",
     "Plan", "ClosedFormGeometry", "plan", "METHODS",
+    "CourseCommand", "OpenLoopHeadingLaw", "FeedbackHeadingLaw", "heading_law",
+    "FollowerCommand", "PathFollower", "TurnRateCommand", "turn_rate_command",
 ]

@@ -16,6 +16,7 @@ angles are always taken on the side of the closest point that keeps them small.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterable, Sequence
 
 import numpy as np
@@ -23,7 +24,8 @@ from numpy.typing import ArrayLike
 
 from .threats import Threat
 
-__all__ = ["segment_exposure", "path_exposure", "cumulative_exposure", "path_length", "arc_length"]
+__all__ = ["segment_exposure", "segment_exposure_gradient", "path_exposure", "cumulative_exposure",
+           "path_length", "arc_length"]
 
 # Series of (y - sin y) / 4 in y = 2b, used below this angle (rad): truncation error < 1e-20 relative.
 _SERIES_LIMIT = 0.25
@@ -101,6 +103,111 @@ def segment_exposure(start: ArrayLike, end: ArrayLike, threat: Threat) -> np.nda
             spans_closest | (u0 == 0.0) | (u1 == 0.0))
     exposure = np.where(hits & (length > 0.0), np.inf, exposure)
     return threat.power * np.where(length > 0.0, exposure, 0.0)
+
+
+# Series of int_0^b sin^4 = (1/8) sum_{k>=2} (-1)^k (16^k - 4^(k+1)) b^(2k+1) / ((2k+1) (2k)!), k = 2..10:
+# below _SERIES_LIMIT the omitted terms are < 1e-17 relative.
+_SIN4_SERIES = tuple((-1) ** k * (16**k - 4 ** (k + 1)) / (8 * (2 * k + 1) * math.factorial(2 * k))
+                     for k in range(2, 11))
+
+
+def _sin_power_integral(b: np.ndarray, m: int) -> np.ndarray:
+    """``int_0^b sin(beta)**(m-2) dbeta`` for b in [0, pi/2] and m in {2, 4, 6}, accurate for tiny b."""
+    if m == 2:
+        return b
+    if m == 4:
+        return _g_small(b)
+    b2 = b * b
+    series = np.zeros_like(b)
+    for c in reversed(_SIN4_SERIES):
+        series = series * b2 + c
+    series = series * b**5
+    direct = 3.0 * b / 8.0 - np.sin(2.0 * b) / 4.0 + np.sin(4.0 * b) / 32.0
+    return np.where(b < _SERIES_LIMIT, series, direct)
+
+
+def _line_integral(u0: np.ndarray, u1: np.ndarray, h: np.ndarray, m: int) -> np.ndarray:
+    """``int_{u0}^{u1} du / (u**2 + h**2)**(m/2)`` for u0 <= u1, h >= 0, m in {2, 4, 6}.
+
+    With ``u = h cot(beta)`` the integral is ``h**(1-m) int sin(beta)**(m-2) dbeta``; angles are
+    taken on the near side of the closest point (as in :func:`segment_exposure`), and the
+    ``h -> 0`` limit is the radial integral ``int du / |u|**m``.
+    """
+    b0 = np.arctan2(h, np.abs(u0))
+    b1 = np.arctan2(h, np.abs(u1))
+    spans_closest = (u0 < 0.0) & (u1 > 0.0)
+    same_sign = np.where(u1 > 0.0, 1.0, -1.0)
+    g0, g1 = _sin_power_integral(b0, m), _sin_power_integral(b1, m)
+    half = float(_sin_power_integral(np.array(np.pi / 2), m))
+    angular = np.where(spans_closest, 2.0 * half - g0 - g1, same_sign * (g0 - g1))
+    far = np.maximum(np.abs(u0), np.abs(u1))
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        radial = np.abs(np.abs(u0) ** (1 - m) - np.abs(u1) ** (1 - m)) / (m - 1)
+        return np.where(h > 1e-12 * far, angular / h ** (m - 1), radial)
+
+
+def segment_exposure_gradient(start: ArrayLike, end: ArrayLike,
+                              threat: Threat) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Exact exposure of straight segments and its gradient with respect to both end points.
+
+    Parameters
+    ----------
+    start, end : array_like, shape (..., 2)
+        Segment end points, east/north m.
+    threat : Threat
+        The sensor (its exponent ``n`` selects the integrals).
+
+    Returns
+    -------
+    value : numpy.ndarray, shape (...)
+        Exposure of each segment, as :func:`segment_exposure`.
+    d_start, d_end : numpy.ndarray, shape (..., 2)
+        Partial derivatives of the exposure with respect to the start and the end point
+        (exposure per m). Zero for zero-length segments (where the exposure is not
+        differentiable); not finite for segments through the threat.
+
+    Notes
+    -----
+    With ``p(t) = a + t (b - a)`` relative to the threat, ``l = |b - a|``, the track direction
+    ``tau``, the left normal ``nu`` and ``p = u tau + h' nu``, differentiating
+    ``E = P int_0^1 l / |p|**n dt`` under the integral gives
+
+    ``dE/db = P/l [tau I_n - n (tau (A2 - u0 A1) + h' nu (A1 - u0 A0))]``,
+    ``dE/da = P/l [-tau I_n - n (tau (u1 A1 - A2) + h' nu (u1 A0 - A1))]``,
+
+    with ``I_m = int du / r**m`` over the segment, ``A0 = I_{n+2}``,
+    ``A1 = (r0**-n - r1**-n) / n`` and ``A2 = I_n - h**2 A0``.
+    """
+    a = np.asarray(start, dtype=float) - threat.position
+    b = np.asarray(end, dtype=float) - threat.position
+    a, b = np.broadcast_arrays(a, b)
+    d = b - a
+    length = np.hypot(d[..., 0], d[..., 1])
+    has_length = length > 0.0
+    safe_length = np.where(has_length, length, 1.0)
+    tau = d / safe_length[..., None]
+    nu = np.stack([-tau[..., 1], tau[..., 0]], axis=-1)
+    u0 = np.sum(a * tau, axis=-1)
+    u1 = u0 + length
+    h_signed = np.sum(a * nu, axis=-1)
+    h = np.abs(h_signed)
+    n = threat.exponent
+    i_n = _line_integral(u0, u1, h, n)
+    a0 = _line_integral(u0, u1, h, n + 2)
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        r0_n = np.sum(a * a, axis=-1) ** (-n / 2)
+        r1_n = np.sum(b * b, axis=-1) ** (-n / 2)
+        a1 = (r0_n - r1_n) / n
+        a2 = i_n - h * h * a0
+        scale = threat.power / safe_length
+        d_end = scale[..., None] * (tau * (i_n - n * (a2 - u0 * a1))[..., None]
+                                    - nu * (n * h_signed * (a1 - u0 * a0))[..., None])
+        d_start = scale[..., None] * (-tau * (i_n + n * (u1 * a1 - a2))[..., None]
+                                      - nu * (n * h_signed * (u1 * a0 - a1))[..., None])
+    value = segment_exposure(a + threat.position, b + threat.position, threat)
+    d_start = np.where(has_length[..., None], d_start, 0.0)
+    d_end = np.where(has_length[..., None], d_end, 0.0)
+    return value, d_start, d_end
 
 
 def _threat_list(threats: Threat | Iterable[Threat]) -> Sequence[Threat]:

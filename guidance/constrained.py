@@ -1,0 +1,887 @@
+"""Minimum-exposure paths of given length around one threat (Hebert Sec. 4.6 and Sec. 5.3.2).
+
+The threat sits at the origin, the start at polar ``(r0, 0)``, the goal at ``(rf, theta_f)``. A
+path of length ``L`` that minimises ``J = int r**-n ds`` is an extremal of the augmented functional
+(Eq. 5.11, Eq. 4.36 for ``n = 2``)
+
+    J_A = int (r**-n + lambda) sqrt(r**2 + r'**2) dtheta,
+
+with the multiplier ``lambda`` fixed by the length. The integrand ``g(r) ds`` with
+``g = r**-n + lambda`` is a refractive index: the extremals are light rays in a radially layered
+medium. In log-polar coordinates ``u = ln r`` the metric ``g ds`` becomes
+``h(u) sqrt(du**2 + dtheta**2)`` with ``h = g r = r**(1-n) + lambda r``, so with ``u' = du/dtheta``
+
+* the first integral (no explicit theta): ``h / sqrt(1 + u'**2) = g(r) r sin(a) = c`` (Bouguer's
+  law), ``a`` the angle of the velocity from the outward radial (``u' = cot a``);
+* the Euler equation: ``d/dtheta (h u' / sqrt(1 + u'**2)) = h_u sqrt(1 + u'**2)``, i.e.
+  ``u'' = (1 + u'**2) h_u / h`` with ``h_u / h = (lambda r**n - k) / (1 + lambda r**n)``,
+  ``k = n - 1``. Equivalently ``da/dtheta = (k - lambda r**n) / (1 + lambda r**n)``: for
+  ``lambda = 0`` this is ``a = k theta + phi`` (Eq. 3.28), for ``lambda -> inf`` ``a + theta =
+  const``, a straight line, and ``r**n = k / lambda`` is the circle flown at constant range.
+
+This is Hebert's Eq. 5.12-5.13 rewritten in ``u``: both vanish at the same curves. The boundary
+value problem in ``tau = theta / theta_f`` (``u_tautau = (u_tau**2 + theta_f**2) h_u / h``,
+``u(0) = ln r0``, ``u(1) = ln rf``) is solved by Chebyshev collocation with Newton's method, the
+multiplier (as ``beta = atan(lambda r0**n)``, which keeps the straight line, ``beta = pi/2``, at
+a finite value) an unknown fixed by the length, written as a Clenshaw-Curtis quadrature. Solutions
+are continued in the length from the closed form (``lambda = 0``, Theorem 3.3.1) or from a
+constant-range circle, with tangent predictors.
+
+Existence (Sec. 5.3.2.1):
+
+* ``L`` below the straight-line distance: no path (Remark 5.3.1).
+* Along every extremal ``c > 0`` and ``h >= c``, so ``r**-n + lambda > 0`` everywhere: the
+  Legendre condition of Proposition 5.3.1 holds automatically. What ends the family of minimising
+  paths for ``theta_f < 60 deg`` (radar) is the critical multiplier ``lambda_c < 0`` of
+  Proposition 5.3.1: continued in the length past ``l*``, ``lambda`` decreases to ``lambda_c``
+  and then rises again (a fold of the extremals in ``lambda``, where the goal is conjugate to the
+  start). Longer extremals have ``dJ/dL`` decreasing, they are not minima; the length at the fold
+  is the longest minimising path, the upper end of the curves of Fig. 5.10-5.11.
+* ``theta_f >= 60 deg`` (radar; 180 deg passive): ``lambda > 0`` for every length, ``J*(L)``
+  decreases towards the go-around cost (Eq. 3.45), so a fuel limit is always active.
+
+``dJ*/dL = -lambda`` (the multiplier is the price of length).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+from numpy.polynomial import chebyshev as cheb
+from numpy.typing import ArrayLike
+from scipy.fft import dct
+from scipy.linalg import lu_factor, lu_solve
+from scipy.optimize import brentq
+
+from .closed_form import single_threat
+from .errors import InfeasiblePlanError, PlanningError
+from .frame import ThreatFrame
+from .plan import Plan, plan_closed_form, polyline_plan
+from .threats import Threat
+
+__all__ = ["ConstrainedSolution", "CostLengthCurve", "LengthBoundError", "constrained_extremal",
+           "length_bounds", "plan_constrained", "cost_length_curve"]
+
+METHOD = "constrained"
+
+# Collocation sizes: continuation starts on the first and doubles when the Chebyshev tail of
+# a(t) exceeds _COARSE_TAIL; results are refined until it is below _TAIL_TOL (rad).
+_NODES_START = 32
+_NODES_MAX = 512
+_COARSE_TAIL = 1e-8
+_TAIL_TOL = 1e-14
+# Longest scaled length (in units of r0) searched for the fold of the multiplier.
+_LONGEST_SEARCH = 1e4
+_NEWTON_TOL = 1e-13
+_NEWTON_ITER = 30
+# Vertices of the path: equal steps of ``ds / r`` (log-polar arc length), so every segment spans
+# the same angle as seen from the threat; 2.5e-4 rad keeps the polyline's exposure and length
+# within ~1e-8 of the curve's.
+_POLYLINE_STEP = 2.5e-4
+_FINE_SAMPLES = 20001
+# A length this close to the distance is the straight segment (lambda = inf).
+_STRAIGHT_REL = 1e-10
+
+
+class LengthBoundError(InfeasiblePlanError):
+    """The requested length lies outside the lengths of minimising paths.
+
+    Attributes
+    ----------
+    length : float
+        The requested length, m.
+    bound : float
+        The bound that was hit, m.
+    which : str
+        ``"distance"`` (below the straight-line distance, Remark 5.3.1) or ``"longest"`` (above
+        the longest minimising path, Proposition 5.3.1).
+    """
+
+    def __init__(self, message: str, *, length: float, bound: float, which: str) -> None:
+        super().__init__(message)
+        self.length = length
+        self.bound = bound
+        self.which = which
+
+
+# --------------------------------------------------------------------------------------------
+# Chebyshev collocation in t = sigma / Lambda, sigma = int ds / r the log-polar arc length
+
+
+@dataclass(frozen=True)
+class _Grid:
+    n: int
+    t: np.ndarray         # t_j = (1 - cos(pi j / n)) / 2, from 0 to 1
+    integral: np.ndarray  # (integral @ f)_i = int_0^t_i f dt for f sampled at the nodes
+    weights: np.ndarray   # int_0^1 f dt (Clenshaw-Curtis): the last row of integral
+
+
+@lru_cache(maxsize=16)
+def _grid(n: int) -> _Grid:
+    """Chebyshev-Lobatto nodes on [0, 1] and the spectral integration matrix."""
+    x = np.cos(np.pi * np.arange(n + 1) / n)
+    coeffs = _coefficients(np.eye(n + 1))                 # column j: coefficients of e_j
+    antider = cheb.chebint(coeffs, lbnd=1.0, axis=0)      # int_1^x in x; t = (1 - x) / 2
+    integral = -0.5 * cheb.chebval(x, antider).T
+    integral[0] = 0.0
+    weights = integral[-1].copy()
+    t = (1.0 - x) / 2.0
+    for a in (t, integral, weights):
+        a.setflags(write=False)
+    return _Grid(n=n, t=t, integral=integral, weights=weights)
+
+
+def _coefficients(values: np.ndarray) -> np.ndarray:
+    """Chebyshev coefficients (in x = 1 - 2 t) of values at the Lobatto nodes (DCT-I, along axis 0)."""
+    n = values.shape[0] - 1
+    a = dct(values, type=1, axis=0) / n
+    a[0] /= 2.0
+    a[-1] /= 2.0
+    return a
+
+
+def _resample(values: np.ndarray, n: int) -> np.ndarray:
+    """Values at the ``n + 1`` Lobatto nodes of the interpolant through ``values``."""
+    return cheb.chebval(1.0 - 2.0 * _grid(n).t, _coefficients(values))
+
+
+@dataclass(frozen=True)
+class _Problem:
+    """The scaled problem: ranges in units of r0, ``uf = ln(rf / r0)``."""
+
+    n: int
+    uf: float
+    theta_f: float
+
+    @property
+    def k(self) -> int:
+        return self.n - 1
+
+
+@dataclass(frozen=True)
+class _Member:
+    """A converged member of the family: angle from the radial at the nodes, Lambda, beta.
+
+    ``mode`` says which equation closed the system (``"length"`` or ``"beta"``) and ``param`` its
+    value; ``lu`` is the factorised Jacobian there (for tangents).
+    """
+
+    grid: _Grid
+    alpha: np.ndarray
+    span: float       # Lambda = int ds / r over the path
+    beta: float       # atan(lambda r0**n)
+    lu: tuple
+    mode: str
+    param: float
+
+    def u(self) -> np.ndarray:
+        return self.span * (self.grid.integral @ np.cos(self.alpha))
+
+    def length(self) -> float:
+        return float(self.span * (self.grid.weights @ np.exp(self.u())))
+
+
+def _bend(prob: _Problem, u: np.ndarray, beta: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """``G = (k - lambda r**n) / (1 + lambda r**n)`` with ``da/dsigma = G sin a``; G_u, G_beta, den."""
+    n, k = prob.n, prob.k
+    s, c = math.sin(beta), math.cos(beta)
+    e = np.exp(n * u)
+    den = c + s * e                                  # cos(beta) (1 + lambda r**n) > 0 (Legendre)
+    g = (k * c - s * e) / den
+    g_u = -n * n * s * c * e / den**2
+    g_b = -n * e / den**2
+    return g, g_u, g_b, den
+
+
+def _system(prob: _Problem, grid: _Grid, z: np.ndarray, mode: str, target: float
+            ) -> tuple[np.ndarray, np.ndarray]:
+    """Residual and Jacobian in the unknowns ``z = (alpha_0..alpha_N, Lambda, beta)``.
+
+    Rows: ``alpha_i - alpha_0 - Lambda int_0^t_i G sin(alpha)`` (i = 1..N), ``u(1) = uf``,
+    ``theta(1) = theta_f``, and ``length = target`` or ``beta = target``.
+    """
+    m = grid.n + 1
+    alpha, span, beta = z[:m], z[m], z[m + 1]
+    q, w = grid.integral, grid.weights
+    sa, ca = np.sin(alpha), np.cos(alpha)
+    u = span * (q @ ca)
+    g, g_u, g_b, _ = _bend(prob, u, beta)
+    f = sa * g
+    du_da = -span * q * sa[None, :]                  # du_j / dalpha_m
+    res = np.empty(m + 2)
+    jac = np.empty((m + 2, m + 2))
+    res[:m] = alpha - alpha[0] - span * (q @ f)
+    jac[:m, :m] = np.eye(m) - span * (q * (ca * g)[None, :] + q @ ((sa * g_u)[:, None] * du_da))
+    jac[:m, 0] -= 1.0
+    jac[:m, m] = -(q @ f) - q @ (sa * g_u * u / span)
+    jac[:m, m + 1] = -span * (q @ (sa * g_b))
+    # Row 0 (alpha_0 - alpha_0 = 0) is empty: it carries u(1) = uf.
+    res[0] = span * (w @ ca) - prob.uf
+    jac[0, :m] = -span * w * sa
+    jac[0, m] = w @ ca
+    jac[0, m + 1] = 0.0
+    res[m] = span * (w @ sa) - prob.theta_f
+    jac[m, :m] = span * w * ca
+    jac[m, m] = w @ sa
+    jac[m, m + 1] = 0.0
+    if mode == "length":
+        er = w * np.exp(u)
+        res[m + 1] = span * er.sum() - target
+        jac[m + 1, :m] = span * (er @ du_da)
+        jac[m + 1, m] = er.sum() + er @ u
+        jac[m + 1, m + 1] = 0.0
+    else:
+        res[m + 1] = beta - target
+        jac[m + 1] = 0.0
+        jac[m + 1, m + 1] = 1.0
+    return res, jac
+
+
+def _admissible(prob: _Problem, grid: _Grid, z: np.ndarray) -> bool:
+    m = grid.n + 1
+    alpha, span, beta = z[:m], z[m], z[m + 1]
+    if not (span > 0.0 and abs(beta) < math.pi / 2 and np.all(np.isfinite(z))):
+        return False
+    u = span * (grid.integral @ np.cos(alpha))
+    return bool(np.all(np.abs(u) < 60.0) and np.all(_bend(prob, u, beta)[3] > 0.0))
+
+
+def _newton(prob: _Problem, grid: _Grid, z: np.ndarray, mode: str, target: float
+            ) -> tuple[np.ndarray, tuple] | None:
+    """Newton's method with step halving that keeps ``1 + lambda r**n > 0``; None if it fails."""
+    for _ in range(_NEWTON_ITER):
+        res, jac = _system(prob, grid, z, mode, target)
+        if not np.all(np.isfinite(res)):
+            return None
+        try:
+            lu = lu_factor(jac, check_finite=False)
+            step = lu_solve(lu, -res, check_finite=False)
+        except (ValueError, np.linalg.LinAlgError):
+            return None
+        if not np.all(np.isfinite(step)):
+            return None
+        t = 1.0
+        while not _admissible(prob, grid, z + t * step):
+            t *= 0.5
+            if t < 1e-6:
+                return None
+        z = z + t * step
+        if t == 1.0 and float(np.max(np.abs(step))) < _NEWTON_TOL * (1.0 + abs(z[-2])):
+            res, jac = _system(prob, grid, z, mode, target)
+            return z, lu_factor(jac, check_finite=False)
+    return None
+
+
+def _member(prob: _Problem, grid: _Grid, z: np.ndarray, mode: str, target: float) -> _Member | None:
+    out = _newton(prob, grid, z, mode, target)
+    if out is None:
+        return None
+    z, lu = out
+    m = grid.n + 1
+    return _Member(grid=grid, alpha=z[:m], span=float(z[m]), beta=float(z[m + 1]), lu=lu,
+                   mode=mode, param=target)
+
+
+def _vector(point: _Member) -> np.ndarray:
+    return np.concatenate([point.alpha, [point.span, point.beta]])
+
+
+def _tangent(point: _Member) -> np.ndarray:
+    """``dz/d(param)``: the closing equation is ``f(z) - param = 0``."""
+    e = np.zeros(point.alpha.size + 2)
+    e[-1] = 1.0
+    return lu_solve(point.lu, e, check_finite=False)
+
+
+def _slope(point: _Member) -> float:
+    """``dbeta/dL`` along the family (negative while the paths are minima)."""
+    return float(_tangent(point)[-1])
+
+
+def _tail(point: _Member) -> float:
+    return float(np.max(np.abs(_coefficients(point.alpha)[-4:])))
+
+
+def _finer(prob: _Problem, point: _Member) -> _Member | None:
+    n = min(2 * point.grid.n, _NODES_MAX)
+    z = np.concatenate([_resample(point.alpha, n), [point.span, point.beta]])
+    return _member(prob, _grid(n), z, point.mode, point.param)
+
+
+def _refine(prob: _Problem, point: _Member, tol: float = _TAIL_TOL) -> _Member:
+    """Double the collocation size until the Chebyshev tail of alpha is below ``tol``."""
+    while _tail(point) > tol and point.grid.n < _NODES_MAX:
+        finer = _finer(prob, point)
+        if finer is None:
+            break
+        point = finer
+    return point
+
+
+def _switch(prob: _Problem, point: _Member, mode: str) -> _Member:
+    """The same member with the other closing equation."""
+    if mode == point.mode:
+        return point
+    value = point.length() if mode == "length" else point.beta
+    out = _member(prob, point.grid, _vector(point), mode, value)
+    if out is None:
+        raise PlanningError("constrained planner: Newton's method failed when switching the "
+                            "continuation parameter")
+    return out
+
+
+def _continue(prob: _Problem, point: _Member, mode: str, target: float, *,
+              watch_fold: bool = False) -> _Member:
+    """Continue the family from ``point`` to ``mode = target`` with tangent predictors.
+
+    With ``watch_fold`` (length mode) the continuation stops at the first member past the fold
+    of the multiplier (``dbeta/dL >= 0``) and returns it.
+    """
+    point = _switch(prob, point, mode)
+    step = target - point.param
+    while point.param != target:
+        remaining = target - point.param
+        if abs(step) >= abs(remaining) or step * remaining < 0.0:
+            step = remaining
+        value = point.param + step if abs(step) < abs(remaining) else target
+        guess = _vector(point) + step * _tangent(point)
+        if not _admissible(prob, point.grid, guess):
+            guess = _vector(point)
+        nxt = _member(prob, point.grid, guess, mode, value)
+        if nxt is None and point.grid.n < _NODES_MAX and _tail(point) > _COARSE_TAIL:
+            finer = _finer(prob, point)
+            if finer is not None:
+                point = finer
+                continue
+        if nxt is None:
+            step *= 0.5
+            if abs(step) < 1e-10 * (1.0 + abs(point.param)):
+                raise PlanningError(
+                    f"constrained planner: continuation stalled at {mode} = {point.param:.9g} "
+                    f"(scaled) on the way to {target:.9g} with {point.grid.n} collocation nodes")
+            continue
+        point = nxt
+        if _tail(point) > _COARSE_TAIL and point.grid.n < _NODES_MAX:
+            point = _refine(prob, point, _COARSE_TAIL)
+        if watch_fold and mode == "length" and _slope(point) >= 0.0:
+            return point
+        step *= 2.0
+    return point
+
+
+# --------------------------------------------------------------------------------------------
+# Starting points of the continuation
+
+
+def _closed_form_start(prob: _Problem) -> _Member | None:
+    """The unconstrained optimum (lambda = 0, a = k theta + phi), when it exists and is tame."""
+    if prob.k * prob.theta_f >= math.pi:
+        return None
+    sol = single_threat(1.0, math.exp(prob.uf), prob.theta_f, prob.n)
+    if sol.r_max > 8.0 * max(1.0, sol.rf):  # a spike: the constant-range start converges better
+        return None
+    # sigma(theta) = int dtheta / sin(k theta + phi) = ln tan(a / 2) / k, inverted at the nodes
+    k, phi = prob.k, sol.phi
+    s0, s1 = math.log(math.tan(phi / 2.0)) / k, math.log(math.tan(sol.arrival_angle / 2.0)) / k
+    grid = _grid(_NODES_START)
+    alpha = 2.0 * np.arctan(np.exp(k * (s0 + (s1 - s0) * grid.t)))
+    z = np.concatenate([alpha, [s1 - s0, 0.0]])
+    return _member(prob, grid, z, "beta", 0.0)
+
+
+def _circle_start(prob: _Problem) -> _Member:
+    """The extremal for ``lambda = k / r*^n`` with ``r* = sqrt(r0 rf)`` (a log-spiral guess).
+
+    There the index ``h(u)`` is least at ``r*``: a circle at ``r*`` is an extremal and rays that
+    cross it exist for every sweep ``theta_f``, so Newton starts on the family.
+    """
+    grid = _grid(_NODES_START)
+    beta = math.atan(prob.k * math.exp(-prob.n * prob.uf / 2.0))
+    alpha = np.full(grid.n + 1, math.atan2(prob.theta_f, prob.uf))
+    z = np.concatenate([alpha, [math.hypot(prob.uf, prob.theta_f), beta]])
+    point = _member(prob, grid, z, "beta", beta)
+    if point is None:
+        raise PlanningError("constrained planner: Newton's method failed from the constant-range "
+                            f"start (theta_f = {math.degrees(prob.theta_f):.6g} deg, "
+                            f"rf/r0 = {math.exp(prob.uf):.6g})")
+    return _refine(prob, point, _COARSE_TAIL)
+
+
+def _start(prob: _Problem) -> _Member:
+    """A member of the family to continue from, closed by the length equation."""
+    point = _closed_form_start(prob)
+    if point is None:
+        point = _circle_start(prob)
+    return _switch(prob, point, "length")
+
+
+# --------------------------------------------------------------------------------------------
+# Results
+
+
+@dataclass(frozen=True)
+class ConstrainedSolution:
+    """Extremal of the augmented functional (Eq. 5.11) around a threat at the origin, unit power.
+
+    The path is parametrised by ``t``, the fraction of its log-polar arc length
+    ``sigma = int ds / r`` (equal steps of ``t`` span equal angles as seen from the threat).
+
+    Attributes
+    ----------
+    r0, rf : float
+        Start and goal range, m.
+    theta_f : float
+        Polar angle of the goal, rad, in (0, pi].
+    exponent : int
+        4 for a radar, 2 for a passive sensor.
+    multiplier : float
+        Lagrange multiplier ``lambda`` for unit power, m**-exponent: ``dJ*/dL = -lambda``.
+    length : float
+        Length of the path, m.
+    cost : float
+        Exposure of the path for unit power, m**-(exponent-1).
+    r_max, r_min : float
+        Largest and smallest range along the path, m.
+    first_integral : float
+        ``(r**-n + lambda) r sin(a)`` (constant along the path), m**-(exponent-1).
+    residual : float
+        Largest residual of the collocation equations (scaled).
+    chebyshev_tail : float
+        Size of the last Chebyshev coefficients of ``a(t)``, rad (truncation error estimate).
+    nodes : int
+        Collocation size.
+    span : float
+        ``int ds / r`` over the path (dimensionless).
+    alpha_coefficients, u_coefficients, theta_coefficients : numpy.ndarray
+        Chebyshev coefficients in ``x = 1 - 2 t`` of ``a`` (rad), ``ln(r / r0)`` and ``theta``.
+    """
+
+    r0: float
+    rf: float
+    theta_f: float
+    exponent: int
+    multiplier: float
+    length: float
+    cost: float
+    r_max: float
+    r_min: float
+    first_integral: float
+    residual: float
+    chebyshev_tail: float
+    nodes: int
+    span: float
+    alpha_coefficients: np.ndarray = dataclasses.field(repr=False)
+    u_coefficients: np.ndarray = dataclasses.field(repr=False)
+    theta_coefficients: np.ndarray = dataclasses.field(repr=False)
+
+    def polar_points(self, t: ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Range (m), polar angle (rad) and angle from the outward radial (rad) at fractions ``t``.
+
+        ``t`` in [0, 1] is the fraction of ``int ds / r``; ``t = 0`` is the start.
+        """
+        t = np.asarray(t, dtype=float)
+        if np.any(t < 0.0) or np.any(t > 1.0):
+            raise ValueError("t must lie in [0, 1]")
+        x = 1.0 - 2.0 * t
+        r = self.r0 * np.exp(cheb.chebval(x, self.u_coefficients))
+        theta = np.clip(cheb.chebval(x, self.theta_coefficients), 0.0, self.theta_f)
+        return r, theta, cheb.chebval(x, self.alpha_coefficients)
+
+
+def _solution(prob: _Problem, point: _Member, r0: float) -> ConstrainedSolution:
+    grid, n, span = point.grid, prob.n, point.span
+    lam = math.tan(point.beta)  # scaled: lambda r0**n
+    res, _ = _system(prob, grid, _vector(point), "beta", point.beta)
+    u = point.u()
+    theta = span * (grid.integral @ np.sin(point.alpha))
+    u[-1], theta[-1] = prob.uf, prob.theta_f
+    coeffs = [_coefficients(a) for a in (point.alpha, u, theta)]
+    u_fine = cheb.chebval(np.linspace(-1.0, 1.0, _FINE_SAMPLES), coeffs[1])
+    first = (np.exp(-prob.k * u) + lam * np.exp(u)) * np.sin(point.alpha)  # h sin(a) = c
+    for a in coeffs:
+        a.setflags(write=False)
+    return ConstrainedSolution(
+        r0=r0, rf=r0 * math.exp(prob.uf), theta_f=prob.theta_f, exponent=n,
+        multiplier=lam / r0**n, length=point.length() * r0,
+        cost=float(span * (grid.weights @ np.exp((1 - n) * u))) * r0 ** (1 - n),
+        r_max=r0 * math.exp(max(float(u_fine.max()), float(u.max()))),
+        r_min=r0 * math.exp(min(float(u_fine.min()), float(u.min()))),
+        first_integral=float(np.mean(first)) * r0 ** (1 - n), residual=float(np.max(np.abs(res))),
+        chebyshev_tail=_tail(point), nodes=grid.n, span=span, alpha_coefficients=coeffs[0],
+        u_coefficients=coeffs[1], theta_coefficients=coeffs[2])
+
+
+def _check_problem(r0: float, rf: float, theta_f: float, exponent: int) -> _Problem:
+    if exponent not in (2, 4):
+        raise ValueError(f"exponent must be 4 (radar) or 2 (passive sensor), got {exponent!r}")
+    for name, value in (("r0", r0), ("rf", rf)):
+        if not (math.isfinite(value) and value > 0.0):
+            raise ValueError(f"{name} must be a finite range > 0 m, got {value!r}")
+    if not (math.isfinite(theta_f) and 0.0 < theta_f <= math.pi):
+        raise ValueError(f"theta_f must be an angle in (0, pi] rad, got {theta_f!r} (theta_f = 0 is "
+                         "the radial segment: no constrained extremal sweeps no angle)")
+    return _Problem(n=exponent, uf=math.log(rf / r0), theta_f=float(theta_f))
+
+
+def _distance(r0: float, rf: float, theta_f: float) -> float:
+    return math.sqrt(max(r0 * r0 + rf * rf - 2.0 * r0 * rf * math.cos(theta_f), 0.0))
+
+
+def _fold(prob: _Problem, start: _Member) -> tuple[_Member, _Member]:
+    """Continue in length from ``start`` past the multiplier's fold: members (before, after) it."""
+    point = start
+    if _slope(point) >= 0.0:
+        raise PlanningError("constrained planner: the start lies beyond the fold of the multiplier")
+    step = 0.25 * point.param
+    while True:
+        nxt = _continue(prob, point, "length", point.param + step, watch_fold=True)
+        if _slope(nxt) >= 0.0:
+            return point, nxt
+        point = nxt
+        step *= 1.5
+        if point.param > _LONGEST_SEARCH:
+            raise PlanningError("constrained planner: no fold of the multiplier found below "
+                                f"{point.param:.6g} r0 (theta_f too close to the existence limit)")
+
+
+def _fold_member(prob: _Problem, before: _Member, after: _Member) -> _Member:
+    """The fold itself, ``dbeta/dL = 0``, between two members (Brent on the tangent)."""
+    cache: dict[float, _Member] = {}
+
+    def slope(length: float) -> float:
+        base = before if abs(length - before.param) <= abs(length - after.param) else after
+        cache[length] = _continue(prob, base, "length", length)
+        return _slope(cache[length])
+
+    lo, hi = before.param, after.param
+    root = brentq(slope, lo, hi, xtol=1e-13 * hi, rtol=1e-15) if slope(hi) > 0.0 else hi
+    if root not in cache:
+        slope(root)
+    return cache[root]
+
+
+def _longest_error(prob: _Problem, r0: float, fold: _Member, length: float, name: str) -> LengthBoundError:
+    longest, lam_c = fold.param * r0, math.tan(fold.beta) / r0**prob.n
+    return LengthBoundError(
+        f"{name} {length:.9g} m is above the longest minimising path {longest:.9g} m for this "
+        f"geometry (Proposition 5.3.1: the multiplier falls to its critical value lambda_c = "
+        f"{lam_c:.6g} m**-{prob.n} for unit power there; longer extremals are not minima)",
+        length=length, bound=longest, which="longest")
+
+
+def constrained_extremal(r0: float, rf: float, theta_f: float, exponent: int = 4, *,
+                         length: float | None = None,
+                         multiplier: float | None = None) -> ConstrainedSolution:
+    """Minimum-exposure path of a given length (or multiplier) around a threat at the origin.
+
+    Parameters
+    ----------
+    r0, rf : float
+        Start and goal range, m (> 0).
+    theta_f : float
+        Polar angle of the goal, rad, in (0, pi].
+    exponent : int
+        4 for a radar, 2 for a passive sensor.
+    length : float, optional
+        Exact path length, m: above the straight-line distance, below the longest minimising path.
+    multiplier : float, optional
+        Lagrange multiplier for unit power, m**-exponent (``> 0`` shortens the path below the
+        unconstrained optimum, ``< 0`` lengthens it; ``0`` is the closed form). Give exactly one
+        of ``length`` and ``multiplier``.
+
+    Returns
+    -------
+    ConstrainedSolution
+
+    Raises
+    ------
+    LengthBoundError
+        A length not above the distance (Remark 5.3.1) or above the longest minimising path
+        (Proposition 5.3.1).
+    PlanningError
+        A multiplier outside the family of minimising paths, or a solver failure.
+    """
+    prob = _check_problem(r0, rf, theta_f, exponent)
+    if (length is None) == (multiplier is None):
+        raise PlanningError("constrained_extremal needs exactly one of length and multiplier")
+    if length is not None:
+        return _solution(prob, _solve_length(prob, r0, float(length), "length"), r0)
+    if not math.isfinite(multiplier):
+        raise PlanningError(f"multiplier must be finite, got {multiplier!r}")
+    if prob.k * prob.theta_f >= math.pi and multiplier <= 0.0:
+        raise PlanningError(
+            f"multiplier {multiplier!r} <= 0 has no minimising extremal for theta_f = "
+            f"{math.degrees(theta_f):.6g} deg >= {180 // prob.k} deg (Theorem 3.3.1); use lambda > 0")
+    beta = math.atan(multiplier * r0**exponent)
+    point = _start(prob)
+    if beta < 0.0:  # below lambda = 0 the family folds at lambda_c (Proposition 5.3.1)
+        fold = _fold_member(prob, *_fold(prob, point))
+        if beta <= fold.beta:
+            raise PlanningError(
+                f"multiplier {multiplier!r} m**-{exponent} is not above the critical value lambda_c = "
+                f"{math.tan(fold.beta) / r0**exponent:.6g} m**-{exponent} of Proposition 5.3.1: no "
+                "minimising path has it")
+    point = _switch(prob, _continue(prob, point, "beta", beta), "length")
+    return _solution(prob, _refine(prob, point), r0)
+
+
+def _solve_length(prob: _Problem, r0: float, length: float, name: str) -> _Member:
+    """Family member of length ``length`` m, with the existence checks."""
+    if not (math.isfinite(length) and length > 0.0):
+        raise PlanningError(f"{name} must be a finite length > 0 m, got {length!r}")
+    d = _distance(r0, r0 * math.exp(prob.uf), prob.theta_f)
+    if length <= d * (1.0 + _STRAIGHT_REL):
+        raise LengthBoundError(
+            f"{name} {length:.9g} m is not above the straight-line distance {d:.9g} m between start "
+            "and goal (Remark 5.3.1): no path is shorter, and the distance itself is only the "
+            "straight segment (lambda = inf)", length=length, bound=d, which="distance")
+    target = length / r0
+    start = _start(prob)
+    unconstrained = prob.k * prob.theta_f < math.pi
+    watch = unconstrained and target > start.param
+    point = _continue(prob, start, "length", target, watch_fold=watch)
+    if watch and _slope(point) >= 0.0:
+        before = start
+        while True:  # the last member before the fold, between start and point
+            trial = _continue(prob, before, "length", 0.5 * (before.param + point.param))
+            if _slope(trial) >= 0.0:
+                point = trial
+            else:
+                before = trial
+            if point.param - before.param < 0.05 * before.param:
+                break
+        raise _longest_error(prob, r0, _fold_member(prob, before, point), length, name)
+    return _refine(prob, point)
+
+
+# --------------------------------------------------------------------------------------------
+# Plans in the plane
+
+
+def _polyline(frame: ThreatFrame, sol: ConstrainedSolution) -> tuple[np.ndarray, np.ndarray]:
+    """Vertices at equal steps of ``ds / r`` and their true courses."""
+    count = max(int(math.ceil(sol.span / _POLYLINE_STEP)), 16) + 1
+    r, theta, from_radial = sol.polar_points(np.linspace(0.0, 1.0, count))
+    return frame.to_local(r, theta), frame.course(theta, from_radial)
+
+
+def _geometry(start: ArrayLike, goal: ArrayLike, threat: Threat) -> tuple[ThreatFrame, float, float, float, float]:
+    if not isinstance(threat, Threat):
+        raise TypeError(f"threat must be a Radar or PassiveSensor, got {type(threat).__name__}")
+    frame, r0, rf, theta_f = ThreatFrame.from_points(threat.position, start, goal)
+    for name, value in (("start", r0), ("goal", rf)):
+        if value <= 0.0:
+            raise PlanningError(f"the {name} lies on the {threat.kind} at ({threat.east:g}, "
+                                f"{threat.north:g}) m: its exposure is infinite")
+    d = math.hypot(goal[0] - start[0], goal[1] - start[1])
+    if d == 0.0:
+        raise PlanningError(f"start and goal are the same point {tuple(start)} m: nothing to plan")
+    return frame, r0, rf, theta_f, d
+
+
+def _diagnostics(sol: ConstrainedSolution, threat: Threat, active: bool) -> dict[str, float]:
+    return {"lambda": sol.multiplier * threat.power, "theta_f": sol.theta_f, "r0": sol.r0,
+            "rf": sol.rf, "r_max": sol.r_max, "r_min": sol.r_min,
+            "exact_cost": sol.cost * threat.power, "exact_length": sol.length,
+            "first_integral": sol.first_integral * threat.power,
+            "legendre_margin": min(1.0 + sol.multiplier * sol.r_max**sol.exponent,
+                                   1.0 + sol.multiplier * sol.r_min**sol.exponent),
+            "residual": sol.residual, "chebyshev_tail": sol.chebyshev_tail,
+            "collocation_nodes": float(sol.nodes), "active": 1.0 if active else 0.0}
+
+
+def _straight_plan(start, goal, threat: Threat, theta_f: float) -> Plan:
+    if math.isclose(theta_f, math.pi, rel_tol=0.0, abs_tol=1e-12):
+        raise InfeasiblePlanError(
+            "the only path of this length is the straight segment, which passes through the "
+            f"{threat.kind}: its exposure is infinite")
+    return polyline_plan(np.array([start, goal], dtype=float), (threat,), METHOD,
+                         diagnostics={"lambda": math.inf, "theta_f": theta_f, "active": 1.0})
+
+
+def plan_constrained(start: ArrayLike, goal: ArrayLike, threat: Threat, *,
+                     max_length: float | None = None, length: float | None = None) -> Plan:
+    """Minimum-exposure plan around one threat with a fuel limit or an exact length.
+
+    Parameters
+    ----------
+    start, goal : array_like, shape (2,)
+        East/north end points, m.
+    threat : Threat
+        The one radar or passive sensor.
+    max_length : float, optional
+        Fuel limit, m: the best path no longer than this. When the unconstrained closed-form
+        optimum exists and is no longer, the limit is inactive: the plan is the closed-form path
+        (with its ``closed_form`` geometry) under method ``"constrained"``, ``lambda = 0`` and
+        ``active = 0``. Beyond 60 deg (radar) the limit is always active.
+    length : float, optional
+        Exact length (arrival time times speed, loiter), m. Give exactly one of the two.
+
+    Returns
+    -------
+    Plan
+        Method ``"constrained"``. ``plan.cost`` is the exact exposure of the polyline,
+        ``plan.length`` its length (within ~1e-8 of the constraint, never above it).
+        Diagnostics: ``lambda`` (multiplier for the threat's power: ``dJ/dL = -lambda``,
+        m**-exponent), ``theta_f``, ``r0``, ``rf``, ``r_max``, ``r_min``, ``exact_cost`` and
+        ``exact_length`` (of the smooth extremal), ``first_integral``, ``legendre_margin``
+        (least ``1 + lambda r**n``), ``residual``, ``chebyshev_tail``, ``collocation_nodes``,
+        ``active``.
+
+    Raises
+    ------
+    LengthBoundError
+        The length is below the straight-line distance or above the longest minimising path.
+    PlanningError
+        Neither or both of ``max_length`` and ``length``, a start or goal on the threat, or a
+        solver failure.
+    """
+    start_p = tuple(float(v) for v in np.asarray(start, dtype=float).reshape(2))
+    goal_p = tuple(float(v) for v in np.asarray(goal, dtype=float).reshape(2))
+    if (max_length is None) == (length is None):
+        raise PlanningError("plan_constrained needs exactly one of max_length (a fuel limit) and "
+                            "length (an exact length)")
+    limit = float(max_length if length is None else length)
+    name = "max_length" if length is None else "length"
+    if not (math.isfinite(limit) and limit > 0.0):
+        raise PlanningError(f"{name} must be a finite length > 0 m, got {limit!r}")
+    frame, r0, rf, theta_f, d = _geometry(start_p, goal_p, threat)
+    k = threat.exponent - 1
+    if limit < d * (1.0 - 1e-12):
+        raise LengthBoundError(
+            f"{name} = {limit:.9g} m is below the straight-line distance {d:.9g} m between start and "
+            "goal (Remark 5.3.1): no path is that short", length=limit, bound=d, which="distance")
+    if max_length is not None and k * theta_f < math.pi:
+        closed = plan_closed_form(start_p, goal_p, threat)
+        if closed.length <= max_length:
+            diag = dict(closed.diagnostics, **{"lambda": 0.0, "active": 0.0})
+            return dataclasses.replace(closed, method=METHOD, diagnostics=diag)
+    if limit <= d * (1.0 + _STRAIGHT_REL):
+        return _straight_plan(start_p, goal_p, threat, theta_f)
+    if theta_f == 0.0:
+        raise LengthBoundError(
+            f"length {limit:.9g} m is above the longest minimising path {d:.9g} m: start and goal lie "
+            f"on one ray from the {threat.kind}, where the only minimising path is the radial "
+            "segment", length=limit, bound=d, which="longest")
+    prob = _check_problem(r0, rf, theta_f, threat.exponent)
+    sol = _solution(prob, _solve_length(prob, r0, limit, name), r0)
+    path, course = _polyline(frame, sol)
+    path[0], path[-1] = start_p, goal_p
+    return polyline_plan(path, (threat,), METHOD, course=course, diagnostics=_diagnostics(sol, threat, True))
+
+
+def length_bounds(start: ArrayLike, goal: ArrayLike, threat: Threat) -> tuple[float, float]:
+    """Lengths of minimising paths: (straight-line distance, longest minimising path), m.
+
+    The upper bound is ``inf`` when no unconstrained optimum exists (radar at 60 deg or more,
+    passive sensor at 180 deg) and the distance itself when start and goal are on one ray.
+    """
+    start_p = tuple(float(v) for v in np.asarray(start, dtype=float).reshape(2))
+    goal_p = tuple(float(v) for v in np.asarray(goal, dtype=float).reshape(2))
+    _, r0, rf, theta_f, d = _geometry(start_p, goal_p, threat)
+    if theta_f == 0.0:
+        return d, d
+    prob = _check_problem(r0, rf, theta_f, threat.exponent)
+    if prob.k * prob.theta_f >= math.pi:
+        return d, math.inf
+    return d, _fold_member(prob, *_fold(prob, _start(prob))).param * r0
+
+
+@dataclass(frozen=True)
+class CostLengthCurve:
+    """Optimal exposure as a function of path length, ``J*(L)`` (Fig. 5.10, Fig. 6.2).
+
+    Attributes
+    ----------
+    lengths : numpy.ndarray
+        Path lengths, m, increasing.
+    costs : numpy.ndarray
+        Optimal exposure at each length (power-weighted; m**-3 for a radar of power 1).
+    lambdas : numpy.ndarray
+        Multiplier at each length, ``-dJ*/dL`` (power-weighted, m**-exponent).
+    min_length : float
+        Straight-line distance, m: no path is shorter.
+    max_length : float
+        Longest minimising path, m (``inf`` beyond 60 deg for a radar).
+    unconstrained_length : float
+        Length of the closed-form optimum (``lambda = 0``), m; ``inf`` when it does not exist.
+    """
+
+    lengths: np.ndarray
+    costs: np.ndarray
+    lambdas: np.ndarray
+    min_length: float
+    max_length: float
+    unconstrained_length: float
+
+
+def cost_length_curve(start: ArrayLike, goal: ArrayLike, threat: Threat,
+                      lengths: Sequence[float] | np.ndarray) -> CostLengthCurve:
+    """Optimal cost and multiplier over a range of exact lengths, by continuation.
+
+    Parameters
+    ----------
+    start, goal : array_like, shape (2,)
+        East/north end points, m.
+    threat : Threat
+    lengths : array_like
+        Exact lengths, m, each strictly between the bounds of :func:`length_bounds` (they are
+        sorted; neighbours warm-start each other).
+
+    Returns
+    -------
+    CostLengthCurve
+        Costs and multipliers of the smooth extremals (the quadrature values, not polylines).
+
+    Raises
+    ------
+    LengthBoundError
+        A length outside (distance, longest minimising path); the message names it and the bound.
+    """
+    start_p = tuple(float(v) for v in np.asarray(start, dtype=float).reshape(2))
+    goal_p = tuple(float(v) for v in np.asarray(goal, dtype=float).reshape(2))
+    wanted = np.sort(np.asarray(lengths, dtype=float).ravel())
+    if wanted.size == 0 or not np.all(np.isfinite(wanted)):
+        raise PlanningError("cost_length_curve needs at least one finite length in m")
+    frame, r0, rf, theta_f, d = _geometry(start_p, goal_p, threat)
+    if wanted[0] <= d * (1.0 + _STRAIGHT_REL):
+        raise LengthBoundError(f"length {wanted[0]:.9g} m is not above the straight-line distance "
+                               f"{d:.9g} m (Remark 5.3.1)", length=float(wanted[0]), bound=d,
+                               which="distance")
+    if theta_f == 0.0:
+        raise LengthBoundError(f"start and goal lie on one ray from the {threat.kind}: the only "
+                               f"minimising path is the radial segment of length {d:.9g} m",
+                               length=float(wanted[-1]), bound=d, which="longest")
+    prob = _check_problem(r0, rf, theta_f, threat.exponent)
+    unconstrained = prob.k * prob.theta_f < math.pi
+    start_point = _start(prob)
+    l_star = single_threat(r0, rf, theta_f, threat.exponent).length if unconstrained else math.inf
+    longest = math.inf
+    if unconstrained:
+        fold = _fold_member(prob, *_fold(prob, start_point))
+        longest = fold.param * r0
+        if wanted[-1] >= longest:
+            raise LengthBoundError(
+                f"length {wanted[-1]:.9g} m is not below the longest minimising path {longest:.9g} m "
+                f"(Proposition 5.3.1: lambda_c = {math.tan(fold.beta) / r0**prob.n:.6g} m**-{prob.n} "
+                "for unit power)", length=float(wanted[-1]), bound=longest, which="longest")
+    costs, lambdas = np.empty(wanted.size), np.empty(wanted.size)
+    scaled = wanted / r0
+    # Continue outwards from the start member: up through the longer lengths, down through the shorter.
+    above = np.flatnonzero(scaled >= start_point.param)
+    below = np.flatnonzero(scaled < start_point.param)[::-1]
+    for order in (above, below):
+        point = start_point
+        for i in order:
+            point = _continue(prob, point, "length", float(scaled[i]))
+            sol = _solution(prob, _refine(prob, point), r0)
+            costs[i], lambdas[i] = sol.cost * threat.power, sol.multiplier * threat.power
+    for a in (wanted, costs, lambdas):
+        a.setflags(write=False)
+    return CostLengthCurve(lengths=wanted, costs=costs, lambdas=lambdas, min_length=d,
+                           max_length=longest, unconstrained_length=l_star)

@@ -1,0 +1,645 @@
+"""The direct method: minimum-exposure paths as optimised polylines (Hebert chapter V).
+
+The path from start to goal is cut into ``N`` pieces at knots that move along fixed lines, so a
+path is a vector ``x`` of ``N - 1`` numbers:
+
+* one threat (``theta_f >= 10 deg``): knots equally spaced in polar angle about the threat, the
+  unknowns their ranges (Sec. 5.2, Fig. 2.1);
+* several threats (or one threat almost in line with start and goal): knots at equal fractions
+  of the start-goal line, the unknowns their lateral offsets from it. Such a path crosses
+  every perpendicular of the start-goal line once; it cannot double back.
+
+Every exposure is exact: each straight segment is integrated in closed form
+(:func:`~guidance.exposure.segment_exposure_gradient`), and SciPy's SLSQP minimises it with the
+analytic gradient. Two path families share this machinery:
+
+* ``smooth=False``, Hebert's piecewise-linear path: the ``N`` straight segments between the
+  knots (Eq. 5.1). Its discrete minima converge to the optimum from above with order 2 in
+  ``N`` (Table 5.1).
+* ``smooth=True`` (plans): the not-a-knot cubic spline through the knots (in ``r(theta)`` or in
+  the lateral offset), sampled at ``samples + 1`` points; the polyline through the samples is
+  the path, and the cost and the constraints are evaluated exactly on it. A path follower flies
+  it without corners, and its cost converges much faster in ``N``.
+
+``N`` is doubled, each solve warm-started from the last by cubic interpolation, until the cost
+changes by less than a relative tolerance (Eq. 5.2).
+
+Constraints: ``max_length`` (fuel), ``length`` (exact length, i.e. arrival time) and
+``max_range`` (Sec. 5.2.2): every sample stays within ``max_range`` of *every* threat. The
+intersection of the disks is convex, so the straight segments between the samples stay inside
+too, and the constraint is smooth; with one threat it is Hebert's ``max R(theta) <= R``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable
+from dataclasses import dataclass
+from itertools import product
+
+import numpy as np
+from numpy.typing import ArrayLike
+from scipy.interpolate import CubicSpline
+from scipy.optimize import minimize
+
+from .closed_form import go_around_cost
+from .errors import InfeasiblePlanError, NoOptimalPathError, PlanningError
+from .exposure import segment_exposure_gradient
+from .frame import ThreatFrame, course_of_direction
+from .plan import Plan, polyline_plan
+from .threats import Threat
+
+__all__ = ["DirectSolution", "solve_direct", "plan_direct", "DEFAULT_TOLERANCE", "DEFAULT_SAMPLES"]
+
+DEFAULT_TOLERANCE = 1e-6
+"""Relative change of the cost between two refinements that ends them (Eq. 5.2)."""
+
+DEFAULT_SAMPLES = 2048
+"""Number of straight segments of a smooth path (its chord error is ~1e-7 relative)."""
+
+# Below this polar angle the wedge of the polar family is too narrow to bend a path in, and the
+# lateral family is used instead, rad.
+_MIN_POLAR_ANGLE = math.radians(10.0)
+# Knots move at most this many start-goal distances from the start-goal line (or from a threat):
+# a solution that rides this bound has run away towards infinite range (no optimum exists).
+_SEARCH_RADIUS = 100.0
+# SLSQP settings: the objective is normalised to about 1.
+_FTOL = 1e-13
+_MAX_ITERATIONS = 500
+# At most 2**_MAX_SIDE_THREATS initial guesses pass the threats nearest the line on either side.
+_MAX_SIDE_THREATS = 4
+
+
+@dataclass(frozen=True)
+class DirectSolution:
+    """One direct solve with a fixed number of knots.
+
+    Attributes
+    ----------
+    path : numpy.ndarray, shape (M + 1, 2)
+        East/north vertices of the optimised path, m: the knots for a polyline, the spline
+        samples for a smooth path.
+    knots : numpy.ndarray, shape (N + 1, 2)
+        East/north knots (start, the ``N - 1`` optimised waypoints, goal), m.
+    course : numpy.ndarray or None, shape (M + 1,)
+        True course of the smooth path at its vertices, rad clockwise from north (from the
+        spline's derivative); None for a polyline.
+    cost : float
+        Exact exposure of ``path`` (sum over the threats).
+    length : float
+        Length of ``path``, m.
+    segments : int
+        ``N``, the number of pieces between knots.
+    smooth : bool
+        Whether ``path`` samples the spline through the knots.
+    family : str
+        ``"polar"`` or ``"lateral"``: what the unknowns are.
+    iterations : int
+        SLSQP iterations (summed over the initial guesses tried).
+    success : bool
+        Whether SLSQP reported convergence.
+    message : str
+        SLSQP's message.
+    length_multiplier : float
+        ``lambda = -d(cost)/d(length)`` of an active length constraint (the multiplier of the
+        augmented integrand ``P / r**n + lambda``, Eq. 5.11), in exposure per m; NaN when no
+        length constraint is active.
+    at_search_bound : bool
+        True when some knot rides the search bound (the path ran away towards infinity).
+    """
+
+    path: np.ndarray
+    knots: np.ndarray
+    course: np.ndarray | None
+    cost: float
+    length: float
+    segments: int
+    smooth: bool
+    family: str
+    iterations: int
+    success: bool
+    message: str
+    length_multiplier: float
+    at_search_bound: bool
+
+
+@dataclass(frozen=True)
+class _Problem:
+    """A planning problem in normalised units: start at the origin, unit start-goal distance."""
+
+    origin: np.ndarray          # physical start, m
+    scale: float                # physical start-goal distance, m
+    goal: np.ndarray            # normalised goal
+    threats: tuple[Threat, ...]  # normalised threats (powers rescaled so exposures are equal)
+    max_length: float | None    # normalised
+    length: float | None        # normalised
+    max_range: float | None     # normalised
+    family: str
+    frame: ThreatFrame | None   # polar family: the threat frame (normalised)
+    theta_f: float
+    r0: float
+    rf: float
+
+    def to_physical(self, points: np.ndarray) -> np.ndarray:
+        return self.origin + self.scale * points
+
+
+@dataclass(frozen=True)
+class _Family:
+    """Knots ``x_all`` (N + 1) -> path vertices ``base + (S @ x_all)[:, None] * direction``."""
+
+    tau_knots: np.ndarray   # (N + 1,) knot parameters in [0, 1]
+    ends: np.ndarray        # (2,) fixed first and last knot values
+    base: np.ndarray        # (M + 1, 2)
+    direction: np.ndarray   # (M + 1, 2) unit vectors
+    spline: np.ndarray      # (M + 1, N + 1) linear map from knot values to vertex values
+    spline_rate: np.ndarray | None  # (M + 1, N + 1) the same for d/dtau (smooth paths)
+    base_rate: np.ndarray | None    # (M + 1, 2) d base / d tau
+    direction_rate: np.ndarray | None  # (M + 1, 2) d direction / d tau
+    lower: float
+    upper: float
+
+    @property
+    def segments(self) -> int:
+        return self.tau_knots.size - 1
+
+    def values(self, x: np.ndarray) -> np.ndarray:
+        return self.spline[:, 1:-1] @ x + self.spline[:, [0, -1]] @ self.ends
+
+    def vertices(self, x: np.ndarray) -> np.ndarray:
+        return self.base + self.values(x)[:, None] * self.direction
+
+    def pull_back(self, vertex_gradient: np.ndarray) -> np.ndarray:
+        """Gradient with respect to the unknowns from a gradient with respect to the vertices."""
+        return self.spline[:, 1:-1].T @ np.sum(vertex_gradient * self.direction, axis=1)
+
+    def knot_values(self, x: np.ndarray) -> np.ndarray:
+        return np.concatenate([[self.ends[0]], x, [self.ends[1]]])
+
+
+def _spline_matrices(tau_knots: np.ndarray, tau: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Linear maps from knot values to the not-a-knot cubic spline and its slope at ``tau``."""
+    spline = CubicSpline(tau_knots, np.eye(tau_knots.size), axis=0, bc_type="not-a-knot")
+    return spline(tau), spline(tau, 1)
+
+
+def _make_family(problem: _Problem, segments: int, smooth: bool, samples: int) -> _Family:
+    tau_knots = np.linspace(0.0, 1.0, segments + 1)
+    if smooth:
+        tau = np.linspace(0.0, 1.0, max(samples, 4 * segments) + 1)
+        spline, spline_rate = _spline_matrices(tau_knots, tau)
+    else:
+        tau, spline, spline_rate = tau_knots, np.eye(segments + 1), None
+    if problem.family == "polar":
+        frame = problem.frame
+        angle = frame.bearing0 + frame.sense * problem.theta_f * tau
+        direction = np.stack([np.cos(angle), np.sin(angle)], axis=1)
+        base = np.broadcast_to(np.array([frame.east, frame.north]), direction.shape).copy()
+        direction_rate = frame.sense * problem.theta_f * np.stack([-np.sin(angle), np.cos(angle)], axis=1)
+        base_rate = np.zeros_like(base)
+        ends = np.array([problem.r0, problem.rf])
+        lower, upper = 1e-6 * min(problem.r0, problem.rf), _SEARCH_RADIUS * max(problem.r0, problem.rf, 1.0)
+    else:
+        normal = np.array([-problem.goal[1], problem.goal[0]])  # left of the unit start-goal line
+        direction = np.broadcast_to(normal, (tau.size, 2)).copy()
+        base = tau[:, None] * problem.goal
+        direction_rate = np.zeros_like(direction)
+        base_rate = np.broadcast_to(problem.goal, base.shape).copy()
+        ends = np.zeros(2)
+        reach = max([1.0] + [float(np.hypot(*t.position)) for t in problem.threats])
+        lower, upper = -_SEARCH_RADIUS * reach, _SEARCH_RADIUS * reach
+    return _Family(tau_knots=tau_knots, ends=ends, base=base, direction=direction, spline=spline,
+                   spline_rate=spline_rate if smooth else None, base_rate=base_rate if smooth else None,
+                   direction_rate=direction_rate if smooth else None, lower=lower, upper=upper)
+
+
+class _Objective:
+    """Exposure, length and range constraints of a family, with gradients, cached per ``x``."""
+
+    def __init__(self, problem: _Problem, family: _Family, cost_scale: float) -> None:
+        self.problem, self.family, self.cost_scale = problem, family, cost_scale
+        self._key: bytes | None = None
+
+    def _evaluate(self, x: np.ndarray) -> None:
+        key = x.tobytes()
+        if key == self._key:
+            return
+        p = self.family.vertices(x)
+        cost, grad = 0.0, np.zeros_like(p)
+        for threat in self.problem.threats:
+            value, d_start, d_end = segment_exposure_gradient(p[:-1], p[1:], threat)
+            cost += float(np.sum(value))
+            grad[:-1] += d_start
+            grad[1:] += d_end
+        d = np.diff(p, axis=0)
+        seg = np.hypot(d[:, 0], d[:, 1])
+        unit = d / np.where(seg > 0.0, seg, 1.0)[:, None]
+        length_grad = np.zeros_like(p)
+        length_grad[:-1] -= unit
+        length_grad[1:] += unit
+        self.points, self.cost = p, cost
+        self.cost_gradient = self.family.pull_back(grad)
+        self.length, self.length_gradient = float(np.sum(seg)), self.family.pull_back(length_grad)
+        self._key = key
+
+    def fun(self, x: np.ndarray) -> float:
+        self._evaluate(x)
+        return self.cost / self.cost_scale if math.isfinite(self.cost) else 1e300
+
+    def jac(self, x: np.ndarray) -> np.ndarray:
+        self._evaluate(x)
+        g = self.cost_gradient / self.cost_scale
+        return g if np.all(np.isfinite(g)) else np.zeros_like(g)
+
+    def length_value(self, x: np.ndarray) -> float:
+        self._evaluate(x)
+        return self.length
+
+    def length_jac(self, x: np.ndarray) -> np.ndarray:
+        self._evaluate(x)
+        return self.length_gradient
+
+    def range_value(self, x: np.ndarray) -> np.ndarray:
+        """``1 - (r / max_range)**2`` at every vertex and threat (>= 0 inside)."""
+        self._evaluate(x)
+        rr = self.problem.max_range
+        return np.concatenate([1.0 - np.sum((self.points - t.position) ** 2, axis=1) / rr**2
+                               for t in self.problem.threats])
+
+    def range_jac(self, x: np.ndarray) -> np.ndarray:
+        self._evaluate(x)
+        rr, fam = self.problem.max_range, self.family
+        rows = []
+        for t in self.problem.threats:
+            radial = -2.0 * np.sum((self.points - t.position) * fam.direction, axis=1) / rr**2
+            rows.append(radial[:, None] * fam.spline[:, 1:-1])
+        return np.vstack(rows)
+
+
+def _constraints(problem: _Problem, objective: _Objective) -> list[dict]:
+    out: list[dict] = []
+    if problem.length is not None:
+        target = problem.length
+        out.append({"type": "eq", "fun": lambda x: objective.length_value(x) / target - 1.0,
+                    "jac": lambda x: objective.length_jac(x) / target})
+    if problem.max_length is not None:
+        limit = problem.max_length
+        out.append({"type": "ineq", "fun": lambda x: 1.0 - objective.length_value(x) / limit,
+                    "jac": lambda x: -objective.length_jac(x) / limit})
+    if problem.max_range is not None:
+        out.append({"type": "ineq", "fun": objective.range_value, "jac": objective.range_jac})
+    return out
+
+
+def _length_multiplier(problem: _Problem, objective: _Objective, x: np.ndarray, family: _Family) -> float:
+    """``-d cost / d length`` from the KKT conditions, physical units; NaN if no length constraint is active.
+
+    Least squares of ``grad J + lambda grad L + sum mu_i grad c_i = 0`` over the free unknowns,
+    with the active range constraints ``c_i`` as further columns.
+    """
+    objective._evaluate(x)
+    target = problem.length if problem.length is not None else problem.max_length
+    if target is None or abs(objective.length / target - 1.0) > 1e-7:
+        return math.nan
+    free = (x > family.lower * (1 + 1e-9) + 1e-12) & (x < family.upper * (1 - 1e-9))
+    columns = [objective.length_gradient[free]]
+    if problem.max_range is not None:
+        values, jac = objective.range_value(x), objective.range_jac(x)
+        columns += [row[free] for row in jac[values < 1e-7]]
+    a = np.stack(columns, axis=1)
+    coefficients, *_ = np.linalg.lstsq(a, -objective.cost_gradient[free], rcond=None)
+    # normalised exposure per normalised length -> physical: lengths scale by `scale`, the
+    # normalised threats already give physical exposure.
+    return float(coefficients[0]) / problem.scale
+
+
+def _solve(problem: _Problem, family: _Family, x0: np.ndarray) -> tuple[np.ndarray, object, _Objective]:
+    x0 = np.clip(x0, family.lower, family.upper)
+    scale_objective = _Objective(problem, family, 1.0)
+    start_cost = scale_objective.fun(x0)
+    cost_scale = start_cost if math.isfinite(start_cost) and 0.0 < start_cost < 1e299 else 1.0
+    objective = _Objective(problem, family, cost_scale)
+    result = minimize(objective.fun, x0, jac=objective.jac, method="SLSQP",
+                      bounds=[(family.lower, family.upper)] * x0.size,
+                      constraints=_constraints(problem, objective),
+                      options={"ftol": _FTOL, "maxiter": _MAX_ITERATIONS})
+    return np.asarray(result.x, dtype=float), result, objective
+
+
+def _feasible(problem: _Problem, objective: _Objective, x: np.ndarray) -> bool:
+    objective._evaluate(x)
+    ok = math.isfinite(objective.cost)
+    if problem.length is not None:
+        ok &= abs(objective.length / problem.length - 1.0) <= 1e-8
+    if problem.max_length is not None:
+        ok &= objective.length <= problem.max_length * (1.0 + 1e-8)
+    if problem.max_range is not None:
+        ok &= bool(np.all(objective.range_value(x) >= -1e-8))
+    return bool(ok)
+
+
+def _initial_guesses(problem: _Problem, family: _Family) -> list[np.ndarray]:
+    tau = family.tau_knots[1:-1]
+    if problem.family == "polar":
+        r = problem.r0 ** (1.0 - tau) * problem.rf**tau  # log-linear in range: a spiral
+        if problem.max_range is not None:
+            r = np.minimum(r, problem.max_range)
+        guesses = [r]
+        if problem.length is not None or problem.max_length is not None:
+            # a path bulging outwards, closer to a long length constraint
+            target = problem.length if problem.length is not None else problem.max_length
+            bulge = r * (1.0 + max(0.0, target - 1.0) * np.sin(np.pi * tau))
+            guesses.append(bulge if problem.max_range is None else np.minimum(bulge, problem.max_range))
+        return guesses
+    normal = np.array([-problem.goal[1], problem.goal[0]])
+    along = [float(t.position @ problem.goal) for t in problem.threats]
+    lateral = [float(t.position @ normal) for t in problem.threats]
+    # the threats that a path must pass on one side or the other: nearest the start-goal line
+    candidates = sorted((i for i in range(len(along)) if -0.5 < along[i] < 1.5),
+                        key=lambda i: abs(lateral[i]))[:_MAX_SIDE_THREATS]
+    clearance = 0.3
+    guesses = [np.zeros_like(tau)]
+    for sides in product((-1.0, 1.0), repeat=len(candidates)):
+        s = [0.0] + [float(np.clip(along[i], 0.05, 0.95)) for i in candidates] + [1.0]
+        o = [0.0] + [lateral[i] + side * clearance for i, side in zip(candidates, sides)] + [0.0]
+        order = np.argsort(s, kind="stable")
+        guesses.append(np.interp(tau, np.asarray(s)[order], np.asarray(o)[order]))
+    if problem.max_range is not None:  # pull guesses into the keep-in region
+        guesses = [g * 0.5 for g in guesses] + [np.zeros_like(tau)]
+    return guesses
+
+
+def _solution(problem: _Problem, family: _Family, x: np.ndarray, result, objective: _Objective,
+              iterations: int) -> DirectSolution:
+    objective._evaluate(x)
+    points = problem.to_physical(objective.points)
+    knots_n = family.base[[0, -1]] if False else None  # noqa: F841 - placeholder removed below
+    knot_values = family.knot_values(x)
+    if family.spline_rate is None:
+        knot_points = objective.points
+        course = None
+    else:
+        tau_fine = np.linspace(0.0, 1.0, family.base.shape[0])
+        idx = np.searchsorted(tau_fine, family.tau_knots).clip(0, tau_fine.size - 1)
+        knot_points = objective.points[idx]
+        values = family.spline @ knot_values
+        rates = family.spline_rate @ knot_values
+        velocity = family.base_rate + rates[:, None] * family.direction + values[:, None] * family.direction_rate
+        course = course_of_direction(velocity[:, 0], velocity[:, 1])
+    at_bound = bool(np.any(np.abs(x) > 0.99 * max(abs(family.upper), abs(family.lower))))
+    return DirectSolution(path=points, knots=problem.to_physical(knot_points), course=course,
+                          cost=float(objective.cost), length=float(objective.length * problem.scale),
+                          segments=family.segments, smooth=family.spline_rate is not None,
+                          family=problem.family, iterations=iterations, success=bool(result.success),
+                          message=str(result.message),
+                          length_multiplier=_length_multiplier(problem, objective, x, family),
+                          at_search_bound=at_bound)
+
+
+def _check_feasible(problem: _Problem) -> None:
+    """Clear errors for constraints no path can meet."""
+    chord = 1.0
+    for name, value in (("length", problem.length), ("max_length", problem.max_length)):
+        if value is not None and value < chord * (1.0 - 1e-12):
+            raise InfeasiblePlanError(f"{name} = {value * problem.scale:.6g} m is shorter than the straight "
+                                      f"line from start to goal ({problem.scale:.6g} m)")
+    if problem.max_range is not None:
+        for t in problem.threats:
+            for name, point in (("start", np.zeros(2)), ("goal", problem.goal)):
+                r = float(np.hypot(*(point - t.position)))
+                if r > problem.max_range * (1.0 + 1e-12):
+                    east, north = problem.to_physical(t.position)
+                    raise InfeasiblePlanError(
+                        f"the {name} is {r * problem.scale:.6g} m from the {t.kind} at ({east:g}, {north:g}) m, "
+                        f"beyond max_range = {problem.max_range * problem.scale:.6g} m (the path must stay "
+                        "within max_range of every threat)")
+
+
+def _problem(start: ArrayLike, goal: ArrayLike, threats: Threat | Iterable[Threat], max_length: float | None,
+             length: float | None, max_range: float | None) -> _Problem:
+    s = np.asarray(start, dtype=float)
+    f = np.asarray(goal, dtype=float)
+    for name, p in (("start", s), ("goal", f)):
+        if p.shape != (2,) or not np.all(np.isfinite(p)):
+            raise PlanningError(f"{name} must be a finite (east, north) pair in m, got {p!r}")
+    threat_list = (threats,) if isinstance(threats, Threat) else tuple(threats)
+    if not threat_list:
+        raise PlanningError("the direct planner needs at least one threat")
+    for t in threat_list:
+        if not isinstance(t, Threat):
+            raise TypeError(f"threats must be Radar or PassiveSensor objects, got {type(t).__name__}")
+    for name, value in (("max_length", max_length), ("length", length), ("max_range", max_range)):
+        if value is not None and not (math.isfinite(value) and value > 0.0):
+            raise PlanningError(f"{name} must be a finite length > 0 m, got {value!r}")
+    if max_length is not None and length is not None:
+        raise PlanningError("give either max_length (a fuel limit) or length (an exact length), not both")
+    scale = float(np.hypot(*(f - s)))
+    if scale == 0.0:
+        raise PlanningError(f"start and goal are the same point {tuple(s)} m: nothing to plan")
+    normalised = tuple(type(t)(east=(t.east - s[0]) / scale, north=(t.north - s[1]) / scale,
+                               power=t.power * scale ** (1 - t.exponent), up=t.up) for t in threat_list)
+    for t, original in zip(normalised, threat_list):
+        for name, p in (("start", np.zeros(2)), ("goal", (f - s) / scale)):
+            if np.hypot(*(p - t.position)) <= 1e-9:
+                raise PlanningError(f"the {name} lies on the {t.kind} at ({original.east:g}, {original.north:g}) m: "
+                                    "its exposure is infinite")
+    goal_n = (f - s) / scale
+    frame, r0, rf, theta_f = None, 0.0, 0.0, 0.0
+    family = "lateral"
+    if len(normalised) == 1:
+        frame, r0, rf, theta_f = ThreatFrame.from_points(normalised[0].position, np.zeros(2), goal_n)
+        if theta_f >= _MIN_POLAR_ANGLE:
+            family = "polar"
+    div = (lambda v: None if v is None else v / scale)
+    return _Problem(origin=s, scale=scale, goal=goal_n, threats=normalised, max_length=div(max_length),
+                    length=div(length), max_range=div(max_range), family=family, frame=frame,
+                    theta_f=theta_f, r0=r0, rf=rf)
+
+
+def _check_existence(problem: _Problem, threats: tuple[Threat, ...]) -> None:
+    """Theorems 3.3.1 / 4.2.1: one threat, ``k theta_f >= pi`` and no constraint -> no optimum."""
+    if len(threats) != 1 or any(v is not None for v in (problem.max_length, problem.length, problem.max_range)):
+        return
+    threat = threats[0]
+    k = threat.exponent - 1
+    _, r0, rf, theta_f = ThreatFrame.from_points(threat.position, problem.origin,
+                                                 problem.origin + problem.scale * problem.goal)
+    if k * theta_f >= math.pi:
+        raise NoOptimalPathError(theta_f=theta_f, exponent=threat.exponent,
+                                 infimum_cost=threat.power * go_around_cost(r0, rf, threat.exponent))
+
+
+def _best_start(problem: _Problem, family: _Family, guesses: list[np.ndarray]) -> DirectSolution:
+    best = None
+    iterations = 0
+    for x0 in guesses:
+        x, result, objective = _solve(problem, family, x0)
+        iterations += int(result.nit)
+        if not _feasible(problem, objective, x):
+            continue
+        if best is None or objective.cost < best[3].cost:
+            objective._evaluate(x)
+            best = (x, result, objective, _Snapshot(objective.cost))
+    if best is None:
+        raise PlanningError(f"the direct planner found no feasible path with {family.segments} segments from "
+                            f"{len(guesses)} initial guesses; the constraints may be too tight")
+    x, result, objective, _ = best
+    sol = _solution(problem, family, x, result, objective, iterations)
+    return sol, x
+
+
+@dataclass(frozen=True)
+class _Snapshot:
+    cost: float
+
+
+def _refined_guess(family: _Family, x: np.ndarray, new_family: _Family) -> np.ndarray:
+    """Warm start for more knots: the cubic interpolant of the knot values at the new knots."""
+    values = family.knot_values(x)
+    spline = CubicSpline(family.tau_knots, values, bc_type="not-a-knot") if values.size > 2 else None
+    return spline(new_family.tau_knots[1:-1]) if spline is not None else np.interp(
+        new_family.tau_knots[1:-1], family.tau_knots, values)
+
+
+def solve_direct(start: ArrayLike, goal: ArrayLike, threats: Threat | Iterable[Threat], segments: int, *,
+                 max_length: float | None = None, length: float | None = None,
+                 max_range: float | None = None, smooth: bool = False,
+                 samples: int = DEFAULT_SAMPLES) -> DirectSolution:
+    """Direct solve with a fixed number of pieces ``N`` (Sec. 5.2).
+
+    Parameters
+    ----------
+    start, goal : array_like, shape (2,)
+        East/north end points, m.
+    threats : Threat or iterable of Threat
+        Exposure is summed over them.
+    segments : int
+        ``N >= 2``: the path has ``N - 1`` optimised waypoints.
+    max_length, length : float, optional
+        Fuel limit or exact path length, m (at most one).
+    max_range : float, optional
+        Keep-in distance from every threat, m.
+    smooth : bool
+        False: the ``N``-segment polyline (Hebert's method, Table 5.1). True: the cubic spline
+        through the knots, sampled as ``samples`` segments.
+    samples : int
+        Segments of a smooth path (at least ``4 N`` are used).
+
+    Returns
+    -------
+    DirectSolution
+        The best of the initial guesses tried (both sides of the threats near the start-goal
+        line for the lateral family).
+
+    Raises
+    ------
+    NoOptimalPathError
+        One threat, ``theta_f`` at or beyond the existence limit and no constraint.
+    InfeasiblePlanError
+        A length below the start-goal distance, or an end point beyond ``max_range``.
+    PlanningError
+        Bad input, or no feasible path found.
+    """
+    if not isinstance(segments, (int, np.integer)) or segments < 2:
+        raise PlanningError(f"segments must be an integer >= 2, got {segments!r}")
+    if not isinstance(samples, (int, np.integer)) or samples < 2:
+        raise PlanningError(f"samples must be an integer >= 2, got {samples!r}")
+    problem = _problem(start, goal, threats, max_length, length, max_range)
+    threat_list = (threats,) if isinstance(threats, Threat) else tuple(threats)
+    _check_existence(problem, threat_list)
+    _check_feasible(problem)
+    family = _make_family(problem, int(segments), smooth, int(samples))
+    solution, _ = _best_start(problem, family, _initial_guesses(problem, family))
+    return solution
+
+
+def plan_direct(start: ArrayLike, goal: ArrayLike, threats: Threat | Iterable[Threat], *,
+                max_length: float | None = None, length: float | None = None,
+                max_range: float | None = None, tolerance: float = DEFAULT_TOLERANCE,
+                smooth: bool = True, samples: int = DEFAULT_SAMPLES, initial_segments: int | None = None,
+                max_segments: int = 512) -> Plan:
+    """Minimum-exposure plan by the direct method, refined until the cost settles (Eq. 5.2).
+
+    Parameters
+    ----------
+    start, goal : array_like, shape (2,)
+        East/north end points, m.
+    threats : Threat or iterable of Threat
+        Exposure is summed over them.
+    max_length : float, optional
+        Fuel limit, m.
+    length : float, optional
+        Exact path length, m.
+    max_range : float, optional
+        Keep-in: every point of the path stays within this distance of every threat, m
+        (Sec. 5.2.2).
+    tolerance : float
+        Relative change of the cost between ``N`` and ``2 N`` that ends the refinement.
+    smooth : bool
+        True (default): the path is the spline through the knots, sampled as ``samples``
+        segments (smooth for a path follower). False: Hebert's ``N``-segment polyline (needs
+        ``N`` near 1000 for 1e-6).
+    samples : int
+        Segments of a smooth path.
+    initial_segments : int, optional
+        First ``N`` (4 for the polar family, 8 for the lateral one).
+    max_segments : int
+        Largest ``N`` tried; the plan reports ``converged = False`` if the tolerance was not met.
+
+    Returns
+    -------
+    Plan
+        ``method = "direct"``; ``cost`` is the exact exposure of ``path``. Diagnostics:
+        ``segments`` (N), ``samples``, ``iterations`` (SLSQP, all solves), ``refinements``,
+        ``converged``, ``cost_change`` (last relative change), ``polar`` (1 for the polar
+        family), and ``lambda`` (``-d cost / d length``, exposure per m) when a length
+        constraint is active.
+
+    Raises
+    ------
+    NoOptimalPathError
+        One threat with ``theta_f >= 60 deg`` (radar) or ``180 deg`` (passive) and none of
+        ``max_length``, ``length``, ``max_range``.
+    InfeasiblePlanError
+        Constraints that no path meets.
+    PlanningError
+        Bad input; or, with several threats and no constraint, a path that runs away towards
+        infinite range (no optimum exists: add ``max_length`` or ``max_range``).
+    """
+    if not (math.isfinite(tolerance) and tolerance > 0.0):
+        raise PlanningError(f"tolerance must be a relative change > 0, got {tolerance!r}")
+    problem = _problem(start, goal, threats, max_length, length, max_range)
+    threat_list = (threats,) if isinstance(threats, Threat) else tuple(threats)
+    _check_existence(problem, threat_list)
+    _check_feasible(problem)
+    n = initial_segments or (4 if problem.family == "polar" else 8)
+    if n < 2 or n > max_segments:
+        raise PlanningError(f"initial_segments must lie in [2, max_segments = {max_segments}], got {n}")
+    family = _make_family(problem, n, smooth, samples)
+    solution, x = _best_start(problem, family, _initial_guesses(problem, family))
+    iterations, refinements, converged, change = solution.iterations, 0, False, math.inf
+    while 2 * family.segments <= max_segments:
+        finer = _make_family(problem, 2 * family.segments, smooth, samples)
+        guesses = [_refined_guess(family, x, finer)]
+        refined, x_refined = _best_start(problem, finer, guesses)
+        iterations += refined.iterations
+        refinements += 1
+        change = abs(refined.cost - solution.cost) / abs(refined.cost)
+        family, x, solution = finer, x_refined, refined
+        if change < tolerance:
+            converged = True
+            break
+    unbounded = problem.max_length is None and problem.length is None and problem.max_range is None
+    if solution.at_search_bound and unbounded:
+        raise PlanningError(
+            f"the direct planner's path runs out to the edge of its search region "
+            f"({_SEARCH_RADIUS:g} times the problem size): no minimum-exposure path exists, only an "
+            "infimum approached by ever longer paths (cf. Theorem 3.3.1). Add max_length or max_range.")
+    diagnostics = {"segments": solution.segments, "samples": solution.path.shape[0] - 1,
+                   "iterations": iterations, "refinements": refinements, "converged": converged,
+                   "cost_change": change, "tolerance": tolerance,
+                   "polar": problem.family == "polar"}
+    if math.isfinite(solution.length_multiplier):
+        diagnostics["lambda"] = solution.length_multiplier
+    return polyline_plan(solution.path, tuple(threat_list), "direct", course=solution.course,
+                         diagnostics=diagnostics)

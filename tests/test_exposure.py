@@ -1,0 +1,73 @@
+"""The exact polyline exposure against adaptive quadrature."""
+
+import math
+
+import numpy as np
+import pytest
+from scipy.integrate import quad
+
+import guidance as g
+
+
+def _quad_segment(a, b, threat):
+    length = math.hypot(*(np.subtract(b, a)))
+    direction = (np.asarray(b) - np.asarray(a)) / length
+    value, _ = quad(lambda s: float(threat.rate(np.asarray(a) + s * direction)), 0.0, length,
+                    epsabs=0.0, epsrel=1e-13, limit=500)
+    return value
+
+
+@pytest.mark.parametrize("threat", [g.Radar(0.3, -0.2, power=2.0), g.PassiveSensor(-1.0, 0.5, power=0.7)])
+def test_segment_exposure_matches_quadrature(threat):
+    rng = np.random.default_rng(7)
+    for _ in range(150):
+        a = rng.normal(size=2) * 3.0
+        b = a + rng.normal(size=2) * rng.choice([1e-3, 0.1, 1.0, 5.0])
+        exact = float(g.segment_exposure(a, b, threat))
+        assert exact == pytest.approx(_quad_segment(a, b, threat), rel=1e-9)
+
+
+def test_near_radial_segments_do_not_cancel():
+    radar = g.Radar(0.0, 0.0)
+    radial = (1.0 - 1.0 / 27.0) / 3.0  # int_1^3 du / u^4
+    for h in (0.0, 1e-14, 1e-10, 1e-7):
+        assert float(g.segment_exposure([1.0, h], [3.0, h], radar)) == pytest.approx(radial, rel=1e-12)
+        # the same segment flown inwards
+        assert float(g.segment_exposure([3.0, h], [1.0, h], radar)) == pytest.approx(radial, rel=1e-12)
+    passive = g.PassiveSensor(0.0, 0.0)
+    assert float(g.segment_exposure([-3.0, 1e-12], [-1.0, 1e-12], passive)) == pytest.approx(2.0 / 3.0, rel=1e-12)
+
+
+def test_segment_through_threat_is_infinite():
+    radar = g.Radar(0.0, 0.0)
+    assert np.isinf(g.segment_exposure([-1.0, 0.0], [1.0, 0.0], radar))
+    assert np.isinf(g.segment_exposure([0.0, 0.0], [1.0, 0.0], radar))
+
+
+def test_path_exposure_sums_threats_and_powers():
+    path = np.array([[0.0, 5.0], [3.0, 4.0], [6.0, 6.0], [9.0, 5.0]])
+    threats = [g.Radar(2.0, 0.0, power=3.0), g.PassiveSensor(5.0, 1.0, power=0.5)]
+    by_quad = sum(_quad_segment(path[i], path[i + 1], t) for t in threats for i in range(3))
+    assert g.path_exposure(path, threats) == pytest.approx(by_quad, rel=1e-10)
+    cumulative = g.cumulative_exposure(path, threats)
+    assert cumulative[0] == 0.0 and cumulative[-1] == pytest.approx(by_quad, rel=1e-10)
+    assert np.all(np.diff(cumulative) > 0)
+
+
+def test_smooth_dense_path_exposure_converges_to_curve_integral():
+    """A dense polyline of a circle arc approaches the curve's exposure integral (quadrature)."""
+    radar = g.Radar(0.0, 0.0)
+    t = np.linspace(0.0, 1.0, 20001)
+    path = np.stack([3.0 + 2.0 * np.cos(t), 2.0 * np.sin(t)], axis=1)
+    curve, _ = quad(lambda u: 2.0 * float(radar.rate([3.0 + 2.0 * math.cos(u), 2.0 * math.sin(u)])),
+                    0.0, 1.0, epsrel=1e-13)
+    assert g.path_exposure(path, radar) == pytest.approx(curve, rel=1e-8)
+
+
+def test_bad_paths_are_rejected():
+    with pytest.raises(ValueError, match=r"\(N, 2\)"):
+        g.path_exposure([[0.0, 1.0]], g.Radar(0.0, 0.0))
+    with pytest.raises(ValueError, match="finite"):
+        g.path_exposure([[0.0, 1.0], [np.nan, 2.0]], g.Radar(0.0, 0.0))
+    with pytest.raises(ValueError, match="power"):
+        g.Radar(0.0, 0.0, power=-1.0)
