@@ -1,0 +1,323 @@
+"""One flight: every vehicle of a scenario flown closed-loop on JSBSim, metered and logged.
+
+The loop, at the scenario's guidance rate (default 10 Hz) and for every vehicle still flying:
+read the aircraft state (SI), evaluate the guidance law at the position (a heading law for a
+closed-form plan, the path follower for a polyline), turn the course command into a turn-rate
+command limited to the aircraft's maximum turn rate, meter the exposure, log the step; then the
+aircraft's inner loops fly the commands for the FDM steps up to the next guidance tick.
+
+A vehicle ends *arrived* at its closest approach to the goal when that lies within the capture
+radius (it flies on through the capture circle until the range to the goal grows, so that its
+exposure covers the whole path), *missed* at its closest approach when that is farther (it has flown at least half its plan and is moving away again), *timeout*
+at the scenario's timeout, or *failed: ...* (crash, stall, NaN). The log is closed in every case,
+a failed flight included.
+"""
+
+from __future__ import annotations
+
+import math
+import shutil
+import tempfile
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+
+import guidance
+from aircraft import Aircraft, TurnLimits
+
+from .exposure_meter import ExposureMeter
+from .flight_log import STATE_FIELDS, FlightLogWriter
+from .scenario import Scenario, VehicleSpec, plan_vehicle
+
+__all__ = ["VehicleReport", "FlightResult", "fly", "plan_scenario", "initial_heading"]
+
+# A block of samples integrated and logged at once (guidance ticks).
+_LOG_BLOCK = 64
+# The order in which a logged row is assembled: the state and commands, then the meter's columns.
+_ROW_FIELDS = ("time", "east", "north", "up", "latitude", "longitude", "course", "course_command",
+               "course_rate_command", "heading", "bank", "pitch", "airspeed", "ground_speed", "vertical_speed",
+               "exposure_rate", "exposure_planar", "exposure_slant", "arc_length")
+if STATE_FIELDS != _ROW_FIELDS:  # pragma: no cover - a guard against the log schema drifting
+    raise ImportError(f"sim.flight assembles log rows as {_ROW_FIELDS}, the log expects {STATE_FIELDS}")
+
+
+@dataclass(frozen=True)
+class VehicleReport:
+    """What one vehicle planned and what it realised.
+
+    Attributes
+    ----------
+    name, aircraft : str
+        Vehicle name and JSBSim model.
+    status : str
+        ``arrived``, ``missed``, ``timeout`` or ``failed: <why>``.
+    method : str
+        Planner of its plan.
+    guidance_law : str
+        ``feedback``, ``open-loop`` (heading laws) or ``path-follower``.
+    planned_cost : float
+        Exposure of the plan (m**-3 for radars of power 1).
+    planned_length : float
+        m.
+    realised_planar, realised_slant : float
+        Exposure received in flight with ground range and with 3D range.
+    realised_time : float
+        Planar exposure rate integrated over time (m**-4 s for a radar of power 1).
+    ratio : float
+        ``realised_planar / planned_cost``.
+    flown_length : float
+        Ground-track length flown, m.
+    flight_time : float
+        s.
+    miss_distance : float
+        Closest ground distance to the goal, m.
+    max_saturation_time : float
+        Longest stretch with the turn-rate command at the aircraft's limit, s.
+    max_altitude_error, max_airspeed_error : float
+        Largest deviation from the commanded altitude (m) and true airspeed (m/s).
+    log_path : str
+        The flight's MCAP log.
+    """
+
+    name: str
+    aircraft: str
+    status: str
+    method: str
+    guidance_law: str
+    planned_cost: float
+    planned_length: float
+    realised_planar: float
+    realised_slant: float
+    realised_time: float
+    ratio: float
+    flown_length: float
+    flight_time: float
+    miss_distance: float
+    max_saturation_time: float
+    max_altitude_error: float
+    max_airspeed_error: float
+    log_path: str
+
+    def to_dict(self) -> dict[str, object]:
+        """Field names to values, for JSON and CSV."""
+        return asdict(self)
+
+
+@dataclass(frozen=True)
+class FlightResult:
+    """The result of :func:`fly`.
+
+    Attributes
+    ----------
+    scenario : str
+        Scenario name.
+    scenario_file : str or None
+    log_path : pathlib.Path
+        The MCAP log of the flight.
+    vehicles : tuple of VehicleReport
+    """
+
+    scenario: str
+    scenario_file: str | None
+    log_path: Path
+    vehicles: tuple[VehicleReport, ...]
+
+    @property
+    def ok(self) -> bool:
+        """True when every vehicle arrived within its capture radius."""
+        return all(v.status == "arrived" for v in self.vehicles)
+
+
+def plan_scenario(scenario: Scenario) -> list[guidance.Plan]:
+    """Plans of all vehicles, in order (raises ScenarioError before any flight)."""
+    return [plan_vehicle(scenario, i) for i in range(len(scenario.vehicles))]
+
+
+def initial_heading(course: float, airspeed: float, wind_east: float, wind_north: float) -> float:
+    """Heading (rad true) whose air velocity plus the wind is along ``course`` over ground."""
+    crosswind = wind_east * math.cos(course) - wind_north * math.sin(course)  # towards the right of course
+    if abs(crosswind) >= airspeed:
+        raise ValueError(f"a crosswind of {crosswind:.1f} m/s cannot be flown at {airspeed:.1f} m/s airspeed")
+    return guidance.wrap_angle(course - math.asin(crosswind / airspeed))
+
+
+class _Vehicle:
+    """The flight state of one vehicle inside the loop (mutable; private to this module)."""
+
+    def __init__(self, spec: VehicleSpec, plan: guidance.Plan, scenario: Scenario, plane: Aircraft) -> None:
+        self.spec, self.plan, self.plane = spec, plan, plane
+        self.limits: TurnLimits = plane.limits
+        self.law_name = scenario.run.guidance_law if plan.closed_form is not None else "path-follower"
+        if plan.closed_form is not None:
+            law = guidance.heading_law(plan, scenario.run.guidance_law)
+            self.command = lambda e, n: law(e, n)
+        else:
+            follower = guidance.PathFollower(plan, approach_distance=max(2.0 * self.limits.min_turn_radius, 100.0))
+
+            def follow(e: float, n: float) -> guidance.CourseCommand:
+                c = follower(e, n, self.along)
+                self.along = c.along
+                return guidance.CourseCommand(c.course, c.curvature)
+
+            self.command = follow
+        self.along = 0.0
+        self.meter = ExposureMeter(scenario.threats)
+        self.rows: list[list[float]] = []
+        self.status: str | None = None
+        self.turn_rate = 0.0
+        self.saturated_for = 0.0
+        self.max_saturation = 0.0
+        self.miss = math.inf
+        self.last_en: tuple[float, float] | None = None
+        self.ground_flown = 0.0
+        self.max_altitude_error = 0.0
+        self.max_airspeed_error = 0.0
+        self.time = 0.0
+
+    def closest_on_chord(self, east: float, north: float) -> float:
+        """Ground distance from the goal to the chord flown since the last tick, m."""
+        ge, gn = self.spec.goal
+        if self.last_en is None:
+            return math.hypot(east - ge, north - gn)
+        ae, an = self.last_en
+        de, dn = east - ae, north - an
+        d2 = de * de + dn * dn
+        t = 0.0 if d2 == 0.0 else min(max(((ge - ae) * de + (gn - an) * dn) / d2, 0.0), 1.0)
+        return math.hypot(ae + t * de - ge, an + t * dn - gn)
+
+
+def fly(scenario: Scenario, *, logs_dir: Path | str = "logs", log_name: str | None = None) -> FlightResult:
+    """Fly every vehicle of a scenario and log the flight.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        A loaded scenario (see :func:`sim.scenario.load_scenario`).
+    logs_dir : path
+        Folder for the MCAP log (created if missing).
+    log_name : str, optional
+        File name of the log; default ``<scenario name>.mcap``.
+
+    Returns
+    -------
+    FlightResult
+
+    Raises
+    ------
+    ScenarioError
+        A vehicle's planning problem cannot be solved (before anything is flown).
+    aircraft.AircraftError
+        An unknown model or a trim failure (the log is closed, marked failed).
+    """
+    plans = plan_scenario(scenario)
+    logs_dir = Path(logs_dir)
+    logs_dir.mkdir(parents=True, exist_ok=True)
+    log_path = logs_dir / (log_name or f"{scenario.name}.mcap")
+    run = scenario.run
+    work = Path(tempfile.mkdtemp(prefix=f".{scenario.name}-jsbsim-", dir=logs_dir))  # JSBSim's own output
+    vehicles: list[_Vehicle] = []
+    metadata = {"guidance_law": run.guidance_law, "dt": repr(run.dt), "guidance_rate": repr(run.guidance_rate)}
+    try:
+        with FlightLogWriter(log_path, scenario_name=scenario.name, scenario_file=scenario.path,
+                             scenario_text=scenario.text, metadata=metadata) as log:
+            log.log_threats(scenario.threats)
+            for spec, plan in zip(scenario.vehicles, plans):
+                log.log_plan(spec.name, plan)
+            for spec, plan in zip(scenario.vehicles, plans):
+                plane = Aircraft(spec.aircraft, scenario.origin_lat, scenario.origin_lon, work, dt=run.dt)
+                heading = spec.heading
+                if heading is None:
+                    heading = initial_heading(plan.departure_course, spec.speed, scenario.wind.east,
+                                              scenario.wind.north)
+                plane.initialise(spec.start[0], spec.start[1], spec.altitude, spec.speed, heading,
+                                 wind_east=scenario.wind.east, wind_north=scenario.wind.north,
+                                 max_bank=spec.max_bank)
+                vehicles.append(_Vehicle(spec, plan, scenario, plane))
+            _loop(vehicles, scenario, log)
+            for v in vehicles:
+                log.set_status(v.spec.name, v.status or "unknown")
+        final_log = log_path
+    finally:
+        for v in vehicles:
+            v.plane.close()
+        shutil.rmtree(work, ignore_errors=True)
+    reports = tuple(_report(v, final_log) for v in vehicles)
+    return FlightResult(scenario=scenario.name, scenario_file=str(scenario.path) if scenario.path else None,
+                        log_path=final_log, vehicles=reports)
+
+
+def _loop(vehicles: list[_Vehicle], scenario: Scenario, log: FlightLogWriter) -> None:
+    run = scenario.run
+    steps = run.steps_per_guidance
+    tick = steps * run.dt
+    active = list(vehicles)
+    while active:
+        for v in active:
+            _guide(v, log, tick, run.capture_radius, run.timeout)
+        active = [v for v in active if v.status is None]
+        for v in active:
+            v.plane.step(v.turn_rate, v.spec.altitude, v.spec.speed, steps=steps)
+    for v in vehicles:
+        _flush(v, log)
+
+
+def _guide(v: _Vehicle, log: FlightLogWriter, tick: float, capture_radius: float, timeout: float) -> None:
+    """One guidance tick of one vehicle: state, law, command, meter, termination."""
+    s = v.plane.state
+    v.time = s.time
+    if s.failed is not None:
+        v.status = f"failed: {s.failed}"
+    east, north = s.east, s.north
+    if not (math.isfinite(east) and math.isfinite(north)):
+        v.status = v.status or "failed: non-finite position"
+        _flush(v, log)
+        return
+    command = v.command(east, north)
+    turn = guidance.turn_rate_command(command.course, command.curvature, s.course, s.ground_speed,
+                                      v.limits.max_turn_rate)
+    v.turn_rate = turn.turn_rate
+    v.saturated_for = v.saturated_for + tick if turn.saturated else 0.0
+    v.max_saturation = max(v.max_saturation, v.saturated_for)
+    v.max_altitude_error = max(v.max_altitude_error, abs(s.altitude - v.spec.altitude))
+    v.max_airspeed_error = max(v.max_airspeed_error, abs(s.airspeed - v.spec.speed))
+    v.meter.add(s.time, east, north, s.up)
+    v.rows.append([s.time, east, north, s.up, s.latitude, s.longitude, s.course, command.course,
+                   turn.turn_rate, s.heading, s.bank, s.pitch, s.airspeed, s.ground_speed, s.vertical_speed])
+    v.miss = min(v.miss, v.closest_on_chord(east, north))
+    if v.last_en is not None:
+        v.ground_flown += math.hypot(east - v.last_en[0], north - v.last_en[1])
+    v.last_en = (east, north)
+    if v.status is None:
+        here = math.hypot(east - v.spec.goal[0], north - v.spec.goal[1])
+        if v.miss <= capture_radius and here > v.miss:  # inside the capture radius and past the closest approach
+            v.status = "arrived"
+        elif v.ground_flown >= 0.5 * v.plan.length and here > v.miss + capture_radius:
+            v.status = "missed"
+        elif s.time >= timeout:
+            v.status = "timeout"
+    if v.status is not None or len(v.rows) >= _LOG_BLOCK:
+        _flush(v, log)
+
+
+def _flush(v: _Vehicle, log: FlightLogWriter) -> None:
+    """Integrate the buffered samples' exposure and write them to the log."""
+    if not v.rows:
+        return
+    block = v.meter.drain()
+    for row, rate, planar, slant, flown in zip(v.rows, block.rate, block.planar, block.slant, block.flown):
+        log.log_state(v.spec.name, (*row, float(rate), float(planar), float(slant), float(flown)))
+    v.rows.clear()
+
+
+def _report(v: _Vehicle, log_path: Path) -> VehicleReport:
+    m = v.meter
+    return VehicleReport(
+        name=v.spec.name, aircraft=v.spec.aircraft, status=v.status or "unknown", method=v.plan.method,
+        guidance_law=v.law_name, planned_cost=v.plan.cost, planned_length=v.plan.length,
+        realised_planar=m.planar, realised_slant=m.slant, realised_time=m.time,
+        ratio=m.planar / v.plan.cost, flown_length=m.flown, flight_time=v.time, miss_distance=v.miss,
+        max_saturation_time=v.max_saturation, max_altitude_error=v.max_altitude_error,
+        max_airspeed_error=v.max_airspeed_error, log_path=str(log_path))
+
+
