@@ -1,0 +1,193 @@
+"""The dissertation's characteristic figures (Hebert chapters III-IV), redrawn from our planners.
+
+Every figure is a function that draws into a :class:`matplotlib.figure.Figure`; :data:`FIGURES`
+registers them with their file names, and :func:`write_figures` writes them all. A later planner
+adds its figure by appending ``(file name, function)`` to the registry (or by passing its own
+registry to :func:`write_figures`).
+
+Distances are normalised by the start range ``Ro`` (the threat at the origin, the start at polar
+angle 0), as in the dissertation; angles on axes are in degrees.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from pathlib import Path
+
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+
+import guidance
+from guidance import single_threat
+
+__all__ = ["FigureFunction", "FIGURES", "RANGE_RATIOS", "THETA_F_DEG", "write_figures",
+           "radar_paths", "passive_paths", "radar_r_max", "radar_length", "radar_versus_passive",
+           "r_max_label", "length_label"]
+
+FigureFunction = Callable[[Figure], None]
+"""Draws one figure into an empty Figure (labelled axes and a legend)."""
+
+RANGE_RATIOS: tuple[float, ...] = (1.0, 2.0, 3.0, 4.0)
+"""Rf/Ro of the curves in Figs. 3.13 and 3.15 (and of the path families)."""
+
+THETA_F_DEG = np.linspace(0.25, 59.0, 236)
+"""theta_f samples of Figs. 3.13 and 3.15, deg: the interval (0, 59 deg]."""
+
+_PATH_THETAS_RADAR = (15.0, 30.0, 45.0, 59.0)  # deg, one panel each (Fig. 3.7 is 45 deg, Fig. 3.14 20 deg)
+_PATH_THETAS_PASSIVE = (30.0, 60.0, 120.0, 170.0)  # deg (Fig. 4.2 is 60 deg)
+_PATH_SAMPLES = 400
+_COLOURS = ("tab:blue", "tab:orange", "tab:green", "tab:red")
+
+
+def r_max_label(range_ratio: float) -> str:
+    """Legend label of the Rf/Ro curve in :func:`radar_r_max` and :func:`radar_length`."""
+    return f"Rf/Ro = {range_ratio:g}"
+
+
+length_label = r_max_label
+
+
+def _path_xy(range_ratio: float, theta_f: float, exponent: int) -> np.ndarray:
+    """Optimal path from (1, 0) to Rf/Ro at theta_f, in Cartesian units of Ro, shape (N, 2)."""
+    solution = single_threat(1.0, range_ratio, theta_f, exponent)
+    r, theta = solution.polar_points(np.linspace(0.0, 1.0, _PATH_SAMPLES))
+    if theta_f > 0.0:  # equal steps of angle too (Eq. 3.4 / 4.4): smooth far from the threat
+        theta_even = np.linspace(0.0, theta_f, _PATH_SAMPLES)
+        theta = np.concatenate([theta, theta_even])
+        r = np.concatenate([r, solution.radius(theta_even)])
+        order = np.argsort(theta, kind="stable")
+        theta, r = theta[order], r[order]
+    return np.column_stack([r * np.cos(theta), r * np.sin(theta)])
+
+
+def _path_panels(fig: Figure, exponent: int, thetas_deg: Sequence[float], what: str, equation: str) -> None:
+    axes = fig.subplots(2, 2).ravel()
+    for ax, theta_deg in zip(axes, thetas_deg):
+        theta_f = math.radians(theta_deg)
+        for colour, ratio in zip(_COLOURS, RANGE_RATIOS):
+            xy = _path_xy(ratio, theta_f, exponent)
+            ax.plot(xy[:, 0], xy[:, 1], color=colour, label=r_max_label(ratio))
+            ax.plot(xy[-1, 0], xy[-1, 1], "o", color=colour, markersize=4)
+        ax.plot(0.0, 0.0, "^", color="black", markersize=8, label=what)
+        ax.plot(1.0, 0.0, "s", color="black", markersize=4, label="start (Ro = 1)")
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.set_title(f"θf = {theta_deg:g}°", fontsize="medium")
+        ax.set_xlabel("x / Ro")
+        ax.set_ylabel("y / Ro")
+        ax.grid(True, linewidth=0.4, alpha=0.5)
+    axes[0].legend(fontsize="x-small", loc="best")
+    fig.suptitle(f"Optimal paths around a {what}, {equation}", fontsize="medium")
+
+
+def radar_paths(fig: Figure) -> None:
+    """Optimal radar paths for Rf/Ro = 1..4 at several theta_f (as Figs. 3.7 and 3.14; Eq. 3.4)."""
+    _path_panels(fig, 4, _PATH_THETAS_RADAR, "radar", "R(θ) = Ro (sin(3θ + φ) / sin φ)^(1/3) (Eq. 3.4)")
+
+
+def passive_paths(fig: Figure) -> None:
+    """Optimal passive-sensor paths for Rf/Ro = 1..4 (circles through sensor, start, goal; Fig. 4.2)."""
+    _path_panels(fig, 2, _PATH_THETAS_PASSIVE, "passive sensor", "R(θ) = Ro sin(θ + φ) / sin φ (Thm. 4.2.1)")
+
+
+def _against_theta_f(fig: Figure, quantity: Callable[[guidance.SingleThreatSolution], float], ylabel: str,
+                     title: str) -> None:
+    ax = fig.subplots()
+    for colour, ratio in zip(_COLOURS, RANGE_RATIOS):
+        values = [quantity(single_threat(1.0, ratio, math.radians(t), 4)) for t in THETA_F_DEG]
+        ax.plot(THETA_F_DEG, values, color=colour, label=r_max_label(ratio))
+    ax.set_xlim(0.0, 60.0)
+    ax.set_xlabel("θf (deg)")
+    ax.set_ylabel(ylabel)
+    ax.set_title(title, fontsize="medium")
+    ax.grid(True, linewidth=0.4, alpha=0.5)
+    ax.legend(loc="upper left")
+
+
+def radar_r_max(fig: Figure) -> None:
+    """R*max/Ro against theta_f for Rf/Ro = 1..4 (Fig. 3.13; Eq. 3.46)."""
+    _against_theta_f(fig, lambda s: s.r_max, "R*max / Ro",
+                     "Largest range of the optimal radar path (Fig. 3.13, Eq. 3.46)")
+
+
+def radar_length(fig: Figure) -> None:
+    """l*/Ro against theta_f for Rf/Ro = 1..4 (Fig. 3.15; elliptic integrals of Remark 3.8.2)."""
+    _against_theta_f(fig, lambda s: s.length, "l* / Ro",
+                     "Length of the optimal radar path (Fig. 3.15, Remark 3.8.2)")
+
+
+def radar_versus_passive(fig: Figure) -> None:
+    """Radar and passive-sensor optima between the same end points, from :func:`guidance.plan`."""
+    axes = fig.subplots(1, 3)
+    start = (0.0, 1.0)  # Ro = 1, due north of the threat
+    for ax, (ratio, theta_deg) in zip(axes, ((1.0, 45.0), (2.0, 30.0), (3.0, 55.0))):
+        theta_f = math.radians(theta_deg)
+        goal = (ratio * math.sin(theta_f), ratio * math.cos(theta_f))  # clockwise from the start
+        for threat, colour, name in ((guidance.Radar(0.0, 0.0), "tab:red", "radar (1/r⁴)"),
+                                     (guidance.PassiveSensor(0.0, 0.0), "tab:olive", "passive (1/r²)")):
+            p = guidance.plan(start, goal, [threat], method="closed-form")
+            ax.plot(p.path[:, 0], p.path[:, 1], color=colour, label=f"{name}, l* = {p.length:.3f} Ro")
+        direct = np.array([start, goal])
+        ax.plot(direct[:, 0], direct[:, 1], ":", color="0.5", label=f"straight, l = {math.dist(start, goal):.3f} Ro")
+        ax.plot(0.0, 0.0, "^", color="black", markersize=8, label="threat")
+        ax.plot(*start, "s", color="black", markersize=4)
+        ax.plot(*goal, "o", color="black", markersize=4)
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.set_title(f"Rf/Ro = {ratio:g}, θf = {theta_deg:g}°", fontsize="medium")
+        ax.set_xlabel("east / Ro")
+        ax.set_ylabel("north / Ro")
+        ax.grid(True, linewidth=0.4, alpha=0.5)
+        ax.legend(fontsize="small", loc="upper center", bbox_to_anchor=(0.5, -0.13), frameon=False)
+    fig.suptitle("Radar versus passive-sensor optimum for the same end points", fontsize="medium")
+
+
+FIGURES: tuple[tuple[str, FigureFunction], ...] = (
+    ("radar_paths.png", radar_paths),
+    ("radar_r_max.png", radar_r_max),
+    ("radar_length.png", radar_length),
+    ("passive_paths.png", passive_paths),
+    ("radar_versus_passive.png", radar_versus_passive),
+)
+"""The registry: ``(file name, function drawing into a Figure)``, written in this order."""
+
+_SIZES = {"radar_versus_passive.png": (13.0, 5.0), "radar_paths.png": (10.0, 9.0),
+          "passive_paths.png": (10.0, 9.0)}
+_DEFAULT_SIZE = (8.0, 5.5)  # in
+
+
+def write_figures(out_dir: Path, figures: Sequence[tuple[str, FigureFunction]] = FIGURES, *,
+                  dpi: int = 100) -> list[Path]:
+    """Draw every registered figure to a PNG in ``out_dir``.
+
+    Parameters
+    ----------
+    out_dir : pathlib.Path
+        Folder for the PNGs (created if needed).
+    figures : sequence of (str, callable)
+        The registry to draw; :data:`FIGURES` by default.
+    dpi : int
+        Resolution, dots per inch.
+
+    Returns
+    -------
+    list of pathlib.Path
+        The files written, in registry order.
+    """
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    names = [name for name, _ in figures]
+    duplicates = sorted({n for n in names if names.count(n) > 1})
+    if duplicates:
+        raise ValueError(f"figure file names must be unique, repeated: {', '.join(duplicates)}")
+    written = []
+    for name, draw in figures:
+        if not name.endswith(".png") or Path(name).name != name:
+            raise ValueError(f"figure file name {name!r} must be a plain file name ending in .png")
+        fig = Figure(figsize=_SIZES.get(name, _DEFAULT_SIZE), dpi=dpi, layout="constrained")
+        FigureCanvasAgg(fig)
+        draw(fig)
+        path = out_dir / name
+        fig.savefig(path, format="png")
+        written.append(path)
+    return written

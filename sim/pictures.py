@@ -1,0 +1,322 @@
+"""Pictures of flights and batches: a PNG per flight and a Markdown report per batch.
+
+Drawn with matplotlib's object API (``matplotlib.figure.Figure`` on the Agg canvas), never with
+pyplot's global state, so nothing needs a display and figures never leak between calls.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+from mpl_toolkits.axes_grid1.anchored_artists import AnchoredSizeBar
+
+from .flight_log import FlightLog, VehicleTrack, read_flight_log
+from .replay import planned_exposure_at, threat_rings
+
+__all__ = ["flight_figure", "flight_png", "batch_report", "REPORT_NAME", "TRACK_LABEL", "PLAN_LABEL",
+           "realised_ratio", "scale_bar_length"]
+
+REPORT_NAME = "report.md"
+"""File name of the batch report written by :func:`batch_report`."""
+
+TRACK_LABEL = "{vehicle} flown"
+"""Label of a vehicle's flown-track line in the map axes (``str.format`` with ``vehicle``)."""
+
+PLAN_LABEL = "{vehicle} planned"
+"""Label of a vehicle's planned-path line in the map axes."""
+
+_DPI = 100
+_FIGSIZE = (8.0, 10.0)  # in
+_THREAT_MARKERS = {"radar": ("^", "tab:red"), "passive": ("s", "tab:olive")}
+_COLOURS = ("tab:blue", "tab:orange", "tab:green", "tab:purple", "tab:brown", "tab:pink")
+_KM = 1000.0
+
+
+def realised_ratio(track: VehicleTrack) -> float:
+    """Realised (planar) over planned exposure of a vehicle; NaN without plan, states or cost."""
+    if track.plan is None or len(track.states["time"]) == 0 or not track.plan.cost > 0.0:
+        return math.nan
+    return float(track.states["exposure_planar"][-1]) / track.plan.cost
+
+
+def scale_bar_length(extent: float) -> float:
+    """A round scale-bar length, km, of about a fifth of ``extent`` (km): 1, 2 or 5 times a power of 10."""
+    if not (math.isfinite(extent) and extent > 0.0):
+        return 1.0
+    target = extent / 5.0
+    power = 10.0 ** math.floor(math.log10(target))
+    return max(m * power for m in (1.0, 2.0, 5.0) if m * power <= target)
+
+
+def _title(log: FlightLog) -> str:
+    parts = []
+    for name, track in log.vehicles.items():
+        ratio = realised_ratio(track)
+        status = log.statuses.get(name, "unknown")
+        parts.append(f"{name} ({status}): realised/planned = "
+                     + ("n/a" if math.isnan(ratio) else f"{ratio:.4f}"))
+    head = log.scenario_name + (" (flight failed)" if log.failed else "")
+    return head + "\n" + "; ".join(parts) if parts else head
+
+
+def _frame(axes: Any, points_km: np.ndarray) -> None:
+    """Equal axes around threats, plans and tracks (rings may run off the picture), km."""
+    points_km = points_km[np.all(np.isfinite(points_km), axis=1)]
+    if len(points_km) == 0:
+        axes.set_aspect("equal", adjustable="datalim")
+        return
+    low, high = points_km.min(axis=0), points_km.max(axis=0)
+    half = 0.5 * max(float(np.max(high - low)), 1.0) * 1.3
+    centre = 0.5 * (low + high)
+    axes.set_xlim(centre[0] - half, centre[0] + half)
+    axes.set_ylim(centre[1] - half, centre[1] + half)
+    axes.set_aspect("equal", adjustable="box")
+
+
+def flight_figure(log: FlightLog | Path) -> Figure:
+    """The flight picture as a figure: map above, exposure against time below.
+
+    Parameters
+    ----------
+    log : FlightLog or pathlib.Path
+        A flight log, read or to read.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        ``fig.axes[0]``: plans (dashed) and flown tracks over the threats, east/north in km, equal
+        axes, with a scale bar and the rings where each threat's rate equals the planned mean
+        rate (the line labelled :data:`TRACK_LABEL` holds the logged positions in km).
+        ``fig.axes[1]``: cumulative exposure against time, flown (planar range) and planned at
+        the flown arc length.
+    """
+    if not isinstance(log, FlightLog):
+        log = read_flight_log(Path(log))
+    fig = Figure(figsize=_FIGSIZE, dpi=_DPI, layout="constrained")
+    FigureCanvasAgg(fig)
+    map_axes, exposure_axes = fig.subplots(2, 1, height_ratios=(3.0, 1.4))
+
+    for i, threat in enumerate(log.threats):
+        marker, colour = _THREAT_MARKERS.get(threat.kind, ("o", "black"))
+        map_axes.plot(threat.east / _KM, threat.north / _KM, marker=marker, color=colour, markersize=10,
+                      linestyle="none", label=f"{threat.kind} (power {threat.power:g})" if i == 0 else None,
+                      zorder=4)
+    ring_labelled = False
+    extent_points = [np.array([[t.east, t.north] for t in log.threats]).reshape(-1, 2) / _KM]
+    for i, (name, track) in enumerate(log.vehicles.items()):
+        colour = _COLOURS[i % len(_COLOURS)]
+        s = track.states
+        if track.plan is not None:
+            path = track.plan.path / _KM
+            # Drawn above the track, thin and dark, so that a track flown on the plan leaves it visible.
+            map_axes.plot(path[:, 0], path[:, 1], "--", color="black", linewidth=1.0, zorder=3,
+                          label=PLAN_LABEL.format(vehicle=name))
+            extent_points.append(path)
+            map_axes.plot(path[0, 0], path[0, 1], "o", color=colour, markersize=5)
+            map_axes.plot(path[-1, 0], path[-1, 1], "*", color=colour, markersize=10)
+            for threat in log.threats:
+                for factor_index, (_, ring) in enumerate(threat_rings(threat, track.plan)):
+                    map_axes.plot(ring[:, 0] / _KM, ring[:, 1] / _KM, color="0.6",
+                                  linestyle=":" if factor_index else "-", linewidth=0.8,
+                                  label=None if ring_labelled else "rate = 1x and 10x the mean planned rate")
+                    ring_labelled = True
+        if len(s["time"]):
+            map_axes.plot(s["east"] / _KM, s["north"] / _KM, "-", color=colour, linewidth=2.5,
+                          label=TRACK_LABEL.format(vehicle=name))
+            extent_points.append(np.column_stack([s["east"], s["north"]]) / _KM)
+            exposure_axes.plot(s["time"], s["exposure_planar"], "-", color=colour, linewidth=2.0,
+                               label=f"{name} flown")
+            if track.plan is not None:
+                exposure_axes.plot(s["time"], planned_exposure_at(track.plan, s["arc_length"]), "--",
+                                   color="black", linewidth=1.0, label=f"{name} planned at the flown arc length")
+    _frame(map_axes, np.concatenate(extent_points))
+    map_axes.set_xlabel("east (km)")
+    map_axes.set_ylabel("north (km)")
+    map_axes.grid(True, linewidth=0.4, alpha=0.5)
+    # Below the map, never over a threat or a track.
+    map_axes.legend(loc="upper center", bbox_to_anchor=(0.5, -0.09), ncols=2, fontsize="small", frameon=False)
+    x0, x1 = map_axes.get_xlim()
+    length = scale_bar_length(abs(x1 - x0))
+    map_axes.add_artist(AnchoredSizeBar(map_axes.transData, length, f"{length:g} km", loc="lower right",
+                                        pad=0.5, frameon=True, size_vertical=0.0))
+    exposure_axes.set_xlabel("time (s)")
+    exposure_axes.set_ylabel("cumulative exposure")
+    exposure_axes.grid(True, linewidth=0.4, alpha=0.5)
+    if exposure_axes.lines:
+        exposure_axes.legend(loc="upper left", fontsize="small")
+    fig.suptitle(_title(log), fontsize="medium")
+    return fig
+
+
+def flight_png(log: FlightLog | Path, out: Path) -> Path:
+    """Draw :func:`flight_figure` to a PNG file.
+
+    Parameters
+    ----------
+    log : FlightLog or pathlib.Path
+    out : pathlib.Path
+        The PNG to write (parent directories are created).
+
+    Returns
+    -------
+    pathlib.Path
+        ``out``.
+    """
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    flight_figure(log).savefig(out, format="png")
+    return out
+
+
+# --- batch report -------------------------------------------------------------------------------
+
+_COLUMNS: tuple[tuple[str, str, str], ...] = (
+    # summary key, header, format ("" for text)
+    ("name", "vehicle", ""),
+    ("aircraft", "aircraft", ""),
+    ("status", "status", ""),
+    ("method", "plan", ""),
+    ("guidance_law", "law", ""),
+    ("planned_cost", "planned exposure", ".4g"),
+    ("realised_planar", "realised exposure", ".4g"),
+    ("ratio", "realised/planned", ".4f"),
+    ("planned_length", "planned length (km)", "km"),
+    ("flown_length", "flown length (km)", "km"),
+    ("flight_time", "flight time (s)", ".1f"),
+    ("miss_distance", "miss (m)", ".1f"),
+    ("max_saturation_time", "max saturation (s)", ".1f"),
+    ("max_altitude_error", "max altitude error (m)", ".1f"),
+    ("max_airspeed_error", "max airspeed error (m/s)", ".2f"),
+)
+
+
+def _cell(value: Any, fmt: str) -> str:
+    if value is None:
+        return "–"
+    if fmt and isinstance(value, (int, float)) and not isinstance(value, bool):
+        if not math.isfinite(value):
+            return str(value)
+        return f"{value / _KM:.3f}" if fmt == "km" else format(value, fmt)
+    return _escape(str(value))
+
+
+def _escape(text: str) -> str:
+    """Text safe inside a Markdown table cell or line: no pipes or line breaks."""
+    return " ".join(text.replace("|", "\\|").split())
+
+
+def _link(target: str | None, out_dir: Path, root: Path) -> str | None:
+    """``target`` (absolute, or relative to ``root``) as a POSIX path relative to ``out_dir``."""
+    if not target:
+        return None
+    path = Path(target)
+    if not path.is_absolute():
+        path = root / path
+    return Path(os.path.relpath(path.resolve(), out_dir.resolve())).as_posix()
+
+
+def _entries(summary: Mapping[str, Any]) -> list[Mapping[str, Any]]:
+    if not isinstance(summary, Mapping):
+        raise TypeError(f"a batch summary is a mapping (summary.json), got {type(summary).__name__}")
+    entries = summary.get("scenarios", [])
+    if not isinstance(entries, Sequence) or isinstance(entries, (str, bytes)):
+        raise ValueError(f"summary['scenarios'] must be a list of scenario entries, got {type(entries).__name__}")
+    for i, entry in enumerate(entries):
+        if not isinstance(entry, Mapping):
+            raise ValueError(f"summary['scenarios'][{i}] must be a mapping, got {type(entry).__name__}")
+        vehicles = entry.get("vehicles") or []
+        if not isinstance(vehicles, Sequence) or not all(isinstance(v, Mapping) for v in vehicles):
+            raise ValueError(f"summary['scenarios'][{i}]['vehicles'] must be a list of mappings")
+    return list(entries)
+
+
+def batch_report(summary: Mapping[str, Any], out_dir: Path, *, root: Path | None = None) -> Path:
+    """Write ``report.md``: the batch's summary table and each scenario's picture.
+
+    Parameters
+    ----------
+    summary : Mapping
+        The batch summary (the structure of ``summary.json``: ``{"batch": {...}, "scenarios":
+        [{"scenario", "file", "log", "png", "rrd", "error", "vehicles": [{...}]}]}``, SI units).
+        Every key but ``scenarios`` is optional; missing values show as a dash.
+    out_dir : pathlib.Path
+        Folder of the report (created if needed).
+    root : pathlib.Path, optional
+        Folder that relative ``file``/``log``/``png``/``rrd`` paths in the summary are relative to;
+        by default the current directory. Links in the report are relative to ``out_dir``, so the
+        report reads on a code-hosting page.
+
+    Returns
+    -------
+    pathlib.Path
+        ``out_dir / "report.md"``.
+
+    Raises
+    ------
+    TypeError, ValueError
+        ``summary`` does not have the structure above (the message names the field).
+    """
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    root = Path.cwd() if root is None else Path(root)
+    entries = _entries(summary)
+    batch = summary.get("batch") or {}
+    count = batch.get("scenarios", len(entries))
+    failed = batch.get("failed", sum(1 for e in entries if e.get("error")))
+    lines = ["# Batch report", ""]
+    facts = [f"{count} scenario{'s' if count != 1 else ''}", f"{failed} failed"]
+    if isinstance(batch.get("wall_time"), (int, float)):
+        facts.append(f"wall time {batch['wall_time']:.1f} s")
+    lines += [", ".join(facts) + ".",
+              "", "Exposures are power-weighted line integrals of the rate (m^-3 for radars of power 1); "
+              "realised exposure uses planar range, like the plan.", ""]
+
+    header = ["scenario"] + [title for _, title, _ in _COLUMNS]
+    lines += ["| " + " | ".join(header) + " |", "|" + "|".join(["---"] * len(header)) + "|"]
+    for entry in entries:
+        name = _escape(str(entry.get("scenario", "?")))
+        anchor = f"[{name}](#{_anchor(name)})"
+        vehicles = entry.get("vehicles") or []
+        if not vehicles:
+            cells = [anchor] + ["–"] * len(_COLUMNS)
+            if entry.get("error"):
+                cells[3] = "**failed**"
+            lines.append("| " + " | ".join(cells) + " |")
+        for vehicle in vehicles:
+            lines.append("| " + " | ".join([anchor] + [_cell(vehicle.get(key), fmt) for key, _, fmt in _COLUMNS])
+                         + " |")
+    lines.append("")
+
+    for entry in entries:
+        name = _escape(str(entry.get("scenario", "?")))
+        lines += [f"## {name}", ""]
+        links = []
+        for key, title in (("file", "scenario"), ("log", "flight log (MCAP)"), ("rrd", "Rerun recording")):
+            target = _link(entry.get(key), out_dir, root)
+            if target:
+                links.append(f"[{title}]({target})")
+        if links:
+            lines += [" · ".join(links), ""]
+        if entry.get("error"):
+            lines += [f"**Failed:** `{_escape(str(entry['error'])).replace('`', chr(39))}`", ""]
+        picture = _link(entry.get("png"), out_dir, root)
+        if picture:
+            lines += [f"![{name}]({picture})", ""]
+        elif not entry.get("error"):
+            lines += ["(no picture)", ""]
+    path = out_dir / REPORT_NAME
+    path.write_text("\n".join(lines), encoding="utf-8")
+    return path
+
+
+def _anchor(heading: str) -> str:
+    """The anchor GitHub gives a heading: lower case, spaces to dashes, most punctuation dropped."""
+    kept = "".join(c for c in heading.lower() if c.isalnum() or c in " -_")
+    return kept.replace(" ", "-")
