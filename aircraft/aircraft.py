@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 import os
+from collections.abc import Callable
 from types import TracebackType
 
 import jsbsim
@@ -37,6 +38,10 @@ DEFAULT_INNER_LOOP_RATE = 20.0
 """Default rate of the inner loops, Hz (every 6th FDM step at dt = 1/120 s)."""
 
 _MAX_DT = 0.05  # s; JSBSim's models are tuned for 1/120 and stay stable to about 1/30
+# What one state read takes from JSBSim, in the order Aircraft.state unpacks it.
+_STATE_ENTRIES = (ECEF_X, ECEF_Y, ECEF_Z, VELOCITY_NORTH, VELOCITY_EAST, VELOCITY_DOWN, SIM_TIME, ALTITUDE_SL,
+                  ALTITUDE_AGL, HEADING, ROLL, PITCH, TRUE_AIRSPEED, CALIBRATED_AIRSPEED, HEADING_RATE,
+                  WEIGHT_ON_WHEELS)
 
 
 def _wrap(angle: float) -> float:
@@ -105,6 +110,7 @@ class Aircraft:
         self._airspeed = 0.0
         self._counter = 0
         self._start_time = 0.0
+        self._read_state: Callable[[], list[float]] | None = None
 
     @property
     def model(self) -> str:
@@ -320,12 +326,14 @@ class Aircraft:
         """The current state, SI units, local ENU frame (``failed`` says if the flight is over)."""
         self._executive()
         p = self.properties
-        x, y, z = p.get(ECEF_X), p.get(ECEF_Y), p.get(ECEF_Z)
-        v_north, v_east, v_down = p.get(VELOCITY_NORTH), p.get(VELOCITY_EAST), p.get(VELOCITY_DOWN)
+        if self._read_state is None:
+            self._read_state = p.reader(_STATE_ENTRIES)
+        (x, y, z, v_north, v_east, v_down, sim_time, altitude, altitude_agl, heading, bank, pitch, airspeed,
+         calibrated_airspeed, heading_rate, weight_on_wheels) = self._read_state()
         values = dict(
-            time=p.get(SIM_TIME) - self._start_time, altitude=p.get(ALTITUDE_SL), altitude_agl=p.get(ALTITUDE_AGL),
-            heading=_wrap(p.get(HEADING)), bank=p.get(ROLL), pitch=p.get(PITCH), airspeed=p.get(TRUE_AIRSPEED),
-            calibrated_airspeed=p.get(CALIBRATED_AIRSPEED), vertical_speed=-v_down, turn_rate=p.get(HEADING_RATE))
+            time=sim_time - self._start_time, altitude=altitude, altitude_agl=altitude_agl,
+            heading=_wrap(heading), bank=bank, pitch=pitch, airspeed=airspeed,
+            calibrated_airspeed=calibrated_airspeed, vertical_speed=-v_down, turn_rate=heading_rate)
         raw = (x, y, z, v_north, v_east, v_down, *values.values())
         if not all(math.isfinite(v) for v in raw):
             bad = [k for k, v in values.items() if not math.isfinite(v)] or ["position or velocity"]
@@ -336,7 +344,7 @@ class Aircraft:
         east, north, up = self.frame.ecef_to_enu(x, y, z)
         latitude, longitude, _ = ecef_to_geodetic(x, y, z)
         failed = None
-        if values["altitude_agl"] <= 0.0 or p.get(WEIGHT_ON_WHEELS) > 0.0:
+        if altitude_agl <= 0.0 or weight_on_wheels > 0.0:
             failed = f"crashed: touched the ground (height above ground {values['altitude_agl']:.1f} m)"
         elif values["calibrated_airspeed"] < self.spec.stall_speed:
             failed = (f"stalled: calibrated airspeed {values['calibrated_airspeed']:.1f} m/s below the "

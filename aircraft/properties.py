@@ -11,7 +11,7 @@ times faster than ``fdm[name]``), converting to and from SI with the declared un
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Iterable
+from collections.abc import Callable, Iterable, Sequence
 
 import jsbsim
 
@@ -256,6 +256,15 @@ class BoundProperties:
     def nodes(self, entry: Property) -> tuple[jsbsim.FGPropertyNode, ...]:
         """All cached nodes of an entry: one per engine for per-engine entries, else one."""
         return self._entry_nodes(entry)
+
+    def reader(self, entries: Sequence[Property]) -> Callable[[], list[float]]:
+        """A fast reader of several entries at once (engine 0), in SI units.
+
+        The nodes and unit factors are looked up once here; each call of the returned function
+        only reads the cached nodes (the per-tick state read of the flight loop).
+        """
+        pairs = tuple((self.node(entry).get_double_value, entry.to_si) for entry in entries)
+        return lambda: [read() * scale for read, scale in pairs]
 
     def get(self, entry: Property, engine: int = 0) -> float:
         """Value of an entry in SI units (rad, m, m/s, s; dimensionless as they are)."""
