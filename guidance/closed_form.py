@@ -15,6 +15,13 @@ with ``phi = atan2(r0**k sin(k theta_f), rf**k - r0**k cos(k theta_f))`` (Eq. 3.
 taken by atan2) the departure angle from the outward radial, the heading from the radial
 ``k theta + phi`` (Eq. 3.28) and the cost ``|w0 - wf| / k``, which equals Eq. 3.7/3.42 and
 Eq. 4.18.
+
+Checked against quadrature (tests/test_closed_form.py), two printed results of chapter IV are
+wrong: Eq. 4.20 gives the symmetric passive cost as ``2 tan(theta_f/2) / Ro``, but Eq. 4.18
+gives (and quadrature confirms) ``2 sin(theta_f/2) / Ro``; and the passive length grows without
+bound as ``theta_f -> pi``, not ``pi/3`` as the text after Eq. 4.20 says. Eq. 4.21 (the
+maximum range, the circle's diameter) holds only when the arc passes its peak
+(``phi < pi/2 < theta_f + phi``); otherwise the maximum is the larger end range.
 """
 
 from __future__ import annotations

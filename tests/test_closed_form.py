@@ -121,3 +121,16 @@ def test_bad_arguments():
         g.single_threat(1.0, 1.0, 4.0)
     with pytest.raises(ValueError, match="exponent"):
         g.single_threat(1.0, 1.0, 0.1, exponent=3)
+
+
+def test_symmetric_passive_cost_is_2_sin_not_eq_4_20():
+    """Eq. 4.20 prints J = 2 tan(theta_f/2)/Ro for Ro = Rf; quadrature says 2 sin(theta_f/2)/Ro.
+
+    The general Eq. 4.18 (chord / (Ro Rf)) is right and gives 2 sin(theta_f/2)/Ro; the last step
+    of the proof of Remark 4.2.5 turns sqrt(2 - 2 cos) into 2 tan instead of 2 sin.
+    """
+    for th in (30.0, 90.0, 150.0):
+        sol = g.single_threat(2.0, 2.0, th * DEG, exponent=2)
+        by_quadrature, _ = _quadrature_cost_and_length(sol)
+        assert by_quadrature == pytest.approx(2 * math.sin(th * DEG / 2) / 2.0, rel=1e-10)
+        assert abs(by_quadrature - 2 * math.tan(th * DEG / 2) / 2.0) > 1e-3
