@@ -14,7 +14,7 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 demo: $(STAMP)
-	$(BIN)/rosefly batch scenarios/ --replay
+	$(BIN)/rosefly batch scenarios/ --replay --logs logs/demo
 
 test: $(STAMP)
 	CI=$${CI:-1} $(BIN)/python -m pytest -q

@@ -24,11 +24,9 @@ from .tables import Column, format_table
 
 __all__ = ["main", "build_parser"]
 
-DEG = 180.0 / math.pi
-
 PLAN_COLUMNS = (Column("vehicle", "vehicle"), Column("method", "method"), Column("cost", "cost", ".6g"),
-                Column("length_m", "length", ".1f"), Column("departure_deg", "departure_course", ".2f", DEG),
-                Column("arrival_deg", "arrival_course", ".2f", DEG), Column("lambda", "lambda", ".4g"))
+                Column("length_m", "length", ".1f"), Column("departure_deg", "departure_deg", ".2f"),
+                Column("arrival_deg", "arrival_deg", ".2f"), Column("lambda", "lambda", ".4g"))
 
 REPORT_COLUMNS = (Column("vehicle", "name"), Column("aircraft", "aircraft"), Column("status", "status"),
                   Column("law", "guidance_law"), Column("planned", "planned_cost", ".5g"),
@@ -50,6 +48,12 @@ def _plan_rows(path: Path) -> list[dict[str, object]]:
     return rows
 
 
+def _with_degrees(row: dict[str, object]) -> dict[str, object]:
+    """A plan row with its courses also in degrees true, in [0, 360) (for the table)."""
+    return {**row, "departure_deg": math.degrees(float(row["departure_course"])) % 360.0,
+            "arrival_deg": math.degrees(float(row["arrival_course"])) % 360.0}
+
+
 def _cmd_plan(args: argparse.Namespace) -> int:
     rows = _plan_rows(args.scenario)
     if args.curve:
@@ -60,7 +64,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(rows, indent=2))
     else:
-        print(format_table(rows, PLAN_COLUMNS))
+        print(format_table([_with_degrees(r) for r in rows], PLAN_COLUMNS))
     return 0
 
 
