@@ -186,13 +186,14 @@ _COLUMNS: tuple[tuple[str, str, str], ...] = (
     ("guidance_law", "law", ""),
     ("planned_cost", "planned exposure", ".4g"),
     ("realised_planar", "realised exposure", ".4g"),
+    ("realised_slant", "realised, slant range", ".4g"),
     ("ratio", "realised/planned", ".4f"),
     ("planned_length", "planned length (km)", "km"),
     ("flown_length", "flown length (km)", "km"),
     ("flight_time", "flight time (s)", ".1f"),
     ("miss_distance", "miss (m)", ".1f"),
     ("max_saturation_time", "max saturation (s)", ".1f"),
-    ("max_altitude_error", "max altitude error (m)", ".1f"),
+    ("max_altitude_error", "max altitude error (m)", ".2f"),
     ("max_airspeed_error", "max airspeed error (m/s)", ".2f"),
 )
 
@@ -305,7 +306,8 @@ def batch_report(summary: Mapping[str, Any], out_dir: Path, *, root: Path | None
         if links:
             lines += [" · ".join(links), ""]
         if entry.get("error"):
-            lines += [f"**Failed:** `{_escape(str(entry['error'])).replace('`', chr(39))}`", ""]
+            message = " ".join(str(entry["error"]).split()).replace("`", "'")  # one line, one code span
+            lines += [f"**Failed:** `{message}`", ""]
         picture = _link(entry.get("png"), out_dir, root)
         if picture:
             lines += [f"![{name}]({picture})", ""]
