@@ -1,15 +1,21 @@
-"""Flight pictures and batch reports: real PNG files, plotted data equal to the logged data."""
+"""Flight pictures, batch reports and the dissertation figures: real PNG files, plotted data equal to
+the logged data and to independent numerics."""
 
 from __future__ import annotations
 
+import math
 import re
 import struct
 from pathlib import Path
 
 import numpy as np
 import pytest
+from matplotlib.figure import Figure
 
 import guidance
+from guidance import single_threat
+from sim.figures import (FIGURES, RANGE_RATIOS, r_max_label, radar_length, radar_paths, radar_r_max,
+                         radar_versus_passive, write_figures)
 from sim.flight_log import FlightLogWriter, read_flight_log
 from sim.pictures import (PLAN_LABEL, REPORT_NAME, TRACK_LABEL, batch_report, flight_figure, flight_png,
                           scale_bar_length)
@@ -188,3 +194,94 @@ def test_batch_report_rejects_malformed_summaries(tmp_path):
         batch_report({"scenarios": [{"scenario": "a", "vehicles": [1]}]}, tmp_path)
     empty = batch_report({}, tmp_path / "empty")
     assert "0 scenarios, 0 failed" in empty.read_text()
+
+
+# --- figures of the dissertation ---------------------------------------------------------------
+
+def _lines(draw) -> tuple[Figure, dict[str, object]]:
+    """Draw a registered figure function into a fresh Figure; its lines by label."""
+    fig = Figure()
+    draw(fig)
+    return fig, {line.get_label(): line for ax in fig.axes for line in ax.get_lines()}
+
+
+def test_write_figures(tmp_path):
+    written = write_figures(tmp_path / "figures", dpi=60)
+    assert [p.name for p in written] == [name for name, _ in FIGURES]
+    for path in written:
+        width, height = png_size(path)
+        assert 300 <= width <= 3000 and 200 <= height <= 3000, path
+
+
+def test_registry_takes_more_figures_and_rejects_bad_names(tmp_path):
+    def circle(fig: Figure) -> None:
+        ax = fig.subplots()
+        t = np.linspace(0.0, 2.0 * math.pi, 50)
+        ax.plot(np.cos(t), np.sin(t), label="unit circle")
+        ax.set_xlabel("x")
+        ax.legend()
+
+    [path] = write_figures(tmp_path, (("circle.png", circle),), dpi=40)
+    assert path == tmp_path / "circle.png" and png_size(path)[0] > 0
+    with pytest.raises(ValueError, match="unique"):
+        write_figures(tmp_path, (("a.png", circle), ("a.png", circle)))
+    with pytest.raises(ValueError, match="ending in .png"):
+        write_figures(tmp_path, (("sub/a.svg", circle),))
+
+
+def test_r_max_curves_equal_the_closed_form_and_the_sampled_path():
+    fig, lines = _lines(radar_r_max)
+    ax = fig.axes[0]
+    assert ax.get_xlabel() and ax.get_ylabel() and ax.get_legend() is not None
+    for ratio in RANGE_RATIOS:
+        line = lines[r_max_label(ratio)]
+        theta_deg, r_max = np.asarray(line.get_xdata()), np.asarray(line.get_ydata())
+        assert theta_deg.min() > 0.0 and theta_deg.max() == pytest.approx(59.0)
+        expected = [single_threat(1.0, ratio, math.radians(t), 4).r_max for t in theta_deg]
+        np.testing.assert_allclose(r_max, expected, rtol=1e-12)
+        # Independently: the largest range of Eq. 3.4 sampled densely along the path.
+        for t in theta_deg[::40]:
+            solution = single_threat(1.0, ratio, math.radians(t), 4)
+            sampled = solution.radius(np.linspace(0.0, solution.theta_f, 20001)).max()
+            assert r_max[list(theta_deg).index(t)] == pytest.approx(sampled, rel=1e-6)
+
+
+def test_length_curves_equal_the_polyline_length_of_the_path():
+    _, lines = _lines(radar_length)
+    for ratio in RANGE_RATIOS:
+        line = lines[r_max_label(ratio)]
+        theta_deg, length = np.asarray(line.get_xdata()), np.asarray(line.get_ydata())
+        for i in range(0, len(theta_deg), 47):
+            solution = single_threat(1.0, ratio, math.radians(theta_deg[i]), 4)
+            theta = np.linspace(0.0, solution.theta_f, 200001)
+            r = solution.radius(theta)
+            xy = np.column_stack([r * np.cos(theta), r * np.sin(theta)])
+            polyline = np.sum(np.hypot(*np.diff(xy, axis=0).T))
+            assert length[i] == pytest.approx(polyline, rel=1e-5)
+
+
+def test_radar_paths_end_at_the_goals():
+    fig, lines = _lines(radar_paths)
+    assert len(fig.axes) == 4
+    for ax in fig.axes:
+        theta_f = math.radians(float(ax.get_title().split("=")[1].strip(" °")))
+        paths = {line.get_label(): line for line in ax.get_lines()}
+        for ratio in RANGE_RATIOS:
+            line = paths[r_max_label(ratio)]
+            x, y = np.asarray(line.get_xdata()), np.asarray(line.get_ydata())
+            assert (x[0], y[0]) == pytest.approx((1.0, 0.0), abs=1e-9)
+            assert (x[-1], y[-1]) == pytest.approx((ratio * math.cos(theta_f), ratio * math.sin(theta_f)), abs=1e-9)
+
+
+def test_passive_optimum_is_the_circle_through_sensor_start_and_goal():
+    fig, _ = _lines(radar_versus_passive)
+    for ax in fig.axes:
+        passive = next(line for line in ax.get_lines() if line.get_label().startswith("passive"))
+        xy = np.column_stack([passive.get_xdata(), passive.get_ydata()])
+        start, goal = xy[0], xy[-1]
+        # Circumcentre of the sensor (origin), start and goal (Theorem 4.2.1).
+        a = np.array([start, goal])
+        centre = np.linalg.solve(2.0 * a, np.sum(a * a, axis=1))
+        np.testing.assert_allclose(np.hypot(*(xy - centre).T), np.hypot(*centre), rtol=1e-6)
+        radar = next(line for line in ax.get_lines() if line.get_label().startswith("radar"))
+        assert np.hypot(radar.get_xdata(), radar.get_ydata()).max() > np.hypot(*xy.T).max()

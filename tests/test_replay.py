@@ -6,6 +6,7 @@ import math
 import os
 import shutil
 import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -156,7 +157,7 @@ def test_replay_of_a_real_flight(real_flight):
 
 
 def test_rerun_verifies_the_recording(two_ship, tmp_path):
-    rerun = shutil.which("rerun", path=str(Path(os.sys.executable).parent)) or shutil.which("rerun")
+    rerun = shutil.which("rerun", path=str(Path(sys.executable).parent)) or shutil.which("rerun")
     assert rerun is not None, "rerun-sdk installs the rerun command"
     rrd = replay(two_ship[0], tmp_path / "out" / "two.rrd")
     done = subprocess.run([rerun, "rrd", "verify", str(rrd)], env=dict(os.environ), capture_output=True,
