@@ -117,7 +117,16 @@ def test_replay_of_a_real_flight(real_flight):
     reader = RrdReader(rrd)
     [store] = reader.recordings()
     assert store.application_id == APPLICATION_ID and store.recording_id == recording_id(real_flight)
-    assert len(reader.blueprints()) == 1
+    [blueprint] = reader.blueprints()
+    views = set()
+    for chunk in reader.stream(store=blueprint):
+        names = chunk.to_record_batch().schema.names
+        if "ViewBlueprint:class_identifier" in names:
+            batch = chunk.to_record_batch()
+            views.add((batch.column("ViewBlueprint:class_identifier").to_pylist()[0][0],
+                       batch.column("ViewBlueprint:space_origin").to_pylist()[0][0]))
+    assert views == {("3D", "world"), ("TextDocument", "scenario")} | {("TimeSeries", f"plots/{panel}")
+                                                                       for panel, _ in PLOT_PANELS}
 
     for path in ("/world", "/scenario", "/world/threats/0", "/world/threats/0/rings/OV10",
                  "/" + vehicle_entity("OV10", "plan"), "/" + vehicle_entity("OV10", "track")):
