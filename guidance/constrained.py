@@ -73,17 +73,18 @@ METHOD = "constrained"
 # a(t) exceeds _COARSE_TAIL; results are refined until it is below _TAIL_TOL (rad).
 _NODES_START = 32
 _NODES_MAX = 512
-_COARSE_TAIL = 1e-8
-_TAIL_TOL = 1e-14
+_COARSE_TAIL = 1e-7
+_TAIL_TOL = 1e-12
 # Longest scaled length (in units of r0) searched for the fold of the multiplier.
 _LONGEST_SEARCH = 1e4
-_NEWTON_TOL = 1e-13
+_NEWTON_TOL = 1e-13      # final members
+_CONTINUE_TOL = 1e-10    # members on the way
 _NEWTON_ITER = 30
-# Vertices of the path: equal steps of ``ds / r`` (log-polar arc length), so every segment spans
-# the same angle as seen from the threat; 2.5e-4 rad keeps the polyline's exposure and length
-# within ~1e-8 of the curve's.
-_POLYLINE_STEP = 2.5e-4
-_FINE_SAMPLES = 20001
+# Vertices of the path: steps of at most _POLYLINE_STEP in both ``ds / r`` (the angle a segment
+# spans as seen from the threat) and the turn of the track; chords then keep the polyline's
+# exposure and length within ~1e-8 of the curve's.
+_POLYLINE_STEP = 5e-4
+_FINE_SAMPLES = 4001
 # A length this close to the distance is the straight segment (lambda = inf).
 _STRAIGHT_REL = 1e-10
 
@@ -218,7 +219,7 @@ def _system(prob: _Problem, grid: _Grid, z: np.ndarray, mode: str, target: float
     res[:m] = alpha - alpha[0] - span * (q @ f)
     jac[:m, :m] = np.eye(m) - span * (q * (ca * g)[None, :] + q @ ((sa * g_u)[:, None] * du_da))
     jac[:m, 0] -= 1.0
-    jac[:m, m] = -(q @ f) - q @ (sa * g_u * u / span)
+    jac[:m, m] = -(q @ f) - q @ (sa * g_u * u)
     jac[:m, m + 1] = -span * (q @ (sa * g_b))
     # Row 0 (alpha_0 - alpha_0 = 0) is empty: it carries u(1) = uf.
     res[0] = span * (w @ ca) - prob.uf
@@ -251,9 +252,14 @@ def _admissible(prob: _Problem, grid: _Grid, z: np.ndarray) -> bool:
     return bool(np.all(np.abs(u) < 60.0) and np.all(_bend(prob, u, beta)[3] > 0.0))
 
 
-def _newton(prob: _Problem, grid: _Grid, z: np.ndarray, mode: str, target: float
-            ) -> tuple[np.ndarray, tuple] | None:
-    """Newton's method with step halving that keeps ``1 + lambda r**n > 0``; None if it fails."""
+def _newton(prob: _Problem, grid: _Grid, z: np.ndarray, mode: str, target: float,
+            tol: float) -> tuple[np.ndarray, tuple] | None:
+    """Newton's method with step halving that keeps ``1 + lambda r**n > 0``; None if it fails.
+
+    Converged when a full step is below ``tol`` (relative), or below 1e3 ``tol`` and no longer
+    shrinking (round-off of the collocation sums).
+    """
+    previous = math.inf
     for _ in range(_NEWTON_ITER):
         res, jac = _system(prob, grid, z, mode, target)
         if not np.all(np.isfinite(res)):
@@ -271,14 +277,17 @@ def _newton(prob: _Problem, grid: _Grid, z: np.ndarray, mode: str, target: float
             if t < 1e-6:
                 return None
         z = z + t * step
-        if t == 1.0 and float(np.max(np.abs(step))) < _NEWTON_TOL * (1.0 + abs(z[-2])):
+        size = float(np.max(np.abs(step))) / (1.0 + abs(z[-2]))
+        if t == 1.0 and (size < tol or (size < 1e3 * tol and size > 0.25 * previous)):
             res, jac = _system(prob, grid, z, mode, target)
             return z, lu_factor(jac, check_finite=False)
+        previous = size if t == 1.0 else math.inf
     return None
 
 
-def _member(prob: _Problem, grid: _Grid, z: np.ndarray, mode: str, target: float) -> _Member | None:
-    out = _newton(prob, grid, z, mode, target)
+def _member(prob: _Problem, grid: _Grid, z: np.ndarray, mode: str, target: float,
+            tol: float = _NEWTON_TOL) -> _Member | None:
+    out = _newton(prob, grid, z, mode, target, tol)
     if out is None:
         return None
     z, lu = out
@@ -307,20 +316,22 @@ def _tail(point: _Member) -> float:
     return float(np.max(np.abs(_coefficients(point.alpha)[-4:])))
 
 
-def _finer(prob: _Problem, point: _Member) -> _Member | None:
+def _finer(prob: _Problem, point: _Member, newton_tol: float) -> _Member | None:
     n = min(2 * point.grid.n, _NODES_MAX)
     z = np.concatenate([_resample(point.alpha, n), [point.span, point.beta]])
-    return _member(prob, _grid(n), z, point.mode, point.param)
+    return _member(prob, _grid(n), z, point.mode, point.param, newton_tol)
 
 
-def _refine(prob: _Problem, point: _Member, tol: float = _TAIL_TOL) -> _Member:
-    """Double the collocation size until the Chebyshev tail of alpha is below ``tol``."""
+def _refine(prob: _Problem, point: _Member, tol: float = _TAIL_TOL,
+            newton_tol: float = _NEWTON_TOL) -> _Member:
+    """Double the collocation size until the Chebyshev tail of alpha is below ``tol``, then polish."""
     while _tail(point) > tol and point.grid.n < _NODES_MAX:
-        finer = _finer(prob, point)
+        finer = _finer(prob, point, newton_tol)
         if finer is None:
             break
         point = finer
-    return point
+    polished = _member(prob, point.grid, _vector(point), point.mode, point.param, newton_tol)
+    return point if polished is None else polished
 
 
 def _switch(prob: _Problem, point: _Member, mode: str) -> _Member:
@@ -328,7 +339,7 @@ def _switch(prob: _Problem, point: _Member, mode: str) -> _Member:
     if mode == point.mode:
         return point
     value = point.length() if mode == "length" else point.beta
-    out = _member(prob, point.grid, _vector(point), mode, value)
+    out = _member(prob, point.grid, _vector(point), mode, value, _CONTINUE_TOL)
     if out is None:
         raise PlanningError("constrained planner: Newton's method failed when switching the "
                             "continuation parameter")
@@ -352,9 +363,9 @@ def _continue(prob: _Problem, point: _Member, mode: str, target: float, *,
         guess = _vector(point) + step * _tangent(point)
         if not _admissible(prob, point.grid, guess):
             guess = _vector(point)
-        nxt = _member(prob, point.grid, guess, mode, value)
+        nxt = _member(prob, point.grid, guess, mode, value, _CONTINUE_TOL)
         if nxt is None and point.grid.n < _NODES_MAX and _tail(point) > _COARSE_TAIL:
-            finer = _finer(prob, point)
+            finer = _finer(prob, point, _CONTINUE_TOL)
             if finer is not None:
                 point = finer
                 continue
@@ -367,7 +378,7 @@ def _continue(prob: _Problem, point: _Member, mode: str, target: float, *,
             continue
         point = nxt
         if _tail(point) > _COARSE_TAIL and point.grid.n < _NODES_MAX:
-            point = _refine(prob, point, _COARSE_TAIL)
+            point = _refine(prob, point, _COARSE_TAIL, _CONTINUE_TOL)
         if watch_fold and mode == "length" and _slope(point) >= 0.0:
             return point
         step *= 2.0
@@ -409,7 +420,7 @@ def _circle_start(prob: _Problem) -> _Member:
         raise PlanningError("constrained planner: Newton's method failed from the constant-range "
                             f"start (theta_f = {math.degrees(prob.theta_f):.6g} deg, "
                             f"rf/r0 = {math.exp(prob.uf):.6g})")
-    return _refine(prob, point, _COARSE_TAIL)
+    return _refine(prob, point, _COARSE_TAIL, _CONTINUE_TOL)
 
 
 def _start(prob: _Problem) -> _Member:
@@ -551,10 +562,10 @@ def _fold(prob: _Problem, start: _Member) -> tuple[_Member, _Member]:
 
 def _fold_member(prob: _Problem, before: _Member, after: _Member) -> _Member:
     """The fold itself, ``dbeta/dL = 0``, between two members (Brent on the tangent)."""
-    cache: dict[float, _Member] = {}
+    cache: dict[float, _Member] = {before.param: before, after.param: after}
 
     def slope(length: float) -> float:
-        base = before if abs(length - before.param) <= abs(length - after.param) else after
+        base = cache[min(cache, key=lambda known: abs(known - length))]
         cache[length] = _continue(prob, base, "length", length)
         return _slope(cache[length])
 
@@ -664,9 +675,17 @@ def _solve_length(prob: _Problem, r0: float, length: float, name: str) -> _Membe
 
 
 def _polyline(frame: ThreatFrame, sol: ConstrainedSolution) -> tuple[np.ndarray, np.ndarray]:
-    """Vertices at equal steps of ``ds / r`` and their true courses."""
-    count = max(int(math.ceil(sol.span / _POLYLINE_STEP)), 16) + 1
-    r, theta, from_radial = sol.polar_points(np.linspace(0.0, 1.0, count))
+    """Vertices at equal steps of ``max(ds / r, turn of the track)`` and their true courses."""
+    t = np.linspace(0.0, 1.0, _FINE_SAMPLES)
+    r, _, alpha = sol.polar_points(t)
+    # The track turns at d(theta + a)/dsigma = sin(a) (1 + G) = n sin(a) / (1 + lambda r**n).
+    turn = sol.exponent * np.sin(alpha) / (1.0 + sol.multiplier * r**sol.exponent)
+    rate = sol.span * np.maximum(1.0, np.abs(turn))
+    measure = np.concatenate([[0.0], np.cumsum(0.5 * (rate[1:] + rate[:-1]) * np.diff(t))])
+    count = max(int(math.ceil(measure[-1] / _POLYLINE_STEP)), 16) + 1
+    t_v = np.interp(np.linspace(0.0, measure[-1], count), measure, t)
+    t_v[0], t_v[-1] = 0.0, 1.0
+    r, theta, from_radial = sol.polar_points(t_v)
     return frame.to_local(r, theta), frame.course(theta, from_radial)
 
 
