@@ -19,13 +19,17 @@ medium. In log-polar coordinates ``u = ln r`` the metric ``g ds`` becomes
   ``lambda = 0`` this is ``a = k theta + phi`` (Eq. 3.28), for ``lambda -> inf`` ``a + theta =
   const``, a straight line, and ``r**n = k / lambda`` is the circle flown at constant range.
 
-This is Hebert's Eq. 5.12-5.13 rewritten in ``u``: both vanish at the same curves. The boundary
-value problem in ``tau = theta / theta_f`` (``u_tautau = (u_tau**2 + theta_f**2) h_u / h``,
-``u(0) = ln r0``, ``u(1) = ln rf``) is solved by Chebyshev collocation with Newton's method, the
-multiplier (as ``beta = atan(lambda r0**n)``, which keeps the straight line, ``beta = pi/2``, at
-a finite value) an unknown fixed by the length, written as a Clenshaw-Curtis quadrature. Solutions
-are continued in the length from the closed form (``lambda = 0``, Theorem 3.3.1) or from a
-constant-range circle, with tangent predictors.
+This is Hebert's Eq. 5.12-5.13 rewritten in ``u``: both vanish on the same curves. Along the
+log-polar arc length ``sigma = int ds / r`` the extremal is ``du/dsigma = cos a``,
+``dtheta/dsigma = sin a``, ``da/dsigma = G sin a`` with ``G = (k - lambda r**n) / (1 + lambda
+r**n)``; this parametrisation stays smooth where the path leaves radially or loops far out. It is
+solved by Chebyshev collocation of the integral form ``a(t) = a(0) + Lambda int_0^t G sin a``
+(``t = sigma / Lambda``) with Newton's method: unknowns ``a`` at the nodes, the span ``Lambda``
+and the multiplier as ``beta = atan(lambda r0**n)`` (the straight line is ``beta = pi/2``);
+equations ``u(1) = ln(rf / r0)``, ``theta(1) = theta_f`` and the length (Clenshaw-Curtis
+quadrature). Solutions are continued in the length, with tangent predictors, from the closed
+form (``lambda = 0``) or, beyond it, from the extremal that crosses the constant-range circle
+``r**n = k / lambda`` at ``sqrt(r0 rf)``.
 
 Existence (Sec. 5.3.2.1):
 
