@@ -78,7 +78,7 @@ METHOD = "constrained"
 _NODES_START = 32
 _NODES_MAX = 512
 _COARSE_TAIL = 1e-7
-_TAIL_TOL = 1e-12
+_TAIL_TOL = 1e-10
 # Longest scaled length (in units of r0) searched for the fold of the multiplier.
 _LONGEST_SEARCH = 1e4
 _NEWTON_TOL = 1e-13      # final members

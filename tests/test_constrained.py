@@ -161,7 +161,7 @@ def test_direct_optimisation_agrees(r0, rf, theta_f_deg, exponent, length):
     coarse, fine = (_direct_optimum(r0, rf, theta_f, exponent, length, m) for m in (16, 32))
     extrapolated = (4.0 * fine - coarse) / 3.0  # polyline error ~ 1/m**2
     assert fine > sol.cost
-    assert extrapolated == pytest.approx(sol.cost, rel=1e-4)
+    assert extrapolated == pytest.approx(sol.cost, rel=2e-5)
 
 
 @pytest.mark.parametrize("sense", [1, -1])
