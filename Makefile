@@ -1,6 +1,9 @@
 # Two commands on a fresh machine: `make demo` and `make test`.
 # The virtual environment is (re)built when missing or when pyproject.toml changes.
 PYTHON ?= python3
+# One BLAS thread per process: the batch runs one process per core, and threaded BLAS on small
+# matrices only adds contention (measured 10-40x slower collocation solves on a busy machine).
+export OPENBLAS_NUM_THREADS ?= 1
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed

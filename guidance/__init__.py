@@ -4,6 +4,8 @@ Pure NumPy/SciPy. SI units throughout: metres, seconds, radians; courses are tru
 ground, clockwise from north.
 """
 
+from .constrained import (ConstrainedSolution, CostLengthCurve, LengthBoundError, constrained_extremal,
+                          cost_length_curve, length_bounds, plan_constrained)
 from .course_control import TurnRateCommand, turn_rate_command
 from .closed_form import SingleThreatSolution, go_around_cost, single_threat
 from .errors import InfeasiblePlanError, NoOptimalPathError, PlanningError
@@ -23,4 +25,6 @@ __all__ = [
     "Plan", "ClosedFormGeometry", "plan", "METHODS",
     "CourseCommand", "OpenLoopHeadingLaw", "FeedbackHeadingLaw", "heading_law",
     "FollowerCommand", "PathFollower", "TurnRateCommand", "turn_rate_command",
+    "plan_constrained", "constrained_extremal", "cost_length_curve", "length_bounds", "ConstrainedSolution",
+    "CostLengthCurve", "LengthBoundError",
 ]

@@ -1,4 +1,4 @@
-"""The dissertation's characteristic figures (Hebert chapters III-IV), redrawn from our planners.
+"""The dissertation's characteristic figures (Hebert chapters III-V), redrawn from our planners.
 
 Every figure is a function that draws into a :class:`matplotlib.figure.Figure`; :data:`FIGURES`
 registers them with their file names, and :func:`write_figures` writes them all. A later planner
@@ -24,7 +24,7 @@ from guidance import single_threat
 
 __all__ = ["FigureFunction", "FIGURES", "RANGE_RATIOS", "THETA_F_DEG", "write_figures",
            "radar_paths", "passive_paths", "radar_r_max", "radar_length", "radar_versus_passive",
-           "r_max_label", "length_label"]
+           "constrained_paths", "cost_length", "r_max_label", "length_label"]
 
 FigureFunction = Callable[[Figure], None]
 """Draws one figure into an empty Figure (labelled axes and a legend)."""
@@ -142,16 +142,68 @@ def radar_versus_passive(fig: Figure) -> None:
     fig.suptitle("Radar versus passive-sensor optimum for the same end points", fontsize="medium")
 
 
+def _unit_problem(theta_deg: float) -> tuple[tuple[float, float], tuple[float, float]]:
+    """Start (1, 0) and goal at unit range and ``theta_deg`` counter-clockwise (Ro = Rf = 1)."""
+    theta = math.radians(theta_deg)
+    return (1.0, 0.0), (math.cos(theta), math.sin(theta))
+
+
+def constrained_paths(fig: Figure) -> None:
+    """Length-constrained optima (Fig. 5.7 analogue): exact lengths at 45 deg, fuel limits at 130 deg."""
+    radar = guidance.Radar(0.0, 0.0)
+    axes = fig.subplots(1, 2)
+    cases = ((45.0, "length", (1.0, 1.1, 1.2, 1.3)), (130.0, "max_length", (3.0, 5.0, 8.0, 12.667841)))
+    for ax, (theta_deg, option, factors) in zip(axes, cases):
+        start, goal = _unit_problem(theta_deg)
+        scale = single_threat(1.0, 1.0, math.radians(theta_deg)).length if option == "length" else 1.0
+        for factor, colour in zip(factors, _COLOURS):
+            p = guidance.plan(start, goal, [radar], **{option: factor * scale})
+            label = (f"L = {factor:g} l*" if option == "length" else f"L ≤ {factor:g} Ro") + \
+                f", J = {p.cost:.4f}, λ = {p.diagnostics.get('lambda', 0.0):.3g}"
+            ax.plot(p.path[:, 0], p.path[:, 1], color=colour, label=label)
+        ax.plot(0.0, 0.0, "^", color="black", markersize=8, label="radar")
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.set_title(f"Ro = Rf = 1, θf = {theta_deg:g}°", fontsize="medium")
+        ax.set_xlabel("x / Ro")
+        ax.set_ylabel("y / Ro")
+        ax.grid(True, linewidth=0.4, alpha=0.5)
+        ax.legend(fontsize="x-small", loc="upper center", bbox_to_anchor=(0.5, -0.13), frameon=False)
+    fig.suptitle("Minimum radar exposure with a path-length constraint (Eq. 5.11)", fontsize="medium")
+
+
+def cost_length(fig: Figure) -> None:
+    """Optimal cost against the exact path length, J*(L) (Fig. 5.10 analogue), Ro = Rf = 1."""
+    radar = guidance.Radar(0.0, 0.0)
+    ax = fig.subplots(1, 1)
+    for theta_deg, colour in zip((30.0, 45.0, 55.0, 90.0), _COLOURS):
+        start, goal = _unit_problem(theta_deg)
+        shortest, longest = guidance.length_bounds(start, goal, radar)
+        top = longest if math.isfinite(longest) else 4.0
+        curve = guidance.cost_length_curve(start, goal, radar, shortest + (top - shortest) * np.linspace(0.01, 0.99, 50))
+        ax.plot(curve.lengths, curve.costs, color=colour, label=f"θf = {theta_deg:g}°")
+        if math.isfinite(curve.unconstrained_length):
+            best = single_threat(1.0, 1.0, math.radians(theta_deg))
+            ax.plot(best.length, best.cost, "o", color=colour)
+    ax.set_xlabel("path length L / Ro")
+    ax.set_ylabel("optimal exposure J* Ro³")
+    ax.set_title("J*(L): dots are the unconstrained optima (λ = 0); beyond 60° J* falls towards "
+                 "the go-around value", fontsize="small")
+    ax.grid(True, linewidth=0.4, alpha=0.5)
+    ax.legend(fontsize="small")
+
+
 FIGURES: tuple[tuple[str, FigureFunction], ...] = (
     ("radar_paths.png", radar_paths),
     ("radar_r_max.png", radar_r_max),
     ("radar_length.png", radar_length),
     ("passive_paths.png", passive_paths),
     ("radar_versus_passive.png", radar_versus_passive),
+    ("constrained_paths.png", constrained_paths),
+    ("cost_length.png", cost_length),
 )
 """The registry: ``(file name, function drawing into a Figure)``, written in this order."""
 
-_SIZES = {"radar_versus_passive.png": (13.0, 5.0), "radar_paths.png": (10.0, 9.0),
+_SIZES = {"radar_versus_passive.png": (13.0, 5.0), "constrained_paths.png": (12.0, 7.0), "radar_paths.png": (10.0, 9.0),
           "passive_paths.png": (10.0, 9.0)}
 _DEFAULT_SIZE = (8.0, 5.5)  # in
 

@@ -140,3 +140,18 @@ def test_impossible_plan_is_rejected_before_flying():
     with pytest.raises(ScenarioError, match=r"vehicles\[0\].*60 deg"):
         _variant("radar_crosswind.toml", "goal = { east = 7071.068, north = 7071.068 }",
                  "goal = { east = 0.0, north = 10000.0 }", "too_wide")
+
+
+@pytest.mark.parametrize("name", ["radar_exact_length", "radar_130_max_length", "passive_fuel_limit"])
+def test_constrained_plans_are_flown_by_the_path_follower(tmp_path, name):
+    scenario = load_scenario(SCENARIOS / f"{name}.toml")
+    (v,) = fly(scenario, logs_dir=tmp_path).vehicles
+    assert v.method == "constrained" and v.guidance_law == "path-follower"
+    assert v.status == "arrived" and v.miss_distance < scenario.run.capture_radius
+    assert v.ratio == pytest.approx(1.0, abs=0.02)
+    assert v.flown_length == pytest.approx(v.planned_length, rel=0.01)
+    options = scenario.vehicles[0].plan
+    if options.length is not None:
+        assert v.planned_length == pytest.approx(options.length, rel=1e-6)
+    else:
+        assert v.planned_length <= options.max_length * (1 + 1e-9)
