@@ -64,10 +64,13 @@ _MIN_POLAR_ANGLE = math.radians(10.0)
 # a solution that rides this bound has run away towards infinite range (no optimum exists).
 _SEARCH_RADIUS = 100.0
 # SLSQP settings: the objective is normalised to about 1.
-_FTOL = 1e-13
-_MAX_ITERATIONS = 500
+_FTOL = 1e-12
+_MAX_ITERATIONS = 300
+_MAX_CONSTRAINT_ROUNDS = 6
 # At most 2**_MAX_SIDE_THREATS initial guesses pass the threats nearest the line on either side.
 _MAX_SIDE_THREATS = 4
+# Initial guesses pass those threats at this lateral distance, in start-goal distances.
+_CLEARANCE = 0.3
 
 
 @dataclass(frozen=True)
@@ -146,7 +149,14 @@ class _Problem:
 
 @dataclass(frozen=True)
 class _Family:
-    """Knots ``x_all`` (N + 1) -> path vertices ``base + (S @ x_all)[:, None] * direction``."""
+    """Knot values ``x`` -> path vertices ``base + g(S @ x_all)[:, None] * direction``.
+
+    ``S`` is the linear map from the ``N + 1`` knot values to the vertex values (the identity
+    for a polyline, the cubic spline for a smooth path) and ``g(y) = y**(1/k)``: the polar
+    family's knot values are ``r**k`` with ``k = n - 1``, in which the unconstrained optimum is a
+    sinusoid, ``r**k = r0**k sin(k theta + phi) / sin(phi)`` (Eq. 3.4 / 4.4), so the spline
+    follows steep departures from the threat well; the lateral family has ``k = 1``.
+    """
 
     tau_knots: np.ndarray   # (N + 1,) knot parameters in [0, 1]
     ends: np.ndarray        # (2,) fixed first and last knot values
@@ -154,8 +164,11 @@ class _Family:
     direction: np.ndarray   # (M + 1, 2) unit vectors
     spline: np.ndarray      # (M + 1, N + 1) linear map from knot values to vertex values
     spline_rate: np.ndarray | None  # (M + 1, N + 1) the same for d/dtau (smooth paths)
-    base_rate: np.ndarray | None    # (M + 1, 2) d base / d tau
-    direction_rate: np.ndarray | None  # (M + 1, 2) d direction / d tau
+    base_rate: np.ndarray   # (M + 1, 2) d base / d tau
+    direction_rate: np.ndarray  # (M + 1, 2) d direction / d tau
+    knot_base: np.ndarray       # (N + 1, 2) base and direction at the knots
+    knot_direction: np.ndarray
+    k: int
     lower: float
     upper: float
 
@@ -163,54 +176,84 @@ class _Family:
     def segments(self) -> int:
         return self.tau_knots.size - 1
 
-    def values(self, x: np.ndarray) -> np.ndarray:
-        return self.spline[:, 1:-1] @ x + self.spline[:, [0, -1]] @ self.ends
-
-    def vertices(self, x: np.ndarray) -> np.ndarray:
-        return self.base + self.values(x)[:, None] * self.direction
-
-    def pull_back(self, vertex_gradient: np.ndarray) -> np.ndarray:
-        """Gradient with respect to the unknowns from a gradient with respect to the vertices."""
-        return self.spline[:, 1:-1].T @ np.sum(vertex_gradient * self.direction, axis=1)
-
     def knot_values(self, x: np.ndarray) -> np.ndarray:
         return np.concatenate([[self.ends[0]], x, [self.ends[1]]])
 
+    def values(self, x: np.ndarray) -> np.ndarray:
+        return self.spline @ self.knot_values(x)
 
-def _spline_matrices(tau_knots: np.ndarray, tau: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Linear maps from knot values to the not-a-knot cubic spline and its slope at ``tau``."""
-    spline = CubicSpline(tau_knots, np.eye(tau_knots.size), axis=0, bc_type="not-a-knot")
-    return spline(tau), spline(tau, 1)
+    def offsets(self, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``g(y)`` and ``g'(y)``."""
+        if self.k == 1:
+            return y, np.ones_like(y)
+        g = np.maximum(y, 0.0) ** (1.0 / self.k)
+        with np.errstate(divide="ignore"):
+            return g, np.where(y > 0.0, g / (self.k * y), 0.0)
+
+    def vertices(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Vertices, shape (M + 1, 2), and ``d vertex / d y`` along the direction, shape (M + 1,)."""
+        g, slope = self.offsets(self.values(x))
+        return self.base + g[:, None] * self.direction, slope
+
+    def pull_back(self, vertex_gradient: np.ndarray, slope: np.ndarray) -> np.ndarray:
+        """Gradient with respect to the unknowns from a gradient with respect to the vertices."""
+        return self.spline[:, 1:-1].T @ (np.sum(vertex_gradient * self.direction, axis=1) * slope)
+
+    def knot_points(self, x: np.ndarray) -> np.ndarray:
+        """The knots as points, shape (N + 1, 2)."""
+        g, _ = self.offsets(self.knot_values(x))
+        return self.knot_base + g[:, None] * self.knot_direction
+
+    def course(self, x: np.ndarray) -> np.ndarray | None:
+        """True course of a smooth path at its vertices, rad, from the spline's derivative."""
+        if self.spline_rate is None:
+            return None
+        knots = self.knot_values(x)
+        g, slope = self.offsets(self.spline @ knots)
+        rate = slope * (self.spline_rate @ knots)
+        velocity = self.base_rate + rate[:, None] * self.direction + g[:, None] * self.direction_rate
+        return course_of_direction(velocity[:, 0], velocity[:, 1])
 
 
 def _make_family(problem: _Problem, segments: int, smooth: bool, samples: int) -> _Family:
     tau_knots = np.linspace(0.0, 1.0, segments + 1)
     if smooth:
         tau = np.linspace(0.0, 1.0, max(samples, 4 * segments) + 1)
-        spline, spline_rate = _spline_matrices(tau_knots, tau)
+        spline_fn = CubicSpline(tau_knots, np.eye(segments + 1), axis=0, bc_type="not-a-knot")
+        spline, spline_rate = spline_fn(tau), spline_fn(tau, 1)
     else:
         tau, spline, spline_rate = tau_knots, np.eye(segments + 1), None
     if problem.family == "polar":
         frame = problem.frame
-        angle = frame.bearing0 + frame.sense * problem.theta_f * tau
-        direction = np.stack([np.cos(angle), np.sin(angle)], axis=1)
-        base = np.broadcast_to(np.array([frame.east, frame.north]), direction.shape).copy()
-        direction_rate = frame.sense * problem.theta_f * np.stack([-np.sin(angle), np.cos(angle)], axis=1)
-        base_rate = np.zeros_like(base)
-        ends = np.array([problem.r0, problem.rf])
-        lower, upper = 1e-6 * min(problem.r0, problem.rf), _SEARCH_RADIUS * max(problem.r0, problem.rf, 1.0)
+        k = problem.threats[0].exponent - 1
+
+        def geometry(t: np.ndarray) -> tuple[np.ndarray, ...]:
+            angle = frame.bearing0 + frame.sense * problem.theta_f * t
+            direction = np.stack([np.cos(angle), np.sin(angle)], axis=1)
+            base = np.broadcast_to(np.array([frame.east, frame.north]), direction.shape).copy()
+            rate = frame.sense * problem.theta_f * np.stack([-np.sin(angle), np.cos(angle)], axis=1)
+            return base, direction, np.zeros_like(base), rate
+
+        ends = np.array([problem.r0**k, problem.rf**k])
+        lower = (1e-3 * min(problem.r0, problem.rf)) ** k
+        upper = (_SEARCH_RADIUS * max(problem.r0, problem.rf, 1.0)) ** k
     else:
+        k = 1
         normal = np.array([-problem.goal[1], problem.goal[0]])  # left of the unit start-goal line
-        direction = np.broadcast_to(normal, (tau.size, 2)).copy()
-        base = tau[:, None] * problem.goal
-        direction_rate = np.zeros_like(direction)
-        base_rate = np.broadcast_to(problem.goal, base.shape).copy()
+
+        def geometry(t: np.ndarray) -> tuple[np.ndarray, ...]:
+            direction = np.broadcast_to(normal, (t.size, 2)).copy()
+            return (t[:, None] * problem.goal, direction,
+                    np.broadcast_to(problem.goal, direction.shape).copy(), np.zeros_like(direction))
+
         ends = np.zeros(2)
         reach = max([1.0] + [float(np.hypot(*t.position)) for t in problem.threats])
         lower, upper = -_SEARCH_RADIUS * reach, _SEARCH_RADIUS * reach
+    base, direction, base_rate, direction_rate = geometry(tau)
+    knot_base, knot_direction, _, _ = geometry(tau_knots)
     return _Family(tau_knots=tau_knots, ends=ends, base=base, direction=direction, spline=spline,
-                   spline_rate=spline_rate if smooth else None, base_rate=base_rate if smooth else None,
-                   direction_rate=direction_rate if smooth else None, lower=lower, upper=upper)
+                   spline_rate=spline_rate, base_rate=base_rate, direction_rate=direction_rate,
+                   knot_base=knot_base, knot_direction=knot_direction, k=k, lower=lower, upper=upper)
 
 
 class _Objective:
@@ -220,11 +263,11 @@ class _Objective:
         self.problem, self.family, self.cost_scale = problem, family, cost_scale
         self._key: bytes | None = None
 
-    def _evaluate(self, x: np.ndarray) -> None:
+    def evaluate(self, x: np.ndarray) -> None:
         key = x.tobytes()
         if key == self._key:
             return
-        p = self.family.vertices(x)
+        p, slope = self.family.vertices(x)
         cost, grad = 0.0, np.zeros_like(p)
         for threat in self.problem.threats:
             value, d_start, d_end = segment_exposure_gradient(p[:-1], p[1:], threat)
@@ -237,46 +280,48 @@ class _Objective:
         length_grad = np.zeros_like(p)
         length_grad[:-1] -= unit
         length_grad[1:] += unit
-        self.points, self.cost = p, cost
-        self.cost_gradient = self.family.pull_back(grad)
-        self.length, self.length_gradient = float(np.sum(seg)), self.family.pull_back(length_grad)
+        self.points, self.slope, self.cost = p, slope, cost
+        self.cost_gradient = self.family.pull_back(grad, slope)
+        self.length, self.length_gradient = float(np.sum(seg)), self.family.pull_back(length_grad, slope)
         self._key = key
 
     def fun(self, x: np.ndarray) -> float:
-        self._evaluate(x)
+        self.evaluate(x)
         return self.cost / self.cost_scale if math.isfinite(self.cost) else 1e300
 
     def jac(self, x: np.ndarray) -> np.ndarray:
-        self._evaluate(x)
+        self.evaluate(x)
         g = self.cost_gradient / self.cost_scale
         return g if np.all(np.isfinite(g)) else np.zeros_like(g)
 
     def length_value(self, x: np.ndarray) -> float:
-        self._evaluate(x)
+        self.evaluate(x)
         return self.length
 
     def length_jac(self, x: np.ndarray) -> np.ndarray:
-        self._evaluate(x)
+        self.evaluate(x)
         return self.length_gradient
 
-    def range_value(self, x: np.ndarray) -> np.ndarray:
-        """``1 - (r / max_range)**2`` at every vertex and threat (>= 0 inside)."""
-        self._evaluate(x)
+    def range_value(self, x: np.ndarray, rows: np.ndarray | None = None) -> np.ndarray:
+        """``1 - (r / max_range)**2`` at the vertices ``rows`` (default all), threat by threat (>= 0 inside)."""
+        self.evaluate(x)
         rr = self.problem.max_range
-        return np.concatenate([1.0 - np.sum((self.points - t.position) ** 2, axis=1) / rr**2
+        p = self.points if rows is None else self.points[rows]
+        return np.concatenate([1.0 - np.sum((p - t.position) ** 2, axis=1) / rr**2
                                for t in self.problem.threats])
 
-    def range_jac(self, x: np.ndarray) -> np.ndarray:
-        self._evaluate(x)
+    def range_jac(self, x: np.ndarray, rows: np.ndarray | None = None) -> np.ndarray:
+        self.evaluate(x)
         rr, fam = self.problem.max_range, self.family
-        rows = []
+        rows = np.arange(self.points.shape[0]) if rows is None else rows
+        out = []
         for t in self.problem.threats:
-            radial = -2.0 * np.sum((self.points - t.position) * fam.direction, axis=1) / rr**2
-            rows.append(radial[:, None] * fam.spline[:, 1:-1])
-        return np.vstack(rows)
+            radial = np.sum((self.points[rows] - t.position) * fam.direction[rows], axis=1)
+            out.append((-2.0 * radial * self.slope[rows] / rr**2)[:, None] * fam.spline[rows, 1:-1])
+        return np.vstack(out)
 
 
-def _constraints(problem: _Problem, objective: _Objective) -> list[dict]:
+def _constraints(problem: _Problem, objective: _Objective, range_rows: np.ndarray) -> list[dict]:
     out: list[dict] = []
     if problem.length is not None:
         target = problem.length
@@ -287,7 +332,8 @@ def _constraints(problem: _Problem, objective: _Objective) -> list[dict]:
         out.append({"type": "ineq", "fun": lambda x: 1.0 - objective.length_value(x) / limit,
                     "jac": lambda x: -objective.length_jac(x) / limit})
     if problem.max_range is not None:
-        out.append({"type": "ineq", "fun": objective.range_value, "jac": objective.range_jac})
+        out.append({"type": "ineq", "fun": lambda x: objective.range_value(x, range_rows),
+                    "jac": lambda x: objective.range_jac(x, range_rows)})
     return out
 
 
@@ -297,7 +343,7 @@ def _length_multiplier(problem: _Problem, objective: _Objective, x: np.ndarray, 
     Least squares of ``grad J + lambda grad L + sum mu_i grad c_i = 0`` over the free unknowns,
     with the active range constraints ``c_i`` as further columns.
     """
-    objective._evaluate(x)
+    objective.evaluate(x)
     target = problem.length if problem.length is not None else problem.max_length
     if target is None or abs(objective.length / target - 1.0) > 1e-7:
         return math.nan
@@ -319,15 +365,30 @@ def _solve(problem: _Problem, family: _Family, x0: np.ndarray) -> tuple[np.ndarr
     start_cost = scale_objective.fun(x0)
     cost_scale = start_cost if math.isfinite(start_cost) and 0.0 < start_cost < 1e299 else 1.0
     objective = _Objective(problem, family, cost_scale)
-    result = minimize(objective.fun, x0, jac=objective.jac, method="SLSQP",
-                      bounds=[(family.lower, family.upper)] * x0.size,
-                      constraints=_constraints(problem, objective),
-                      options={"ftol": _FTOL, "maxiter": _MAX_ITERATIONS})
-    return np.asarray(result.x, dtype=float), result, objective
+    vertices = family.base.shape[0]
+    # Range constraints on a subset of the vertices (a few per knot interval), and then on every
+    # vertex found outside (constraint generation): SLSQP slows down badly with thousands.
+    rows = np.unique(np.round(np.linspace(0, vertices - 1, min(vertices, 4 * family.segments + 1))).astype(int))
+    iterations, x = 0, x0
+    for _ in range(_MAX_CONSTRAINT_ROUNDS):
+        result = minimize(objective.fun, x, jac=objective.jac, method="SLSQP",
+                          bounds=[(family.lower, family.upper)] * x0.size,
+                          constraints=_constraints(problem, objective, rows),
+                          options={"ftol": _FTOL, "maxiter": _MAX_ITERATIONS})
+        x = np.asarray(result.x, dtype=float)
+        iterations += int(result.nit)
+        if problem.max_range is None:
+            break
+        outside = np.flatnonzero(np.min(objective.range_value(x).reshape(len(problem.threats), -1), axis=0) < -1e-10)
+        if outside.size == 0:
+            break
+        rows = np.union1d(rows, outside)
+    result.nit = iterations
+    return x, result, objective
 
 
 def _feasible(problem: _Problem, objective: _Objective, x: np.ndarray) -> bool:
-    objective._evaluate(x)
+    objective.evaluate(x)
     ok = math.isfinite(objective.cost)
     if problem.length is not None:
         ok &= abs(objective.length / problem.length - 1.0) <= 1e-8
@@ -339,55 +400,37 @@ def _feasible(problem: _Problem, objective: _Objective, x: np.ndarray) -> bool:
 
 
 def _initial_guesses(problem: _Problem, family: _Family) -> list[np.ndarray]:
+    """Starting knot values: a spiral about a single threat; both sides of threats near the line otherwise."""
     tau = family.tau_knots[1:-1]
     if problem.family == "polar":
-        r = problem.r0 ** (1.0 - tau) * problem.rf**tau  # log-linear in range: a spiral
-        if problem.max_range is not None:
-            r = np.minimum(r, problem.max_range)
+        limit = problem.max_range if problem.max_range is not None else math.inf
+        r = np.minimum(problem.r0 ** (1.0 - tau) * problem.rf**tau, limit)  # log-linear range: a spiral
         guesses = [r]
-        if problem.length is not None or problem.max_length is not None:
-            # a path bulging outwards, closer to a long length constraint
-            target = problem.length if problem.length is not None else problem.max_length
-            bulge = r * (1.0 + max(0.0, target - 1.0) * np.sin(np.pi * tau))
-            guesses.append(bulge if problem.max_range is None else np.minimum(bulge, problem.max_range))
-        return guesses
+        target = problem.length if problem.length is not None else problem.max_length
+        if target is not None:  # a path bulging outwards, nearer a long length constraint
+            guesses.append(np.minimum(r * (1.0 + max(0.0, target - 1.0) * np.sin(np.pi * tau)), limit))
+        return [g**family.k for g in guesses]
     normal = np.array([-problem.goal[1], problem.goal[0]])
     along = [float(t.position @ problem.goal) for t in problem.threats]
     lateral = [float(t.position @ normal) for t in problem.threats]
-    # the threats that a path must pass on one side or the other: nearest the start-goal line
+    # the threats a path must pass on one side or the other: the nearest to the start-goal line
     candidates = sorted((i for i in range(len(along)) if -0.5 < along[i] < 1.5),
                         key=lambda i: abs(lateral[i]))[:_MAX_SIDE_THREATS]
-    clearance = 0.3
     guesses = [np.zeros_like(tau)]
     for sides in product((-1.0, 1.0), repeat=len(candidates)):
         s = [0.0] + [float(np.clip(along[i], 0.05, 0.95)) for i in candidates] + [1.0]
-        o = [0.0] + [lateral[i] + side * clearance for i, side in zip(candidates, sides)] + [0.0]
+        o = [0.0] + [lateral[i] + side * _CLEARANCE for i, side in zip(candidates, sides)] + [0.0]
         order = np.argsort(s, kind="stable")
         guesses.append(np.interp(tau, np.asarray(s)[order], np.asarray(o)[order]))
-    if problem.max_range is not None:  # pull guesses into the keep-in region
-        guesses = [g * 0.5 for g in guesses] + [np.zeros_like(tau)]
     return guesses
 
 
 def _solution(problem: _Problem, family: _Family, x: np.ndarray, result, objective: _Objective,
               iterations: int) -> DirectSolution:
-    objective._evaluate(x)
-    points = problem.to_physical(objective.points)
-    knots_n = family.base[[0, -1]] if False else None  # noqa: F841 - placeholder removed below
-    knot_values = family.knot_values(x)
-    if family.spline_rate is None:
-        knot_points = objective.points
-        course = None
-    else:
-        tau_fine = np.linspace(0.0, 1.0, family.base.shape[0])
-        idx = np.searchsorted(tau_fine, family.tau_knots).clip(0, tau_fine.size - 1)
-        knot_points = objective.points[idx]
-        values = family.spline @ knot_values
-        rates = family.spline_rate @ knot_values
-        velocity = family.base_rate + rates[:, None] * family.direction + values[:, None] * family.direction_rate
-        course = course_of_direction(velocity[:, 0], velocity[:, 1])
+    objective.evaluate(x)
     at_bound = bool(np.any(np.abs(x) > 0.99 * max(abs(family.upper), abs(family.lower))))
-    return DirectSolution(path=points, knots=problem.to_physical(knot_points), course=course,
+    return DirectSolution(path=problem.to_physical(objective.points),
+                          knots=problem.to_physical(family.knot_points(x)), course=family.course(x),
                           cost=float(objective.cost), length=float(objective.length * problem.scale),
                           segments=family.segments, smooth=family.spline_rate is not None,
                           family=problem.family, iterations=iterations, success=bool(result.success),
@@ -469,28 +512,21 @@ def _check_existence(problem: _Problem, threats: tuple[Threat, ...]) -> None:
                                  infimum_cost=threat.power * go_around_cost(r0, rf, threat.exponent))
 
 
-def _best_start(problem: _Problem, family: _Family, guesses: list[np.ndarray]) -> DirectSolution:
-    best = None
+def _best_start(problem: _Problem, family: _Family,
+                guesses: list[np.ndarray]) -> tuple[DirectSolution, np.ndarray]:
+    """Solve from every guess; the feasible solution of least cost and its knot values."""
+    best: tuple[float, np.ndarray, object, _Objective] | None = None
     iterations = 0
     for x0 in guesses:
         x, result, objective = _solve(problem, family, x0)
         iterations += int(result.nit)
-        if not _feasible(problem, objective, x):
-            continue
-        if best is None or objective.cost < best[3].cost:
-            objective._evaluate(x)
-            best = (x, result, objective, _Snapshot(objective.cost))
+        if _feasible(problem, objective, x) and (best is None or objective.cost < best[0]):
+            best = (objective.cost, x, result, objective)
     if best is None:
         raise PlanningError(f"the direct planner found no feasible path with {family.segments} segments from "
                             f"{len(guesses)} initial guesses; the constraints may be too tight")
-    x, result, objective, _ = best
-    sol = _solution(problem, family, x, result, objective, iterations)
-    return sol, x
-
-
-@dataclass(frozen=True)
-class _Snapshot:
-    cost: float
+    _, x, result, objective = best
+    return _solution(problem, family, x, result, objective, iterations), x
 
 
 def _refined_guess(family: _Family, x: np.ndarray, new_family: _Family) -> np.ndarray:
@@ -557,7 +593,7 @@ def plan_direct(start: ArrayLike, goal: ArrayLike, threats: Threat | Iterable[Th
                 max_length: float | None = None, length: float | None = None,
                 max_range: float | None = None, tolerance: float = DEFAULT_TOLERANCE,
                 smooth: bool = True, samples: int = DEFAULT_SAMPLES, initial_segments: int | None = None,
-                max_segments: int = 512) -> Plan:
+                max_segments: int = 128) -> Plan:
     """Minimum-exposure plan by the direct method, refined until the cost settles (Eq. 5.2).
 
     Parameters
@@ -635,6 +671,12 @@ def plan_direct(start: ArrayLike, goal: ArrayLike, threats: Threat | Iterable[Th
             f"the direct planner's path runs out to the edge of its search region "
             f"({_SEARCH_RADIUS:g} times the problem size): no minimum-exposure path exists, only an "
             "infimum approached by ever longer paths (cf. Theorem 3.3.1). Add max_length or max_range.")
+    if unbounded and not converged:
+        raise PlanningError(
+            f"the direct planner did not converge (relative cost change {change:.2g} > tolerance {tolerance:.2g} "
+            f"with {solution.segments} segments): the problem may have no optimum (paths that run out "
+            "towards infinite range keep lowering the cost). Add max_length or max_range, or raise "
+            "max_segments.")
     diagnostics = {"segments": solution.segments, "samples": solution.path.shape[0] - 1,
                    "iterations": iterations, "refinements": refinements, "converged": converged,
                    "cost_change": change, "tolerance": tolerance,
