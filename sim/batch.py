@@ -11,7 +11,6 @@ from __future__ import annotations
 import csv
 import json
 import os
-import sys
 import time
 from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -139,7 +138,7 @@ def _progress(stream: TextIO | None, done: int, total: int, label: str) -> None:
 
 def run_batch(paths: Sequence[str | Path] = ("scenarios",), *, jobs: int | None = None,
               logs_dir: str | Path = "logs/batch", replay: bool = False, pictures: bool = True,
-              progress: TextIO | None = sys.stderr) -> BatchResult:
+              progress: TextIO | None = None) -> BatchResult:
     """Fly every scenario file under ``paths`` and write summary.json and summary.csv.
 
     Parameters
@@ -155,7 +154,7 @@ def run_batch(paths: Sequence[str | Path] = ("scenarios",), *, jobs: int | None 
     pictures : bool
         Write each flight's PNG.
     progress : text stream or None
-        Where the progress bar goes (stderr by default).
+        Where the progress bar goes (the command line passes stderr); None: no progress bar.
 
     Returns
     -------

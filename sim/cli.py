@@ -93,7 +93,8 @@ def _cmd_fly(args: argparse.Namespace) -> int:
 def _cmd_batch(args: argparse.Namespace) -> int:
     from .batch import run_batch
 
-    result = run_batch(args.paths or ["scenarios"], jobs=args.jobs, logs_dir=args.logs, replay=args.replay)
+    result = run_batch(args.paths or ["scenarios"], jobs=args.jobs, logs_dir=args.logs, replay=args.replay,
+                       progress=sys.stderr)
     summary = result.summary()
     if args.report:
         from .pictures import batch_report
