@@ -75,6 +75,11 @@ class ThreatFrame:
         de, dn = east - self.east, north - self.north
         return math.hypot(de, dn), wrap_angle(self.sense * (math.atan2(dn, de) - self.bearing0))
 
+    def to_polar_array(self, east: ArrayLike, north: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
+        """Vectorised :meth:`to_polar`: range (m) and polar angle (rad, in (-pi, pi]) arrays."""
+        de, dn = np.asarray(east, float) - self.east, np.asarray(north, float) - self.north
+        return np.hypot(de, dn), np.angle(np.exp(1j * self.sense * (np.arctan2(dn, de) - self.bearing0)))
+
     def to_local(self, r: ArrayLike, theta: ArrayLike) -> np.ndarray:
         """East/north points, shape (..., 2), of polar coordinates (m, rad)."""
         a = self.bearing0 + self.sense * np.asarray(theta, dtype=float)

@@ -53,7 +53,17 @@ def _geometry(plan: Plan) -> ClosedFormGeometry:
     return plan.closed_form
 
 
-class OpenLoopHeadingLaw:
+class _ClosedFormLaw:
+    """What both heading laws keep of a closed-form plan: its threat frame and solution."""
+
+    def __init__(self, plan: Plan) -> None:
+        g = _geometry(plan)
+        self._frame = g.frame
+        self._k = g.solution.k
+        self._solution = g.solution
+
+
+class OpenLoopHeadingLaw(_ClosedFormLaw):
     """Eq. 3.28 with ``phi`` fixed from the plan and ``theta`` measured.
 
     Parameters
@@ -63,11 +73,9 @@ class OpenLoopHeadingLaw:
     """
 
     def __init__(self, plan: Plan) -> None:
-        g = _geometry(plan)
-        self._frame = g.frame
-        self._k = g.solution.k
-        self._phi = g.solution.phi
-        self._course_gain = -g.frame.sense * (g.solution.k + 1)
+        super().__init__(plan)
+        self._phi = self._solution.phi
+        self._course_gain = -self._frame.sense * (self._k + 1)
 
     def __call__(self, east: float, north: float) -> CourseCommand:
         """Course command at a position (m)."""
@@ -79,15 +87,13 @@ class OpenLoopHeadingLaw:
     def commands(self, east: ArrayLike, north: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
         """Vectorised :meth:`__call__`: arrays of course (rad) and curvature (rad/m)."""
         f = self._frame
-        de, dn = np.asarray(east, float) - f.east, np.asarray(north, float) - f.north
-        r = np.hypot(de, dn)
-        theta = np.angle(np.exp(1j * f.sense * (np.arctan2(dn, de) - f.bearing0)))
+        r, theta = f.to_polar_array(east, north)
         from_radial = self._k * theta + self._phi
         course = np.angle(np.exp(1j * f.course(theta, from_radial)))
         return course, self._course_gain * np.sin(from_radial) / r
 
 
-class FeedbackHeadingLaw:
+class FeedbackHeadingLaw(_ClosedFormLaw):
     """Optimal feedback: the closed-form departure angle from the current position to the goal.
 
     Where the remaining angle about the threat is at or beyond the existence limit
@@ -101,12 +107,10 @@ class FeedbackHeadingLaw:
     """
 
     def __init__(self, plan: Plan) -> None:
-        g = _geometry(plan)
-        self._frame = g.frame
-        self._k = g.solution.k
-        self._rf = g.solution.rf
-        self._theta_f = g.solution.theta_f
-        self._limit = math.pi / g.solution.k
+        super().__init__(plan)
+        self._rf = self._solution.rf
+        self._theta_f = self._solution.theta_f
+        self._limit = math.pi / self._k
 
     def __call__(self, east: float, north: float) -> CourseCommand:
         """Course command at a position (m)."""
@@ -121,9 +125,7 @@ class FeedbackHeadingLaw:
     def commands(self, east: ArrayLike, north: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
         """Vectorised :meth:`__call__`: arrays of course (rad) and curvature (rad/m)."""
         f, k = self._frame, self._k
-        de, dn = np.asarray(east, float) - f.east, np.asarray(north, float) - f.north
-        r = np.hypot(de, dn)
-        theta = np.angle(np.exp(1j * f.sense * (np.arctan2(dn, de) - f.bearing0)))
+        r, theta = f.to_polar_array(east, north)
         remaining = np.angle(np.exp(1j * (self._theta_f - theta)))
         sense = np.where(remaining >= 0.0, 1.0, -1.0)
         remaining = np.minimum(np.abs(remaining), self._limit)
