@@ -405,11 +405,7 @@ def _initial_guesses(problem: _Problem, family: _Family) -> list[np.ndarray]:
     if problem.family == "polar":
         limit = problem.max_range if problem.max_range is not None else math.inf
         r = np.minimum(problem.r0 ** (1.0 - tau) * problem.rf**tau, limit)  # log-linear range: a spiral
-        guesses = [r]
-        target = problem.length if problem.length is not None else problem.max_length
-        if target is not None:  # a path bulging outwards, nearer a long length constraint
-            guesses.append(np.minimum(r * (1.0 + max(0.0, target - 1.0) * np.sin(np.pi * tau)), limit))
-        return [g**family.k for g in guesses]
+        return [r**family.k]
     normal = np.array([-problem.goal[1], problem.goal[0]])
     along = [float(t.position @ problem.goal) for t in problem.threats]
     lateral = [float(t.position @ normal) for t in problem.threats]
@@ -657,7 +653,10 @@ def plan_direct(start: ArrayLike, goal: ArrayLike, threats: Threat | Iterable[Th
     while 2 * family.segments <= max_segments:
         finer = _make_family(problem, 2 * family.segments, smooth, samples)
         guesses = [_refined_guess(family, x, finer)]
-        refined, x_refined = _best_start(problem, finer, guesses)
+        try:
+            refined, x_refined = _best_start(problem, finer, guesses)
+        except PlanningError:  # SLSQP failed to finish a finer solve: keep the last (converged = False)
+            break
         iterations += refined.iterations
         refinements += 1
         change = abs(refined.cost - solution.cost) / abs(refined.cost)

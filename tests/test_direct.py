@@ -1,0 +1,271 @@
+"""guidance.direct: the direct (piecewise-linear / spline) method of Hebert chapter V."""
+
+import math
+
+import numpy as np
+import pytest
+from scipy.optimize import minimize, minimize_scalar
+
+import guidance as g
+from guidance.direct import _make_family, _Objective, _problem, plan_direct, solve_direct
+from guidance.exposure import segment_exposure_gradient
+
+RADAR = g.Radar(0.0, 0.0)
+START = (1.0, 0.0)
+
+
+def _goal(theta_f_deg, rf=1.0):
+    t = math.radians(theta_f_deg)
+    return (rf * math.cos(t), rf * math.sin(t))
+
+
+def _max_range(path, threat):
+    return float(np.max(np.hypot(*(np.asarray(path) - threat.position).T)))
+
+
+# --- the exact segment gradient -------------------------------------------------------------
+
+@pytest.mark.parametrize("threat", [g.Radar(0.3, -0.2, power=2.0), g.PassiveSensor(0.1, 0.4, power=1.5)])
+def test_segment_gradient_matches_central_differences(threat):
+    rng = np.random.default_rng(7)
+    a = rng.normal(size=(300, 2)) * 2.0
+    b = rng.normal(size=(300, 2)) * 2.0
+    a[0], b[0] = threat.position + [1.0, 0.0], threat.position + [3.0, 1e-9]   # nearly radial
+    a[1], b[1] = threat.position + [-2.0, 0.01], threat.position + [3.0, 0.01]  # grazing the threat
+    a[2], b[2] = threat.position + [0.5, 0.5], threat.position + [0.52, 0.49]   # short
+    value, d_a, d_b = segment_exposure_gradient(a, b, threat)
+    np.testing.assert_array_equal(value, g.segment_exposure(a, b, threat))
+    eps = 1e-6
+    for k in range(2):
+        e = np.zeros(2)
+        e[k] = eps
+        fd_a = (g.segment_exposure(a + e, b, threat) - g.segment_exposure(a - e, b, threat)) / (2 * eps)
+        fd_b = (g.segment_exposure(a, b + e, threat) - g.segment_exposure(a, b - e, threat)) / (2 * eps)
+        scale = np.abs(d_a).max(axis=1) + np.abs(d_b).max(axis=1)
+        assert np.all(np.abs(fd_a - d_a[:, k]) <= 1e-6 * scale)
+        assert np.all(np.abs(fd_b - d_b[:, k]) <= 1e-6 * scale)
+
+
+@pytest.mark.parametrize("threats, smooth, goal", [
+    ([RADAR], False, _goal(45)),
+    ([RADAR], True, _goal(130)),
+    ([g.Radar(0.0, 0.3), g.PassiveSensor(0.6, -0.4, power=0.2)], True, (1.2, 0.1)),
+])
+def test_planner_gradients_match_finite_differences(threats, smooth, goal):
+    problem = _problem(START, goal, threats, None, None, 4.0)
+    family = _make_family(problem, 8, smooth, 256)
+    objective = _Objective(problem, family, 1.0)
+    rng = np.random.default_rng(3)
+    x = (np.linspace(1.0, 1.2, 7) ** family.k if problem.family == "polar"
+         else 0.2 * np.sin(np.linspace(0.5, 2.5, 7))) * (1 + 0.05 * rng.normal(size=7))
+    objective.evaluate(x)
+    jac_cost, jac_length = objective.cost_gradient.copy(), objective.length_gradient.copy()
+    jac_range = objective.range_jac(x)
+    for i in range(x.size):
+        h = 1e-6 * max(1.0, abs(x[i]))
+        up, down = x.copy(), x.copy()
+        up[i] += h
+        down[i] -= h
+        cost_up, length_up, range_up = objective.fun(up), objective.length_value(up), objective.range_value(up)
+        cost_down, length_down, range_down = (objective.fun(down), objective.length_value(down),
+                                              objective.range_value(down))
+        assert (cost_up - cost_down) / (2 * h) == pytest.approx(jac_cost[i], rel=1e-5, abs=1e-9)
+        assert (length_up - length_down) / (2 * h) == pytest.approx(jac_length[i], rel=1e-5, abs=1e-9)
+        np.testing.assert_allclose((range_up - range_down) / (2 * h), jac_range[:, i], rtol=1e-5, atol=1e-8)
+
+
+# --- Hebert's piecewise-linear method: Table 5.1 and the order of convergence ------------------
+
+def test_table_5_1_discrete_minima():
+    # 1 and 3 interior waypoints, Ro = Rf = 1, theta_f = 45 deg: costs 0.681329 and 0.631784
+    one = solve_direct(START, _goal(45), RADAR, 2)
+    three = solve_direct(START, _goal(45), RADAR, 4)
+    assert one.cost == pytest.approx(0.681329, abs=1e-6)
+    assert three.cost == pytest.approx(0.631784, abs=1e-6)
+    # independent check of the 1-waypoint minimum: a scalar search over its range
+    u = np.array([math.cos(math.pi / 8), math.sin(math.pi / 8)])
+    best = minimize_scalar(lambda r: g.path_exposure([START, r * u, _goal(45)], RADAR),
+                           bounds=(1.0, 2.0), method="bounded", options={"xatol": 1e-10})
+    assert one.cost == pytest.approx(best.fun, rel=1e-9)
+    np.testing.assert_allclose(one.knots[1], best.x * u, atol=1e-5)
+    assert one.cost == pytest.approx(g.path_exposure(one.path, RADAR), rel=1e-12)
+    assert one.path.shape == (3, 2) and one.course is None
+
+
+def test_polyline_converges_from_above_with_order_two():
+    exact = g.single_threat(1.0, 1.0, math.pi / 4).cost
+    ns = np.array([8, 16, 32, 64])
+    errors = np.array([solve_direct(START, _goal(45), RADAR, int(n)).cost - exact for n in ns])
+    assert np.all(errors > 0.0)
+    assert np.all(np.diff(errors) < 0.0)
+    order = -np.polyfit(np.log(ns), np.log(errors), 1)[0]
+    assert order == pytest.approx(2.0, abs=0.05)
+
+
+# --- plans --------------------------------------------------------------------------------------
+
+def test_unconstrained_plan_converges_to_closed_form():
+    exact = g.single_threat(1.0, 1.0, math.pi / 4)
+    p = plan_direct(START, _goal(45), [RADAR])
+    assert p.method == "direct"
+    assert p.cost == pytest.approx(g.path_exposure(p.path, [RADAR]), rel=1e-12)
+    assert exact.cost <= p.cost <= exact.cost * (1 + 1e-6)
+    assert p.length == pytest.approx(exact.length, rel=1e-5)
+    d = p.diagnostics
+    assert d["converged"] and d["cost_change"] < 1e-6 and d["polar"]
+    assert d["segments"] >= 8 and d["refinements"] >= 1 and d["iterations"] > 0
+    assert "lambda" not in d
+    np.testing.assert_allclose(p.path[0], START, atol=1e-12)
+    np.testing.assert_allclose(p.path[-1], _goal(45), atol=1e-12)
+    # the course profile is the direction of the path
+    step = np.diff(p.path, axis=0)
+    mid_course = np.arctan2(step[:, 0], step[:, 1])
+    assert np.max(np.abs(np.angle(np.exp(1j * (0.5 * (p.course[:-1] + p.course[1:]) - mid_course))))) < 1e-3
+    # the spline plan is an excellent path: far below the 64-segment polyline optimum
+    assert p.cost < solve_direct(START, _goal(45), RADAR, 64).cost
+
+
+@pytest.mark.parametrize("threat, theta_f", [(g.Radar(0.0, 0.0), 60.0), (g.Radar(0.0, 0.0), 130.0),
+                                             (g.PassiveSensor(0.0, 0.0), 180.0)])
+def test_no_optimum_without_constraint(threat, theta_f):
+    with pytest.raises(g.NoOptimalPathError) as info:
+        plan_direct(START, _goal(theta_f), [threat])
+    assert info.value.infimum_cost == pytest.approx(g.go_around_cost(1.0, 1.0, threat.exponent))
+
+
+def test_fuel_limit_on_the_circle_sec_5_2_2():
+    # l <= Ro theta_f: the constrained optimum is the circle of radius Ro (Fig. 5.3), cost theta_f / Ro**3,
+    # and its multiplier is k / r**n = 3 (the circle is the extremal of Eq. 5.11 at constant range)
+    p = plan_direct(START, _goal(45), [RADAR], max_length=math.pi / 4)
+    assert p.length <= math.pi / 4 * (1 + 1e-9)
+    assert p.length == pytest.approx(math.pi / 4, rel=1e-6)
+    assert p.cost == pytest.approx(math.pi / 4, rel=1e-6)
+    assert p.diagnostics["lambda"] == pytest.approx(3.0, rel=1e-3)
+    assert _max_range(p.path, RADAR) == pytest.approx(1.0, abs=1e-6)
+
+
+def test_inactive_fuel_limit_gives_the_free_optimum():
+    exact = g.single_threat(1.0, 1.0, math.pi / 4)
+    p = plan_direct(START, _goal(45), [RADAR], max_length=2.0)
+    assert p.cost == pytest.approx(exact.cost, rel=1e-6)
+    assert "lambda" not in p.diagnostics
+
+
+@pytest.mark.parametrize("factor", [0.9, 1.3])
+def test_exact_length_and_its_multiplier(factor):
+    l_star = g.single_threat(1.0, 1.0, math.pi / 4).length
+    target = factor * l_star
+    p = plan_direct(START, _goal(45), [RADAR], length=target)
+    assert p.length == pytest.approx(target, rel=1e-6)
+    assert g.path_length(p.path) == pytest.approx(target, rel=1e-6)
+    lam = p.diagnostics["lambda"]
+    assert (lam > 0.0) == (factor < 1.0)  # shorter than l*: length is worth exposure
+    # lambda = -dJ*/dL, against a central difference of two more plans
+    dl = 1e-3 * l_star
+    slope = (plan_direct(START, _goal(45), [RADAR], length=target + dl).cost
+             - plan_direct(START, _goal(45), [RADAR], length=target - dl).cost) / (2 * dl)
+    assert lam == pytest.approx(-slope, rel=2e-3)
+
+
+def test_agrees_with_the_constrained_planner():
+    constrained = pytest.importorskip("guidance.constrained")
+    target = 1.3 * g.single_threat(1.0, 1.0, math.pi / 4).length
+    direct = plan_direct(START, _goal(45), [RADAR], length=target)
+    other = constrained.plan_constrained(START, _goal(45), RADAR, length=target)
+    assert direct.cost == pytest.approx(other.cost, rel=1e-4)
+    assert direct.diagnostics["lambda"] == pytest.approx(other.diagnostics["lambda"], rel=1e-2)
+
+
+def test_max_range_beyond_60_deg_sec_5_2_2():
+    # theta_f = 130 deg, max R <= 4: Hebert's 1e-4 polyline gives cost 0.687642, from above
+    p = plan_direct(START, _goal(130), [RADAR], max_range=4.0)
+    assert _max_range(p.path, RADAR) <= 4.0 * (1 + 1e-9)
+    assert _max_range(p.path, RADAR) == pytest.approx(4.0, rel=1e-6)  # the constraint is active
+    assert g.go_around_cost(1.0, 1.0) < p.cost < 0.687642
+    assert p.cost == pytest.approx(0.687642, rel=5e-3)
+    assert p.cost == pytest.approx(g.path_exposure(p.path, [RADAR]), rel=1e-12)
+    # the same path length as an exact length constraint can only do better (Hebert: 0.684614)
+    q = plan_direct(START, _goal(130), [RADAR], length=p.length)
+    assert q.cost < p.cost
+    assert q.length == pytest.approx(p.length, rel=1e-6)
+
+
+def test_plan_dispatches_range_problems_here():
+    p = g.plan(START, _goal(45), [RADAR], max_range=2.0)  # inactive: the free optimum
+    assert p.method == "direct"
+    assert p.cost == pytest.approx(g.single_threat(1.0, 1.0, math.pi / 4).cost, rel=1e-6)
+
+
+# --- several threats ---------------------------------------------------------------------------
+
+TWO = [g.Radar(0.0, 0.6), g.Radar(0.5, -0.9, power=2.0)]
+TWO_START, TWO_GOAL = (-3.0, 0.0), (3.0, 0.0)
+TWO_FUEL = 1.4 * 6.0
+
+
+def _crude(x0, threats, max_length):
+    """Independent check: COBYLA (no gradients) on 9 lateral offsets of a polyline."""
+    s = np.linspace(0.0, 1.0, 11)[1:-1]
+
+    def path(o):
+        pts = np.stack([-3.0 + 6.0 * s, o], axis=1)
+        return np.vstack([TWO_START, pts, TWO_GOAL])
+
+    res = minimize(lambda o: g.path_exposure(path(o), threats), x0, method="COBYLA",
+                   constraints=[{"type": "ineq", "fun": lambda o: max_length - g.path_length(path(o))}],
+                   options={"maxiter": 4000, "rhobeg": 0.2})
+    return g.path_exposure(path(res.x), threats), g.path_length(path(res.x))
+
+
+def test_two_radars_no_worse_than_straight_line_or_either_side():
+    p = g.plan(TWO_START, TWO_GOAL, TWO, max_length=TWO_FUEL)
+    assert p.method == "direct" and not p.diagnostics["polar"]
+    assert p.cost == pytest.approx(g.path_exposure(p.path, TWO), rel=1e-12)
+    assert p.length <= TWO_FUEL * (1 + 1e-9)
+    assert p.cost <= g.path_exposure([TWO_START, TWO_GOAL], TWO)
+    bump = np.sin(np.pi * np.linspace(0.0, 1.0, 11)[1:-1])
+    for name, x0 in (("above both", 1.5 * bump), ("below both", -1.8 * bump), ("between", -0.2 * bump)):
+        cost, length = _crude(x0, TWO, TWO_FUEL)
+        assert length <= TWO_FUEL * (1 + 1e-6)
+        assert p.cost <= cost * (1 + 1e-6), name
+
+
+def test_two_radars_without_a_limit_have_no_optimum():
+    # seen from each radar, start and goal are > 60 deg apart: the go-around to infinity wins
+    with pytest.raises(g.PlanningError, match="max_length or max_range"):
+        plan_direct(TWO_START, TWO_GOAL, TWO)
+
+
+def test_two_threats_keep_in_every_range():
+    threats = [g.Radar(0.0, 1.0), g.Radar(0.0, -1.0)]
+    p = plan_direct(TWO_START, TWO_GOAL, threats, max_range=3.5)
+    for t in threats:
+        assert _max_range(p.path, t) <= 3.5 * (1 + 1e-9)
+    assert max(_max_range(p.path, t) for t in threats) == pytest.approx(3.5, rel=1e-6)  # active
+    assert p.cost < g.path_exposure([TWO_START, (0.0, 2.5), TWO_GOAL], threats)
+
+
+def test_physical_units_scale():
+    # the same geometry in km (10 km ranges) and a power of 4: cost scales as power / scale**3
+    unit = plan_direct(START, _goal(45), [RADAR], max_length=1.0)
+    big = plan_direct((13e3, -5e3), (3e3 + 10e3 * math.cos(math.pi / 4), -5e3 + 10e3 * math.sin(math.pi / 4)),
+                      [g.Radar(3e3, -5e3, power=4.0)], max_length=1e4)
+    assert big.cost == pytest.approx(4.0 * unit.cost / 1e12, rel=1e-6)
+    assert big.diagnostics["lambda"] == pytest.approx(4.0 * unit.diagnostics["lambda"] / 1e16, rel=1e-4)
+
+
+# --- bad input -------------------------------------------------------------------------------
+
+def test_bad_input_gets_clear_errors():
+    with pytest.raises(g.InfeasiblePlanError, match="shorter than the straight line"):
+        plan_direct(START, _goal(45), [RADAR], length=0.5)
+    with pytest.raises(g.InfeasiblePlanError, match="beyond max_range"):
+        plan_direct(START, (3.0, 0.0), [RADAR], max_range=2.0)
+    with pytest.raises(g.PlanningError, match="not both"):
+        plan_direct(START, _goal(45), [RADAR], length=2.0, max_length=2.0)
+    with pytest.raises(g.PlanningError, match="segments must be an integer"):
+        solve_direct(START, _goal(45), [RADAR], 1)
+    with pytest.raises(g.PlanningError, match="lies on the radar"):
+        plan_direct((0.0, 0.0), _goal(45), [RADAR])
+    with pytest.raises(g.PlanningError, match="tolerance"):
+        plan_direct(START, _goal(45), [RADAR], tolerance=0.0)
