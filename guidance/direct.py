@@ -22,7 +22,9 @@ analytic gradient. Two path families share this machinery:
   it without corners, and its cost converges much faster in ``N``.
 
 ``N`` is doubled, each solve warm-started from the last by cubic interpolation, until the cost
-changes by less than a relative tolerance (Eq. 5.2).
+changes by less than a relative tolerance (Eq. 5.2). A smooth free optimum settles at ``N`` near
+16 (cost within 1e-7 of the closed form); an active range limit leaves a jump in curvature where
+the path meets the circle, and those plans need ``N`` of 64-128.
 
 Constraints: ``max_length`` (fuel), ``length`` (exact length, i.e. arrival time) and
 ``max_range`` (Sec. 5.2.2): every sample stays within ``max_range`` of *every* threat. The
