@@ -328,30 +328,35 @@ class Aircraft:
         p = self.properties
         if self._read_state is None:
             self._read_state = p.reader(_STATE_ENTRIES)
+        raw = self._read_state()
         (x, y, z, v_north, v_east, v_down, sim_time, altitude, altitude_agl, heading, bank, pitch, airspeed,
-         calibrated_airspeed, heading_rate, weight_on_wheels) = self._read_state()
-        values = dict(
-            time=sim_time - self._start_time, altitude=altitude, altitude_agl=altitude_agl,
-            heading=_wrap(heading), bank=bank, pitch=pitch, airspeed=airspeed,
-            calibrated_airspeed=calibrated_airspeed, vertical_speed=-v_down, turn_rate=heading_rate)
-        raw = (x, y, z, v_north, v_east, v_down, *values.values())
-        if not all(math.isfinite(v) for v in raw):
-            bad = [k for k, v in values.items() if not math.isfinite(v)] or ["position or velocity"]
+         calibrated_airspeed, heading_rate, weight_on_wheels) = raw
+        if not math.isfinite(math.fsum(raw)):  # any NaN or infinity poisons the sum
+            names = ("ecef x", "ecef y", "ecef z", "v north", "v east", "v down", "time", "altitude",
+                     "altitude agl", "heading", "bank", "pitch", "airspeed", "calibrated airspeed",
+                     "heading rate", "weight on wheels")
+            bad = [n for n, v in zip(names, raw) if not math.isfinite(v)]
             nan = math.nan
-            return AircraftState(east=nan, north=nan, up=nan, latitude=nan, longitude=nan, course=nan,
-                                 ground_speed=nan, **values,
+            return AircraftState(time=sim_time - self._start_time, east=nan, north=nan, up=nan, altitude=altitude,
+                                 altitude_agl=altitude_agl, latitude=nan, longitude=nan, course=nan,
+                                 heading=heading, bank=bank, pitch=pitch, airspeed=airspeed,
+                                 calibrated_airspeed=calibrated_airspeed, ground_speed=nan,
+                                 vertical_speed=-v_down, turn_rate=heading_rate,
                                  failed=f"the JSBSim state is not finite ({', '.join(bad)})")
         east, north, up = self.frame.ecef_to_enu(x, y, z)
         latitude, longitude, _ = ecef_to_geodetic(x, y, z)
         failed = None
         if altitude_agl <= 0.0 or weight_on_wheels > 0.0:
-            failed = f"crashed: touched the ground (height above ground {values['altitude_agl']:.1f} m)"
-        elif values["calibrated_airspeed"] < self.spec.stall_speed:
-            failed = (f"stalled: calibrated airspeed {values['calibrated_airspeed']:.1f} m/s below the "
+            failed = f"crashed: touched the ground (height above ground {altitude_agl:.1f} m)"
+        elif calibrated_airspeed < self.spec.stall_speed:
+            failed = (f"stalled: calibrated airspeed {calibrated_airspeed:.1f} m/s below the "
                       f"{self.model} limit {self.spec.stall_speed:.1f} m/s")
-        return AircraftState(east=east, north=north, up=up, latitude=math.degrees(latitude),
+        return AircraftState(time=sim_time - self._start_time, east=east, north=north, up=up, altitude=altitude,
+                             altitude_agl=altitude_agl, latitude=math.degrees(latitude),
                              longitude=math.degrees(longitude), course=math.atan2(v_east, v_north),
-                             ground_speed=math.hypot(v_east, v_north), failed=failed, **values)
+                             heading=_wrap(heading), bank=bank, pitch=pitch, airspeed=airspeed,
+                             calibrated_airspeed=calibrated_airspeed, ground_speed=math.hypot(v_east, v_north),
+                             vertical_speed=-v_down, turn_rate=heading_rate, failed=failed)
 
     def close(self) -> None:
         """Release the JSBSim executive. Idempotent."""

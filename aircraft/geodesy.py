@@ -114,15 +114,18 @@ class LocalFrame:
             raise ValueError(f"origin latitude must be within [-90, 90] deg, got {self.latitude_deg!r}")
         if not -180.0 <= self.longitude_deg <= 360.0:
             raise ValueError(f"origin longitude must be within [-180, 360] deg, got {self.longitude_deg!r}")
+        lat, lon = math.radians(self.latitude_deg), math.radians(self.longitude_deg)
+        # computed once: every state read converts a position through them
+        object.__setattr__(self, "_origin", geodetic_to_ecef(lat, lon, self.height))
+        object.__setattr__(self, "_sincos", (math.sin(lat), math.cos(lat), math.sin(lon), math.cos(lon)))
 
     @property
     def origin_ecef(self) -> tuple[float, float, float]:
         """ECEF position of the origin, m."""
-        return geodetic_to_ecef(math.radians(self.latitude_deg), math.radians(self.longitude_deg), self.height)
+        return self._origin
 
     def _rotation(self) -> tuple[float, float, float, float]:
-        lat, lon = math.radians(self.latitude_deg), math.radians(self.longitude_deg)
-        return math.sin(lat), math.cos(lat), math.sin(lon), math.cos(lon)
+        return self._sincos
 
     def ecef_to_enu(self, x: float, y: float, z: float) -> tuple[float, float, float]:
         """East, north, up (m) of an ECEF point (m) in this frame."""

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 __all__ = ["AircraftState"]
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)
 class AircraftState:
     """A snapshot of an aircraft's state.
 

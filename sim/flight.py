@@ -1,6 +1,6 @@
 """One flight: every vehicle of a scenario flown closed-loop on JSBSim, metered and logged.
 
-The loop, at the scenario's guidance rate (default 10 Hz) and for every vehicle still flying:
+The loop, at the scenario's guidance rate (default 5 Hz) and for every vehicle still flying:
 read the aircraft state (SI), evaluate the guidance law at the position (a heading law for a
 closed-form plan, the path follower for a polyline), turn the course command into a turn-rate
 command limited to the aircraft's maximum turn rate, meter the exposure, log the step; then the
@@ -18,6 +18,7 @@ from __future__ import annotations
 import math
 import shutil
 import tempfile
+import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -116,12 +117,19 @@ class FlightResult:
     log_path : pathlib.Path
         The MCAP log of the flight.
     vehicles : tuple of VehicleReport
+    loop_seconds : float
+        Wall-clock time of the closed loop alone (no planning, loading or trim), s. It varies
+        from run to run, so it is not part of the vehicles' reports.
+    fdm_steps : int
+        JSBSim steps run by the loop, all vehicles together.
     """
 
     scenario: str
     scenario_file: str | None
     log_path: Path
     vehicles: tuple[VehicleReport, ...]
+    loop_seconds: float = 0.0
+    fdm_steps: int = 0
 
     @property
     def ok(self) -> bool:
@@ -234,7 +242,9 @@ def fly(scenario: Scenario, *, logs_dir: Path | str = "logs", log_name: str | No
                                  wind_east=scenario.wind.east, wind_north=scenario.wind.north,
                                  max_bank=spec.max_bank)
                 vehicles.append(_Vehicle(spec, plan, scenario, plane))
-            _loop(vehicles, scenario, log)
+            started = time.perf_counter()
+            fdm_steps = _loop(vehicles, scenario, log)
+            loop_seconds = time.perf_counter() - started
             for v in vehicles:
                 log.set_status(v.spec.name, v.status or "unknown")
         final_log = log_path
@@ -244,22 +254,26 @@ def fly(scenario: Scenario, *, logs_dir: Path | str = "logs", log_name: str | No
         shutil.rmtree(work, ignore_errors=True)
     reports = tuple(_report(v, final_log) for v in vehicles)
     return FlightResult(scenario=scenario.name, scenario_file=str(scenario.path) if scenario.path else None,
-                        log_path=final_log, vehicles=reports)
+                        log_path=final_log, vehicles=reports, loop_seconds=loop_seconds, fdm_steps=fdm_steps)
 
 
-def _loop(vehicles: list[_Vehicle], scenario: Scenario, log: FlightLogWriter) -> None:
+def _loop(vehicles: list[_Vehicle], scenario: Scenario, log: FlightLogWriter) -> int:
+    """Fly until every vehicle has a status; returns the number of FDM steps run."""
     run = scenario.run
     steps = run.steps_per_guidance
     tick = steps * run.dt
     active = list(vehicles)
+    fdm_steps = 0
     while active:
         for v in active:
             _guide(v, log, tick, run.capture_radius, run.timeout)
         active = [v for v in active if v.status is None]
         for v in active:
             v.plane.step(v.turn_rate, v.spec.altitude, v.spec.speed, steps=steps)
+        fdm_steps += steps * len(active)
     for v in vehicles:
         _flush(v, log)
+    return fdm_steps
 
 
 def _guide(v: _Vehicle, log: FlightLogWriter, tick: float, capture_radius: float, timeout: float) -> None:

@@ -142,16 +142,22 @@ def test_impossible_plan_is_rejected_before_flying():
                  "goal = { east = 0.0, north = 10000.0 }", "too_wide")
 
 
-@pytest.mark.parametrize("name", ["radar_exact_length", "radar_130_max_length", "passive_fuel_limit"])
-def test_constrained_plans_are_flown_by_the_path_follower(tmp_path, name):
+@pytest.mark.parametrize("name, method", [("radar_exact_length", "constrained"), ("radar_130_max_length", "constrained"),
+                                          ("passive_fuel_limit", "constrained"), ("radar_130_max_range", "direct")])
+def test_numerical_plans_are_flown_by_the_path_follower(tmp_path, name, method):
     scenario = load_scenario(SCENARIOS / f"{name}.toml")
-    (v,) = fly(scenario, logs_dir=tmp_path).vehicles
-    assert v.method == "constrained" and v.guidance_law == "path-follower"
+    result = fly(scenario, logs_dir=tmp_path)
+    (v,) = result.vehicles
+    assert v.method == method and v.guidance_law == "path-follower"
     assert v.status == "arrived" and v.miss_distance < scenario.run.capture_radius
     assert v.ratio == pytest.approx(1.0, abs=0.02)
     assert v.flown_length == pytest.approx(v.planned_length, rel=0.01)
     options = scenario.vehicles[0].plan
     if options.length is not None:
         assert v.planned_length == pytest.approx(options.length, rel=1e-6)
-    else:
+    elif options.max_length is not None:
         assert v.planned_length <= options.max_length * (1 + 1e-9)
+    else:  # a keep-in range: planned within it, flown within it to the follower's accuracy
+        states = read_flight_log(result.log_path).vehicles[v.name].states
+        radar = scenario.threats[0]
+        assert np.max(np.hypot(states["east"] - radar.east, states["north"] - radar.north)) < options.max_range + 20.0

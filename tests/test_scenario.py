@@ -237,7 +237,7 @@ def test_base_scenario_values_in_si_units():
     assert (s.wind.speed, s.wind.east, s.wind.north) == (0.0, 0.0, 0.0)
     run = s.run
     assert (run.timeout, run.capture_radius, run.guidance_law) == (400.0, 150.0, "feedback")
-    assert run.dt == pytest.approx(1 / 120) and run.guidance_rate == 10.0 and run.steps_per_guidance == 12
+    assert run.dt == pytest.approx(1 / 120) and run.guidance_rate == 5.0 and run.steps_per_guidance == 24
 
 
 def test_integers_are_accepted_as_floats_and_headings_convert_to_radians():
@@ -251,7 +251,7 @@ def test_optional_sections_take_their_defaults():
     text = BASE[:BASE.index("[vehicles.plan]")]  # no plan table and no [run]
     s = parse_scenario(text)
     assert s.vehicles[0].plan.kwargs() == {"method": "auto", "max_length": None, "length": None, "max_range": None}
-    assert (s.run.timeout, s.run.capture_radius, s.run.guidance_law, s.run.guidance_rate) == (1800.0, 150.0, "feedback", 10.0)
+    assert (s.run.timeout, s.run.capture_radius, s.run.guidance_law, s.run.guidance_rate) == (1800.0, 150.0, "feedback", 5.0)
     assert s.run.dt == pytest.approx(1 / 120)
 
 
@@ -295,6 +295,9 @@ def test_plan_vehicle_plans_the_closed_form_and_converts_planning_errors(tmp_pat
 SHIPPED = ["radar_symmetric", "radar_symmetric_open_loop", "radar_asymmetric", "passive_90", "radar_crosswind",
            "radar_crosswind_open_loop", "radar_heading_offset", "radar_heading_offset_open_loop",
            "radar_asymmetric_ov10"]
+# Shipped files whose vehicles need a numerical planner (chapter V), by planner.
+SHIPPED_NUMERICAL = {"radar_exact_length": "constrained", "radar_130_max_length": "constrained",
+                     "passive_fuel_limit": "constrained", "radar_130_max_range": "direct"}
 
 
 def polar(threat: guidance.Threat, point: tuple[float, float]) -> np.ndarray:
@@ -311,14 +314,14 @@ def geometry(s) -> tuple[float, float, float]:
 
 def test_every_shipped_file_loads_and_is_named_after_its_file():
     found = find_scenarios([SCENARIOS])
-    assert sorted(p.stem for p in found) == sorted(SHIPPED)
+    assert sorted(p.stem for p in found) == sorted(SHIPPED + list(SHIPPED_NUMERICAL))
     for path in found:
         s = load_scenario(path)
         assert s.name == path.stem and s.path == path and s.description
         assert s.run.capture_radius == 150.0
         (v,) = s.vehicles
         plan = plan_vehicle(s, 0)
-        assert plan.method == "closed-form"  # shipped files need no later planner
+        assert plan.method == SHIPPED_NUMERICAL.get(path.stem, "closed-form")
         flight_time = plan.length / v.speed
         assert 1.3 * flight_time <= s.run.timeout <= 2.0 * flight_time, path.name
 
