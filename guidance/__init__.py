@@ -9,7 +9,9 @@ from .constrained import (ConstrainedSolution, CostLengthCurve, LengthBoundError
 from .course_control import TurnRateCommand, turn_rate_command
 from .closed_form import SingleThreatSolution, go_around_cost, single_threat
 from .errors import InfeasiblePlanError, NoOptimalPathError, PlanningError
-from .exposure import arc_length, cumulative_exposure, path_exposure, path_length, segment_exposure
+from .direct import DirectSolution, plan_direct, solve_direct
+from .exposure import (arc_length, cumulative_exposure, path_exposure, path_length, segment_exposure,
+                       segment_exposure_gradient)
 from .frame import ThreatFrame, wrap_angle
 from .heading_laws import CourseCommand, FeedbackHeadingLaw, OpenLoopHeadingLaw, heading_law
 from .path_follower import FollowerCommand, PathFollower
@@ -18,7 +20,7 @@ from .threats import PassiveSensor, Radar, Threat
 
 __all__ = [
     "Threat", "Radar", "PassiveSensor",
-    "segment_exposure", "path_exposure", "cumulative_exposure", "path_length", "arc_length",
+    "segment_exposure", "segment_exposure_gradient", "path_exposure", "cumulative_exposure", "path_length", "arc_length",
     "SingleThreatSolution", "single_threat", "go_around_cost",
     "PlanningError", "NoOptimalPathError", "InfeasiblePlanError",
     "ThreatFrame", "wrap_angle",
@@ -26,5 +28,5 @@ __all__ = [
     "CourseCommand", "OpenLoopHeadingLaw", "FeedbackHeadingLaw", "heading_law",
     "FollowerCommand", "PathFollower", "TurnRateCommand", "turn_rate_command",
     "plan_constrained", "constrained_extremal", "cost_length_curve", "length_bounds", "ConstrainedSolution",
-    "CostLengthCurve", "LengthBoundError",
+    "CostLengthCurve", "LengthBoundError", "plan_direct", "solve_direct", "DirectSolution",
 ]

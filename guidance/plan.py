@@ -160,7 +160,10 @@ def plan_closed_form(start: tuple[float, float], goal: tuple[float, float], thre
     Raises :class:`~guidance.errors.NoOptimalPathError` beyond the existence limit.
     """
     frame, r0, rf, theta_f = ThreatFrame.from_points(threat.position, start, goal)
-    solution = single_threat(r0, rf, theta_f, threat.exponent)
+    try:
+        solution = single_threat(r0, rf, theta_f, threat.exponent)
+    except NoOptimalPathError as exc:  # report the infimum of this threat, its power included
+        raise NoOptimalPathError(exc.theta_f, exc.exponent, exc.infimum_cost * threat.power) from None
     n = _CLOSED_FORM_SAMPLES
     r, theta = solution.polar_points(np.linspace(0.0, 1.0, n))
     if theta_f > 0.0:  # add equal steps of angle (exact points via Eq. 3.4 / 4.4) and merge

@@ -145,3 +145,9 @@ def _polyline_plan(radar):
 def test_inactive_max_length_keeps_closed_form():
     p = g.plan((10000.0, 0.0), (7071.0678, 7071.0678), [g.Radar(0.0, 0.0)], max_length=20000.0)
     assert p.method == "closed-form" and p.length < 20000.0
+
+
+def test_no_optimum_reports_the_physical_infimum():
+    with pytest.raises(g.NoOptimalPathError) as info:
+        g.plan((10000.0, 0.0), (0.0, 10000.0), [g.Radar(0.0, 0.0, power=2.0)])
+    assert info.value.infimum_cost == pytest.approx(2.0 * g.go_around_cost(10000.0, 10000.0), rel=1e-12)

@@ -111,7 +111,8 @@ def test_replay_of_a_real_flight(real_flight):
     log = read_flight_log(real_flight)
     states = log.vehicles["OV10"].states
     steps = len(states["time"])
-    assert steps > 1000
+    rate = float(log.metadata["guidance_rate"])  # Hz: one logged state per guidance tick
+    assert steps == pytest.approx(states["time"][-1] * rate + 1, abs=1) and steps > 500
     chunks = _entities(rrd)
 
     reader = RrdReader(rrd)
