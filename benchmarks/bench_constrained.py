@@ -8,9 +8,9 @@ the Sec. 5.2.2 case beyond 60 deg, and a 50-point cost-length curve including it
 from __future__ import annotations
 
 import math
-import time
 
 import numpy as np
+from benchmarks.timing import best_time
 
 __all__ = ["main", "measure"]
 
@@ -18,15 +18,6 @@ _REPEATS = 3
 _SOLVE_TARGET = 0.050  # s, one constrained plan
 _CURVE_TARGET = 1.0    # s, a 50-point cost-length curve
 _CURVE_POINTS = 50
-
-
-def _best(function) -> float:
-    best = math.inf
-    for _ in range(_REPEATS):
-        start = time.perf_counter()
-        function()
-        best = min(best, time.perf_counter() - start)
-    return best
 
 
 def _problem(r0: float, rf: float, theta_f_deg: float) -> tuple[tuple[float, float], tuple[float, float]]:
@@ -49,16 +40,16 @@ def measure() -> dict[str, float]:
     }
     times = {}
     for name, (start, goal, threat, length) in solves.items():
-        times[f"solve: {name}"] = _best(lambda: plan_constrained(start, goal, threat, length=length))
+        times[f"solve: {name}"] = best_time(lambda: plan_constrained(start, goal, threat, length=length))
     start, goal = _problem(10e3, 10e3, 45.0)
 
     def curve() -> None:
         low, high = length_bounds(start, goal, radar)
         cost_length_curve(start, goal, radar, np.linspace(low * 1.001, high * 0.999, _CURVE_POINTS))
 
-    times[f"curve: {_CURVE_POINTS} lengths, radar 45 deg, with bounds"] = _best(curve)
+    times[f"curve: {_CURVE_POINTS} lengths, radar 45 deg, with bounds"] = best_time(curve)
     start, goal = _problem(10e3, 10e3, 100.0)
-    times[f"curve: {_CURVE_POINTS} lengths, radar 100 deg, d..5 d"] = _best(
+    times[f"curve: {_CURVE_POINTS} lengths, radar 100 deg, d..5 d"] = best_time(
         lambda: cost_length_curve(start, goal, radar,
                                   np.linspace(1.01, 5.0, _CURVE_POINTS) * math.dist(start, goal)))
     return times

@@ -50,7 +50,7 @@ def main() -> None:
     print(f"  closed loop (guidance, inner loops, exposure meter, MCAP log at {RATE:g} Hz)")
     print(f"                                        {closed:10.0f} steps/s ({closed * SCENARIO_DT:.0f} x real time)")
     print(f"  ratio closed loop/bare                {closed / bare:10.3f}   target >= {TARGET_RATIO}")
-    print(f"  whole sim.fly call (planning, loading, trim, log closing too)")
+    print("  whole sim.fly call (planning, loading, trim, log closing too)")
     print(f"                                        {whole:10.0f} steps/s, ratio {whole / bare:.3f}")
     print(f"batch of {scenarios}: 1 process {t1:.2f} s, {cores} processes {tn:.2f} s, speed-up {t1 / tn:.2f}")
 

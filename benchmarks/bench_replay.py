@@ -10,10 +10,10 @@ from __future__ import annotations
 
 import math
 import tempfile
-import time
 from pathlib import Path
 
 import numpy as np
+from benchmarks.timing import best_time
 
 __all__ = ["main", "measure", "write_benchmark_log"]
 
@@ -58,15 +58,6 @@ def write_benchmark_log(path: Path, flight_time: float = _FLIGHT_TIME, rate: flo
     return steps
 
 
-def _best(function) -> float:
-    best = math.inf
-    for _ in range(_REPEATS):
-        start = time.perf_counter()
-        function()
-        best = min(best, time.perf_counter() - start)
-    return best
-
-
 def measure() -> dict[str, float]:
     """Best-of-three times, s: read the log, write the .rrd, whole replay, flight PNG; and the sizes."""
     from sim.flight_log import read_flight_log
@@ -77,10 +68,10 @@ def measure() -> dict[str, float]:
         log_path = Path(folder) / "bench.mcap"
         steps = write_benchmark_log(log_path)
         log = read_flight_log(log_path)
-        read = _best(lambda: read_flight_log(log_path))
-        write = _best(lambda: write_recording(log, Path(folder) / "write.rrd"))
-        whole = _best(lambda: replay(log_path))
-        picture = _best(lambda: flight_png(log, Path(folder) / "bench.png"))
+        read = best_time(lambda: read_flight_log(log_path))
+        write = best_time(lambda: write_recording(log, Path(folder) / "write.rrd"))
+        whole = best_time(lambda: replay(log_path))
+        picture = best_time(lambda: flight_png(log, Path(folder) / "bench.png"))
         return {"states": float(steps), "read_s": read, "write_rrd_s": write, "replay_s": whole,
                 "flight_png_s": picture, "mcap_bytes": float(log_path.stat().st_size),
                 "rrd_bytes": float(log_path.with_suffix(".rrd").stat().st_size)}
