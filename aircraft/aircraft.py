@@ -15,12 +15,12 @@ from types import TracebackType
 import jsbsim
 
 from .errors import TrimError, UnknownAircraftError
-from .geodesy import LocalFrame, ecef_to_geodetic
+from .geodesy import LocalFrame
 from .inner_loops import InnerLoops, TrimmedControls
 from .limits import TurnLimits, turn_limits
 from .loading import available_models, new_executive
 from .models import SUPPORTED_MODELS, ModelSpec
-from .properties import (AILERON_CMD, ALTITUDE_AGL, ALTITUDE_SL, CALIBRATED_AIRSPEED, ECEF_X, ECEF_Y, ECEF_Z,
+from .properties import (LATITUDE, LONGITUDE, AILERON_CMD, ALTITUDE_AGL, ALTITUDE_SL, CALIBRATED_AIRSPEED, ECEF_X, ECEF_Y, ECEF_Z,
                          ELEVATOR_CMD, ENGINE_SET_RUNNING, GEAR_CMD, GEAR_POSITION, HEADING, HEADING_RATE,
                          IC_ALTITUDE, IC_ANGLE_OF_ATTACK, IC_BANK, IC_FLIGHT_PATH_ANGLE, IC_HEADING, IC_LATITUDE,
                          IC_LONGITUDE, IC_PITCH, IC_PITCH_RATE, IC_ROLL_RATE, IC_SIDESLIP, IC_TERRAIN_ELEVATION,
@@ -41,7 +41,7 @@ _MAX_DT = 0.05  # s; JSBSim's models are tuned for 1/120 and stay stable to abou
 # What one state read takes from JSBSim, in the order Aircraft.state unpacks it.
 _STATE_ENTRIES = (ECEF_X, ECEF_Y, ECEF_Z, VELOCITY_NORTH, VELOCITY_EAST, VELOCITY_DOWN, SIM_TIME, ALTITUDE_SL,
                   ALTITUDE_AGL, HEADING, ROLL, PITCH, TRUE_AIRSPEED, CALIBRATED_AIRSPEED, HEADING_RATE,
-                  WEIGHT_ON_WHEELS)
+                  WEIGHT_ON_WHEELS, LATITUDE, LONGITUDE)
 
 
 def _wrap(angle: float) -> float:
@@ -330,11 +330,11 @@ class Aircraft:
             self._read_state = p.reader(_STATE_ENTRIES)
         raw = self._read_state()
         (x, y, z, v_north, v_east, v_down, sim_time, altitude, altitude_agl, heading, bank, pitch, airspeed,
-         calibrated_airspeed, heading_rate, weight_on_wheels) = raw
+         calibrated_airspeed, heading_rate, weight_on_wheels, latitude, longitude) = raw
         if not math.isfinite(math.fsum(raw)):  # any NaN or infinity poisons the sum
             names = ("ecef x", "ecef y", "ecef z", "v north", "v east", "v down", "time", "altitude",
                      "altitude agl", "heading", "bank", "pitch", "airspeed", "calibrated airspeed",
-                     "heading rate", "weight on wheels")
+                     "heading rate", "weight on wheels", "latitude", "longitude")
             bad = [n for n, v in zip(names, raw) if not math.isfinite(v)]
             nan = math.nan
             return AircraftState(time=sim_time - self._start_time, east=nan, north=nan, up=nan, altitude=altitude,
@@ -344,7 +344,8 @@ class Aircraft:
                                  vertical_speed=-v_down, turn_rate=heading_rate,
                                  failed=f"the JSBSim state is not finite ({', '.join(bad)})")
         east, north, up = self.frame.ecef_to_enu(x, y, z)
-        latitude, longitude, _ = ecef_to_geodetic(x, y, z)
+        # JSBSim's own geodetic latitude and longitude of the same WGS84 position (tested against
+        # aircraft.geodesy.ecef_to_geodetic); reading them costs less than converting again
         failed = None
         if altitude_agl <= 0.0 or weight_on_wheels > 0.0:
             failed = f"crashed: touched the ground (height above ground {altitude_agl:.1f} m)"

@@ -61,6 +61,8 @@ __all__ = [
     "ECEF_X",
     "ECEF_Y",
     "ECEF_Z",
+    "LATITUDE",
+    "LONGITUDE",
     "ALTITUDE_SL",
     "ALTITUDE_AGL",
     "ROLL",
@@ -154,6 +156,8 @@ SIM_TIME = Property("simulation/sim-time-sec", "s", "simulation time")
 ECEF_X = Property("position/ecef-x-ft", "ft", "WGS84 ECEF x", to_si=FOOT)
 ECEF_Y = Property("position/ecef-y-ft", "ft", "WGS84 ECEF y", to_si=FOOT)
 ECEF_Z = Property("position/ecef-z-ft", "ft", "WGS84 ECEF z", to_si=FOOT)
+LATITUDE = Property("position/lat-geod-rad", "rad", "geodetic latitude (WGS84)")
+LONGITUDE = Property("position/long-gc-rad", "rad", "longitude")
 ALTITUDE_SL = Property("position/h-sl-ft", "ft", "altitude above sea level", to_si=FOOT)
 ALTITUDE_AGL = Property("position/h-agl-ft", "ft", "altitude above ground", to_si=FOOT)
 ROLL = Property("attitude/phi-rad", "rad", "bank (roll) angle, + right wing down")

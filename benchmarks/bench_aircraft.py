@@ -22,14 +22,14 @@ _SIM_SECONDS = 120.0
 _REPEATS = 3
 
 
-def _bare_rate(output_dir: Path) -> float:
-    """Best of a few runs of bare ``fdm.run()`` from the same trimmed state, steps/s."""
+def bare_rate(output_dir: Path, repeats: int = _REPEATS) -> float:
+    """Best of ``repeats`` runs of bare ``fdm.run()`` from the same trimmed state, steps/s."""
     from aircraft import Aircraft
 
     steps = int(_SIM_SECONDS / _DT)
     best = 0.0
     with Aircraft(_MODEL, 45.0, -100.0, output_dir, dt=_DT) as plane:
-        for _ in range(_REPEATS):
+        for _ in range(repeats):
             plane.initialise(0.0, 0.0, _ALTITUDE, _AIRSPEED, 0.0)
             run = plane._executive().run  # the executive itself: nothing of rosefly in the loop
             start = time.perf_counter()
@@ -64,7 +64,7 @@ def _closed_loop_rate(output_dir: Path) -> tuple[float, float]:
 def measure() -> dict[str, float]:
     """Bare and closed-loop FDM step rates (steps/s), their ratio and the inner-loop rate (Hz)."""
     with tempfile.TemporaryDirectory(prefix="rosefly-bench-aircraft-") as folder:
-        bare = _bare_rate(Path(folder))
+        bare = bare_rate(Path(folder))
         closed, loop_rate = _closed_loop_rate(Path(folder))
     return {"bare_steps_per_s": bare, "closed_loop_steps_per_s": closed, "ratio": closed / bare,
             "inner_loop_hz": loop_rate}

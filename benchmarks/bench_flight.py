@@ -6,11 +6,12 @@ against one.
 from __future__ import annotations
 
 import os
+import statistics
 import tempfile
 import time
 from pathlib import Path
 
-from benchmarks.bench_aircraft import _bare_rate
+from benchmarks.bench_aircraft import bare_rate
 from sim.batch import run_batch
 from sim.flight import fly
 from sim.scenario import load_scenario
@@ -21,37 +22,46 @@ SCENARIO = Path(__file__).resolve().parent.parent / "scenarios" / "passive_90.to
 TARGET_RATIO = 0.8
 
 
-def _flight_rates(folder: Path, repeats: int = 3) -> tuple[float, float, float]:
-    """Best FDM steps per second of sim.fly's closed loop and of the whole call, and the flight time (s)."""
+def _interleaved_rates(folder: Path, pairs: int = 5) -> dict[str, float]:
+    """Bare and closed-loop step rates measured in alternation (machine load hits both alike).
+
+    Returns the best bare rate, the best closed-loop rate (loop alone and whole ``fly`` call),
+    the median of the per-pair ratios, and the flight time (s).
+    """
     scenario = load_scenario(SCENARIO)
-    best_loop, best_call, sim_time = 0.0, 0.0, 0.0
-    for i in range(repeats):
+    bare, loop, call, ratios, sim_time = [], [], [], [], 0.0
+    for i in range(pairs):
+        bare.append(bare_rate(folder, repeats=1))
         start = time.perf_counter()
         result = fly(scenario, logs_dir=folder, log_name=f"bench-{i}.mcap")
         wall = time.perf_counter() - start
         sim_time = result.vehicles[0].flight_time
-        best_loop = max(best_loop, result.fdm_steps / result.loop_seconds)
-        best_call = max(best_call, result.fdm_steps / wall)
-    return best_loop, best_call, sim_time
+        loop.append(result.fdm_steps / result.loop_seconds)
+        call.append(result.fdm_steps / wall)
+        ratios.append(loop[-1] / bare[-1])
+    return {"bare": max(bare), "loop": max(loop), "call": max(call), "median_ratio": statistics.median(ratios),
+            "sim_time": sim_time}
 
 
 def main() -> None:
     """Print the measurements against the targets."""
     with tempfile.TemporaryDirectory(prefix="rosefly-bench-flight-") as folder:
         folder = Path(folder)
-        bare = _bare_rate(folder)
-        closed, whole, sim_time = _flight_rates(folder)
+        m = _interleaved_rates(folder)
         scenarios = str(SCENARIO.parent)
         t1 = run_batch([scenarios], jobs=1, logs_dir=folder / "one", pictures=False, progress=None).wall_time
         cores = os.cpu_count() or 1
         tn = run_batch([scenarios], jobs=cores, logs_dir=folder / "all", pictures=False, progress=None).wall_time
-    print(f"flight ({SCENARIO.name}: c172x, dt 1/120 s, {sim_time:.0f} s of flight, best of 3):")
-    print(f"  bare fdm.run()                        {bare:10.0f} steps/s")
-    print(f"  closed loop (guidance, inner loops, exposure meter, MCAP log at {RATE:g} Hz)")
+    bare, closed = m["bare"], m["loop"]
+    print(f"flight ({SCENARIO.name}: c172x, dt 1/120 s, {m['sim_time']:.0f} s of flight; 5 bare/closed pairs "
+          "run in alternation):")
+    print(f"  bare fdm.run(), best                  {bare:10.0f} steps/s")
+    print(f"  closed loop (guidance, inner loops, exposure meter, MCAP log at {RATE:g} Hz), best")
     print(f"                                        {closed:10.0f} steps/s ({closed * SCENARIO_DT:.0f} x real time)")
-    print(f"  ratio closed loop/bare                {closed / bare:10.3f}   target >= {TARGET_RATIO}")
-    print("  whole sim.fly call (planning, loading, trim, log closing too)")
-    print(f"                                        {whole:10.0f} steps/s, ratio {whole / bare:.3f}")
+    print(f"  ratio closed loop/bare: of the bests  {closed / bare:10.3f}, median of pairs {m['median_ratio']:.3f}"
+          f"   target >= {TARGET_RATIO}")
+    print("  whole sim.fly call (planning, loading, trim, log closing too), best")
+    print(f"                                        {m['call']:10.0f} steps/s, ratio {m['call'] / bare:.3f}")
     print(f"batch of {scenarios}: 1 process {t1:.2f} s, {cores} processes {tn:.2f} s, speed-up {t1 / tn:.2f}")
 
 

@@ -19,6 +19,7 @@ import math
 import shutil
 import tempfile
 import time
+from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -156,9 +157,9 @@ class _Vehicle:
         self.spec, self.plan, self.plane = spec, plan, plane
         self.limits: TurnLimits = plane.limits
         self.law_name = scenario.run.guidance_law if plan.closed_form is not None else "path-follower"
+        self.command: Callable[[float, float], guidance.CourseCommand]
         if plan.closed_form is not None:
-            law = guidance.heading_law(plan, scenario.run.guidance_law)
-            self.command = lambda e, n: law(e, n)
+            self.command = guidance.heading_law(plan, scenario.run.guidance_law)
         else:
             follower = guidance.PathFollower(plan, approach_distance=max(2.0 * self.limits.min_turn_radius, 100.0))
 

@@ -391,17 +391,15 @@ class FlightLogWriter:
         """
         if self._closed:
             self._check_open("log_state")
-        if isinstance(values, Mapping):
+        if type(values) is not tuple and isinstance(values, Mapping):  # tuples: the flight loop's fast path
             if values.keys() != _STATE_FIELD_SET:
                 self._bad_state_keys(vehicle, values)
-            row = [values[name] for name in STATE_FIELDS]
-        else:
-            row = list(values)
-            if len(row) != len(STATE_FIELDS):
-                raise FlightLogError(f"{self.path}: a state of {vehicle!r} needs {len(STATE_FIELDS)} values "
-                                     f"({', '.join(STATE_FIELDS)}), got {len(row)}")
+            values = [values[name] for name in STATE_FIELDS]
+        if len(values) != len(STATE_FIELDS):
+            raise FlightLogError(f"{self.path}: a state of {vehicle!r} needs {len(STATE_FIELDS)} values "
+                                 f"({', '.join(STATE_FIELDS)}), got {len(values)}")
         try:
-            row = [float(v) for v in row]
+            row = list(map(float, values))
         except (TypeError, ValueError) as exc:
             raise FlightLogError(f"{self.path}: state values of {vehicle!r} must be numbers: {exc}") from None
         t = row[0]

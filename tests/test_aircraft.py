@@ -82,6 +82,8 @@ def test_geodesy_agrees_with_jsbsim(tmp_path) -> None:
     assert math.degrees(lat) == pytest.approx(fdm["position/lat-geod-deg"], abs=1e-9)
     assert math.degrees(lon) == pytest.approx(fdm["position/long-gc-deg"], abs=1e-9)
     assert h == pytest.approx(fdm["position/geod-alt-ft"] * 0.3048, abs=1e-3)
+    state = plane.state  # the state's latitude and longitude are those of its ECEF position
+    assert (state.latitude, state.longitude) == pytest.approx((math.degrees(lat), math.degrees(lon)), abs=1e-9)
     plane.close()
 
 
