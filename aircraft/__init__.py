@@ -10,6 +10,7 @@ The only package that knows JSBSim and its units. Typical use::
 """
 
 from .aircraft import DEFAULT_INNER_LOOP_RATE, DEFAULT_MAX_BANK, Aircraft
+from .envelope import MAX_DT, MIN_DT, EnvelopeProblem, envelope_problems, setup_problems
 from .errors import AircraftError, TrimError, UnknownAircraftError, UnknownPropertyError
 from .limits import TurnLimits, turn_limits
 from .loading import available_models
@@ -31,4 +32,9 @@ __all__ = [
     "TrimError",
     "DEFAULT_MAX_BANK",
     "DEFAULT_INNER_LOOP_RATE",
+    "EnvelopeProblem",
+    "envelope_problems",
+    "setup_problems",
+    "MAX_DT",
+    "MIN_DT",
 ]

@@ -14,6 +14,7 @@ from types import TracebackType
 
 import jsbsim
 
+from .envelope import envelope_problems, setup_problems
 from .errors import TrimError, UnknownAircraftError
 from .geodesy import LocalFrame
 from .inner_loops import InnerLoops, TrimmedControls
@@ -37,7 +38,6 @@ DEFAULT_MAX_BANK = math.radians(30.0)
 DEFAULT_INNER_LOOP_RATE = 20.0
 """Default rate of the inner loops, Hz (every 6th FDM step at dt = 1/120 s)."""
 
-_MAX_DT = 0.05  # s; JSBSim's models are tuned for 1/120 and stay stable to about 1/30
 # What one state read takes from JSBSim, in the order Aircraft.state unpacks it.
 _STATE_ENTRIES = (ECEF_X, ECEF_Y, ECEF_Z, VELOCITY_NORTH, VELOCITY_EAST, VELOCITY_DOWN, SIM_TIME, ALTITUDE_SL,
                   ALTITUDE_AGL, HEADING, ROLL, PITCH, TRUE_AIRSPEED, CALIBRATED_AIRSPEED, HEADING_RATE,
@@ -83,20 +83,18 @@ class Aircraft:
     def __init__(self, model: str, origin_lat_deg: float, origin_lon_deg: float,
                  output_dir: os.PathLike[str] | str, dt: float = 1.0 / 120.0,
                  inner_loop_rate: float = DEFAULT_INNER_LOOP_RATE) -> None:
-        bundled = available_models()
-        if model not in bundled:
-            raise UnknownAircraftError(model, tuple(bundled), f"not an aircraft bundled with JSBSim {jsbsim.__version__}")
-        if model not in SUPPORTED_MODELS:
-            raise UnknownAircraftError(model, tuple(SUPPORTED_MODELS),
-                                       "bundled with JSBSim but rosefly has no tuned inner loops for it")
         _require_finite(origin_lat_deg=origin_lat_deg, origin_lon_deg=origin_lon_deg, dt=dt,
                         inner_loop_rate=inner_loop_rate)
-        if not 0.0 < dt <= _MAX_DT:
-            raise ValueError(f"dt must be within (0, {_MAX_DT}] s, got {dt!r}")
+        for problem in setup_problems(model, dt, origin_lat_deg):
+            if problem.quantity == "model" and model in available_models():
+                raise UnknownAircraftError(model, tuple(SUPPORTED_MODELS),
+                                           "bundled with JSBSim but rosefly has no tuned inner loops for it")
+            if problem.quantity == "model":
+                raise UnknownAircraftError(model, tuple(available_models()),
+                                           f"not an aircraft bundled with JSBSim {jsbsim.__version__}")
+            raise ValueError(problem.message)
         if not 0.0 < inner_loop_rate <= 1.0 / dt:
             raise ValueError(f"inner_loop_rate must be within (0, 1/dt = {1.0 / dt:g}] Hz, got {inner_loop_rate!r}")
-        if abs(origin_lat_deg) >= 89.0:
-            raise ValueError(f"origin_lat_deg must be within (-89, 89) deg (no polar flights), got {origin_lat_deg!r}")
         self.spec: ModelSpec = SUPPORTED_MODELS[model]
         self.frame = LocalFrame(origin_lat_deg, origin_lon_deg, 0.0)
         self.dt = float(dt)
@@ -129,18 +127,10 @@ class Aircraft:
 
     def _check_start(self, altitude: float, airspeed: float, wind_east: float, wind_north: float,
                      max_bank: float) -> None:
-        spec = self.spec
-        if not 0.0 < altitude <= spec.max_altitude:
-            raise ValueError(f"altitude must be within (0, {spec.max_altitude:g}] m above sea level for "
-                             f"{spec.name}, got {altitude!r}")
-        if not spec.min_airspeed <= airspeed <= spec.max_airspeed:
-            raise ValueError(f"airspeed must be within [{spec.min_airspeed:g}, {spec.max_airspeed:g}] m/s true "
-                             f"for {spec.name}, got {airspeed!r}")
-        if not 0.0 < max_bank <= math.radians(60.0):
-            raise ValueError(f"max_bank must be within (0, 60] deg, got {math.degrees(max_bank)!r} deg")
-        if math.hypot(wind_east, wind_north) >= 0.8 * airspeed:
-            raise ValueError(f"wind speed {math.hypot(wind_east, wind_north):.3g} m/s must be below 0.8 x the "
-                             f"airspeed {airspeed:g} m/s")
+        problems = envelope_problems(self.model, altitude=altitude, airspeed=airspeed, max_bank=max_bank,
+                                     wind_speed=math.hypot(wind_east, wind_north))
+        if problems:
+            raise ValueError("; ".join(p.message for p in problems))
 
     def initialise(self, east: float, north: float, altitude: float, airspeed: float, heading: float,
                    wind_east: float = 0.0, wind_north: float = 0.0,

@@ -8,7 +8,7 @@ from .constrained import (ConstrainedSolution, CostLengthCurve, LengthBoundError
                           cost_length_curve, length_bounds, plan_constrained)
 from .course_control import TurnRateCommand, turn_rate_command
 from .closed_form import SingleThreatSolution, go_around_cost, single_threat
-from .errors import InfeasiblePlanError, NoOptimalPathError, PlanningError
+from .errors import InfeasiblePlanError, NoOptimalPathError, PlanningError, PlanningWarning
 from .direct import DirectSolution, plan_direct, solve_direct
 from .exposure import (arc_length, cumulative_exposure, path_exposure, path_length, segment_exposure,
                        segment_exposure_gradient)
@@ -22,7 +22,7 @@ __all__ = [
     "Threat", "Radar", "PassiveSensor",
     "segment_exposure", "segment_exposure_gradient", "path_exposure", "cumulative_exposure", "path_length", "arc_length",
     "SingleThreatSolution", "single_threat", "go_around_cost",
-    "PlanningError", "NoOptimalPathError", "InfeasiblePlanError",
+    "PlanningError", "NoOptimalPathError", "InfeasiblePlanError", "PlanningWarning",
     "ThreatFrame", "wrap_angle",
     "Plan", "ClosedFormGeometry", "plan", "METHODS",
     "CourseCommand", "OpenLoopHeadingLaw", "FeedbackHeadingLaw", "heading_law",

@@ -31,6 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike
+from scipy.integrate import quad
 from scipy.special import ellipk, ellipkinc
 
 from .errors import NoOptimalPathError
@@ -67,6 +68,22 @@ def go_around_cost(r0: float, rf: float, exponent: int = 4) -> float:
     """
     k = _k_of(exponent)
     return (r0**-k + rf**-k) / k
+
+
+# Below this k*theta_f (rad) the radar length comes from quadrature along the w segment.
+_SMALL_ANGLE = 1e-3
+
+
+def _length_by_quadrature(r0: float, rf: float, theta_f: float, k: int) -> float:
+    """Length of the image of the segment w0 -> wf, m: int |dz| = (|d|/k) int_0^1 |w(t)|**(-(k+1)/k) dt.
+
+    Smooth on [0, 1] (the segment stays away from w = 0), so adaptive quadrature is exact to
+    round-off; used where the closed forms lose digits.
+    """
+    wf = (r0 / rf) ** k * complex(math.cos(k * theta_f), -math.sin(k * theta_f))
+    d = wf - 1.0
+    value, _ = quad(lambda t: abs(1.0 + t * d) ** (-(k + 1.0) / k), 0.0, 1.0, epsabs=0.0, epsrel=1e-13)
+    return r0 * abs(d) * value / k
 
 
 def _psi(x: float) -> float:
@@ -135,8 +152,18 @@ class SingleThreatSolution:
         th = np.asarray(theta, dtype=float)
         if np.any(th < -1e-12) or np.any(th > self.theta_f + 1e-12):
             raise ValueError(f"theta must lie in [0, theta_f = {self.theta_f!r}] rad")
-        ratio = np.sin(self.k * th + self.phi) / math.sin(self.phi)
-        return self.r0 * np.maximum(ratio, 0.0) ** (1.0 / self.k)
+        # Eq. 3.4 / 4.4, evaluated where the ray arg(w) = -k theta meets the segment w0 -> wf
+        # (t = sin(k theta) / Im(conj(d) u)): the same curve as r0 (sin(k theta + phi)/sin phi)**(1/k),
+        # without its round-off when sin(phi) is tiny (start and goal nearly on one ray).
+        k = self.k
+        d = self._wf() - 1.0
+        u = np.exp(-1j * k * th)
+        t = np.sin(k * th) / np.imag(np.conj(d) * u)
+        return self.r0 * np.abs(1.0 + t * d) ** (-1.0 / k)
+
+    def _wf(self) -> complex:
+        """The goal in the w plane, ``(r0/rf)**k exp(-i k theta_f)`` (the start is at w = 1)."""
+        return (self.r0 / self.rf) ** self.k * complex(math.cos(self.k * self.theta_f), -math.sin(self.k * self.theta_f))
 
     def polar_points(self, t: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
         """Points of the path at fractions ``t`` in [0, 1] of its cost.
@@ -153,9 +180,7 @@ class SingleThreatSolution:
         """
         t = np.asarray(t, dtype=float)
         k = self.k
-        w0 = 1.0
-        wf = (self.r0 / self.rf) ** k * np.exp(-1j * k * self.theta_f)  # scaled by r0**k
-        w = w0 + t * (wf - w0)
+        w = 1.0 + t * (self._wf() - 1.0)  # w scaled by r0**k: the start at 1
         r = self.r0 * np.abs(w) ** (-1.0 / k)
         theta = np.clip(-np.angle(w) / k, 0.0, self.theta_f)
         return r, theta
@@ -201,11 +226,15 @@ def single_threat(r0: float, rf: float, theta_f: float, exponent: int = 4) -> Si
     arrival = k * theta_f + phi
     # cost = |w0 - wf| / k (equal to Eq. 3.7 / 3.42 and Eq. 4.18)
     rho = (r0 / rf) ** k
-    cost = math.sqrt(1.0 + rho * rho - 2.0 * rho * math.cos(k * theta_f)) / (k * r0**k)
+    # |1 - rho e^{-ik theta_f}| written without the cancellation of 1 + rho^2 - 2 rho cos at small angles
+    cost = math.sqrt((1.0 - rho) ** 2 + 4.0 * rho * math.sin(0.5 * k * theta_f) ** 2) / (k * r0**k)
+    chord = math.sqrt((rf - r0) ** 2 + 4.0 * r0 * rf * math.sin(0.5 * theta_f) ** 2)
     if theta_f == 0.0:
         length = abs(rf - r0)
-    elif k == 1:
-        length = r0 * theta_f / math.sin(phi)  # arc of the circumcircle: diameter times theta_f (Eq. 4.14)
+    elif k == 1:  # arc of the circumcircle: its diameter chord / sin(theta_f) times theta_f (Eq. 4.14)
+        length = chord * theta_f / math.sin(theta_f)
+    elif 3.0 * theta_f < _SMALL_ANGLE:  # nearly radial: the elliptic form cancels, integrate |dz| instead
+        length = _length_by_quadrature(r0, rf, theta_f, k)
     elif rf >= r0:
         length = _radar_length_rising(r0, theta_f, phi)
     else:  # Remark 3.8.2 assumes rf >= r0: fly it backwards, the length is the same

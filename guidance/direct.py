@@ -35,6 +35,7 @@ too, and the constraint is smooth; with one threat it is Hebert's ``max R(theta)
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Iterable
 from dataclasses import dataclass
 from itertools import product
@@ -45,7 +46,7 @@ from scipy.interpolate import CubicSpline
 from scipy.optimize import minimize
 
 from .closed_form import go_around_cost
-from .errors import InfeasiblePlanError, NoOptimalPathError, PlanningError
+from .errors import InfeasiblePlanError, NoOptimalPathError, PlanningError, PlanningWarning
 from .exposure import segment_exposure_gradient
 from .frame import ThreatFrame, course_of_direction
 from .plan import Plan, polyline_plan
@@ -678,6 +679,10 @@ def plan_direct(start: ArrayLike, goal: ArrayLike, threats: Threat | Iterable[Th
             f"with {solution.segments} segments): the problem may have no optimum (paths that run out "
             "towards infinite range keep lowering the cost). Add max_length or max_range, or raise "
             "max_segments.")
+    if not converged:
+        warnings.warn(f"the direct planner stopped before converging (relative cost change {change:.2g} > "
+                      f"tolerance {tolerance:.2g} with {solution.segments} segments): the plan may be "
+                      "sub-optimal; diagnostics['converged'] is False", PlanningWarning, stacklevel=2)
     diagnostics = {"segments": solution.segments, "samples": solution.path.shape[0] - 1,
                    "iterations": iterations, "refinements": refinements, "converged": converged,
                    "cost_change": change, "tolerance": tolerance,

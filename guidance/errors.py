@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 
-__all__ = ["PlanningError", "NoOptimalPathError", "InfeasiblePlanError"]
+__all__ = ["PlanningError", "NoOptimalPathError", "InfeasiblePlanError", "PlanningWarning"]
 
 
 class PlanningError(ValueError):
@@ -42,3 +42,7 @@ class NoOptimalPathError(PlanningError):
 
 class InfeasiblePlanError(PlanningError):
     """The constraints of a planning problem cannot all be met (e.g. a length below the distance)."""
+
+
+class PlanningWarning(UserWarning):
+    """A plan was returned but may be worse than the optimum (e.g. a numerical planner stopped early)."""

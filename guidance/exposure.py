@@ -76,31 +76,11 @@ def segment_exposure(start: ArrayLike, end: ArrayLike, threat: Threat) -> np.nda
     u0 = np.sum(a * t, axis=-1)  # along-track coordinates of the end points
     u1 = u0 + length
     h = np.abs(a[..., 0] * t[..., 1] - a[..., 1] * t[..., 0])  # distance of the line from the threat
-    # Angles between the track and the line of sight, taken on the near side (0..pi/2].
-    b0 = np.arctan2(h, np.abs(u0))
-    b1 = np.arctan2(h, np.abs(u1))
+    if threat.exponent not in (2, 4):  # pragma: no cover - threats are defined with exponents 2 and 4 only
+        raise ValueError(f"no closed-form segment exposure for exponent {threat.exponent}")
+    exposure = _line_integral(u0, u1, h, threat.exponent)
     spans_closest = (u0 < 0.0) & (u1 > 0.0)
-    same_sign = np.where(u1 > 0.0, 1.0, -1.0)  # both ahead: beta decreases; both behind: increases
-    n = threat.exponent
-    with np.errstate(divide="ignore", invalid="ignore"):
-        if n == 2:
-            through = np.pi - b0 - b1
-            along = same_sign * (b0 - b1)
-            angle = np.where(spans_closest, through, along)
-            # h -> 0 limit: int du / u^2 on one side of the threat
-            radial = np.abs(1.0 / np.abs(u0) - 1.0 / np.abs(u1))
-            exposure = np.where(h > 1e-12 * np.maximum(np.abs(u0), np.abs(u1)), angle / h, radial)
-        elif n == 4:
-            g0, g1 = _g_small(b0), _g_small(b1)
-            through = np.pi / 2 - g0 - g1
-            along = same_sign * (g0 - g1)
-            integral = np.where(spans_closest, through, along)
-            radial = np.abs(1.0 / np.abs(u0) ** 3 - 1.0 / np.abs(u1) ** 3) / 3.0
-            exposure = np.where(h > 1e-12 * np.maximum(np.abs(u0), np.abs(u1)), integral / h**3, radial)
-        else:  # pragma: no cover - threats are defined with exponents 2 and 4 only
-            raise ValueError(f"no closed-form segment exposure for exponent {n}")
-        hits = (h <= 1e-12 * np.maximum(np.abs(u0), np.abs(u1))) & (
-            spans_closest | (u0 == 0.0) | (u1 == 0.0))
+    hits = (h <= 1e-12 * np.maximum(np.abs(u0), np.abs(u1))) & (spans_closest | (u0 == 0.0) | (u1 == 0.0))
     exposure = np.where(hits & (length > 0.0), np.inf, exposure)
     return threat.power * np.where(length > 0.0, exposure, 0.0)
 

@@ -66,6 +66,8 @@ class ThreatFrame:
         bearing0 = math.atan2(sn, se)
         cross = se * gn - sn * ge
         dot = se * ge + sn * gn
+        if abs(cross) <= 1e-13 * math.hypot(se, sn) * math.hypot(ge, gn):
+            cross = 0.0  # on one line through the threat up to round-off: exactly 0 (or pi)
         theta_f = math.atan2(abs(cross), dot)
         sense = 1 if cross >= 0.0 else -1
         return cls(te, tn, bearing0, sense), math.hypot(se, sn), math.hypot(ge, gn), theta_f

@@ -112,11 +112,12 @@ def _point(value: ArrayLike, name: str) -> tuple[float, float]:
     return float(a[0]), float(a[1])
 
 
-def _check_clear_of_threats(point: tuple[float, float], name: str, threats: Iterable[Threat]) -> None:
+def _check_clear_of_threats(point: tuple[float, float], name: str, threats: Iterable[Threat], scale: float) -> None:
+    """A start or goal within 1e-9 of the problem's size (``scale``, m) of a threat is on it."""
     for threat in threats:
-        if math.hypot(point[0] - threat.east, point[1] - threat.north) <= 1e-9 * max(1.0, abs(threat.east), abs(threat.north)):
-            raise PlanningError(f"the {name} ({point[0]:g}, {point[1]:g}) m lies on a {threat.kind} at "
-                                f"({threat.east:g}, {threat.north:g}) m: its exposure is infinite")
+        if math.hypot(point[0] - threat.east, point[1] - threat.north) <= 1e-9 * max(scale, 1.0):
+            raise PlanningError(f"the {name} ({point[0]:.9g}, {point[1]:.9g}) m lies on a {threat.kind} at "
+                                f"({threat.east:.9g}, {threat.north:.9g}) m: its exposure is infinite")
 
 
 def polyline_plan(path: ArrayLike, threats: tuple[Threat, ...], method: str, *,
@@ -217,7 +218,8 @@ def plan(start: ArrayLike, goal: ArrayLike, threats: Threat | Iterable[Threat], 
         for several threats or a range constraint. Any of the names in :data:`METHODS` forces
         that planner.
     max_length : float, optional
-        Fuel limit: the plan is no longer than this, m.
+        Fuel limit: the plan is no longer than this, m (the direct method holds it to 1e-8
+        relative, its solver's feasibility tolerance).
     length : float, optional
         Exact path length (arrival time times speed), m.
     max_range : float, optional
@@ -247,10 +249,11 @@ def plan(start: ArrayLike, goal: ArrayLike, threats: Threat | Iterable[Threat], 
             raise TypeError(f"threats must be Radar or PassiveSensor objects, got {type(t).__name__}")
     if method not in METHODS:
         raise PlanningError(f"unknown planning method {method!r}; available: {', '.join(METHODS)}")
-    if math.hypot(goal_p[0] - start_p[0], goal_p[1] - start_p[1]) == 0.0:
+    distance = math.hypot(goal_p[0] - start_p[0], goal_p[1] - start_p[1])
+    if distance == 0.0:
         raise PlanningError(f"start and goal are the same point {start_p} m: nothing to plan")
-    _check_clear_of_threats(start_p, "start", threat_list)
-    _check_clear_of_threats(goal_p, "goal", threat_list)
+    _check_clear_of_threats(start_p, "start", threat_list, distance)
+    _check_clear_of_threats(goal_p, "goal", threat_list, distance)
     for name, value in (("max_length", max_length), ("length", length), ("max_range", max_range)):
         if value is not None and not (math.isfinite(value) and value > 0.0):
             raise PlanningError(f"{name} must be a finite length > 0 m, got {value!r}")

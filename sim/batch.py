@@ -2,8 +2,8 @@
 
 Each scenario is loaded and flown in its own worker process (JSBSim does not run in parallel in
 threads). A scenario that fails (bad file, trim failure, ...) is reported with its error and does
-not stop the others. The summary lists every scenario in file order, so the same batch gives the
-same ``summary.json``.
+not stop the others. The summary lists every scenario in file order; apart from the batch's wall
+time, the same batch gives the same ``summary.json`` (flights are deterministic).
 """
 
 from __future__ import annotations
@@ -14,14 +14,15 @@ import os
 import time
 from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
-from dataclasses import dataclass, field
+from concurrent.futures.process import BrokenProcessPool
+from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any, TextIO
 
-from .flight import fly
+from .flight import VehicleReport, fly
 from .scenario import ScenarioError, find_scenarios, load_scenario
 
-__all__ = ["ScenarioOutcome", "BatchResult", "run_batch", "fly_and_record", "SUMMARY_JSON", "SUMMARY_CSV"]
+__all__ = ["ScenarioOutcome", "BatchResult", "run_batch", "fly_and_record", "log_stems", "SUMMARY_JSON", "SUMMARY_CSV"]
 
 SUMMARY_JSON = "summary.json"
 SUMMARY_CSV = "summary.csv"
@@ -84,7 +85,6 @@ class BatchResult:
     logs_dir: Path
     wall_time: float
     jobs: int
-    summary_files: tuple[Path, ...] = field(default=())
 
     @property
     def ok(self) -> bool:
@@ -99,16 +99,28 @@ class BatchResult:
                 "scenarios": [o.to_dict() for o in self.outcomes]}
 
 
-def fly_and_record(file: str, logs_dir: str, replay: bool = False, pictures: bool = True) -> ScenarioOutcome:
+def log_stems(files: Sequence[str]) -> dict[str, str]:
+    """A distinct log-file stem per scenario file: its stem, or its path below the files' common
+    folder joined with ``__`` where two files share a stem (``a/x.toml``, ``b/x.toml``)."""
+    stems = [Path(f).stem for f in files]
+    if len(set(stems)) == len(stems):
+        return dict(zip(files, stems))
+    root = Path(os.path.commonpath([str(Path(f).resolve().parent) for f in files]))
+    return {f: "__".join(Path(f).resolve().relative_to(root).with_suffix("").parts) for f in files}
+
+
+def fly_and_record(file: str, logs_dir: str, replay: bool = False, pictures: bool = True,
+                   log_stem: str | None = None) -> ScenarioOutcome:
     """Load and fly one scenario file; write its picture (and Rerun recording). Never raises.
 
-    Runs in a worker process of :func:`run_batch`.
+    Runs in a worker process of :func:`run_batch`; the log is ``<logs_dir>/<log_stem>.mcap``
+    (default: the file's stem).
     """
     scenario_name = None
     try:
         scenario = load_scenario(file)
         scenario_name = scenario.name
-        result = fly(scenario, logs_dir=logs_dir, log_name=f"{Path(file).stem}.mcap")
+        result = fly(scenario, logs_dir=logs_dir, log_name=f"{log_stem or Path(file).stem}.mcap")
         png = rrd = None
         if pictures:
             from .pictures import flight_png
@@ -169,29 +181,33 @@ def run_batch(paths: Sequence[str | Path] = ("scenarios",), *, jobs: int | None 
     started = time.perf_counter()
     outcomes: dict[str, ScenarioOutcome] = {}
     _progress(progress, 0, len(files), "")
+    stems = log_stems(files)
     if jobs == 1:
         for f in files:
-            outcomes[f] = fly_and_record(f, str(logs_dir), replay, pictures)
+            outcomes[f] = fly_and_record(f, str(logs_dir), replay, pictures, stems[f])
             _progress(progress, len(outcomes), len(files), Path(f).name)
     else:
         with ProcessPoolExecutor(max_workers=jobs) as pool:
-            futures = {pool.submit(fly_and_record, f, str(logs_dir), replay, pictures): f for f in files}
+            futures = {pool.submit(fly_and_record, f, str(logs_dir), replay, pictures, stems[f]): f for f in files}
             for future in as_completed(futures):
-                outcomes[futures[future]] = future.result()
-                _progress(progress, len(outcomes), len(files), Path(futures[future]).name)
+                file = futures[future]
+                try:
+                    outcomes[file] = future.result()
+                except BrokenProcessPool as exc:  # the worker died (a crash in JSBSim, out of memory)
+                    outcomes[file] = ScenarioOutcome(file=file, scenario=None,
+                                                     error=f"the worker process flying it died: {exc}")
+                _progress(progress, len(outcomes), len(files), Path(file).name)
     result = BatchResult(outcomes=tuple(outcomes[f] for f in files), logs_dir=logs_dir,
                          wall_time=time.perf_counter() - started, jobs=jobs)
-    written = _write_summaries(result)
-    return BatchResult(result.outcomes, logs_dir, result.wall_time, jobs, summary_files=written)
+    _write_summaries(result)
+    return result
 
 
-CSV_FIELDS = ("file", "scenario", "error", "name", "aircraft", "status", "method", "guidance_law",
-              "planned_cost", "planned_length", "realised_planar", "realised_slant", "realised_time", "ratio",
-              "flown_length", "flight_time", "miss_distance", "max_saturation_time", "max_altitude_error",
-              "max_airspeed_error", "log_path")
+CSV_FIELDS = ("file", "scenario", "error") + tuple(f.name for f in fields(VehicleReport))
+"""Columns of summary.csv: the scenario, then every field of a vehicle's report."""
 
 
-def _write_summaries(result: BatchResult) -> tuple[Path, ...]:
+def _write_summaries(result: BatchResult) -> None:
     json_path = result.logs_dir / SUMMARY_JSON
     json_path.write_text(json.dumps(result.summary(), indent=2) + "\n")
     csv_path = result.logs_dir / SUMMARY_CSV
@@ -202,4 +218,3 @@ def _write_summaries(result: BatchResult) -> tuple[Path, ...]:
             base = {"file": o.file, "scenario": o.scenario, "error": o.error}
             for v in o.vehicles or ({},):
                 writer.writerow({**base, **{k: v.get(k) for k in CSV_FIELDS if k in v}})
-    return json_path, csv_path

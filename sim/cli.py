@@ -19,7 +19,9 @@ import guidance
 from aircraft import AircraftError
 
 from .flight_log import FlightLogError
-from .scenario import ScenarioError, load_scenario
+from .regress import RegressError
+from .replay import ReplayError
+from .scenario import Scenario, ScenarioError, load_scenario
 from .tables import Column, format_table
 
 __all__ = ["main", "build_parser"]
@@ -38,10 +40,9 @@ REPORT_COLUMNS = (Column("vehicle", "name"), Column("aircraft", "aircraft"), Col
 BATCH_COLUMNS = (Column("scenario", "scenario"),) + REPORT_COLUMNS
 
 
-def _plan_rows(path: Path) -> list[dict[str, object]]:
+def _plan_rows(scenario: Scenario) -> list[dict[str, object]]:
     from .flight import plan_scenario
 
-    scenario = load_scenario(path)
     rows = []
     for spec, p in zip(scenario.vehicles, plan_scenario(scenario)):
         rows.append({"vehicle": spec.name, **p.summary()})
@@ -55,11 +56,12 @@ def _with_degrees(row: dict[str, object]) -> dict[str, object]:
 
 
 def _cmd_plan(args: argparse.Namespace) -> int:
-    rows = _plan_rows(args.scenario)
+    scenario = load_scenario(args.scenario)
+    rows = _plan_rows(scenario)
     if args.curve:
         from .curves import write_cost_length_curves
 
-        for line in write_cost_length_curves(load_scenario(args.scenario), Path(args.out)):
+        for line in write_cost_length_curves(scenario, Path(args.out)):
             print(line)
     if args.json:
         print(json.dumps(rows, indent=2))
@@ -190,7 +192,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return args.run(args)
-    except (ScenarioError, guidance.PlanningError, AircraftError, FlightLogError, FileNotFoundError) as exc:
+    except (ScenarioError, guidance.PlanningError, AircraftError, FlightLogError, ReplayError, RegressError,
+            OSError) as exc:
         print(f"rosefly: error: {exc}", file=sys.stderr)
         return 2
 

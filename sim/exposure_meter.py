@@ -75,9 +75,9 @@ class ExposureMeter:
         planar = np.zeros(len(p))
         slant = np.zeros(len(p))
         for t in self._threats:
-            r2 = (p[:, 1] - t.east) ** 2 + (p[:, 2] - t.north) ** 2
-            planar += t.power / r2 ** (t.exponent // 2)
-            slant += t.power / (r2 + (p[:, 3] - t.up) ** 2) ** (t.exponent // 2)
+            planar += t.rate(p[:, 1:3])
+            r2 = (p[:, 1] - t.east) ** 2 + (p[:, 2] - t.north) ** 2 + (p[:, 3] - t.up) ** 2  # 3D range
+            slant += t.power / r2 ** (t.exponent // 2)
         return planar, slant
 
     def drain(self) -> ExposureBlock:

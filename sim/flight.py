@@ -243,18 +243,20 @@ def fly(scenario: Scenario, *, logs_dir: Path | str = "logs", log_name: str | No
                                  max_bank=spec.max_bank)
                 vehicles.append(_Vehicle(spec, plan, scenario, plane))
             started = time.perf_counter()
-            fdm_steps = _loop(vehicles, scenario, log)
+            try:
+                fdm_steps = _loop(vehicles, scenario, log)
+            finally:  # an exception still logs every buffered sample and the statuses known so far
+                for v in vehicles:
+                    _flush(v, log)
+                    log.set_status(v.spec.name, v.status or "failed: the flight was aborted")
             loop_seconds = time.perf_counter() - started
-            for v in vehicles:
-                log.set_status(v.spec.name, v.status or "unknown")
-        final_log = log_path
     finally:
         for v in vehicles:
             v.plane.close()
         shutil.rmtree(work, ignore_errors=True)
-    reports = tuple(_report(v, final_log) for v in vehicles)
+    reports = tuple(_report(v, log_path) for v in vehicles)
     return FlightResult(scenario=scenario.name, scenario_file=str(scenario.path) if scenario.path else None,
-                        log_path=final_log, vehicles=reports, loop_seconds=loop_seconds, fdm_steps=fdm_steps)
+                        log_path=log_path, vehicles=reports, loop_seconds=loop_seconds, fdm_steps=fdm_steps)
 
 
 def _loop(vehicles: list[_Vehicle], scenario: Scenario, log: FlightLogWriter) -> int:
@@ -271,8 +273,6 @@ def _loop(vehicles: list[_Vehicle], scenario: Scenario, log: FlightLogWriter) ->
         for v in active:
             v.plane.step(v.turn_rate, v.spec.altitude, v.spec.speed, steps=steps)
         fdm_steps += steps * len(active)
-    for v in vehicles:
-        _flush(v, log)
     return fdm_steps
 
 

@@ -282,7 +282,7 @@ def batch_report(summary: Mapping[str, Any], out_dir: Path, *, root: Path | None
     header = ["scenario"] + [title for _, title, _ in _COLUMNS]
     lines += ["| " + " | ".join(header) + " |", "|" + "|".join(["---"] * len(header)) + "|"]
     for entry in entries:
-        name = _escape(str(entry.get("scenario", "?")))
+        name = _escape(str(entry.get("scenario") or entry.get("file") or "?"))
         anchor = f"[{name}](#{_anchor(name)})"
         vehicles = entry.get("vehicles") or []
         if not vehicles:
@@ -296,7 +296,7 @@ def batch_report(summary: Mapping[str, Any], out_dir: Path, *, root: Path | None
     lines.append("")
 
     for entry in entries:
-        name = _escape(str(entry.get("scenario", "?")))
+        name = _escape(str(entry.get("scenario") or entry.get("file") or "?"))
         lines += [f"## {name}", ""]
         links = []
         for key, title in (("file", "scenario"), ("log", "flight log (MCAP)"), ("rrd", "Rerun recording")):

@@ -21,6 +21,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import aircraft
 import guidance
 from guidance.frame import wrap_angle
 
@@ -52,7 +53,6 @@ _THREAT_UP_RANGE = (-500.0, 20_000.0)  # m above sea level
 _MAX_SPEED = 1000.0  # m/s true airspeed
 _MAX_WIND = 100.0  # m/s
 _MAX_BANK_DEG = 60.0
-_MAX_DT = 0.1  # s: JSBSim's models are only validated at small steps
 _CLEARANCE = 1.0  # m: start and goal must be farther than this from every threat
 _NAME_PATTERN = re.compile(r"[A-Za-z0-9][A-Za-z0-9_-]{0,63}")
 _NAME_RULE = "1 to 64 letters, digits, '_' or '-', starting with a letter or digit"
@@ -466,7 +466,7 @@ def _read_run(t: _Table | None) -> RunOptions:
         timeout=t.number("timeout", "s", _POSITIVE, default=_DEFAULT_TIMEOUT),
         capture_radius=t.number("capture_radius", "m", _POSITIVE, default=_DEFAULT_CAPTURE_RADIUS),
         guidance_law=t.string("guidance_law", "the guidance law", default="feedback", choices=GUIDANCE_LAWS),
-        dt=t.number("dt", "s", _Interval(0.0, _MAX_DT, low_open=True), default=_DEFAULT_DT),
+        dt=t.number("dt", "s", _Interval(aircraft.MIN_DT, aircraft.MAX_DT), default=_DEFAULT_DT),
         guidance_rate=t.number("guidance_rate", "Hz", _POSITIVE, default=_DEFAULT_GUIDANCE_RATE),
     )
     steps = 1.0 / (run.dt * run.guidance_rate)  # FDM steps per guidance update
@@ -503,11 +503,6 @@ def _check_problem(source: str, i: int, v: VehicleSpec, threats: tuple[guidance.
         raise fail("goal", f"the goal is {distance:.6g} m from the start, within run.capture_radius = "
                    f"{run.capture_radius:g} m, so the flight would end at once; allowed: a goal farther than "
                    "the capture radius from the start")
-    if wind.speed >= v.speed:
-        raise ScenarioError(source, "environment.wind.speed",
-                            f"{wind.speed:g} m/s is not below the true airspeed {v.speed:g} m/s of "
-                            f"{field} ({v.name!r}), which could not make headway; allowed: a wind speed below "
-                            "every vehicle's speed")
 
     p = v.plan
     if p.max_length is not None and p.length is not None:
@@ -545,6 +540,23 @@ def _check_problem(source: str, i: int, v: VehicleSpec, threats: tuple[guidance.
                        f"the {threat.kind} from the start, at or beyond the {math.degrees(limit):.0f} deg existence "
                        f"limit, and nothing bounds the path; allowed: theta_f < {math.degrees(limit):.0f} deg, "
                        f"or {options}")
+
+
+_ENVELOPE_FIELDS = {"model": "{v}.aircraft", "altitude": "{v}.altitude", "airspeed": "{v}.speed",
+                    "max_bank": "{v}.max_bank", "wind": "environment.wind.speed", "dt": "run.dt",
+                    "origin_latitude": "world.origin.lat"}
+
+
+def _check_aircraft(source: str, i: int, v: VehicleSpec, wind: Wind, run: RunOptions, origin_lat: float) -> None:
+    """Reject starts the aircraft cannot fly (the aircraft package's own envelope), naming the field."""
+    problems = aircraft.setup_problems(v.aircraft, run.dt, origin_lat)
+    if not problems:
+        problems = aircraft.envelope_problems(v.aircraft, altitude=v.altitude, airspeed=v.speed,
+                                              max_bank=v.max_bank, wind_speed=wind.speed)
+    if problems:
+        first = problems[0]
+        raise ScenarioError(source, _ENVELOPE_FIELDS[first.quantity].format(v=f"vehicles[{i}]"),
+                            f"{first.message} (vehicle {v.name!r})")
 
 
 # --- entry points ---------------------------------------------------------------------------------
@@ -599,6 +611,7 @@ def parse_scenario(text: str, source: str = "<string>", path: Path | None = None
     run = _read_run(top.table("run", _RUN_KEYS, "the [run] table", required=False))
     for i, v in enumerate(vehicles):
         _check_problem(source, i, v, threats, wind, run)
+        _check_aircraft(source, i, v, wind, run, origin_lat)
     return Scenario(path=path, text=text, name=name, description=description, origin_lat=origin_lat,
                     origin_lon=origin_lon, threats=threats, vehicles=vehicles, wind=wind, run=run, source=source)
 

@@ -16,12 +16,10 @@ class Column:
     key : str
     fmt : str
         Format spec for floats (e.g. ``".4g"``); other values are printed with ``str``.
-    scale : float
-        Multiplier applied to numbers before formatting (e.g. 180/pi for degrees).
     """
 
-    def __init__(self, header: str, key: str, fmt: str = ".4g", scale: float = 1.0) -> None:
-        self.header, self.key, self.fmt, self.scale = header, key, fmt, scale
+    def __init__(self, header: str, key: str, fmt: str = ".4g") -> None:
+        self.header, self.key, self.fmt = header, key, fmt
 
     def cell(self, row: Mapping[str, object]) -> str:
         value = row.get(self.key)
@@ -29,7 +27,7 @@ class Column:
             return "-"
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             return str(value)
-        return format(value * self.scale, self.fmt)
+        return format(value, self.fmt)
 
 
 def format_table(rows: Sequence[Mapping[str, object]], columns: Sequence[Column]) -> str:

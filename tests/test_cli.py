@@ -61,3 +61,15 @@ def test_console_script_is_installed():
     out = subprocess.run([str(script), "--help"], capture_output=True, text=True, check=True).stdout
     for command in ("plan", "fly", "batch", "replay", "figures", "regress"):
         assert command in out
+
+
+def test_batch_gives_files_with_the_same_name_their_own_logs(tmp_path):
+    from sim.batch import run_batch
+
+    for sub in ("a", "b"):
+        (tmp_path / sub).mkdir()
+        shutil.copy(SCENARIOS / "radar_asymmetric_ov10.toml", tmp_path / sub / "same.toml")
+    result = run_batch([tmp_path], jobs=2, logs_dir=tmp_path / "logs", pictures=False)
+    assert result.ok
+    logs = sorted(Path(o.log).name for o in result.outcomes)
+    assert logs == ["a__same.mcap", "b__same.mcap"]

@@ -134,3 +134,17 @@ def test_symmetric_passive_cost_is_2_sin_not_eq_4_20():
         by_quadrature, _ = _quadrature_cost_and_length(sol)
         assert by_quadrature == pytest.approx(2 * math.sin(th * DEG / 2) / 2.0, rel=1e-10)
         assert abs(by_quadrature - 2 * math.tan(th * DEG / 2) / 2.0) > 1e-3
+
+
+@pytest.mark.parametrize("exponent", [4, 2])
+@pytest.mark.parametrize("theta_f", [1e-9, 1e-6, 1e-4, 2e-3])
+@pytest.mark.parametrize("rf", [0.5, 3.0])
+def test_nearly_radial_paths_keep_their_digits(exponent, theta_f, rf):
+    """Small angles, where sin(phi) and the elliptic form lose digits: against the dense polyline."""
+    sol = g.single_threat(1.0, rf, theta_f, exponent)
+    r, theta = sol.polar_points(np.linspace(0.0, 1.0, 20001))
+    xy = np.stack([r * np.cos(theta), r * np.sin(theta)], axis=1)
+    assert sol.length == pytest.approx(g.path_length(xy), rel=1e-8)
+    assert sol.cost == pytest.approx(g.path_exposure(xy, g.Radar(0, 0) if exponent == 4 else g.PassiveSensor(0, 0)),
+                                     rel=1e-8)
+    np.testing.assert_allclose(sol.radius(theta), r, rtol=1e-9)

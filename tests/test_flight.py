@@ -131,9 +131,12 @@ def test_trim_failure_closes_the_log_as_failed(tmp_path):
 
 
 def test_unknown_aircraft_is_a_clear_error(tmp_path):
-    scenario = _variant("radar_symmetric.toml", 'aircraft = "c172x"', 'aircraft = "c173"', "no_such_plane")
-    with pytest.raises(UnknownAircraftError, match="c172x"):
-        fly(scenario, logs_dir=tmp_path)
+    with pytest.raises(ScenarioError, match=r"vehicles\[0\]\.aircraft: 'c173' is not a JSBSim model.*c172x"):
+        _variant("radar_symmetric.toml", 'aircraft = "c172x"', 'aircraft = "c173"', "no_such_plane")
+    with pytest.raises(UnknownAircraftError, match="c172x"):  # and the aircraft package says the same
+        from aircraft import Aircraft
+
+        Aircraft("c173", 39.78, -84.05, tmp_path)
 
 
 def test_impossible_plan_is_rejected_before_flying():

@@ -151,3 +151,15 @@ def test_no_optimum_reports_the_physical_infimum():
     with pytest.raises(g.NoOptimalPathError) as info:
         g.plan((10000.0, 0.0), (0.0, 10000.0), [g.Radar(0.0, 0.0, power=2.0)])
     assert info.value.infimum_cost == pytest.approx(2.0 * g.go_around_cost(10000.0, 10000.0), rel=1e-12)
+
+
+@pytest.mark.parametrize("bearing", [0.7, -2.0])
+@pytest.mark.parametrize("kind", [g.Radar, g.PassiveSensor])
+def test_start_and_goal_on_one_ray_up_to_round_off(bearing, kind):
+    """cos/sin round-off leaves theta_f ~ 1e-17 here: the plan must still be the radial segment."""
+    u = np.array([math.cos(bearing), math.sin(bearing)])
+    start, goal = 3e4 * u, 1e4 * u
+    p = g.plan(start, goal, [kind(0.0, 0.0)])
+    assert p.length == pytest.approx(2e4, rel=1e-12) and g.path_length(p.path) == pytest.approx(2e4, rel=1e-12)
+    k = kind.exponent - 1
+    assert p.cost == pytest.approx((1e4**-k - 3e4**-k) / k, rel=1e-9)
