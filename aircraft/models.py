@@ -11,10 +11,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from .errors import UnknownAircraftError
 from .units import KNOT
 
-__all__ = ["LoopGains", "ModelSpec", "SUPPORTED_MODELS", "model_spec"]
+__all__ = ["LoopGains", "ModelSpec", "SUPPORTED_MODELS"]
 
 
 @dataclass(frozen=True)
@@ -164,16 +163,3 @@ SUPPORTED_MODELS: dict[str, ModelSpec] = {
 }
 """Supported models by JSBSim name."""
 
-
-def model_spec(model: str) -> ModelSpec:
-    """The spec of a supported model.
-
-    Raises
-    ------
-    UnknownAircraftError
-        If ``model`` is not supported (the message lists the supported ones).
-    """
-    try:
-        return SUPPORTED_MODELS[model]
-    except KeyError:
-        raise UnknownAircraftError(model, tuple(SUPPORTED_MODELS), "no rosefly gains for it") from None

@@ -50,7 +50,6 @@ __all__ = [
     "AILERON_CMD",
     "ELEVATOR_CMD",
     "RUDDER_CMD",
-    "PITCH_TRIM_CMD",
     "THROTTLE_CMD",
     "MIXTURE_CMD",
     "ENGINE_SET_RUNNING",
@@ -145,7 +144,6 @@ WIND_DOWN = Property("atmosphere/wind-down-fps", "ft/s", "wind downwards (air-ma
 AILERON_CMD = Property("fcs/aileron-cmd-norm", "norm", "aileron command, + rolls right", True)
 ELEVATOR_CMD = Property("fcs/elevator-cmd-norm", "norm", "elevator command, + pitches nose down", True)
 RUDDER_CMD = Property("fcs/rudder-cmd-norm", "norm", "rudder command, + yaws left", True)
-PITCH_TRIM_CMD = Property("fcs/pitch-trim-cmd-norm", "norm", "pitch trim set by the trim routine", True)
 THROTTLE_CMD = Property("fcs/throttle-cmd-norm", "norm", "throttle command, 0..1", True, per_engine=True)
 MIXTURE_CMD = Property("fcs/mixture-cmd-norm", "norm", "mixture command, 0..1", True, per_engine=True)
 ENGINE_SET_RUNNING = Property("propulsion/set-running", "index", "engine to start (-1: all)", True)

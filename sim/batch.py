@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import csv
 import json
+import math
 import os
 import time
 from collections.abc import Sequence
@@ -207,9 +208,20 @@ CSV_FIELDS = ("file", "scenario", "error") + tuple(f.name for f in fields(Vehicl
 """Columns of summary.csv: the scenario, then every field of a vehicle's report."""
 
 
+def _strict_json(value: Any) -> Any:
+    """``value`` with non-finite floats (a miss distance that was never measured) as null: strict JSON."""
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {k: _strict_json(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_strict_json(v) for v in value]
+    return value
+
+
 def _write_summaries(result: BatchResult) -> None:
     json_path = result.logs_dir / SUMMARY_JSON
-    json_path.write_text(json.dumps(result.summary(), indent=2) + "\n")
+    json_path.write_text(json.dumps(_strict_json(result.summary()), indent=2, allow_nan=False) + "\n")
     csv_path = result.logs_dir / SUMMARY_CSV
     with csv_path.open("w", newline="") as f:
         writer = csv.DictWriter(f, fieldnames=CSV_FIELDS)

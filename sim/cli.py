@@ -110,8 +110,8 @@ def _cmd_batch(args: argparse.Namespace) -> int:
         for o in result.outcomes:
             if o.error:
                 print(f"FAILED {o.file}: {o.error}")
-        print(f"{len(result.outcomes)} scenarios, {sum(not o.ok for o in result.outcomes)} failed, "
-              f"{result.wall_time:.1f} s on {result.jobs} processes")
+        print(f"{len(result.outcomes)} scenarios, {sum(not o.ok for o in result.outcomes)} not ok (an error, or a "
+              f"vehicle that did not arrive), {result.wall_time:.1f} s on {result.jobs} processes")
         print(f"logs and summaries: {result.logs_dir}" + (f"\nreport: {report}" if args.report else ""))
     return 0 if result.ok else 1
 

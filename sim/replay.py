@@ -406,9 +406,10 @@ def replay(log_path: Path, out: Path | None = None, *, spawn: bool = False) -> P
     target = Path(out) if out is not None else log_path.with_suffix(".rrd")
     if target.resolve() == log_path.resolve():
         raise ReplayError(f"the recording {target} would overwrite the flight log; choose another out path")
-    if spawn and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
-        # Fail before the work, not after it.
-        _open_viewer(target, os.environ)
+    if spawn and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):  # fail before the work
+        raise ReplayError(f"cannot open the Rerun viewer: no display (neither DISPLAY nor WAYLAND_DISPLAY is "
+                          f"set); nothing was written. Run without --spawn to write {target}, and open it "
+                          "where a display exists")
     log = read_flight_log(log_path)
     write_recording(log, target)
     if spawn:
