@@ -164,3 +164,15 @@ def test_numerical_plans_are_flown_by_the_path_follower(tmp_path, name, method):
         states = read_flight_log(result.log_path).vehicles[v.name].states
         radar = scenario.threats[0]
         assert np.max(np.hypot(states["east"] - radar.east, states["north"] - radar.north)) < options.max_range + 20.0
+
+
+def test_vehicles_share_one_loop_without_influencing_each_other(nominal, tmp_path):
+    result = fly(load_scenario(SCENARIOS / "two_vehicles.toml"), logs_dir=tmp_path)
+    c172, ov10 = result.vehicles
+    assert (c172.status, ov10.status) == ("arrived", "arrived")
+    assert ov10.aircraft == "OV10" and ov10.ratio == pytest.approx(1.0, abs=0.02)
+    alone = nominal["radar_symmetric"].vehicles[0]  # the same c172 flight, flown on its own
+    assert c172.realised_planar == alone.realised_planar and c172.flight_time == alone.flight_time
+    log = read_flight_log(result.log_path)
+    assert set(log.vehicles) == {"c172", "ov10"} and log.statuses == {"c172": "arrived", "ov10": "arrived"}
+    assert log.vehicles["ov10"].states["time"][-1] == pytest.approx(ov10.flight_time)

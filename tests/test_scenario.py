@@ -306,7 +306,7 @@ def test_plan_vehicle_plans_the_closed_form_and_converts_planning_errors(tmp_pat
 
 SHIPPED = ["radar_symmetric", "radar_symmetric_open_loop", "radar_asymmetric", "passive_90", "radar_crosswind",
            "radar_crosswind_open_loop", "radar_heading_offset", "radar_heading_offset_open_loop",
-           "radar_asymmetric_ov10"]
+           "radar_asymmetric_ov10", "two_vehicles"]
 # Shipped files whose vehicles need a numerical planner (chapter V), by planner.
 SHIPPED_NUMERICAL = {"radar_exact_length": "constrained", "radar_130_max_length": "constrained",
                      "passive_fuel_limit": "constrained", "radar_130_max_range": "direct"}
@@ -331,11 +331,12 @@ def test_every_shipped_file_loads_and_is_named_after_its_file():
         s = load_scenario(path)
         assert s.name == path.stem and s.path == path and s.description
         assert s.run.capture_radius == 150.0
-        (v,) = s.vehicles
-        plan = plan_vehicle(s, 0)
-        assert plan.method == SHIPPED_NUMERICAL.get(path.stem, "closed-form")
-        flight_time = plan.length / v.speed
-        assert 1.3 * flight_time <= s.run.timeout <= 2.0 * flight_time, path.name
+        flight_times = []
+        for i, v in enumerate(s.vehicles):
+            plan = plan_vehicle(s, i)
+            assert plan.method == SHIPPED_NUMERICAL.get(path.stem, "closed-form")
+            flight_times.append(plan.length / v.speed)
+        assert 1.3 * max(flight_times) <= s.run.timeout <= 2.0 * max(flight_times), path.name
 
 
 @pytest.mark.parametrize("name, kind, r0, rf, angle", [
