@@ -117,6 +117,16 @@ def radar_length(fig: Figure) -> None:
                      "Length of the optimal radar path (Fig. 3.15, Remark 3.8.2)")
 
 
+def _finish_map(ax, title: str, xlabel: str, ylabel: str, legend_size: str) -> None:
+    """Equal axes, title, labels, a light grid and the legend below a map panel."""
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_title(title, fontsize="medium")
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.grid(True, linewidth=0.4, alpha=0.5)
+    ax.legend(fontsize=legend_size, loc="upper center", bbox_to_anchor=(0.5, -0.13), frameon=False)
+
+
 def radar_versus_passive(fig: Figure) -> None:
     """Radar and passive-sensor optima between the same end points, from :func:`guidance.plan`."""
     axes = fig.subplots(1, 3)
@@ -133,12 +143,7 @@ def radar_versus_passive(fig: Figure) -> None:
         ax.plot(0.0, 0.0, "^", color="black", markersize=8, label="threat")
         ax.plot(*start, "s", color="black", markersize=4)
         ax.plot(*goal, "o", color="black", markersize=4)
-        ax.set_aspect("equal", adjustable="datalim")
-        ax.set_title(f"Rf/Ro = {ratio:g}, θf = {theta_deg:g}°", fontsize="medium")
-        ax.set_xlabel("east / Ro")
-        ax.set_ylabel("north / Ro")
-        ax.grid(True, linewidth=0.4, alpha=0.5)
-        ax.legend(fontsize="small", loc="upper center", bbox_to_anchor=(0.5, -0.13), frameon=False)
+        _finish_map(ax, f"Rf/Ro = {ratio:g}, θf = {theta_deg:g}°", "east / Ro", "north / Ro", "small")
     fig.suptitle("Radar versus passive-sensor optimum for the same end points", fontsize="medium")
 
 
@@ -162,12 +167,7 @@ def constrained_paths(fig: Figure) -> None:
                 f", J = {p.cost:.4f}, λ = {p.diagnostics.get('lambda', 0.0):.3g}"
             ax.plot(p.path[:, 0], p.path[:, 1], color=colour, label=label)
         ax.plot(0.0, 0.0, "^", color="black", markersize=8, label="radar")
-        ax.set_aspect("equal", adjustable="datalim")
-        ax.set_title(f"Ro = Rf = 1, θf = {theta_deg:g}°", fontsize="medium")
-        ax.set_xlabel("x / Ro")
-        ax.set_ylabel("y / Ro")
-        ax.grid(True, linewidth=0.4, alpha=0.5)
-        ax.legend(fontsize="x-small", loc="upper center", bbox_to_anchor=(0.5, -0.13), frameon=False)
+        _finish_map(ax, f"Ro = Rf = 1, θf = {theta_deg:g}°", "x / Ro", "y / Ro", "x-small")
     fig.suptitle("Minimum radar exposure with a path-length constraint (Eq. 5.11)", fontsize="medium")
 
 
