@@ -22,7 +22,7 @@ SCENARIO = Path(__file__).resolve().parent.parent / "scenarios" / "passive_90.to
 TARGET_RATIO = 0.8
 
 
-def _interleaved_rates(folder: Path, pairs: int = 5) -> dict[str, float]:
+def _interleaved_rates(folder: Path, pairs: int = 9) -> dict[str, float]:
     """Bare and closed-loop step rates measured in alternation (machine load hits both alike).
 
     Returns the best bare rate, the best closed-loop rate (loop alone and whole ``fly`` call),
@@ -53,7 +53,7 @@ def main() -> None:
         cores = os.cpu_count() or 1
         tn = run_batch([scenarios], jobs=cores, logs_dir=folder / "all", pictures=False, progress=None).wall_time
     bare, closed = m["bare"], m["loop"]
-    print(f"flight ({SCENARIO.name}: c172x, dt 1/120 s, {m['sim_time']:.0f} s of flight; 5 bare/closed pairs "
+    print(f"flight ({SCENARIO.name}: c172x, dt 1/120 s, {m['sim_time']:.0f} s of flight; 9 bare/closed pairs "
           "run in alternation):")
     print(f"  bare fdm.run(), best                  {bare:10.0f} steps/s")
     print(f"  closed loop (guidance, inner loops, exposure meter, MCAP log at {RATE:g} Hz), best")

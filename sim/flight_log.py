@@ -17,8 +17,9 @@ and once per flight ``/threats`` (``rosefly.ThreatList`` at t = 0), the scenario
 attachment (media type ``application/toml``) and, at close, the metadata record ``"rosefly"``
 (scenario name, versions, flight status and the status of every vehicle).
 
-Message log and publish times are simulation time in ns, never the wall clock, so the same
-inputs give byte-identical files. A log is written to ``<final>.partial`` and only renamed to its
+Files are written with foxglove-sdk's MCAP writer and read with the ``mcap`` reader. Message log
+and publish times are simulation time in ns, never the wall clock, so the same inputs give
+byte-identical files. A log is written to ``<final>.partial`` and only renamed to its
 final name once it is complete; a flight that raises still gets a complete log saying it failed.
 """
 
@@ -35,13 +36,12 @@ from types import TracebackType
 from typing import Any
 
 import numpy as np
-from foxglove_schemas_protobuf.FrameTransform_pb2 import FrameTransform
-from foxglove_schemas_protobuf.LocationFix_pb2 import LocationFix
+import foxglove
+from foxglove.channels import FrameTransformChannel, LocationFixChannel
+from foxglove.mcap import MCAPWriteOptions
+from foxglove.messages import FrameTransform, LocationFix, Quaternion, Timestamp, Vector3
 from google.protobuf import descriptor_pb2, descriptor_pool, message_factory
 from mcap.reader import make_reader
-from mcap.well_known import MessageEncoding, SchemaEncoding
-from mcap.writer import CompressionType
-from mcap.writer import Writer as McapWriter
 from mcap_protobuf.decoder import DecoderFactory
 from mcap_protobuf.schema import build_file_descriptor_set
 
@@ -265,8 +265,8 @@ class FlightLogWriter:
                           "rosefly_version": _package_version("rosefly"),
                           "jsbsim_version": _package_version("jsbsim"), **extra}
         self._statuses: dict[str, str] = {}
-        # vehicle -> (state, location, transform channel, [steps written, last time ns])
-        self._vehicles: dict[str, tuple[int, int, int, list[int]]] = {}
+        # vehicle -> (state, location, transform channel, [last time ns])
+        self._vehicles: dict[str, tuple[foxglove.Channel, LocationFixChannel, FrameTransformChannel, list[int]]] = {}
         self._planned: set[str] = set()
         self._threats_logged = False
         self._closed = False
@@ -275,23 +275,23 @@ class FlightLogWriter:
 
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self._partial = partial_path(self.path)
-        self._stream = open(self._partial, "wb")
+        # foxglove-sdk's MCAP writer (Rust) logs a message in about half the time of the pure-Python
+        # mcap writer, the largest cost of a guidance tick. Its own context: channels of this log
+        # reach this file only. Single-threaded compression keeps the bytes reproducible.
+        self._context = foxglove.Context()
+        self._writer = foxglove.open_mcap(self._partial, allow_overwrite=True, context=self._context,
+                                          writer_options=MCAPWriteOptions(compression_threads=0))
         try:
-            self._writer = McapWriter(self._stream, compression=CompressionType.ZSTD)
-            self._writer.start(profile="", library=f"rosefly {self._metadata['rosefly_version']}")
-            self._schemas = {cls.DESCRIPTOR.full_name: self._writer.register_schema(
-                name=cls.DESCRIPTOR.full_name, encoding=SchemaEncoding.Protobuf,
+            self._schemas = {cls.DESCRIPTOR.full_name: foxglove.Schema(
+                name=cls.DESCRIPTOR.full_name, encoding="protobuf",
                 data=build_file_descriptor_set(cls).SerializeToString())
-                for cls in (_VehicleState, _PlanMessage, _ThreatList, LocationFix, FrameTransform)}
-            self._writer.add_attachment(create_time=0, log_time=0, name=attachment_name,
-                                        media_type=SCENARIO_MEDIA_TYPE, data=scenario_text.encode("utf-8"))
+                for cls in (_VehicleState, _PlanMessage, _ThreatList)}
+            self._writer.attach(log_time=0, create_time=0, name=attachment_name, media_type=SCENARIO_MEDIA_TYPE,
+                                data=scenario_text.encode("utf-8"))
         except BaseException:
-            self._stream.close()
+            self._writer.close()
             self._partial.unlink(missing_ok=True)  # holds nothing worth keeping yet
             raise
-        # Reused messages: setting fields is much cheaper than constructing new ones each step.
-        self._location = LocationFix()
-        self._transform = FrameTransform(parent_frame_id=WORLD_FRAME)
 
     # context manager
     def __enter__(self) -> FlightLogWriter:
@@ -310,9 +310,9 @@ class FlightLogWriter:
         """Where the data are written until :meth:`close`."""
         return self._partial
 
-    def _channel(self, topic: str, message_type: str) -> int:
-        return self._writer.register_channel(topic=topic, message_encoding=MessageEncoding.Protobuf,
-                                             schema_id=self._schemas[message_type])
+    def _channel(self, topic: str, message_type: str) -> foxglove.Channel:
+        return foxglove.Channel(topic, message_encoding="protobuf", schema=self._schemas[message_type],
+                                context=self._context)
 
     def _check_open(self, what: str) -> None:
         if self._closed:
@@ -341,9 +341,7 @@ class FlightLogWriter:
                                      f"got {type(threat).__name__}")
             message.threats.add(kind=threat.kind, east=threat.east, north=threat.north, up=threat.up,
                                 power=threat.power, exponent=threat.exponent)
-        channel = self._channel(THREATS_TOPIC, _ThreatList.DESCRIPTOR.full_name)
-        self._writer.add_message(channel_id=channel, log_time=0, publish_time=0,
-                                 data=message.SerializeToString())
+        self._channel(THREATS_TOPIC, _ThreatList.DESCRIPTOR.full_name).log(message.SerializeToString(), log_time=0)
         self._threats_logged = True
 
     def log_plan(self, vehicle: str, plan: Plan) -> None:
@@ -372,9 +370,8 @@ class FlightLogWriter:
             arc_length=plan.arc_length.tolist(), cumulative_exposure=plan.cumulative_exposure.tolist(),
             course=plan.course.tolist(), diagnostic_names=list(diagnostics),
             diagnostic_values=[float(v) for v in diagnostics.values()])
-        channel = self._channel(plan_topic(vehicle), _PlanMessage.DESCRIPTOR.full_name)
-        self._writer.add_message(channel_id=channel, log_time=0, publish_time=0,
-                                 data=message.SerializeToString())
+        self._channel(plan_topic(vehicle), _PlanMessage.DESCRIPTOR.full_name).log(message.SerializeToString(),
+                                                                                   log_time=0)
         self._planned.add(vehicle)
 
     def log_state(self, vehicle: str, values: Mapping[str, float] | Sequence[float]) -> None:
@@ -407,32 +404,22 @@ class FlightLogWriter:
         channels = self._vehicles.get(vehicle)
         if channels is None:
             channels = self._register_vehicle(vehicle)
-        state_channel, location_channel, transform_channel, counter = channels
-        sequence, last_ns = counter
-        if ns < last_ns:
+        state_channel, location_channel, transform_channel, last = channels
+        if ns < last[0]:
             raise FlightLogError(f"{self.path}: state of {vehicle!r} at t = {t!r} s is earlier than its "
-                                 f"previous state at {last_ns / _NS_PER_S!r} s; times must not decrease")
-        counter[0], counter[1] = sequence + 1, ns
+                                 f"previous state at {last[0] / _NS_PER_S!r} s; times must not decrease")
+        last[0] = ns
 
-        add = self._writer.add_message
-        add(channel_id=state_channel, log_time=ns, publish_time=ns, sequence=sequence,
-            data=_VehicleState(**dict(zip(STATE_FIELDS, row))).SerializeToString())
+        state_channel.log(_VehicleState(**dict(zip(STATE_FIELDS, row))).SerializeToString(), log_time=ns)
         seconds, nanos = divmod(ns, _NS_PER_S)
+        stamp = Timestamp(sec=seconds, nsec=nanos)
         east, north, up = row[1], row[2], row[3]
-        fix = self._location
-        fix.timestamp.seconds, fix.timestamp.nanos = seconds, nanos
-        fix.frame_id = vehicle
-        fix.latitude, fix.longitude, fix.altitude = row[4], row[5], up
-        add(channel_id=location_channel, log_time=ns, publish_time=ns, sequence=sequence,
-            data=fix.SerializeToString())
-        tf = self._transform
-        tf.timestamp.seconds, tf.timestamp.nanos = seconds, nanos
-        tf.child_frame_id = vehicle
-        tf.translation.x, tf.translation.y, tf.translation.z = east, north, up
-        r = tf.rotation
-        r.x, r.y, r.z, r.w = attitude_quaternion(row[9], row[11], row[10])
-        add(channel_id=transform_channel, log_time=ns, publish_time=ns, sequence=sequence,
-            data=tf.SerializeToString())
+        location_channel.log(LocationFix(timestamp=stamp, frame_id=vehicle, latitude=row[4], longitude=row[5],
+                                         altitude=up), log_time=ns)
+        x, y, z, w = attitude_quaternion(row[9], row[11], row[10])
+        transform_channel.log(FrameTransform(timestamp=stamp, parent_frame_id=WORLD_FRAME, child_frame_id=vehicle,
+                                             translation=Vector3(x=east, y=north, z=up),
+                                             rotation=Quaternion(x=x, y=y, z=z, w=w)), log_time=ns)
 
     def _bad_state_keys(self, vehicle: str, values: Mapping[str, float]) -> None:
         missing = [name for name in STATE_FIELDS if name not in values]
@@ -440,11 +427,12 @@ class FlightLogWriter:
         raise FlightLogError(f"{self.path}: state of {vehicle!r}: missing fields {missing}, unknown fields "
                              f"{unknown}; allowed: {', '.join(STATE_FIELDS)}")
 
-    def _register_vehicle(self, vehicle: str) -> tuple[int, int, int, list[int]]:
+    def _register_vehicle(self, vehicle: str) -> tuple[foxglove.Channel, LocationFixChannel, FrameTransformChannel,
+                                                       list[int]]:
         self._check_vehicle(vehicle)
         channels = (self._channel(state_topic(vehicle), _VehicleState.DESCRIPTOR.full_name),
-                    self._channel(location_topic(vehicle), LocationFix.DESCRIPTOR.full_name),
-                    self._channel(transform_topic(vehicle), FrameTransform.DESCRIPTOR.full_name), [0, 0])
+                    LocationFixChannel(location_topic(vehicle), context=self._context),
+                    FrameTransformChannel(transform_topic(vehicle), context=self._context), [0])
         self._vehicles[vehicle] = channels
         return channels
 
@@ -492,10 +480,9 @@ class FlightLogWriter:
         for vehicle in sorted(set(self._vehicles) | self._planned | set(self._statuses)):
             metadata[_STATUS_PREFIX + vehicle] = self._statuses.get(vehicle, "failed" if failed else "unknown")
         try:
-            self._writer.add_metadata(METADATA_NAME, metadata)
-            self._writer.finish()
+            self._writer.write_metadata(METADATA_NAME, metadata)
         finally:
-            self._stream.close()
+            self._writer.close()
         os.replace(self._partial, self.path)
         self._final_path = self.path
         return self.path

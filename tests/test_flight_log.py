@@ -11,8 +11,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from foxglove_schemas_protobuf.FrameTransform_pb2 import FrameTransform
-from foxglove_schemas_protobuf.LocationFix_pb2 import LocationFix
 from mcap.reader import make_reader
 from mcap.writer import Writer as McapWriter
 from mcap_protobuf.decoder import DecoderFactory
@@ -101,14 +99,17 @@ def test_times_are_simulation_time(tmp_path, plans):
     rows = _write(path, plans, steps=25)
     with open(path, "rb") as f:
         reader = make_reader(f, decoder_factories=[DecoderFactory()])
-        seen = {}
+        seen, stamped = {}, 0
         for _, channel, message, decoded in reader.iter_decoded_messages(log_time_order=False):
             assert message.publish_time == message.log_time
             seen.setdefault(channel.topic, []).append(message.log_time)
-            if isinstance(decoded, (LocationFix, FrameTransform)):
+            if channel.topic.endswith(("/location", "/transform")):  # foxglove messages carry the time too
+                assert type(decoded).DESCRIPTOR.full_name in ("foxglove.LocationFix", "foxglove.FrameTransform")
                 stamp = decoded.timestamp.seconds * 1_000_000_000 + decoded.timestamp.nanos
                 assert stamp == message.log_time
+                stamped += 1
     expected = [round(t * 1e9) for t in rows["uav1"][:, 0]]
+    assert stamped == 2 * (len(rows["uav1"]) + len(rows["uav2"]))
     for topic in ("state", "location", "transform"):
         assert seen[f"/vehicles/uav1/{topic}"] == expected
     assert seen["/threats"] == [0] and seen["/vehicles/uav2/plan"] == [0]
