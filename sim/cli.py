@@ -12,6 +12,7 @@ import argparse
 import json
 import math
 import sys
+import warnings
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -187,8 +188,15 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _show_warning(message: Warning | str, category: type[Warning], filename: str, lineno: int,
+                  file: object = None, line: str | None = None) -> None:
+    """Warnings (e.g. a planner that stopped early) as one line on stderr, without source lines."""
+    print(f"rosefly: warning: {message}", file=sys.stderr)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``rosefly`` console script; returns the exit status."""
+    warnings.showwarning = _show_warning
     args = build_parser().parse_args(argv)
     try:
         return args.run(args)
