@@ -5,9 +5,15 @@ path is a vector ``x`` of ``N - 1`` numbers:
 
 * one threat (``theta_f >= 10 deg``): knots equally spaced in polar angle about the threat, the
   unknowns their ranges (Sec. 5.2, Fig. 2.1);
-* several threats (or one threat almost in line with start and goal): knots at equal fractions
-  of the start-goal line, the unknowns their lateral offsets from it. Such a path crosses
-  every perpendicular of the start-goal line once; it cannot double back.
+* one threat almost in line with start and goal: knots at equal fractions of the start-goal
+  line, the unknowns their lateral offsets from it ("lateral"). Such a path crosses every
+  perpendicular of the start-goal line once; it cannot double back.
+* several threats: the lateral family (from several initial guesses, both sides of the threats
+  near the line) *and* the polar family about each threat that sees start and goal at least
+  10 deg apart, the exposure of every threat summed in each. The family of least cost at the
+  coarsest ``N`` is refined. The polar family about a dominant threat follows optima the
+  lateral one cannot: for ``r0 = rf`` the single-threat optimum leaves at ``2 theta_f`` to the
+  start-goal line, so beyond 45 deg it bends back past the perpendicular.
 
 Every exposure is exact: each straight segment is integrated in closed form
 (:func:`~guidance.exposure.segment_exposure_gradient`), and SciPy's SLSQP minimises it with the
@@ -36,8 +42,8 @@ from __future__ import annotations
 
 import math
 import warnings
-from collections.abc import Iterable
-from dataclasses import dataclass
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass, replace
 from itertools import product
 
 import numpy as np
@@ -100,6 +106,9 @@ class DirectSolution:
         Whether ``path`` samples the spline through the knots.
     family : str
         ``"polar"`` or ``"lateral"``: what the unknowns are.
+    polar_threat : int or None
+        Polar family: the index (in the threats given) of the threat the knots turn about;
+        None for the lateral family.
     iterations : int
         SLSQP iterations (summed over the initial guesses tried).
     success : bool
@@ -122,6 +131,7 @@ class DirectSolution:
     segments: int
     smooth: bool
     family: str
+    polar_threat: int | None
     iterations: int
     success: bool
     message: str
@@ -141,6 +151,7 @@ class _Problem:
     length: float | None        # normalised
     max_range: float | None     # normalised
     family: str
+    polar_threat: int | None    # polar family: index of the threat the frame is about
     frame: ThreatFrame | None   # polar family: the threat frame (normalised)
     theta_f: float
     r0: float
@@ -228,7 +239,7 @@ def _make_family(problem: _Problem, segments: int, smooth: bool, samples: int) -
         tau, spline, spline_rate = tau_knots, np.eye(segments + 1), None
     if problem.family == "polar":
         frame = problem.frame
-        k = problem.threats[0].exponent - 1
+        k = problem.threats[problem.polar_threat].exponent - 1
 
         def geometry(t: np.ndarray) -> tuple[np.ndarray, ...]:
             angle = frame.bearing0 + frame.sense * problem.theta_f * t
@@ -432,7 +443,8 @@ def _solution(problem: _Problem, family: _Family, x: np.ndarray, result, objecti
                           knots=problem.to_physical(family.knot_points(x)), course=family.course(x),
                           cost=float(objective.cost), length=float(objective.length * problem.scale),
                           segments=family.segments, smooth=family.spline_rate is not None,
-                          family=problem.family, iterations=iterations, success=bool(result.success),
+                          family=problem.family, polar_threat=problem.polar_threat,
+                          iterations=iterations, success=bool(result.success),
                           message=str(result.message),
                           length_multiplier=_length_multiplier(problem, objective, x, family),
                           at_search_bound=at_bound)
@@ -486,16 +498,38 @@ def _problem(start: ArrayLike, goal: ArrayLike, threats: Threat | Iterable[Threa
                 raise PlanningError(f"the {name} lies on the {t.kind} at ({original.east:g}, {original.north:g}) m: "
                                     "its exposure is infinite")
     goal_n = (f - s) / scale
-    frame, r0, rf, theta_f = None, 0.0, 0.0, 0.0
-    family = "lateral"
-    if len(normalised) == 1:
-        frame, r0, rf, theta_f = ThreatFrame.from_points(normalised[0].position, np.zeros(2), goal_n)
-        if theta_f >= _MIN_POLAR_ANGLE:
-            family = "polar"
     div = (lambda v: None if v is None else v / scale)
-    return _Problem(origin=s, scale=scale, goal=goal_n, threats=normalised, max_length=div(max_length),
-                    length=div(length), max_range=div(max_range), family=family, frame=frame,
-                    theta_f=theta_f, r0=r0, rf=rf)
+    problem = _Problem(origin=s, scale=scale, goal=goal_n, threats=normalised, max_length=div(max_length),
+                       length=div(length), max_range=div(max_range), family="lateral", polar_threat=None,
+                       frame=None, theta_f=0.0, r0=0.0, rf=0.0)
+    if len(normalised) == 1:
+        polar = _polar_problem(problem, 0)
+        if polar.theta_f >= _MIN_POLAR_ANGLE:
+            return polar
+    return problem
+
+
+def _polar_problem(problem: _Problem, index: int) -> _Problem:
+    """The same problem in the polar family about threat ``index``."""
+    frame, r0, rf, theta_f = ThreatFrame.from_points(problem.threats[index].position, np.zeros(2), problem.goal)
+    return replace(problem, family="polar", polar_threat=index, frame=frame, theta_f=theta_f, r0=r0, rf=rf)
+
+
+def _candidate_problems(problem: _Problem) -> list[_Problem]:
+    """The families to try: one threat -> its own; several -> lateral, then polar about each threat.
+
+    A polar family needs ``theta_f >= 10 deg`` about its threat; without any constraint also
+    ``k theta_f < pi`` (beyond it that family only runs away to infinite range, Theorem 3.3.1).
+    """
+    if len(problem.threats) == 1:
+        return [problem]
+    unbounded = problem.max_length is None and problem.length is None and problem.max_range is None
+    out = [problem]
+    for i, threat in enumerate(problem.threats):
+        polar = _polar_problem(problem, i)
+        if polar.theta_f >= _MIN_POLAR_ANGLE and not (unbounded and (threat.exponent - 1) * polar.theta_f >= math.pi):
+            out.append(polar)
+    return out
 
 
 def _check_existence(problem: _Problem, threats: tuple[Threat, ...]) -> None:
@@ -526,6 +560,31 @@ def _best_start(problem: _Problem, family: _Family,
                             f"{len(guesses)} initial guesses; the constraints may be too tight")
     _, x, result, objective = best
     return _solution(problem, family, x, result, objective, iterations), x
+
+
+def _best_family(candidates: list[_Problem], segments: Callable[[_Problem], int], smooth: bool,
+                 samples: int) -> tuple[_Problem, _Family, DirectSolution, np.ndarray, int]:
+    """Solve every candidate family with ``segments(problem)`` pieces; the one of least cost.
+
+    Returns the problem, family, solution and knot values of the winner, and the SLSQP
+    iterations of all candidates.
+    """
+    best: tuple[_Problem, _Family, DirectSolution, np.ndarray] | None = None
+    error: PlanningError | None = None
+    iterations = 0
+    for problem in candidates:
+        family = _make_family(problem, segments(problem), smooth, samples)
+        try:
+            solution, x = _best_start(problem, family, _initial_guesses(problem, family))
+        except PlanningError as exc:  # no feasible path in this family: another may have one
+            error = error or exc
+            continue
+        iterations += solution.iterations
+        if best is None or solution.cost < best[2].cost:
+            best = (problem, family, solution, x)
+    if best is None:
+        raise error
+    return (*best, iterations)
 
 
 def _refined_guess(family: _Family, x: np.ndarray, new_family: _Family) -> np.ndarray:
@@ -564,7 +623,8 @@ def solve_direct(start: ArrayLike, goal: ArrayLike, threats: Threat | Iterable[T
     -------
     DirectSolution
         The best of the initial guesses tried (both sides of the threats near the start-goal
-        line for the lateral family).
+        line for the lateral family) and, with several threats, of the families tried (lateral,
+        and polar about each threat seeing start and goal at least 10 deg apart).
 
     Raises
     ------
@@ -583,9 +643,9 @@ def solve_direct(start: ArrayLike, goal: ArrayLike, threats: Threat | Iterable[T
     threat_list = (threats,) if isinstance(threats, Threat) else tuple(threats)
     _check_existence(problem, threat_list)
     _check_feasible(problem)
-    family = _make_family(problem, int(segments), smooth, int(samples))
-    solution, _ = _best_start(problem, family, _initial_guesses(problem, family))
-    return solution
+    _, _, solution, _, iterations = _best_family(_candidate_problems(problem), lambda _: int(segments),
+                                                 smooth, int(samples))
+    return replace(solution, iterations=iterations)
 
 
 def plan_direct(start: ArrayLike, goal: ArrayLike, threats: Threat | Iterable[Threat], *,
@@ -617,7 +677,8 @@ def plan_direct(start: ArrayLike, goal: ArrayLike, threats: Threat | Iterable[Th
     samples : int
         Segments of a smooth path.
     initial_segments : int, optional
-        First ``N`` (4 for the polar family, 8 for the lateral one).
+        First ``N`` (4 for the polar family, 8 for the lateral one); with several threats
+        every family is solved at it and only the cheapest is refined.
     max_segments : int
         Largest ``N`` tried; the plan reports ``converged = False`` if the tolerance was not met.
 
@@ -627,8 +688,9 @@ def plan_direct(start: ArrayLike, goal: ArrayLike, threats: Threat | Iterable[Th
         ``method = "direct"``; ``cost`` is the exact exposure of ``path``. Diagnostics:
         ``segments`` (N), ``samples``, ``iterations`` (SLSQP, all solves), ``refinements``,
         ``converged``, ``cost_change`` (last relative change), ``polar`` (1 for the polar
-        family), and ``lambda`` (``-d cost / d length``, exposure per m) when a length
-        constraint is active.
+        family), ``polar_threat`` (its threat's index in ``threats``, polar family only),
+        ``families`` (how many families were compared at the first ``N``), and ``lambda``
+        (``-d cost / d length``, exposure per m) when a length constraint is active.
 
     Raises
     ------
@@ -638,8 +700,10 @@ def plan_direct(start: ArrayLike, goal: ArrayLike, threats: Threat | Iterable[Th
     InfeasiblePlanError
         Constraints that no path meets.
     PlanningError
-        Bad input; or, with several threats and no constraint, a path that runs away towards
-        infinite range (no optimum exists: add ``max_length`` or ``max_range``).
+        Bad input; or, with several threats and no constraint, a best path that runs away
+        towards infinite range or does not converge (no optimum exists: add ``max_length`` or
+        ``max_range``). When the cheapest family is the polar one about a threat with
+        ``k theta_f < pi`` and it converges (one threat dominates), the plan is returned.
     """
     if not (math.isfinite(tolerance) and tolerance > 0.0):
         raise PlanningError(f"tolerance must be a relative change > 0, got {tolerance!r}")
@@ -647,12 +711,17 @@ def plan_direct(start: ArrayLike, goal: ArrayLike, threats: Threat | Iterable[Th
     threat_list = (threats,) if isinstance(threats, Threat) else tuple(threats)
     _check_existence(problem, threat_list)
     _check_feasible(problem)
-    n = initial_segments or (4 if problem.family == "polar" else 8)
-    if n < 2 or n > max_segments:
-        raise PlanningError(f"initial_segments must lie in [2, max_segments = {max_segments}], got {n}")
-    family = _make_family(problem, n, smooth, samples)
-    solution, x = _best_start(problem, family, _initial_guesses(problem, family))
-    iterations, refinements, converged, change = solution.iterations, 0, False, math.inf
+    candidates = _candidate_problems(problem)
+
+    def first_segments(candidate: _Problem) -> int:
+        return initial_segments or (4 if candidate.family == "polar" else 8)
+
+    for n in {first_segments(c) for c in candidates}:
+        if n < 2 or n > max_segments:
+            raise PlanningError(f"initial_segments must lie in [2, max_segments = {max_segments}], got {n}")
+    # Several threats: every family at its coarsest N (cheap), then only the cheapest is refined.
+    problem, family, solution, x, iterations = _best_family(candidates, first_segments, smooth, samples)
+    refinements, converged, change = 0, False, math.inf
     while 2 * family.segments <= max_segments:
         finer = _make_family(problem, 2 * family.segments, smooth, samples)
         guesses = [_refined_guess(family, x, finer)]
@@ -686,7 +755,9 @@ def plan_direct(start: ArrayLike, goal: ArrayLike, threats: Threat | Iterable[Th
     diagnostics = {"segments": solution.segments, "samples": solution.path.shape[0] - 1,
                    "iterations": iterations, "refinements": refinements, "converged": converged,
                    "cost_change": change, "tolerance": tolerance,
-                   "polar": problem.family == "polar"}
+                   "polar": problem.family == "polar", "families": len(candidates)}
+    if problem.polar_threat is not None:
+        diagnostics["polar_threat"] = problem.polar_threat
     if math.isfinite(solution.length_multiplier):
         diagnostics["lambda"] = solution.length_multiplier
     return polyline_plan(solution.path, tuple(threat_list), "direct", course=solution.course,

@@ -269,3 +269,56 @@ def test_bad_input_gets_clear_errors():
         plan_direct((0.0, 0.0), _goal(45), [RADAR])
     with pytest.raises(g.PlanningError, match="tolerance"):
         plan_direct(START, _goal(45), [RADAR], tolerance=0.0)
+
+
+# --- one dominant threat among several: the polar family about it ---------------------------
+
+DOMINANT = g.Radar(0.0, 0.0)
+NEGLIGIBLE = g.Radar(1e6, 1e6, power=1e-30)  # adds nothing, but makes it a two-threat problem
+KM_START = (1e4, 0.0)
+
+
+def _km_goal(theta_f_deg):
+    return tuple(1e4 * np.asarray(_goal(theta_f_deg)))
+
+
+@pytest.mark.parametrize("theta_f", [50.0, 55.0])
+def test_dominant_radar_with_fuel_limit_matches_the_single_radar_planner(theta_f):
+    # the optimum leaves at 2 theta_f > 90 deg to the start-goal line: the lateral family cannot
+    # follow it, the polar family about the dominant radar can
+    constrained = pytest.importorskip("guidance.constrained")
+    fuel = 1.5 * g.single_threat(1e4, 1e4, math.radians(theta_f)).length
+    p = plan_direct(KM_START, _km_goal(theta_f), [DOMINANT, NEGLIGIBLE], max_length=fuel)
+    single = constrained.plan_constrained(KM_START, _km_goal(theta_f), DOMINANT, max_length=fuel)
+    assert p.cost == pytest.approx(single.cost, rel=1e-5)
+    assert p.length <= fuel * (1 + 1e-9)
+    d = p.diagnostics
+    assert d["converged"] and d["polar"] and d["polar_threat"] == 0 and d["families"] == 2
+
+
+def test_dominant_radar_without_a_limit_has_the_single_radar_optimum():
+    exact = g.single_threat(1e4, 1e4, math.pi / 4)
+    p = plan_direct(KM_START, _km_goal(45.0), [NEGLIGIBLE, DOMINANT])
+    assert p.cost == pytest.approx(exact.cost, rel=1e-5)
+    assert p.length == pytest.approx(exact.length, rel=1e-5)
+    assert p.diagnostics["converged"] and p.diagnostics["polar_threat"] == 1
+    # a fixed-N solve also picks the polar family: Hebert's 4-segment minimum (Table 5.1, /1e12)
+    s = solve_direct((1.0, 0.0), _goal(45), [RADAR, g.Radar(100.0, 100.0, power=1e-30)], 4)
+    assert s.family == "polar" and s.polar_threat == 0
+    assert s.cost == pytest.approx(0.631784, abs=1e-6)
+
+
+def test_dominant_radar_beyond_the_existence_limit_still_has_no_optimum():
+    with pytest.raises(g.PlanningError, match="max_length or max_range"):
+        plan_direct(KM_START, _km_goal(60.0), [DOMINANT, NEGLIGIBLE])
+
+
+def test_polar_family_counts_every_threat():
+    # a second radar beyond the single-radar optimum: the plan about the first one must avoid it
+    a = math.radians(50)
+    second = g.Radar(2.2 * math.cos(a / 2), 2.2 * math.sin(a / 2), power=0.1)
+    alone = plan_direct(START, _goal(50), [RADAR])
+    p = plan_direct(START, _goal(50), [RADAR, second])
+    assert p.diagnostics["polar"] and p.diagnostics["converged"]
+    assert p.cost == pytest.approx(g.path_exposure(p.path, [RADAR, second]), rel=1e-12)
+    assert p.cost < 0.9 * g.path_exposure(alone.path, [RADAR, second])
