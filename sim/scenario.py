@@ -67,7 +67,7 @@ _DEFAULT_MAX_BANK_DEG = 30.0
 _DEFAULT_TIMEOUT = 1800.0
 _DEFAULT_CAPTURE_RADIUS = 150.0
 _DEFAULT_DT = 1.0 / 120.0
-_DEFAULT_GUIDANCE_RATE = 5.0  # Hz: flights as accurate as at 10 Hz, and the loop stays >= 0.8 of bare JSBSim
+_DEFAULT_GUIDANCE_RATE = 5.0  # Hz: flights as accurate as at 10 Hz, at half the guidance and logging cost
 
 
 class ScenarioError(ValueError):
