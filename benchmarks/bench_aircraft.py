@@ -22,8 +22,12 @@ _SIM_SECONDS = 120.0
 _REPEATS = 3
 
 
-def bare_rate(output_dir: Path, repeats: int = _REPEATS) -> float:
-    """Best of ``repeats`` runs of bare ``fdm.run()`` from the same trimmed state, steps/s."""
+def bare_rate(output_dir: Path, repeats: int = _REPEATS, clock=time.perf_counter) -> float:
+    """Best of ``repeats`` runs of bare ``fdm.run()`` from the same trimmed state, steps/s.
+
+    ``clock`` is the timer: wall time by default, ``time.process_time`` for CPU time (which a
+    shared machine's other tenants do not inflate).
+    """
     from aircraft import Aircraft
 
     steps = int(_SIM_SECONDS / _DT)
@@ -32,10 +36,10 @@ def bare_rate(output_dir: Path, repeats: int = _REPEATS) -> float:
         for _ in range(repeats):
             plane.initialise(0.0, 0.0, _ALTITUDE, _AIRSPEED, 0.0)
             run = plane._executive().run  # the executive itself: nothing of rosefly in the loop
-            start = time.perf_counter()
+            start = clock()
             for _ in range(steps):
                 run()
-            best = max(best, steps / (time.perf_counter() - start))
+            best = max(best, steps / (clock() - start))
     return best
 
 

@@ -25,22 +25,25 @@ TARGET_RATIO = 0.8
 def _interleaved_rates(folder: Path, pairs: int = 9) -> dict[str, float]:
     """Bare and closed-loop step rates measured in alternation (machine load hits both alike).
 
-    Returns the best bare rate, the best closed-loop rate (loop alone and whole ``fly`` call),
-    the median of the per-pair ratios, and the flight time (s).
+    Rates in CPU time (``time.process_time``), which other tenants of a shared machine do not
+    inflate, and in wall time. Returns the best of each, the median of the per-pair CPU-time
+    ratios and the flight time (s).
     """
     scenario = load_scenario(SCENARIO)
-    bare, loop, call, ratios, sim_time = [], [], [], [], 0.0
+    bare, bare_wall, loop, loop_wall, call, ratios, sim_time = [], [], [], [], [], [], 0.0
     for i in range(pairs):
-        bare.append(bare_rate(folder, repeats=1))
+        bare.append(bare_rate(folder, repeats=1, clock=time.process_time))
+        bare_wall.append(bare_rate(folder, repeats=1))
         start = time.perf_counter()
         result = fly(scenario, logs_dir=folder, log_name=f"bench-{i}.mcap")
         wall = time.perf_counter() - start
         sim_time = result.vehicles[0].flight_time
-        loop.append(result.fdm_steps / result.loop_seconds)
+        loop.append(result.fdm_steps / result.loop_cpu_seconds)
+        loop_wall.append(result.fdm_steps / result.loop_seconds)
         call.append(result.fdm_steps / wall)
         ratios.append(loop[-1] / bare[-1])
-    return {"bare": max(bare), "loop": max(loop), "call": max(call), "median_ratio": statistics.median(ratios),
-            "sim_time": sim_time}
+    return {"bare": max(bare), "loop": max(loop), "bare_wall": max(bare_wall), "loop_wall": max(loop_wall),
+            "call": max(call), "median_ratio": statistics.median(ratios), "sim_time": sim_time}
 
 
 def main() -> None:
@@ -54,14 +57,15 @@ def main() -> None:
         tn = run_batch([scenarios], jobs=cores, logs_dir=folder / "all", pictures=False, progress=None).wall_time
     bare, closed = m["bare"], m["loop"]
     print(f"flight ({SCENARIO.name}: c172x, dt 1/120 s, {m['sim_time']:.0f} s of flight; 9 bare/closed pairs "
-          "run in alternation):")
-    print(f"  bare fdm.run(), best                  {bare:10.0f} steps/s")
+          "run in alternation; rates in CPU time, wall time in brackets):")
+    print(f"  bare fdm.run(), best                  {bare:10.0f} steps/s  ({m['bare_wall']:.0f})")
     print(f"  closed loop (guidance, inner loops, exposure meter, MCAP log at {RATE:g} Hz), best")
-    print(f"                                        {closed:10.0f} steps/s ({closed * SCENARIO_DT:.0f} x real time)")
+    print(f"                                        {closed:10.0f} steps/s  ({m['loop_wall']:.0f}; "
+          f"{closed * SCENARIO_DT:.0f} x real time)")
     print(f"  ratio closed loop/bare: of the bests  {closed / bare:10.3f}, median of pairs {m['median_ratio']:.3f}"
-          f"   target >= {TARGET_RATIO}")
-    print("  whole sim.fly call (planning, loading, trim, log closing too), best")
-    print(f"                                        {m['call']:10.0f} steps/s, ratio {m['call'] / bare:.3f}")
+          f"   target >= {TARGET_RATIO}   (wall time: {m['loop_wall'] / m['bare_wall']:.3f})")
+    print("  whole sim.fly call (planning, loading, trim, log closing too), best, wall time")
+    print(f"                                        {m['call']:10.0f} steps/s, ratio {m['call'] / m['bare_wall']:.3f}")
     print(f"batch of {scenarios}: 1 process {t1:.2f} s, {cores} processes {tn:.2f} s, speed-up {t1 / tn:.2f}")
 
 

@@ -117,9 +117,9 @@ class FlightResult:
     log_path : pathlib.Path
         The MCAP log of the flight.
     vehicles : tuple of VehicleReport
-    loop_seconds : float
-        Wall-clock time of the closed loop alone (no planning, loading or trim), s. It varies
-        from run to run, so it is not part of the vehicles' reports.
+    loop_seconds, loop_cpu_seconds : float
+        Wall-clock and CPU time of the closed loop alone (no planning, loading or trim), s. They
+        vary from run to run, so they are not part of the vehicles' reports.
     fdm_steps : int
         JSBSim steps run by the loop, all vehicles together.
     """
@@ -129,6 +129,7 @@ class FlightResult:
     log_path: Path
     vehicles: tuple[VehicleReport, ...]
     loop_seconds: float = 0.0
+    loop_cpu_seconds: float = 0.0
     fdm_steps: int = 0
 
     @property
@@ -242,7 +243,7 @@ def fly(scenario: Scenario, *, logs_dir: Path | str = "logs", log_name: str | No
                                  wind_east=scenario.wind.east, wind_north=scenario.wind.north,
                                  max_bank=spec.max_bank)
                 vehicles.append(_Vehicle(spec, plan, scenario, plane))
-            started = time.perf_counter()
+            started, started_cpu = time.perf_counter(), time.process_time()
             try:
                 fdm_steps = _loop(vehicles, scenario, log)
             finally:  # an exception still logs every buffered sample and the statuses known so far
@@ -250,13 +251,15 @@ def fly(scenario: Scenario, *, logs_dir: Path | str = "logs", log_name: str | No
                     _flush(v, log)
                     log.set_status(v.spec.name, v.status or "failed: the flight was aborted")
             loop_seconds = time.perf_counter() - started
+            loop_cpu_seconds = time.process_time() - started_cpu
     finally:
         for v in vehicles:
             v.plane.close()
         shutil.rmtree(work, ignore_errors=True)
     reports = tuple(_report(v, log_path) for v in vehicles)
     return FlightResult(scenario=scenario.name, scenario_file=str(scenario.path) if scenario.path else None,
-                        log_path=log_path, vehicles=reports, loop_seconds=loop_seconds, fdm_steps=fdm_steps)
+                        log_path=log_path, vehicles=reports, loop_seconds=loop_seconds,
+                        loop_cpu_seconds=loop_cpu_seconds, fdm_steps=fdm_steps)
 
 
 def _loop(vehicles: list[_Vehicle], scenario: Scenario, log: FlightLogWriter) -> int:
