@@ -699,7 +699,7 @@ def _geometry(start: ArrayLike, goal: ArrayLike, threat: Threat) -> tuple[Threat
     frame, r0, rf, theta_f = ThreatFrame.from_points(threat.position, start, goal)
     for name, value in (("start", r0), ("goal", rf)):
         if value <= 0.0:
-            raise PlanningError(f"the {name} lies on the {threat.kind} at ({threat.east:g}, "
+            raise PlanningError(f"the {name} lies on the {threat.label} at ({threat.east:g}, "
                                 f"{threat.north:g}) m: its exposure is infinite")
     d = math.hypot(goal[0] - start[0], goal[1] - start[1])
     if d == 0.0:
@@ -722,7 +722,7 @@ def _straight_plan(start, goal, threat: Threat, theta_f: float) -> Plan:
     if math.isclose(theta_f, math.pi, rel_tol=0.0, abs_tol=1e-12):
         raise InfeasiblePlanError(
             "the only path of this length is the straight segment, which passes through the "
-            f"{threat.kind}: its exposure is infinite")
+            f"{threat.label}: its exposure is infinite")
     return polyline_plan(np.array([start, goal], dtype=float), (threat,), METHOD,
                          diagnostics={"lambda": math.inf, "theta_f": theta_f, "active": 1.0})
 
@@ -789,7 +789,7 @@ def plan_constrained(start: ArrayLike, goal: ArrayLike, threat: Threat, *,
     if theta_f == 0.0:
         raise LengthBoundError(
             f"length {limit:.9g} m is above the longest minimising path {d:.9g} m: start and goal lie "
-            f"on one ray from the {threat.kind}, where the only minimising path is the radial "
+            f"on one ray from the {threat.label}, where the only minimising path is the radial "
             "segment", length=limit, bound=d, which="longest")
     prob = _check_problem(r0, rf, theta_f, threat.exponent)
     sol = _solution(prob, _solve_length(prob, r0, limit, name), r0)
@@ -877,7 +877,7 @@ def cost_length_curve(start: ArrayLike, goal: ArrayLike, threat: Threat,
                                f"{d:.9g} m (Remark 5.3.1)", length=float(wanted[0]), bound=d,
                                which="distance")
     if theta_f == 0.0:
-        raise LengthBoundError(f"start and goal lie on one ray from the {threat.kind}: the only "
+        raise LengthBoundError(f"start and goal lie on one ray from the {threat.label}: the only "
                                f"minimising path is the radial segment of length {d:.9g} m",
                                length=float(wanted[-1]), bound=d, which="longest")
     prob = _check_problem(r0, rf, theta_f, threat.exponent)

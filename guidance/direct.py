@@ -464,7 +464,7 @@ def _check_feasible(problem: _Problem) -> None:
                 if r > problem.max_range * (1.0 + 1e-12):
                     east, north = problem.to_physical(t.position)
                     raise InfeasiblePlanError(
-                        f"the {name} is {r * problem.scale:.6g} m from the {t.kind} at ({east:g}, {north:g}) m, "
+                        f"the {name} is {r * problem.scale:.6g} m from the {t.label} at ({east:g}, {north:g}) m, "
                         f"beyond max_range = {problem.max_range * problem.scale:.6g} m (the path must stay "
                         "within max_range of every threat)")
 
@@ -495,7 +495,7 @@ def _problem(start: ArrayLike, goal: ArrayLike, threats: Threat | Iterable[Threa
     for t, original in zip(normalised, threat_list):
         for name, p in (("start", np.zeros(2)), ("goal", (f - s) / scale)):
             if np.hypot(*(p - t.position)) <= 1e-9:
-                raise PlanningError(f"the {name} lies on the {t.kind} at ({original.east:g}, {original.north:g}) m: "
+                raise PlanningError(f"the {name} lies on the {t.label} at ({original.east:g}, {original.north:g}) m: "
                                     "its exposure is infinite")
     goal_n = (f - s) / scale
     div = (lambda v: None if v is None else v / scale)

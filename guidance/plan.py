@@ -116,7 +116,7 @@ def _check_clear_of_threats(point: tuple[float, float], name: str, threats: Iter
     """A start or goal within 1e-9 of the problem's size (``scale``, m) of a threat is on it."""
     for threat in threats:
         if math.hypot(point[0] - threat.east, point[1] - threat.north) <= 1e-9 * max(scale, 1.0):
-            raise PlanningError(f"the {name} ({point[0]:.9g}, {point[1]:.9g}) m lies on a {threat.kind} at "
+            raise PlanningError(f"the {name} ({point[0]:.9g}, {point[1]:.9g}) m lies on a {threat.label} at "
                                 f"({threat.east:.9g}, {threat.north:.9g}) m: its exposure is infinite")
 
 

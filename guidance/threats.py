@@ -38,6 +38,8 @@ class Threat:
     up: float = 0.0
     exponent: ClassVar[int] = 0
     kind: ClassVar[str] = ""
+    label: ClassVar[str] = ""
+    """What the threat is called in messages and legends ("radar", "passive sensor")."""
 
     def __post_init__(self) -> None:
         for name in ("east", "north", "power", "up"):
@@ -79,6 +81,7 @@ class Radar(Threat):
 
     exponent: ClassVar[int] = 4
     kind: ClassVar[str] = "radar"
+    label: ClassVar[str] = "radar"
 
 
 @dataclass(frozen=True)
@@ -87,3 +90,4 @@ class PassiveSensor(Threat):
 
     exponent: ClassVar[int] = 2
     kind: ClassVar[str] = "passive"
+    label: ClassVar[str] = "passive sensor"

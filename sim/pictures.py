@@ -106,7 +106,7 @@ def flight_figure(log: FlightLog | Path) -> Figure:
     for i, threat in enumerate(log.threats):
         marker, colour = _THREAT_MARKERS.get(threat.kind, ("o", "black"))
         map_axes.plot(threat.east / _KM, threat.north / _KM, marker=marker, color=colour, markersize=10,
-                      linestyle="none", label=f"{threat.kind} (power {threat.power:g})" if i == 0 else None,
+                      linestyle="none", label=f"{threat.to_threat().label} (power {threat.power:g})" if i == 0 else None,
                       zorder=4)
     ring_labelled = False
     extent_points = [np.array([[t.east, t.north] for t in log.threats]).reshape(-1, 2) / _KM]

@@ -492,7 +492,7 @@ def _check_problem(source: str, i: int, v: VehicleSpec, threats: tuple[guidance.
         for j, threat in enumerate(threats):
             d = math.hypot(point[0] - threat.east, point[1] - threat.north)
             if d <= _CLEARANCE:
-                raise fail(key, f"({point[0]:g}, {point[1]:g}) m is {d:.3g} m from the {threat.kind} threats[{j}] "
+                raise fail(key, f"({point[0]:g}, {point[1]:g}) m is {d:.3g} m from the {threat.label} threats[{j}] "
                            f"at ({threat.east:g}, {threat.north:g}) m, where the exposure is infinite; allowed: "
                            f"more than {_CLEARANCE:g} m (horizontally) from every threat")
     distance = math.dist(v.start, v.goal)
@@ -537,7 +537,7 @@ def _check_problem(source: str, i: int, v: VehicleSpec, threats: tuple[guidance.
             options = ("plan.method 'auto' or 'constrained' with plan.max_length or plan.length (m)"
                        if p.method == "closed-form" else "plan.max_length, plan.length or plan.max_range (m)")
             raise fail("plan", f"no optimal path exists: the goal is theta_f = {math.degrees(theta_f):.4f} deg round "
-                       f"the {threat.kind} from the start, at or beyond the {math.degrees(limit):.0f} deg existence "
+                       f"the {threat.label} from the start, at or beyond the {math.degrees(limit):.0f} deg existence "
                        f"limit, and nothing bounds the path; allowed: theta_f < {math.degrees(limit):.0f} deg, "
                        f"or {options}")
 
