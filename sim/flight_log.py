@@ -551,6 +551,13 @@ class VehicleTrack:
     states: dict[str, np.ndarray]
     """:data:`STATE_FIELDS` -> arrays of shape (steps,), SI units, in log order."""
 
+    @property
+    def realised_ratio(self) -> float:
+        """Realised (planar) over planned exposure; NaN without a plan, states or a positive cost."""
+        if self.plan is None or len(self.states["time"]) == 0 or not self.plan.cost > 0.0:
+            return math.nan
+        return float(self.states["exposure_planar"][-1]) / self.plan.cost
+
 
 @dataclass(frozen=True)
 class FlightLog:

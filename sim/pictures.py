@@ -17,11 +17,11 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from mpl_toolkits.axes_grid1.anchored_artists import AnchoredSizeBar
 
-from .flight_log import FlightLog, VehicleTrack, read_flight_log
+from .flight_log import FlightLog, read_flight_log
 from .replay import planned_exposure_at, threat_rings
 
 __all__ = ["flight_figure", "flight_png", "batch_report", "REPORT_NAME", "TRACK_LABEL", "PLAN_LABEL",
-           "realised_ratio", "scale_bar_length"]
+           "scale_bar_length"]
 
 REPORT_NAME = "report.md"
 """File name of the batch report written by :func:`batch_report`."""
@@ -39,13 +39,6 @@ _COLOURS = ("tab:blue", "tab:orange", "tab:green", "tab:purple", "tab:brown", "t
 _KM = 1000.0
 
 
-def realised_ratio(track: VehicleTrack) -> float:
-    """Realised (planar) over planned exposure of a vehicle; NaN without plan, states or cost."""
-    if track.plan is None or len(track.states["time"]) == 0 or not track.plan.cost > 0.0:
-        return math.nan
-    return float(track.states["exposure_planar"][-1]) / track.plan.cost
-
-
 def scale_bar_length(extent: float) -> float:
     """A round scale-bar length, km, of about a fifth of ``extent`` (km): 1, 2 or 5 times a power of 10."""
     if not (math.isfinite(extent) and extent > 0.0):
@@ -58,7 +51,7 @@ def scale_bar_length(extent: float) -> float:
 def _title(log: FlightLog) -> str:
     parts = []
     for name, track in log.vehicles.items():
-        ratio = realised_ratio(track)
+        ratio = track.realised_ratio
         status = log.statuses.get(name, "unknown")
         parts.append(f"{name} ({status}): realised/planned = "
                      + ("n/a" if math.isnan(ratio) else f"{ratio:.4f}"))

@@ -303,9 +303,8 @@ def _scenario_document(log: FlightLog) -> str:
         status = log.statuses.get(vehicle, "unknown")
         if track.plan is not None and len(track.states["time"]):
             flown = float(track.states["exposure_planar"][-1])
-            ratio = flown / track.plan.cost if track.plan.cost > 0 else math.nan
             lines.append(f"- {vehicle}: {status}; planned exposure {track.plan.cost:.4g}, "
-                         f"flown {flown:.4g} (ratio {ratio:.4f}), plan {track.plan.method}, "
+                         f"flown {flown:.4g} (ratio {track.realised_ratio:.4f}), plan {track.plan.method}, "
                          f"{track.plan.length / 1000:.3f} km")
         else:
             lines.append(f"- {vehicle}: {status}")
