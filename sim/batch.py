@@ -23,7 +23,8 @@ from typing import Any, TextIO
 from .flight import VehicleReport, fly
 from .scenario import ScenarioError, find_scenarios, load_scenario
 
-__all__ = ["ScenarioOutcome", "BatchResult", "run_batch", "fly_and_record", "log_stems", "SUMMARY_JSON", "SUMMARY_CSV"]
+__all__ = ["ScenarioOutcome", "BatchResult", "run_batch", "fly_and_record", "log_stems", "strict_json",
+           "SUMMARY_JSON", "SUMMARY_CSV"]
 
 SUMMARY_JSON = "summary.json"
 SUMMARY_CSV = "summary.csv"
@@ -208,20 +209,20 @@ CSV_FIELDS = ("file", "scenario", "error") + tuple(f.name for f in fields(Vehicl
 """Columns of summary.csv: the scenario, then every field of a vehicle's report."""
 
 
-def _strict_json(value: Any) -> Any:
+def strict_json(value: Any) -> Any:
     """``value`` with non-finite floats (a miss distance that was never measured) as null: strict JSON."""
     if isinstance(value, float):
         return value if math.isfinite(value) else None
     if isinstance(value, dict):
-        return {k: _strict_json(v) for k, v in value.items()}
+        return {k: strict_json(v) for k, v in value.items()}
     if isinstance(value, (list, tuple)):
-        return [_strict_json(v) for v in value]
+        return [strict_json(v) for v in value]
     return value
 
 
 def _write_summaries(result: BatchResult) -> None:
     json_path = result.logs_dir / SUMMARY_JSON
-    json_path.write_text(json.dumps(_strict_json(result.summary()), indent=2, allow_nan=False) + "\n")
+    json_path.write_text(json.dumps(strict_json(result.summary()), indent=2, allow_nan=False) + "\n")
     csv_path = result.logs_dir / SUMMARY_CSV
     with csv_path.open("w", newline="") as f:
         writer = csv.DictWriter(f, fieldnames=CSV_FIELDS)

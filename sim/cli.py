@@ -19,6 +19,7 @@ from pathlib import Path
 import guidance
 from aircraft import AircraftError
 
+from .batch import strict_json
 from .flight_log import FlightLogError
 from .regress import RegressError
 from .replay import ReplayError
@@ -56,8 +57,16 @@ def _with_degrees(row: dict[str, object]) -> dict[str, object]:
             "arrival_deg": math.degrees(float(row["arrival_course"])) % 360.0}
 
 
+def _print_json(value: object) -> None:
+    """Strict JSON on stdout: non-finite numbers as null, as in summary.json (``NaN`` is not JSON)."""
+    print(json.dumps(strict_json(value), indent=2, allow_nan=False))
+
+
 def _cmd_plan(args: argparse.Namespace) -> int:
     scenario = load_scenario(args.scenario)
+    if args.curve and len(scenario.threats) != 1:  # before planning: the direct method can take seconds
+        raise ScenarioError(scenario.source, "threats", "--curve draws the cost-length curve J*(L) around exactly "
+                            f"one threat; the scenario has {len(scenario.threats)}")
     rows = _plan_rows(scenario)
     if args.curve:
         from .curves import write_cost_length_curves
@@ -65,7 +74,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         for line in write_cost_length_curves(scenario, Path(args.out)):
             print(line)
     if args.json:
-        print(json.dumps(rows, indent=2))
+        _print_json(rows)
     else:
         print(format_table([_with_degrees(r) for r in rows], PLAN_COLUMNS))
     return 0
@@ -85,8 +94,8 @@ def _cmd_fly(args: argparse.Namespace) -> int:
         rrd = replay(result.log_path)
     rows = [v.to_dict() for v in result.vehicles]
     if args.json:
-        print(json.dumps({"scenario": result.scenario, "log": str(result.log_path), "png": str(png),
-                          "rrd": str(rrd) if rrd else None, "vehicles": rows}, indent=2))
+        _print_json({"scenario": result.scenario, "log": str(result.log_path), "png": str(png),
+                     "rrd": str(rrd) if rrd else None, "vehicles": rows})
     else:
         print(format_table(rows, REPORT_COLUMNS))
         print(f"log: {result.log_path}\npicture: {png}" + (f"\nrecording: {rrd}" if rrd else ""))
@@ -104,7 +113,7 @@ def _cmd_batch(args: argparse.Namespace) -> int:
 
         report = batch_report(summary, result.logs_dir)
     if args.json:
-        print(json.dumps(summary, indent=2))
+        _print_json(summary)
     else:
         rows = [{"scenario": o.scenario or o.file, **v} for o in result.outcomes for v in o.vehicles]
         print(format_table(rows, BATCH_COLUMNS))
@@ -112,7 +121,8 @@ def _cmd_batch(args: argparse.Namespace) -> int:
             if o.error:
                 print(f"FAILED {o.file}: {o.error}")
         print(f"{len(result.outcomes)} scenarios, {sum(not o.ok for o in result.outcomes)} not ok (an error, or a "
-              f"vehicle that did not arrive), {result.wall_time:.1f} s on {result.jobs} processes")
+              f"vehicle that did not arrive), {result.wall_time:.1f} s on {result.jobs} "
+              f"process{'es' if result.jobs != 1 else ''}")
         print(f"logs and summaries: {result.logs_dir}" + (f"\nreport: {report}" if args.report else ""))
     return 0 if result.ok else 1
 
@@ -196,14 +206,15 @@ def _show_warning(message: Warning | str, category: type[Warning], filename: str
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``rosefly`` console script; returns the exit status."""
-    warnings.showwarning = _show_warning
     args = build_parser().parse_args(argv)
-    try:
-        return args.run(args)
-    except (ScenarioError, guidance.PlanningError, AircraftError, FlightLogError, ReplayError, RegressError,
-            OSError) as exc:
-        print(f"rosefly: error: {exc}", file=sys.stderr)
-        return 2
+    with warnings.catch_warnings():  # restores the caller's warning display when main() is called in-process
+        warnings.showwarning = _show_warning
+        try:
+            return args.run(args)
+        except (ScenarioError, guidance.PlanningError, AircraftError, FlightLogError, ReplayError, RegressError,
+                OSError) as exc:
+            print(f"rosefly: error: {exc}", file=sys.stderr)
+            return 2
 
 
 if __name__ == "__main__":  # pragma: no cover

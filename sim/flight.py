@@ -8,9 +8,10 @@ aircraft's inner loops fly the commands for the FDM steps up to the next guidanc
 
 A vehicle ends *arrived* at its closest approach to the goal when that lies within the capture
 radius (it flies on through the capture circle until the range to the goal grows, so that its
-exposure covers the whole path), *missed* at its closest approach when that is farther (it has flown at least half its plan and is moving away again), *timeout*
-at the scenario's timeout, or *failed: ...* (crash, stall, NaN). The log is closed in every case,
-a failed flight included.
+exposure covers the whole path); *missed* when it went by the goal farther out and is leaving it
+(see :func:`_went_by`); *timeout* at the first guidance tick at or after the scenario's timeout
+(time counted in whole FDM steps); or *failed: ...* (crash, stall, NaN). The log is closed in
+every case, a failed flight included.
 """
 
 from __future__ import annotations
@@ -35,6 +36,9 @@ __all__ = ["VehicleReport", "FlightResult", "fly", "plan_scenario", "initial_hea
 
 # A block of samples integrated and logged at once (guidance ticks).
 _LOG_BLOCK = 64
+# A timeout this close below a whole number of FDM steps (in steps) counts as that number: a dt
+# written as a decimal (0.008333333333333333 for 1/120 s) must not move the timeout by a step.
+_STEP_ROUNDING = 1e-6
 # The order in which a logged row is assembled: the state and commands, then the meter's columns.
 _ROW_FIELDS = ("time", "east", "north", "up", "latitude", "longitude", "course", "course_command",
                "course_rate_command", "heading", "bank", "pitch", "airspeed", "ground_speed", "vertical_speed",
@@ -52,7 +56,7 @@ class VehicleReport:
     name, aircraft : str
         Vehicle name and JSBSim model.
     status : str
-        ``arrived``, ``missed``, ``timeout`` or ``failed: <why>``.
+        ``arrived``, ``missed``, ``timeout`` or ``failed: <why>`` (see the module docstring).
     method : str
         Planner of its plan.
     guidance_law : str
@@ -70,11 +74,12 @@ class VehicleReport:
     flown_length : float
         Ground-track length flown, m.
     flight_time : float
-        s.
+        Simulated time of the last guidance tick, s: the FDM steps flown times ``dt``.
     miss_distance : float
         Closest ground distance to the goal, m.
     max_saturation_time : float
-        Longest stretch with the turn-rate command at the aircraft's limit, s.
+        Longest run of consecutive guidance ticks whose turn-rate command is at the aircraft's
+        limit, times the tick (each command is held for one tick), s.
     max_altitude_error, max_airspeed_error : float
         Largest deviation from the commanded altitude (m) and true airspeed (m/s).
     log_path : str
@@ -175,13 +180,18 @@ class _Vehicle:
         self.rows: list[list[float]] = []
         self.status: str | None = None
         self.turn_rate = 0.0
-        self.saturated_for = 0.0
-        self.max_saturation = 0.0
+        self.saturated_ticks = 0  # consecutive guidance ticks with the turn-rate command at the limit
+        self.max_saturated_ticks = 0
         self.miss = math.inf
+        self.start_range = math.dist(spec.start, spec.goal)  # m from the goal, where the plan starts
+        # a closest approach within this of the goal (m) is a pass by it, not a point of a path that
+        # swings out and comes back: two turn diameters would have been enough to reach the goal
+        self.pass_range = 4.0 * self.limits.min_turn_radius
         self.last_en: tuple[float, float] | None = None
         self.ground_flown = 0.0
         self.max_altitude_error = 0.0
         self.max_airspeed_error = 0.0
+        self.steps = 0  # FDM steps flown: time is steps * dt, exact, never a sum of dt
         self.time = 0.0
 
     def closest_on_chord(self, east: float, north: float) -> float:
@@ -256,33 +266,52 @@ def fly(scenario: Scenario, *, logs_dir: Path | str = "logs", log_name: str | No
         for v in vehicles:
             v.plane.close()
         shutil.rmtree(work, ignore_errors=True)
-    reports = tuple(_report(v, log_path) for v in vehicles)
+    tick = run.steps_per_guidance * run.dt  # s between guidance ticks: each command is held this long
+    reports = tuple(_report(v, log_path, tick) for v in vehicles)
     return FlightResult(scenario=scenario.name, scenario_file=str(scenario.path) if scenario.path else None,
                         log_path=log_path, vehicles=reports, loop_seconds=loop_seconds,
                         loop_cpu_seconds=loop_cpu_seconds, fdm_steps=fdm_steps)
+
+
+def _timeout_steps(timeout: float, dt: float) -> int:
+    """The number of FDM steps at which a flight times out: the least n with n * dt >= timeout.
+
+    Counted in whole steps so that rounding in a sum of ``dt`` (JSBSim's clock reads
+    19.99999999999 s after 2400 steps of 1/120 s) cannot fire the timeout a tick late.
+
+    Parameters
+    ----------
+    timeout, dt : float
+        s (> 0).
+    """
+    return max(0, math.ceil(timeout / dt - _STEP_ROUNDING))
 
 
 def _loop(vehicles: list[_Vehicle], scenario: Scenario, log: FlightLogWriter) -> int:
     """Fly until every vehicle has a status; returns the number of FDM steps run."""
     run = scenario.run
     steps = run.steps_per_guidance
-    tick = steps * run.dt
+    limit = _timeout_steps(run.timeout, run.dt)
     active = list(vehicles)
     fdm_steps = 0
     while active:
         for v in active:
-            _guide(v, log, tick, run.capture_radius, run.timeout)
+            _guide(v, log, run.dt, run.capture_radius, limit)
         active = [v for v in active if v.status is None]
         for v in active:
             v.plane.step(v.turn_rate, v.spec.altitude, v.spec.speed, steps=steps)
+            v.steps += steps
         fdm_steps += steps * len(active)
     return fdm_steps
 
 
-def _guide(v: _Vehicle, log: FlightLogWriter, tick: float, capture_radius: float, timeout: float) -> None:
-    """One guidance tick of one vehicle: state, law, command, meter, termination."""
+def _guide(v: _Vehicle, log: FlightLogWriter, dt: float, capture_radius: float, limit: int) -> None:
+    """One guidance tick of one vehicle: state, law, command, meter, termination.
+
+    ``dt`` is the FDM step (s) and ``limit`` the timeout in FDM steps (:func:`_timeout_steps`).
+    """
     s = v.plane.state
-    v.time = s.time
+    v.time = v.steps * dt  # the loop's clock; JSBSim's own accumulates rounding
     if s.failed is not None:
         v.status = f"failed: {s.failed}"
     east, north = s.east, s.north
@@ -294,12 +323,12 @@ def _guide(v: _Vehicle, log: FlightLogWriter, tick: float, capture_radius: float
     turn = guidance.turn_rate_command(command.course, command.curvature, s.course, s.ground_speed,
                                       v.limits.max_turn_rate)
     v.turn_rate = turn.turn_rate
-    v.saturated_for = v.saturated_for + tick if turn.saturated else 0.0
-    v.max_saturation = max(v.max_saturation, v.saturated_for)
+    v.saturated_ticks = v.saturated_ticks + 1 if turn.saturated else 0
+    v.max_saturated_ticks = max(v.max_saturated_ticks, v.saturated_ticks)
     v.max_altitude_error = max(v.max_altitude_error, abs(s.altitude - v.spec.altitude))
     v.max_airspeed_error = max(v.max_airspeed_error, abs(s.airspeed - v.spec.speed))
-    v.meter.add(s.time, east, north, s.up)
-    v.rows.append([s.time, east, north, s.up, s.latitude, s.longitude, s.course, command.course,
+    v.meter.add(v.time, east, north, s.up)
+    v.rows.append([v.time, east, north, s.up, s.latitude, s.longitude, s.course, command.course,
                    turn.turn_rate, s.heading, s.bank, s.pitch, s.airspeed, s.ground_speed, s.vertical_speed])
     v.miss = min(v.miss, v.closest_on_chord(east, north))
     if v.last_en is not None:
@@ -309,12 +338,25 @@ def _guide(v: _Vehicle, log: FlightLogWriter, tick: float, capture_radius: float
         here = math.hypot(east - v.spec.goal[0], north - v.spec.goal[1])
         if v.miss <= capture_radius and here > v.miss:  # inside the capture radius and past the closest approach
             v.status = "arrived"
-        elif v.ground_flown >= 0.5 * v.plan.length and here > v.miss + capture_radius:
+        elif _went_by(v, here, capture_radius):
             v.status = "missed"
-        elif s.time >= timeout:
+        elif v.steps >= limit:
             v.status = "timeout"
     if v.status is not None or len(v.rows) >= _LOG_BLOCK:
         _flush(v, log)
+
+
+def _went_by(v: _Vehicle, here: float, capture_radius: float) -> bool:
+    """Whether a vehicle outside the capture radius went by its goal and is leaving it.
+
+    It must have flown half its plan, come closer to the goal than where it started (by the
+    capture radius), passed within :attr:`_Vehicle.pass_range` of it, and be farther now than its
+    closest approach by the capture radius. A vehicle that turns away at the start, or swings out
+    on a path re-solved from a disturbed start, has not gone by the goal: it flies on (to its
+    timeout at worst).
+    """
+    return (v.ground_flown >= 0.5 * v.plan.length and v.miss < v.start_range - capture_radius
+            and v.miss <= v.pass_range and here > v.miss + capture_radius)
 
 
 def _flush(v: _Vehicle, log: FlightLogWriter) -> None:
@@ -327,14 +369,14 @@ def _flush(v: _Vehicle, log: FlightLogWriter) -> None:
     v.rows.clear()
 
 
-def _report(v: _Vehicle, log_path: Path) -> VehicleReport:
+def _report(v: _Vehicle, log_path: Path, tick: float) -> VehicleReport:
     m = v.meter
     return VehicleReport(
         name=v.spec.name, aircraft=v.spec.aircraft, status=v.status or "unknown", method=v.plan.method,
         guidance_law=v.law_name, planned_cost=v.plan.cost, planned_length=v.plan.length,
         realised_planar=m.planar, realised_slant=m.slant, realised_time=m.time,
         ratio=m.planar / v.plan.cost, flown_length=m.flown, flight_time=v.time, miss_distance=v.miss,
-        max_saturation_time=v.max_saturation, max_altitude_error=v.max_altitude_error,
+        max_saturation_time=v.max_saturated_ticks * tick, max_altitude_error=v.max_altitude_error,
         max_airspeed_error=v.max_airspeed_error, log_path=str(log_path))
 
 

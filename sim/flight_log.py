@@ -467,6 +467,12 @@ class FlightLogWriter:
         """Finish the file, write the metadata, rename it to its final name and return that path.
 
         Closing twice returns the same path.
+
+        Raises
+        ------
+        OSError
+            The file could not be finished (e.g. the disk is full): it is not renamed, the
+            message names the ``.partial`` file, and a later close raises :class:`FlightLogError`.
         """
         if self._closed:
             if self._final_path is None:
@@ -479,10 +485,15 @@ class FlightLogWriter:
         metadata[_ERROR_KEY] = self._failure or ""
         for vehicle in sorted(set(self._vehicles) | self._planned | set(self._statuses)):
             metadata[_STATUS_PREFIX + vehicle] = self._statuses.get(vehicle, "failed" if failed else "unknown")
-        try:
-            self._writer.write_metadata(METADATA_NAME, metadata)
-        finally:
-            self._writer.close()
+        error: Exception | None = None
+        for finish in (lambda: self._writer.write_metadata(METADATA_NAME, metadata), self._writer.close):
+            try:
+                finish()
+            except Exception as exc:  # noqa: BLE001 - the first failure says why; the writer is closed either way
+                error = error or exc
+        if error is not None:  # an unfinished file must never get the final name
+            raise OSError(f"{self.path}: the flight log could not be finished ({error}); it keeps the name "
+                          f"{self._partial}") from error
         os.replace(self._partial, self.path)
         self._final_path = self.path
         return self.path

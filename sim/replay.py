@@ -270,7 +270,9 @@ def _log_vehicle(rec: rr.RecordingStream, track: VehicleTrack, colour: tuple[int
         rec.log(vehicle_entity(name, "track"),
                 rr.LineStrips3D([positions[finite]], colors=[colour], radii=[-2.0], labels=[f"{name} flown"]),
                 static=True)
-    times = rr.TimeColumn(TIMELINE, duration=s["time"])
+    # Whole nanoseconds, rounded as the log's own message times are: Rerun truncates float seconds,
+    # which put 7.4 s (7.3999999999999995 in binary) at 7.399999999 s.
+    times = rr.TimeColumn(TIMELINE, duration=np.round(s["time"] * 1e9).astype("timedelta64[ns]"))
     rec.send_columns(vehicle_entity(name, "position"), indexes=[times],
                      columns=rr.Points3D.columns(positions=positions))
     rec.log(vehicle_entity(name, "position"), rr.Points3D.from_fields(colors=[colour], radii=[-4.0]),

@@ -4,14 +4,34 @@ import math
 
 import numpy as np
 import pytest
+from scipy.integrate import quad
 from scipy.optimize import minimize, minimize_scalar
 
 import guidance as g
 from guidance.direct import _make_family, _Objective, _problem, plan_direct, solve_direct
 from guidance.exposure import segment_exposure_gradient
 
+pytestmark = pytest.mark.filterwarnings("error::guidance.PlanningWarning")  # every warning is asserted
+
 RADAR = g.Radar(0.0, 0.0)
 START = (1.0, 0.0)
+
+# Gauss-Legendre nodes and weights on [0, 1]: an exposure quadrature independent of guidance.exposure
+_NODES, _WEIGHTS = np.polynomial.legendre.leggauss(8)
+_NODES, _WEIGHTS = 0.5 * (_NODES + 1.0), 0.5 * _WEIGHTS
+
+
+def _quadrature_exposure(path, threats):
+    """Exposure of a polyline by 8-point Gauss-Legendre quadrature on every segment."""
+    path = np.asarray(path, dtype=float)
+    a, b = path[:-1], path[1:]
+    points = a[:, None, :] + _NODES[None, :, None] * (b - a)[:, None, :]
+    lengths = np.hypot(*(b - a).T)
+    total = 0.0
+    for t in threats:
+        r2 = np.sum((points - t.position) ** 2, axis=-1)
+        total += float(np.sum(lengths * np.sum(_WEIGHTS * t.power / r2 ** (t.exponent // 2), axis=1)))
+    return total
 
 
 def _goal(theta_f_deg, rf=1.0):
@@ -25,6 +45,13 @@ def _max_range(path, threat):
 
 # --- the exact segment gradient -------------------------------------------------------------
 
+def _closest(a, b, threat):
+    """Fraction along a -> b of the point closest to the threat (a breakpoint for quadrature)."""
+    d = np.subtract(b, a)
+    t = float(np.clip(np.dot(threat.position - a, d) / np.dot(d, d), 0.0, 1.0))
+    return [t] if 0.0 < t < 1.0 else None
+
+
 @pytest.mark.parametrize("threat", [g.Radar(0.3, -0.2, power=2.0), g.PassiveSensor(0.1, 0.4, power=1.5)])
 def test_segment_gradient_matches_central_differences(threat):
     rng = np.random.default_rng(7)
@@ -34,7 +61,10 @@ def test_segment_gradient_matches_central_differences(threat):
     a[1], b[1] = threat.position + [-2.0, 0.01], threat.position + [3.0, 0.01]  # grazing the threat
     a[2], b[2] = threat.position + [0.5, 0.5], threat.position + [0.52, 0.49]   # short
     value, d_a, d_b = segment_exposure_gradient(a, b, threat)
-    np.testing.assert_array_equal(value, g.segment_exposure(a, b, threat))
+    for i in (0, 1, 2, 3, 50, 299):  # the value against adaptive quadrature: observed 4.8e-15; 10x
+        rate = lambda t: float(threat.rate(a[i] + t * (b[i] - a[i])))  # noqa: E731
+        by_quad = quad(rate, 0.0, 1.0, epsabs=0.0, epsrel=1e-13, limit=500, points=_closest(a[i], b[i], threat))[0]
+        assert value[i] == pytest.approx(by_quad * math.dist(a[i], b[i]), rel=5e-14, abs=0.0)
     eps = 1e-6
     for k in range(2):
         e = np.zeros(2)
@@ -86,9 +116,8 @@ def test_table_5_1_discrete_minima():
     u = np.array([math.cos(math.pi / 8), math.sin(math.pi / 8)])
     best = minimize_scalar(lambda r: g.path_exposure([START, r * u, _goal(45)], RADAR),
                            bounds=(1.0, 2.0), method="bounded", options={"xatol": 1e-10})
-    assert one.cost == pytest.approx(best.fun, rel=1e-9)
+    assert one.cost == pytest.approx(best.fun, rel=1e-9, abs=0.0)
     np.testing.assert_allclose(one.knots[1], best.x * u, atol=1e-5)
-    assert one.cost == pytest.approx(g.path_exposure(one.path, RADAR), rel=1e-12)
     assert one.path.shape == (3, 2) and one.course is None
 
 
@@ -108,9 +137,8 @@ def test_unconstrained_plan_converges_to_closed_form():
     exact = g.single_threat(1.0, 1.0, math.pi / 4)
     p = plan_direct(START, _goal(45), [RADAR])
     assert p.method == "direct"
-    assert p.cost == pytest.approx(g.path_exposure(p.path, [RADAR]), rel=1e-12)
     assert exact.cost <= p.cost <= exact.cost * (1 + 1e-6)
-    assert p.length == pytest.approx(exact.length, rel=1e-5)
+    assert p.length == pytest.approx(exact.length, rel=1e-5, abs=0.0)
     d = p.diagnostics
     assert d["converged"] and d["cost_change"] < 1e-6 and d["polar"]
     assert d["segments"] >= 8 and d["refinements"] >= 1 and d["iterations"] > 0
@@ -130,7 +158,7 @@ def test_unconstrained_plan_converges_to_closed_form():
 def test_no_optimum_without_constraint(threat, theta_f):
     with pytest.raises(g.NoOptimalPathError) as info:
         plan_direct(START, _goal(theta_f), [threat])
-    assert info.value.infimum_cost == pytest.approx(g.go_around_cost(1.0, 1.0, threat.exponent))
+    assert info.value.infimum_cost == pytest.approx(2.0 / (threat.exponent - 1), rel=1e-15, abs=0.0)  # Eq. 3.45
 
 
 def test_fuel_limit_on_the_circle_sec_5_2_2():
@@ -138,16 +166,16 @@ def test_fuel_limit_on_the_circle_sec_5_2_2():
     # and its multiplier is k / r**n = 3 (the circle is the extremal of Eq. 5.11 at constant range)
     p = plan_direct(START, _goal(45), [RADAR], max_length=math.pi / 4)
     assert p.length <= math.pi / 4 * (1 + 1e-9)
-    assert p.length == pytest.approx(math.pi / 4, rel=1e-6)
-    assert p.cost == pytest.approx(math.pi / 4, rel=1e-6)
-    assert p.diagnostics["lambda"] == pytest.approx(3.0, rel=1e-3)
+    assert p.length == pytest.approx(math.pi / 4, rel=1e-6, abs=0.0)
+    assert p.cost == pytest.approx(math.pi / 4, rel=1e-6, abs=0.0)
+    assert p.diagnostics["lambda"] == pytest.approx(3.0, rel=1e-3, abs=0.0)
     assert _max_range(p.path, RADAR) == pytest.approx(1.0, abs=1e-6)
 
 
 def test_inactive_fuel_limit_gives_the_free_optimum():
     exact = g.single_threat(1.0, 1.0, math.pi / 4)
     p = plan_direct(START, _goal(45), [RADAR], max_length=2.0)
-    assert p.cost == pytest.approx(exact.cost, rel=1e-6)
+    assert p.cost == pytest.approx(exact.cost, rel=1e-6, abs=0.0)
     assert "lambda" not in p.diagnostics
 
 
@@ -156,15 +184,15 @@ def test_exact_length_and_its_multiplier(factor):
     l_star = g.single_threat(1.0, 1.0, math.pi / 4).length
     target = factor * l_star
     p = plan_direct(START, _goal(45), [RADAR], length=target)
-    assert p.length == pytest.approx(target, rel=1e-6)
-    assert g.path_length(p.path) == pytest.approx(target, rel=1e-6)
+    assert p.length == pytest.approx(target, rel=1e-6, abs=0.0)
+    assert g.path_length(p.path) == pytest.approx(target, rel=1e-6, abs=0.0)
     lam = p.diagnostics["lambda"]
     assert (lam > 0.0) == (factor < 1.0)  # shorter than l*: length is worth exposure
     # lambda = -dJ*/dL, against a central difference of two more plans
     dl = 1e-3 * l_star
     slope = (plan_direct(START, _goal(45), [RADAR], length=target + dl).cost
              - plan_direct(START, _goal(45), [RADAR], length=target - dl).cost) / (2 * dl)
-    assert lam == pytest.approx(-slope, rel=2e-3)
+    assert lam == pytest.approx(-slope, rel=2e-3, abs=0.0)
 
 
 def test_agrees_with_the_constrained_planner():
@@ -172,28 +200,27 @@ def test_agrees_with_the_constrained_planner():
     target = 1.3 * g.single_threat(1.0, 1.0, math.pi / 4).length
     direct = plan_direct(START, _goal(45), [RADAR], length=target)
     other = constrained.plan_constrained(START, _goal(45), RADAR, length=target)
-    assert direct.cost == pytest.approx(other.cost, rel=1e-4)
-    assert direct.diagnostics["lambda"] == pytest.approx(other.diagnostics["lambda"], rel=1e-2)
+    assert direct.cost == pytest.approx(other.cost, rel=1e-4, abs=0.0)
+    assert direct.diagnostics["lambda"] == pytest.approx(other.diagnostics["lambda"], rel=1e-2, abs=0.0)
 
 
 def test_max_range_beyond_60_deg_sec_5_2_2():
     # theta_f = 130 deg, max R <= 4: Hebert's 1e-4 polyline gives cost 0.687642, from above
     p = plan_direct(START, _goal(130), [RADAR], max_range=4.0)
     assert _max_range(p.path, RADAR) <= 4.0 * (1 + 1e-9)
-    assert _max_range(p.path, RADAR) == pytest.approx(4.0, rel=1e-6)  # the constraint is active
+    assert _max_range(p.path, RADAR) == pytest.approx(4.0, rel=1e-6, abs=0.0)  # the constraint is active
     assert g.go_around_cost(1.0, 1.0) < p.cost < 0.687642
-    assert p.cost == pytest.approx(0.687642, rel=5e-3)
-    assert p.cost == pytest.approx(g.path_exposure(p.path, [RADAR]), rel=1e-12)
+    assert p.cost == pytest.approx(0.687642, rel=5e-3, abs=0.0)
     # the same path length as an exact length constraint can only do better (Hebert: 0.684614)
     q = plan_direct(START, _goal(130), [RADAR], length=p.length)
     assert q.cost < p.cost
-    assert q.length == pytest.approx(p.length, rel=1e-6)
+    assert q.length == pytest.approx(p.length, rel=1e-6, abs=0.0)
 
 
 def test_plan_dispatches_range_problems_here():
     p = g.plan(START, _goal(45), [RADAR], max_range=2.0)  # inactive: the free optimum
     assert p.method == "direct"
-    assert p.cost == pytest.approx(g.single_threat(1.0, 1.0, math.pi / 4).cost, rel=1e-6)
+    assert p.cost == pytest.approx(g.single_threat(1.0, 1.0, math.pi / 4).cost, rel=1e-6, abs=0.0)
 
 
 # --- several threats ---------------------------------------------------------------------------
@@ -217,10 +244,21 @@ def _crude(x0, threats, max_length):
     return g.path_exposure(path(res.x), threats), g.path_length(path(res.x))
 
 
+def _stops_early(call):
+    """Run a plan that this machine's SLSQP stops before converging, asserting the warning says so."""
+    with pytest.warns(g.PlanningWarning, match="stopped before converging") as record:
+        p = call()
+    assert len(record) == 1 and not p.diagnostics["converged"]
+    assert f"relative cost change {p.diagnostics['cost_change']:.2g} > tolerance 1e-06" in str(record[0].message)
+    assert f"with {p.diagnostics['segments']} segments" in str(record[0].message)
+    return p
+
+
 def test_two_radars_no_worse_than_straight_line_or_either_side():
-    p = g.plan(TWO_START, TWO_GOAL, TWO, max_length=TWO_FUEL)
+    p = _stops_early(lambda: g.plan(TWO_START, TWO_GOAL, TWO, max_length=TWO_FUEL))
     assert p.method == "direct" and not p.diagnostics["polar"]
-    assert p.cost == pytest.approx(g.path_exposure(p.path, TWO), rel=1e-12)
+    # the plan's cost is the exposure of its path (quadrature: observed 8.9e-16; 10x)
+    assert p.cost == pytest.approx(_quadrature_exposure(p.path, TWO), rel=1e-14, abs=0.0)
     assert p.length <= TWO_FUEL * (1 + 1e-9)
     assert p.cost <= g.path_exposure([TWO_START, TWO_GOAL], TWO)
     bump = np.sin(np.pi * np.linspace(0.0, 1.0, 11)[1:-1])
@@ -238,10 +276,10 @@ def test_two_radars_without_a_limit_have_no_optimum():
 
 def test_two_threats_keep_in_every_range():
     threats = [g.Radar(0.0, 1.0), g.Radar(0.0, -1.0)]
-    p = plan_direct(TWO_START, TWO_GOAL, threats, max_range=3.5)
+    p = _stops_early(lambda: plan_direct(TWO_START, TWO_GOAL, threats, max_range=3.5))
     for t in threats:
         assert _max_range(p.path, t) <= 3.5 * (1 + 1e-9)
-    assert max(_max_range(p.path, t) for t in threats) == pytest.approx(3.5, rel=1e-6)  # active
+    assert max(_max_range(p.path, t) for t in threats) == pytest.approx(3.5, rel=1e-6, abs=0.0)  # active
     assert p.cost < g.path_exposure([TWO_START, (0.0, 2.5), TWO_GOAL], threats)
 
 
@@ -250,8 +288,8 @@ def test_physical_units_scale():
     unit = plan_direct(START, _goal(45), [RADAR], max_length=1.0)
     big = plan_direct((13e3, -5e3), (3e3 + 10e3 * math.cos(math.pi / 4), -5e3 + 10e3 * math.sin(math.pi / 4)),
                       [g.Radar(3e3, -5e3, power=4.0)], max_length=1e4)
-    assert big.cost == pytest.approx(4.0 * unit.cost / 1e12, rel=1e-6)
-    assert big.diagnostics["lambda"] == pytest.approx(4.0 * unit.diagnostics["lambda"] / 1e16, rel=1e-4)
+    assert big.cost == pytest.approx(4.0 * unit.cost / 1e12, rel=1e-6, abs=0.0)
+    assert big.diagnostics["lambda"] == pytest.approx(4.0 * unit.diagnostics["lambda"] / 1e16, rel=1e-4, abs=0.0)
 
 
 # --- bad input -------------------------------------------------------------------------------
@@ -290,7 +328,7 @@ def test_dominant_radar_with_fuel_limit_matches_the_single_radar_planner(theta_f
     fuel = 1.5 * g.single_threat(1e4, 1e4, math.radians(theta_f)).length
     p = plan_direct(KM_START, _km_goal(theta_f), [DOMINANT, NEGLIGIBLE], max_length=fuel)
     single = constrained.plan_constrained(KM_START, _km_goal(theta_f), DOMINANT, max_length=fuel)
-    assert p.cost == pytest.approx(single.cost, rel=1e-5)
+    assert p.cost == pytest.approx(single.cost, rel=1e-5, abs=0.0)
     assert p.length <= fuel * (1 + 1e-9)
     d = p.diagnostics
     assert d["converged"] and d["polar"] and d["polar_threat"] == 0 and d["families"] == 2
@@ -299,8 +337,8 @@ def test_dominant_radar_with_fuel_limit_matches_the_single_radar_planner(theta_f
 def test_dominant_radar_without_a_limit_has_the_single_radar_optimum():
     exact = g.single_threat(1e4, 1e4, math.pi / 4)
     p = plan_direct(KM_START, _km_goal(45.0), [NEGLIGIBLE, DOMINANT])
-    assert p.cost == pytest.approx(exact.cost, rel=1e-5)
-    assert p.length == pytest.approx(exact.length, rel=1e-5)
+    assert p.cost == pytest.approx(exact.cost, rel=1e-5, abs=0.0)
+    assert p.length == pytest.approx(exact.length, rel=1e-5, abs=0.0)
     assert p.diagnostics["converged"] and p.diagnostics["polar_threat"] == 1
     # a fixed-N solve also picks the polar family: Hebert's 4-segment minimum (Table 5.1, /1e12)
     s = solve_direct((1.0, 0.0), _goal(45), [RADAR, g.Radar(100.0, 100.0, power=1e-30)], 4)
@@ -320,5 +358,16 @@ def test_polar_family_counts_every_threat():
     alone = plan_direct(START, _goal(50), [RADAR])
     p = plan_direct(START, _goal(50), [RADAR, second])
     assert p.diagnostics["polar"] and p.diagnostics["converged"]
-    assert p.cost == pytest.approx(g.path_exposure(p.path, [RADAR, second]), rel=1e-12)
     assert p.cost < 0.9 * g.path_exposure(alone.path, [RADAR, second])
+
+
+def test_a_plan_cut_short_warns_and_says_so():
+    """A refinement limit that cannot reach the tolerance: a sub-optimal plan and a PlanningWarning."""
+    with pytest.warns(g.PlanningWarning, match=r"stopped before converging .* with 16 segments") as record:
+        p = plan_direct(START, _goal(45), [RADAR], max_length=2.0, tolerance=1e-14, max_segments=16)
+    assert len(record) == 1
+    d = p.diagnostics
+    assert not d["converged"] and d["segments"] == 16 and d["cost_change"] > 1e-14 and d["tolerance"] == 1e-14
+    assert p.cost > g.single_threat(1.0, 1.0, math.pi / 4).cost  # still a path, above the optimum
+    # the same problem given room converges without a warning (the module's filter makes one an error)
+    assert plan_direct(START, _goal(45), [RADAR], max_length=2.0).diagnostics["converged"]

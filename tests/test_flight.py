@@ -1,15 +1,25 @@
-"""Closed-loop flights on the real JSBSim: acceptance of the flight testbed (issue 3)."""
+"""Closed-loop flights on the real JSBSim: acceptance of the flight testbed (issue 3), the
+statuses a flight can end with and its exact timeout (issue 14).
+
+Every reported metric is recomputed independently from the logs in ``test_flight_metrics.py``;
+the tolerances here are set from what the shipped scenarios realise (observed values in the
+comments).
+"""
 
 import math
+import re
+from fractions import Fraction
 from pathlib import Path
 
 import numpy as np
 import pytest
+from scipy.constants import g as STANDARD_GRAVITY
 
-import guidance
-from aircraft import TrimError, UnknownAircraftError
+from aircraft import Aircraft, TrimError, UnknownAircraftError
+from aircraft.properties import WIND_NORTH
+from sim import flight
 from sim.flight import fly, initial_heading
-from sim.flight_log import read_flight_log
+from sim.flight_log import FlightLogWriter, read_flight_log
 from sim.scenario import ScenarioError, load_scenario, parse_scenario
 
 SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
@@ -35,49 +45,38 @@ def nominal(tmp_path_factory):
 @pytest.mark.parametrize("name", ["radar_symmetric", "radar_asymmetric", "passive_90"])
 def test_nominal_flights_realise_the_plan(nominal, name):
     result = nominal[name]
-    scenario = load_scenario(SCENARIOS / f"{name}.toml")
     (v,) = result.vehicles
     assert v.status == "arrived"
-    assert v.ratio == pytest.approx(1.0, abs=0.02)
-    assert v.miss_distance < scenario.run.capture_radius
-    assert v.max_altitude_error < 15.0
-    assert v.max_airspeed_error < 1.0
-    assert v.flown_length == pytest.approx(v.planned_length, rel=0.01)
+    # observed: ratio 1.00087, 1.00012, 1.00020; miss 0.34, 0.35, 0.33 m; flown/planned -0.087%,
+    # +0.089%, -0.097%; altitude within 1.52 m and airspeed within 0.36 m/s; about 3x margins
+    assert v.ratio == pytest.approx(1.0, abs=3e-3)
+    assert v.miss_distance < 1.0
+    assert v.flown_length == pytest.approx(v.planned_length, rel=3e-3, abs=0.0)
+    assert v.max_altitude_error < 3.0
+    assert v.max_airspeed_error < 0.6
     assert v.realised_slant < v.realised_planar  # flying 1500 m above the threat only lowers the rate
 
 
 @pytest.mark.parametrize("name", ["radar_symmetric", "passive_90"])
-def test_reported_exposure_equals_exposure_of_logged_track(nominal, name):
+def test_the_log_holds_the_flight_as_reported(nominal, name):
     result = nominal[name]
     log = read_flight_log(result.log_path)
     scenario = load_scenario(SCENARIOS / f"{name}.toml")
     (v,) = result.vehicles
     states = log.vehicles[v.name].states
-    track = np.stack([states["east"], states["north"]], axis=1)
-    recomputed = guidance.path_exposure(track, scenario.threats)
-    assert v.realised_planar == pytest.approx(recomputed, rel=0.005)
-    assert states["exposure_planar"][-1] == pytest.approx(v.realised_planar, rel=1e-12)
-    # slant exposure recomputed by the trapezoidal rule from the logged 3D track
-    up = states["up"]
-    rate = sum(t.power / ((track[:, 0] - t.east) ** 2 + (track[:, 1] - t.north) ** 2 + (up - t.up) ** 2)
-               ** (t.exponent // 2) for t in scenario.threats)
-    ds = np.sqrt(np.sum(np.diff(track, axis=0) ** 2, axis=1) + np.diff(up) ** 2)
-    assert v.realised_slant == pytest.approx(np.sum(0.5 * (rate[1:] + rate[:-1]) * ds), rel=0.005)
+    assert states["exposure_planar"][-1] == pytest.approx(v.realised_planar, rel=1e-15, abs=0.0)
+    assert states["exposure_slant"][-1] == pytest.approx(v.realised_slant, rel=1e-15, abs=0.0)
+    assert states["arc_length"][-1] == pytest.approx(v.flown_length, rel=1e-15, abs=0.0)
     assert log.statuses[v.name] == "arrived"
     assert log.scenario_text == scenario.text
-    # altitude and speed held along the whole flight
-    assert np.max(np.abs(states["airspeed"] - scenario.vehicles[0].speed)) < 1.0
     # exposure and time columns increase
-    assert np.all(np.diff(states["time"]) > 0) and np.all(np.diff(states["exposure_planar"]) >= 0)
+    assert np.all(np.diff(states["time"]) > 0) and np.all(np.diff(states["exposure_planar"]) > 0)
 
 
 def test_course_rate_command_never_exceeds_the_turn_limit(nominal):
-    from aircraft import turn_limits
-
     for name, result in nominal.items():
-        scenario = load_scenario(SCENARIOS / f"{name}.toml")
-        spec = scenario.vehicles[0]
-        limit = turn_limits(spec.speed, spec.max_bank).max_turn_rate
+        spec = load_scenario(SCENARIOS / f"{name}.toml").vehicles[0]
+        limit = STANDARD_GRAVITY * math.tan(spec.max_bank) / spec.speed  # level coordinated turn
         states = read_flight_log(result.log_path).vehicles[spec.name].states
         assert np.max(np.abs(states["course_rate_command"])) <= limit * (1 + 1e-12)
 
@@ -86,13 +85,14 @@ def test_course_rate_command_never_exceeds_the_turn_limit(nominal):
 def test_disturbed_cases_under_both_laws(tmp_path, disturbance):
     feedback = fly(load_scenario(SCENARIOS / f"{disturbance}.toml"), logs_dir=tmp_path).vehicles[0]
     open_loop = fly(load_scenario(SCENARIOS / f"{disturbance}_open_loop.toml"), logs_dir=tmp_path).vehicles[0]
-    capture = load_scenario(SCENARIOS / f"{disturbance}.toml").run.capture_radius
     assert (feedback.guidance_law, open_loop.guidance_law) == ("feedback", "open-loop")
-    assert feedback.status == "arrived" and feedback.miss_distance < capture
-    assert feedback.ratio == pytest.approx(1.0, abs=0.05)
-    # the open-loop law keeps the nominal phi and so cannot null a displacement: it misses by more
-    assert open_loop.miss_distance > feedback.miss_distance
-    assert math.isfinite(open_loop.ratio) and open_loop.status in ("arrived", "missed")
+    # observed: feedback miss 0.43 and 0.41 m, ratio 1.0013 and 1.0044
+    assert feedback.status == "arrived" and feedback.miss_distance < 1.5
+    assert feedback.ratio == pytest.approx(1.0, abs=0.01)
+    # the open-loop law keeps the nominal phi and so cannot null a displacement: it misses by
+    # more (observed 22.3 and 99.6 m), still inside the 150 m capture radius
+    assert open_loop.miss_distance > 10.0 * feedback.miss_distance
+    assert open_loop.status == "arrived" and open_loop.ratio == pytest.approx(1.0, abs=0.01)
 
 
 def test_initial_heading_offsets_the_crosswind():
@@ -112,14 +112,170 @@ def test_two_runs_give_identical_logs_and_reports(tmp_path):
     assert strip(first) == strip(second)
 
 
-def test_timeout_is_a_status_and_the_log_is_complete(tmp_path):
-    scenario = _variant("radar_symmetric.toml", "timeout = 400.0", "timeout = 20.0", "short_timeout")
+def _run_options(timeout: str, guidance_rate: str, dt: str, capture_radius: str = "150.0",
+                 law: str = "feedback") -> str:
+    return (f"[run]\ntimeout = {timeout}\ncapture_radius = {capture_radius}\nguidance_law = \"{law}\"\n"
+            f"dt = {dt}\nguidance_rate = {guidance_rate}\n")
+
+
+def _with_run(name: str, scenario_name: str, run: str) -> object:
+    """A shipped scenario with its [run] table replaced."""
+    text = (SCENARIOS / name).read_text()
+    head = text[:text.index("[run]")]
+    head = head.replace(f'name = "{load_scenario(SCENARIOS / name).name}"', f'name = "{scenario_name}"', 1)
+    return parse_scenario(head + run, source=f"{name} (variant)")
+
+
+# (timeout s, guidance rate Hz, dt as written, dt exactly): the first tick at or after the timeout,
+# on ticks of 1/5, 1/4, 1/3, 1/6, 1/120 and 1/10 s; JSBSim's clock, a sum of dt, reads
+# 19.99999999999 after 2400 steps of 1/120 s
+TIMEOUTS = [("20.0", "5.0", "0.008333333333333333", Fraction(1, 120)),
+            ("20.1", "5.0", "0.008333333333333333", Fraction(1, 120)),
+            ("7.3", "4.0", "0.008333333333333333", Fraction(1, 120)),
+            ("10.0", "3.0", "0.008333333333333333", Fraction(1, 120)),
+            ("0.7", "6.0", "0.008333333333333333", Fraction(1, 120)),
+            ("1.0", "120.0", "0.008333333333333333", Fraction(1, 120)),
+            ("5.0", "10.0", "0.01", Fraction(1, 100))]
+
+
+@pytest.mark.parametrize("timeout, rate, dt, exact_dt", TIMEOUTS)
+def test_a_timeout_ends_the_flight_at_the_first_tick_at_or_after_it(tmp_path, timeout, rate, dt, exact_dt):
+    scenario = _with_run("radar_symmetric.toml", "short_timeout", _run_options(timeout, rate, dt))
+    steps = round(1 / (exact_dt * Fraction(rate)))  # FDM steps per guidance tick
+    tick = steps * exact_dt
+    ticks = math.ceil(Fraction(timeout) / tick)
     result = fly(scenario, logs_dir=tmp_path)
     (v,) = result.vehicles
-    assert v.status == "timeout" and v.flight_time == pytest.approx(20.0, abs=0.2)
+    assert v.status == "timeout"
+    assert v.flight_time == pytest.approx(float(ticks * tick), abs=1e-9)
     log = read_flight_log(result.log_path)
     assert log.statuses["c172"] == "timeout"
+    times = log.vehicles["c172"].states["time"]
+    assert len(times) == ticks + 1  # t = 0 and every tick up to the timeout
+    assert times[-1] == pytest.approx(float(ticks * tick), abs=1e-9)
+    assert times[-2] < float(Fraction(timeout)) - 1e-9
+    assert result.fdm_steps == ticks * steps
     assert not list(tmp_path.glob("*.partial")) and not list(tmp_path.glob(".*jsbsim*"))
+
+
+@pytest.mark.parametrize("name, old, new, capture", [
+    # the open-loop law drifts 100 m off after a 30 deg heading error: outside 50 m
+    ("radar_heading_offset_open_loop.toml", "capture_radius = 150.0", "capture_radius = 50.0", 50.0),
+    # the feedback law arrives within 0.34 m: a capture radius of 0.1 m is too small for it
+    ("radar_symmetric.toml", "capture_radius = 150.0 ", "capture_radius = 0.1 ", 0.1)])
+def test_a_vehicle_that_goes_by_its_goal_outside_the_capture_radius_has_missed(tmp_path, name, old, new, capture):
+    scenario = _variant(name, old, new, "missed")
+    result = fly(scenario, logs_dir=tmp_path)
+    (v,) = result.vehicles
+    assert v.status == "missed"
+    log = read_flight_log(result.log_path)
+    assert log.statuses["c172"] == "missed"
+    states = log.vehicles["c172"].states
+    goal = np.array(scenario.vehicles[0].goal)
+    track = np.column_stack([states["east"], states["north"]])
+    chord = np.diff(track, axis=0)
+    u = np.clip(np.sum((goal - track[:-1]) * chord, axis=1) / np.sum(chord * chord, axis=1), 0.0, 1.0)
+    distances = np.hypot(*(track[:-1] + u[:, None] * chord - goal).T)
+    miss, closest = float(np.min(distances)), int(np.argmin(distances))
+    assert miss > capture and v.miss_distance == pytest.approx(miss, abs=1e-9)
+    # it went by the goal (closest on chord 1361 of 1373 and 1270 of 1271), and stopped at the
+    # first tick after that farther than the capture radius beyond it
+    here = np.hypot(*(track - goal).T)
+    after = here[closest + 1:]
+    assert closest > 0.9 * len(distances)
+    assert after[-1] > miss + capture and np.all(after[:-1] <= miss + capture)
+    assert v.flight_time < 0.75 * scenario.run.timeout
+
+
+def test_a_stall_in_a_steep_turn_fails_the_flight(tmp_path):
+    # a c172x at 32 m/s and 3000 m, banking to 60 deg to turn 150 deg: the airspeed hold cannot
+    # keep the speed in the turn, and the calibrated airspeed drops below the stall limit
+    scenario = parse_scenario(_VEHICLE_TEMPLATE.format(name="stall", aircraft="c172x", altitude=3000.0,
+                                                       speed=32.0, max_bank=60.0, heading=217.5))
+    result = fly(scenario, logs_dir=tmp_path)
+    (v,) = result.vehicles
+    assert v.status.startswith("failed: stalled: calibrated airspeed")
+    log = read_flight_log(result.log_path)
+    assert log.statuses["v"] == v.status and log.metadata["flight_status"] == "complete"
+    states = log.vehicles["v"].states
+    assert v.flight_time == pytest.approx(states["time"][-1], abs=1e-9) and v.flight_time < 60.0  # observed 14.6 s
+    # the equivalent airspeed of the last logged state (ISA density at the logged height) is the
+    # calibrated airspeed the status names (observed 25.07 against 25.1), and below every earlier one
+    height = states["up"] + (states["east"] ** 2 + states["north"] ** 2) / (2.0 * 6.371e6)  # curvature, to 1 cm
+    equivalent = states["airspeed"] * np.sqrt((1.0 - 0.0065 * height / 288.15) ** 4.25588)
+    named = float(re.search(r"calibrated airspeed ([0-9.]+) m/s", v.status).group(1))
+    assert equivalent[-1] == pytest.approx(named, abs=0.1)
+    assert equivalent[-1] < np.min(equivalent[:-1])
+    assert np.isfinite([v.realised_planar, v.realised_slant, v.realised_time, v.flown_length]).all()
+
+
+def test_a_crash_into_the_ground_fails_the_flight(tmp_path):
+    # a 787-8 at 110 m/s, 100 m above the sea-level ground, in a 60 deg bank: it cannot hold
+    # its height in the turn and touches the ground
+    scenario = parse_scenario(_VEHICLE_TEMPLATE.format(name="crash", aircraft="787-8", altitude=100.0,
+                                                       speed=110.0, max_bank=60.0, heading=217.5))
+    result = fly(scenario, logs_dir=tmp_path)
+    (v,) = result.vehicles
+    assert v.status.startswith("failed: crashed: touched the ground")
+    states = read_flight_log(result.log_path).vehicles["v"].states
+    height = states["up"] + (states["east"] ** 2 + states["north"] ** 2) / (2.0 * 6.371e6)
+    named = float(re.search(r"height above ground (-?[0-9.]+) m", v.status).group(1))
+    # observed: the last logged height -0.895 m (the status says -0.9), every earlier one above ground
+    assert height[-1] == pytest.approx(named, abs=0.1) and height[-1] <= 0.0 < np.min(height[:-1])
+    assert v.max_altitude_error == pytest.approx(100.0 - height[-1], abs=0.1)
+    assert v.flight_time < 60.0  # observed 22.4 s
+
+
+def test_a_non_finite_jsbsim_state_ends_the_vehicle_as_failed(tmp_path):
+    """No scenario the loader accepts was found to drive JSBSim to NaN (dt up to 0.05 s, every
+    model at the edges of its envelope, steep turns, crashes and stalls, a flight over the pole:
+    JSBSim stays finite until the flight fails otherwise). The nearest real path: JSBSim accepts a
+    NaN wind, as it accepts NaN initial conditions, and its whole state is NaN after the next step.
+    The real flight loop must then end the vehicle as failed, its log and report finite.
+    """
+    scenario = load_scenario(SCENARIOS / "radar_symmetric.toml")
+    (plan,) = flight.plan_scenario(scenario)
+    spec, run = scenario.vehicles[0], scenario.run
+    path = tmp_path / "nan.mcap"
+    with Aircraft(spec.aircraft, scenario.origin_lat, scenario.origin_lon, tmp_path, dt=run.dt) as plane:
+        plane.initialise(*spec.start, spec.altitude, spec.speed, plan.departure_course, max_bank=spec.max_bank)
+        vehicle = flight._Vehicle(spec, plan, scenario, plane)
+        plane.properties.set(WIND_NORTH, math.nan)  # the state is still finite until JSBSim steps
+        with FlightLogWriter(path, scenario_name=scenario.name, scenario_file=None, scenario_text=scenario.text,
+                             metadata={}) as log:
+            fdm_steps = flight._loop([vehicle], scenario, log)
+            log.set_status(spec.name, vehicle.status)
+        report = flight._report(vehicle, path, run.steps_per_guidance * run.dt)
+    assert fdm_steps == run.steps_per_guidance  # one step of the loop, then the state is NaN
+    assert report.status.startswith("failed: the JSBSim state is not finite (ecef x")
+    states = read_flight_log(path).vehicles[spec.name].states
+    assert len(states["time"]) == 1 and all(np.isfinite(column).all() for column in states.values())
+    assert report.flight_time == pytest.approx(run.steps_per_guidance * run.dt, abs=1e-12)
+    values = [getattr(report, k) for k in ("realised_planar", "realised_slant", "realised_time", "flown_length",
+                                            "miss_distance", "max_altitude_error", "max_airspeed_error")]
+    assert np.isfinite(values).all() and report.miss_distance == pytest.approx(math.dist(spec.start, spec.goal))
+
+
+_VEHICLE_TEMPLATE = """
+name = "{name}"
+[world]
+origin = {{ lat = 39.78, lon = -84.05 }}
+[[threats]]
+kind = "radar"
+east = 0.0
+north = 0.0
+[[vehicles]]
+name = "v"
+aircraft = "{aircraft}"
+start = {{ east = 10000.0, north = 0.0 }}
+goal = {{ east = 7071.068, north = 7071.068 }}
+altitude = {altitude}
+speed = {speed}
+max_bank = {max_bank}
+heading = {heading}
+[run]
+timeout = 120.0
+"""
 
 
 def test_trim_failure_closes_the_log_as_failed(tmp_path):
@@ -134,8 +290,6 @@ def test_unknown_aircraft_is_a_clear_error(tmp_path):
     with pytest.raises(ScenarioError, match=r"vehicles\[0\]\.aircraft: 'c173' is not a JSBSim model.*c172x"):
         _variant("radar_symmetric.toml", 'aircraft = "c172x"', 'aircraft = "c173"', "no_such_plane")
     with pytest.raises(UnknownAircraftError, match="c172x"):  # and the aircraft package says the same
-        from aircraft import Aircraft
-
         Aircraft("c173", 39.78, -84.05, tmp_path)
 
 
@@ -152,12 +306,13 @@ def test_numerical_plans_are_flown_by_the_path_follower(tmp_path, name, method):
     result = fly(scenario, logs_dir=tmp_path)
     (v,) = result.vehicles
     assert v.method == method and v.guidance_law == "path-follower"
-    assert v.status == "arrived" and v.miss_distance < scenario.run.capture_radius
-    assert v.ratio == pytest.approx(1.0, abs=0.02)
-    assert v.flown_length == pytest.approx(v.planned_length, rel=0.01)
+    # observed: miss 1.95, 1.66, 0.66, 1.37 m; ratio - 1 at most 4.2e-4; flown/planned within 0.037%
+    assert v.status == "arrived" and v.miss_distance < 4.0
+    assert v.ratio == pytest.approx(1.0, abs=2e-3)
+    assert v.flown_length == pytest.approx(v.planned_length, rel=2e-3, abs=0.0)
     options = scenario.vehicles[0].plan
     if options.length is not None:
-        assert v.planned_length == pytest.approx(options.length, rel=1e-6)
+        assert v.planned_length == pytest.approx(options.length, rel=1e-6, abs=0.0)
     elif options.max_length is not None:
         assert v.planned_length <= options.max_length * (1 + 1e-9)
     else:  # a keep-in range: planned within it, flown within it to the follower's accuracy

@@ -1,4 +1,5 @@
-"""MCAP flight logs: round trip, reproducibility, failed flights, file naming, damaged files."""
+"""MCAP flight logs: round trip (read back independently too), reproducibility, failed flights, file naming,
+a close that fails (disk full), damaged files."""
 
 from __future__ import annotations
 
@@ -8,9 +9,11 @@ import shutil
 import subprocess
 import sys
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
+from google.protobuf import descriptor_pb2, descriptor_pool, message_factory
 from mcap.reader import make_reader
 from mcap.writer import Writer as McapWriter
 from mcap_protobuf.decoder import DecoderFactory
@@ -38,6 +41,8 @@ def _states(seed: int, steps: int) -> np.ndarray:
     rows[:, 0] = 0.1 * np.arange(steps)
     rows[::7, 5] = 0.0  # zeros are not serialised by proto3 but must still read back as 0.0
     rows[-1, 4] = -0.0
+    if steps > 5:  # a diverging flight is logged as it was (not in the columns the foxglove messages use)
+        rows[3, 6], rows[4, 13], rows[5, 15] = math.nan, math.inf, -math.inf
     return rows
 
 
@@ -61,11 +66,176 @@ def _write(path: Path, plans: dict[str, guidance.Plan], steps: int = 40, *, fail
     return rows
 
 
-def test_state_fields_are_the_agreed_contract():
-    assert STATE_FIELDS == (
+def _file_messages(path: Path) -> tuple[dict[str, list[Any]], dict[str, Any], Any]:
+    """Every message of a log decoded with protobuf from the schemas in the file, per topic.
+
+    Independent of the project's reader and of mcap_protobuf's decoder: the raw records of the
+    ``mcap`` reader, the FileDescriptorSet each schema carries, a fresh descriptor pool.
+    Returns the messages, the message classes by schema name and the summary.
+    """
+    classes: dict[str, Any] = {}
+    with open(path, "rb") as f:
+        reader = make_reader(f)
+        summary = reader.get_summary()
+        for schema in summary.schemas.values():
+            assert schema.encoding == "protobuf"
+            pool = descriptor_pool.DescriptorPool()
+            for file_proto in descriptor_pb2.FileDescriptorSet.FromString(schema.data).file:
+                pool.Add(file_proto)
+            classes[schema.name] = message_factory.GetMessageClass(pool.FindMessageTypeByName(schema.name))
+        by_topic: dict[str, list[Any]] = {}
+        for schema, channel, message in reader.iter_messages(log_time_order=False):
+            assert channel.message_encoding == "protobuf"
+            by_topic.setdefault(channel.topic, []).append(classes[schema.name].FromString(message.data))
+    return by_topic, classes, summary
+
+
+def _bits(values: Any) -> np.ndarray:
+    """The float64 bit patterns: equality here keeps -0.0, NaN and infinities apart."""
+    return np.asarray(values, dtype=np.float64).view(np.uint64)
+
+
+def test_state_fields_are_the_agreed_contract(tmp_path, plans):
+    """The names other tools read (Rerun columns, Foxglove panels), as the file's schema has them."""
+    path = tmp_path / "flight.mcap"
+    _write(path, plans, steps=2)
+    _, classes, _ = _file_messages(path)
+    fields = classes["rosefly.VehicleState"].DESCRIPTOR.fields
+    assert tuple(f.name for f in fields) == STATE_FIELDS == (
         "time", "east", "north", "up", "latitude", "longitude", "course", "course_command",
         "course_rate_command", "heading", "bank", "pitch", "airspeed", "ground_speed", "vertical_speed",
         "exposure_rate", "exposure_planar", "exposure_slant", "arc_length")
+    assert [f.number for f in fields] == list(range(1, len(STATE_FIELDS) + 1))
+    assert {f.type for f in fields} == {descriptor_pb2.FieldDescriptorProto.TYPE_DOUBLE}
+
+
+def test_every_field_reads_back_with_the_mcap_library(tmp_path, plans):
+    """All that was written, bit for bit, decoded without the project's reader."""
+    path = tmp_path / "flight.mcap"
+    steps = 30
+    rows = _write(path, plans, steps=steps)
+    by_topic, _, summary = _file_messages(path)
+    for name in plans:
+        states = by_topic[f"/vehicles/{name}/state"]
+        decoded = np.array([[getattr(m, f) for f in STATE_FIELDS] for m in states])
+        np.testing.assert_array_equal(_bits(decoded), _bits(rows[name]))
+        (plan_message,) = by_topic[f"/vehicles/{name}/plan"]
+        p = plans[name]
+        assert (plan_message.vehicle, plan_message.method) == (name, p.method)
+        assert (plan_message.cost, plan_message.length) == (p.cost, p.length)
+        assert (plan_message.departure_course, plan_message.arrival_course) == (p.departure_course,
+                                                                                p.arrival_course)
+        for field_name, expected in (("path_east", p.path[:, 0]), ("path_north", p.path[:, 1]),
+                                     ("arc_length", p.arc_length), ("cumulative_exposure", p.cumulative_exposure),
+                                     ("course", p.course)):
+            np.testing.assert_array_equal(_bits(list(getattr(plan_message, field_name))), _bits(expected),
+                                          err_msg=field_name)
+        assert dict(zip(plan_message.diagnostic_names, plan_message.diagnostic_values)) == dict(p.diagnostics)
+        assert len(by_topic[f"/vehicles/{name}/location"]) == len(by_topic[f"/vehicles/{name}/transform"]) == steps
+    (threats,) = by_topic["/threats"]
+    assert [(t.kind, t.east, t.north, t.up, t.power, t.exponent) for t in threats.threats] == [
+        ("radar", 0.0, 0.0, 120.0, 1.5, 4), ("passive", -3000.0, 8000.0, 0.0, 2.0, 2)]
+    # the summary counts what is there: 3 messages per step and vehicle, 2 plans and the threats
+    assert summary.statistics.message_count == 3 * 2 * steps + 3
+    assert sorted(c.topic for c in summary.channels.values()) == sorted(by_topic)
+
+
+# --- a log that cannot be finished keeps its .partial name ------------------------------------
+
+def _open_descriptors(path: Path) -> list[int]:
+    """This process's file descriptors open on ``path`` (Linux /proc)."""
+    fd_dir = Path("/proc/self/fd")
+    if not fd_dir.is_dir():
+        pytest.skip("needs /proc/self/fd to find the writer's file")
+    target = str(path.resolve())
+    found = []
+    for entry in os.listdir(fd_dir):
+        try:
+            if os.readlink(fd_dir / entry) == target:
+                found.append(int(entry))
+        except OSError:  # the descriptor of the listing itself is gone by now
+            continue
+    return found
+
+
+def _disk_full_under(writer: FlightLogWriter) -> None:
+    """Make the writer's open file /dev/full: from now on every write fails with ENOSPC."""
+    descriptors = _open_descriptors(writer.partial_path)
+    assert len(descriptors) == 1, descriptors
+    full = os.open("/dev/full", os.O_WRONLY)
+    try:
+        os.dup2(full, descriptors[0])
+    finally:
+        os.close(full)
+
+
+def _check_failed_close(writer: FlightLogWriter, error: pytest.ExceptionInfo) -> None:
+    """What a failed close must leave: no file of the final name, the data under .partial, an error."""
+    assert not os.path.lexists(writer.path)
+    assert writer.partial_path.exists()
+    assert str(writer.partial_path) in str(error.value) and str(writer.path) in str(error.value)
+    with pytest.raises(FlightLogError, match="an earlier close failed; the data are in .*flight.mcap.partial"):
+        writer.close()
+    assert not os.path.lexists(writer.path)
+    with pytest.raises(FlightLogError, match="after the log was closed"):
+        writer.log_state("uav1", _states(3, 1)[0])
+
+
+def _writer_with_states(path: Path, plans: dict[str, guidance.Plan] | None, steps: int) -> FlightLogWriter:
+    writer = FlightLogWriter(path, scenario_name="s", scenario_file=None, scenario_text=SCENARIO_TEXT,
+                             metadata={})
+    if plans is not None:
+        writer.log_plan("uav1", plans["uav1"])
+    for row in _states(4, steps):
+        writer.log_state("uav1", row)
+    return writer
+
+
+def test_disk_full_at_close_is_an_error_and_no_final_name(tmp_path, plans):
+    writer = _writer_with_states(tmp_path / "flight.mcap", plans, steps=50)
+    _disk_full_under(writer)
+    with pytest.raises(OSError, match="could not be finished") as error:
+        writer.close()
+    _check_failed_close(writer, error)
+
+
+def test_disk_full_after_a_failed_flight_keeps_both_errors(tmp_path, plans):
+    path = tmp_path / "flight.mcap"
+    with pytest.raises(OSError, match="could not be finished") as error:
+        with _writer_with_states(path, plans, steps=20) as writer:
+            _disk_full_under(writer)
+            raise RuntimeError("engine out over the radar")
+    assert isinstance(error.value.__context__, RuntimeError)  # the flight's own error is in the chain
+    _check_failed_close(writer, error)
+
+
+@pytest.fixture
+def tiny_tmpfs(tmp_path):
+    """A 16 KiB tmpfs (needs root and a mount(8) that may mount; skipped otherwise)."""
+    mount_point = tmp_path / "tiny"
+    mount_point.mkdir()
+    mount = shutil.which("mount")
+    if mount is None or os.geteuid() != 0:
+        pytest.skip("mounting a tmpfs needs root and mount(8)")
+    done = subprocess.run([mount, "-t", "tmpfs", "-o", "size=16k", "tmpfs", str(mount_point)],
+                          capture_output=True, text=True)
+    if done.returncode != 0:
+        pytest.skip(f"cannot mount a tmpfs here: {done.stderr.strip()}")
+    try:
+        yield mount_point
+    finally:  # lazily if a failed test still holds the file open
+        if subprocess.run(["umount", str(mount_point)], capture_output=True).returncode != 0:
+            subprocess.run(["umount", "-l", str(mount_point)], capture_output=True)
+
+
+def test_file_system_full_at_close_is_an_error_and_no_final_name(tiny_tmpfs):
+    # 200 steps of random doubles (~60 kB) stay in the open chunk until close, which then finds
+    # 16 KiB of room
+    writer = _writer_with_states(tiny_tmpfs / "flight.mcap", None, steps=200)
+    assert writer.partial_path.stat().st_size < 1024  # nothing failed yet
+    with pytest.raises(OSError, match="could not be finished") as error:
+        writer.close()
+    _check_failed_close(writer, error)
 
 
 def test_round_trip(tmp_path, plans):

@@ -1,4 +1,7 @@
-"""The vector-field path follower and the turn-rate command, flown by a kinematic vehicle."""
+"""The vector-field path follower: hand-derivable fields, and flown by a kinematic vehicle.
+
+The turn-rate command it is flown with has its own tests (tests/test_course_control.py).
+"""
 
 import math
 
@@ -8,16 +11,19 @@ import pytest
 import guidance as g
 from guidance.plan import polyline_plan
 
+pytestmark = pytest.mark.filterwarnings("error::guidance.PlanningWarning")
+
 
 def _fly_kinematic(plan, start, heading, speed=50.0, max_turn_rate=math.radians(6.0), dt=0.1):
     """A unicycle with a turn-rate limit following ``plan``; returns its track and commands."""
     follower = g.PathFollower(plan, approach_distance=300.0)
     e, n, course, hint = start[0], start[1], heading, 0.0
-    track, rates, cross = [(e, n)], [], []
+    track, rates, cross, along = [(e, n)], [], [], []
     for _ in range(int(3 * plan.length / speed / dt)):
         c = follower(e, n, hint)
         hint = c.along
         cross.append(c.cross_track)
+        along.append(c.along)
         cmd = g.turn_rate_command(c.course, c.curvature, course, speed, max_turn_rate)
         rates.append(cmd.turn_rate)
         course += cmd.turn_rate * dt
@@ -25,7 +31,7 @@ def _fly_kinematic(plan, start, heading, speed=50.0, max_turn_rate=math.radians(
         track.append((e, n))
         if math.dist((e, n), plan.goal) < 20.0:
             break
-    return np.array(track), np.array(rates), np.array(cross)
+    return np.array(track), np.array(rates), np.array(cross), np.array(along)
 
 
 def _polyline_copy(plan):
@@ -33,28 +39,37 @@ def _polyline_copy(plan):
     return polyline_plan(plan.path, plan.threats, "polyline")
 
 
-def test_follower_on_path_commands_the_plan_course():
-    p = _polyline_copy(g.plan((10000.0, 0.0), (7071.068, 7071.068), [g.Radar(0.0, 0.0)]))
+def test_follower_on_path_commands_the_tangent_of_the_curve():
+    """On the polyline of a closed-form path: the curve's own course and curvature (Eq. 3.28)."""
+    closed = g.plan((10000.0, 0.0), (7071.068, 7071.068), [g.Radar(0.0, 0.0)])
+    p = _polyline_copy(closed)  # course profile from the vertices alone
+    tangent = g.OpenLoopHeadingLaw(closed)
     f = g.PathFollower(p)
     for s in (0.1, 0.4, 0.8):
         point = p.point_at(s * p.length)
         c = f(point[0], point[1], s * p.length)
-        assert abs(c.cross_track) < 1e-6
-        assert c.along == pytest.approx(s * p.length, rel=1e-9)
-        assert g.wrap_angle(c.course - np.interp(s * p.length, p.arc_length, np.unwrap(p.course))) == \
-            pytest.approx(0.0, abs=1e-6)
+        assert abs(c.cross_track) < 1e-12  # observed 3.4e-13 m on a 13 km path
+        assert c.along == pytest.approx(s * p.length, rel=3e-15, abs=0.0)  # observed 3.3e-16
+        exact = tangent(*point)
+        # central differences of the vertices against the exact tangent: observed 1.2e-7 rad, 1.6e-5; 2.5x, 10x
+        assert abs(g.wrap_angle(c.course - exact.course)) < 3e-7
+        assert c.curvature == pytest.approx(exact.curvature, rel=1.6e-4, abs=0.0)
 
 
 def test_follower_converges_from_an_offset_and_realises_the_plan():
     radar = g.Radar(0.0, 0.0)
     closed = g.plan((10000.0, 0.0), (7071.068, 7071.068), [radar])
     p = _polyline_copy(closed)
-    track, rates, cross = _fly_kinematic(p, start=(10400.0, -300.0), heading=closed.departure_course + 0.5)
+    track, rates, cross, along = _fly_kinematic(p, start=(10400.0, -300.0), heading=closed.departure_course + 0.5)
     assert math.dist(track[-1], p.goal) < 20.0
     assert abs(cross[0]) > 200.0
-    assert np.max(np.abs(cross[len(cross) // 2:])) < 5.0  # converged onto the path
+    half = len(cross) // 2
+    assert np.max(np.abs(cross[half:])) < 5.0  # converged onto the path (observed 0.33 m)
     assert np.max(np.abs(rates)) <= math.radians(6.0)
-    assert g.path_exposure(track, [radar]) == pytest.approx(closed.cost, rel=0.03)
+    # once on the path, the exposure flown is the plan's over the same stretch: observed 8.5e-8; 12x
+    flown = g.path_exposure(track[half:-1], [radar])  # along[i] is where track[i] projects on the path
+    planned = float(closed.exposure_at(along[-1]) - closed.exposure_at(along[half]))
+    assert flown == pytest.approx(planned, rel=1e-6, abs=0.0)
 
 
 def test_cross_track_sign_and_correction_direction():
@@ -62,16 +77,52 @@ def test_cross_track_sign_and_correction_direction():
     f = g.PathFollower(p, approach_distance=100.0)
     right = f(50.0, 500.0, 500.0)  # east of a northbound path: right of it
     left = f(-50.0, 500.0, 500.0)
-    assert right.cross_track == pytest.approx(50.0) and left.cross_track == pytest.approx(-50.0)
+    assert right.cross_track == pytest.approx(50.0, abs=1e-12) and left.cross_track == pytest.approx(-50.0, abs=1e-12)
     assert g.wrap_angle(right.course) < 0.0 < g.wrap_angle(left.course)  # both turn back towards the path
 
 
-def test_turn_rate_command_is_limited():
-    c = g.turn_rate_command(math.pi / 2, 0.0, 0.0, 50.0, math.radians(5.0))
-    assert c.saturated and c.turn_rate == pytest.approx(math.radians(5.0))
-    c = g.turn_rate_command(0.01, 1e-4, 0.0, 50.0, math.radians(5.0))
-    assert not c.saturated and c.turn_rate == pytest.approx(50.0 * 1e-4 + 0.4 * 0.01)
-    with pytest.raises(ValueError, match="max_turn_rate"):
-        g.turn_rate_command(0.0, 0.0, 0.0, 50.0, 0.0)
+def test_vector_field_of_a_straight_path_by_hand():
+    """Northbound line: course ``-chi (2/pi) atan(x / d)`` at ``x`` m east of it, no feed-forward."""
+    p = polyline_plan(np.array([[0.0, 0.0], [0.0, 1000.0], [0.0, 2000.0]]), (g.Radar(5000.0, 0.0),), "line")
+    chi, d = math.radians(50.0), 120.0
+    f = g.PathFollower(p, approach_distance=d, course_approach=chi)
+    for x in (-3e5, -240.0, -120.0, -7.5, 0.0, 7.5, 120.0, 240.0, 3e5):
+        c = f(x, 1234.5, 1200.0)
+        assert c.cross_track == pytest.approx(x, abs=1e-12)
+        assert c.along == pytest.approx(1234.5, abs=1e-12)
+        assert c.course == pytest.approx(-chi * (2.0 / math.pi) * math.atan(x / d), abs=1e-15)
+        assert c.curvature == 0.0
+    assert f(120.0, 500.0, 500.0).course == pytest.approx(-chi / 2.0, abs=1e-15)  # half the approach at d
+    assert abs(f(3e5, 500.0, 500.0).course + chi) < chi * 1e-3  # approaches chi far away
+
+
+def test_curvature_of_an_arc_is_fed_forward():
+    """A right turn on a 2 km circle (clockwise from north): curvature +1/R, course the tangent."""
+    radius = 2000.0
+    a = np.linspace(0.0, 1.0, 401)
+    p = polyline_plan(np.stack([radius * np.sin(a), radius * np.cos(a)], axis=1), (g.Radar(1e5, 1e5),), "arc")
+    chi, d = math.radians(45.0), 250.0
+    f = g.PathFollower(p, approach_distance=d, course_approach=chi)
+    for s in (0.2, 0.5, 0.9):
+        point = p.point_at(s * p.length)
+        c = f(point[0], point[1], s * p.length)
+        # chords of 5 m: observed 2.6e-7 (curvature), 3.3e-14 rad (course: the vertex tangents); 10x
+        assert c.curvature * radius == pytest.approx(1.0, rel=3e-6, abs=0.0)
+        assert abs(g.wrap_angle(c.course - (math.pi / 2 + math.atan2(point[0], point[1])))) < 5e-13
+    # 50 m inside the turn is right of the path: the course turns left by chi (2/pi) atan(50 / d);
+    # 5 m chords: observed 3.9e-5 m and 3.1e-5 rad; 3x
+    point = 0.975 * p.point_at(0.5 * p.length)
+    inside = f(*point, 0.5 * p.length)
+    assert inside.cross_track == pytest.approx(50.0, rel=0.0, abs=1.2e-4)
+    tangent = math.pi / 2 + math.atan2(point[0], point[1])
+    expected = tangent - chi * (2.0 / math.pi) * math.atan(50.0 / d)
+    assert abs(g.wrap_angle(inside.course - expected)) < 1e-4
+
+
+def test_bad_follower_parameters():
+    plan = g.plan((10000.0, 0.0), (7071.068, 7071.068), [g.Radar(0.0, 0.0)])
     with pytest.raises(ValueError, match="approach_distance"):
-        g.PathFollower(g.plan((10000.0, 0.0), (7071.068, 7071.068), [g.Radar(0.0, 0.0)]), approach_distance=0.0)
+        g.PathFollower(plan, approach_distance=0.0)
+    for bad in (0.0, math.pi / 2):
+        with pytest.raises(ValueError, match="course_approach"):
+            g.PathFollower(plan, course_approach=bad)

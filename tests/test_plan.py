@@ -7,6 +7,37 @@ import pytest
 
 import guidance as g
 
+pytestmark = pytest.mark.filterwarnings("error::guidance.PlanningWarning")
+
+# Gauss-Legendre nodes and weights on [0, 1]: an exposure quadrature independent of guidance.exposure
+_NODES, _WEIGHTS = np.polynomial.legendre.leggauss(8)
+_NODES, _WEIGHTS = 0.5 * (_NODES + 1.0), 0.5 * _WEIGHTS
+
+
+def _quadrature_exposure(path, threats):
+    """Exposure of a polyline by 8-point Gauss-Legendre quadrature on every segment."""
+    path = np.asarray(path, dtype=float)
+    a, b = path[:-1], path[1:]
+    points = a[:, None, :] + _NODES[None, :, None] * (b - a)[:, None, :]
+    lengths = np.hypot(*(b - a).T)
+    total = 0.0
+    for t in threats:
+        r2 = np.sum((points - t.position) ** 2, axis=-1)
+        total += float(np.sum(lengths * np.sum(_WEIGHTS * t.power / r2 ** (t.exponent // 2), axis=1)))
+    return total
+
+
+def _w_map_exposure(threat, start, points):
+    """Exposure along the optimum from ``start`` to each point of it, by hand (Sec. 3.3).
+
+    Under ``w = z**-k`` (z relative to the threat) the exposure is ``|dw| / k`` and the optimum is
+    the straight segment in w: the exposure to a point of it is ``power |w - w_start| / k``.
+    """
+    k = threat.exponent - 1
+    z = (np.asarray(points, dtype=float) - threat.position) @ np.array([1.0, 1j])
+    z_start = complex(start[0] - threat.east, start[1] - threat.north)
+    return threat.power * np.abs(z**-k - z_start**-k) / k
+
 
 def _random_problems(seed, count):
     rng = np.random.default_rng(seed)
@@ -26,18 +57,23 @@ def _random_problems(seed, count):
 
 def test_random_plans_are_consistent():
     for threat, start, goal, p in _random_problems(1, 60):
-        sol_cost = p.diagnostics["exact_cost"]
+        exact = float(_w_map_exposure(threat, start, [goal])[0])
         assert p.method == "closed-form"
-        assert g.path_exposure(p.path, [threat]) == pytest.approx(sol_cost, rel=1e-6)
-        assert p.cost == pytest.approx(sol_cost, rel=1e-6)
-        assert g.path_length(p.path) == pytest.approx(p.length, rel=1e-6)
+        # the plan's cost is the exposure of its polyline (quadrature: observed 9.6e-14; 10x) ...
+        assert p.cost == pytest.approx(_quadrature_exposure(p.path, [threat]), rel=1e-12, abs=0.0)
+        # ... which samples the optimum finely: observed 1.8e-7 above the exact optimum; 5x
+        assert p.cost == pytest.approx(exact, rel=1e-6, abs=0.0) and p.cost >= exact
+        assert p.diagnostics["exact_cost"] == pytest.approx(exact, rel=1e-14, abs=0.0)  # observed 6.7e-16; 15x
+        # the exposure profile along the plan is the w-map's at every vertex (observed 1.8e-7 of the cost)
+        np.testing.assert_allclose(p.exposure_at(p.arc_length), _w_map_exposure(threat, start, p.path),
+                                   rtol=0.0, atol=1e-6 * exact)
+        assert g.path_length(p.path) == pytest.approx(p.length, rel=1e-6, abs=0.0)  # chords vs Remark 3.8.2: observed 6e-7
         np.testing.assert_allclose(p.path[0], start, atol=1e-9)
         np.testing.assert_allclose(p.path[-1], goal, atol=1e-9)
         # departure course is the direction of the first segment, to within the chord's turn
         d = p.path[1] - p.path[0]
         chord_turn = abs(g.OpenLoopHeadingLaw(p)(*start).curvature) * math.hypot(*d)
         assert abs(g.wrap_angle(p.departure_course - math.atan2(d[0], d[1]))) <= chord_turn + 1e-9
-        assert p.exposure_at(p.length) == pytest.approx(p.cost)
         assert not p.path.flags.writeable
 
 
@@ -45,10 +81,11 @@ def test_cost_scales_with_power_and_frame():
     base = g.plan((10000.0, 0.0), (10000 * math.cos(0.7), 10000 * math.sin(0.7)), [g.Radar(0.0, 0.0)])
     moved = g.plan((13000.0, -5000.0), (3000 + 10000 * math.cos(0.7), -5000 + 10000 * math.sin(0.7)),
                    [g.Radar(3000.0, -5000.0, power=4.0)])
-    assert moved.cost == pytest.approx(4.0 * base.cost, rel=1e-9)
+    assert moved.cost == pytest.approx(4.0 * base.cost, rel=2e-14, abs=0.0)  # observed 1.3e-15; 15x
     mirrored = g.plan((10000.0, 0.0), (10000 * math.cos(0.7), -10000 * math.sin(0.7)), [g.Radar(0.0, 0.0)])
-    assert mirrored.cost == pytest.approx(base.cost, rel=1e-12)
-    np.testing.assert_allclose(mirrored.path[:, 1], -base.path[:, 1], atol=1e-6)
+    assert mirrored.cost == pytest.approx(base.cost, rel=1e-15, abs=0.0)  # observed 0: the mirror is exact
+    np.testing.assert_allclose(mirrored.path[:, 1], -base.path[:, 1], atol=1e-11)  # observed 0 m
+    np.testing.assert_allclose(mirrored.path[:, 0], base.path[:, 0], atol=1e-11)
 
 
 def test_perturbations_never_lower_the_cost():
@@ -80,6 +117,7 @@ def test_heading_law_integrated_as_ode_reproduces_path(law):
         s_end = p.length * (1.0 - 1e-3)
         out = solve_ivp(rhs, (0.0, s_end), start, method="DOP853", rtol=1e-10, atol=1e-10 * p.length,
                         dense_output=True)
+        # the polyline's chords against the curve: observed 3.1e-7 of the length; 3x
         assert math.dist(out.y[:, -1], p.point_at(s_end)) < 1e-6 * p.length
         mid = out.sol(0.5 * p.length)
         assert math.dist(mid, p.point_at(0.5 * p.length)) < 1e-6 * p.length
@@ -91,16 +129,17 @@ def test_heading_laws_agree_on_path_and_course_rate_is_derivative():
     idx = np.arange(5, len(p.path) - 5, 97)
     c1, k1 = open_loop.commands(p.path[idx, 0], p.path[idx, 1])
     c2, k2 = feedback.commands(p.path[idx, 0], p.path[idx, 1])
-    np.testing.assert_allclose(np.angle(np.exp(1j * (c1 - c2))), 0.0, atol=1e-9)
-    np.testing.assert_allclose(k1, k2, rtol=1e-6, atol=1e-15)
+    # two formulas, one path: observed 1.8e-15 rad and 4e-15 relative; 10x
+    np.testing.assert_allclose(np.angle(np.exp(1j * (c1 - c2))), 0.0, atol=2e-14)
+    np.testing.assert_allclose(k1, k2, rtol=4e-14, atol=0.0)
     # curvature = d(course)/ds along the plan, by finite differences of the course profile
     course = np.unwrap(p.course)
     fd = np.gradient(course, p.arc_length)[idx]
-    np.testing.assert_allclose(k1, fd, rtol=2e-3, atol=1e-3 * np.max(np.abs(fd)))
-    # the scalar call equals the array call
+    np.testing.assert_allclose(k1, fd, rtol=1e-6, atol=1e-10)  # observed 6.1e-8 relative, 1.2e-11 rad/m
+    # the scalar (math) and array (NumPy) implementations: observed 2.2e-16; 50x
     i = idx[3]
-    assert open_loop(*p.path[i]).course == pytest.approx(c1[3])
-    assert feedback(*p.path[i]).curvature == pytest.approx(k2[3])
+    assert open_loop(*p.path[i]).course == pytest.approx(c1[3], abs=1e-14)
+    assert feedback(*p.path[i]).curvature == pytest.approx(k2[3], rel=1e-14, abs=0.0)
 
 
 def test_feedback_corrects_a_displacement():
@@ -150,7 +189,8 @@ def test_inactive_max_length_keeps_closed_form():
 def test_no_optimum_reports_the_physical_infimum():
     with pytest.raises(g.NoOptimalPathError) as info:
         g.plan((10000.0, 0.0), (0.0, 10000.0), [g.Radar(0.0, 0.0, power=2.0)])
-    assert info.value.infimum_cost == pytest.approx(2.0 * g.go_around_cost(10000.0, 10000.0), rel=1e-12)
+    # Eq. 3.45 by hand: power (Ro**-3 + Rf**-3) / 3 with Ro = Rf = 10 km
+    assert info.value.infimum_cost == pytest.approx(2.0 * 2.0e-12 / 3.0, rel=1e-15, abs=0.0)
 
 
 @pytest.mark.parametrize("bearing", [0.7, -2.0])
@@ -160,6 +200,7 @@ def test_start_and_goal_on_one_ray_up_to_round_off(bearing, kind):
     u = np.array([math.cos(bearing), math.sin(bearing)])
     start, goal = 3e4 * u, 1e4 * u
     p = g.plan(start, goal, [kind(0.0, 0.0)])
-    assert p.length == pytest.approx(2e4, rel=1e-12) and g.path_length(p.path) == pytest.approx(2e4, rel=1e-12)
+    # observed 0 and 2.8e-15 (length), 4.4e-15 (cost, against Eq. 3.44 by hand); 10x or more
+    assert p.length == pytest.approx(2e4, rel=3e-14, abs=0.0) and g.path_length(p.path) == pytest.approx(2e4, rel=3e-14, abs=0.0)
     k = kind.exponent - 1
-    assert p.cost == pytest.approx((1e4**-k - 3e4**-k) / k, rel=1e-9)
+    assert p.cost == pytest.approx((1e4**-k - 3e4**-k) / k, rel=5e-14, abs=0.0)

@@ -1,0 +1,142 @@
+"""The in-flight exposure meter against hand-derivable integrals.
+
+Every expected value here comes from a closed-form antiderivative or from arithmetic on a few
+samples, never from the straight-segment integrals of ``guidance.exposure`` that the meter uses
+for the planar exposure.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+from guidance import PassiveSensor, Radar
+from sim.exposure_meter import ExposureMeter
+
+
+def _radar_line(x: float, d: float) -> float:
+    """Antiderivative of 1 / (x**2 + d**2)**2 in x (d > 0)."""
+    return x / (2.0 * d**2 * (x**2 + d**2)) + math.atan(x / d) / (2.0 * d**3)
+
+
+def _passive_line(x: float, d: float) -> float:
+    """Antiderivative of 1 / (x**2 + d**2) in x (d > 0)."""
+    return math.atan(x / d) / d
+
+
+def _straight_line(meter: ExposureMeter, x: np.ndarray, d: float, speed: float, up: float = 0.0,
+                   blocks: int = 1) -> None:
+    """Fly the line north = d, east = x (m), at ``speed`` m/s, draining in ``blocks`` blocks."""
+    for chunk in np.array_split(np.arange(len(x)), blocks):
+        for i in chunk:
+            meter.add(float(x[i] - x[0]) / speed, float(x[i]), d, up)
+        meter.drain()
+
+
+@pytest.mark.parametrize("blocks", [1, 3, 40])
+def test_planar_exposure_of_a_straight_pass_is_the_closed_form(blocks):
+    # a radar of power 2 and a passive sensor of power 2e-7 (rates of one size 3 km away), both at
+    # the origin; the line passes 3 km from them, from 8 km before to 5 km after abeam, sampled
+    # unevenly (each chord is integrated exactly)
+    radar, passive = Radar(0.0, 0.0, power=2.0), PassiveSensor(0.0, 0.0, power=2e-7)
+    x = np.concatenate([np.linspace(-8000.0, -500.0, 17), np.linspace(-480.0, 5000.0, 23)])
+    meter = ExposureMeter((radar, passive))
+    _straight_line(meter, x, 3000.0, 50.0, blocks=blocks)
+    expected = (2.0 * (_radar_line(5000.0, 3000.0) - _radar_line(-8000.0, 3000.0))
+                + 2e-7 * (_passive_line(5000.0, 3000.0) - _passive_line(-8000.0, 3000.0)))
+    # observed 0 (and <= 1.1e-16 with other samplings); a wide margin for other platforms' libm
+    assert meter.planar == pytest.approx(expected, rel=1e-12, abs=0.0)
+    assert meter.flown == pytest.approx(13000.0, rel=1e-14, abs=0.0)    # observed 1.4e-16
+
+
+def test_drained_blocks_are_cumulative_and_keep_the_chord_between_blocks():
+    radar = Radar(0.0, 0.0)
+    x = np.linspace(-2000.0, 2000.0, 9)
+    meter = ExposureMeter((radar,))
+    cumulative = []
+    for first, last in ((0, 1), (1, 5), (5, 9)):
+        for xi in x[first:last]:
+            meter.add(0.0, float(xi), 1000.0, 0.0)
+        block = meter.drain()
+        assert len(block.planar) == last - first
+        cumulative.extend(block.planar)
+    expected = [_radar_line(xi, 1000.0) - _radar_line(-2000.0, 1000.0) for xi in x]
+    assert cumulative == pytest.approx(expected, rel=1e-12, abs=0.0)  # observed 1.1e-15
+    assert cumulative[0] == 0.0  # the first sample is where the flight starts
+    empty = meter.drain()
+    assert len(empty.planar) == len(empty.rate) == 0
+
+
+def test_rates_are_the_threats_rates_at_the_samples():
+    radar, passive = Radar(100.0, -50.0, power=3.0), PassiveSensor(-200.0, 400.0, power=0.25)
+    meter = ExposureMeter((radar, passive))
+    points = [(0.0, 1000.0, 2000.0), (1.0, 1040.0, 2030.0), (2.0, 1080.0, 2060.0)]
+    for t, e, n in points:
+        meter.add(t, e, n, 1500.0)
+    block = meter.drain()
+    for (_, e, n), rate in zip(points, block.rate):
+        r_radar2 = (e - 100.0) ** 2 + (n + 50.0) ** 2
+        r_passive2 = (e + 200.0) ** 2 + (n - 400.0) ** 2
+        assert rate == pytest.approx(3.0 / r_radar2**2 + 0.25 / r_passive2, rel=1e-14, abs=0.0)
+
+
+def test_time_exposure_is_the_rate_integrated_over_time_not_path():
+    # Loitering: three samples at one point over 30 s. Nothing is flown, so the planar and slant
+    # exposure (per metre of path) stay zero; the time exposure is the rate times 30 s.
+    radar = Radar(0.0, 0.0)
+    meter = ExposureMeter((radar,))
+    for t in (0.0, 10.0, 30.0):
+        meter.add(t, 3000.0, 4000.0, 1000.0)
+    block = meter.drain()
+    assert meter.time == pytest.approx(30.0 / 5000.0**4, rel=1e-14, abs=0.0)
+    assert list(block.time) == pytest.approx([0.0, 10.0 / 5000.0**4, 30.0 / 5000.0**4], rel=1e-14, abs=0.0)
+    assert meter.planar == meter.slant == meter.flown == 0.0
+
+
+def test_time_exposure_of_two_samples_is_the_trapezoid_in_time():
+    # 6 km flown in 200 s (30 m/s): the time exposure is the trapezoid of the rate over 200 s,
+    # the planar exposure the exact integral over 6 km
+    passive = PassiveSensor(0.0, 0.0, power=4.0)
+    meter = ExposureMeter((passive,))
+    meter.add(5.0, -3000.0, 2000.0, 0.0)
+    meter.add(205.0, 3000.0, 2000.0, 0.0)
+    meter.drain()
+    rate = 4.0 / (3000.0**2 + 2000.0**2)  # the same at both ends
+    assert meter.time == pytest.approx(rate * 200.0, rel=1e-14, abs=0.0)
+    assert meter.planar == pytest.approx(4.0 * 2.0 * math.atan(1.5) / 2000.0, rel=1e-13, abs=0.0)
+    assert meter.flown == pytest.approx(6000.0, rel=1e-15, abs=0.0)
+
+
+def test_slant_exposure_uses_the_threats_height_and_the_3d_path():
+    # One chord, climbing 300 m over 400 m of ground: the slant exposure is the trapezoid of the
+    # 3D-range rate over the 500 m of 3D path; the threat stands 200 m above sea level.
+    radar = Radar(0.0, 0.0, up=200.0)
+    meter = ExposureMeter((radar,))
+    meter.add(0.0, 1000.0, 0.0, 1200.0)
+    meter.add(10.0, 1000.0, 400.0, 1500.0)
+    meter.drain()
+    rate_a = 1.0 / (1000.0**2 + 1000.0**2) ** 2
+    rate_b = 1.0 / (1000.0**2 + 400.0**2 + 1300.0**2) ** 2
+    assert meter.slant == pytest.approx(0.5 * (rate_a + rate_b) * 500.0, rel=1e-14, abs=0.0)
+    assert meter.flown == pytest.approx(400.0, rel=1e-15, abs=0.0)  # ground track only
+    # the planar exposure ignores height: the exact integral along the ground chord
+    assert meter.planar == pytest.approx(_radar_line(400.0, 1000.0) - _radar_line(0.0, 1000.0), rel=1e-12, abs=0.0)
+
+
+def test_slant_exposure_of_a_level_pass_converges_to_the_closed_form():
+    # Level 1500 m above a radar on the ground, 2 km abeam: the 3D range is that of a planar
+    # pass at sqrt(2000**2 + 1500**2) = 2500 m. The trapezoid converges at second order.
+    radar = Radar(0.0, 0.0)
+    exact = _radar_line(6000.0, 2500.0) - _radar_line(-6000.0, 2500.0)
+    errors = []
+    for samples in (601, 1201):
+        meter = ExposureMeter((radar,))
+        _straight_line(meter, np.linspace(-6000.0, 6000.0, samples), 2000.0, 52.0, up=1500.0)
+        errors.append(meter.slant / exact - 1.0)
+    assert abs(errors[1]) < 5e-7                                # observed 5.4e-8; 10x margin
+    assert errors[0] / errors[1] == pytest.approx(4.0, rel=1e-4, abs=0.0)  # observed 3.99999 (2.7e-6 off)
+
+
+def test_a_meter_needs_a_threat():
+    with pytest.raises(ValueError, match="at least one threat"):
+        ExposureMeter(())
