@@ -68,9 +68,9 @@ def test_enu_matches_local_radii_of_curvature() -> None:
     meridian, prime = WGS84_A * (1.0 - WGS84_E2) / w**3, WGS84_A / w
     d = 1e-5  # rad, about 64 m
     east, north, up = frame.geodetic_to_enu(lat0 + d, math.radians(ORIGIN[1]), 0.0)
-    assert north == pytest.approx(meridian * d, rel=1e-4) and abs(east) < 1e-6 and abs(up) < 0.01
+    assert north == pytest.approx(meridian * d, rel=1e-4, abs=0.0) and abs(east) < 1e-6 and abs(up) < 0.01
     east, north, up = frame.geodetic_to_enu(lat0, math.radians(ORIGIN[1]) + d, 0.0)
-    assert east == pytest.approx(prime * math.cos(lat0) * d, rel=1e-4)
+    assert east == pytest.approx(prime * math.cos(lat0) * d, rel=1e-4, abs=0.0)
 
 
 def test_geodesy_agrees_with_jsbsim(tmp_path) -> None:
@@ -170,7 +170,7 @@ def test_trim_at_start_state(tmp_path) -> None:
         states = fly(plane, 20.0, 0.0, 1500.0, 52.0)
         d_east, d_north = states[-1].east - state.east, states[-1].north - state.north
         assert math.atan2(d_east, d_north) == pytest.approx(-2.0, abs=math.radians(1.0))
-        assert math.hypot(d_east, d_north) == pytest.approx(52.0 * states[-1].time, rel=0.01)
+        assert math.hypot(d_east, d_north) == pytest.approx(52.0 * states[-1].time, rel=0.01, abs=0.0)
 
 
 def test_trim_failure_names_model_altitude_and_speed(tmp_path) -> None:
@@ -251,7 +251,7 @@ def test_c172x_turn_then_straight(tmp_path) -> None:
     # Coordinated level turn: bank atan(V omega / g), track radius V / omega.
     assert np.mean(column(steady, "bank")) == pytest.approx(math.atan(airspeed * rate / G), abs=math.radians(1.0))
     radius = _circle_radius(column(steady, "east"), column(steady, "north"))
-    assert radius == pytest.approx(airspeed / rate, rel=0.03)
+    assert radius == pytest.approx(airspeed / rate, rel=0.03, abs=0.0)
     level = [s for s in straight if s.time > 75.0]
     assert np.max(np.abs(column(level, "turn_rate"))) < math.radians(0.3)
     assert np.max(np.abs(column(level, "bank"))) < math.radians(2.0)
@@ -265,7 +265,7 @@ def test_c172x_turn_rate_beyond_limit_holds_bank_limit(tmp_path) -> None:
         limit = plane.limits.max_turn_rate
     assert np.max(np.abs(column(states, "bank"))) <= max_bank
     steady = [s for s in states if s.time > 10.0]
-    assert np.mean(column(steady, "turn_rate")) == pytest.approx(-limit, rel=0.08)
+    assert np.mean(column(steady, "turn_rate")) == pytest.approx(-limit, rel=0.08, abs=0.0)
     assert np.max(np.abs(column(states, "altitude") - 2000.0)) < 15.0
 
 
@@ -285,7 +285,7 @@ def test_wind_changes_ground_speed_and_course(tmp_path) -> None:
     assert start.ground_speed == pytest.approx(math.hypot(wind_east, airspeed + wind_north), abs=0.2)
     # The wind carries the aircraft sideways: drift of wind_east * t with the nose still north.
     assert abs(end.heading) < math.radians(2.0)
-    assert end.east - start.east == pytest.approx(wind_east * end.time, rel=0.15)
+    assert end.east - start.east == pytest.approx(wind_east * end.time, rel=0.15, abs=0.0)
 
 
 def test_ov10_holds_a_turn(tmp_path) -> None:
@@ -298,7 +298,7 @@ def test_ov10_holds_a_turn(tmp_path) -> None:
     assert np.max(np.abs(column(states, "bank"))) <= math.radians(30.0)
     steady = [s for s in states if 10.0 < s.time < 45.0]
     assert np.mean(column(steady, "turn_rate")) == pytest.approx(rate, abs=math.radians(0.1))
-    assert _circle_radius(column(steady, "east"), column(steady, "north")) == pytest.approx(airspeed / rate, rel=0.03)
+    assert _circle_radius(column(steady, "east"), column(steady, "north")) == pytest.approx(airspeed / rate, rel=0.03, abs=0.0)
     assert abs(states[-1].turn_rate) < math.radians(0.3)
 
 

@@ -243,7 +243,7 @@ def test_r_max_curves_equal_the_closed_form_and_the_sampled_path():
         for t in theta_deg[::40]:
             solution = single_threat(1.0, ratio, math.radians(t), 4)
             sampled = solution.radius(np.linspace(0.0, solution.theta_f, 20001)).max()
-            assert r_max[list(theta_deg).index(t)] == pytest.approx(sampled, rel=1e-6)
+            assert r_max[list(theta_deg).index(t)] == pytest.approx(sampled, rel=1e-6, abs=0.0)
 
 
 def test_length_curves_equal_the_polyline_length_of_the_path():
@@ -257,7 +257,7 @@ def test_length_curves_equal_the_polyline_length_of_the_path():
             r = solution.radius(theta)
             xy = np.column_stack([r * np.cos(theta), r * np.sin(theta)])
             polyline = np.sum(np.hypot(*np.diff(xy, axis=0).T))
-            assert length[i] == pytest.approx(polyline, rel=1e-5)
+            assert length[i] == pytest.approx(polyline, rel=1e-5, abs=0.0)
 
 
 def test_radar_paths_end_at_the_goals():

@@ -119,15 +119,15 @@ def test_change_beyond_tolerance_fails_with_a_table_of_what_moved(flown, tmp_pat
     assert status == 1, out
     cells = row_of(out, quantity)
     assert cells[3] == format(old, ".10g") and cells[4] == format(new, ".10g")
-    assert float(cells[5]) == pytest.approx(new - old, rel=1e-2)
-    assert float(cells[6]) == pytest.approx((new - old) / abs(old), rel=1e-2)
+    assert float(cells[5]) == pytest.approx(new - old, rel=1e-2, abs=0.0)
+    assert float(cells[6]) == pytest.approx((new - old) / abs(old), rel=1e-2, abs=0.0)
     assert cells[7] == direction and cells[-1] == "REGRESSION"
     assert out.splitlines()[-1].startswith("REGRESSION: 1 problems")
     # The same comparison as values: the allowance is max(abs, rel * |old|) of the default tolerance.
     (change,) = compare(load_baseline(baseline), read_summary(flown["summary"])).changes
     expected_allowed = {"realised_planar": 1e-6 * old, "realised_slant": 1e-6 * old,
                         "miss_distance": 0.5, "flight_time": 0.05}[quantity]
-    assert change.allowed == pytest.approx(expected_allowed, rel=1e-12)
+    assert change.allowed == pytest.approx(expected_allowed, rel=1e-12, abs=0.0)
     assert abs(change.delta) > change.allowed and not change.within
 
 
@@ -161,7 +161,7 @@ def test_per_scenario_override_replaces_the_default(flown, tmp_path, capsys):
     data["scenarios"][SCENARIO]["tolerances"]["flight_time"] = {"abs": 0.01, "rel": 1e-3}  # 0.135 s here
     status, out, _ = run_against(write_json(tmp_path / "b.json", data), [flown["summary"]], tmp_path, capsys)
     assert status == 0, out
-    assert float(row_of(out, "flight_time")[8]) == pytest.approx(1e-3 * (v["flight_time"] + 0.1), rel=1e-2)
+    assert float(row_of(out, "flight_time")[8]) == pytest.approx(1e-3 * (v["flight_time"] + 0.1), rel=1e-2, abs=0.0)
 
 
 def test_update_keeps_tolerances_and_overrides_and_drops_what_was_not_run(flown, tmp_path, capsys):

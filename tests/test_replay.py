@@ -154,7 +154,7 @@ def test_replay_of_a_real_flight(real_flight):
     _, planned = _column(chunks["/" + plot_entity("exposure", "OV10", "planned")], "Scalars:scalars")
     np.testing.assert_allclose(np.array(planned)[:, 0], np.interp(states["arc_length"], plan.arc_length, exact_plan),
                                rtol=1e-9, atol=1e-30)
-    assert np.array(planned)[-1, 0] == pytest.approx(plan.cost, rel=1e-9)
+    assert np.array(planned)[-1, 0] == pytest.approx(plan.cost, rel=1e-9, abs=0.0)
 
     _, translation = _column(chunks["/" + vehicle_entity("OV10", "aircraft")], "Transform3D:translation")
     np.testing.assert_allclose(np.array(translation)[:, 0, :],

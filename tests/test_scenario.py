@@ -289,7 +289,7 @@ def test_plan_vehicle_plans_the_closed_form_and_converts_planning_errors(tmp_pat
     # Hebert's radar optimum cost, Eq. 3.7 with Ro = Rf: sqrt(2 - 2 cos 3 theta_f) / (3 Ro^3)
     r0 = 10000.0
     theta_f = math.atan2(7071.068, 7071.068)
-    assert p.cost == pytest.approx(math.sqrt(2.0 - 2.0 * math.cos(3.0 * theta_f)) / (3.0 * r0**3), rel=1e-6)
+    assert p.cost == pytest.approx(math.sqrt(2.0 - 2.0 * math.cos(3.0 * theta_f)) / (3.0 * r0**3), rel=1e-6, abs=0.0)
     assert p.start == (10000.0, 0.0) and p.goal == (7071.068, 7071.068)
     # The closed-form optimum (13.2 km) is longer than this fuel limit: guidance.plan refuses.
     text = edited('method = "auto"', 'method = "closed-form"\nmax_length = 10000.0')
