@@ -2,7 +2,7 @@
 
 The only package that knows JSBSim and its units. Typical use::
 
-    from aircraft import Aircraft
+    from rosefly.aircraft import Aircraft
     with Aircraft("c172x", origin_lat_deg=45.0, origin_lon_deg=-100.0, output_dir=run_dir) as plane:
         plane.initialise(east=0.0, north=0.0, altitude=1500.0, airspeed=52.0, heading=0.0)
         plane.step(turn_rate=math.radians(3.0), altitude=1500.0, airspeed=52.0, steps=120)

@@ -28,7 +28,7 @@ def bare_rate(output_dir: Path, repeats: int = _REPEATS, clock=time.perf_counter
     ``clock`` is the timer: wall time by default, ``time.process_time`` for CPU time (which a
     shared machine's other tenants do not inflate).
     """
-    from aircraft import Aircraft
+    from rosefly.aircraft import Aircraft
 
     steps = int(_SIM_SECONDS / _DT)
     best = 0.0
@@ -45,7 +45,7 @@ def bare_rate(output_dir: Path, repeats: int = _REPEATS, clock=time.perf_counter
 
 def _closed_loop_rate(output_dir: Path) -> tuple[float, float]:
     """Best of a few closed-loop runs, steps/s, and the inner-loop rate, Hz."""
-    from aircraft import Aircraft
+    from rosefly.aircraft import Aircraft
 
     chunk = 12  # FDM steps per 10 Hz guidance period
     chunks = int(_SIM_SECONDS / _DT) // chunk

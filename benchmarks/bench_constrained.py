@@ -27,8 +27,8 @@ def _problem(r0: float, rf: float, theta_f_deg: float) -> tuple[tuple[float, flo
 
 def measure() -> dict[str, float]:
     """Best-of-three times, s, of the constrained solves and the cost-length curve."""
-    import guidance
-    from guidance.constrained import cost_length_curve, length_bounds, plan_constrained
+    from rosefly import guidance
+    from rosefly.guidance.constrained import cost_length_curve, length_bounds, plan_constrained
 
     radar, passive = guidance.Radar(0.0, 0.0), guidance.PassiveSensor(0.0, 0.0)
     solves = {  # name: (start, goal, threat, length)

@@ -24,8 +24,8 @@ def _goal(theta_f_deg: float) -> tuple[float, float]:
 
 def measure() -> dict[str, tuple[float, str]]:
     """Best-of-three times, s, with a note on each result."""
-    import guidance
-    from guidance.direct import plan_direct, solve_direct
+    from rosefly import guidance
+    from rosefly.guidance.direct import plan_direct, solve_direct
 
     radar = guidance.Radar(0.0, 0.0)
     start = (10e3, 0.0)

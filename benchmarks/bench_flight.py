@@ -12,9 +12,9 @@ import time
 from pathlib import Path
 
 from benchmarks.bench_aircraft import bare_rate
-from sim.batch import run_batch
-from sim.flight import fly
-from sim.scenario import load_scenario
+from rosefly.sim.runs.batch import run_batch
+from rosefly.sim.flight import fly
+from rosefly.sim.scenario import load_scenario
 
 __all__ = ["main"]
 

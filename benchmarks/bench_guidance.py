@@ -8,7 +8,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-import guidance as g
+from rosefly import guidance as g
 
 __all__ = ["main"]
 

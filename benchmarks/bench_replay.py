@@ -26,8 +26,8 @@ _TARGET = 2.0  # s for the whole replay
 
 def write_benchmark_log(path: Path, flight_time: float = _FLIGHT_TIME, rate: float = _RATE) -> int:
     """Write a one-vehicle log of ``flight_time`` s at ``rate`` Hz; returns the number of states."""
-    import guidance
-    from sim.flight_log import STATE_FIELDS, FlightLogWriter
+    from rosefly import guidance
+    from rosefly.sim.logs.flight_log import STATE_FIELDS, FlightLogWriter
 
     radar = guidance.Radar(0.0, 0.0)
     length = _SPEED * flight_time
@@ -60,9 +60,9 @@ def write_benchmark_log(path: Path, flight_time: float = _FLIGHT_TIME, rate: flo
 
 def measure() -> dict[str, float]:
     """Best-of-three times, s: read the log, write the .rrd, whole replay, flight PNG; and the sizes."""
-    from sim.flight_log import read_flight_log
-    from sim.pictures import flight_png
-    from sim.replay import replay, write_recording
+    from rosefly.sim.logs.flight_log import read_flight_log
+    from rosefly.sim.reports.pictures import flight_png
+    from rosefly.sim.reports.replay import replay, write_recording
 
     with tempfile.TemporaryDirectory(prefix="rosefly-bench-replay-") as folder:
         log_path = Path(folder) / "bench.mcap"

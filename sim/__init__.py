@@ -2,15 +2,15 @@
 
 The only package that touches files. Typical use::
 
-    from sim import fly, load_scenario
+    from rosefly.sim import fly, load_scenario
     result = fly(load_scenario("scenarios/radar_symmetric.toml"), logs_dir="logs")
     for v in result.vehicles:
         print(v.name, v.status, v.realised_planar / v.planned_cost)
 """
 
-from .batch import BatchResult, ScenarioOutcome, run_batch
+from .runs.batch import BatchResult, ScenarioOutcome, run_batch
 from .flight import FlightResult, VehicleReport, fly, plan_scenario
-from .flight_log import FlightLog, FlightLogError, FlightLogWriter, read_flight_log
+from .logs.flight_log import FlightLog, FlightLogError, FlightLogWriter, read_flight_log
 from .scenario import Scenario, ScenarioError, find_scenarios, load_scenario, parse_scenario, plan_vehicle
 
 __all__ = [

@@ -16,15 +16,15 @@ import warnings
 from collections.abc import Sequence
 from pathlib import Path
 
-import guidance
-from aircraft import AircraftError
+from rosefly import guidance
+from rosefly.aircraft import AircraftError
 
-from .batch import strict_json
-from .flight_log import FlightLogError
-from .regress import RegressError
-from .replay import ReplayError
+from .runs.batch import strict_json
+from .logs.flight_log import FlightLogError
+from .reports.regress import RegressError
+from .reports.replay import ReplayError
 from .scenario import Scenario, ScenarioError, load_scenario
-from .tables import Column, format_table
+from .reports.tables import Column, format_table
 
 __all__ = ["main", "build_parser"]
 
@@ -69,7 +69,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
                             f"one threat; the scenario has {len(scenario.threats)}")
     rows = _plan_rows(scenario)
     if args.curve:
-        from .curves import write_cost_length_curves
+        from .reports.curves import write_cost_length_curves
 
         for line in write_cost_length_curves(scenario, Path(args.out)):
             print(line)
@@ -82,14 +82,14 @@ def _cmd_plan(args: argparse.Namespace) -> int:
 
 def _cmd_fly(args: argparse.Namespace) -> int:
     from .flight import fly
-    from .pictures import flight_png
+    from .reports.pictures import flight_png
 
     scenario = load_scenario(args.scenario)
     result = fly(scenario, logs_dir=args.logs)
     png = flight_png(result.log_path, result.log_path.with_suffix(".png"))
     rrd = None
     if args.replay:
-        from .replay import replay
+        from .reports.replay import replay
 
         rrd = replay(result.log_path)
     rows = [v.to_dict() for v in result.vehicles]
@@ -103,13 +103,13 @@ def _cmd_fly(args: argparse.Namespace) -> int:
 
 
 def _cmd_batch(args: argparse.Namespace) -> int:
-    from .batch import run_batch
+    from .runs.batch import run_batch
 
     result = run_batch(args.paths or ["scenarios"], jobs=args.jobs, logs_dir=args.logs, replay=args.replay,
                        progress=sys.stderr)
     summary = result.summary()
     if args.report:
-        from .pictures import batch_report
+        from .reports.pictures import batch_report
 
         report = batch_report(summary, result.logs_dir)
     if args.json:
@@ -128,7 +128,7 @@ def _cmd_batch(args: argparse.Namespace) -> int:
 
 
 def _cmd_replay(args: argparse.Namespace) -> int:
-    from .replay import replay
+    from .reports.replay import replay
 
     out = replay(Path(args.log), Path(args.output) if args.output else None, spawn=args.spawn)
     print(out)
@@ -136,7 +136,7 @@ def _cmd_replay(args: argparse.Namespace) -> int:
 
 
 def _cmd_figures(args: argparse.Namespace) -> int:
-    from .figures import write_figures
+    from .reports.figures import write_figures
 
     for path in write_figures(Path(args.out)):
         print(path)
@@ -144,7 +144,7 @@ def _cmd_figures(args: argparse.Namespace) -> int:
 
 
 def _cmd_regress(args: argparse.Namespace) -> int:
-    from .regress import regress_command
+    from .reports.regress import regress_command
 
     return regress_command(Path(args.baseline), [Path(p) for p in args.paths], update=args.update,
                            jobs=args.jobs, logs_dir=Path(args.logs))

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from guidance import Threat, segment_exposure
+from rosefly.guidance import Threat, segment_exposure
 
 __all__ = ["ExposureMeter", "ExposureBlock"]
 

@@ -25,11 +25,11 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 
 
-import guidance
-from aircraft import Aircraft, TurnLimits
+from rosefly import guidance
+from rosefly.aircraft import Aircraft, TurnLimits
 
 from .exposure_meter import ExposureMeter
-from .flight_log import STATE_FIELDS, FlightLogWriter
+from .logs.flight_log import STATE_FIELDS, FlightLogWriter
 from .scenario import Scenario, VehicleSpec, plan_vehicle
 
 __all__ = ["VehicleReport", "FlightResult", "fly", "plan_scenario", "initial_heading"]

@@ -21,9 +21,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import aircraft
-import guidance
-from guidance.frame import wrap_angle
+from rosefly import aircraft
+from rosefly import guidance
+from rosefly.guidance.frame import wrap_angle
 
 __all__ = [
     "ScenarioError",

@@ -8,11 +8,11 @@ import jsbsim
 import numpy as np
 import pytest
 
-from aircraft import (SUPPORTED_MODELS, Aircraft, AircraftState, TrimError, UnknownAircraftError,
+from rosefly.aircraft import (SUPPORTED_MODELS, Aircraft, AircraftState, TrimError, UnknownAircraftError,
                       UnknownPropertyError, available_models, turn_limits)
-from aircraft.geodesy import WGS84_A, WGS84_B, WGS84_E2, LocalFrame, ecef_to_geodetic, geodetic_to_ecef
-from aircraft.loading import new_executive
-from aircraft.properties import CATALOGUE, BoundProperties, Property, catalogue_entry
+from rosefly.aircraft.geodesy import WGS84_A, WGS84_B, WGS84_E2, LocalFrame, ecef_to_geodetic, geodetic_to_ecef
+from rosefly.aircraft.loading import new_executive
+from rosefly.aircraft.properties import CATALOGUE, BoundProperties, Property, catalogue_entry
 
 ORIGIN = (45.0, -100.0)  # deg
 G = 9.80665

@@ -38,7 +38,7 @@ from rerun.chunk import RrdReader
 from scipy.integrate import quad
 from scipy.optimize import brentq
 
-from sim.cli import main
+from rosefly.sim.cli import main
 
 REPO = Path(__file__).resolve().parent.parent
 SCENARIOS = REPO / "scenarios"
@@ -798,7 +798,7 @@ def test_batch_bad_input_exits_2(workspace):
 
 
 def test_batch_gives_files_with_the_same_name_their_own_logs(tmp_path):
-    from sim.batch import run_batch
+    from rosefly.sim.runs.batch import run_batch
 
     for sub in ("a", "b"):
         (tmp_path / sub).mkdir()

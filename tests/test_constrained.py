@@ -6,11 +6,11 @@ import numpy as np
 import pytest
 from scipy.optimize import minimize
 
-import guidance as g
-from guidance.closed_form import single_threat
+from rosefly import guidance as g
+from rosefly.guidance.closed_form import single_threat
 
-pytestmark = pytest.mark.filterwarnings("error::guidance.PlanningWarning")
-from guidance.constrained import (LengthBoundError, constrained_extremal, cost_length_curve,
+pytestmark = pytest.mark.filterwarnings("error::rosefly.guidance.PlanningWarning")
+from rosefly.guidance.constrained import (LengthBoundError, constrained_extremal, cost_length_curve,
                                   length_bounds, plan_constrained)
 
 

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-import guidance as g
+from rosefly import guidance as g
 
 LIMIT = math.radians(6.0)  # rad/s
 

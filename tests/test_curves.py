@@ -6,12 +6,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-import guidance as g
-from sim.cli import main
-from sim.curves import curve_figure, vehicle_curve
-from sim.scenario import load_scenario
+from rosefly import guidance as g
+from rosefly.sim.cli import main
+from rosefly.sim.reports.curves import curve_figure, vehicle_curve
+from rosefly.sim.scenario import load_scenario
 
-pytestmark = pytest.mark.filterwarnings("error::guidance.PlanningWarning")
+pytestmark = pytest.mark.filterwarnings("error::rosefly.guidance.PlanningWarning")
 
 SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
 
@@ -59,7 +59,7 @@ def test_constrained_figure_paths_meet_their_constraints():
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    from sim.figures import constrained_paths
+    from rosefly.sim.reports.figures import constrained_paths
 
     fig = Figure()
     FigureCanvasAgg(fig)

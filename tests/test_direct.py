@@ -7,11 +7,11 @@ import pytest
 from scipy.integrate import quad
 from scipy.optimize import minimize, minimize_scalar
 
-import guidance as g
-from guidance.direct import _make_family, _Objective, _problem, plan_direct, solve_direct
-from guidance.exposure import segment_exposure_gradient
+from rosefly import guidance as g
+from rosefly.guidance.direct import _make_family, _Objective, _problem, plan_direct, solve_direct
+from rosefly.guidance.exposure import segment_exposure_gradient
 
-pytestmark = pytest.mark.filterwarnings("error::guidance.PlanningWarning")  # every warning is asserted
+pytestmark = pytest.mark.filterwarnings("error::rosefly.guidance.PlanningWarning")  # every warning is asserted
 
 RADAR = g.Radar(0.0, 0.0)
 START = (1.0, 0.0)
@@ -196,7 +196,7 @@ def test_exact_length_and_its_multiplier(factor):
 
 
 def test_agrees_with_the_constrained_planner():
-    constrained = pytest.importorskip("guidance.constrained")
+    constrained = pytest.importorskip("rosefly.guidance.constrained")
     target = 1.3 * g.single_threat(1.0, 1.0, math.pi / 4).length
     direct = plan_direct(START, _goal(45), [RADAR], length=target)
     other = constrained.plan_constrained(START, _goal(45), RADAR, length=target)
@@ -324,7 +324,7 @@ def _km_goal(theta_f_deg):
 def test_dominant_radar_with_fuel_limit_matches_the_single_radar_planner(theta_f):
     # the optimum leaves at 2 theta_f > 90 deg to the start-goal line: the lateral family cannot
     # follow it, the polar family about the dominant radar can
-    constrained = pytest.importorskip("guidance.constrained")
+    constrained = pytest.importorskip("rosefly.guidance.constrained")
     fuel = 1.5 * g.single_threat(1e4, 1e4, math.radians(theta_f)).length
     p = plan_direct(KM_START, _km_goal(theta_f), [DOMINANT, NEGLIGIBLE], max_length=fuel)
     single = constrained.plan_constrained(KM_START, _km_goal(theta_f), DOMINANT, max_length=fuel)

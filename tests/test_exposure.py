@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-import guidance as g
+from rosefly import guidance as g
 
-pytestmark = pytest.mark.filterwarnings("error::guidance.PlanningWarning")
+pytestmark = pytest.mark.filterwarnings("error::rosefly.guidance.PlanningWarning")
 
 
 def _quad_segment(a, b, threat):

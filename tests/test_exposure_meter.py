@@ -10,8 +10,8 @@ import math
 import numpy as np
 import pytest
 
-from guidance import PassiveSensor, Radar
-from sim.exposure_meter import ExposureMeter
+from rosefly.guidance import PassiveSensor, Radar
+from rosefly.sim.exposure_meter import ExposureMeter
 
 
 def _radar_line(x: float, d: float) -> float:

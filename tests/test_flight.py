@@ -15,12 +15,12 @@ import numpy as np
 import pytest
 from scipy.constants import g as STANDARD_GRAVITY
 
-from aircraft import Aircraft, TrimError, UnknownAircraftError
-from aircraft.properties import WIND_NORTH
-from sim import flight
-from sim.flight import fly, initial_heading
-from sim.flight_log import FlightLogWriter, read_flight_log
-from sim.scenario import ScenarioError, load_scenario, parse_scenario
+from rosefly.aircraft import Aircraft, TrimError, UnknownAircraftError
+from rosefly.aircraft.properties import WIND_NORTH
+from rosefly.sim import flight
+from rosefly.sim.flight import fly, initial_heading
+from rosefly.sim.logs.flight_log import FlightLogWriter, read_flight_log
+from rosefly.sim.scenario import ScenarioError, load_scenario, parse_scenario
 
 SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
 

@@ -19,8 +19,8 @@ from mcap.writer import Writer as McapWriter
 from mcap_protobuf.decoder import DecoderFactory
 from scipy.spatial.transform import Rotation
 
-import guidance
-from sim.flight_log import (STATE_FIELDS, FlightLogError, FlightLogWriter, attitude_quaternion,
+from rosefly import guidance
+from rosefly.sim.logs.flight_log import (STATE_FIELDS, FlightLogError, FlightLogWriter, attitude_quaternion,
                             partial_path, read_flight_log)
 
 SCENARIO_TEXT = 'name = "two-ship"\n[[vehicles]]\nname = "uav1"\n'

@@ -25,9 +25,9 @@ import pytest
 from scipy import integrate
 from scipy.constants import g as STANDARD_GRAVITY
 
-from sim.flight import VehicleReport, fly
-from sim.flight_log import FlightLog, ThreatRecord, read_flight_log
-from sim.scenario import Scenario, load_scenario, parse_scenario
+from rosefly.sim.flight import VehicleReport, fly
+from rosefly.sim.logs.flight_log import FlightLog, ThreatRecord, read_flight_log
+from rosefly.sim.scenario import Scenario, load_scenario, parse_scenario
 
 SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
 

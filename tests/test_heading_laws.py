@@ -19,9 +19,9 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-import guidance as g
+from rosefly import guidance as g
 
-pytestmark = pytest.mark.filterwarnings("error::guidance.PlanningWarning")
+pytestmark = pytest.mark.filterwarnings("error::rosefly.guidance.PlanningWarning")
 
 THREAT_EN = (1500.0, -2500.0)  # off the origin, so the law's frame is not the identity
 START_BEARING = math.radians(20.0)  # of the start, counter-clockwise from east, seen from the threat

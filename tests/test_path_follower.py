@@ -8,10 +8,10 @@ import math
 import numpy as np
 import pytest
 
-import guidance as g
-from guidance.plan import polyline_plan
+from rosefly import guidance as g
+from rosefly.guidance.plan import polyline_plan
 
-pytestmark = pytest.mark.filterwarnings("error::guidance.PlanningWarning")
+pytestmark = pytest.mark.filterwarnings("error::rosefly.guidance.PlanningWarning")
 
 
 def _fly_kinematic(plan, start, heading, speed=50.0, max_turn_rate=math.radians(6.0), dt=0.1):

@@ -12,12 +12,12 @@ import numpy as np
 import pytest
 from matplotlib.figure import Figure
 
-import guidance
-from guidance import single_threat
-from sim.figures import (FIGURES, RANGE_RATIOS, r_max_label, radar_length, radar_paths, radar_r_max,
+from rosefly import guidance
+from rosefly.guidance import single_threat
+from rosefly.sim.reports.figures import (FIGURES, RANGE_RATIOS, r_max_label, radar_length, radar_paths, radar_r_max,
                          radar_versus_passive, write_figures)
-from sim.flight_log import FlightLogWriter, read_flight_log
-from sim.pictures import (PLAN_LABEL, REPORT_NAME, TRACK_LABEL, batch_report, flight_figure, flight_png,
+from rosefly.sim.logs.flight_log import FlightLogWriter, read_flight_log
+from rosefly.sim.reports.pictures import (PLAN_LABEL, REPORT_NAME, TRACK_LABEL, batch_report, flight_figure, flight_png,
                           scale_bar_length)
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
@@ -37,8 +37,8 @@ def png_size(path: Path) -> tuple[int, int]:
 @pytest.fixture(scope="module")
 def real_flight(tmp_path_factory) -> Path:
     """A real closed-loop flight on JSBSim (about 135 s of flight)."""
-    from sim.flight import fly
-    from sim.scenario import load_scenario
+    from rosefly.sim.flight import fly
+    from rosefly.sim.scenario import load_scenario
 
     result = fly(load_scenario(Path(__file__).parents[1] / "scenarios" / "radar_asymmetric_ov10.toml"),
                  logs_dir=tmp_path_factory.mktemp("logs"))

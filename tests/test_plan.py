@@ -5,9 +5,9 @@ import math
 import numpy as np
 import pytest
 
-import guidance as g
+from rosefly import guidance as g
 
-pytestmark = pytest.mark.filterwarnings("error::guidance.PlanningWarning")
+pytestmark = pytest.mark.filterwarnings("error::rosefly.guidance.PlanningWarning")
 
 # Gauss-Legendre nodes and weights on [0, 1]: an exposure quadrature independent of guidance.exposure
 _NODES, _WEIGHTS = np.polynomial.legendre.leggauss(8)
@@ -176,7 +176,7 @@ def test_plan_errors():
 
 
 def _polyline_plan(radar):
-    from guidance.plan import polyline_plan
+    from rosefly.guidance.plan import polyline_plan
 
     return polyline_plan(np.array([[5000.0, 0.0], [5000.0, 5000.0]]), (radar,), "test")
 

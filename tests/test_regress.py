@@ -9,9 +9,9 @@ from pathlib import Path
 
 import pytest
 
-from sim.batch import run_batch
-from sim.cli import main as rosefly
-from sim.regress import (DEFAULT_TOLERANCES, QUANTITIES, RegressError, Tolerance, compare, load_baseline,
+from rosefly.sim.runs.batch import run_batch
+from rosefly.sim.cli import main as rosefly
+from rosefly.sim.reports.regress import (DEFAULT_TOLERANCES, QUANTITIES, RegressError, Tolerance, compare, load_baseline,
                          read_summary, regress_command, scenario_key)
 
 REPO = Path(__file__).resolve().parent.parent

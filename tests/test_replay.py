@@ -13,9 +13,9 @@ import numpy as np
 import pytest
 from rerun.chunk import RrdReader
 
-import guidance
-from sim.flight_log import STATE_FIELDS, FlightLogError, FlightLogWriter, attitude_quaternion, read_flight_log
-from sim.replay import (APPLICATION_ID, PLOT_PANELS, TIMELINE, ReplayError, body_quaternions, equal_rate_range,
+from rosefly import guidance
+from rosefly.sim.logs.flight_log import STATE_FIELDS, FlightLogError, FlightLogWriter, attitude_quaternion, read_flight_log
+from rosefly.sim.reports.replay import (APPLICATION_ID, PLOT_PANELS, TIMELINE, ReplayError, body_quaternions, equal_rate_range,
                         plot_entity, recording_id, replay, threat_rings, vehicle_entity)
 
 RADAR = guidance.Radar(3000.0, -2000.0, power=2.0, up=150.0)
@@ -75,8 +75,8 @@ def two_ship(tmp_path_factory) -> tuple[Path, dict[str, dict[str, np.ndarray]]]:
 @pytest.fixture(scope="module")
 def real_flight(tmp_path_factory) -> Path:
     """A real closed-loop flight on JSBSim (about 135 s of flight, 1351 logged steps)."""
-    from sim.flight import fly
-    from sim.scenario import load_scenario
+    from rosefly.sim.flight import fly
+    from rosefly.sim.scenario import load_scenario
 
     result = fly(load_scenario(Path(__file__).parents[1] / "scenarios" / "radar_asymmetric_ov10.toml"),
                  logs_dir=tmp_path_factory.mktemp("logs"))

@@ -9,8 +9,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-import guidance
-from sim.scenario import (ScenarioError, Wind, find_scenarios, load_scenario, parse_scenario,
+from rosefly import guidance
+from rosefly.sim.scenario import (ScenarioError, Wind, find_scenarios, load_scenario, parse_scenario,
                           plan_vehicle)
 
 SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"

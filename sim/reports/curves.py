@@ -15,9 +15,9 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from guidance.constrained import CostLengthCurve, cost_length_curve, length_bounds
+from rosefly.guidance.constrained import CostLengthCurve, cost_length_curve, length_bounds
 
-from .scenario import Scenario
+from ..scenario import Scenario
 
 __all__ = ["vehicle_curve", "curve_figure", "write_cost_length_curves"]
 

@@ -20,8 +20,8 @@ from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any, TextIO
 
-from .flight import VehicleReport, fly
-from .scenario import ScenarioError, find_scenarios, load_scenario
+from ..flight import VehicleReport, fly
+from ..scenario import ScenarioError, find_scenarios, load_scenario
 
 __all__ = ["ScenarioOutcome", "BatchResult", "run_batch", "fly_and_record", "log_stems", "strict_json",
            "SUMMARY_JSON", "SUMMARY_CSV"]
@@ -125,11 +125,11 @@ def fly_and_record(file: str, logs_dir: str, replay: bool = False, pictures: boo
         result = fly(scenario, logs_dir=logs_dir, log_name=f"{log_stem or Path(file).stem}.mcap")
         png = rrd = None
         if pictures:
-            from .pictures import flight_png
+            from ..reports.pictures import flight_png
 
             png = str(flight_png(result.log_path, result.log_path.with_suffix(".png")))
         if replay:
-            from .replay import replay as replay_log
+            from ..reports.replay import replay as replay_log
 
             rrd = str(replay_log(result.log_path))
         return ScenarioOutcome(file=file, scenario=scenario_name,

@@ -45,7 +45,7 @@ from mcap.reader import make_reader
 from mcap_protobuf.decoder import DecoderFactory
 from mcap_protobuf.schema import build_file_descriptor_set
 
-from guidance import PassiveSensor, Plan, Radar, Threat
+from rosefly.guidance import PassiveSensor, Plan, Radar, Threat
 
 __all__ = [
     "STATE_FIELDS", "WORLD_FRAME", "METADATA_NAME", "SCENARIO_MEDIA_TYPE",

@@ -438,7 +438,7 @@ def collect_records(paths: Sequence[str | Path], *, jobs: int | None = None, log
     for p in summaries:
         add(read_summary(p), str(p))
     if scenario_paths:
-        from .batch import run_batch  # flies JSBSim; a comparison of summaries never needs it
+        from ..runs.batch import run_batch  # flies JSBSim; a comparison of summaries never needs it
 
         result = run_batch(scenario_paths, jobs=jobs, logs_dir=logs_dir, pictures=False, progress=progress)
         add(records_from_summary(result.summary(), str(result.logs_dir / "summary.json")),

@@ -19,8 +19,8 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-import guidance
-from guidance import single_threat
+from rosefly import guidance
+from rosefly.guidance import single_threat
 
 __all__ = ["FigureFunction", "FIGURES", "RANGE_RATIOS", "THETA_F_DEG", "write_figures",
            "radar_paths", "passive_paths", "radar_r_max", "radar_length", "radar_versus_passive",

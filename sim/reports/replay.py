@@ -46,7 +46,7 @@ import rerun as rr
 import rerun.blueprint as rrb
 from scipy.spatial.transform import Rotation
 
-from .flight_log import FlightLog, PlanRecord, ThreatRecord, VehicleTrack, read_flight_log
+from ..logs.flight_log import FlightLog, PlanRecord, ThreatRecord, VehicleTrack, read_flight_log
 
 __all__ = [
     "APPLICATION_ID", "TIMELINE", "PLOT_PANELS", "ReplayError",

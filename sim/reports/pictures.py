@@ -17,7 +17,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from mpl_toolkits.axes_grid1.anchored_artists import AnchoredSizeBar
 
-from .flight_log import FlightLog, read_flight_log
+from ..logs.flight_log import FlightLog, read_flight_log
 from .replay import planned_exposure_at, threat_rings
 
 __all__ = ["flight_figure", "flight_png", "batch_report", "REPORT_NAME", "TRACK_LABEL", "PLAN_LABEL",

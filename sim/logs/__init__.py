@@ -1,0 +1,1 @@
+"""Log formats: the MCAP flight log (schema, writer, reader) and the run summary."""

@@ -1,0 +1,1 @@
+"""Runs of many flights: batches of scenario files and the executors that fly them."""
