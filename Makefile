@@ -27,3 +27,30 @@ bench: $(STAMP)
 
 clean:
 	rm -rf $(VENV) build *.egg-info .pytest_cache
+
+# Mutation testing of the core modules (long; not part of `make test`; tests/mutation/README.md).
+# mutmut names modules by file path, so it runs in $(MUTATE_DIR), a fresh copy of the checkout laid
+# out as installed (rosefly/guidance, rosefly/aircraft, rosefly/sim), and keeps its results there:
+# each `make mutate` starts afresh, so the score is that of the current tests.
+# MUTANTS="rosefly.guidance.exposure.* rosefly.sim.flight.*" runs a subset (others stay "not
+# checked"); MUTATE_JOBS is the number of worker processes; the surviving mutants and their diffs
+# are written to $(MUTATE_SURVIVORS)/survivors-<module>.txt.
+MUTATE_STAMP := $(VENV)/.installed-mutate
+MUTATE_DIR := build/mutate
+MUTATE_JOBS ?= 2
+MUTANTS ?=
+MUTATE_SURVIVORS ?= $(MUTATE_DIR)/survivors
+
+.PHONY: mutate
+
+$(MUTATE_STAMP): $(STAMP)
+	$(BIN)/python -m pip install --quiet -e ".[test,mutate]"
+	touch $(MUTATE_STAMP)
+
+mutate: $(MUTATE_STAMP)
+	rm -rf $(MUTATE_DIR)
+	mkdir -p $(MUTATE_DIR)/rosefly
+	cp -R guidance aircraft sim $(MUTATE_DIR)/rosefly/
+	cp -R tests scenarios pyproject.toml $(MUTATE_DIR)/
+	cd $(MUTATE_DIR) && CI=$${CI:-1} $(abspath $(BIN))/mutmut run --max-children $(MUTATE_JOBS) $(MUTANTS)
+	cd $(MUTATE_DIR) && $(abspath $(BIN))/python tests/mutation/report.py --survivors $(abspath $(MUTATE_SURVIVORS))

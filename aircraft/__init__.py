@@ -7,13 +7,19 @@ The only package that knows JSBSim and its units. Typical use::
         plane.initialise(east=0.0, north=0.0, altitude=1500.0, airspeed=52.0, heading=0.0)
         plane.step(turn_rate=math.radians(3.0), altitude=1500.0, airspeed=52.0, steps=120)
         state = plane.state
+
+The names that need JSBSim (``Aircraft``, its defaults, ``available_models``) are imported on
+first use, so that checking a scenario against the envelope (``envelope_problems``) does not load
+JSBSim.
 """
 
-from .aircraft import DEFAULT_INNER_LOOP_RATE, DEFAULT_MAX_BANK, Aircraft
+from __future__ import annotations
+
+import importlib
+
 from .envelope import MAX_DT, MIN_DT, EnvelopeProblem, envelope_problems, setup_problems
 from .errors import AircraftError, TrimError, UnknownAircraftError, UnknownPropertyError
 from .limits import TurnLimits, turn_limits
-from .loading import available_models
 from .models import SUPPORTED_MODELS, LoopGains, ModelSpec
 from .state import AircraftState
 
@@ -38,3 +44,20 @@ __all__ = [
     "MAX_DT",
     "MIN_DT",
 ]
+
+_NEED_JSBSIM = {"Aircraft": "aircraft", "DEFAULT_MAX_BANK": "aircraft", "DEFAULT_INNER_LOOP_RATE": "aircraft",
+                "available_models": "loading"}  # name -> the module of this package that defines it
+
+
+def __getattr__(name: str) -> object:
+    """A name that needs JSBSim, imported from its module on first use."""
+    module = _NEED_JSBSIM.get(name)
+    if module is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(f".{module}", __name__), name)
+    globals()[name] = value  # later uses do not come here again
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_NEED_JSBSIM))

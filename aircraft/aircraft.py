@@ -2,7 +2,8 @@
 
 This is the only place that drives an ``FGFDMExec``. Its inputs and outputs are SI and the local
 east-north-up frame about a world origin at sea level; feet, knots and degrees stay behind the
-property catalogue.
+property catalogue. Directions are JSBSim's true ones, clockwise from true north where the
+aircraft is, wrapped to (-pi, pi].
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ import jsbsim
 
 from .envelope import envelope_problems, setup_problems
 from .errors import TrimError, UnknownAircraftError
-from .geodesy import LocalFrame
+from .geodesy import LocalFrame, wrap_angle
 from .inner_loops import InnerLoops, TrimmedControls
 from .limits import TurnLimits, turn_limits
 from .loading import available_models, new_executive
@@ -42,11 +43,6 @@ DEFAULT_INNER_LOOP_RATE = 20.0
 _STATE_ENTRIES = (ECEF_X, ECEF_Y, ECEF_Z, VELOCITY_NORTH, VELOCITY_EAST, VELOCITY_DOWN, SIM_TIME, ALTITUDE_SL,
                   ALTITUDE_AGL, HEADING, ROLL, PITCH, TRUE_AIRSPEED, CALIBRATED_AIRSPEED, HEADING_RATE,
                   WEIGHT_ON_WHEELS, LATITUDE, LONGITUDE)
-
-
-def _wrap(angle: float) -> float:
-    """Angle wrapped to [-pi, pi], rad."""
-    return math.remainder(angle, 2.0 * math.pi)
 
 
 def _require_finite(**values: float) -> None:
@@ -329,7 +325,7 @@ class Aircraft:
             nan = math.nan
             return AircraftState(time=sim_time - self._start_time, east=nan, north=nan, up=nan, altitude=altitude,
                                  altitude_agl=altitude_agl, latitude=nan, longitude=nan, course=nan,
-                                 heading=heading, bank=bank, pitch=pitch, airspeed=airspeed,
+                                 heading=wrap_angle(heading), bank=bank, pitch=pitch, airspeed=airspeed,
                                  calibrated_airspeed=calibrated_airspeed, ground_speed=nan,
                                  vertical_speed=-v_down, turn_rate=heading_rate,
                                  failed=f"the JSBSim state is not finite ({', '.join(bad)})")
@@ -344,8 +340,8 @@ class Aircraft:
                       f"{self.model} limit {self.spec.stall_speed:.1f} m/s")
         return AircraftState(time=sim_time - self._start_time, east=east, north=north, up=up, altitude=altitude,
                              altitude_agl=altitude_agl, latitude=math.degrees(latitude),
-                             longitude=math.degrees(longitude), course=math.atan2(v_east, v_north),
-                             heading=_wrap(heading), bank=bank, pitch=pitch, airspeed=airspeed,
+                             longitude=math.degrees(longitude), course=wrap_angle(math.atan2(v_east, v_north)),
+                             heading=wrap_angle(heading), bank=bank, pitch=pitch, airspeed=airspeed,
                              calibrated_airspeed=calibrated_airspeed, ground_speed=math.hypot(v_east, v_north),
                              vertical_speed=-v_down, turn_rate=heading_rate, failed=failed)
 

@@ -1,7 +1,8 @@
 """Where the supported aircraft can be flown: the checks made before JSBSim sees a start.
 
 One source of truth for the aircraft (``Aircraft`` refuses such starts) and for the scenario
-loader (which rejects such files before any flight, naming the field).
+loader (which rejects such files before any flight, naming the field). Importing it does not load
+JSBSim (checking a scenario file stays quick).
 """
 
 from __future__ import annotations
@@ -9,7 +10,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from .loading import available_models
+from .atmosphere import calibrated_airspeed
 from .models import SUPPORTED_MODELS
 
 __all__ = ["MAX_DT", "MIN_DT", "MAX_ORIGIN_LATITUDE", "MAX_WIND_FRACTION", "MAX_BANK_LIMIT",
@@ -48,6 +49,8 @@ def setup_problems(model: str, dt: float, origin_lat_deg: float) -> list[Envelop
     """Problems with the model name, the step and the origin (empty when all is well)."""
     problems = []
     if model not in SUPPORTED_MODELS:
+        from .loading import available_models  # JSBSim, only to say why a model is refused
+
         bundled = model in available_models()
         why = "bundled with JSBSim but rosefly has no tuned inner loops for it" if bundled else "not a JSBSim model"
         problems.append(EnvelopeProblem("model", f"{model!r} is {why}; supported: {', '.join(sorted(SUPPORTED_MODELS))}"))
@@ -70,7 +73,8 @@ def envelope_problems(model: str, *, altitude: float, airspeed: float, max_bank:
     altitude : float
         m above sea level.
     airspeed : float
-        True airspeed, m/s.
+        True airspeed, m/s; at ``altitude`` its calibrated airspeed in the standard atmosphere must
+        be at least the model's stall speed (else the first state JSBSim reports is stalled).
     max_bank : float
         Bank limit, rad.
     wind_speed : float
@@ -84,6 +88,12 @@ def envelope_problems(model: str, *, altitude: float, airspeed: float, max_bank:
     if not spec.min_airspeed <= airspeed <= spec.max_airspeed:
         problems.append(EnvelopeProblem("airspeed", f"airspeed must be within [{spec.min_airspeed:g}, "
                                         f"{spec.max_airspeed:g}] m/s true for {spec.name}, got {airspeed!r}"))
+    elif 0.0 < altitude <= spec.max_altitude:
+        calibrated = calibrated_airspeed(airspeed, altitude)
+        if calibrated < spec.stall_speed:
+            problems.append(EnvelopeProblem("airspeed", f"airspeed {airspeed:g} m/s true at {altitude:g} m is "
+                                            f"{calibrated:.1f} m/s calibrated, below the {spec.name} stall speed "
+                                            f"{spec.stall_speed:.1f} m/s calibrated"))
     if not 0.0 < max_bank <= MAX_BANK_LIMIT:
         problems.append(EnvelopeProblem("max_bank", f"max_bank must be within (0, 60] deg, got "
                                         f"{math.degrees(max_bank)!r} deg"))

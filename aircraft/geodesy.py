@@ -1,8 +1,11 @@
-"""WGS84 geodetic, Earth-centred Earth-fixed (ECEF) and local east-north-up (ENU) coordinates.
+"""WGS84 geodetic, Earth-centred Earth-fixed (ECEF) and local east-north-up (ENU) coordinates and directions.
 
 JSBSim reports its position exactly in WGS84 ECEF (``position/ecef-{x,y,z}-ft``); the planner
 works in a flat local frame about a world origin. This module converts between the two, exactly
 (no flat-Earth approximation), so that a flight's logged track and its plan share one frame.
+JSBSim's directions (heading, course, wind) are measured from true north where the aircraft is,
+which turns away from the frame's north axis as it flies east or west of the origin (the meridian
+convergence, :meth:`LocalFrame.convergence`); directions are wrapped to (-pi, pi] like guidance's.
 
 Angles are radians unless a name ends in ``_deg``; lengths are metres.
 """
@@ -20,6 +23,7 @@ __all__ = [
     "geodetic_to_ecef",
     "ecef_to_geodetic",
     "LocalFrame",
+    "wrap_angle",
 ]
 
 WGS84_A = 6378137.0
@@ -31,6 +35,17 @@ WGS84_B = WGS84_A * (1.0 - WGS84_F)
 WGS84_E2 = WGS84_F * (2.0 - WGS84_F)
 """First eccentricity squared."""
 _EP2 = WGS84_E2 / (1.0 - WGS84_E2)  # second eccentricity squared
+
+
+def wrap_angle(angle: float) -> float:
+    """Angle wrapped to (-pi, pi], rad.
+
+    The convention of ``rosefly.guidance.frame.wrap_angle`` (written again here: the aircraft
+    package does not depend on guidance); tests check that the two agree, at +-pi too. An angle
+    already inside comes back unchanged, to the bit (``math.remainder`` is exact).
+    """
+    wrapped = math.remainder(angle, 2.0 * math.pi)  # in [-pi, pi]: -pi only for a tie
+    return math.pi if wrapped == -math.pi else wrapped
 
 
 def _check_finite(**values: float) -> None:
@@ -155,6 +170,30 @@ class LocalFrame:
     def geodetic_to_enu(self, latitude: float, longitude: float, height: float) -> tuple[float, float, float]:
         """East, north, up (m) of a geodetic point (rad, rad, m above the ellipsoid)."""
         return self.ecef_to_enu(*geodetic_to_ecef(latitude, longitude, height))
+
+    def convergence(self, latitude: float, longitude: float) -> float:
+        """Direction of true north at a geodetic point, rad clockwise from this frame's north axis.
+
+        The meridian convergence between the point and the origin: add it to a direction measured
+        from true north at the point (a course, a heading) to measure it in this frame, subtract it
+        for the reverse. Zero on the origin's meridian; about ``-sin(latitude) * (longitude -
+        origin longitude)`` near the origin (-0.08 deg 10 km east of an origin at 40 deg N, -5 deg
+        at 89 deg N).
+
+        Parameters
+        ----------
+        latitude, longitude : float
+            Geodetic latitude and longitude of the point, rad.
+        """
+        sin_lat0, cos_lat0, _, _ = self._sincos
+        sin_lat, cos_lat = math.sin(latitude), math.cos(latitude)
+        dlon = longitude - math.radians(self.longitude_deg)
+        sin_dlon, cos_dlon = math.sin(dlon), math.cos(dlon)
+        # The point's north unit vector, (-sin lat cos lon, -sin lat sin lon, cos lat) in ECEF,
+        # on this frame's east and north axes; its small part along this frame's up is dropped.
+        east = -sin_lat * sin_dlon
+        north = sin_lat0 * sin_lat * cos_dlon + cos_lat0 * cos_lat
+        return math.atan2(east, north)
 
     def geodetic_at(self, east: float, north: float, height: float) -> tuple[float, float, float]:
         """The geodetic point at local ``east``, ``north`` (m) and ellipsoidal ``height`` (m).

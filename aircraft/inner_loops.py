@@ -23,11 +23,9 @@ from dataclasses import dataclass
 from .models import LoopGains
 from .properties import (AILERON_CMD, ALTITUDE_SL, ELEVATOR_CMD, HEADING_RATE, PITCH, PITCH_RATE, ROLL, ROLL_RATE, RUDDER_CMD,
                          THROTTLE_CMD, TRUE_AIRSPEED, VELOCITY_DOWN, YAW_RATE, BoundProperties)
+from .units import GRAVITY
 
-__all__ = ["GRAVITY", "TrimmedControls", "InnerLoops"]
-
-GRAVITY = 9.80665
-"""Standard gravity, m/s**2."""
+__all__ = ["TrimmedControls", "InnerLoops"]
 
 
 @dataclass(frozen=True)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from .inner_loops import GRAVITY
+from .units import GRAVITY
 
 __all__ = ["TurnLimits", "turn_limits"]
 

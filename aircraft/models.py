@@ -9,7 +9,7 @@ unit of the error (rad, rad/s, m, m/s).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from .units import KNOT
 
@@ -92,7 +92,8 @@ class ModelSpec:
         Highest altitude above sea level accepted by ``Aircraft.initialise``, m.
     stall_speed : float
         Calibrated airspeed below which a flight counts as failed (stalled), m/s: at or just above
-        the speed where the model mushes at full back pressure.
+        the speed where the model mushes at full back pressure. A start's true airspeed must be at
+        least this calibrated at its altitude (see :mod:`aircraft.envelope`).
     retract_gear : bool
         Retract the landing gear before trimming (the OV10 cannot trim with it down).
     throttle_guess : float
@@ -112,54 +113,31 @@ class ModelSpec:
     gains: LoopGains
 
 
+_GAINS = LoopGains(
+    turn_rate_ki=0.2, bank_kp=1.5, bank_ki=0.3, roll_rate_kd=0.3, max_roll_rate=math.radians(15.0),
+    bank_time_constant=0.5, yaw_damper=0.0, altitude_kp=0.2, max_climb_rate=3.0, climb_kp=0.03, climb_ki=0.01,
+    max_pitch_offset=math.radians(12.0), pitch_kp=3.0, pitch_rate_kd=1.0, speed_kp=0.1, speed_ki=0.02)
+"""The inner-loop gains tuned on the c172x; each other model changes only the gains its entry names."""
+
 SUPPORTED_MODELS: dict[str, ModelSpec] = {
     spec.name: spec
     for spec in (
-        ModelSpec(
-            name="c172x",
-            description="Cessna 172 (JSBSim c172x): trims 3-10 kft at 80-110 KCAS",
-            min_airspeed=30.0, max_airspeed=80.0, max_altitude=4000.0, stall_speed=49.0 * KNOT,
-            retract_gear=False, throttle_guess=0.6,
-            gains=LoopGains(
-                turn_rate_ki=0.2, bank_kp=1.5, bank_ki=0.3, roll_rate_kd=0.3, max_roll_rate=math.radians(15.0), bank_time_constant=0.5, yaw_damper=0.0,
-                altitude_kp=0.2, max_climb_rate=3.0, climb_kp=0.03, climb_ki=0.01,
-                max_pitch_offset=math.radians(12.0), pitch_kp=3.0, pitch_rate_kd=1.0,
-                speed_kp=0.1, speed_ki=0.02),
-        ),
-        ModelSpec(
-            name="OV10",
-            description="North American OV-10 Bronco (JSBSim OV10): twin turboprop, ~180 KCAS",
-            min_airspeed=50.0, max_airspeed=140.0, max_altitude=7000.0, stall_speed=40.0,
-            retract_gear=True, throttle_guess=0.6,
-            gains=LoopGains(
-                turn_rate_ki=0.2, bank_kp=1.5, bank_ki=0.3, roll_rate_kd=0.3, max_roll_rate=math.radians(15.0), bank_time_constant=0.5, yaw_damper=1.5,
-                altitude_kp=0.2, max_climb_rate=5.0, climb_kp=0.03, climb_ki=0.01,
-                max_pitch_offset=math.radians(12.0), pitch_kp=3.0, pitch_rate_kd=1.0,
-                speed_kp=0.1, speed_ki=0.02),
-        ),
-        ModelSpec(
-            name="J3Cub",
-            description="Piper J-3 Cub (JSBSim J3Cub): ~65 KCAS, below 10 kft",
-            min_airspeed=20.0, max_airspeed=50.0, max_altitude=3000.0, stall_speed=15.0,
-            retract_gear=False, throttle_guess=0.6,
-            gains=LoopGains(
-                turn_rate_ki=0.2, bank_kp=1.5, bank_ki=0.3, roll_rate_kd=0.3, max_roll_rate=math.radians(15.0), bank_time_constant=0.5, yaw_damper=0.0,
-                altitude_kp=0.2, max_climb_rate=2.0, climb_kp=0.03, climb_ki=0.01,
-                max_pitch_offset=math.radians(12.0), pitch_kp=3.0, pitch_rate_kd=1.0,
-                speed_kp=0.1, speed_ki=0.02),
-        ),
-        ModelSpec(
-            name="787-8",
-            description="Boeing 787-8 (JSBSim 787-8): twin turbofan airliner, ~250 KCAS",
-            min_airspeed=100.0, max_airspeed=260.0, max_altitude=13000.0, stall_speed=65.0,
-            retract_gear=True, throttle_guess=0.6,
-            gains=LoopGains(
-                turn_rate_ki=0.2, bank_kp=1.5, bank_ki=0.3, roll_rate_kd=0.3, max_roll_rate=math.radians(5.0), bank_time_constant=1.0, yaw_damper=0.0,
-                altitude_kp=0.2, max_climb_rate=5.0, climb_kp=0.03, climb_ki=0.01,
-                max_pitch_offset=math.radians(8.0), pitch_kp=3.0, pitch_rate_kd=1.0,
-                speed_kp=0.1, speed_ki=0.02),
-        ),
+        ModelSpec(name="c172x", description="Cessna 172 (JSBSim c172x): trims 3-10 kft at 80-110 KCAS",
+                  min_airspeed=30.0, max_airspeed=80.0, max_altitude=4000.0, stall_speed=49.0 * KNOT,
+                  retract_gear=False, throttle_guess=0.6, gains=_GAINS),
+        ModelSpec(name="OV10", description="North American OV-10 Bronco (JSBSim OV10): twin turboprop, ~180 KCAS",
+                  min_airspeed=50.0, max_airspeed=140.0, max_altitude=7000.0, stall_speed=40.0,
+                  retract_gear=True, throttle_guess=0.6,
+                  gains=replace(_GAINS, yaw_damper=1.5, max_climb_rate=5.0)),
+        ModelSpec(name="J3Cub", description="Piper J-3 Cub (JSBSim J3Cub): ~65 KCAS, below 10 kft",
+                  min_airspeed=20.0, max_airspeed=50.0, max_altitude=3000.0, stall_speed=15.0,
+                  retract_gear=False, throttle_guess=0.6, gains=replace(_GAINS, max_climb_rate=2.0)),
+        # An airliner rolls and pitches gently: slower roll-in, smaller pitch authority.
+        ModelSpec(name="787-8", description="Boeing 787-8 (JSBSim 787-8): twin turbofan airliner, ~250 KCAS",
+                  min_airspeed=100.0, max_airspeed=260.0, max_altitude=13000.0, stall_speed=65.0,
+                  retract_gear=True, throttle_guess=0.6,
+                  gains=replace(_GAINS, max_roll_rate=math.radians(5.0), bank_time_constant=1.0,
+                                max_climb_rate=5.0, max_pitch_offset=math.radians(8.0))),
     )
 }
 """Supported models by JSBSim name."""
-

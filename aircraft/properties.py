@@ -76,7 +76,6 @@ __all__ = [
     "VELOCITY_NORTH",
     "VELOCITY_EAST",
     "VELOCITY_DOWN",
-    "SIDESLIP",
     "WEIGHT_ON_WHEELS",
 ]
 
@@ -170,7 +169,6 @@ CALIBRATED_AIRSPEED = Property("velocities/vc-fps", "ft/s", "calibrated airspeed
 VELOCITY_NORTH = Property("velocities/v-north-fps", "ft/s", "ground velocity, north", to_si=_FPS)
 VELOCITY_EAST = Property("velocities/v-east-fps", "ft/s", "ground velocity, east", to_si=_FPS)
 VELOCITY_DOWN = Property("velocities/v-down-fps", "ft/s", "ground velocity, down", to_si=_FPS)
-SIDESLIP = Property("aero/beta-rad", "rad", "sideslip angle")
 WEIGHT_ON_WHEELS = Property("gear/wow", "bool", "1 when any landing gear touches the ground")
 
 CATALOGUE: tuple[Property, ...] = tuple(

@@ -1,6 +1,6 @@
 """Run every benchmark module's main(), in name order, or only those named on the command line.
 
-Usage: ``python -m benchmarks [guidance flight ...]``. Each prints its measurements and the ratio
+Usage: ``python -m benchmarks [guidance flight startup ...]``. Each prints its measurements and the ratio
 to its target, all measured in this one run.
 """
 

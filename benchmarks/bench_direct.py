@@ -33,17 +33,16 @@ def measure() -> dict[str, tuple[float, str]]:
     out: dict[str, tuple[float, str]] = {}
 
     seconds, p = best_of(lambda: plan_direct(start, _goal(45.0), [radar]))
-    d = p.diagnostics
-    out["radar 45 deg, free, tol 1e-6"] = (seconds, f"N={d['segments']} rel. error {p.cost / exact.cost - 1:.1e}")
+    out["radar 45 deg, free, tol 1e-6"] = (seconds, f"N={p.solution.segments} rel. error {p.cost / exact.cost - 1:.1e}")
     seconds, p = best_of(lambda: plan_direct(start, _goal(45.0), [radar], length=1.3 * exact.length))
-    out["radar 45 deg, length 1.3 l*"] = (seconds, f"N={p.diagnostics['segments']} lambda {p.diagnostics['lambda']:.3g}")
+    out["radar 45 deg, length 1.3 l*"] = (seconds, f"N={p.solution.segments} lambda {p.diagnostics['lambda']:.3g}")
     seconds, p = best_of(lambda: plan_direct(start, _goal(130.0), [radar], max_range=40e3))
     out["radar 130 deg, max range 4 r0 (Sec. 5.2.2)"] = (
-        seconds, f"N={p.diagnostics['segments']} cost*r0^3 {p.cost * 1e12:.6f} converged {p.diagnostics['converged']}")
+        seconds, f"N={p.solution.segments} cost*r0^3 {p.cost * 1e12:.6f} converged {p.converged}")
     two = [guidance.Radar(0.0, 6e3), guidance.Radar(5e3, -9e3, power=2.0)]
     seconds, p = best_of(lambda: plan_direct((-30e3, 0.0), (30e3, 0.0), two, max_length=84e3))
     out["two radars, fuel limit 1.4 d (multi-start)"] = (
-        seconds, f"N={p.diagnostics['segments']} converged {p.diagnostics['converged']}")
+        seconds, f"N={p.solution.segments} converged {p.converged}")
     seconds, s = best_of(lambda: solve_direct(start, _goal(45.0), radar, 64))
     out["Hebert polyline, 64 segments"] = (seconds, f"rel. error {s.cost / exact.cost - 1:.1e}")
     return out

@@ -1,7 +1,7 @@
 """Benchmark: replaying a 600 s flight (10 Hz, 6000 states per vehicle) into a Rerun recording.
 
 The log is synthetic but complete: a closed-form radar plan flown exactly at 90 m/s for 600 s,
-written with the real :class:`sim.flight_log.FlightLogWriter`. Timed separately: reading the MCAP
+written with the real :class:`sim.logs.writer.FlightLogWriter`. Timed separately: reading the MCAP
 log, writing the .rrd from the read log, and the whole :func:`sim.replay.replay` (target < 2 s).
 Also timed: the flight PNG of the same log.
 """
@@ -27,7 +27,8 @@ _TARGET = 2.0  # s for the whole replay
 def write_benchmark_log(path: Path, flight_time: float = _FLIGHT_TIME, rate: float = _RATE) -> int:
     """Write a one-vehicle log of ``flight_time`` s at ``rate`` Hz; returns the number of states."""
     from rosefly import guidance
-    from rosefly.sim.logs.flight_log import STATE_FIELDS, FlightLogWriter
+    from rosefly.sim.logs.schema import STATE_FIELDS
+    from rosefly.sim.logs.writer import FlightLogWriter
 
     radar = guidance.Radar(0.0, 0.0)
     length = _SPEED * flight_time
@@ -60,7 +61,7 @@ def write_benchmark_log(path: Path, flight_time: float = _FLIGHT_TIME, rate: flo
 
 def measure() -> dict[str, float]:
     """Best-of-three times, s: read the log, write the .rrd, whole replay, flight PNG; and the sizes."""
-    from rosefly.sim.logs.flight_log import read_flight_log
+    from rosefly.sim.logs.reader import read_flight_log
     from rosefly.sim.reports.pictures import flight_png
     from rosefly.sim.reports.replay import replay, write_recording
 

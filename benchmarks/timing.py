@@ -1,4 +1,4 @@
-"""Timing used by every benchmark: the best of a few repeats, measured in this run."""
+"""Timing shared by the benchmarks: the best of a few repeats, measured in this run."""
 
 from __future__ import annotations
 

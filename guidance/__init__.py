@@ -1,32 +1,40 @@
-"""Threat-aware path planning: threats, exposure, planners, plans and guidance laws.
+"""Threat-aware path planning: threats, exposure, planning problems, planners, plans and guidance laws.
 
 Pure NumPy/SciPy. SI units throughout: metres, seconds, radians; courses are true courses over
 ground, clockwise from north.
 """
 
-from .constrained import (ConstrainedSolution, CostLengthCurve, LengthBoundError, constrained_extremal,
-                          cost_length_curve, length_bounds, plan_constrained)
-from .course_control import TurnRateCommand, turn_rate_command
 from .closed_form import SingleThreatSolution, go_around_cost, single_threat
-from .errors import InfeasiblePlanError, NoOptimalPathError, PlanningError, PlanningWarning
+from .closed_form_plan import plan_closed_form
+from .constrained import (ConstrainedSolution, CostLengthCurve, constrained_extremal, cost_length_curve,
+                          length_bounds, plan_constrained)
+from .course_control import TurnRateCommand, turn_rate_command
 from .direct import DirectSolution, plan_direct, solve_direct
+from .errors import (InfeasiblePlanError, LengthBoundError, NoOptimalPathError, PlanningError, PlanningTypeError,
+                     PlanningWarning)
 from .exposure import (arc_length, cumulative_exposure, path_exposure, path_length, segment_exposure,
                        segment_exposure_gradient)
 from .frame import ThreatFrame, wrap_angle
 from .heading_laws import CourseCommand, FeedbackHeadingLaw, OpenLoopHeadingLaw, heading_law
+from .laws import LAW_NAMES, GuidanceLaw, LawState, build_law, law_names, register_law, unregister_law
 from .path_follower import FollowerCommand, PathFollower
-from .plan import METHODS, ClosedFormGeometry, Plan, plan
+from .plan import Plan
+from .planners import METHODS, check_problem, plan, planner_names, register_planner, unregister_planner
+from .problem import PlannerEntry, PlanningProblem
 from .threats import PassiveSensor, Radar, Threat
 
 __all__ = [
     "Threat", "Radar", "PassiveSensor",
     "segment_exposure", "segment_exposure_gradient", "path_exposure", "cumulative_exposure", "path_length", "arc_length",
     "SingleThreatSolution", "single_threat", "go_around_cost",
-    "PlanningError", "NoOptimalPathError", "InfeasiblePlanError", "PlanningWarning",
+    "PlanningError", "PlanningTypeError", "NoOptimalPathError", "InfeasiblePlanError", "LengthBoundError",
+    "PlanningWarning",
     "ThreatFrame", "wrap_angle",
-    "Plan", "ClosedFormGeometry", "plan", "METHODS",
+    "PlanningProblem", "check_problem", "PlannerEntry", "register_planner", "unregister_planner", "planner_names",
+    "Plan", "plan", "METHODS",
     "CourseCommand", "OpenLoopHeadingLaw", "FeedbackHeadingLaw", "heading_law",
+    "LawState", "GuidanceLaw", "build_law", "register_law", "unregister_law", "law_names", "LAW_NAMES",
     "FollowerCommand", "PathFollower", "TurnRateCommand", "turn_rate_command",
-    "plan_constrained", "constrained_extremal", "cost_length_curve", "length_bounds", "ConstrainedSolution",
-    "CostLengthCurve", "LengthBoundError", "plan_direct", "solve_direct", "DirectSolution",
+    "plan_closed_form", "plan_constrained", "constrained_extremal", "cost_length_curve", "length_bounds",
+    "ConstrainedSolution", "CostLengthCurve", "plan_direct", "solve_direct", "DirectSolution",
 ]

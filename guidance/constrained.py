@@ -23,11 +23,11 @@ This is Hebert's Eq. 5.12-5.13 rewritten in ``u``: both vanish on the same curve
 log-polar arc length ``sigma = int ds / r`` the extremal is ``du/dsigma = cos a``,
 ``dtheta/dsigma = sin a``, ``da/dsigma = G sin a`` with ``G = (k - lambda r**n) / (1 + lambda
 r**n)``; this parametrisation stays smooth where the path leaves radially or loops far out. It is
-solved by Chebyshev collocation of the integral form ``a(t) = a(0) + Lambda int_0^t G sin a``
-(``t = sigma / Lambda``) with Newton's method: unknowns ``a`` at the nodes, the span ``Lambda``
-and the multiplier as ``beta = atan(lambda r0**n)`` (the straight line is ``beta = pi/2``);
-equations ``u(1) = ln(rf / r0)``, ``theta(1) = theta_f`` and the length (Clenshaw-Curtis
-quadrature). Solutions are continued in the length, with tangent predictors, from the closed
+solved by Chebyshev collocation (:mod:`guidance.collocation`) of the integral form
+``a(t) = a(0) + Lambda int_0^t G sin a`` (``t = sigma / Lambda``) with Newton's method:
+unknowns ``a`` at the nodes, the span ``Lambda`` and the multiplier as
+``beta = atan(lambda r0**n)`` (the straight line is ``beta = pi/2``); equations
+``u(1) = ln(rf / r0)``, ``theta(1) = theta_f`` and the length (Clenshaw-Curtis quadrature). Solutions are continued in the length, with tangent predictors, from the closed
 form (``lambda = 0``) or, beyond it, from the extremal that crosses the constant-range circle
 ``r**n = k / lambda`` at ``sqrt(r0 rf)``.
 
@@ -53,37 +53,36 @@ import dataclasses
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-from functools import lru_cache
 
 import numpy as np
 from numpy.polynomial import chebyshev as cheb
 from numpy.typing import ArrayLike
-from scipy.fft import dct
-from scipy.linalg import lu_factor, lu_solve
 from scipy.optimize import brentq
 
+from . import closed_form_plan
+from . import collocation
+from .collocation import (ChebyshevGrid, Point, Settings, chebyshev_coefficients, chebyshev_grid, continue_to, refine,
+                          switch, tail, tangent)
 from .closed_form import single_threat
-from .errors import InfeasiblePlanError, PlanningError
+from .errors import InfeasiblePlanError, LengthBoundError, PlanningError
 from .frame import ThreatFrame
-from .plan import Plan, plan_closed_form, polyline_plan
+from .plan import Plan, polyline_plan
+from .problem import PlannerEntry, PlanningProblem, as_problem, optimum_exists, require
 from .threats import Threat
 
 __all__ = ["ConstrainedSolution", "CostLengthCurve", "LengthBoundError", "constrained_extremal",
-           "length_bounds", "plan_constrained", "cost_length_curve"]
+           "length_bounds", "plan_constrained", "cost_length_curve", "METHOD", "ENTRY", "accepts", "solve"]
 
 METHOD = "constrained"
 
-# Collocation sizes: continuation starts on the first and doubles when the Chebyshev tail of
-# a(t) exceeds _COARSE_TAIL; results are refined until it is below _TAIL_TOL (rad).
+# Collocation sizes: continuation starts on the first grid and doubles it (up to 512) when the
+# Chebyshev tail of a(t) exceeds 1e-7 rad; results are refined until it is below 1e-10 rad.
+# Newton stops at steps of 1e-13 (final members) or 1e-10 (members on the way), 30 at most.
 _NODES_START = 32
-_NODES_MAX = 512
-_COARSE_TAIL = 1e-7
-_TAIL_TOL = 1e-10
+_SETTINGS = Settings(max_nodes=512, coarse_tail=1e-7, tail_tol=1e-10, newton_tol=1e-13, continue_tol=1e-10,
+                     newton_iterations=30)
 # Longest scaled length (in units of r0) searched for the fold of the multiplier.
 _LONGEST_SEARCH = 1e4
-_NEWTON_TOL = 1e-13      # final members
-_CONTINUE_TOL = 1e-10    # members on the way
-_NEWTON_ITER = 30
 # Vertices of the path: steps of at most _POLYLINE_STEP in both ``ds / r`` (the angle a segment
 # spans as seen from the threat) and the turn of the track; chords then keep the polyline's
 # exposure and length within ~1e-8 of the curve's.
@@ -93,102 +92,91 @@ _FINE_SAMPLES = 4001
 _STRAIGHT_REL = 1e-10
 
 
-class LengthBoundError(InfeasiblePlanError):
-    """The requested length lies outside the lengths of minimising paths.
-
-    Attributes
-    ----------
-    length : float
-        The requested length, m.
-    bound : float
-        The bound that was hit, m.
-    which : str
-        ``"distance"`` (below the straight-line distance, Remark 5.3.1) or ``"longest"`` (above
-        the longest minimising path, Proposition 5.3.1).
-    """
-
-    def __init__(self, message: str, *, length: float, bound: float, which: str) -> None:
-        super().__init__(message)
-        self.length = length
-        self.bound = bound
-        self.which = which
-
-
 # --------------------------------------------------------------------------------------------
-# Chebyshev collocation in t = sigma / Lambda, sigma = int ds / r the log-polar arc length
-
-
-@dataclass(frozen=True)
-class _Grid:
-    n: int
-    t: np.ndarray         # t_j = (1 - cos(pi j / n)) / 2, from 0 to 1
-    integral: np.ndarray  # (integral @ f)_i = int_0^t_i f dt for f sampled at the nodes
-    weights: np.ndarray   # int_0^1 f dt (Clenshaw-Curtis): the last row of integral
-
-
-@lru_cache(maxsize=16)
-def _grid(n: int) -> _Grid:
-    """Chebyshev-Lobatto nodes on [0, 1] and the spectral integration matrix."""
-    x = np.cos(np.pi * np.arange(n + 1) / n)
-    coeffs = _coefficients(np.eye(n + 1))                 # column j: coefficients of e_j
-    antider = cheb.chebint(coeffs, lbnd=1.0, axis=0)      # int_1^x in x; t = (1 - x) / 2
-    integral = -0.5 * cheb.chebval(x, antider).T
-    integral[0] = 0.0
-    weights = integral[-1].copy()
-    t = (1.0 - x) / 2.0
-    for a in (t, integral, weights):
-        a.setflags(write=False)
-    return _Grid(n=n, t=t, integral=integral, weights=weights)
-
-
-def _coefficients(values: np.ndarray) -> np.ndarray:
-    """Chebyshev coefficients (in x = 1 - 2 t) of values at the Lobatto nodes (DCT-I, along axis 0)."""
-    n = values.shape[0] - 1
-    a = dct(values, type=1, axis=0) / n
-    a[0] /= 2.0
-    a[-1] /= 2.0
-    return a
-
-
-def _resample(values: np.ndarray, n: int) -> np.ndarray:
-    """Values at the ``n + 1`` Lobatto nodes of the interpolant through ``values``."""
-    return cheb.chebval(1.0 - 2.0 * _grid(n).t, _coefficients(values))
+# The collocation system in t = sigma / Lambda, sigma = int ds / r the log-polar arc length
 
 
 @dataclass(frozen=True)
 class _Problem:
-    """The scaled problem: ranges in units of r0, ``uf = ln(rf / r0)``."""
+    """The scaled problem as a collocation system: ranges in units of r0, ``uf = ln(rf / r0)``.
+
+    Unknowns ``z = (alpha_0..alpha_N, Lambda, beta)``: the angle from the radial at the nodes,
+    the span ``int ds / r`` and ``beta = atan(lambda r0**n)``. Closing equations: ``"length"``
+    (the scaled length) or ``"beta"``.
+    """
 
     n: int
     uf: float
     theta_f: float
+    name = "constrained planner"
+    fields = 1
 
     @property
     def k(self) -> int:
         return self.n - 1
 
+    def equations(self, grid: ChebyshevGrid, z: np.ndarray, closing: str, target: float
+                  ) -> tuple[np.ndarray, np.ndarray]:
+        """Residual and Jacobian in the unknowns ``z``.
 
-@dataclass(frozen=True)
-class _Member:
-    """A converged member of the family: angle from the radial at the nodes, Lambda, beta.
+        Rows: ``alpha_i - alpha_0 - Lambda int_0^t_i G sin(alpha)`` (i = 1..N), ``u(1) = uf``,
+        ``theta(1) = theta_f``, and ``length = target`` or ``beta = target``.
+        """
+        m = grid.n + 1
+        alpha, span, beta = z[:m], z[m], z[m + 1]
+        q, w = grid.integral, grid.weights
+        sa, ca = np.sin(alpha), np.cos(alpha)
+        u = span * (q @ ca)
+        g, g_u, g_b, _ = _bend(self, u, beta)
+        f = sa * g
+        du_da = -span * q * sa[None, :]                  # du_j / dalpha_m
+        res = np.empty(m + 2)
+        jac = np.empty((m + 2, m + 2))
+        res[:m] = alpha - alpha[0] - span * (q @ f)
+        jac[:m, :m] = np.eye(m) - span * (q * (ca * g)[None, :] + q @ ((sa * g_u)[:, None] * du_da))
+        jac[:m, 0] -= 1.0
+        jac[:m, m] = -(q @ f) - q @ (sa * g_u * u)
+        jac[:m, m + 1] = -span * (q @ (sa * g_b))
+        # Row 0 (alpha_0 - alpha_0 = 0) is empty: it carries u(1) = uf.
+        res[0] = span * (w @ ca) - self.uf
+        jac[0, :m] = -span * w * sa
+        jac[0, m] = w @ ca
+        jac[0, m + 1] = 0.0
+        res[m] = span * (w @ sa) - self.theta_f
+        jac[m, :m] = span * w * ca
+        jac[m, m] = w @ sa
+        jac[m, m + 1] = 0.0
+        if closing == "length":
+            er = w * np.exp(u)
+            res[m + 1] = span * er.sum() - target
+            jac[m + 1, :m] = span * (er @ du_da)
+            jac[m + 1, m] = er.sum() + er @ u
+            jac[m + 1, m + 1] = 0.0
+        else:
+            res[m + 1] = beta - target
+            jac[m + 1] = 0.0
+            jac[m + 1, m + 1] = 1.0
+        return res, jac
 
-    ``mode`` says which equation closed the system (``"length"`` or ``"beta"``) and ``param`` its
-    value; ``lu`` is the factorised Jacobian there (for tangents).
-    """
+    def admissible(self, grid: ChebyshevGrid, z: np.ndarray) -> bool:
+        """A positive span, ``|beta| < pi/2``, ranges within e**60 and ``1 + lambda r**n > 0`` (Legendre)."""
+        m = grid.n + 1
+        alpha, span, beta = z[:m], z[m], z[m + 1]
+        if not (span > 0.0 and abs(beta) < math.pi / 2 and np.all(np.isfinite(z))):
+            return False
+        u = span * (grid.integral @ np.cos(alpha))
+        return bool(np.all(np.abs(u) < 60.0) and np.all(_bend(self, u, beta)[3] > 0.0))
 
-    grid: _Grid
-    alpha: np.ndarray
-    span: float       # Lambda = int ds / r over the path
-    beta: float       # atan(lambda r0**n)
-    lu: tuple
-    mode: str
-    param: float
+    def step_scale(self, z: np.ndarray) -> float:
+        """Newton steps are relative to the span."""
+        return 1.0 + abs(z[-2])
 
-    def u(self) -> np.ndarray:
-        return self.span * (self.grid.integral @ np.cos(self.alpha))
-
-    def length(self) -> float:
-        return float(self.span * (self.grid.weights @ np.exp(self.u())))
+    def closing_value(self, grid: ChebyshevGrid, z: np.ndarray, closing: str) -> float:
+        """The scaled length, or beta."""
+        span = z[-2]
+        if closing == "length":
+            return float(span * (grid.weights @ np.exp(span * (grid.integral @ np.cos(z[:grid.n + 1])))))
+        return float(z[-1])
 
 
 def _bend(prob: _Problem, u: np.ndarray, beta: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -203,197 +191,46 @@ def _bend(prob: _Problem, u: np.ndarray, beta: float) -> tuple[np.ndarray, np.nd
     return g, g_u, g_b, den
 
 
-def _system(prob: _Problem, grid: _Grid, z: np.ndarray, mode: str, target: float
-            ) -> tuple[np.ndarray, np.ndarray]:
-    """Residual and Jacobian in the unknowns ``z = (alpha_0..alpha_N, Lambda, beta)``.
-
-    Rows: ``alpha_i - alpha_0 - Lambda int_0^t_i G sin(alpha)`` (i = 1..N), ``u(1) = uf``,
-    ``theta(1) = theta_f``, and ``length = target`` or ``beta = target``.
-    """
-    m = grid.n + 1
-    alpha, span, beta = z[:m], z[m], z[m + 1]
-    q, w = grid.integral, grid.weights
-    sa, ca = np.sin(alpha), np.cos(alpha)
-    u = span * (q @ ca)
-    g, g_u, g_b, _ = _bend(prob, u, beta)
-    f = sa * g
-    du_da = -span * q * sa[None, :]                  # du_j / dalpha_m
-    res = np.empty(m + 2)
-    jac = np.empty((m + 2, m + 2))
-    res[:m] = alpha - alpha[0] - span * (q @ f)
-    jac[:m, :m] = np.eye(m) - span * (q * (ca * g)[None, :] + q @ ((sa * g_u)[:, None] * du_da))
-    jac[:m, 0] -= 1.0
-    jac[:m, m] = -(q @ f) - q @ (sa * g_u * u)
-    jac[:m, m + 1] = -span * (q @ (sa * g_b))
-    # Row 0 (alpha_0 - alpha_0 = 0) is empty: it carries u(1) = uf.
-    res[0] = span * (w @ ca) - prob.uf
-    jac[0, :m] = -span * w * sa
-    jac[0, m] = w @ ca
-    jac[0, m + 1] = 0.0
-    res[m] = span * (w @ sa) - prob.theta_f
-    jac[m, :m] = span * w * ca
-    jac[m, m] = w @ sa
-    jac[m, m + 1] = 0.0
-    if mode == "length":
-        er = w * np.exp(u)
-        res[m + 1] = span * er.sum() - target
-        jac[m + 1, :m] = span * (er @ du_da)
-        jac[m + 1, m] = er.sum() + er @ u
-        jac[m + 1, m + 1] = 0.0
-    else:
-        res[m + 1] = beta - target
-        jac[m + 1] = 0.0
-        jac[m + 1, m + 1] = 1.0
-    return res, jac
+# A member of the family: z = (alpha at the nodes, Lambda, beta).
+def _alpha(point: Point) -> np.ndarray:
+    return point.z[:point.grid.n + 1]
 
 
-def _admissible(prob: _Problem, grid: _Grid, z: np.ndarray) -> bool:
-    m = grid.n + 1
-    alpha, span, beta = z[:m], z[m], z[m + 1]
-    if not (span > 0.0 and abs(beta) < math.pi / 2 and np.all(np.isfinite(z))):
-        return False
-    u = span * (grid.integral @ np.cos(alpha))
-    return bool(np.all(np.abs(u) < 60.0) and np.all(_bend(prob, u, beta)[3] > 0.0))
+def _span(point: Point) -> float:
+    return float(point.z[-2])
 
 
-def _newton(prob: _Problem, grid: _Grid, z: np.ndarray, mode: str, target: float,
-            tol: float) -> tuple[np.ndarray, tuple] | None:
-    """Newton's method with step halving that keeps ``1 + lambda r**n > 0``; None if it fails.
-
-    Converged when a full step is below ``tol`` (relative), or below 1e3 ``tol`` and no longer
-    shrinking (round-off of the collocation sums).
-    """
-    previous = math.inf
-    for _ in range(_NEWTON_ITER):
-        res, jac = _system(prob, grid, z, mode, target)
-        if not np.all(np.isfinite(res)):
-            return None
-        try:
-            lu = lu_factor(jac, check_finite=False)
-            step = lu_solve(lu, -res, check_finite=False)
-        except (ValueError, np.linalg.LinAlgError):
-            return None
-        if not np.all(np.isfinite(step)):
-            return None
-        t = 1.0
-        while not _admissible(prob, grid, z + t * step):
-            t *= 0.5
-            if t < 1e-6:
-                return None
-        z = z + t * step
-        size = float(np.max(np.abs(step))) / (1.0 + abs(z[-2]))
-        if t == 1.0 and (size < tol or (size < 1e3 * tol and size > 0.25 * previous)):
-            res, jac = _system(prob, grid, z, mode, target)
-            return z, lu_factor(jac, check_finite=False)
-        previous = size if t == 1.0 else math.inf
-    return None
+def _beta(point: Point) -> float:
+    return float(point.z[-1])
 
 
-def _member(prob: _Problem, grid: _Grid, z: np.ndarray, mode: str, target: float,
-            tol: float = _NEWTON_TOL) -> _Member | None:
-    out = _newton(prob, grid, z, mode, target, tol)
-    if out is None:
-        return None
-    z, lu = out
-    m = grid.n + 1
-    return _Member(grid=grid, alpha=z[:m], span=float(z[m]), beta=float(z[m + 1]), lu=lu,
-                   mode=mode, param=target)
+def _u(point: Point) -> np.ndarray:
+    return _span(point) * (point.grid.integral @ np.cos(_alpha(point)))
 
 
-def _vector(point: _Member) -> np.ndarray:
-    return np.concatenate([point.alpha, [point.span, point.beta]])
-
-
-def _tangent(point: _Member) -> np.ndarray:
-    """``dz/d(param)``: the closing equation is ``f(z) - param = 0``."""
-    e = np.zeros(point.alpha.size + 2)
-    e[-1] = 1.0
-    return lu_solve(point.lu, e, check_finite=False)
-
-
-def _slope(point: _Member) -> float:
+def _slope(point: Point) -> float:
     """``dbeta/dL`` along the family (negative while the paths are minima)."""
-    return float(_tangent(point)[-1])
+    return float(tangent(point)[-1])
 
 
-def _tail(point: _Member) -> float:
-    return float(np.max(np.abs(_coefficients(point.alpha)[-4:])))
+def _past_fold(point: Point) -> bool:
+    return _slope(point) >= 0.0
 
 
-def _finer(prob: _Problem, point: _Member, newton_tol: float) -> _Member | None:
-    n = min(2 * point.grid.n, _NODES_MAX)
-    z = np.concatenate([_resample(point.alpha, n), [point.span, point.beta]])
-    return _member(prob, _grid(n), z, point.mode, point.param, newton_tol)
+def _continue(prob: _Problem, point: Point, closing: str, target: float, *, watch_fold: bool = False) -> Point:
+    """Continue the family to ``closing = target``; with ``watch_fold`` (length) stop past the fold.
 
-
-def _refine(prob: _Problem, point: _Member, tol: float = _TAIL_TOL,
-            newton_tol: float = _NEWTON_TOL) -> _Member:
-    """Double the collocation size until the Chebyshev tail of alpha is below ``tol``, then polish."""
-    while _tail(point) > tol and point.grid.n < _NODES_MAX:
-        finer = _finer(prob, point, newton_tol)
-        if finer is None:
-            break
-        point = finer
-    polished = _member(prob, point.grid, _vector(point), point.mode, point.param, newton_tol)
-    return point if polished is None else polished
-
-
-def _switch(prob: _Problem, point: _Member, mode: str) -> _Member:
-    """The same member with the other closing equation."""
-    if mode == point.mode:
-        return point
-    value = point.length() if mode == "length" else point.beta
-    out = _member(prob, point.grid, _vector(point), mode, value, _CONTINUE_TOL)
-    if out is None:
-        raise PlanningError("constrained planner: Newton's method failed when switching the "
-                            "continuation parameter")
-    return out
-
-
-def _continue(prob: _Problem, point: _Member, mode: str, target: float, *,
-              watch_fold: bool = False) -> _Member:
-    """Continue the family from ``point`` to ``mode = target`` with tangent predictors.
-
-    With ``watch_fold`` (length mode) the continuation stops at the first member past the fold
-    of the multiplier (``dbeta/dL >= 0``) and returns it.
+    Past the fold of the multiplier ``dbeta/dL >= 0``: the first member there is returned.
     """
-    point = _switch(prob, point, mode)
-    step = target - point.param
-    while point.param != target:
-        remaining = target - point.param
-        if abs(step) >= abs(remaining) or step * remaining < 0.0:
-            step = remaining
-        value = point.param + step if abs(step) < abs(remaining) else target
-        guess = _vector(point) + step * _tangent(point)
-        if not _admissible(prob, point.grid, guess):
-            guess = _vector(point)
-        nxt = _member(prob, point.grid, guess, mode, value, _CONTINUE_TOL)
-        if nxt is None and point.grid.n < _NODES_MAX and _tail(point) > _COARSE_TAIL:
-            finer = _finer(prob, point, _CONTINUE_TOL)
-            if finer is not None:
-                point = finer
-                continue
-        if nxt is None:
-            step *= 0.5
-            if abs(step) < 1e-10 * (1.0 + abs(point.param)):
-                raise PlanningError(
-                    f"constrained planner: continuation stalled at {mode} = {point.param:.9g} "
-                    f"(scaled) on the way to {target:.9g} with {point.grid.n} collocation nodes")
-            continue
-        point = nxt
-        if _tail(point) > _COARSE_TAIL and point.grid.n < _NODES_MAX:
-            point = _refine(prob, point, _COARSE_TAIL, _CONTINUE_TOL)
-        if watch_fold and mode == "length" and _slope(point) >= 0.0:
-            return point
-        step *= 2.0
-    return point
+    stop = _past_fold if watch_fold and closing == "length" else None
+    return continue_to(prob, point, closing, target, stop=stop, settings=_SETTINGS)
 
 
 # --------------------------------------------------------------------------------------------
 # Starting points of the continuation
 
 
-def _closed_form_start(prob: _Problem) -> _Member | None:
+def _closed_form_start(prob: _Problem) -> Point | None:
     """The unconstrained optimum (lambda = 0, a = k theta + phi), when it exists and is tame."""
     if prob.k * prob.theta_f >= math.pi:
         return None
@@ -403,36 +240,36 @@ def _closed_form_start(prob: _Problem) -> _Member | None:
     # sigma(theta) = int dtheta / sin(k theta + phi) = ln tan(a / 2) / k, inverted at the nodes
     k, phi = prob.k, sol.phi
     s0, s1 = math.log(math.tan(phi / 2.0)) / k, math.log(math.tan(sol.arrival_angle / 2.0)) / k
-    grid = _grid(_NODES_START)
+    grid = chebyshev_grid(_NODES_START)
     alpha = 2.0 * np.arctan(np.exp(k * (s0 + (s1 - s0) * grid.t)))
     z = np.concatenate([alpha, [s1 - s0, 0.0]])
-    return _member(prob, grid, z, "beta", 0.0)
+    return collocation.solve(prob, grid, z, "beta", 0.0, _SETTINGS.newton_tol, _SETTINGS)
 
 
-def _circle_start(prob: _Problem) -> _Member:
+def _circle_start(prob: _Problem) -> Point:
     """The extremal for ``lambda = k / r*^n`` with ``r* = sqrt(r0 rf)`` (a log-spiral guess).
 
     There the index ``h(u)`` is least at ``r*``: a circle at ``r*`` is an extremal and rays that
     cross it exist for every sweep ``theta_f``, so Newton starts on the family.
     """
-    grid = _grid(_NODES_START)
+    grid = chebyshev_grid(_NODES_START)
     beta = math.atan(prob.k * math.exp(-prob.n * prob.uf / 2.0))
     alpha = np.full(grid.n + 1, math.atan2(prob.theta_f, prob.uf))
     z = np.concatenate([alpha, [math.hypot(prob.uf, prob.theta_f), beta]])
-    point = _member(prob, grid, z, "beta", beta)
+    point = collocation.solve(prob, grid, z, "beta", beta, _SETTINGS.newton_tol, _SETTINGS)
     if point is None:
         raise PlanningError("constrained planner: Newton's method failed from the constant-range "
                             f"start (theta_f = {math.degrees(prob.theta_f):.6g} deg, "
                             f"rf/r0 = {math.exp(prob.uf):.6g})")
-    return _refine(prob, point, _COARSE_TAIL, _CONTINUE_TOL)
+    return refine(prob, point, _SETTINGS.coarse_tail, _SETTINGS.continue_tol, _SETTINGS)
 
 
-def _start(prob: _Problem) -> _Member:
+def _start(prob: _Problem) -> Point:
     """A member of the family to continue from, closed by the length equation."""
     point = _closed_form_start(prob)
     if point is None:
         point = _circle_start(prob)
-    return _switch(prob, point, "length")
+    return switch(prob, point, "length", _SETTINGS)
 
 
 # --------------------------------------------------------------------------------------------
@@ -508,26 +345,26 @@ class ConstrainedSolution:
         return r, theta, cheb.chebval(x, self.alpha_coefficients)
 
 
-def _solution(prob: _Problem, point: _Member, r0: float) -> ConstrainedSolution:
-    grid, n, span = point.grid, prob.n, point.span
-    lam = math.tan(point.beta)  # scaled: lambda r0**n
-    res, _ = _system(prob, grid, _vector(point), "beta", point.beta)
-    u = point.u()
-    theta = span * (grid.integral @ np.sin(point.alpha))
+def _solution(prob: _Problem, point: Point, r0: float) -> ConstrainedSolution:
+    grid, n, span, alpha = point.grid, prob.n, _span(point), _alpha(point)
+    lam = math.tan(_beta(point))  # scaled: lambda r0**n
+    res, _ = prob.equations(grid, point.z, "beta", _beta(point))
+    u = _u(point)
+    theta = span * (grid.integral @ np.sin(alpha))
     u[-1], theta[-1] = prob.uf, prob.theta_f
-    coeffs = [_coefficients(a) for a in (point.alpha, u, theta)]
+    coeffs = [chebyshev_coefficients(a) for a in (alpha, u, theta)]
     u_fine = cheb.chebval(np.linspace(-1.0, 1.0, _FINE_SAMPLES), coeffs[1])
-    first = (np.exp(-prob.k * u) + lam * np.exp(u)) * np.sin(point.alpha)  # h sin(a) = c
+    first = (np.exp(-prob.k * u) + lam * np.exp(u)) * np.sin(alpha)  # h sin(a) = c
     for a in coeffs:
         a.setflags(write=False)
     return ConstrainedSolution(
         r0=r0, rf=r0 * math.exp(prob.uf), theta_f=prob.theta_f, exponent=n,
-        multiplier=lam / r0**n, length=point.length() * r0,
+        multiplier=lam / r0**n, length=prob.closing_value(grid, point.z, "length") * r0,
         cost=float(span * (grid.weights @ np.exp((1 - n) * u))) * r0 ** (1 - n),
         r_max=r0 * math.exp(max(float(u_fine.max()), float(u.max()))),
         r_min=r0 * math.exp(min(float(u_fine.min()), float(u.min()))),
         first_integral=float(np.mean(first)) * r0 ** (1 - n), residual=float(np.max(np.abs(res))),
-        chebyshev_tail=_tail(point), nodes=grid.n, span=span, alpha_coefficients=coeffs[0],
+        chebyshev_tail=tail(prob, point), nodes=grid.n, span=span, alpha_coefficients=coeffs[0],
         u_coefficients=coeffs[1], theta_coefficients=coeffs[2])
 
 
@@ -547,7 +384,7 @@ def _distance(r0: float, rf: float, theta_f: float) -> float:
     return math.sqrt(max(r0 * r0 + rf * rf - 2.0 * r0 * rf * math.cos(theta_f), 0.0))
 
 
-def _fold(prob: _Problem, start: _Member) -> tuple[_Member, _Member]:
+def _fold(prob: _Problem, start: Point) -> tuple[Point, Point]:
     """Continue in length from ``start`` past the multiplier's fold: members (before, after) it."""
     point = start
     if _slope(point) >= 0.0:
@@ -564,9 +401,9 @@ def _fold(prob: _Problem, start: _Member) -> tuple[_Member, _Member]:
                                 f"{point.param:.6g} r0 (theta_f too close to the existence limit)")
 
 
-def _fold_member(prob: _Problem, before: _Member, after: _Member) -> _Member:
+def _fold_member(prob: _Problem, before: Point, after: Point) -> Point:
     """The fold itself, ``dbeta/dL = 0``, between two members (Brent on the tangent)."""
-    cache: dict[float, _Member] = {before.param: before, after.param: after}
+    cache: dict[float, Point] = {before.param: before, after.param: after}
 
     def slope(length: float) -> float:
         base = cache[min(cache, key=lambda known: abs(known - length))]
@@ -580,13 +417,13 @@ def _fold_member(prob: _Problem, before: _Member, after: _Member) -> _Member:
     return cache[root]
 
 
-def _longest_error(prob: _Problem, r0: float, fold: _Member, length: float, name: str) -> LengthBoundError:
-    longest, lam_c = fold.param * r0, math.tan(fold.beta) / r0**prob.n
+def _longest_error(prob: _Problem, r0: float, fold: Point, length: float, name: str) -> LengthBoundError:
+    longest, lam_c = fold.param * r0, math.tan(_beta(fold)) / r0**prob.n
     return LengthBoundError(
         f"{name} {length:.9g} m is above the longest minimising path {longest:.9g} m for this "
         f"geometry (Proposition 5.3.1: the multiplier falls to its critical value lambda_c = "
         f"{lam_c:.6g} m**-{prob.n} for unit power there; longer extremals are not minima)",
-        length=length, bound=longest, which="longest")
+        length=length, bound=longest, which="longest", field=name)
 
 
 def constrained_extremal(r0: float, rf: float, theta_f: float, exponent: int = 4, *,
@@ -636,16 +473,16 @@ def constrained_extremal(r0: float, rf: float, theta_f: float, exponent: int = 4
     point = _start(prob)
     if beta < 0.0:  # below lambda = 0 the family folds at lambda_c (Proposition 5.3.1)
         fold = _fold_member(prob, *_fold(prob, point))
-        if beta <= fold.beta:
+        if beta <= _beta(fold):
             raise PlanningError(
                 f"multiplier {multiplier!r} m**-{exponent} is not above the critical value lambda_c = "
-                f"{math.tan(fold.beta) / r0**exponent:.6g} m**-{exponent} of Proposition 5.3.1: no "
+                f"{math.tan(_beta(fold)) / r0**exponent:.6g} m**-{exponent} of Proposition 5.3.1: no "
                 "minimising path has it")
-    point = _switch(prob, _continue(prob, point, "beta", beta), "length")
-    return _solution(prob, _refine(prob, point), r0)
+    point = switch(prob, _continue(prob, point, "beta", beta), "length", _SETTINGS)
+    return _solution(prob, refine(prob, point, settings=_SETTINGS), r0)
 
 
-def _solve_length(prob: _Problem, r0: float, length: float, name: str) -> _Member:
+def _solve_length(prob: _Problem, r0: float, length: float, name: str) -> Point:
     """Family member of length ``length`` m, with the existence checks."""
     if not (math.isfinite(length) and length > 0.0):
         raise PlanningError(f"{name} must be a finite length > 0 m, got {length!r}")
@@ -654,7 +491,7 @@ def _solve_length(prob: _Problem, r0: float, length: float, name: str) -> _Membe
         raise LengthBoundError(
             f"{name} {length:.9g} m is not above the straight-line distance {d:.9g} m between start "
             "and goal (Remark 5.3.1): no path is shorter, and the distance itself is only the "
-            "straight segment (lambda = inf)", length=length, bound=d, which="distance")
+            "straight segment (lambda = inf)", length=length, bound=d, which="distance", field=name)
     target = length / r0
     start = _start(prob)
     unconstrained = prob.k * prob.theta_f < math.pi
@@ -671,7 +508,7 @@ def _solve_length(prob: _Problem, r0: float, length: float, name: str) -> _Membe
             if point.param - before.param < 0.05 * before.param:
                 break
         raise _longest_error(prob, r0, _fold_member(prob, before, point), length, name)
-    return _refine(prob, point)
+    return refine(prob, point, settings=_SETTINGS)
 
 
 # --------------------------------------------------------------------------------------------
@@ -693,21 +530,15 @@ def _polyline(frame: ThreatFrame, sol: ConstrainedSolution) -> tuple[np.ndarray,
     return frame.to_local(r, theta), frame.course(theta, from_radial)
 
 
-def _geometry(start: ArrayLike, goal: ArrayLike, threat: Threat) -> tuple[ThreatFrame, float, float, float, float]:
-    if not isinstance(threat, Threat):
-        raise TypeError(f"threat must be a Radar or PassiveSensor, got {type(threat).__name__}")
-    frame, r0, rf, theta_f = ThreatFrame.from_points(threat.position, start, goal)
-    for name, value in (("start", r0), ("goal", rf)):
-        if value <= 0.0:
-            raise PlanningError(f"the {name} lies on the {threat.label} at ({threat.east:g}, "
-                                f"{threat.north:g}) m: its exposure is infinite")
-    d = math.hypot(goal[0] - start[0], goal[1] - start[1])
-    if d == 0.0:
-        raise PlanningError(f"start and goal are the same point {tuple(start)} m: nothing to plan")
-    return frame, r0, rf, theta_f, d
+def _one_threat(problem: PlanningProblem, who: str) -> tuple[Threat, ThreatFrame, float, float, float]:
+    """The threat of a one-threat problem, its frame, start and goal range (m) and goal angle (rad)."""
+    if len(problem.threats) != 1:
+        raise PlanningError(f"{who} handles exactly one threat, got {len(problem.threats)}; use method 'direct' "
+                            "(or 'auto') for several threats", field="threats")
+    return (problem.threats[0], *problem.polar())
 
 
-def _diagnostics(sol: ConstrainedSolution, threat: Threat, active: bool) -> dict[str, float]:
+def _details(sol: ConstrainedSolution, threat: Threat, active: bool) -> dict[str, float]:
     return {"lambda": sol.multiplier * threat.power, "theta_f": sol.theta_f, "r0": sol.r0,
             "rf": sol.rf, "r_max": sol.r_max, "r_min": sol.r_min,
             "exact_cost": sol.cost * threat.power, "exact_length": sol.length,
@@ -718,29 +549,75 @@ def _diagnostics(sol: ConstrainedSolution, threat: Threat, active: bool) -> dict
             "collocation_nodes": float(sol.nodes), "active": 1.0 if active else 0.0}
 
 
-def _straight_plan(start, goal, threat: Threat, theta_f: float) -> Plan:
+def _straight_plan(problem: PlanningProblem, threat: Threat, theta_f: float) -> Plan:
     if math.isclose(theta_f, math.pi, rel_tol=0.0, abs_tol=1e-12):
         raise InfeasiblePlanError(
             "the only path of this length is the straight segment, which passes through the "
-            f"{threat.label}: its exposure is infinite")
-    return polyline_plan(np.array([start, goal], dtype=float), (threat,), METHOD,
-                         diagnostics={"lambda": math.inf, "theta_f": theta_f, "active": 1.0})
+            f"{threat.label}: its exposure is infinite", field=problem.length_limit[0])
+    return polyline_plan(np.array([problem.start, problem.goal], dtype=float), (threat,), METHOD,
+                         details={"lambda": math.inf, "theta_f": theta_f, "active": 1.0})
 
 
-def plan_constrained(start: ArrayLike, goal: ArrayLike, threat: Threat, *,
-                     max_length: float | None = None, length: float | None = None) -> Plan:
+_NEEDS_ONE = "the constrained planner needs exactly one of max_length (a fuel limit) and length (an exact length)"
+
+
+def accepts(problem: PlanningProblem) -> str | None:
+    """None when the constrained planner solves ``problem`` (one threat, a length constraint), else why not."""
+    if len(problem.threats) != 1:
+        return (f"method {METHOD!r} handles exactly one threat, got {len(problem.threats)}; use method 'direct' "
+                "(or 'auto') for several threats")
+    if problem.max_range is not None:
+        return f"method {METHOD!r} does not take max_range; use method 'direct' (or 'auto')"
+    if problem.length_limit is None:
+        return _NEEDS_ONE
+    return None
+
+
+def solve(problem: PlanningProblem) -> Plan:
+    """The constrained plan of a well-posed problem :func:`accepts` (see :func:`plan_constrained`)."""
+    threat, frame, r0, rf, theta_f = _one_threat(problem, f"method {METHOD!r}")
+    name, limit = problem.length_limit
+    d = problem.distance
+    if problem.max_length is not None and optimum_exists(theta_f, threat.exponent):
+        closed = closed_form_plan.solve(problem)
+        if closed.length <= problem.max_length:
+            return dataclasses.replace(closed, method=METHOD,
+                                       details=dict(closed.details, **{"lambda": 0.0, "active": 0.0}))
+    if limit <= d * (1.0 + _STRAIGHT_REL):
+        return _straight_plan(problem, threat, theta_f)
+    if theta_f == 0.0:
+        raise LengthBoundError(
+            f"length {limit:.9g} m is above the longest minimising path {d:.9g} m: start and goal lie "
+            f"on one ray from the {threat.label}, where the only minimising path is the radial "
+            "segment", length=limit, bound=d, which="longest", field=name)
+    prob = _check_problem(r0, rf, theta_f, threat.exponent)
+    sol = _solution(prob, _solve_length(prob, r0, limit, name), r0)
+    path, course = _polyline(frame, sol)
+    path[0], path[-1] = problem.start, problem.goal
+    return polyline_plan(path, (threat,), METHOD, course=course, details=_details(sol, threat, True), solution=sol)
+
+
+ENTRY = PlannerEntry(METHOD, accepts, solve)
+"""The constrained planner's registry entry."""
+
+
+def plan_constrained(start: PlanningProblem | ArrayLike, goal: ArrayLike | None = None, threat: Threat | None = None,
+                     *, max_length: float | None = None, length: float | None = None) -> Plan:
     """Minimum-exposure plan around one threat with a fuel limit or an exact length.
 
     Parameters
     ----------
-    start, goal : array_like, shape (2,)
-        East/north end points, m.
-    threat : Threat
-        The one radar or passive sensor.
+    start : PlanningProblem or array_like
+        A problem (with one threat and one length constraint; nothing else given), or the
+        start (east, north), m.
+    goal : array_like, optional
+        The goal, m, when ``start`` is a point.
+    threat : Threat, optional
+        The one radar or passive sensor, when ``start`` is a point.
     max_length : float, optional
         Fuel limit, m: the best path no longer than this. When the unconstrained closed-form
         optimum exists and is no longer, the limit is inactive: the plan is the closed-form path
-        (with its ``closed_form`` geometry) under method ``"constrained"``, ``lambda = 0`` and
+        (its ``solution`` the closed form) under method ``"constrained"``, ``lambda = 0`` and
         ``active = 0``. Beyond 60 deg (radar) the limit is always active.
     length : float, optional
         Exact length (arrival time times speed, loiter), m. Give exactly one of the two.
@@ -748,8 +625,9 @@ def plan_constrained(start: ArrayLike, goal: ArrayLike, threat: Threat, *,
     Returns
     -------
     Plan
-        Method ``"constrained"``. ``plan.cost`` is the exact exposure of the polyline,
-        ``plan.length`` its length (within ~1e-8 of the constraint, never above it).
+        Method ``"constrained"``, ``solution`` the :class:`ConstrainedSolution` (None for the
+        straight segment). ``plan.cost`` is the exact exposure of the polyline, ``plan.length``
+        its length (within ~1e-8 of the constraint, never above it).
         Diagnostics: ``lambda`` (multiplier for the threat's power: ``dJ/dL = -lambda``,
         m**-exponent), ``theta_f``, ``r0``, ``rf``, ``r_max``, ``r_min``, ``exact_cost`` and
         ``exact_length`` (of the smooth extremal), ``first_integral``, ``legendre_margin``
@@ -764,49 +642,25 @@ def plan_constrained(start: ArrayLike, goal: ArrayLike, threat: Threat, *,
         Neither or both of ``max_length`` and ``length``, a start or goal on the threat, or a
         solver failure.
     """
-    start_p = tuple(float(v) for v in np.asarray(start, dtype=float).reshape(2))
-    goal_p = tuple(float(v) for v in np.asarray(goal, dtype=float).reshape(2))
-    if (max_length is None) == (length is None):
-        raise PlanningError("plan_constrained needs exactly one of max_length (a fuel limit) and "
-                            "length (an exact length)")
-    limit = float(max_length if length is None else length)
-    name = "max_length" if length is None else "length"
-    if not (math.isfinite(limit) and limit > 0.0):
-        raise PlanningError(f"{name} must be a finite length > 0 m, got {limit!r}")
-    frame, r0, rf, theta_f, d = _geometry(start_p, goal_p, threat)
-    k = threat.exponent - 1
-    if limit < d * (1.0 - 1e-12):
-        raise LengthBoundError(
-            f"{name} = {limit:.9g} m is below the straight-line distance {d:.9g} m between start and "
-            "goal (Remark 5.3.1): no path is that short", length=limit, bound=d, which="distance")
-    if max_length is not None and k * theta_f < math.pi:
-        closed = plan_closed_form(start_p, goal_p, threat)
-        if closed.length <= max_length:
-            diag = dict(closed.diagnostics, **{"lambda": 0.0, "active": 0.0})
-            return dataclasses.replace(closed, method=METHOD, diagnostics=diag)
-    if limit <= d * (1.0 + _STRAIGHT_REL):
-        return _straight_plan(start_p, goal_p, threat, theta_f)
-    if theta_f == 0.0:
-        raise LengthBoundError(
-            f"length {limit:.9g} m is above the longest minimising path {d:.9g} m: start and goal lie "
-            f"on one ray from the {threat.label}, where the only minimising path is the radial "
-            "segment", length=limit, bound=d, which="longest")
-    prob = _check_problem(r0, rf, theta_f, threat.exponent)
-    sol = _solution(prob, _solve_length(prob, r0, limit, name), r0)
-    path, course = _polyline(frame, sol)
-    path[0], path[-1] = start_p, goal_p
-    return polyline_plan(path, (threat,), METHOD, course=course, diagnostics=_diagnostics(sol, threat, True))
+    if max_length is not None and length is not None:
+        raise PlanningError(_NEEDS_ONE, field="length")
+    problem = as_problem(start, goal, threat, max_length=max_length, length=length)
+    require(problem, ENTRY)
+    return solve(problem)
 
 
-def length_bounds(start: ArrayLike, goal: ArrayLike, threat: Threat) -> tuple[float, float]:
+def length_bounds(start: PlanningProblem | ArrayLike, goal: ArrayLike | None = None,
+                  threat: Threat | None = None) -> tuple[float, float]:
     """Lengths of minimising paths: (straight-line distance, longest minimising path), m.
 
     The upper bound is ``inf`` when no unconstrained optimum exists (radar at 60 deg or more,
     passive sensor at 180 deg) and the distance itself when start and goal are on one ray.
+    ``start`` may be a one-threat :class:`~guidance.problem.PlanningProblem` (its constraints
+    are ignored).
     """
-    start_p = tuple(float(v) for v in np.asarray(start, dtype=float).reshape(2))
-    goal_p = tuple(float(v) for v in np.asarray(goal, dtype=float).reshape(2))
-    _, r0, rf, theta_f, d = _geometry(start_p, goal_p, threat)
+    problem = as_problem(start, goal, threat)
+    threat, _, r0, rf, theta_f = _one_threat(problem, "length_bounds")
+    d = problem.distance
     if theta_f == 0.0:
         return d, d
     prob = _check_problem(r0, rf, theta_f, threat.exponent)
@@ -866,12 +720,12 @@ def cost_length_curve(start: ArrayLike, goal: ArrayLike, threat: Threat,
     LengthBoundError
         A length outside (distance, longest minimising path); the message names it and the bound.
     """
-    start_p = tuple(float(v) for v in np.asarray(start, dtype=float).reshape(2))
-    goal_p = tuple(float(v) for v in np.asarray(goal, dtype=float).reshape(2))
     wanted = np.sort(np.asarray(lengths, dtype=float).ravel())
     if wanted.size == 0 or not np.all(np.isfinite(wanted)):
         raise PlanningError("cost_length_curve needs at least one finite length in m")
-    frame, r0, rf, theta_f, d = _geometry(start_p, goal_p, threat)
+    problem = as_problem(start, goal, threat)
+    threat, _, r0, rf, theta_f = _one_threat(problem, "cost_length_curve")
+    d = problem.distance
     if wanted[0] <= d * (1.0 + _STRAIGHT_REL):
         raise LengthBoundError(f"length {wanted[0]:.9g} m is not above the straight-line distance "
                                f"{d:.9g} m (Remark 5.3.1)", length=float(wanted[0]), bound=d,
@@ -891,7 +745,7 @@ def cost_length_curve(start: ArrayLike, goal: ArrayLike, threat: Threat,
         if wanted[-1] >= longest:
             raise LengthBoundError(
                 f"length {wanted[-1]:.9g} m is not below the longest minimising path {longest:.9g} m "
-                f"(Proposition 5.3.1: lambda_c = {math.tan(fold.beta) / r0**prob.n:.6g} m**-{prob.n} "
+                f"(Proposition 5.3.1: lambda_c = {math.tan(_beta(fold)) / r0**prob.n:.6g} m**-{prob.n} "
                 "for unit power)", length=float(wanted[-1]), bound=longest, which="longest")
     costs, lambdas = np.empty(wanted.size), np.empty(wanted.size)
     scaled = wanted / r0
@@ -902,7 +756,7 @@ def cost_length_curve(start: ArrayLike, goal: ArrayLike, threat: Threat,
         point = start_point
         for i in order:
             point = _continue(prob, point, "length", float(scaled[i]))
-            sol = _solution(prob, _refine(prob, point), r0)
+            sol = _solution(prob, refine(prob, point, settings=_SETTINGS), r0)
             costs[i], lambdas[i] = sol.cost * threat.power, sol.multiplier * threat.power
     for a in (wanted, costs, lambdas):
         a.setflags(write=False)

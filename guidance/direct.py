@@ -51,14 +51,17 @@ from numpy.typing import ArrayLike
 from scipy.interpolate import CubicSpline
 from scipy.optimize import minimize
 
-from .closed_form import go_around_cost
-from .errors import InfeasiblePlanError, NoOptimalPathError, PlanningError, PlanningWarning
+from .errors import PlanningError, PlanningWarning
 from .exposure import segment_exposure_gradient
 from .frame import ThreatFrame, course_of_direction
 from .plan import Plan, polyline_plan
+from .problem import PlannerEntry, PlanningProblem, as_problem, require
 from .threats import Threat
 
-__all__ = ["DirectSolution", "solve_direct", "plan_direct", "DEFAULT_TOLERANCE", "DEFAULT_SAMPLES"]
+__all__ = ["DirectSolution", "solve_direct", "plan_direct", "DEFAULT_TOLERANCE", "DEFAULT_SAMPLES", "METHOD",
+           "ENTRY", "accepts", "solve"]
+
+METHOD = "direct"
 
 DEFAULT_TOLERANCE = 1e-6
 """Relative change of the cost between two refinements that ends them (Eq. 5.2)."""
@@ -450,63 +453,23 @@ def _solution(problem: _Problem, family: _Family, x: np.ndarray, result, objecti
                           at_search_bound=at_bound)
 
 
-def _check_feasible(problem: _Problem) -> None:
-    """Clear errors for constraints no path can meet."""
-    chord = 1.0
-    for name, value in (("length", problem.length), ("max_length", problem.max_length)):
-        if value is not None and value < chord * (1.0 - 1e-12):
-            raise InfeasiblePlanError(f"{name} = {value * problem.scale:.6g} m is shorter than the straight "
-                                      f"line from start to goal ({problem.scale:.6g} m)")
-    if problem.max_range is not None:
-        for t in problem.threats:
-            for name, point in (("start", np.zeros(2)), ("goal", problem.goal)):
-                r = float(np.hypot(*(point - t.position)))
-                if r > problem.max_range * (1.0 + 1e-12):
-                    east, north = problem.to_physical(t.position)
-                    raise InfeasiblePlanError(
-                        f"the {name} is {r * problem.scale:.6g} m from the {t.label} at ({east:g}, {north:g}) m, "
-                        f"beyond max_range = {problem.max_range * problem.scale:.6g} m (the path must stay "
-                        "within max_range of every threat)")
-
-
-def _problem(start: ArrayLike, goal: ArrayLike, threats: Threat | Iterable[Threat], max_length: float | None,
-             length: float | None, max_range: float | None) -> _Problem:
-    s = np.asarray(start, dtype=float)
-    f = np.asarray(goal, dtype=float)
-    for name, p in (("start", s), ("goal", f)):
-        if p.shape != (2,) or not np.all(np.isfinite(p)):
-            raise PlanningError(f"{name} must be a finite (east, north) pair in m, got {p!r}")
-    threat_list = (threats,) if isinstance(threats, Threat) else tuple(threats)
-    if not threat_list:
-        raise PlanningError("the direct planner needs at least one threat")
-    for t in threat_list:
-        if not isinstance(t, Threat):
-            raise TypeError(f"threats must be Radar or PassiveSensor objects, got {type(t).__name__}")
-    for name, value in (("max_length", max_length), ("length", length), ("max_range", max_range)):
-        if value is not None and not (math.isfinite(value) and value > 0.0):
-            raise PlanningError(f"{name} must be a finite length > 0 m, got {value!r}")
-    if max_length is not None and length is not None:
-        raise PlanningError("give either max_length (a fuel limit) or length (an exact length), not both")
+def _normalised(problem: PlanningProblem) -> _Problem:
+    """The problem in normalised units (start at the origin, unit start-goal distance)."""
+    s = np.asarray(problem.start, dtype=float)
+    f = np.asarray(problem.goal, dtype=float)
     scale = float(np.hypot(*(f - s)))
-    if scale == 0.0:
-        raise PlanningError(f"start and goal are the same point {tuple(s)} m: nothing to plan")
     normalised = tuple(type(t)(east=(t.east - s[0]) / scale, north=(t.north - s[1]) / scale,
-                               power=t.power * scale ** (1 - t.exponent), up=t.up) for t in threat_list)
-    for t, original in zip(normalised, threat_list):
-        for name, p in (("start", np.zeros(2)), ("goal", (f - s) / scale)):
-            if np.hypot(*(p - t.position)) <= 1e-9:
-                raise PlanningError(f"the {name} lies on the {t.label} at ({original.east:g}, {original.north:g}) m: "
-                                    "its exposure is infinite")
-    goal_n = (f - s) / scale
+                               power=t.power * scale ** (1 - t.exponent), up=t.up) for t in problem.threats)
     div = (lambda v: None if v is None else v / scale)
-    problem = _Problem(origin=s, scale=scale, goal=goal_n, threats=normalised, max_length=div(max_length),
-                       length=div(length), max_range=div(max_range), family="lateral", polar_threat=None,
-                       frame=None, theta_f=0.0, r0=0.0, rf=0.0)
+    out = _Problem(origin=s, scale=scale, goal=(f - s) / scale, threats=normalised,
+                   max_length=div(problem.max_length), length=div(problem.length),
+                   max_range=div(problem.max_range), family="lateral", polar_threat=None, frame=None,
+                   theta_f=0.0, r0=0.0, rf=0.0)
     if len(normalised) == 1:
-        polar = _polar_problem(problem, 0)
+        polar = _polar_problem(out, 0)
         if polar.theta_f >= _MIN_POLAR_ANGLE:
             return polar
-    return problem
+    return out
 
 
 def _polar_problem(problem: _Problem, index: int) -> _Problem:
@@ -530,19 +493,6 @@ def _candidate_problems(problem: _Problem) -> list[_Problem]:
         if polar.theta_f >= _MIN_POLAR_ANGLE and not (unbounded and (threat.exponent - 1) * polar.theta_f >= math.pi):
             out.append(polar)
     return out
-
-
-def _check_existence(problem: _Problem, threats: tuple[Threat, ...]) -> None:
-    """Theorems 3.3.1 / 4.2.1: one threat, ``k theta_f >= pi`` and no constraint -> no optimum."""
-    if len(threats) != 1 or any(v is not None for v in (problem.max_length, problem.length, problem.max_range)):
-        return
-    threat = threats[0]
-    k = threat.exponent - 1
-    _, r0, rf, theta_f = ThreatFrame.from_points(threat.position, problem.origin,
-                                                 problem.origin + problem.scale * problem.goal)
-    if k * theta_f >= math.pi:
-        raise NoOptimalPathError(theta_f=theta_f, exponent=threat.exponent,
-                                 infimum_cost=threat.power * go_around_cost(r0, rf, threat.exponent))
 
 
 def _best_start(problem: _Problem, family: _Family,
@@ -639,16 +589,15 @@ def solve_direct(start: ArrayLike, goal: ArrayLike, threats: Threat | Iterable[T
         raise PlanningError(f"segments must be an integer >= 2, got {segments!r}")
     if not isinstance(samples, (int, np.integer)) or samples < 2:
         raise PlanningError(f"samples must be an integer >= 2, got {samples!r}")
-    problem = _problem(start, goal, threats, max_length, length, max_range)
-    threat_list = (threats,) if isinstance(threats, Threat) else tuple(threats)
-    _check_existence(problem, threat_list)
-    _check_feasible(problem)
-    _, _, solution, _, iterations = _best_family(_candidate_problems(problem), lambda _: int(segments),
+    posed = PlanningProblem(start, goal, threats, max_length=max_length, length=length, max_range=max_range)
+    require(posed, ENTRY)
+    _, _, solution, _, iterations = _best_family(_candidate_problems(_normalised(posed)), lambda _: int(segments),
                                                  smooth, int(samples))
     return replace(solution, iterations=iterations)
 
 
-def plan_direct(start: ArrayLike, goal: ArrayLike, threats: Threat | Iterable[Threat], *,
+def plan_direct(start: PlanningProblem | ArrayLike, goal: ArrayLike | None = None,
+                threats: Threat | Iterable[Threat] | None = None, *,
                 max_length: float | None = None, length: float | None = None,
                 max_range: float | None = None, tolerance: float = DEFAULT_TOLERANCE,
                 smooth: bool = True, samples: int = DEFAULT_SAMPLES, initial_segments: int | None = None,
@@ -657,9 +606,12 @@ def plan_direct(start: ArrayLike, goal: ArrayLike, threats: Threat | Iterable[Th
 
     Parameters
     ----------
-    start, goal : array_like, shape (2,)
-        East/north end points, m.
-    threats : Threat or iterable of Threat
+    start : PlanningProblem or array_like
+        A problem (then none of ``goal``, ``threats``, ``max_length``, ``length``,
+        ``max_range``), or the start (east, north), m.
+    goal : array_like, shape (2,), optional
+        East/north goal, m.
+    threats : Threat or iterable of Threat, optional
         Exposure is summed over them.
     max_length : float, optional
         Fuel limit, m.
@@ -685,7 +637,9 @@ def plan_direct(start: ArrayLike, goal: ArrayLike, threats: Threat | Iterable[Th
     Returns
     -------
     Plan
-        ``method = "direct"``; ``cost`` is the exact exposure of ``path``. Diagnostics:
+        ``method = "direct"``; ``cost`` is the exact exposure of ``path``; ``solution`` the
+        :class:`DirectSolution` of the last refinement; ``converged`` False (and ``message``
+        why) when the tolerance was not met within ``max_segments``. Diagnostics:
         ``segments`` (N), ``samples``, ``iterations`` (SLSQP, all solves), ``refinements``,
         ``converged``, ``cost_change`` (last relative change), ``polar`` (1 for the polar
         family), ``polar_threat`` (its threat's index in ``threats``, polar family only),
@@ -707,10 +661,9 @@ def plan_direct(start: ArrayLike, goal: ArrayLike, threats: Threat | Iterable[Th
     """
     if not (math.isfinite(tolerance) and tolerance > 0.0):
         raise PlanningError(f"tolerance must be a relative change > 0, got {tolerance!r}")
-    problem = _problem(start, goal, threats, max_length, length, max_range)
-    threat_list = (threats,) if isinstance(threats, Threat) else tuple(threats)
-    _check_existence(problem, threat_list)
-    _check_feasible(problem)
+    posed = as_problem(start, goal, threats, max_length=max_length, length=length, max_range=max_range)
+    require(posed, ENTRY)
+    problem = _normalised(posed)
     candidates = _candidate_problems(problem)
 
     def first_segments(candidate: _Problem) -> int:
@@ -748,17 +701,33 @@ def plan_direct(start: ArrayLike, goal: ArrayLike, threats: Threat | Iterable[Th
             f"with {solution.segments} segments): the problem may have no optimum (paths that run out "
             "towards infinite range keep lowering the cost). Add max_length or max_range, or raise "
             "max_segments.")
+    message = ""
     if not converged:
-        warnings.warn(f"the direct planner stopped before converging (relative cost change {change:.2g} > "
-                      f"tolerance {tolerance:.2g} with {solution.segments} segments): the plan may be "
-                      "sub-optimal; diagnostics['converged'] is False", PlanningWarning, stacklevel=2)
-    diagnostics = {"segments": solution.segments, "samples": solution.path.shape[0] - 1,
-                   "iterations": iterations, "refinements": refinements, "converged": converged,
-                   "cost_change": change, "tolerance": tolerance,
-                   "polar": problem.family == "polar", "families": len(candidates)}
+        message = (f"the direct planner stopped before converging (relative cost change {change:.2g} > "
+                   f"tolerance {tolerance:.2g} with {solution.segments} segments): the plan may be "
+                   "sub-optimal; diagnostics['converged'] is False")
+        warnings.warn(message, PlanningWarning, stacklevel=2)
+    details = {"segments": solution.segments, "samples": solution.path.shape[0] - 1,
+               "iterations": iterations, "refinements": refinements, "converged": converged,
+               "cost_change": change, "tolerance": tolerance,
+               "polar": problem.family == "polar", "families": len(candidates)}
     if problem.polar_threat is not None:
-        diagnostics["polar_threat"] = problem.polar_threat
+        details["polar_threat"] = problem.polar_threat
     if math.isfinite(solution.length_multiplier):
-        diagnostics["lambda"] = solution.length_multiplier
-    return polyline_plan(solution.path, tuple(threat_list), "direct", course=solution.course,
-                         diagnostics=diagnostics)
+        details["lambda"] = solution.length_multiplier
+    return polyline_plan(solution.path, posed.threats, METHOD, course=solution.course, details=details,
+                         solution=solution, converged=converged, message=message)
+
+
+def accepts(problem: PlanningProblem) -> str | None:
+    """The direct planner takes every well-posed problem: any threats, any constraints (always None)."""
+    return None
+
+
+def solve(problem: PlanningProblem) -> Plan:
+    """The direct plan of a well-posed problem, with the default options of :func:`plan_direct`."""
+    return plan_direct(problem)
+
+
+ENTRY = PlannerEntry(METHOD, accepts, solve)
+"""The direct planner's registry entry."""

@@ -1,18 +1,44 @@
-"""Errors raised by the planners."""
+"""Errors raised by planning problems and planners; each names the offending field of the problem."""
 
 from __future__ import annotations
 
 import math
 
-__all__ = ["PlanningError", "NoOptimalPathError", "InfeasiblePlanError", "PlanningWarning"]
+__all__ = ["PlanningError", "PlanningTypeError", "NoOptimalPathError", "InfeasiblePlanError",
+           "LengthBoundError", "PlanningWarning", "FIELDS"]
+
+FIELDS = ("start", "goal", "threats", "max_length", "length", "max_range", "method")
+"""The fields of a planning problem (and the planner choice) an error may name."""
 
 
 class PlanningError(ValueError):
-    """A planning problem that cannot be solved as posed (a ``ValueError``)."""
+    """A planning problem that cannot be solved as posed (a ``ValueError``).
+
+    Parameters
+    ----------
+    message : str
+        What is wrong and what is allowed.
+    field : str, optional
+        The offending field, one of :data:`FIELDS`; None when no one field is at fault.
+
+    Attributes
+    ----------
+    field : str or None
+    """
+
+    def __init__(self, message: str, *, field: str | None = None) -> None:
+        super().__init__(message)
+        self.field = field
+
+
+class PlanningTypeError(PlanningError, TypeError):
+    """A field of a planning problem of the wrong type (also a ``TypeError``)."""
 
 
 class NoOptimalPathError(PlanningError):
     """No minimum-exposure path exists, only an infimum (Theorem 3.3.1, Theorem 4.2.1).
+
+    ``field`` is None: it is the problem as a whole (no length limit) that has no optimum.
 
     Attributes
     ----------
@@ -42,6 +68,28 @@ class NoOptimalPathError(PlanningError):
 
 class InfeasiblePlanError(PlanningError):
     """The constraints of a planning problem cannot all be met (e.g. a length below the distance)."""
+
+
+class LengthBoundError(InfeasiblePlanError):
+    """The requested length lies outside the lengths of minimising paths.
+
+    Attributes
+    ----------
+    length : float
+        The requested length, m.
+    bound : float
+        The bound that was hit, m.
+    which : str
+        ``"distance"`` (below the straight-line distance, Remark 5.3.1) or ``"longest"`` (above
+        the longest minimising path, Proposition 5.3.1).
+    """
+
+    def __init__(self, message: str, *, length: float, bound: float, which: str,
+                 field: str | None = None) -> None:
+        super().__init__(message, field=field)
+        self.length = length
+        self.bound = bound
+        self.which = which
 
 
 class PlanningWarning(UserWarning):

@@ -24,9 +24,9 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .closed_form import solve_departure_angle
-from .frame import wrap_angle
-from .plan import ClosedFormGeometry, Plan
+from .closed_form import SingleThreatSolution, solve_departure_angle
+from .frame import ThreatFrame, wrap_angle
+from .plan import Plan
 
 __all__ = ["CourseCommand", "OpenLoopHeadingLaw", "FeedbackHeadingLaw", "heading_law"]
 
@@ -46,21 +46,26 @@ class CourseCommand(NamedTuple):
     curvature: float
 
 
-def _geometry(plan: Plan) -> ClosedFormGeometry:
-    if plan.closed_form is None:
+def _closed_form(plan: Plan) -> tuple[ThreatFrame, SingleThreatSolution]:
+    """The threat frame and the closed-form solution of a closed-form plan."""
+    if not isinstance(plan.solution, SingleThreatSolution):
         raise ValueError(f"heading laws fly closed-form plans; this plan's method is {plan.method!r}: "
                          "fly it with guidance.PathFollower")
-    return plan.closed_form
+    frame, _, _, _ = ThreatFrame.from_points(plan.threats[0].position, plan.start, plan.goal)
+    return frame, plan.solution
 
 
 class _ClosedFormLaw:
     """What both heading laws keep of a closed-form plan: its threat frame and solution."""
 
     def __init__(self, plan: Plan) -> None:
-        g = _geometry(plan)
-        self._frame = g.frame
-        self._k = g.solution.k
-        self._solution = g.solution
+        self._frame, self._solution = _closed_form(plan)
+        self._k = self._solution.k
+        self._phi = self._solution.phi                       # open loop: the planned departure angle
+        self._course_gain = -self._frame.sense * (self._k + 1)
+        self._rf = self._solution.rf                         # feedback: the goal, re-solved from here
+        self._theta_f = self._solution.theta_f
+        self._limit = math.pi / self._k
 
 
 class OpenLoopHeadingLaw(_ClosedFormLaw):
@@ -71,11 +76,6 @@ class OpenLoopHeadingLaw(_ClosedFormLaw):
     plan : Plan
         A closed-form plan.
     """
-
-    def __init__(self, plan: Plan) -> None:
-        super().__init__(plan)
-        self._phi = self._solution.phi
-        self._course_gain = -self._frame.sense * (self._k + 1)
 
     def __call__(self, east: float, north: float) -> CourseCommand:
         """Course command at a position (m)."""
@@ -105,12 +105,6 @@ class FeedbackHeadingLaw(_ClosedFormLaw):
     plan : Plan
         A closed-form plan.
     """
-
-    def __init__(self, plan: Plan) -> None:
-        super().__init__(plan)
-        self._rf = self._solution.rf
-        self._theta_f = self._solution.theta_f
-        self._limit = math.pi / self._k
 
     def __call__(self, east: float, north: float) -> CourseCommand:
         """Course command at a position (m)."""

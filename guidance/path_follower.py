@@ -7,9 +7,9 @@ miniature air vehicles", IEEE T-RO 2007). The path's curvature at the closest po
 forward, so on the path the command is exactly the plan's course profile.
 
 The follower is a pure function of position and of the arc length ``hint`` where the previous
-call found the closest point (the caller keeps it, as part of the vehicle's state): the search
-for the closest point is confined to a window ahead of and behind the hint so that paths that
-come back near themselves are followed in order.
+call found the closest point: the search for the closest point is confined to a window ahead of
+and behind the hint so that paths that come back near themselves are followed in order. Behind
+the law interface (:func:`guidance.laws.build_law`) the law object keeps the hint itself.
 """
 
 from __future__ import annotations

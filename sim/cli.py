@@ -1,9 +1,14 @@
-"""The ``rosefly`` command line: a thin layer over sim's functions.
+"""The ``rosefly`` command line: a thin layer over sim's functions, holding all printing and exit codes.
 
 Every subcommand prints a table (or JSON with ``--json``). Errors that come from the user's input
-(a bad scenario file, an impossible plan, an unknown aircraft, a broken log) print one line
-naming the file and field and exit with status 2; a flight in which a vehicle does not arrive
-exits with status 1.
+(a bad scenario file, an impossible plan, an unknown aircraft, a broken log, summary or baseline)
+print one line naming the file and field and exit with status 2; a flight in which a vehicle
+does not arrive, or a regression, exits with status 1. Warnings raised while a command runs are
+printed after it as one line each (``rosefly: warning: ...``), without replacing the caller's
+warning display.
+
+Each command imports what it needs when it runs: ``rosefly --help`` and ``rosefly plan`` load
+neither JSBSim, Rerun nor matplotlib.
 """
 
 from __future__ import annotations
@@ -13,18 +18,16 @@ import json
 import math
 import sys
 import warnings
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from rosefly import guidance
-from rosefly.aircraft import AircraftError
-
-from .runs.batch import strict_json
-from .logs.flight_log import FlightLogError
-from .reports.regress import RegressError
-from .reports.replay import ReplayError
-from .scenario import Scenario, ScenarioError, load_scenario
+from .logs.summary import strict_json
 from .reports.tables import Column, format_table
+
+if TYPE_CHECKING:
+    from .scenario import Scenario
 
 __all__ = ["main", "build_parser"]
 
@@ -43,12 +46,9 @@ BATCH_COLUMNS = (Column("scenario", "scenario"),) + REPORT_COLUMNS
 
 
 def _plan_rows(scenario: Scenario) -> list[dict[str, object]]:
-    from .flight import plan_scenario
+    from .scenario import plan_vehicle
 
-    rows = []
-    for spec, p in zip(scenario.vehicles, plan_scenario(scenario)):
-        rows.append({"vehicle": spec.name, **p.summary()})
-    return rows
+    return [{"vehicle": spec.name, **plan_vehicle(scenario, i).summary()} for i, spec in enumerate(scenario.vehicles)]
 
 
 def _with_degrees(row: dict[str, object]) -> dict[str, object]:
@@ -63,6 +63,8 @@ def _print_json(value: object) -> None:
 
 
 def _cmd_plan(args: argparse.Namespace) -> int:
+    from .scenario import ScenarioError, load_scenario
+
     scenario = load_scenario(args.scenario)
     if args.curve and len(scenario.threats) != 1:  # before planning: the direct method can take seconds
         raise ScenarioError(scenario.source, "threats", "--curve draws the cost-length curve J*(L) around exactly "
@@ -83,9 +85,9 @@ def _cmd_plan(args: argparse.Namespace) -> int:
 def _cmd_fly(args: argparse.Namespace) -> int:
     from .flight import fly
     from .reports.pictures import flight_png
+    from .scenario import load_scenario
 
-    scenario = load_scenario(args.scenario)
-    result = fly(scenario, logs_dir=args.logs)
+    result = fly(load_scenario(args.scenario), logs_dir=args.logs)
     png = flight_png(result.log_path, result.log_path.with_suffix(".png"))
     rrd = None
     if args.replay:
@@ -109,13 +111,13 @@ def _cmd_batch(args: argparse.Namespace) -> int:
                        progress=sys.stderr)
     summary = result.summary()
     if args.report:
-        from .reports.pictures import batch_report
+        from .reports.batch_report import batch_report
 
         report = batch_report(summary, result.logs_dir)
     if args.json:
-        _print_json(summary)
+        _print_json(summary.to_dict())
     else:
-        rows = [{"scenario": o.scenario or o.file, **v} for o in result.outcomes for v in o.vehicles]
+        rows = [{"scenario": o.scenario or o.file, **v.to_dict()} for o in result.outcomes for v in o.vehicles]
         print(format_table(rows, BATCH_COLUMNS))
         for o in result.outcomes:
             if o.error:
@@ -130,8 +132,7 @@ def _cmd_batch(args: argparse.Namespace) -> int:
 def _cmd_replay(args: argparse.Namespace) -> int:
     from .reports.replay import replay
 
-    out = replay(Path(args.log), Path(args.output) if args.output else None, spawn=args.spawn)
-    print(out)
+    print(replay(Path(args.log), Path(args.output) if args.output else None, spawn=args.spawn))
     return 0
 
 
@@ -144,10 +145,23 @@ def _cmd_figures(args: argparse.Namespace) -> int:
 
 
 def _cmd_regress(args: argparse.Namespace) -> int:
-    from .reports.regress import regress_command
+    """0 when the run matches the baseline within tolerance (or the baseline was written); 1 on a
+    regression, or with ``--update`` when a scenario could not be flown and nothing was written."""
+    from .reports.regress import collect_records, compare, format_comparison, format_update, load_baseline
+    from .reports.regress import update_baseline
 
-    return regress_command(Path(args.baseline), [Path(p) for p in args.paths], update=args.update,
-                           jobs=args.jobs, logs_dir=Path(args.logs))
+    baseline = Path(args.baseline)
+    # Read the baseline before flying: a malformed one stops the run and is never overwritten.
+    previous = load_baseline(baseline) if (baseline.exists() or not args.update) else None
+    records = collect_records([Path(p) for p in args.paths], jobs=args.jobs, logs_dir=Path(args.logs),
+                              progress=sys.stderr)
+    if not args.update:
+        comparison = compare(previous, records)
+        print(format_comparison(comparison, baseline))
+        return 0 if comparison.ok else 1
+    update = update_baseline(baseline, previous, records)
+    print(format_update(update))
+    return 0 if update.written else 1
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -198,23 +212,46 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _show_warning(message: Warning | str, category: type[Warning], filename: str, lineno: int,
-                  file: object = None, line: str | None = None) -> None:
-    """Warnings (e.g. a planner that stopped early) as one line on stderr, without source lines."""
-    print(f"rosefly: warning: {message}", file=sys.stderr)
+# The error types that mean bad input (exit status 2), by the module that defines them. Looked up
+# only in modules already imported: an error of a module that was never imported was not raised,
+# and importing every module to catch its errors would load JSBSim, Rerun and matplotlib for all.
+_INPUT_ERRORS = (("rosefly.sim.scenario", "ScenarioError"), ("rosefly.guidance.errors", "PlanningError"),
+                 ("rosefly.aircraft.errors", "AircraftError"), ("rosefly.sim.logs.schema", "FlightLogError"),
+                 ("rosefly.sim.logs.summary", "SummaryError"), ("rosefly.sim.reports.replay", "ReplayError"),
+                 ("rosefly.sim.reports.regress", "RegressError"), ("rosefly.sim.reports.baseline", "RegressError"))
+
+
+def _input_errors() -> tuple[type[BaseException], ...]:
+    """:data:`_INPUT_ERRORS` of the modules imported so far, and OSError."""
+    found = (getattr(sys.modules.get(module), name, None) for module, name in _INPUT_ERRORS)
+    return (OSError, *(cls for cls in found if isinstance(cls, type)))
+
+
+@contextmanager
+def _warnings_as_lines() -> Iterator[None]:
+    """Warnings raised in the block (e.g. a planner that stopped early), printed as one line each on
+    stderr when it ends: recorded by a ``catch_warnings`` of the block's own, which leaves the
+    caller's ``warnings.showwarning`` and filters as they were."""
+    with warnings.catch_warnings(record=True) as caught:
+        try:
+            yield
+        finally:
+            for w in caught:
+                print(f"rosefly: warning: {w.message}", file=sys.stderr)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``rosefly`` console script; returns the exit status."""
     args = build_parser().parse_args(argv)
-    with warnings.catch_warnings():  # restores the caller's warning display when main() is called in-process
-        warnings.showwarning = _show_warning
+    with _warnings_as_lines():
         try:
             return args.run(args)
-        except (ScenarioError, guidance.PlanningError, AircraftError, FlightLogError, ReplayError, RegressError,
-                OSError) as exc:
-            print(f"rosefly: error: {exc}", file=sys.stderr)
-            return 2
+        except Exception as exc:
+            if not isinstance(exc, _input_errors()):
+                raise
+            error = exc
+    print(f"rosefly: error: {error}", file=sys.stderr)  # after the warnings that led to it
+    return 2
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -12,39 +12,25 @@ Three integrals of the threats' rates are kept per vehicle:
   what a sensor integrating energy sees when the ground speed is not constant (wind).
 
 Samples are buffered and integrated in vectorised blocks (:meth:`ExposureMeter.drain`): the
-per-sample cost stays far below the flight dynamics' own.
+per-sample cost stays far below the flight dynamics' own. The meter is one of the flight loop's
+plug-ins (:mod:`sim.meters`): it logs the rate, the cumulative planar and slant exposure and the
+arc length flown at every sample, and reports the three totals and the length flown.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from rosefly.guidance import Threat, segment_exposure
 
-__all__ = ["ExposureMeter", "ExposureBlock"]
+from .logs.schema import EXPOSURE_FIELDS
 
+if TYPE_CHECKING:
+    from .meters import Sample
 
-@dataclass(frozen=True)
-class ExposureBlock:
-    """Exposure of the samples added since the previous drain (arrays of equal length).
-
-    Attributes
-    ----------
-    rate : numpy.ndarray
-        Planar exposure rate at each sample, per m of path.
-    planar, slant, time : numpy.ndarray
-        Cumulative planar, slant and time exposure at each sample.
-    flown : numpy.ndarray
-        Ground-track length flown up to each sample, m.
-    """
-
-    rate: np.ndarray
-    planar: np.ndarray
-    slant: np.ndarray
-    time: np.ndarray
-    flown: np.ndarray
+__all__ = ["ExposureMeter"]
 
 
 class ExposureMeter:
@@ -53,7 +39,18 @@ class ExposureMeter:
     Parameters
     ----------
     threats : sequence of Threat
+
+    Attributes
+    ----------
+    columns : tuple of str
+        ``exposure_rate`` (planar rate at each sample, per m of path), ``exposure_planar``,
+        ``exposure_slant`` (cumulative exposure at each sample) and ``arc_length`` (ground track
+        flown up to each sample, m).
+    planar, slant, time, flown : float
+        The totals so far: planar, slant and time exposure, and the ground track flown (m).
     """
+
+    columns: tuple[str, ...] = EXPOSURE_FIELDS
 
     def __init__(self, threats: tuple[Threat, ...]) -> None:
         if not threats:
@@ -67,9 +64,9 @@ class ExposureMeter:
         self.time = 0.0
         self.flown = 0.0
 
-    def add(self, time: float, east: float, north: float, up: float) -> None:
-        """Record one sample (s, m)."""
-        self._pending.append((time, east, north, up))
+    def add(self, sample: Sample) -> None:
+        """Record one sample: its time (s) and position (m)."""
+        self._pending.append((sample.time, sample.east, sample.north, sample.up))
 
     def _rates(self, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         planar = np.zeros(len(p))
@@ -80,14 +77,13 @@ class ExposureMeter:
             slant += t.power / r2 ** (t.exponent // 2)
         return planar, slant
 
-    def drain(self) -> ExposureBlock:
-        """Integrate the pending samples; returns their exposures (empty arrays when none)."""
+    def drain(self) -> dict[str, np.ndarray]:
+        """Integrate the pending samples; returns their :attr:`columns` (empty arrays when none)."""
         new = np.array(self._pending, dtype=float).reshape(-1, 4)
         self._pending.clear()
         rate, slant_rate = self._rates(new)
         if len(new) == 0:
-            empty = np.zeros(0)
-            return ExposureBlock(empty, empty, empty, empty, empty)
+            return dict.fromkeys(self.columns, np.zeros(0))
         if self._last is None:  # the first sample is its own predecessor: a zero-length chord
             self._last, self._last_rates = tuple(new[0]), (float(rate[0]), float(slant_rate[0]))
         points = np.vstack([np.array(self._last)[None, :], new])
@@ -106,4 +102,9 @@ class ExposureMeter:
         self._last_rates = (float(rate[-1]), float(slant_rate[-1]))
         self.planar, self.slant, self.time, self.flown = (float(planar[-1]), float(slant[-1]),
                                                           float(timed[-1]), float(flown[-1]))
-        return ExposureBlock(rate, planar, slant, timed, flown)
+        return dict(zip(self.columns, (rate, planar, slant, flown)))
+
+    def report(self) -> dict[str, float]:
+        """``realised_planar``, ``realised_slant``, ``realised_time`` and ``flown_length`` (m)."""
+        return {"realised_planar": self.planar, "realised_slant": self.slant, "realised_time": self.time,
+                "flown_length": self.flown}

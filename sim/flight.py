@@ -1,10 +1,12 @@
 """One flight: every vehicle of a scenario flown closed-loop on JSBSim, metered and logged.
 
 The loop, at the scenario's guidance rate (default 5 Hz) and for every vehicle still flying:
-read the aircraft state (SI), evaluate the guidance law at the position (a heading law for a
-closed-form plan, the path follower for a polyline), turn the course command into a turn-rate
-command limited to the aircraft's maximum turn rate, meter the exposure, log the step; then the
-aircraft's inner loops fly the commands for the FDM steps up to the next guidance tick.
+read the aircraft state (SI), call the vehicle's guidance law with it (whatever law
+:func:`guidance.build_law` chose for the plan: a heading law for a closed-form plan, the path
+follower for a polyline, or a registered law), turn the course command into a turn-rate command
+limited to the aircraft's maximum turn rate, feed the vehicle's meters (:mod:`sim.meters`: the
+exposure meter and the others), log the step; then the aircraft's inner loops fly the commands
+for the FDM steps up to the next guidance tick.
 
 A vehicle ends *arrived* at its closest approach to the goal when that lies within the capture
 radius (it flies on through the capture circle until the range to the goal grows, so that its
@@ -20,94 +22,37 @@ import math
 import shutil
 import tempfile
 import time
-from collections.abc import Callable
-from dataclasses import asdict, dataclass
+from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
 
 from rosefly import guidance
 from rosefly.aircraft import Aircraft, TurnLimits
 
-from .exposure_meter import ExposureMeter
-from .logs.flight_log import STATE_FIELDS, FlightLogWriter
+from .logs.schema import LOOP_FIELDS
+from .logs.summary import REPORT_FIELDS, VehicleRecord
+from .logs.writer import FlightLogWriter
+from .meters import Meter, MeterContext, Sample, build_meters
 from .scenario import Scenario, VehicleSpec, plan_vehicle
 
-__all__ = ["VehicleReport", "FlightResult", "fly", "plan_scenario", "initial_heading"]
+__all__ = ["VehicleReport", "FlightResult", "fly", "plan_scenario", "initial_heading", "meter_context"]
+
+VehicleReport = VehicleRecord
+"""What one vehicle planned and what it realised: the :class:`sim.logs.summary.VehicleRecord` that
+a run summary holds per vehicle (one type for the flight, the summary, the report and regression)."""
 
 # A block of samples integrated and logged at once (guidance ticks).
 _LOG_BLOCK = 64
 # A timeout this close below a whole number of FDM steps (in steps) counts as that number: a dt
 # written as a decimal (0.008333333333333333 for 1/120 s) must not move the timeout by a step.
 _STEP_ROUNDING = 1e-6
-# The order in which a logged row is assembled: the state and commands, then the meter's columns.
+# The order in which _guide assembles the loop's part of a logged row; the meters' columns follow.
 _ROW_FIELDS = ("time", "east", "north", "up", "latitude", "longitude", "course", "course_command",
-               "course_rate_command", "heading", "bank", "pitch", "airspeed", "ground_speed", "vertical_speed",
-               "exposure_rate", "exposure_planar", "exposure_slant", "arc_length")
-if STATE_FIELDS != _ROW_FIELDS:  # pragma: no cover - a guard against the log schema drifting
-    raise ImportError(f"sim.flight assembles log rows as {_ROW_FIELDS}, the log expects {STATE_FIELDS}")
-
-
-@dataclass(frozen=True)
-class VehicleReport:
-    """What one vehicle planned and what it realised.
-
-    Attributes
-    ----------
-    name, aircraft : str
-        Vehicle name and JSBSim model.
-    status : str
-        ``arrived``, ``missed``, ``timeout`` or ``failed: <why>`` (see the module docstring).
-    method : str
-        Planner of its plan.
-    guidance_law : str
-        ``feedback``, ``open-loop`` (heading laws) or ``path-follower``.
-    planned_cost : float
-        Exposure of the plan (m**-3 for radars of power 1).
-    planned_length : float
-        m.
-    realised_planar, realised_slant : float
-        Exposure received in flight with ground range and with 3D range.
-    realised_time : float
-        Planar exposure rate integrated over time (m**-4 s for a radar of power 1).
-    ratio : float
-        ``realised_planar / planned_cost``.
-    flown_length : float
-        Ground-track length flown, m.
-    flight_time : float
-        Simulated time of the last guidance tick, s: the FDM steps flown times ``dt``.
-    miss_distance : float
-        Closest ground distance to the goal, m.
-    max_saturation_time : float
-        Longest run of consecutive guidance ticks whose turn-rate command is at the aircraft's
-        limit, times the tick (each command is held for one tick), s.
-    max_altitude_error, max_airspeed_error : float
-        Largest deviation from the commanded altitude (m) and true airspeed (m/s).
-    log_path : str
-        The flight's MCAP log.
-    """
-
-    name: str
-    aircraft: str
-    status: str
-    method: str
-    guidance_law: str
-    planned_cost: float
-    planned_length: float
-    realised_planar: float
-    realised_slant: float
-    realised_time: float
-    ratio: float
-    flown_length: float
-    flight_time: float
-    miss_distance: float
-    max_saturation_time: float
-    max_altitude_error: float
-    max_airspeed_error: float
-    log_path: str
-
-    def to_dict(self) -> dict[str, object]:
-        """Field names to values, for JSON and CSV."""
-        return asdict(self)
+               "course_rate_command", "heading", "bank", "pitch", "airspeed", "ground_speed", "vertical_speed")
+if LOOP_FIELDS != _ROW_FIELDS:  # pragma: no cover - a guard against the log schema drifting
+    raise ImportError(f"sim.flight assembles log rows as {_ROW_FIELDS}, the log expects {LOOP_FIELDS}")
 
 
 @dataclass(frozen=True)
@@ -121,7 +66,8 @@ class FlightResult:
     scenario_file : str or None
     log_path : pathlib.Path
         The MCAP log of the flight.
-    vehicles : tuple of VehicleReport
+    vehicles : tuple of VehicleRecord
+        Each vehicle's report, in scenario order.
     loop_seconds, loop_cpu_seconds : float
         Wall-clock and CPU time of the closed loop alone (no planning, loading or trim), s. They
         vary from run to run, so they are not part of the vehicles' reports.
@@ -132,7 +78,7 @@ class FlightResult:
     scenario: str
     scenario_file: str | None
     log_path: Path
-    vehicles: tuple[VehicleReport, ...]
+    vehicles: tuple[VehicleRecord, ...]
     loop_seconds: float = 0.0
     loop_cpu_seconds: float = 0.0
     fdm_steps: int = 0
@@ -157,31 +103,29 @@ def initial_heading(course: float, airspeed: float, wind_east: float, wind_north
 
 
 class _Vehicle:
-    """The flight state of one vehicle inside the loop (mutable; private to this module)."""
+    """The flight state of one vehicle inside the loop (mutable; private to this module).
 
-    def __init__(self, spec: VehicleSpec, plan: guidance.Plan, scenario: Scenario, plane: Aircraft) -> None:
+    Parameters
+    ----------
+    spec : VehicleSpec
+    plan : guidance.Plan
+    scenario : Scenario
+    plane : Aircraft
+        Initialised at the vehicle's start.
+    meters : sequence of Meter
+        The vehicle's meters (:func:`sim.meters.build_meters`).
+    """
+
+    def __init__(self, spec: VehicleSpec, plan: guidance.Plan, scenario: Scenario, plane: Aircraft,
+                 meters: Sequence[Meter]) -> None:
         self.spec, self.plan, self.plane = spec, plan, plane
         self.limits: TurnLimits = plane.limits
-        self.law_name = scenario.run.guidance_law if plan.closed_form is not None else "path-follower"
-        self.command: Callable[[float, float], guidance.CourseCommand]
-        if plan.closed_form is not None:
-            self.command = guidance.heading_law(plan, scenario.run.guidance_law)
-        else:
-            follower = guidance.PathFollower(plan, approach_distance=max(2.0 * self.limits.min_turn_radius, 100.0))
-
-            def follow(e: float, n: float) -> guidance.CourseCommand:
-                c = follower(e, n, self.along)
-                self.along = c.along
-                return guidance.CourseCommand(c.course, c.curvature)
-
-            self.command = follow
-        self.along = 0.0
-        self.meter = ExposureMeter(scenario.threats)
+        self.law = guidance.build_law(plan, scenario.run.guidance_law, turn_radius=self.limits.min_turn_radius)
+        self.meters = tuple(meters)
+        self.meter_adds = tuple(m.add for m in self.meters)  # bound once: called at every guidance tick
         self.rows: list[list[float]] = []
         self.status: str | None = None
         self.turn_rate = 0.0
-        self.saturated_ticks = 0  # consecutive guidance ticks with the turn-rate command at the limit
-        self.max_saturated_ticks = 0
         self.miss = math.inf
         self.start_range = math.dist(spec.start, spec.goal)  # m from the goal, where the plan starts
         # a closest approach within this of the goal (m) is a pass by it, not a point of a path that
@@ -189,8 +133,6 @@ class _Vehicle:
         self.pass_range = 4.0 * self.limits.min_turn_radius
         self.last_en: tuple[float, float] | None = None
         self.ground_flown = 0.0
-        self.max_altitude_error = 0.0
-        self.max_airspeed_error = 0.0
         self.steps = 0  # FDM steps flown: time is steps * dt, exact, never a sum of dt
         self.time = 0.0
 
@@ -204,6 +146,22 @@ class _Vehicle:
         d2 = de * de + dn * dn
         t = 0.0 if d2 == 0.0 else min(max(((ge - ae) * de + (gn - an) * dn) / d2, 0.0), 1.0)
         return math.hypot(ae + t * de - ge, an + t * dn - gn)
+
+
+def meter_context(scenario: Scenario, index: int, plan: guidance.Plan) -> MeterContext:
+    """What the meters of vehicle ``index`` of ``scenario``, flying ``plan``, are made from."""
+    spec, run = scenario.vehicles[index], scenario.run
+    return MeterContext(vehicle=spec.name, threats=tuple(scenario.threats), plan=plan, goal=spec.goal,
+                        altitude=spec.altitude, airspeed=spec.speed, tick=run.steps_per_guidance * run.dt)
+
+
+def _state_fields(meters: Sequence[Sequence[Meter]]) -> tuple[str, ...]:
+    """The log's state fields: the loop's, then every meter's columns (the same for every vehicle)."""
+    layouts = {tuple(c for m in vehicle for c in m.columns) for vehicle in meters}
+    if len(layouts) > 1:
+        raise ValueError(f"the vehicles' meters log different columns ({sorted(layouts)}); one flight log "
+                         "holds one layout")
+    return LOOP_FIELDS + (layouts.pop() if layouts else ())
 
 
 def fly(scenario: Scenario, *, logs_dir: Path | str = "logs", log_name: str | None = None) -> FlightResult:
@@ -230,6 +188,7 @@ def fly(scenario: Scenario, *, logs_dir: Path | str = "logs", log_name: str | No
         An unknown model or a trim failure (the log is closed, marked failed).
     """
     plans = plan_scenario(scenario)
+    meters = [build_meters(meter_context(scenario, i, plan)) for i, plan in enumerate(plans)]
     logs_dir = Path(logs_dir)
     logs_dir.mkdir(parents=True, exist_ok=True)
     log_path = logs_dir / (log_name or f"{scenario.name}.mcap")
@@ -239,11 +198,12 @@ def fly(scenario: Scenario, *, logs_dir: Path | str = "logs", log_name: str | No
     metadata = {"guidance_law": run.guidance_law, "dt": repr(run.dt), "guidance_rate": repr(run.guidance_rate)}
     try:
         with FlightLogWriter(log_path, scenario_name=scenario.name, scenario_file=scenario.path,
-                             scenario_text=scenario.text, metadata=metadata) as log:
+                             scenario_text=scenario.text, metadata=metadata,
+                             state_fields=_state_fields(meters)) as log:
             log.log_threats(scenario.threats)
             for spec, plan in zip(scenario.vehicles, plans):
                 log.log_plan(spec.name, plan)
-            for spec, plan in zip(scenario.vehicles, plans):
+            for spec, plan, vehicle_meters in zip(scenario.vehicles, plans, meters):
                 plane = Aircraft(spec.aircraft, scenario.origin_lat, scenario.origin_lon, work, dt=run.dt)
                 heading = spec.heading
                 if heading is None:
@@ -252,7 +212,7 @@ def fly(scenario: Scenario, *, logs_dir: Path | str = "logs", log_name: str | No
                 plane.initialise(spec.start[0], spec.start[1], spec.altitude, spec.speed, heading,
                                  wind_east=scenario.wind.east, wind_north=scenario.wind.north,
                                  max_bank=spec.max_bank)
-                vehicles.append(_Vehicle(spec, plan, scenario, plane))
+                vehicles.append(_Vehicle(spec, plan, scenario, plane, vehicle_meters))
             started, started_cpu = time.perf_counter(), time.process_time()
             try:
                 fdm_steps = _loop(vehicles, scenario, log)
@@ -266,8 +226,7 @@ def fly(scenario: Scenario, *, logs_dir: Path | str = "logs", log_name: str | No
         for v in vehicles:
             v.plane.close()
         shutil.rmtree(work, ignore_errors=True)
-    tick = run.steps_per_guidance * run.dt  # s between guidance ticks: each command is held this long
-    reports = tuple(_report(v, log_path, tick) for v in vehicles)
+    reports = tuple(_report(v, log_path) for v in vehicles)
     return FlightResult(scenario=scenario.name, scenario_file=str(scenario.path) if scenario.path else None,
                         log_path=log_path, vehicles=reports, loop_seconds=loop_seconds,
                         loop_cpu_seconds=loop_cpu_seconds, fdm_steps=fdm_steps)
@@ -306,7 +265,7 @@ def _loop(vehicles: list[_Vehicle], scenario: Scenario, log: FlightLogWriter) ->
 
 
 def _guide(v: _Vehicle, log: FlightLogWriter, dt: float, capture_radius: float, limit: int) -> None:
-    """One guidance tick of one vehicle: state, law, command, meter, termination.
+    """One guidance tick of one vehicle: state, law, command, meters, termination.
 
     ``dt`` is the FDM step (s) and ``limit`` the timeout in FDM steps (:func:`_timeout_steps`).
     """
@@ -319,15 +278,13 @@ def _guide(v: _Vehicle, log: FlightLogWriter, dt: float, capture_radius: float, 
         v.status = v.status or "failed: non-finite position"
         _flush(v, log)
         return
-    command = v.command(east, north)
+    command = v.law(guidance.LawState(east, north, v.time, s.course, s.ground_speed))
     turn = guidance.turn_rate_command(command.course, command.curvature, s.course, s.ground_speed,
                                       v.limits.max_turn_rate)
     v.turn_rate = turn.turn_rate
-    v.saturated_ticks = v.saturated_ticks + 1 if turn.saturated else 0
-    v.max_saturated_ticks = max(v.max_saturated_ticks, v.saturated_ticks)
-    v.max_altitude_error = max(v.max_altitude_error, abs(s.altitude - v.spec.altitude))
-    v.max_airspeed_error = max(v.max_airspeed_error, abs(s.airspeed - v.spec.speed))
-    v.meter.add(v.time, east, north, s.up)
+    sample = Sample(v.time, east, north, s.up, s, command, turn)
+    for add in v.meter_adds:
+        add(sample)
     v.rows.append([v.time, east, north, s.up, s.latitude, s.longitude, s.course, command.course,
                    turn.turn_rate, s.heading, s.bank, s.pitch, s.airspeed, s.ground_speed, s.vertical_speed])
     v.miss = min(v.miss, v.closest_on_chord(east, north))
@@ -360,23 +317,36 @@ def _went_by(v: _Vehicle, here: float, capture_radius: float) -> bool:
 
 
 def _flush(v: _Vehicle, log: FlightLogWriter) -> None:
-    """Integrate the buffered samples' exposure and write them to the log."""
+    """Drain the meters of the buffered samples and write the samples to the log."""
     if not v.rows:
         return
-    block = v.meter.drain()
-    for row, rate, planar, slant, flown in zip(v.rows, block.rate, block.planar, block.slant, block.flown):
-        log.log_state(v.spec.name, (*row, float(rate), float(planar), float(slant), float(flown)))
+    columns = []
+    for meter in v.meters:
+        block = meter.drain()
+        if block.keys() != set(meter.columns):
+            raise ValueError(f"{type(meter).__name__} drained {sorted(block)}, its columns are {list(meter.columns)}")
+        columns.extend(block[name] for name in meter.columns)
+    metered = np.column_stack(columns).tolist() if columns else [[]] * len(v.rows)
+    for row, values in zip(v.rows, metered, strict=True):
+        log.log_state(v.spec.name, (*row, *values))
     v.rows.clear()
 
 
-def _report(v: _Vehicle, log_path: Path, tick: float) -> VehicleReport:
-    m = v.meter
-    return VehicleReport(
-        name=v.spec.name, aircraft=v.spec.aircraft, status=v.status or "unknown", method=v.plan.method,
-        guidance_law=v.law_name, planned_cost=v.plan.cost, planned_length=v.plan.length,
-        realised_planar=m.planar, realised_slant=m.slant, realised_time=m.time,
-        ratio=m.planar / v.plan.cost, flown_length=m.flown, flight_time=v.time, miss_distance=v.miss,
-        max_saturation_time=v.max_saturated_ticks * tick, max_altitude_error=v.max_altitude_error,
-        max_airspeed_error=v.max_airspeed_error, log_path=str(log_path))
-
-
+def _report(v: _Vehicle, log_path: Path) -> VehicleRecord:
+    """The vehicle's report: the loop's own fields, then its meters' (the unknown ones in ``extra``)."""
+    metered: dict[str, float] = {}
+    for meter in v.meters:
+        fields = meter.report()
+        repeated = metered.keys() & fields.keys()
+        if repeated:
+            raise ValueError(f"{type(meter).__name__} reports {sorted(repeated)}, which another meter reports too")
+        metered.update(fields)
+    own = {"name": v.spec.name, "aircraft": v.spec.aircraft, "status": v.status or "unknown",
+           "method": v.plan.method, "guidance_law": v.law.name, "planned_cost": v.plan.cost,
+           "planned_length": v.plan.length, "ratio": metered.get("realised_planar", math.nan) / v.plan.cost,
+           "flight_time": v.time, "miss_distance": v.miss, "log_path": str(log_path)}
+    clash = own.keys() & metered.keys()
+    if clash:
+        raise ValueError(f"meters report {sorted(clash)}, which the flight loop reports itself")
+    known = {k: metered.pop(k) for k in list(metered) if k in REPORT_FIELDS}
+    return VehicleRecord(**own, **known, extra=metered)

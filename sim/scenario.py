@@ -1,29 +1,37 @@
-"""Scenario files: load and validate a TOML scenario into frozen dataclasses in SI units.
+"""Scenario files: a TOML scenario decoded into typed structs, checked, and given as frozen dataclasses in SI units.
 
 A scenario names the threats, the vehicles (each with a start, a goal, flight conditions and
-planner options), the wind and the run options. Every value is checked before any flight:
-unknown keys, missing keys, wrong types, out-of-range values and impossible planning problems
-raise :class:`ScenarioError`, whose message names the file, the field (a path such as
-``vehicles[1].plan.max_length``) and what is allowed. The file format is documented for users in
-``scenarios/FORMAT.md``.
+planner options), the wind and the run options. The file format is declared once, below, as
+msgspec structs (:class:`ScenarioFile` and the tables under it) carrying every field's type,
+range, default, unit and description; ``scenarios/scenario.schema.json`` is exported from them
+(:mod:`sim.export_schemas`) and ``scenarios/FORMAT.md`` documents them for users (a test keeps the
+three in step). Decoding rejects unknown keys, missing keys, wrong types and out-of-range values;
+the checks that span several fields (a goal beyond the capture radius, a guidance rate that divides
+the JSBSim rate), the aircraft's envelope and the well-posedness of each planning problem run
+after decoding. Every error is a :class:`ScenarioError` whose message names the file, the field
+(a path such as ``vehicles[1].plan.max_length``) and what is allowed.
 
 Files hold degrees (latitude, longitude, bank, heading, wind direction); the dataclasses hold
 radians. Distances are metres, speeds m/s, times s, rates Hz.
 """
 
-from __future__ import annotations
-
 import math
-import re
 import tomllib
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any, Literal
+
+import msgspec
 
 from rosefly import aircraft
 from rosefly import guidance
 from rosefly.guidance.frame import wrap_angle
+
+from .file_schema import FieldError, FileStruct, decode, number, part, text
+
+# No `from __future__ import annotations` here: the file format's annotations are evaluated when
+# its classes are made, so that a field's metadata can use the names of this module.
 
 __all__ = [
     "ScenarioError",
@@ -32,6 +40,7 @@ __all__ = [
     "Wind",
     "RunOptions",
     "Scenario",
+    "ScenarioFile",
     "GUIDANCE_LAWS",
     "THREAT_KINDS",
     "load_scenario",
@@ -40,25 +49,24 @@ __all__ = [
     "plan_vehicle",
 ]
 
-GUIDANCE_LAWS = ("feedback", "open-loop")
-"""Values accepted for ``run.guidance_law``."""
+GUIDANCE_LAWS: Sequence[str] = guidance.LAW_NAMES
+"""Values accepted for ``run.guidance_law`` (read when a file is loaded: registered laws count)."""
 
 THREAT_KINDS: dict[str, type[guidance.Threat]] = {"radar": guidance.Radar, "passive": guidance.PassiveSensor}
 """Values accepted for ``threats[i].kind`` and the threat class each one builds."""
 
-# Limits on values. They are documented in scenarios/FORMAT.md; keep the two in step.
+# Limits on values, used by the file format below (FORMAT.md documents them; tests keep it in step).
 _MAX_COORDINATE = 1.0e6  # m: the flat east-north-up frame is only sensible within ~1000 km
 _ALTITUDE_RANGE = (100.0, 20_000.0)  # m above sea level
 _THREAT_UP_RANGE = (-500.0, 20_000.0)  # m above sea level
 _MAX_SPEED = 1000.0  # m/s true airspeed
 _MAX_WIND = 100.0  # m/s
 _MAX_BANK_DEG = 60.0
+_MAX_LENGTH = 1.0e7  # m: bound of the planner's length options
 _CLEARANCE = 1.0  # m: start and goal must be farther than this from every threat
-_NAME_PATTERN = re.compile(r"[A-Za-z0-9][A-Za-z0-9_-]{0,63}")
+# The whole value: `$` also matches before a final newline (in Python and in editors' regexes), hence (?!\n).
+_NAME_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9_-]{0,63}$(?!\n)"
 _NAME_RULE = "1 to 64 letters, digits, '_' or '-', starting with a letter or digit"
-# theta_f this close to an existence limit (60 deg radar, 180 deg passive) counts as at the limit:
-# coordinates written to a millimetre at 10 km carry ~1e-7 rad of rounding.
-_LIMIT_TOLERANCE = 1.0e-6  # rad
 # 1 / (dt * guidance_rate) must be a whole number of FDM steps to this relative tolerance.
 _STEP_TOLERANCE = 1.0e-3
 
@@ -262,284 +270,245 @@ class Scenario:
     source: str = "<string>"
 
 
-# --- reading typed values out of the TOML tree ----------------------------------------------------
+# --- the file format, declared once ---------------------------------------------------------------
+# Each table of the file is a struct; unknown keys are errors. scenarios/FORMAT.md documents these
+# fields (tests/test_schema.py checks every path, default and range against it) and
+# scenarios/scenario.schema.json is exported from them.
 
-_REQUIRED = object()
-
-
-def _toml_type(value: object) -> str:
-    """The TOML name of a parsed value's type, for messages."""
-    if isinstance(value, bool):
-        return "boolean"
-    if isinstance(value, (int, float)):
-        return "number"
-    if isinstance(value, str):
-        return "string"
-    if isinstance(value, dict):
-        return "table"
-    if isinstance(value, list):
-        return "array"
-    return "date/time"
+_COORDINATE = {"ge": -_MAX_COORDINATE, "le": _MAX_COORDINATE}
+_DIRECTION = {"ge": 0.0, "le": 360.0}
+_PLAN_LENGTH = {"gt": 0.0, "le": _MAX_LENGTH}
 
 
-@dataclass(frozen=True)
-class _Interval:
-    """Allowed range of a number, for checking and for messages."""
+class Origin(FileStruct, kw_only=True):
+    """The geodetic position of the local frame's origin."""
 
-    low: float | None = None
-    high: float | None = None
-    low_open: bool = False
-    high_open: bool = False
-
-    def contains(self, x: float) -> bool:
-        if self.low is not None and (x < self.low or (self.low_open and x == self.low)):
-            return False
-        return not (self.high is not None and (x > self.high or (self.high_open and x == self.high)))
-
-    def describe(self) -> str:
-        def text(x: float) -> str:
-            return f"{x:.0f}" if abs(x) >= 1e5 and x == int(x) else f"{x:g}"
-
-        if self.low is not None and self.high is not None:
-            return (f"in {'(' if self.low_open else '['}{text(self.low)}, {text(self.high)}"
-                    f"{')' if self.high_open else ']'}")
-        if self.low is not None:
-            return f"{'>' if self.low_open else '>='} {text(self.low)}"
-        if self.high is not None:
-            return f"{'<' if self.high_open else '<='} {text(self.high)}"
-        return "finite"
+    lat: Annotated[float, number("deg", "Geodetic latitude", ge=-90.0, le=90.0)]
+    lon: Annotated[float, number("deg", "Longitude, east positive", ge=-180.0, le=180.0)]
 
 
-_POSITIVE = _Interval(0.0, None, low_open=True)
-_COORDINATE = _Interval(-_MAX_COORDINATE, _MAX_COORDINATE)
-_DIRECTION = _Interval(0.0, 360.0)
+class World(FileStruct, kw_only=True):
+    """Where the local east-north-up frame lies on the Earth."""
+
+    origin: Annotated[Origin, part("the frame origin { lat, lon } in deg",
+                                   "Origin of the flat local frame; keep positions within about 1000 km of it")]
 
 
-class _Table:
-    """A TOML table being read: knows its field path and rejects keys it does not allow."""
+class ThreatTable(FileStruct, kw_only=True):
+    """A radar or passive sensor; planning uses its horizontal position only."""
 
-    def __init__(self, data: object, field: str, source: str, allowed: Sequence[str], what: str) -> None:
-        self.field = field
-        self.source = source
-        if not isinstance(data, dict):
-            raise ScenarioError(source, field or None, f"expected a table ({what}), got {_toml_type(data)} {data!r}")
-        self.data: dict[str, object] = data
-        for key in data:
-            if key not in allowed:
-                raise ScenarioError(source, self.path(key),
-                                    f"unknown key {key!r}; allowed keys here: {', '.join(allowed)}")
-
-    def path(self, key: str) -> str:
-        return f"{self.field}.{key}" if self.field else key
-
-    def error(self, key: str, reason: str) -> ScenarioError:
-        return ScenarioError(self.source, self.path(key), reason)
-
-    def get(self, key: str, default: object, expected: str) -> object:
-        if key in self.data:
-            return self.data[key]
-        if default is _REQUIRED:
-            raise self.error(key, f"missing required key; expected {expected}")
-        return default
-
-    def number(self, key: str, unit: str, interval: _Interval, default: object = _REQUIRED) -> Any:
-        """A finite float (TOML integer or float, not boolean) within ``interval``; None if absent with no default."""
-        expected = f"a number {interval.describe()} {unit}".rstrip()
-        value = self.get(key, default, expected)
-        if value is None:
-            return value  # optional with no default
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise self.error(key, f"expected {expected}, got {_toml_type(value)} {value!r}")
-        x = float(value)
-        if not math.isfinite(x) or not interval.contains(x):
-            raise self.error(key, f"{value!r} is out of range; allowed: {expected}")
-        return x
-
-    def string(self, key: str, expected: str, default: object = _REQUIRED,
-               choices: Sequence[str] | None = None, pattern: re.Pattern[str] | None = None) -> str:
-        """A string, optionally one of ``choices`` or matching ``pattern``."""
-        if choices is not None:
-            expected = f"{expected}, one of {', '.join(repr(c) for c in choices)}"
-        value = self.get(key, default, expected)
-        if not isinstance(value, str):
-            raise self.error(key, f"expected {expected}, got {_toml_type(value)} {value!r}")
-        if choices is not None and value not in choices:
-            raise self.error(key, f"{value!r} is not allowed; expected {expected}")
-        if pattern is not None and not pattern.fullmatch(value):
-            raise self.error(key, f"{value!r} is not allowed; expected {expected}")
-        if not value.strip():
-            raise self.error(key, f"must not be empty; expected {expected}")
-        return value
-
-    def table(self, key: str, allowed: Sequence[str], what: str, required: bool) -> _Table | None:
-        if key not in self.data:
-            if required:
-                raise self.error(key, f"missing required table; expected {what} with keys {', '.join(allowed)}")
-            return None
-        return _Table(self.data[key], self.path(key), self.source, allowed, what)
-
-    def tables(self, key: str, allowed: Sequence[str], what: str) -> list[_Table]:
-        """A required, non-empty array of tables (``[[key]]``)."""
-        expected = f"at least one [[{key}]] table ({what})"
-        value = self.get(key, _REQUIRED, expected)
-        if not isinstance(value, list) or not value:
-            raise self.error(key, f"expected {expected}, got {_toml_type(value)} {value!r}")
-        return [_Table(item, f"{self.path(key)}[{i}]", self.source, allowed, what) for i, item in enumerate(value)]
-
-    def point(self, key: str, what: str) -> tuple[float, float]:
-        """A required ``{ east, north }`` table, m."""
-        t = self.table(key, ("east", "north"), what, required=True)
-        assert t is not None
-        return t.number("east", "m", _COORDINATE), t.number("north", "m", _COORDINATE)
+    kind: Annotated[str, text("the threat kind", "'radar' (exposure rate power / r^4) or 'passive' (rate power / r^2)",
+                              choices=lambda: tuple(THREAT_KINDS))]
+    east: Annotated[float, number("m", "East position of the threat", **_COORDINATE)]
+    north: Annotated[float, number("m", "North position of the threat", **_COORDINATE)]
+    up: Annotated[float, number("m above sea level", "Height of the threat, for the slant range metered in flight",
+                                ge=_THREAT_UP_RANGE[0], le=_THREAT_UP_RANGE[1])] = 0.0
+    power: Annotated[float, number("(exposure-rate scale)", "Exposure rate at unit range", gt=0.0)] = 1.0
 
 
-# --- the sections of a scenario -------------------------------------------------------------------
+class Point(FileStruct, kw_only=True):
+    """A horizontal position in the local frame."""
 
-_TOP_KEYS = ("name", "description", "world", "threats", "vehicles", "environment", "run")
-_THREAT_KEYS = ("kind", "east", "north", "up", "power")
-_VEHICLE_KEYS = ("name", "aircraft", "start", "goal", "altitude", "speed", "max_bank", "heading", "plan")
-_PLAN_KEYS = ("method", "max_length", "length", "max_range")
-_RUN_KEYS = ("timeout", "capture_radius", "guidance_law", "dt", "guidance_rate")
+    east: Annotated[float, number("m", "East coordinate", **_COORDINATE)]
+    north: Annotated[float, number("m", "North coordinate", **_COORDINATE)]
 
 
-def _read_threat(t: _Table) -> guidance.Threat:
-    kind = t.string("kind", "the threat kind", choices=tuple(THREAT_KINDS))
-    east = t.number("east", "m", _COORDINATE)
-    north = t.number("north", "m", _COORDINATE)
-    up = t.number("up", "m above sea level", _Interval(*_THREAT_UP_RANGE), default=0.0)
-    power = t.number("power", "(exposure-rate scale)", _POSITIVE, default=1.0)
-    return THREAT_KINDS[kind](east=east, north=north, power=power, up=up)
+class PlanTable(FileStruct, kw_only=True):
+    """How a vehicle's path is planned: the options of guidance.plan."""
+
+    method: Annotated[str, text("the planner", "The planner; 'auto' picks one for the problem",
+                                choices=lambda: guidance.METHODS)] = "auto"
+    max_length: Annotated[float, number("m", "Fuel limit: the path is no longer than this; at least the start-goal "
+                                        "distance", **_PLAN_LENGTH)] | msgspec.UnsetType = msgspec.UNSET
+    length: Annotated[float, number("m", "Exact path length (arrival time x speed); not together with max_length",
+                                    **_PLAN_LENGTH)] | msgspec.UnsetType = msgspec.UNSET
+    max_range: Annotated[float, number("m", "Keep-in: the path stays within this distance of every threat",
+                                       **_PLAN_LENGTH)] | msgspec.UnsetType = msgspec.UNSET
 
 
-def _read_plan_options(t: _Table | None) -> PlanOptions:
-    if t is None:
-        return PlanOptions()
-    length_range = _Interval(0.0, 1.0e7, low_open=True)
-    return PlanOptions(
-        method=t.string("method", "the planner", default="auto", choices=guidance.METHODS),
-        max_length=t.number("max_length", "m", length_range, default=None),
-        length=t.number("length", "m", length_range, default=None),
-        max_range=t.number("max_range", "m", length_range, default=None),
-    )
+_MODELS = sorted(aircraft.SUPPORTED_MODELS)  # named before VehicleTable, whose field `aircraft` hides the package
+_HEADING_RULE = 'a true heading in [0, 360] deg, or "plan" for the planned departure course'
+_Heading = Annotated[float, number("deg", "Initial true heading, clockwise from north", **_DIRECTION)]
 
 
-def _read_vehicle(t: _Table) -> VehicleSpec:
-    name = t.string("name", f"a vehicle name of {_NAME_RULE}", pattern=_NAME_PATTERN)
-    aircraft = t.string("aircraft", "a JSBSim aircraft model name such as 'c172x'", default=_DEFAULT_AIRCRAFT)
-    start = t.point("start", "the start position { east, north } in m")
-    goal = t.point("goal", "the goal position { east, north } in m")
-    altitude = t.number("altitude", "m above sea level", _Interval(*_ALTITUDE_RANGE))
-    speed = t.number("speed", "m/s true airspeed", _Interval(0.0, _MAX_SPEED, low_open=True))
-    max_bank = t.number("max_bank", "deg", _Interval(0.0, _MAX_BANK_DEG, low_open=True),
-                        default=_DEFAULT_MAX_BANK_DEG)
-    heading: float | None
-    raw_heading = t.data.get("heading", "plan")
-    heading_rule = "a true heading in [0, 360] deg, or \"plan\" for the planned departure course"
-    if isinstance(raw_heading, str):
-        if raw_heading != "plan":
-            raise t.error("heading", f"{raw_heading!r} is not allowed; expected {heading_rule}")
-        heading = None
-    elif isinstance(raw_heading, bool) or not isinstance(raw_heading, (int, float)):
-        raise t.error("heading", f"expected {heading_rule}, got {_toml_type(raw_heading)} {raw_heading!r}")
-    else:
-        heading = wrap_angle(math.radians(t.number("heading", "deg", _DIRECTION)))
-    plan_options = _read_plan_options(t.table("plan", _PLAN_KEYS, "the planner options", required=False))
-    return VehicleSpec(name=name, aircraft=aircraft, start=start, goal=goal, altitude=altitude, speed=speed,
-                       max_bank=math.radians(max_bank), heading=heading, plan=plan_options)
+class VehicleTable(FileStruct, kw_only=True):
+    """One vehicle: all vehicles of a scenario fly at the same time against the same threats."""
+
+    name: Annotated[str, text(f"a vehicle name of {_NAME_RULE}",
+                              f"Vehicle name, unique within the file (used in log file and topic names): {_NAME_RULE}",
+                              pattern=_NAME_PATTERN)]
+    aircraft: Annotated[str, text("a JSBSim aircraft model name such as 'c172x'",
+                                  "A supported JSBSim model (with tuned inner loops)", pattern=r"\S",
+                                  examples=_MODELS)] = _DEFAULT_AIRCRAFT
+    start: Annotated[Point, part("the start position { east, north } in m", "Start position in the local frame, m")]
+    goal: Annotated[Point, part("the goal position { east, north } in m", "Goal position in the local frame, m")]
+    altitude: Annotated[float, number("m above sea level", "Altitude, held for the whole flight; within the model's "
+                                      "envelope", ge=_ALTITUDE_RANGE[0], le=_ALTITUDE_RANGE[1])]
+    speed: Annotated[float, number("m/s true airspeed", "True airspeed, held for the whole flight; within the "
+                                   "model's envelope", gt=0.0, le=_MAX_SPEED)]
+    max_bank: Annotated[float, number("deg", "Bank-angle limit of the inner loop", gt=0.0,
+                                      le=_MAX_BANK_DEG)] = _DEFAULT_MAX_BANK_DEG
+    heading: Annotated[_Heading | Literal["plan"], part(_HEADING_RULE, "Initial true heading in deg, or 'plan' for "
+                                                        "the planned departure course")] = "plan"
+    plan: Annotated[PlanTable, part("the planner options", "How the path is planned")] = msgspec.field(
+        default_factory=PlanTable)
 
 
-def _read_wind(environment: _Table | None) -> Wind:
-    if environment is None:
-        return Wind()
-    w = environment.table("wind", ("from", "speed"), "the wind { from, speed }", required=False)
-    if w is None:
-        return Wind()
-    from_deg = w.number("from", "deg true (the direction it blows from)", _DIRECTION)
-    speed = w.number("speed", "m/s", _Interval(0.0, _MAX_WIND))
-    return Wind(from_direction=wrap_angle(math.radians(from_deg)), speed=speed)
+class WindTable(FileStruct, kw_only=True):
+    """A steady, uniform wind."""
+
+    from_: Annotated[float, number("deg true (the direction it blows from)", "Direction the wind blows from, "
+                                   "clockwise from north (270 is a westerly)", **_DIRECTION)] = msgspec.field(
+        name="from")
+    speed: Annotated[float, number("m/s", "Wind speed; below 0.8 x every vehicle's airspeed", ge=0.0, le=_MAX_WIND)]
 
 
-def _read_run(t: _Table | None) -> RunOptions:
-    if t is None:
-        return RunOptions()
-    run = RunOptions(
-        timeout=t.number("timeout", "s", _POSITIVE, default=_DEFAULT_TIMEOUT),
-        capture_radius=t.number("capture_radius", "m", _POSITIVE, default=_DEFAULT_CAPTURE_RADIUS),
-        guidance_law=t.string("guidance_law", "the guidance law", default="feedback", choices=GUIDANCE_LAWS),
-        dt=t.number("dt", "s", _Interval(aircraft.MIN_DT, aircraft.MAX_DT), default=_DEFAULT_DT),
-        guidance_rate=t.number("guidance_rate", "Hz", _POSITIVE, default=_DEFAULT_GUIDANCE_RATE),
-    )
+class Environment(FileStruct, kw_only=True):
+    """The air the vehicles fly in."""
+
+    wind: Annotated[WindTable, part("the wind { from, speed }", "Steady wind; calm when absent")] = msgspec.field(
+        default_factory=lambda: WindTable(from_=0.0, speed=0.0))
+
+
+class RunTable(FileStruct, kw_only=True):
+    """How the scenario is flown."""
+
+    timeout: Annotated[float, number("s", "Simulated time after which a vehicle that has not arrived is stopped",
+                                     gt=0.0)] = _DEFAULT_TIMEOUT
+    capture_radius: Annotated[float, number("m", "A vehicle has arrived at its closest approach to the goal within "
+                                            "this horizontal distance", gt=0.0)] = _DEFAULT_CAPTURE_RADIUS
+    guidance_law: Annotated[str, text("the guidance law", "'feedback' (the optimal feedback law) or 'open-loop' (fly "
+                                      "the planned course profile); polyline plans are flown by the path follower",
+                                      choices=lambda: GUIDANCE_LAWS)] = "feedback"
+    dt: Annotated[float, number("s", "JSBSim integration step", ge=aircraft.MIN_DT, le=aircraft.MAX_DT)] = _DEFAULT_DT
+    guidance_rate: Annotated[float, number("Hz", "How often the guidance law runs and the flight is logged; "
+                                           "1 / (dt x rate) must be a whole number of steps",
+                                           gt=0.0)] = _DEFAULT_GUIDANCE_RATE
+
+
+class ScenarioFile(FileStruct, kw_only=True):
+    """A rosefly scenario: threats, vehicles, wind and run options."""
+
+    name: Annotated[str, text(f"a scenario name of {_NAME_RULE}", f"Scenario name (used in file names): {_NAME_RULE}",
+                              pattern=_NAME_PATTERN)]
+    description: Annotated[str, part("a string", "Free text")] = ""
+    world: Annotated[World, part("the [world] table", "Where the local frame lies on the Earth")]
+    threats: Annotated[list[ThreatTable], part("a threat", "The threats, one [[threats]] table each", min_length=1)]
+    vehicles: Annotated[list[VehicleTable], part("a vehicle", "The vehicles, one [[vehicles]] table each",
+                                                 min_length=1)]
+    environment: Annotated[Environment, part("the [environment] table", "The air; calm when absent")] = (
+        msgspec.field(default_factory=Environment))
+    run: Annotated[RunTable, part("the [run] table", "How the scenario is flown; all defaults when absent")] = (
+        msgspec.field(default_factory=RunTable))
+
+
+# --- from the file's tables to SI -----------------------------------------------------------------
+
+def _optional(value: float | msgspec.UnsetType) -> float | None:
+    return None if isinstance(value, msgspec.UnsetType) else value
+
+
+def _vehicle(v: VehicleTable) -> VehicleSpec:
+    p = v.plan
+    heading = None if v.heading == "plan" else wrap_angle(math.radians(v.heading))
+    return VehicleSpec(name=v.name, aircraft=v.aircraft, start=(v.start.east, v.start.north),
+                       goal=(v.goal.east, v.goal.north), altitude=v.altitude, speed=v.speed,
+                       max_bank=math.radians(v.max_bank), heading=heading,
+                       plan=PlanOptions(method=p.method, max_length=_optional(p.max_length),
+                                        length=_optional(p.length), max_range=_optional(p.max_range)))
+
+
+def _run(r: RunTable) -> RunOptions:
+    return RunOptions(timeout=r.timeout, capture_radius=r.capture_radius, guidance_law=r.guidance_law, dt=r.dt,
+                      guidance_rate=r.guidance_rate)
+
+
+# --- checks that span several fields --------------------------------------------------------------
+
+def _check_names(source: str, vehicles: Sequence[VehicleSpec]) -> None:
+    """Vehicle names are unique (they name log files and topics)."""
+    seen: dict[str, int] = {}
+    for i, v in enumerate(vehicles):
+        if v.name in seen:
+            raise ScenarioError(source, f"vehicles[{i}].name", f"{v.name!r} is already the name of "
+                                f"vehicles[{seen[v.name]}]; allowed: a name unique within the scenario")
+        seen[v.name] = i
+
+
+def _check_rates(source: str, run: RunOptions) -> None:
+    """The guidance law runs every whole number of JSBSim steps."""
     steps = 1.0 / (run.dt * run.guidance_rate)  # FDM steps per guidance update
     whole = round(steps)
     if whole < 1 or abs(steps - whole) > _STEP_TOLERANCE * whole:
-        raise t.error("guidance_rate", f"{run.guidance_rate:g} Hz does not divide the JSBSim rate 1/dt = "
-                      f"{run.fdm_rate:.6g} Hz into a whole number of steps ({steps:.6g}); allowed: a rate "
-                      f"1/(dt * n) for a whole n >= 1, e.g. {run.fdm_rate / max(1, whole):.6g} Hz")
-    return run
+        raise ScenarioError(source, "run.guidance_rate", f"{run.guidance_rate:g} Hz does not divide the JSBSim rate "
+                            f"1/dt = {run.fdm_rate:.6g} Hz into a whole number of steps ({steps:.6g}); allowed: a "
+                            f"rate 1/(dt * n) for a whole n >= 1, e.g. {run.fdm_rate / max(1, whole):.6g} Hz")
 
 
-# --- problems that no planner or flight can solve -------------------------------------------------
-
-def _check_problem(source: str, i: int, v: VehicleSpec, threats: tuple[guidance.Threat, ...],
-                   wind: Wind, run: RunOptions) -> None:
-    """Reject vehicle problems that cannot be planned or flown, before any flight."""
-    field = f"vehicles[{i}]"
-
-    def fail(key: str, reason: str) -> ScenarioError:
-        return ScenarioError(source, f"{field}.{key}", reason)
-
+def _check_end_points(source: str, i: int, v: VehicleSpec, threats: Sequence[guidance.Threat],
+                      run: RunOptions) -> None:
+    """Start and goal clear of every threat, and a goal the flight does not capture at once."""
     for key, point in (("start", v.start), ("goal", v.goal)):
         for j, threat in enumerate(threats):
             d = math.hypot(point[0] - threat.east, point[1] - threat.north)
             if d <= _CLEARANCE:
-                raise fail(key, f"({point[0]:g}, {point[1]:g}) m is {d:.3g} m from the {threat.label} threats[{j}] "
-                           f"at ({threat.east:g}, {threat.north:g}) m, where the exposure is infinite; allowed: "
-                           f"more than {_CLEARANCE:g} m (horizontally) from every threat")
+                raise ScenarioError(source, f"vehicles[{i}].{key}", f"({point[0]:g}, {point[1]:g}) m is {d:.3g} m "
+                                    f"from the {threat.label} threats[{j}] at ({threat.east:g}, {threat.north:g}) m, "
+                                    f"where the exposure is infinite; allowed: more than {_CLEARANCE:g} m "
+                                    "(horizontally) from every threat")
     distance = math.dist(v.start, v.goal)
     if distance < _CLEARANCE:
-        raise fail("goal", f"the goal ({v.goal[0]:g}, {v.goal[1]:g}) m equals the start: nothing to plan; allowed: "
-                   f"a goal more than {_CLEARANCE:g} m from the start")
+        raise ScenarioError(source, f"vehicles[{i}].goal", f"the goal ({v.goal[0]:g}, {v.goal[1]:g}) m equals the "
+                            f"start: nothing to plan; allowed: a goal more than {_CLEARANCE:g} m from the start")
     if distance <= run.capture_radius:
-        raise fail("goal", f"the goal is {distance:.6g} m from the start, within run.capture_radius = "
-                   f"{run.capture_radius:g} m, so the flight would end at once; allowed: a goal farther than "
-                   "the capture radius from the start")
+        raise ScenarioError(source, f"vehicles[{i}].goal", f"the goal is {distance:.6g} m from the start, within "
+                            f"run.capture_radius = {run.capture_radius:g} m, so the flight would end at once; "
+                            "allowed: a goal farther than the capture radius from the start")
 
+
+# --- problems that no planner or flight can solve -------------------------------------------------
+
+def _problem(v: VehicleSpec, threats: Sequence[guidance.Threat]) -> guidance.PlanningProblem:
+    """The vehicle's planning problem (raises guidance.PlanningError naming a field of the problem)."""
+    p = v.plan
+    return guidance.PlanningProblem(v.start, v.goal, threats, max_length=p.max_length, length=p.length,
+                                    max_range=p.max_range)
+
+
+def _problem_field(i: int, field: str | None) -> str:
+    """The scenario field of a field of vehicle ``i``'s planning problem (``PlanningError.field``)."""
+    if field in ("start", "goal"):
+        return f"vehicles[{i}].{field}"
+    if field == "threats":
+        return "threats"
+    return f"vehicles[{i}].plan" + (f".{field}" if field else "")
+
+
+def _reason(exc: guidance.PlanningError) -> str:
+    """Guidance's message, with what the file may say instead where the remedy is a bound or an option."""
+    message = str(exc).rstrip(".")
+    if isinstance(exc, guidance.LengthBoundError):
+        return f"{message}; allowed: {'>=' if exc.which == 'distance' else '<='} {exc.bound:.6g} m"
+    if isinstance(exc, guidance.NoOptimalPathError):
+        limit = 180.0 / (exc.exponent - 1)  # the existence limit the error was raised at, deg
+        return f"{message}; allowed: theta_f < {limit:.0f} deg, or plan.max_length, plan.length or plan.max_range (m)"
+    return message
+
+
+def _check_problem(source: str, i: int, v: VehicleSpec, threats: Sequence[guidance.Threat]) -> None:
+    """Reject vehicle problems that no registered planner can solve as posed, before any flight.
+
+    Whether a problem is well posed (existence theorems, length bounds, a keep-in range that excludes
+    an end point, a planner that does not take it) is guidance's to say: it is asked, without a solve.
+    """
     p = v.plan
     if p.max_length is not None and p.length is not None:
-        raise fail("plan", "both max_length and length are given; allowed: at most one of them "
-                   "(max_length is a fuel limit, length an exact length)")
-    for key, value in (("max_length", p.max_length), ("length", p.length)):
-        if value is not None and value < distance:
-            raise fail(f"plan.{key}", f"{value:g} m is shorter than the straight line of {distance:.6g} m from start "
-                       f"to goal; allowed: >= {distance:.6g} m")
-    if p.max_range is not None:
-        for key, point in (("start", v.start), ("goal", v.goal)):
-            for j, threat in enumerate(threats):
-                r = math.hypot(point[0] - threat.east, point[1] - threat.north)
-                if r > p.max_range:
-                    raise fail("plan.max_range", f"{p.max_range:g} m, but the {key} is {r:.6g} m from threats[{j}]; "
-                               f"allowed: a range >= the distance of start and goal from every threat")
-    if p.method in ("closed-form", "constrained") and len(threats) != 1:
-        raise fail("plan.method", f"{p.method!r} handles exactly one threat, the scenario has {len(threats)}; "
-                   "allowed: 'direct' or 'auto'")
-    if p.method in ("closed-form", "constrained") and p.max_range is not None:
-        raise fail("plan.method", f"{p.method!r} does not take max_range; allowed: 'direct' or 'auto'")
-    if p.method == "closed-form" and p.length is not None:
-        raise fail("plan.method", "the closed form has no exact-length variant; allowed with length: "
-                   "'constrained' or 'auto'")
-
-    if len(threats) == 1:
-        threat = threats[0]
-        _, _, _, theta_f = guidance.ThreatFrame.from_points(threat.position, v.start, v.goal)
-        limit = math.pi / (threat.exponent - 1)  # 60 deg radar (Theorem 3.3.1), 180 deg passive (Theorem 4.2.1)
-        unbounded = p.max_length is None and p.length is None and p.max_range is None
-        if theta_f >= limit - _LIMIT_TOLERANCE and (unbounded or p.method == "closed-form"):
-            options = ("plan.method 'auto' or 'constrained' with plan.max_length or plan.length (m)"
-                       if p.method == "closed-form" else "plan.max_length, plan.length or plan.max_range (m)")
-            raise fail("plan", f"no optimal path exists: the goal is theta_f = {math.degrees(theta_f):.4f} deg round "
-                       f"the {threat.label} from the start, at or beyond the {math.degrees(limit):.0f} deg existence "
-                       f"limit, and nothing bounds the path; allowed: theta_f < {math.degrees(limit):.0f} deg, "
-                       f"or {options}")
+        raise ScenarioError(source, f"vehicles[{i}].plan", "both max_length and length are given; allowed: at most "
+                            "one of them (max_length is a fuel limit, length an exact length)")
+    try:
+        guidance.check_problem(_problem(v, threats), p.method)
+    except guidance.PlanningError as exc:
+        raise ScenarioError(source, _problem_field(i, exc.field), _reason(exc)) from exc
 
 
 _ENVELOPE_FIELDS = {"model": "{v}.aircraft", "altitude": "{v}.altitude", "airspeed": "{v}.speed",
@@ -587,33 +556,24 @@ def parse_scenario(text: str, source: str = "<string>", path: Path | None = None
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(source, None, f"TOML syntax error: {exc}") from None
-    top = _Table(data, "", source, _TOP_KEYS, "a scenario")
-    name = top.string("name", f"a scenario name of {_NAME_RULE}", pattern=_NAME_PATTERN)
-    description = top.get("description", "", "a string")
-    if not isinstance(description, str):
-        raise top.error("description", f"expected a string, got {_toml_type(description)} {description!r}")
-    world = top.table("world", ("origin",), "the [world] table", required=True)
-    assert world is not None
-    origin = world.table("origin", ("lat", "lon"), "the frame origin { lat, lon } in deg", required=True)
-    assert origin is not None
-    origin_lat = origin.number("lat", "deg", _Interval(-90.0, 90.0))
-    origin_lon = origin.number("lon", "deg", _Interval(-180.0, 180.0))
-    threats = tuple(_read_threat(t) for t in top.tables("threats", _THREAT_KEYS, "a threat"))
-    vehicle_tables = top.tables("vehicles", _VEHICLE_KEYS, "a vehicle")
-    vehicles = tuple(_read_vehicle(t) for t in vehicle_tables)
-    seen: dict[str, int] = {}
+    try:
+        file = decode(data, ScenarioFile)
+    except FieldError as exc:
+        raise ScenarioError(source, exc.field, exc.reason) from None
+    origin = file.world.origin
+    threats = tuple(THREAT_KINDS[t.kind](east=t.east, north=t.north, power=t.power, up=t.up) for t in file.threats)
+    vehicles = tuple(_vehicle(v) for v in file.vehicles)
+    wind_table = file.environment.wind
+    wind = Wind(from_direction=wrap_angle(math.radians(wind_table.from_)), speed=wind_table.speed)
+    run = _run(file.run)
+    _check_names(source, vehicles)
+    _check_rates(source, run)
     for i, v in enumerate(vehicles):
-        if v.name in seen:
-            raise ScenarioError(source, f"vehicles[{i}].name", f"{v.name!r} is already the name of "
-                                f"vehicles[{seen[v.name]}]; allowed: a name unique within the scenario")
-        seen[v.name] = i
-    wind = _read_wind(top.table("environment", ("wind",), "the [environment] table", required=False))
-    run = _read_run(top.table("run", _RUN_KEYS, "the [run] table", required=False))
-    for i, v in enumerate(vehicles):
-        _check_problem(source, i, v, threats, wind, run)
-        _check_aircraft(source, i, v, wind, run, origin_lat)
-    return Scenario(path=path, text=text, name=name, description=description, origin_lat=origin_lat,
-                    origin_lon=origin_lon, threats=threats, vehicles=vehicles, wind=wind, run=run, source=source)
+        _check_end_points(source, i, v, threats, run)
+        _check_problem(source, i, v, threats)
+        _check_aircraft(source, i, v, wind, run, origin.lat)
+    return Scenario(path=path, text=text, name=file.name, description=file.description, origin_lat=origin.lat,
+                    origin_lon=origin.lon, threats=threats, vehicles=vehicles, wind=wind, run=run, source=source)
 
 
 def load_scenario(path: str | Path) -> Scenario:
@@ -704,6 +664,7 @@ def plan_vehicle(scenario: Scenario, index: int) -> guidance.Plan:
                          f"index {index} is out of range")
     v = scenario.vehicles[index]
     try:
-        return guidance.plan(v.start, v.goal, scenario.threats, **v.plan.kwargs())
+        return guidance.plan(_problem(v, scenario.threats), method=v.plan.method)
     except guidance.PlanningError as exc:
-        raise ScenarioError(scenario.source, f"vehicles[{index}].plan", f"cannot plan vehicle {v.name!r}: {exc}") from exc
+        raise ScenarioError(scenario.source, _problem_field(index, exc.field),
+                            f"cannot plan vehicle {v.name!r}: {_reason(exc)}") from exc

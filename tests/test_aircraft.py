@@ -3,16 +3,25 @@
 from __future__ import annotations
 
 import math
+import re
+import subprocess
+import sys
+from pathlib import Path
 
 import jsbsim
 import numpy as np
 import pytest
 
+from rosefly import aircraft as aircraft_package
 from rosefly.aircraft import (SUPPORTED_MODELS, Aircraft, AircraftState, TrimError, UnknownAircraftError,
-                      UnknownPropertyError, available_models, turn_limits)
-from rosefly.aircraft.geodesy import WGS84_A, WGS84_B, WGS84_E2, LocalFrame, ecef_to_geodetic, geodetic_to_ecef
+                              UnknownPropertyError, available_models, envelope_problems, turn_limits)
+from rosefly.aircraft import properties as catalogue_module
+from rosefly.aircraft.atmosphere import calibrated_airspeed, isa
+from rosefly.aircraft.geodesy import (WGS84_A, WGS84_B, WGS84_E2, LocalFrame, ecef_to_geodetic, geodetic_to_ecef,
+                                      wrap_angle)
 from rosefly.aircraft.loading import new_executive
 from rosefly.aircraft.properties import CATALOGUE, BoundProperties, Property, catalogue_entry
+from rosefly.guidance.frame import wrap_angle as guidance_wrap_angle
 
 ORIGIN = (45.0, -100.0)  # deg
 G = 9.80665
@@ -87,6 +96,97 @@ def test_geodesy_agrees_with_jsbsim(tmp_path) -> None:
     plane.close()
 
 
+def test_convergence_is_the_direction_of_true_north_in_the_frame() -> None:
+    """Against a step of 1 m along a true course at the point, carried through ECEF into the frame."""
+    for origin_lat in (39.78, 88.0, -60.0):
+        frame = LocalFrame(origin_lat, -84.05)
+        for east, north in ((10000.0, 0.0), (-7000.0, 7000.0), (3000.0, -9000.0), (0.0, 10000.0)):
+            lat, lon, up = frame.geodetic_at(east, north, 1500.0)
+            there = LocalFrame(math.degrees(lat), math.degrees(lon), 1500.0)
+            base = frame.ecef_to_enu(*there.enu_to_ecef(0.0, 0.0, 0.0))
+            for course in (0.0, 1.0, -2.5, math.pi):
+                step = frame.ecef_to_enu(*there.enu_to_ecef(math.sin(course), math.cos(course), 0.0))
+                seen = math.atan2(step[0] - base[0], step[1] - base[1])
+                # 1e-6 rad: the two tangent planes are tilted by d / R, which bends angles by ~(d / R)**2
+                assert abs(wrap_angle(seen - course - frame.convergence(lat, lon))) < 1e-6
+    dayton = LocalFrame(39.78, -84.05)
+    assert dayton.convergence(*dayton.geodetic_at(0.0, 10000.0, 0.0)[:2]) == pytest.approx(0.0, abs=1e-12)
+    assert math.degrees(dayton.convergence(*dayton.geodetic_at(10000.0, 0.0, 0.0)[:2])) == pytest.approx(
+        -0.0747, abs=1e-4)  # 10 km east: -sin(lat) * d / (N cos(lat))
+
+
+def test_aircraft_and_guidance_wrap_angles_alike() -> None:
+    """Both packages wrap to (-pi, pi]: +-pi (and odd multiples) to +pi, everything else the same."""
+    for angle in (math.pi, -math.pi, 3 * math.pi, -3 * math.pi, 5 * math.pi):
+        assert wrap_angle(angle) == guidance_wrap_angle(angle) == math.pi
+    rng = np.random.default_rng(3)
+    for angle in rng.uniform(-20.0, 20.0, 2000):
+        wrapped = wrap_angle(angle)
+        assert -math.pi < wrapped <= math.pi
+        assert wrapped == pytest.approx(guidance_wrap_angle(angle), abs=1e-14)
+        assert math.remainder(wrapped - angle, 2 * math.pi) == pytest.approx(0.0, abs=1e-14)
+    for inside in (0.3, -1e-300, math.nextafter(-math.pi, 0.0), 2.0):
+        assert wrap_angle(inside) == inside  # unchanged to the bit
+
+
+def test_state_directions_are_wrapped_to_minus_pi_exclusive(tmp_path) -> None:
+    with Aircraft("c172x", *ORIGIN, tmp_path) as plane:
+        start = plane.initialise(0.0, 0.0, 1500.0, 52.0, -math.pi)  # due south, named from the other side
+        assert start.heading == pytest.approx(math.pi, abs=1e-9) and start.heading <= math.pi
+        states = [start] + fly(plane, 10.0, 0.0, 1500.0, 52.0)
+    for state in states:
+        assert -math.pi < state.heading <= math.pi and -math.pi < state.course <= math.pi
+        assert abs(wrap_angle(state.course - math.pi)) < math.radians(1.0)
+
+
+# --- the standard atmosphere and the stall check of a start ---------------------------------------
+
+@pytest.mark.parametrize("model, altitude, airspeed", [
+    ("c172x", 4000.0, 30.0), ("c172x", 100.0, 50.0), ("OV10", 7000.0, 60.0),
+    ("787-8", 9000.0, 200.0), ("787-8", 13000.0, 230.0),  # Mach 0.78 in the stratosphere
+])
+def test_calibrated_airspeed_is_jsbsims(tmp_path, model, altitude, airspeed) -> None:
+    fdm = new_executive(model, tmp_path, 1.0 / 120.0)
+    fdm["ic/terrain-elevation-ft"] = 0.0
+    fdm["ic/h-sl-ft"] = altitude / 0.3048
+    fdm["ic/vt-fps"] = airspeed / 0.3048
+    fdm.run_ic()
+    assert calibrated_airspeed(airspeed, altitude) == pytest.approx(fdm["velocities/vc-fps"] * 0.3048, rel=1e-5)
+    temperature, pressure = isa(altitude)
+    assert temperature == pytest.approx(fdm["atmosphere/T-R"] / 1.8, rel=1e-7)
+    assert pressure == pytest.approx(fdm["atmosphere/P-psf"] * 47.880258980, rel=1e-5)
+    assert calibrated_airspeed(airspeed, 0.0) == pytest.approx(airspeed, rel=1e-12, abs=0.0)  # one at sea level
+
+
+def test_a_start_slower_than_the_stall_speed_calibrated_is_refused(tmp_path) -> None:
+    """The c172x at 4000 m and 30 m/s true trims, but at 24.5 m/s calibrated it is stalled at t = 0."""
+    stall = SUPPORTED_MODELS["c172x"].stall_speed  # 49 kt = 25.2 m/s calibrated
+    (problem,) = envelope_problems("c172x", altitude=4000.0, airspeed=30.0, max_bank=0.5, wind_speed=0.0)
+    assert problem.quantity == "airspeed"
+    assert "24.5 m/s calibrated" in problem.message and f"stall speed {stall:.1f} m/s" in problem.message
+    assert envelope_problems("c172x", altitude=1000.0, airspeed=30.0, max_bank=0.5, wind_speed=0.0) == []
+    with Aircraft("c172x", *ORIGIN, tmp_path) as plane:
+        with pytest.raises(ValueError, match="below the c172x stall speed"):
+            plane.initialise(0.0, 0.0, 4000.0, 30.0, 0.0)
+        state = plane.initialise(0.0, 0.0, 4000.0, 31.0, 0.0)  # accepted: 25.4 m/s calibrated
+        assert state.failed is None and state.calibrated_airspeed >= stall
+        assert state.calibrated_airspeed == pytest.approx(calibrated_airspeed(31.0, 4000.0), rel=1e-4)
+
+
+def test_checking_a_start_does_not_load_jsbsim(tmp_path) -> None:
+    code = ("import sys\n"
+            "from rosefly.aircraft import SUPPORTED_MODELS, envelope_problems, setup_problems, turn_limits\n"
+            "envelope_problems('c172x', altitude=4000.0, airspeed=30.0, max_bank=0.5, wind_speed=0.0)\n"
+            "setup_problems('c172x', 0.01, 40.0)\n"
+            "print('jsbsim' in sys.modules)\n")
+    done = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip() == "False"
+    assert aircraft_package.Aircraft is Aircraft and "Aircraft" in dir(aircraft_package)
+    with pytest.raises(AttributeError, match="no attribute 'Plane'"):
+        aircraft_package.Plane  # noqa: B018 - the attribute access is the test
+
+
 # --- loading and the property catalogue ----------------------------------------------------------
 
 def test_load_is_silent_and_writes_only_into_output_dir(tmp_path, monkeypatch, capfd) -> None:
@@ -137,6 +237,15 @@ def test_catalogue_rejects_misspelt_and_misdeclared_properties(tmp_path) -> None
     with pytest.raises(PermissionError):
         bound.set(catalogue_entry("attitude/phi-rad"), 0.1)
     assert len({p.name for p in CATALOGUE}) == len(CATALOGUE)
+
+
+def test_every_catalogue_entry_is_read_or_written() -> None:
+    """A property declared but never used is a reading nobody makes (the sideslip was one)."""
+    folder = Path(catalogue_module.__file__).parent
+    users = "\n".join(path.read_text() for path in folder.glob("*.py") if path.name != "properties.py")
+    declared = [name for name, value in vars(catalogue_module).items() if isinstance(value, Property)]
+    assert len(declared) == len(CATALOGUE)
+    assert [name for name in declared if not re.search(rf"\b{name}\b", users)] == []
 
 
 def test_catalogue_converts_to_si(tmp_path) -> None:

@@ -1,7 +1,7 @@
 """The rosefly command line: every command and option, in-process and as the installed console script.
 
 Printed values are checked against computations that do not go through the code that printed them:
-the MCAP logs read back with the ``mcap`` library directly (not :mod:`sim.flight_log`), Gauss-Legendre
+the MCAP logs read back with the ``mcap`` library directly (not :mod:`sim.logs.reader`), Gauss-Legendre
 quadrature of the exposure along the logged chords, the closed-form radar optimum integrated here
 with ``scipy.integrate.quad`` from the shape equation (Hebert Eq. 3.4), the dissertation's Table 5.1,
 WGS84 geodesy written here, the Rerun recordings read back with Rerun, and the PNGs' own headers and
@@ -976,6 +976,33 @@ def test_help_lists_every_option(command, options):
     assert run.status == 0 and run.out.startswith(f"usage: rosefly {command}")
     listed = re.findall(r"^  (-[^ ].*?)(?:  |$)", run.out, re.M)
     assert sorted(listed) == sorted(["-h, --help"] + options)
+
+
+HEAVY = ("rerun", "matplotlib", "jsbsim")
+"""What the commands that do not fly, draw or replay must not import."""
+
+
+@pytest.mark.parametrize("argv", [["--help"], ["plan", "--help"], ["plan", str(OV10)], ["plan", str(OV10), "--json"]])
+def test_help_and_plan_load_neither_jsbsim_rerun_nor_matplotlib(argv, tmp_path):
+    """In a fresh interpreter: ``main`` run, then the heavy packages looked up in ``sys.modules``."""
+    code = ("import sys\nfrom rosefly.sim.cli import main\n"
+            "try:\n    status = main(sys.argv[1:])\nexcept SystemExit as exc:\n    status = exc.code\n"
+            f"print('loaded:', sorted(m for m in {HEAVY!r} if m in sys.modules), 'status:', status)\n")
+    done = subprocess.run([sys.executable, "-c", code, *argv], capture_output=True, text=True, cwd=REPO,
+                          env=console_env(tmp_path), timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.splitlines()[-1] == "loaded: [] status: 0"
+    if argv[-1] == "--json":
+        assert json.loads(done.stdout.rsplit("\n", 2)[0])[0]["method"] == "closed-form"
+
+
+def test_the_package_imports_nothing_heavy_until_a_name_is_used(tmp_path):
+    code = ("import sys\nimport rosefly.sim as sim\nfrom rosefly.sim.logs import summary\n"
+            f"print(sorted(m for m in {HEAVY + ('foxglove', 'mcap', 'scipy')!r} if m in sys.modules))\n"
+            "sim.load_scenario\nprint(sorted(m for m in ('rerun', 'matplotlib') if m in sys.modules))\n")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=REPO,
+                          env=console_env(tmp_path), timeout=120, check=True)
+    assert done.stdout.splitlines() == ["[]", "[]"]
 
 
 # --- the installed console script ---------------------------------------------------------------

@@ -8,7 +8,7 @@ from scipy.integrate import quad
 from scipy.optimize import minimize, minimize_scalar
 
 from rosefly import guidance as g
-from rosefly.guidance.direct import _make_family, _Objective, _problem, plan_direct, solve_direct
+from rosefly.guidance.direct import _make_family, _normalised, _Objective, plan_direct, solve_direct
 from rosefly.guidance.exposure import segment_exposure_gradient
 
 pytestmark = pytest.mark.filterwarnings("error::rosefly.guidance.PlanningWarning")  # every warning is asserted
@@ -82,7 +82,7 @@ def test_segment_gradient_matches_central_differences(threat):
     ([g.Radar(0.0, 0.3), g.PassiveSensor(0.6, -0.4, power=0.2)], True, (1.2, 0.1)),
 ])
 def test_planner_gradients_match_finite_differences(threats, smooth, goal):
-    problem = _problem(START, goal, threats, None, None, 4.0)
+    problem = _normalised(g.PlanningProblem(START, goal, threats, max_range=4.0))
     family = _make_family(problem, 8, smooth, 256)
     objective = _Objective(problem, family, 1.0)
     rng = np.random.default_rng(3)
@@ -248,9 +248,10 @@ def _stops_early(call):
     """Run a plan that this machine's SLSQP stops before converging, asserting the warning says so."""
     with pytest.warns(g.PlanningWarning, match="stopped before converging") as record:
         p = call()
-    assert len(record) == 1 and not p.diagnostics["converged"]
+    assert len(record) == 1 and not p.diagnostics["converged"] and not p.converged
+    assert p.message == str(record[0].message)  # the plan records what the warning said
     assert f"relative cost change {p.diagnostics['cost_change']:.2g} > tolerance 1e-06" in str(record[0].message)
-    assert f"with {p.diagnostics['segments']} segments" in str(record[0].message)
+    assert f"with {p.solution.segments} segments" in str(record[0].message)
     return p
 
 

@@ -12,6 +12,7 @@ import pytest
 
 from rosefly.guidance import PassiveSensor, Radar
 from rosefly.sim.exposure_meter import ExposureMeter
+from rosefly.sim.meters import Meter, Sample
 
 
 def _radar_line(x: float, d: float) -> float:
@@ -29,7 +30,7 @@ def _straight_line(meter: ExposureMeter, x: np.ndarray, d: float, speed: float, 
     """Fly the line north = d, east = x (m), at ``speed`` m/s, draining in ``blocks`` blocks."""
     for chunk in np.array_split(np.arange(len(x)), blocks):
         for i in chunk:
-            meter.add(float(x[i] - x[0]) / speed, float(x[i]), d, up)
+            meter.add(Sample(float(x[i] - x[0]) / speed, float(x[i]), d, up))
         meter.drain()
 
 
@@ -56,15 +57,15 @@ def test_drained_blocks_are_cumulative_and_keep_the_chord_between_blocks():
     cumulative = []
     for first, last in ((0, 1), (1, 5), (5, 9)):
         for xi in x[first:last]:
-            meter.add(0.0, float(xi), 1000.0, 0.0)
+            meter.add(Sample(0.0, float(xi), 1000.0, 0.0))
         block = meter.drain()
-        assert len(block.planar) == last - first
-        cumulative.extend(block.planar)
+        assert set(block) == set(meter.columns) and len(block["exposure_planar"]) == last - first
+        cumulative.extend(block["exposure_planar"])
     expected = [_radar_line(xi, 1000.0) - _radar_line(-2000.0, 1000.0) for xi in x]
     assert cumulative == pytest.approx(expected, rel=1e-12, abs=0.0)  # observed 1.1e-15
     assert cumulative[0] == 0.0  # the first sample is where the flight starts
     empty = meter.drain()
-    assert len(empty.planar) == len(empty.rate) == 0
+    assert set(empty) == set(meter.columns) and all(len(column) == 0 for column in empty.values())
 
 
 def test_rates_are_the_threats_rates_at_the_samples():
@@ -72,9 +73,9 @@ def test_rates_are_the_threats_rates_at_the_samples():
     meter = ExposureMeter((radar, passive))
     points = [(0.0, 1000.0, 2000.0), (1.0, 1040.0, 2030.0), (2.0, 1080.0, 2060.0)]
     for t, e, n in points:
-        meter.add(t, e, n, 1500.0)
+        meter.add(Sample(t, e, n, 1500.0))
     block = meter.drain()
-    for (_, e, n), rate in zip(points, block.rate):
+    for (_, e, n), rate in zip(points, block["exposure_rate"]):
         r_radar2 = (e - 100.0) ** 2 + (n + 50.0) ** 2
         r_passive2 = (e + 200.0) ** 2 + (n - 400.0) ** 2
         assert rate == pytest.approx(3.0 / r_radar2**2 + 0.25 / r_passive2, rel=1e-14, abs=0.0)
@@ -85,11 +86,13 @@ def test_time_exposure_is_the_rate_integrated_over_time_not_path():
     # exposure (per metre of path) stay zero; the time exposure is the rate times 30 s.
     radar = Radar(0.0, 0.0)
     meter = ExposureMeter((radar,))
+    timed = []
     for t in (0.0, 10.0, 30.0):
-        meter.add(t, 3000.0, 4000.0, 1000.0)
-    block = meter.drain()
+        meter.add(Sample(t, 3000.0, 4000.0, 1000.0))
+        meter.drain()
+        timed.append(meter.report()["realised_time"])
     assert meter.time == pytest.approx(30.0 / 5000.0**4, rel=1e-14, abs=0.0)
-    assert list(block.time) == pytest.approx([0.0, 10.0 / 5000.0**4, 30.0 / 5000.0**4], rel=1e-14, abs=0.0)
+    assert timed == pytest.approx([0.0, 10.0 / 5000.0**4, 30.0 / 5000.0**4], rel=1e-14, abs=0.0)
     assert meter.planar == meter.slant == meter.flown == 0.0
 
 
@@ -98,8 +101,8 @@ def test_time_exposure_of_two_samples_is_the_trapezoid_in_time():
     # the planar exposure the exact integral over 6 km
     passive = PassiveSensor(0.0, 0.0, power=4.0)
     meter = ExposureMeter((passive,))
-    meter.add(5.0, -3000.0, 2000.0, 0.0)
-    meter.add(205.0, 3000.0, 2000.0, 0.0)
+    meter.add(Sample(5.0, -3000.0, 2000.0, 0.0))
+    meter.add(Sample(205.0, 3000.0, 2000.0, 0.0))
     meter.drain()
     rate = 4.0 / (3000.0**2 + 2000.0**2)  # the same at both ends
     assert meter.time == pytest.approx(rate * 200.0, rel=1e-14, abs=0.0)
@@ -112,8 +115,8 @@ def test_slant_exposure_uses_the_threats_height_and_the_3d_path():
     # 3D-range rate over the 500 m of 3D path; the threat stands 200 m above sea level.
     radar = Radar(0.0, 0.0, up=200.0)
     meter = ExposureMeter((radar,))
-    meter.add(0.0, 1000.0, 0.0, 1200.0)
-    meter.add(10.0, 1000.0, 400.0, 1500.0)
+    meter.add(Sample(0.0, 1000.0, 0.0, 1200.0))
+    meter.add(Sample(10.0, 1000.0, 400.0, 1500.0))
     meter.drain()
     rate_a = 1.0 / (1000.0**2 + 1000.0**2) ** 2
     rate_b = 1.0 / (1000.0**2 + 400.0**2 + 1300.0**2) ** 2
@@ -140,3 +143,22 @@ def test_slant_exposure_of_a_level_pass_converges_to_the_closed_form():
 def test_a_meter_needs_a_threat():
     with pytest.raises(ValueError, match="at least one threat"):
         ExposureMeter(())
+
+
+def test_the_meter_is_a_plug_in_whose_report_and_columns_are_its_totals():
+    # two samples 4 km apart on a line 3 km abeam a passive sensor: the columns at the second
+    # sample are the totals the report gives
+    passive = PassiveSensor(0.0, 0.0)
+    meter = ExposureMeter((passive,))
+    assert isinstance(meter, Meter)
+    assert meter.columns == ("exposure_rate", "exposure_planar", "exposure_slant", "arc_length")
+    meter.add(Sample(0.0, -2000.0, 3000.0, 0.0))
+    meter.add(Sample(80.0, 2000.0, 3000.0, 0.0))
+    block = meter.drain()
+    report = meter.report()
+    assert report == {"realised_planar": meter.planar, "realised_slant": meter.slant, "realised_time": meter.time,
+                      "flown_length": meter.flown}
+    assert report["realised_planar"] == pytest.approx(2.0 * math.atan(2.0 / 3.0) / 3000.0, rel=1e-13, abs=0.0)
+    assert block["exposure_planar"][-1] == report["realised_planar"]
+    assert block["exposure_slant"][-1] == report["realised_slant"]
+    assert block["arc_length"][-1] == report["flown_length"] == pytest.approx(4000.0, rel=1e-15, abs=0.0)

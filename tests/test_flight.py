@@ -19,7 +19,9 @@ from rosefly.aircraft import Aircraft, TrimError, UnknownAircraftError
 from rosefly.aircraft.properties import WIND_NORTH
 from rosefly.sim import flight
 from rosefly.sim.flight import fly, initial_heading
-from rosefly.sim.logs.flight_log import FlightLogWriter, read_flight_log
+from rosefly.sim.logs.reader import read_flight_log
+from rosefly.sim.logs.writer import FlightLogWriter
+from rosefly.sim.meters import build_meters
 from rosefly.sim.scenario import ScenarioError, load_scenario, parse_scenario
 
 SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
@@ -239,13 +241,14 @@ def test_a_non_finite_jsbsim_state_ends_the_vehicle_as_failed(tmp_path):
     path = tmp_path / "nan.mcap"
     with Aircraft(spec.aircraft, scenario.origin_lat, scenario.origin_lon, tmp_path, dt=run.dt) as plane:
         plane.initialise(*spec.start, spec.altitude, spec.speed, plan.departure_course, max_bank=spec.max_bank)
-        vehicle = flight._Vehicle(spec, plan, scenario, plane)
+        meters = build_meters(flight.meter_context(scenario, 0, plan))
+        vehicle = flight._Vehicle(spec, plan, scenario, plane, meters)
         plane.properties.set(WIND_NORTH, math.nan)  # the state is still finite until JSBSim steps
         with FlightLogWriter(path, scenario_name=scenario.name, scenario_file=None, scenario_text=scenario.text,
                              metadata={}) as log:
             fdm_steps = flight._loop([vehicle], scenario, log)
             log.set_status(spec.name, vehicle.status)
-        report = flight._report(vehicle, path, run.steps_per_guidance * run.dt)
+        report = flight._report(vehicle, path)
     assert fdm_steps == run.steps_per_guidance  # one step of the loop, then the state is NaN
     assert report.status.startswith("failed: the JSBSim state is not finite (ecef x")
     states = read_flight_log(path).vehicles[spec.name].states

@@ -20,8 +20,9 @@ from mcap_protobuf.decoder import DecoderFactory
 from scipy.spatial.transform import Rotation
 
 from rosefly import guidance
-from rosefly.sim.logs.flight_log import (STATE_FIELDS, FlightLogError, FlightLogWriter, attitude_quaternion,
-                            partial_path, read_flight_log)
+from rosefly.sim.logs.reader import read_flight_log
+from rosefly.sim.logs.schema import STATE_FIELDS, FlightLogError, partial_path
+from rosefly.sim.logs.writer import FlightLogWriter, attitude_quaternion
 
 SCENARIO_TEXT = 'name = "two-ship"\n[[vehicles]]\nname = "uav1"\n'
 RADAR = guidance.Radar(0.0, 0.0, power=1.5, up=120.0)

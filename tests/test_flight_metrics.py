@@ -25,8 +25,9 @@ import pytest
 from scipy import integrate
 from scipy.constants import g as STANDARD_GRAVITY
 
-from rosefly.sim.flight import VehicleReport, fly
-from rosefly.sim.logs.flight_log import FlightLog, ThreatRecord, read_flight_log
+from rosefly.sim.flight import fly
+from rosefly.sim.logs.reader import FlightLog, ThreatRecord, read_flight_log
+from rosefly.sim.logs.summary import VehicleRecord
 from rosefly.sim.scenario import Scenario, load_scenario, parse_scenario
 
 SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
@@ -115,7 +116,7 @@ class Flight:
     """One flown scenario (a single vehicle), its report and its log read back."""
 
     scenario: Scenario
-    report: VehicleReport
+    report: VehicleRecord
     log: FlightLog
     states: dict[str, np.ndarray] = field(init=False)
 

@@ -4,8 +4,11 @@ the logged data and to independent numerics."""
 from __future__ import annotations
 
 import math
+import os
 import re
 import struct
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -16,9 +19,11 @@ from rosefly import guidance
 from rosefly.guidance import single_threat
 from rosefly.sim.reports.figures import (FIGURES, RANGE_RATIOS, r_max_label, radar_length, radar_paths, radar_r_max,
                          radar_versus_passive, write_figures)
-from rosefly.sim.logs.flight_log import FlightLogWriter, read_flight_log
-from rosefly.sim.reports.pictures import (PLAN_LABEL, REPORT_NAME, TRACK_LABEL, batch_report, flight_figure, flight_png,
-                          scale_bar_length)
+from rosefly.sim.logs.reader import read_flight_log
+from rosefly.sim.logs.summary import BatchInfo, RunSummary, ScenarioRecord, SummaryError, VehicleRecord, parse_summary
+from rosefly.sim.logs.writer import FlightLogWriter
+from rosefly.sim.reports.batch_report import REPORT_NAME, batch_report
+from rosefly.sim.reports.pictures import PLAN_LABEL, TRACK_LABEL, flight_figure, flight_png, scale_bar_length
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 
@@ -119,6 +124,18 @@ def test_picture_of_a_failed_flight(failed_log, tmp_path):
     png_size(flight_png(failed_log, tmp_path / "failed.png"))
 
 
+def test_drawing_a_flight_png_never_loads_rerun(real_flight, tmp_path):
+    """In a fresh interpreter: the PNG of a real flight drawn, then ``sys.modules`` looked at."""
+    out = tmp_path / "flight.png"
+    code = ("import sys\nfrom pathlib import Path\nfrom rosefly.sim.reports.pictures import flight_png\n"
+            f"flight_png(Path({str(real_flight)!r}), Path({str(out)!r}))\n"
+            "print(sorted(m for m in ('rerun', 'matplotlib', 'jsbsim') if m in sys.modules))\n")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, check=True,
+                          env={**os.environ, "CI": "1", "OPENBLAS_NUM_THREADS": "1"})
+    assert done.stdout.splitlines() == ["['matplotlib']"]  # matplotlib drew it; neither Rerun nor JSBSim came along
+    assert png_size(out) == (800, 1000)
+
+
 def test_scale_bar_length_is_a_round_fifth():
     assert scale_bar_length(20.0) == 2.0
     assert scale_bar_length(7.0) == 1.0
@@ -126,14 +143,14 @@ def test_scale_bar_length_is_a_round_fifth():
     assert scale_bar_length(0.4) == pytest.approx(0.05)
 
 
-def _vehicle(name: str, **values) -> dict:
+def _vehicle(name: str, **values) -> VehicleRecord:
     base = {"name": name, "aircraft": "OV10", "status": "arrived", "method": "closed-form",
             "guidance_law": "feedback", "planned_cost": 6.56e-13, "planned_length": 12136.7,
             "realised_planar": 6.57e-13, "realised_slant": 5.8e-13, "realised_time": 7.3e-15, "ratio": 1.00004,
             "flown_length": 12149.4, "flight_time": 135.0, "miss_distance": 0.49, "max_saturation_time": 0.1,
             "max_altitude_error": 0.04, "max_airspeed_error": 0.03}
     base.update(values)
-    return base
+    return VehicleRecord(**base)
 
 
 def test_batch_report(real_flight, failed_log, tmp_path):
@@ -141,17 +158,16 @@ def test_batch_report(real_flight, failed_log, tmp_path):
     pictures = root / "logs" / "batch"
     flight_png(real_flight, pictures / "ov10.png")
     flight_png(failed_log, pictures / "failed.png")
-    summary = {
-        "batch": {"scenarios": 3, "failed": 1, "wall_time": 12.5},
-        "scenarios": [
-            {"scenario": "radar_asymmetric_ov10", "file": "scenarios/radar_asymmetric_ov10.toml",
-             "log": "logs/batch/ov10.mcap", "png": "logs/batch/ov10.png", "rrd": None, "error": None,
-             "vehicles": [_vehicle("OV10"), _vehicle("wing", ratio=1.2, status="timeout", aircraft="c172|x")]},
-            {"scenario": "broken", "file": "scenarios/broken.toml", "log": None, "png": None, "rrd": None,
-             "error": "ScenarioError: vehicles[0].speed | must be > 0\nsecond line", "vehicles": []},
-            # Only the keys a minimal batch might write.
-            {"scenario": "partial", "png": str(pictures / "failed.png"), "vehicles": [{"name": "uav1"}]},
-        ]}
+    summary = RunSummary(batch=BatchInfo(scenarios=3, failed=1, wall_time=12.5, jobs=2), scenarios=(
+        ScenarioRecord(scenario="radar_asymmetric_ov10", file="scenarios/radar_asymmetric_ov10.toml",
+                       log="logs/batch/ov10.mcap", png="logs/batch/ov10.png",
+                       vehicles=(_vehicle("OV10"), _vehicle("wing", ratio=1.2, status="timeout", aircraft="c172|x"))),
+        ScenarioRecord(scenario="broken", file="scenarios/broken.toml",
+                       error="ScenarioError: vehicles[0].speed | must be > 0\nsecond line"),
+        # A record that holds little: only the vehicle's name, no log.
+        ScenarioRecord(scenario="partial", file=str(root / "partial.toml"), png=str(pictures / "failed.png"),
+                       vehicles=(VehicleRecord(name="uav1"),)),
+    ))
     report = batch_report(summary, root / "logs" / "batch", root=root)
     assert report == root / "logs" / "batch" / REPORT_NAME
     text = report.read_text()
@@ -185,15 +201,37 @@ def _cells(row: str) -> list[str]:
     return [c.strip() for c in re.split(r"(?<!\\)\|", row.strip())[1:-1]]
 
 
-def test_batch_report_rejects_malformed_summaries(tmp_path):
-    with pytest.raises(TypeError, match="mapping"):
-        batch_report([], tmp_path)
-    with pytest.raises(ValueError, match=r"summary\['scenarios'\]"):
-        batch_report({"scenarios": "x"}, tmp_path)
-    with pytest.raises(ValueError, match=r"\['vehicles'\]"):
-        batch_report({"scenarios": [{"scenario": "a", "vehicles": [1]}]}, tmp_path)
-    empty = batch_report({}, tmp_path / "empty")
+def test_batch_report_of_a_summary_read_back_and_of_none(real_flight, tmp_path):
+    # A summary.json written by hand (as a batch writes it), read back: the report shows what it holds.
+    vehicle = _vehicle("OV10").to_dict()
+    entry = {"scenario": "ov10", "file": "ov10.toml", "log": str(real_flight), "png": None, "rrd": None,
+             "error": None, "vehicles": [vehicle]}
+    text = batch_report(parse_summary({"scenarios": [entry]}), tmp_path / "read").read_text()
+    row = next(line for line in text.splitlines() if line.startswith("| [ov10]"))
+    assert _cells(row)[1:4] == ["OV10", "OV10", "arrived"] and "1 scenario, 0 failed." in text
+    with pytest.raises(TypeError, match="RunSummary"):
+        batch_report({"scenarios": []}, tmp_path)
+    empty = batch_report(RunSummary(scenarios=()), tmp_path / "empty")
     assert "0 scenarios, 0 failed" in empty.read_text()
+
+
+@pytest.mark.parametrize(("data", "field"), [
+    ([], "scenarios"),
+    ({"scenarios": "x"}, "scenarios"),
+    ({"scenarios": [{"scenario": "a", "vehicles": []}]}, "scenarios[0].file"),
+    ({"scenarios": [{"file": "a.toml", "vehicles": [1]}]}, "scenarios[0].vehicles[0].name"),
+    ({"scenarios": [{"file": "a.toml", "vehicles": [{"name": "v", "status": "arrived"}]}]},
+     "scenarios[0].vehicles[0].aircraft"),
+    ({"scenarios": [{"file": "a.toml", "vehicles": [{**_vehicle("v").to_dict(), "flight_time": "135 s"}]}]},
+     "scenarios[0].vehicles[0].flight_time"),
+    ({"scenarios": [{"file": "a.toml", "vehicles": [_vehicle("v").to_dict()] * 2}]}, "scenarios[0].vehicles[1].name"),
+    ({"batch": {"scenarios": 1.5}, "scenarios": []}, "batch.scenarios"),
+])
+def test_malformed_summaries_are_rejected_naming_the_field(data, field):
+    with pytest.raises(SummaryError) as caught:
+        parse_summary(data, "summary.json")
+    assert caught.value.source == "summary.json" and caught.value.field == field
+    assert str(caught.value).startswith(f"summary.json: {field}: ")
 
 
 # --- figures of the dissertation ---------------------------------------------------------------

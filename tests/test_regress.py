@@ -11,8 +11,9 @@ import pytest
 
 from rosefly.sim.runs.batch import run_batch
 from rosefly.sim.cli import main as rosefly
+from rosefly.sim.reports.baseline import parse_baseline, write_baseline
 from rosefly.sim.reports.regress import (DEFAULT_TOLERANCES, QUANTITIES, RegressError, Tolerance, compare, load_baseline,
-                         read_summary, regress_command, scenario_key)
+                                         read_records, scenario_key)
 
 REPO = Path(__file__).resolve().parent.parent
 SHIPPED_BASELINE = REPO / "scenarios" / "baseline.json"
@@ -33,7 +34,7 @@ def flown(tmp_path_factory: pytest.TempPathFactory) -> dict:
     with pytest.MonkeyPatch.context() as mp:
         mp.chdir(REPO)
         result = run_batch([SCENARIO], jobs=1, logs_dir=logs, pictures=False, progress=None)
-    summary = result.summary()
+    summary = result.summary().to_dict()
     assert result.ok, summary
     (vehicle,) = summary["scenarios"][0]["vehicles"]
     return {"summary": logs / "summary.json", "vehicle": vehicle}
@@ -54,7 +55,8 @@ def write_json(path: Path, data: object) -> Path:
 
 def run_against(baseline: Path, paths: list[Path], tmp_path: Path, capsys: pytest.CaptureFixture,
                 update: bool = False) -> tuple[int, str, str]:
-    status = regress_command(baseline, paths, update=update, jobs=1, logs_dir=tmp_path / "logs")
+    status = rosefly(["regress", *(["--update"] if update else []), str(baseline), *map(str, paths),
+                      "--jobs", "1", "--logs", str(tmp_path / "logs")])
     out, err = capsys.readouterr()
     return status, out, err
 
@@ -91,9 +93,9 @@ def test_summary_json_is_read_instead_of_flying(flown, tmp_path, capsys):
     assert status == 0, out
     assert "no change" in out
     assert not (tmp_path / "logs").exists()  # nothing was flown
-    records = read_summary(flown["summary"])
+    records = read_records(flown["summary"])
     assert list(records) == [SCENARIO]
-    assert records[SCENARIO].vehicles[VEHICLE].values["flight_time"] == flown["vehicle"]["flight_time"]
+    assert records[SCENARIO].vehicle_map()[VEHICLE].flight_time == flown["vehicle"]["flight_time"]
 
 
 def test_command_line_wiring(flown, tmp_path, capsys):
@@ -124,7 +126,7 @@ def test_change_beyond_tolerance_fails_with_a_table_of_what_moved(flown, tmp_pat
     assert cells[7] == direction and cells[-1] == "REGRESSION"
     assert out.splitlines()[-1].startswith("REGRESSION: 1 problems")
     # The same comparison as values: the allowance is max(abs, rel * |old|) of the default tolerance.
-    (change,) = compare(load_baseline(baseline), read_summary(flown["summary"])).changes
+    (change,) = compare(load_baseline(baseline), read_records(flown["summary"])).changes
     expected_allowed = {"realised_planar": 1e-6 * old, "realised_slant": 1e-6 * old,
                         "miss_distance": 0.5, "flight_time": 0.05}[quantity]
     assert change.allowed == pytest.approx(expected_allowed, rel=1e-12, abs=0.0)
@@ -231,26 +233,42 @@ def _edit(data: dict, where: str, value: object) -> dict:
     return data
 
 
-@pytest.mark.parametrize(("where", "value", "field"), [
-    ("version", 2, "version"),
-    ("tolerances.flight_time", "DELETE", "tolerances.flight_time"),
-    ("tolerances.miss_distance", {"abs": -1.0}, "tolerances.miss_distance.abs"),
-    ("tolerances.miss_distance", {"absolute": 1.0}, "tolerances.miss_distance.absolute"),
-    ("tolerances.miss_distance", {}, "tolerances.miss_distance"),
-    ("tolerance", {}, "tolerance"),
-    ("scenarios", [], "scenarios"),
-    ("scenarios.SCN.tolerances", {"exposure": {"rel": 1e-3}}, f"scenarios.{SCENARIO}.tolerances.exposure"),
-    ("scenarios.SCN.vehicles.OV10.status", "DELETE", f"scenarios.{SCENARIO}.vehicles.OV10.status"),
-    ("scenarios.SCN.vehicles.OV10.flight_time", "135 s", f"scenarios.{SCENARIO}.vehicles.OV10.flight_time"),
+# (edited field, new value, field the message names, fragments of what is allowed)
+MALFORMED = [
+    ("version", 2, "version", ["2 is out of range", "one of 1"]),
+    ("version", True, "version", ["expected the baseline format version, one of 1", "got boolean True"]),
+    ("note", 3, "note", ["expected a string", "got number 3"]),
+    ("tolerances.flight_time", "DELETE", "tolerances.flight_time", ["missing required table", "keys abs, rel"]),
+    ("tolerances.miss_distance", {"abs": -1.0}, "tolerances.miss_distance.abs", ["-1.0 is out of range", ">= 0"]),
+    ("tolerances.miss_distance", {"abs": math.inf}, "tolerances.miss_distance.abs", ["inf is out of range", ">= 0"]),
+    ("tolerances.miss_distance", {"absolute": 1.0}, "tolerances.miss_distance.absolute",
+     ["unknown key 'absolute'", "allowed keys here: abs, rel"]),
+    ("tolerances.miss_distance", {}, "tolerances.miss_distance", ['{"rel": 1e-6} or {"abs": 0.5}', "empty table"]),
+    ("tolerance", {}, "tolerance", ["unknown key 'tolerance'", "version, note, tolerances, scenarios"]),
+    ("scenarios", [], "scenarios", ["expected a table of scenario file to entry", "got array []"]),
+    ("scenarios.SCN.scenario", 5, f"scenarios.{SCENARIO}.scenario", ["expected a scenario name", "got number 5"]),
+    ("scenarios.SCN.tolerances", {"exposure": {"rel": 1e-3}}, f"scenarios.{SCENARIO}.tolerances.exposure",
+     ["unknown key 'exposure'", "realised_planar, realised_slant, miss_distance, flight_time"]),
+    ("scenarios.SCN.vehicles.OV10.status", "DELETE", f"scenarios.{SCENARIO}.vehicles.OV10.status",
+     ["missing required key", "a status such as 'arrived'"]),
+    ("scenarios.SCN.vehicles.OV10.flight_time", "135 s", f"scenarios.{SCENARIO}.vehicles.OV10.flight_time",
+     ["expected a number or null", "got string '135 s'"]),
     ("scenarios.SCN.vehicles.OV10.realised_slant", "DELETE",
-     f"scenarios.{SCENARIO}.vehicles.OV10.realised_slant"),
-    ("scenarios.SCN.vehicles", "DELETE", f"scenarios.{SCENARIO}.vehicles"),
-])
-def test_malformed_baseline_is_a_clear_error_naming_file_and_field(flown, tmp_path, capsys, where, value, field):
+     f"scenarios.{SCENARIO}.vehicles.OV10.realised_slant", ["missing required key", "a number or null"]),
+    ("scenarios.SCN.vehicles", "DELETE", f"scenarios.{SCENARIO}.vehicles",
+     ["missing required key", "vehicle name to results"]),
+]
+
+
+@pytest.mark.parametrize(("where", "value", "field", "allowed"), MALFORMED)
+def test_malformed_baseline_is_a_clear_error_naming_file_and_field(flown, tmp_path, capsys, where, value, field,
+                                                                   allowed):
     baseline = write_json(tmp_path / "bad.json", _edit(baseline_of(flown), where, value))
     with pytest.raises(RegressError) as caught:
         load_baseline(baseline)
     assert caught.value.source == str(baseline) and caught.value.field == field
+    for fragment in allowed:
+        assert fragment in caught.value.reason, (fragment, caught.value.reason)
     before = baseline.read_text()
     for update in (False, True):
         status, _, err = run_against(baseline, [flown["summary"]], tmp_path, capsys, update=update)
@@ -285,6 +303,25 @@ def test_scenario_keys_are_posix_paths_relative_to_the_repository(tmp_path):
     assert scenario_key("a.toml", root=tmp_path) == "a.toml"
 
 
+def test_the_same_scenario_under_two_keys_is_rejected(flown):
+    data = baseline_of(flown)
+    data["scenarios"]["./" + SCENARIO] = data["scenarios"][SCENARIO]
+    with pytest.raises(RegressError) as caught:
+        parse_baseline(data, "b.json")
+    assert caught.value.field == f"scenarios../{SCENARIO}"
+    assert f"the same scenario as another entry ({SCENARIO}); allowed: each scenario file once" in str(caught.value)
+
+
+def test_committed_baseline_loads_and_is_written_back_unchanged(tmp_path):
+    baseline = load_baseline(SHIPPED_BASELINE)
+    assert len(baseline.scenarios) == len(list((REPO / "scenarios").glob("*.toml")))
+    entry = baseline.scenarios["scenarios/two_vehicles.toml"]
+    assert list(entry.vehicles) == ["c172", "ov10"] and entry.vehicles["ov10"].status == "arrived"
+    assert isinstance(entry.vehicles["ov10"].flight_time, float)
+    written = write_baseline(tmp_path / "b.json", baseline)
+    assert written.read_text(encoding="utf-8") == SHIPPED_BASELINE.read_text(encoding="utf-8")
+
+
 def test_tolerance_allows_the_larger_of_absolute_and_relative():
     t = Tolerance(abs=0.5, rel=1e-2)
     assert t.within(100.0, 101.0) and not t.within(100.0, 101.01)  # 1 % of 100 beats 0.5
@@ -297,7 +334,7 @@ def test_tolerance_allows_the_larger_of_absolute_and_relative():
 @pytest.mark.slow
 def test_shipped_scenarios_match_the_committed_baseline(tmp_path, capsys):
     """Every shipped scenario flown again: a change that moves realised exposure fails here, with the table."""
-    status = regress_command(SHIPPED_BASELINE, [Path("scenarios")], update=False, jobs=2, logs_dir=tmp_path)
+    status = rosefly(["regress", str(SHIPPED_BASELINE), "scenarios", "--jobs", "2", "--logs", str(tmp_path)])
     out = capsys.readouterr().out
     assert status == 0, ("realised results moved against scenarios/baseline.json (if intended, regenerate "
                          "it with: rosefly regress --update scenarios/baseline.json):\n" + out)

@@ -14,9 +14,12 @@ import pytest
 from rerun.chunk import RrdReader
 
 from rosefly import guidance
-from rosefly.sim.logs.flight_log import STATE_FIELDS, FlightLogError, FlightLogWriter, attitude_quaternion, read_flight_log
-from rosefly.sim.reports.replay import (APPLICATION_ID, PLOT_PANELS, TIMELINE, ReplayError, body_quaternions, equal_rate_range,
-                        plot_entity, recording_id, replay, threat_rings, vehicle_entity)
+from rosefly.sim.logs.reader import read_flight_log
+from rosefly.sim.logs.schema import STATE_FIELDS, FlightLogError
+from rosefly.sim.logs.writer import FlightLogWriter, attitude_quaternion
+from rosefly.sim.reports.overlays import equal_rate_range, threat_rings
+from rosefly.sim.reports.replay import (APPLICATION_ID, PLOT_PANELS, TIMELINE, ReplayError, body_quaternions,
+                                        plot_entity, recording_id, replay, vehicle_entity)
 
 RADAR = guidance.Radar(3000.0, -2000.0, power=2.0, up=150.0)
 TWO_SHIP_SCENARIO = 'name = "two-ship"\n'

@@ -10,8 +10,9 @@ import numpy as np
 import pytest
 
 from rosefly import guidance
-from rosefly.sim.scenario import (ScenarioError, Wind, find_scenarios, load_scenario, parse_scenario,
-                          plan_vehicle)
+from rosefly.sim.file_schema import field_docs
+from rosefly.sim.scenario import (ScenarioError, ScenarioFile, Wind, find_scenarios, load_scenario, parse_scenario,
+                                  plan_vehicle)
 
 SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
 EXAMPLE = SCENARIOS / "radar_symmetric.toml"
@@ -144,7 +145,7 @@ REJECTIONS = [
     pytest.param('method = "auto"', 'method = "auto"\nmax_length = 5000.0', "vehicles[0].plan.max_length",
                  ["straight line", ">= 7653"], id="max-length-below-distance"),
     pytest.param('method = "auto"', 'method = "auto"\nmax_range = 9000.0', "vehicles[0].plan.max_range",
-                 ["distance of start and goal"], id="max-range-excludes-start"),
+                 ["beyond max_range = 9000 m", "within max_range of every threat"], id="max-range-excludes-start"),
     pytest.param("[run]", "[environment]\nwind = { from = 90.0, speed = 60.0 }\n\n[run]", "environment.wind.speed",
                  ["must be below 0.8 x the airspeed 52 m/s"], id="wind-faster-than-vehicle"),
     pytest.param("[run]", "[environment]\nwind = { from = 90.0, speed = 45.0 }\n\n[run]", "environment.wind.speed",
@@ -159,7 +160,7 @@ REJECTIONS = [
                  "more than 1 m from the start"], id="start-equals-goal"),
     pytest.param(BASE_GOAL, "goal = { east = 10000.0, north = 100.0 }", "vehicles[0].goal", ["capture_radius"],
                  id="goal-inside-capture-radius"),
-    pytest.param(BASE_GOAL, goal_at(10000.0, 75.0), "vehicles[0].plan", ["no optimal path", "75.0000 deg",
+    pytest.param(BASE_GOAL, goal_at(10000.0, 75.0), "vehicles[0].plan", ["no optimal path", "75.000 deg",
                  "theta_f < 60 deg", "max_length"], id="radar-beyond-60"),
     pytest.param(BASE_GOAL, goal_at(10000.0, -60.0), "vehicles[0].plan", ["no optimal path", "theta_f < 60 deg",
                  "max_length"], id="radar-at-60-clockwise"),
@@ -204,6 +205,13 @@ def test_radar_limit_is_the_polar_angle_seen_from_the_radar(tmp_path):
         else:
             with pytest.raises(ScenarioError, match=r"vehicles\[0\]\.plan: no optimal path"):
                 load_scenario(path)
+
+
+@pytest.mark.parametrize("angle_deg", [59.9999999, -59.99999])
+def test_an_angle_within_a_microradian_of_the_radar_limit_counts_as_at_it(tmp_path, angle_deg):
+    assert math.radians(60.0 - abs(angle_deg)) < 1e-6
+    error = rejection(tmp_path, edited(BASE_GOAL, goal_at(10000.0, angle_deg)))
+    assert error.field == "vehicles[0].plan" and "no optimal path" in str(error)
 
 
 def test_radar_beyond_60_loads_with_a_fuel_limit(tmp_path):
@@ -291,13 +299,21 @@ def test_plan_vehicle_plans_the_closed_form_and_converts_planning_errors(tmp_pat
     theta_f = math.atan2(7071.068, 7071.068)
     assert p.cost == pytest.approx(math.sqrt(2.0 - 2.0 * math.cos(3.0 * theta_f)) / (3.0 * r0**3), rel=1e-6, abs=0.0)
     assert p.start == (10000.0, 0.0) and p.goal == (7071.068, 7071.068)
-    # The closed-form optimum (13.2 km) is longer than this fuel limit: guidance.plan refuses.
+    # The closed-form optimum (13.2 km) is longer than this fuel limit: guidance says so without a solve,
+    # so the file is rejected when loaded, on the planner it names.
     text = edited('method = "auto"', 'method = "closed-form"\nmax_length = 10000.0')
-    limited = load_scenario(write(tmp_path, text))
+    error = rejection(tmp_path, text)
+    assert error.field == "vehicles[0].plan.method"
+    assert "13229 m long, above max_length = 10000 m" in str(error) and "'constrained'" in str(error)
+    # Longer than the longest minimising path (18.16 km here, Proposition 5.3.1): only the solve finds
+    # out, and plan_vehicle reports it on the field, naming the file and the bound.
+    text = edited('method = "auto"', 'method = "constrained"\nlength = 900000.0')
+    too_long = load_scenario(write(tmp_path, text))
     with pytest.raises(ScenarioError) as info:
-        plan_vehicle(limited, 0)
-    assert info.value.field == "vehicles[0].plan" and str(tmp_path / "case.toml") in str(info.value)
-    assert "max_length" in str(info.value)
+        plan_vehicle(too_long, 0)
+    assert info.value.field == "vehicles[0].plan.length" and str(tmp_path / "case.toml") in str(info.value)
+    assert "cannot plan vehicle 'alpha'" in str(info.value) and "longest minimising path" in str(info.value)
+    assert "allowed: <= 18158.4 m" in str(info.value)
     with pytest.raises(IndexError, match="1 vehicle"):
         plan_vehicle(s, 1)
 
@@ -386,17 +402,12 @@ def test_heading_offset_is_30_deg_from_the_planned_departure():
         assert abs(math.degrees(offset)) == pytest.approx(30.0, abs=1e-3)
 
 
-# Every field of the format, by table; the example file shows all of them.
-FIELDS = {
-    "": {"name", "description", "world", "threats", "vehicles", "environment", "run"},
-    "world": {"origin"}, "world.origin": {"lat", "lon"},
-    "threats": {"kind", "east", "north", "up", "power"},
-    "vehicles": {"name", "aircraft", "start", "goal", "altitude", "speed", "max_bank", "heading", "plan"},
-    "vehicles.start": {"east", "north"}, "vehicles.goal": {"east", "north"},
-    "vehicles.plan": {"method", "max_length", "length", "max_range"},
-    "environment": {"wind"}, "environment.wind": {"from", "speed"},
-    "run": {"timeout", "capture_radius", "guidance_law", "dt", "guidance_rate"},
-}
+# Every field of the format, by table (the declaration's paths, e.g. "vehicles.plan" -> {"method", ...});
+# the example file shows all of them. tests/test_schema.py checks FORMAT.md against the same declaration.
+FIELDS: dict[str, set[str]] = {}
+for _path in field_docs(ScenarioFile):
+    _table, _, _key = _path.rpartition(".")
+    FIELDS.setdefault(_table, set()).add(_key)
 # length (exact) excludes max_length and forces the constrained planner; max_range forces the direct
 # planner: the example shows them as commented lines.
 COMMENTED_ONLY = {"length", "max_range"}
@@ -419,14 +430,6 @@ def test_example_file_has_every_field_with_a_comment():
     for line in text.splitlines():
         if "=" in line and not line.startswith("#"):
             assert "#" in line, f"no comment on: {line}"
-
-
-def test_format_reference_documents_every_field():
-    doc = (SCENARIOS / "FORMAT.md").read_text()
-    for table, keys in FIELDS.items():
-        parent = table.rsplit(".", 1)[-1]
-        for key in keys:  # as `key` in its table's section, or `origin.lat` for inline-table members
-            assert f"`{key}`" in doc or f"`{parent}.{key}`" in doc, (table, key)
 
 
 # --- find_scenarios -------------------------------------------------------------------------------

@@ -1,4 +1,4 @@
-"""Pictures of flights and batches: a PNG per flight and a Markdown report per batch.
+"""Pictures of flights: a PNG per flight (the map of threats, plans and tracks above, exposure below).
 
 Drawn with matplotlib's object API (``matplotlib.figure.Figure`` on the Agg canvas), never with
 pyplot's global state, so nothing needs a display and figures never leak between calls.
@@ -7,8 +7,6 @@ pyplot's global state, so nothing needs a display and figures never leak between
 from __future__ import annotations
 
 import math
-import os
-from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -17,14 +15,10 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from mpl_toolkits.axes_grid1.anchored_artists import AnchoredSizeBar
 
-from ..logs.flight_log import FlightLog, read_flight_log
-from .replay import planned_exposure_at, threat_rings
+from ..logs.reader import FlightLog, read_flight_log
+from .overlays import planned_exposure_at, threat_rings
 
-__all__ = ["flight_figure", "flight_png", "batch_report", "REPORT_NAME", "TRACK_LABEL", "PLAN_LABEL",
-           "scale_bar_length"]
-
-REPORT_NAME = "report.md"
-"""File name of the batch report written by :func:`batch_report`."""
+__all__ = ["flight_figure", "flight_png", "TRACK_LABEL", "PLAN_LABEL", "scale_bar_length"]
 
 TRACK_LABEL = "{vehicle} flown"
 """Label of a vehicle's flown-track line in the map axes (``str.format`` with ``vehicle``)."""
@@ -166,152 +160,3 @@ def flight_png(log: FlightLog | Path, out: Path) -> Path:
     out.parent.mkdir(parents=True, exist_ok=True)
     flight_figure(log).savefig(out, format="png")
     return out
-
-
-# --- batch report -------------------------------------------------------------------------------
-
-_COLUMNS: tuple[tuple[str, str, str], ...] = (
-    # summary key, header, format ("" for text)
-    ("name", "vehicle", ""),
-    ("aircraft", "aircraft", ""),
-    ("status", "status", ""),
-    ("method", "plan", ""),
-    ("guidance_law", "law", ""),
-    ("planned_cost", "planned exposure", ".4g"),
-    ("realised_planar", "realised exposure", ".4g"),
-    ("realised_slant", "realised, slant range", ".4g"),
-    ("ratio", "realised/planned", ".4f"),
-    ("planned_length", "planned length (km)", "km"),
-    ("flown_length", "flown length (km)", "km"),
-    ("flight_time", "flight time (s)", ".1f"),
-    ("miss_distance", "miss (m)", ".1f"),
-    ("max_saturation_time", "max saturation (s)", ".1f"),
-    ("max_altitude_error", "max altitude error (m)", ".2f"),
-    ("max_airspeed_error", "max airspeed error (m/s)", ".2f"),
-)
-
-
-def _cell(value: Any, fmt: str) -> str:
-    if value is None:
-        return "–"
-    if fmt and isinstance(value, (int, float)) and not isinstance(value, bool):
-        if not math.isfinite(value):
-            return str(value)
-        return f"{value / _KM:.3f}" if fmt == "km" else format(value, fmt)
-    return _escape(str(value))
-
-
-def _escape(text: str) -> str:
-    """Text safe inside a Markdown table cell or line: no pipes or line breaks."""
-    return " ".join(text.replace("|", "\\|").split())
-
-
-def _link(target: str | None, out_dir: Path, root: Path) -> str | None:
-    """``target`` (absolute, or relative to ``root``) as a POSIX path relative to ``out_dir``."""
-    if not target:
-        return None
-    path = Path(target)
-    if not path.is_absolute():
-        path = root / path
-    return Path(os.path.relpath(path.resolve(), out_dir.resolve())).as_posix()
-
-
-def _entries(summary: Mapping[str, Any]) -> list[Mapping[str, Any]]:
-    if not isinstance(summary, Mapping):
-        raise TypeError(f"a batch summary is a mapping (summary.json), got {type(summary).__name__}")
-    entries = summary.get("scenarios", [])
-    if not isinstance(entries, Sequence) or isinstance(entries, (str, bytes)):
-        raise ValueError(f"summary['scenarios'] must be a list of scenario entries, got {type(entries).__name__}")
-    for i, entry in enumerate(entries):
-        if not isinstance(entry, Mapping):
-            raise ValueError(f"summary['scenarios'][{i}] must be a mapping, got {type(entry).__name__}")
-        vehicles = entry.get("vehicles") or []
-        if not isinstance(vehicles, Sequence) or not all(isinstance(v, Mapping) for v in vehicles):
-            raise ValueError(f"summary['scenarios'][{i}]['vehicles'] must be a list of mappings")
-    return list(entries)
-
-
-def batch_report(summary: Mapping[str, Any], out_dir: Path, *, root: Path | None = None) -> Path:
-    """Write ``report.md``: the batch's summary table and each scenario's picture.
-
-    Parameters
-    ----------
-    summary : Mapping
-        The batch summary (the structure of ``summary.json``: ``{"batch": {...}, "scenarios":
-        [{"scenario", "file", "log", "png", "rrd", "error", "vehicles": [{...}]}]}``, SI units).
-        Every key but ``scenarios`` is optional; missing values show as a dash.
-    out_dir : pathlib.Path
-        Folder of the report (created if needed).
-    root : pathlib.Path, optional
-        Folder that relative ``file``/``log``/``png``/``rrd`` paths in the summary are relative to;
-        by default the current directory. Links in the report are relative to ``out_dir``, so the
-        report reads on a code-hosting page.
-
-    Returns
-    -------
-    pathlib.Path
-        ``out_dir / "report.md"``.
-
-    Raises
-    ------
-    TypeError, ValueError
-        ``summary`` does not have the structure above (the message names the field).
-    """
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    root = Path.cwd() if root is None else Path(root)
-    entries = _entries(summary)
-    batch = summary.get("batch") or {}
-    count = batch.get("scenarios", len(entries))
-    failed = batch.get("failed", sum(1 for e in entries if e.get("error")))
-    lines = ["# Batch report", ""]
-    facts = [f"{count} scenario{'s' if count != 1 else ''}", f"{failed} failed"]
-    if isinstance(batch.get("wall_time"), (int, float)):
-        facts.append(f"wall time {batch['wall_time']:.1f} s")
-    lines += [", ".join(facts) + ".",
-              "", "Exposures are power-weighted line integrals of the rate (m^-3 for radars of power 1); "
-              "realised exposure uses planar range, like the plan.", ""]
-
-    header = ["scenario"] + [title for _, title, _ in _COLUMNS]
-    lines += ["| " + " | ".join(header) + " |", "|" + "|".join(["---"] * len(header)) + "|"]
-    for entry in entries:
-        name = _escape(str(entry.get("scenario") or entry.get("file") or "?"))
-        anchor = f"[{name}](#{_anchor(name)})"
-        vehicles = entry.get("vehicles") or []
-        if not vehicles:
-            cells = [anchor] + ["–"] * len(_COLUMNS)
-            if entry.get("error"):
-                cells[3] = "**failed**"
-            lines.append("| " + " | ".join(cells) + " |")
-        for vehicle in vehicles:
-            lines.append("| " + " | ".join([anchor] + [_cell(vehicle.get(key), fmt) for key, _, fmt in _COLUMNS])
-                         + " |")
-    lines.append("")
-
-    for entry in entries:
-        name = _escape(str(entry.get("scenario") or entry.get("file") or "?"))
-        lines += [f"## {name}", ""]
-        links = []
-        for key, title in (("file", "scenario"), ("log", "flight log (MCAP)"), ("rrd", "Rerun recording")):
-            target = _link(entry.get(key), out_dir, root)
-            if target:
-                links.append(f"[{title}]({target})")
-        if links:
-            lines += [" · ".join(links), ""]
-        if entry.get("error"):
-            message = " ".join(str(entry["error"]).split()).replace("`", "'")  # one line, one code span
-            lines += [f"**Failed:** `{message}`", ""]
-        picture = _link(entry.get("png"), out_dir, root)
-        if picture:
-            lines += [f"![{name}]({picture})", ""]
-        elif not entry.get("error"):
-            lines += ["(no picture)", ""]
-    path = out_dir / REPORT_NAME
-    path.write_text("\n".join(lines), encoding="utf-8")
-    return path
-
-
-def _anchor(heading: str) -> str:
-    """The anchor GitHub gives a heading: lower case, spaces to dashes, most punctuation dropped."""
-    kept = "".join(c for c in heading.lower() if c.isalnum() or c in " -_")
-    return kept.replace(" ", "-")

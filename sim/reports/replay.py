@@ -37,7 +37,7 @@ import shutil
 import subprocess
 import sys
 import uuid
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -46,12 +46,12 @@ import rerun as rr
 import rerun.blueprint as rrb
 from scipy.spatial.transform import Rotation
 
-from ..logs.flight_log import FlightLog, PlanRecord, ThreatRecord, VehicleTrack, read_flight_log
+from ..logs.reader import FlightLog, VehicleTrack, read_flight_log
+from .overlays import RING_RATE_FACTORS, planned_exposure_at, threat_rings
 
 __all__ = [
     "APPLICATION_ID", "TIMELINE", "PLOT_PANELS", "ReplayError",
-    "replay", "write_recording", "recording_id", "equal_rate_range", "threat_rings",
-    "body_quaternions", "planned_exposure_at", "vehicle_entity", "plot_entity",
+    "replay", "write_recording", "recording_id", "body_quaternions", "vehicle_entity", "plot_entity",
 ]
 
 APPLICATION_ID = "rosefly"
@@ -70,10 +70,6 @@ PLOT_PANELS: tuple[tuple[str, str], ...] = (
 )
 """Time-series panels, ``(name under plots/, title)``, top to bottom in the default layout."""
 
-RING_RATE_FACTORS = (1.0, 10.0)
-"""Rings are drawn where a threat's rate is these multiples of the planned mean rate."""
-
-_RING_POINTS = 181
 _SCENE_FRACTION = 0.012  # aircraft box length as a fraction of the scene's extent (visible at any zoom-out)
 _COLOURS = ((31, 119, 180), (255, 127, 14), (44, 160, 44), (148, 103, 189), (140, 86, 75), (227, 119, 194))
 _PLANNED_COLOUR = (150, 150, 150)
@@ -110,57 +106,10 @@ def recording_id(log_path: Path) -> str:
 
 # --- geometry -----------------------------------------------------------------------------------
 
-def equal_rate_range(power: float, exponent: int, rate: float) -> float:
-    """Range at which a threat's exposure rate ``power / r**exponent`` equals ``rate``, m.
-
-    Parameters
-    ----------
-    power : float
-        Threat power (rate at unit range).
-    exponent : int
-        4 for a radar, 2 for a passive sensor.
-    rate : float
-        Exposure rate per m of path (> 0).
-
-    Returns
-    -------
-    float
-        ``(power / rate) ** (1 / exponent)``, m.
-    """
-    if not (math.isfinite(rate) and rate > 0.0):
-        raise ValueError(f"rate must be a finite exposure rate > 0 per m, got {rate!r}")
-    if not (math.isfinite(power) and power > 0.0) or exponent <= 0:
-        raise ValueError(f"a threat needs power > 0 and exponent > 0, got power={power!r}, exponent={exponent!r}")
-    return (power / rate) ** (1.0 / exponent)
-
-
-def threat_rings(threat: ThreatRecord, plan: PlanRecord,
-                 factors: Sequence[float] = RING_RATE_FACTORS) -> list[tuple[float, np.ndarray]]:
-    """Ground rings around ``threat`` where its rate is ``factor * plan.cost / plan.length``.
-
-    Returns
-    -------
-    list of (float, numpy.ndarray)
-        Per factor the radius, m, and the closed ring as an (N, 3) ENU polyline at ground level
-        (up = 0). Empty when the plan has no positive mean rate.
-    """
-    if not (plan.length > 0.0 and plan.cost > 0.0 and math.isfinite(plan.cost)):
-        return []
-    mean_rate = plan.cost / plan.length
-    angle = np.linspace(0.0, 2.0 * math.pi, _RING_POINTS)
-    rings = []
-    for factor in factors:
-        radius = equal_rate_range(threat.power, threat.exponent, factor * mean_rate)
-        rings.append((radius, np.column_stack([threat.east + radius * np.sin(angle),
-                                               threat.north + radius * np.cos(angle),
-                                               np.zeros_like(angle)])))
-    return rings
-
-
 def body_quaternions(heading: np.ndarray, pitch: np.ndarray, bank: np.ndarray) -> np.ndarray:
     """Body-to-ENU rotations ``(x, y, z, w)``, shape (N, 4), for body axes x forward, y left, z up.
 
-    The same rotation as :func:`sim.flight_log.attitude_quaternion` (intrinsic z-y-x: yaw
+    The same rotation as :func:`sim.logs.writer.attitude_quaternion` (intrinsic z-y-x: yaw
     ``pi/2 - heading``, then ``-pitch``, then ``+bank``), vectorised. Inputs in rad; non-finite
     attitudes give the identity so that a diverged step still has a valid transform.
     """
@@ -171,11 +120,6 @@ def body_quaternions(heading: np.ndarray, pitch: np.ndarray, bank: np.ndarray) -
     quaternions = Rotation.from_euler("ZYX", angles).as_quat()
     quaternions[~finite] = (0.0, 0.0, 0.0, 1.0)
     return quaternions
-
-
-def planned_exposure_at(plan: PlanRecord, flown_arc_length: np.ndarray) -> np.ndarray:
-    """Planned cumulative exposure at the flown arc lengths (clipped to the plan's ends)."""
-    return np.interp(flown_arc_length, plan.arc_length, plan.cumulative_exposure)
 
 
 def _unwrapped_degrees(course: np.ndarray, command: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -333,7 +277,7 @@ def write_recording(log: FlightLog, out: Path, *, rec_id: str | None = None) -> 
     Parameters
     ----------
     log : FlightLog
-        From :func:`sim.flight_log.read_flight_log`.
+        From :func:`sim.logs.reader.read_flight_log`.
     out : pathlib.Path
         The .rrd file to write (parent directories are created; an existing file is replaced).
     rec_id : str, optional
@@ -384,7 +328,7 @@ def replay(log_path: Path, out: Path | None = None, *, spawn: bool = False) -> P
     Parameters
     ----------
     log_path : pathlib.Path
-        An MCAP flight log written by :class:`sim.flight_log.FlightLogWriter`.
+        An MCAP flight log written by :class:`sim.logs.writer.FlightLogWriter`.
     out : pathlib.Path, optional
         The .rrd to write; by default next to the log with the same stem (``x.mcap`` -> ``x.rrd``).
     spawn : bool
@@ -398,7 +342,7 @@ def replay(log_path: Path, out: Path | None = None, *, spawn: bool = False) -> P
 
     Raises
     ------
-    sim.flight_log.FlightLogError
+    sim.logs.schema.FlightLogError
         The log is missing, damaged or not a flight log.
     ReplayError
         ``spawn`` without a display, or ``out`` equal to the log itself.

@@ -1,70 +1,29 @@
-"""Batches: many scenario files flown in a process pool, summarised as JSON and CSV.
+"""Batches: many scenario files flown by an executor, summarised as summary.json and summary.csv.
 
-Each scenario is loaded and flown in its own worker process (JSBSim does not run in parallel in
-threads). A scenario that fails (bad file, trim failure, ...) is reported with its error and does
-not stop the others. The summary lists every scenario in file order; apart from the batch's wall
-time, the same batch gives the same ``summary.json`` (flights are deterministic).
+Each scenario is loaded and flown by one call of :func:`fly_and_record` on an executor: by default
+one worker process per job (see :mod:`sim.runs.executors`), or any
+:class:`concurrent.futures.Executor` given. A scenario that
+fails (bad file, trim failure, a worker that died) is recorded with its error and traceback and
+does not stop the others. The summary (:mod:`sim.logs.summary`) lists every scenario in file
+order; apart from the batch's wall time, the same batch gives the same ``summary.json``.
 """
 
 from __future__ import annotations
 
-import csv
-import json
-import math
 import os
 import time
+import traceback
 from collections.abc import Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
-from concurrent.futures.process import BrokenProcessPool
-from dataclasses import dataclass, fields
+from concurrent.futures import FIRST_COMPLETED, BrokenExecutor, Executor, Future, wait
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, TextIO
+from typing import TextIO
 
-from ..flight import VehicleReport, fly
+from ..logs.summary import BatchInfo, RunSummary, ScenarioRecord, write_summary
 from ..scenario import ScenarioError, find_scenarios, load_scenario
+from .executors import default_executor
 
-__all__ = ["ScenarioOutcome", "BatchResult", "run_batch", "fly_and_record", "log_stems", "strict_json",
-           "SUMMARY_JSON", "SUMMARY_CSV"]
-
-SUMMARY_JSON = "summary.json"
-SUMMARY_CSV = "summary.csv"
-
-
-@dataclass(frozen=True)
-class ScenarioOutcome:
-    """One scenario of a batch: its vehicles' reports, or the error that stopped it.
-
-    Attributes
-    ----------
-    file : str
-        The scenario file.
-    scenario : str or None
-        Its name (None when it could not be loaded).
-    vehicles : tuple of dict
-        :meth:`sim.flight.VehicleReport.to_dict` of each vehicle.
-    log, png, rrd : str or None
-        Paths of the flight's MCAP log, picture and Rerun recording.
-    error : str or None
-        Why the scenario failed, if it did.
-    """
-
-    file: str
-    scenario: str | None
-    vehicles: tuple[dict[str, Any], ...] = ()
-    log: str | None = None
-    png: str | None = None
-    rrd: str | None = None
-    error: str | None = None
-
-    @property
-    def ok(self) -> bool:
-        """True when the scenario flew and every vehicle arrived."""
-        return self.error is None and all(v["status"] == "arrived" for v in self.vehicles)
-
-    def to_dict(self) -> dict[str, Any]:
-        """The summary.json entry."""
-        return {"scenario": self.scenario, "file": self.file, "log": self.log, "png": self.png,
-                "rrd": self.rrd, "error": self.error, "vehicles": list(self.vehicles)}
+__all__ = ["BatchResult", "run_batch", "fly_and_record", "log_stems"]
 
 
 @dataclass(frozen=True)
@@ -73,17 +32,17 @@ class BatchResult:
 
     Attributes
     ----------
-    outcomes : tuple of ScenarioOutcome
+    outcomes : tuple of ScenarioRecord
         In scenario-file order.
     logs_dir : pathlib.Path
         Where the logs, summary.json and summary.csv are.
     wall_time : float
         s.
     jobs : int
-        Worker processes used.
+        Flights run at once.
     """
 
-    outcomes: tuple[ScenarioOutcome, ...]
+    outcomes: tuple[ScenarioRecord, ...]
     logs_dir: Path
     wall_time: float
     jobs: int
@@ -93,12 +52,11 @@ class BatchResult:
         """True when every scenario flew and every vehicle arrived."""
         return all(o.ok for o in self.outcomes)
 
-    def summary(self) -> dict[str, Any]:
-        """The content of summary.json."""
+    def summary(self) -> RunSummary:
+        """The run summary (what summary.json holds)."""
         failed = sum(not o.ok for o in self.outcomes)
-        return {"batch": {"scenarios": len(self.outcomes), "failed": failed, "wall_time": self.wall_time,
-                          "jobs": self.jobs},
-                "scenarios": [o.to_dict() for o in self.outcomes]}
+        return RunSummary(scenarios=self.outcomes, batch=BatchInfo(scenarios=len(self.outcomes), failed=failed,
+                                                                   wall_time=self.wall_time, jobs=self.jobs))
 
 
 def log_stems(files: Sequence[str]) -> dict[str, str]:
@@ -111,13 +69,21 @@ def log_stems(files: Sequence[str]) -> dict[str, str]:
     return {f: "__".join(Path(f).resolve().relative_to(root).with_suffix("").parts) for f in files}
 
 
+def _failed(file: str, scenario: str | None, exc: BaseException) -> ScenarioRecord:
+    """The record of a scenario stopped by ``exc``: its message and its formatted traceback."""
+    return ScenarioRecord(file=file, scenario=scenario, error=f"{type(exc).__name__}: {exc}",
+                          traceback="".join(traceback.format_exception(exc)))
+
+
 def fly_and_record(file: str, logs_dir: str, replay: bool = False, pictures: bool = True,
-                   log_stem: str | None = None) -> ScenarioOutcome:
+                   log_stem: str | None = None) -> ScenarioRecord:
     """Load and fly one scenario file; write its picture (and Rerun recording). Never raises.
 
-    Runs in a worker process of :func:`run_batch`; the log is ``<logs_dir>/<log_stem>.mcap``
+    Runs on the executor of :func:`run_batch`; the log is ``<logs_dir>/<log_stem>.mcap``
     (default: the file's stem).
     """
+    from ..flight import fly  # in the worker: the batch's own process need not load JSBSim
+
     scenario_name = None
     try:
         scenario = load_scenario(file)
@@ -132,11 +98,21 @@ def fly_and_record(file: str, logs_dir: str, replay: bool = False, pictures: boo
             from ..reports.replay import replay as replay_log
 
             rrd = str(replay_log(result.log_path))
-        return ScenarioOutcome(file=file, scenario=scenario_name,
-                               vehicles=tuple(v.to_dict() for v in result.vehicles),
-                               log=str(result.log_path), png=png, rrd=rrd)
+        return ScenarioRecord(file=file, scenario=scenario_name, vehicles=result.vehicles, log=str(result.log_path),
+                              png=png, rrd=rrd)
     except Exception as exc:  # noqa: BLE001 - any failure is this scenario's outcome; the batch goes on
-        return ScenarioOutcome(file=file, scenario=scenario_name, error=f"{type(exc).__name__}: {exc}")
+        return _failed(file, scenario_name, exc)
+
+
+def _outcome(future: Future[ScenarioRecord], file: str) -> ScenarioRecord:
+    """A finished call's record; a call that raised (its worker died, say) is the scenario's failure."""
+    try:
+        return future.result()
+    except BrokenExecutor as exc:  # the worker died (a crash in JSBSim, out of memory)
+        return ScenarioRecord(file=file, error=f"the worker process flying it died: {exc}",
+                              traceback="".join(traceback.format_exception(exc)))
+    except Exception as exc:  # noqa: BLE001 - e.g. an executor that could not send the call
+        return _failed(file, None, exc)
 
 
 def _progress(stream: TextIO | None, done: int, total: int, label: str) -> None:
@@ -152,7 +128,7 @@ def _progress(stream: TextIO | None, done: int, total: int, label: str) -> None:
 
 def run_batch(paths: Sequence[str | Path] = ("scenarios",), *, jobs: int | None = None,
               logs_dir: str | Path = "logs/batch", replay: bool = False, pictures: bool = True,
-              progress: TextIO | None = None) -> BatchResult:
+              progress: TextIO | None = None, executor: Executor | None = None) -> BatchResult:
     """Fly every scenario file under ``paths`` and write summary.json and summary.csv.
 
     Parameters
@@ -160,7 +136,8 @@ def run_batch(paths: Sequence[str | Path] = ("scenarios",), *, jobs: int | None 
     paths : sequence of path
         Scenario files or folders (searched for ``*.toml``).
     jobs : int, optional
-        Worker processes; default one per core. 1 runs in this process.
+        Flights at once; default one per core (with ``executor``: its ``max_workers``). Without
+        ``executor``, 1 flies in this process and more in as many worker processes.
     logs_dir : path
         Folder of the batch's logs and summaries.
     replay : bool
@@ -169,6 +146,9 @@ def run_batch(paths: Sequence[str | Path] = ("scenarios",), *, jobs: int | None 
         Write each flight's PNG.
     progress : text stream or None
         Where the progress bar goes (the command line passes stderr); None: no progress bar.
+    executor : concurrent.futures.Executor, optional
+        Runs the flights (:func:`fly_and_record` calls); the caller keeps it (it is not shut
+        down). Default :func:`sim.runs.executors.default_executor`, shut down at the end.
 
     Returns
     -------
@@ -177,57 +157,38 @@ def run_batch(paths: Sequence[str | Path] = ("scenarios",), *, jobs: int | None 
     files = [str(f) for f in find_scenarios(paths)]
     if not files:
         raise ScenarioError(", ".join(map(str, paths)), None, "no scenario files (*.toml) found")
-    jobs = max(1, min(jobs or os.cpu_count() or 1, len(files)))
+    # The standard library's pools keep their size in _max_workers (they have no public attribute for it).
+    jobs = jobs or getattr(executor, "_max_workers", None) or os.cpu_count() or 1
+    jobs = max(1, min(jobs, len(files)))
     logs_dir = Path(logs_dir)
     logs_dir.mkdir(parents=True, exist_ok=True)
     started = time.perf_counter()
-    outcomes: dict[str, ScenarioOutcome] = {}
+    outcomes: dict[str, ScenarioRecord] = {}
     _progress(progress, 0, len(files), "")
     stems = log_stems(files)
-    if jobs == 1:
-        for f in files:
-            outcomes[f] = fly_and_record(f, str(logs_dir), replay, pictures, stems[f])
-            _progress(progress, len(outcomes), len(files), Path(f).name)
-    else:
-        with ProcessPoolExecutor(max_workers=jobs) as pool:
-            futures = {pool.submit(fly_and_record, f, str(logs_dir), replay, pictures, stems[f]): f for f in files}
-            for future in as_completed(futures):
-                file = futures[future]
-                try:
-                    outcomes[file] = future.result()
-                except BrokenProcessPool as exc:  # the worker died (a crash in JSBSim, out of memory)
-                    outcomes[file] = ScenarioOutcome(file=file, scenario=None,
-                                                     error=f"the worker process flying it died: {exc}")
+    own = executor is None
+    executor = default_executor(jobs) if own else executor
+    try:
+        # At most `jobs` calls in flight, collected here as they finish: the progress bar moves with
+        # each flight, whether the executor runs calls at once (inline) or in workers.
+        queue = iter(files)
+        pending: dict[Future[ScenarioRecord], str] = {}
+        while True:
+            for file in queue:
+                pending[executor.submit(fly_and_record, file, str(logs_dir), replay, pictures, stems[file])] = file
+                if len(pending) >= jobs:
+                    break
+            if not pending:
+                break
+            done, _ = wait(pending, return_when=FIRST_COMPLETED)
+            for future in done:
+                file = pending.pop(future)
+                outcomes[file] = _outcome(future, file)
                 _progress(progress, len(outcomes), len(files), Path(file).name)
+    finally:
+        if own:
+            executor.shutdown()
     result = BatchResult(outcomes=tuple(outcomes[f] for f in files), logs_dir=logs_dir,
                          wall_time=time.perf_counter() - started, jobs=jobs)
-    _write_summaries(result)
+    write_summary(result.summary(), logs_dir)
     return result
-
-
-CSV_FIELDS = ("file", "scenario", "error") + tuple(f.name for f in fields(VehicleReport))
-"""Columns of summary.csv: the scenario, then every field of a vehicle's report."""
-
-
-def strict_json(value: Any) -> Any:
-    """``value`` with non-finite floats (a miss distance that was never measured) as null: strict JSON."""
-    if isinstance(value, float):
-        return value if math.isfinite(value) else None
-    if isinstance(value, dict):
-        return {k: strict_json(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [strict_json(v) for v in value]
-    return value
-
-
-def _write_summaries(result: BatchResult) -> None:
-    json_path = result.logs_dir / SUMMARY_JSON
-    json_path.write_text(json.dumps(strict_json(result.summary()), indent=2, allow_nan=False) + "\n")
-    csv_path = result.logs_dir / SUMMARY_CSV
-    with csv_path.open("w", newline="") as f:
-        writer = csv.DictWriter(f, fieldnames=CSV_FIELDS)
-        writer.writeheader()
-        for o in result.outcomes:
-            base = {"file": o.file, "scenario": o.scenario, "error": o.error}
-            for v in o.vehicles or ({},):
-                writer.writerow({**base, **{k: v.get(k) for k in CSV_FIELDS if k in v}})

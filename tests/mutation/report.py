@@ -1,6 +1,6 @@
 """Mutation score of the core modules from mutmut's results in mutants/, and the surviving mutants.
 
-Run by `make mutate` after `mutmut run`, from the repository root::
+Run by `make mutate` after `mutmut run`, in the folder mutmut ran in (build/mutate)::
 
     python tests/mutation/report.py [--survivors DIR] [--equivalent FILE] [--fail-under PCT]
 
@@ -146,8 +146,14 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--fail-under", type=float, help="exit 1 if the overall score (%%) is below this")
     args = parser.parse_args(argv)
 
+    paths = core_modules(Path("pyproject.toml"))
+    missing = [path for path in paths if not Path(path).is_file()]
+    if missing:  # a module moved or renamed: its mutants would silently drop out of the score
+        print(f"FAIL: core modules not found: {', '.join(missing)}; update [tool.mutmut] only_mutate "
+              "in pyproject.toml", file=sys.stderr)
+        return 1
     equivalents = load_equivalents(args.equivalent)
-    modules = {path: load_mutants(path, args.mutants) for path in core_modules(Path("pyproject.toml"))}
+    modules = {path: load_mutants(path, args.mutants) for path in paths}
     every = {m.name: m for ms in modules.values() for m in ms}
 
     # An entry excuses a mutant only if its mutated line still reads as recorded: mutmut numbers the
@@ -167,7 +173,7 @@ def main(argv: list[str] | None = None) -> int:
 
     revision = git_revision()
     print(f"\nMutation score, {date.today().isoformat()}" + (f", commit {revision}" if revision else ""))
-    header = f"{'module':<28}{'mutants':>8}{'killed':>8}{'timeout':>8}{'crash':>6}{'survived':>9}" \
+    header = f"{'module':<34}{'mutants':>8}{'killed':>8}{'timeout':>8}{'crash':>6}{'survived':>9}" \
              f"{'no test':>8}{'equiv':>6}{'unchecked':>10}{'score':>9}"
     print(header)
     print("-" * len(header))
@@ -214,7 +220,7 @@ def _denominator(counts: Counter[str]) -> int:
 
 def _row(label: str, c: Counter[str]) -> str:
     detected = sum(c[s] for s in DETECTED)
-    return f"{label:<28}{c['total']:>8}{c['killed']:>8}{c['timeout']:>8}{c['segfault']:>6}" \
+    return f"{label:<34}{c['total']:>8}{c['killed']:>8}{c['timeout']:>8}{c['segfault']:>6}" \
            f"{c['survived'] + c['suspicious']:>9}{c['no tests']:>8}{c['equivalent']:>6}" \
            f"{sum(c[s] for s in UNCHECKED):>10}{percent(detected, _denominator(c)):>9}"
 

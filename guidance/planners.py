@@ -1,0 +1,199 @@
+"""The registry of planners and ``plan()``, the one entry point to them.
+
+Each planner module declares a :class:`~guidance.problem.PlannerEntry` (its name, which problems
+it accepts, how it solves them); the registry lists them in the order ``method="auto"`` tries
+them, and a planner is added with one more module and one more entry (or, from a test or a
+notebook, :func:`register_planner`). The built-in order reproduces the dispatch of the
+dissertation's planners:
+
+1. ``"closed-form"``: one threat, no constraint active (Theorems 3.3.1 and 4.2.1);
+2. ``"constrained"``: one threat with an active fuel limit or an exact length (ch. V);
+3. ``"direct"``: anything else, several threats or a keep-in range (Sec. 5.2).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+
+from numpy.typing import ArrayLike
+
+from . import closed_form_plan, constrained, direct
+from .errors import PlanningError
+from .plan import Plan
+from .problem import PlannerEntry, PlanningProblem, as_problem, check_well_posed
+from .registry import LiveNames
+from .threats import Threat
+
+__all__ = ["PlannerEntry", "METHODS", "AUTO", "planner_names", "register_planner", "unregister_planner", "planner",
+           "check_problem", "plan"]
+
+AUTO = "auto"
+"""The method name that lets :func:`plan` choose."""
+
+_BUILT_IN = (closed_form_plan.ENTRY, constrained.ENTRY, direct.ENTRY)
+_REGISTRY: list[PlannerEntry] = list(_BUILT_IN)
+
+
+def planner_names() -> tuple[str, ...]:
+    """``"auto"`` and the names of the registered planners, in the order ``"auto"`` tries them."""
+    return (AUTO, *(e.name for e in _REGISTRY))
+
+
+METHODS: Sequence[str] = LiveNames(planner_names)
+"""Planner names accepted by :func:`plan`: ``"auto"``, ``"closed-form"``, ``"constrained"``, ``"direct"``
+and any registered later."""
+
+
+def register_planner(entry: PlannerEntry) -> PlannerEntry:
+    """Add a planner at the end of the registry: :func:`plan` takes its name as ``method``.
+
+    ``"auto"`` tries it after the built-in planners; since ``"direct"`` accepts every well-posed
+    problem, it is reached by name (a planner that ``"auto"`` should prefer goes into the static
+    registry of this module, before ``"direct"``).
+
+    Parameters
+    ----------
+    entry : PlannerEntry
+
+    Returns
+    -------
+    PlannerEntry
+        ``entry``.
+
+    Raises
+    ------
+    ValueError
+        A name already registered, or ``"auto"``.
+    """
+    if not isinstance(entry, PlannerEntry):
+        raise TypeError(f"register_planner takes a PlannerEntry, got {type(entry).__name__}")
+    if entry.name in planner_names():
+        raise ValueError(f"a planner named {entry.name!r} is already registered")
+    _REGISTRY.append(entry)
+    return entry
+
+
+def unregister_planner(name: str) -> PlannerEntry:
+    """Remove a planner added by :func:`register_planner` (the built-in ones stay).
+
+    Returns
+    -------
+    PlannerEntry
+        What was removed.
+
+    Raises
+    ------
+    ValueError
+        No such registered planner, or a built-in one.
+    """
+    for i, entry in enumerate(_REGISTRY):
+        if entry.name == name and i >= len(_BUILT_IN):
+            return _REGISTRY.pop(i)
+    raise ValueError(f"no planner named {name!r} was registered (built-in planners cannot be removed)")
+
+
+def planner(name: str) -> PlannerEntry:
+    """The registered planner ``name``.
+
+    Raises
+    ------
+    PlanningError
+        An unknown name (``field = "method"``).
+    """
+    for entry in _REGISTRY:
+        if entry.name == name:
+            return entry
+    raise PlanningError(f"unknown planning method {name!r}; available: {', '.join(planner_names())}",
+                        field="method")
+
+
+def check_problem(problem: PlanningProblem, method: str = AUTO) -> str:
+    """The planner :func:`plan` would use for ``problem``, or why none can solve it; no solve is run.
+
+    Parameters
+    ----------
+    problem : PlanningProblem
+    method : str
+        ``"auto"`` or a registered planner name.
+
+    Returns
+    -------
+    str
+        The name of the planner.
+
+    Raises
+    ------
+    LengthBoundError
+        A length constraint below the straight-line distance (``field`` names it).
+    InfeasiblePlanError
+        End points beyond ``max_range`` of a threat (``field = "max_range"``).
+    NoOptimalPathError
+        One threat beyond the existence limit and no constraint (``field`` None).
+    PlanningError
+        An unknown method, or a method that does not solve the problem as posed (``field =
+        "method"``); with ``"auto"``, no planner that does (``field`` None).
+    """
+    if not isinstance(problem, PlanningProblem):
+        raise TypeError(f"check_problem takes a PlanningProblem, got {type(problem).__name__}")
+    if method != AUTO:
+        entry = planner(method)
+    check_well_posed(problem)
+    if method != AUTO:
+        reason = entry.accepts(problem)
+        if reason is not None:
+            raise PlanningError(reason, field="method")
+        return entry.name
+    reasons = []
+    for entry in _REGISTRY:
+        reason = entry.accepts(problem)
+        if reason is None:
+            return entry.name
+        reasons.append(f"{entry.name}: {reason}")
+    raise PlanningError("no registered planner solves this problem (" + "; ".join(reasons) + ")")
+
+
+def plan(start: PlanningProblem | ArrayLike, goal: ArrayLike | None = None,
+         threats: Threat | Iterable[Threat] | None = None, *, method: str = AUTO,
+         max_length: float | None = None, length: float | None = None,
+         max_range: float | None = None) -> Plan:
+    """Plan a minimum-exposure path: ``plan(problem, method=...)`` or ``plan(start, goal, threats, ...)``.
+
+    Parameters
+    ----------
+    start : PlanningProblem or array_like, shape (2,)
+        A :class:`~guidance.problem.PlanningProblem` (then no goal, threats or constraints), or
+        the east/north start, m.
+    goal : array_like, shape (2,), optional
+        East/north goal, m.
+    threats : Threat or iterable of Threat, optional
+        The sensors to avoid.
+    method : str
+        ``"auto"`` picks the first registered planner that accepts the problem: the closed form
+        for one threat when no constraint is active, ``"constrained"`` for one threat with an
+        active length constraint, ``"direct"`` for several threats or a range constraint. Any
+        other name of :data:`METHODS` forces that planner.
+    max_length : float, optional
+        Fuel limit: the plan is no longer than this, m (the direct method holds it to 1e-8
+        relative, its solver's feasibility tolerance).
+    length : float, optional
+        Exact path length (arrival time times speed), m.
+    max_range : float, optional
+        Keep-in: the path stays within this distance of every threat, m (Sec. 5.2.2).
+
+    Returns
+    -------
+    Plan
+        ``plan.cost`` is the exact exposure of ``plan.path`` (power-weighted, m**-3 for a radar
+        of power 1); for closed-form plans it equals the analytic optimum to about 1e-7
+        (``plan.diagnostics["exact_cost"]``). ``plan.solution`` is the planner's own result.
+
+    Raises
+    ------
+    NoOptimalPathError
+        A radar with ``theta_f >= 60 deg`` (or a passive sensor at 180 deg) and no length limit.
+    PlanningError
+        Start or goal on a threat, start equal to goal, bad options, or a method that cannot
+        solve the problem as posed (see :func:`check_problem`); ``error.field`` names the field.
+    """
+    problem = as_problem(start, goal, threats, max_length=max_length, length=length, max_range=max_range)
+    return planner(check_problem(problem, method)).solve(problem)

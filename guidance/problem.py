@@ -1,0 +1,287 @@
+"""A planning problem as one validated value, the checks of whether it is well posed, and what a planner declares.
+
+:class:`PlanningProblem` holds the end points, the threats and the constraints; it is validated
+once, at construction, with errors that name the offending field. :func:`check_well_posed` says
+whether *any* path can solve it (a length not below the distance, end points within a keep-in
+range, an optimum that exists: Theorems 3.3.1 and 4.2.1, Remark 5.3.1), without solving anything.
+:class:`PlannerEntry` is what a planner module declares: its name, which problems it solves and
+how (the registry of :mod:`guidance.planners` holds them).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Iterable
+from dataclasses import KW_ONLY, dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from .closed_form import go_around_cost
+from .errors import InfeasiblePlanError, LengthBoundError, NoOptimalPathError, PlanningError, PlanningTypeError
+from .frame import ThreatFrame
+from .threats import Threat
+
+if TYPE_CHECKING:  # annotations only: plan.py does not depend on problems
+    from .plan import Plan
+
+__all__ = ["PlanningProblem", "PlannerEntry", "as_problem", "check_well_posed", "require", "optimum_exists",
+           "no_optimum", "EXISTENCE_MARGIN"]
+
+# A start or goal within this fraction of the start-goal distance (at least 1 m) of a threat lies on it.
+_ON_THREAT = 1e-9
+# A length this far below the straight-line distance (relative) is below it, not round-off.
+_BELOW_DISTANCE = 1e-12
+# A start or goal this far beyond max_range (relative) is outside it.
+_BEYOND_RANGE = 1e-12
+
+EXISTENCE_MARGIN = 1e-6
+"""A goal within this angle (rad) of the existence limit about a threat counts as at it.
+
+Coordinates to a millimetre at 10 km carry ~1e-7 rad, so such a problem cannot be told from one at
+the limit; and just inside it the optimum runs out to ``r0 / sin(phi)**(1/k)``, a hundred start
+ranges at 1e-6 rad (Eq. 3.46): no planner should be asked for it without a length constraint.
+"""
+
+
+def optimum_exists(theta_f: float, exponent: int) -> bool:
+    """Whether the unconstrained optimum exists about one threat: ``theta_f`` (rad) below ``pi / k``.
+
+    Theorems 3.3.1 (radar, 60 deg) and 4.2.1 (passive sensor, 180 deg), less :data:`EXISTENCE_MARGIN`.
+    """
+    return theta_f < math.pi / (exponent - 1) - EXISTENCE_MARGIN
+
+
+def _point(value: ArrayLike, name: str) -> tuple[float, float]:
+    try:
+        a = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        a = np.empty(0)
+    east, north = (float(a[0]), float(a[1])) if a.shape == (2,) else (math.nan, math.nan)
+    if not (math.isfinite(east) and math.isfinite(north)):  # scalar checks: np.all costs microseconds
+        raise PlanningError(f"{name} must be a finite (east, north) pair in m, got {value!r}", field=name)
+    return east, north
+
+
+def _length(value: float | None, name: str) -> float | None:
+    if value is None:
+        return None
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        number = math.nan
+    if not (math.isfinite(number) and number > 0.0):
+        raise PlanningError(f"{name} must be a finite length > 0 m, got {value!r}", field=name)
+    return number
+
+
+@dataclass(frozen=True)
+class PlanningProblem:
+    """A minimum-exposure planning problem: from ``start`` to ``goal`` past ``threats``.
+
+    Parameters
+    ----------
+    start, goal : array_like, shape (2,)
+        East/north end points, m (stored as tuples of float).
+    threats : Threat or iterable of Threat
+        The sensors to avoid (stored as a tuple).
+    max_length : float, optional
+        Fuel limit: the path is no longer than this, m.
+    length : float, optional
+        Exact path length (arrival time times speed), m. At most one of ``max_length`` and
+        ``length``.
+    max_range : float, optional
+        Keep-in: the path stays within this distance of every threat, m (Sec. 5.2.2).
+
+    Raises
+    ------
+    PlanningError
+        A field that is not allowed; ``error.field`` names it (``"start"``, ``"goal"``,
+        ``"threats"``, ``"max_length"``, ``"length"`` or ``"max_range"``).
+    PlanningTypeError
+        A threat that is not a :class:`~guidance.threats.Threat` (also a ``TypeError``).
+
+    Notes
+    -----
+    Constraints to come (a weight on length or time, an arrival time, a speed) are further
+    keyword fields with a default of None: a problem that does not use them is unchanged.
+    """
+
+    start: tuple[float, float]
+    goal: tuple[float, float]
+    threats: tuple[Threat, ...]
+    _: KW_ONLY
+    max_length: float | None = None
+    length: float | None = None
+    max_range: float | None = None
+
+    def __post_init__(self) -> None:
+        start, goal = _point(self.start, "start"), _point(self.goal, "goal")
+        threats = (self.threats,) if isinstance(self.threats, Threat) else self.threats
+        try:
+            threats = tuple(threats)
+        except TypeError:
+            raise PlanningTypeError(f"threats must be a Threat or an iterable of Radar or PassiveSensor "
+                                    f"objects, got {type(self.threats).__name__}", field="threats") from None
+        if not threats:
+            raise PlanningError("a planning problem needs at least one threat", field="threats")
+        for t in threats:
+            if not isinstance(t, Threat):
+                raise PlanningTypeError(f"threats must be Radar or PassiveSensor objects, got {type(t).__name__}",
+                                        field="threats")
+        distance = math.hypot(goal[0] - start[0], goal[1] - start[1])
+        if distance == 0.0:
+            raise PlanningError(f"start and goal are the same point {start} m: nothing to plan", field="goal")
+        for name, point in (("start", start), ("goal", goal)):
+            _check_clear_of_threats(point, name, threats, distance)
+        constraints = {name: _length(getattr(self, name), name) for name in ("max_length", "length", "max_range")}
+        if constraints["max_length"] is not None and constraints["length"] is not None:
+            raise PlanningError("give either max_length (a fuel limit) or length (an exact length), not both",
+                                field="length")
+        for name, value in (("start", start), ("goal", goal), ("threats", threats), *constraints.items()):
+            object.__setattr__(self, name, value)
+        object.__setattr__(self, "_polar", {})  # frames computed so far, by threat index (not a field)
+
+    @property
+    def distance(self) -> float:
+        """Straight-line distance from start to goal, m."""
+        return math.hypot(self.goal[0] - self.start[0], self.goal[1] - self.start[1])
+
+    @property
+    def bounded(self) -> bool:
+        """Whether any constraint bounds the path (``max_length``, ``length`` or ``max_range``)."""
+        return self.max_length is not None or self.length is not None or self.max_range is not None
+
+    @property
+    def length_limit(self) -> tuple[str, float] | None:
+        """The length constraint as ``(name, value in m)``: ``max_length`` or ``length``; None without one."""
+        if self.length is not None:
+            return "length", self.length
+        if self.max_length is not None:
+            return "max_length", self.max_length
+        return None
+
+    def polar(self, index: int = 0) -> tuple[ThreatFrame, float, float, float]:
+        """The polar frame of ``threats[index]`` with the start range, goal range (m) and goal angle (rad).
+
+        See :meth:`guidance.frame.ThreatFrame.from_points` (computed once per threat).
+        """
+        if index not in self._polar:
+            self._polar[index] = ThreatFrame.from_points(self.threats[index].position, self.start, self.goal)
+        return self._polar[index]
+
+
+def _check_clear_of_threats(point: tuple[float, float], name: str, threats: Iterable[Threat], scale: float) -> None:
+    """A start or goal within 1e-9 of the problem's size (``scale``, m) of a threat is on it."""
+    for j, threat in enumerate(threats):
+        if math.hypot(point[0] - threat.east, point[1] - threat.north) <= _ON_THREAT * max(scale, 1.0):
+            raise PlanningError(
+                f"the {name} ({point[0]:.9g}, {point[1]:.9g}) m lies on a {threat.label} at ({threat.east:.9g}, "
+                f"{threat.north:.9g}) m (threats[{j}]): a path whose {name} lies on the {threat.label} has "
+                "infinite exposure", field=name)
+
+
+def as_problem(start: PlanningProblem | ArrayLike, goal: ArrayLike | None = None,
+               threats: Threat | Iterable[Threat] | None = None, **constraints: float | None) -> PlanningProblem:
+    """A :class:`PlanningProblem` given as one, or as its fields (what every planner function accepts).
+
+    Parameters
+    ----------
+    start : PlanningProblem or array_like
+        A problem (then nothing else is given), or the start, m.
+    goal, threats : optional
+        The rest of the problem when ``start`` is a point.
+    **constraints
+        ``max_length``, ``length``, ``max_range`` (m or None).
+    """
+    if isinstance(start, PlanningProblem):
+        if goal is not None or threats is not None or any(v is not None for v in constraints.values()):
+            raise PlanningError("give either a PlanningProblem or start, goal, threats and constraints, not both")
+        return start
+    if goal is None or threats is None:
+        raise PlanningError("a planning problem needs start, goal and threats (or one PlanningProblem)",
+                            field="goal" if goal is None else "threats")
+    return PlanningProblem(start, goal, threats, **constraints)
+
+
+def check_well_posed(problem: PlanningProblem) -> None:
+    """Raise when no path at all solves ``problem``; cheap (no planner runs).
+
+    Raises
+    ------
+    LengthBoundError
+        ``max_length`` or ``length`` below the straight-line distance (Remark 5.3.1); ``field``
+        names it.
+    InfeasiblePlanError
+        A start or goal farther than ``max_range`` from a threat (``field = "max_range"``).
+    NoOptimalPathError
+        One threat at ``theta_f >= 60 deg`` (radar) or ``180 deg`` (passive sensor), or within
+        :data:`EXISTENCE_MARGIN` of it, and no constraint at all: only an infimum exists
+        (Theorems 3.3.1, 4.2.1).
+    """
+    limit = problem.length_limit
+    d = problem.distance
+    if limit is not None and limit[1] < d * (1.0 - _BELOW_DISTANCE):
+        name, value = limit
+        raise LengthBoundError(
+            f"{name} = {value:.9g} m is shorter than the straight line from start to goal: below the "
+            f"straight-line distance {d:.9g} m no path exists (Remark 5.3.1)",
+            length=value, bound=d, which="distance", field=name)
+    if problem.max_range is not None:
+        for t in problem.threats:
+            for name, (east, north) in (("start", problem.start), ("goal", problem.goal)):
+                r = math.hypot(east - t.east, north - t.north)
+                if r > problem.max_range * (1.0 + _BEYOND_RANGE):
+                    raise InfeasiblePlanError(
+                        f"the {name} is {r:.6g} m from the {t.label} at ({t.east:g}, {t.north:g}) m, beyond "
+                        f"max_range = {problem.max_range:.6g} m (the path must stay within max_range of every "
+                        "threat)", field="max_range")
+    if len(problem.threats) == 1 and not problem.bounded:
+        error = no_optimum(problem)
+        if error is not None:
+            raise error
+
+
+def no_optimum(problem: PlanningProblem) -> NoOptimalPathError | None:
+    """For a one-threat problem, the error that says no unconstrained optimum exists; None when one does."""
+    threat = problem.threats[0]
+    _, r0, rf, theta_f = problem.polar()
+    if optimum_exists(theta_f, threat.exponent):
+        return None
+    return NoOptimalPathError(theta_f=theta_f, exponent=threat.exponent,
+                              infimum_cost=threat.power * go_around_cost(r0, rf, threat.exponent))
+
+
+@dataclass(frozen=True)
+class PlannerEntry:
+    """What a planner module declares for the registry.
+
+    Attributes
+    ----------
+    name : str
+        The method name :func:`guidance.plan` takes.
+    accepts : callable
+        ``accepts(problem) -> str | None``: None when the planner solves ``problem`` as posed,
+        else why not (and what to use instead). Cheap: no solve.
+    solve : callable
+        ``solve(problem) -> Plan`` for a problem it accepts.
+    """
+
+    name: str
+    accepts: Callable[[PlanningProblem], str | None]
+    solve: Callable[[PlanningProblem], "Plan"]
+
+
+def require(problem: PlanningProblem, entry: PlannerEntry) -> None:
+    """Raise unless ``problem`` is well posed and ``entry``'s planner accepts it.
+
+    Raises
+    ------
+    PlanningError
+        From :func:`check_well_posed`, or the planner's reason with ``field = "method"``.
+    """
+    check_well_posed(problem)
+    reason = entry.accepts(problem)
+    if reason is not None:
+        raise PlanningError(reason, field="method")

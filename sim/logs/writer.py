@@ -1,0 +1,380 @@
+"""Writing MCAP flight logs: one file per flight, written during the flight.
+
+The format is :mod:`.schema`'s. Files are written with foxglove-sdk's MCAP writer (Rust: it logs a
+message in about half the time of the pure-Python ``mcap`` writer, the largest cost of a guidance
+tick). Message log and publish times are simulation time in ns, never the wall clock, so the
+same inputs give byte-identical files. A log is written to ``<final>.partial`` and only renamed
+to its final name once it is complete; a flight that raises still gets a complete log saying it
+failed.
+"""
+
+from __future__ import annotations
+
+import importlib.metadata
+import math
+import os
+import re
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from types import TracebackType
+
+import foxglove
+from foxglove.channels import FrameTransformChannel, LocationFixChannel
+from foxglove.mcap import MCAPWriteOptions
+from foxglove.messages import FrameTransform, LocationFix, Quaternion, Timestamp, Vector3
+from mcap_protobuf.schema import build_file_descriptor_set
+
+from rosefly.guidance import Plan, Threat
+
+from .schema import (ERROR_KEY, FLIGHT_STATUS_KEY, METADATA_NAME, NS_PER_S, RESERVED_KEYS, SCENARIO_FILE_KEY,
+                     SCENARIO_KEY, SCENARIO_MEDIA_TYPE, STATE_FIELDS, STATUS_PREFIX, THREATS_TOPIC, WORLD_FRAME,
+                     FlightLogError, location_topic, message_types, partial_path, plan_topic, state_topic,
+                     transform_topic)
+
+__all__ = ["FlightLogWriter", "attitude_quaternion"]
+
+_VEHICLE_NAME = re.compile(r"[A-Za-z0-9_.\-]+")
+
+
+# --- geometry -----------------------------------------------------------------------------------
+
+def attitude_quaternion(heading: float, pitch: float, bank: float) -> tuple[float, float, float, float]:
+    """Body-to-ENU rotation as a unit quaternion ``(x, y, z, w)``.
+
+    Parameters
+    ----------
+    heading : float
+        True heading, rad clockwise from north.
+    pitch : float
+        Pitch, rad, positive nose up.
+    bank : float
+        Bank, rad, positive right wing down.
+
+    Returns
+    -------
+    tuple of float
+        The rotation of body axes (x forward, y left, z up) into the ENU world frame.
+
+    Notes
+    -----
+    Intrinsic z-y-x rotation: yaw ``pi/2 - heading`` about up (heading is clockwise from north,
+    ENU yaw anticlockwise from east), then ``-pitch`` about the left wing (a positive rotation
+    about y lowers the nose), then ``+bank`` about the nose (raises the left wing).
+    """
+    half_yaw, half_pitch, half_roll = 0.5 * (0.5 * math.pi - heading), -0.5 * pitch, 0.5 * bank
+    cy, sy = math.cos(half_yaw), math.sin(half_yaw)
+    cp, sp = math.cos(half_pitch), math.sin(half_pitch)
+    cr, sr = math.cos(half_roll), math.sin(half_roll)
+    return (sr * cp * cy - cr * sp * sy,
+            cr * sp * cy + sr * cp * sy,
+            cr * cp * sy - sr * sp * cy,
+            cr * cp * cy + sr * sp * sy)
+
+
+def _time_ns(t: float, what: str) -> int:
+    if not (math.isfinite(t) and t >= 0.0):
+        raise FlightLogError(f"{what}: time must be a finite number of seconds >= 0, got {t!r}")
+    return round(t * NS_PER_S)
+
+
+def _package_version(name: str) -> str:
+    try:
+        return importlib.metadata.version(name)
+    except importlib.metadata.PackageNotFoundError:
+        return "unknown"
+
+
+class FlightLogWriter:
+    """Writes one flight to one MCAP file; a context manager.
+
+    Parameters
+    ----------
+    path : pathlib.Path
+        Final path of the log (parent directories are created). Until :meth:`close` the data go
+        to ``<path>.partial``; an existing file at ``path`` is replaced at close.
+    scenario_name : str
+        Name of the scenario, stored in the metadata.
+    scenario_file : pathlib.Path or None
+        The scenario file: its name names the attachment (``<scenario_name>.toml`` if None).
+    scenario_text : str
+        Contents of the scenario file, attached verbatim (UTF-8).
+    metadata : Mapping[str, str]
+        Further metadata (e.g. ``{"jsbsim_version": ...}``). ``rosefly_version`` and
+        ``jsbsim_version`` default to the installed package versions; the keys ``scenario``,
+        ``scenario_file``, ``flight_status``, ``error`` and ``status.*`` are the writer's own.
+    state_fields : sequence of str
+        The fields of every state message: :data:`~.schema.LOOP_FIELDS`, then the columns of the
+        flight's meters (default :data:`~.schema.STATE_FIELDS`, the built-in meters').
+
+    Attributes
+    ----------
+    state_fields : tuple of str
+        The fields of every state message, checked (:func:`~.schema.check_state_fields`).
+
+    Notes
+    -----
+    Leaving a ``with`` block by an exception closes the log with ``flight_status = "failed"`` and
+    ``error = "<type>: <message>"`` (the exception propagates); vehicles without a status then
+    get ``"failed"``, and without a status after a normal close ``"unknown"``.
+    """
+
+    def __init__(self, path: Path, *, scenario_name: str, scenario_file: Path | None,
+                 scenario_text: str, metadata: Mapping[str, str],
+                 state_fields: Sequence[str] = STATE_FIELDS) -> None:
+        self.path = Path(path)
+        try:
+            self._types = message_types(tuple(state_fields))
+        except FlightLogError as exc:
+            raise FlightLogError(f"{self.path}: {exc}") from None
+        self.state_fields = self._types.state_fields
+        self._state_field_set = frozenset(self.state_fields)
+        self._state_message = self._types.state  # looked up once: log_state runs at every guidance tick
+        if not isinstance(scenario_name, str) or not scenario_name:
+            raise FlightLogError(f"{self.path}: scenario_name must be a non-empty string, got {scenario_name!r}")
+        if not isinstance(scenario_text, str):
+            raise FlightLogError(f"{self.path}: scenario_text must be a str, got {type(scenario_text).__name__}")
+        extra = dict(metadata)
+        for key, value in extra.items():
+            if not isinstance(key, str) or not isinstance(value, str):
+                raise FlightLogError(f"{self.path}: metadata must map str to str, got {key!r}: {value!r}")
+            if key in RESERVED_KEYS or key.startswith(STATUS_PREFIX):
+                raise FlightLogError(f"{self.path}: metadata key {key!r} is reserved for the log writer "
+                                     f"(reserved: {', '.join(sorted(RESERVED_KEYS))}, {STATUS_PREFIX}*)")
+        attachment_name = Path(scenario_file).name if scenario_file is not None else f"{scenario_name}.toml"
+        self._metadata = {SCENARIO_KEY: scenario_name, SCENARIO_FILE_KEY: attachment_name,
+                          "rosefly_version": _package_version("rosefly"),
+                          "jsbsim_version": _package_version("jsbsim"), **extra}
+        self._statuses: dict[str, str] = {}
+        # vehicle -> (state, location, transform channel, [last time ns])
+        self._vehicles: dict[str, tuple[foxglove.Channel, LocationFixChannel, FrameTransformChannel, list[int]]] = {}
+        self._planned: set[str] = set()
+        self._threats_logged = False
+        self._closed = False
+        self._final_path: Path | None = None
+        self._failure: str | None = None
+
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self._partial = partial_path(self.path)
+        # foxglove-sdk's MCAP writer (Rust) logs a message in about half the time of the pure-Python
+        # mcap writer, the largest cost of a guidance tick. Its own context: channels of this log
+        # reach this file only. Single-threaded compression keeps the bytes reproducible.
+        self._context = foxglove.Context()
+        self._writer = foxglove.open_mcap(self._partial, allow_overwrite=True, context=self._context,
+                                          writer_options=MCAPWriteOptions(compression_threads=0))
+        try:
+            self._schemas = {cls.DESCRIPTOR.full_name: foxglove.Schema(
+                name=cls.DESCRIPTOR.full_name, encoding="protobuf",
+                data=build_file_descriptor_set(cls).SerializeToString())
+                for cls in (self._types.state, self._types.plan, self._types.threat_list)}
+            self._writer.attach(log_time=0, create_time=0, name=attachment_name, media_type=SCENARIO_MEDIA_TYPE,
+                                data=scenario_text.encode("utf-8"))
+        except BaseException:
+            self._writer.close()
+            self._partial.unlink(missing_ok=True)  # holds nothing worth keeping yet
+            raise
+
+    # context manager
+    def __enter__(self) -> FlightLogWriter:
+        return self
+
+    def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
+                 tb: TracebackType | None) -> None:
+        if self._closed:
+            return
+        if exc is not None:
+            self.mark_failed(exc)
+        self.close()
+
+    @property
+    def partial_path(self) -> Path:
+        """Where the data are written until :meth:`close`."""
+        return self._partial
+
+    def _channel(self, topic: str, message_type: str) -> foxglove.Channel:
+        return foxglove.Channel(topic, message_encoding="protobuf", schema=self._schemas[message_type],
+                                context=self._context)
+
+    def _check_open(self, what: str) -> None:
+        if self._closed:
+            raise FlightLogError(f"{self.path}: {what} after the log was closed")
+
+    def _check_vehicle(self, vehicle: str) -> None:
+        if not isinstance(vehicle, str) or not _VEHICLE_NAME.fullmatch(vehicle):
+            raise FlightLogError(f"{self.path}: vehicle name {vehicle!r} must be non-empty letters, "
+                                 "digits, '_', '.' or '-' (it becomes part of topic names)")
+
+    def log_threats(self, threats: Sequence[Threat]) -> None:
+        """Write the threats once, at t = 0, on :data:`THREATS_TOPIC`.
+
+        Parameters
+        ----------
+        threats : Sequence[guidance.Threat]
+            Radars and passive sensors; position m, power as in :class:`guidance.Threat`.
+        """
+        self._check_open("log_threats")
+        if self._threats_logged:
+            raise FlightLogError(f"{self.path}: the threats were already logged")
+        message = self._types.threat_list()
+        for threat in threats:
+            if not isinstance(threat, Threat):
+                raise FlightLogError(f"{self.path}: threats must be Radar or PassiveSensor objects, "
+                                     f"got {type(threat).__name__}")
+            message.threats.add(kind=threat.kind, east=threat.east, north=threat.north, up=threat.up,
+                                power=threat.power, exponent=threat.exponent)
+        self._channel(THREATS_TOPIC, message.DESCRIPTOR.full_name).log(message.SerializeToString(), log_time=0)
+        self._threats_logged = True
+
+    def log_plan(self, vehicle: str, plan: Plan) -> None:
+        """Write the plan of ``vehicle`` once, at t = 0, on ``/vehicles/<vehicle>/plan``.
+
+        Parameters
+        ----------
+        vehicle : str
+            Vehicle name (letters, digits, ``_ . -``).
+        plan : guidance.Plan
+            Its path, arc length, planned cumulative exposure, cost, length, method, courses and
+            diagnostics are stored (not the closed-form geometry).
+        """
+        self._check_open("log_plan")
+        self._check_vehicle(vehicle)
+        if not isinstance(plan, Plan):
+            raise FlightLogError(f"{self.path}: the plan of {vehicle!r} must be a guidance.Plan, "
+                                 f"got {type(plan).__name__}")
+        if vehicle in self._planned:
+            raise FlightLogError(f"{self.path}: the plan of {vehicle!r} was already logged")
+        diagnostics = dict(plan.diagnostics)
+        message = self._types.plan(
+            vehicle=vehicle, method=plan.method, cost=plan.cost, length=plan.length,
+            departure_course=plan.departure_course, arrival_course=plan.arrival_course,
+            path_east=plan.path[:, 0].tolist(), path_north=plan.path[:, 1].tolist(),
+            arc_length=plan.arc_length.tolist(), cumulative_exposure=plan.cumulative_exposure.tolist(),
+            course=plan.course.tolist(), diagnostic_names=list(diagnostics),
+            diagnostic_values=[float(v) for v in diagnostics.values()])
+        self._channel(plan_topic(vehicle), message.DESCRIPTOR.full_name).log(message.SerializeToString(),
+                                                                                   log_time=0)
+        self._planned.add(vehicle)
+
+    def log_state(self, vehicle: str, values: Mapping[str, float] | Sequence[float]) -> None:
+        """Write one step of ``vehicle``: its state, location fix and frame transform.
+
+        Parameters
+        ----------
+        vehicle : str
+            Vehicle name (letters, digits, ``_ . -``).
+        values : Mapping[str, float] or Sequence[float]
+            Exactly the fields of :attr:`state_fields` (a mapping), or their values in that order.
+            ``time`` (s, finite, >= 0) is the log and publish time of all three messages; other
+            values may be non-finite (a diverging flight is still logged as it was).
+        """
+        if self._closed:
+            self._check_open("log_state")
+        fields = self.state_fields
+        if type(values) is not tuple and isinstance(values, Mapping):  # tuples: the flight loop's fast path
+            if values.keys() != self._state_field_set:
+                self._bad_state_keys(vehicle, values)
+            values = [values[name] for name in fields]
+        if len(values) != len(fields):
+            raise FlightLogError(f"{self.path}: a state of {vehicle!r} needs {len(fields)} values "
+                                 f"({', '.join(fields)}), got {len(values)}")
+        try:
+            row = list(map(float, values))
+        except (TypeError, ValueError) as exc:
+            raise FlightLogError(f"{self.path}: state values of {vehicle!r} must be numbers: {exc}") from None
+        t = row[0]
+        ns = _time_ns(t, f"{self.path}: state of {vehicle!r}")
+        channels = self._vehicles.get(vehicle)
+        if channels is None:
+            channels = self._register_vehicle(vehicle)
+        state_channel, location_channel, transform_channel, last = channels
+        if ns < last[0]:
+            raise FlightLogError(f"{self.path}: state of {vehicle!r} at t = {t!r} s is earlier than its "
+                                 f"previous state at {last[0] / NS_PER_S!r} s; times must not decrease")
+        last[0] = ns
+
+        state_channel.log(self._state_message(**dict(zip(fields, row))).SerializeToString(), log_time=ns)
+        seconds, nanos = divmod(ns, NS_PER_S)
+        stamp = Timestamp(sec=seconds, nsec=nanos)
+        east, north, up = row[1], row[2], row[3]
+        location_channel.log(LocationFix(timestamp=stamp, frame_id=vehicle, latitude=row[4], longitude=row[5],
+                                         altitude=up), log_time=ns)
+        x, y, z, w = attitude_quaternion(row[9], row[11], row[10])
+        transform_channel.log(FrameTransform(timestamp=stamp, parent_frame_id=WORLD_FRAME, child_frame_id=vehicle,
+                                             translation=Vector3(x=east, y=north, z=up),
+                                             rotation=Quaternion(x=x, y=y, z=z, w=w)), log_time=ns)
+
+    def _bad_state_keys(self, vehicle: str, values: Mapping[str, float]) -> None:
+        missing = [name for name in self.state_fields if name not in values]
+        unknown = sorted(str(k) for k in values if k not in self._state_field_set)
+        raise FlightLogError(f"{self.path}: state of {vehicle!r}: missing fields {missing}, unknown fields "
+                             f"{unknown}; allowed: {', '.join(self.state_fields)}")
+
+    def _register_vehicle(self, vehicle: str) -> tuple[foxglove.Channel, LocationFixChannel, FrameTransformChannel,
+                                                       list[int]]:
+        self._check_vehicle(vehicle)
+        channels = (self._channel(state_topic(vehicle), self._types.state.DESCRIPTOR.full_name),
+                    LocationFixChannel(location_topic(vehicle), context=self._context),
+                    FrameTransformChannel(transform_topic(vehicle), context=self._context), [0])
+        self._vehicles[vehicle] = channels
+        return channels
+
+    def set_status(self, vehicle: str, status: str) -> None:
+        """Record the outcome of ``vehicle``; stored in the metadata (``status.<vehicle>``) at close.
+
+        Parameters
+        ----------
+        vehicle : str
+        status : str
+            Non-empty, e.g. ``"arrived"``; a later call replaces an earlier one.
+        """
+        self._check_open("set_status")
+        self._check_vehicle(vehicle)
+        if not isinstance(status, str) or not status:
+            raise FlightLogError(f"{self.path}: the status of {vehicle!r} must be a non-empty string, "
+                                 f"got {status!r}")
+        self._statuses[vehicle] = status
+
+    def mark_failed(self, error: BaseException | str) -> None:
+        """Record that the flight failed and why; :meth:`close` then writes ``flight_status = failed``.
+
+        Parameters
+        ----------
+        error : BaseException or str
+            Stored as ``error`` metadata, an exception as ``"<type>: <message>"``.
+        """
+        self._check_open("mark_failed")
+        self._failure = error if isinstance(error, str) else f"{type(error).__name__}: {error}"
+
+    def close(self) -> Path:
+        """Finish the file, write the metadata, rename it to its final name and return that path.
+
+        Closing twice returns the same path.
+
+        Raises
+        ------
+        OSError
+            The file could not be finished (e.g. the disk is full): it is not renamed, the
+            message names the ``.partial`` file, and a later close raises :class:`FlightLogError`.
+        """
+        if self._closed:
+            if self._final_path is None:
+                raise FlightLogError(f"{self.path}: an earlier close failed; the data are in {self._partial}")
+            return self._final_path
+        self._closed = True
+        failed = self._failure is not None
+        metadata = dict(self._metadata)
+        metadata[FLIGHT_STATUS_KEY] = "failed" if failed else "complete"
+        metadata[ERROR_KEY] = self._failure or ""
+        for vehicle in sorted(set(self._vehicles) | self._planned | set(self._statuses)):
+            metadata[STATUS_PREFIX + vehicle] = self._statuses.get(vehicle, "failed" if failed else "unknown")
+        error: Exception | None = None
+        for finish in (lambda: self._writer.write_metadata(METADATA_NAME, metadata), self._writer.close):
+            try:
+                finish()
+            except Exception as exc:  # noqa: BLE001 - the first failure says why; the writer is closed either way
+                error = error or exc
+        if error is not None:  # an unfinished file must never get the final name
+            raise OSError(f"{self.path}: the flight log could not be finished ({error}); it keeps the name "
+                          f"{self._partial}") from error
+        os.replace(self._partial, self.path)
+        self._final_path = self.path
+        return self.path

@@ -1,0 +1,38 @@
+"""Executors that fly a batch's scenarios: a process pool by default, or the calling thread.
+
+:func:`sim.runs.batch.run_batch` takes any :class:`concurrent.futures.Executor` (a thread pool, a
+cluster's executor); this module holds the default choice. Flights in threads share one
+interpreter and gain little (two flights in two threads took 0.85 of their time one after the
+other), so the default is one worker process per job, and the calling thread itself for one job
+(no process to start, and a failure's traceback points into this process).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from concurrent.futures import Executor, Future, ProcessPoolExecutor
+from typing import Any, TypeVar
+
+__all__ = ["InlineExecutor", "default_executor"]
+
+T = TypeVar("T")
+
+
+class InlineExecutor(Executor):
+    """Runs each submitted call at once, in the calling thread; its future is already done."""
+
+    def submit(self, fn: Callable[..., T], /, *args: Any, **kwargs: Any) -> Future[T]:
+        """Call ``fn(*args, **kwargs)`` now; its result or exception is the returned future's."""
+        future: Future[T] = Future()
+        try:
+            future.set_result(fn(*args, **kwargs))
+        except BaseException as exc:  # noqa: BLE001 - the future carries it, as a pool's would
+            future.set_exception(exc)
+        return future
+
+
+def default_executor(jobs: int) -> Executor:
+    """The executor of a batch of ``jobs`` flights at once (>= 1): inline for 1, else a process pool."""
+    if jobs < 1:
+        raise ValueError(f"jobs must be >= 1, got {jobs!r}")
+    return InlineExecutor() if jobs == 1 else ProcessPoolExecutor(max_workers=jobs)

@@ -1,0 +1,132 @@
+"""The meters of the flight loop: the built-in ones against hand-counted values, the registry, and the
+loop's checks of what a meter gives back (a real flight with a meter that misbehaves)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from rosefly import guidance
+from rosefly.aircraft import AircraftState
+from rosefly.guidance import CourseCommand, TurnRateCommand
+from rosefly.sim.exposure_meter import ExposureMeter
+from rosefly.sim.flight import fly, meter_context
+from rosefly.sim.logs.schema import FlightLogError
+from rosefly.sim.meters import (BUILT_IN_METERS, HoldsMeter, Meter, MeterContext, Sample, SaturationMeter,
+                                build_meters, meter_factories, register_meter, unregister_meter)
+from rosefly.sim.scenario import load_scenario
+
+SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
+
+
+def _state(altitude: float, airspeed: float) -> AircraftState:
+    """An aircraft state at the origin with the given altitude (m) and true airspeed (m/s)."""
+    return AircraftState(time=0.0, east=0.0, north=0.0, up=altitude, altitude=altitude, altitude_agl=altitude,
+                         latitude=0.0, longitude=0.0, course=0.0, heading=0.0, bank=0.0, pitch=0.0,
+                         airspeed=airspeed, calibrated_airspeed=airspeed, ground_speed=airspeed,
+                         vertical_speed=0.0, turn_rate=0.0, failed=None)
+
+
+def _sample(*, altitude: float = 1500.0, airspeed: float = 52.0, saturated: bool = False) -> Sample:
+    return Sample(0.0, 0.0, 0.0, altitude, _state(altitude, airspeed), CourseCommand(0.0, 0.0),
+                  TurnRateCommand(0.1, saturated))
+
+
+def test_the_holds_meter_keeps_the_largest_deviations():
+    meter = HoldsMeter(1500.0, 52.0)
+    for altitude, airspeed in ((1501.5, 51.9), (1497.0, 52.3), (1499.0, 52.0)):
+        meter.add(_sample(altitude=altitude, airspeed=airspeed))
+    assert meter.columns == () and meter.drain() == {}
+    assert meter.report() == pytest.approx({"max_altitude_error": 3.0, "max_airspeed_error": 0.3}, rel=1e-12, abs=0.0)
+
+
+def test_the_saturation_meter_times_the_longest_run_of_saturated_ticks():
+    meter = SaturationMeter(0.2)
+    for saturated in (True, True, False, True, True, True, False, True):
+        meter.add(_sample(saturated=saturated))
+    assert meter.columns == () and meter.drain() == {}
+    assert meter.report() == {"max_saturation_time": 3 * 0.2}
+
+
+def test_the_built_in_meters_of_a_vehicle():
+    scenario = load_scenario(SCENARIOS / "radar_symmetric.toml")
+    plan = guidance.plan(scenario.vehicles[0].start, scenario.vehicles[0].goal, scenario.threats)
+    context = meter_context(scenario, 0, plan)
+    assert context == MeterContext(vehicle="c172", threats=scenario.threats, plan=plan, goal=(7071.068, 7071.068),
+                                   altitude=1500.0, airspeed=52.0, tick=0.2)
+    meters = build_meters(context)
+    assert [type(m) for m in meters] == [ExposureMeter, HoldsMeter, SaturationMeter]
+    assert all(isinstance(m, Meter) for m in meters) and meter_factories() == BUILT_IN_METERS
+
+
+class _Constant:
+    """A meter that logs a constant column and reports it: whatever the loop is given back."""
+
+    def __init__(self, columns: tuple[str, ...], block: dict, report: dict) -> None:
+        self.columns, self._block, self._report, self.pending = columns, block, report, 0
+
+    def add(self, sample: Sample) -> None:
+        self.pending += 1
+
+    def drain(self) -> dict[str, np.ndarray]:
+        n, self.pending = self.pending, 0
+        return {k: np.full(n, v) for k, v in self._block.items()}
+
+    def report(self) -> dict[str, float]:
+        return dict(self._report)
+
+
+def test_registration_is_undone_and_a_factory_must_make_a_meter():
+    def factory(context):
+        return object()
+
+    assert register_meter(factory) is factory
+    try:
+        assert meter_factories() == (*BUILT_IN_METERS, factory)
+        with pytest.raises(TypeError, match="lacks columns, add, drain or report"):
+            build_meters(meter_context(load_scenario(SCENARIOS / "radar_symmetric.toml"), 0, None))
+    finally:
+        unregister_meter(factory)
+    assert meter_factories() == BUILT_IN_METERS
+    with pytest.raises(ValueError):
+        unregister_meter(factory)
+    with pytest.raises(TypeError, match="callable"):
+        register_meter("not a factory")
+
+
+@pytest.mark.parametrize(("columns", "block", "report", "error", "match"), [
+    # a column the log already has
+    (("arc_length",), {"arc_length": 1.0}, {}, FlightLogError, "'arc_length' is given twice"),
+    # a column name protobuf cannot take
+    (("Goal range",), {"Goal range": 1.0}, {}, FlightLogError, "lower-case letters"),
+    # drained columns other than it declares
+    (("goal_range",), {"range": 1.0}, {}, ValueError, r"drained \['range'\], its columns are \['goal_range'\]"),
+    # a report field the loop reports itself, or another meter does
+    ((), {}, {"status": 1.0}, ValueError, r"meters report \['status'\], which the flight loop reports itself"),
+    ((), {}, {"realised_planar": 1.0}, ValueError, r"reports \['realised_planar'\], which another meter reports"),
+])
+def test_the_loop_rejects_a_meter_that_does_not_fit(tmp_path, columns, block, report, error, match):
+    def factory(context):
+        return _Constant(columns, block, report)
+
+    register_meter(factory)
+    try:
+        with pytest.raises(error, match=match):
+            fly(load_scenario(SCENARIOS / "radar_asymmetric_ov10.toml"), logs_dir=tmp_path)
+    finally:
+        unregister_meter(factory)
+
+
+def test_a_meter_with_a_column_and_a_field_adds_both(tmp_path):
+    def factory(context):
+        return _Constant(("constant",), {"constant": 2.5}, {"constant_total": 7.0})
+
+    register_meter(factory)
+    try:
+        (v,) = fly(load_scenario(SCENARIOS / "radar_asymmetric_ov10.toml"), logs_dir=tmp_path).vehicles
+    finally:
+        unregister_meter(factory)
+    assert v.status == "arrived" and v.extra == {"constant_total": 7.0}
+    assert v.value("constant_total") == 7.0 and v.value("realised_planar") == v.realised_planar
