@@ -1,9 +1,11 @@
 """An aircraft: one JSBSim model, initialised, trimmed and flown by turn-rate, altitude and speed.
 
-This is the only place that drives an ``FGFDMExec``. Its inputs and outputs are SI and the local
-east-north-up frame about a world origin at sea level; feet, knots and degrees stay behind the
-property catalogue. Directions are JSBSim's true ones, clockwise from true north where the
-aircraft is, wrapped to (-pi, pi].
+This is the only place that drives an ``FGFDMExec``. Its inputs and outputs are SI, with
+horizontal positions in the planning plane, the azimuthal equidistant projection about the world
+origin (:class:`aircraft.geodesy.MapProjection`), and heights geodetic (above the WGS84 ellipsoid,
+JSBSim's sea level). Directions in and out (heading, course, wind) are bearings in that plane,
+clockwise from its north axis, wrapped to (-pi, pi]; JSBSim's true directions, clockwise from true
+north where the aircraft is, stay behind this class with feet, knots and degrees.
 """
 
 from __future__ import annotations
@@ -17,12 +19,12 @@ import jsbsim
 
 from .envelope import envelope_problems, setup_problems
 from .errors import TrimError, UnknownAircraftError
-from .geodesy import LocalFrame, wrap_angle
+from .geodesy import MapProjection, wrap_angle
 from .inner_loops import InnerLoops, TrimmedControls
 from .limits import TurnLimits, turn_limits
 from .loading import available_models, new_executive
 from .models import SUPPORTED_MODELS, ModelSpec
-from .properties import (LATITUDE, LONGITUDE, AILERON_CMD, ALTITUDE_AGL, ALTITUDE_SL, CALIBRATED_AIRSPEED, ECEF_X, ECEF_Y, ECEF_Z,
+from .properties import (GEODETIC_HEIGHT, LATITUDE, LONGITUDE, AILERON_CMD, ALTITUDE_AGL, ALTITUDE_SL, CALIBRATED_AIRSPEED, ECEF_X, ECEF_Y, ECEF_Z,
                          ELEVATOR_CMD, ENGINE_SET_RUNNING, GEAR_CMD, GEAR_POSITION, HEADING, HEADING_RATE,
                          IC_ALTITUDE, IC_ANGLE_OF_ATTACK, IC_BANK, IC_FLIGHT_PATH_ANGLE, IC_HEADING, IC_LATITUDE,
                          IC_LONGITUDE, IC_PITCH, IC_PITCH_RATE, IC_ROLL_RATE, IC_SIDESLIP, IC_TERRAIN_ELEVATION,
@@ -42,7 +44,7 @@ DEFAULT_INNER_LOOP_RATE = 20.0
 # What one state read takes from JSBSim, in the order Aircraft.state unpacks it.
 _STATE_ENTRIES = (ECEF_X, ECEF_Y, ECEF_Z, VELOCITY_NORTH, VELOCITY_EAST, VELOCITY_DOWN, SIM_TIME, ALTITUDE_SL,
                   ALTITUDE_AGL, HEADING, ROLL, PITCH, TRUE_AIRSPEED, CALIBRATED_AIRSPEED, HEADING_RATE,
-                  WEIGHT_ON_WHEELS, LATITUDE, LONGITUDE)
+                  WEIGHT_ON_WHEELS, LATITUDE, LONGITUDE, GEODETIC_HEIGHT)
 
 
 def _require_finite(**values: float) -> None:
@@ -92,7 +94,7 @@ class Aircraft:
         if not 0.0 < inner_loop_rate <= 1.0 / dt:
             raise ValueError(f"inner_loop_rate must be within (0, 1/dt = {1.0 / dt:g}] Hz, got {inner_loop_rate!r}")
         self.spec: ModelSpec = SUPPORTED_MODELS[model]
-        self.frame = LocalFrame(origin_lat_deg, origin_lon_deg, 0.0)
+        self.frame = MapProjection(origin_lat_deg, origin_lon_deg)
         self.dt = float(dt)
         self.decimation = max(1, round(1.0 / (dt * inner_loop_rate)))
         """FDM steps per inner-loop update."""
@@ -138,15 +140,18 @@ class Aircraft:
         Parameters
         ----------
         east, north : float
-            Start position in the local frame, m.
+            Start position in the planning plane, m.
         altitude : float
-            Altitude above sea level, m.
+            Altitude above sea level (geodetic height), m.
         airspeed : float
             True airspeed, m/s.
         heading : float
-            True heading, rad clockwise from north.
+            Heading, rad clockwise from the plane's north axis.
         wind_east, wind_north : float
-            Constant wind, the velocity of the air mass (the direction it blows towards), m/s.
+            Constant wind, the velocity of the air mass (the direction it blows towards), m/s, on
+            the plane's axes at the start. JSBSim holds it constant on true north and east
+            wherever the aircraft is, so seen in the plane it turns with the grid convergence
+            away from the start (0.08 deg per 10 km east or west at 40 deg latitude).
         max_bank : float
             Bank limit of the inner loops, rad.
 
@@ -167,7 +172,13 @@ class Aircraft:
         self._check_start(altitude, airspeed, wind_east, wind_north, max_bank)
         fdm = self._executive()
         props = self.properties
-        latitude, longitude, _ = self.frame.geodetic_at(east, north, altitude)
+        lat_deg, lon_deg, azimuth_out, azimuth_here = self.frame.inverse(east, north)
+        latitude, longitude = math.radians(lat_deg), math.radians(lon_deg)
+        scale = self.frame.transverse_scale(east, north)
+        # JSBSim wants directions from true north at the start: the plane's, turned back
+        true_heading = math.atan2(*self.frame.from_grid(math.sin(heading), math.cos(heading), azimuth_out,
+                                                        azimuth_here, scale))
+        wind_east, wind_north = self.frame.from_grid(wind_east, wind_north, azimuth_out, azimuth_here, scale)
 
         # Trim in still air; a constant wind only moves the frame, so it is added afterwards
         # (JSBSim's run_ic and trim both reset the atmosphere's wind).
@@ -178,7 +189,7 @@ class Aircraft:
         props.set(IC_ALTITUDE, altitude)
         for angle_or_rate in (IC_ANGLE_OF_ATTACK, IC_SIDESLIP, IC_BANK, IC_ROLL_RATE, IC_PITCH_RATE, IC_YAW_RATE):
             props.set(angle_or_rate, 0.0)  # nothing left over from an earlier start
-        props.set(IC_HEADING, heading % (2.0 * math.pi))
+        props.set(IC_HEADING, true_heading % (2.0 * math.pi))
         props.set(IC_TRUE_AIRSPEED, airspeed)
         props.set(IC_FLIGHT_PATH_ANGLE, 0.0)
         if self.spec.retract_gear:
@@ -309,18 +320,24 @@ class Aircraft:
 
     @property
     def state(self) -> AircraftState:
-        """The current state, SI units, local ENU frame (``failed`` says if the flight is over)."""
+        """The current state, SI units, in the planning plane (``failed`` says if the flight is over).
+
+        The position is JSBSim's geodetic one projected (:class:`aircraft.geodesy.MapProjection`),
+        ``up`` its height above the ellipsoid; JSBSim's true course and heading are carried into
+        the plane by the projection's differential there, so that a course held by the guidance
+        laws moves the projected position along that course.
+        """
         self._executive()
         p = self.properties
         if self._read_state is None:
             self._read_state = p.reader(_STATE_ENTRIES)
         raw = self._read_state()
         (x, y, z, v_north, v_east, v_down, sim_time, altitude, altitude_agl, heading, bank, pitch, airspeed,
-         calibrated_airspeed, heading_rate, weight_on_wheels, latitude, longitude) = raw
+         calibrated_airspeed, heading_rate, weight_on_wheels, latitude, longitude, height) = raw
         if not math.isfinite(math.fsum(raw)):  # any NaN or infinity poisons the sum
             names = ("ecef x", "ecef y", "ecef z", "v north", "v east", "v down", "time", "altitude",
                      "altitude agl", "heading", "bank", "pitch", "airspeed", "calibrated airspeed",
-                     "heading rate", "weight on wheels", "latitude", "longitude")
+                     "heading rate", "weight on wheels", "latitude", "longitude", "height")
             bad = [n for n, v in zip(names, raw) if not math.isfinite(v)]
             nan = math.nan
             return AircraftState(time=sim_time - self._start_time, east=nan, north=nan, up=nan, altitude=altitude,
@@ -329,21 +346,28 @@ class Aircraft:
                                  calibrated_airspeed=calibrated_airspeed, ground_speed=nan,
                                  vertical_speed=-v_down, turn_rate=heading_rate,
                                  failed=f"the JSBSim state is not finite ({', '.join(bad)})")
-        east, north, up = self.frame.ecef_to_enu(x, y, z)
-        # JSBSim's own geodetic latitude and longitude of the same WGS84 position (tested against
-        # aircraft.geodesy.ecef_to_geodetic); reading them costs less than converting again
+        # JSBSim's own geodetic latitude, longitude and height of its WGS84 ECEF position (within
+        # 1e-4 m of aircraft.geodesy.ecef_to_geodetic's; its altitude above sea level, which the
+        # altitude hold holds, is about 1 cm above that height); reading them costs less than
+        # converting again
+        lat_deg, lon_deg = math.degrees(latitude), math.degrees(longitude)
+        east, north, azimuth_out, azimuth_here = self.frame.forward(lat_deg, lon_deg)
+        scale = self.frame.transverse_scale(east, north)
+        to_grid = self.frame.to_grid
+        course = math.atan2(*to_grid(v_east, v_north, azimuth_out, azimuth_here, scale))
+        heading = math.atan2(*to_grid(math.sin(heading), math.cos(heading), azimuth_out, azimuth_here, scale))
         failed = None
         if altitude_agl <= 0.0 or weight_on_wheels > 0.0:
             failed = f"crashed: touched the ground (height above ground {altitude_agl:.1f} m)"
         elif calibrated_airspeed < self.spec.stall_speed:
             failed = (f"stalled: calibrated airspeed {calibrated_airspeed:.1f} m/s below the "
                       f"{self.model} limit {self.spec.stall_speed:.1f} m/s")
-        return AircraftState(time=sim_time - self._start_time, east=east, north=north, up=up, altitude=altitude,
-                             altitude_agl=altitude_agl, latitude=math.degrees(latitude),
-                             longitude=math.degrees(longitude), course=wrap_angle(math.atan2(v_east, v_north)),
-                             heading=wrap_angle(heading), bank=bank, pitch=pitch, airspeed=airspeed,
-                             calibrated_airspeed=calibrated_airspeed, ground_speed=math.hypot(v_east, v_north),
-                             vertical_speed=-v_down, turn_rate=heading_rate, failed=failed)
+        return AircraftState(time=sim_time - self._start_time, east=east, north=north, up=height,
+                             altitude=altitude, altitude_agl=altitude_agl, latitude=lat_deg, longitude=lon_deg,
+                             course=wrap_angle(course), heading=wrap_angle(heading), bank=bank, pitch=pitch,
+                             airspeed=airspeed, calibrated_airspeed=calibrated_airspeed,
+                             ground_speed=math.hypot(v_east, v_north), vertical_speed=-v_down,
+                             turn_rate=heading_rate, failed=failed, ecef=(x, y, z))
 
     def close(self) -> None:
         """Release the JSBSim executive. Idempotent."""

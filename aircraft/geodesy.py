@@ -1,11 +1,14 @@
-"""WGS84 geodetic, Earth-centred Earth-fixed (ECEF) and local east-north-up (ENU) coordinates and directions.
+"""WGS84 geodetic, Earth-centred Earth-fixed (ECEF), local east-north-up (ENU) and the planning plane.
 
-JSBSim reports its position exactly in WGS84 ECEF (``position/ecef-{x,y,z}-ft``); the planner
-works in a flat local frame about a world origin. This module converts between the two, exactly
-(no flat-Earth approximation), so that a flight's logged track and its plan share one frame.
-JSBSim's directions (heading, course, wind) are measured from true north where the aircraft is,
-which turns away from the frame's north axis as it flies east or west of the origin (the meridian
-convergence, :meth:`LocalFrame.convergence`); directions are wrapped to (-pi, pi] like guidance's.
+The planners work on a plane about the world origin: :class:`MapProjection`, the azimuthal
+equidistant projection (PROJ's ``aeqd`` on WGS84), with geodetic heights as the third
+coordinate. A flight's position is JSBSim's latitude and longitude projected, so a logged track
+and its plan share that plane; JSBSim's directions (heading, course, wind), measured from true
+north where the aircraft is, are carried into the plane by the projection's differential
+(:meth:`MapProjection.to_grid`). :func:`planar_extent` is how far from the origin the planar
+exposure stays within 0.1% of the exposure on the ellipsoid. Slant ranges are true 3D ones, in
+ECEF. :class:`LocalFrame` is the origin's tangent frame (ENU), exact too, kept for 3D geometry
+near the origin. Directions are wrapped to (-pi, pi] like guidance's.
 
 Angles are radians unless a name ends in ``_deg``; lengths are metres.
 """
@@ -15,6 +18,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from pyproj import Geod
+
 __all__ = [
     "WGS84_A",
     "WGS84_F",
@@ -23,6 +28,9 @@ __all__ = [
     "geodetic_to_ecef",
     "ecef_to_geodetic",
     "LocalFrame",
+    "MapProjection",
+    "PLANAR_EXPOSURE_TOLERANCE",
+    "planar_extent",
     "wrap_angle",
 ]
 
@@ -216,3 +224,141 @@ class LocalFrame:
                 break
             up += height - h  # dh/du is cos of the angle between the normals: 1 to within 1e-5
         return latitude, longitude, up
+
+
+_GEOD = Geod(ellps="WGS84")  # Karney's geodesics: the same computation as PROJ's ellipsoidal aeqd
+
+
+class MapProjection:
+    """The planning plane: WGS84 azimuthal equidistant projection about the world origin.
+
+    Exactly PROJ's ``+proj=aeqd +lat_0=<lat> +lon_0=<lon> +ellps=WGS84`` (tests check it against
+    pyproj's transformer to 1 mm): a point's ``(east, north)`` is ``s * (sin a, cos a)`` with
+    ``s`` the geodesic distance from the origin and ``a`` the geodesic's azimuth at the origin.
+    Distances and directions from the origin are true; across them lengths are stretched by the
+    transverse scale ``k = s / m`` (``m`` the reduced length), ``1 + (s / R)**2 / 6`` to first
+    order: 1.00004 at 100 km, 1.0004 at 300 km, 1.001 at 500 km. Heights are not projected: the
+    third coordinate is the geodetic height above the WGS84 ellipsoid (JSBSim's sea level).
+
+    It holds at the poles (an origin at a pole is the polar aeqd) and across the antimeridian
+    (longitudes are differences, wrapped by the geodesic solver). One point costs one geodesic
+    (about 2 us), cheap enough for every guidance tick.
+
+    Parameters
+    ----------
+    latitude_deg, longitude_deg : float
+        Geodetic latitude and longitude of the origin, degrees.
+    """
+
+    def __init__(self, latitude_deg: float, longitude_deg: float) -> None:
+        _check_finite(latitude_deg=latitude_deg, longitude_deg=longitude_deg)
+        if not -90.0 <= latitude_deg <= 90.0:
+            raise ValueError(f"origin latitude must be within [-90, 90] deg, got {latitude_deg!r}")
+        self.latitude_deg = float(latitude_deg)
+        self.longitude_deg = float(longitude_deg)
+        sin_lat = math.sin(math.radians(latitude_deg))
+        # Gaussian mean radius at the origin, m: the sphere that the transverse scale is taken on
+        w2 = 1.0 - WGS84_E2 * sin_lat * sin_lat
+        self.radius = WGS84_A * math.sqrt(1.0 - WGS84_E2) / w2
+
+    @property
+    def definition(self) -> str:
+        """The projection as a PROJ string."""
+        return f"+proj=aeqd +lat_0={self.latitude_deg!r} +lon_0={self.longitude_deg!r} +ellps=WGS84 +units=m"
+
+    def forward(self, latitude_deg: float, longitude_deg: float) -> tuple[float, float, float, float]:
+        """Projected position of a geodetic point, and the grid rotation there.
+
+        Returns
+        -------
+        east, north : float
+            m.
+        azimuth_out, azimuth_at_point : float
+            Azimuth of the geodesic from the origin, rad clockwise from true north, at the origin
+            (its direction in the plane) and at the point (pass both to :meth:`to_grid`).
+        """
+        az_origin, back, distance = _GEOD.inv(self.longitude_deg, self.latitude_deg, longitude_deg, latitude_deg)
+        a = math.radians(az_origin)
+        return distance * math.sin(a), distance * math.cos(a), a, math.radians(back) + math.pi
+
+    def inverse(self, east: float, north: float) -> tuple[float, float, float, float]:
+        """Geodetic latitude and longitude (degrees) of a projected point (m), and its grid rotation.
+
+        Returns
+        -------
+        latitude_deg, longitude_deg : float
+        azimuth_out, azimuth_at_point : float
+            As :meth:`forward`, rad.
+        """
+        _check_finite(east=east, north=north)
+        distance = math.hypot(east, north)
+        a = math.atan2(east, north)
+        longitude, latitude, back = _GEOD.fwd(self.longitude_deg, self.latitude_deg, math.degrees(a), distance)
+        return latitude, longitude, a, math.radians(back) + math.pi
+
+    def transverse_scale(self, east: float, north: float) -> float:
+        """Scale of lengths across the line from the origin at a projected point (>= 1).
+
+        ``c / sin c`` with ``c`` the distance in radians of the origin's Gaussian sphere; within
+        1e-3 of its own excess over 1 of the ellipsoid's ``s / m`` to 1000 km (a direction error
+        below 1e-6 rad).
+        """
+        c = math.hypot(east, north) / self.radius
+        return 1.0 + c * c / 6.0 if c < 1e-4 else c / math.sin(c)
+
+    def to_grid(self, v_east: float, v_north: float, azimuth_out: float, azimuth_at_point: float,
+                scale: float) -> tuple[float, float]:
+        """A horizontal vector (true east and north at a point) in the projected plane.
+
+        The projection's differential at the point: the component along the geodesic from the
+        origin keeps its length and turns from ``azimuth_at_point`` to ``azimuth_out``; the
+        component across it is stretched by ``scale`` (:meth:`transverse_scale`). For a
+        direction, ``atan2`` of the result is its bearing in the plane (the grid convergence,
+        ``azimuth_out - azimuth_at_point``, plus a skew of at most ``(scale - 1) / 2``).
+        """
+        su, cu = math.sin(azimuth_at_point), math.cos(azimuth_at_point)
+        along, across = v_east * su + v_north * cu, v_east * cu - v_north * su
+        across *= scale
+        so, co = math.sin(azimuth_out), math.cos(azimuth_out)
+        return along * so + across * co, along * co - across * so
+
+    def from_grid(self, g_east: float, g_north: float, azimuth_out: float, azimuth_at_point: float,
+                  scale: float) -> tuple[float, float]:
+        """The inverse of :meth:`to_grid`: a vector in the plane as true east and north at the point."""
+        so, co = math.sin(azimuth_out), math.cos(azimuth_out)
+        along, across = g_east * so + g_north * co, (g_east * co - g_north * so) / scale
+        su, cu = math.sin(azimuth_at_point), math.cos(azimuth_at_point)
+        return along * su + across * cu, along * cu - across * su
+
+    def to_ecef(self, east: float, north: float, height: float) -> tuple[float, float, float]:
+        """ECEF position (m) of a projected point (m) at a geodetic height (m above the ellipsoid)."""
+        latitude, longitude, _, _ = self.inverse(east, north)
+        return geodetic_to_ecef(math.radians(latitude), math.radians(longitude), height)
+
+
+PLANAR_EXPOSURE_TOLERANCE = 1e-3
+"""Relative error of a planar exposure that :func:`planar_extent` keeps within."""
+
+
+def planar_extent(exponent: int) -> float:
+    """Largest distance from the origin (m) at which a threat's planar exposure is correct to 0.1%.
+
+    The planners integrate ``P / r**n ds`` in the projected plane; on the ellipsoid (geodesic
+    ``r`` and ``ds``) the same path differs by the projection's distortion: lengths across the
+    line from the origin are stretched by ``k = 1 + (D / R)**2 / 6`` at a distance ``D``, and
+    an exposure of exponent ``n`` moves by at most ``(n - 1) (k - 1)`` (the range stretched
+    where the path is along that line). Measured against the ellipsoid
+    (``tests/test_geodesy.py``, worst over origin latitudes 0, 45, 89.5 deg, threat bearings and
+    path directions): 1.24e-4 at 100 km and 1.11e-3 at 300 km for a radar (n = 4), 4.4e-5 at
+    100 km for a passive sensor (n = 2). This returns 0.9 of the distance where the first-order
+    error reaches 0.1%, rounded down to 10 km: 250 km for a radar, 440 km for a passive sensor.
+
+    Parameters
+    ----------
+    exponent : int
+        The threat's range exponent (>= 2).
+    """
+    if exponent < 2:
+        raise ValueError(f"exponent must be >= 2, got {exponent!r}")
+    distance = 0.9 * 6371e3 * math.sqrt(6.0 * PLANAR_EXPOSURE_TOLERANCE / (exponent - 1))
+    return math.floor(distance / 10e3) * 10e3

@@ -63,6 +63,7 @@ __all__ = [
     "LATITUDE",
     "LONGITUDE",
     "ALTITUDE_SL",
+    "GEODETIC_HEIGHT",
     "ALTITUDE_AGL",
     "ROLL",
     "PITCH",
@@ -156,6 +157,7 @@ ECEF_Z = Property("position/ecef-z-ft", "ft", "WGS84 ECEF z", to_si=FOOT)
 LATITUDE = Property("position/lat-geod-rad", "rad", "geodetic latitude (WGS84)")
 LONGITUDE = Property("position/long-gc-rad", "rad", "longitude")
 ALTITUDE_SL = Property("position/h-sl-ft", "ft", "altitude above sea level", to_si=FOOT)
+GEODETIC_HEIGHT = Property("position/geod-alt-ft", "ft", "height above the WGS84 ellipsoid", to_si=FOOT)
 ALTITUDE_AGL = Property("position/h-agl-ft", "ft", "altitude above ground", to_si=FOOT)
 ROLL = Property("attitude/phi-rad", "rad", "bank (roll) angle, + right wing down")
 PITCH = Property("attitude/theta-rad", "rad", "pitch angle, + nose up")

@@ -1,7 +1,8 @@
-"""The state of a flying aircraft, in SI units and the local east-north-up frame."""
+"""The state of a flying aircraft, in SI units and the planning plane (a map projection)."""
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 __all__ = ["AircraftState"]
@@ -15,18 +16,23 @@ class AircraftState:
     ----------
     time : float
         Simulation time since initialisation, s.
-    east, north, up : float
-        Position in the local ENU frame about the world origin, m.
+    east, north : float
+        Position in the planning plane, the azimuthal equidistant projection about the world
+        origin (:class:`aircraft.geodesy.MapProjection`), m.
+    up : float
+        Geodetic height above the WGS84 ellipsoid, m (that of ``ecef``; not the height above the
+        origin's tangent plane, which falls below it away from the origin: 4.3 km at 235 km).
     altitude : float
-        Altitude above sea level, m (``up`` falls below it away from the origin: Earth curvature).
+        Altitude above sea level, m.
     altitude_agl : float
         Height above the ground, m.
     latitude, longitude : float
         Geodetic latitude and longitude, degrees (the only non-SI fields, for location fixes).
     course : float
-        True course over the ground, rad clockwise from north, in (-pi, pi].
+        Course over the ground, rad clockwise from the plane's north axis (not from true north
+        where the aircraft is), in (-pi, pi]: the direction in which ``east`` and ``north`` advance.
     heading : float
-        True heading (yaw) of the nose, rad clockwise from north, in (-pi, pi].
+        Heading (yaw) of the nose, rad clockwise from the plane's north axis, in (-pi, pi].
     bank : float
         Bank (roll) angle, rad, + right wing down.
     pitch : float
@@ -40,9 +46,14 @@ class AircraftState:
     vertical_speed : float
         Climb rate, m/s, + up.
     turn_rate : float
-        Rate of change of the heading, rad/s, + right (clockwise).
+        Rate of change of the true heading, rad/s, + right (clockwise); that of ``heading`` differs
+        by the rate of the grid convergence, about ``ground_speed * sin(course) * tan(latitude) / R``
+        (under 1e-5 rad/s at 40 deg latitude and 60 m/s).
     failed : str or None
         Why the flight has failed (crashed, stalled, NaN state), or None while it is healthy.
+    ecef : tuple of float
+        WGS84 Earth-centred Earth-fixed position x, y, z, m (NaN when not known): the true 3D
+        position that slant ranges are measured from.
     """
 
     time: float
@@ -63,3 +74,4 @@ class AircraftState:
     vertical_speed: float
     turn_rate: float
     failed: str | None = None
+    ecef: tuple[float, float, float] = (math.nan, math.nan, math.nan)

@@ -52,7 +52,7 @@ from scipy.interpolate import CubicSpline
 from scipy.optimize import minimize
 
 from .errors import PlanningError, PlanningWarning
-from .exposure import segment_exposure_gradient
+from .exposure import segment_exposure, segment_exposure_gradient
 from .frame import ThreatFrame, course_of_direction
 from .plan import Plan, polyline_plan
 from .problem import PlannerEntry, PlanningProblem, as_problem, require
@@ -83,6 +83,14 @@ _MAX_CONSTRAINT_ROUNDS = 6
 _MAX_SIDE_THREATS = 4
 # Initial guesses pass those threats at this lateral distance, in start-goal distances.
 _CLEARANCE = 0.3
+# With several threats, polar families are tried about at most this many threats: those that
+# expose the straight start-goal line most (a polar family helps where one threat dominates, and the
+# dominant one is among the most exposing). With the side guesses capped too, the first, coarsest
+# round makes at most 1 + 2**_MAX_SIDE_THREATS + MAX_POLAR_FAMILIES solves whatever the number of
+# threats, each costing time linear in it. Up to 8 qualifying threats nothing changes; a cap of 3
+# was tried and lost 17% of cost on an 8-threat field (the winning polar threat was not among the
+# 3 most exposing ones), so beyond 8 a better polar family may be missed.
+MAX_POLAR_FAMILIES = 8
 
 
 @dataclass(frozen=True)
@@ -483,16 +491,23 @@ def _candidate_problems(problem: _Problem) -> list[_Problem]:
 
     A polar family needs ``theta_f >= 10 deg`` about its threat; without any constraint also
     ``k theta_f < pi`` (beyond it that family only runs away to infinite range, Theorem 3.3.1).
+    Of the threats that qualify, only the :data:`MAX_POLAR_FAMILIES` whose exposure of the straight
+    start-goal line is largest get one (in the order of the threats given).
     """
     if len(problem.threats) == 1:
         return [problem]
     unbounded = problem.max_length is None and problem.length is None and problem.max_range is None
-    out = [problem]
+    polar = []
     for i, threat in enumerate(problem.threats):
-        polar = _polar_problem(problem, i)
-        if polar.theta_f >= _MIN_POLAR_ANGLE and not (unbounded and (threat.exponent - 1) * polar.theta_f >= math.pi):
-            out.append(polar)
-    return out
+        candidate = _polar_problem(problem, i)
+        if candidate.theta_f >= _MIN_POLAR_ANGLE and not (
+                unbounded and (threat.exponent - 1) * candidate.theta_f >= math.pi):
+            polar.append(candidate)
+    if len(polar) > MAX_POLAR_FAMILIES:
+        line = [float(segment_exposure(np.zeros(2), problem.goal, problem.threats[c.polar_threat])) for c in polar]
+        kept = sorted(sorted(range(len(polar)), key=lambda j: -line[j])[:MAX_POLAR_FAMILIES])
+        polar = [polar[j] for j in kept]
+    return [problem, *polar]
 
 
 def _best_start(problem: _Problem, family: _Family,

@@ -58,9 +58,13 @@ class NoOptimalPathError(PlanningError):
         limit = 180.0 / k
         sensor = "radar" if exponent == 4 else "passive sensor"
         theorem = "Theorem 3.3.1" if exponent == 4 else "Theorem 4.2.1"
+        # Within EXISTENCE_MARGIN (1e-6 rad) below the limit counts as at it (guidance.problem): say so
+        # rather than print "60.000 deg >= 60 deg" for 59.99997 deg.
+        below = theta_f < math.pi / k * (1.0 - 1e-12)
+        at = (f"{math.degrees(theta_f):.7f} deg, within 1e-6 rad of {limit:.0f} deg" if below
+              else f"{math.degrees(theta_f):.3f} deg >= {limit:.0f} deg")
         super().__init__(
-            f"no optimal path exists around a {sensor} for theta_f = {math.degrees(theta_f):.3f} deg "
-            f">= {limit:.0f} deg ({theorem}: the extremal only spans angles below {limit:.0f} deg; "
+            f"no optimal path exists around a {sensor} for theta_f = {at} ({theorem}: the extremal only spans angles below {limit:.0f} deg; "
             f"longer and longer paths that run out towards infinite range and back approach the "
             f"infimum cost {infimum_cost:.6g} (Eq. 3.45) without attaining it). "
             f"Add a path-length constraint (max_length) to make the problem well posed.")

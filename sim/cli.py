@@ -3,7 +3,11 @@
 Every subcommand prints a table (or JSON with ``--json``). Errors that come from the user's input
 (a bad scenario file, an impossible plan, an unknown aircraft, a broken log, summary or baseline)
 print one line naming the file and field and exit with status 2; a flight in which a vehicle
-does not arrive, or a regression, exits with status 1. Warnings raised while a command runs are
+does not arrive, or a regression, exits with status 1. A batch (or regression run) stopped by
+SIGINT or SIGTERM writes its summary and exits with status 130 (128 + SIGINT), as does any
+command stopped by Ctrl-C; an output that cannot be written (a full disk, an I/O error:
+a log, picture, recording or figure) stops the command with one line naming the file and the cause
+and exit status 3; a ``-j`` that is not a whole number >= 1 exits 2. Warnings raised while a command runs are
 printed after it as one line each (``rosefly: warning: ...``), without replacing the caller's
 warning display.
 
@@ -23,6 +27,7 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from .logs.files import is_storage_error
 from .logs.summary import strict_json
 from .reports.tables import Column, format_table
 
@@ -84,23 +89,34 @@ def _cmd_plan(args: argparse.Namespace) -> int:
 
 def _cmd_fly(args: argparse.Namespace) -> int:
     from .flight import fly
+    from .logs.files import sweep_stale
     from .reports.pictures import flight_png
     from .scenario import load_scenario
 
-    result = fly(load_scenario(args.scenario), logs_dir=args.logs)
-    png = flight_png(result.log_path, result.log_path.with_suffix(".png"))
-    rrd = None
-    if args.replay:
-        from .reports.replay import replay
+    scenario = load_scenario(args.scenario)
+    for stale in sweep_stale(Path(args.logs)):  # what runs killed in this folder left behind
+        print(f"rosefly: removed {stale}, left by a run that died", file=sys.stderr)
+    result = fly(scenario, logs_dir=args.logs)  # a storage error stops it at once (exit status 3)
+    png = rrd = None
+    failed_output: OSError | None = None
+    try:  # the log is complete: a picture or recording that fails keeps the flight's results
+        png = flight_png(result.log_path, result.log_path.with_suffix(".png"))
+        if args.replay:
+            from .reports.replay import replay
 
-        rrd = replay(result.log_path)
+            rrd = replay(result.log_path)
+    except OSError as exc:
+        failed_output = exc
     rows = [v.to_dict() for v in result.vehicles]
     if args.json:
-        _print_json({"scenario": result.scenario, "log": str(result.log_path), "png": str(png),
+        _print_json({"scenario": result.scenario, "log": str(result.log_path), "png": str(png) if png else None,
                      "rrd": str(rrd) if rrd else None, "vehicles": rows})
     else:
         print(format_table(rows, REPORT_COLUMNS))
-        print(f"log: {result.log_path}\npicture: {png}" + (f"\nrecording: {rrd}" if rrd else ""))
+        print(f"log: {result.log_path}" + (f"\npicture: {png}" if png else "")
+              + (f"\nrecording: {rrd}" if rrd else ""))
+    if failed_output is not None:  # after the results: exit status 3
+        raise failed_output
     return 0 if result.ok else 1
 
 
@@ -108,7 +124,9 @@ def _cmd_batch(args: argparse.Namespace) -> int:
     from .runs.batch import run_batch
 
     result = run_batch(args.paths or ["scenarios"], jobs=args.jobs, logs_dir=args.logs, replay=args.replay,
-                       progress=sys.stderr)
+                       progress=sys.stderr, resume=args.resume)
+    for line in result.swept:  # stale files of an earlier run that was killed
+        print(f"rosefly: {line}", file=sys.stderr)
     summary = result.summary()
     if args.report:
         from .reports.batch_report import batch_report
@@ -126,6 +144,12 @@ def _cmd_batch(args: argparse.Namespace) -> int:
               f"vehicle that did not arrive), {result.wall_time:.1f} s on {result.jobs} "
               f"process{'es' if result.jobs != 1 else ''}")
         print(f"logs and summaries: {result.logs_dir}" + (f"\nreport: {report}" if args.report else ""))
+        if result.resumed:
+            print(f"resumed: {result.resumed} scenario{'s' if result.resumed != 1 else ''} already complete in "
+                  f"{result.logs_dir}, not flown again")
+    if result.interrupted:
+        print(f"rosefly: interrupted by {result.interrupted}; the summary lists what finished", file=sys.stderr)
+        return 130  # 128 + SIGINT, the shell's convention, for SIGTERM too
     return 0 if result.ok else 1
 
 
@@ -164,6 +188,17 @@ def _cmd_regress(args: argparse.Namespace) -> int:
     return 0 if update.written else 1
 
 
+def _jobs(text: str) -> int:
+    """The value of ``-j``: a whole number >= 1 (argparse reports anything else and exits 2)."""
+    try:
+        jobs = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a whole number >= 1, got {text!r}") from None
+    if jobs < 1:
+        raise argparse.ArgumentTypeError(f"must be a whole number >= 1, got {text!r}")
+    return jobs
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``rosefly``."""
     parser = argparse.ArgumentParser(prog="rosefly", description="Threat-aware path planning, flown on JSBSim.")
@@ -185,11 +220,13 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("batch", help="fly every scenario under the paths in a process pool")
     p.add_argument("paths", nargs="*", help="scenario files or folders (default scenarios/)")
-    p.add_argument("-j", "--jobs", type=int, default=None, help="worker processes (default: one per core)")
+    p.add_argument("-j", "--jobs", type=_jobs, default=None, help="worker processes (default: one per core)")
     p.add_argument("--json", action="store_true")
     p.add_argument("--logs", default="logs/batch", help="folder for logs and summaries (default logs/batch)")
     p.add_argument("--replay", action="store_true", help="also write each flight's Rerun recording")
     p.add_argument("--no-report", dest="report", action="store_false", help="skip report.md")
+    p.add_argument("--resume", action="store_true",
+                   help="skip scenarios whose complete log and results are already in --logs")
     p.set_defaults(run=_cmd_batch)
 
     p = sub.add_parser("replay", help="turn a flight log into a Rerun recording")
@@ -206,7 +243,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("baseline", type=Path)
     p.add_argument("paths", nargs="*", help="scenario files/folders, or a batch's summary.json (default scenarios/)")
     p.add_argument("--update", action="store_true", help="write the baseline from this run")
-    p.add_argument("-j", "--jobs", type=int, default=None)
+    p.add_argument("-j", "--jobs", type=_jobs, default=None, help="worker processes (default: one per core)")
     p.add_argument("--logs", default="logs/regress", help="folder for the flights' logs (default logs/regress)")
     p.set_defaults(run=_cmd_regress)
     return parser
@@ -218,7 +255,8 @@ def build_parser() -> argparse.ArgumentParser:
 _INPUT_ERRORS = (("rosefly.sim.scenario", "ScenarioError"), ("rosefly.guidance.errors", "PlanningError"),
                  ("rosefly.aircraft.errors", "AircraftError"), ("rosefly.sim.logs.schema", "FlightLogError"),
                  ("rosefly.sim.logs.summary", "SummaryError"), ("rosefly.sim.reports.replay", "ReplayError"),
-                 ("rosefly.sim.reports.regress", "RegressError"), ("rosefly.sim.reports.baseline", "RegressError"))
+                 ("rosefly.sim.reports.regress", "RegressError"), ("rosefly.sim.reports.baseline", "RegressError"),
+                 ("rosefly.sim.runs.lock", "LogsFolderBusy"))
 
 
 def _input_errors() -> tuple[type[BaseException], ...]:
@@ -246,12 +284,18 @@ def main(argv: Sequence[str] | None = None) -> int:
     with _warnings_as_lines():
         try:
             return args.run(args)
+        except KeyboardInterrupt as exc:  # Ctrl-C in a command that does not stop by itself (a batch does)
+            print(f"rosefly: interrupted{f' by {exc}' if str(exc) else ''}", file=sys.stderr)
+            return 130
         except Exception as exc:
-            if not isinstance(exc, _input_errors()):
+            if is_storage_error(exc):  # an output could not be written: full disk, I/O error
+                error, status = exc, 3
+            elif isinstance(exc, _input_errors()):
+                error, status = exc, 2
+            else:
                 raise
-            error = exc
     print(f"rosefly: error: {error}", file=sys.stderr)  # after the warnings that led to it
-    return 2
+    return status
 
 
 if __name__ == "__main__":  # pragma: no cover

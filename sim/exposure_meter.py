@@ -6,8 +6,13 @@ Three integrals of the threats' rates are kept per vehicle:
   the planners minimise. Each chord between two samples is integrated exactly (the same
   straight-segment integrals as :func:`guidance.path_exposure`), so the result equals the
   exposure of the logged track.
-* slant: the same rate with the 3D range to the threat (its ``up`` included) over the 3D
-  path, trapezoidal between samples.
+* slant: the same rate with the true 3D range to the threat over the true 3D path, trapezoidal
+  between samples. In a flight (an ``origin`` given) both are straight lines in WGS84 ECEF: the
+  aircraft's ECEF position from JSBSim (``AircraftState.ecef``) and the threat's from its
+  projected east and north (:class:`aircraft.geodesy.MapProjection`) at the geodetic height
+  ``up``; far from the origin the Earth's curvature lifts the path above a threat's horizon
+  plane, which a flat east-north-up would miss (13 times too little exposure 500 km east at
+  latitude 60). Samples made by hand without an origin use the flat east, north, up.
 * time: the planar rate integrated over time (``P / r**n dt``, m**-4 s for a radar of power 1),
   what a sensor integrating energy sees when the ground speed is not constant (wind).
 
@@ -25,6 +30,8 @@ import numpy as np
 
 from rosefly.guidance import Threat, segment_exposure
 
+from rosefly.aircraft.geodesy import MapProjection
+
 from .logs.schema import EXPOSURE_FIELDS
 
 if TYPE_CHECKING:
@@ -39,6 +46,9 @@ class ExposureMeter:
     Parameters
     ----------
     threats : sequence of Threat
+    origin : tuple of float, optional
+        Latitude and longitude of the world origin, degrees: slant ranges are then true 3D ones in
+        ECEF, from each sample's ``state.ecef`` (see the module docstring).
 
     Attributes
     ----------
@@ -52,10 +62,16 @@ class ExposureMeter:
 
     columns: tuple[str, ...] = EXPOSURE_FIELDS
 
-    def __init__(self, threats: tuple[Threat, ...]) -> None:
+    def __init__(self, threats: tuple[Threat, ...], origin: tuple[float, float] | None = None) -> None:
         if not threats:
             raise ValueError("an exposure meter needs at least one threat")
         self._threats = tuple(threats)
+        self._threat_ecef: np.ndarray | None = None
+        if origin is not None:
+            projection = MapProjection(*origin)
+            self._threat_ecef = np.array([projection.to_ecef(t.east, t.north, t.up) for t in self._threats])
+        self._pending_ecef: list[tuple[float, float, float]] = []
+        self._last_ecef: np.ndarray | None = None
         self._pending: list[tuple[float, float, float, float]] = []
         self._last: tuple[float, float, float, float] | None = None
         self._last_rates = (0.0, 0.0)  # planar, slant rate at the last sample
@@ -65,15 +81,22 @@ class ExposureMeter:
         self.flown = 0.0
 
     def add(self, sample: Sample) -> None:
-        """Record one sample: its time (s) and position (m)."""
+        """Record one sample: its time (s) and position (m; with an origin, its state's ECEF too)."""
         self._pending.append((sample.time, sample.east, sample.north, sample.up))
+        if self._threat_ecef is not None:
+            if sample.state is None:
+                raise ValueError("an exposure meter with an origin needs each sample's state (its ECEF position)")
+            self._pending_ecef.append(sample.state.ecef)
 
-    def _rates(self, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def _rates(self, p: np.ndarray, ecef: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
         planar = np.zeros(len(p))
         slant = np.zeros(len(p))
-        for t in self._threats:
+        for i, t in enumerate(self._threats):
             planar += t.rate(p[:, 1:3])
-            r2 = (p[:, 1] - t.east) ** 2 + (p[:, 2] - t.north) ** 2 + (p[:, 3] - t.up) ** 2  # 3D range
+            if ecef is None:
+                r2 = (p[:, 1] - t.east) ** 2 + (p[:, 2] - t.north) ** 2 + (p[:, 3] - t.up) ** 2  # flat 3D range
+            else:
+                r2 = np.sum((ecef - self._threat_ecef[i]) ** 2, axis=1)  # true 3D range
             slant += t.power / r2 ** (t.exponent // 2)
         return planar, slant
 
@@ -81,18 +104,29 @@ class ExposureMeter:
         """Integrate the pending samples; returns their :attr:`columns` (empty arrays when none)."""
         new = np.array(self._pending, dtype=float).reshape(-1, 4)
         self._pending.clear()
-        rate, slant_rate = self._rates(new)
+        new_ecef = None
+        if self._threat_ecef is not None:
+            new_ecef = np.array(self._pending_ecef, dtype=float).reshape(-1, 3)
+            self._pending_ecef.clear()
+        rate, slant_rate = self._rates(new, new_ecef)
         if len(new) == 0:
             return dict.fromkeys(self.columns, np.zeros(0))
         if self._last is None:  # the first sample is its own predecessor: a zero-length chord
             self._last, self._last_rates = tuple(new[0]), (float(rate[0]), float(slant_rate[0]))
+            if new_ecef is not None:
+                self._last_ecef = new_ecef[0]
         points = np.vstack([np.array(self._last)[None, :], new])
         all_rate = np.concatenate([[self._last_rates[0]], rate])
         all_slant = np.concatenate([[self._last_rates[1]], slant_rate])
         d = np.diff(points, axis=0)
         ground = np.hypot(d[:, 1], d[:, 2])
         seg_planar = sum(segment_exposure(points[:-1, 1:3], points[1:, 1:3], t) for t in self._threats)
-        seg_slant = 0.5 * (all_slant[:-1] + all_slant[1:]) * np.sqrt(ground**2 + d[:, 3] ** 2)
+        if new_ecef is None:
+            chord = np.sqrt(ground**2 + d[:, 3] ** 2)
+        else:
+            chord = np.linalg.norm(np.diff(np.vstack([self._last_ecef[None, :], new_ecef]), axis=0), axis=1)
+            self._last_ecef = new_ecef[-1]
+        seg_slant = 0.5 * (all_slant[:-1] + all_slant[1:]) * chord
         seg_time = 0.5 * (all_rate[:-1] + all_rate[1:]) * d[:, 0]
         planar = self.planar + np.cumsum(seg_planar)
         slant = self.slant + np.cumsum(seg_slant)

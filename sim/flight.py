@@ -22,7 +22,7 @@ import math
 import shutil
 import tempfile
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -31,6 +31,7 @@ import numpy as np
 from rosefly import guidance
 from rosefly.aircraft import Aircraft, TurnLimits
 
+from .logs.files import lock_folder
 from .logs.schema import LOOP_FIELDS
 from .logs.summary import REPORT_FIELDS, VehicleRecord
 from .logs.writer import FlightLogWriter
@@ -95,7 +96,8 @@ def plan_scenario(scenario: Scenario) -> list[guidance.Plan]:
 
 
 def initial_heading(course: float, airspeed: float, wind_east: float, wind_north: float) -> float:
-    """Heading (rad true) whose air velocity plus the wind is along ``course`` over ground."""
+    """Heading whose air velocity plus the wind is along ``course`` over ground (rad, bearings in the
+    planning plane, like the wind's east and north)."""
     crosswind = wind_east * math.cos(course) - wind_north * math.sin(course)  # towards the right of course
     if abs(crosswind) >= airspeed:
         raise ValueError(f"a crosswind of {crosswind:.1f} m/s cannot be flown at {airspeed:.1f} m/s airspeed")
@@ -152,7 +154,8 @@ def meter_context(scenario: Scenario, index: int, plan: guidance.Plan) -> MeterC
     """What the meters of vehicle ``index`` of ``scenario``, flying ``plan``, are made from."""
     spec, run = scenario.vehicles[index], scenario.run
     return MeterContext(vehicle=spec.name, threats=tuple(scenario.threats), plan=plan, goal=spec.goal,
-                        altitude=spec.altitude, airspeed=spec.speed, tick=run.steps_per_guidance * run.dt)
+                        altitude=spec.altitude, airspeed=spec.speed, tick=run.steps_per_guidance * run.dt,
+                        origin=(scenario.origin_lat, scenario.origin_lon))
 
 
 def _state_fields(meters: Sequence[Sequence[Meter]]) -> tuple[str, ...]:
@@ -164,7 +167,8 @@ def _state_fields(meters: Sequence[Sequence[Meter]]) -> tuple[str, ...]:
     return LOOP_FIELDS + (layouts.pop() if layouts else ())
 
 
-def fly(scenario: Scenario, *, logs_dir: Path | str = "logs", log_name: str | None = None) -> FlightResult:
+def fly(scenario: Scenario, *, logs_dir: Path | str = "logs", log_name: str | None = None,
+        should_stop: Callable[[], bool] | None = None) -> FlightResult:
     """Fly every vehicle of a scenario and log the flight.
 
     Parameters
@@ -175,6 +179,10 @@ def fly(scenario: Scenario, *, logs_dir: Path | str = "logs", log_name: str | No
         Folder for the MCAP log (created if missing).
     log_name : str, optional
         File name of the log; default ``<scenario name>.mcap``.
+    should_stop : callable, optional
+        Asked before every guidance tick; when it returns True the vehicles still flying end
+        ``interrupted`` and the log is closed as usual (a batch's SIGINT/SIGTERM, see
+        :mod:`sim.runs.interrupts`).
 
     Returns
     -------
@@ -194,6 +202,7 @@ def fly(scenario: Scenario, *, logs_dir: Path | str = "logs", log_name: str | No
     log_path = logs_dir / (log_name or f"{scenario.name}.mcap")
     run = scenario.run
     work = Path(tempfile.mkdtemp(prefix=f".{scenario.name}-jsbsim-", dir=logs_dir))  # JSBSim's own output
+    work_lock = lock_folder(work)  # held while flying: another run's sweep_stale leaves the folder alone
     vehicles: list[_Vehicle] = []
     metadata = {"guidance_law": run.guidance_law, "dt": repr(run.dt), "guidance_rate": repr(run.guidance_rate)}
     try:
@@ -215,7 +224,7 @@ def fly(scenario: Scenario, *, logs_dir: Path | str = "logs", log_name: str | No
                 vehicles.append(_Vehicle(spec, plan, scenario, plane, vehicle_meters))
             started, started_cpu = time.perf_counter(), time.process_time()
             try:
-                fdm_steps = _loop(vehicles, scenario, log)
+                fdm_steps = _loop(vehicles, scenario, log, should_stop)
             finally:  # an exception still logs every buffered sample and the statuses known so far
                 for v in vehicles:
                     _flush(v, log)
@@ -226,6 +235,7 @@ def fly(scenario: Scenario, *, logs_dir: Path | str = "logs", log_name: str | No
         for v in vehicles:
             v.plane.close()
         shutil.rmtree(work, ignore_errors=True)
+        work_lock.close()
     reports = tuple(_report(v, log_path) for v in vehicles)
     return FlightResult(scenario=scenario.name, scenario_file=str(scenario.path) if scenario.path else None,
                         log_path=log_path, vehicles=reports, loop_seconds=loop_seconds,
@@ -246,14 +256,20 @@ def _timeout_steps(timeout: float, dt: float) -> int:
     return max(0, math.ceil(timeout / dt - _STEP_ROUNDING))
 
 
-def _loop(vehicles: list[_Vehicle], scenario: Scenario, log: FlightLogWriter) -> int:
-    """Fly until every vehicle has a status; returns the number of FDM steps run."""
+def _loop(vehicles: list[_Vehicle], scenario: Scenario, log: FlightLogWriter,
+          should_stop: Callable[[], bool] | None = None) -> int:
+    """Fly until every vehicle has a status (``interrupted`` once ``should_stop()``); returns the
+    number of FDM steps run."""
     run = scenario.run
     steps = run.steps_per_guidance
     limit = _timeout_steps(run.timeout, run.dt)
     active = list(vehicles)
     fdm_steps = 0
     while active:
+        if should_stop is not None and should_stop():
+            for v in active:
+                v.status = "interrupted"
+            break
         for v in active:
             _guide(v, log, run.dt, run.capture_radius, limit)
         active = [v for v in active if v.status is None]

@@ -82,6 +82,9 @@ class MeterContext:
         Commanded altitude (m above sea level) and true airspeed (m/s).
     tick : float
         Time between guidance ticks, s (each command is held this long).
+    origin : tuple of float or None
+        Geodetic latitude and longitude of the world origin, degrees: the planning plane is the
+        azimuthal equidistant projection about it (None for samples made by hand on a flat world).
     """
 
     vehicle: str
@@ -91,6 +94,7 @@ class MeterContext:
     altitude: float
     airspeed: float
     tick: float
+    origin: tuple[float, float] | None = None
 
 
 @runtime_checkable
@@ -186,7 +190,7 @@ class SaturationMeter:
 
 
 BUILT_IN_METERS: tuple[MeterFactory, ...] = (
-    lambda c: ExposureMeter(c.threats),
+    lambda c: ExposureMeter(c.threats, origin=c.origin),
     lambda c: HoldsMeter(c.altitude, c.airspeed),
     lambda c: SaturationMeter(c.tick),
 )

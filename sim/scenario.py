@@ -7,8 +7,9 @@ range, default, unit and description; ``scenarios/scenario.schema.json`` is expo
 (:mod:`sim.export_schemas`) and ``scenarios/FORMAT.md`` documents them for users (a test keeps the
 three in step). Decoding rejects unknown keys, missing keys, wrong types and out-of-range values;
 the checks that span several fields (a goal beyond the capture radius, a guidance rate that divides
-the JSBSim rate), the aircraft's envelope and the well-posedness of each planning problem run
-after decoding. Every error is a :class:`ScenarioError` whose message names the file, the field
+the JSBSim rate and is fast enough for the aircraft's turns, a guidance law that flies the plan, a
+plan that can arrive before the timeout), the aircraft's envelope (as measured by flying it,
+``aircraft/envelope_table.py``) and the well-posedness of each planning problem run after decoding. Every error is a :class:`ScenarioError` whose message names the file, the field
 (a path such as ``vehicles[1].plan.max_length``) and what is allowed.
 
 Files hold degrees (latitude, longitude, bank, heading, wind direction); the dataclasses hold
@@ -26,7 +27,10 @@ import msgspec
 
 from rosefly import aircraft
 from rosefly import guidance
+from rosefly.aircraft.envelope import measured_problems
 from rosefly.guidance.frame import wrap_angle
+from rosefly.guidance.laws import FOLLOWER
+from rosefly.guidance.registry import LiveNames
 
 from .file_schema import FieldError, FileStruct, decode, number, part, text
 
@@ -49,8 +53,23 @@ __all__ = [
     "plan_vehicle",
 ]
 
-GUIDANCE_LAWS: Sequence[str] = guidance.LAW_NAMES
-"""Values accepted for ``run.guidance_law`` (read when a file is loaded: registered laws count)."""
+GUIDANCE_LAWS: Sequence[str] = LiveNames(lambda: (*guidance.LAW_NAMES, FOLLOWER))
+"""Values accepted for ``run.guidance_law`` (read when a file is loaded: registered laws count), the
+path follower last."""
+
+OPEN_LOOP_LAWS = ("open-loop",)
+"""The built-in laws that fly closed-form plans only and have no stand-in for a polyline: a file that
+names one for a polyline plan is an error. ("feedback" asks for closed-loop guidance: the optimal
+feedback heading law for a closed-form plan, the path follower, a feedback law on the path, for a
+polyline.)"""
+POLYLINE_PLANNERS = ("constrained", "direct")
+"""The built-in planners whose plans are polylines (flown by the path follower only)."""
+
+MIN_GUIDANCE_TICKS_PER_QUARTER_TURN = 4
+"""Guidance updates at least this many times in the time a vehicle takes to turn 90 deg at its
+bank limit: between two updates the inner loops hold the last turn-rate command, so the heading
+may move by up to 90 / 4 = 22.5 deg unobserved (the course error the feedback laws and the path
+follower correct is then at most of that order, not a whole turn)."""
 
 THREAT_KINDS: dict[str, type[guidance.Threat]] = {"radar": guidance.Radar, "passive": guidance.PassiveSensor}
 """Values accepted for ``threats[i].kind`` and the threat class each one builds."""
@@ -212,6 +231,9 @@ class RunOptions:
         JSBSim integration step, s.
     guidance_rate : float
         Rate at which the guidance law runs and flights are logged, Hz.
+    check_feasibility : bool
+        Whether the load checked that every start lies in the measured envelope and every plan can
+        be flown within the timeout (False: a scenario written to see a flight fail or time out).
     """
 
     timeout: float = _DEFAULT_TIMEOUT
@@ -219,6 +241,7 @@ class RunOptions:
     guidance_law: str = "feedback"
     dt: float = _DEFAULT_DT
     guidance_rate: float = _DEFAULT_GUIDANCE_RATE
+    check_feasibility: bool = True
 
     @property
     def fdm_rate(self) -> float:
@@ -377,13 +400,19 @@ class RunTable(FileStruct, kw_only=True):
                                      gt=0.0)] = _DEFAULT_TIMEOUT
     capture_radius: Annotated[float, number("m", "A vehicle has arrived at its closest approach to the goal within "
                                             "this horizontal distance", gt=0.0)] = _DEFAULT_CAPTURE_RADIUS
-    guidance_law: Annotated[str, text("the guidance law", "'feedback' (the optimal feedback law) or 'open-loop' (fly "
-                                      "the planned course profile); polyline plans are flown by the path follower",
+    guidance_law: Annotated[str, text("the guidance law", "'feedback' (closed loop: the optimal feedback law for a "
+                                      "closed-form plan, the path follower for a polyline), 'open-loop' (fly the "
+                                      "planned course profile; closed-form plans only) or 'path-follower'",
                                       choices=lambda: GUIDANCE_LAWS)] = "feedback"
     dt: Annotated[float, number("s", "JSBSim integration step", ge=aircraft.MIN_DT, le=aircraft.MAX_DT)] = _DEFAULT_DT
     guidance_rate: Annotated[float, number("Hz", "How often the guidance law runs and the flight is logged; "
-                                           "1 / (dt x rate) must be a whole number of steps",
+                                           "1 / (dt x rate) must be a whole number of steps, at least "
+                                           f"{MIN_GUIDANCE_TICKS_PER_QUARTER_TURN} updates in the time each vehicle "
+                                           "turns 90 deg at its bank limit, and at least one per timeout",
                                            gt=0.0)] = _DEFAULT_GUIDANCE_RATE
+    check_feasibility: Annotated[bool, part("true or false", "false: fly even a start outside the measured "
+                                            "envelope or a plan longer than the timeout allows (to see a flight "
+                                            "fail or time out)")] = True
 
 
 class ScenarioFile(FileStruct, kw_only=True):
@@ -420,7 +449,7 @@ def _vehicle(v: VehicleTable) -> VehicleSpec:
 
 def _run(r: RunTable) -> RunOptions:
     return RunOptions(timeout=r.timeout, capture_radius=r.capture_radius, guidance_law=r.guidance_law, dt=r.dt,
-                      guidance_rate=r.guidance_rate)
+                      guidance_rate=r.guidance_rate, check_feasibility=r.check_feasibility)
 
 
 # --- checks that span several fields --------------------------------------------------------------
@@ -443,6 +472,35 @@ def _check_rates(source: str, run: RunOptions) -> None:
         raise ScenarioError(source, "run.guidance_rate", f"{run.guidance_rate:g} Hz does not divide the JSBSim rate "
                             f"1/dt = {run.fdm_rate:.6g} Hz into a whole number of steps ({steps:.6g}); allowed: a "
                             f"rate 1/(dt * n) for a whole n >= 1, e.g. {run.fdm_rate / max(1, whole):.6g} Hz")
+
+
+def _quarter_turn_time(v: VehicleSpec) -> float:
+    """Time vehicle ``v`` takes to turn 90 deg at its bank limit (level coordinated turn), s."""
+    return 0.5 * math.pi / aircraft.turn_limits(v.speed, v.max_bank).max_turn_rate
+
+
+def _check_guidance_rate(source: str, run: RunOptions, vehicles: Sequence[VehicleSpec]) -> None:
+    """Guidance often enough for the aircraft's turns, and its second update before the timeout.
+
+    The first update is at t = 0, before the aircraft moves; the inner loops then hold its command
+    until the next one, so the period bounds how far a vehicle turns unobserved.
+    """
+    period = 1.0 / run.guidance_rate
+    quickest = min(range(len(vehicles)), key=lambda i: _quarter_turn_time(vehicles[i]))
+    v = vehicles[quickest]
+    quarter = _quarter_turn_time(v)
+    lowest = max(MIN_GUIDANCE_TICKS_PER_QUARTER_TURN / quarter, 1.0 / run.timeout)  # Hz
+    if run.guidance_rate >= lowest * (1.0 - 1e-9):
+        return
+    steps = max(1, math.floor(run.fdm_rate / lowest))  # the lowest valid rate at or above `lowest`
+    if period > run.timeout:
+        why = f"its period {period:.6g} s is longer than run.timeout = {run.timeout:g} s"
+    else:
+        why = (f"vehicle {v.name!r} ({v.aircraft} at {v.speed:g} m/s, {math.degrees(v.max_bank):g} deg bank) turns "
+               f"90 deg in {quarter:.3g} s, and {period:.6g} s between updates leaves fewer than "
+               f"{MIN_GUIDANCE_TICKS_PER_QUARTER_TURN} updates in such a turn")
+    raise ScenarioError(source, "run.guidance_rate", f"{run.guidance_rate:g} Hz is too low: {why}; allowed: at "
+                        f"least {lowest:.4g} Hz, e.g. {run.fdm_rate / steps:.6g} Hz")
 
 
 def _check_end_points(source: str, i: int, v: VehicleSpec, threats: Sequence[guidance.Threat],
@@ -495,7 +553,7 @@ def _reason(exc: guidance.PlanningError) -> str:
     return message
 
 
-def _check_problem(source: str, i: int, v: VehicleSpec, threats: Sequence[guidance.Threat]) -> None:
+def _check_problem(source: str, i: int, v: VehicleSpec, threats: Sequence[guidance.Threat]) -> str:
     """Reject vehicle problems that no registered planner can solve as posed, before any flight.
 
     Whether a problem is well posed (existence theorems, length bounds, a keep-in range that excludes
@@ -506,9 +564,54 @@ def _check_problem(source: str, i: int, v: VehicleSpec, threats: Sequence[guidan
         raise ScenarioError(source, f"vehicles[{i}].plan", "both max_length and length are given; allowed: at most "
                             "one of them (max_length is a fuel limit, length an exact length)")
     try:
-        guidance.check_problem(_problem(v, threats), p.method)
+        return guidance.check_problem(_problem(v, threats), p.method)
     except guidance.PlanningError as exc:
         raise ScenarioError(source, _problem_field(i, exc.field), _reason(exc)) from exc
+
+
+def _check_law(source: str, run: RunOptions, vehicles: Sequence[VehicleSpec], planners: Sequence[str]) -> None:
+    """An open-loop law is not asked to fly a polyline plan (the path follower would fly it instead).
+
+    Only built-in planners and laws are judged (what a registered one flies is known after planning).
+    """
+    if run.guidance_law not in OPEN_LOOP_LAWS:
+        return
+    for v, name in zip(vehicles, planners):
+        if name in POLYLINE_PLANNERS:
+            raise ScenarioError(source, "run.guidance_law", f"{run.guidance_law!r} flies closed-form plans only, but "
+                                f"vehicle {v.name!r} gets a {name!r} plan (a polyline); allowed: "
+                                f"'feedback' or '{FOLLOWER}' (closed-loop; the open-loop law flies closed-form plans only)")
+
+
+def _plan_length_bound(v: VehicleSpec, threats: Sequence[guidance.Threat], planner: str) -> tuple[float, str]:
+    """A lower bound on the length of vehicle ``v``'s plan (m), and what it is.
+
+    The closed form is solved (about a millisecond); an exact length is the length; otherwise the
+    straight line from start to goal, which no plan is shorter than.
+    """
+    if planner == "closed-form":
+        try:
+            return guidance.plan(_problem(v, threats), method=planner).length, "the closed-form plan"
+        except guidance.PlanningError:  # flying it would fail the same way: plan_vehicle says why
+            return math.dist(v.start, v.goal), "the straight line from start to goal"
+    if v.plan.length is not None:
+        return v.plan.length, "plan.length"
+    return math.dist(v.start, v.goal), "the straight line from start to goal"
+
+
+def _check_flight_time(source: str, v: VehicleSpec, threats: Sequence[guidance.Threat], planner: str, wind: Wind,
+                       run: RunOptions) -> None:
+    """Reject a plan that cannot be flown within the timeout, even at the airspeed plus the whole wind.
+
+    The flight ends within the capture radius of the goal, so that much of the plan may be left.
+    """
+    length, what = _plan_length_bound(v, threats, planner)
+    shortest = max(0.0, length - run.capture_radius) / (v.speed + wind.speed)  # s
+    if shortest > run.timeout:
+        raise ScenarioError(source, "run.timeout", f"{run.timeout:g} s is too short for vehicle {v.name!r}: "
+                            f"{what} is {length / 1000.0:.6g} km long, at least {shortest:.6g} s at "
+                            f"{v.speed:g} m/s (+ {wind.speed:g} m/s wind); allowed: a timeout >= {shortest:.6g} s, "
+                            f"or a shorter plan (plan.max_length, m), or check_feasibility = false")
 
 
 _ENVELOPE_FIELDS = {"model": "{v}.aircraft", "altitude": "{v}.altitude", "airspeed": "{v}.speed",
@@ -517,15 +620,37 @@ _ENVELOPE_FIELDS = {"model": "{v}.aircraft", "altitude": "{v}.altitude", "airspe
 
 
 def _check_aircraft(source: str, i: int, v: VehicleSpec, wind: Wind, run: RunOptions, origin_lat: float) -> None:
-    """Reject starts the aircraft cannot fly (the aircraft package's own envelope), naming the field."""
+    """Reject starts the aircraft cannot fly, naming the field: the aircraft package's sanity envelope,
+    then (unless ``run.check_feasibility`` is false) the envelope measured by flying the model."""
     problems = aircraft.setup_problems(v.aircraft, run.dt, origin_lat)
     if not problems:
         problems = aircraft.envelope_problems(v.aircraft, altitude=v.altitude, airspeed=v.speed,
                                               max_bank=v.max_bank, wind_speed=wind.speed)
+    if not problems and run.check_feasibility:
+        problems = measured_problems(v.aircraft, altitude=v.altitude, airspeed=v.speed, max_bank=v.max_bank)
     if problems:
         first = problems[0]
         raise ScenarioError(source, _ENVELOPE_FIELDS[first.quantity].format(v=f"vehicles[{i}]"),
                             f"{first.message} (vehicle {v.name!r})")
+
+
+def _check_extent(source: str, threats: Sequence[guidance.Threat], vehicles: Sequence[VehicleSpec]) -> None:
+    """Every threat, start and goal near enough to the origin for the planar exposure to hold to 0.1%
+    (:func:`aircraft.geodesy.planar_extent` of the largest range exponent among the threats)."""
+    from rosefly.aircraft.geodesy import PLANAR_EXPOSURE_TOLERANCE, planar_extent
+
+    exponent = max(t.exponent for t in threats)
+    limit = planar_extent(exponent)
+    points = [(f"threats[{j}]", (t.east, t.north)) for j, t in enumerate(threats)]
+    points += [(f"vehicles[{i}].{key}", getattr(v, key)) for i, v in enumerate(vehicles) for key in ("start", "goal")]
+    for field, (east, north) in points:
+        distance = math.hypot(east, north)
+        if distance > limit:
+            raise ScenarioError(source, field, f"({east:g}, {north:g}) m is {distance / 1e3:.4g} km from world.origin; "
+                                f"the planning plane (the azimuthal equidistant projection about it) keeps the planar "
+                                f"exposure of a range exponent {exponent} correct to {PLANAR_EXPOSURE_TOLERANCE:.1%} "
+                                f"only within {limit / 1e3:g} km; allowed: every threat, start and goal within "
+                                f"{limit / 1e3:g} km of world.origin (move the origin into the scenario)")
 
 
 # --- entry points ---------------------------------------------------------------------------------
@@ -556,6 +681,9 @@ def parse_scenario(text: str, source: str = "<string>", path: Path | None = None
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(source, None, f"TOML syntax error: {exc}") from None
+    except RecursionError:  # tomllib parses nested arrays and inline tables recursively
+        raise ScenarioError(source, None, "TOML nested too deeply (arrays or inline tables within one another); "
+                            "a scenario nests a few levels at most") from None
     try:
         file = decode(data, ScenarioFile)
     except FieldError as exc:
@@ -568,10 +696,17 @@ def parse_scenario(text: str, source: str = "<string>", path: Path | None = None
     run = _run(file.run)
     _check_names(source, vehicles)
     _check_rates(source, run)
+    _check_extent(source, threats, vehicles)
+    planners = []
     for i, v in enumerate(vehicles):
         _check_end_points(source, i, v, threats, run)
-        _check_problem(source, i, v, threats)
+        planners.append(_check_problem(source, i, v, threats))
         _check_aircraft(source, i, v, wind, run, origin.lat)
+    _check_guidance_rate(source, run, vehicles)
+    _check_law(source, run, vehicles, planners)
+    if run.check_feasibility:
+        for v, planner in zip(vehicles, planners):
+            _check_flight_time(source, v, threats, planner, wind, run)
     return Scenario(path=path, text=text, name=file.name, description=file.description, origin_lat=origin.lat,
                     origin_lon=origin.lon, threats=threats, vehicles=vehicles, wind=wind, run=run, source=source)
 

@@ -10,6 +10,7 @@ from pathlib import Path
 
 import jsbsim
 import numpy as np
+import pyproj
 import pytest
 
 from rosefly import aircraft as aircraft_package
@@ -139,6 +140,40 @@ def test_state_directions_are_wrapped_to_minus_pi_exclusive(tmp_path) -> None:
         assert abs(wrap_angle(state.course - math.pi)) < math.radians(1.0)
 
 
+def test_course_heading_and_wind_are_directions_in_the_planning_plane(tmp_path) -> None:
+    """10 km east of an origin at 88 deg N true north is 2.6 deg left of the plane's north axis.
+
+    A course held there must move the projected position along that course (else a flight aimed
+    at a goal misses it: 9.4 km near 89 deg with true courses), and a start's heading and wind are
+    on the plane's axes too. References: PROJ's aeqd through pyproj, and pyproj's geodesics.
+    """
+    origin = (88.0, -84.05)
+    aeqd = pyproj.Transformer.from_crs("EPSG:4326", f"+proj=aeqd +lat_0={origin[0]} +lon_0={origin[1]} +ellps=WGS84",
+                                       always_xy=True)
+    geod = pyproj.Geod(ellps="WGS84")
+
+    def plane_bearing(lat: float, lon: float, true_direction: float) -> float:
+        """Bearing in the plane (rad) of a 1 m step along a true direction (rad) from a point (deg)."""
+        lon2, lat2, _ = geod.fwd(lon, lat, math.degrees(true_direction), 1.0)
+        (x, x2), (y, y2) = aeqd.transform([lon, lon2], [lat, lat2])
+        return math.atan2(x2 - x, y2 - y)
+
+    wind_east, wind_north = 6.0, -3.0
+    with Aircraft("c172x", *origin, tmp_path) as plane:
+        start = plane.initialise(10000.0, 0.0, 1500.0, 52.0, 0.3, wind_east=wind_east, wind_north=wind_north)
+        assert start.heading == pytest.approx(0.3, abs=1e-6)
+        true_heading = plane.properties.get(catalogue_entry("attitude/psi-rad"))
+        assert math.degrees(wrap_angle(true_heading - 0.3)) == pytest.approx(2.56, abs=0.02)  # the convergence
+        assert plane_bearing(start.latitude, start.longitude, true_heading) == pytest.approx(0.3, abs=1e-6)
+        # ground velocity = air velocity along the heading + the wind, all on the plane's axes
+        v_east, v_north = 52.0 * math.sin(0.3) + wind_east, 52.0 * math.cos(0.3) + wind_north
+        assert start.course == pytest.approx(math.atan2(v_east, v_north), abs=1e-3)
+        states = [start] + fly(plane, 6.0, 0.0, 1500.0, 52.0)
+    for before, after in zip(states, states[1:]):
+        track = math.atan2(after.east - before.east, after.north - before.north)
+        assert wrap_angle(track - (before.course + after.course) / 2) == pytest.approx(0.0, abs=1e-4)
+
+
 # --- the standard atmosphere and the stall check of a start ---------------------------------------
 
 @pytest.mark.parametrize("model, altitude, airspeed", [
@@ -265,16 +300,20 @@ def test_trim_at_start_state(tmp_path) -> None:
         state = plane.initialise(east=1234.0, north=-5678.0, altitude=1500.0, airspeed=52.0, heading=-2.0)
         assert math.hypot(state.east - 1234.0, state.north + 5678.0) < 1.0
         assert state.altitude == pytest.approx(1500.0, abs=1.0)
-        # Earth curvature: the up of a point 5.8 km away at 1500 m is d**2/(2R) below 1500 m.
-        assert state.up == pytest.approx(1500.0 - (1234.0**2 + 5678.0**2) / (2 * 6.371e6), abs=0.1)
+        # up is the geodetic height, not the height above the origin's tangent plane (d**2/(2R)
+        # = 2.6 m lower 5.8 km away)
+        assert state.up == pytest.approx(1500.0, abs=0.01)
         assert state.heading == pytest.approx(-2.0, abs=1e-3)
         assert state.course == pytest.approx(-2.0, abs=1e-2)
         assert state.airspeed == pytest.approx(52.0, abs=0.05)
         assert state.ground_speed == pytest.approx(52.0, abs=0.1)
         assert abs(state.vertical_speed) < 0.05 and abs(state.bank) < math.radians(1.0)
         assert state.time == 0.0 and state.failed is None
-        lat, lon, _ = LocalFrame(*ORIGIN).geodetic_at(1234.0, -5678.0, 1500.0)
-        assert (state.latitude, state.longitude) == pytest.approx((math.degrees(lat), math.degrees(lon)), abs=1e-7)
+        # the start is placed in the azimuthal equidistant projection about the origin (PROJ's own)
+        aeqd = pyproj.Transformer.from_crs(f"+proj=aeqd +lat_0={ORIGIN[0]} +lon_0={ORIGIN[1]} +ellps=WGS84",
+                                           "EPSG:4326", always_xy=True)
+        lon, lat = aeqd.transform(1234.0, -5678.0)
+        assert (state.latitude, state.longitude) == pytest.approx((lat, lon), abs=1e-7)
         # A straight, level minute hands-on: position advances along the heading at the airspeed.
         states = fly(plane, 20.0, 0.0, 1500.0, 52.0)
         d_east, d_north = states[-1].east - state.east, states[-1].north - state.north

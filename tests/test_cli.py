@@ -30,6 +30,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import pyproj
 import pytest
 from matplotlib.image import imread
 from mcap.reader import make_reader
@@ -99,8 +100,8 @@ def write_variants(folder: Path, *names: str) -> list[Path]:
     texts = {"ov10": base,
              "open_loop": variant(base, "ov10_open_loop",
                                   law=('guidance_law = "feedback"', 'guidance_law = "open-loop"')),
-             "timeout": variant(base, "ov10_timeout", timeout=("timeout = 210.0", "timeout = 20.0")),
-             "missed": variant(base, "ov10_missed", radius=("capture_radius = 150.0", "capture_radius = 0.05"))}
+             "timeout": variant(base, "ov10_timeout", timeout=("timeout = 210.0", "timeout = 20.0\ncheck_feasibility = false")),
+             "missed": variant(base, "ov10_missed", radius=("capture_radius = 150.0", "capture_radius = 0.005"))}
     files = {"ov10": "radar_asymmetric_ov10.toml", "open_loop": "ov10_open_loop.toml", "timeout": "ov10_timeout.toml",
              "missed": "ov10_missed.toml"}
     folder.mkdir(parents=True, exist_ok=True)
@@ -178,24 +179,28 @@ def slant_rate(states: dict[str, np.ndarray], threats: list[dict[str, Any]]) -> 
                for t in threats)
 
 
-def geodetic_height(states: dict[str, np.ndarray], lat0: float, lon0: float) -> np.ndarray:
-    """WGS84 height of the logged ENU positions (origin at height 0), m, by Bowring's iteration."""
+def ecef_points(latitude: np.ndarray, longitude: np.ndarray, height: np.ndarray) -> dict[str, np.ndarray]:
+    """WGS84 ECEF x, y, z (m) of geodetic points (deg, deg, m), under the keys east, north, up
+    (so that :func:`slant_rate` measures true 3D ranges between them)."""
     a, f = 6378137.0, 1.0 / 298.257223563
     e2 = f * (2.0 - f)
-    la, lo = math.radians(lat0), math.radians(lon0)
-    n0 = a / math.sqrt(1.0 - e2 * math.sin(la) ** 2)
-    x0, y0, z0 = n0 * math.cos(la) * math.cos(lo), n0 * math.cos(la) * math.sin(lo), n0 * (1.0 - e2) * math.sin(la)
-    e, n, u = states["east"], states["north"], states["up"]
-    x = x0 - math.sin(lo) * e - math.sin(la) * math.cos(lo) * n + math.cos(la) * math.cos(lo) * u
-    y = y0 + math.cos(lo) * e - math.sin(la) * math.sin(lo) * n + math.cos(la) * math.sin(lo) * u
-    z = z0 + math.cos(la) * n + math.sin(la) * u
-    p = np.hypot(x, y)
-    lat, h = np.arctan2(z, p * (1.0 - e2)), np.zeros_like(p)
-    for _ in range(8):
-        nn = a / np.sqrt(1.0 - e2 * np.sin(lat) ** 2)
-        h = p / np.cos(lat) - nn
-        lat = np.arctan2(z, p * (1.0 - e2 * nn / (nn + h)))
-    return h
+    la, lo = np.radians(latitude), np.radians(longitude)
+    n = a / np.sqrt(1.0 - e2 * np.sin(la) ** 2)
+    return {"east": (n + height) * np.cos(la) * np.cos(lo), "north": (n + height) * np.cos(la) * np.sin(lo),
+            "up": (n * (1.0 - e2) + height) * np.sin(la)}
+
+
+def threats_in_ecef(threats: list[dict[str, Any]], origin: dict[str, float]) -> list[dict[str, Any]]:
+    """The threats with their east/north/up replaced by ECEF x, y, z: the projected position through
+    PROJ's azimuthal equidistant projection about the origin (pyproj), at the height up."""
+    aeqd = pyproj.Transformer.from_crs(f"+proj=aeqd +lat_0={origin['lat']} +lon_0={origin['lon']} +ellps=WGS84",
+                                       "EPSG:4326", always_xy=True)
+    out = []
+    for t in threats:
+        lon, lat = aeqd.transform(t["east"], t["north"])
+        xyz = ecef_points(np.array(lat), np.array(lon), np.array(t.get("up", 0.0)))
+        out.append({**t, **{k: float(v) for k, v in xyz.items()}})
+    return out
 
 
 def chord_miss(states: dict[str, np.ndarray], goal: tuple[float, float]) -> float:
@@ -306,17 +311,20 @@ def check_report_against_log(report: dict[str, Any], log_path: Path) -> RawLog:
     assert report["realised_planar"] == pytest.approx(planar, rel=1e-13, abs=0.0)  # observed 6.7e-15; 15x margin
     assert report["realised_planar"] == states["exposure_planar"][-1]
     assert report["ratio"] == pytest.approx(planar / plan.cost, rel=1e-13, abs=0.0)
-    # Slant exposure: trapezoidal in the 3D rate over the 3D chords, as documented ...
-    slant = slant_rate(states, threats)
-    chords3 = np.hypot(chords, np.diff(states["up"]))
+    # Slant exposure: trapezoidal in the 3D rate over the 3D chords, as documented: true 3D, in ECEF
+    # (the track from its logged latitude, longitude and geodetic height) ...
+    origin = scenario["world"]["origin"]
+    track, threats3 = ecef_points(states["latitude"], states["longitude"], states["up"]), threats_in_ecef(threats, origin)
+    slant = slant_rate(track, threats3)
+    chords3 = np.sqrt(sum(np.diff(track[k]) ** 2 for k in ("east", "north", "up")))
     trapezoid = float(np.sum(0.5 * (slant[1:] + slant[:-1]) * chords3))
-    assert report["realised_slant"] == pytest.approx(trapezoid, rel=1e-13, abs=0.0)  # observed 3.3e-16
+    assert report["realised_slant"] == pytest.approx(trapezoid, rel=1e-7, abs=0.0)  # observed 2.3e-8 (JSBSim's ECEF)
     assert report["realised_slant"] == states["exposure_slant"][-1]
     # ... which is within its discretisation error of the exact 3D line integral (18 m chords).
     s = 0.5 * (_GL_X + 1.0)
     exact = 0.0
-    for t in threats:
-        pts = {k: states[k][:-1, None] + np.diff(states[k])[:, None] * s for k in ("east", "north", "up")}
+    for t in threats3:
+        pts = {k: track[k][:-1, None] + np.diff(track[k])[:, None] * s for k in ("east", "north", "up")}
         exact += float(np.sum((slant_rate(pts, [t]) @ (0.5 * _GL_W)) * chords3))
     assert report["realised_slant"] == pytest.approx(exact, rel=1e-5, abs=0.0)  # observed 3.8e-6 .. 5.7e-6
     # Time exposure: the planar rate integrated over time (trapezoid between ticks).
@@ -334,12 +342,11 @@ def check_report_against_log(report: dict[str, Any], log_path: Path) -> RawLog:
     saturated = longest_run(np.abs(states["course_rate_command"]) >= limit * (1.0 - 1e-12))
     assert report["max_saturation_time"] == pytest.approx(saturated * tick, rel=1e-12, abs=1e-12)
     # Holds: airspeed is logged as read (exact); the altitude error is against JSBSim's height
-    # above sea level, not logged, so the WGS84 height of the logged ENU position stands in for it:
-    # they differ by a constant 0.0136 m in every flight here (JSBSim's sea level is not exactly the
-    # WGS84 ellipsoid at the origin), against altitude errors of 0.04 m.
+    # above sea level, not logged, so the logged geodetic height up stands in for it: they differ
+    # by about 0.01 m (JSBSim's sea level is not exactly the WGS84 ellipsoid), against altitude
+    # errors of 0.04 m.
     assert report["max_airspeed_error"] == np.abs(states["airspeed"] - spec["speed"]).max()
-    origin = scenario["world"]["origin"]
-    height = geodetic_height(states, origin["lat"], origin["lon"])
+    height = states["up"]
     assert report["max_altitude_error"] == pytest.approx(np.abs(height - spec["altitude"]).max(), abs=0.02)
     return raw
 
@@ -630,7 +637,7 @@ def test_fly_replay_writes_the_recording(flown):
 
 
 def test_fly_that_misses_exits_1_with_a_table(workspace):
-    """Capture radius 5 cm: the vehicle passes the goal 0.5 m off and is reported as missed."""
+    """Capture radius 5 mm: the vehicle passes the goal 1.7 cm off and is reported as missed."""
     cwd = workspace / "missed"
     [scenario] = write_variants(cwd, "missed")
     run = rosefly("fly", scenario.name, "--replay", cwd=cwd)  # default --logs: logs/
@@ -650,9 +657,9 @@ def test_fly_that_misses_exits_1_with_a_table(workspace):
     assert_printed(row["time_s"], states["time"][-1], ".1f")
     # Missed: nowhere within the 5 cm capture radius, and flown on past the closest approach.
     miss = chord_miss(states, goal)
-    assert miss > 0.05
+    assert miss > 0.005
     assert_printed(row["miss_m"], miss, ".1f")
-    assert chord_miss({k: v[-1:] for k, v in states.items()}, goal) > miss + 0.05
+    assert chord_miss({k: v[-1:] for k, v in states.items()}, goal) > miss + 0.005
     assert run.out.splitlines()[-3:] == [f"log: {Path('logs') / log.name}",
                                          f"picture: {Path('logs') / 'ov10_missed.png'}",
                                          f"recording: {Path('logs') / 'ov10_missed.rrd'}"]
@@ -949,13 +956,13 @@ def test_regress_flies_with_jobs_and_logs(batch):
     (["fly"], "the following arguments are required: scenario"),
     (["fly", "a.toml", "--logs"], "argument --logs: expected one argument"),
     (["fly", "a.toml", "--replay=yes"], "argument --replay: ignored explicit argument 'yes'"),
-    (["batch", "-j", "two"], "argument -j/--jobs: invalid int value: 'two'"),
+    (["batch", "-j", "two"], "argument -j/--jobs: must be a whole number >= 1, got 'two'"),
     (["batch", "--no-report=yes"], "argument --no-report: ignored explicit argument 'yes'"),
     (["replay"], "the following arguments are required: log"),
     (["replay", "a.mcap", "-o"], "argument -o/--output: expected one argument"),
     (["figures", "extra"], "unrecognized arguments: extra"),
     (["regress"], "the following arguments are required: baseline"),
-    (["regress", "b.json", "--jobs", "1.5"], "argument -j/--jobs: invalid int value: '1.5'"),
+    (["regress", "b.json", "--jobs", "1.5"], "argument -j/--jobs: must be a whole number >= 1, got '1.5'"),
 ])
 def test_usage_errors_exit_2(argv, message):
     run = rosefly(*argv)
@@ -965,7 +972,7 @@ def test_usage_errors_exit_2(argv, message):
 @pytest.mark.parametrize(("command", "options"), [
     ("plan", ["--json", "--curve", "--out OUT"]),
     ("fly", ["--json", "--logs LOGS", "--replay"]),
-    ("batch", ["-j JOBS, --jobs JOBS", "--json", "--logs LOGS", "--replay", "--no-report"]),
+    ("batch", ["-j JOBS, --jobs JOBS", "--json", "--logs LOGS", "--replay", "--no-report", "--resume"]),
     ("replay", ["-o OUTPUT, --output OUTPUT", "--spawn"]),
     ("figures", ["--out OUT"]),
     ("regress", ["--update", "-j JOBS, --jobs JOBS", "--logs LOGS"]),

@@ -27,12 +27,13 @@ from rosefly.sim.scenario import ScenarioError, load_scenario, parse_scenario
 SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
 
 
-def _variant(name: str, old: str, new: str, scenario_name: str) -> object:
-    """A shipped scenario with one piece of text replaced (and a new name)."""
+def _variant(name: str, old: str, new: str, scenario_name: str, feasibility: bool = True) -> object:
+    """A shipped scenario with one piece of text replaced (and a new name); ``feasibility`` False
+    adds ``check_feasibility = false`` to its [run] table (the last table of the shipped files)."""
     path = SCENARIOS / name
     text = path.read_text()
     assert old in text, f"{old!r} not in {name}"
-    text = text.replace(old, new, 1)
+    text = text.replace(old, new, 1) + ("" if feasibility else "\ncheck_feasibility = false\n")
     text = text.replace(f'name = "{load_scenario(path).name}"', f'name = "{scenario_name}"', 1)
     return parse_scenario(text, source=f"{name} (variant)")
 
@@ -117,7 +118,7 @@ def test_two_runs_give_identical_logs_and_reports(tmp_path):
 def _run_options(timeout: str, guidance_rate: str, dt: str, capture_radius: str = "150.0",
                  law: str = "feedback") -> str:
     return (f"[run]\ntimeout = {timeout}\ncapture_radius = {capture_radius}\nguidance_law = \"{law}\"\n"
-            f"dt = {dt}\nguidance_rate = {guidance_rate}\n")
+            f"dt = {dt}\nguidance_rate = {guidance_rate}\ncheck_feasibility = false\n")  # timeouts shorter than the plan
 
 
 def _with_run(name: str, scenario_name: str, run: str) -> object:
@@ -203,7 +204,7 @@ def test_a_stall_in_a_steep_turn_fails_the_flight(tmp_path):
     assert v.flight_time == pytest.approx(states["time"][-1], abs=1e-9) and v.flight_time < 60.0  # observed 14.6 s
     # the equivalent airspeed of the last logged state (ISA density at the logged height) is the
     # calibrated airspeed the status names (observed 25.07 against 25.1), and below every earlier one
-    height = states["up"] + (states["east"] ** 2 + states["north"] ** 2) / (2.0 * 6.371e6)  # curvature, to 1 cm
+    height = states["up"]  # the geodetic height
     equivalent = states["airspeed"] * np.sqrt((1.0 - 0.0065 * height / 288.15) ** 4.25588)
     named = float(re.search(r"calibrated airspeed ([0-9.]+) m/s", v.status).group(1))
     assert equivalent[-1] == pytest.approx(named, abs=0.1)
@@ -220,7 +221,7 @@ def test_a_crash_into_the_ground_fails_the_flight(tmp_path):
     (v,) = result.vehicles
     assert v.status.startswith("failed: crashed: touched the ground")
     states = read_flight_log(result.log_path).vehicles["v"].states
-    height = states["up"] + (states["east"] ** 2 + states["north"] ** 2) / (2.0 * 6.371e6)
+    height = states["up"]  # the geodetic height (the sea-level ground is the ellipsoid)
     named = float(re.search(r"height above ground (-?[0-9.]+) m", v.status).group(1))
     # observed: the last logged height -0.895 m (the status says -0.9), every earlier one above ground
     assert height[-1] == pytest.approx(named, abs=0.1) and height[-1] <= 0.0 < np.min(height[:-1])
@@ -278,11 +279,14 @@ max_bank = {max_bank}
 heading = {heading}
 [run]
 timeout = 120.0
+check_feasibility = false  # starts outside the measured envelope: to see the flight fail
 """
 
 
 def test_trim_failure_closes_the_log_as_failed(tmp_path):
-    scenario = _variant("radar_symmetric.toml", "speed = 52.0 ", "speed = 75.0 ", "too_fast")
+    # outside the measured envelope (rejected at load unless check_feasibility = false): trim fails in flight
+    scenario = _variant("radar_symmetric.toml", "speed = 52.0 ", "speed = 75.0 ", "too_fast",
+                        feasibility=False)
     with pytest.raises(TrimError, match="c172x"):
         fly(scenario, logs_dir=tmp_path)
     log = read_flight_log(tmp_path / "too_fast.mcap")

@@ -230,9 +230,9 @@ def tiny_tmpfs(tmp_path):
 
 
 def test_file_system_full_at_close_is_an_error_and_no_final_name(tiny_tmpfs):
-    # 200 steps of random doubles (~60 kB) stay in the open chunk until close, which then finds
+    # 120 steps of random doubles (~36 kB) stay in the open chunk (64 KiB) until close, which then finds
     # 16 KiB of room
-    writer = _writer_with_states(tiny_tmpfs / "flight.mcap", None, steps=200)
+    writer = _writer_with_states(tiny_tmpfs / "flight.mcap", None, steps=120)
     assert writer.partial_path.stat().st_size < 1024  # nothing failed yet
     with pytest.raises(OSError, match="could not be finished") as error:
         writer.close()
@@ -315,7 +315,7 @@ def test_partial_name_only_while_open(tmp_path, plans):
     writer.log_plan("uav1", plans["uav1"])
     writer.log_state("uav1", _states(3, 1)[0])
     assert writer.partial_path.exists() and not path.exists()
-    with pytest.raises(FlightLogError, match="not a complete MCAP"):
+    with pytest.raises(FlightLogError, match="an unfinished flight log .*recover_partial_log"):
         read_flight_log(writer.partial_path)  # what a crash would leave behind
     assert writer.close() == path
     assert path.exists() and not writer.partial_path.exists()

@@ -3,9 +3,10 @@
 The references never go through the code that produced the report: the planar exposure is
 SciPy's adaptive quadrature of the threats' rate along each logged chord (the meter uses the
 closed-form segment integrals of ``guidance.exposure``); the slant exposure is a 3D trapezoid
-and a 3D quadrature; the time exposure is NumPy's trapezoid of the rate over the logged time;
-the altitude comes back from the logged east/north/up through the WGS84 ellipsoid written out
-here; the turn limit is ``g tan(max_bank) / V`` with SciPy's standard gravity. The flights
+and a 3D quadrature over straight chords in WGS84 ECEF (the track's from its logged latitude,
+longitude and geodetic height through the ellipsoid written out here, the threat's from PROJ's
+azimuthal equidistant projection through pyproj); the time exposure is NumPy's trapezoid of the rate over the logged time;
+the altitude is the logged geodetic ``up``; the turn limit is ``g tan(max_bank) / V`` with SciPy's standard gravity. The flights
 include the off-nominal cases of the issue: a goal that lies the other way round for the
 feedback law; starts 90, 148 and 150 deg off the departure course, which put the vehicle 1 to
 2 km off its plan (the scenario format has no start off the plan itself: the plan is made from
@@ -21,6 +22,7 @@ from functools import cached_property
 from pathlib import Path
 
 import numpy as np
+import pyproj
 import pytest
 from scipy import integrate
 from scipy.constants import g as STANDARD_GRAVITY
@@ -87,23 +89,32 @@ def _stretches(mask: np.ndarray) -> list[int]:
     return runs + [n] if n else runs
 
 
-def _geodetic_height(east: np.ndarray, north: np.ndarray, up: np.ndarray, lat0_deg: float,
-                     lon0_deg: float) -> np.ndarray:
-    """Height above the WGS84 ellipsoid (m) of ENU points about an origin at sea level."""
+def _ecef(latitude_deg: np.ndarray, longitude_deg: np.ndarray, height: np.ndarray) -> np.ndarray:
+    """WGS84 ECEF points (rows x, y, z; m) of geodetic ones (deg, deg, m above the ellipsoid)."""
     e2 = _WGS84_F * (2.0 - _WGS84_F)
-    lat0, lon0 = math.radians(lat0_deg), math.radians(lon0_deg)
-    sl, cl, so, co = math.sin(lat0), math.cos(lat0), math.sin(lon0), math.cos(lon0)
-    n0 = _WGS84_A / math.sqrt(1.0 - e2 * sl * sl)
-    x = n0 * cl * co - so * east - sl * co * north + cl * co * up
-    y = n0 * cl * so + co * east - sl * so * north + cl * so * up
-    z = n0 * (1.0 - e2) * sl + cl * north + sl * up
-    p = np.hypot(x, y)
-    lat = np.arctan2(z, p * (1.0 - e2))
-    for _ in range(8):  # fixed point of the exact latitude equation: 2e-14 rad after 4 rounds, 0 after 5
-        n = _WGS84_A / np.sqrt(1.0 - e2 * np.sin(lat) ** 2)  # prime-vertical radius
-        height = p / np.cos(lat) - n
-        lat = np.arctan2(z, p * (1.0 - e2 * n / (n + height)))
-    return p / np.cos(lat) - _WGS84_A / np.sqrt(1.0 - e2 * np.sin(lat) ** 2)
+    lat, lon = np.radians(latitude_deg), np.radians(longitude_deg)
+    n = _WGS84_A / np.sqrt(1.0 - e2 * np.sin(lat) ** 2)  # prime-vertical radius
+    return np.column_stack([(n + height) * np.cos(lat) * np.cos(lon), (n + height) * np.cos(lat) * np.sin(lon),
+                            (n * (1.0 - e2) + height) * np.sin(lat)])
+
+
+def _threats_ecef(f: "Flight") -> np.ndarray:
+    """ECEF of each threat (rows; m): its projected east/north through PROJ's aeqd, at its height up."""
+    aeqd = pyproj.Transformer.from_crs(f"+proj=aeqd +lat_0={f.scenario.origin_lat} +lon_0={f.scenario.origin_lon} "
+                                       "+ellps=WGS84", "EPSG:4326", always_xy=True)
+    rows = []
+    for t in f.log.threats:
+        lon, lat = aeqd.transform(t.east, t.north)
+        rows.append(_ecef(np.array([lat]), np.array([lon]), np.array([t.up]))[0])
+    return np.array(rows)
+
+
+def _slant_rate(threats: tuple[ThreatRecord, ...], threat_points: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """Sum of power / (true 3D range)**exponent at ECEF points (rows; m)."""
+    total = np.zeros(len(points))
+    for t, at in zip(threats, threat_points):
+        total = total + t.power / np.sum((points - at) ** 2, axis=1) ** (t.exponent / 2)
+    return total
 
 
 def _turn_limit(speed: float, max_bank: float) -> float:
@@ -252,13 +263,17 @@ def test_planar_exposure_is_the_quadrature_along_the_logged_track(flights, name)
 def test_slant_exposure_is_the_3d_trapezoid_and_close_to_the_3d_quadrature(flights, name):
     f = flights[name]
     s = f.states
-    e, n, u = s["east"], s["north"], s["up"]
-    rate = _rate(f.log.threats, e, n, u)
-    chords = 0.5 * (rate[1:] + rate[:-1]) * np.sqrt(np.diff(e) ** 2 + np.diff(n) ** 2 + np.diff(u) ** 2)
-    assert f.report.realised_slant == pytest.approx(chords.sum(), rel=1e-12, abs=0.0)  # observed <= 2.2e-16
-    assert s["exposure_slant"][1:] == pytest.approx(np.cumsum(chords), rel=1e-12, abs=0.0)  # observed <= 3e-15
-    # the trapezoid's own error over a 10 m chord, against 3D quadrature
-    exact = _chord_quadrature(f.log.threats, np.column_stack([e, n, u]), planar=False).sum()
+    track, threats = _ecef(s["latitude"], s["longitude"], s["up"]), _threats_ecef(f)
+    rate = _slant_rate(f.log.threats, threats, track)
+    chords = 0.5 * (rate[1:] + rate[:-1]) * np.linalg.norm(np.diff(track, axis=0), axis=1)
+    # JSBSim's ECEF against that of its logged latitude, longitude and height (0.04 mm apart)
+    assert f.report.realised_slant == pytest.approx(chords.sum(), rel=1e-8, abs=0.0)
+    assert s["exposure_slant"][1:] == pytest.approx(np.cumsum(chords), rel=1e-8, abs=0.0)
+    # the trapezoid's own error over a 10 m chord, against 3D quadrature along the ECEF chords
+    a, d = track[:-1], np.diff(track, axis=0)
+    length = np.linalg.norm(d, axis=1)
+    exact = integrate.quad_vec(lambda w: _slant_rate(f.log.threats, threats, a + w * d) * length, 0.0, 1.0,
+                               epsabs=0.0, epsrel=1e-13, norm="max")[0].sum()
     assert f.report.realised_slant == pytest.approx(exact, rel=2e-5, abs=0.0)  # observed <= 3.9e-6; 5x margin
     assert f.report.realised_slant < f.report.realised_planar  # 700-1500 m above the threat
 
@@ -328,12 +343,10 @@ def test_saturation_comes_in_separate_stretches_and_the_longest_counts(flights):
 def test_altitude_and_airspeed_errors_from_the_log(flights, name):
     f = flights[name]
     s = f.states
-    height = _geodetic_height(s["east"], s["north"], s["up"], f.scenario.origin_lat, f.scenario.origin_lon)
-    # JSBSim's altitude above sea level and the WGS84 height of its ECEF position differ by 8.2 mm
-    # in every flight (observed 8.18e-3 to 8.21e-3 m); 2.5x margin
-    assert f.report.max_altitude_error == pytest.approx(np.max(np.abs(height - f.spec.altitude)), abs=0.02)
-    # the logged up alone is 7.7-19 m further off: the curvature of the Earth at 10 km
-    assert np.max(np.abs(s["up"] - f.spec.altitude)) > f.report.max_altitude_error + 3.0
+    # the logged up is the geodetic height, not the height above the origin's tangent plane (7.7-19 m
+    # lower at 10 km); JSBSim's altitude above sea level, which the meter takes, differs from it by
+    # 8.2 mm in every flight (observed 8.18e-3 to 8.21e-3 m); 2.5x margin
+    assert f.report.max_altitude_error == pytest.approx(np.max(np.abs(s["up"] - f.spec.altitude)), abs=0.02)
     assert f.report.max_airspeed_error == pytest.approx(np.max(np.abs(s["airspeed"] - f.spec.speed)), abs=1e-12)
     assert f.report.max_altitude_error < 3.0 and f.report.max_airspeed_error < 0.7  # observed 2.13 m, 0.57 m/s
 

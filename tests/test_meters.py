@@ -55,7 +55,7 @@ def test_the_built_in_meters_of_a_vehicle():
     plan = guidance.plan(scenario.vehicles[0].start, scenario.vehicles[0].goal, scenario.threats)
     context = meter_context(scenario, 0, plan)
     assert context == MeterContext(vehicle="c172", threats=scenario.threats, plan=plan, goal=(7071.068, 7071.068),
-                                   altitude=1500.0, airspeed=52.0, tick=0.2)
+                                   altitude=1500.0, airspeed=52.0, tick=0.2, origin=(39.78, -84.05))
     meters = build_meters(context)
     assert [type(m) for m in meters] == [ExposureMeter, HoldsMeter, SaturationMeter]
     assert all(isinstance(m, Meter) for m in meters) and meter_factories() == BUILT_IN_METERS

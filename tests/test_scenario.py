@@ -131,7 +131,8 @@ REJECTIONS = [
     pytest.param("altitude = 1500.0", "altitude = 9000.0", "vehicles[0].altitude", ["(0, 4000] m", "c172x"],
                  id="altitude-beyond-model"),
     pytest.param("speed = 52.0", "speed = 900.0", "vehicles[0].speed", ["[30, 80] m/s", "c172x"], id="speed-beyond-model"),
-    pytest.param("lat = 39.78", "lat = 89.5", "world.origin.lat", ["(-89, 89) deg", "no polar flights"], id="polar-origin"),
+    pytest.param("lat = 39.78", "lat = 89.95", "world.origin.lat", ["(-89.9, 89.9) deg", "singular at a pole"],
+                 id="polar-origin"),
     pytest.param('kind = "radar"', 'kind = "sam"', "threats[0].kind", ["'radar', 'passive'"], id="unknown-threat-kind"),
     pytest.param("north = 0.0\n\n[[vehicles]]", "north = 0.0\npower = 0.0\n\n[[vehicles]]", "threats[0].power", ["out of range", "> 0"],
                  id="zero-power"),
@@ -160,7 +161,7 @@ REJECTIONS = [
                  "more than 1 m from the start"], id="start-equals-goal"),
     pytest.param(BASE_GOAL, "goal = { east = 10000.0, north = 100.0 }", "vehicles[0].goal", ["capture_radius"],
                  id="goal-inside-capture-radius"),
-    pytest.param(BASE_GOAL, goal_at(10000.0, 75.0), "vehicles[0].plan", ["no optimal path", "75.000 deg",
+    pytest.param(BASE_GOAL, goal_at(10000.0, 75.0), "vehicles[0].plan", ["no optimal path", "theta_f = 75",
                  "theta_f < 60 deg", "max_length"], id="radar-beyond-60"),
     pytest.param(BASE_GOAL, goal_at(10000.0, -60.0), "vehicles[0].plan", ["no optimal path", "theta_f < 60 deg",
                  "max_length"], id="radar-at-60-clockwise"),
@@ -184,7 +185,8 @@ def test_passive_sensor_at_180_deg_needs_a_length_option(tmp_path):
     assert "180 deg" in str(error) and "max_length" in str(error)
     # the same problem with a fuel limit is well posed and loads; 179 deg loads without one
     load_scenario(write(tmp_path, opposite.replace('method = "auto"', 'method = "auto"\nmax_length = 40000.0'), "ok.toml"))
-    load_scenario(write(tmp_path, passive.replace(BASE_GOAL, goal_at(10000.0, 179.0)), "ok179.toml"))
+    at_179 = passive.replace(BASE_GOAL, goal_at(10000.0, 179.0)).replace("timeout = 400.0", "timeout = 1e5")
+    load_scenario(write(tmp_path, at_179, "ok179.toml"))  # its plan is 3580 km long: 68844 s at 52 m/s
 
 
 def test_radar_limit_is_the_polar_angle_seen_from_the_radar(tmp_path):
@@ -199,6 +201,7 @@ def test_radar_limit_is_the_polar_angle_seen_from_the_radar(tmp_path):
         assert math.degrees(math.acos(u @ w / np.linalg.norm(u) / np.linalg.norm(w))) == pytest.approx(abs(angle_deg))
         case = text.replace("start = { east = 10000.0, north = 0.0 }", f"start = {{ east = {float(start[0])!r}, north = {float(start[1])!r} }}")
         case = case.replace(BASE_GOAL, f"goal = {{ east = {float(goal[0])!r}, north = {float(goal[1])!r} }}")
+        case = case.replace("timeout = 400.0", "timeout = 2000.0")  # the 59 deg plan is 66.6 km long
         path = write(tmp_path, case, f"case{angle_deg}.toml")
         if ok:
             load_scenario(path)
@@ -307,7 +310,8 @@ def test_plan_vehicle_plans_the_closed_form_and_converts_planning_errors(tmp_pat
     assert "13229 m long, above max_length = 10000 m" in str(error) and "'constrained'" in str(error)
     # Longer than the longest minimising path (18.16 km here, Proposition 5.3.1): only the solve finds
     # out, and plan_vehicle reports it on the field, naming the file and the bound.
-    text = edited('method = "auto"', 'method = "constrained"\nlength = 900000.0')
+    text = edited('method = "auto"', 'method = "constrained"\nlength = 900000.0').replace("timeout = 400.0",
+                                                                                       "timeout = 2e4")
     too_long = load_scenario(write(tmp_path, text))
     with pytest.raises(ScenarioError) as info:
         plan_vehicle(too_long, 0)
@@ -421,9 +425,10 @@ def test_example_file_has_every_field_with_a_comment():
         for part in filter(None, table.split(".")):
             node = node[part][0] if isinstance(node[part], list) else node[part]
         present = set(node)
-        if table == "vehicles.plan":
-            assert present == keys - COMMENTED_ONLY
-            for key in COMMENTED_ONLY:
+        if table in ("vehicles.plan", "run"):  # a key that only makes sense in some files is commented out
+            commented = COMMENTED_ONLY if table == "vehicles.plan" else {"check_feasibility"}
+            assert present == keys - commented
+            for key in commented:
                 assert any(line.startswith(f"# {key} = ") for line in text.splitlines()), key
         else:
             assert present == keys, table
@@ -448,3 +453,74 @@ def test_find_scenarios_walks_folders_sorts_and_deduplicates(tmp_path):
     assert info.value.source == str(tmp_path / "missing")
     with pytest.raises(ScenarioError, match=r"\.toml"):
         find_scenarios([tmp_path / "notes.txt"])
+
+
+# --- inputs that validate and then fail or hang (issue 9) ----------------------------------------
+
+def test_a_plan_too_long_for_the_timeout_is_rejected_at_load(tmp_path):
+    # theta_f = 59.999 deg about a radar, Ro = Rf = 10 km: the closed form is 797.9 km long, 15341 s at
+    # 52 m/s less the capture radius; with timeout = 1800 s the flight could only time out
+    text = edited(BASE_GOAL, goal_at(10000.0, 59.999)).replace("timeout = 400.0", "timeout = 1800.0")
+    error = rejection(tmp_path, text)
+    assert error.field == "run.timeout"
+    assert "'alpha'" in error.reason and "797.916 km long" in error.reason and "timeout >= 15341" in error.reason
+    # enough time loads; so does check_feasibility = false (to see the timeout happen)
+    load_scenario(write(tmp_path, text.replace("timeout = 1800.0", "timeout = 15400.0"), "enough.toml"))
+    load_scenario(write(tmp_path, text.replace("[run]", "[run]\ncheck_feasibility = false"), "on_purpose.toml"))
+
+
+def test_the_timeout_bound_counts_the_wind_the_capture_radius_and_an_exact_length(tmp_path):
+    # the shipped closed form is 13229 m: (13229 - 150) / 52 = 251.5 s; a 20 m/s tailwind at best, 181.7 s
+    base = edited("timeout = 400.0", "timeout = 250.0")
+    assert rejection(tmp_path, base).field == "run.timeout"
+    windy = base + '\n[environment]\nwind = { from = 0.0, speed = 20.0 }\n'
+    load_scenario(write(tmp_path, windy, "windy.toml"))
+    # an exact length is the plan's length (the constrained planner is not run at load)
+    exact = edited('method = "auto"', 'method = "auto"\nlength = 30000.0')
+    error = rejection(tmp_path, exact)
+    assert error.field == "run.timeout" and "plan.length is 30 km long" in error.reason
+
+
+def test_a_guidance_rate_too_low_for_the_aircraft_is_rejected(tmp_path):
+    # c172x at 52 m/s, 30 deg bank: 90 deg in 14.42 s, so at least 4 / 14.42 = 0.2773 Hz; 0.25 Hz is
+    # a whole 480 steps of 1/120 s (the old check passed it) and leaves the aircraft 4 s unguided
+    error = rejection(tmp_path, edited('guidance_law = "feedback"', 'guidance_law = "feedback"\nguidance_rate = 0.25'))
+    assert error.field == "run.guidance_rate"
+    assert "turns 90 deg in 14.4 s" in error.reason and "at least 0.2773 Hz" in error.reason
+    assert "e.g. 0.277778 Hz" in error.reason  # 1 / (432 steps of 1/120 s), the lowest valid rate above it
+    load_scenario(write(tmp_path, edited('guidance_law = "feedback"', 'guidance_law = "feedback"\n'
+                                         'guidance_rate = 0.277777777778'), "ok.toml"))
+    # a period longer than the timeout: the first update at t = 0 would be the only one before it
+    slow = edited('guidance_law = "feedback"', 'guidance_law = "feedback"\nguidance_rate = 0.3\n'
+                  'check_feasibility = false').replace("timeout = 400.0", "timeout = 3.0")
+    error = rejection(tmp_path, slow)
+    assert error.field == "run.guidance_rate" and "longer than run.timeout = 3 s" in error.reason
+
+
+def test_an_open_loop_law_for_a_polyline_plan_is_an_error(tmp_path):
+    # the constrained planner's plan is a polyline: only the path follower flies it (before, the
+    # open-loop law asked for was silently replaced by the path follower)
+    text = edited('method = "auto"', 'method = "auto"\nmax_length = 12500.0')
+    error = rejection(tmp_path, text.replace('guidance_law = "feedback"', 'guidance_law = "open-loop"'))
+    assert error.field == "run.guidance_law"
+    assert "'alpha' gets a 'constrained' plan" in error.reason and "'feedback' or 'path-follower'" in error.reason
+    load_scenario(write(tmp_path, text, "feedback.toml"))  # closed loop: the path follower flies it
+    follower = load_scenario(write(tmp_path, text.replace('"feedback"', '"path-follower"'), "follower.toml"))
+    assert follower.run.guidance_law == "path-follower"
+    assert guidance.build_law(plan_vehicle(follower, 0), follower.run.guidance_law).name == "path-follower"
+    load_scenario(write(tmp_path, edited('guidance_law = "feedback"', 'guidance_law = "open-loop"'), "cf.toml"))
+
+
+def test_many_threats_try_a_bounded_number_of_polar_families():
+    from rosefly.guidance import direct
+
+    # 20 radars round a ring about the start-goal line: each sees start and goal > 10 deg apart
+    threats = [guidance.Radar(east=5000.0 + 4000.0 * math.cos(2 * math.pi * k / 20),
+                              north=4000.0 * math.sin(2 * math.pi * k / 20)) for k in range(20)]
+    problem = guidance.PlanningProblem((0.0, 0.0), (10000.0, 0.0), threats, max_length=20000.0)
+    candidates = direct._candidate_problems(direct._normalised(problem))
+    polar = [c.polar_threat for c in candidates if c.family == "polar"]
+    assert len(candidates) == 1 + direct.MAX_POLAR_FAMILIES and len(polar) == direct.MAX_POLAR_FAMILIES
+    # the kept ones expose the straight line most: the radars nearest it (k near 5 and 15 lie on it)
+    nearest = sorted(range(20), key=lambda k: abs(math.sin(2 * math.pi * k / 20)))[:direct.MAX_POLAR_FAMILIES]
+    assert set(polar) == set(nearest)

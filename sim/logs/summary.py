@@ -14,6 +14,11 @@ time, the same batch gives the same ``summary.json`` (flights are deterministic)
                     "log": "...mcap", "png": "...png", "rrd": null, "error": null, "traceback": null,
                     "vehicles": [{"name": "c172", "aircraft": "c172x", "status": "arrived", ...}]}]}
 
+An interrupted batch (SIGINT, SIGTERM) adds ``"interrupted": "SIGINT"`` to ``batch``; its
+scenarios that were flying have vehicles of status ``interrupted`` and an ``error`` starting
+``interrupted:``, those never started no vehicles and an ``error`` starting ``not started:``. Both
+files are written to a temporary name and renamed, so a reader never sees half a summary.
+
 Numbers that are not finite (a miss distance never measured) are written as ``null``, so the file
 is strict JSON, and read back as None. ``summary.csv`` has a row per vehicle (one per scenario
 without vehicles): ``file``, ``scenario``, ``error``, then the vehicle's fields.
@@ -24,6 +29,7 @@ Only the standard library is imported: reading a summary never loads the flight'
 from __future__ import annotations
 
 import csv
+import io
 import json
 import math
 import os
@@ -34,7 +40,7 @@ from typing import Any
 
 __all__ = ["SUMMARY_JSON", "SUMMARY_CSV", "REPORT_FIELDS", "SummaryError", "VehicleRecord", "ScenarioRecord",
            "BatchInfo", "RunSummary", "strict_json", "write_summary", "parse_summary", "read_summary",
-           "scenario_key"]
+           "scenario_key", "atomic_write_text"]
 
 SUMMARY_JSON = "summary.json"
 SUMMARY_CSV = "summary.csv"
@@ -199,12 +205,15 @@ class BatchInfo:
         s.
     jobs : int
         Flights run at once.
+    interrupted : str or None
+        The signal that stopped the batch (``"SIGINT"``, ``"SIGTERM"``), or None when it ran to its end.
     """
 
     scenarios: int
     failed: int
     wall_time: float
     jobs: int
+    interrupted: str | None = None
 
 
 @dataclass(frozen=True)
@@ -231,6 +240,8 @@ class RunSummary:
         if self.batch is not None:
             b = self.batch
             out["batch"] = {"scenarios": b.scenarios, "failed": b.failed, "wall_time": b.wall_time, "jobs": b.jobs}
+            if b.interrupted is not None:  # only then: a batch that ran to its end reads as before
+                out["batch"]["interrupted"] = b.interrupted
         out["scenarios"] = [s.to_dict() for s in self.scenarios]
         return strict_json(out)
 
@@ -253,8 +264,26 @@ def _csv_fields(summary: RunSummary) -> tuple[str, ...]:
     return ("file", "scenario", "error") + REPORT_FIELDS + tuple(extra)
 
 
+def atomic_write_text(path: Path, text: str) -> Path:
+    """Write ``text`` (UTF-8) to ``path`` through a temporary file in the same folder, renamed over
+    ``path`` when complete: ``path`` holds the old content or the new one, never a part."""
+    path = Path(path)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    try:
+        with open(tmp, "w", encoding="utf-8", newline="") as f:
+            f.write(text)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+    return path
+
+
 def write_summary(summary: RunSummary, folder: Path) -> tuple[Path, Path]:
-    """Write ``summary.json`` and ``summary.csv`` into ``folder`` (which must exist).
+    """Write ``summary.json`` and ``summary.csv`` into ``folder`` (which must exist), each to a
+    temporary name renamed when complete.
 
     Returns
     -------
@@ -263,17 +292,18 @@ def write_summary(summary: RunSummary, folder: Path) -> tuple[Path, Path]:
     """
     folder = Path(folder)
     json_path = folder / SUMMARY_JSON
-    json_path.write_text(json.dumps(summary.to_dict(), indent=2, allow_nan=False) + "\n")
+    atomic_write_text(json_path, json.dumps(summary.to_dict(), indent=2, allow_nan=False) + "\n")
     csv_path = folder / SUMMARY_CSV
-    with csv_path.open("w", newline="") as f:
-        writer = csv.DictWriter(f, fieldnames=_csv_fields(summary))
-        writer.writeheader()
-        for s in summary.scenarios:
-            base = {"file": s.file, "scenario": s.scenario, "error": s.error}
-            if not s.vehicles:
-                writer.writerow(base)
-            for v in s.vehicles:
-                writer.writerow({**base, **v.to_dict()})
+    f = io.StringIO(newline="")
+    writer = csv.DictWriter(f, fieldnames=_csv_fields(summary))
+    writer.writeheader()
+    for s in summary.scenarios:
+        base = {"file": s.file, "scenario": s.scenario, "error": s.error}
+        if not s.vehicles:
+            writer.writerow(base)
+        for v in s.vehicles:
+            writer.writerow({**base, **v.to_dict()})
+    atomic_write_text(csv_path, f.getvalue())
     return json_path, csv_path
 
 
@@ -333,7 +363,10 @@ def _batch(source: str, data: Any) -> BatchInfo | None:
         if not _is_number(value) or (whole and not float(value).is_integer()):
             raise SummaryError(source, f"batch.{name}", f"{value!r} is not a {'whole ' if whole else ''}number")
         values[name] = float(value) if name == "wall_time" else int(value)
-    return BatchInfo(**values)
+    interrupted = data.get("interrupted")
+    if interrupted is not None and not isinstance(interrupted, str):
+        raise SummaryError(source, "batch.interrupted", f"{interrupted!r} is not a signal name (or null)")
+    return BatchInfo(**values, interrupted=interrupted)
 
 
 def parse_summary(data: Any, source: str = "summary") -> RunSummary:

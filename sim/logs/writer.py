@@ -3,13 +3,16 @@
 The format is :mod:`.schema`'s. Files are written with foxglove-sdk's MCAP writer (Rust: it logs a
 message in about half the time of the pure-Python ``mcap`` writer, the largest cost of a guidance
 tick). Message log and publish times are simulation time in ns, never the wall clock, so the
-same inputs give byte-identical files. A log is written to ``<final>.partial`` and only renamed
-to its final name once it is complete; a flight that raises still gets a complete log saying it
-failed.
+same inputs give byte-identical files. A log is written to ``<final>.partial`` (locked while open,
+see :mod:`.files`) and only renamed to its final name once it is complete and synced; a flight
+that raises still gets a complete log saying it failed. Every CRC of the format is written. The
+bytes go through a file object of ours, so that a failed write (a full disk) raises an
+:class:`~.files.OutputError` at the next :meth:`FlightLogWriter.log_state` and stops the flight.
 """
 
 from __future__ import annotations
 
+import contextlib
 import importlib.metadata
 import math
 import os
@@ -17,6 +20,7 @@ import re
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from types import TracebackType
+from typing import BinaryIO
 
 import foxglove
 from foxglove.channels import FrameTransformChannel, LocationFixChannel
@@ -26,6 +30,7 @@ from mcap_protobuf.schema import build_file_descriptor_set
 
 from rosefly.guidance import Plan, Threat
 
+from .files import discard_partial, open_partial, output_error
 from .schema import (ERROR_KEY, FLIGHT_STATUS_KEY, METADATA_NAME, NS_PER_S, RESERVED_KEYS, SCENARIO_FILE_KEY,
                      SCENARIO_KEY, SCENARIO_MEDIA_TYPE, STATE_FIELDS, STATUS_PREFIX, THREATS_TOPIC, WORLD_FRAME,
                      FlightLogError, location_topic, message_types, partial_path, plan_topic, state_topic,
@@ -34,6 +39,13 @@ from .schema import (ERROR_KEY, FLIGHT_STATUS_KEY, METADATA_NAME, NS_PER_S, RESE
 __all__ = ["FlightLogWriter", "attitude_quaternion"]
 
 _VEHICLE_NAME = re.compile(r"[A-Za-z0-9_.\-]+")
+# Chunks of 64 KiB (uncompressed, about 50 s of one vehicle at 5 Hz): a flight killed mid-way
+# leaves a .partial whose complete chunks can be recovered, and a full disk is found at the next
+# chunk. Every CRC is written (the reader checks them all); one compression thread keeps the
+# bytes reproducible.
+_WRITE_OPTIONS = MCAPWriteOptions(compression_threads=0, chunk_size=64 * 1024, calculate_chunk_crcs=True,
+                                  calculate_data_section_crc=True, calculate_summary_section_crc=True,
+                                  calculate_attachment_crcs=True)
 
 
 # --- geometry -----------------------------------------------------------------------------------
@@ -82,6 +94,55 @@ def _package_version(name: str) -> str:
         return importlib.metadata.version(name)
     except importlib.metadata.PackageNotFoundError:
         return "unknown"
+
+
+class _Sink:
+    """The file object the MCAP writer writes through: records the first failed write and then
+    drops the bytes (the writer must not print a warning per message; the flight stops instead).
+
+    Parameters
+    ----------
+    stream : BinaryIO
+        The open ``.partial`` file.
+    """
+
+    def __init__(self, stream: BinaryIO) -> None:
+        self.stream = stream
+        self.error: OSError | None = None
+        # Where the writer believes it is, bytes: after a failure the file cannot say (the
+        # writer checks the positions it is given and would panic on a wrong one).
+        self.position = 0
+
+    def write(self, data: bytes) -> int:
+        if self.error is None:
+            try:
+                view = memoryview(data)
+                while view:  # a raw (unbuffered) file may write short
+                    written = self.stream.write(view)
+                    view = view[len(view) if written is None else written:]
+            except OSError as exc:
+                self.error = exc
+        self.position += len(data)
+        return len(data)
+
+    def seek(self, offset: int, whence: int = os.SEEK_SET) -> int:
+        if whence == os.SEEK_CUR and offset == 0:
+            return self.position
+        if self.error is None:
+            try:
+                self.position = self.stream.seek(offset, whence)
+                return self.position
+            except OSError as exc:
+                self.error = exc
+        self.position = offset if whence == os.SEEK_SET else self.position + offset
+        return self.position
+
+    def flush(self) -> None:
+        if self.error is None:
+            try:
+                self.stream.flush()
+            except OSError as exc:
+                self.error = exc
 
 
 class FlightLogWriter:
@@ -159,8 +220,14 @@ class FlightLogWriter:
         # mcap writer, the largest cost of a guidance tick. Its own context: channels of this log
         # reach this file only. Single-threaded compression keeps the bytes reproducible.
         self._context = foxglove.Context()
-        self._writer = foxglove.open_mcap(self._partial, allow_overwrite=True, context=self._context,
-                                          writer_options=MCAPWriteOptions(compression_threads=0))
+        # The bytes go through a file object of ours: the Rust writer only logs a warning when a
+        # write fails (the flight would fly on into a truncated file), the sink records the error
+        # and log_state raises it at once. The file is locked while open (sweep_stale spares it).
+        # Unbuffered: the MCAP writer hands over whole chunks, which then reach the file at once
+        # (a killed flight leaves every complete chunk on disk; a full disk is seen at that chunk).
+        self._stream = open_partial(self.path, buffering=0)
+        self._sink = _Sink(self._stream)
+        self._writer = foxglove.open_mcap(self._sink, context=self._context, writer_options=_WRITE_OPTIONS)
         try:
             self._schemas = {cls.DESCRIPTOR.full_name: foxglove.Schema(
                 name=cls.DESCRIPTOR.full_name, encoding="protobuf",
@@ -169,9 +236,11 @@ class FlightLogWriter:
             self._writer.attach(log_time=0, create_time=0, name=attachment_name, media_type=SCENARIO_MEDIA_TYPE,
                                 data=scenario_text.encode("utf-8"))
         except BaseException:
-            self._writer.close()
-            self._partial.unlink(missing_ok=True)  # holds nothing worth keeping yet
+            with contextlib.suppress(Exception):
+                self._writer.close()
+            discard_partial(self._stream, self.path)  # holds nothing worth keeping yet
             raise
+        self._check_written()
 
     # context manager
     def __enter__(self) -> FlightLogWriter:
@@ -268,6 +337,8 @@ class FlightLogWriter:
         """
         if self._closed:
             self._check_open("log_state")
+        if self._sink.error is not None:  # stop the flight at the first failed write
+            self._check_written()
         fields = self.state_fields
         if type(values) is not tuple and isinstance(values, Mapping):  # tuples: the flight loop's fast path
             if values.keys() != self._state_field_set:
@@ -351,9 +422,11 @@ class FlightLogWriter:
 
         Raises
         ------
-        OSError
-            The file could not be finished (e.g. the disk is full): it is not renamed, the
-            message names the ``.partial`` file, and a later close raises :class:`FlightLogError`.
+        OutputError
+            (an ``OSError``) The file could not be finished (e.g. the disk is full): it is not
+            renamed, the one-line message names the file, the ``.partial`` file and the cause, and
+            a later close raises :class:`FlightLogError`. :meth:`log_state` raises it at once
+            when a write has failed, so that a flight stops at its first storage error.
         """
         if self._closed:
             if self._final_path is None:
@@ -366,15 +439,29 @@ class FlightLogWriter:
         metadata[ERROR_KEY] = self._failure or ""
         for vehicle in sorted(set(self._vehicles) | self._planned | set(self._statuses)):
             metadata[STATUS_PREFIX + vehicle] = self._statuses.get(vehicle, "failed" if failed else "unknown")
-        error: Exception | None = None
-        for finish in (lambda: self._writer.write_metadata(METADATA_NAME, metadata), self._writer.close):
+        error: BaseException | None = self._sink.error
+        for finish in (lambda: self._writer.write_metadata(METADATA_NAME, metadata), self._writer.close,
+                       self._stream.flush, lambda: os.fsync(self._stream.fileno())):
             try:
                 finish()
             except Exception as exc:  # noqa: BLE001 - the first failure says why; the writer is closed either way
                 error = error or exc
+            error = error or self._sink.error
+        if error is None:
+            try:
+                os.replace(self._partial, self.path)  # under the partial's lock
+            except OSError as exc:
+                error = exc
         if error is not None:  # an unfinished file must never get the final name
-            raise OSError(f"{self.path}: the flight log could not be finished ({error}); it keeps the name "
-                          f"{self._partial}") from error
-        os.replace(self._partial, self.path)
+            with contextlib.suppress(OSError, ValueError):
+                self._stream.close()
+            raise output_error(self.path, error, f"(flight log) could not be finished; it keeps the name "
+                                                 f"{self._partial}") from error
+        self._stream.close()
         self._final_path = self.path
         return self.path
+
+    def _check_written(self) -> None:
+        """Raise :class:`~.files.OutputError` if a write to the file has failed (e.g. the disk is full)."""
+        if self._sink.error is not None:
+            raise output_error(self._partial, self._sink.error, "(flight log) cannot be written")

@@ -325,6 +325,9 @@ def load_baseline(path: str | Path) -> Baseline:
         raise RegressError(str(path), None, f"cannot read the baseline: {exc}") from exc
     except json.JSONDecodeError as exc:
         raise RegressError(str(path), None, f"not valid JSON ({exc})") from exc
+    except RecursionError:  # json parses nested arrays and objects recursively
+        raise RegressError(str(path), None, "JSON nested too deeply (arrays or objects within one another); a "
+                           "baseline nests four levels") from None
     return parse_baseline(data, str(path))
 
 

@@ -12,7 +12,7 @@ import os
 from pathlib import Path
 from typing import Any
 
-from ..logs.summary import RunSummary, ScenarioRecord
+from ..logs.summary import RunSummary, ScenarioRecord, atomic_write_text
 
 __all__ = ["REPORT_NAME", "batch_report"]
 
@@ -149,6 +149,8 @@ def batch_report(summary: RunSummary, out_dir: Path, *, root: Path | None = None
     facts = [f"{count} scenario{'s' if count != 1 else ''}", f"{failed} failed"]
     if batch is not None:
         facts.append(f"wall time {batch.wall_time:.1f} s")
+        if batch.interrupted:
+            facts.append(f"interrupted by {batch.interrupted}")
     lines = ["# Batch report", "", ", ".join(facts) + ".",
              "", "Exposures are power-weighted line integrals of the rate (m^-3 for radars of power 1); "
              "realised exposure uses planar range, like the plan.", ""]
@@ -156,5 +158,4 @@ def batch_report(summary: RunSummary, out_dir: Path, *, root: Path | None = None
     for entry in summary.scenarios:
         lines += _section(entry, out_dir, root)
     path = out_dir / REPORT_NAME
-    path.write_text("\n".join(lines), encoding="utf-8")
-    return path
+    return atomic_write_text(path, "\n".join(lines))  # a temporary name, renamed when complete

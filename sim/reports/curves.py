@@ -17,6 +17,7 @@ from matplotlib.figure import Figure
 
 from rosefly.guidance.constrained import CostLengthCurve, cost_length_curve, length_bounds
 
+from ..logs.files import atomic_output
 from ..scenario import Scenario
 
 __all__ = ["vehicle_curve", "curve_figure", "write_cost_length_curves"]
@@ -65,7 +66,9 @@ def write_cost_length_curves(scenario: Scenario, out_dir: Path) -> list[str]:
         curve = vehicle_curve(scenario, i)
         marked = spec.plan.length if spec.plan.length is not None else spec.plan.max_length
         png = out_dir / f"{scenario.name}-{spec.name}-curve.png"
-        curve_figure(curve, f"{scenario.name}: {spec.name}", marked).savefig(png, format="png")
+        fig = curve_figure(curve, f"{scenario.name}: {spec.name}", marked)
+        with atomic_output(png) as stream:  # png.partial, renamed when complete
+            fig.savefig(stream, format="png")
         lines.append(f"{spec.name}: feasible lengths {curve.min_length:.1f} m .. "
                      f"{curve.max_length:.1f} m, unconstrained optimum {curve.unconstrained_length:.1f} m")
         lines.append(f"{'length_m':>12}  {'cost':>12}  {'lambda':>12}")

@@ -22,6 +22,8 @@ from matplotlib.figure import Figure
 from rosefly import guidance
 from rosefly.guidance import single_threat
 
+from ..logs.files import atomic_output
+
 __all__ = ["FigureFunction", "FIGURES", "RANGE_RATIOS", "THETA_F_DEG", "write_figures",
            "radar_paths", "passive_paths", "radar_r_max", "radar_length", "radar_versus_passive",
            "constrained_paths", "cost_length", "r_max_label", "length_label"]
@@ -240,6 +242,7 @@ def write_figures(out_dir: Path, figures: Sequence[tuple[str, FigureFunction]] =
         FigureCanvasAgg(fig)
         draw(fig)
         path = out_dir / name
-        fig.savefig(path, format="png")
+        with atomic_output(path) as stream:  # path.partial, renamed when complete
+            fig.savefig(stream, format="png")
         written.append(path)
     return written

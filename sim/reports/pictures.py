@@ -15,6 +15,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from mpl_toolkits.axes_grid1.anchored_artists import AnchoredSizeBar
 
+from ..logs.files import atomic_output
 from ..logs.reader import FlightLog, read_flight_log
 from .overlays import planned_exposure_at, threat_rings
 
@@ -149,14 +150,20 @@ def flight_png(log: FlightLog | Path, out: Path) -> Path:
     ----------
     log : FlightLog or pathlib.Path
     out : pathlib.Path
-        The PNG to write (parent directories are created).
+        The PNG to write (parent directories are created), through ``<out>.partial``.
 
     Returns
     -------
     pathlib.Path
         ``out``.
+
+    Raises
+    ------
+    sim.logs.files.OutputError
+        The file could not be written (full disk, I/O error): nothing is left under either name.
     """
     out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    flight_figure(log).savefig(out, format="png")
+    fig = flight_figure(log)  # drawn before the file is opened: a bad log leaves no file at all
+    with atomic_output(out) as stream:  # out.partial, renamed when complete
+        fig.savefig(stream, format="png")
     return out

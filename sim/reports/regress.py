@@ -198,6 +198,8 @@ def collect_records(paths: Sequence[str | Path], *, jobs: int | None = None, log
         from ..runs.batch import run_batch  # flies JSBSim; a comparison of summaries never needs it
 
         result = run_batch(scenario_paths, jobs=jobs, logs_dir=logs_dir, pictures=False, progress=progress)
+        if result.interrupted:  # its summary is written; a part of the run is no comparison (exit status 130)
+            raise KeyboardInterrupt(result.interrupted)
         add(records_from_summary(result.summary(), str(result.logs_dir / SUMMARY_JSON)),
             "the flown scenarios " + ", ".join(map(str, scenario_paths)))
     return records

@@ -46,6 +46,7 @@ import rerun as rr
 import rerun.blueprint as rrb
 from scipy.spatial.transform import Rotation
 
+from ..logs.files import atomic_output
 from ..logs.reader import FlightLog, VehicleTrack, read_flight_log
 from .overlays import RING_RATE_FACTORS, planned_exposure_at, threat_rings
 
@@ -279,7 +280,8 @@ def write_recording(log: FlightLog, out: Path, *, rec_id: str | None = None) -> 
     log : FlightLog
         From :func:`sim.logs.reader.read_flight_log`.
     out : pathlib.Path
-        The .rrd file to write (parent directories are created; an existing file is replaced).
+        The .rrd file to write (parent directories are created; an existing file is replaced
+        once the new one is complete: it is written to ``<out>.partial`` and renamed).
     rec_id : str, optional
         Recording id; by default :func:`recording_id` of ``log.path``.
 
@@ -289,11 +291,13 @@ def write_recording(log: FlightLog, out: Path, *, rec_id: str | None = None) -> 
         ``out``.
     """
     out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
     rec = rr.RecordingStream(APPLICATION_ID, recording_id=rec_id or recording_id(log.path))
+    # Recorded in memory and written by us: Rerun's file sink only logs a failed write, which
+    # left a truncated .rrd under its final name on a full disk.
+    memory = rec.memory_recording()
     try:
         rr.set_log_time_enabled(False, recording=rec)
-        rec.save(out, default_blueprint=_blueprint())
+        rec.send_blueprint(_blueprint(), make_active=True, make_default=True)
         rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
         rec.log("scenario", rr.TextDocument(_scenario_document(log), media_type=rr.MediaType.MARKDOWN),
                 static=True)
@@ -301,8 +305,12 @@ def write_recording(log: FlightLog, out: Path, *, rec_id: str | None = None) -> 
         box_length = _SCENE_FRACTION * _scene_extent(log)
         for i, track in enumerate(log.vehicles.values()):
             _log_vehicle(rec, track, _COLOURS[i % len(_COLOURS)], box_length)
+        rec.flush()
+        data = memory.drain_as_bytes()
     finally:
-        rec.disconnect()  # flushes and writes the footer
+        rec.disconnect()
+    with atomic_output(out) as stream:  # out.partial, renamed when complete
+        stream.write(data)
     return out
 
 
@@ -351,6 +359,9 @@ def replay(log_path: Path, out: Path | None = None, *, spawn: bool = False) -> P
     target = Path(out) if out is not None else log_path.with_suffix(".rrd")
     if target.resolve() == log_path.resolve():
         raise ReplayError(f"the recording {target} would overwrite the flight log; choose another out path")
+    if target.is_dir():  # bad input (exit 2), not a failed write
+        raise ReplayError(f"the recording {target} is a folder; give the .rrd file to write, e.g. "
+                          f"{target / log_path.with_suffix('.rrd').name}")
     if spawn and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):  # fail before the work
         raise ReplayError(f"cannot open the Rerun viewer: no display (neither DISPLAY nor WAYLAND_DISPLAY is "
                           f"set); nothing was written. Run without --spawn to write {target}, and open it "

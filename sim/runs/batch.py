@@ -6,29 +6,74 @@ one worker process per job (see :mod:`sim.runs.executors`), or any
 fails (bad file, trim failure, a worker that died) is recorded with its error and traceback and
 does not stop the others. The summary (:mod:`sim.logs.summary`) lists every scenario in file
 order; apart from the batch's wall time, the same batch gives the same ``summary.json``.
+
+What happens when:
+
+* **SIGINT or SIGTERM** (Ctrl-C, ``kill``): no new flight starts; the flights running stop at their
+  next guidance tick and close their logs with vehicles ``interrupted``; the summary (and the
+  report) of the batch is written, every scenario in it: finished ones with their results, the
+  interrupted ones (``error`` ``"interrupted: ..."``) and those never started (``"not started: ..."``);
+  ``batch.interrupted`` names the signal, and ``rosefly batch`` exits with status 130. The
+  workers end with the batch (a second signal kills them at once; a flight that has not stopped
+  :data:`STOP_GRACE` s after the first is killed too); they also die with the batch's process.
+* **A worker process dies** (``kill -9``, a crash in JSBSim): the scenarios it and the other
+  workers were flying are flown again, one at a time, in a new pool; a scenario whose worker dies
+  when it flies alone is failed (``"the worker process flying it died ..."``). Finished
+  scenarios keep their results. (With an executor given by the caller, the scenarios whose calls
+  failed are failed: the caller's executor cannot be rebuilt here.)
+* **Resume** (``resume=True``, ``rosefly batch --resume``): a scenario is skipped, its record taken
+  from the folder's ``summary.json``, when that record is *complete*: no error, every vehicle with
+  a final status (not ``interrupted``), its log a final ``.mcap`` (not ``.partial``) that reads
+  back as a complete flight of the same scenario text as the file now, and its picture (and
+  recording, with ``replay``) present. Anything else is flown again.
+* **Two scenarios, one log name**: log names are unique by construction (:func:`log_stems`), and
+  a file given twice (relative and absolute, through a link) is flown once.
+* **Two batches, one logs folder**: the folder is locked for the batch (:mod:`sim.runs.lock`); a
+  second batch into it is refused with :class:`sim.runs.lock.LogsFolderBusy` (exit status 2).
 """
 
 from __future__ import annotations
 
+import dataclasses
+import hashlib
 import os
+import signal
 import time
 import traceback
+from collections import Counter, deque
 from collections.abc import Sequence
 from concurrent.futures import FIRST_COMPLETED, BrokenExecutor, Executor, Future, wait
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TextIO
 
-from ..logs.summary import BatchInfo, RunSummary, ScenarioRecord, write_summary
+from ..logs.summary import SUMMARY_JSON, BatchInfo, RunSummary, ScenarioRecord, SummaryError, read_summary
+from ..logs.summary import write_summary
 from ..scenario import ScenarioError, find_scenarios, load_scenario
-from .executors import default_executor
+from . import interrupts
+from .executors import default_executor, worker_pids
+from .lock import logs_lock
 
-__all__ = ["BatchResult", "run_batch", "fly_and_record", "log_stems"]
+__all__ = ["BatchResult", "run_batch", "fly_and_record", "log_stems", "unique_files", "STOP_GRACE",
+           "INTERRUPTED", "NOT_STARTED", "WORKER_DIED"]
+
+STOP_GRACE = 30.0
+"""s a batch waits, after SIGINT/SIGTERM, for its running flights to stop before killing their workers
+(a flight stops at its next guidance tick, a few ms; planning and trim are not interrupted)."""
+
+INTERRUPTED = "interrupted"
+"""How the ``error`` of a scenario stopped in flight begins (its vehicles' status is ``interrupted``)."""
+NOT_STARTED = "not started"
+"""How the ``error`` of a scenario that an interrupted batch never started begins."""
+WORKER_DIED = "the worker process flying it died"
+"""How the ``error`` of a scenario whose worker died when it flew alone begins."""
+
+_POLL = 0.2  # s between looks at the stop flag while flights run
 
 
 @dataclass(frozen=True)
 class BatchResult:
-    """A finished batch.
+    """A finished (or interrupted) batch.
 
     Attributes
     ----------
@@ -40,12 +85,21 @@ class BatchResult:
         s.
     jobs : int
         Flights run at once.
+    interrupted : str or None
+        The signal that stopped the batch (``"SIGINT"``, ``"SIGTERM"``), or None.
+    resumed : int
+        Scenarios taken from the folder's summary without flying (``resume=True``).
+    swept : tuple of str
+        What the sweep of stale files at the start cleaned or reported (one line each).
     """
 
     outcomes: tuple[ScenarioRecord, ...]
     logs_dir: Path
     wall_time: float
     jobs: int
+    interrupted: str | None = None
+    resumed: int = 0
+    swept: tuple[str, ...] = ()
 
     @property
     def ok(self) -> bool:
@@ -56,17 +110,46 @@ class BatchResult:
         """The run summary (what summary.json holds)."""
         failed = sum(not o.ok for o in self.outcomes)
         return RunSummary(scenarios=self.outcomes, batch=BatchInfo(scenarios=len(self.outcomes), failed=failed,
-                                                                   wall_time=self.wall_time, jobs=self.jobs))
+                                                                   wall_time=self.wall_time, jobs=self.jobs,
+                                                                   interrupted=self.interrupted))
+
+
+def unique_files(files: Sequence[str | Path]) -> list[str]:
+    """``files`` without repeats of one file (spelled relative and absolute, or reached through a
+    link): the first spelling of each file is kept, in order."""
+    seen: set[tuple[int, int]] = set()
+    out = []
+    for f in files:
+        st = os.stat(f)
+        if (st.st_dev, st.st_ino) not in seen:
+            seen.add((st.st_dev, st.st_ino))
+            out.append(str(f))
+    return out
 
 
 def log_stems(files: Sequence[str]) -> dict[str, str]:
-    """A distinct log-file stem per scenario file: its stem, or its path below the files' common
-    folder joined with ``__`` where two files share a stem (``a/x.toml``, ``b/x.toml``)."""
+    """A distinct log-file stem per scenario file (``files`` being distinct files, see :func:`unique_files`).
+
+    The file's stem where no other file has it; else its path below the files' common folder
+    joined with ``__`` (``a/x.toml``, ``b/x.toml``: ``a__x``, ``b__x``); and where even those
+    meet (``a/b__c.toml`` and ``a__b/c.toml``: both ``a__b__c``), that followed by ``-`` and the
+    first hex digits of the SHA-256 of the file's resolved path, as many as make them distinct.
+    """
     stems = [Path(f).stem for f in files]
     if len(set(stems)) == len(stems):
         return dict(zip(files, stems))
-    root = Path(os.path.commonpath([str(Path(f).resolve().parent) for f in files]))
-    return {f: "__".join(Path(f).resolve().relative_to(root).with_suffix("").parts) for f in files}
+    resolved = {f: Path(f).resolve() for f in files}
+    root = Path(os.path.commonpath([str(r.parent) for r in resolved.values()]))
+    names = {f: "__".join(resolved[f].relative_to(root).with_suffix("").parts) for f in files}
+    digests = {f: hashlib.sha256(str(resolved[f]).encode()).hexdigest() for f in files}
+    for width in range(8, 65, 8):  # distinct paths have distinct digests: this ends
+        counts = Counter(names.values())
+        clashing = {f for f in files if counts[names[f]] > 1}
+        if not clashing:
+            return names
+        base = {f: "__".join(resolved[f].relative_to(root).with_suffix("").parts) for f in clashing}
+        names.update({f: f"{base[f]}-{digests[f][:width]}" for f in clashing})
+    raise ValueError(f"no distinct log names for {sorted(files)}")  # pragma: no cover - identical paths
 
 
 def _failed(file: str, scenario: str | None, exc: BaseException) -> ScenarioRecord:
@@ -80,39 +163,41 @@ def fly_and_record(file: str, logs_dir: str, replay: bool = False, pictures: boo
     """Load and fly one scenario file; write its picture (and Rerun recording). Never raises.
 
     Runs on the executor of :func:`run_batch`; the log is ``<logs_dir>/<log_stem>.mcap``
-    (default: the file's stem).
+    (default: the file's stem). Once a stop was requested (:mod:`sim.runs.interrupts`), a call
+    returns a ``not started`` record at once, and a flight stops at its next guidance tick and
+    returns an ``interrupted`` one (its log closed, no picture drawn).
     """
     from ..flight import fly  # in the worker: the batch's own process need not load JSBSim
 
+    if interrupts.stop_requested():
+        return ScenarioRecord(file=file, error=f"{NOT_STARTED}: the batch was interrupted")
     scenario_name = None
     try:
-        scenario = load_scenario(file)
-        scenario_name = scenario.name
-        result = fly(scenario, logs_dir=logs_dir, log_name=f"{log_stem or Path(file).stem}.mcap")
+        with interrupts.flying():
+            scenario = load_scenario(file)
+            scenario_name = scenario.name
+            result = fly(scenario, logs_dir=logs_dir, log_name=f"{log_stem or Path(file).stem}.mcap",
+                         should_stop=interrupts.stop_requested)
+        if any(v.status == INTERRUPTED for v in result.vehicles):
+            return ScenarioRecord(file=file, scenario=scenario_name, vehicles=result.vehicles,
+                                  log=str(result.log_path), error=f"{INTERRUPTED}: the batch was stopped in flight")
         png = rrd = None
-        if pictures:
-            from ..reports.pictures import flight_png
+        try:  # the log is complete: a picture or recording that fails keeps the flight's results
+            if pictures:
+                from ..reports.pictures import flight_png
 
-            png = str(flight_png(result.log_path, result.log_path.with_suffix(".png")))
-        if replay:
-            from ..reports.replay import replay as replay_log
+                png = str(flight_png(result.log_path, result.log_path.with_suffix(".png")))
+            if replay:
+                from ..reports.replay import replay as replay_log
 
-            rrd = str(replay_log(result.log_path))
+                rrd = str(replay_log(result.log_path))
+        except OSError as exc:  # full disk, I/O error (sim.logs.files.OutputError): reported on its own
+            return ScenarioRecord(file=file, scenario=scenario_name, vehicles=result.vehicles,
+                                  log=str(result.log_path), png=png, rrd=rrd, error=f"output: {exc}")
         return ScenarioRecord(file=file, scenario=scenario_name, vehicles=result.vehicles, log=str(result.log_path),
                               png=png, rrd=rrd)
     except Exception as exc:  # noqa: BLE001 - any failure is this scenario's outcome; the batch goes on
         return _failed(file, scenario_name, exc)
-
-
-def _outcome(future: Future[ScenarioRecord], file: str) -> ScenarioRecord:
-    """A finished call's record; a call that raised (its worker died, say) is the scenario's failure."""
-    try:
-        return future.result()
-    except BrokenExecutor as exc:  # the worker died (a crash in JSBSim, out of memory)
-        return ScenarioRecord(file=file, error=f"the worker process flying it died: {exc}",
-                              traceback="".join(traceback.format_exception(exc)))
-    except Exception as exc:  # noqa: BLE001 - e.g. an executor that could not send the call
-        return _failed(file, None, exc)
 
 
 def _progress(stream: TextIO | None, done: int, total: int, label: str) -> None:
@@ -126,20 +211,91 @@ def _progress(stream: TextIO | None, done: int, total: int, label: str) -> None:
     stream.flush()
 
 
+def _same_file(a: str | Path, b: str | Path) -> bool:
+    try:
+        return os.path.samefile(a, b)
+    except OSError:
+        return False
+
+
+def _complete(record: ScenarioRecord, file: str, pictures: bool, replay: bool) -> bool:
+    """Whether ``record`` (from the folder's summary) is a complete flight of ``file`` as it is now."""
+    if record.error is not None or not record.vehicles or not record.log or not record.log.endswith(".mcap"):
+        return False
+    if any(v.status in (None, INTERRUPTED) for v in record.vehicles):
+        return False
+    if (pictures and not (record.png and Path(record.png).is_file())) or \
+            (replay and not (record.rrd and Path(record.rrd).is_file())):
+        return False
+    from ..logs.reader import read_flight_log
+
+    try:
+        log = read_flight_log(Path(record.log))
+        text = Path(file).read_text(encoding="utf-8")
+    except Exception:  # noqa: BLE001 - a log that does not read back (damaged, missing) is flown again
+        return False
+    return (not log.failed and log.scenario_text == text
+            and log.statuses == {v.name: v.status for v in record.vehicles})
+
+
+def _resumable(logs_dir: Path, files: Sequence[str], pictures: bool, replay: bool) -> dict[str, ScenarioRecord]:
+    """The complete records of ``files`` in ``logs_dir``'s summary (see :func:`_complete`), by file."""
+    try:
+        previous = read_summary(logs_dir / SUMMARY_JSON)
+    except SummaryError:  # none, or not readable: everything is flown
+        return {}
+    found = {}
+    for file in files:
+        for record in previous.scenarios:
+            if _same_file(record.file, file) and _complete(record, file, pictures, replay):
+                found[file] = dataclasses.replace(record, file=file)
+                break
+    return found
+
+
+def _sweep(logs_dir: Path) -> tuple[str, ...]:
+    """What the sweep of stale ``.partial`` logs and JSBSim work folders did in ``logs_dir``."""
+    from ..logs import sweep_stale
+
+    # Run after the folder's lock is taken: no other batch is writing there, and sweep_stale itself
+    # leaves alone whatever a live process (a lone `rosefly fly`) still holds.
+    return tuple(f"removed {path}, left by a run that was killed" for path in sweep_stale(logs_dir))
+
+
+class _Interrupt:
+    """What the batch knows of the signals it received."""
+
+    def __init__(self) -> None:
+        self.count = 0
+
+    def __call__(self, signum: int) -> None:  # runs in the signal handler: no more than counting
+        self.count += 1
+
+
+def _stop_workers(executor: Executor, hard: bool) -> None:
+    """Tell a pool's workers to stop their flights (:data:`interrupts.STOP_SIGNAL`), or kill them."""
+    for pid in worker_pids(executor):
+        try:
+            os.kill(pid, signal.SIGKILL if hard else interrupts.STOP_SIGNAL)
+        except ProcessLookupError:
+            pass
+
+
 def run_batch(paths: Sequence[str | Path] = ("scenarios",), *, jobs: int | None = None,
               logs_dir: str | Path = "logs/batch", replay: bool = False, pictures: bool = True,
-              progress: TextIO | None = None, executor: Executor | None = None) -> BatchResult:
+              progress: TextIO | None = None, executor: Executor | None = None,
+              resume: bool = False) -> BatchResult:
     """Fly every scenario file under ``paths`` and write summary.json and summary.csv.
 
     Parameters
     ----------
     paths : sequence of path
-        Scenario files or folders (searched for ``*.toml``).
+        Scenario files or folders (searched for ``*.toml``); a file given twice is flown once.
     jobs : int, optional
-        Flights at once; default one per core (with ``executor``: its ``max_workers``). Without
+        Flights at once (>= 1); default one per core (with ``executor``: its ``max_workers``). Without
         ``executor``, 1 flies in this process and more in as many worker processes.
     logs_dir : path
-        Folder of the batch's logs and summaries.
+        Folder of the batch's logs and summaries; locked for the batch.
     replay : bool
         Also write each flight's Rerun recording (.rrd).
     pictures : bool
@@ -149,12 +305,24 @@ def run_batch(paths: Sequence[str | Path] = ("scenarios",), *, jobs: int | None 
     executor : concurrent.futures.Executor, optional
         Runs the flights (:func:`fly_and_record` calls); the caller keeps it (it is not shut
         down). Default :func:`sim.runs.executors.default_executor`, shut down at the end.
+    resume : bool
+        Skip the scenarios whose complete records are in the folder's summary (module docstring).
 
     Returns
     -------
     BatchResult
+        ``interrupted`` set when SIGINT or SIGTERM stopped it (then the summary is written too).
+
+    Raises
+    ------
+    ValueError
+        ``jobs`` not a whole number >= 1.
+    sim.runs.lock.LogsFolderBusy
+        Another batch is using ``logs_dir``.
     """
-    files = [str(f) for f in find_scenarios(paths)]
+    if jobs is not None and (isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1):
+        raise ValueError(f"jobs must be a whole number >= 1, got {jobs!r}")
+    files = unique_files(find_scenarios(paths))
     if not files:
         raise ScenarioError(", ".join(map(str, paths)), None, "no scenario files (*.toml) found")
     # The standard library's pools keep their size in _max_workers (they have no public attribute for it).
@@ -162,33 +330,114 @@ def run_batch(paths: Sequence[str | Path] = ("scenarios",), *, jobs: int | None 
     jobs = max(1, min(jobs, len(files)))
     logs_dir = Path(logs_dir)
     logs_dir.mkdir(parents=True, exist_ok=True)
-    started = time.perf_counter()
-    outcomes: dict[str, ScenarioRecord] = {}
-    _progress(progress, 0, len(files), "")
+    with logs_lock(logs_dir):
+        started = time.perf_counter()
+        swept = _sweep(logs_dir)
+        outcomes = _resumable(logs_dir, files, pictures, replay) if resume else {}
+        resumed = len(outcomes)
+        signals = _Interrupt()
+        interrupts.clear_stop()
+        try:
+            with interrupts.catch_stop_signals(signals):
+                _fly_all(files, outcomes, executor, jobs, logs_dir, replay, pictures, progress, signals)
+            interrupted = interrupts.stop_signal()
+            if interrupted is not None and progress is not None:
+                progress.write("\n")  # the bar stopped short of its end, which ends its line
+        finally:
+            interrupts.clear_stop()
+        if interrupted is not None:
+            outcomes = {f: _interrupted(outcomes.get(f), f, interrupted) for f in files}
+        result = BatchResult(outcomes=tuple(outcomes[f] for f in files), logs_dir=logs_dir,
+                             wall_time=time.perf_counter() - started, jobs=jobs, interrupted=interrupted,
+                             resumed=resumed, swept=swept)
+        write_summary(result.summary(), logs_dir)
+    return result
+
+
+def _interrupted(record: ScenarioRecord | None, file: str, signame: str) -> ScenarioRecord:
+    """The record of ``file`` in a batch stopped by ``signame``: its own if it finished."""
+    if record is None:
+        return ScenarioRecord(file=file, error=f"{NOT_STARTED}: the batch was interrupted by {signame}")
+    if record.error and record.error.startswith(INTERRUPTED):
+        return dataclasses.replace(record, error=f"{INTERRUPTED}: the batch was stopped by {signame} in flight")
+    if record.error and record.error.startswith(NOT_STARTED):
+        return dataclasses.replace(record, error=f"{NOT_STARTED}: the batch was interrupted by {signame}")
+    return record
+
+
+def _fly_all(files: Sequence[str], outcomes: dict[str, ScenarioRecord], executor: Executor | None, jobs: int,
+             logs_dir: Path, replay: bool, pictures: bool, progress: TextIO | None, signals: _Interrupt) -> None:
+    """Fly the ``files`` not in ``outcomes`` into it, until done or stopped (see the module docstring)."""
     stems = log_stems(files)
     own = executor is None
     executor = default_executor(jobs) if own else executor
+    queue = deque(f for f in files if f not in outcomes)
+    suspects: deque[str] = deque()  # were flying when a worker died: flown again, alone
+    pending: dict[Future[ScenarioRecord], tuple[str, bool]] = {}  # future -> (file, flown alone)
+    _progress(progress, len(outcomes), len(files), "")
+    stopping_since: float | None = None
     try:
-        # At most `jobs` calls in flight, collected here as they finish: the progress bar moves with
-        # each flight, whether the executor runs calls at once (inline) or in workers.
-        queue = iter(files)
-        pending: dict[Future[ScenarioRecord], str] = {}
         while True:
-            for file in queue:
-                pending[executor.submit(fly_and_record, file, str(logs_dir), replay, pictures, stems[file])] = file
-                if len(pending) >= jobs:
-                    break
+            if interrupts.stop_requested():
+                if stopping_since is None:  # first look after the signal: stop the flights, start nothing
+                    stopping_since = time.monotonic()
+                    if own:  # a caller's pool's workers do not handle the signal: it would kill them
+                        _stop_workers(executor, hard=False)
+                elif signals.count > 1 or time.monotonic() - stopping_since > STOP_GRACE:
+                    if not own:  # calls in a caller's executor cannot be stopped from here: left to it
+                        for future, (file, _) in list(pending.items()):
+                            outcomes[file] = ScenarioRecord(file=file, error=f"{INTERRUPTED}: left running")
+                            del pending[future]
+                        break
+                    _stop_workers(executor, hard=True)
+            elif suspects:
+                if not pending:
+                    file = suspects.popleft()
+                    pending[executor.submit(fly_and_record, file, str(logs_dir), replay, pictures, stems[file])] = \
+                        (file, True)
+            else:
+                while queue and len(pending) < jobs:
+                    file = queue.popleft()
+                    pending[executor.submit(fly_and_record, file, str(logs_dir), replay, pictures, stems[file])] = \
+                        (file, False)
             if not pending:
                 break
-            done, _ = wait(pending, return_when=FIRST_COMPLETED)
+            done, _ = wait(pending, timeout=_POLL, return_when=FIRST_COMPLETED)
+            broken = False
             for future in done:
-                file = pending.pop(future)
-                outcomes[file] = _outcome(future, file)
+                file, alone = pending.pop(future)
+                try:
+                    outcomes[file] = future.result()
+                except BrokenExecutor as exc:  # a worker died (a crash in JSBSim, out of memory, kill -9)
+                    if stopping_since is not None:
+                        outcomes[file] = ScenarioRecord(file=file, error=f"{INTERRUPTED}: its worker was stopped")
+                    elif own and not alone:
+                        broken = True
+                        suspects.append(file)
+                        continue
+                    else:
+                        why = "when it flew alone" if own else "(not retried: the executor is the caller's)"
+                        outcomes[file] = ScenarioRecord(file=file, error=f"{WORKER_DIED} {why}: {exc}",
+                                                        traceback="".join(traceback.format_exception(exc)))
+                        broken = own
+                except Exception as exc:  # noqa: BLE001 - e.g. an executor that could not send the call
+                    outcomes[file] = _failed(file, None, exc)
                 _progress(progress, len(outcomes), len(files), Path(file).name)
+            if broken and stopping_since is None:
+                # The pool is broken: every call still in it fails. Those flying become suspects;
+                # the pool is rebuilt for them and the rest of the queue.
+                for future in wait(pending).done:
+                    file, _ = pending.pop(future)
+                    try:
+                        outcomes[file] = future.result()
+                        _progress(progress, len(outcomes), len(files), Path(file).name)
+                    except Exception:  # noqa: BLE001 - it went down with the pool
+                        suspects.append(file)
+                suspects = deque(sorted(suspects, key=files.index))
+                executor.shutdown(wait=True, cancel_futures=True)
+                executor = default_executor(jobs)
     finally:
         if own:
-            executor.shutdown()
-    result = BatchResult(outcomes=tuple(outcomes[f] for f in files), logs_dir=logs_dir,
-                         wall_time=time.perf_counter() - started, jobs=jobs)
-    write_summary(result.summary(), logs_dir)
-    return result
+            if pending:  # left by an exception: whatever is still flying does not outlive the batch
+                _stop_workers(executor, hard=True)
+            executor.shutdown(wait=True, cancel_futures=True)
