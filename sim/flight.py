@@ -360,7 +360,8 @@ def _report(v: _Vehicle, log_path: Path) -> VehicleRecord:
     own = {"name": v.spec.name, "aircraft": v.spec.aircraft, "status": v.status or "unknown",
            "method": v.plan.method, "guidance_law": v.law.name, "planned_cost": v.plan.cost,
            "planned_length": v.plan.length, "ratio": metered.get("realised_planar", math.nan) / v.plan.cost,
-           "flight_time": v.time, "miss_distance": v.miss, "log_path": str(log_path)}
+           "flight_time": v.time, "miss_distance": v.miss, "log_path": str(log_path),
+           "plan_converged": v.plan.converged, "plan_message": v.plan.message}
     clash = own.keys() & metered.keys()
     if clash:
         raise ValueError(f"meters report {sorted(clash)}, which the flight loop reports itself")

@@ -104,3 +104,21 @@ def test_default_executors():
         default_executor(0)
     future = InlineExecutor().submit(divmod, 7, 2)
     assert future.done() and future.result() == (3, 1)
+
+
+def test_a_planner_that_stopped_early_is_recorded_in_the_summary(tmp_path):
+    """Plan.converged and Plan.message reach the summary (a batch has no warning display)."""
+    from rosefly.sim.logs.summary import BatchInfo, RunSummary, ScenarioRecord, VehicleRecord, read_summary, write_summary
+
+    cut_short = VehicleRecord(name="a", status="arrived", plan_converged=False,
+                              plan_message="the direct planner stopped before converging")
+    fine = VehicleRecord(name="b", status="arrived", plan_converged=True, plan_message="")
+    records = {}
+    for key, vehicle in (("cut.toml", cut_short), ("fine.toml", fine)):
+        records[key] = ScenarioRecord(file=key, vehicles=(vehicle,))
+    info = BatchInfo(scenarios=2, failed=0, wall_time=1.0, jobs=1)
+    summary_json, summary_csv = write_summary(RunSummary(batch=info, scenarios=tuple(records.values())), tmp_path)
+    back = read_summary(summary_json)
+    flags = {v.name: (v.plan_converged, v.plan_message) for s in back.scenarios for v in s.vehicles}
+    assert flags == {"a": (False, "the direct planner stopped before converging"), "b": (True, "")}
+    assert "plan_converged" in summary_csv.read_text().splitlines()[0]

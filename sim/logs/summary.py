@@ -109,6 +109,11 @@ class VehicleRecord:
         Largest deviation from the commanded altitude (m) and true airspeed (m/s).
     log_path : str
         The flight's MCAP log.
+    plan_converged : bool
+        False when the planner stopped before converging (``Plan.converged``; the plan may be
+        sub-optimal), so a batch records what an interactive run shows as a PlanningWarning.
+    plan_message : str
+        The planner's note when it stopped early (``Plan.message``), else empty.
     extra : mapping of str to float
         Report fields of meters beyond the built-in ones (see :mod:`sim.meters`), in meter order.
     """
@@ -131,6 +136,8 @@ class VehicleRecord:
     max_altitude_error: float | None = None
     max_airspeed_error: float | None = None
     log_path: str | None = None
+    plan_converged: bool | None = None
+    plan_message: str | None = None
     extra: Mapping[str, float | None] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, object]:
@@ -146,7 +153,8 @@ REPORT_FIELDS: tuple[str, ...] = tuple(f.name for f in fields(VehicleRecord) if 
 """The fields a summary holds for every vehicle, in order (``summary.csv``'s vehicle columns)."""
 
 _REPORT_FIELD_SET = frozenset(REPORT_FIELDS)
-_TEXT_FIELDS = frozenset({"name", "aircraft", "status", "method", "guidance_law", "log_path"})
+_TEXT_FIELDS = frozenset({"name", "aircraft", "status", "method", "guidance_law", "log_path", "plan_message"})
+_FLAG_FIELDS = frozenset({"plan_converged"})
 
 
 @dataclass(frozen=True)
@@ -315,9 +323,16 @@ def _is_number(value: object) -> bool:
 
 def _optional(source: str, where: str, value: Any, kind: str) -> Any:
     """``value`` if it is None or of ``kind`` ("text" or "number"), else a SummaryError."""
-    if value is None or (kind == "text" and isinstance(value, str)) or (kind == "number" and _is_number(value)):
+    if (value is None or (kind == "text" and isinstance(value, str)) or (kind == "number" and _is_number(value))
+            or (kind == "flag" and isinstance(value, bool))):
         return float(value) if kind == "number" and value is not None else value
-    raise SummaryError(source, where, f"{value!r} is not {'a string' if kind == 'text' else 'a number'} (or null)")
+    what = {"text": "a string", "number": "a number", "flag": "true or false"}[kind]
+    raise SummaryError(source, where, f"{value!r} is not {what} (or null)")
+
+
+def _kind(name: str) -> str:
+    """How a report field is stored: "text", "flag" or "number"."""
+    return "text" if name in _TEXT_FIELDS else "flag" if name in _FLAG_FIELDS else "number"
 
 
 def _vehicle(source: str, where: str, entry: Any) -> VehicleRecord:
@@ -330,7 +345,7 @@ def _vehicle(source: str, where: str, entry: Any) -> VehicleRecord:
         if name not in entry:
             raise SummaryError(source, f"{where}.{name}", "missing; a summary holds every field of a flight's report: "
                                + ", ".join(REPORT_FIELDS))
-        values[name] = _optional(source, f"{where}.{name}", entry[name], "text" if name in _TEXT_FIELDS else "number")
+        values[name] = _optional(source, f"{where}.{name}", entry[name], _kind(name))
     extra = {k: _optional(source, f"{where}.{k}", v, "number") for k, v in entry.items() if k not in _REPORT_FIELD_SET}
     return VehicleRecord(**values, extra=extra)
 

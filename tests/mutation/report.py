@@ -196,6 +196,12 @@ def main(argv: list[str] | None = None) -> int:
     print(f"\nSurviving mutants ({len(survivors)}):")
     for mutant in survivors:
         print("  " + summary(mutant))
+    timeouts = [m for ms in modules.values() for m in ms if m.status == "timeout"]
+    if timeouts:  # on a busy machine a slow but passing run can hit the wall-time limit too
+        print(f"\nTimed out ({len(timeouts)}; counted as detected: re-run each alone on a quiet machine,"
+              " `mutmut run NAME`, to confirm):")
+        for mutant in timeouts:
+            print("  " + summary(mutant))
     if excused:
         print(f"\nEquivalent mutants ({len(excused)}), from {args.equivalent}:")
         for name, entry in excused.items():
