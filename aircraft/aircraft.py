@@ -2,7 +2,7 @@
 
 This is the only place that drives an ``FGFDMExec``. Its inputs and outputs are SI, with
 horizontal positions in the planning plane, the azimuthal equidistant projection about the world
-origin (:class:`aircraft.geodesy.MapProjection`), and heights geodetic (above the WGS84 ellipsoid,
+origin (:class:`rosefly.aircraft.geodesy.MapProjection`), and heights geodetic (above the WGS84 ellipsoid,
 JSBSim's sea level). Directions in and out (heading, course, wind) are bearings in that plane,
 clockwise from its north axis, wrapped to (-pi, pi]; JSBSim's true directions, clockwise from true
 north where the aircraft is, stay behind this class with feet, knots and degrees.
@@ -322,7 +322,7 @@ class Aircraft:
     def state(self) -> AircraftState:
         """The current state, SI units, in the planning plane (``failed`` says if the flight is over).
 
-        The position is JSBSim's geodetic one projected (:class:`aircraft.geodesy.MapProjection`),
+        The position is JSBSim's geodetic one projected (:class:`rosefly.aircraft.geodesy.MapProjection`),
         ``up`` its height above the ellipsoid; JSBSim's true course and heading are carried into
         the plane by the projection's differential there, so that a course held by the guidance
         laws moves the projected position along that course.

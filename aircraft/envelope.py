@@ -78,7 +78,7 @@ def envelope_problems(model: str, *, altitude: float, airspeed: float, max_bank:
     Parameters
     ----------
     model : str
-        A key of :data:`~aircraft.models.SUPPORTED_MODELS`.
+        A key of :data:`~rosefly.aircraft.models.SUPPORTED_MODELS`.
     altitude : float
         m above sea level.
     airspeed : float
@@ -140,7 +140,7 @@ def measured_speed_ranges(model: str, altitude: float, max_bank: float) -> list[
     Parameters
     ----------
     model : str
-        A key of :data:`~aircraft.models.SUPPORTED_MODELS` present in the table.
+        A key of :data:`~rosefly.aircraft.models.SUPPORTED_MODELS` present in the table.
     altitude : float
         m above sea level.
     max_bank : float
@@ -182,7 +182,7 @@ def measured_problems(model: str, *, altitude: float, airspeed: float, max_bank:
     Parameters
     ----------
     model : str
-        A key of :data:`~aircraft.models.SUPPORTED_MODELS`.
+        A key of :data:`~rosefly.aircraft.models.SUPPORTED_MODELS`.
     altitude : float
         m above sea level.
     airspeed : float

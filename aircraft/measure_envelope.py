@@ -1,7 +1,7 @@
 """Measure where each supported model trims and flies: writes ``aircraft/envelope_table.py``.
 
 Run ``python -m rosefly.aircraft.measure_envelope`` (960 points; 157 s with 2 jobs on 2 busy cores; ``--models``
-and ``--jobs`` narrow or spread it). For every model of :data:`~aircraft.models.SUPPORTED_MODELS`
+and ``--jobs`` narrow or spread it). For every model of :data:`~rosefly.aircraft.models.SUPPORTED_MODELS`
 and every point of a grid of altitude and true airspeed inside its sanity box it
 
 1. trims straight and level at the point (``Aircraft.initialise``),
@@ -12,10 +12,10 @@ and every point of a grid of altitude and true airspeed inside its sanity box it
 and records whether it trimmed, the largest bank at which it held (no stall or crash, altitude
 within :data:`ALTITUDE_TOLERANCE` of the start over the whole segment, airspeed within
 :data:`SPEED_TOLERANCE` of the start over the last half of it), and the worst deviations seen. The
-scenario loader (:mod:`aircraft.envelope`) accepts only starts inside the measured envelope.
+scenario loader (:mod:`rosefly.aircraft.envelope`) accepts only starts inside the measured envelope.
 
 The grid is coarse by design (the run must stay short); the loader interpolates conservatively
-between its points (see :func:`aircraft.envelope.measured_speed_ranges`).
+between its points (see :func:`rosefly.aircraft.envelope.measured_speed_ranges`).
 """
 
 from __future__ import annotations
@@ -124,7 +124,7 @@ def capability(entry: dict) -> float:
 
 
 def build_table(models: list[str], points: list[tuple[str, float, float]], entries: list[dict]) -> dict:
-    """The envelope table (see :mod:`aircraft.envelope_table`) of the measured points."""
+    """The envelope table (see :mod:`rosefly.aircraft.envelope_table`) of the measured points."""
     table: dict = {
         "about": "Measured by aircraft/measure_envelope.py; see its docstring for the method.",
         "segment_s": SEGMENT, "banks_deg": list(BANKS), "altitude_tolerance_m": ALTITUDE_TOLERANCE,

@@ -18,7 +18,7 @@ __all__ = ["LoopGains", "ModelSpec", "SUPPORTED_MODELS"]
 
 @dataclass(frozen=True)
 class LoopGains:
-    """Gains of the inner loops (see :mod:`aircraft.inner_loops`).
+    """Gains of the inner loops (see :mod:`rosefly.aircraft.inner_loops`).
 
     Parameters
     ----------
@@ -93,7 +93,7 @@ class ModelSpec:
     stall_speed : float
         Calibrated airspeed below which a flight counts as failed (stalled), m/s: at or just above
         the speed where the model mushes at full back pressure. A start's true airspeed must be at
-        least this calibrated at its altitude (see :mod:`aircraft.envelope`).
+        least this calibrated at its altitude (see :mod:`rosefly.aircraft.envelope`).
     retract_gear : bool
         Retract the landing gear before trimming (the OV10 cannot trim with it down).
     throttle_guess : float

@@ -18,7 +18,7 @@ class AircraftState:
         Simulation time since initialisation, s.
     east, north : float
         Position in the planning plane, the azimuthal equidistant projection about the world
-        origin (:class:`aircraft.geodesy.MapProjection`), m.
+        origin (:class:`rosefly.aircraft.geodesy.MapProjection`), m.
     up : float
         Geodetic height above the WGS84 ellipsoid, m (that of ``ecef``; not the height above the
         origin's tangent plane, which falls below it away from the origin: 4.3 km at 235 km).

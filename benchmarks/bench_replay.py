@@ -1,8 +1,8 @@
 """Benchmark: replaying a 600 s flight (10 Hz, 6000 states per vehicle) into a Rerun recording.
 
 The log is synthetic but complete: a closed-form radar plan flown exactly at 90 m/s for 600 s,
-written with the real :class:`sim.logs.writer.FlightLogWriter`. Timed separately: reading the MCAP
-log, writing the .rrd from the read log, and the whole :func:`sim.replay.replay` (target < 2 s).
+written with the real :class:`rosefly.sim.logs.writer.FlightLogWriter`. Timed separately: reading the MCAP
+log, writing the .rrd from the read log, and the whole :func:`rosefly.sim.replay.replay` (target < 2 s).
 Also timed: the flight PNG of the same log.
 """
 

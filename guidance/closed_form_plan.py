@@ -2,7 +2,7 @@
 
 It solves a problem with one threat, no exact length and no keep-in range, whose goal lies
 within the existence limit about the threat (Theorems 3.3.1 and 4.2.1, less
-:data:`~guidance.problem.EXISTENCE_MARGIN`), and whose fuel limit, if any, is no shorter than the
+:data:`~rosefly.guidance.problem.EXISTENCE_MARGIN`), and whose fuel limit, if any, is no shorter than the
 optimum.
 """
 

@@ -13,7 +13,7 @@ param`` for a closing function named by a string (e.g. a length, or one unknown 
 * :func:`continue_to`: natural-parameter continuation with tangent predictors, step doubling and
   halving, and finer grids when a step fails on a coarse one.
 
-The constrained planner (:mod:`guidance.constrained`) solves its Euler-Lagrange problem with it.
+The constrained planner (:mod:`rosefly.guidance.constrained`) solves its Euler-Lagrange problem with it.
 """
 
 from __future__ import annotations

@@ -23,7 +23,7 @@ This is Hebert's Eq. 5.12-5.13 rewritten in ``u``: both vanish on the same curve
 log-polar arc length ``sigma = int ds / r`` the extremal is ``du/dsigma = cos a``,
 ``dtheta/dsigma = sin a``, ``da/dsigma = G sin a`` with ``G = (k - lambda r**n) / (1 + lambda
 r**n)``; this parametrisation stays smooth where the path leaves radially or loops far out. It is
-solved by Chebyshev collocation (:mod:`guidance.collocation`) of the integral form
+solved by Chebyshev collocation (:mod:`rosefly.guidance.collocation`) of the integral form
 ``a(t) = a(0) + Lambda int_0^t G sin a`` (``t = sigma / Lambda``) with Newton's method:
 unknowns ``a`` at the nodes, the span ``Lambda`` and the multiplier as
 ``beta = atan(lambda r0**n)`` (the straight line is ``beta = pi/2``); equations
@@ -655,7 +655,7 @@ def length_bounds(start: PlanningProblem | ArrayLike, goal: ArrayLike | None = N
 
     The upper bound is ``inf`` when no unconstrained optimum exists (radar at 60 deg or more,
     passive sensor at 180 deg) and the distance itself when start and goal are on one ray.
-    ``start`` may be a one-threat :class:`~guidance.problem.PlanningProblem` (its constraints
+    ``start`` may be a one-threat :class:`~rosefly.guidance.problem.PlanningProblem` (its constraints
     are ignored).
     """
     problem = as_problem(start, goal, threat)

@@ -16,7 +16,7 @@ path is a vector ``x`` of ``N - 1`` numbers:
   start-goal line, so beyond 45 deg it bends back past the perpendicular.
 
 Every exposure is exact: each straight segment is integrated in closed form
-(:func:`~guidance.exposure.segment_exposure_gradient`), and SciPy's SLSQP minimises it with the
+(:func:`~rosefly.guidance.exposure.segment_exposure_gradient`), and SciPy's SLSQP minimises it with the
 analytic gradient. Two path families share this machinery:
 
 * ``smooth=False``, Hebert's piecewise-linear path: the ``N`` straight segments between the

@@ -5,10 +5,10 @@ guidance tick with a :class:`LawState`, without knowing its kind. Each law keeps
 it needs inside itself (the path follower keeps its progress along the path).
 
 * Closed-form plans are flown by the heading law named by the preference: ``"feedback"``
-  (:class:`~guidance.heading_laws.FeedbackHeadingLaw`) or ``"open-loop"``
-  (:class:`~guidance.heading_laws.OpenLoopHeadingLaw`).
+  (:class:`~rosefly.guidance.heading_laws.FeedbackHeadingLaw`) or ``"open-loop"``
+  (:class:`~rosefly.guidance.heading_laws.OpenLoopHeadingLaw`).
 * Polyline plans (constrained, direct, ...) are flown by ``"path-follower"``
-  (:class:`~guidance.path_follower.PathFollower`) with an approach distance of
+  (:class:`~rosefly.guidance.path_follower.PathFollower`) with an approach distance of
   ``max(2 * turn_radius, 100 m)``.
 * :func:`register_law` adds a law: when a preference names it and it flies the plan, it wins.
 """
@@ -117,7 +117,7 @@ class PathFollowerLaw:
     plan : Plan
         Any plan with a path.
     approach_distance : float
-        See :class:`~guidance.path_follower.PathFollower`, m.
+        See :class:`~rosefly.guidance.path_follower.PathFollower`, m.
 
     Attributes
     ----------

@@ -9,7 +9,7 @@ forward, so on the path the command is exactly the plan's course profile.
 The follower is a pure function of position and of the arc length ``hint`` where the previous
 call found the closest point: the search for the closest point is confined to a window ahead of
 and behind the hint so that paths that come back near themselves are followed in order. Behind
-the law interface (:func:`guidance.laws.build_law`) the law object keeps the hint itself.
+the law interface (:func:`rosefly.guidance.laws.build_law`) the law object keeps the hint itself.
 """
 
 from __future__ import annotations

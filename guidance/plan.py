@@ -52,9 +52,9 @@ class Plan:
     course : numpy.ndarray, shape (N,)
         True course at each vertex, rad (the course profile path followers feed forward).
     solution : object
-        The planner's own result: a :class:`~guidance.closed_form.SingleThreatSolution` for a
-        closed-form plan, a :class:`~guidance.constrained.ConstrainedSolution` for a constrained
-        one, a :class:`~guidance.direct.DirectSolution` for a direct one; None where there is
+        The planner's own result: a :class:`~rosefly.guidance.closed_form.SingleThreatSolution` for a
+        closed-form plan, a :class:`~rosefly.guidance.constrained.ConstrainedSolution` for a constrained
+        one, a :class:`~rosefly.guidance.direct.DirectSolution` for a direct one; None where there is
         none (the straight segment of a length equal to the distance).
     converged : bool
         False when the planner stopped before meeting its tolerance (the plan may be sub-optimal).

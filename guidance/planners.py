@@ -1,6 +1,6 @@
 """The registry of planners and ``plan()``, the one entry point to them.
 
-Each planner module declares a :class:`~guidance.problem.PlannerEntry` (its name, which problems
+Each planner module declares a :class:`~rosefly.guidance.problem.PlannerEntry` (its name, which problems
 it accepts, how it solves them); the registry lists them in the order ``method="auto"`` tries
 them, and a planner is added with one more module and one more entry (or, from a test or a
 notebook, :func:`register_planner`). The built-in order reproduces the dispatch of the
@@ -161,7 +161,7 @@ def plan(start: PlanningProblem | ArrayLike, goal: ArrayLike | None = None,
     Parameters
     ----------
     start : PlanningProblem or array_like, shape (2,)
-        A :class:`~guidance.problem.PlanningProblem` (then no goal, threats or constraints), or
+        A :class:`~rosefly.guidance.problem.PlanningProblem` (then no goal, threats or constraints), or
         the east/north start, m.
     goal : array_like, shape (2,), optional
         East/north goal, m.

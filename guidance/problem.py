@@ -5,7 +5,7 @@ once, at construction, with errors that name the offending field. :func:`check_w
 whether *any* path can solve it (a length not below the distance, end points within a keep-in
 range, an optimum that exists: Theorems 3.3.1 and 4.2.1, Remark 5.3.1), without solving anything.
 :class:`PlannerEntry` is what a planner module declares: its name, which problems it solves and
-how (the registry of :mod:`guidance.planners` holds them).
+how (the registry of :mod:`rosefly.guidance.planners` holds them).
 """
 
 from __future__ import annotations
@@ -100,7 +100,7 @@ class PlanningProblem:
         A field that is not allowed; ``error.field`` names it (``"start"``, ``"goal"``,
         ``"threats"``, ``"max_length"``, ``"length"`` or ``"max_range"``).
     PlanningTypeError
-        A threat that is not a :class:`~guidance.threats.Threat` (also a ``TypeError``).
+        A threat that is not a :class:`~rosefly.guidance.threats.Threat` (also a ``TypeError``).
 
     Notes
     -----
@@ -165,7 +165,7 @@ class PlanningProblem:
     def polar(self, index: int = 0) -> tuple[ThreatFrame, float, float, float]:
         """The polar frame of ``threats[index]`` with the start range, goal range (m) and goal angle (rad).
 
-        See :meth:`guidance.frame.ThreatFrame.from_points` (computed once per threat).
+        See :meth:`rosefly.guidance.frame.ThreatFrame.from_points` (computed once per threat).
         """
         if index not in self._polar:
             self._polar[index] = ThreatFrame.from_points(self.threats[index].position, self.start, self.goal)
@@ -260,7 +260,7 @@ class PlannerEntry:
     Attributes
     ----------
     name : str
-        The method name :func:`guidance.plan` takes.
+        The method name :func:`rosefly.guidance.plan` takes.
     accepts : callable
         ``accepts(problem) -> str | None``: None when the planner solves ``problem`` as posed,
         else why not (and what to use instead). Cheap: no solve.

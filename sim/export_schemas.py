@@ -1,8 +1,8 @@
 """The JSON Schemas of the scenario and baseline files, written to ``scenarios/`` for editors.
 
 ``python -m rosefly.sim.export_schemas [FOLDER]`` (default ``scenarios``) writes
-``scenario.schema.json`` (from :class:`sim.scenario.ScenarioFile`) and ``baseline.schema.json``
-(from :class:`sim.reports.baseline.BaselineFile`). A test compares the committed files with
+``scenario.schema.json`` (from :class:`rosefly.sim.scenario.ScenarioFile`) and ``baseline.schema.json``
+(from :class:`rosefly.sim.reports.baseline.BaselineFile`). A test compares the committed files with
 :func:`schema_texts` and fails when a declaration changed without them; run this to regenerate.
 """
 

@@ -4,12 +4,12 @@ Three integrals of the threats' rates are kept per vehicle:
 
 * planar: ``sum P / r**n ds`` with ``r`` the ground range, over the ground track — the quantity
   the planners minimise. Each chord between two samples is integrated exactly (the same
-  straight-segment integrals as :func:`guidance.path_exposure`), so the result equals the
+  straight-segment integrals as :func:`rosefly.guidance.path_exposure`), so the result equals the
   exposure of the logged track.
 * slant: the same rate with the true 3D range to the threat over the true 3D path, trapezoidal
   between samples. In a flight (an ``origin`` given) both are straight lines in WGS84 ECEF: the
   aircraft's ECEF position from JSBSim (``AircraftState.ecef``) and the threat's from its
-  projected east and north (:class:`aircraft.geodesy.MapProjection`) at the geodetic height
+  projected east and north (:class:`rosefly.aircraft.geodesy.MapProjection`) at the geodetic height
   ``up``; far from the origin the Earth's curvature lifts the path above a threat's horizon
   plane, which a flat east-north-up would miss (13 times too little exposure 500 km east at
   latitude 60). Samples made by hand without an origin use the flat east, north, up.
@@ -18,7 +18,7 @@ Three integrals of the threats' rates are kept per vehicle:
 
 Samples are buffered and integrated in vectorised blocks (:meth:`ExposureMeter.drain`): the
 per-sample cost stays far below the flight dynamics' own. The meter is one of the flight loop's
-plug-ins (:mod:`sim.meters`): it logs the rate, the cumulative planar and slant exposure and the
+plug-ins (:mod:`rosefly.sim.meters`): it logs the rate, the cumulative planar and slant exposure and the
 arc length flown at every sample, and reports the three totals and the length flown.
 """
 

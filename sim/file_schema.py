@@ -1,6 +1,6 @@
 """File formats declared once, as typed msgspec structs: decoding with clear errors, field lists, JSON Schema.
 
-The scenario file (:mod:`sim.scenario`) and the regression baseline (:mod:`sim.reports.baseline`)
+The scenario file (:mod:`rosefly.sim.scenario`) and the regression baseline (:mod:`rosefly.sim.reports.baseline`)
 declare their documents as :class:`FileStruct` classes whose fields carry their types, ranges
 (``msgspec.Meta`` ``ge``/``gt``/``le``/``lt``, patterns), defaults, units and descriptions, as
 ``Annotated[float, number(...)]``, ``Annotated[str, text(...)]`` and ``Annotated[Table, part(...)]``.

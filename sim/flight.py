@@ -2,9 +2,9 @@
 
 The loop, at the scenario's guidance rate (default 5 Hz) and for every vehicle still flying:
 read the aircraft state (SI), call the vehicle's guidance law with it (whatever law
-:func:`guidance.build_law` chose for the plan: a heading law for a closed-form plan, the path
+:func:`rosefly.guidance.build_law` chose for the plan: a heading law for a closed-form plan, the path
 follower for a polyline, or a registered law), turn the course command into a turn-rate command
-limited to the aircraft's maximum turn rate, feed the vehicle's meters (:mod:`sim.meters`: the
+limited to the aircraft's maximum turn rate, feed the vehicle's meters (:mod:`rosefly.sim.meters`: the
 exposure meter and the others), log the step; then the aircraft's inner loops fly the commands
 for the FDM steps up to the next guidance tick.
 
@@ -41,7 +41,7 @@ from .scenario import Scenario, VehicleSpec, plan_vehicle
 __all__ = ["VehicleReport", "FlightResult", "fly", "plan_scenario", "initial_heading", "meter_context"]
 
 VehicleReport = VehicleRecord
-"""What one vehicle planned and what it realised: the :class:`sim.logs.summary.VehicleRecord` that
+"""What one vehicle planned and what it realised: the :class:`rosefly.sim.logs.summary.VehicleRecord` that
 a run summary holds per vehicle (one type for the flight, the summary, the report and regression)."""
 
 # A block of samples integrated and logged at once (guidance ticks).
@@ -115,7 +115,7 @@ class _Vehicle:
     plane : Aircraft
         Initialised at the vehicle's start.
     meters : sequence of Meter
-        The vehicle's meters (:func:`sim.meters.build_meters`).
+        The vehicle's meters (:func:`rosefly.sim.meters.build_meters`).
     """
 
     def __init__(self, spec: VehicleSpec, plan: guidance.Plan, scenario: Scenario, plane: Aircraft,
@@ -174,7 +174,7 @@ def fly(scenario: Scenario, *, logs_dir: Path | str = "logs", log_name: str | No
     Parameters
     ----------
     scenario : Scenario
-        A loaded scenario (see :func:`sim.scenario.load_scenario`).
+        A loaded scenario (see :func:`rosefly.sim.scenario.load_scenario`).
     logs_dir : path
         Folder for the MCAP log (created if missing).
     log_name : str, optional
@@ -182,7 +182,7 @@ def fly(scenario: Scenario, *, logs_dir: Path | str = "logs", log_name: str | No
     should_stop : callable, optional
         Asked before every guidance tick; when it returns True the vehicles still flying end
         ``interrupted`` and the log is closed as usual (a batch's SIGINT/SIGTERM, see
-        :mod:`sim.runs.interrupts`).
+        :mod:`rosefly.sim.runs.interrupts`).
 
     Returns
     -------

@@ -9,7 +9,7 @@ vehicle's state messages after its own fields. When the vehicle is done, each me
 A meter is made per vehicle by a factory, ``factory(context) -> Meter``, from a
 :class:`MeterContext`. The built-in meters, in this order:
 
-* the exposure meter (:class:`sim.exposure_meter.ExposureMeter`): the log columns
+* the exposure meter (:class:`rosefly.sim.exposure_meter.ExposureMeter`): the log columns
   ``exposure_rate``, ``exposure_planar``, ``exposure_slant``, ``arc_length`` and the report fields
   ``realised_planar``, ``realised_slant``, ``realised_time``, ``flown_length``;
 * :class:`HoldsMeter`: ``max_altitude_error``, ``max_airspeed_error`` (no log columns);

@@ -4,7 +4,7 @@ A scenario names the threats, the vehicles (each with a start, a goal, flight co
 planner options), the wind and the run options. The file format is declared once, below, as
 msgspec structs (:class:`ScenarioFile` and the tables under it) carrying every field's type,
 range, default, unit and description; ``scenarios/scenario.schema.json`` is exported from them
-(:mod:`sim.export_schemas`) and ``scenarios/FORMAT.md`` documents them for users (a test keeps the
+(:mod:`rosefly.sim.export_schemas`) and ``scenarios/FORMAT.md`` documents them for users (a test keeps the
 three in step). Decoding rejects unknown keys, missing keys, wrong types and out-of-range values;
 the checks that span several fields (a goal beyond the capture radius, a guidance rate that divides
 the JSBSim rate and is fast enough for the aircraft's turns, a guidance law that flies the plan, a
@@ -129,12 +129,12 @@ class ScenarioError(ValueError):
 
 @dataclass(frozen=True)
 class PlanOptions:
-    """How a vehicle's path is planned (the keyword arguments of :func:`guidance.plan`).
+    """How a vehicle's path is planned (the keyword arguments of :func:`rosefly.guidance.plan`).
 
     Attributes
     ----------
     method : str
-        One of :data:`guidance.METHODS`: ``"auto"``, ``"closed-form"``, ``"constrained"``, ``"direct"``.
+        One of :data:`rosefly.guidance.METHODS`: ``"auto"``, ``"closed-form"``, ``"constrained"``, ``"direct"``.
     max_length : float or None
         Fuel limit: the path is no longer than this, m.
     length : float or None
@@ -149,7 +149,7 @@ class PlanOptions:
     max_range: float | None = None
 
     def kwargs(self) -> dict[str, Any]:
-        """Keyword arguments for :func:`guidance.plan`."""
+        """Keyword arguments for :func:`rosefly.guidance.plan`."""
         return {"method": self.method, "max_length": self.max_length, "length": self.length,
                 "max_range": self.max_range}
 
@@ -271,7 +271,7 @@ class Scenario:
     origin_lat, origin_lon : float
         Geodetic position of the local east-north-up origin, deg.
     threats : tuple of guidance.Threat
-        :class:`guidance.Radar` / :class:`guidance.PassiveSensor`, positions in m, with ``up`` (m above
+        :class:`rosefly.guidance.Radar` / :class:`rosefly.guidance.PassiveSensor`, positions in m, with ``up`` (m above
         sea level) and ``power`` set.
     vehicles : tuple of VehicleSpec
     wind : Wind
@@ -636,7 +636,7 @@ def _check_aircraft(source: str, i: int, v: VehicleSpec, wind: Wind, run: RunOpt
 
 def _check_extent(source: str, threats: Sequence[guidance.Threat], vehicles: Sequence[VehicleSpec]) -> None:
     """Every threat, start and goal near enough to the origin for the planar exposure to hold to 0.1%
-    (:func:`aircraft.geodesy.planar_extent` of the largest range exponent among the threats)."""
+    (:func:`rosefly.aircraft.geodesy.planar_extent` of the largest range exponent among the threats)."""
     from rosefly.aircraft.geodesy import PLANAR_EXPOSURE_TOLERANCE, planar_extent
 
     exponent = max(t.exponent for t in threats)
@@ -783,7 +783,7 @@ def plan_vehicle(scenario: Scenario, index: int) -> guidance.Plan:
     Returns
     -------
     guidance.Plan
-        The plan of :func:`guidance.plan` for the vehicle's start, goal and options against all the
+        The plan of :func:`rosefly.guidance.plan` for the vehicle's start, goal and options against all the
         scenario's threats.
 
     Raises
@@ -791,7 +791,7 @@ def plan_vehicle(scenario: Scenario, index: int) -> guidance.Plan:
     IndexError
         For an index outside the scenario's vehicles.
     ScenarioError
-        When the planner cannot solve the problem (a :class:`guidance.PlanningError`), naming the
+        When the planner cannot solve the problem (a :class:`rosefly.guidance.PlanningError`), naming the
         file and ``vehicles[index].plan``.
     """
     if not 0 <= index < len(scenario.vehicles):

@@ -1,7 +1,7 @@
 """The rosefly command line: every command and option, in-process and as the installed console script.
 
 Printed values are checked against computations that do not go through the code that printed them:
-the MCAP logs read back with the ``mcap`` library directly (not :mod:`sim.logs.reader`), Gauss-Legendre
+the MCAP logs read back with the ``mcap`` library directly (not :mod:`rosefly.sim.logs.reader`), Gauss-Legendre
 quadrature of the exposure along the logged chords, the closed-form radar optimum integrated here
 with ``scipy.integrate.quad`` from the shape equation (Hebert Eq. 3.4), the dissertation's Table 5.1,
 WGS84 geodesy written here, the Rerun recordings read back with Rerun, and the PNGs' own headers and

@@ -93,7 +93,7 @@ class ThreatRecord:
     exponent: int
 
     def to_threat(self) -> Threat:
-        """The :class:`guidance.Threat` this record describes."""
+        """The :class:`rosefly.guidance.Threat` this record describes."""
         try:
             cls = _THREAT_TYPES[self.kind]
         except KeyError:

@@ -69,7 +69,7 @@ class SummaryError(ValueError):
 class VehicleRecord:
     """What one vehicle planned and what it realised: a flight's report, and a summary's entry.
 
-    A flight (:func:`sim.flight.fly`) fills every field. A record read from a summary holds what
+    A flight (:func:`rosefly.sim.flight.fly`) fills every field. A record read from a summary holds what
     the file holds: None for a number that was not finite; a baseline records only ``status``
     and the compared quantities, the rest None.
 
@@ -80,7 +80,7 @@ class VehicleRecord:
     aircraft : str
         JSBSim model.
     status : str
-        ``arrived``, ``missed``, ``timeout`` or ``failed: <why>`` (see :mod:`sim.flight`).
+        ``arrived``, ``missed``, ``timeout`` or ``failed: <why>`` (see :mod:`rosefly.sim.flight`).
     method : str
         Planner of its plan.
     guidance_law : str
@@ -115,7 +115,7 @@ class VehicleRecord:
     plan_message : str
         The planner's note when it stopped early (``Plan.message``), else empty.
     extra : mapping of str to float
-        Report fields of meters beyond the built-in ones (see :mod:`sim.meters`), in meter order.
+        Report fields of meters beyond the built-in ones (see :mod:`rosefly.sim.meters`), in meter order.
     """
 
     name: str

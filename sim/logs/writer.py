@@ -278,7 +278,7 @@ class FlightLogWriter:
         Parameters
         ----------
         threats : Sequence[guidance.Threat]
-            Radars and passive sensors; position m, power as in :class:`guidance.Threat`.
+            Radars and passive sensors; position m, power as in :class:`rosefly.guidance.Threat`.
         """
         self._check_open("log_threats")
         if self._threats_logged:

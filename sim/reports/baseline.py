@@ -2,9 +2,9 @@
 
 For every vehicle of every scenario the baseline records its status and the realised quantities
 of :data:`QUANTITIES` (planar and slant exposure, miss distance, flight time), with the
-tolerances a run may move them by; :mod:`sim.reports.regress` compares a run with it. The file is
+tolerances a run may move them by; :mod:`rosefly.sim.reports.regress` compares a run with it. The file is
 JSON, declared below as :class:`BaselineFile` (``scenarios/baseline.schema.json`` is exported from
-it by :mod:`sim.export_schemas`)::
+it by :mod:`rosefly.sim.export_schemas`)::
 
     {
       "version": 1,
@@ -20,7 +20,7 @@ it by :mod:`sim.export_schemas`)::
       }
     }
 
-Scenarios are keyed by their file (:func:`sim.logs.summary.scenario_key`: a POSIX path relative
+Scenarios are keyed by their file (:func:`rosefly.sim.logs.summary.scenario_key`: a POSIX path relative
 to the working directory, the repository root, when it lies below it). A tolerance allows
 ``max(abs, rel * |baseline value|)`` (units of the quantity: m**-3 for the exposure of radars of
 power 1, m, s); a scenario's own ``tolerances`` replace the defaults of the quantities they name.
@@ -51,7 +51,7 @@ __all__ = ["QUANTITIES", "QUANTITY_UNITS", "DEFAULT_TOLERANCES", "BASELINE_VERSI
 
 QUANTITY_UNITS = {"realised_planar": "m**-3 for radars of power 1", "realised_slant": "m**-3 for radars of power 1",
                   "miss_distance": "m", "flight_time": "s"}
-"""The compared quantities (fields of :class:`sim.logs.summary.VehicleRecord`) and their units, in table order."""
+"""The compared quantities (fields of :class:`rosefly.sim.logs.summary.VehicleRecord`) and their units, in table order."""
 
 QUANTITIES = tuple(QUANTITY_UNITS)
 """The compared quantities, in table order."""
@@ -210,7 +210,7 @@ class Baseline:
     tolerances : mapping of str to Tolerance
         Default tolerance of every quantity of :data:`QUANTITIES`.
     scenarios : mapping of str to BaselineEntry
-        By scenario key (see :func:`sim.logs.summary.scenario_key`).
+        By scenario key (see :func:`rosefly.sim.logs.summary.scenario_key`).
     note : str or None
         Free text kept at the top of the file.
     """
@@ -339,7 +339,7 @@ def baseline_from_records(records: Mapping[str, ScenarioRecord], previous: Basel
     Parameters
     ----------
     records : mapping of str to sim.logs.summary.ScenarioRecord
-        The run, by scenario key (see :func:`sim.logs.summary.scenario_key`); none may hold an error.
+        The run, by scenario key (see :func:`rosefly.sim.logs.summary.scenario_key`); none may hold an error.
     previous : Baseline, optional
         The baseline being replaced: its default tolerances, and the per-scenario overrides and
         notes of the scenarios still present, are kept.

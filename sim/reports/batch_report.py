@@ -1,6 +1,6 @@
 """The batch report: ``report.md``, a run summary's table and each scenario's picture, in Markdown.
 
-Written from a :class:`sim.logs.summary.RunSummary` (a batch's, or ``summary.json`` read back),
+Written from a :class:`rosefly.sim.logs.summary.RunSummary` (a batch's, or ``summary.json`` read back),
 with links relative to the report so that it reads on a code-hosting page. Plain text: no
 drawing library is imported (the pictures are the batch's PNGs).
 """
@@ -125,8 +125,8 @@ def batch_report(summary: RunSummary, out_dir: Path, *, root: Path | None = None
     Parameters
     ----------
     summary : RunSummary
-        A batch's summary (:meth:`sim.runs.batch.BatchResult.summary`, or
-        :func:`sim.logs.summary.read_summary`). Values a record lacks show as a dash.
+        A batch's summary (:meth:`rosefly.sim.runs.batch.BatchResult.summary`, or
+        :func:`rosefly.sim.logs.summary.read_summary`). Values a record lacks show as a dash.
     out_dir : pathlib.Path
         Folder of the report (created if needed).
     root : pathlib.Path, optional

@@ -130,7 +130,7 @@ def _finish_map(ax, title: str, xlabel: str, ylabel: str, legend_size: str) -> N
 
 
 def radar_versus_passive(fig: Figure) -> None:
-    """Radar and passive-sensor optima between the same end points, from :func:`guidance.plan`."""
+    """Radar and passive-sensor optima between the same end points, from :func:`rosefly.guidance.plan`."""
     axes = fig.subplots(1, 3)
     start = (0.0, 1.0)  # Ro = 1, due north of the threat
     for ax, (ratio, theta_deg) in zip(axes, ((1.0, 45.0), (2.0, 30.0), (3.0, 55.0))):

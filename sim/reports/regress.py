@@ -2,12 +2,12 @@
 
 For every vehicle of every scenario the baseline records its status and four realised
 quantities: planar and slant exposure, miss distance and flight time. A run (scenario files
-flown by :func:`sim.runs.batch.run_batch`, or a batch's ``summary.json``, read as the
-:class:`sim.logs.summary.ScenarioRecord` of each scenario) is compared with it: a
+flown by :func:`rosefly.sim.runs.batch.run_batch`, or a batch's ``summary.json``, read as the
+:class:`rosefly.sim.logs.summary.ScenarioRecord` of each scenario) is compared with it: a
 quantity that moved by more than its tolerance, a changed status, a scenario that could not be
 flown, or a scenario or vehicle present on one side only is a regression.
 
-The baseline file (its format, tolerances and scenario keys) is :mod:`sim.reports.baseline`.
+The baseline file (its format, tolerances and scenario keys) is :mod:`rosefly.sim.reports.baseline`.
 """
 
 from __future__ import annotations

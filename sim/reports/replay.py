@@ -110,7 +110,7 @@ def recording_id(log_path: Path) -> str:
 def body_quaternions(heading: np.ndarray, pitch: np.ndarray, bank: np.ndarray) -> np.ndarray:
     """Body-to-ENU rotations ``(x, y, z, w)``, shape (N, 4), for body axes x forward, y left, z up.
 
-    The same rotation as :func:`sim.logs.writer.attitude_quaternion` (intrinsic z-y-x: yaw
+    The same rotation as :func:`rosefly.sim.logs.writer.attitude_quaternion` (intrinsic z-y-x: yaw
     ``pi/2 - heading``, then ``-pitch``, then ``+bank``), vectorised. Inputs in rad; non-finite
     attitudes give the identity so that a diverged step still has a valid transform.
     """
@@ -278,7 +278,7 @@ def write_recording(log: FlightLog, out: Path, *, rec_id: str | None = None) -> 
     Parameters
     ----------
     log : FlightLog
-        From :func:`sim.logs.reader.read_flight_log`.
+        From :func:`rosefly.sim.logs.reader.read_flight_log`.
     out : pathlib.Path
         The .rrd file to write (parent directories are created; an existing file is replaced
         once the new one is complete: it is written to ``<out>.partial`` and renamed).
@@ -336,7 +336,7 @@ def replay(log_path: Path, out: Path | None = None, *, spawn: bool = False) -> P
     Parameters
     ----------
     log_path : pathlib.Path
-        An MCAP flight log written by :class:`sim.logs.writer.FlightLogWriter`.
+        An MCAP flight log written by :class:`rosefly.sim.logs.writer.FlightLogWriter`.
     out : pathlib.Path, optional
         The .rrd to write; by default next to the log with the same stem (``x.mcap`` -> ``x.rrd``).
     spawn : bool

@@ -1,10 +1,10 @@
 """Batches: many scenario files flown by an executor, summarised as summary.json and summary.csv.
 
 Each scenario is loaded and flown by one call of :func:`fly_and_record` on an executor: by default
-one worker process per job (see :mod:`sim.runs.executors`), or any
+one worker process per job (see :mod:`rosefly.sim.runs.executors`), or any
 :class:`concurrent.futures.Executor` given. A scenario that
 fails (bad file, trim failure, a worker that died) is recorded with its error and traceback and
-does not stop the others. The summary (:mod:`sim.logs.summary`) lists every scenario in file
+does not stop the others. The summary (:mod:`rosefly.sim.logs.summary`) lists every scenario in file
 order; apart from the batch's wall time, the same batch gives the same ``summary.json``.
 
 What happens when:
@@ -28,8 +28,8 @@ What happens when:
   recording, with ``replay``) present. Anything else is flown again.
 * **Two scenarios, one log name**: log names are unique by construction (:func:`log_stems`), and
   a file given twice (relative and absolute, through a link) is flown once.
-* **Two batches, one logs folder**: the folder is locked for the batch (:mod:`sim.runs.lock`); a
-  second batch into it is refused with :class:`sim.runs.lock.LogsFolderBusy` (exit status 2).
+* **Two batches, one logs folder**: the folder is locked for the batch (:mod:`rosefly.sim.runs.lock`); a
+  second batch into it is refused with :class:`rosefly.sim.runs.lock.LogsFolderBusy` (exit status 2).
 """
 
 from __future__ import annotations
@@ -163,7 +163,7 @@ def fly_and_record(file: str, logs_dir: str, replay: bool = False, pictures: boo
     """Load and fly one scenario file; write its picture (and Rerun recording). Never raises.
 
     Runs on the executor of :func:`run_batch`; the log is ``<logs_dir>/<log_stem>.mcap``
-    (default: the file's stem). Once a stop was requested (:mod:`sim.runs.interrupts`), a call
+    (default: the file's stem). Once a stop was requested (:mod:`rosefly.sim.runs.interrupts`), a call
     returns a ``not started`` record at once, and a flight stops at its next guidance tick and
     returns an ``interrupted`` one (its log closed, no picture drawn).
     """
@@ -304,7 +304,7 @@ def run_batch(paths: Sequence[str | Path] = ("scenarios",), *, jobs: int | None 
         Where the progress bar goes (the command line passes stderr); None: no progress bar.
     executor : concurrent.futures.Executor, optional
         Runs the flights (:func:`fly_and_record` calls); the caller keeps it (it is not shut
-        down). Default :func:`sim.runs.executors.default_executor`, shut down at the end.
+        down). Default :func:`rosefly.sim.runs.executors.default_executor`, shut down at the end.
     resume : bool
         Skip the scenarios whose complete records are in the folder's summary (module docstring).
 

@@ -1,13 +1,13 @@
 """Executors that fly a batch's scenarios: a process pool by default, or the calling thread.
 
-:func:`sim.runs.batch.run_batch` takes any :class:`concurrent.futures.Executor` (a thread pool, a
+:func:`rosefly.sim.runs.batch.run_batch` takes any :class:`concurrent.futures.Executor` (a thread pool, a
 cluster's executor); this module holds the default choice. Flights in threads share one
 interpreter and gain little (two flights in two threads took 0.85 of their time one after the
 other), so the default is one worker process per job, and the calling thread itself for one job
 (no process to start, and a failure's traceback points into this process).
 
-The pool's workers are set up by :func:`sim.runs.interrupts.worker_init`: they ignore SIGINT,
-stop their flight on :data:`sim.runs.interrupts.STOP_SIGNAL`, and die with the batch's process.
+The pool's workers are set up by :func:`rosefly.sim.runs.interrupts.worker_init`: they ignore SIGINT,
+stop their flight on :data:`rosefly.sim.runs.interrupts.STOP_SIGNAL`, and die with the batch's process.
 """
 
 from __future__ import annotations

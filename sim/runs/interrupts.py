@@ -1,6 +1,6 @@
 """Stopping a batch on SIGINT or SIGTERM, in the batch's process and in its worker processes.
 
-One flag per process, :func:`stop_requested`, asked by :func:`sim.flight.fly` before every guidance
+One flag per process, :func:`stop_requested`, asked by :func:`rosefly.sim.flight.fly` before every guidance
 tick. In the batch's own process :func:`catch_stop_signals` sets it on SIGINT and SIGTERM (no
 ``KeyboardInterrupt``: the batch goes on to collect the flights that were running and write its
 summary). In a worker (:func:`worker_init`, the process pool's initializer):
