@@ -96,7 +96,16 @@ def _cmd_fly(args: argparse.Namespace) -> int:
     scenario = load_scenario(args.scenario)
     for stale in sweep_stale(Path(args.logs)):  # what runs killed in this folder left behind
         print(f"rosefly: removed {stale}, left by a run that died", file=sys.stderr)
-    result = fly(scenario, logs_dir=args.logs)  # a storage error stops it at once (exit status 3)
+    from .runs.interrupts import catch_stop_signals, clear_stop, stop_requested, stop_signal
+
+    clear_stop()
+    with catch_stop_signals():  # Ctrl-C or kill: the flight stops at its next tick and closes its log
+        result = fly(scenario, logs_dir=args.logs, should_stop=stop_requested)  # a storage error: exit 3
+    if stop_requested():
+        print(format_table([v.to_dict() for v in result.vehicles], REPORT_COLUMNS))
+        print(f"rosefly: interrupted by {stop_signal()}; the log {result.log_path} is closed with status "
+              "interrupted", file=sys.stderr)
+        return 130  # 128 + SIGINT, as for a batch
     png = rrd = None
     failed_output: OSError | None = None
     try:  # the log is complete: a picture or recording that fails keeps the flight's results

@@ -190,3 +190,30 @@ def test_workers_die_with_a_batch_killed_outright(folder, tmp_path):
     closed = sorted(logs.glob("long_*.mcap"))
     assert [p.name for p in closed] == ["long_0.mcap", "long_1.mcap"] and not list(logs.glob("*.partial"))
     assert [read_flight_log(p).statuses for p in closed] == [{"c172": "interrupted"}] * 2
+
+
+@pytest.mark.parametrize("how", ["SIGINT", "SIGTERM"])
+def test_a_signal_stops_fly_and_closes_its_log_as_interrupted(folder, tmp_path, how):
+    """``rosefly fly`` of a long flight: the flight stops at its next tick, the log is final and says
+    interrupted, the results are printed and the exit status is 130."""
+    logs = tmp_path / "logs"
+    env = {**os.environ, "OPENBLAS_NUM_THREADS": "1"}
+    run = subprocess.Popen([*ROSEFLY, "fly", str(folder / "long_0.toml"), "--logs", str(logs)],
+                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env,
+                           start_new_session=True)
+    _wait_for(lambda: (logs / "long_0.mcap.partial").exists(), 60.0, "log being written", run)
+    time.sleep(0.5)  # well into the flight (about 3800 s of flight in all)
+    if how == "SIGINT":
+        os.killpg(run.pid, signal.SIGINT)
+    else:
+        run.send_signal(signal.SIGTERM)
+    sent = time.monotonic()
+    out, err = run.communicate(timeout=PROMPT)
+    assert time.monotonic() - sent < PROMPT
+    assert run.returncode == 130, err
+    assert f"interrupted by {how}" in err and "Traceback" not in err
+    assert "interrupted" in out  # the results table
+    log = read_flight_log(logs / "long_0.mcap")
+    assert log.statuses == {"c172": "interrupted"} and not log.failed
+    assert not (logs / "long_0.mcap.partial").exists()
+    assert 0.0 < log.vehicles["c172"].states["time"][-1] < 3000.0
