@@ -1079,8 +1079,10 @@ def test_console_errors_exit_2_without_traceback(console, workspace):
                          ("replay_spawn", "cannot open the Rerun viewer: no display"),
                          ("figures_blocked", str(tmp / "a_file"))):
         done = console[name]
-        assert done.returncode == 2 and done.stderr.startswith("rosefly: error: ") and needle in done.stderr, name
-        assert "Traceback" not in done.stderr and done.stdout == "", name
+        # Matplotlib's one-off notice on a machine without its font cache is not ours: leave it out.
+        lines = [line for line in done.stderr.splitlines() if not line.startswith("Matplotlib is building")]
+        assert done.returncode == 2 and len(lines) == 1 and lines[0].startswith("rosefly: error: "), name
+        assert needle in lines[0] and "Traceback" not in done.stderr and done.stdout == "", name
     assert not (tmp / "spawn.rrd").exists()  # --spawn without a display fails before writing anything
     assert not (tmp / "batch_logs").exists()
 

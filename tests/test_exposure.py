@@ -79,3 +79,20 @@ def test_bad_paths_are_rejected():
         g.path_exposure([[0.0, 1.0], [np.nan, 2.0]], g.Radar(0.0, 0.0))
     with pytest.raises(ValueError, match="power"):
         g.Radar(0.0, 0.0, power=-1.0)
+
+
+@pytest.mark.parametrize("path, message", [
+    ([[0.0, 1.0, 2.0], [3.0, 4.0, 5.0]], r"^a path is an \(N, 2\) array .* got shape \(2, 3\)$"),  # east/north/up
+    ([[1.0, 1.0]], r"^a path is an \(N, 2\) array .* got shape \(1, 2\)$"),  # one point
+    ([1.0, 2.0, 3.0], r"^a path is an \(N, 2\) array .* got shape \(3,\)$"),
+    ([[1.0, 1.0], [None, 2.0]], r"^a path must contain only finite coordinates$"),  # None becomes nan
+    ([[1.0, 1.0], [math.inf, 2.0]], r"^a path must contain only finite coordinates$"),
+])
+def test_a_path_that_is_not_n_by_2_finite_points_is_refused(path, message):
+    with pytest.raises(ValueError, match=message):
+        g.path_exposure(path, [g.Radar(0.0, 0.0)])
+
+
+def test_exposure_needs_a_threat():
+    with pytest.raises(ValueError, match=r"^at least one threat is needed to evaluate exposure$"):
+        g.path_exposure([[1.0, 1.0], [2.0, 2.0]], [])

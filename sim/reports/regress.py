@@ -152,7 +152,7 @@ def read_records(path: str | Path, root: str | Path | None = None) -> dict[str, 
 
 
 def collect_records(paths: Sequence[str | Path], *, jobs: int | None = None, logs_dir: str | Path = "logs/regress",
-                    progress: Any = sys.stderr) -> dict[str, ScenarioRecord]:
+                    progress: Any = "stderr") -> dict[str, ScenarioRecord]:
     """Results of the scenario files and folders in ``paths`` (flown) and of the ``.json`` summaries (read).
 
     Parameters
@@ -164,7 +164,8 @@ def collect_records(paths: Sequence[str | Path], *, jobs: int | None = None, log
     logs_dir : path
         Folder of the flights' logs and the batch's summaries.
     progress : text stream or None
-        Where the batch's progress bar goes.
+        Where the batch's progress bar goes; ``"stderr"`` (the default) is ``sys.stderr`` as it is
+        when the function is called (not when the module was imported: a test runner swaps it).
 
     Returns
     -------
@@ -197,7 +198,8 @@ def collect_records(paths: Sequence[str | Path], *, jobs: int | None = None, log
     if scenario_paths:
         from ..runs.batch import run_batch  # flies JSBSim; a comparison of summaries never needs it
 
-        result = run_batch(scenario_paths, jobs=jobs, logs_dir=logs_dir, pictures=False, progress=progress)
+        stream = sys.stderr if progress == "stderr" else progress
+        result = run_batch(scenario_paths, jobs=jobs, logs_dir=logs_dir, pictures=False, progress=stream)
         if result.interrupted:  # its summary is written; a part of the run is no comparison (exit status 130)
             raise KeyboardInterrupt(result.interrupted)
         add(records_from_summary(result.summary(), str(result.logs_dir / SUMMARY_JSON)),

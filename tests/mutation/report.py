@@ -237,7 +237,9 @@ def write_survivors(folder: Path, modules: dict[str, list[Mutant]], excused: dic
     for path, mutants in modules.items():
         module = path.removesuffix(".py").replace("/", ".")
         survivors = [m for m in mutants if m.status in SURVIVING and m.name not in excused]
-        text = [f"# {module}: {len(survivors)} surviving of {len(mutants)} mutants\n"]
+        unchecked = sum(1 for m in mutants if m.status in UNCHECKED)
+        text = [f"# {module}: {len(survivors)} surviving of {len(mutants)} mutants"
+                + (f" ({unchecked} not checked)" if unchecked else "") + "\n"]
         for mutant in survivors:
             line = source_line(mutant)
             text.append(f"\n## {mutant.name} [{mutant.status}] {path}:{line or '?'}\n{mutant.diff}\n")
