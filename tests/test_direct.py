@@ -11,28 +11,12 @@ from rosefly import guidance as g
 from rosefly.guidance.direct import _make_family, _normalised, _Objective, plan_direct, solve_direct
 from rosefly.guidance.exposure import segment_exposure_gradient
 
+from quadrature import quadrature_exposure
+
 pytestmark = pytest.mark.filterwarnings("error::rosefly.guidance.PlanningWarning")  # every warning is asserted
 
 RADAR = g.Radar(0.0, 0.0)
 START = (1.0, 0.0)
-
-# Gauss-Legendre nodes and weights on [0, 1]: an exposure quadrature independent of guidance.exposure
-_NODES, _WEIGHTS = np.polynomial.legendre.leggauss(8)
-_NODES, _WEIGHTS = 0.5 * (_NODES + 1.0), 0.5 * _WEIGHTS
-
-
-def _quadrature_exposure(path, threats):
-    """Exposure of a polyline by 8-point Gauss-Legendre quadrature on every segment."""
-    path = np.asarray(path, dtype=float)
-    a, b = path[:-1], path[1:]
-    points = a[:, None, :] + _NODES[None, :, None] * (b - a)[:, None, :]
-    lengths = np.hypot(*(b - a).T)
-    total = 0.0
-    for t in threats:
-        r2 = np.sum((points - t.position) ** 2, axis=-1)
-        total += float(np.sum(lengths * np.sum(_WEIGHTS * t.power / r2 ** (t.exponent // 2), axis=1)))
-    return total
-
 
 def _goal(theta_f_deg, rf=1.0):
     t = math.radians(theta_f_deg)
@@ -259,7 +243,7 @@ def test_two_radars_no_worse_than_straight_line_or_either_side():
     p = _stops_early(lambda: g.plan(TWO_START, TWO_GOAL, TWO, max_length=TWO_FUEL))
     assert p.method == "direct" and not p.diagnostics["polar"]
     # the plan's cost is the exposure of its path (quadrature: observed 8.9e-16; 10x)
-    assert p.cost == pytest.approx(_quadrature_exposure(p.path, TWO), rel=1e-14, abs=0.0)
+    assert p.cost == pytest.approx(quadrature_exposure(p.path, TWO), rel=1e-14, abs=0.0)
     assert p.length <= TWO_FUEL * (1 + 1e-9)
     assert p.cost <= g.path_exposure([TWO_START, TWO_GOAL], TWO)
     bump = np.sin(np.pi * np.linspace(0.0, 1.0, 11)[1:-1])

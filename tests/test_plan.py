@@ -7,25 +7,9 @@ import pytest
 
 from rosefly import guidance as g
 
+from quadrature import quadrature_exposure
+
 pytestmark = pytest.mark.filterwarnings("error::rosefly.guidance.PlanningWarning")
-
-# Gauss-Legendre nodes and weights on [0, 1]: an exposure quadrature independent of guidance.exposure
-_NODES, _WEIGHTS = np.polynomial.legendre.leggauss(8)
-_NODES, _WEIGHTS = 0.5 * (_NODES + 1.0), 0.5 * _WEIGHTS
-
-
-def _quadrature_exposure(path, threats):
-    """Exposure of a polyline by 8-point Gauss-Legendre quadrature on every segment."""
-    path = np.asarray(path, dtype=float)
-    a, b = path[:-1], path[1:]
-    points = a[:, None, :] + _NODES[None, :, None] * (b - a)[:, None, :]
-    lengths = np.hypot(*(b - a).T)
-    total = 0.0
-    for t in threats:
-        r2 = np.sum((points - t.position) ** 2, axis=-1)
-        total += float(np.sum(lengths * np.sum(_WEIGHTS * t.power / r2 ** (t.exponent // 2), axis=1)))
-    return total
-
 
 def _w_map_exposure(threat, start, points):
     """Exposure along the optimum from ``start`` to each point of it, by hand (Sec. 3.3).
@@ -60,7 +44,7 @@ def test_random_plans_are_consistent():
         exact = float(_w_map_exposure(threat, start, [goal])[0])
         assert p.method == "closed-form"
         # the plan's cost is the exposure of its polyline (quadrature: observed 9.6e-14; 10x) ...
-        assert p.cost == pytest.approx(_quadrature_exposure(p.path, [threat]), rel=1e-12, abs=0.0)
+        assert p.cost == pytest.approx(quadrature_exposure(p.path, [threat]), rel=1e-12, abs=0.0)
         # ... which samples the optimum finely: observed 1.8e-7 above the exact optimum; 5x
         assert p.cost == pytest.approx(exact, rel=1e-6, abs=0.0) and p.cost >= exact
         assert p.diagnostics["exact_cost"] == pytest.approx(exact, rel=1e-14, abs=0.0)  # observed 6.7e-16; 15x
