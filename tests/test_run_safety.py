@@ -120,7 +120,7 @@ def test_summaries_are_renamed_into_place(tmp_path):
     write_summary(result.summary(), tmp_path / "logs")
     for name, inode in inodes.items():  # a new file renamed over the old one, not the old one rewritten
         assert (tmp_path / "logs" / name).stat().st_ino != inode
-    assert not [p for p in (tmp_path / "logs").iterdir() if p.name.endswith(".tmp")]
+    assert not [p for p in (tmp_path / "logs").iterdir() if p.name.endswith((".tmp", ".partial"))]
     assert read_summary(tmp_path / "logs" / "summary.json") == result.summary()
 
 

@@ -38,6 +38,8 @@ from dataclasses import dataclass, field, fields
 from pathlib import Path, PurePosixPath
 from typing import Any
 
+from .files import atomic_output
+
 __all__ = ["SUMMARY_JSON", "SUMMARY_CSV", "REPORT_FIELDS", "SummaryError", "VehicleRecord", "ScenarioRecord",
            "BatchInfo", "RunSummary", "strict_json", "write_summary", "parse_summary", "read_summary",
            "scenario_key", "atomic_write_text"]
@@ -273,19 +275,11 @@ def _csv_fields(summary: RunSummary) -> tuple[str, ...]:
 
 
 def atomic_write_text(path: Path, text: str) -> Path:
-    """Write ``text`` (UTF-8) to ``path`` through a temporary file in the same folder, renamed over
-    ``path`` when complete: ``path`` holds the old content or the new one, never a part."""
+    """Write ``text`` (UTF-8) to ``path`` through :func:`~rosefly.sim.logs.files.atomic_output`:
+    ``path`` holds the old content or the new one, never a part."""
     path = Path(path)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    try:
-        with open(tmp, "w", encoding="utf-8", newline="") as f:
-            f.write(text)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
+    with atomic_output(path) as f:
+        f.write(text.encode("utf-8"))
     return path
 
 
