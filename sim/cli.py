@@ -29,6 +29,7 @@ from typing import TYPE_CHECKING
 
 from .logs.files import is_storage_error
 from .logs.summary import strict_json
+from .runs.interrupts import INTERRUPTED_STATUS
 from .reports.tables import Column, format_table
 
 if TYPE_CHECKING:
@@ -105,7 +106,7 @@ def _cmd_fly(args: argparse.Namespace) -> int:
         print(format_table([v.to_dict() for v in result.vehicles], REPORT_COLUMNS))
         print(f"rosefly: interrupted by {stop_signal()}; the log {result.log_path} is closed with status "
               "interrupted", file=sys.stderr)
-        return 130  # 128 + SIGINT, as for a batch
+        return INTERRUPTED_STATUS
     png = rrd = None
     failed_output: OSError | None = None
     try:  # the log is complete: a picture or recording that fails keeps the flight's results
@@ -158,7 +159,7 @@ def _cmd_batch(args: argparse.Namespace) -> int:
                   f"{result.logs_dir}, not flown again")
     if result.interrupted:
         print(f"rosefly: interrupted by {result.interrupted}; the summary lists what finished", file=sys.stderr)
-        return 130  # 128 + SIGINT, the shell's convention, for SIGTERM too
+        return INTERRUPTED_STATUS  # 128 + SIGINT, the shell's convention, for SIGTERM too
     return 0 if result.ok else 1
 
 
@@ -295,7 +296,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             return args.run(args)
         except KeyboardInterrupt as exc:  # Ctrl-C in a command that does not stop by itself (a batch does)
             print(f"rosefly: interrupted{f' by {exc}' if str(exc) else ''}", file=sys.stderr)
-            return 130
+            return INTERRUPTED_STATUS
         except Exception as exc:
             if is_storage_error(exc):  # an output could not be written: full disk, I/O error
                 error, status = exc, 3

@@ -32,10 +32,10 @@ from mcap_protobuf.decoder import DecoderFactory
 
 from rosefly.guidance import PassiveSensor, Radar, Threat
 
+from .files import PARTIAL_SUFFIX
 from .schema import (FLIGHT_STATUS_KEY, METADATA_NAME, SCENARIO_FILE_KEY, SCENARIO_KEY, SCENARIO_MEDIA_TYPE,
                      STATE_FIELDS, STATUS_PREFIX, THREATS_TOPIC, FlightLogError, parse_topic, state_fields_of)
 
-PARTIAL_SUFFIX = ".partial"
 
 __all__ = ["PlanRecord", "ThreatRecord", "VehicleTrack", "FlightLog", "read_flight_log", "recover_partial_log",
            "check_integrity"]
@@ -333,9 +333,8 @@ def recover_partial_log(path: Path) -> FlightLog:
             if decoders[channel.id] is not None:
                 yield None, channel, message, decoders[channel.id](message.data)
 
-    summary_channels = {c.id: c for c in channels.values()}
     try:
-        return _assemble(path, metadata, attachment.data.decode("utf-8"), summary_channels, schemas, decoded())
+        return _assemble(path, metadata, attachment.data.decode("utf-8"), channels, schemas, decoded())
     except Exception as exc:  # noqa: BLE001
         raise FlightLogError(f"{path}: an unfinished flight log that cannot be recovered "
                              f"({type(exc).__name__}: {exc})") from None

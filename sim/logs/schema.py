@@ -33,6 +33,8 @@ from typing import Any
 
 from google.protobuf import descriptor_pb2, descriptor_pool, message_factory
 
+from .files import partial_of
+
 __all__ = [
     "LOOP_FIELDS", "EXPOSURE_FIELDS", "STATE_FIELDS", "WORLD_FRAME", "METADATA_NAME", "SCENARIO_MEDIA_TYPE",
     "THREATS_TOPIC", "FlightLogError", "MessageTypes", "message_types", "check_state_fields", "state_fields_of",
@@ -73,7 +75,6 @@ STATUS_PREFIX = "status."
 RESERVED_KEYS = frozenset({FLIGHT_STATUS_KEY, ERROR_KEY, SCENARIO_KEY, SCENARIO_FILE_KEY})
 NS_PER_S = 1_000_000_000
 
-_PARTIAL_SUFFIX = ".partial"
 _TOPIC = re.compile(r"/vehicles/(?P<vehicle>[^/]+)/(?P<kind>state|plan)")
 _FIELD_NAME = re.compile(r"[a-z][a-z0-9_]*")
 
@@ -109,8 +110,8 @@ def parse_topic(topic: str) -> tuple[str, str] | None:
 
 
 def partial_path(path: Path) -> Path:
-    """Where the log for ``path`` is written until it is complete: ``<path>.partial``."""
-    return path.with_name(path.name + _PARTIAL_SUFFIX)
+    """Where the log for ``path`` is written until it is complete: ``<path>.partial`` (:func:`partial_of`)."""
+    return partial_of(path)
 
 
 def check_state_fields(fields: Sequence[str]) -> tuple[str, ...]:

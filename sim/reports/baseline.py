@@ -31,7 +31,6 @@ the field (``scenarios.<key>.vehicles.<name>.status``) and what is allowed.
 
 import json
 import math
-import os
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -40,7 +39,7 @@ from typing import Annotated, Any, Literal
 import msgspec
 
 from ..file_schema import FieldError, FileStruct, decode, number, part, text
-from ..logs.summary import ScenarioRecord, VehicleRecord, scenario_key
+from ..logs.summary import ScenarioRecord, VehicleRecord, atomic_write_text, scenario_key
 
 # No `from __future__ import annotations` here: the file format's annotations are evaluated when
 # its classes are made, so that a field's metadata can use the names of this module.
@@ -379,8 +378,4 @@ def write_baseline(path: str | Path, baseline: Baseline) -> Path:
         ``path``.
     """
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    partial = path.with_name(path.name + ".partial")
-    partial.write_text(json.dumps(baseline.to_dict(), indent=2) + "\n", encoding="utf-8")
-    os.replace(partial, path)
-    return path
+    return atomic_write_text(path, json.dumps(baseline.to_dict(), indent=2) + "\n")  # creates the folder
