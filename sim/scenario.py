@@ -75,7 +75,7 @@ THREAT_KINDS: dict[str, type[guidance.Threat]] = {"radar": guidance.Radar, "pass
 """Values accepted for ``threats[i].kind`` and the threat class each one builds."""
 
 # Limits on values, used by the file format below (FORMAT.md documents them; tests keep it in step).
-_MAX_COORDINATE = 1.0e6  # m: the flat east-north-up frame is only sensible within ~1000 km
+_MAX_COORDINATE = 1.0e6  # m: a sanity bound of the file format; the real limit is _check_extent's
 _ALTITUDE_RANGE = (100.0, 20_000.0)  # m above sea level
 _THREAT_UP_RANGE = (-500.0, 20_000.0)  # m above sea level
 _MAX_SPEED = 1000.0  # m/s true airspeed
@@ -314,7 +314,8 @@ class World(FileStruct, kw_only=True):
     """Where the local east-north-up frame lies on the Earth."""
 
     origin: Annotated[Origin, part("the frame origin { lat, lon } in deg",
-                                   "Origin of the flat local frame; keep positions within about 1000 km of it")]
+                                   "Origin of the azimuthal equidistant projection; threats, starts and goals must lie within "
+                                   "250 km of it with a radar, 440 km with passive sensors only")]
 
 
 class ThreatTable(FileStruct, kw_only=True):
