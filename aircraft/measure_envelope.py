@@ -87,10 +87,7 @@ def measure_point(model: str, altitude: float, airspeed: float) -> dict:
         entry: dict = {"altitude": altitude, "airspeed": airspeed}
         try:
             straight = _fly(aircraft, altitude, airspeed, None)
-        except TrimError as error:
-            entry.update(trims=False, max_bank=0.0, why=str(error))
-            return entry
-        except ValueError as error:  # outside the sanity box (e.g. below the stall speed)
+        except (TrimError, ValueError) as error:  # ValueError: outside the sanity box (e.g. below the stall speed)
             entry.update(trims=False, max_bank=0.0, why=str(error))
             return entry
         entry.update(trims=True, straight=straight, max_bank=0.0)

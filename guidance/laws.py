@@ -161,7 +161,7 @@ _BUILT_IN = (
 )
 # The preferences a scenario may name among the built-in laws (the path follower is what
 # polylines get, whatever the preference).
-_BUILT_IN_PREFERENCES = ("feedback", "open-loop")
+_BUILT_IN_PREFERENCES = tuple(e.name for e in _BUILT_IN if e.name != FOLLOWER)  # feedback, open-loop
 # The laws tried, in order, when the preferred one cannot fly a plan.
 _FALLBACK = ("feedback", FOLLOWER)
 _registered: list[LawEntry] = []
