@@ -58,7 +58,7 @@ from .planners import plan as plan_problem
 from .problem import PlanningProblem, check_well_posed, optimum_exists
 
 __all__ = ["OBJECTIVES", "CURVE_POINTS", "DIRECT_CURVE_POINTS", "FOLD_MARGIN", "RendezvousError", "VehicleOptimum",
-           "Baseline", "RendezvousCurves", "RendezvousPlan", "VehicleCurve", "vehicle_curve", "rendezvous"]
+           "Baseline", "RendezvousCurves", "RendezvousPlan", "VehicleCurve", "vehicle_curve", "common_interval", "rendezvous"]
 
 OBJECTIVES = ("sum", "max")
 """The composite costs :func:`rendezvous` minimises: the vehicles' total exposure or the worst one's."""
@@ -359,9 +359,16 @@ def _speeds(speeds: float | Sequence[float] | None, count: int) -> tuple[float, 
     return tuple(out)
 
 
-def _common_interval(curves: Sequence[VehicleCurve], speeds: Sequence[float]) -> tuple[
+def common_interval(curves: Sequence[VehicleCurve], speeds: Sequence[float]) -> tuple[
         tuple[float, float], list[tuple[float, float]]]:
-    """The common interval of arrival times, s, and every vehicle's (Proposition 6.2.1)."""
+    """The common interval of arrival times, s, and every vehicle's (Proposition 6.2.1).
+
+    Raises
+    ------
+    RendezvousError
+        The intervals do not overlap (naming the vehicle that arrives earliest at the latest and the
+        one that must arrive first), or none is bounded above.
+    """
     intervals = [(c.min_length / v, c.max_length / v) for c, v in zip(curves, speeds)]
     first = max(range(len(curves)), key=lambda i: intervals[i][0])
     last = min(range(len(curves)), key=lambda i: intervals[i][1])
@@ -517,7 +524,7 @@ def rendezvous(problems: Sequence[PlanningProblem], speeds: float | Sequence[flo
         raise PlanningError(f"names has {len(names)} entries for {len(problems)} vehicles")
     speeds = _speeds(speeds, len(problems))
     curves = [VehicleCurve(p, n) for p, n in zip(problems, names)]
-    (lo, hi), intervals = _common_interval(curves, speeds)
+    (lo, hi), intervals = common_interval(curves, speeds)
     if curve_points is None:
         curve_points = DIRECT_CURVE_POINTS if any(c.method == "direct" for c in curves) else CURVE_POINTS
     if not (isinstance(curve_points, (int, np.integer)) and curve_points >= 3):

@@ -35,6 +35,8 @@ from .logs.files import lock_folder
 from .logs.schema import LOOP_FIELDS
 from .logs.summary import REPORT_FIELDS, VehicleRecord
 from .logs.writer import FlightLogWriter
+from . import arrival_meter  # noqa: F401  (registers the time-of-arrival meter)
+from .arrival_control import arrival_control
 from .meters import Meter, MeterContext, Sample, build_meters
 from .scenario import Scenario, VehicleSpec, plan_vehicle
 
@@ -92,6 +94,10 @@ class FlightResult:
 
 def plan_scenario(scenario: Scenario) -> list[guidance.Plan]:
     """Plans of all vehicles, in order (raises ScenarioError before any flight)."""
+    if scenario.rendezvous is not None:  # lengths and schedules from the rendezvous (sim.rendezvous_mission)
+        from .rendezvous_mission import rendezvous_plans
+
+        return rendezvous_plans(scenario)
     return [plan_vehicle(scenario, i) for i in range(len(scenario.vehicles))]
 
 
@@ -137,6 +143,9 @@ class _Vehicle:
         self.ground_flown = 0.0
         self.steps = 0  # FDM steps flown: time is steps * dt, exact, never a sum of dt
         self.time = 0.0
+        # time-of-arrival control of a scheduled plan (sim.arrival_control): the airspeed command per tick
+        self.speed_control = arrival_control(plan, spec.speed)
+        self.airspeed = spec.speed
 
     def closest_on_chord(self, east: float, north: float) -> float:
         """Ground distance from the goal to the chord flown since the last tick, m."""
@@ -274,7 +283,7 @@ def _loop(vehicles: list[_Vehicle], scenario: Scenario, log: FlightLogWriter,
             _guide(v, log, run.dt, run.capture_radius, limit)
         active = [v for v in active if v.status is None]
         for v in active:
-            v.plane.step(v.turn_rate, v.spec.altitude, v.spec.speed, steps=steps)
+            v.plane.step(v.turn_rate, v.spec.altitude, v.airspeed, steps=steps)
             v.steps += steps
         fdm_steps += steps * len(active)
     return fdm_steps
@@ -299,6 +308,8 @@ def _guide(v: _Vehicle, log: FlightLogWriter, dt: float, capture_radius: float, 
                                       v.limits.max_turn_rate)
     v.turn_rate = turn.turn_rate
     sample = Sample(v.time, east, north, s.up, s, command, turn)
+    if v.speed_control is not None:
+        v.airspeed = v.speed_control(sample)
     for add in v.meter_adds:
         add(sample)
     v.rows.append([v.time, east, north, s.up, s.latitude, s.longitude, s.course, command.course,

@@ -33,6 +33,7 @@ from rosefly.guidance.laws import FOLLOWER
 from rosefly.guidance.registry import LiveNames
 
 from .file_schema import FieldError, FileStruct, decode, number, part, text
+from .rendezvous_spec import RendezvousSpec, RendezvousTable, check_rendezvous, rendezvous_spec
 
 # No `from __future__ import annotations` here: the file format's annotations are evaluated when
 # its classes are made, so that a field's metadata can use the names of this module.
@@ -291,6 +292,7 @@ class Scenario:
     wind: Wind
     run: RunOptions
     source: str = "<string>"
+    rendezvous: RendezvousSpec | None = None  # an isochronous rendezvous (sim.rendezvous_spec); None without
 
 
 # --- the file format, declared once ---------------------------------------------------------------
@@ -430,6 +432,8 @@ class ScenarioFile(FileStruct, kw_only=True):
         msgspec.field(default_factory=Environment))
     run: Annotated[RunTable, part("the [run] table", "How the scenario is flown; all defaults when absent")] = (
         msgspec.field(default_factory=RunTable))
+    rendezvous: Annotated[RendezvousTable, part("the [rendezvous] table", "An isochronous rendezvous of some of the "
+                                                "vehicles; none when absent")] | msgspec.UnsetType = msgspec.UNSET
 
 
 # --- from the file's tables to SI -----------------------------------------------------------------
@@ -708,8 +712,12 @@ def parse_scenario(text: str, source: str = "<string>", path: Path | None = None
     if run.check_feasibility:
         for v, planner in zip(vehicles, planners):
             _check_flight_time(source, v, threats, planner, wind, run)
+    meeting = rendezvous_spec(file.rendezvous, vehicles, lambda field, reason: ScenarioError(source, field, reason))
+    if meeting is not None:
+        check_rendezvous(meeting, vehicles, threats, run, lambda field, reason: ScenarioError(source, field, reason))
     return Scenario(path=path, text=text, name=file.name, description=file.description, origin_lat=origin.lat,
-                    origin_lon=origin.lon, threats=threats, vehicles=vehicles, wind=wind, run=run, source=source)
+                    origin_lon=origin.lon, threats=threats, vehicles=vehicles, wind=wind, run=run, source=source,
+                    rendezvous=meeting)
 
 
 def load_scenario(path: str | Path) -> Scenario:

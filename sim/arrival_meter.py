@@ -1,0 +1,121 @@
+"""The time-of-arrival meter: each rendezvous vehicle's arrival against its schedule.
+
+A plug-in of the flight loop (registered with :func:`rosefly.sim.meters.register_meter` when this
+module is imported, as :mod:`rosefly.sim.flight` does). It meters the vehicles whose plan carries a
+schedule (:func:`rosefly.sim.arrival_control.schedule_of`); other flights get no column and no field.
+
+* log column ``arrival_error``: at every tick the predicted arrival (the time now plus the distance
+  to go along the plan over the ground speed along it) less the scheduled one, s;
+* report fields ``scheduled_arrival`` (s), ``arrival_time`` (s: the time of the closest approach to
+  the goal, interpolated on the chord between two ticks, like the flight's miss distance),
+  ``arrival_error`` (``arrival_time - scheduled_arrival``, s) and ``speed_limited_time`` (s during
+  which the airspeed the arrival control asked for lay outside the vehicle's ``[min_speed,
+  max_speed]``: the speed range could not absorb the error then).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .arrival_control import HOLD_TIME, ArrivalControl, schedule_of
+from .meters import MeterContext, Sample, register_meter
+
+__all__ = ["ARRIVAL_COLUMNS", "ArrivalMeter", "arrival_meter"]
+
+ARRIVAL_COLUMNS = ("arrival_error",)
+"""The log column of a scheduled vehicle."""
+
+
+class ArrivalMeter:
+    """Arrival-time error of one scheduled vehicle (see the module docstring).
+
+    Parameters
+    ----------
+    context : MeterContext
+        Its plan carries the schedule.
+    """
+
+    def __init__(self, context: MeterContext) -> None:
+        schedule = schedule_of(context.plan)
+        self.columns = ARRIVAL_COLUMNS
+        self._goal = context.goal
+        self._tick = context.tick
+        self.scheduled = math.nan if schedule is None else schedule[0]
+        # The same law as the vehicle's control (a copy: the meter only watches it).
+        self._law = None if schedule is None else ArrivalControl(context.plan, schedule[0], schedule[1], schedule[2],
+                                                                 context.airspeed)
+        self._errors: list[float] = []
+        self._last: tuple[float, float, float] | None = None
+        self.closest = math.inf
+        self.arrival_time = math.nan
+        self.limited_time = 0.0
+
+    def add(self, sample: Sample) -> None:
+        """Predict the arrival, track the closest approach to the goal, count speed-limited ticks."""
+        t, e, n = sample.time, sample.east, sample.north
+        error = math.nan
+        if self._law is not None and sample.state is not None:
+            s, te, tn = self._law.progress.locate(e, n)
+            along = sample.state.ground_speed * (math.sin(sample.state.course) * te + math.cos(sample.state.course) * tn)
+            error = t + (self._law.progress.length - s) / max(along, 1.0) - self.scheduled
+            if self.scheduled - t > HOLD_TIME:
+                wanted = self._law.required(t, e, n, sample.state)
+                if not self._law.min_speed <= wanted <= self._law.max_speed:
+                    self.limited_time += self._tick
+        self._errors.append(error)
+        self._closest_on_chord(t, e, n)
+        self._last = (t, e, n)
+
+    def _closest_on_chord(self, t: float, e: float, n: float) -> None:
+        ge, gn = self._goal
+        if self._last is None:
+            a_t, a_e, a_n = t, e, n
+        else:
+            a_t, a_e, a_n = self._last
+        de, dn = e - a_e, n - a_n
+        d2 = de * de + dn * dn
+        f = 0.0 if d2 == 0.0 else min(max(((ge - a_e) * de + (gn - a_n) * dn) / d2, 0.0), 1.0)
+        r = math.hypot(a_e + f * de - ge, a_n + f * dn - gn)
+        if r < self.closest:
+            self.closest, self.arrival_time = r, a_t + f * (t - a_t)
+
+    def drain(self) -> dict[str, np.ndarray]:
+        """``arrival_error`` of the samples since the last drain (NaN for a vehicle without a schedule)."""
+        out = {"arrival_error": np.array(self._errors, dtype=float)}
+        self._errors = []
+        return out
+
+    def report(self) -> dict[str, float]:
+        """``scheduled_arrival``, ``arrival_time``, ``arrival_error`` and ``speed_limited_time``, s."""
+        return {"scheduled_arrival": self.scheduled, "arrival_time": self.arrival_time,
+                "arrival_error": self.arrival_time - self.scheduled, "speed_limited_time": self.limited_time}
+
+
+class _Unscheduled:
+    """No column, no field: a flight without a rendezvous is unchanged."""
+
+    columns: tuple[str, ...] = ()
+
+    def add(self, sample: Sample) -> None:
+        """Nothing to meter."""
+
+    def drain(self) -> dict[str, np.ndarray]:
+        """No columns."""
+        return {}
+
+    def report(self) -> dict[str, float]:
+        """No fields."""
+        return {}
+
+
+def arrival_meter(context: MeterContext) -> ArrivalMeter | _Unscheduled:
+    """The meter factory: an :class:`ArrivalMeter` for a plan with a ``scheduled_arrival`` detail
+    (NaN included: a rendezvous scenario's vehicle that does not take part), none otherwise."""
+    if "scheduled_arrival" not in context.plan.details:
+        return _Unscheduled()
+    return ArrivalMeter(context)
+
+
+register_meter(arrival_meter)
