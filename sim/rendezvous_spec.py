@@ -150,9 +150,12 @@ def check_rendezvous(spec: "RendezvousSpec", vehicles: "Sequence[VehicleSpec]",
 
     * ``[min_speed, max_speed]`` lies inside one interval of the aircraft's measured envelope at the
       vehicle's altitude and bank limit (unless ``run.check_feasibility`` is false);
+    * a vehicle planned by the direct method has a budget (``plan.max_length``);
     * the vehicles' intervals of arrival times at their speeds overlap (Proposition 6.2.1): the
-      message names the two vehicles that exclude each other and every interval;
-    * the common time fits in the timeout.
+      message names the two vehicles that exclude each other and every interval.
+
+    (The timeout is checked per vehicle by the scenario loader: each straight line fits in it, so the
+    earliest common time does.)
     """
     for k, m in enumerate(spec.vehicles):
         v = vehicles[m.index]
@@ -179,9 +182,6 @@ def check_rendezvous(spec: "RendezvousSpec", vehicles: "Sequence[VehicleSpec]",
                         "arrival time")
     speeds = [vehicles[m.index].speed for m in spec.vehicles]
     try:
-        (lo, _), _ = common_interval(curves, speeds)
+        common_interval(curves, speeds)
     except RendezvousError as exc:
         raise error("rendezvous.vehicles", str(exc)) from exc
-    if run.check_feasibility and lo > run.timeout:
-        raise error("run.timeout", f"{run.timeout:g} s is before the earliest common arrival time {lo:.6g} s of the "
-                    f"rendezvous; allowed: a timeout above {lo:.6g} s (about 1.5 x the arrival time)")
