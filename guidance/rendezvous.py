@@ -51,13 +51,13 @@ from scipy.optimize import brentq, minimize_scalar
 
 from .closed_form import single_threat
 from .constrained import constrained_extremal, cost_length_curve, length_bounds
-from .direct import plan_direct
+from .direct import plan_direct, solve_direct
 from .errors import PlanningError
 from .plan import Plan
 from .planners import plan as plan_problem
 from .problem import PlanningProblem, check_well_posed, optimum_exists
 
-__all__ = ["OBJECTIVES", "CURVE_POINTS", "DIRECT_CURVE_POINTS", "FOLD_MARGIN", "RendezvousError", "VehicleOptimum",
+__all__ = ["OBJECTIVES", "CURVE_POINTS", "DIRECT_CURVE_POINTS", "DIRECT_CURVE_SEGMENTS", "FOLD_MARGIN", "RendezvousError", "VehicleOptimum",
            "Baseline", "RendezvousCurves", "RendezvousPlan", "VehicleCurve", "vehicle_curve", "common_interval", "rendezvous"]
 
 OBJECTIVES = ("sum", "max")
@@ -67,7 +67,15 @@ CURVE_POINTS = 50
 """Samples of a one-threat vehicle's cost curve (exact extremals, about 2 ms each)."""
 
 DIRECT_CURVE_POINTS = 8
-"""Samples of a direct-method vehicle's cost curve (each a direct solve of about 2 s)."""
+"""Samples of a direct-method vehicle's cost curve."""
+
+DIRECT_CURVE_SEGMENTS = 16
+"""Knots of the direct solves of a cost curve: one smooth solve of ``N = 16`` (about 0.5 s; the
+refined plans of ``plan_direct`` take 3-30 s each). Its cost lies within ~1% of the refined plan's
+(two radars, observed) and its multiplier within ~2%, so ``T*`` is optimal for these curves; the plans
+at ``T*`` are then refined, and their costs and multipliers are what the rendezvous reports."""
+
+_DIRECT_CURVE_SAMPLES = 512
 
 FOLD_MARGIN = 1e-7
 """Relative margin below the fold of the multiplier kept by the longest usable length: at the fold
@@ -176,8 +184,8 @@ class RendezvousPlan:
     lengths : tuple of float
         Each vehicle's length ``V_i T*``, m.
     costs : tuple of float
-        Each vehicle's exact optimal exposure at its length (the smooth extremal's for one threat,
-        the direct plan's otherwise).
+        Each vehicle's optimal exposure at its length (the smooth extremal's for one threat, the
+        refined direct plan's otherwise).
     total_cost : float
         Sum of :attr:`costs`.
     worst_cost : float
@@ -278,7 +286,11 @@ class VehicleCurve:
         self._cache: dict[float, tuple[float, float]] = {}
 
     def exact(self, length: float) -> tuple[float, float]:
-        """The optimal exposure at ``length`` (m) and its multiplier ``lambda = -dJ/dL``, exactly."""
+        """The optimal exposure at ``length`` (m) and its multiplier ``lambda = -dJ/dL``.
+
+        Exact extremals for one threat; for the direct method one smooth solve of
+        :data:`DIRECT_CURVE_SEGMENTS` knots.
+        """
         key = float(length)
         if key not in self._cache:
             if self.method == "constrained":
@@ -286,8 +298,10 @@ class VehicleCurve:
                 sol = constrained_extremal(self._r0, self._rf, self._theta_f, threat.exponent, length=key)
                 self._cache[key] = (sol.cost * threat.power, sol.multiplier * threat.power)
             else:
-                p = self.plan(key)
-                self._cache[key] = (p.cost, float(p.details.get("lambda", math.nan)))
+                p = self.problem
+                sol = solve_direct(p.start, p.goal, p.threats, DIRECT_CURVE_SEGMENTS, length=key, max_range=p.max_range,
+                                   smooth=True, samples=_DIRECT_CURVE_SAMPLES)
+                self._cache[key] = (sol.cost, sol.length_multiplier)
         return self._cache[key]
 
     def sample(self, lengths: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -543,10 +557,13 @@ def rendezvous(problems: Sequence[PlanningProblem], speeds: float | Sequence[flo
     else:
         best, upper = _max_optimum(comp, sampled_curves, lo, hi)
     costs, lambdas = comp.at(best)
+    plans = tuple(c.plan(v * best) for c, v in zip(curves, speeds))
+    for i, (c, p) in enumerate(zip(curves, plans)):
+        if c.method == "direct":  # the refined plan's cost and multiplier, not the curve's
+            costs[i], lambdas[i] = p.cost, float(p.details.get("lambda", lambdas[i]))
     at_bound = None
     if upper:
         at_bound = min(range(len(curves)), key=lambda i: intervals[i][1])
-    plans = tuple(c.plan(v * best) for c, v in zip(curves, speeds))
     baseline, reason = _baseline(curves, speeds, individual, hi)
     return RendezvousPlan(
         arrival_time=best, objective=objective, speeds=speeds, lengths=tuple(v * best for v in speeds),
