@@ -1,0 +1,80 @@
+"""Benchmark: an isochronous rendezvous of 8 vehicles around one radar (guidance.rendezvous).
+
+Timed in CPU time (other tenants of a shared machine inflate wall time), median of 3 runs: the whole
+:func:`rosefly.guidance.rendezvous.rendezvous` for N = 8 vehicles with 50-point cost curves (the curves,
+the composite optimum, the exact refinement, the 8 plans at T* and the baseline; target < 1 s), and
+for reference in the same run one 50-point cost-length curve alone. The composite's and the
+baseline's total exposure are printed side by side.
+"""
+
+from __future__ import annotations
+
+import math
+import statistics
+import time
+
+import numpy as np
+
+__all__ = ["main", "measure"]
+
+_TARGET = 1.0  # s CPU: N = 8 vehicles with 50-point cost curves
+_RUNS = 3
+_VEHICLES = 8
+_POINTS = 50
+
+
+def _cpu(function) -> tuple[float, object]:
+    start = time.process_time()
+    value = function()
+    return time.process_time() - start, value
+
+
+def _problems():
+    """8 vehicles 9.5-11 km from a radar, 42-45 deg either side of a common goal 10 km out."""
+    from rosefly import guidance
+
+    radar = guidance.Radar(0.0, 0.0)
+    goal = (10e3, 0.0)
+    problems = []
+    for side in (1.0, -1.0):
+        for r, deg in ((9.5e3, 42.0), (10e3, 43.0), (10.5e3, 44.0), (11e3, 45.0)):
+            a = math.radians(side * deg)
+            problems.append(guidance.PlanningProblem((r * math.cos(a), r * math.sin(a)), goal, radar))
+    return problems, radar
+
+
+def measure() -> dict[str, float]:
+    """Median CPU times (s) and the exposures of the composite optimum and of the baseline."""
+    from rosefly.guidance.constrained import cost_length_curve
+    from rosefly.guidance.rendezvous import rendezvous
+
+    problems, radar = _problems()
+    speeds = [52.0] * _VEHICLES
+    plans, references = [], []
+    for _ in range(_RUNS):  # interleaved: the reference and the measured call alternate
+        p = problems[0]
+        lengths = np.linspace(1.01, 1.3, _POINTS) * p.distance
+        references.append(_cpu(lambda: cost_length_curve(p.start, p.goal, radar, lengths))[0])
+        plans.append(_cpu(lambda: rendezvous(problems, speeds=speeds, curve_points=_POINTS)))
+    plan = plans[-1][1]
+    return {"rendezvous": statistics.median(t for t, _ in plans), "reference": statistics.median(references),
+            "arrival_time": plan.arrival_time, "composite": plan.total_cost,
+            "baseline": plan.baseline.total_cost if plan.baseline else math.nan,
+            "baseline_time": plan.baseline.arrival_time if plan.baseline else math.nan}
+
+
+def main() -> None:
+    """Print the measured times, their ratio to the target and the exposures side by side."""
+    print(f"bench_rendezvous: guidance.rendezvous, N = {_VEHICLES}, {_POINTS}-point curves (CPU, median of {_RUNS})")
+    m = measure()
+    print(f"  rendezvous (curves, T*, plans, baseline) {m['rendezvous'] * 1e3:8.1f} ms   "
+          f"ratio to the {_TARGET:g} s target {m['rendezvous'] / _TARGET:.3f}")
+    print(f"  reference: one {_POINTS}-point cost curve     {m['reference'] * 1e3:8.1f} ms   "
+          f"rendezvous / reference {m['rendezvous'] / m['reference']:.1f}")
+    print(f"  composite: T* = {m['arrival_time']:.2f} s, total exposure {m['composite']:.6g}")
+    print(f"  baseline:  T  = {m['baseline_time']:.2f} s, total exposure {m['baseline']:.6g}   "
+          f"(composite saves {(m['baseline'] - m['composite']) / m['baseline']:.3%})")
+
+
+if __name__ == "__main__":
+    main()
