@@ -21,6 +21,7 @@ from .path_follower import FollowerCommand, PathFollower
 from .plan import Plan
 from .planners import METHODS, check_problem, plan, planner_names, register_planner, unregister_planner
 from .problem import PlannerEntry, PlanningProblem
+from .rendezvous import RendezvousError, RendezvousPlan, rendezvous
 from .threats import PassiveSensor, Radar, Threat
 
 __all__ = [
@@ -37,4 +38,5 @@ __all__ = [
     "FollowerCommand", "PathFollower", "TurnRateCommand", "turn_rate_command",
     "plan_closed_form", "plan_constrained", "constrained_extremal", "cost_length_curve", "length_bounds",
     "ConstrainedSolution", "CostLengthCurve", "plan_direct", "solve_direct", "DirectSolution",
+    "rendezvous", "RendezvousPlan", "RendezvousError",
 ]

@@ -54,6 +54,10 @@ BATCH_COLUMNS = (Column("scenario", "scenario"),) + REPORT_COLUMNS
 def _plan_rows(scenario: Scenario) -> list[dict[str, object]]:
     from .scenario import plan_vehicle
 
+    if scenario.rendezvous is not None:  # each vehicle's length and schedule from the rendezvous
+        from .rendezvous_mission import rendezvous_plans
+
+        return [{"vehicle": spec.name, **p.summary()} for spec, p in zip(scenario.vehicles, rendezvous_plans(scenario))]
     return [{"vehicle": spec.name, **plan_vehicle(scenario, i).summary()} for i, spec in enumerate(scenario.vehicles)]
 
 
@@ -198,6 +202,22 @@ def _cmd_regress(args: argparse.Namespace) -> int:
     return 0 if update.written else 1
 
 
+def _cmd_rendezvous(args: argparse.Namespace) -> int:
+    from .reports.rendezvous_report import fly_rendezvous, report_markdown, write_report
+    from .scenario import ScenarioError, load_scenario
+
+    scenario = load_scenario(args.scenario)
+    if scenario.rendezvous is None:
+        raise ScenarioError(scenario.source, "rendezvous", "no [rendezvous] table: nothing to coordinate (rosefly "
+                            "fly flies it)")
+    report = fly_rendezvous(scenario, args.logs, baseline=args.baseline, uncontrolled=args.uncontrolled)
+    path = write_report(report, Path(args.logs) / f"{scenario.name}_rendezvous.md")
+    print(report_markdown(report), end="")
+    print(f"rosefly: wrote {path}", file=sys.stderr)
+    flown = [f for f in (report.composite, report.baseline) if f is not None]
+    return 0 if all(r.status == "arrived" for f in flown for r in f.rows) else 1
+
+
 def _jobs(text: str) -> int:
     """The value of ``-j``: a whole number >= 1 (argparse reports anything else and exits 2)."""
     try:
@@ -238,6 +258,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--resume", action="store_true",
                    help="skip scenarios whose complete log and results are already in --logs")
     p.set_defaults(run=_cmd_batch)
+
+    p = sub.add_parser("rendezvous", help="fly a rendezvous scenario, its baseline, and report the arrivals")
+    p.add_argument("scenario", type=Path)
+    p.add_argument("--logs", default="logs/rendezvous", help="folder for logs and the report (default logs/rendezvous)")
+    p.add_argument("--no-baseline", dest="baseline", action="store_false", help="do not fly the baseline")
+    p.add_argument("--uncontrolled", action="store_true", help="also fly T* without time-of-arrival control")
+    p.set_defaults(run=_cmd_rendezvous)
 
     p = sub.add_parser("replay", help="turn a flight log into a Rerun recording")
     p.add_argument("log", type=Path)

@@ -124,3 +124,17 @@ def test_four_vehicles_around_a_radar_arrive_together(tmp_path):
     # different speeds: the OV10 flies 90/52 times the c172x's length
     assert plan.lengths[1] / plan.lengths[0] == pytest.approx(90.0 / 52.0, rel=1e-15, abs=0.0)
     assert plan.baseline is not None and plan.total_cost <= plan.baseline.total_cost
+
+
+def test_cli_rendezvous_writes_the_report(tmp_path, capsys):
+    from rosefly.sim.cli import main
+
+    assert main(["rendezvous", str(SCENARIOS / "rendezvous_two_ship.toml"), "--logs", str(tmp_path),
+                 "--no-baseline"]) == 0
+    out = capsys.readouterr().out
+    report = (tmp_path / "rendezvous_two_ship_rendezvous.md").read_text(encoding="utf-8")
+    assert out == report and "## Composite optimum, flown with time-of-arrival control" in report
+    assert "## Baseline" not in report
+    # a scenario without a rendezvous is bad input (exit 2), before anything flies
+    assert main(["rendezvous", str(SCENARIOS / "radar_symmetric.toml"), "--logs", str(tmp_path)]) == 2
+    assert "no [rendezvous] table" in capsys.readouterr().err
