@@ -259,13 +259,6 @@ def build_parser() -> argparse.ArgumentParser:
                    help="skip scenarios whose complete log and results are already in --logs")
     p.set_defaults(run=_cmd_batch)
 
-    p = sub.add_parser("rendezvous", help="fly a rendezvous scenario, its baseline, and report the arrivals")
-    p.add_argument("scenario", type=Path)
-    p.add_argument("--logs", default="logs/rendezvous", help="folder for logs and the report (default logs/rendezvous)")
-    p.add_argument("--no-baseline", dest="baseline", action="store_false", help="do not fly the baseline")
-    p.add_argument("--uncontrolled", action="store_true", help="also fly T* without time-of-arrival control")
-    p.set_defaults(run=_cmd_rendezvous)
-
     p = sub.add_parser("replay", help="turn a flight log into a Rerun recording")
     p.add_argument("log", type=Path)
     p.add_argument("-o", "--output", help="the .rrd to write (default: next to the log)")
@@ -283,6 +276,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-j", "--jobs", type=_jobs, default=None, help="worker processes (default: one per core)")
     p.add_argument("--logs", default="logs/regress", help="folder for the flights' logs (default logs/regress)")
     p.set_defaults(run=_cmd_regress)
+
+    p = sub.add_parser("rendezvous", help="fly a rendezvous scenario, its baseline, and report the arrivals")
+    p.add_argument("scenario", type=Path)
+    p.add_argument("--logs", default="logs/rendezvous", help="folder for logs and the report (default logs/rendezvous)")
+    p.add_argument("--no-baseline", dest="baseline", action="store_false", help="do not fly the baseline")
+    p.add_argument("--uncontrolled", action="store_true", help="also fly T* without time-of-arrival control")
+    p.set_defaults(run=_cmd_rendezvous)
     return parser
 
 
