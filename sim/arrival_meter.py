@@ -1,8 +1,11 @@
 """The time-of-arrival meter: each rendezvous vehicle's arrival against its schedule.
 
-A plug-in of the flight loop (registered with :func:`rosefly.sim.meters.register_meter` when this
-module is imported, as :mod:`rosefly.sim.flight` does). It meters the vehicles whose plan carries a
-schedule (:func:`rosefly.sim.arrival_control.schedule_of`); other flights get no column and no field.
+A plug-in of the flight loop, registered with :func:`rosefly.sim.meters.register_meter` by
+:func:`ensure_registered` when a process first plans a rendezvous
+(:func:`rosefly.sim.rendezvous_mission.rendezvous_plans`, before the flight builds its meters; batch
+workers included). It meters the vehicles whose plan carries a schedule
+(:func:`rosefly.sim.arrival_control.schedule_of`); later flights without one get a meter with no
+column and no field, so their logs and reports are unchanged.
 
 * log column ``arrival_error``: at every tick the predicted arrival (the time now plus the distance
   to go along the plan over the ground speed along it) less the scheduled one, s;
@@ -20,9 +23,9 @@ import math
 import numpy as np
 
 from .arrival_control import HOLD_TIME, ArrivalControl, schedule_of
-from .meters import MeterContext, Sample, register_meter
+from .meters import MeterContext, Sample, meter_factories, register_meter
 
-__all__ = ["ARRIVAL_COLUMNS", "ArrivalMeter", "arrival_meter"]
+__all__ = ["ARRIVAL_COLUMNS", "ArrivalMeter", "arrival_meter", "ensure_registered"]
 
 ARRIVAL_COLUMNS = ("arrival_error",)
 """The log column of a scheduled vehicle."""
@@ -118,4 +121,7 @@ def arrival_meter(context: MeterContext) -> ArrivalMeter | _Unscheduled:
     return ArrivalMeter(context)
 
 
-register_meter(arrival_meter)
+def ensure_registered() -> None:
+    """Register :func:`arrival_meter` with the flight loop's meters, once per process."""
+    if arrival_meter not in meter_factories():
+        register_meter(arrival_meter)

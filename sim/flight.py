@@ -35,7 +35,6 @@ from .logs.files import lock_folder
 from .logs.schema import LOOP_FIELDS
 from .logs.summary import REPORT_FIELDS, VehicleRecord
 from .logs.writer import FlightLogWriter
-from . import arrival_meter  # noqa: F401  (registers the time-of-arrival meter)
 from .arrival_control import arrival_control
 from .meters import Meter, MeterContext, Sample, build_meters
 from .scenario import Scenario, VehicleSpec, plan_vehicle

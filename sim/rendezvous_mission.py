@@ -19,6 +19,7 @@ import dataclasses
 from rosefly import guidance
 from rosefly.guidance.rendezvous import RendezvousPlan, VehicleCurve, rendezvous
 
+from .arrival_meter import ensure_registered
 from .rendezvous_spec import RendezvousSpec, vehicle_problem
 from .scenario import Scenario, ScenarioError, plan_vehicle
 
@@ -89,6 +90,7 @@ def rendezvous_plans(scenario: Scenario) -> list[guidance.Plan]:
     """
     spec = _spec(scenario)
     solved = plan_rendezvous(scenario)
+    ensure_registered()  # the arrival meter, before the flight builds its meters
     scheme = scheme_of(scenario)
     if scheme == "baseline" and solved.baseline is None:
         raise ScenarioError(scenario.source, "rendezvous", f"no baseline to fly: {solved.baseline_reason}")

@@ -11,6 +11,18 @@ from rosefly.sim.rendezvous_mission import plan_rendezvous, rendezvous_plans, wi
 from rosefly.sim.scenario import ScenarioError, load_scenario, parse_scenario
 
 SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
+
+
+@pytest.fixture(autouse=True, scope="module")
+def _arrival_meter_unregistered_after():
+    """Planning a rendezvous registers the arrival meter for the process; other modules' tests expect
+    the meter registry as they left it."""
+    from rosefly.sim.arrival_meter import arrival_meter
+    from rosefly.sim.meters import meter_factories, unregister_meter
+
+    yield
+    if arrival_meter in meter_factories():
+        unregister_meter(arrival_meter)
 TWO_SHIP = (SCENARIOS / "rendezvous_two_ship.toml").read_text(encoding="utf-8")
 
 
@@ -41,7 +53,7 @@ def test_two_ship_file_loads_and_plans_the_two_ship_example():
 
 
 def test_a_vehicle_outside_the_rendezvous_flies_its_own_plan_unscheduled():
-    text = TWO_SHIP.replace('name = "ship2"\nmin_speed', 'name = "ship2"\nmin_speed', 1)
+    text = TWO_SHIP
     third = ('[[vehicles]]\nname = "solo"\nstart = { east = 10000.0, north = 0.0 }\n'
              'goal = { east = 7071.068, north = 7071.068 }\naltitude = 1800.0\nspeed = 52.0\n\n[rendezvous]')
     scenario = load_text(text.replace("[rendezvous]", third, 1))
@@ -51,9 +63,9 @@ def test_a_vehicle_outside_the_rendezvous_flies_its_own_plan_unscheduled():
 
 
 @pytest.mark.parametrize("old, new, field, words", [
-    ('name = "ship2"\nmin_speed', 'name = "ship3"\nmin_speed', "rendezvous.vehicles[1].name",
+    ('name = "ship2"      # a', 'name = "ship3"      # a', "rendezvous.vehicles[1].name",
      ["'ship3' is not a vehicle", "'ship1', 'ship2'"]),
-    ('name = "ship2"\nmin_speed', 'name = "ship1"\nmin_speed', "rendezvous.vehicles[1].name", ["listed twice"]),
+    ('name = "ship2"      # a', 'name = "ship1"      # a', "rendezvous.vehicles[1].name", ["listed twice"]),
     ("min_speed = 40.0    # m/s", "min_speed = 55.0    # m/s", "rendezvous.vehicles[0].min_speed",
      ["above vehicle 'ship1'", "speed 52 m/s"]),
     ("max_speed = 64.0    # m/s", "max_speed = 50.0    # m/s", "rendezvous.vehicles[0].max_speed",
@@ -119,3 +131,20 @@ def test_a_direct_vehicle_needs_a_budget():
         load_text(two)
     assert info.value.field == "vehicles[0].plan.max_length"
     assert "vehicle 'ship1' is planned by the direct method" in info.value.reason
+
+
+def test_the_two_ship_file_shows_every_rendezvous_field_with_a_comment():
+    import tomllib
+
+    from rosefly.sim.file_schema import field_docs
+    from rosefly.sim.scenario import ScenarioFile
+
+    declared = {p for p in field_docs(ScenarioFile) if p.startswith("rendezvous")}
+    data = tomllib.loads(TWO_SHIP)
+    shown = {"rendezvous"} | {f"rendezvous.{k}" for k in data["rendezvous"]}
+    shown |= {f"rendezvous.vehicles.{k}" for entry in data["rendezvous"]["vehicles"] for k in entry}
+    assert shown == declared
+    block = TWO_SHIP[TWO_SHIP.index("[rendezvous]"):TWO_SHIP.index("[run]")]
+    for line in block.splitlines():
+        if "=" in line:
+            assert "#" in line, f"no comment on: {line}"

@@ -326,7 +326,7 @@ def test_plan_vehicle_plans_the_closed_form_and_converts_planning_errors(tmp_pat
 
 SHIPPED = ["radar_symmetric", "radar_symmetric_open_loop", "radar_asymmetric", "passive_90", "radar_crosswind",
            "radar_crosswind_open_loop", "radar_heading_offset", "radar_heading_offset_open_loop",
-           "radar_asymmetric_ov10", "two_vehicles"]
+           "radar_asymmetric_ov10", "two_vehicles", "rendezvous_two_ship", "rendezvous_four_around_radar"]
 # Shipped files whose vehicles need a numerical planner (chapter V), by planner.
 SHIPPED_NUMERICAL = {"radar_exact_length": "constrained", "radar_130_max_length": "constrained",
                      "passive_fuel_limit": "constrained", "radar_130_max_range": "direct"}
@@ -421,6 +421,9 @@ def test_example_file_has_every_field_with_a_comment():
     text = EXAMPLE.read_text()
     data = tomllib.loads(text)
     for table, keys in FIELDS.items():
+        if table.startswith("rendezvous"):  # a rendezvous needs two vehicles: rendezvous_two_ship.toml shows it
+            continue
+        keys = keys - {"rendezvous"} if table == "" else keys
         node = data
         for part in filter(None, table.split(".")):
             node = node[part][0] if isinstance(node[part], list) else node[part]
