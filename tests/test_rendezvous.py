@@ -240,3 +240,18 @@ def test_a_budget_bounds_the_arrival_time():
         assert sum(plan.multipliers) > 0.0
     else:
         assert abs(sum(plan.multipliers)) <= 1e-10
+
+
+def test_direct_method_vehicles_agree_with_the_constrained_planner():
+    """A keep-in range (inactive: 5 start ranges) sends both ships to the direct method; its T*, costs and
+    multipliers must match the constrained planner's exact curves to the direct method's accuracy."""
+    exact = ships()
+    keep = [g.PlanningProblem(p.start, p.goal, RADAR, max_range=5.0, max_length=1.8) for p in exact]
+    a, b = rendezvous(exact), rendezvous(keep, curve_points=5)
+    assert [p.method for p in b.plans] == ["direct", "direct"]
+    assert b.interval[1] == 1.8  # the direct method knows no fold: the budget bounds the interval
+    # observed: T* 1.6e-6 apart (the curves' 16-knot solves), total cost 8e-8, multipliers 1.2e-4 relative
+    assert b.arrival_time == pytest.approx(a.arrival_time, rel=2e-5, abs=0.0)
+    assert b.total_cost == pytest.approx(a.total_cost, rel=1e-6, abs=0.0)
+    assert b.multipliers == pytest.approx(a.multipliers, rel=1e-3, abs=0.0)
+    assert b.total_cost <= b.baseline.total_cost
