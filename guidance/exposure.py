@@ -79,9 +79,11 @@ def segment_exposure(start: ArrayLike, end: ArrayLike, threat: Threat) -> np.nda
     if threat.exponent not in (2, 4):  # pragma: no cover - threats are defined with exponents 2 and 4 only
         raise ValueError(f"no closed-form segment exposure for exponent {threat.exponent}")
     exposure = _line_integral(u0, u1, h, threat.exponent)
-    spans_closest = (u0 < 0.0) & (u1 > 0.0)
-    hits = (h <= 1e-12 * np.maximum(np.abs(u0), np.abs(u1))) & (spans_closest | (u0 == 0.0) | (u1 == 0.0))
-    exposure = np.where(hits & (length > 0.0), np.inf, exposure)
+    # A segment on the line through the threat (h within round-off) that crosses it is infinite;
+    # _line_integral's radial limit would give the finite |u0**(1-n) - u1**(1-n)| there. (One that
+    # starts or ends on the threat is already infinite by that limit: u = 0 at an end.)
+    crosses = (u0 < 0.0) & (u1 > 0.0) & (h <= 1e-12 * np.maximum(np.abs(u0), np.abs(u1)))
+    exposure = np.where(crosses & (length > 0.0), np.inf, exposure)
     return threat.power * np.where(length > 0.0, exposure, 0.0)
 
 

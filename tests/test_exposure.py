@@ -7,6 +7,7 @@ import pytest
 from scipy.integrate import quad
 
 from rosefly import guidance as g
+from rosefly.guidance.exposure import segment_exposure_gradient
 
 pytestmark = pytest.mark.filterwarnings("error::rosefly.guidance.PlanningWarning")
 
@@ -96,3 +97,85 @@ def test_a_path_that_is_not_n_by_2_finite_points_is_refused(path, message):
 def test_exposure_needs_a_threat():
     with pytest.raises(ValueError, match=r"^at least one threat is needed to evaluate exposure$"):
         g.path_exposure([[1.0, 1.0], [2.0, 2.0]], [])
+
+
+# --- the small-angle series and the segments that touch a threat ------------------------------
+
+def _y_minus_sin_y_exact(y: float) -> float:
+    """``y - sin y`` for a float y, as the exact rational sum of its series rounded once (|y| <= 1)."""
+    from fractions import Fraction
+    x = Fraction(y)
+    term, total = x**3 / 6, Fraction(0)
+    for k in range(1, 40):  # terms fall by y^2/((2k+2)(2k+3)) each: 40 terms are far below 2**-60
+        total += term
+        term *= -x * x / ((2 * k + 2) * (2 * k + 3))
+    return float(total)
+
+
+def test_small_angle_series_is_exact_to_round_off():
+    # (2b - sin 2b) / 4 below the series limit, against the exact rational series: every term of
+    # the Horner form matters here (a wrong factorial in the 9th-order term moves the result by
+    # 7e-13 relative at b = 0.25, the sign of the 15th-order one by 2e-15). Observed <= 2.2e-16; 2x.
+    from rosefly.guidance.exposure import _SERIES_LIMIT, _g_small
+    b = np.concatenate([np.linspace(0.2, _SERIES_LIMIT, 400, endpoint=False), np.geomspace(1e-8, 0.2, 200)])
+    exact = np.array([0.25 * _y_minus_sin_y_exact(2.0 * x) for x in b])
+    np.testing.assert_allclose(_g_small(b), exact, rtol=4.5e-16, atol=0.0)
+
+
+@pytest.mark.parametrize("threat", [g.Radar(0.0, 0.0, power=2.0), g.PassiveSensor(0.0, 0.0, power=2.0)])
+def test_segments_on_a_line_through_the_threat(threat):
+    # On the radial line (h = 0): a segment that starts 0.5 m past the threat and runs away from it
+    # is finite, the antiderivative of u**-n; one that starts or ends on the threat, or crosses it
+    # (even a 0.5 m one), is infinite; a segment of zero length has no exposure.
+    n = threat.exponent
+    finite = 2.0 * (0.5 ** (1 - n) - 10.0 ** (1 - n)) / (n - 1)
+    assert float(g.segment_exposure([0.5, 0.0], [10.0, 0.0], threat)) == pytest.approx(finite, rel=1e-15, abs=0.0)
+    assert float(g.segment_exposure([-10.0, 0.0], [-0.5, 0.0], threat)) == pytest.approx(finite, rel=1e-15, abs=0.0)
+    # (the last one starts 1e-14 m abeam of the threat: within 1e-12 of its length, it counts as
+    # through it, not as a finite 1e42)
+    starts = [[0.0, 0.0], [-0.25, 0.0], [1.0, 1e-13], [0.0, 1e-14]]
+    ends = [[10.0, 0.0], [0.25, 0.0], [-1.0, 1e-13], [10.0, 1e-14]]
+    assert np.all(np.isposinf(g.segment_exposure(starts, ends, threat)))
+    assert np.all(np.isposinf(g.segment_exposure(ends, starts, threat)))  # either direction
+    assert np.isposinf(g.segment_exposure([10.0, 0.0], [0.0, 0.0], threat))  # ends on it
+    assert float(g.segment_exposure([3.0, 4.0], [3.0, 4.0], threat)) == 0.0
+
+
+@pytest.mark.parametrize("threat", [g.Radar(0.3, -0.2, power=2.0), g.PassiveSensor(0.1, 0.4, power=1.5)])
+def test_segment_gradient_of_any_shape_matches_central_differences(threat):
+    # one segment (shape (2,)) and a (3, 4, 2) batch: the same gradient as finite differences of
+    # the exact exposure, whatever axis the coordinates are on
+    rng = np.random.default_rng(11)
+    a = rng.normal(size=(3, 4, 2)) * 2.0
+    b = rng.normal(size=(3, 4, 2)) * 2.0
+    eps = 1e-6
+    for start, end in ((a, b), (a[1, 2], b[1, 2])):
+        value, d_a, d_b = segment_exposure_gradient(start, end, threat)
+        assert value.shape == np.shape(start)[:-1] and d_a.shape == d_b.shape == np.shape(start)
+        np.testing.assert_array_equal(value, g.segment_exposure(start, end, threat))
+        for k in range(2):
+            e = np.zeros(2)
+            e[k] = eps
+            fd_a = (g.segment_exposure(start + e, end, threat) - g.segment_exposure(start - e, end, threat)) / (2 * eps)
+            fd_b = (g.segment_exposure(start, end + e, threat) - g.segment_exposure(start, end - e, threat)) / (2 * eps)
+            scale = np.abs(d_a).max(axis=-1) + np.abs(d_b).max(axis=-1)
+            assert np.all(np.abs(fd_a - d_a[..., k]) <= 1e-6 * scale)
+            assert np.all(np.abs(fd_b - d_b[..., k]) <= 1e-6 * scale)
+
+
+def test_segment_gradient_of_a_zero_length_segment_is_zero_and_quiet():
+    # a repeated vertex (zero length) has no exposure and no gradient; a segment from a point
+    # 1e-200 m from the threat overflows r**-n internally: no warning leaks (it is inf, not noise)
+    import warnings
+    radar = g.Radar(0.0, 0.0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        value, d_a, d_b = segment_exposure_gradient([[3.0, 4.0]], [[3.0, 4.0]], radar)
+        assert value.tolist() == [0.0] and d_a.tolist() == [[0.0, 0.0]] and d_b.tolist() == [[0.0, 0.0]]
+        value, _, _ = segment_exposure_gradient([[1e-200, 0.0]], [[5.0, 0.0]], radar)
+        assert np.isposinf(value[0]) or value[0] > 1e100
+
+
+def test_threats_must_be_threats():
+    with pytest.raises(TypeError, match=r"^threats must be Radar or PassiveSensor objects, got str$"):
+        g.path_exposure([[1.0, 1.0], [2.0, 2.0]], ["radar"])

@@ -162,3 +162,36 @@ def test_the_meter_is_a_plug_in_whose_report_and_columns_are_its_totals():
     assert block["exposure_planar"][-1] == report["realised_planar"]
     assert block["exposure_slant"][-1] == report["realised_slant"]
     assert block["arc_length"][-1] == report["flown_length"] == pytest.approx(4000.0, rel=1e-15, abs=0.0)
+
+
+@pytest.mark.parametrize("blocks", [1, 2, 5])
+def test_slant_and_time_exposure_of_two_threats_are_trapezoids_whatever_the_blocks(blocks):
+    # A climbing, accelerating track past a radar and a passive sensor, neither at the origin and
+    # both above the ground: the slant and time exposures are the trapezoids, written out here, of
+    # the summed 3D-range and planar rates over 3D path and over time; draining in blocks changes
+    # nothing (the chord between blocks keeps the last sample's rates).
+    radar, passive = Radar(700.0, -300.0, up=150.0, power=3.0), PassiveSensor(-900.0, 500.0, up=80.0, power=2e-7)
+    t = np.array([0.0, 4.0, 7.0, 9.5, 15.0, 16.0])
+    east = np.array([-1500.0, -1000.0, -400.0, 300.0, 1100.0, 1600.0])
+    north = np.array([1200.0, 1300.0, 1250.0, 1400.0, 1500.0, 1450.0])
+    up = np.array([1000.0, 1040.0, 1100.0, 1130.0, 1180.0, 1200.0])
+    meter = ExposureMeter((radar, passive))
+    for chunk in np.array_split(np.arange(len(t)), blocks):
+        for i in chunk:
+            meter.add(Sample(float(t[i]), float(east[i]), float(north[i]), float(up[i])))
+        meter.drain()
+    planar_rate = (3.0 / ((east - 700.0) ** 2 + (north + 300.0) ** 2) ** 2
+                   + 2e-7 / ((east + 900.0) ** 2 + (north - 500.0) ** 2))
+    slant_rate = (3.0 / ((east - 700.0) ** 2 + (north + 300.0) ** 2 + (up - 150.0) ** 2) ** 2
+                  + 2e-7 / ((east + 900.0) ** 2 + (north - 500.0) ** 2 + (up - 80.0) ** 2))
+    chord = np.sqrt(np.diff(east) ** 2 + np.diff(north) ** 2 + np.diff(up) ** 2)
+    slant = float(np.sum(0.5 * (slant_rate[:-1] + slant_rate[1:]) * chord))
+    timed = float(np.sum(0.5 * (planar_rate[:-1] + planar_rate[1:]) * np.diff(t)))
+    assert meter.slant == pytest.approx(slant, rel=1e-14, abs=0.0)  # sums in another order: observed 2e-16
+    assert meter.time == pytest.approx(timed, rel=1e-14, abs=0.0)
+    assert meter.flown == pytest.approx(float(np.sum(np.hypot(np.diff(east), np.diff(north)))), rel=1e-14, abs=0.0)
+
+
+def test_the_meter_without_a_threat_says_so_exactly():
+    with pytest.raises(ValueError, match=r"^an exposure meter needs at least one threat$"):
+        ExposureMeter(())

@@ -211,3 +211,14 @@ def test_heading_law_names():
     assert type(g.heading_law(p, "open-loop")) is g.OpenLoopHeadingLaw
     with pytest.raises(ValueError, match="unknown guidance law 'bang-bang'.*'feedback', 'open-loop'"):
         g.heading_law(p, "bang-bang")
+
+
+@pytest.mark.parametrize("law_name", ["feedback", "open-loop"])
+def test_a_heading_law_refuses_a_plan_that_is_not_closed_form_and_names_the_follower(law_name):
+    # a polyline plan (here a dog-leg between two radars) has no closed-form solution to steer by
+    from rosefly.guidance.plan import polyline_plan
+    two = polyline_plan([[0.0, 0.0], [1500.0, 1000.0], [3000.0, 2000.0]],
+                        (g.Radar(1500.0, 300.0), g.Radar(1500.0, 1700.0)), "direct")
+    with pytest.raises(ValueError, match=r"^heading laws fly closed-form plans; this plan's method is 'direct': "
+                                         r"fly it with guidance\.PathFollower$"):
+        g.heading_law(two, law_name)
