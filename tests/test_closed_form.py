@@ -162,3 +162,14 @@ def test_nearly_radial_paths_keep_their_digits(exponent, theta_f, rf):
     assert sol.cost == pytest.approx(g.path_exposure(xy, g.Radar(0, 0) if exponent == 4 else g.PassiveSensor(0, 0)),
                                      rel=3e-12, abs=0.0)
     np.testing.assert_allclose(sol.radius(theta), r, rtol=1e-14)  # observed 1.1e-15
+
+
+@pytest.mark.parametrize("rf, tolerance", [
+    # observed: 1.1e-16, 2.5e-16, 0, 1.1e-16, 1.8e-15, 8.6e-13 (the integrand peaks sharply at the
+    # far end when rf >> r0); 2x each. Default quadrature tolerances would give 4e-8 at rf = 0.02.
+    (0.02, 5e-16), (0.1, 5e-16), (0.5, 5e-16), (2.0, 5e-16), (10.0, 4e-15), (50.0, 2e-12)])
+def test_a_radial_radar_path_is_as_long_as_the_range_change(rf, tolerance):
+    # theta_f = 1e-9 rad: the optimum is the radial segment up to O(theta_f**2) = 1e-18 relative,
+    # so its length is |rf - r0| (the nearly-radial branch integrates |dz| in the w plane)
+    solution = g.single_threat(1.0, rf, 1e-9, exponent=4)
+    assert solution.length == pytest.approx(abs(rf - 1.0), rel=tolerance, abs=0.0)

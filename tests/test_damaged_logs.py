@@ -208,3 +208,56 @@ def test_sweep_spares_what_a_live_process_is_writing(tmp_path):
     # once its writer is gone, it is stale
     assert sweep_stale(tmp_path) == [tmp_path / ".live-jsbsim-xyz", tmp_path / "live.mcap.partial"]
     assert sweep_stale(tmp_path / "missing") == []
+
+
+def _prefix_of(recovered: FlightLog, good: FlightLog) -> bool:
+    """Every recovered column is the start of the complete log's column, value for value."""
+    for name, track in recovered.vehicles.items():
+        states = good.vehicles[name].states
+        for key, column in track.states.items():
+            if not np.array_equal(column, states[key][:len(column)], equal_nan=True):
+                return False
+    return True
+
+
+def test_a_partial_log_recovers_a_prefix_of_the_flight_and_never_a_damaged_value(real_log, tmp_path):
+    # The first 60% of a real log, as a killed flight leaves it: what is recovered is exactly the
+    # start of the complete flight, named after its attachment. Then bits flipped at 300 seeded
+    # places in it: each recovery is refused or still an exact prefix (the chunk CRCs stop it at
+    # the first damaged chunk; unchecked, a flipped bit in a chunk is read as a wrong value).
+    data = real_log.read_bytes()
+    good = read_flight_log(real_log)
+    partial = tmp_path / "radar_symmetric.mcap.partial"
+    cut = data[:len(data) * 6 // 10]
+    partial.write_bytes(cut)
+    recovered = recover_partial_log(partial)
+    assert recovered.metadata == {"scenario": "radar_symmetric", "scenario_file": "radar_symmetric.toml",
+                                  "flight_status": "partial"}
+    assert len(recovered.vehicles["c172"].states["time"]) > 100 and _prefix_of(recovered, good)
+    rng = random.Random(13)
+    damaged_values = []
+    for position in sorted(rng.randrange(64, len(cut)) for _ in range(300)):
+        flipped = bytearray(cut)
+        flipped[position] ^= 1 << rng.randrange(8)
+        partial.write_bytes(flipped)
+        try:
+            log = recover_partial_log(partial)
+        except FlightLogError as error:
+            assert str(error).startswith(f"{partial}: ") and "\n" not in str(error)
+            continue
+        if not _prefix_of(log, good):
+            damaged_values.append(position)
+    assert damaged_values == [], f"flipped bits recovered as wrong values at {damaged_values[:10]}"
+
+
+@pytest.mark.parametrize("content, message", [
+    (None, r": cannot be read: No such file or directory$"),
+    (b"PK\x03\x04 not a log", r": not an MCAP file \(no MCAP magic at its start\); nothing can be recovered$"),
+    (b"\x89MCAP0\r\n", r": an unfinished flight log too short to hold its scenario; nothing can be recovered$"),
+])
+def test_what_cannot_be_recovered_says_why(tmp_path, content, message):
+    partial = tmp_path / "gone.mcap.partial"
+    if content is not None:
+        partial.write_bytes(content)
+    with pytest.raises(FlightLogError, match="^" + str(partial).replace(".", r"\.") + message):
+        recover_partial_log(partial)

@@ -475,3 +475,24 @@ def test_rerun_decodes_the_log(tmp_path, plans):
     assert sorted(map(tuple, positions)) == sorted(map(tuple, rows["uav1"][:, 4:6]))
     translations = columns["/vehicles/uav2/transform:Transform3D:translation"]
     assert len(translations) == 12 and "/vehicles/uav2/plan:rosefly.Plan:message" in columns
+
+
+def test_state_field_errors_list_exactly_what_is_missing_unknown_and_allowed(tmp_path):
+    with FlightLogWriter(tmp_path / "f.mcap", scenario_name="s", scenario_file=None, scenario_text="",
+                         metadata={}) as writer:
+        values = {**dict.fromkeys(STATE_FIELDS[2:], 0.0), "altitude": 1.0}  # the first two left out
+        expected = (f"{writer.path}: state of 'uav1': missing fields {list(STATE_FIELDS[:2])}, unknown fields "
+                    f"['altitude']; allowed: {', '.join(STATE_FIELDS)}")
+        with pytest.raises(FlightLogError) as error:
+            writer.log_state("uav1", values)
+        assert str(error.value) == expected
+
+
+def test_a_failure_is_stored_as_given_and_not_after_close(tmp_path):
+    path = tmp_path / "f.mcap"
+    with FlightLogWriter(path, scenario_name="s", scenario_file=None, scenario_text="", metadata={}) as writer:
+        writer.mark_failed("engine out: over the radar")  # a string is the reason itself
+    assert read_flight_log(path).metadata["error"] == "engine out: over the radar"
+    with pytest.raises(FlightLogError) as error:
+        writer.mark_failed("too late")
+    assert str(error.value) == f"{path}: mark_failed after the log was closed"
