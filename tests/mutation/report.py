@@ -18,6 +18,7 @@ from __future__ import annotations
 import argparse
 import ast
 import json
+import math
 import subprocess
 import sys
 import tomllib
@@ -25,9 +26,6 @@ from collections import Counter
 from dataclasses import dataclass
 from datetime import date
 from pathlib import Path
-
-from mutmut.mutation.diff_apply import get_diff_for_mutant
-from mutmut.stats import status_by_exit_code
 
 HERE = Path(__file__).resolve().parent
 DETECTED = ("killed", "timeout", "segfault")  # a test run that did not pass
@@ -73,6 +71,9 @@ def core_modules(pyproject: Path) -> list[str]:
 
 def load_mutants(path: str, mutants_dir: Path) -> list[Mutant]:
     """The mutants of one source file with their status (empty before mutmut generated them)."""
+    from mutmut.mutation.diff_apply import get_diff_for_mutant  # mutmut: the `mutate` extra only
+    from mutmut.stats import status_by_exit_code
+
     meta = mutants_dir / (path + ".meta")
     if not meta.exists():
         return []
@@ -191,6 +192,10 @@ def main(argv: list[str] | None = None) -> int:
     print(f"\n{detected} of {denominator} non-equivalent mutants detected"
           f" (killed + timeout + crash); {totals['equivalent']} equivalent, "
           f"{sum(totals[s] for s in UNCHECKED)} not checked.")
+    if sum(totals[s] for s in UNCHECKED) and denominator:  # a sample (tests/mutation/sample.py)
+        low, high = wilson_interval(detected, denominator)
+        print(f"If the checked mutants are a random sample (tests/mutation/sample.py), the score of all of "
+              f"them lies in [{100 * low:.1f}%, {100 * high:.1f}%] (95% Wilson interval).")
 
     survivors = [m for ms in modules.values() for m in ms if m.status in SURVIVING and m.name not in excused]
     print(f"\nSurviving mutants ({len(survivors)}):")
@@ -218,6 +223,14 @@ def main(argv: list[str] | None = None) -> int:
         print(f"FAIL: score {score:.1f}% is under {args.fail_under}%", file=sys.stderr)
         return 1
     return 0
+
+
+def wilson_interval(successes: int, trials: int, z: float = 1.959963984540054) -> tuple[float, float]:
+    """95% Wilson score interval of a proportion (good at proportions near 1, unlike the normal one)."""
+    p = successes / trials
+    centre = (p + z * z / (2 * trials)) / (1 + z * z / trials)
+    half = z * math.sqrt(p * (1 - p) / trials + z * z / (4 * trials * trials)) / (1 + z * z / trials)
+    return max(0.0, centre - half), min(1.0, centre + half)
 
 
 def _denominator(counts: Counter[str]) -> int:
