@@ -165,14 +165,14 @@ def test_segment_gradient_of_any_shape_matches_central_differences(threat):
 
 def test_segment_gradient_of_a_zero_length_segment_is_zero_and_quiet():
     # a repeated vertex (zero length) has no exposure and no gradient; a segment from a point
-    # 1e-200 m from the threat overflows r**-n internally: no warning leaks (it is inf, not noise)
+    # 1e-160 m from the threat overflows r**-n internally (r**2 = 1e-320): no warning leaks (it is inf, not noise)
     import warnings
     radar = g.Radar(0.0, 0.0)
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         value, d_a, d_b = segment_exposure_gradient([[3.0, 4.0]], [[3.0, 4.0]], radar)
         assert value.tolist() == [0.0] and d_a.tolist() == [[0.0, 0.0]] and d_b.tolist() == [[0.0, 0.0]]
-        value, _, _ = segment_exposure_gradient([[1e-200, 0.0]], [[5.0, 0.0]], radar)
+        value, _, _ = segment_exposure_gradient([[1e-160, 0.0]], [[5.0, 0.0]], radar)
         assert np.isposinf(value[0]) or value[0] > 1e100
 
 

@@ -315,7 +315,8 @@ def test_partial_name_only_while_open(tmp_path, plans):
     writer.log_plan("uav1", plans["uav1"])
     writer.log_state("uav1", _states(3, 1)[0])
     assert writer.partial_path.exists() and not path.exists()
-    with pytest.raises(FlightLogError, match="an unfinished flight log .*recover_partial_log"):
+    with pytest.raises(FlightLogError, match=r"an unfinished flight log .*; recover its complete chunks with "
+                                             r"rosefly\.sim\.logs\.reader\.recover_partial_log$"):
         read_flight_log(writer.partial_path)  # what a crash would leave behind
     assert writer.close() == path
     assert path.exists() and not writer.partial_path.exists()
