@@ -58,7 +58,7 @@ from .planners import plan as plan_problem
 from .problem import PlanningProblem, check_well_posed, optimum_exists
 
 __all__ = ["OBJECTIVES", "CURVE_POINTS", "DIRECT_CURVE_POINTS", "DIRECT_CURVE_SEGMENTS", "FOLD_MARGIN", "RendezvousError", "VehicleOptimum",
-           "Baseline", "RendezvousCurves", "RendezvousPlan", "VehicleCurve", "vehicle_curve", "common_interval", "rendezvous"]
+           "Baseline", "RendezvousCurves", "RendezvousPlan", "VehicleCurve", "common_interval", "rendezvous"]
 
 OBJECTIVES = ("sum", "max")
 """The composite costs :func:`rendezvous` minimises: the vehicles' total exposure or the worst one's."""
@@ -327,8 +327,9 @@ class VehicleCurve:
 
         Raises
         ------
-        RendezvousError
-            No optimum of its own exists (a radar at 60 deg or more, no budget).
+        PlanningError
+            No optimum of its own exists (a radar at 60 deg or more, no budget); ``field =
+            "max_length"``.
         """
         p = self.problem
         if self.method == "constrained":
@@ -344,11 +345,6 @@ class VehicleCurve:
             return VehicleOptimum(self.max_length, self.exact(self.max_length)[0], self.max_length / speed)
         own = plan_problem(p, method="direct")
         return VehicleOptimum(own.length, own.cost, own.length / speed)
-
-
-def vehicle_curve(problem: PlanningProblem, name: str = "vehicle 0") -> VehicleCurve:
-    """The :class:`VehicleCurve` of one vehicle's problem (see there)."""
-    return VehicleCurve(problem, name)
 
 
 # --------------------------------------------------------------------------------------------
@@ -475,8 +471,8 @@ def _max_optimum(comp: _Composite, curves: RendezvousCurves, lo: float, hi: floa
     return best, False
 
 
-def _baseline(curves: Sequence[VehicleCurve], speeds: Sequence[float], individual: Sequence[VehicleOptimum],
-              hi: float) -> tuple[Baseline | None, str]:
+def _baseline(curves: Sequence[VehicleCurve], speeds: Sequence[float],
+              individual: Sequence[VehicleOptimum]) -> tuple[Baseline | None, str]:
     """Own optima, the early vehicles stretched to the latest arrival (None and why if one cannot)."""
     latest = max(range(len(curves)), key=lambda i: individual[i].arrival_time)
     time = individual[latest].arrival_time
@@ -564,7 +560,7 @@ def rendezvous(problems: Sequence[PlanningProblem], speeds: float | Sequence[flo
     at_bound = None
     if upper:
         at_bound = min(range(len(curves)), key=lambda i: intervals[i][1])
-    baseline, reason = _baseline(curves, speeds, individual, hi)
+    baseline, reason = _baseline(curves, speeds, individual)
     return RendezvousPlan(
         arrival_time=best, objective=objective, speeds=speeds, lengths=tuple(v * best for v in speeds),
         costs=tuple(float(c) for c in costs), total_cost=float(costs.sum()), worst_cost=float(costs.max()),

@@ -34,7 +34,8 @@ import numpy as np
 
 from rosefly import guidance
 
-__all__ = ["HOLD_TIME", "SCHEDULE", "PathProgress", "ArrivalControl", "arrival_control", "schedule_of"]
+__all__ = ["HOLD_TIME", "SCHEDULE", "PathProgress", "ArrivalControl", "along_track_speed", "arrival_control",
+           "schedule_of"]
 
 HOLD_TIME = 5.0
 """s before the scheduled arrival from which the airspeed command is held."""

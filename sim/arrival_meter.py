@@ -13,7 +13,8 @@ column and no field, so their logs and reports are unchanged.
   the goal, interpolated on the chord between two ticks, like the flight's miss distance),
   ``arrival_error`` (``arrival_time - scheduled_arrival``, s) and ``speed_limited_time`` (s during
   which the airspeed the arrival control asked for lay outside the vehicle's ``[min_speed,
-  max_speed]``: the speed range could not absorb the error then).
+  max_speed]``: the speed range could not absorb the error then; with the control off, the time it
+  would have asked for one).
 """
 
 from __future__ import annotations

@@ -148,3 +148,22 @@ def test_the_two_ship_file_shows_every_rendezvous_field_with_a_comment():
     for line in block.splitlines():
         if "=" in line:
             assert "#" in line, f"no comment on: {line}"
+
+
+def test_path_progress_against_a_brute_force_projection():
+    """Distance along the plan of the nearest point, against the nearest of 200001 points sampled on it."""
+    import numpy as np
+
+    from rosefly.sim.arrival_control import PathProgress
+
+    plan = g.plan((10000.0, 0.0), (7071.068, 7071.068), g.Radar(0.0, 0.0), length=12543.8)
+    progress = PathProgress(plan)
+    s_fine = np.linspace(0.0, plan.length, 200001)
+    fine = plan.point_at(s_fine)
+    rng = np.random.default_rng(3)
+    for s_true in np.linspace(50.0, plan.length - 50.0, 40):  # forward along the plan, 30 m off it
+        point = plan.point_at(s_true) + rng.normal(0.0, 30.0, 2)
+        s, te, tn = progress.locate(*point)
+        brute = s_fine[np.argmin(np.hypot(*(fine - point).T))]
+        assert abs(s - brute) <= 0.1  # the fine sampling's step is 0.06 m
+        assert math.hypot(te, tn) == pytest.approx(1.0, abs=1e-12)
