@@ -19,11 +19,13 @@ intervals do not share a time there is no rendezvous (Proposition 6.2.1):
 :class:`RendezvousError` names the two vehicles that exclude each other and every interval.
 
 The composite optimum is found on cost curves sampled at ``curve_points`` Chebyshev-Gauss nodes of
-the common interval (interior nodes: the straight line at the lower end has ``lambda = inf``),
-interpolated by cubic Hermite splines in the exact slopes ``-V_i lambda_i``; the bracket around
-the interpolated optimum is then solved with exact costs and multipliers (Brent's method on
-``sum_i V_i lambda_i = 0`` for "sum", a bounded Brent minimisation for "max"), so ``T*`` is
-limited by the planners' accuracy, not by the sampling.
+the common interval (interior nodes: the straight line at the lower end has ``lambda = inf``), with
+their exact multipliers. "sum": every sign change of ``sum_i V_i lambda_i`` between two nodes
+brackets a minimum, solved by Brent's method with exact multipliers (the upper end when the total
+still falls there; the least total of the candidates wins). "max": the curves are interpolated by
+cubic Hermite splines in the exact slopes ``-V_i lambda_i``, and the least point of their maximum is
+refined by a bounded Brent minimisation of the exact maximum. So ``T*`` is limited by the planners'
+accuracy, not by the sampling.
 
 For comparison, :class:`RendezvousPlan` also holds the scheme found in the literature
 (:class:`Baseline`): every vehicle flies its own optimum, and those that would arrive early
@@ -446,6 +448,9 @@ def _sum_optimum(comp: _Composite, curves: RendezvousCurves, lo: float, hi: floa
             if comp.slope_sum(a) > 0.0:
                 candidates.append((brentq(comp.slope_sum, a, float(t[0]), xtol=_T_TOL * t[0]), False))
                 break
+    if not candidates:  # cannot happen with exact multipliers: at the lower end one of them is infinite
+        raise PlanningError(f"the rendezvous found no minimum of the total exposure on ({lo:.9g}, {hi:.9g}) s: the "
+                            "vehicles' multipliers never make it fall (a planner that did not converge?)")
     return min(candidates, key=lambda c: float(comp.at(c[0])[0].sum()))
 
 
