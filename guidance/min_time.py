@@ -36,12 +36,13 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
+from .exposure import arc_length
 from .plan import Plan, polyline_plan
 from .threats import Threat
 
 __all__ = ["WORDS", "POINT_WORDS", "MinTimePath", "dubins_lengths", "dubins_length_scalar", "shortest_path_to_pose",
            "point_lengths", "shortest_path_to_point", "shortest_path_to_circle", "critical_circle_type",
-           "wind_times", "shortest_path_in_wind", "air_heading"]
+           "wind_times", "shortest_path_in_wind", "air_heading", "path_plan"]
 
 TWO_PI = 2.0 * math.pi
 WORDS: tuple[str, ...] = ("LSL", "RSR", "LSR", "RSL", "RLR", "LRL")
@@ -323,10 +324,30 @@ class MinTimePath:
         """
         pts, course, _ = self.sample(step)
         calm = self.wind == (0.0, 0.0)
-        return polyline_plan(pts, tuple(threats), "min-time", course=course, length=self.length if calm else None,
-                             details={"time": self.time, "turn_radius": self.turn_radius,
-                                      "air_length": self.length, "problem_type": self.problem_type},
-                             solution=self)
+        details = {"time": self.time, "turn_radius": self.turn_radius, "air_length": self.length,
+                   "problem_type": self.problem_type}
+        return path_plan(pts, course, tuple(threats), length=self.length if calm else None, details=details,
+                         solution=self)
+
+
+def path_plan(points: np.ndarray, course: np.ndarray, threats: tuple[Threat, ...], *, length: float | None,
+              details: dict[str, float | int], solution: object) -> Plan:
+    """A ``"min-time"`` :class:`Plan` of sampled points and their exact course; with no threats its
+    exposure is zero (a classification mission need not have any threat)."""
+    if threats:
+        return polyline_plan(points, threats, "min-time", course=course, length=length, details=details,
+                             solution=solution)
+    p = np.array(points, float)
+    s = arc_length(p)
+    c = np.array(course, float)
+    for a in (p, s, c):
+        a.setflags(write=False)
+    zero = np.zeros(len(s))
+    zero.setflags(write=False)
+    return Plan(start=(float(p[0, 0]), float(p[0, 1])), goal=(float(p[-1, 0]), float(p[-1, 1])), threats=(),
+                path=p, cost=0.0, length=float(s[-1] if length is None else length), method="min-time",
+                departure_course=float(c[0]), arrival_course=float(c[-1]), arc_length=s,
+                cumulative_exposure=zero, course=c, solution=solution, details=details)
 
 
 def _air_direction(course: float, airspeed: float, wind: np.ndarray) -> np.ndarray:
