@@ -80,15 +80,32 @@ class Sensor:
         Distance from the vehicle to the footprint's centre, d, m.
     footprint_radius : float
         Footprint radius r, m.
+    run_in : float
+        Straight flown before the target circle, m: the entry is planned at ``nu + run_in`` (the
+        problem of Sec. 7.5 with that radius), so that a path follower has settled on the approach
+        line before the footprint reaches the target. 0 is the dissertation's problem.
     """
 
     look_range: float
     footprint_radius: float
+    run_in: float = 0.0
+
+    def __post_init__(self) -> None:
+        for name in ("look_range", "footprint_radius", "run_in"):
+            x = getattr(self, name)
+            if not (math.isfinite(x) and (x >= 0.0 if name == "run_in" else x > 0.0)):
+                raise ValueError(f"sensor {name} must be finite and {'>= 0' if name == 'run_in' else '> 0'} m, "
+                                 f"got {x!r}")
 
     @property
     def entry_range(self) -> float:
-        """nu = d + r: the radius of the target circle, m."""
-        return self.look_range + self.footprint_radius
+        """nu + run_in = d + r + run_in: the radius of the circle entered orthogonally, m."""
+        return self.look_range + self.footprint_radius + self.run_in
+
+    @property
+    def dash(self) -> float:
+        """Straight from the entry to the look point, r + run_in, m."""
+        return self.footprint_radius + self.run_in
 
 
 @dataclass(frozen=True)
@@ -171,8 +188,8 @@ def look_times(position: ArrayLike, course: float, target: Target, sensor: Senso
                turn_radius: float, airspeed: float, wind: ArrayLike = (0.0, 0.0)) -> np.ndarray:
     """Minimum times to looks along many approach courses (vectorised), s.
 
-    The time to the orthogonal entry at range ``nu`` with course ``approach`` plus the dash of ``r``
-    to the look point at the ground speed along it.
+    The time to the orthogonal entry at range ``nu + run_in`` with course ``approach`` plus the dash
+    of ``r + run_in`` to the look point at the ground speed along it.
     """
     app = np.asarray(approach, float)
     w = np.asarray(wind, float)
@@ -183,7 +200,7 @@ def look_times(position: ArrayLike, course: float, target: Target, sensor: Senso
         t = mt._best(lengths)[0] / airspeed
     else:
         t, _ = mt.wind_times(pos, np.full(app.shape, course), ent, app, turn_radius, airspeed, w)
-    return t + sensor.footprint_radius / _ground_speed(app, airspeed, w)
+    return t + sensor.dash / _ground_speed(app, airspeed, w)
 
 
 def _ground_speed(course: np.ndarray, v: float, w: np.ndarray) -> np.ndarray:
@@ -202,7 +219,7 @@ def _leg_to_look(position, course, target, sensor, approach, r, v, w) -> tuple[m
         leg = mt.MinTimePath(leg.start, leg.course, r, leg.word, leg.segments, airspeed=v)
     e = leg.end()
     gs = float(_ground_speed(np.array(approach), v, w))
-    dash = mt.MinTimePath((e[0], e[1]), float(approach), r, "S", (sensor.footprint_radius * v / gs,), airspeed=v,
+    dash = mt.MinTimePath((e[0], e[1]), float(approach), r, "S", (sensor.dash * v / gs,), airspeed=v,
                           wind=(float(w[0]), float(w[1])))
     return leg, dash
 

@@ -278,6 +278,9 @@ class MinTimePath:
         s_all, xs, ys, ths = [np.zeros(1)], [np.array([x])], [np.array([y])], [np.array([th])]
         s0 = 0.0
         for kind, length in zip(self.word, self.segments):
+            if length <= 1e-9 * r:  # an empty segment adds no vertex (arc lengths stay increasing)
+                s0 += length
+                continue
             n = max(1, int(math.ceil(length / step)))
             u = np.linspace(0.0, length, n + 1)[1:]
             if kind == "S":

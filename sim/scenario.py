@@ -42,6 +42,7 @@ __all__ = [
     "PlanOptions",
     "VehicleSpec",
     "Wind",
+    "ClassificationSpec",
     "RunOptions",
     "Scenario",
     "ScenarioFile",
@@ -216,6 +217,44 @@ class Wind:
 
 
 @dataclass(frozen=True)
+class ClassificationSpec:
+    """A classification mission (Hebert ch. VII): every vehicle looks at the target, then flies to its goal.
+
+    Attributes
+    ----------
+    target : tuple of float
+        East/north of the target, m.
+    a, b : float
+        Target sides, m: ``a`` seen face-on looking along its axis, ``b`` broadside.
+    heading : float
+        Direction of the target's axis, rad clockwise from north.
+    look_range : float
+        Distance from the vehicle to the centre of its sensor footprint, m.
+    footprint_radius : float
+        Radius of the footprint, m.
+    run_in : float
+        Straight flown before the look circle, m.
+    looks : int
+        Looks of a vehicle flying alone (several vehicles look once each).
+    model : str
+        The two-look model that sets the change of aspect: ``"transcript"`` or ``"piecewise"``.
+    turn_radius_margin : float
+        Planning turn radius over the aircraft's minimum turn radius at its speed and bank limit.
+    """
+
+    target: tuple[float, float]
+    a: float
+    b: float
+    heading: float
+    look_range: float
+    footprint_radius: float
+    run_in: float = 0.0
+    looks: int = 2
+    model: str = "transcript"
+    turn_radius_margin: float = 1.25
+
+
+@dataclass(frozen=True)
 class RunOptions:
     """How a scenario is flown.
 
@@ -278,6 +317,9 @@ class Scenario:
     run : RunOptions
     source : str
         The label used in error messages: the file path, or the ``source`` given to :func:`parse_scenario`.
+    classification : ClassificationSpec or None
+        The classification mission, when the file has a ``[classification]`` table: then every vehicle
+        flies the minimum-time looks of :mod:`rosefly.sim.classification` instead of its planner.
     """
 
     path: Path | None
@@ -291,6 +333,7 @@ class Scenario:
     wind: Wind
     run: RunOptions
     source: str = "<string>"
+    classification: ClassificationSpec | None = None
 
 
 # --- the file format, declared once ---------------------------------------------------------------
@@ -416,6 +459,38 @@ class RunTable(FileStruct, kw_only=True):
                                             "fail or time out)")] = True
 
 
+class TargetTable(FileStruct, kw_only=True):
+    """The rectangular target of a classification mission."""
+
+    east: Annotated[float, number("m", "East coordinate of the target", **_COORDINATE)]
+    north: Annotated[float, number("m", "North coordinate of the target", **_COORDINATE)]
+    a: Annotated[float, number("m", "Side seen face-on when looking along the target's axis", gt=0.0, le=10000.0)]
+    b: Annotated[float, number("m", "Side seen broadside (along the axis)", gt=0.0, le=10000.0)]
+    heading: Annotated[float, number("deg", "Direction of the target's axis, clockwise from north",
+                                     **_DIRECTION)] = 0.0
+
+
+class ClassificationTable(FileStruct, kw_only=True):
+    """A classification mission: every vehicle looks at the target in least time, then flies to its goal."""
+
+    target: Annotated[TargetTable, part("the target table", "The target { east, north, a, b, heading }")]
+    look_range: Annotated[float, number("m", "Distance from the vehicle to the centre of its sensor footprint",
+                                        gt=0.0, le=100000.0)]
+    footprint_radius: Annotated[float, number("m", "Radius of the circular sensor footprint", gt=0.0,
+                                              le=100000.0)]
+    run_in: Annotated[float, number("m", "Straight flown on the approach line before the look circle (the "
+                                    "entry is planned at look_range + footprint_radius + run_in), so that the "
+                                    "path follower has settled before the look", ge=0.0, le=100000.0)] = 0.0
+    looks: Annotated[int, part("a whole number in [1, 6]", "Looks of a vehicle flying alone, each Delta* in aspect "
+                               "from the last; several vehicles look once each", ge=1, le=6)] = 2
+    model: Annotated[str, text("the two-look model", "The model of Sec. 7.3 that sets Delta*: 'transcript' "
+                               "(Eq. 7.8) or 'piecewise' (Eq. 7.1 in every quadrant)",
+                               choices=lambda: ("transcript", "piecewise"))] = "transcript"
+    turn_radius_margin: Annotated[float, number("(factor)", "Planning turn radius over the aircraft's minimum "
+                                                "turn radius at its speed and bank limit (bank left for the wind "
+                                                "and the path follower)", ge=1.0, le=5.0)] = 1.25
+
+
 class ScenarioFile(FileStruct, kw_only=True):
     """A rosefly scenario: threats, vehicles, wind and run options."""
 
@@ -430,6 +505,9 @@ class ScenarioFile(FileStruct, kw_only=True):
         msgspec.field(default_factory=Environment))
     run: Annotated[RunTable, part("the [run] table", "How the scenario is flown; all defaults when absent")] = (
         msgspec.field(default_factory=RunTable))
+    classification: Annotated[ClassificationTable, part("the [classification] table",
+                                                        "A target classification mission; none when absent")] | (
+        msgspec.UnsetType) = msgspec.UNSET
 
 
 # --- from the file's tables to SI -----------------------------------------------------------------
@@ -654,6 +732,25 @@ def _check_extent(source: str, threats: Sequence[guidance.Threat], vehicles: Seq
                                 f"{limit / 1e3:g} km of world.origin (move the origin into the scenario)")
 
 
+def _classification(source: str, table: ClassificationTable | msgspec.UnsetType,
+                    vehicles: Sequence[VehicleSpec]) -> ClassificationSpec | None:
+    """The mission of a ``[classification]`` table; every start must lie outside the look circle."""
+    if isinstance(table, msgspec.UnsetType):
+        return None
+    t = table.target
+    spec = ClassificationSpec(target=(t.east, t.north), a=t.a, b=t.b, heading=wrap_angle(math.radians(t.heading)),
+                              look_range=table.look_range, footprint_radius=table.footprint_radius, run_in=table.run_in,
+                              looks=table.looks, model=table.model, turn_radius_margin=table.turn_radius_margin)
+    circle = spec.look_range + spec.footprint_radius + spec.run_in
+    for i, v in enumerate(vehicles):
+        distance = math.dist(v.start, spec.target)
+        if distance <= circle:
+            raise ScenarioError(source, f"vehicles[{i}].start", f"is {distance:g} m from classification.target, "
+                                f"inside the look circle of look_range + footprint_radius + run_in = {circle:g} m; allowed: "
+                                "a start farther out (the target is approached from outside the circle)")
+    return spec
+
+
 # --- entry points ---------------------------------------------------------------------------------
 
 def parse_scenario(text: str, source: str = "<string>", path: Path | None = None) -> Scenario:
@@ -708,8 +805,10 @@ def parse_scenario(text: str, source: str = "<string>", path: Path | None = None
     if run.check_feasibility:
         for v, planner in zip(vehicles, planners):
             _check_flight_time(source, v, threats, planner, wind, run)
+    classification = _classification(source, file.classification, vehicles)
     return Scenario(path=path, text=text, name=file.name, description=file.description, origin_lat=origin.lat,
-                    origin_lon=origin.lon, threats=threats, vehicles=vehicles, wind=wind, run=run, source=source)
+                    origin_lon=origin.lon, threats=threats, vehicles=vehicles, wind=wind, run=run, source=source,
+                    classification=classification)
 
 
 def load_scenario(path: str | Path) -> Scenario:
@@ -785,7 +884,8 @@ def plan_vehicle(scenario: Scenario, index: int) -> guidance.Plan:
     -------
     guidance.Plan
         The plan of :func:`rosefly.guidance.plan` for the vehicle's start, goal and options against all the
-        scenario's threats.
+        scenario's threats; for a classification mission its minimum-time ``"min-time"`` plan (looks, then
+        the goal) from :func:`rosefly.sim.classification.classification_plan`.
 
     Raises
     ------
@@ -799,6 +899,10 @@ def plan_vehicle(scenario: Scenario, index: int) -> guidance.Plan:
         raise IndexError(f"scenario {scenario.name!r} has {len(scenario.vehicles)} vehicle(s); "
                          f"index {index} is out of range")
     v = scenario.vehicles[index]
+    if scenario.classification is not None:
+        from .classification import classification_plan  # the mission planner, imported when a mission is flown
+
+        return classification_plan(scenario, index)
     try:
         return guidance.plan(_problem(v, scenario.threats), method=v.plan.method)
     except guidance.PlanningError as exc:
