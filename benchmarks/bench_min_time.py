@@ -1,0 +1,70 @@
+"""Benchmark: minimum-time paths with a turn radius (issue 12 targets).
+
+Dubins to a pose, vectorised over 1e5 queries (< 1 us per query) and scalar (< 10 us); the
+wind-aware time (< 50 us per query, vectorised over 2e4 queries). CPU time, the median of five
+rounds in which the variants run interleaved; a reference (NumPy ``sin`` of 1e5 numbers, about 20
+flops each in libm) is timed in the same rounds so that the numbers of two runs can be compared as
+ratios to it.
+"""
+
+from __future__ import annotations
+
+import statistics
+import time
+from collections.abc import Callable
+
+import numpy as np
+
+from rosefly.guidance import min_time as mt
+
+__all__ = ["main"]
+
+VECTOR_TARGET = 1e-6  # s per query, 1e5 queries at once
+SCALAR_TARGET = 10e-6  # s per query
+WIND_TARGET = 50e-6  # s per query
+
+N_VECTOR, N_SCALAR, N_WIND = 100_000, 5_000, 20_000
+
+
+def _cpu(fn: Callable[[], object]) -> float:
+    start = time.process_time()
+    fn()
+    return time.process_time() - start
+
+
+def main() -> None:
+    """Print the measurements against the targets."""
+    rng = np.random.default_rng(0)
+    s = rng.uniform(-5000, 5000, (N_VECTOR, 2))
+    g = rng.uniform(-5000, 5000, (N_VECTOR, 2))
+    c0, c1 = rng.uniform(-np.pi, np.pi, N_VECTOR), rng.uniform(-np.pi, np.pi, N_VECTOR)
+    scalar_queries = [(tuple(s[i]), float(c0[i]), tuple(g[i]), float(c1[i])) for i in range(N_SCALAR)]
+    ref_x = rng.uniform(0, 1, 100_000)
+
+    def vector():
+        lengths, _ = mt.dubins_lengths(s, c0, g, c1, 300.0, segments=False)
+        return mt._best(lengths)
+
+    def scalar():
+        for q in scalar_queries:
+            mt.dubins_length_scalar(q[0], q[1], q[2], q[3], 300.0)
+
+    def wind():
+        return mt.wind_times(s[:N_WIND], c0[:N_WIND], g[:N_WIND], c1[:N_WIND], 300.0, 50.0, (7.0, -7.0))
+
+    rounds: dict[str, list[float]] = {"reference": [], "vector": [], "scalar": [], "wind": []}
+    for _ in range(5):
+        rounds["reference"].append(_cpu(lambda: np.sin(ref_x)))
+        rounds["vector"].append(_cpu(vector) / N_VECTOR)
+        rounds["scalar"].append(_cpu(scalar) / N_SCALAR)
+        rounds["wind"].append(_cpu(wind) / N_WIND)
+    med = {k: statistics.median(v) for k, v in rounds.items()}
+    ref = med["reference"]
+    print("min_time (CPU time, median of 5 interleaved rounds):")
+    print(f"  reference: np.sin of 1e5      {ref * 1e3:8.3f} ms")
+    for key, label, target in (("vector", "Dubins to a pose, vectorised", VECTOR_TARGET),
+                               ("scalar", "Dubins to a pose, scalar", SCALAR_TARGET),
+                               ("wind", "wind-aware time, vectorised", WIND_TARGET)):
+        t = med[key]
+        print(f"  {label:30s}{t * 1e6:8.3f} us/query  target {target * 1e6:.0f} us  ratio {t / target:.3f}  "
+              f"(x reference/1e5: {t / (ref / 1e5):.1f})")
