@@ -93,3 +93,17 @@ def test_a_start_inside_the_look_circle_is_rejected():
     with pytest.raises(ScenarioError) as info:
         parse_scenario(bad, "f.toml")
     assert info.value.field == "classification.looks"
+
+
+def test_the_picture_draws_the_looks_the_meter_reported(flights, tmp_path):
+    from rosefly.sim.reports.looks import flown_looks
+    from rosefly.sim.reports.pictures import flight_figure
+
+    result = flights["classify_cooperative"]
+    log = read_flight_log(result.log_path)
+    for v in result.vehicles:
+        looks = flown_looks(log, v.name)
+        assert [t for t, *_ in looks] == pytest.approx([v.extra["look1_time"]], abs=1e-9)
+    fig = flight_figure(log)
+    labels = [line.get_label() for line in fig.axes[0].get_lines()]
+    assert "target" in labels and sum("looks" in lb for lb in labels) == 2

@@ -17,6 +17,7 @@ from mpl_toolkits.axes_grid1.anchored_artists import AnchoredSizeBar
 
 from ..logs.files import atomic_output
 from ..logs.reader import FlightLog, read_flight_log
+from .looks import draw_looks
 from .overlays import planned_exposure_at, threat_rings
 
 __all__ = ["flight_figure", "flight_png", "TRACK_LABEL", "PLAN_LABEL", "scale_bar_length"]
@@ -124,6 +125,7 @@ def flight_figure(log: FlightLog | Path) -> Figure:
             if track.plan is not None:
                 exposure_axes.plot(s["time"], planned_exposure_at(track.plan, s["arc_length"]), "--",
                                    color="black", linewidth=1.0, label=f"{name} planned at the flown arc length")
+    draw_looks(map_axes, log, _COLOURS)  # a classification mission's target and looks; nothing otherwise
     _frame(map_axes, np.concatenate(extent_points))
     map_axes.set_xlabel("east (km)")
     map_axes.set_ylabel("north (km)")
