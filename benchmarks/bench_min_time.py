@@ -68,3 +68,42 @@ def main() -> None:
         t = med[key]
         print(f"  {label:30s}{t * 1e6:8.3f} us/query  target {target * 1e6:.0f} us  ratio {t / target:.3f}  "
               f"(x reference/1e5: {t / (ref / 1e5):.1f})")
+    _ompl(rng)
+
+
+def _ompl(rng: np.random.Generator) -> None:
+    """The same kind of queries through OMPL's Dubins and trochoid spaces, when ompl is installed (optional)."""
+    try:
+        from ompl import base as ob
+    except ImportError:
+        print("  OMPL: not installed (pip install 'rosefly[ompl]' to compare)")
+        return
+    n_calm, n_wind, w, wd = 5000, 100, 0.2, 0.7
+    s, g = rng.uniform(-5, 5, (n_calm, 2)), rng.uniform(-5, 5, (n_calm, 2))
+    th0, th1 = rng.uniform(-3, 3, n_calm), rng.uniform(-3, 3, n_calm)
+
+    def run(space, n):
+        a, b = space.allocState(), space.allocState()
+        out = np.empty(n)
+        for i in range(n):
+            a.setX(s[i, 0]), a.setY(s[i, 1]), a.setYaw(th0[i])
+            b.setX(g[i, 0]), b.setY(g[i, 1]), b.setYaw(th1[i])
+            out[i] = space.distance(a, b)
+        return out
+    start = time.process_time()
+    calm = run(ob.DubinsStateSpace(1.0, False), n_calm)
+    t_calm = (time.process_time() - start) / n_calm
+    start = time.process_time()
+    troch = run(ob.TrochoidStateSpace(1.0, w, wd), n_wind)
+    t_wind = (time.process_time() - start) / n_wind
+    ours_calm = mt._best(mt.dubins_lengths(s, np.pi / 2 - th0, g, np.pi / 2 - th1, 1.0, segments=False)[0])[0]
+    wind = (w * np.cos(wd), w * np.sin(wd))
+
+    def course(th):
+        return np.pi / 2 - np.arctan2(np.sin(th) + wind[1], np.cos(th) + wind[0])
+    ours_wind, _ = mt.wind_times(s[:n_wind], course(th0[:n_wind]), g[:n_wind], course(th1[:n_wind]), 1.0, 1.0, wind)
+    rel = (troch - ours_wind) / ours_wind
+    print(f"  OMPL Dubins (Python loop)     {t_calm * 1e6:8.3f} us/query  length max rel. difference "
+          f"{np.max(np.abs(calm - ours_calm) / ours_calm):.1e}")
+    print(f"  OMPL trochoid (Python loop)   {t_wind * 1e6:8.1f} us/query  longer than ours on {np.mean(rel > 1e-9):.1%} "
+          f"of queries (by up to {np.max(rel):.2%}), never shorter ({np.min(rel):.1e})")
