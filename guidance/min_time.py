@@ -563,9 +563,47 @@ def _air_theta(course: np.ndarray, v: float, we: float, wn: float) -> np.ndarray
     return h
 
 
+def _first_root(f, t_hi: np.ndarray, grid: int, iterations: int) -> np.ndarray:
+    """Smallest T in (0, t_hi] where f changes from > 0 to <= 0, per element (NaN where none).
+
+    ``f`` is sampled on ``grid`` points, then the first bracket (both ends finite) is polished by the
+    Illinois method (modified regula falsi), which keeps a bracket and converges superlinearly.
+    """
+    shape = t_hi.shape
+    lo = np.zeros(shape)
+    f_lo = f(lo)
+    hi, f_hi = t_hi.copy(), np.full(shape, np.nan)
+    found = np.zeros(shape, bool)
+    for k in range(1, grid + 1):
+        t = t_hi * k / grid
+        ft = f(t)
+        new = ~found & (ft <= 0.0) & np.isfinite(f_lo) & (f_lo > 0.0)
+        hi = np.where(new, t, hi)
+        f_hi = np.where(new, ft, f_hi)
+        found |= new
+        lo = np.where(found, lo, t)
+        f_lo = np.where(found, f_lo, ft)
+    side = np.zeros(shape)
+    for _ in range(iterations):
+        with np.errstate(divide="ignore", invalid="ignore"):  # elements without a bracket give NaN
+            t = hi - f_hi * (hi - lo) / (f_hi - f_lo)
+        t = np.where(np.isfinite(t) & (t > lo) & (t < hi), t, 0.5 * (lo + hi))
+        ft = f(t)
+        neg = ~(ft > 0.0)  # a NaN (the word ceased to exist) counts as past the root
+        # replace the end of the same sign; halve the other end's value after two same-side steps
+        f_lo_new = np.where(neg, np.where(side == -1, 0.5 * f_lo, f_lo), ft)
+        f_hi_new = np.where(neg, np.where(np.isfinite(ft), ft, f_hi), np.where(side == 1, 0.5 * f_hi, f_hi))
+        lo, hi = np.where(neg, lo, t), np.where(neg, t, hi)
+        f_lo, f_hi = f_lo_new, f_hi_new
+        side = np.where(neg, -1, 1)
+        if np.all(~found | (hi - lo <= 1e-13 * hi)):
+            break
+    return np.where(found, hi, np.nan)
+
+
 def wind_times(start: ArrayLike, start_course: ArrayLike, goal: ArrayLike, goal_course: ArrayLike,
                turn_radius: float, airspeed: float, wind: ArrayLike, *, grid: int = 24,
-               iterations: int = 40) -> tuple[np.ndarray, np.ndarray]:
+               iterations: int = 40, words: bool = False) -> tuple[np.ndarray, ...]:
     """Minimum times to ground poses in a steady wind (vectorised).
 
     Parameters
@@ -584,13 +622,24 @@ def wind_times(start: ArrayLike, start_course: ArrayLike, goal: ArrayLike, goal_
         Samples of ``f(T) = D(T) - V T`` that bracket the first root.
     iterations : int
         Illinois steps after bracketing.
+    words : bool
+        Also return the index in :data:`WORDS` of the word that arrives.
 
     Returns
     -------
     time : numpy.ndarray, shape (...)
-        T, s (the smallest root).
+        T, s: the smallest root of ``D(T) = V T``.
     residual : numpy.ndarray, shape (...)
-        ``|D(T) - V T|``, m: near 0 unless the root is a jump of D (then the path is not exact).
+        ``|L(T) - V T|`` of the arriving word, m (0 up to rounding when the path is exact).
+    word : numpy.ndarray of int, shape (...)
+        Only with ``words=True``.
+
+    Notes
+    -----
+    ``D`` jumps where a word appears or disappears, or where one of a word's arcs wraps through 2 pi;
+    a sign change of ``D - V T`` at a jump is no arrival (no path has length ``V T`` there). Those
+    queries (a few per cent) are solved again word by word: each word's first root of
+    ``L_w(T) = V T`` with a residual below 1e-9 (m/m of path), the earliest of them.
     """
     r = _check_radius(turn_radius)
     v = float(airspeed)
@@ -603,53 +652,54 @@ def wind_times(start: ArrayLike, start_course: ArrayLike, goal: ArrayLike, goal_
     shape = np.broadcast_shapes(s.shape[:-1], g.shape[:-1], np.shape(start_course), np.shape(goal_course))
     s = np.broadcast_to(s, shape + (2,))
     g = np.broadcast_to(g, shape + (2,))
-    h0 = _theta(np.broadcast_to(_air_theta(np.asarray(start_course, float), v, we, wn), shape))
-    h1 = _theta(np.broadcast_to(_air_theta(np.asarray(goal_course, float), v, we, wn), shape))
-    c0, c1 = np.pi / 2 - h0, np.pi / 2 - h1  # air headings as courses
+    c0 = np.broadcast_to(_air_theta(np.asarray(start_course, float), v, we, wn), shape)  # air headings
+    c1 = np.broadcast_to(_air_theta(np.asarray(goal_course, float), v, we, wn), shape)
+
+    def all_words(t: np.ndarray, s_, g_, c0_, c1_) -> np.ndarray:
+        goal_air = np.stack([g_[..., 0] - we * t, g_[..., 1] - wn * t], axis=-1)
+        return dubins_lengths(s_, c0_, goal_air, c1_, r, segments=False)[0]
 
     def f(t: np.ndarray) -> np.ndarray:
-        gx, gy = g[..., 0] - we * t, g[..., 1] - wn * t
-        lengths, _ = dubins_lengths(s, c0, np.stack([gx, gy], axis=-1), c1, r, segments=False)
-        return _best(lengths)[0] - v * t
+        return _best(all_words(t, s, g, c0, c1))[0] - v * t
 
     if wmag == 0.0:  # D does not depend on T: the calm answer, exactly
-        d0 = f(np.zeros(shape))
-        return d0 / v, np.zeros(shape)
+        lengths = all_words(np.zeros(shape), s, g, c0, c1)
+        d0, k = _best(lengths)
+        out = (d0 / v, np.zeros(shape))
+        return out + (k,) if words else out
     dist = np.hypot(g[..., 0] - s[..., 0], g[..., 1] - s[..., 1])
     # Dubins lengths exceed the distance by less than 4 pi R (two full turns bound every word).
-    t_hi = (dist + 4.0 * math.pi * r) / (v - wmag)
-    lo = np.zeros(shape)
-    f_lo = f(lo)
-    hi, f_hi = np.array(t_hi), np.full(shape, np.nan)
-    found = np.zeros(shape, bool)
-    for k in range(1, grid + 1):
-        t = t_hi * k / grid
-        ft = f(t)
-        new = ~found & (ft <= 0.0)
-        hi = np.where(new, t, hi)
-        f_hi = np.where(new, ft, f_hi)
-        found |= new
-        keep = ~found
-        lo = np.where(keep, t, lo)
-        f_lo = np.where(keep, ft, f_lo)
-    if not np.all(found):
+    t_hi = np.asarray((dist + 4.0 * math.pi * r) / (v - wmag), float)
+    t = _first_root(f, t_hi, grid, iterations)
+    if np.any(np.isnan(t)):
         raise ValueError("no arrival time found within the bound: the wind is too strong for this query")
-    side = np.zeros(shape)
-    for _ in range(iterations):  # Illinois (modified regula falsi)
-        t = hi - f_hi * (hi - lo) / (f_hi - f_lo)
-        t = np.where(np.isfinite(t) & (t > lo) & (t < hi), t, 0.5 * (lo + hi))
-        ft = f(t)
-        neg = ft <= 0.0
-        # replace the end with the same sign; halve the other end's value after two same-side steps
-        f_lo_new = np.where(neg, np.where(side == -1, 0.5 * f_lo, f_lo), ft)
-        f_hi_new = np.where(neg, ft, np.where(side == 1, 0.5 * f_hi, f_hi))
-        lo, hi = np.where(neg, lo, t), np.where(neg, t, hi)
-        f_lo, f_hi = f_lo_new, f_hi_new
-        side = np.where(neg, -1, 1)
-        if np.all(hi - lo <= 1e-13 * hi):
-            break
-    t = hi
-    return t, np.abs(f(t))
+    lengths = all_words(t, s, g, c0, c1)
+    d, k = _best(lengths)
+    res = np.abs(d - v * t)
+    bad = res > 1e-9 * np.maximum(v * t, r)
+    if np.any(bad):
+        idx = np.nonzero(bad)
+        sb, gb, c0b, c1b = (np.broadcast_to(x[idx][:, None, ...], (len(idx[0]), 6) + x.shape[len(shape):])
+                            for x in (s, g, c0, c1))
+        cols = np.arange(6)
+
+        def fw(tt: np.ndarray) -> np.ndarray:  # shape (M, 6): word w's own length at its own T
+            return all_words(tt, sb, gb, c0b, c1b)[:, cols, cols] - v * tt
+        tw = _first_root(fw, np.broadcast_to(t_hi[idx][:, None], (len(idx[0]), 6)).copy(), grid * 2, iterations * 2)
+        rw = np.abs(fw(np.nan_to_num(tw, nan=0.0)))
+        ok = np.isfinite(tw) & (rw <= 1e-9 * np.maximum(v * np.nan_to_num(tw), r))
+        tw = np.where(ok, tw, np.inf)
+        kw = np.argmin(tw, axis=1)
+        best_t = tw[np.arange(len(kw)), kw]
+        fixed = np.isfinite(best_t)
+        sel = tuple(i[fixed] for i in idx)
+        t = t.copy()
+        t[sel] = best_t[fixed]
+        k = k.copy()
+        k[sel] = kw[fixed]
+        res = res.copy()
+        res[sel] = rw[np.arange(len(kw)), kw][fixed]
+    return (t, res, k) if words else (t, res)
 
 
 def shortest_path_in_wind(position: ArrayLike, course: float, goal: ArrayLike, goal_course: float,
@@ -676,15 +726,17 @@ def shortest_path_in_wind(position: ArrayLike, course: float, goal: ArrayLike, g
         ground end. At zero wind: :func:`shortest_path_to_pose` with ``airspeed``.
     """
     w = np.asarray(wind, float)
-    t, res = wind_times(np.asarray(position, float), course, np.asarray(goal, float), goal_course,
-                        turn_radius, airspeed, w)
-    t = float(t)
+    t, res, k = wind_times(np.asarray(position, float), course, np.asarray(goal, float), goal_course,
+                           turn_radius, airspeed, w, words=True)
+    t, k = float(t), int(k)
     v = float(airspeed)
+    r = float(turn_radius)
+    if not res <= 1e-6 * max(v * t, r):
+        raise ValueError(f"no exact minimum-time path in this wind (|L - V T| = {float(res):.3g} m at T = {t:.6g} s)")
     h0 = air_heading(float(course), v, w)
     h1 = air_heading(float(goal_course), v, w)
-    g_air = (float(goal[0]) - w[0] * t, float(goal[1]) - w[1] * t)
+    g_air = np.array([float(goal[0]) - w[0] * t, float(goal[1]) - w[1] * t])
     p = (float(position[0]), float(position[1]))
-    _, word, seg = dubins_length_scalar(p, h0, g_air, h1, turn_radius)
-    r = float(turn_radius)
-    return MinTimePath(p, float(course), r, word, tuple(x * r for x in seg), airspeed=v,
+    _, seg = dubins_lengths(np.array(p), h0, g_air, h1, r)
+    return MinTimePath(p, float(course), r, WORDS[k], tuple(float(x) * r for x in seg[k]), airspeed=v,
                        wind=(float(w[0]), float(w[1])))

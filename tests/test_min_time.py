@@ -220,17 +220,19 @@ def test_wind_paths_reach_the_ground_pose_at_the_first_root():
     for i in range(n):
         w = (speeds[i] * math.sin(ang[i]), speeds[i] * math.cos(ang[i]))
         t, res = mt.wind_times(s[i], c0[i], g[i], c1[i], r, v, w)
-        # The first sign change of D(T) - V T on a fine grid (step 2e-4 of the bound).
-        hg = np.linspace(0.0, (math.hypot(*(g[i] - s[i])) + 4 * math.pi * r) / (v - speeds[i]), 5001)[1:]
-        h0 = mt.air_heading(c0[i], v, w)
-        h1 = mt.air_heading(c1[i], v, w)
+        # Brute force: every word's L_w(T) - V T on a fine grid of T (step 2e-4 of the bound); the
+        # earliest change of sign of any word that is a crossing, not a jump (a step of less than
+        # 3 (V + |w|) dT: a path's length changes by at most that while its goal drifts).
+        hg = np.linspace(0.0, (math.hypot(*(g[i] - s[i])) + 4 * math.pi * r) / (v - speeds[i]), 5001)
+        h0, h1 = mt.air_heading(c0[i], v, w), mt.air_heading(c1[i], v, w)
         goal_air = g[i][None, :] - np.outer(hg, w)
-        d = mt._best(mt.dubins_lengths(np.broadcast_to(s[i], goal_air.shape), np.full(len(hg), h0), goal_air,
-                                       np.full(len(hg), h1), r, segments=False)[0])[0]
-        first = hg[np.argmax(d - v * hg <= 0.0)]
-        assert float(t) <= first + 1e-9 and float(t) >= first - (hg[1] - hg[0]) - 1e-9
-        if float(res) > 1e-6:  # the root is a jump of D: no exact path (counted below)
-            continue
+        lw = mt.dubins_lengths(np.broadcast_to(s[i], goal_air.shape), np.full(len(hg), h0), goal_air,
+                               np.full(len(hg), h1), r, segments=False)[0] - v * hg[:, None]
+        step = hg[1] - hg[0]
+        cross = (lw[:-1] > 0) & (lw[1:] <= 0) & (np.abs(lw[1:] - lw[:-1]) < 3 * (v + speeds[i]) * step)
+        first = min(hg[np.argmax(cross[:, j])] for j in range(6) if cross[:, j].any())
+        assert first - 1e-9 <= float(t) <= first + step + 1e-9
+        assert float(res) < 1e-6
         path = mt.shortest_path_in_wind(s[i], c0[i], g[i], c1[i], r, v, w)
         assert path.time == pytest.approx(float(t), rel=1e-9)
         e = path.end()
@@ -242,13 +244,12 @@ def test_wind_paths_reach_the_ground_pose_at_the_first_root():
             assert abs(wrap_angle(o[2] - c1[i])) < 1e-7
 
 
-def test_wind_roots_are_exact_for_almost_every_query():
-    rng = np.random.default_rng(6)
+def test_wind_roots_are_exact_for_every_query():
     s, c0, g, c1 = _queries(20_000, 23, span=3000.0)
-    w = (7.0, -7.0)
-    t, res = mt.wind_times(s, c0, g, c1, 300.0, 50.0, w)
-    # A jump of D across V T (a word switching) has no exact root: observed in 0.x % of queries.
-    assert np.mean(res < 1e-6) > 0.97
+    t, res = mt.wind_times(s, c0, g, c1, 300.0, 50.0, (7.0, -7.0))
+    # D(T) jumps (a word appears, disappears or an arc wraps) in ~3 % of queries; those are solved
+    # word by word, so every arrival is exact (observed max 3e-12 m).
+    assert np.max(res) < 1e-6
 
 
 def test_bad_input_is_named():
