@@ -43,7 +43,7 @@ def main() -> None:
 
     def vector():
         lengths, _ = mt.dubins_lengths(s, c0, g, c1, 300.0, segments=False)
-        return mt._best(lengths)
+        return mt.shortest_word(lengths)
 
     def scalar():
         for q in scalar_queries:
@@ -96,7 +96,7 @@ def _ompl(rng: np.random.Generator) -> None:
     start = time.process_time()
     troch = run(ob.TrochoidStateSpace(1.0, w, wd), n_wind)
     t_wind = (time.process_time() - start) / n_wind
-    ours_calm = mt._best(mt.dubins_lengths(s, np.pi / 2 - th0, g, np.pi / 2 - th1, 1.0, segments=False)[0])[0]
+    ours_calm = mt.shortest_word(mt.dubins_lengths(s, np.pi / 2 - th0, g, np.pi / 2 - th1, 1.0, segments=False)[0])[0]
     wind = (w * np.cos(wd), w * np.sin(wd))
 
     def course(th):

@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import itertools
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -179,7 +180,8 @@ def approach_offsets(delta: float) -> tuple[float, ...]:
     return (delta, -delta, math.pi + delta, math.pi - delta)
 
 
-def _entry(target: Target, nu: float, course: np.ndarray) -> np.ndarray:
+def _entry(target: Target, nu: float, course: ArrayLike) -> np.ndarray:
+    """Entry points at range ``nu`` before the target along each approach course, shape (..., 2)."""
     c = np.asarray(course, float)
     return np.stack([target.east - nu * np.sin(c), target.north - nu * np.cos(c)], axis=-1)
 
@@ -197,19 +199,21 @@ def look_times(position: ArrayLike, course: float, target: Target, sensor: Senso
     ent = _entry(target, sensor.entry_range, app)
     if not np.any(w):
         lengths, _ = mt.dubins_lengths(pos, np.full(app.shape, course), ent, app, turn_radius, segments=False)
-        t = mt._best(lengths)[0] / airspeed
+        t = mt.shortest_word(lengths)[0] / airspeed
     else:
         t, _ = mt.wind_times(pos, np.full(app.shape, course), ent, app, turn_radius, airspeed, w)
     return t + sensor.dash / _ground_speed(app, airspeed, w)
 
 
 def _ground_speed(course: np.ndarray, v: float, w: np.ndarray) -> np.ndarray:
+    """Ground speed along ``course`` at airspeed ``v`` in wind ``w``, m/s."""
     ue, un = np.sin(course), np.cos(course)
     cross = w[0] * un - w[1] * ue
     return np.sqrt(v * v - cross * cross) + w[0] * ue + w[1] * un
 
 
-def _leg_to_look(position, course, target, sensor, approach, r, v, w) -> tuple[mt.MinTimePath, mt.MinTimePath]:
+def _leg_to_look(position: ArrayLike, course: float, target: Target, sensor: Sensor, approach: float, r: float,
+                 v: float, w: np.ndarray) -> tuple[mt.MinTimePath, mt.MinTimePath]:
     """The path to the entry along ``approach`` and the dash to the look point."""
     ent = _entry(target, sensor.entry_range, np.array(approach))
     if np.any(w):
@@ -225,12 +229,14 @@ def _leg_to_look(position, course, target, sensor, approach, r, v, w) -> tuple[m
 
 
 def _look(target: Target, approach: float, time: float, dash: mt.MinTimePath) -> Look:
+    """The look at the end of ``dash``."""
     e = dash.end()
     return Look(course=float(approach), time=float(time), position=(e[0], e[1]),
                 aspect=float(target.aspect(approach)), probability=float(target.probability(approach)))
 
 
-def _egress(position, course, goal, r, v, w) -> mt.MinTimePath:
+def _egress(position: ArrayLike, course: float, goal: ArrayLike, r: float, v: float, w: np.ndarray) -> mt.MinTimePath:
+    """Least-time path from the last look to the goal, free final course."""
     if np.any(w):
         # free final course in wind: the best of 72 ground courses at the goal
         courses = np.linspace(-math.pi, math.pi, 72, endpoint=False)
@@ -243,7 +249,8 @@ def _egress(position, course, goal, r, v, w) -> mt.MinTimePath:
                           problem_type=p.problem_type)
 
 
-def _first_course(position, course, target, sensor, r, v, w) -> float:
+def _first_course(position: ArrayLike, course: float, target: Target, sensor: Sensor, r: float, v: float,
+                  w: np.ndarray) -> float:
     """Approach course of the least-time first look (free orthogonal entry)."""
     if not np.any(w):
         p = mt.shortest_path_to_circle(position, course, (target.east, target.north), sensor.entry_range, r)
@@ -303,7 +310,8 @@ def plan_single_vehicle(start: ArrayLike, course: float, goal: ArrayLike, target
     return VehicleMission(tuple(legs), tuple(planned), target, sensor, r)
 
 
-def _check_start(start, target, sensor) -> None:
+def _check_start(start: ArrayLike, target: Target, sensor: Sensor) -> None:
+    """A start must lie outside the circle its looks enter."""
     rng = math.hypot(target.east - float(start[0]), target.north - float(start[1]))
     if rng <= sensor.entry_range:
         raise ValueError(f"a start {rng:.6g} m from the target is inside the look circle "
@@ -404,7 +412,8 @@ def plan_cooperative(starts: ArrayLike, courses: ArrayLike, goals: ArrayLike, ta
     return missions, ranked
 
 
-def _polish(f, lo: float, hi: float, x0: float, f0: float, iterations: int = 40) -> float:
+def _polish(f: Callable[[np.ndarray], np.ndarray], lo: float, hi: float, x0: float, f0: float,
+            iterations: int = 40) -> float:
     """Golden-section minimum of f on [lo, hi], keeping the best point seen (f may jump)."""
     gr = (math.sqrt(5.0) - 1.0) / 2.0
     best_x, best_f = x0, f0

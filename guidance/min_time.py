@@ -40,7 +40,8 @@ from .exposure import arc_length
 from .plan import Plan, polyline_plan
 from .threats import Threat
 
-__all__ = ["WORDS", "POINT_WORDS", "MinTimePath", "dubins_lengths", "dubins_length_scalar", "shortest_path_to_pose",
+__all__ = ["WORDS", "POINT_WORDS", "MinTimePath", "dubins_lengths", "shortest_word", "dubins_length_scalar",
+           "shortest_path_to_pose",
            "point_lengths", "shortest_path_to_point", "shortest_path_to_circle", "critical_circle_type",
            "wind_times", "shortest_path_in_wind", "air_heading", "path_plan"]
 
@@ -139,8 +140,16 @@ def dubins_lengths(start: ArrayLike, start_course: ArrayLike, goal: ArrayLike, g
     return lengths, np.stack([np.stack(w, axis=-1) for w in words], axis=-2)
 
 
-def _best(lengths: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Shortest feasible column and its length (inf when none is feasible)."""
+def shortest_word(lengths: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The shortest feasible word of each query of :func:`dubins_lengths` or :func:`point_lengths`.
+
+    Returns
+    -------
+    length : numpy.ndarray, shape (...)
+        m (inf when no word is feasible).
+    index : numpy.ndarray of int, shape (...)
+        Its column (into :data:`WORDS` or :data:`POINT_WORDS`).
+    """
     filled = np.where(np.isnan(lengths), np.inf, lengths)
     k = np.argmin(filled, axis=-1)
     return np.take_along_axis(filled, k[..., None], axis=-1)[..., 0], k
@@ -506,7 +515,7 @@ def _point_path(position: ArrayLike, course: float, target: ArrayLike, turn_radi
         raise ValueError(f"the start is {rng:.6g} m from the target, inside the look range {nu:.6g} m: "
                          "the circle cannot be entered from outside")
     lengths, seg = point_lengths(pos, course, tgt, turn_radius, nu)
-    best, k = _best(lengths)
+    best, k = shortest_word(lengths)
     k = int(k)
     w = POINT_WORDS[k]
     first, second = float(seg[k, 0]), float(seg[k, 1])
@@ -660,11 +669,11 @@ def wind_times(start: ArrayLike, start_course: ArrayLike, goal: ArrayLike, goal_
         return dubins_lengths(s_, c0_, goal_air, c1_, r, segments=False)[0]
 
     def f(t: np.ndarray) -> np.ndarray:
-        return _best(all_words(t, s, g, c0, c1))[0] - v * t
+        return shortest_word(all_words(t, s, g, c0, c1))[0] - v * t
 
     if wmag == 0.0:  # D does not depend on T: the calm answer, exactly
         lengths = all_words(np.zeros(shape), s, g, c0, c1)
-        d0, k = _best(lengths)
+        d0, k = shortest_word(lengths)
         out = (d0 / v, np.zeros(shape))
         return out + (k,) if words else out
     dist = np.hypot(g[..., 0] - s[..., 0], g[..., 1] - s[..., 1])
@@ -674,7 +683,7 @@ def wind_times(start: ArrayLike, start_course: ArrayLike, goal: ArrayLike, goal_
     if np.any(np.isnan(t)):
         raise ValueError("no arrival time found within the bound: the wind is too strong for this query")
     lengths = all_words(t, s, g, c0, c1)
-    d, k = _best(lengths)
+    d, k = shortest_word(lengths)
     res = np.abs(d - v * t)
     bad = res > 1e-9 * np.maximum(v * t, r)
     if np.any(bad):

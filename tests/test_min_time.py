@@ -33,7 +33,7 @@ def _queries(n, seed, span=5.0):
 def test_dubins_lengths_agree_with_exhaustive_search_1e5():
     s, c0, g, c1 = _queries(100_000, 12)
     lengths, _ = mt.dubins_lengths(s, c0, g, c1, R)
-    best, k = mt._best(lengths)
+    best, k = mt.shortest_word(lengths)
     found = ds.exhaustive_min(s[:, 0], s[:, 1], np.pi / 2 - c0, g[:, 0], g[:, 1], np.pi / 2 - c1, R, mt.WORDS,
                               grid=12)
     search_best = np.nanmin(found, axis=1)
@@ -51,7 +51,7 @@ def test_dubins_lengths_agree_with_exhaustive_search_1e5():
 def test_scalar_and_paths_reach_the_goal_pose():
     s, c0, g, c1 = _queries(3000, 7)
     lengths, _ = mt.dubins_lengths(s, c0, g, c1, 150.0)
-    best, k = mt._best(lengths)
+    best, k = mt.shortest_word(lengths)
     for i in range(len(s)):
         p = mt.shortest_path_to_pose(s[i], c0[i], g[i], c1[i], 150.0)
         assert p.length == pytest.approx(best[i], rel=1e-12)
@@ -84,7 +84,7 @@ def _search_over_final_course(s, c0, target, nu, r, grid=360):
 
     def dist(psi):
         entry = target - nu[:, None] * np.stack([np.sin(psi), np.cos(psi)], axis=-1)
-        return mt._best(mt.dubins_lengths(s, c0, entry, psi, r, segments=False)[0])[0]
+        return mt.shortest_word(mt.dubins_lengths(s, c0, entry, psi, r, segments=False)[0])[0]
     psi = np.linspace(0.0, 2 * np.pi, grid, endpoint=False)
     table = np.stack([dist(np.full(n, p)) for p in psi], axis=1)
     k = np.argmin(table, axis=1)
@@ -98,7 +98,7 @@ def test_point_target_against_search_over_final_course():
     s, c0, p = rng.uniform(-3, 3, (n, 2)), rng.uniform(-4, 4, n), rng.uniform(-3, 3, (n, 2))
     nu = np.zeros(n)
     lengths, _ = mt.point_lengths(s, c0, p, R, nu)
-    best, k = mt._best(lengths)
+    best, k = mt.shortest_word(lengths)
     search = _search_over_final_course(s, c0, p, nu, R)
     # Observed 1e-14.
     assert np.max(np.abs(best - search) / search) < 1e-9
@@ -112,7 +112,7 @@ def test_circle_target_against_search_over_final_course():
     outside = np.hypot(*(p - s).T) > nu
     s, c0, p, nu = s[outside], c0[outside], p[outside], nu[outside]
     lengths, seg = mt.point_lengths(s, c0, p, R, nu)
-    best, k = mt._best(lengths)
+    best, k = mt.shortest_word(lengths)
     search = _search_over_final_course(s, c0, p, nu, R)
     rel = (best - search) / search
     # Never longer than anything the search finds.
@@ -204,7 +204,7 @@ def _ode_end(path):
 def test_zero_wind_is_the_calm_path_exactly():
     s, c0, g, c1 = _queries(200, 21, span=2000.0)
     t, res = mt.wind_times(s, c0, g, c1, 300.0, 50.0, (0.0, 0.0))
-    calm, _ = mt._best(mt.dubins_lengths(s, c0, g, c1, 300.0)[0])
+    calm, _ = mt.shortest_word(mt.dubins_lengths(s, c0, g, c1, 300.0)[0])
     assert np.array_equal(t, calm / 50.0)
     p = mt.shortest_path_in_wind(s[0], c0[0], g[0], c1[0], 300.0, 50.0, (0.0, 0.0))
     q = mt.shortest_path_to_pose(s[0], c0[0], g[0], c1[0], 300.0)

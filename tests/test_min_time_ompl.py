@@ -34,7 +34,7 @@ def _ompl(space, s, th0, g, th1):
 def test_calm_lengths_equal_ompls_dubins():
     s, th0, g, th1 = _queries(5000, 1)
     ompl = _ompl(ob.DubinsStateSpace(1.0, False), s, th0, g, th1)
-    ours, _ = mt._best(mt.dubins_lengths(s, np.pi / 2 - th0, g, np.pi / 2 - th1, 1.0)[0])
+    ours, _ = mt.shortest_word(mt.dubins_lengths(s, np.pi / 2 - th0, g, np.pi / 2 - th1, 1.0)[0])
     assert np.max(np.abs(ours - ompl) / ompl) < 1e-12  # observed 1.9e-15
 
 
