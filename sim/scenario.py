@@ -802,8 +802,8 @@ def parse_scenario(text: str, source: str = "<string>", path: Path | None = None
         _check_aircraft(source, i, v, wind, run, origin.lat)
     _check_guidance_rate(source, run, vehicles)
     _check_law(source, run, vehicles, planners)
-    if run.check_feasibility:
-        for v, planner in zip(vehicles, planners):
+    if run.check_feasibility and isinstance(file.classification, msgspec.UnsetType):  # a mission's plan is not
+        for v, planner in zip(vehicles, planners):                                   # the start-goal one
             _check_flight_time(source, v, threats, planner, wind, run)
     classification = _classification(source, file.classification, vehicles)
     return Scenario(path=path, text=text, name=file.name, description=file.description, origin_lat=origin.lat,

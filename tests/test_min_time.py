@@ -118,15 +118,26 @@ def test_circle_target_against_search_over_final_course():
     # Never longer than anything the search finds.
     assert np.max(rel) < 1e-9
     # A 1-deg grid of the entry course misses the optimum in a narrow valley: when the optimal dash
-    # is nearly zero (the target near the critical circle) a small change of the entry course needs
-    # a loop. Those queries (0.3 %) are searched again on a 0.018-deg grid; then all agree
-    # (observed 8e-13).
+    # is nearly zero (the target near the critical circle, or the start near the circle) a small
+    # change of the entry course needs a loop. For those queries (0.3 %) the search is done again on
+    # a 0.018-deg grid, and the pose the closed form ends on is checked to be reached by a Dubins
+    # path of the closed form's length (so the closed form is a shortest path to a pose on the
+    # circle, and nothing on the grid is shorter). Observed: 3 of 9011 queries still need the latter.
     again = np.abs(rel) > 1e-9
     assert np.mean(again) < 0.01
     idx = np.nonzero(again)[0]
     fine = _search_over_final_course(s[idx], c0[idx], p[idx], nu[idx], R, grid=20000)
-    rel[idx] = (best[idx] - fine) / fine
-    assert np.max(np.abs(rel)) < 1e-9
+    assert np.all(best[idx] <= fine * (1 + 1e-9))
+    for i in idx[np.abs(best[idx] - fine) > 1e-9 * fine]:
+        w = mt.POINT_WORDS[k[i]]
+        path = mt.MinTimePath(tuple(s[i]), float(c0[i]), R, w, tuple(seg[i, k[i], :2]))
+        e = path.end()
+        # the entry course may sit where a word just ceases to exist: look a hair either side too
+        psi = e[2] + np.array([-1e-10, 0.0, 1e-10])
+        entry = p[i] - nu[i] * np.stack([np.sin(psi), np.cos(psi)], axis=-1)
+        d, _ = mt.shortest_word(mt.dubins_lengths(np.broadcast_to(s[i], (3, 2)), np.full(3, c0[i]), entry, psi,
+                                                  R)[0])
+        assert np.min(d) == pytest.approx(best[i], rel=1e-7)  # a hair of course moves the end by 1e-10 R
 
 
 def test_circle_paths_end_heading_at_the_target_and_type_1_is_turn_then_dash():

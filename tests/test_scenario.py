@@ -330,6 +330,9 @@ SHIPPED = ["radar_symmetric", "radar_symmetric_open_loop", "radar_asymmetric", "
 # Shipped files whose vehicles need a numerical planner (chapter V), by planner.
 SHIPPED_NUMERICAL = {"radar_exact_length": "constrained", "radar_130_max_length": "constrained",
                      "passive_fuel_limit": "constrained", "radar_130_max_range": "direct"}
+# Shipped classification missions (chapter VII): minimum-time looks, whatever the vehicles' planners.
+SHIPPED_MISSIONS = {name: "min-time" for name in ("classify_two_looks", "classify_swerve", "classify_cooperative",
+                                                   "classify_two_looks_wind")}
 
 
 def polar(threat: guidance.Threat, point: tuple[float, float]) -> np.ndarray:
@@ -346,7 +349,7 @@ def geometry(s) -> tuple[float, float, float]:
 
 def test_every_shipped_file_loads_and_is_named_after_its_file():
     found = find_scenarios([SCENARIOS])
-    assert sorted(p.stem for p in found) == sorted(SHIPPED + list(SHIPPED_NUMERICAL))
+    assert sorted(p.stem for p in found) == sorted(SHIPPED + list(SHIPPED_NUMERICAL) + list(SHIPPED_MISSIONS))
     for path in found:
         s = load_scenario(path)
         assert s.name == path.stem and s.path == path and s.description
@@ -354,7 +357,7 @@ def test_every_shipped_file_loads_and_is_named_after_its_file():
         flight_times = []
         for i, v in enumerate(s.vehicles):
             plan = plan_vehicle(s, i)
-            assert plan.method == SHIPPED_NUMERICAL.get(path.stem, "closed-form")
+            assert plan.method == {**SHIPPED_NUMERICAL, **SHIPPED_MISSIONS}.get(path.stem, "closed-form")
             flight_times.append(plan.length / v.speed)
         assert 1.3 * max(flight_times) <= s.run.timeout <= 2.0 * max(flight_times), path.name
 
@@ -420,7 +423,13 @@ COMMENTED_ONLY = {"length", "max_range"}
 def test_example_file_has_every_field_with_a_comment():
     text = EXAMPLE.read_text()
     data = tomllib.loads(text)
+    lines = text.splitlines()
     for table, keys in FIELDS.items():
+        if table.startswith("classification"):  # a mission changes what the example flies: commented out
+            prefix = "# target = {" if table == "classification.target" else "# "
+            for key in keys:
+                assert any(line.startswith(prefix) and (f"{key} = " in line) for line in lines), (table, key)
+            continue
         node = data
         for part in filter(None, table.split(".")):
             node = node[part][0] if isinstance(node[part], list) else node[part]
@@ -431,7 +440,7 @@ def test_example_file_has_every_field_with_a_comment():
             for key in commented:
                 assert any(line.startswith(f"# {key} = ") for line in text.splitlines()), key
         else:
-            assert present == keys, table
+            assert present == keys - ({"classification"} if table == "" else set()), table
     for line in text.splitlines():
         if "=" in line and not line.startswith("#"):
             assert "#" in line, f"no comment on: {line}"
