@@ -811,6 +811,9 @@ def parse_scenario(text: str, source: str = "<string>", path: Path | None = None
             _check_flight_time(source, v, threats, planner, wind, run)
     meeting = rendezvous_spec(file.rendezvous, vehicles, lambda field, reason: ScenarioError(source, field, reason))
     if meeting is not None:
+        if not isinstance(file.classification, msgspec.UnsetType):
+            raise ScenarioError(source, "rendezvous", "a file has either a [rendezvous] or a [classification] "
+                                "mission, not both (a classification mission plans its own paths)")
         check_rendezvous(meeting, vehicles, threats, run, lambda field, reason: ScenarioError(source, field, reason))
     classification = _classification(source, file.classification, vehicles)
     return Scenario(path=path, text=text, name=file.name, description=file.description, origin_lat=origin.lat,

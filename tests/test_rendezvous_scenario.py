@@ -167,3 +167,11 @@ def test_path_progress_against_a_brute_force_projection():
         brute = s_fine[np.argmin(np.hypot(*(fine - point).T))]
         assert abs(s - brute) <= 0.1  # the fine sampling's step is 0.06 m
         assert math.hypot(te, tn) == pytest.approx(1.0, abs=1e-12)
+
+
+def test_a_rendezvous_and_a_classification_mission_are_not_combined():
+    mission = ('[classification]\ntarget = { east = 0.0, north = 30000.0, a = 5.0, b = 10.0, heading = 30.0 }\n'
+               'look_range = 300.0\nfootprint_radius = 150.0\nrun_in = 400.0\nlooks = 2\n\n[run]')
+    with pytest.raises(ScenarioError) as info:
+        load_text(TWO_SHIP.replace("[run]", mission, 1))
+    assert info.value.field == "rendezvous" and "not both" in info.value.reason
