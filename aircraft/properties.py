@@ -46,6 +46,10 @@ __all__ = [
     "WIND_NORTH",
     "WIND_EAST",
     "WIND_DOWN",
+    "TURBULENCE_TYPE",
+    "TURBULENCE_SEVERITY",
+    "TURBULENCE_WIND_20FT",
+    "ATMOSPHERE_RANDOM_SEED",
     # controls
     "AILERON_CMD",
     "ELEVATOR_CMD",
@@ -140,6 +144,14 @@ IC_TERRAIN_ELEVATION = Property("ic/terrain-elevation-ft", "ft", "terrain elevat
 WIND_NORTH = Property("atmosphere/wind-north-fps", "ft/s", "wind towards north (air-mass velocity)", True, _FPS)
 WIND_EAST = Property("atmosphere/wind-east-fps", "ft/s", "wind towards east (air-mass velocity)", True, _FPS)
 WIND_DOWN = Property("atmosphere/wind-down-fps", "ft/s", "wind downwards (air-mass velocity)", True, _FPS)
+# Turbulence (JSBSim's FGWinds; aircraft/turbulence.py): the model, its MIL-F-8785C parameters and the seed
+# of the generator that drives it (FGWinds's own, not simulation/randomseed).
+TURBULENCE_TYPE = Property("atmosphere/turb-type", "index", "turbulence model (0 none, 3 milspec, 4 tustin)", True)
+TURBULENCE_SEVERITY = Property("atmosphere/turbulence/milspec/severity", "index",
+                               "MIL-F-8785C probability-of-exceedance row (1..7)", True)
+TURBULENCE_WIND_20FT = Property("atmosphere/turbulence/milspec/windspeed_at_20ft_AGL-fps", "ft/s",
+                                "wind speed 20 ft above ground (the low-altitude turbulence intensity)", True, _FPS)
+ATMOSPHERE_RANDOM_SEED = Property("atmosphere/randomseed", "index", "seed of the turbulence generator", True)
 
 AILERON_CMD = Property("fcs/aileron-cmd-norm", "norm", "aileron command, + rolls right", True)
 ELEVATOR_CMD = Property("fcs/elevator-cmd-norm", "norm", "elevator command, + pitches nose down", True)

@@ -36,6 +36,8 @@ from .logs.schema import LOOP_FIELDS
 from .logs.summary import REPORT_FIELDS, VehicleRecord
 from .logs.writer import FlightLogWriter
 from .meters import Meter, MeterContext, Sample, build_meters
+from .dispersions import Realisation
+from rosefly.aircraft.turbulence import apply_turbulence
 from .scenario import Scenario, VehicleSpec, plan_vehicle
 
 __all__ = ["VehicleReport", "FlightResult", "fly", "plan_scenario", "initial_heading", "meter_context"]
@@ -168,7 +170,7 @@ def _state_fields(meters: Sequence[Sequence[Meter]]) -> tuple[str, ...]:
 
 
 def fly(scenario: Scenario, *, logs_dir: Path | str = "logs", log_name: str | None = None,
-        should_stop: Callable[[], bool] | None = None) -> FlightResult:
+        should_stop: Callable[[], bool] | None = None, realisation: Realisation | None = None) -> FlightResult:
     """Fly every vehicle of a scenario and log the flight.
 
     Parameters
@@ -183,6 +185,9 @@ def fly(scenario: Scenario, *, logs_dir: Path | str = "logs", log_name: str | No
         Asked before every guidance tick; when it returns True the vehicles still flying end
         ``interrupted`` and the log is closed as usual (a batch's SIGINT/SIGTERM, see
         :mod:`rosefly.sim.runs.interrupts`).
+    realisation : sim.dispersions.Realisation, optional
+        One campaign run's world: the vehicles plan against the scenario's nominal threats, and fly
+        and are metered in the true threats, wind, initial errors and turbulence of the realisation.
 
     Returns
     -------
@@ -196,7 +201,8 @@ def fly(scenario: Scenario, *, logs_dir: Path | str = "logs", log_name: str | No
         An unknown model or a trim failure (the log is closed, marked failed).
     """
     plans = plan_scenario(scenario)
-    meters = [build_meters(meter_context(scenario, i, plan)) for i, plan in enumerate(plans)]
+    world = scenario if realisation is None else realisation.world(scenario)  # the true threats and wind
+    meters = [build_meters(meter_context(world, i, plan)) for i, plan in enumerate(plans)]
     logs_dir = Path(logs_dir)
     logs_dir.mkdir(parents=True, exist_ok=True)
     log_path = logs_dir / (log_name or f"{scenario.name}.mcap")
@@ -212,15 +218,19 @@ def fly(scenario: Scenario, *, logs_dir: Path | str = "logs", log_name: str | No
             log.log_threats(scenario.threats)
             for spec, plan in zip(scenario.vehicles, plans):
                 log.log_plan(spec.name, plan)
-            for spec, plan, vehicle_meters in zip(scenario.vehicles, plans, meters):
+            for i, (spec, plan, vehicle_meters) in enumerate(zip(scenario.vehicles, plans, meters)):
                 plane = Aircraft(spec.aircraft, scenario.origin_lat, scenario.origin_lon, work, dt=run.dt)
                 heading = spec.heading
                 if heading is None:
-                    heading = initial_heading(plan.departure_course, spec.speed, scenario.wind.east,
-                                              scenario.wind.north)
-                plane.initialise(spec.start[0], spec.start[1], spec.altitude, spec.speed, heading,
-                                 wind_east=scenario.wind.east, wind_north=scenario.wind.north,
+                    heading = initial_heading(plan.departure_course, spec.speed, world.wind.east, world.wind.north)
+                start = (spec.start[0], spec.start[1], spec.speed, heading)
+                if realisation is not None:
+                    start = realisation.initial(i, *start)
+                plane.initialise(start[0], start[1], spec.altitude, start[2], start[3],
+                                 wind_east=world.wind.east, wind_north=world.wind.north,
                                  max_bank=spec.max_bank)
+                if realisation is not None and realisation.turbulence is not None:
+                    apply_turbulence(plane.properties, realisation.turbulence)
                 vehicles.append(_Vehicle(spec, plan, scenario, plane, vehicle_meters))
             started, started_cpu = time.perf_counter(), time.process_time()
             try:

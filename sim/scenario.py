@@ -32,6 +32,7 @@ from rosefly.guidance.frame import wrap_angle
 from rosefly.guidance.laws import FOLLOWER
 from rosefly.guidance.registry import LiveNames
 
+from .dispersions import DispersionError, Dispersions, DispersionsTable, dispersions_of
 from .file_schema import FieldError, FileStruct, decode, number, part, text
 
 # No `from __future__ import annotations` here: the file format's annotations are evaluated when
@@ -291,6 +292,8 @@ class Scenario:
     wind: Wind
     run: RunOptions
     source: str = "<string>"
+    dispersions: Dispersions | None = None
+    """The ``[dispersions]`` of a campaign (:mod:`rosefly.sim.dispersions`); None for a single flight."""
 
 
 # --- the file format, declared once ---------------------------------------------------------------
@@ -430,6 +433,9 @@ class ScenarioFile(FileStruct, kw_only=True):
         msgspec.field(default_factory=Environment))
     run: Annotated[RunTable, part("the [run] table", "How the scenario is flown; all defaults when absent")] = (
         msgspec.field(default_factory=RunTable))
+    dispersions: Annotated[DispersionsTable, part("the [dispersions] table", "A Monte Carlo campaign of the "
+                                                  "scenario (rosefly campaign); ignored by fly and batch")] | \
+        msgspec.UnsetType = msgspec.UNSET
 
 
 # --- from the file's tables to SI -----------------------------------------------------------------
@@ -708,8 +714,15 @@ def parse_scenario(text: str, source: str = "<string>", path: Path | None = None
     if run.check_feasibility:
         for v, planner in zip(vehicles, planners):
             _check_flight_time(source, v, threats, planner, wind, run)
+    dispersions = None
+    if not isinstance(file.dispersions, msgspec.UnsetType):
+        try:
+            dispersions = dispersions_of(file.dispersions, wind.speed, [v.speed for v in vehicles], _MAX_WIND)
+        except DispersionError as exc:
+            raise ScenarioError(source, exc.field, exc.reason) from None
     return Scenario(path=path, text=text, name=file.name, description=file.description, origin_lat=origin.lat,
-                    origin_lon=origin.lon, threats=threats, vehicles=vehicles, wind=wind, run=run, source=source)
+                    origin_lon=origin.lon, threats=threats, vehicles=vehicles, wind=wind, run=run, source=source,
+                    dispersions=dispersions)
 
 
 def load_scenario(path: str | Path) -> Scenario:
