@@ -1,0 +1,176 @@
+"""A campaign's report: statistics.json, histograms and empirical CDFs (PNG), the best, median and worst
+runs re-flown with full logs, pictures and Rerun recordings, and report.md.
+
+The statistics (:mod:`rosefly.sim.reports.campaign_stats`) are taken over the vehicle records whose
+flight ended (arrived, missed or timed out); failed runs are counted apart. The runs are ranked by
+their largest realised/planned exposure over their vehicles (a run is as good as its worst
+vehicle): *best* is the lowest, *worst* the highest, *median* the lower median of that ranking
+(ties by run index). Re-flying a run from (seed, index) gives its record again, bit for bit.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+
+from ..logs.files import atomic_output
+from .campaign_stats import METRICS, PERCENTILES, MetricStats, metric_stats
+
+__all__ = ["ENDED", "campaign_statistics", "ranked_runs", "write_campaign_report", "STATISTICS_JSON"]
+
+ENDED = ("arrived", "missed", "timeout")
+"""The statuses of a flight that ended (the statistics are over these)."""
+STATISTICS_JSON = "statistics.json"
+
+
+def campaign_statistics(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
+    """Counts by status and the statistics of each metric over the ended flights' records."""
+    ended = [r for r in rows if r["status"] in ENDED]
+    statuses: dict[str, int] = {}
+    for r in rows:
+        key = r["status"] if r["status"] in ENDED or r["status"] == "interrupted" else "failed"
+        statuses[key] = statuses.get(key, 0) + 1
+    metrics = {name: metric_stats(name, [r[name] for r in ended]) for name in METRICS}
+    return {"records": len(rows), "runs": len({r["run"] for r in rows}), "statuses": statuses,
+            "metrics": {name: _stats_json(m) for name, m in metrics.items()}}
+
+
+def _stats_json(m: MetricStats) -> dict[str, Any]:
+    finite = lambda x: x if x is not None and math.isfinite(x) else None  # noqa: E731 - strict JSON
+    return {"count": m.count, "mean": finite(m.mean),
+            "percentiles": {f"P{p:g}": finite(v) for p, v in m.percentiles.items()},
+            "p95_upper_bound": finite(m.p95_upper_bound), "wilks_rank": m.wilks_rank}
+
+
+def ranked_runs(rows: Sequence[dict[str, Any]]) -> dict[str, int]:
+    """The best, median and worst runs (see the module docstring); empty when no run ended."""
+    worst_ratio: dict[int, float] = {}
+    complete: dict[int, bool] = {}
+    for r in rows:
+        ok = r["status"] in ENDED and r["ratio"] is not None
+        complete[r["run"]] = complete.get(r["run"], True) and ok
+        if ok:
+            worst_ratio[r["run"]] = max(worst_ratio.get(r["run"], -math.inf), r["ratio"])
+    order = sorted((ratio, run) for run, ratio in worst_ratio.items() if complete[run])
+    if not order:
+        return {}
+    return {"best": order[0][1], "median": order[(len(order) - 1) // 2][1], "worst": order[-1][1]}
+
+
+def _png(figure: Figure, path: Path) -> Path:
+    FigureCanvasAgg(figure)
+    with atomic_output(path) as stream:
+        figure.savefig(stream, format="png", dpi=100)
+    return path
+
+
+def _values(rows: Sequence[dict[str, Any]], metric: str) -> np.ndarray:
+    x = [r[metric] for r in rows if r["status"] in ENDED and r[metric] is not None]
+    return np.asarray([v for v in x if math.isfinite(v)], dtype=float)
+
+
+def _pictures(name: str, rows: Sequence[dict[str, Any]], stats: dict[str, Any], folder: Path) -> list[Path]:
+    """histograms.png and ecdf.png: one panel per metric, the percentiles and the Wilks bound marked."""
+    out = []
+    for kind in ("histograms", "ecdf"):
+        figure = Figure(figsize=(6.0, 3.0 * len(METRICS)))
+        for k, (metric, label) in enumerate(METRICS.items()):
+            axes = figure.add_subplot(len(METRICS), 1, k + 1)
+            x = _values(rows, metric)
+            if len(x):
+                if kind == "histograms":
+                    axes.hist(x, bins=max(5, min(50, int(math.sqrt(len(x))) * 2)), color="tab:blue", alpha=0.8)
+                    axes.set_ylabel("runs")
+                else:
+                    xs = np.sort(x)
+                    axes.step(xs, np.arange(1, len(xs) + 1) / len(xs), where="post", color="tab:blue")
+                    axes.set_ylabel("fraction of runs <= x")
+                m = stats["metrics"][metric]
+                for p, value in m["percentiles"].items():
+                    if value is not None:
+                        axes.axvline(value, color="0.4", lw=0.8, ls=":")
+                        axes.annotate(p, (value, 1.0), xycoords=("data", "axes fraction"), fontsize=7,
+                                      ha="center", va="bottom")
+                if m["p95_upper_bound"] is not None:
+                    axes.axvline(m["p95_upper_bound"], color="tab:red", lw=1.0, label="Wilks 95/95 bound on P95")
+                    axes.legend(fontsize=7, loc="center right")
+            axes.set_xlabel(label)
+        figure.suptitle(f"{name}: {len({r['run'] for r in rows})} runs")
+        figure.tight_layout()
+        out.append(_png(figure, folder / f"{kind}.png"))
+    return out
+
+
+def _refly(scenario: Any, rows: Sequence[dict[str, Any]], ranked: dict[str, int], seed: int, folder: Path,
+           replay: bool) -> dict[str, dict[str, Any]]:
+    """Fly the ranked runs again with their logs kept, draw them and record them for Rerun."""
+    from ..runs.campaign import fly_runs
+    from .pictures import flight_png
+
+    runs_dir = folder / "runs"
+    out: dict[str, dict[str, Any]] = {}
+    for label, index in ranked.items():
+        again, _ = fly_runs(scenario.text, scenario.source, [index], seed, logs_dir=str(runs_dir))
+        log = runs_dir / f"{scenario.name}-run{index:07d}.mcap"
+        recorded = [r for r in rows if r["run"] == index]
+        same = len(again) == len(recorded) and all(a[k] == b.get(k) for a, b in zip(again, recorded) for k in a)
+        entry: dict[str, Any] = {"run": index, "log": str(log), "same_record": same}
+        if log.exists():
+            entry["png"] = str(flight_png(log, log.with_suffix(".png")))
+            if replay:
+                from .replay import replay as replay_log
+
+                entry["rrd"] = str(replay_log(log))
+        out[label] = entry
+    return out
+
+
+def _markdown(scenario: Any, stats: dict[str, Any], flown: dict[str, dict[str, Any]], seed: int) -> str:
+    lines = [f"# Campaign {scenario.name}", "", f"{stats['runs']} runs (master seed {seed}), {stats['records']} "
+             "vehicle records: " + ", ".join(f"{k} {v}" for k, v in sorted(stats["statuses"].items())), "",
+             "| metric | n | P5 | P50 | P95 | P99 | mean | P95 upper bound (Wilks 95 %) |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- |"]
+    show = lambda x: "n/a" if x is None else f"{x:.6g}"  # noqa: E731
+    for metric, label in METRICS.items():
+        m = stats["metrics"][metric]
+        p = m["percentiles"]
+        bound = "n/a (fewer than 59 runs)" if m["p95_upper_bound"] is None else \
+            f"{show(m['p95_upper_bound'])} ({m['wilks_rank']}. largest)"
+        lines.append(f"| {label} | {m['count']} | " + " | ".join(show(p[f"P{q:g}"]) for q in PERCENTILES)
+                     + f" | {show(m['mean'])} | {bound} |")
+    lines += ["", "![histograms](histograms.png)", "", "![empirical CDFs](ecdf.png)", ""]
+    if flown:
+        lines += ["| run | index | log | picture | recording |", "| --- | --- | --- | --- | --- |"]
+        for label, e in flown.items():
+            rel = lambda key: f"[{Path(e[key]).name}](runs/{Path(e[key]).name})" if e.get(key) else "-"  # noqa: E731
+            lines.append(f"| {label} | {e['run']} | {rel('log')} | {rel('png')} | {rel('rrd')} |")
+    return "\n".join(lines) + "\n"
+
+
+def write_campaign_report(scenario: Any, rows: Sequence[dict[str, Any]], folder: Path, *, seed: int,
+                          replay: bool = True) -> Path:
+    """Write statistics.json, histograms.png, ecdf.png, the ranked runs' logs and report.md into ``folder``.
+
+    Returns
+    -------
+    pathlib.Path
+        report.md.
+    """
+    stats = campaign_statistics(rows)
+    ranked = ranked_runs(rows)
+    _pictures(scenario.name, rows, stats, folder)
+    flown = _refly(scenario, rows, ranked, seed, folder, replay)
+    stats["ranked_runs"] = flown
+    with atomic_output(folder / STATISTICS_JSON) as stream:
+        stream.write((json.dumps(stats, indent=2, allow_nan=False) + "\n").encode())
+    path = folder / "report.md"
+    with atomic_output(path) as stream:
+        stream.write(_markdown(scenario, stats, flown, seed).encode())
+    return path
