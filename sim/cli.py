@@ -163,6 +163,31 @@ def _cmd_batch(args: argparse.Namespace) -> int:
     return 0 if result.ok else 1
 
 
+def _cmd_campaign(args: argparse.Namespace) -> int:
+    """0 when every run was flown (failed runs are records too, counted in the last line); 1 when a run
+    failed (raised, crashed, stalled); 130 when interrupted (``--resume`` goes on from there)."""
+    from .runs.campaign import run_campaign
+
+    kwargs = dict(runs=args.runs, seed=args.seed, jobs=args.jobs, logs_dir=args.logs, resume=args.resume,
+                  progress=sys.stderr, replay=args.replay)
+    if args.scheduler:
+        from .runs.executors import dask_executor
+
+        with dask_executor(args.scheduler, args.jobs) as executor:
+            result = run_campaign(args.scenario, executor=executor, **kwargs)
+    else:
+        result = run_campaign(args.scenario, **kwargs)
+    print(f"{result.scenario}: {result.flown} runs flown, {result.resumed} resumed, {result.failed} failed, "
+          f"{result.wall_time:.1f} s on {result.jobs} worker{'s' if result.jobs != 1 else ''} "
+          f"({result.chunk} runs per task)")
+    if result.interrupted:
+        print(f"rosefly: interrupted by {result.interrupted}; the finished runs are in {result.folder}; "
+              "--resume goes on", file=sys.stderr)
+        return INTERRUPTED_STATUS
+    print(f"records: {result.table}" + (f"\nreport: {result.report}" if result.report else ""))
+    return 1 if result.failed else 0
+
+
 def _cmd_replay(args: argparse.Namespace) -> int:
     from .reports.replay import replay
 
@@ -209,6 +234,17 @@ def _jobs(text: str) -> int:
     return jobs
 
 
+def _seed(text: str) -> int:
+    """The value of ``--seed``: a whole number >= 0."""
+    try:
+        seed = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a whole number >= 0, got {text!r}") from None
+    if seed < 0:
+        raise argparse.ArgumentTypeError(f"must be a whole number >= 0, got {text!r}")
+    return seed
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``rosefly``."""
     parser = argparse.ArgumentParser(prog="rosefly", description="Threat-aware path planning, flown on JSBSim.")
@@ -239,6 +275,19 @@ def build_parser() -> argparse.ArgumentParser:
                    help="skip scenarios whose complete log and results are already in --logs")
     p.set_defaults(run=_cmd_batch)
 
+    p = sub.add_parser("campaign", help="fly a Monte Carlo campaign of a scenario with [dispersions]")
+    p.add_argument("scenario", type=Path)
+    p.add_argument("--runs", type=_jobs, default=None, help="number of runs (default: the file's)")
+    p.add_argument("--seed", type=_seed, default=None, help="master seed (default: the file's)")
+    p.add_argument("-j", "--jobs", type=_jobs, default=None, help="worker processes (default: one per core)")
+    p.add_argument("--scheduler", default=None,
+                   help="run on Dask: 'local' (a LocalCluster of -j workers) or a scheduler's tcp://HOST:PORT")
+    p.add_argument("--logs", default=None, help="the campaign's folder (default logs/campaigns/<name>)")
+    p.add_argument("--resume", action="store_true", help="keep the finished runs of a killed campaign in --logs")
+    p.add_argument("--no-replay", dest="replay", action="store_false",
+                   help="no Rerun recordings of the best, median and worst runs")
+    p.set_defaults(run=_cmd_campaign)
+
     p = sub.add_parser("replay", help="turn a flight log into a Rerun recording")
     p.add_argument("log", type=Path)
     p.add_argument("-o", "--output", help="the .rrd to write (default: next to the log)")
@@ -266,7 +315,8 @@ _INPUT_ERRORS = (("rosefly.sim.scenario", "ScenarioError"), ("rosefly.guidance.e
                  ("rosefly.aircraft.errors", "AircraftError"), ("rosefly.sim.logs.schema", "FlightLogError"),
                  ("rosefly.sim.logs.summary", "SummaryError"), ("rosefly.sim.reports.replay", "ReplayError"),
                  ("rosefly.sim.reports.regress", "RegressError"), ("rosefly.sim.reports.baseline", "RegressError"),
-                 ("rosefly.sim.runs.lock", "LogsFolderBusy"))
+                 ("rosefly.sim.runs.lock", "LogsFolderBusy"), ("rosefly.sim.runs.campaign", "CampaignError"),
+                 ("rosefly.sim.runs.executors", "SchedulerError"))
 
 
 def _input_errors() -> tuple[type[BaseException], ...]:

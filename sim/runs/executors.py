@@ -12,12 +12,16 @@ stop their flight on :data:`rosefly.sim.runs.interrupts.STOP_SIGNAL`, and die wi
 
 from __future__ import annotations
 
+import contextlib
+import logging
 import os
-from collections.abc import Callable
+import re
+from collections.abc import Callable, Iterator
 from concurrent.futures import Executor, Future, ProcessPoolExecutor
 from typing import Any, TypeVar
 
-__all__ = ["InlineExecutor", "default_executor", "worker_pids"]
+__all__ = ["InlineExecutor", "default_executor", "worker_pids", "dask_executor", "LOCAL_SCHEDULER",
+           "SchedulerError"]
 
 T = TypeVar("T")
 
@@ -51,3 +55,65 @@ def worker_pids(executor: Executor) -> list[int]:
     # The standard library's pool keeps its processes in _processes (no public attribute for them).
     processes = getattr(executor, "_processes", None) or {}
     return [p.pid for p in list(processes.values()) if p.pid is not None and p.is_alive()]
+
+
+LOCAL_SCHEDULER = "local"
+"""The ``--scheduler`` value that starts a Dask ``LocalCluster`` on this machine."""
+
+
+class SchedulerError(ValueError):
+    """A Dask scheduler that cannot be used: a malformed address, or one that does not answer."""
+
+
+@contextlib.contextmanager
+def dask_executor(scheduler: str, workers: int | None = None, timeout: float = 30.0) -> Iterator[Executor]:
+    """A :class:`concurrent.futures.Executor` on a Dask ``distributed`` cluster, closed when the block ends.
+
+    Parameters
+    ----------
+    scheduler : str
+        ``"local"``: a ``LocalCluster`` of ``workers`` worker processes (default one per core), one
+        thread each (JSBSim holds the GIL: threads would not fly in parallel), no dashboard; or the
+        address of a running scheduler, ``tcp://HOST:PORT`` (``dask scheduler``, with workers started
+        by ``dask worker tcp://HOST:PORT --nthreads 1``).
+    workers : int, optional
+        Worker processes of a local cluster (ignored for an address).
+    timeout : float
+        s to wait for the scheduler to answer.
+
+    Yields
+    ------
+    concurrent.futures.Executor
+        ``Client.get_executor(pure=False)``: every submission runs (the same arguments twice are two
+        tasks). Its ``_client`` is the ``distributed.Client``.
+
+    Raises
+    ------
+    SchedulerError
+        An address that is not ``tcp://HOST:PORT`` (or ``local``), or a scheduler that does not answer.
+    """
+    from distributed import Client, LocalCluster
+
+    cluster = None
+    if scheduler == LOCAL_SCHEDULER:
+        cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
+                               dashboard_address=None, silence_logs=logging.ERROR)
+        address: Any = cluster
+    else:
+        if not re.fullmatch(r"(tcp|tls|ws|wss|inproc)://[^\s/]+(:\d+)?", scheduler):
+            cluster_note = "'local' (a LocalCluster on this machine) or a scheduler address such as tcp://10.0.0.5:8786"
+            raise SchedulerError(f"--scheduler {scheduler!r}: not a scheduler address; allowed: {cluster_note}")
+        address = scheduler
+    try:
+        try:
+            client = Client(address, timeout=timeout)
+        except (OSError, TimeoutError) as exc:
+            raise SchedulerError(f"--scheduler {scheduler!r}: the scheduler does not answer ({exc}); start one with "
+                                 "`dask scheduler` and workers with `dask worker ADDRESS --nthreads 1`") from None
+        try:
+            yield client.get_executor(pure=False)  # its _client is the Client (distributed's ClientExecutor)
+        finally:
+            client.close()
+    finally:
+        if cluster is not None:
+            cluster.close()
