@@ -96,7 +96,7 @@ class DispersionsTable(FileStruct, kw_only=True):
     runs: Annotated[int, number("runs", "Number of runs of the campaign (rosefly campaign --runs overrides it)",
                                 ge=1, le=MAX_RUNS)]
     seed: Annotated[int, number("", "Master seed: run i draws from numpy SeedSequence(seed, spawn_key=(i,))",
-                                ge=0, le=2**63 - 1)]
+                                ge=0, le=2**32 - 1)]
     turbulence: Annotated[TurbulenceTable, part("the [dispersions.turbulence] table",
                                                 "JSBSim turbulence in every run; none when absent")] | \
         msgspec.UnsetType = msgspec.UNSET

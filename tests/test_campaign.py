@@ -230,8 +230,9 @@ def test_the_exposure_is_metered_against_the_true_threats(serial):
     true_radar = guidance.Radar(0.0, row["draw.threat_north_error.0"])
     true_exposure = quadrature_exposure(path, [true_radar])
     nominal_exposure = quadrature_exposure(path, [guidance.Radar(0.0, 0.0)])
-    # The meter integrates the same chords exactly; 8-point quadrature of 0.2 s chords agrees to ~1e-9.
-    assert row["realised_planar"] == pytest.approx(true_exposure, rel=1e-6, abs=0.0)
+    # The meter integrates the same straight chords exactly; 8-point Gauss-Legendre on 10 m chords 3 km out
+    # agrees to 4e-15 (observed on three runs): 1e-12 is a margin of 200.
+    assert row["realised_planar"] == pytest.approx(true_exposure, rel=1e-12, abs=0.0)
     assert abs(nominal_exposure / true_exposure - 1.0) > 1e-3  # the radar moved enough to tell them apart
 
 
