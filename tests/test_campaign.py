@@ -349,3 +349,35 @@ def test_command_line_errors_name_what_is_wrong(tmp_path, capsys):
     path.write_text(campaign_text(), encoding="utf-8")
     assert main(["campaign", str(path), "--scheduler", "nowhere", "--logs", str(tmp_path / "x")]) == 2
     assert "not a scheduler address; allowed: 'local'" in capsys.readouterr().err
+
+
+# --- the shipped campaigns ------------------------------------------------------------------------
+
+SHIPPED = sorted((REPO / "campaigns").glob("*.toml"))
+
+
+def test_the_shipped_campaigns_are_the_ones_documented():
+    assert [p.stem for p in SHIPPED] == ["radar_crosswind_feedback", "radar_crosswind_open_loop",
+                                         "radar_symmetric_turbulence", "radar_threat_position_error"]
+
+
+@pytest.mark.parametrize("path", SHIPPED, ids=lambda p: p.stem)
+def test_each_shipped_campaign_has_only_schema_keys_and_flies_its_first_run(path, tmp_path):
+    import tomllib
+
+    from tests.test_schema import _walk
+
+    schema = json.loads((REPO / "scenarios" / "scenario.schema.json").read_text(encoding="utf-8"))
+    _walk(schema, tomllib.loads(path.read_text(encoding="utf-8")), schema, path.name)
+    result = run_campaign(path, runs=1, jobs=1, logs_dir=tmp_path, report=False)
+    (row,) = read_records(tmp_path / CAMPAIGN_PARQUET)
+    assert result.failed == 0 and row["status"] == "arrived", row
+
+
+def test_the_two_crosswind_campaigns_fly_the_same_worlds():
+    from rosefly.sim.scenario import load_scenario
+
+    a, b = (load_scenario(REPO / "campaigns" / f"radar_crosswind_{law}.toml") for law in ("feedback", "open_loop"))
+    assert a.run.guidance_law == "feedback" and b.run.guidance_law == "open-loop"
+    for i in range(3):
+        assert realise(a, a.dispersions, i) == realise(b, b.dispersions, i)
