@@ -185,7 +185,22 @@ def _cmd_campaign(args: argparse.Namespace) -> int:
               "--resume goes on", file=sys.stderr)
         return INTERRUPTED_STATUS
     print(f"records: {result.table}" + (f"\nreport: {result.report}" if result.report else ""))
-    return 1 if result.failed else 0
+    status = 1 if result.failed else 0
+    if args.baseline:
+        from .reports.campaign_regress import compare_campaign, format_campaign_changes, update_campaign_baseline
+        from .reports.regress import load_baseline
+
+        statistics = json.loads((result.folder / "statistics.json").read_text(encoding="utf-8"))
+        if args.update_baseline:
+            written = update_campaign_baseline(args.baseline, str(args.scenario), statistics, result.scenario,
+                                               result.runs, result.seed)
+            print(f"wrote the campaign's percentiles to {written}")
+        else:
+            changes = compare_campaign(load_baseline(args.baseline), str(args.scenario), statistics, result.runs,
+                                       result.seed, str(args.baseline))
+            print(format_campaign_changes(changes))
+            status = max(status, 0 if all(c.within for c in changes) else 1)
+    return status
 
 
 def _cmd_replay(args: argparse.Namespace) -> int:
@@ -286,6 +301,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--resume", action="store_true", help="keep the finished runs of a killed campaign in --logs")
     p.add_argument("--no-replay", dest="replay", action="store_false",
                    help="no Rerun recordings of the best, median and worst runs")
+    p.add_argument("--baseline", type=Path, default=None,
+                   help="compare the percentiles with this baseline's campaign entry (exit 1 if one moved)")
+    p.add_argument("--update-baseline", action="store_true", help="with --baseline: write the entry instead")
     p.set_defaults(run=_cmd_campaign)
 
     p = sub.add_parser("replay", help="turn a flight log into a Rerun recording")

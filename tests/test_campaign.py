@@ -381,3 +381,37 @@ def test_the_two_crosswind_campaigns_fly_the_same_worlds():
     assert a.run.guidance_law == "feedback" and b.run.guidance_law == "open-loop"
     for i in range(3):
         assert realise(a, a.dispersions, i) == realise(b, b.dispersions, i)
+
+
+# --- regression ---------------------------------------------------------------------------------------
+
+def test_a_campaign_baseline_entry_is_written_compared_and_catches_a_moved_percentile(serial, campaign_file, tmp_path,
+                                                                                       capsys):
+    from rosefly.sim.reports.baseline import load_baseline, write_baseline
+    from rosefly.sim.reports.campaign_regress import compare_campaign, update_campaign_baseline
+    from rosefly.sim.reports.regress import RegressError
+
+    statistics = json.loads((serial.folder / "statistics.json").read_text())
+    path = tmp_path / "baseline.json"
+    shipped = REPO / "scenarios" / "baseline.json"
+    path.write_text(shipped.read_text())
+    update_campaign_baseline(path, str(campaign_file), statistics, "short_campaign", RUNS, 7)
+    baseline = load_baseline(path)
+    assert len(baseline.scenarios) == len(load_baseline(shipped).scenarios)  # the scenarios' entries kept
+    changes = compare_campaign(baseline, str(campaign_file), statistics, RUNS, 7)
+    assert len(changes) == 12 and all(c.within for c in changes)
+    # the P95 of the ratio moved by 2e-6 relative, twice its default tolerance
+    data = json.loads(path.read_text())
+    (key,) = data["campaigns"]
+    data["campaigns"][key]["metrics"]["ratio"]["P95"] *= 1.0 + 2e-6
+    data["campaigns"][key]["note"] = "kept"
+    path.write_text(json.dumps(data))
+    moved = [c for c in compare_campaign(load_baseline(path), str(campaign_file), statistics, RUNS, 7) if not c.within]
+    assert [(c.metric, c.percentile) for c in moved] == [("ratio", "P95")]
+    with pytest.raises(RegressError, match="recorded with runs = 6, seed = 7, this campaign has runs = 6, seed = 8"):
+        compare_campaign(load_baseline(path), str(campaign_file), statistics, RUNS, 8)
+    # rewriting keeps the entry's tolerances and note, and a baseline with campaigns reads back as written
+    update_campaign_baseline(path, str(campaign_file), statistics, "short_campaign", RUNS, 7)
+    again = load_baseline(path)
+    assert again.campaigns[key].note == "kept"
+    assert write_baseline(tmp_path / "b2.json", again).read_text() == path.read_text()

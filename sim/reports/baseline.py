@@ -46,7 +46,7 @@ from ..logs.summary import ScenarioRecord, VehicleRecord, atomic_write_text, sce
 
 __all__ = ["QUANTITIES", "QUANTITY_UNITS", "DEFAULT_TOLERANCES", "BASELINE_VERSION", "RegressError", "Tolerance",
            "BaselineEntry", "Baseline", "BaselineFile", "parse_baseline", "load_baseline", "baseline_from_records",
-           "write_baseline"]
+           "write_baseline", "CampaignEntry", "CAMPAIGN_METRICS", "CAMPAIGN_PERCENTILES", "CAMPAIGN_TOLERANCES"]
 
 QUANTITY_UNITS = {"realised_planar": "m**-3 for radars of power 1", "realised_slant": "m**-3 for radars of power 1",
                   "miss_distance": "m", "flight_time": "s"}
@@ -121,6 +121,38 @@ class ScenarioEntry(FileStruct, kw_only=True, omit_defaults=True):
     vehicles: Annotated[dict[str, VehicleResults], part("vehicle name to results", "Results by vehicle name")]
 
 
+# A campaign's entry (rosefly campaign --baseline; sim.reports.campaign_regress): the percentiles of its
+# metrics over (seed, runs), each metric with a tolerance.
+CAMPAIGN_METRICS = {"ratio": "dimensionless", "miss_distance": "m", "flight_time": "s"}
+"""The campaign metrics a baseline records, and their units."""
+CAMPAIGN_PERCENTILES = ("P5", "P50", "P95", "P99")
+"""The percentiles a baseline records per campaign metric."""
+Percentiles = msgspec.defstruct(
+    "Percentiles", [(p, Annotated[float | None, part("a number or null", f"The {p} over the runs")])
+                    for p in CAMPAIGN_PERCENTILES], bases=(FileStruct,), module=__name__)
+Percentiles.__doc__ = "A metric's percentiles over a campaign's runs (type-7 interpolation)."
+CampaignMetrics = msgspec.defstruct(
+    "CampaignMetrics", [(m, Annotated[Percentiles, part("the metric's percentiles", f"{m} ({u})")])
+                        for m, u in CAMPAIGN_METRICS.items()], bases=(FileStruct,), module=__name__)
+CampaignMetrics.__doc__ = "Each campaign metric's percentiles."
+CampaignTolerancesTable = msgspec.defstruct(
+    "CampaignTolerancesTable", [(m, Annotated[ToleranceTable, part('a tolerance such as {"rel": 1e-6}',
+                                                                   f"Tolerance of every percentile of {m} ({u})")])
+                                for m, u in CAMPAIGN_METRICS.items()], bases=(FileStruct,), module=__name__)
+CampaignTolerancesTable.__doc__ = "How far each campaign metric's percentiles may move."
+
+
+class CampaignEntry(FileStruct, kw_only=True, omit_defaults=True):
+    """A campaign's recorded percentiles."""
+
+    scenario: Annotated[str | None, part("a scenario name", "The campaign scenario's name")] = None
+    note: Annotated[str | None, part("a string", "Free text kept with the entry")] = None
+    runs: Annotated[int, number("runs", "Runs of the recorded campaign", ge=1)]
+    seed: Annotated[int, number("", "Master seed of the recorded campaign", ge=0)]
+    tolerances: Annotated[CampaignTolerancesTable, part("the metrics' tolerances", "Tolerance per metric")]
+    metrics: Annotated[CampaignMetrics, part("the metrics' percentiles", "Percentiles per metric")]
+
+
 class BaselineFile(FileStruct, kw_only=True, omit_defaults=True):
     """A rosefly regression baseline (written by rosefly regress --update)."""
 
@@ -129,6 +161,8 @@ class BaselineFile(FileStruct, kw_only=True, omit_defaults=True):
     tolerances: Annotated[DefaultTolerances, part("the default tolerances", "Default tolerance of every quantity")]
     scenarios: Annotated[dict[str, ScenarioEntry], part("scenario file to entry", "Entries by scenario file "
                                                         "(POSIX path)")]
+    campaigns: Annotated[dict[str, CampaignEntry], part("campaign file to entry", "Campaign entries by scenario "
+                                                        "file (POSIX path); rosefly campaign --baseline")] = {}
 
 
 # --- the baseline in memory -----------------------------------------------------------------------
@@ -171,6 +205,10 @@ class Tolerance:
         """Short text, e.g. ``rel 1e-06`` or ``abs 0.5``."""
         return " | ".join(f"{k} {v:g}" for k, v in self.to_dict().items())
 
+
+CAMPAIGN_TOLERANCES: Mapping[str, Tolerance] = {"ratio": Tolerance(rel=1e-6), "miss_distance": Tolerance(abs=0.5),
+                                                "flight_time": Tolerance(abs=0.05)}
+"""Default tolerances of a new campaign entry's metrics (campaigns are deterministic like flights)."""
 
 DEFAULT_TOLERANCES: Mapping[str, Tolerance] = {
     "realised_planar": Tolerance(rel=1e-6), "realised_slant": Tolerance(rel=1e-6),
@@ -217,6 +255,8 @@ class Baseline:
     tolerances: Mapping[str, Tolerance]
     scenarios: Mapping[str, BaselineEntry]
     note: str | None = None
+    campaigns: Mapping[str, Any] = field(default_factory=dict)
+    """Campaign entries by scenario key, as decoded :class:`CampaignEntry` values."""
 
     def tolerance(self, key: str, quantity: str) -> Tolerance:
         """The tolerance of ``quantity`` in scenario ``key``: its override, else the default."""
@@ -229,7 +269,8 @@ class Baseline:
         """The JSON form of the file (what :func:`write_baseline` writes)."""
         file = BaselineFile(version=BASELINE_VERSION, note=self.note,
                             tolerances=DefaultTolerances(**_tolerance_tables(self.tolerances)),
-                            scenarios={key: _entry_table(entry) for key, entry in self.scenarios.items()})
+                            scenarios={key: _entry_table(entry) for key, entry in self.scenarios.items()},
+                            campaigns=dict(sorted(self.campaigns.items())))
         return msgspec.to_builtins(file)
 
 
@@ -302,8 +343,16 @@ def parse_baseline(data: Any, source: str = "baseline") -> Baseline:
                                "scenario file once")
         scenarios[key_norm] = BaselineEntry(scenario=entry.scenario, vehicles=vehicles, note=entry.note,
                                             tolerances=_tolerances(source, f"{where}.tolerances", entry.tolerances))
+    campaigns = {}
+    for key, entry in file.campaigns.items():
+        for metric in CAMPAIGN_METRICS:
+            t = getattr(entry.tolerances, metric)
+            if isinstance(t.abs, msgspec.UnsetType) and isinstance(t.rel, msgspec.UnsetType):
+                raise RegressError(source, f"campaigns.{key}.tolerances.{metric}", 'expected a table such as '
+                                   '{"rel": 1e-6} or {"abs": 0.5} (or both), got an empty table')
+        campaigns[scenario_key(key)] = entry
     return Baseline(tolerances=_tolerances(source, "tolerances", file.tolerances), scenarios=scenarios,
-                    note=file.note)
+                    note=file.note, campaigns=campaigns)
 
 
 def load_baseline(path: str | Path) -> Baseline:
@@ -366,7 +415,8 @@ def baseline_from_records(records: Mapping[str, ScenarioRecord], previous: Basel
                                        tolerances=dict(kept.tolerances) if kept else {},
                                        note=kept.note if kept else None)
     return Baseline(tolerances=dict(previous.tolerances if previous is not None else DEFAULT_TOLERANCES),
-                    scenarios=scenarios, note=previous.note if previous is not None else None)
+                    scenarios=scenarios, note=previous.note if previous is not None else None,
+                    campaigns=dict(previous.campaigns) if previous is not None else {})
 
 
 def write_baseline(path: str | Path, baseline: Baseline) -> Path:
