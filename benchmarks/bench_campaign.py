@@ -1,0 +1,217 @@
+"""Benchmark: a campaign of short flights on all cores against the ideal, parallel efficiency next to a
+CPU-burn reference, Dask's overhead, per-flight overhead and a worker's memory over many runs.
+
+The campaign is tests/test_campaign.py's short one (a c172x 3 km from a radar, about 77 s flown,
+9,400 FDM steps, with wind, turbulence, start, heading and threat-position dispersions). Measured in
+this one run:
+
+* the *ideal*: the FDM steps the campaign flew (its records' flight times / dt, summed) at the
+  bare ``fdm.run()`` rate of this machine now (CPU time, best of a few), divided by the cores;
+  the campaign's wall time on a process pool of one worker per core, against it (target >= 0.8);
+* one worker process flying all the runs, then two: the parallel efficiency ``T1 / (2 T2)``
+  (target >= 0.9), next to the same ratio for a pure-Python CPU burn run just before, which shows
+  how much of two cores the machine gives now (another tenant drops it);
+* the same campaign on a Dask LocalCluster of one worker per core, and the scheduler's overhead:
+  its tasks times the round trip of a no-op task, as a share of the campaign (target < 1 %);
+* the single worker's RSS after its first chunk and at the end (target: growth < 50 MB over 1000 runs);
+* per-flight overhead in one process: set-up (scenario, planning, loading, trim, log closing) and
+  the campaign's own work per run (drawing, records), CPU time.
+
+``ROSEFLY_BENCH_CAMPAIGN_RUNS`` (default 1000) sets the number of runs.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import statistics
+import tempfile
+import threading
+import time
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+import psutil
+
+from benchmarks.bench_aircraft import bare_rate
+
+__all__ = ["main"]
+
+RUNS = int(os.environ.get("ROSEFLY_BENCH_CAMPAIGN_RUNS", "1000"))
+DT = 1.0 / 120.0
+
+
+def _campaign_file(folder: Path, runs: int) -> Path:
+    from tests.test_campaign import campaign_text
+
+    path = folder / "short_campaign.toml"
+    path.write_text(campaign_text(runs), encoding="utf-8")
+    return path
+
+
+def _burn(n: int) -> float:
+    """A pure-Python CPU burn (no memory traffic to speak of)."""
+    x = 0.0
+    for i in range(n):
+        x += math.sin(i) * 1e-9
+    return x
+
+
+def _burn_ratio(items: int = 8, n: int = 1_500_000) -> float:
+    """Speed-up of ``items`` burns on a 2-process pool against one process, now."""
+    with ProcessPoolExecutor(1) as one:
+        start = time.perf_counter()
+        list(one.map(_burn, [n] * items))
+        t1 = time.perf_counter() - start
+    with ProcessPoolExecutor(2) as two:
+        list(two.map(_burn, [1000] * 2))  # start both workers first
+        start = time.perf_counter()
+        list(two.map(_burn, [n] * items))
+        t2 = time.perf_counter() - start
+    return t1 / t2
+
+
+class _RssWatch:
+    """Samples the resident set size of an executor's worker processes every 0.5 s."""
+
+    def __init__(self, executor: ProcessPoolExecutor) -> None:
+        self.executor, self.samples = executor, {}
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, daemon=True)
+
+    def _run(self) -> None:
+        from rosefly.sim.runs.executors import worker_pids
+
+        while not self._stop.wait(0.5):
+            for pid in worker_pids(self.executor):
+                try:
+                    self.samples.setdefault(pid, []).append((time.monotonic(), psutil.Process(pid).memory_info().rss))
+                except psutil.Error:
+                    pass
+
+    def __enter__(self) -> "_RssWatch":
+        self._thread.start()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self._stop.set()
+        self._thread.join()
+
+
+def _workers_cpu(executor: ProcessPoolExecutor) -> float:
+    """CPU time (user + system) of a pool's live workers so far, s."""
+    from rosefly.sim.runs.executors import worker_pids
+
+    total = 0.0
+    for pid in worker_pids(executor):
+        t = psutil.Process(pid).cpu_times()
+        total += t.user + t.system
+    return total
+
+
+def _dask_cpu() -> float:
+    """This (Dask worker) process's CPU time so far, s."""
+    t = psutil.Process().cpu_times()
+    return t.user + t.system
+
+
+def _pool(workers: int) -> ProcessPoolExecutor:
+    from rosefly.sim.runs.interrupts import worker_init
+
+    return ProcessPoolExecutor(max_workers=workers, initializer=worker_init, initargs=(os.getpid(),))
+
+
+def _steps(folder: Path) -> int:
+    from rosefly.sim.runs.campaign import CAMPAIGN_PARQUET, read_records
+
+    return round(sum(r["flight_time"] / DT for r in read_records(folder / CAMPAIGN_PARQUET)))
+
+
+def _overhead(path: Path, folder: Path, k: int = 20) -> dict[str, float]:
+    """Per-flight set-up CPU (the fly call less its loop) and the campaign's own CPU per run."""
+    from rosefly.sim.dispersions import realise
+    from rosefly.sim.flight import fly
+    from rosefly.sim.runs.campaign import campaign_scenario, fly_runs
+
+    scenario = campaign_scenario(path)
+    setup, direct, campaign = [], [], []
+    for _ in range(3):  # interleaved: a busy machine slows both alike; the least of each
+        calls = 0.0
+        for i in range(k):
+            start = time.process_time()
+            r = realise(scenario, scenario.dispersions, i)
+            result = fly(scenario, logs_dir=folder, log_name=f"o{i}.mcap", realisation=r)
+            call = time.process_time() - start
+            calls += call
+            setup.append(call - result.loop_cpu_seconds)
+        direct.append(calls / k)
+        start = time.process_time()
+        fly_runs(scenario.text, str(path), list(range(k)), scenario.dispersions.seed)
+        campaign.append((time.process_time() - start) / k)
+    return {"setup": min(setup), "call": min(direct), "campaign": min(campaign) - min(direct)}
+
+
+def main() -> None:
+    """Print the measurements against the targets."""
+    from rosefly.sim.runs.campaign import chunk_size, run_campaign
+    from rosefly.sim.runs.executors import dask_executor
+
+    cores = os.cpu_count() or 1
+    with tempfile.TemporaryDirectory(prefix="rosefly-bench-campaign-") as tmp:
+        folder = Path(tmp)
+        path = _campaign_file(folder, RUNS)
+        bare = bare_rate(folder, clock=time.process_time)  # steps per CPU second
+        over = _overhead(path, folder)
+        burn = _burn_ratio()
+        with _pool(1) as one, _RssWatch(one) as watch_one:
+            one.submit(_burn, 10).result()
+            t1 = run_campaign(path, executor=one, jobs=1, chunk=chunk_size(RUNS, 2), logs_dir=folder / "one",
+                              report=False).wall_time
+        steps = _steps(folder / "one")
+        with _pool(2) as two:
+            list(two.map(_burn, [10, 10]))
+            t2 = run_campaign(path, executor=two, jobs=2, logs_dir=folder / "two", report=False).wall_time
+            cpu2 = _workers_cpu(two)
+        if cores != 2:
+            with _pool(cores) as pool:
+                tn = run_campaign(path, executor=pool, jobs=cores, logs_dir=folder / "all", report=False).wall_time
+                cpun = _workers_cpu(pool)
+        else:
+            tn, cpun = t2, cpu2
+        bare_after = bare_rate(folder, clock=time.process_time)
+        with dask_executor("local", cores) as executor:
+            client = executor._client
+            client.submit(_burn, 10).result()
+            start = time.perf_counter()
+            for f in [client.submit(_burn, 10, pure=False) for _ in range(200)]:
+                f.result()
+            per_task = (time.perf_counter() - start) / 200
+            before = sum(client.run(_dask_cpu).values())
+            result = run_campaign(path, executor=executor, logs_dir=folder / "dask", report=False)
+            cpud = sum(client.run(_dask_cpu).values()) - before
+            td, tasks = result.wall_time, math.ceil(RUNS / result.chunk)
+    rss = max(watch_one.samples.values(), key=len) if watch_one.samples else []
+    bare = max(bare, bare_after)
+    ideal = steps / bare / cores
+    print(f"campaign ({RUNS} short flights: c172x, 3 km from a radar, {steps / RUNS:.0f} FDM steps each; "
+          f"bare fdm.run() {bare:.0f} steps per CPU s, best of the start and the end):")
+    bare_cpu = steps / bare
+    print(f"  ideal on {cores} cores (summed bare time / cores)  {ideal:8.1f} s")
+    print(f"  process pool of {cores}                            {tn:8.1f} s   ideal/actual {ideal / tn:.3f}"
+          f"   target >= 0.8; in CPU time: bare {bare_cpu:.1f} s / workers' {cpun:.1f} s = {bare_cpu / cpun:.3f}")
+    print(f"  Dask LocalCluster of {cores}                       {td:8.1f} s   ideal/actual {ideal / td:.3f}; "
+          f"in CPU time {bare_cpu / cpud:.3f}; {tasks} tasks x {per_task * 1e3:.2f} ms no-op round trip = "
+          f"{100 * tasks * per_task / td:.3f} % of the campaign (target < 1 %)")
+    print(f"  1 worker {t1:.1f} s, 2 workers {t2:.1f} s: parallel efficiency {t1 / (2 * t2):.3f} (target >= 0.9); "
+          f"a CPU burn on 2 processes, just before: {burn / 2:.3f}")
+    print(f"  per flight, one process, CPU: fly() {over['call'] * 1e3:.1f} ms of which set-up {over['setup'] * 1e3:.1f}"
+          f" ms (scenario, plan, JSBSim load, trim, log close); campaign drawing and records "
+          f"{over['campaign'] * 1e3:.2f} ms")
+    if len(rss) >= 3:
+        first = rss[min(len(rss) - 1, max(1, len(rss) // 20))][1]  # after the first ~5 % (imports, caches)
+        print(f"  one worker's RSS over its {RUNS} runs: {first / 2**20:.1f} MB after warm-up, {rss[-1][1] / 2**20:.1f}"
+              f" MB at the end, growth {(rss[-1][1] - first) / 2**20:.1f} MB (target < 50 MB)")
+
+
+if __name__ == "__main__":
+    main()
