@@ -200,7 +200,12 @@ def test_the_same_runs_give_bit_identical_records_on_every_executor(campaign_fil
     assert table(pool.folder).equals(reference)
     with dask_executor("local", 2) as executor:
         dask = run_campaign(campaign_file, executor=executor, chunk=4, logs_dir=tmp_path / "dask", report=False)
+        # a batch takes the same executor (the file's nominal flight: a batch ignores [dispersions])
+        from rosefly.sim.runs.batch import run_batch
+
+        batch = run_batch([campaign_file], executor=executor, logs_dir=tmp_path / "batch", pictures=False)
     assert dask.jobs == 2 and table(dask.folder).equals(reference)
+    assert batch.ok and batch.outcomes[0].vehicles[0].status == "arrived"
     # A campaign of fewer runs holds the same first runs: a run is its (seed, index) alone.
     fewer = run_campaign(campaign_file, runs=3, jobs=1, logs_dir=tmp_path / "fewer", report=False)
     assert table(fewer.folder).equals(reference.slice(0, 3))
@@ -415,3 +420,25 @@ def test_a_campaign_baseline_entry_is_written_compared_and_catches_a_moved_perce
     again = load_baseline(path)
     assert again.campaigns[key].note == "kept"
     assert write_baseline(tmp_path / "b2.json", again).read_text() == path.read_text()
+
+
+def test_the_command_line_writes_and_compares_a_campaign_baseline(tmp_path, capsys):
+    from rosefly.sim.cli import main
+
+    path = tmp_path / "c.toml"
+    path.write_text(campaign_text(), encoding="utf-8")
+    baseline = tmp_path / "baseline.json"
+    common = ["campaign", str(path), "--runs", "2", "-j", "1", "--no-replay", "--logs", str(tmp_path / "logs"),
+              "--baseline", str(baseline)]
+    assert main([*common, "--update-baseline"]) == 0
+    assert "wrote the campaign's percentiles to" in capsys.readouterr().out
+    assert main(common) == 0
+    assert "nothing moved beyond its tolerance" in capsys.readouterr().out
+    data = json.loads(baseline.read_text())
+    (entry,) = data["campaigns"].values()
+    assert (entry["runs"], entry["seed"], entry["tolerances"]["ratio"]) == (2, 7, {"rel": 1e-6})
+    entry["metrics"]["miss_distance"]["P50"] += 0.6  # beyond the default 0.5 m
+    baseline.write_text(json.dumps(data))
+    assert main(common) == 1
+    out = capsys.readouterr().out
+    assert "MOVED" in out and "1 percentile moved beyond tolerance" in out

@@ -428,6 +428,8 @@ def _fly_all(scenario: Scenario, source: str, todo: Sequence[int], seed: int, si
                             os.kill(pid, interrupts.STOP_SIGNAL)
                         except ProcessLookupError:
                             pass
+            if stopping and not own:  # a caller's executor (a cluster) cannot stop its tasks from here: left to it,
+                break                 # their runs are flown again by --resume
             while not stopping and queue and len(pending) < 2 * jobs:  # two per worker: no worker waits
                 indices = queue.pop()
                 pending[executor.submit(fly_runs, scenario.text, source, indices, seed)] = indices
