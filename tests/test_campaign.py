@@ -442,3 +442,20 @@ def test_the_command_line_writes_and_compares_a_campaign_baseline(tmp_path, caps
     assert main(common) == 1
     out = capsys.readouterr().out
     assert "MOVED" in out and "1 percentile moved beyond tolerance" in out
+
+
+def test_the_example_campaign_shows_every_dispersions_field_with_a_comment():
+    import tomllib
+
+    from rosefly.sim.file_schema import field_docs
+    from rosefly.sim.scenario import ScenarioFile
+
+    text = (REPO / "campaigns" / "radar_symmetric_turbulence.toml").read_text()
+    data = tomllib.loads(text)["dispersions"]
+    shown = {f"dispersions.{k}" for k in data} | {f"dispersions.turbulence.{k}" for k in data["turbulence"]}
+    shown |= {f"dispersions.vary.{k}" for table in data["vary"] for k in table}
+    assert shown == {p for p in field_docs(ScenarioFile) if p.startswith("dispersions.")}
+    section = text[text.index("[dispersions]"):]
+    for line in section.splitlines():
+        if "=" in line and not line.startswith("#"):
+            assert "#" in line, f"no comment on: {line}"

@@ -421,6 +421,9 @@ def test_example_file_has_every_field_with_a_comment():
     text = EXAMPLE.read_text()
     data = tomllib.loads(text)
     for table, keys in FIELDS.items():
+        if table.startswith("dispersions"):  # a campaign's: campaigns/radar_symmetric_turbulence.toml shows them
+            continue
+        keys = keys - {"dispersions"} if table == "" else keys
         node = data
         for part in filter(None, table.split(".")):
             node = node[part][0] if isinstance(node[part], list) else node[part]
