@@ -459,3 +459,29 @@ def test_the_example_campaign_shows_every_dispersions_field_with_a_comment():
     for line in section.splitlines():
         if "=" in line and not line.startswith("#"):
             assert "#" in line, f"no comment on: {line}"
+
+
+def test_a_worker_killed_mid_campaign_costs_no_run(campaign_file, serial, tmp_path):
+    """kill -9 of a pool worker: its chunk and the others in the broken pool are flown again, one run a task."""
+    import threading
+
+    import psutil
+
+    logs = tmp_path / "dead"
+    result: dict = {}
+    thread = threading.Thread(target=lambda: result.update(r=run_campaign(
+        campaign_file, jobs=2, chunk=2, logs_dir=logs, report=False)))
+    thread.start()
+    deadline = time.monotonic() + 120
+    while not (logs / "parts").is_dir() or not list((logs / "parts").glob("*.parquet")):
+        assert time.monotonic() < deadline and thread.is_alive()
+        time.sleep(0.02)
+    victims = [p for p in psutil.Process().children() if "python" in p.name().lower()]
+    assert victims
+    victims[0].kill()
+    thread.join(timeout=300)
+    assert result["r"].failed == 0
+    assert table(logs).equals(table(serial.folder))
+    # three chunks of two runs on two busy workers: the killed one's chunk came back one run a part
+    singles = [p for p in (logs / "parts").glob("*.parquet") if p.stem.split("-")[1] == p.stem.split("-")[2]]
+    assert singles
