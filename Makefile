@@ -8,7 +8,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test bench clean
+.PHONY: demo test bench clean campaigns
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -24,6 +24,14 @@ test: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/python -m benchmarks
+
+# The shipped campaigns (campaigns/*.toml, 200 runs each), compared with their entries in the baseline;
+# `make campaigns UPDATE=1` records them instead (rosefly campaign --update-baseline).
+CAMPAIGN_BASELINE ?= scenarios/baseline.json
+campaigns: $(STAMP)
+	for f in campaigns/*.toml; do \
+	  $(BIN)/rosefly campaign $$f --logs logs/campaigns/$$(basename $$f .toml) --baseline $(CAMPAIGN_BASELINE) \
+	    $(if $(UPDATE),--update-baseline,) || exit $$?; done
 
 clean:
 	rm -rf $(VENV) build *.egg-info .pytest_cache
