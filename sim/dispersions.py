@@ -25,7 +25,6 @@ from typing import Annotated, Any
 
 import msgspec
 import numpy as np
-from scipy import stats
 
 from rosefly import guidance
 from rosefly.aircraft.turbulence import MAX_SEED, SEVERITIES, TURBULENCE_MODELS, Turbulence
@@ -138,6 +137,8 @@ class Distribution:
         if self.name == "uniform":
             return rng.uniform(self.low, self.high, size)
         if self.name == "truncated-normal":
+            from scipy import stats  # here: loading a scenario file need not import scipy.stats
+
             if self.sd == 0.0:
                 return np.full(size, min(max(self.mean, self.low), self.high))
             a, b = (self.low - self.mean) / self.sd, (self.high - self.mean) / self.sd

@@ -38,7 +38,7 @@ import signal
 import tempfile
 import time
 import traceback
-from collections.abc import Iterable, Sequence
+from collections.abc import Sequence
 from concurrent.futures import FIRST_COMPLETED, BrokenExecutor, Executor, Future, wait
 from dataclasses import dataclass
 from pathlib import Path
@@ -360,6 +360,8 @@ def run_campaign(path: str | Path, *, runs: int | None = None, seed: int | None 
         parts = folder / PARTS
         if resume:
             _check_manifest(folder, manifest)
+            for stale in parts.glob("*.partial"):  # a part being written when the campaign was killed
+                stale.unlink(missing_ok=True)
         else:
             shutil.rmtree(parts, ignore_errors=True)
             (folder / CAMPAIGN_PARQUET).unlink(missing_ok=True)
@@ -480,10 +482,3 @@ def _fly_all(scenario: Scenario, source: str, todo: Sequence[int], seed: int, si
         progress.write("\n")
     return flown, failed_now
 
-
-def campaign_runs(rows: Iterable[dict[str, Any]]) -> dict[int, list[dict[str, Any]]]:
-    """The records grouped by run."""
-    out: dict[int, list[dict[str, Any]]] = {}
-    for r in rows:
-        out.setdefault(r["run"], []).append(r)
-    return out
