@@ -469,6 +469,7 @@ def test_a_worker_killed_mid_campaign_costs_no_run(campaign_file, serial, tmp_pa
 
     logs = tmp_path / "dead"
     result: dict = {}
+    started = time.time()
     thread = threading.Thread(target=lambda: result.update(r=run_campaign(
         campaign_file, jobs=2, chunk=2, logs_dir=logs, report=False)))
     thread.start()
@@ -476,12 +477,48 @@ def test_a_worker_killed_mid_campaign_costs_no_run(campaign_file, serial, tmp_pa
     while not (logs / "parts").is_dir() or not list((logs / "parts").glob("*.parquet")):
         assert time.monotonic() < deadline and thread.is_alive()
         time.sleep(0.02)
-    victims = [p for p in psutil.Process().children() if "python" in p.name().lower()]
-    assert victims
-    victims[0].kill()
+    # the pool's workers: forked by this process since the campaign started (same command line; not the
+    # resource tracker, which multiprocessing execs, nor processes of earlier tests)
+    me = psutil.Process()
+    victims = [p for p in me.children() if p.create_time() >= started - 1.0 and p.cmdline() == me.cmdline()]
+    assert len(victims) == 2
+    for victim in victims:  # both busy: their chunks break the pool
+        victim.kill()
     thread.join(timeout=300)
     assert result["r"].failed == 0
     assert table(logs).equals(table(serial.folder))
-    # three chunks of two runs on two busy workers: the killed one's chunk came back one run a part
+    # three chunks of two runs on two busy workers, both killed: their runs came back one run a part
     singles = [p for p in (logs / "parts").glob("*.parquet") if p.stem.split("-")[1] == p.stem.split("-")[2]]
     assert singles
+
+
+def test_a_campaign_runs_on_a_scheduler_and_worker_started_with_the_dask_command_line(campaign_file, serial, tmp_path):
+    """What the README says: `dask scheduler`, `dask worker ADDRESS --nthreads 1`, `rosefly campaign --scheduler`."""
+    dask = str(Path(sys.executable).parent / "dask")
+    env = {**os.environ, "OPENBLAS_NUM_THREADS": "1"}
+    info = tmp_path / "scheduler.json"
+    scheduler = subprocess.Popen([dask, "scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard",
+                                  "--scheduler-file", str(info)], env=env, stdout=subprocess.DEVNULL,
+                                 stderr=subprocess.DEVNULL, start_new_session=True)
+    worker = None
+    try:
+        deadline = time.monotonic() + 60
+        while not info.exists() or not info.read_text().strip():
+            assert time.monotonic() < deadline and scheduler.poll() is None, "the scheduler did not start"
+            time.sleep(0.1)
+        address = json.loads(info.read_text())["address"]
+        worker = subprocess.Popen([dask, "worker", address, "--nthreads", "1", "--nworkers", "2", "--no-dashboard"],
+                                  env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+        logs = tmp_path / "cluster"
+        done = subprocess.run([*ROSEFLY, "campaign", str(campaign_file), "--scheduler", address, "--logs", str(logs),
+                               "--no-replay"], env=env, capture_output=True, text=True, timeout=300)
+        assert done.returncode == 0, (done.stdout, done.stderr)
+        assert table(logs).equals(table(serial.folder))
+    finally:
+        for process in (worker, scheduler):
+            if process is not None:
+                os.killpg(process.pid, signal.SIGTERM)
+                try:
+                    process.wait(timeout=30)
+                except subprocess.TimeoutExpired:
+                    os.killpg(process.pid, signal.SIGKILL)

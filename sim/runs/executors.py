@@ -73,7 +73,7 @@ def dask_executor(scheduler: str, workers: int | None = None, timeout: float = 3
     ----------
     scheduler : str
         ``"local"``: a ``LocalCluster`` of ``workers`` worker processes (default one per core), one
-        thread each (JSBSim holds the GIL: threads would not fly in parallel), no dashboard; or the
+        thread each (JSBSim holds the GIL: threads would not fly in parallel), its HTTP server on a free port; or the
         address of a running scheduler, ``tcp://HOST:PORT`` (``dask scheduler``, with workers started
         by ``dask worker tcp://HOST:PORT --nthreads 1``).
     workers : int, optional
@@ -97,7 +97,7 @@ def dask_executor(scheduler: str, workers: int | None = None, timeout: float = 3
     cluster = None
     if scheduler == LOCAL_SCHEDULER:
         cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
-                               dashboard_address=None, silence_logs=logging.ERROR)
+                               dashboard_address=":0", silence_logs=logging.ERROR)
         address: Any = cluster
     else:
         if not re.fullmatch(r"(tcp|tls|ws|wss|inproc)://[^\s/]+(:\d+)?", scheduler):
