@@ -207,15 +207,12 @@ def _distribution(i: int, v: VaryTable) -> Distribution:
     return Distribution(v.distribution, **given)
 
 
-def dispersions_of(table: DispersionsTable, nominal_wind_speed: float, airspeeds: Sequence[float],
-                   max_wind: float) -> Dispersions:
+def dispersions_of(table: DispersionsTable, airspeeds: Sequence[float], max_wind: float) -> Dispersions:
     """Validate a decoded ``[dispersions]`` table.
 
     Parameters
     ----------
     table : DispersionsTable
-    nominal_wind_speed : float
-        The ``[environment]`` wind speed, m/s (used when the wind speed is not dispersed).
     airspeeds : sequence of float
         The vehicles' true airspeeds, m/s.
     max_wind : float

@@ -717,7 +717,7 @@ def parse_scenario(text: str, source: str = "<string>", path: Path | None = None
     dispersions = None
     if not isinstance(file.dispersions, msgspec.UnsetType):
         try:
-            dispersions = dispersions_of(file.dispersions, wind.speed, [v.speed for v in vehicles], _MAX_WIND)
+            dispersions = dispersions_of(file.dispersions, [v.speed for v in vehicles], _MAX_WIND)
         except DispersionError as exc:
             raise ScenarioError(source, exc.field, exc.reason) from None
     return Scenario(path=path, text=text, name=file.name, description=file.description, origin_lat=origin.lat,
