@@ -1051,7 +1051,7 @@ def console(workspace: Path, flown: dict[str, Any], batch: dict[str, Any]) -> di
 def test_console_usage_error_exit_2(console):
     done = console["no_command"]
     assert done.returncode == 2 and done.stdout == ""
-    assert "usage: rosefly [-h] {plan,fly,batch,replay,figures,regress} ..." in done.stderr
+    assert "usage: rosefly [-h] {plan,fly,batch,campaign,replay,figures,regress} ..." in done.stderr
     assert "the following arguments are required: command" in done.stderr
 
 
