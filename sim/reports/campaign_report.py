@@ -117,6 +117,10 @@ def _refly(scenario: Any, rows: Sequence[dict[str, Any]], ranked: dict[str, int]
     runs_dir = folder / "runs"
     out: dict[str, dict[str, Any]] = {}
     for label, index in ranked.items():
+        same_run = next((e for e in out.values() if e["run"] == index), None)
+        if same_run is not None:  # few runs: best, median and worst may be one run, flown once
+            out[label] = same_run
+            continue
         again, _ = fly_runs(scenario.text, scenario.source, [index], seed, logs_dir=str(runs_dir))
         log = runs_dir / f"{scenario.name}-run{index:07d}.mcap"
         recorded = [r for r in rows if r["run"] == index]
