@@ -430,6 +430,9 @@ def test_example_file_has_every_field_with_a_comment():
             for key in keys:
                 assert any(line.startswith(prefix) and (f"{key} = " in line) for line in lines), (table, key)
             continue
+        if table.startswith("dispersions"):  # a campaign's: campaigns/radar_symmetric_turbulence.toml shows them
+            continue
+        keys = keys - {"dispersions"} if table == "" else keys
         node = data
         for part in filter(None, table.split(".")):
             node = node[part][0] if isinstance(node[part], list) else node[part]
