@@ -335,10 +335,11 @@ def solve_extremal(start: ArrayLike, goal: ArrayLike, threats: Threat | Iterable
     if guess is None:
         path = np.stack([np.zeros(2), goal_n])
     else:
-        path = (np.asarray(guess, dtype=float) - a) / scale
+        path = np.asarray(guess, dtype=float)
         if path.ndim != 2 or path.shape[1] != 2 or path.shape[0] < 2 or not np.all(np.isfinite(path)):
             raise PlanningError(f"guess must be an (N, 2) array of finite east/north points, N >= 2, "
                                 f"got shape {np.shape(guess)}")
+        path = (path - a) / scale
         if np.hypot(*path[0]) > 1e-6 or np.hypot(*(path[-1] - goal_n)) > 1e-6:
             raise PlanningError("guess must run from start to goal (its first and last points, to 1e-6 of the "
                                 "start-goal distance)")
@@ -366,11 +367,16 @@ def solve_extremal(start: ArrayLike, goal: ArrayLike, threats: Threat | Iterable
     # A fuel limit is active when the extremal of that length has lambda > 0 (dJ/dL = -lambda < 0);
     # else the free extremal, shorter, is the answer (tried from the fixed one, then from the guess).
     if length is None and (fixed is None or fixed[0].b <= 0.0):
+        free = None
         for seed in ([fixed[0]] if fixed is not None else []) + [init]:
             free = _solve(_System(field, goal_n, None), seed, tol)
-            if free is not None and free[0].length <= limit * (1.0 + 1e-12):
-                return _finish_solution(free, scale, c, a, b, constrained=False, samples=samples)
+            if free is not None:
+                break
+        if free is not None and free[0].length <= limit * (1.0 + 1e-12):
+            return _finish_solution(free, scale, c, a, b, constrained=False, samples=samples)
         fixed = None if fixed is None or fixed[0].b < 0.0 else fixed
+        if fixed is None and free is not None:   # the free extremal is too long: shorten it to the limit
+            fixed = _continue_length(field, goal_n, free[0], limit, tol)
     if fixed is None:
         raise PlanningError(
             f"no Euler-Lagrange extremal of length {limit * scale:.9g} m was found from this guess "
@@ -412,7 +418,7 @@ def _finish(path_n: np.ndarray, psi: np.ndarray, scale: float, c: float, a: np.n
 
 def plan_extremal(start: PlanningProblem | ArrayLike, goal: ArrayLike | None = None,
                   threats: Threat | Iterable[Threat] | None = None, *, guess: ArrayLike | None = None,
-                  max_length: float | None = None, length: float | None = None,
+                  max_length: float | None = None, length: float | None = None, max_range: float | None = None,
                   tol: float = DEFAULT_TOLERANCE, samples: int = DEFAULT_SAMPLES) -> Plan:
     """A plan along the Euler-Lagrange extremal nearest ``guess`` (a local refinement of it).
 
@@ -426,6 +432,8 @@ def plan_extremal(start: PlanningProblem | ArrayLike, goal: ArrayLike | None = N
         Initial path from start to goal, m (e.g. another planner's ``plan.path``); default straight.
     max_length, length : float, optional
         Length constraints, m (see :func:`solve_extremal`).
+    max_range : float, optional
+        Not handled: a problem with a keep-in range is refused (use the direct method).
     tol, samples
         See :func:`solve_extremal`.
 
@@ -442,7 +450,7 @@ def plan_extremal(start: PlanningProblem | ArrayLike, goal: ArrayLike | None = N
         As :func:`solve_extremal`, and problems that are not well posed (a length below the
         distance); a ``max_range`` is not handled (use the direct method).
     """
-    problem = as_problem(start, goal, threats, max_length=max_length, length=length)
+    problem = as_problem(start, goal, threats, max_length=max_length, length=length, max_range=max_range)
     check_well_posed(problem)
     if problem.max_range is not None:
         raise PlanningError("the extremal planner does not handle max_range (a keep-in range); use the direct "
