@@ -9,6 +9,9 @@ dissertation's planners:
 1. ``"closed-form"``: one threat, no constraint active (Theorems 3.3.1 and 4.2.1);
 2. ``"constrained"``: one threat with an active fuel limit or an exact length (ch. V);
 3. ``"direct"``: anything else, several threats or a keep-in range (Sec. 5.2).
+
+``"minimax"`` (Sec. 6.4, :mod:`rosefly.guidance.minimax`) follows ``"direct"``, which accepts every
+well-posed problem: it is reached by name only.
 """
 
 from __future__ import annotations
@@ -17,7 +20,7 @@ from collections.abc import Iterable, Sequence
 
 from numpy.typing import ArrayLike
 
-from . import closed_form_plan, constrained, direct
+from . import closed_form_plan, constrained, direct, minimax
 from .errors import PlanningError
 from .plan import Plan
 from .problem import PlannerEntry, PlanningProblem, as_problem, check_well_posed
@@ -30,7 +33,7 @@ __all__ = ["PlannerEntry", "METHODS", "AUTO", "planner_names", "register_planner
 AUTO = "auto"
 """The method name that lets :func:`plan` choose."""
 
-_BUILT_IN = (closed_form_plan.ENTRY, constrained.ENTRY, direct.ENTRY)
+_BUILT_IN = (closed_form_plan.ENTRY, constrained.ENTRY, direct.ENTRY, minimax.ENTRY)
 _REGISTRY: list[PlannerEntry] = list(_BUILT_IN)
 
 
@@ -40,8 +43,8 @@ def planner_names() -> tuple[str, ...]:
 
 
 METHODS: Sequence[str] = LiveNames(planner_names)
-"""Planner names accepted by :func:`plan`: ``"auto"``, ``"closed-form"``, ``"constrained"``, ``"direct"``
-and any registered later."""
+"""Planner names accepted by :func:`plan`: ``"auto"``, ``"closed-form"``, ``"constrained"``, ``"direct"``,
+``"minimax"`` and any registered later."""
 
 
 def register_planner(entry: PlannerEntry) -> PlannerEntry:

@@ -134,7 +134,7 @@ class PlanOptions:
     Attributes
     ----------
     method : str
-        One of :data:`rosefly.guidance.METHODS`: ``"auto"``, ``"closed-form"``, ``"constrained"``, ``"direct"``.
+        One of :data:`rosefly.guidance.METHODS`: ``"auto"``, ``"closed-form"``, ``"constrained"``, ``"direct"``, ``"minimax"``.
     max_length : float or None
         Fuel limit: the path is no longer than this, m.
     length : float or None
