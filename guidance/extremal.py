@@ -56,14 +56,17 @@ METHOD = "extremal"
 DEFAULT_TOLERANCE = 1e-8
 """``solve_bvp``'s relative collocation residual; the cost then agrees with a fine direct solve to ~1e-8."""
 
-DEFAULT_SAMPLES = 2048
-"""Straight segments of the plan's polyline (chord error of the exposure ~1e-7 relative)."""
+DEFAULT_SAMPLES = 4096
+"""Straight segments of the plan's polyline: its exposure is within ~1.5e-7 of the smooth extremal's
+(measured 3-6e-7 with 2048, the direct method's count; chord errors fall as the square)."""
 
 # Mesh nodes the guess is resampled to, and the most solve_bvp may add.
 _GUESS_NODES = 64
 _MAX_NODES = 5000
 # A length within this relative margin of the straight-line distance is the straight segment.
 _STRAIGHT = 1e-9
+# The tolerance of a first pass when a tight one fails from a coarse guess.
+_COARSE_TOLERANCE = 1e-6
 # Largest number of halvings of a continuation step in length.
 _MAX_HALVINGS = 12
 
@@ -230,6 +233,17 @@ def _guess_from_path(path: np.ndarray, field: _Field, nodes: int = _GUESS_NODES)
 
 
 def _solve(system: _System, guess: _Guess, tol: float) -> tuple[_Guess, object] | None:
+    """The converged mesh and solution at ``tol``, or None; a failure at a tight ``tol`` retries at
+    ``1e-6`` and tightens from there (a coarse guess may need more nodes than a tight first pass allows)."""
+    out = _solve_once(system, guess, tol)
+    if out is None and tol < _COARSE_TOLERANCE:
+        coarse = _solve_once(system, guess, _COARSE_TOLERANCE)
+        if coarse is not None:
+            out = _solve_once(system, coarse[0], tol)
+    return out
+
+
+def _solve_once(system: _System, guess: _Guess, tol: float) -> tuple[_Guess, object] | None:
     """One ``solve_bvp`` run; the converged mesh and solution, or None."""
     p0 = np.array([guess.length if system.length is None else guess.b])
     with warnings.catch_warnings(), np.errstate(all="ignore"):
