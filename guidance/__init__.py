@@ -12,16 +12,20 @@ from .course_control import TurnRateCommand, turn_rate_command
 from .direct import DirectSolution, plan_direct, solve_direct
 from .errors import (InfeasiblePlanError, LengthBoundError, NoOptimalPathError, PlanningError, PlanningTypeError,
                      PlanningWarning)
+from .extremal import ExtremalSolution, plan_extremal, solve_extremal
 from .exposure import (arc_length, cumulative_exposure, path_exposure, path_length, segment_exposure,
                        segment_exposure_gradient)
 from .frame import ThreatFrame, wrap_angle
 from .heading_laws import CourseCommand, FeedbackHeadingLaw, OpenLoopHeadingLaw, heading_law
+from .minimax import plan_minimax
 from .laws import LAW_NAMES, GuidanceLaw, LawState, build_law, law_names, register_law, unregister_law
 from .path_follower import FollowerCommand, PathFollower
 from .plan import Plan
 from .planners import METHODS, check_problem, plan, planner_names, register_planner, unregister_planner
 from .problem import PlannerEntry, PlanningProblem
 from .threats import PassiveSensor, Radar, Threat
+from .two_radar import (ApolloniusCircle, ClassCurve, apollonius_circle, arc_cost, bisector_costs, break_even_angle,
+                        class_cost_length_curve, critical_angle, decision_variable, decision_variable_unequal)
 
 __all__ = [
     "Threat", "Radar", "PassiveSensor",
@@ -37,4 +41,7 @@ __all__ = [
     "FollowerCommand", "PathFollower", "TurnRateCommand", "turn_rate_command",
     "plan_closed_form", "plan_constrained", "constrained_extremal", "cost_length_curve", "length_bounds",
     "ConstrainedSolution", "CostLengthCurve", "plan_direct", "solve_direct", "DirectSolution",
+    "ExtremalSolution", "plan_extremal", "solve_extremal", "plan_minimax",
+    "bisector_costs", "decision_variable", "ApolloniusCircle", "apollonius_circle", "arc_cost",
+    "decision_variable_unequal", "critical_angle", "break_even_angle", "ClassCurve", "class_cost_length_curve",
 ]

@@ -1,4 +1,4 @@
-"""The dissertation's characteristic figures (Hebert chapters III-V), redrawn from our planners.
+"""The dissertation's characteristic figures (Hebert chapters III-VI), redrawn from our planners.
 
 Every figure is a function that draws into a :class:`matplotlib.figure.Figure`; :data:`FIGURES`
 registers them with their file names, and :func:`write_figures` writes them all. A later planner
@@ -26,7 +26,8 @@ from ..logs.files import atomic_output
 
 __all__ = ["FigureFunction", "FIGURES", "RANGE_RATIOS", "THETA_F_DEG", "write_figures",
            "radar_paths", "passive_paths", "radar_r_max", "radar_length", "radar_versus_passive",
-           "constrained_paths", "cost_length", "r_max_label", "length_label"]
+           "constrained_paths", "cost_length", "two_radar_decision", "two_radar_classes", "r_max_label",
+           "length_label"]
 
 FigureFunction = Callable[[Figure], None]
 """Draws one figure into an empty Figure (labelled axes and a legend)."""
@@ -194,6 +195,63 @@ def cost_length(fig: Figure) -> None:
     ax.legend(fontsize="small")
 
 
+def two_radar_decision(fig: Figure) -> None:
+    """Go between or go around two radars (Sec. 6.3.1): the critical angle against the power ratio
+    (Lemma 6.3.1, Table 6.1 recomputed) and the break-even loci of Fig. 6.17."""
+    left, right = fig.subplots(1, 2)
+    ratios = np.geomspace(1.02, 30.0, 120)
+    left.plot(ratios, [math.degrees(guidance.critical_angle(a)) for a in ratios], color=_COLOURS[0],
+              label="θB − θA at the Apollonius centre (ds = r dθ)")
+    table = (2.0, 3.0, 4.0, 10.0)
+    left.plot(table, [math.degrees(guidance.critical_angle(a)) for a in table], "o", color=_COLOURS[0])
+    left.plot(table, (14.37, 21.91, 27.05, 43.40), "x", color=_COLOURS[3], label="transcript's Table 6.1")
+    left.axhline(math.degrees(guidance.critical_angle(1.0)), color="black", linestyle="--", linewidth=0.8,
+                 label="equal powers: θo + θf at a radar (Lemma 6.3.1)")
+    left.set_xscale("log")
+    left.set_xlabel("power ratio α")
+    left.set_ylabel("critical angle (deg)")
+    left.set_title("symmetric end points on the Voronoi edge: between is cheaper below", fontsize="small")
+    left.grid(True, linewidth=0.4, alpha=0.5)
+    left.legend(fontsize="x-small")
+    theta_b = np.linspace(math.pi + 0.02, 2.0 * math.pi - 0.02, 80)
+    for alpha, colour in zip(table, _COLOURS):
+        theta_a = [guidance.break_even_angle(tb, alpha) for tb in theta_b]
+        right.plot(np.degrees(theta_b), np.degrees(theta_a), color=colour, label=f"α = {alpha:g}")
+    right.set_xlabel("θB (deg)")
+    right.set_ylabel("θA (deg)")
+    right.set_title("break-even D = 1 (Fig. 6.17): between above a curve, around below", fontsize="small")
+    right.grid(True, linewidth=0.4, alpha=0.5)
+    right.legend(fontsize="small")
+
+
+def two_radar_classes(fig: Figure) -> None:
+    """Cost against exact length between and around two radars (Figs. 6.11, 6.12): radars at (0, 0)
+    and (1, 0), A = (-0.5, 0), B = (0.5, 0.5), each class's Euler-Lagrange extremals."""
+    threats = (guidance.Radar(0.0, 0.0), guidance.Radar(1.0, 0.0))
+    start, goal = (-0.5, 0.0), (0.5, 0.5)
+    guesses = {"around": np.array([start, (-0.45, 0.4), goal]),
+               "between": np.array([start, (-0.3, -0.4), (0.3, -0.4), (0.5, 0.0), goal])}
+    paths, costs = fig.subplots(1, 2)
+    lengths = np.linspace(1.3, 6.0, 40)
+    for (name, guess), colour in zip(guesses.items(), _COLOURS):
+        curve = guidance.class_cost_length_curve(start, goal, threats, guess, lengths)
+        costs.plot(curve.lengths, curve.costs, color=colour, label=f"go {name}")
+        for i in (0, 7, 39):
+            paths.plot(curve.plans[i].path[:, 0], curve.plans[i].path[:, 1], color=colour, linewidth=0.9,
+                       label=f"go {name}" if i == 0 else None)
+    for t in threats:
+        paths.plot(t.east, t.north, "^", color="black", markersize=8)
+    paths.plot(*start, "s", color="black", markersize=4)
+    paths.plot(*goal, "o", color="black", markersize=4)
+    _finish_map(paths, "extremals of length 1.3, 2.1 and 6", "x", "y", "small")
+    costs.set_yscale("log")
+    costs.set_xlabel("path length")
+    costs.set_ylabel("exposure")
+    costs.set_title("cost against length of each class (Fig. 6.12)", fontsize="small")
+    costs.grid(True, linewidth=0.4, alpha=0.5)
+    costs.legend(fontsize="small")
+
+
 FIGURES: tuple[tuple[str, FigureFunction], ...] = (
     ("radar_paths.png", radar_paths),
     ("radar_r_max.png", radar_r_max),
@@ -202,10 +260,13 @@ FIGURES: tuple[tuple[str, FigureFunction], ...] = (
     ("radar_versus_passive.png", radar_versus_passive),
     ("constrained_paths.png", constrained_paths),
     ("cost_length.png", cost_length),
+    ("two_radar_decision.png", two_radar_decision),
+    ("two_radar_classes.png", two_radar_classes),
 )
 """The registry: ``(file name, function drawing into a Figure)``, written in this order."""
 
-_SIZES = {"radar_versus_passive.png": (13.0, 5.0), "constrained_paths.png": (12.0, 7.0), "radar_paths.png": (10.0, 9.0),
+_SIZES = {"two_radar_decision.png": (12.0, 5.0), "two_radar_classes.png": (12.0, 5.0),
+          "radar_versus_passive.png": (13.0, 5.0), "constrained_paths.png": (12.0, 7.0), "radar_paths.png": (10.0, 9.0),
           "passive_paths.png": (10.0, 9.0)}
 _DEFAULT_SIZE = (8.0, 5.5)  # in
 
