@@ -67,8 +67,9 @@ _MAX_NODES = 5000
 _STRAIGHT = 1e-9
 # The tolerance of a first pass when a tight one fails from a coarse guess.
 _COARSE_TOLERANCE = 1e-6
-# Largest number of halvings of a continuation step in length.
-_MAX_HALVINGS = 12
+# Largest number of halvings of a continuation step in length, and the mesh nodes of its members.
+_MAX_HALVINGS = 8
+_CONTINUATION_NODES = 1000
 
 
 @dataclass(frozen=True)
@@ -243,14 +244,15 @@ def _solve(system: _System, guess: _Guess, tol: float) -> tuple[_Guess, object] 
     return out
 
 
-def _solve_once(system: _System, guess: _Guess, tol: float) -> tuple[_Guess, object] | None:
-    """One ``solve_bvp`` run; the converged mesh and solution, or None."""
+def _solve_once(system: _System, guess: _Guess, tol: float,
+                max_nodes: int = _MAX_NODES) -> tuple[_Guess, object] | None:
+    """One ``solve_bvp`` run (at most ``max_nodes``); the converged mesh and solution, or None."""
     p0 = np.array([guess.length if system.length is None else guess.b])
     with warnings.catch_warnings(), np.errstate(all="ignore"):
         warnings.simplefilter("ignore", RuntimeWarning)
         try:
             sol = solve_bvp(system.fun, system.bc, guess.t, guess.y, p0, fun_jac=system.jac, bc_jac=system.bc_jac,
-                            tol=tol, max_nodes=_MAX_NODES)
+                            tol=tol, max_nodes=max_nodes)
         except (ValueError, np.linalg.LinAlgError, FloatingPointError):
             return None
     if sol.status != 0 or not np.all(np.isfinite(sol.y)) or not np.all(np.isfinite(sol.p)):
@@ -283,8 +285,12 @@ def _continue_length(field: _Field, goal: np.ndarray, known: _Guess, target: flo
         if abs(step) > abs(remaining):
             step = remaining
         value = current.length + step if abs(step) < abs(remaining) else target
-        # Stretch the guess to the new length (positions kept, the speed S changes).
-        out = _solve(_System(field, goal, value), _Guess(current.t, current.y, value, current.b), tol)
+        # Stretch the guess to the new length (positions kept, the speed S changes); members on the
+        # way are solved coarsely (fewer nodes: a failing step costs little), the last at ``tol``.
+        guess = _Guess(current.t, current.y, value, current.b)
+        system = _System(field, goal, value)
+        out = (_solve(system, guess, tol) if value == target else
+               _solve_once(system, guess, _COARSE_TOLERANCE, _CONTINUATION_NODES))
         if out is None:
             step *= 0.5
             halvings += 1
