@@ -42,7 +42,7 @@ from numpy.typing import ArrayLike
 from scipy.integrate import solve_bvp
 
 from .errors import PlanningError
-from .exposure import arc_length
+from .exposure import arc_length, path_exposure
 from .frame import course_of_direction
 from .plan import Plan, polyline_plan
 from .problem import PlanningProblem, as_problem, check_well_posed
@@ -348,7 +348,7 @@ def solve_extremal(start: ArrayLike, goal: ArrayLike, threats: Threat | Iterable
         raise PlanningError("give either max_length or length, not both", field="length")
     if not (math.isfinite(tol) and 0.0 < tol < 1e-2):
         raise PlanningError(f"tol must be a relative residual in (0, 0.01), got {tol!r}")
-    if int(samples) != samples or samples < 8:
+    if not isinstance(samples, (int, np.integer)) or samples < 8:
         raise PlanningError(f"samples must be an integer >= 8, got {samples!r}")
     scale, c, field = _normalise(a, b, items)
     goal_n = (b - a) / scale
@@ -365,6 +365,9 @@ def solve_extremal(start: ArrayLike, goal: ArrayLike, threats: Threat | Iterable
                                 "start-goal distance)")
         path = path.copy()
         path[0], path[-1] = 0.0, goal_n
+    if not math.isfinite(path_exposure(a + scale * path, items)):
+        raise PlanningError("the guess passes through a threat (infinite exposure): give a guess path that goes "
+                            "round it" + (" (the default guess is the straight segment)" if guess is None else ""))
     init = _guess_from_path(path, field)
     limit = None if length is None and max_length is None else (length if length is not None else max_length) / scale
     if limit is not None and limit < 1.0 - _STRAIGHT:

@@ -165,6 +165,10 @@ def test_bad_guess_and_no_minimiser():
         solve_extremal(A, B, TWO, guess=np.array([A, (0.0, 3.0)]))
     with pytest.raises(g.PlanningError, match=r"\(N, 2\)"):
         solve_extremal(A, B, TWO, guess=np.zeros(3))
+    with pytest.raises(g.PlanningError, match="passes through a threat"):
+        solve_extremal(A, B, TWO, max_length=2.0)   # the straight default guess runs through radar 1
+    with pytest.raises(g.PlanningError, match="samples must be an integer"):
+        solve_extremal(A, B, TWO, guess=BEND, samples="many")
     # One radar beyond 60 deg, no length: no minimiser (Theorem 3.3.1): the BVP diverges, said so.
     goal = (math.cos(1.6), math.sin(1.6))
     with pytest.raises(g.PlanningError, match="no minimiser"):
