@@ -71,7 +71,7 @@ from scipy.optimize import brentq
 from .errors import PlanningError
 from .extremal import plan_extremal
 from .plan import Plan
-from .threats import Threat
+from .threats import Radar, Threat
 
 __all__ = ["bisector_costs", "decision_variable", "ApolloniusCircle", "apollonius_circle", "arc_cost",
            "decision_variable_unequal", "critical_angle", "break_even_angle", "ClassCurve",
@@ -154,7 +154,6 @@ class ApolloniusCircle:
 
     def threats(self) -> tuple[Threat, Threat]:
         """The two radars."""
-        from .threats import Radar  # noqa: PLC0415 - local: threats is a leaf module
         return Radar(0.0, 0.0, power=self.power_ratio), Radar(self.separation, 0.0, power=1.0)
 
 
