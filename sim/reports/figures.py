@@ -26,7 +26,8 @@ from ..logs.files import atomic_output
 
 __all__ = ["FigureFunction", "FIGURES", "RANGE_RATIOS", "THETA_F_DEG", "write_figures",
            "radar_paths", "passive_paths", "radar_r_max", "radar_length", "radar_versus_passive",
-           "constrained_paths", "cost_length", "two_radar_decision", "two_radar_classes", "r_max_label",
+           "constrained_paths", "cost_length", "two_radar_decision", "two_radar_classes", "minimax_paths",
+           "r_max_label",
            "length_label"]
 
 FigureFunction = Callable[[Figure], None]
@@ -252,6 +253,28 @@ def two_radar_classes(fig: Figure) -> None:
     costs.legend(fontsize="small")
 
 
+def minimax_paths(fig: Figure) -> None:
+    """The minimax baseline between two equal radars (Figs. 6.18, 6.19): radars at (0, 0) and (1, 0),
+    A = (0.5, -0.5), B = (0.5, 0.5), budget 1.5; it chatters about the Voronoi edge, within a step."""
+    threats = (guidance.Radar(0.0, 0.0), guidance.Radar(1.0, 0.0))
+    start, goal = (0.5, -0.5), (0.5, 0.5)
+    ax = fig.subplots(1, 1)
+    for step, colour in zip((0.2, 0.05, 0.02), _COLOURS):
+        p = guidance.plan_minimax(start, goal, threats, max_length=1.5, step=step)
+        ax.plot(p.path[:, 0], p.path[:, 1], color=colour, linewidth=0.9,
+                label=f"Δl = {step:g}: exposure {p.cost:.2f}")
+    ax.axvline(0.5, color="black", linestyle="--", linewidth=0.8, label="Voronoi edge (exposure 20.57 straight)")
+    for t in threats:
+        ax.plot(t.east, t.north, "^", color="black", markersize=8)
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_title("minimax (Sec. 6.4): re-planned against the worse radar every Δl; the budget is spent "
+                 "in the chatter, then flown straight", fontsize="small")
+    ax.set_xlabel("x")
+    ax.set_ylabel("y")
+    ax.grid(True, linewidth=0.4, alpha=0.5)
+    ax.legend(fontsize="small", loc="upper left")
+
+
 FIGURES: tuple[tuple[str, FigureFunction], ...] = (
     ("radar_paths.png", radar_paths),
     ("radar_r_max.png", radar_r_max),
@@ -262,6 +285,7 @@ FIGURES: tuple[tuple[str, FigureFunction], ...] = (
     ("cost_length.png", cost_length),
     ("two_radar_decision.png", two_radar_decision),
     ("two_radar_classes.png", two_radar_classes),
+    ("minimax_paths.png", minimax_paths),
 )
 """The registry: ``(file name, function drawing into a Figure)``, written in this order."""
 
