@@ -214,7 +214,7 @@ def two_radar_decision(fig: Figure) -> None:
     left.set_title("symmetric end points on the Voronoi edge: between is cheaper below", fontsize="small")
     left.grid(True, linewidth=0.4, alpha=0.5)
     left.legend(fontsize="x-small")
-    theta_b = np.linspace(math.pi + 0.02, 2.0 * math.pi - 0.02, 80)
+    theta_b = np.linspace(math.pi + 0.02, 2.0 * math.pi - 0.02, 40)
     for alpha, colour in zip(table, _COLOURS):
         theta_a = [guidance.break_even_angle(tb, alpha) for tb in theta_b]
         right.plot(np.degrees(theta_b), np.degrees(theta_a), color=colour, label=f"α = {alpha:g}")
@@ -233,18 +233,18 @@ def two_radar_classes(fig: Figure) -> None:
     guesses = {"around": np.array([start, (-0.45, 0.4), goal]),
                "between": np.array([start, (-0.3, -0.4), (0.3, -0.4), (0.5, 0.0), goal])}
     paths, costs = fig.subplots(1, 2)
-    lengths = np.linspace(1.3, 6.0, 40)
+    lengths = np.linspace(1.3, 6.0, 20)
     for (name, guess), colour in zip(guesses.items(), _COLOURS):
         curve = guidance.class_cost_length_curve(start, goal, threats, guess, lengths)
         costs.plot(curve.lengths, curve.costs, color=colour, label=f"go {name}")
-        for i in (0, 7, 39):
+        for i in (0, 3, 19):
             paths.plot(curve.plans[i].path[:, 0], curve.plans[i].path[:, 1], color=colour, linewidth=0.9,
                        label=f"go {name}" if i == 0 else None)
     for t in threats:
         paths.plot(t.east, t.north, "^", color="black", markersize=8)
     paths.plot(*start, "s", color="black", markersize=4)
     paths.plot(*goal, "o", color="black", markersize=4)
-    _finish_map(paths, "extremals of length 1.3, 2.1 and 6", "x", "y", "small")
+    _finish_map(paths, "extremals of length 1.3, 2.04 and 6", "x", "y", "small")
     costs.set_yscale("log")
     costs.set_xlabel("path length")
     costs.set_ylabel("exposure")
