@@ -32,6 +32,7 @@ from rosefly.guidance.frame import wrap_angle
 from rosefly.guidance.laws import FOLLOWER
 from rosefly.guidance.registry import LiveNames
 
+from .dispersions import DispersionError, Dispersions, DispersionsTable, dispersions_of
 from .file_schema import FieldError, FileStruct, decode, number, part, text
 from .rendezvous_spec import RendezvousSpec, RendezvousTable, check_rendezvous, rendezvous_spec
 
@@ -136,7 +137,7 @@ class PlanOptions:
     Attributes
     ----------
     method : str
-        One of :data:`rosefly.guidance.METHODS`: ``"auto"``, ``"closed-form"``, ``"constrained"``, ``"direct"``.
+        One of :data:`rosefly.guidance.METHODS`: ``"auto"``, ``"closed-form"``, ``"constrained"``, ``"direct"``, ``"minimax"``.
     max_length : float or None
         Fuel limit: the path is no longer than this, m.
     length : float or None
@@ -336,6 +337,8 @@ class Scenario:
     source: str = "<string>"
     rendezvous: RendezvousSpec | None = None  # an isochronous rendezvous (sim.rendezvous_spec); None without
     classification: ClassificationSpec | None = None
+    dispersions: Dispersions | None = None
+    """The ``[dispersions]`` of a campaign (:mod:`rosefly.sim.dispersions`); None for a single flight."""
 
 
 # --- the file format, declared once ---------------------------------------------------------------
@@ -512,6 +515,9 @@ class ScenarioFile(FileStruct, kw_only=True):
     classification: Annotated[ClassificationTable, part("the [classification] table",
                                                         "A target classification mission; none when absent")] | (
         msgspec.UnsetType) = msgspec.UNSET
+    dispersions: Annotated[DispersionsTable, part("the [dispersions] table", "A Monte Carlo campaign of the "
+                                                  "scenario (rosefly campaign); ignored by fly and batch")] | \
+        msgspec.UnsetType = msgspec.UNSET
 
 
 # --- from the file's tables to SI -----------------------------------------------------------------
@@ -816,9 +822,15 @@ def parse_scenario(text: str, source: str = "<string>", path: Path | None = None
                                 "mission, not both (a classification mission plans its own paths)")
         check_rendezvous(meeting, vehicles, threats, run, lambda field, reason: ScenarioError(source, field, reason))
     classification = _classification(source, file.classification, vehicles)
+    dispersions = None
+    if not isinstance(file.dispersions, msgspec.UnsetType):
+        try:
+            dispersions = dispersions_of(file.dispersions, [v.speed for v in vehicles], _MAX_WIND)
+        except DispersionError as exc:
+            raise ScenarioError(source, exc.field, exc.reason) from None
     return Scenario(path=path, text=text, name=file.name, description=file.description, origin_lat=origin.lat,
                     origin_lon=origin.lon, threats=threats, vehicles=vehicles, wind=wind, run=run, source=source,
-                    rendezvous=meeting, classification=classification)
+                    rendezvous=meeting, classification=classification, dispersions=dispersions)
 
 
 def load_scenario(path: str | Path) -> Scenario:
