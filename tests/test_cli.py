@@ -1052,7 +1052,9 @@ def console(workspace: Path, flown: dict[str, Any], batch: dict[str, Any]) -> di
 def test_console_usage_error_exit_2(console):
     done = console["no_command"]
     assert done.returncode == 2 and done.stdout == ""
-    assert "usage: rosefly [-h] {plan,fly,batch,campaign,replay,figures,regress,rendezvous} ..." in done.stderr
+    # argparse wraps the usage line once the commands are many: compare it with its whitespace joined
+    assert "usage: rosefly [-h] {plan,fly,batch,campaign,replay,figures,regress,rendezvous} ..." in " ".join(
+        done.stderr.split())
     assert "the following arguments are required: command" in done.stderr
 
 
