@@ -20,7 +20,7 @@ import jsbsim
 from .envelope import envelope_problems, setup_problems
 from .errors import TrimError, UnknownAircraftError
 from .geodesy import MapProjection, wrap_angle
-from .inner_loops import InnerLoops, TrimmedControls
+from .holds import Holds, TrimmedControls
 from .limits import TurnLimits, turn_limits
 from .loading import available_models, new_executive
 from .models import SUPPORTED_MODELS, ModelSpec
@@ -67,7 +67,8 @@ class Aircraft:
     dt : float
         FDM time step, s (default 1/120).
     inner_loop_rate : float
-        Rate of the inner loops, Hz; they run every ``round(1 / (dt * inner_loop_rate))`` FDM steps.
+        Rate of the inner loops (rosefly's holds inside JSBSim, :mod:`rosefly.aircraft.holds`), Hz;
+        they run every ``round(1 / (dt * inner_loop_rate))`` FDM steps.
 
     Raises
     ------
@@ -98,13 +99,14 @@ class Aircraft:
         self.dt = float(dt)
         self.decimation = max(1, round(1.0 / (dt * inner_loop_rate)))
         """FDM steps per inner-loop update."""
-        self._fdm: jsbsim.FGFDMExec | None = new_executive(model, output_dir, dt)
+        self._fdm: jsbsim.FGFDMExec | None = new_executive(model, output_dir, dt, self.decimation)
         self._engines = self._fdm.get_propulsion().get_num_engines()
         self.properties = BoundProperties(self._fdm, self._engines)
-        self._loops: InnerLoops | None = None
+        self._holds = Holds(self.properties, self.inner_loop_period)
+        self._initialised = False
+        self._run = self._fdm.run
         self._max_bank = DEFAULT_MAX_BANK
         self._airspeed = 0.0
-        self._counter = 0
         self._start_time = 0.0
         self._read_state: Callable[[], list[float]] | None = None
 
@@ -172,6 +174,8 @@ class Aircraft:
         self._check_start(altitude, airspeed, wind_east, wind_north, max_bank)
         fdm = self._executive()
         props = self.properties
+        self._initialised = False
+        self._holds.stop()  # JSBSim runs every channel on every trim frame: the holds would fight the trim
         lat_deg, lon_deg, azimuth_out, azimuth_here = self.frame.inverse(east, north)
         latitude, longitude = math.radians(lat_deg), math.radians(lon_deg)
         scale = self.frame.transverse_scale(east, north)
@@ -205,7 +209,6 @@ class Aircraft:
         try:
             fdm.do_trim(1)  # full trim: straight and level
         except jsbsim.TrimFailureError as error:
-            self._loops = None
             raise TrimError(self.model, altitude, airspeed, f"JSBSim's trim failed ({error})") from None
         self._add_wind(wind_east, wind_north)
         self._check_trim(altitude, airspeed)
@@ -215,8 +218,8 @@ class Aircraft:
                                pitch=props.get(PITCH))
         self._max_bank = max_bank
         self._airspeed = airspeed
-        self._loops = InnerLoops(props, self.spec.gains, trim, max_bank, self.inner_loop_period)
-        self._counter = 0
+        self._holds.start(self.spec.gains, trim, max_bank, altitude, airspeed)
+        self._initialised = True
         self._start_time = props.get(SIM_TIME)
         return self.state
 
@@ -269,18 +272,17 @@ class Aircraft:
             if any(not 0.0 <= t <= 1.0 for t in throttles):
                 problems.append(f"trimmed throttle {throttles} outside 0..1")
         if problems:
-            self._loops = None
             raise TrimError(self.model, altitude, airspeed, "; ".join(problems))
 
     @property
     def limits(self) -> TurnLimits:
         """Turn limits at the commanded (or initial) true airspeed and the bank limit."""
-        if self._loops is None:
+        if not self._initialised:
             raise RuntimeError(f"Aircraft {self.model} is not initialised: call initialise() first")
         return turn_limits(self._airspeed, self._max_bank)
 
     def step(self, turn_rate: float, altitude: float, airspeed: float, steps: int = 1) -> None:
-        """Run ``steps`` FDM steps with the inner loops holding the commands.
+        """Run ``steps`` FDM steps with the inner loops (inside JSBSim) holding the commands.
 
         Parameters
         ----------
@@ -294,8 +296,8 @@ class Aircraft:
         steps : int
             Number of FDM steps of ``dt`` to run (>= 1).
         """
-        loops = self._loops
-        if loops is None:
+        if not self._initialised:
+            self._executive()  # a closed aircraft says so
             raise RuntimeError(f"Aircraft {self.model} is not initialised: call initialise() first")
         if not (math.isfinite(turn_rate) and math.isfinite(altitude) and math.isfinite(airspeed)):
             raise ValueError(f"commands must be finite, got turn_rate={turn_rate!r}, altitude={altitude!r}, "
@@ -303,20 +305,10 @@ class Aircraft:
         if not isinstance(steps, int) or steps < 1:
             raise ValueError(f"steps must be an int >= 1, got {steps!r}")
         self._airspeed = airspeed
-        run = self._executive().run
-        update = loops.update
-        decimation = self.decimation
-        counter = self._counter
-        remaining = steps
-        while remaining:
-            if counter % decimation == 0:
-                update(turn_rate, altitude, airspeed)
-            chunk = min(remaining, decimation - counter % decimation)
-            for _ in range(chunk):
-                run()
-            counter += chunk
-            remaining -= chunk
-        self._counter = counter
+        self._holds.command(turn_rate, altitude, airspeed)
+        run = self._run
+        for _ in range(steps):
+            run()
 
     @property
     def state(self) -> AircraftState:
@@ -372,7 +364,8 @@ class Aircraft:
     def close(self) -> None:
         """Release the JSBSim executive. Idempotent."""
         self._fdm = None
-        self._loops = None
+        self._run = None
+        self._initialised = False
         self.properties = None  # type: ignore[assignment]
 
     def __enter__(self) -> "Aircraft":

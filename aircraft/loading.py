@@ -4,17 +4,22 @@ JSBSim prints about 1,300 lines per model load unless its debug level is 0 befor
 ``FGFDMExec`` exists, and some messages ignore the debug level and go to its logger. Some models
 (c172x among them) also open CSV output files in the output path as they load, so the path is set
 to the run's folder before ``load_model``. A second ``load_model`` on one executive crashes the
-process, so each executive loads exactly one model, here.
+process, so each executive loads exactly one model, here. Every executive carries rosefly's
+holds (:mod:`.holds`): the model is loaded from an aircraft folder built for it in a temporary
+subfolder of the output folder, removed once the model is loaded.
 """
 
 from __future__ import annotations
 
 import os
 import pathlib
+import shutil
+import tempfile
 
 import jsbsim
 
 from .errors import UnknownAircraftError
+from .holds import build_aircraft_folder, engine_count
 
 __all__ = ["silence_jsbsim", "available_models", "new_executive"]
 
@@ -65,8 +70,8 @@ def available_models() -> list[str]:
     return sorted(p.name for p in root.iterdir() if (p / f"{p.name}.xml").is_file())
 
 
-def new_executive(model: str, output_dir: os.PathLike[str] | str, dt: float) -> jsbsim.FGFDMExec:
-    """A silent ``FGFDMExec`` with ``model`` loaded, writing only into ``output_dir``.
+def new_executive(model: str, output_dir: os.PathLike[str] | str, dt: float, execrate: int = 6) -> jsbsim.FGFDMExec:
+    """A silent ``FGFDMExec`` with ``model`` and rosefly's holds loaded, writing only into ``output_dir``.
 
     Parameters
     ----------
@@ -76,6 +81,8 @@ def new_executive(model: str, output_dir: os.PathLike[str] | str, dt: float) -> 
         Existing folder for whatever files JSBSim opens (some models declare CSV outputs).
     dt : float
         FDM time step, s.
+    execrate : int
+        FDM steps per run of the holds (>= 1).
 
     Raises
     ------
@@ -95,7 +102,17 @@ def new_executive(model: str, output_dir: os.PathLike[str] | str, dt: float) -> 
     fdm = jsbsim.FGFDMExec(None)
     fdm.set_output_path(str(folder.resolve()))  # before load_model: outputs open while loading
     fdm.set_dt(dt)
-    if not fdm.load_model(model):
+    built = tempfile.mkdtemp(prefix=".rosefly-aircraft-", dir=folder)
+    try:
+        fdm.set_aircraft_path(str(build_aircraft_folder(model, built, execrate)))
+        loaded = fdm.load_model(model)
+    finally:
+        shutil.rmtree(built, ignore_errors=True)  # JSBSim has read every file it needs
+    if not loaded:
         raise UnknownAircraftError(model, tuple(models), "JSBSim failed to load it")
+    engines = fdm.get_propulsion().get_num_engines()
+    if engines != engine_count(model):
+        raise UnknownAircraftError(model, tuple(models), f"JSBSim loaded {engines} engines where its file declares "
+                                   f"{engine_count(model)} (the holds drive that many throttles)")
     fdm.disable_output()
     return fdm

@@ -18,7 +18,7 @@ __all__ = ["LoopGains", "ModelSpec", "SUPPORTED_MODELS"]
 
 @dataclass(frozen=True)
 class LoopGains:
-    """Gains of the inner loops (see :mod:`rosefly.aircraft.inner_loops`).
+    """Gains of the inner loops (see :mod:`rosefly.aircraft.holds`).
 
     Parameters
     ----------

@@ -16,6 +16,7 @@ from collections.abc import Callable, Iterable, Sequence
 import jsbsim
 
 from .errors import UnknownPropertyError
+from .models import LoopGains
 from .units import DEGREE, FOOT
 
 __all__ = [
@@ -78,6 +79,21 @@ __all__ = [
     "VELOCITY_EAST",
     "VELOCITY_DOWN",
     "WEIGHT_ON_WHEELS",
+    # rosefly's holds (aircraft/holds.xml, a JSBSim system)
+    "HOLDS_ON",
+    "HOLDS_RESET",
+    "HOLDS_DT",
+    "TURN_RATE_COMMAND",
+    "ALTITUDE_COMMAND",
+    "AIRSPEED_COMMAND",
+    "HOLDS_MAX_BANK",
+    "TRIM_AILERON",
+    "TRIM_ELEVATOR",
+    "TRIM_RUDDER",
+    "TRIM_THROTTLE",
+    "TRIM_PITCH",
+    "CLIMB_INTEGRAL_LIMIT",
+    "HOLD_GAINS",
 ]
 
 
@@ -173,8 +189,32 @@ VELOCITY_EAST = Property("velocities/v-east-fps", "ft/s", "ground velocity, east
 VELOCITY_DOWN = Property("velocities/v-down-fps", "ft/s", "ground velocity, down", to_si=_FPS)
 WEIGHT_ON_WHEELS = Property("gear/wow", "bool", "1 when any landing gear touches the ground")
 
+# rosefly's holds: properties of aircraft/holds.xml, which every executive of ours carries
+# (rosefly.aircraft.holds); SI, as the system computes in SI.
+HOLDS_ON = Property("rosefly/holds/on", "bool", "1 while the holds run (0 while JSBSim trims)", True)
+HOLDS_RESET = Property("rosefly/holds/reset", "bool", "1: restart the holds at their next run (they clear it)",
+                       True)
+HOLDS_DT = Property("rosefly/holds/dt-sec", "s", "time between runs of the holds (execrate * dt)", True)
+TURN_RATE_COMMAND = Property("rosefly/holds/turn-rate-cmd-rad_sec", "rad/s", "commanded heading rate, + right",
+                             True)
+ALTITUDE_COMMAND = Property("rosefly/holds/altitude-cmd-m", "m", "commanded altitude above sea level", True)
+AIRSPEED_COMMAND = Property("rosefly/holds/airspeed-cmd-mps", "m/s", "commanded true airspeed", True)
+HOLDS_MAX_BANK = Property("rosefly/holds/max-bank-rad", "rad", "bank limit of the holds", True)
+TRIM_AILERON = Property("rosefly/holds/trim/aileron", "norm", "aileron command at trim", True)
+TRIM_ELEVATOR = Property("rosefly/holds/trim/elevator", "norm", "elevator command at trim", True)
+TRIM_RUDDER = Property("rosefly/holds/trim/rudder", "norm", "rudder command at trim", True)
+TRIM_THROTTLE = Property("rosefly/holds/trim/throttle", "norm", "throttle at trim (engine 0)", True)
+TRIM_PITCH = Property("rosefly/holds/trim/pitch-rad", "rad", "pitch attitude at trim", True)
+CLIMB_INTEGRAL_LIMIT = Property("rosefly/holds/climb-integral-limit", "m",
+                                "bound of the climb-rate integral, max_pitch_offset / climb_ki", True)
+HOLD_GAINS: dict[str, Property] = {
+    name: Property(f"rosefly/holds/gains/{name}", "SI", f"inner-loop gain LoopGains.{name}", True)
+    for name in LoopGains.__dataclass_fields__}
+"""One property per field of :class:`~rosefly.aircraft.models.LoopGains`, by field name."""
+
 CATALOGUE: tuple[Property, ...] = tuple(
-    value for name, value in list(globals().items()) if isinstance(value, Property) and name.isupper())
+    value for name, value in list(globals().items()) if isinstance(value, Property) and name.isupper()
+) + tuple(HOLD_GAINS.values())
 """Every property rosefly uses."""
 
 _BY_NAME = {p.name: p for p in CATALOGUE}

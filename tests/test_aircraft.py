@@ -279,7 +279,8 @@ def test_every_catalogue_entry_is_read_or_written() -> None:
     folder = Path(catalogue_module.__file__).parent
     users = "\n".join(path.read_text() for path in folder.glob("*.py") if path.name != "properties.py")
     declared = [name for name, value in vars(catalogue_module).items() if isinstance(value, Property)]
-    assert len(declared) == len(CATALOGUE)
+    # the holds' gains are one entry per LoopGains field, written by holds.py through HOLD_GAINS
+    assert len(declared) + len(catalogue_module.HOLD_GAINS) == len(CATALOGUE)
     assert [name for name in declared if not re.search(rf"\b{name}\b", users)] == []
 
 

@@ -1,0 +1,215 @@
+"""The inner loops, run inside JSBSim: turn-rate, altitude and true-airspeed holds.
+
+The loops are a JSBSim system, ``holds.xml`` (shipped with this package), that JSBSim's own
+flight-control system runs in C++ every ``execrate`` FDM frames; Python only writes the three
+commands at the guidance rate (:meth:`Holds.command`), which keeps a closed-loop flight nearly
+as fast as a bare ``fdm.run()`` loop (a Python loop between the FDM steps cost 18 us per
+5 Hz tick and slowed JSBSim's own steps).
+
+- Turn rate ``omega`` (rad/s, + right): the coordinated-turn bank ``atan(V omega / g)``
+  (feed-forward, limited to the bank limit) through a reference model (first order, rate-limited:
+  a smooth roll-in) tracked by the ailerons with a PI on bank error and roll-rate damping, a
+  bank protection past the limit less 1 deg, a turn-rate integral that trims out the slow
+  heading drift of the spiral mode, and a yaw damper on the rudder.
+- Altitude (m above sea level): a climb-rate command proportional to the altitude error
+  (limited), tracked by a PI on climb rate that sets a pitch attitude about the trimmed one,
+  tracked by the elevator with pitch-rate damping.
+- True airspeed (m/s): PI on throttle (all engines) with conditional integration.
+
+Every loop starts from the trimmed control values (aileron and rudder trims are not zero after
+trim; the pitch trim stays in ``fcs/pitch-trim-cmd-norm``). The gains are the model's
+:class:`~rosefly.aircraft.models.LoopGains`, written into the system's properties at each start.
+
+JSBSim cannot add a system to a loaded model, and a model file cannot include the stock one; so
+:func:`build_aircraft_folder` makes an aircraft folder of our own: ``aircraft/<model>/`` links
+every stock file of the model and holds a copy of ``<model>.xml`` with ``<system
+file="rosefly_holds"/>`` added before its ``<flight_control>``, and the system file itself (its
+``execrate`` and its throttle outputs filled in). Engines and shared systems still resolve to
+JSBSim's own folders. JSBSim runs every channel on every frame while it trims, so the holds stay
+off (``rosefly/holds/on`` = 0) until trim is done.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+import os
+import pathlib
+import re
+from dataclasses import dataclass, fields
+
+import jsbsim
+
+from .models import LoopGains
+from .properties import (AIRSPEED_COMMAND, ALTITUDE_COMMAND, CLIMB_INTEGRAL_LIMIT, HOLD_GAINS, HOLDS_DT, HOLDS_MAX_BANK,
+                         HOLDS_ON, HOLDS_RESET, TRIM_AILERON, TRIM_ELEVATOR, TRIM_PITCH, TRIM_RUDDER, TRIM_THROTTLE,
+                         TURN_RATE_COMMAND, BoundProperties)
+
+__all__ = ["SYSTEM_FILE", "SYSTEM_NAME", "TrimmedControls", "Holds", "build_aircraft_folder", "engine_count"]
+
+SYSTEM_FILE = pathlib.Path(__file__).with_name("holds.xml")
+"""The holds as a JSBSim system (package data)."""
+SYSTEM_NAME = "rosefly_holds"
+"""The system's file name (without ``.xml``) in the aircraft folder, as the model's ``<system file>`` names it."""
+
+_EXECRATE = 'execrate="6"'  # the attribute as holds.xml ships it
+_THROTTLE_OUTPUT = "<output>fcs/throttle-cmd-norm[0]</output>"
+_ENGINE = re.compile(r"<engine\b")
+_FLIGHT_CONTROL = re.compile(r"<flight_control\b")
+
+
+@dataclass(frozen=True)
+class TrimmedControls:
+    """Control positions and attitude at trim: the loops' operating point.
+
+    Parameters
+    ----------
+    aileron, elevator, rudder : float
+        Normalised surface commands after trim.
+    throttle : float
+        Throttle after trim (of engine 0; all engines are driven alike), 0..1.
+    pitch : float
+        Pitch attitude at trim, rad.
+    """
+
+    aileron: float
+    elevator: float
+    rudder: float
+    throttle: float
+    pitch: float
+
+
+def _stock_folder(model: str) -> pathlib.Path:
+    return pathlib.Path(jsbsim.get_default_root_dir()) / "aircraft" / model
+
+
+@functools.cache
+def _model_text(model: str) -> str:
+    """The stock ``<model>.xml`` with the holds' ``<system file>`` added before ``<flight_control>``."""
+    text = (_stock_folder(model) / f"{model}.xml").read_text(encoding="utf-8")
+    places = [m.start() for m in _FLIGHT_CONTROL.finditer(text)]
+    if len(places) != 1:
+        raise ValueError(f"JSBSim model {model!r}: expected one <flight_control> element in {model}.xml to add "
+                         f"rosefly's holds before, found {len(places)}")
+    at = places[0]
+    return f'{text[:at]}<system file="{SYSTEM_NAME}"/>\n    {text[at:]}'
+
+
+@functools.cache
+def engine_count(model: str) -> int:
+    """Number of ``<engine>`` elements of a stock model's file (its throttles)."""
+    return len(_ENGINE.findall((_stock_folder(model) / f"{model}.xml").read_text(encoding="utf-8")))
+
+
+@functools.cache
+def _system_text(execrate: int, engines: int) -> str:
+    """``holds.xml`` run every ``execrate`` frames and driving ``engines`` throttles."""
+    text = SYSTEM_FILE.read_text(encoding="utf-8")
+    if text.count(_EXECRATE) != 1 or text.count(_THROTTLE_OUTPUT) != 1:
+        raise ValueError(f"{SYSTEM_FILE}: expected one {_EXECRATE} and one {_THROTTLE_OUTPUT}")
+    outputs = "\n      ".join(f"<output>fcs/throttle-cmd-norm[{i}]</output>" for i in range(max(engines, 1)))
+    return text.replace(_EXECRATE, f'execrate="{execrate}"').replace(_THROTTLE_OUTPUT, outputs)
+
+
+def build_aircraft_folder(model: str, folder: os.PathLike[str] | str, execrate: int) -> pathlib.Path:
+    """Make a JSBSim aircraft folder in which ``model`` carries rosefly's holds.
+
+    Parameters
+    ----------
+    model : str
+        A bundled JSBSim model.
+    folder : path-like
+        An existing, empty folder; ``aircraft/<model>/`` is made in it.
+    execrate : int
+        FDM frames per run of the holds (>= 1).
+
+    Returns
+    -------
+    pathlib.Path
+        ``<folder>/aircraft``, for ``FGFDMExec.set_aircraft_path``.
+    """
+    if not isinstance(execrate, int) or execrate < 1:
+        raise ValueError(f"execrate must be an int >= 1, got {execrate!r}")
+    stock = _stock_folder(model)
+    aircraft = pathlib.Path(folder) / "aircraft"
+    target = aircraft / model
+    target.mkdir(parents=True)
+    for entry in stock.iterdir():
+        if entry.name != f"{model}.xml":
+            (target / entry.name).symlink_to(entry)
+    (target / f"{model}.xml").write_text(_model_text(model), encoding="utf-8")
+    (target / f"{SYSTEM_NAME}.xml").write_text(_system_text(execrate, engine_count(model)), encoding="utf-8")
+    return aircraft
+
+
+class Holds:
+    """The holds of one loaded executive: start, stop and command them.
+
+    Parameters
+    ----------
+    properties : BoundProperties
+        The aircraft's bound catalogue (its executive loaded through :func:`build_aircraft_folder`).
+    period : float
+        Time between runs of the holds, s (``execrate * dt``).
+    """
+
+    def __init__(self, properties: BoundProperties, period: float) -> None:
+        self._properties = properties
+        self.period = period
+        properties.set(HOLDS_DT, period)
+        self._on = properties.node(HOLDS_ON).set_double_value
+        # Bound setters: written at every guidance tick.
+        self._turn_rate = properties.node(TURN_RATE_COMMAND).set_double_value
+        self._altitude = properties.node(ALTITUDE_COMMAND).set_double_value
+        self._airspeed = properties.node(AIRSPEED_COMMAND).set_double_value
+        self.stop()
+
+    def stop(self) -> None:
+        """Hold the loops off (before a trim: JSBSim would run them on every trim frame)."""
+        self._on(0.0)
+
+    def start(self, gains: LoopGains, trim: TrimmedControls, max_bank: float, altitude: float,
+              airspeed: float) -> None:
+        """Restart the loops from a trimmed state: integrators at zero, the bank reference at the bank.
+
+        Parameters
+        ----------
+        gains : LoopGains
+        trim : TrimmedControls
+            The operating point the loops start from.
+        max_bank : float
+            Bank limit, rad (0 < max_bank < pi/2).
+        altitude, airspeed : float
+            The first commands: altitude above sea level (m) and true airspeed (m/s); the turn
+            rate starts at 0.
+        """
+        p = self._properties
+        for field in fields(LoopGains):
+            p.set(HOLD_GAINS[field.name], getattr(gains, field.name))
+        limit = gains.max_pitch_offset / gains.climb_ki if gains.climb_ki > 0.0 else 1e30
+        p.set(CLIMB_INTEGRAL_LIMIT, limit)
+        for entry, value in ((TRIM_AILERON, trim.aileron), (TRIM_ELEVATOR, trim.elevator),
+                             (TRIM_RUDDER, trim.rudder), (TRIM_THROTTLE, trim.throttle), (TRIM_PITCH, trim.pitch)):
+            p.set(entry, value)
+        if not 0.0 < max_bank < math.pi / 2:
+            raise ValueError(f"max_bank must lie in (0, pi/2) rad, got {max_bank!r}")
+        p.set(HOLDS_MAX_BANK, max_bank)
+        self.command(0.0, altitude, airspeed)
+        p.set(HOLDS_RESET, 1.0)
+        self._on(1.0)
+
+    def command(self, turn_rate: float, altitude: float, airspeed: float) -> None:
+        """Set the commands the loops hold until the next call.
+
+        Parameters
+        ----------
+        turn_rate : float
+            Heading rate, rad/s, + right (clockwise seen from above).
+        altitude : float
+            Altitude above sea level, m.
+        airspeed : float
+            True airspeed, m/s.
+        """
+        self._turn_rate(turn_rate)
+        self._altitude(altitude)
+        self._airspeed(airspeed)
