@@ -31,11 +31,15 @@ off (``rosefly/holds/on`` = 0) until trim is done.
 
 from __future__ import annotations
 
+import atexit
 import functools
 import math
+import multiprocessing.util
 import os
 import pathlib
 import re
+import shutil
+import tempfile
 from dataclasses import dataclass, fields
 
 import jsbsim
@@ -45,7 +49,8 @@ from .properties import (AIRSPEED_COMMAND, ALTITUDE_COMMAND, CLIMB_INTEGRAL_LIMI
                          HOLDS_ON, HOLDS_RESET, TRIM_AILERON, TRIM_ELEVATOR, TRIM_PITCH, TRIM_RUDDER, TRIM_THROTTLE,
                          TURN_RATE_COMMAND, BoundProperties)
 
-__all__ = ["SYSTEM_FILE", "SYSTEM_NAME", "TrimmedControls", "Holds", "build_aircraft_folder", "engine_count"]
+__all__ = ["SYSTEM_FILE", "SYSTEM_NAME", "TrimmedControls", "Holds", "build_aircraft_folder", "aircraft_path",
+           "engine_count"]
 
 SYSTEM_FILE = pathlib.Path(__file__).with_name("holds.xml")
 """The holds as a JSBSim system (package data)."""
@@ -140,6 +145,52 @@ def build_aircraft_folder(model: str, folder: os.PathLike[str] | str, execrate: 
     (target / f"{model}.xml").write_text(_model_text(model), encoding="utf-8")
     (target / f"{SYSTEM_NAME}.xml").write_text(_system_text(execrate, engine_count(model)), encoding="utf-8")
     return aircraft
+
+
+# The aircraft folders of this process: (model, execrate) -> <root>/<model>-<execrate>/aircraft, all
+# in one temporary root made by the process that first needed one and removed when it exits.
+# Made once per process, not per executive: creating and removing the files costs tens of ms.
+_folders: dict[tuple[str, int], pathlib.Path] = {}
+_root: pathlib.Path | None = None
+
+
+def _remove_root(root: pathlib.Path, owner: int) -> None:
+    if os.getpid() == owner:  # a forked child uses its parent's folders and leaves them alone
+        shutil.rmtree(root, ignore_errors=True)
+
+
+def _process_root() -> pathlib.Path:
+    global _root
+    if _root is None or not _root.is_dir():
+        _root = pathlib.Path(tempfile.mkdtemp(prefix="rosefly-jsbsim-aircraft-"))
+        _folders.clear()
+        pid = os.getpid()
+        atexit.register(_remove_root, _root, pid)
+        # a multiprocessing worker leaves by os._exit (no atexit) but runs its finalizers
+        multiprocessing.util.Finalize(None, _remove_root, args=(_root, pid), exitpriority=0)
+    return _root
+
+
+def aircraft_path(model: str, execrate: int) -> pathlib.Path:
+    """The aircraft folder (for ``FGFDMExec.set_aircraft_path``) in which ``model`` carries the holds.
+
+    Built on first use in a temporary folder of the process (:func:`build_aircraft_folder`) and
+    reused; removed when the process that built it exits.
+
+    Parameters
+    ----------
+    model : str
+        A bundled JSBSim model.
+    execrate : int
+        FDM frames per run of the holds (>= 1).
+    """
+    key = (model, execrate)
+    path = _folders.get(key)
+    if path is None or not (path / model / f"{model}.xml").is_file():
+        root = _process_root()
+        folder = pathlib.Path(tempfile.mkdtemp(prefix=f"{model}-{execrate}-", dir=root))
+        path = _folders[key] = build_aircraft_folder(model, folder, execrate)
+    return path
 
 
 class Holds:

@@ -5,21 +5,19 @@ JSBSim prints about 1,300 lines per model load unless its debug level is 0 befor
 (c172x among them) also open CSV output files in the output path as they load, so the path is set
 to the run's folder before ``load_model``. A second ``load_model`` on one executive crashes the
 process, so each executive loads exactly one model, here. Every executive carries rosefly's
-holds (:mod:`.holds`): the model is loaded from an aircraft folder built for it in a temporary
-subfolder of the output folder, removed once the model is loaded.
+holds (:mod:`.holds`): the model is loaded from an aircraft folder built for it once per process
+(:func:`.holds.aircraft_path`).
 """
 
 from __future__ import annotations
 
 import os
 import pathlib
-import shutil
-import tempfile
 
 import jsbsim
 
 from .errors import UnknownAircraftError
-from .holds import build_aircraft_folder, engine_count
+from .holds import aircraft_path, engine_count
 
 __all__ = ["silence_jsbsim", "available_models", "new_executive"]
 
@@ -102,13 +100,8 @@ def new_executive(model: str, output_dir: os.PathLike[str] | str, dt: float, exe
     fdm = jsbsim.FGFDMExec(None)
     fdm.set_output_path(str(folder.resolve()))  # before load_model: outputs open while loading
     fdm.set_dt(dt)
-    built = tempfile.mkdtemp(prefix=".rosefly-aircraft-", dir=folder)
-    try:
-        fdm.set_aircraft_path(str(build_aircraft_folder(model, built, execrate)))
-        loaded = fdm.load_model(model)
-    finally:
-        shutil.rmtree(built, ignore_errors=True)  # JSBSim has read every file it needs
-    if not loaded:
+    fdm.set_aircraft_path(str(aircraft_path(model, execrate)))
+    if not fdm.load_model(model):
         raise UnknownAircraftError(model, tuple(models), "JSBSim failed to load it")
     engines = fdm.get_propulsion().get_num_engines()
     if engines != engine_count(model):

@@ -22,24 +22,45 @@ _SIM_SECONDS = 120.0
 _REPEATS = 3
 
 
-def bare_rate(output_dir: Path, repeats: int = _REPEATS, clock=time.perf_counter) -> float:
-    """Best of ``repeats`` runs of bare ``fdm.run()`` from the same trimmed state, steps/s.
+def stock_executive(output_dir: Path, model: str = _MODEL, dt: float = _DT) -> "jsbsim.FGFDMExec":
+    """The stock model as JSBSim ships it (no rosefly holds), trimmed at the benchmarks' start."""
+    import jsbsim
 
+    from rosefly.aircraft.loading import silence_jsbsim
+
+    silence_jsbsim()
+    fdm = jsbsim.FGFDMExec(None)
+    fdm.set_output_path(str(Path(output_dir).resolve()))
+    fdm.set_dt(dt)
+    if not fdm.load_model(model):
+        raise RuntimeError(f"JSBSim could not load its own {model}")
+    fdm.disable_output()
+    fdm["ic/h-sl-ft"] = _ALTITUDE / 0.3048
+    fdm["ic/vt-fps"] = _AIRSPEED / 0.3048
+    fdm["ic/lat-geod-deg"], fdm["ic/long-gc-deg"], fdm["ic/terrain-elevation-ft"] = 45.0, -100.0, 0.0
+    fdm.run_ic()
+    fdm["propulsion/set-running"] = -1
+    fdm["fcs/mixture-cmd-norm"] = 1.0
+    fdm["fcs/throttle-cmd-norm"] = 0.6
+    fdm.do_trim(1)
+    return fdm
+
+
+def bare_rate(output_dir: Path, repeats: int = _REPEATS, clock=time.perf_counter) -> float:
+    """Best of ``repeats`` runs of bare ``fdm.run()`` on the stock model from a trimmed state, steps/s.
+
+    The stock model as JSBSim loads it, without rosefly's holds: nothing of rosefly in the loop.
     ``clock`` is the timer: wall time by default, ``time.process_time`` for CPU time (which a
     shared machine's other tenants do not inflate).
     """
-    from rosefly.aircraft import Aircraft
-
     steps = int(_SIM_SECONDS / _DT)
     best = 0.0
-    with Aircraft(_MODEL, 45.0, -100.0, output_dir, dt=_DT) as plane:
-        for _ in range(repeats):
-            plane.initialise(0.0, 0.0, _ALTITUDE, _AIRSPEED, 0.0)
-            run = plane._executive().run  # the executive itself: nothing of rosefly in the loop
-            start = clock()
-            for _ in range(steps):
-                run()
-            best = max(best, steps / (clock() - start))
+    for _ in range(repeats):
+        run = stock_executive(output_dir).run
+        start = clock()
+        for _ in range(steps):
+            run()
+        best = max(best, steps / (clock() - start))
     return best
 
 

@@ -333,18 +333,25 @@ def _went_by(v: _Vehicle, here: float, capture_radius: float) -> bool:
 
 
 def _flush(v: _Vehicle, log: FlightLogWriter) -> None:
-    """Drain the meters of the buffered samples and write the samples to the log."""
+    """Drain the meters of the buffered samples and write the samples to the log, as one block."""
     if not v.rows:
         return
-    columns = []
+    drained = []
     for meter in v.meters:
         block = meter.drain()
         if block.keys() != set(meter.columns):
             raise ValueError(f"{type(meter).__name__} drained {sorted(block)}, its columns are {list(meter.columns)}")
-        columns.extend(block[name] for name in meter.columns)
-    metered = np.column_stack(columns).tolist() if columns else [[]] * len(v.rows)
-    for row, values in zip(v.rows, metered, strict=True):
-        log.log_state(v.spec.name, (*row, *values))
+        drained.append((meter, block))
+    columns = [np.array(v.rows, dtype=float)]
+    for meter, block in drained:
+        for name in meter.columns:
+            try:  # one value per sample (a constant stands for all of them)
+                column = np.broadcast_to(np.asarray(block[name], dtype=float), (len(v.rows),))
+            except ValueError:
+                raise ValueError(f"{type(meter).__name__} drained {np.shape(block[name])} values of {name!r} for "
+                                 f"{len(v.rows)} samples") from None
+            columns.append(column[:, None])
+    log.log_states(v.spec.name, np.hstack(columns))
     v.rows.clear()
 
 

@@ -23,15 +23,16 @@ from types import TracebackType
 from typing import BinaryIO
 
 import foxglove
-from foxglove.channels import FrameTransformChannel, LocationFixChannel
+import numpy as np
 from foxglove.mcap import MCAPWriteOptions
-from foxglove.messages import FrameTransform, LocationFix, Quaternion, Timestamp, Vector3
+from foxglove.messages import FrameTransform, LocationFix
 from mcap_protobuf.schema import build_file_descriptor_set
 
 from rosefly.guidance import Plan, Threat
 
+from .encoding import LocationEncoder, StateEncoder, TransformEncoder, attitude_quaternions, timestamp_bytes
 from .files import discard_partial, open_partial, output_error
-from .schema import (ERROR_KEY, FLIGHT_STATUS_KEY, METADATA_NAME, NS_PER_S, RESERVED_KEYS, SCENARIO_FILE_KEY,
+from .schema import (ERROR_KEY, FLIGHT_STATUS_KEY, LOOP_FIELDS, METADATA_NAME, NS_PER_S, RESERVED_KEYS, SCENARIO_FILE_KEY,
                      SCENARIO_KEY, SCENARIO_MEDIA_TYPE, STATE_FIELDS, STATUS_PREFIX, THREATS_TOPIC, WORLD_FRAME,
                      FlightLogError, location_topic, message_types, partial_path, plan_topic, state_topic,
                      transform_topic)
@@ -46,6 +47,12 @@ _VEHICLE_NAME = re.compile(r"[A-Za-z0-9_.\-]+")
 _WRITE_OPTIONS = MCAPWriteOptions(compression_threads=0, chunk_size=64 * 1024, calculate_chunk_crcs=True,
                                   calculate_data_section_crc=True, calculate_summary_section_crc=True,
                                   calculate_attachment_crcs=True)
+_LOCATION_SCHEMA = LocationFix.get_schema()
+_TRANSFORM_SCHEMA = FrameTransform.get_schema()
+# columns of a state row: the location fix's latitude, longitude, altitude (= up), and the attitude
+_LOCATION_COLUMNS = [LOOP_FIELDS.index(name) for name in ("latitude", "longitude", "up")]
+_HEADING, _PITCH, _BANK = (LOOP_FIELDS.index(name) for name in ("heading", "pitch", "bank"))
+_VehicleChannels = tuple  # (log methods, encoders, [last time ns]) of one vehicle
 
 
 # --- geometry -----------------------------------------------------------------------------------
@@ -189,7 +196,6 @@ class FlightLogWriter:
             raise FlightLogError(f"{self.path}: {exc}") from None
         self.state_fields = self._types.state_fields
         self._state_field_set = frozenset(self.state_fields)
-        self._state_message = self._types.state  # looked up once: log_state runs at every guidance tick
         if not isinstance(scenario_name, str) or not scenario_name:
             raise FlightLogError(f"{self.path}: scenario_name must be a non-empty string, got {scenario_name!r}")
         if not isinstance(scenario_text, str):
@@ -206,8 +212,8 @@ class FlightLogWriter:
                           "rosefly_version": _package_version("rosefly"),
                           "jsbsim_version": _package_version("jsbsim"), **extra}
         self._statuses: dict[str, str] = {}
-        # vehicle -> (state, location, transform channel, [last time ns])
-        self._vehicles: dict[str, tuple[foxglove.Channel, LocationFixChannel, FrameTransformChannel, list[int]]] = {}
+        # vehicle -> (the log methods of its state, location and transform channels, their encoders, [last time ns])
+        self._vehicles: dict[str, _VehicleChannels] = {}
         self._planned: set[str] = set()
         self._threats_logged = False
         self._closed = False
@@ -233,6 +239,8 @@ class FlightLogWriter:
                 name=cls.DESCRIPTOR.full_name, encoding="protobuf",
                 data=build_file_descriptor_set(cls).SerializeToString())
                 for cls in (self._types.state, self._types.plan, self._types.threat_list)}
+            # the foxglove messages are encoded here (.encoding) and logged under the SDK's own schemas
+            self._schemas.update({schema.name: schema for schema in (_LOCATION_SCHEMA, _TRANSFORM_SCHEMA)})
             self._writer.attach(log_time=0, create_time=0, name=attachment_name, media_type=SCENARIO_MEDIA_TYPE,
                                 data=scenario_text.encode("utf-8"))
         except BaseException:
@@ -337,10 +345,8 @@ class FlightLogWriter:
         """
         if self._closed:
             self._check_open("log_state")
-        if self._sink.error is not None:  # stop the flight at the first failed write
-            self._check_written()
         fields = self.state_fields
-        if type(values) is not tuple and isinstance(values, Mapping):  # tuples: the flight loop's fast path
+        if type(values) is not tuple and isinstance(values, Mapping):
             if values.keys() != self._state_field_set:
                 self._bad_state_keys(vehicle, values)
             values = [values[name] for name in fields]
@@ -351,27 +357,62 @@ class FlightLogWriter:
             row = list(map(float, values))
         except (TypeError, ValueError) as exc:
             raise FlightLogError(f"{self.path}: state values of {vehicle!r} must be numbers: {exc}") from None
-        t = row[0]
-        ns = _time_ns(t, f"{self.path}: state of {vehicle!r}")
+        self.log_states(vehicle, np.array([row], dtype=float))
+
+    def log_states(self, vehicle: str, rows: np.ndarray | Sequence[Sequence[float]]) -> None:
+        """Write a block of steps of ``vehicle`` at once: per row its state, location fix and transform.
+
+        What the flight loop calls every few guidance ticks: the block's messages are encoded
+        together (:mod:`.encoding`), so a tick costs a few microseconds of logging.
+
+        Parameters
+        ----------
+        vehicle : str
+            Vehicle name (letters, digits, ``_ . -``).
+        rows : array_like
+            ``(n, len(state_fields))`` values, each row in :attr:`state_fields` order; the ``time``
+            column (s, finite, >= 0, not decreasing) is the log and publish time of its messages.
+        """
+        if self._closed:
+            self._check_open("log_states")
+        if self._sink.error is not None:  # stop the flight at the first failed write
+            self._check_written()
+        fields = self.state_fields
+        try:
+            block = np.asarray(rows, dtype=float)
+        except (TypeError, ValueError) as exc:
+            raise FlightLogError(f"{self.path}: state values of {vehicle!r} must be numbers: {exc}") from None
+        if block.ndim != 2 or block.shape[1] != len(fields):
+            raise FlightLogError(f"{self.path}: states of {vehicle!r} need {len(fields)} values a row "
+                                 f"({', '.join(fields)}), got an array of shape {block.shape}")
+        if len(block) == 0:
+            return
+        times = block[:, 0]
+        bad = ~(np.isfinite(times) & (times >= 0.0))
+        if bad.any():
+            _time_ns(float(times[np.argmax(bad)]), f"{self.path}: state of {vehicle!r}")  # raises, naming it
+        ns = np.rint(times * NS_PER_S).astype(np.int64)  # as round(t * 1e9): half to even
         channels = self._vehicles.get(vehicle)
         if channels is None:
             channels = self._register_vehicle(vehicle)
-        state_channel, location_channel, transform_channel, last = channels
-        if ns < last[0]:
-            raise FlightLogError(f"{self.path}: state of {vehicle!r} at t = {t!r} s is earlier than its "
-                                 f"previous state at {last[0] / NS_PER_S!r} s; times must not decrease")
-        last[0] = ns
-
-        state_channel.log(self._state_message(**dict(zip(fields, row))).SerializeToString(), log_time=ns)
-        seconds, nanos = divmod(ns, NS_PER_S)
-        stamp = Timestamp(sec=seconds, nsec=nanos)
-        east, north, up = row[1], row[2], row[3]
-        location_channel.log(LocationFix(timestamp=stamp, frame_id=vehicle, latitude=row[4], longitude=row[5],
-                                         altitude=up), log_time=ns)
-        x, y, z, w = attitude_quaternion(row[9], row[11], row[10])
-        transform_channel.log(FrameTransform(timestamp=stamp, parent_frame_id=WORLD_FRAME, child_frame_id=vehicle,
-                                             translation=Vector3(x=east, y=north, z=up),
-                                             rotation=Quaternion(x=x, y=y, z=z, w=w)), log_time=ns)
+        (state_log, location_log, transform_log), (states, locations, transforms), last = channels
+        previous = np.concatenate(([last[0]], ns[:-1]))
+        earlier = ns < previous
+        if earlier.any():
+            i = int(np.argmax(earlier))
+            raise FlightLogError(f"{self.path}: state of {vehicle!r} at t = {float(times[i])!r} s is earlier than "
+                                 f"its previous state at {int(previous[i]) / NS_PER_S!r} s; times must not decrease")
+        last[0] = int(ns[-1])
+        times_ns = ns.tolist()
+        stamps = [timestamp_bytes(t) for t in times_ns]
+        state_bytes = states.encode(block)
+        location_bytes = locations.encode(stamps, block[:, _LOCATION_COLUMNS])
+        transform_bytes = transforms.encode(stamps, block[:, 1:4], attitude_quaternions(
+            block[:, _HEADING], block[:, _PITCH], block[:, _BANK]))
+        for t, state, location, transform in zip(times_ns, state_bytes, location_bytes, transform_bytes):
+            state_log(state, t, None)
+            location_log(location, t, None)
+            transform_log(transform, t, None)
 
     def _bad_state_keys(self, vehicle: str, values: Mapping[str, float]) -> None:
         missing = [name for name in self.state_fields if name not in values]
@@ -379,14 +420,17 @@ class FlightLogWriter:
         raise FlightLogError(f"{self.path}: state of {vehicle!r}: missing fields {missing}, unknown fields "
                              f"{unknown}; allowed: {', '.join(self.state_fields)}")
 
-    def _register_vehicle(self, vehicle: str) -> tuple[foxglove.Channel, LocationFixChannel, FrameTransformChannel,
-                                                       list[int]]:
+    def _register_vehicle(self, vehicle: str) -> _VehicleChannels:
         self._check_vehicle(vehicle)
         channels = (self._channel(state_topic(vehicle), self._types.state.DESCRIPTOR.full_name),
-                    LocationFixChannel(location_topic(vehicle), context=self._context),
-                    FrameTransformChannel(transform_topic(vehicle), context=self._context), [0])
-        self._vehicles[vehicle] = channels
-        return channels
+                    self._channel(location_topic(vehicle), _LOCATION_SCHEMA.name),
+                    self._channel(transform_topic(vehicle), _TRANSFORM_SCHEMA.name))
+        encoders = (StateEncoder(len(self.state_fields)), LocationEncoder(vehicle),
+                    TransformEncoder(WORLD_FRAME, vehicle))
+        # the SDK's BaseChannel.log itself: foxglove.Channel.log only checks the type of what it is given
+        entry = (tuple(c.base.log for c in channels), encoders, [0])
+        self._vehicles[vehicle] = entry
+        return entry
 
     def set_status(self, vehicle: str, status: str) -> None:
         """Record the outcome of ``vehicle``; stored in the metadata (``status.<vehicle>``) at close.
