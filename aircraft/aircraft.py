@@ -326,7 +326,7 @@ class Aircraft:
         raw = self._read_state()
         (x, y, z, v_north, v_east, v_down, sim_time, altitude, altitude_agl, heading, bank, pitch, airspeed,
          calibrated_airspeed, heading_rate, weight_on_wheels, latitude, longitude, height) = raw
-        if not math.isfinite(math.fsum(raw)):  # any NaN or infinity poisons the sum
+        if not math.isfinite(sum(raw)):  # any NaN or infinity poisons the sum (the values are far from overflow)
             names = ("ecef x", "ecef y", "ecef z", "v north", "v east", "v down", "time", "altitude",
                      "altitude agl", "heading", "bank", "pitch", "airspeed", "calibrated airspeed",
                      "heading rate", "weight on wheels", "latitude", "longitude", "height")
@@ -343,23 +343,28 @@ class Aircraft:
         # altitude hold holds, is about 1 cm above that height); reading them costs less than
         # converting again
         lat_deg, lon_deg = math.degrees(latitude), math.degrees(longitude)
-        east, north, azimuth_out, azimuth_here = self.frame.forward(lat_deg, lon_deg)
-        scale = self.frame.transverse_scale(east, north)
-        to_grid = self.frame.to_grid
-        course = math.atan2(*to_grid(v_east, v_north, azimuth_out, azimuth_here, scale))
-        heading = math.atan2(*to_grid(math.sin(heading), math.cos(heading), azimuth_out, azimuth_here, scale))
+        frame = self.frame
+        east, north, azimuth_out, azimuth_here = frame.forward(lat_deg, lon_deg)
+        scale = frame.transverse_scale(east, north)
+        # frame.to_grid of the ground velocity and of the heading's direction, its rotations shared
+        su, cu = math.sin(azimuth_here), math.cos(azimuth_here)
+        so, co = math.sin(azimuth_out), math.cos(azimuth_out)
+        along, across = v_east * su + v_north * cu, (v_east * cu - v_north * su) * scale
+        course = math.atan2(along * so + across * co, along * co - across * so)
+        sh, ch = math.sin(heading), math.cos(heading)
+        along, across = sh * su + ch * cu, (sh * cu - ch * su) * scale
+        heading = math.atan2(along * so + across * co, along * co - across * so)
         failed = None
         if altitude_agl <= 0.0 or weight_on_wheels > 0.0:
             failed = f"crashed: touched the ground (height above ground {altitude_agl:.1f} m)"
         elif calibrated_airspeed < self.spec.stall_speed:
             failed = (f"stalled: calibrated airspeed {calibrated_airspeed:.1f} m/s below the "
                       f"{self.model} limit {self.spec.stall_speed:.1f} m/s")
-        return AircraftState(time=sim_time - self._start_time, east=east, north=north, up=height,
-                             altitude=altitude, altitude_agl=altitude_agl, latitude=lat_deg, longitude=lon_deg,
-                             course=wrap_angle(course), heading=wrap_angle(heading), bank=bank, pitch=pitch,
-                             airspeed=airspeed, calibrated_airspeed=calibrated_airspeed,
-                             ground_speed=math.hypot(v_east, v_north), vertical_speed=-v_down,
-                             turn_rate=heading_rate, failed=failed, ecef=(x, y, z))
+        # positional, in field order (the fastest way to make the tuple)
+        return AircraftState(sim_time - self._start_time, east, north, height, altitude, altitude_agl, lat_deg,
+                             lon_deg, wrap_angle(course), wrap_angle(heading), bank, pitch, airspeed,
+                             calibrated_airspeed, math.hypot(v_east, v_north), -v_down, heading_rate, failed,
+                             (x, y, z))
 
     def close(self) -> None:
         """Release the JSBSim executive. Idempotent."""

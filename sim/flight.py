@@ -36,6 +36,8 @@ from .logs.schema import LOOP_FIELDS
 from .logs.summary import REPORT_FIELDS, VehicleRecord
 from .logs.writer import FlightLogWriter
 from .meters import Meter, MeterContext, Sample, build_meters
+
+LawState, turn_rate_command = guidance.LawState, guidance.turn_rate_command  # called at every tick
 from .scenario import Scenario, VehicleSpec, plan_vehicle
 
 __all__ = ["VehicleReport", "FlightResult", "fly", "plan_scenario", "initial_heading", "meter_context"]
@@ -44,8 +46,9 @@ VehicleReport = VehicleRecord
 """What one vehicle planned and what it realised: the :class:`rosefly.sim.logs.summary.VehicleRecord` that
 a run summary holds per vehicle (one type for the flight, the summary, the report and regression)."""
 
-# A block of samples integrated and logged at once (guidance ticks).
-_LOG_BLOCK = 64
+# A block of samples integrated and logged at once (guidance ticks): 256 ticks, 51 s at 5 Hz
+# (the meters' and the log's per-block costs then weigh a few percent of a tick's).
+_LOG_BLOCK = 256
 # A timeout this close below a whole number of FDM steps (in steps) counts as that number: a dt
 # written as a decimal (0.008333333333333333 for 1/120 s) must not move the timeout by a step.
 _STEP_ROUNDING = 1e-6
@@ -125,7 +128,7 @@ class _Vehicle:
         self.law = guidance.build_law(plan, scenario.run.guidance_law, turn_radius=self.limits.min_turn_radius)
         self.meters = tuple(meters)
         self.meter_adds = tuple(m.add for m in self.meters)  # bound once: called at every guidance tick
-        self.rows: list[list[float]] = []
+        self.rows: list[tuple[float, ...]] = []
         self.status: str | None = None
         self.turn_rate = 0.0
         self.miss = math.inf
@@ -134,20 +137,14 @@ class _Vehicle:
         # swings out and comes back: two turn diameters would have been enough to reach the goal
         self.pass_range = 4.0 * self.limits.min_turn_radius
         self.last_en: tuple[float, float] | None = None
+        # looked up once: the loop reads them at every guidance tick
+        self.goal = spec.goal
+        self.altitude, self.speed = spec.altitude, spec.speed
+        self.max_turn_rate = self.limits.max_turn_rate
+        self.step = plane.step
         self.ground_flown = 0.0
         self.steps = 0  # FDM steps flown: time is steps * dt, exact, never a sum of dt
         self.time = 0.0
-
-    def closest_on_chord(self, east: float, north: float) -> float:
-        """Ground distance from the goal to the chord flown since the last tick, m."""
-        ge, gn = self.spec.goal
-        if self.last_en is None:
-            return math.hypot(east - ge, north - gn)
-        ae, an = self.last_en
-        de, dn = east - ae, north - an
-        d2 = de * de + dn * dn
-        t = 0.0 if d2 == 0.0 else min(max(((ge - ae) * de + (gn - an) * dn) / d2, 0.0), 1.0)
-        return math.hypot(ae + t * de - ge, an + t * dn - gn)
 
 
 def meter_context(scenario: Scenario, index: int, plan: guidance.Plan) -> MeterContext:
@@ -263,6 +260,7 @@ def _loop(vehicles: list[_Vehicle], scenario: Scenario, log: FlightLogWriter,
     run = scenario.run
     steps = run.steps_per_guidance
     limit = _timeout_steps(run.timeout, run.dt)
+    dt, capture_radius = run.dt, run.capture_radius
     active = list(vehicles)
     fdm_steps = 0
     while active:
@@ -271,10 +269,11 @@ def _loop(vehicles: list[_Vehicle], scenario: Scenario, log: FlightLogWriter,
                 v.status = "interrupted"
             break
         for v in active:
-            _guide(v, log, run.dt, run.capture_radius, limit)
-        active = [v for v in active if v.status is None]
+            _guide(v, log, dt, capture_radius, limit)
+        if any(v.status is not None for v in active):
+            active = [v for v in active if v.status is None]
         for v in active:
-            v.plane.step(v.turn_rate, v.spec.altitude, v.spec.speed, steps=steps)
+            v.step(v.turn_rate, v.altitude, v.speed, steps)  # the holds fly the commands inside JSBSim
             v.steps += steps
         fdm_steps += steps * len(active)
     return fdm_steps
@@ -286,7 +285,7 @@ def _guide(v: _Vehicle, log: FlightLogWriter, dt: float, capture_radius: float, 
     ``dt`` is the FDM step (s) and ``limit`` the timeout in FDM steps (:func:`_timeout_steps`).
     """
     s = v.plane.state
-    v.time = v.steps * dt  # the loop's clock; JSBSim's own accumulates rounding
+    v.time = t = v.steps * dt  # the loop's clock; JSBSim's own accumulates rounding
     if s.failed is not None:
         v.status = f"failed: {s.failed}"
     east, north = s.east, s.north
@@ -294,21 +293,29 @@ def _guide(v: _Vehicle, log: FlightLogWriter, dt: float, capture_radius: float, 
         v.status = v.status or "failed: non-finite position"
         _flush(v, log)
         return
-    command = v.law(guidance.LawState(east, north, v.time, s.course, s.ground_speed))
-    turn = guidance.turn_rate_command(command.course, command.curvature, s.course, s.ground_speed,
-                                      v.limits.max_turn_rate)
+    course, ground_speed = s.course, s.ground_speed
+    command = v.law(LawState(east, north, t, course, ground_speed))
+    turn = turn_rate_command(command.course, command.curvature, course, ground_speed, v.max_turn_rate)
     v.turn_rate = turn.turn_rate
-    sample = Sample(v.time, east, north, s.up, s, command, turn)
+    sample = Sample(t, east, north, s.up, s, command, turn)
     for add in v.meter_adds:
         add(sample)
-    v.rows.append([v.time, east, north, s.up, s.latitude, s.longitude, s.course, command.course,
-                   turn.turn_rate, s.heading, s.bank, s.pitch, s.airspeed, s.ground_speed, s.vertical_speed])
-    v.miss = min(v.miss, v.closest_on_chord(east, north))
-    if v.last_en is not None:
-        v.ground_flown += math.hypot(east - v.last_en[0], north - v.last_en[1])
+    v.rows.append((t, east, north, s.up, s.latitude, s.longitude, course, command.course, turn.turn_rate,
+                   s.heading, s.bank, s.pitch, s.airspeed, ground_speed, s.vertical_speed))
+    ge, gn = v.goal
+    last = v.last_en
+    if last is None:
+        v.miss = min(v.miss, math.hypot(east - ge, north - gn))
+    else:  # the closest approach on the chord flown since the last tick
+        ae, an = last
+        de, dn = east - ae, north - an
+        d2 = de * de + dn * dn
+        f = 0.0 if d2 == 0.0 else min(max(((ge - ae) * de + (gn - an) * dn) / d2, 0.0), 1.0)
+        v.miss = min(v.miss, math.hypot(ae + f * de - ge, an + f * dn - gn))
+        v.ground_flown += math.sqrt(d2)
     v.last_en = (east, north)
     if v.status is None:
-        here = math.hypot(east - v.spec.goal[0], north - v.spec.goal[1])
+        here = math.hypot(east - ge, north - gn)
         if v.miss <= capture_radius and here > v.miss:  # inside the capture radius and past the closest approach
             v.status = "arrived"
         elif _went_by(v, here, capture_radius):
