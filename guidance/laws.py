@@ -22,7 +22,7 @@ from typing import Protocol, runtime_checkable
 
 from .closed_form import SingleThreatSolution
 from .heading_laws import CourseCommand, FeedbackHeadingLaw, OpenLoopHeadingLaw
-from .path_follower import PathFollower
+from .path_follower import PathFollower, search_reach
 from .plan import Plan
 from .registry import LiveNames
 
@@ -133,10 +133,17 @@ class PathFollowerLaw:
         self.follower = PathFollower(plan, approach_distance=approach_distance)
         self.along = 0.0
         self.cross_track = 0.0
+        self._last: tuple[float, float] | None = None  # the position of the last call, m
 
     def __call__(self, state: LawState) -> CourseCommand:
-        """Course command at the state's position; the closest point is searched near the last one."""
-        c = self.follower(state.east, state.north, self.along)
+        """Course command at the state's position; the closest point is searched near the last one,
+        within the reach of the distance flown since (:func:`~rosefly.guidance.path_follower.search_reach`)."""
+        east, north = state.east, state.north
+        last = self._last
+        reach = None if last is None else search_reach(math.hypot(east - last[0], north - last[1]),
+                                                       self.cross_track, self.follower.max_curvature)
+        c = self.follower(east, north, self.along, reach)
+        self._last = (east, north)
         self.along, self.cross_track = c.along, c.cross_track
         return CourseCommand(c.course, c.curvature)
 

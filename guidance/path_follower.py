@@ -9,11 +9,15 @@ forward, so on the path the command is exactly the plan's course profile.
 The follower is a pure function of position and of the arc length ``hint`` where the previous
 call found the closest point: the search for the closest point is confined to a window ahead of
 and behind the hint so that paths that come back near themselves are followed in order. Behind
-the law interface (:func:`rosefly.guidance.laws.build_law`) the law object keeps the hint itself.
+the law interface (:func:`rosefly.guidance.laws.build_law`) the law object keeps the hint itself,
+and bounds the window by how far the vehicle can have moved since its last call (``reach``, see
+:func:`search_reach`): a plan of thousands of vertices is then searched over a handful of
+segments at each tick, in plain Python (NumPy's per-call cost would exceed the work).
 """
 
 from __future__ import annotations
 
+import bisect
 import math
 from typing import NamedTuple
 
@@ -22,7 +26,43 @@ import numpy as np
 from .frame import wrap_angle
 from .plan import Plan
 
-__all__ = ["PathFollower", "FollowerCommand"]
+__all__ = ["PathFollower", "FollowerCommand", "search_reach", "REACH_MARGIN", "REACH_LIMIT"]
+
+REACH_MARGIN = 1.0
+"""Arc length searched about the last closest point beyond the bound of :func:`search_reach`, m (the
+window holds one more segment at each end anyway)."""
+REACH_LIMIT = 0.5
+"""Largest ``max_curvature * (|cross_track| + flown)`` for which the bound of :func:`search_reach` is used."""
+# Windows of at most this many segments are scanned in plain Python, larger ones with NumPy.
+_SCALAR_SEGMENTS = 64
+
+
+def search_reach(flown: float, cross_track: float, max_curvature: float) -> float | None:
+    """Half-width of the closest-point search about the last closest point, m (None: the whole window).
+
+    The closest point of a vehicle ``c`` m off a path of curvature at most ``k`` moves along the
+    path by ``ds = dp / (1 - k c)`` as the vehicle moves by ``dp`` (the nearest-point projection's
+    gradient, ``c`` counted towards the centre of curvature); over a move of ``flown`` m from
+    ``|cross_track|`` m off the path, ``c <= |cross_track| + flown``, so the closest point moved by
+    at most ``flown / (1 - k (|cross_track| + flown))``. Near the path that is the distance flown
+    (the path's own turns are wide); far from it (``k (|cross_track| + flown) >=``
+    :data:`REACH_LIMIT`) the projection may jump and the whole window is searched. A polyline's
+    vertices move it by a little more (a jump of about ``c`` times half the turn at a vertex,
+    inside the turn): :data:`REACH_MARGIN` and the extra segment at each end of the window.
+
+    Parameters
+    ----------
+    flown : float
+        Distance from the position of the last call, m.
+    cross_track : float
+        Distance from the path at the last call, m (either sign).
+    max_curvature : float
+        Largest curvature of the path, rad/m (:attr:`PathFollower.max_curvature`).
+    """
+    spread = max_curvature * (flown + abs(cross_track))
+    if not spread < REACH_LIMIT:  # NaN too
+        return None
+    return flown / (1.0 - spread) + REACH_MARGIN
 
 
 class FollowerCommand(NamedTuple):
@@ -81,26 +121,63 @@ class PathFollower:
         self._course_approach = course_approach
         self._window = window
         self.length = float(self._s[-1])
+        self.max_curvature = float(np.max(np.abs(self._curvature)))
+        """Largest curvature of the path's course profile, rad/m (for :func:`search_reach`)."""
+        # the same numbers as Python floats, for the scalar scan of small windows
+        self._s_list = self._s.tolist()
+        self._east, self._north = self._path[:, 0].tolist(), self._path[:, 1].tolist()
+        self._seg_east, self._seg_north = seg[:, 0].tolist(), seg[:, 1].tolist()
+        self._seg_len2_list = self._seg_len2.tolist()
+        self._course_list, self._curvature_list = course.tolist(), self._curvature.tolist()
 
-    def __call__(self, east: float, north: float, hint: float = 0.0) -> FollowerCommand:
-        """Course command at a position (m), searching the closest point near arc length ``hint`` (m)."""
-        lo = max(int(np.searchsorted(self._s, hint - self._window)) - 1, 0)
-        hi = min(int(np.searchsorted(self._s, hint + self._window)) + 1, len(self._seg))
-        a = self._path[lo:hi]
+    def _closest_scalar(self, east: float, north: float, lo: int, hi: int) -> tuple[int, float]:
+        """Segment and fraction of the closest point among segments ``lo:hi``, scanned one by one.
+
+        The same operations, in the same order, as :meth:`_closest_array`: the same bits.
+        """
+        pe, pn, se, sn, l2 = self._east, self._north, self._seg_east, self._seg_north, self._seg_len2_list
+        best, j, tj = math.inf, lo, 0.0
+        for i in range(lo, hi):
+            re, rn = east - pe[i], north - pn[i]
+            de, dn = se[i], sn[i]
+            t = (re * de + rn * dn) / l2[i]
+            t = 0.0 if t < 0.0 else 1.0 if t > 1.0 else t
+            oe, on = re - t * de, rn - t * dn
+            d2 = oe * oe + on * on
+            if d2 < best:  # the first of equal distances, as argmin
+                best, j, tj = d2, i, t
+        return j, tj
+
+    def _closest_array(self, east: float, north: float, lo: int, hi: int) -> tuple[int, float]:
+        """Segment and fraction of the closest point among segments ``lo:hi``, vectorised."""
         d = self._seg[lo:hi]
-        rel = np.array([east, north]) - a
+        rel = np.array([east, north]) - self._path[lo:hi]
         t = np.clip(np.sum(rel * d, axis=1) / self._seg_len2[lo:hi], 0.0, 1.0)
         off = rel - t[:, None] * d
-        dist2 = np.sum(off * off, axis=1)
-        j = int(np.argmin(dist2))
-        i = lo + j
-        tj = float(t[j])
-        along = float(self._s[i] + tj * (self._s[i + 1] - self._s[i]))
-        path_course = float(self._course[i] + tj * (self._course[i + 1] - self._course[i]))
-        curvature = float(self._curvature[i] + tj * (self._curvature[i + 1] - self._curvature[i]))
+        j = int(np.argmin(np.sum(off * off, axis=1)))
+        return lo + j, float(t[j])
+
+    def __call__(self, east: float, north: float, hint: float = 0.0, reach: float | None = None) -> FollowerCommand:
+        """Course command at a position (m), searching the closest point near arc length ``hint`` (m).
+
+        ``reach`` (m) bounds the search to that arc length about ``hint`` (at most the follower's
+        ``window``; by default the whole window): :func:`search_reach` of the distance flown
+        since the last call.
+        """
+        half = self._window if reach is None else min(reach, self._window)
+        s = self._s_list
+        lo = max(bisect.bisect_left(s, hint - half) - 1, 0)  # bisect_left: numpy's searchsorted
+        hi = min(bisect.bisect_left(s, hint + half) + 1, len(s) - 1)
+        closest = self._closest_scalar if hi - lo <= _SCALAR_SEGMENTS else self._closest_array
+        i, tj = closest(east, north, lo, hi)
+        along = s[i] + tj * (s[i + 1] - s[i])
+        c, k = self._course_list, self._curvature_list
+        path_course = c[i] + tj * (c[i + 1] - c[i])
+        curvature = k[i] + tj * (k[i + 1] - k[i])
         # signed cross-track: positive when the vehicle is right of the path direction
-        de, dn = float(d[j, 0]), float(d[j, 1])
-        cross = (float(rel[j, 0]) - tj * de) * dn - (float(rel[j, 1]) - tj * dn) * de
+        de, dn = self._seg_east[i], self._seg_north[i]
+        re, rn = east - self._east[i], north - self._north[i]
+        cross = (re - tj * de) * dn - (rn - tj * dn) * de
         cross /= math.sqrt(de * de + dn * dn) or 1.0
         correction = self._course_approach * (2.0 / math.pi) * math.atan(cross / self._approach_distance)
         return FollowerCommand(wrap_angle(path_course - correction), curvature, along, cross)
