@@ -45,9 +45,11 @@ from dataclasses import dataclass, fields
 import jsbsim
 
 from .models import LoopGains
-from .properties import (AIRSPEED_COMMAND, ALTITUDE_COMMAND, CLIMB_INTEGRAL_LIMIT, HOLD_GAINS, HOLDS_DT, HOLDS_MAX_BANK,
-                         HOLDS_ON, HOLDS_RESET, TRIM_AILERON, TRIM_ELEVATOR, TRIM_PITCH, TRIM_RUDDER, TRIM_THROTTLE,
-                         TURN_RATE_COMMAND, BoundProperties)
+from .properties import (AIRSPEED_COMMAND, ALTITUDE_COMMAND, BANK_APPROACH, BANK_INTEGRAL, BANK_REFERENCE, BANK_STEP,
+                         CLIMB_INTEGRAL, CLIMB_INTEGRAL_LIMIT, HOLD_GAINS, HOLDS_DT, HOLDS_ON, MAX_LATERAL_ACCELERATION,
+                         PROTECTED_BANK, ROLL, SPEED_INTEGRAL, TAN_MAX_BANK, TRIM_AILERON, TRIM_ELEVATOR, TRIM_PITCH,
+                         TRIM_RUDDER, TRIM_THROTTLE, TURN_INTEGRAL, TURN_RATE_COMMAND, BoundProperties)
+from .units import GRAVITY
 
 __all__ = ["SYSTEM_FILE", "SYSTEM_NAME", "TrimmedControls", "Holds", "build_aircraft_folder", "aircraft_path",
            "engine_count"]
@@ -58,6 +60,7 @@ SYSTEM_NAME = "rosefly_holds"
 """The system's file name (without ``.xml``) in the aircraft folder, as the model's ``<system file>`` names it."""
 
 _EXECRATE = 'execrate="6"'  # the attribute as holds.xml ships it
+_PROTECTION_MARGIN = math.radians(1.0)  # rad below the bank limit where the bank protection starts
 _THROTTLE_OUTPUT = "<output>fcs/throttle-cmd-norm[0]</output>"
 _ENGINE = re.compile(r"<engine\b")
 _FLIGHT_CONTROL = re.compile(r"<flight_control\b")
@@ -234,19 +237,27 @@ class Holds:
             The first commands: altitude above sea level (m) and true airspeed (m/s); the turn
             rate starts at 0.
         """
+        if not 0.0 < max_bank < math.pi / 2:
+            raise ValueError(f"max_bank must lie in (0, pi/2) rad, got {max_bank!r}")
         p = self._properties
+        dt = self.period
         for field in fields(LoopGains):
             p.set(HOLD_GAINS[field.name], getattr(gains, field.name))
         limit = gains.max_pitch_offset / gains.climb_ki if gains.climb_ki > 0.0 else 1e30
-        p.set(CLIMB_INTEGRAL_LIMIT, limit)
-        for entry, value in ((TRIM_AILERON, trim.aileron), (TRIM_ELEVATOR, trim.elevator),
-                             (TRIM_RUDDER, trim.rudder), (TRIM_THROTTLE, trim.throttle), (TRIM_PITCH, trim.pitch)):
+        tan_max_bank = math.tan(max_bank)
+        # constants of this start, computed once here rather than at every run of the channel
+        for entry, value in ((CLIMB_INTEGRAL_LIMIT, limit), (TAN_MAX_BANK, tan_max_bank),
+                             (MAX_LATERAL_ACCELERATION, GRAVITY * tan_max_bank),
+                             (PROTECTED_BANK, max_bank - _PROTECTION_MARGIN),
+                             (BANK_STEP, gains.max_roll_rate * dt),
+                             (BANK_APPROACH, min(1.0, dt / gains.bank_time_constant)),
+                             (TRIM_AILERON, trim.aileron), (TRIM_ELEVATOR, trim.elevator), (TRIM_RUDDER, trim.rudder),
+                             (TRIM_THROTTLE, trim.throttle), (TRIM_PITCH, trim.pitch),
+                             # the states: integrators at zero, the bank reference at the present bank
+                             (TURN_INTEGRAL, 0.0), (BANK_INTEGRAL, 0.0), (CLIMB_INTEGRAL, 0.0), (SPEED_INTEGRAL, 0.0),
+                             (BANK_REFERENCE, p.get(ROLL))):
             p.set(entry, value)
-        if not 0.0 < max_bank < math.pi / 2:
-            raise ValueError(f"max_bank must lie in (0, pi/2) rad, got {max_bank!r}")
-        p.set(HOLDS_MAX_BANK, max_bank)
         self.command(0.0, altitude, airspeed)
-        p.set(HOLDS_RESET, 1.0)
         self._on(1.0)
 
     def command(self, turn_rate: float, altitude: float, airspeed: float) -> None:

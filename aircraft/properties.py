@@ -81,12 +81,20 @@ __all__ = [
     "WEIGHT_ON_WHEELS",
     # rosefly's holds (aircraft/holds.xml, a JSBSim system)
     "HOLDS_ON",
-    "HOLDS_RESET",
     "HOLDS_DT",
     "TURN_RATE_COMMAND",
     "ALTITUDE_COMMAND",
     "AIRSPEED_COMMAND",
-    "HOLDS_MAX_BANK",
+    "TAN_MAX_BANK",
+    "MAX_LATERAL_ACCELERATION",
+    "PROTECTED_BANK",
+    "BANK_STEP",
+    "BANK_APPROACH",
+    "TURN_INTEGRAL",
+    "BANK_REFERENCE",
+    "BANK_INTEGRAL",
+    "CLIMB_INTEGRAL",
+    "SPEED_INTEGRAL",
     "TRIM_AILERON",
     "TRIM_ELEVATOR",
     "TRIM_RUDDER",
@@ -192,14 +200,23 @@ WEIGHT_ON_WHEELS = Property("gear/wow", "bool", "1 when any landing gear touches
 # rosefly's holds: properties of aircraft/holds.xml, which every executive of ours carries
 # (rosefly.aircraft.holds); SI, as the system computes in SI.
 HOLDS_ON = Property("rosefly/holds/on", "bool", "1 while the holds run (0 while JSBSim trims)", True)
-HOLDS_RESET = Property("rosefly/holds/reset", "bool", "1: restart the holds at their next run (they clear it)",
-                       True)
 HOLDS_DT = Property("rosefly/holds/dt-sec", "s", "time between runs of the holds (execrate * dt)", True)
 TURN_RATE_COMMAND = Property("rosefly/holds/turn-rate-cmd-rad_sec", "rad/s", "commanded heading rate, + right",
                              True)
 ALTITUDE_COMMAND = Property("rosefly/holds/altitude-cmd-m", "m", "commanded altitude above sea level", True)
 AIRSPEED_COMMAND = Property("rosefly/holds/airspeed-cmd-mps", "m/s", "commanded true airspeed", True)
-HOLDS_MAX_BANK = Property("rosefly/holds/max-bank-rad", "rad", "bank limit of the holds", True)
+TAN_MAX_BANK = Property("rosefly/holds/tan-max-bank", "1", "tangent of the bank limit", True)
+MAX_LATERAL_ACCELERATION = Property("rosefly/holds/max-lateral-accel", "m/s2",
+                                    "g tan(bank limit): the largest V omega of a level turn", True)
+PROTECTED_BANK = Property("rosefly/holds/protected-bank-rad", "rad", "bank where the bank protection starts", True)
+BANK_STEP = Property("rosefly/holds/bank-step-rad", "rad", "largest step of the bank reference per run", True)
+BANK_APPROACH = Property("rosefly/holds/bank-approach", "1", "fraction of the bank reference's error taken per run",
+                         True)
+TURN_INTEGRAL = Property("rosefly/holds/turn-integral", "rad", "state: turn-rate error integrated (heading lag)", True)
+BANK_REFERENCE = Property("rosefly/holds/bank-ref-rad", "rad", "state: the bank reference", True)
+BANK_INTEGRAL = Property("rosefly/holds/bank-integral", "rad s", "state: bank error integrated", True)
+CLIMB_INTEGRAL = Property("rosefly/holds/climb-integral", "m", "state: climb-rate error integrated", True)
+SPEED_INTEGRAL = Property("rosefly/holds/speed-integral", "m", "state: airspeed error integrated", True)
 TRIM_AILERON = Property("rosefly/holds/trim/aileron", "norm", "aileron command at trim", True)
 TRIM_ELEVATOR = Property("rosefly/holds/trim/elevator", "norm", "elevator command at trim", True)
 TRIM_RUDDER = Property("rosefly/holds/trim/rudder", "norm", "rudder command at trim", True)

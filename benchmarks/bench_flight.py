@@ -1,10 +1,14 @@
-"""Benchmark: the whole closed loop (guidance, inner loops, exposure metering, MCAP logging)
-against a bare ``fdm.run()`` loop on the same model and time step, and a batch on all cores
-against one.
+"""Benchmark: the whole closed loop (guidance, the holds inside JSBSim, meters, full MCAP logging)
+against a bare ``fdm.run()`` loop on the stock model with the same time step, for a closed-form
+plan and for a polyline plan; and a batch on all cores against one.
+
+``python -m benchmarks flight`` runs it; ``python -m benchmarks.bench_flight --pairs N`` sets the
+number of interleaved pairs.
 """
 
 from __future__ import annotations
 
+import argparse
 import os
 import statistics
 import tempfile
@@ -12,65 +16,76 @@ import time
 from pathlib import Path
 
 from benchmarks.bench_aircraft import bare_rate
-from rosefly.sim.runs.batch import run_batch
 from rosefly.sim.flight import fly
+from rosefly.sim.runs.batch import run_batch
 from rosefly.sim.scenario import load_scenario
 
-__all__ = ["main"]
+__all__ = ["main", "interleaved_rates"]
 
-SCENARIO = Path(__file__).resolve().parent.parent / "scenarios" / "passive_90.toml"  # c172x, dt 1/120, 427 s
-TARGET_RATIO = 0.8
+SCENARIO_DIR = Path(__file__).resolve().parent.parent / "scenarios"
+# c172x at dt 1/120 s both, as the bare loop: a closed-form plan (427 s of flight) and a polyline
+# (the length-constrained optimum, 6941 segments, 331 s)
+PLANS = {"closed form": "passive_90", "polyline": "radar_exact_length"}
+TARGET_RATIO = 0.9
+PAIRS = 9
 
 
-def _interleaved_rates(folder: Path, pairs: int = 9) -> dict[str, float]:
+def interleaved_rates(scenario_name: str, folder: Path, pairs: int = PAIRS) -> dict[str, float]:
     """Bare and closed-loop step rates measured in alternation (machine load hits both alike).
 
     Rates in CPU time (``time.process_time``), which other tenants of a shared machine do not
     inflate, and in wall time. Returns the best of each, the median of the per-pair CPU-time
-    ratios and the flight time (s).
+    ratios, the flight time (s) and the loop's CPU time per guidance tick beyond the bare steps (us).
     """
-    scenario = load_scenario(SCENARIO)
-    bare, bare_wall, loop, loop_wall, call, ratios, sim_time = [], [], [], [], [], [], 0.0
+    scenario = load_scenario(SCENARIO_DIR / f"{scenario_name}.toml")
+    bare, bare_wall, loop, loop_wall, ratios, extra, sim_time = [], [], [], [], [], [], 0.0
+    per_tick = scenario.run.steps_per_guidance
     for i in range(pairs):
         bare.append(bare_rate(folder, repeats=1, clock=time.process_time))
         bare_wall.append(bare_rate(folder, repeats=1))
-        start = time.perf_counter()
-        result = fly(scenario, logs_dir=folder, log_name=f"bench-{i}.mcap")
-        wall = time.perf_counter() - start
+        result = fly(scenario, logs_dir=folder, log_name=f"bench-{scenario_name}-{i}.mcap")
+        if not result.ok:
+            raise RuntimeError(f"benchmark flight {scenario_name} did not arrive: {result.vehicles}")
         sim_time = result.vehicles[0].flight_time
         loop.append(result.fdm_steps / result.loop_cpu_seconds)
         loop_wall.append(result.fdm_steps / result.loop_seconds)
-        call.append(result.fdm_steps / wall)
         ratios.append(loop[-1] / bare[-1])
+        extra.append(per_tick * (1.0 / loop[-1] - 1.0 / bare[-1]) * 1e6)
     return {"bare": max(bare), "loop": max(loop), "bare_wall": max(bare_wall), "loop_wall": max(loop_wall),
-            "call": max(call), "median_ratio": statistics.median(ratios), "sim_time": sim_time}
+            "median_ratio": statistics.median(ratios), "ratios": ratios, "sim_time": sim_time,
+            "extra_us": statistics.median(extra)}
 
 
-def main() -> None:
+def main(pairs: int = PAIRS, batch: bool = True) -> None:
     """Print the measurements against the targets."""
     with tempfile.TemporaryDirectory(prefix="rosefly-bench-flight-") as folder:
         folder = Path(folder)
-        m = _interleaved_rates(folder)
-        scenarios = str(SCENARIO.parent)
-        t1 = run_batch([scenarios], jobs=1, logs_dir=folder / "one", pictures=False, progress=None).wall_time
-        cores = os.cpu_count() or 1
-        tn = run_batch([scenarios], jobs=cores, logs_dir=folder / "all", pictures=False, progress=None).wall_time
-    bare, closed = m["bare"], m["loop"]
-    print(f"flight ({SCENARIO.name}: c172x, dt 1/120 s, {m['sim_time']:.0f} s of flight; 9 bare/closed pairs "
-          "run in alternation; rates in CPU time, wall time in brackets):")
-    print(f"  bare fdm.run(), best                  {bare:10.0f} steps/s  ({m['bare_wall']:.0f})")
-    print(f"  closed loop (guidance, inner loops, exposure meter, MCAP log at {RATE:g} Hz), best")
-    print(f"                                        {closed:10.0f} steps/s  ({m['loop_wall']:.0f}; "
-          f"{closed * SCENARIO_DT:.0f} x real time)")
-    print(f"  ratio closed loop/bare: of the bests  {closed / bare:10.3f}, median of pairs {m['median_ratio']:.3f}"
-          f"   target >= {TARGET_RATIO}   (wall time: {m['loop_wall'] / m['bare_wall']:.3f})")
-    print("  whole sim.fly call (planning, loading, trim, log closing too), best, wall time")
-    print(f"                                        {m['call']:10.0f} steps/s, ratio {m['call'] / m['bare_wall']:.3f}")
-    print(f"batch of {scenarios}: 1 process {t1:.2f} s, {cores} processes {tn:.2f} s, speed-up {t1 / tn:.2f}")
+        print(f"closed loop against bare fdm.run() (c172x, dt 1/120 s, {pairs} bare/closed pairs run in alternation; "
+              "rates in CPU time, wall time in brackets; full MCAP logging):")
+        for kind, name in PLANS.items():
+            m = interleaved_rates(name, folder, pairs)
+            print(f"  {kind} plan ({name}, {m['sim_time']:.0f} s of flight at "
+                  f"{load_scenario(SCENARIO_DIR / f'{name}.toml').run.guidance_rate:g} Hz):")
+            print(f"    bare fdm.run(), best        {m['bare']:10.0f} steps/s  ({m['bare_wall']:.0f})")
+            print(f"    closed loop, best           {m['loop']:10.0f} steps/s  ({m['loop_wall']:.0f}; "
+                  f"{m['loop'] / 120.0:.0f} x real time)")
+            print(f"    ratio closed loop / bare: median of pairs {m['median_ratio']:.3f} "
+                  f"(pairs {min(m['ratios']):.3f}-{max(m['ratios']):.3f}), of the bests {m['loop'] / m['bare']:.3f}"
+                  f"   target >= {TARGET_RATIO}")
+            print(f"    the loop's own CPU time per guidance tick (median) {m['extra_us']:.1f} us")
+        if batch:
+            t1 = run_batch([str(SCENARIO_DIR)], jobs=1, logs_dir=folder / "one", pictures=False,
+                           progress=None).wall_time
+            cores = os.cpu_count() or 1
+            tn = run_batch([str(SCENARIO_DIR)], jobs=cores, logs_dir=folder / "all", pictures=False,
+                           progress=None).wall_time
+            print(f"batch of {SCENARIO_DIR}: 1 process {t1:.2f} s, {cores} processes {tn:.2f} s, "
+                  f"speed-up {t1 / tn:.2f}")
 
-
-SCENARIO_DT = 1.0 / 120.0
-RATE = load_scenario(SCENARIO).run.guidance_rate  # Hz
 
 if __name__ == "__main__":
-    main()
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--pairs", type=int, default=PAIRS)
+    parser.add_argument("--no-batch", action="store_true")
+    args = parser.parse_args()
+    main(args.pairs, batch=not args.no_batch)
