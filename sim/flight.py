@@ -5,8 +5,10 @@ read the aircraft state (SI), call the vehicle's guidance law with it (whatever 
 :func:`rosefly.guidance.build_law` chose for the plan: a heading law for a closed-form plan, the path
 follower for a polyline, or a registered law), turn the course command into a turn-rate command
 limited to the aircraft's maximum turn rate, feed the vehicle's meters (:mod:`rosefly.sim.meters`: the
-exposure meter and the others), log the step; then the aircraft's inner loops fly the commands
-for the FDM steps up to the next guidance tick.
+exposure meter and the others), buffer the step's log row; then the aircraft's inner loops, inside
+JSBSim, fly the commands for the FDM steps up to the next guidance tick (Python writes three
+commands and runs the steps, nothing more). Every 256 ticks the meters are drained and the rows
+written to the log as one block (:meth:`~rosefly.sim.logs.writer.FlightLogWriter.log_states`).
 
 A vehicle ends *arrived* at its closest approach to the goal when that lies within the capture
 radius (it flies on through the capture circle until the range to the goal grows, so that its
@@ -36,9 +38,9 @@ from .logs.schema import LOOP_FIELDS
 from .logs.summary import REPORT_FIELDS, VehicleRecord
 from .logs.writer import FlightLogWriter
 from .meters import Meter, MeterContext, Sample, build_meters
+from .scenario import Scenario, VehicleSpec, plan_vehicle
 
 LawState, turn_rate_command = guidance.LawState, guidance.turn_rate_command  # called at every tick
-from .scenario import Scenario, VehicleSpec, plan_vehicle
 
 __all__ = ["VehicleReport", "FlightResult", "fly", "plan_scenario", "initial_heading", "meter_context"]
 
@@ -139,7 +141,8 @@ class _Vehicle:
         self.last_en: tuple[float, float] | None = None
         # looked up once: the loop reads them at every guidance tick
         self.goal = spec.goal
-        self.altitude, self.speed = spec.altitude, spec.speed
+        self.altitude = spec.altitude
+        self.speed = spec.speed  # the commanded true airspeed, m/s
         self.max_turn_rate = self.limits.max_turn_rate
         self.step = plane.step
         self.ground_flown = 0.0

@@ -80,3 +80,4 @@ def test_the_built_wheel_holds_every_module_under_rosefly_and_nothing_else(tmp_p
     expected = {"rosefly/" + path.relative_to(source).as_posix()
                 for top in TOP for path in (source / top).rglob("*.py")}
     assert modules == expected
+    assert "rosefly/aircraft/holds.xml" in names  # the inner loops, a JSBSim system: package data
