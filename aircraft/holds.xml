@@ -5,7 +5,7 @@
   it, sets its gains, trim and limits, and writes the three commands at the guidance rate).
 
   Properties are SI (m, m/s, rad, rad/s) unless their name says otherwise. The channel runs
-  every `execrate` FDM frames (holds.py writes the attribute: the inner-loop rate) and only
+  every `execrate` FDM frames (holds.py writes the attribute: the inner-loop rate, 10 Hz by default) and only
   while rosefly/holds/on is 1: JSBSim runs every channel on every frame while it trims, so the
   holds are kept off until trim is done.
 
@@ -13,8 +13,7 @@
   previous run) and clip it with <clipto>: a clipped state, as the loops need for anti-windup.
   holds.py restarts the loops by writing the states (integrals 0, the bank reference at the
   present bank) before switching them on, and writes the per-start constants (limits, trim,
-  gains and the products with the channel's time step) so that each run computes little: the
-  channel's cost is about 0.4 us per FDM step, against 9.5 us for the step itself.
+  gains and the products with the channel's time step) so that each run computes little.
 -->
 <system name="rosefly holds">
 
