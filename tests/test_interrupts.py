@@ -82,7 +82,11 @@ def test_a_signal_stops_the_batch_and_writes_what_finished(folder, tmp_path, how
     batch = _start(folder, logs)
     try:
         _wait_for(lambda: (logs / "a_short.png").exists() and (logs / "long_1.mcap.partial").exists(), 60,
-                  "finished short flight and two long flights flying", batch)
+                  "finished short flight and two long flights started", batch)
+        # flying, not still loading and trimming (a busy machine can take longer than the 50 ms
+        # poll for that): its log has grown by a block of ticks since it was opened
+        opened = (logs / "long_1.mcap.partial").stat().st_size
+        _wait_for(lambda: (logs / "long_1.mcap.partial").stat().st_size > opened, 60, "long_1 flying", batch)
         workers = _descendants(batch.pid)
         assert len(workers) >= 2
         sent = time.monotonic()
