@@ -136,7 +136,7 @@ REJECTIONS = [
     pytest.param('kind = "radar"', 'kind = "sam"', "threats[0].kind", ["'radar', 'passive'"], id="unknown-threat-kind"),
     pytest.param("north = 0.0\n\n[[vehicles]]", "north = 0.0\npower = 0.0\n\n[[vehicles]]", "threats[0].power", ["out of range", "> 0"],
                  id="zero-power"),
-    pytest.param('method = "auto"', 'method = "best"', "vehicles[0].plan.method", ["'auto', 'closed-form', 'constrained', 'direct'"],
+    pytest.param('method = "auto"', 'method = "best"', "vehicles[0].plan.method", ["'auto', 'closed-form', 'constrained', 'direct', 'minimax'"],
                  id="unknown-method"),
     pytest.param('name = "alpha"', 'name = "alpha/1"', "vehicles[0].name", ["letters, digits, '_' or '-'"], id="name-with-slash"),
     pytest.param('name = "alpha"', 'name = "alpha"\naircraft = ""', "vehicles[0].aircraft",
@@ -329,7 +329,8 @@ SHIPPED = ["radar_symmetric", "radar_symmetric_open_loop", "radar_asymmetric", "
            "radar_asymmetric_ov10", "two_vehicles"]
 # Shipped files whose vehicles need a numerical planner (chapter V), by planner.
 SHIPPED_NUMERICAL = {"radar_exact_length": "constrained", "radar_130_max_length": "constrained",
-                     "passive_fuel_limit": "constrained", "radar_130_max_range": "direct"}
+                     "passive_fuel_limit": "constrained", "radar_130_max_range": "direct",
+                     "minimax_trap": "minimax"}
 # Shipped classification missions (chapter VII): minimum-time looks, whatever the vehicles' planners.
 SHIPPED_MISSIONS = {name: "min-time" for name in ("classify_two_looks", "classify_swerve", "classify_cooperative",
                                                    "classify_two_looks_wind")}
