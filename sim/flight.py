@@ -5,8 +5,10 @@ read the aircraft state (SI), call the vehicle's guidance law with it (whatever 
 :func:`rosefly.guidance.build_law` chose for the plan: a heading law for a closed-form plan, the path
 follower for a polyline, or a registered law), turn the course command into a turn-rate command
 limited to the aircraft's maximum turn rate, feed the vehicle's meters (:mod:`rosefly.sim.meters`: the
-exposure meter and the others), log the step; then the aircraft's inner loops fly the commands
-for the FDM steps up to the next guidance tick.
+exposure meter and the others), buffer the step's log row; then the aircraft's inner loops, inside
+JSBSim, fly the commands for the FDM steps up to the next guidance tick (Python writes three
+commands and runs the steps, nothing more). Every 256 ticks the meters are drained and the rows
+written to the log as one block (:meth:`~rosefly.sim.logs.writer.FlightLogWriter.log_states`).
 
 A vehicle ends *arrived* at its closest approach to the goal when that lies within the capture
 radius (it flies on through the capture circle until the range to the goal grows, so that its
@@ -41,14 +43,17 @@ from .dispersions import Realisation
 from rosefly.aircraft.turbulence import apply_turbulence
 from .scenario import Scenario, VehicleSpec, plan_vehicle
 
+LawState, turn_rate_command = guidance.LawState, guidance.turn_rate_command  # called at every tick
+
 __all__ = ["VehicleReport", "FlightResult", "fly", "plan_scenario", "initial_heading", "meter_context"]
 
 VehicleReport = VehicleRecord
 """What one vehicle planned and what it realised: the :class:`rosefly.sim.logs.summary.VehicleRecord` that
 a run summary holds per vehicle (one type for the flight, the summary, the report and regression)."""
 
-# A block of samples integrated and logged at once (guidance ticks).
-_LOG_BLOCK = 64
+# A block of samples integrated and logged at once (guidance ticks): 256 ticks, 51 s at 5 Hz
+# (the meters' and the log's per-block costs then weigh a few percent of a tick's).
+_LOG_BLOCK = 256
 # A timeout this close below a whole number of FDM steps (in steps) counts as that number: a dt
 # written as a decimal (0.008333333333333333 for 1/120 s) must not move the timeout by a step.
 _STEP_ROUNDING = 1e-6
@@ -132,7 +137,7 @@ class _Vehicle:
         self.law = guidance.build_law(plan, scenario.run.guidance_law, turn_radius=self.limits.min_turn_radius)
         self.meters = tuple(meters)
         self.meter_adds = tuple(m.add for m in self.meters)  # bound once: called at every guidance tick
-        self.rows: list[list[float]] = []
+        self.rows: list[tuple[float, ...]] = []
         self.status: str | None = None
         self.turn_rate = 0.0
         self.miss = math.inf
@@ -141,23 +146,17 @@ class _Vehicle:
         # swings out and comes back: two turn diameters would have been enough to reach the goal
         self.pass_range = 4.0 * self.limits.min_turn_radius
         self.last_en: tuple[float, float] | None = None
+        # looked up once: the loop reads them at every guidance tick
+        self.goal = spec.goal
+        self.altitude = spec.altitude
+        self.speed = spec.speed  # the commanded true airspeed, m/s
+        self.max_turn_rate = self.limits.max_turn_rate
+        self.step = plane.step
         self.ground_flown = 0.0
         self.steps = 0  # FDM steps flown: time is steps * dt, exact, never a sum of dt
         self.time = 0.0
         # time-of-arrival control of a scheduled plan (sim.arrival_control): the airspeed command per tick
         self.speed_control = arrival_control(plan, spec.speed)
-        self.airspeed = spec.speed
-
-    def closest_on_chord(self, east: float, north: float) -> float:
-        """Ground distance from the goal to the chord flown since the last tick, m."""
-        ge, gn = self.spec.goal
-        if self.last_en is None:
-            return math.hypot(east - ge, north - gn)
-        ae, an = self.last_en
-        de, dn = east - ae, north - an
-        d2 = de * de + dn * dn
-        t = 0.0 if d2 == 0.0 else min(max(((ge - ae) * de + (gn - an) * dn) / d2, 0.0), 1.0)
-        return math.hypot(ae + t * de - ge, an + t * dn - gn)
 
 
 def meter_context(scenario: Scenario, index: int, plan: guidance.Plan) -> MeterContext:
@@ -281,6 +280,7 @@ def _loop(vehicles: list[_Vehicle], scenario: Scenario, log: FlightLogWriter,
     run = scenario.run
     steps = run.steps_per_guidance
     limit = _timeout_steps(run.timeout, run.dt)
+    dt, capture_radius = run.dt, run.capture_radius
     active = list(vehicles)
     fdm_steps = 0
     while active:
@@ -289,10 +289,11 @@ def _loop(vehicles: list[_Vehicle], scenario: Scenario, log: FlightLogWriter,
                 v.status = "interrupted"
             break
         for v in active:
-            _guide(v, log, run.dt, run.capture_radius, limit)
-        active = [v for v in active if v.status is None]
+            _guide(v, log, dt, capture_radius, limit)
+        if any(v.status is not None for v in active):
+            active = [v for v in active if v.status is None]
         for v in active:
-            v.plane.step(v.turn_rate, v.spec.altitude, v.airspeed, steps=steps)
+            v.step(v.turn_rate, v.altitude, v.speed, steps)  # the holds fly the commands inside JSBSim
             v.steps += steps
         fdm_steps += steps * len(active)
     return fdm_steps
@@ -304,7 +305,7 @@ def _guide(v: _Vehicle, log: FlightLogWriter, dt: float, capture_radius: float, 
     ``dt`` is the FDM step (s) and ``limit`` the timeout in FDM steps (:func:`_timeout_steps`).
     """
     s = v.plane.state
-    v.time = v.steps * dt  # the loop's clock; JSBSim's own accumulates rounding
+    v.time = t = v.steps * dt  # the loop's clock; JSBSim's own accumulates rounding
     if s.failed is not None:
         v.status = f"failed: {s.failed}"
     east, north = s.east, s.north
@@ -312,23 +313,31 @@ def _guide(v: _Vehicle, log: FlightLogWriter, dt: float, capture_radius: float, 
         v.status = v.status or "failed: non-finite position"
         _flush(v, log)
         return
-    command = v.law(guidance.LawState(east, north, v.time, s.course, s.ground_speed))
-    turn = guidance.turn_rate_command(command.course, command.curvature, s.course, s.ground_speed,
-                                      v.limits.max_turn_rate)
+    course, ground_speed = s.course, s.ground_speed
+    command = v.law(LawState(east, north, t, course, ground_speed))
+    turn = turn_rate_command(command.course, command.curvature, course, ground_speed, v.max_turn_rate)
     v.turn_rate = turn.turn_rate
-    sample = Sample(v.time, east, north, s.up, s, command, turn)
-    if v.speed_control is not None:
-        v.airspeed = v.speed_control(sample)
+    sample = Sample(t, east, north, s.up, s, command, turn)
+    if v.speed_control is not None:  # time-of-arrival control: the airspeed to fly until the next tick
+        v.speed = v.speed_control(sample)
     for add in v.meter_adds:
         add(sample)
-    v.rows.append([v.time, east, north, s.up, s.latitude, s.longitude, s.course, command.course,
-                   turn.turn_rate, s.heading, s.bank, s.pitch, s.airspeed, s.ground_speed, s.vertical_speed])
-    v.miss = min(v.miss, v.closest_on_chord(east, north))
-    if v.last_en is not None:
-        v.ground_flown += math.hypot(east - v.last_en[0], north - v.last_en[1])
+    v.rows.append((t, east, north, s.up, s.latitude, s.longitude, course, command.course, turn.turn_rate,
+                   s.heading, s.bank, s.pitch, s.airspeed, ground_speed, s.vertical_speed))
+    ge, gn = v.goal
+    last = v.last_en
+    if last is None:
+        v.miss = min(v.miss, math.hypot(east - ge, north - gn))
+    else:  # the closest approach on the chord flown since the last tick
+        ae, an = last
+        de, dn = east - ae, north - an
+        d2 = de * de + dn * dn
+        f = 0.0 if d2 == 0.0 else min(max(((ge - ae) * de + (gn - an) * dn) / d2, 0.0), 1.0)
+        v.miss = min(v.miss, math.hypot(ae + f * de - ge, an + f * dn - gn))
+        v.ground_flown += math.sqrt(d2)
     v.last_en = (east, north)
     if v.status is None:
-        here = math.hypot(east - v.spec.goal[0], north - v.spec.goal[1])
+        here = math.hypot(east - ge, north - gn)
         if v.miss <= capture_radius and here > v.miss:  # inside the capture radius and past the closest approach
             v.status = "arrived"
         elif _went_by(v, here, capture_radius):
@@ -353,18 +362,25 @@ def _went_by(v: _Vehicle, here: float, capture_radius: float) -> bool:
 
 
 def _flush(v: _Vehicle, log: FlightLogWriter) -> None:
-    """Drain the meters of the buffered samples and write the samples to the log."""
+    """Drain the meters of the buffered samples and write the samples to the log, as one block."""
     if not v.rows:
         return
-    columns = []
+    drained = []
     for meter in v.meters:
         block = meter.drain()
         if block.keys() != set(meter.columns):
             raise ValueError(f"{type(meter).__name__} drained {sorted(block)}, its columns are {list(meter.columns)}")
-        columns.extend(block[name] for name in meter.columns)
-    metered = np.column_stack(columns).tolist() if columns else [[]] * len(v.rows)
-    for row, values in zip(v.rows, metered, strict=True):
-        log.log_state(v.spec.name, (*row, *values))
+        drained.append((meter, block))
+    columns = [np.array(v.rows, dtype=float)]
+    for meter, block in drained:
+        for name in meter.columns:
+            try:  # one value per sample (a constant stands for all of them)
+                column = np.broadcast_to(np.asarray(block[name], dtype=float), (len(v.rows),))
+            except ValueError:
+                raise ValueError(f"{type(meter).__name__} drained {np.shape(block[name])} values of {name!r} for "
+                                 f"{len(v.rows)} samples") from None
+            columns.append(column[:, None])
+    log.log_states(v.spec.name, np.hstack(columns))
     v.rows.clear()
 
 
