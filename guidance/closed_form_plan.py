@@ -33,6 +33,8 @@ def accepts(problem: PlanningProblem) -> str | None:
                 "several threats")
     if problem.max_range is not None:
         return f"method {METHOD!r} does not take max_range; use method 'direct' (or 'auto')"
+    if problem.length_weight is not None:
+        return f"method {METHOD!r} does not take length_weight; use method 'global' or 'direct' (or 'auto')"
     if problem.length is not None:
         return "the closed form has no exact-length variant; use method 'constrained' (or 'auto') with length"
     error = no_optimum(problem)

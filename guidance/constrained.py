@@ -568,6 +568,8 @@ def accepts(problem: PlanningProblem) -> str | None:
                 "(or 'auto') for several threats")
     if problem.max_range is not None:
         return f"method {METHOD!r} does not take max_range; use method 'direct' (or 'auto')"
+    if problem.length_weight is not None:
+        return f"method {METHOD!r} does not take length_weight; use method 'global' or 'direct' (or 'auto')"
     if problem.length_limit is None:
         return _NEEDS_ONE
     return None

@@ -167,6 +167,13 @@ class _Problem:
     theta_f: float
     r0: float
     rf: float
+    length_weight: float = 0.0  # normalised: exposure per unit normalised length (w * scale)
+
+    @property
+    def unbounded(self) -> bool:
+        """No length term and no range bound: the optimum may run away towards infinity."""
+        return (self.max_length is None and self.length is None and self.max_range is None
+                and self.length_weight == 0.0)
 
     def to_physical(self, points: np.ndarray) -> np.ndarray:
         return self.origin + self.scale * points
@@ -311,12 +318,14 @@ class _Objective:
         self._key = key
 
     def fun(self, x: np.ndarray) -> float:
+        # min integral (G + w) ds: the exposure plus the length weight times the length
         self.evaluate(x)
-        return self.cost / self.cost_scale if math.isfinite(self.cost) else 1e300
+        value = self.cost + self.problem.length_weight * self.length
+        return value / self.cost_scale if math.isfinite(value) else 1e300
 
     def jac(self, x: np.ndarray) -> np.ndarray:
         self.evaluate(x)
-        g = self.cost_gradient / self.cost_scale
+        g = (self.cost_gradient + self.problem.length_weight * self.length_gradient) / self.cost_scale
         return g if np.all(np.isfinite(g)) else np.zeros_like(g)
 
     def length_value(self, x: np.ndarray) -> float:
@@ -472,7 +481,7 @@ def _normalised(problem: PlanningProblem) -> _Problem:
     out = _Problem(origin=s, scale=scale, goal=(f - s) / scale, threats=normalised,
                    max_length=div(problem.max_length), length=div(problem.length),
                    max_range=div(problem.max_range), family="lateral", polar_threat=None, frame=None,
-                   theta_f=0.0, r0=0.0, rf=0.0)
+                   theta_f=0.0, r0=0.0, rf=0.0, length_weight=(problem.length_weight or 0.0) * scale)
     if len(normalised) == 1:
         polar = _polar_problem(out, 0)
         if polar.theta_f >= _MIN_POLAR_ANGLE:
@@ -496,7 +505,7 @@ def _candidate_problems(problem: _Problem) -> list[_Problem]:
     """
     if len(problem.threats) == 1:
         return [problem]
-    unbounded = problem.max_length is None and problem.length is None and problem.max_range is None
+    unbounded = problem.unbounded
     polar = []
     for i, threat in enumerate(problem.threats):
         candidate = _polar_problem(problem, i)
@@ -563,7 +572,7 @@ def _refined_guess(family: _Family, x: np.ndarray, new_family: _Family) -> np.nd
 def solve_direct(start: ArrayLike, goal: ArrayLike, threats: Threat | Iterable[Threat], segments: int, *,
                  max_length: float | None = None, length: float | None = None,
                  max_range: float | None = None, smooth: bool = False,
-                 samples: int = DEFAULT_SAMPLES) -> DirectSolution:
+                 samples: int = DEFAULT_SAMPLES, length_weight: float | None = None) -> DirectSolution:
     """Direct solve with a fixed number of pieces ``N`` (Sec. 5.2).
 
     Parameters
@@ -583,6 +592,8 @@ def solve_direct(start: ArrayLike, goal: ArrayLike, threats: Threat | Iterable[T
         through the knots, sampled as ``samples`` segments.
     samples : int
         Segments of a smooth path (at least ``4 N`` are used).
+    length_weight : float, optional
+        Exposure per metre added to the integrand (``integral (G + w) ds``).
 
     Returns
     -------
@@ -604,7 +615,8 @@ def solve_direct(start: ArrayLike, goal: ArrayLike, threats: Threat | Iterable[T
         raise PlanningError(f"segments must be an integer >= 2, got {segments!r}")
     if not isinstance(samples, (int, np.integer)) or samples < 2:
         raise PlanningError(f"samples must be an integer >= 2, got {samples!r}")
-    posed = PlanningProblem(start, goal, threats, max_length=max_length, length=length, max_range=max_range)
+    posed = PlanningProblem(start, goal, threats, max_length=max_length, length=length, max_range=max_range,
+                            length_weight=length_weight)
     require(posed, ENTRY)
     _, _, solution, _, iterations = _best_family(_candidate_problems(_normalised(posed)), lambda _: int(segments),
                                                  smooth, int(samples))
@@ -616,7 +628,7 @@ def plan_direct(start: PlanningProblem | ArrayLike, goal: ArrayLike | None = Non
                 max_length: float | None = None, length: float | None = None,
                 max_range: float | None = None, tolerance: float = DEFAULT_TOLERANCE,
                 smooth: bool = True, samples: int = DEFAULT_SAMPLES, initial_segments: int | None = None,
-                max_segments: int = 128) -> Plan:
+                max_segments: int = 128, length_weight: float | None = None) -> Plan:
     """Minimum-exposure plan by the direct method, refined until the cost settles (Eq. 5.2).
 
     Parameters
@@ -648,6 +660,9 @@ def plan_direct(start: PlanningProblem | ArrayLike, goal: ArrayLike | None = Non
         every family is solved at it and only the cheapest is refined.
     max_segments : int
         Largest ``N`` tried; the plan reports ``converged = False`` if the tolerance was not met.
+    length_weight : float, optional
+        Exposure per metre added to the integrand: minimises ``integral (G + w) ds``; the plan's
+        ``cost`` is the exposure alone.
 
     Returns
     -------
@@ -676,7 +691,8 @@ def plan_direct(start: PlanningProblem | ArrayLike, goal: ArrayLike | None = Non
     """
     if not (math.isfinite(tolerance) and tolerance > 0.0):
         raise PlanningError(f"tolerance must be a relative change > 0, got {tolerance!r}")
-    posed = as_problem(start, goal, threats, max_length=max_length, length=length, max_range=max_range)
+    posed = as_problem(start, goal, threats, max_length=max_length, length=length, max_range=max_range,
+                       length_weight=length_weight)
     require(posed, ENTRY)
     problem = _normalised(posed)
     candidates = _candidate_problems(problem)
@@ -704,7 +720,7 @@ def plan_direct(start: PlanningProblem | ArrayLike, goal: ArrayLike | None = Non
         if change < tolerance:
             converged = True
             break
-    unbounded = problem.max_length is None and problem.length is None and problem.max_range is None
+    unbounded = problem.unbounded
     if solution.at_search_bound and unbounded:
         raise PlanningError(
             f"the direct planner's path runs out to the edge of its search region "

@@ -7,7 +7,7 @@ import math
 __all__ = ["PlanningError", "PlanningTypeError", "NoOptimalPathError", "InfeasiblePlanError",
            "LengthBoundError", "PlanningWarning", "FIELDS"]
 
-FIELDS = ("start", "goal", "threats", "max_length", "length", "max_range", "method")
+FIELDS = ("start", "goal", "threats", "max_length", "length", "max_range", "length_weight", "method")
 """The fields of a planning problem (and the planner choice) an error may name."""
 
 

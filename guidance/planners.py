@@ -155,7 +155,7 @@ def check_problem(problem: PlanningProblem, method: str = AUTO) -> str:
 def plan(start: PlanningProblem | ArrayLike, goal: ArrayLike | None = None,
          threats: Threat | Iterable[Threat] | None = None, *, method: str = AUTO,
          max_length: float | None = None, length: float | None = None,
-         max_range: float | None = None) -> Plan:
+         max_range: float | None = None, length_weight: float | None = None) -> Plan:
     """Plan a minimum-exposure path: ``plan(problem, method=...)`` or ``plan(start, goal, threats, ...)``.
 
     Parameters
@@ -179,6 +179,9 @@ def plan(start: PlanningProblem | ArrayLike, goal: ArrayLike | None = None,
         Exact path length (arrival time times speed), m.
     max_range : float, optional
         Keep-in: the path stays within this distance of every threat, m (Sec. 5.2.2).
+    length_weight : float, optional
+        Exposure per metre: minimise ``integral (G + length_weight) ds`` (``plan.cost`` stays the
+        exposure).
 
     Returns
     -------
@@ -195,5 +198,6 @@ def plan(start: PlanningProblem | ArrayLike, goal: ArrayLike | None = None,
         Start or goal on a threat, start equal to goal, bad options, or a method that cannot
         solve the problem as posed (see :func:`check_problem`); ``error.field`` names the field.
     """
-    problem = as_problem(start, goal, threats, max_length=max_length, length=length, max_range=max_range)
+    problem = as_problem(start, goal, threats, max_length=max_length, length=length, max_range=max_range,
+                         length_weight=length_weight)
     return planner(check_problem(problem, method)).solve(problem)

@@ -76,6 +76,19 @@ def _length(value: float | None, name: str) -> float | None:
     return number
 
 
+def _weight(value: float | None) -> float | None:
+    if value is None:
+        return None
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        number = math.nan
+    if not (math.isfinite(number) and number > 0.0):
+        raise PlanningError(f"length_weight must be a finite exposure per metre > 0, got {value!r}",
+                            field="length_weight")
+    return number
+
+
 @dataclass(frozen=True)
 class PlanningProblem:
     """A minimum-exposure planning problem: from ``start`` to ``goal`` past ``threats``.
@@ -93,18 +106,22 @@ class PlanningProblem:
         ``length``.
     max_range : float, optional
         Keep-in: the path stays within this distance of every threat, m (Sec. 5.2.2).
+    length_weight : float, optional
+        A weight on length, exposure per metre (m**-4 for radars of power 1): the problem is then
+        ``min integral (G + length_weight) ds``, which is also time-weighted exposure at constant
+        speed. ``plan.cost`` stays the exposure alone.
 
     Raises
     ------
     PlanningError
         A field that is not allowed; ``error.field`` names it (``"start"``, ``"goal"``,
-        ``"threats"``, ``"max_length"``, ``"length"`` or ``"max_range"``).
+        ``"threats"``, ``"max_length"``, ``"length"``, ``"max_range"`` or ``"length_weight"``).
     PlanningTypeError
         A threat that is not a :class:`~rosefly.guidance.threats.Threat` (also a ``TypeError``).
 
     Notes
     -----
-    Constraints to come (a weight on length or time, an arrival time, a speed) are further
+    Constraints to come (an arrival time, a speed) are further
     keyword fields with a default of None: a problem that does not use them is unchanged.
     """
 
@@ -115,6 +132,7 @@ class PlanningProblem:
     max_length: float | None = None
     length: float | None = None
     max_range: float | None = None
+    length_weight: float | None = None
 
     def __post_init__(self) -> None:
         start, goal = _point(self.start, "start"), _point(self.goal, "goal")
@@ -139,6 +157,7 @@ class PlanningProblem:
         if constraints["max_length"] is not None and constraints["length"] is not None:
             raise PlanningError("give either max_length (a fuel limit) or length (an exact length), not both",
                                 field="length")
+        constraints["length_weight"] = _weight(self.length_weight)
         for name, value in (("start", start), ("goal", goal), ("threats", threats), *constraints.items()):
             object.__setattr__(self, name, value)
         object.__setattr__(self, "_polar", {})  # frames computed so far, by threat index (not a field)
@@ -152,6 +171,11 @@ class PlanningProblem:
     def bounded(self) -> bool:
         """Whether any constraint bounds the path (``max_length``, ``length`` or ``max_range``)."""
         return self.max_length is not None or self.length is not None or self.max_range is not None
+
+    @property
+    def has_length_term(self) -> bool:
+        """Whether the problem prices or limits length: ``max_length``, ``length`` or ``length_weight``."""
+        return self.max_length is not None or self.length is not None or self.length_weight is not None
 
     @property
     def length_limit(self) -> tuple[str, float] | None:
@@ -193,7 +217,7 @@ def as_problem(start: PlanningProblem | ArrayLike, goal: ArrayLike | None = None
     goal, threats : optional
         The rest of the problem when ``start`` is a point.
     **constraints
-        ``max_length``, ``length``, ``max_range`` (m or None).
+        ``max_length``, ``length``, ``max_range`` (m or None), ``length_weight`` (exposure per m or None).
     """
     if isinstance(start, PlanningProblem):
         if goal is not None or threats is not None or any(v is not None for v in constraints.values()):
@@ -219,6 +243,12 @@ def check_well_posed(problem: PlanningProblem) -> None:
         One threat at ``theta_f >= 60 deg`` (radar) or ``180 deg`` (passive sensor), or within
         :data:`EXISTENCE_MARGIN` of it, and no constraint at all: only an infimum exists
         (Theorems 3.3.1, 4.2.1).
+    PlanningError
+        Several threats and neither a length term (``max_length``, ``length``, ``length_weight``)
+        nor a bound (``max_range``): whether a minimiser exists is then a global question, and for
+        the dissertation's two radars at (0, 0) and (1, 0), start (-0.5, -0.5) and goal (0.5, 0.5)
+        none does (ever wider detours lower the cost towards an infimum at infinity); ``field``
+        None.
     """
     limit = problem.length_limit
     d = problem.distance
@@ -237,7 +267,13 @@ def check_well_posed(problem: PlanningProblem) -> None:
                         f"the {name} is {r:.6g} m from the {t.label} at ({t.east:g}, {t.north:g}) m, beyond "
                         f"max_range = {problem.max_range:.6g} m (the path must stay within max_range of every "
                         "threat)", field="max_range")
-    if len(problem.threats) == 1 and not problem.bounded:
+    if len(problem.threats) > 1 and not (problem.bounded or problem.has_length_term):
+        raise PlanningError(
+            f"{len(problem.threats)} threats and no length term or bound: a minimum-exposure path need not exist "
+            "(for two radars at (0, 0) and (1, 0), start (-0.5, -0.5) and goal (0.5, 0.5) ever wider detours "
+            "lower the cost towards an infimum at infinity, Sec. 6.3). Add a length term (max_length, length or "
+            "length_weight) or a bound (max_range)")
+    if len(problem.threats) == 1 and not (problem.bounded or problem.has_length_term):
         error = no_optimum(problem)
         if error is not None:
             raise error

@@ -182,7 +182,7 @@ def test_a_keep_in_range_must_hold_the_end_points():
 
 
 @pytest.mark.parametrize("method, threats, kwargs, fragment", [
-    ("closed-form", TWO, {}, "'closed-form' handles exactly one threat, got 2"),
+    ("closed-form", TWO, {"max_length": 84e3}, "'closed-form' handles exactly one threat, got 2"),
     ("constrained", TWO, {"max_length": 84e3}, "'constrained' handles exactly one threat, got 2"),
     ("closed-form", [RADAR], {"max_range": 20e3}, "'closed-form' does not take max_range"),
     ("constrained", [RADAR], {"max_range": 20e3}, "'constrained' does not take max_range"),
