@@ -15,10 +15,11 @@ from .errors import (InfeasiblePlanError, LengthBoundError, NoOptimalPathError, 
 from .exposure import (arc_length, cumulative_exposure, path_exposure, path_length, segment_exposure,
                        segment_exposure_gradient)
 from .frame import ThreatFrame, wrap_angle
+from .global_planner import GlobalSolution, homotopy_class, plan_global
 from .heading_laws import CourseCommand, FeedbackHeadingLaw, OpenLoopHeadingLaw, heading_law
 from .laws import LAW_NAMES, GuidanceLaw, LawState, build_law, law_names, register_law, unregister_law
 from .path_follower import FollowerCommand, PathFollower
-from .plan import Plan
+from .plan import HomotopyClass, Plan
 from .planners import METHODS, check_problem, plan, planner_names, register_planner, unregister_planner
 from .problem import PlannerEntry, PlanningProblem
 from .threats import PassiveSensor, Radar, Threat
@@ -37,4 +38,5 @@ __all__ = [
     "FollowerCommand", "PathFollower", "TurnRateCommand", "turn_rate_command",
     "plan_closed_form", "plan_constrained", "constrained_extremal", "cost_length_curve", "length_bounds",
     "ConstrainedSolution", "CostLengthCurve", "plan_direct", "solve_direct", "DirectSolution",
+    "plan_global", "GlobalSolution", "HomotopyClass", "homotopy_class",
 ]

@@ -55,10 +55,10 @@ from .errors import PlanningError, PlanningWarning
 from .exposure import segment_exposure, segment_exposure_gradient
 from .frame import ThreatFrame, course_of_direction
 from .plan import Plan, polyline_plan
-from .problem import PlannerEntry, PlanningProblem, as_problem, require
+from .problem import PlannerEntry, PlanningProblem, as_problem, check_well_posed, require
 from .threats import Threat
 
-__all__ = ["DirectSolution", "solve_direct", "plan_direct", "DEFAULT_TOLERANCE", "DEFAULT_SAMPLES", "METHOD",
+__all__ = ["DirectSolution", "solve_direct", "plan_direct", "plan_along", "GUIDE_POINTS", "DEFAULT_TOLERANCE", "DEFAULT_SAMPLES", "METHOD",
            "ENTRY", "accepts", "solve"]
 
 METHOD = "direct"
@@ -294,6 +294,14 @@ class _Objective:
     def __init__(self, problem: _Problem, family: _Family, cost_scale: float) -> None:
         self.problem, self.family, self.cost_scale = problem, family, cost_scale
         self._key: bytes | None = None
+        # Threats of one kind are integrated in one call, as unit threats at the origin seen from
+        # the path shifted to each (NumPy's per-call overhead, not the arithmetic, dominated a loop
+        # over ten threats); the exposure is linear in power.
+        self._groups = []
+        for kind in dict.fromkeys(type(t) for t in problem.threats):
+            members = [t for t in problem.threats if type(t) is kind]
+            self._groups.append((kind(0.0, 0.0), np.array([t.position for t in members])[:, None, :],
+                                 np.array([t.power for t in members])[:, None]))
 
     def evaluate(self, x: np.ndarray) -> None:
         key = x.tobytes()
@@ -301,11 +309,11 @@ class _Objective:
             return
         p, slope = self.family.vertices(x)
         cost, grad = 0.0, np.zeros_like(p)
-        for threat in self.problem.threats:
-            value, d_start, d_end = segment_exposure_gradient(p[:-1], p[1:], threat)
-            cost += float(np.sum(value))
-            grad[:-1] += d_start
-            grad[1:] += d_end
+        for unit_threat, positions, powers in self._groups:
+            value, d_start, d_end = segment_exposure_gradient(p[:-1] - positions, p[1:] - positions, unit_threat)
+            cost += float(np.sum(value * powers))
+            grad[:-1] += np.sum(d_start * powers[..., None], axis=0)
+            grad[1:] += np.sum(d_end * powers[..., None], axis=0)
         d = np.diff(p, axis=0)
         seg = np.hypot(d[:, 0], d[:, 1])
         unit = d / np.where(seg > 0.0, seg, 1.0)[:, None]
@@ -747,6 +755,137 @@ def plan_direct(start: PlanningProblem | ArrayLike, goal: ArrayLike | None = Non
     if math.isfinite(solution.length_multiplier):
         details["lambda"] = solution.length_multiplier
     return polyline_plan(solution.path, posed.threats, METHOD, course=solution.course, details=details,
+                         solution=solution, converged=converged, message=message)
+
+
+def _guide_family(problem: _Problem, curve: CubicSpline, segments: int, samples: int) -> _Family:
+    """Knots moving along the normals of a smooth guide curve ``curve(tau)``, tau in [0, 1] (normalised units).
+
+    The lateral family with the straight start-goal line replaced by the curve: a vertex is
+    ``curve(tau) + y(tau) n(tau)``, ``n`` the unit normal to the left, ``y`` the spline through
+    the knot offsets (zero at both ends).
+    """
+    tau_knots = np.linspace(0.0, 1.0, segments + 1)
+    tau = np.linspace(0.0, 1.0, max(samples, 4 * segments) + 1)
+    spline_fn = CubicSpline(tau_knots, np.eye(segments + 1), axis=0, bc_type="not-a-knot")
+
+    def geometry(t: np.ndarray) -> tuple[np.ndarray, ...]:
+        base, rate, curvature = curve(t), curve(t, 1), curve(t, 2)
+        speed = np.hypot(rate[:, 0], rate[:, 1])
+        unit = rate / speed[:, None]
+        unit_rate = (curvature - np.sum(curvature * unit, axis=1)[:, None] * unit) / speed[:, None]
+        left = np.array([[0.0, -1.0], [1.0, 0.0]])  # a quarter turn counter-clockwise
+        return base, unit @ left.T, rate, unit_rate @ left.T
+
+    base, direction, base_rate, direction_rate = geometry(tau)
+    knot_base, knot_direction, _, _ = geometry(tau_knots)
+    reach = _SEARCH_RADIUS * max([1.0] + [float(np.hypot(*t.position)) for t in problem.threats])
+    return _Family(tau_knots=tau_knots, ends=np.zeros(2), base=base, direction=direction, spline=spline_fn(tau),
+                   spline_rate=spline_fn(tau, 1), base_rate=base_rate, direction_rate=direction_rate,
+                   knot_base=knot_base, knot_direction=knot_direction, k=1, lower=-reach, upper=reach)
+
+
+# A guide path is resampled at this many points equally spaced in arc length before the spline
+# through them: enough to follow a path's bends around threats, few enough that a guide traced on
+# a grid (a staircase at the cell size) gives a curve without wiggles.
+GUIDE_POINTS = 24
+
+
+def _guide_curve(guide: np.ndarray) -> CubicSpline:
+    """The not-a-knot cubic spline through ``GUIDE_POINTS + 1`` points of a polyline, equally spaced in arc length."""
+    s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(guide, axis=0).T))])
+    keep = np.concatenate([[True], np.diff(s) > 0.0])
+    s, guide = s[keep] / s[-1], guide[keep]
+    tau = np.linspace(0.0, 1.0, GUIDE_POINTS + 1)
+    points = np.stack([np.interp(tau, s, guide[:, 0]), np.interp(tau, s, guide[:, 1])], axis=1)
+    return CubicSpline(tau, points, axis=0, bc_type="not-a-knot")
+
+
+def plan_along(problem: PlanningProblem, guide: ArrayLike, *, method: str = METHOD,
+               tolerance: float = DEFAULT_TOLERANCE, samples: int = DEFAULT_SAMPLES, initial_segments: int = 8,
+               max_segments: int = 128, coarse_samples: int | None = 512) -> Plan:
+    """The direct method started from a guide path, in the family of offsets normal to it.
+
+    A global planner finds paths in several homotopy classes on a grid; this refines one of them
+    with exact segment exposure (Sec. 5.2): the guide is smoothed into a spline, the knots move
+    along its normals, ``N`` doubles from ``initial_segments`` until the cost (exposure plus
+    ``length_weight`` times length) changes by less than ``tolerance`` (Eq. 5.2), under the
+    problem's length and range constraints.
+
+    Parameters
+    ----------
+    problem : PlanningProblem
+        Well posed (:func:`~rosefly.guidance.problem.check_well_posed`).
+    guide : array_like, shape (M, 2)
+        East/north polyline from start to goal, m (its end points are replaced by the problem's).
+    method : str
+        The name the plan reports.
+    tolerance, samples, max_segments
+        As for :func:`plan_direct`.
+    initial_segments : int
+        First ``N``.
+    coarse_samples : int or None
+        Spline samples while ``N`` is being settled (None: ``samples`` throughout). At 512 the
+        settled cost is within ~1e-5 of the finely sampled one, whose one final solve from the
+        settled knots then takes few iterations.
+
+    Returns
+    -------
+    Plan
+        ``cost`` the exact exposure of ``path``; ``converged`` False when the tolerance was not met
+        (no warning: the caller compares candidates). Details as :func:`plan_direct`'s, with
+        ``objective`` (exposure plus weight times length).
+
+    Raises
+    ------
+    PlanningError
+        No feasible path found from the guide.
+    """
+    check_well_posed(problem)
+    g = np.array(guide, dtype=float)
+    if g.ndim != 2 or g.shape[0] < 2 or g.shape[1] != 2 or not np.all(np.isfinite(g)):
+        raise PlanningError(f"a guide path must be a finite (M >= 2, 2) array of east/north points, got shape "
+                            f"{g.shape}")
+    base = replace(_normalised(problem), family="along", polar_threat=None, frame=None, theta_f=0.0, r0=0.0, rf=0.0)
+    g = (g - base.origin) / base.scale
+    g[0], g[-1] = 0.0, base.goal
+    curve = _guide_curve(g)
+    objective = (lambda sol: sol.cost + base.length_weight * sol.length / base.scale)
+    # the rounds that settle N sample the spline at min(samples, coarse_samples) points; the last
+    # N is then solved once more at `samples` (warm: the knots have converged, only the chord error
+    # of the sampling changes)
+    coarse = min(samples, coarse_samples or samples)
+    family = _guide_family(base, curve, initial_segments, coarse)
+    solution, x = _best_start(base, family, [np.zeros(initial_segments - 1)])
+    iterations, refinements, converged, change = solution.iterations, 0, False, math.inf
+    while 2 * family.segments <= max_segments:
+        finer = _guide_family(base, curve, 2 * family.segments, coarse)
+        try:
+            refined, x_refined = _best_start(base, finer, [_refined_guess(family, x, finer)])
+        except PlanningError:  # a finer solve failed: keep the last (converged = False)
+            break
+        iterations += refined.iterations
+        refinements += 1
+        change = abs(objective(refined) - objective(solution)) / abs(objective(refined))
+        family, x, solution = finer, x_refined, refined
+        if change < tolerance:
+            converged = True
+            break
+    if coarse < samples:
+        final = _guide_family(base, curve, family.segments, samples)
+        try:
+            solution, x = _best_start(base, final, [x])
+            iterations += solution.iterations
+        except PlanningError:
+            pass  # keep the coarsely sampled path: its cost is still exact
+    message = "" if converged else (f"stopped before converging (relative cost change {change:.2g} > tolerance "
+                                    f"{tolerance:.2g} with {solution.segments} segments)")
+    details = {"segments": solution.segments, "samples": solution.path.shape[0] - 1, "iterations": iterations,
+               "refinements": refinements, "converged": converged, "cost_change": change, "tolerance": tolerance,
+               "objective": objective(solution)}
+    if math.isfinite(solution.length_multiplier):
+        details["lambda"] = solution.length_multiplier
+    return polyline_plan(solution.path, problem.threats, method, course=solution.course, details=details,
                          solution=solution, converged=converged, message=message)
 
 

@@ -13,7 +13,7 @@ from .exposure import arc_length, cumulative_exposure
 from .frame import course_of_direction
 from .threats import Threat
 
-__all__ = ["Plan", "polyline_plan"]
+__all__ = ["Plan", "HomotopyClass", "polyline_plan"]
 
 Detail = float | int | bool
 """A planner's scalar result: a number, a count or a flag."""
@@ -23,6 +23,21 @@ def _frozen(a: ArrayLike) -> np.ndarray:
     out = np.array(a, dtype=float)
     out.setflags(write=False)
     return out
+
+
+@dataclass(frozen=True)
+class HomotopyClass:
+    """Which side of each threat a path passes: the class of paths that can be deformed into it.
+
+    Attributes
+    ----------
+    left, right : tuple of int
+        Indices (in the plan's threats) of the threats the path leaves on its left (it turns
+        counter-clockwise about them, seen from above) and on its right.
+    """
+
+    left: tuple[int, ...]
+    right: tuple[int, ...]
 
 
 @dataclass(frozen=True)
@@ -63,6 +78,11 @@ class Plan:
     details : Mapping[str, float | int | bool]
         The planner's scalar results in their own types (e.g. ``segments`` an int, ``polar`` a
         bool), for JSON.
+    candidates : tuple of Plan
+        A global planner's refined plan in every homotopy class it found, cheapest first (the
+        plan itself is the first); empty for other planners.
+    homotopy : HomotopyClass or None
+        The side of each threat the path passes, where the planner reports it.
     diagnostics : Mapping[str, float]
         ``details`` as floats (what a flight log stores), read-only: e.g. ``phi``, ``theta_f``,
         ``r_max``, a multiplier ``lambda``.
@@ -84,6 +104,8 @@ class Plan:
     converged: bool = True
     message: str = ""
     details: Mapping[str, Detail] = field(default_factory=dict)
+    candidates: tuple["Plan", ...] = ()
+    homotopy: HomotopyClass | None = None
     diagnostics: Mapping[str, float] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:

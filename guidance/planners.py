@@ -8,7 +8,9 @@ dissertation's planners:
 
 1. ``"closed-form"``: one threat, no constraint active (Theorems 3.3.1 and 4.2.1);
 2. ``"constrained"``: one threat with an active fuel limit or an exact length (ch. V);
-3. ``"direct"``: anything else, several threats or a keep-in range (Sec. 5.2).
+3. ``"global"``: several threats (or a length weight) with a length term or a keep-in range: the
+   cheapest homotopy class, found on a grid and refined (:mod:`rosefly.guidance.global_planner`);
+4. ``"direct"``: anything else (one threat with a keep-in range; Sec. 5.2).
 """
 
 from __future__ import annotations
@@ -17,7 +19,7 @@ from collections.abc import Iterable, Sequence
 
 from numpy.typing import ArrayLike
 
-from . import closed_form_plan, constrained, direct
+from . import closed_form_plan, constrained, direct, global_planner
 from .errors import PlanningError
 from .plan import Plan
 from .problem import PlannerEntry, PlanningProblem, as_problem, check_well_posed
@@ -30,7 +32,7 @@ __all__ = ["PlannerEntry", "METHODS", "AUTO", "planner_names", "register_planner
 AUTO = "auto"
 """The method name that lets :func:`plan` choose."""
 
-_BUILT_IN = (closed_form_plan.ENTRY, constrained.ENTRY, direct.ENTRY)
+_BUILT_IN = (closed_form_plan.ENTRY, constrained.ENTRY, global_planner.ENTRY, direct.ENTRY)
 _REGISTRY: list[PlannerEntry] = list(_BUILT_IN)
 
 
@@ -40,8 +42,8 @@ def planner_names() -> tuple[str, ...]:
 
 
 METHODS: Sequence[str] = LiveNames(planner_names)
-"""Planner names accepted by :func:`plan`: ``"auto"``, ``"closed-form"``, ``"constrained"``, ``"direct"``
-and any registered later."""
+"""Planner names accepted by :func:`plan`: ``"auto"``, ``"closed-form"``, ``"constrained"``, ``"global"``,
+``"direct"`` and any registered later."""
 
 
 def register_planner(entry: PlannerEntry) -> PlannerEntry:
@@ -170,7 +172,8 @@ def plan(start: PlanningProblem | ArrayLike, goal: ArrayLike | None = None,
     method : str
         ``"auto"`` picks the first registered planner that accepts the problem: the closed form
         for one threat when no constraint is active, ``"constrained"`` for one threat with an
-        active length constraint, ``"direct"`` for several threats or a range constraint. Any
+        active length constraint, ``"global"`` for several threats, ``"direct"`` for one threat
+        with a range constraint. Any
         other name of :data:`METHODS` forces that planner.
     max_length : float, optional
         Fuel limit: the plan is no longer than this, m (the direct method holds it to 1e-8
