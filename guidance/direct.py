@@ -788,7 +788,7 @@ def _guide_family(problem: _Problem, curve: CubicSpline, segments: int, samples:
 # A guide path is resampled at this many points equally spaced in arc length before the spline
 # through them: enough to follow a path's bends around threats, few enough that a guide traced on
 # a grid (a staircase at the cell size) gives a curve without wiggles.
-GUIDE_POINTS = 24
+GUIDE_POINTS = 12
 
 
 def _guide_curve(guide: np.ndarray) -> CubicSpline:
