@@ -240,7 +240,7 @@ def _stops_early(call):
 
 
 def test_two_radars_no_worse_than_straight_line_or_either_side():
-    p = _stops_early(lambda: g.plan(TWO_START, TWO_GOAL, TWO, max_length=TWO_FUEL))
+    p = _stops_early(lambda: plan_direct(TWO_START, TWO_GOAL, TWO, max_length=TWO_FUEL))
     assert p.method == "direct" and not p.diagnostics["polar"]
     # the plan's cost is the exposure of its path (quadrature: observed 8.9e-16; 10x)
     assert p.cost == pytest.approx(quadrature_exposure(p.path, TWO), rel=1e-14, abs=0.0)
@@ -254,8 +254,9 @@ def test_two_radars_no_worse_than_straight_line_or_either_side():
 
 
 def test_two_radars_without_a_limit_have_no_optimum():
-    # seen from each radar, start and goal are > 60 deg apart: the go-around to infinity wins
-    with pytest.raises(g.PlanningError, match="max_length or max_range"):
+    # seen from each radar, start and goal are > 60 deg apart: the go-around to infinity wins (several
+    # threats without a length term or bound are refused before any solve)
+    with pytest.raises(g.PlanningError, match=r"Add a length term \(max_length, length or length_weight\) or a bound"):
         plan_direct(TWO_START, TWO_GOAL, TWO)
 
 
@@ -319,20 +320,21 @@ def test_dominant_radar_with_fuel_limit_matches_the_single_radar_planner(theta_f
     assert d["converged"] and d["polar"] and d["polar_threat"] == 0 and d["families"] == 2
 
 
-def test_dominant_radar_without_a_limit_has_the_single_radar_optimum():
+def test_dominant_radar_with_a_slack_limit_has_the_single_radar_optimum():
+    # several threats need a length term or bound to be well posed: a fuel limit twice the optimum's length
     exact = g.single_threat(1e4, 1e4, math.pi / 4)
-    p = plan_direct(KM_START, _km_goal(45.0), [NEGLIGIBLE, DOMINANT])
+    p = plan_direct(KM_START, _km_goal(45.0), [NEGLIGIBLE, DOMINANT], max_length=2.0 * exact.length)
     assert p.cost == pytest.approx(exact.cost, rel=1e-5, abs=0.0)
     assert p.length == pytest.approx(exact.length, rel=1e-5, abs=0.0)
     assert p.diagnostics["converged"] and p.diagnostics["polar_threat"] == 1
     # a fixed-N solve also picks the polar family: Hebert's 4-segment minimum (Table 5.1, /1e12)
-    s = solve_direct((1.0, 0.0), _goal(45), [RADAR, g.Radar(100.0, 100.0, power=1e-30)], 4)
+    s = solve_direct((1.0, 0.0), _goal(45), [RADAR, g.Radar(100.0, 100.0, power=1e-30)], 4, max_length=10.0)
     assert s.family == "polar" and s.polar_threat == 0
     assert s.cost == pytest.approx(0.631784, abs=1e-6)
 
 
 def test_dominant_radar_beyond_the_existence_limit_still_has_no_optimum():
-    with pytest.raises(g.PlanningError, match="max_length or max_range"):
+    with pytest.raises(g.PlanningError, match="Add a length term"):
         plan_direct(KM_START, _km_goal(60.0), [DOMINANT, NEGLIGIBLE])
 
 
@@ -341,7 +343,7 @@ def test_polar_family_counts_every_threat():
     a = math.radians(50)
     second = g.Radar(2.2 * math.cos(a / 2), 2.2 * math.sin(a / 2), power=0.1)
     alone = plan_direct(START, _goal(50), [RADAR])
-    p = plan_direct(START, _goal(50), [RADAR, second])
+    p = plan_direct(START, _goal(50), [RADAR, second], max_length=10.0)  # slack: a length term makes it well posed
     assert p.diagnostics["polar"] and p.diagnostics["converged"]
     assert p.cost < 0.9 * g.path_exposure(alone.path, [RADAR, second])
 

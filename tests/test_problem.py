@@ -103,13 +103,13 @@ L_STAR = g.single_threat(10000.0, 10000.0, math.radians(45.0)).length  # 13229 m
     (START, GOAL_130, [RADAR], {"max_length": 40e3}, "constrained"),          # beyond 60 deg: always active
     (START, GOAL_130, [RADAR], {"max_range": 20e3}, "direct"),                # keep-in
     (START, _goal(170.0), [g.PassiveSensor(0.0, 0.0)], {}, "closed-form"),    # passive below 180 deg
-    ((-30e3, 0.0), (30e3, 0.0), TWO, {"max_length": 84e3}, "direct"),         # several threats
+    ((-30e3, 0.0), (30e3, 0.0), TWO, {"max_length": 84e3}, "global"),         # several threats
 ])
 def test_auto_picks_todays_planner(start, goal, threats, kwargs, method):
     problem = g.PlanningProblem(start, goal, threats, **kwargs)
     assert g.check_problem(problem) == method
     assert g.check_problem(problem, method) == method
-    if method != "direct":  # the direct solves take seconds; tests/test_direct.py plans them
+    if method not in ("direct", "global"):  # these solves take seconds; tests/test_direct.py, test_global.py plan them
         assert g.plan(problem).method == method
 
 
@@ -170,7 +170,7 @@ def test_a_length_below_the_distance_is_refused(threats, name):
     assert info.value.bound == pytest.approx(d, rel=1e-15, abs=0.0) and info.value.length == 0.99 * d
     assert isinstance(info.value, g.InfeasiblePlanError)
     # the distance itself (to round-off) is a length the straight segment has
-    assert g.check_problem(g.PlanningProblem(START, GOAL_45, threats, **{name: d})) in ("constrained", "direct")
+    assert g.check_problem(g.PlanningProblem(START, GOAL_45, threats, **{name: d})) in ("constrained", "global")
 
 
 def test_a_keep_in_range_must_hold_the_end_points():
@@ -189,7 +189,7 @@ def test_a_keep_in_range_must_hold_the_end_points():
     ("closed-form", [RADAR], {"length": 17198.0}, "no exact-length variant"),
     ("closed-form", [RADAR], {"max_length": 12e3}, "the closed-form optimum is 13229 m long, above max_length = 12000"),
     ("constrained", [RADAR], {}, "exactly one of max_length (a fuel limit) and length"),
-    ("magic", [RADAR], {}, "unknown planning method 'magic'; available: auto, closed-form, constrained, direct"),
+    ("magic", [RADAR], {}, "unknown planning method 'magic'; available: auto, closed-form, constrained, global, direct"),
 ])
 def test_a_method_that_cannot_solve_the_problem_names_the_method(method, threats, kwargs, fragment):
     start, goal = ((-30e3, 0.0), (30e3, 0.0)) if len(threats) == 2 else (START, GOAL_45)

@@ -33,14 +33,15 @@ def extra_planner():
 
 
 def test_built_in_names():
-    assert g.METHODS == ("auto", "closed-form", "constrained", "direct")
+    assert g.METHODS == ("auto", "closed-form", "constrained", "global", "direct")
     assert g.planner_names() == tuple(g.METHODS) and "direct" in g.METHODS and list(g.METHODS)[1] == "closed-form"
-    assert ", ".join(g.METHODS) == "auto, closed-form, constrained, direct"
+    assert ", ".join(g.METHODS) == "auto, closed-form, constrained, global, direct"
 
 
 def test_an_extra_planner_plans_without_editing_guidance(extra_planner):
-    assert g.METHODS == ("auto", "closed-form", "constrained", "direct", "straight-line")
-    problem = g.PlanningProblem(START, GOAL_45, [RADAR, g.PassiveSensor(3e3, -4e3)])
+    assert g.METHODS == ("auto", "closed-form", "constrained", "global", "direct", "straight-line")
+    # two threats are well posed with a length term (here a fuel limit the straight line meets)
+    problem = g.PlanningProblem(START, GOAL_45, [RADAR, g.PassiveSensor(3e3, -4e3)], max_length=30e3)
     assert g.check_problem(problem, "straight-line") == "straight-line"
     p = g.plan(problem, method="straight-line")
     assert p.method == "straight-line" and p.path.shape == (2, 2) and p.solution is None and p.converged
