@@ -141,17 +141,20 @@ class PlanOptions:
         Exact path length, m.
     max_range : float or None
         Keep-in: the path stays within this distance of every threat, m.
+    length_weight : float or None
+        Exposure per metre of path added to the cost (``min integral (G + w) ds``).
     """
 
     method: str = "auto"
     max_length: float | None = None
     length: float | None = None
     max_range: float | None = None
+    length_weight: float | None = None
 
     def kwargs(self) -> dict[str, Any]:
         """Keyword arguments for :func:`rosefly.guidance.plan`."""
         return {"method": self.method, "max_length": self.max_length, "length": self.length,
-                "max_range": self.max_range}
+                "max_range": self.max_range, "length_weight": self.length_weight}
 
 
 @dataclass(frozen=True)
@@ -348,6 +351,9 @@ class PlanTable(FileStruct, kw_only=True):
                                     **_PLAN_LENGTH)] | msgspec.UnsetType = msgspec.UNSET
     max_range: Annotated[float, number("m", "Keep-in: the path stays within this distance of every threat",
                                        **_PLAN_LENGTH)] | msgspec.UnsetType = msgspec.UNSET
+    length_weight: Annotated[float, number("exposure per m", "Weight on length: minimise exposure + length_weight "
+                                           "x length (time-weighted exposure at constant speed)",
+                                           gt=0.0)] | msgspec.UnsetType = msgspec.UNSET
 
 
 _MODELS = sorted(aircraft.SUPPORTED_MODELS)  # named before VehicleTable, whose field `aircraft` hides the package
@@ -445,7 +451,8 @@ def _vehicle(v: VehicleTable) -> VehicleSpec:
                        goal=(v.goal.east, v.goal.north), altitude=v.altitude, speed=v.speed,
                        max_bank=math.radians(v.max_bank), heading=heading,
                        plan=PlanOptions(method=p.method, max_length=_optional(p.max_length),
-                                        length=_optional(p.length), max_range=_optional(p.max_range)))
+                                        length=_optional(p.length), max_range=_optional(p.max_range),
+                                        length_weight=_optional(p.length_weight)))
 
 
 def _run(r: RunTable) -> RunOptions:
@@ -531,7 +538,7 @@ def _problem(v: VehicleSpec, threats: Sequence[guidance.Threat]) -> guidance.Pla
     """The vehicle's planning problem (raises guidance.PlanningError naming a field of the problem)."""
     p = v.plan
     return guidance.PlanningProblem(v.start, v.goal, threats, max_length=p.max_length, length=p.length,
-                                    max_range=p.max_range)
+                                    max_range=p.max_range, length_weight=p.length_weight)
 
 
 def _problem_field(i: int, field: str | None) -> str:
@@ -550,7 +557,8 @@ def _reason(exc: guidance.PlanningError) -> str:
         return f"{message}; allowed: {'>=' if exc.which == 'distance' else '<='} {exc.bound:.6g} m"
     if isinstance(exc, guidance.NoOptimalPathError):
         limit = 180.0 / (exc.exponent - 1)  # the existence limit the error was raised at, deg
-        return f"{message}; allowed: theta_f < {limit:.0f} deg, or plan.max_length, plan.length or plan.max_range (m)"
+        return (f"{message}; allowed: theta_f < {limit:.0f} deg, or plan.max_length, plan.length or plan.max_range (m), "
+                "or plan.length_weight")
     return message
 
 

@@ -557,7 +557,7 @@ TWO_RADARS = ('name = "two_radars"\n[world]\norigin = { lat = 39.78, lon = -84.0
               '[[threats]]\nkind = "radar"\neast = 0.0\nnorth = -5000.0\n'
               '[[vehicles]]\nname = "v"\nstart = { east = -30000.0, north = 0.0 }\n'
               'goal = { east = 30000.0, north = 0.0 }\naltitude = 1500.0\nspeed = 52.0\n'
-              '[vehicles.plan]\nmax_length = 84000.0\n')
+              '[vehicles.plan]\nmethod = "direct"\nmax_length = 84000.0\n')
 """Two radars 10 km apart, flown past from 30 km either side within 84 km: the direct planner, which
 SLSQP stops before converging on this problem (as in tests/test_direct.py)."""
 

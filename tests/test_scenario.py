@@ -136,7 +136,7 @@ REJECTIONS = [
     pytest.param('kind = "radar"', 'kind = "sam"', "threats[0].kind", ["'radar', 'passive'"], id="unknown-threat-kind"),
     pytest.param("north = 0.0\n\n[[vehicles]]", "north = 0.0\npower = 0.0\n\n[[vehicles]]", "threats[0].power", ["out of range", "> 0"],
                  id="zero-power"),
-    pytest.param('method = "auto"', 'method = "best"', "vehicles[0].plan.method", ["'auto', 'closed-form', 'constrained', 'direct'"],
+    pytest.param('method = "auto"', 'method = "best"', "vehicles[0].plan.method", ["'auto', 'closed-form', 'constrained', 'global', 'direct'"],
                  id="unknown-method"),
     pytest.param('name = "alpha"', 'name = "alpha/1"', "vehicles[0].name", ["letters, digits, '_' or '-'"], id="name-with-slash"),
     pytest.param('name = "alpha"', 'name = "alpha"\naircraft = ""', "vehicles[0].aircraft",
@@ -222,7 +222,7 @@ def test_radar_beyond_60_loads_with_a_fuel_limit(tmp_path):
     scenario = load_scenario(write(tmp_path, text))
     assert scenario.vehicles[0].plan.max_length == 30000.0
     assert scenario.vehicles[0].plan.kwargs() == {"method": "auto", "max_length": 30000.0, "length": None,
-                                                  "max_range": None}
+                                                  "max_range": None, "length_weight": None}
 
 
 def test_duplicate_vehicle_names_are_rejected(tmp_path):
@@ -273,7 +273,8 @@ def test_integers_are_accepted_as_floats_and_headings_convert_to_radians():
 def test_optional_sections_take_their_defaults():
     text = BASE[:BASE.index("[vehicles.plan]")]  # no plan table and no [run]
     s = parse_scenario(text)
-    assert s.vehicles[0].plan.kwargs() == {"method": "auto", "max_length": None, "length": None, "max_range": None}
+    assert s.vehicles[0].plan.kwargs() == {"method": "auto", "max_length": None, "length": None, "max_range": None,
+                                           "length_weight": None}
     assert (s.run.timeout, s.run.capture_radius, s.run.guidance_law, s.run.guidance_rate) == (1800.0, 150.0, "feedback", 5.0)
     assert s.run.dt == pytest.approx(1 / 120)
 
@@ -414,7 +415,7 @@ for _path in field_docs(ScenarioFile):
     FIELDS.setdefault(_table, set()).add(_key)
 # length (exact) excludes max_length and forces the constrained planner; max_range forces the direct
 # planner: the example shows them as commented lines.
-COMMENTED_ONLY = {"length", "max_range"}
+COMMENTED_ONLY = {"length", "max_range", "length_weight"}
 
 
 def test_example_file_has_every_field_with_a_comment():
