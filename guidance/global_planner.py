@@ -160,6 +160,16 @@ def homotopy_class(path: np.ndarray, threats: tuple[Threat, ...]) -> HomotopyCla
     return HomotopyClass(tuple(left), tuple(right))
 
 
+def _reference_cost(problem: PlanningProblem) -> float:
+    """Exposure plus ``length_weight`` times length of the cheapest of a few simple paths (an upper bound)."""
+    s, f = np.asarray(problem.start), np.asarray(problem.goal)
+    normal = np.array([-(f - s)[1], (f - s)[0]])
+    paths = [np.array([s, f])] + [np.array([s, 0.5 * (s + f) + k * normal, f]) for k in (-1.0, -0.5, -0.25, 0.25,
+                                                                                          0.5, 1.0)]
+    w = problem.length_weight or 0.0
+    return min(path_exposure(p, problem.threats) + w * path_length(p) for p in paths)
+
+
 def _region(problem: PlanningProblem) -> Region:
     """The box (start-goal axes) of the region every admissible path lies in; see the module notes."""
     s, f = np.asarray(problem.start), np.asarray(problem.goal)
@@ -170,8 +180,9 @@ def _region(problem: PlanningProblem) -> Region:
     if limit is not None:
         major = limit[1]
     if problem.length_weight is not None:
-        # cost(path) >= w * length(path) and cost(path) <= cost(straight) for the optimum
-        bound = d + path_exposure([problem.start, problem.goal], problem.threats) / problem.length_weight
+        # w * length(optimum) <= cost(optimum) <= cost(any path): the straight line, or a detour when
+        # the straight line runs through a threat
+        bound = _reference_cost(problem) / problem.length_weight
         major = bound if major is None else min(major, bound)
     boxes = []
     if major is not None:
@@ -203,6 +214,8 @@ class _Grid:
     rate: np.ndarray       # (nu, nv) exposure rate G, clipped near threats
     outside: np.ndarray    # (nu, nv) bool, masked
     spacing: float
+    length_scale: float    # the start-goal distance, m
+    rate_scale: float      # the median rate over the region (exposure per m)
 
 
 def _grid(problem: PlanningProblem, region: Region, points_per_side: int) -> _Grid:
@@ -228,7 +241,8 @@ def _grid(problem: PlanningProblem, region: Region, points_per_side: int) -> _Gr
     if region.max_range is not None:
         for t in problem.threats:
             outside |= np.hypot(*(points - t.position).transpose(2, 0, 1)) > region.max_range + spacing
-    return _Grid(region, u, v, points, rate, outside, spacing)
+    rate_scale = float(np.median(rate[~outside]))  # the straight line may pass through a threat
+    return _Grid(region, u, v, points, rate, outside, spacing, d, rate_scale)
 
 
 def _travel_time(grid: _Grid, source: np.ndarray, weight: float) -> np.ndarray:
@@ -237,10 +251,12 @@ def _travel_time(grid: _Grid, source: np.ndarray, weight: float) -> np.ndarray:
 
     r = np.hypot(*(grid.points - source).transpose(2, 0, 1))
     radius = 1.5 * grid.spacing
-    phi = np.ma.MaskedArray(r - radius, mask=grid.outside & (r > radius))
-    speed = 1.0 / (grid.rate + weight)
-    t = skfmm.travel_time(phi, speed, dx=float(grid.spacing), order=2)
-    out = np.ma.filled(t, np.inf).astype(float)
+    # solved in units of the start-goal distance and the straight line's mean rate (physical rates of
+    # 1e-16 per m give speeds the solver cannot take), then scaled back
+    phi = np.ma.MaskedArray((r - radius) / grid.length_scale, mask=grid.outside & (r > radius))
+    speed = grid.rate_scale / (grid.rate + weight)
+    t = skfmm.travel_time(phi, speed, dx=float(grid.spacing / grid.length_scale), order=2)
+    out = np.ma.filled(t, np.inf).astype(float) * grid.rate_scale * grid.length_scale
     # inside the source circle: the cost of the straight run from the source (the rate barely varies there)
     inside = r <= radius
     out[inside] = np.minimum(out[inside], r[inside] * (grid.rate[inside] + weight))
@@ -336,8 +352,8 @@ def _budget_weight(grid: _Grid, problem: PlanningProblem) -> tuple[_Fields, int]
 
     if length_at(fields) <= budget:  # the budget is slack at the given weight (an exact length is stretched
         return fields, solves         # by the refinement)
-    # the straight line's mean rate sets the scale of the multiplier
-    scale = path_exposure([problem.start, problem.goal], problem.threats) / problem.distance
+    # the typical rate sets the scale of the multiplier
+    scale = grid.rate_scale
     low, high = base, base + scale
     best = None
     for _ in range(_BISECTIONS):  # grow until short enough
