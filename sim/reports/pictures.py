@@ -19,13 +19,17 @@ from ..logs.files import atomic_output
 from ..logs.reader import FlightLog, read_flight_log
 from .overlays import planned_exposure_at, threat_rings
 
-__all__ = ["flight_figure", "flight_png", "TRACK_LABEL", "PLAN_LABEL", "scale_bar_length"]
+__all__ = ["flight_figure", "flight_png", "TRACK_LABEL", "PLAN_LABEL", "scale_bar_length", "candidates_figure",
+           "candidates_png", "CHOSEN_LABEL"]
 
 TRACK_LABEL = "{vehicle} flown"
 """Label of a vehicle's flown-track line in the map axes (``str.format`` with ``vehicle``)."""
 
 PLAN_LABEL = "{vehicle} planned"
 """Label of a vehicle's planned-path line in the map axes."""
+
+CHOSEN_LABEL = "chosen: cost {cost:.4g}"
+"""Label of the chosen plan's line in :func:`candidates_figure` (``str.format`` with ``cost``)."""
 
 _DPI = 100
 _FIGSIZE = (8.0, 10.0)  # in
@@ -165,5 +169,97 @@ def flight_png(log: FlightLog | Path, out: Path) -> Path:
     out = Path(out)
     fig = flight_figure(log)  # drawn before the file is opened: a bad log leaves no file at all
     with atomic_output(out) as stream:  # out.partial, renamed when complete
+        fig.savefig(stream, format="png")
+    return out
+
+
+def _side_text(homotopy: Any) -> str:
+    if homotopy is None:
+        return "class unknown"
+    left = ",".join(str(i) for i in homotopy.left) or "-"
+    right = ",".join(str(i) for i in homotopy.right) or "-"
+    return f"left {left} / right {right}"
+
+
+def candidates_figure(plan: Any, *, grid_points: int = 241) -> Figure:
+    """A plan among its alternatives: the exposure field, every candidate class and the chosen path.
+
+    Parameters
+    ----------
+    plan : rosefly.guidance.Plan
+        A plan; a global plan's ``candidates`` (one per homotopy class) are all drawn.
+    grid_points : int
+        Nodes per side of the exposure-field image.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        One map axes (east/north km, equal axes): ``log10`` of the summed exposure rate as an image
+        (``axes.images[0]``, its array the field), the threats numbered by their index, each
+        candidate thin and labelled with its class (threats on its left / right) and cost, the
+        chosen path thick (labelled :data:`CHOSEN_LABEL`), and the search region's box when the
+        planner reports one.
+    """
+    fig = Figure(figsize=(9.0, 7.5), dpi=_DPI, layout="constrained")
+    FigureCanvasAgg(fig)
+    axes = fig.subplots()
+    candidates = tuple(plan.candidates) or (plan,)
+    points = np.concatenate([np.asarray(c.path) for c in candidates]
+                            + [np.array([[t.east, t.north] for t in plan.threats])])
+    low, high = points.min(axis=0), points.max(axis=0)
+    half = 0.5 * max(float(np.max(high - low)), 1.0) * 1.25
+    centre = 0.5 * (low + high)
+    east = np.linspace(centre[0] - half, centre[0] + half, grid_points)
+    north = np.linspace(centre[1] - half, centre[1] + half, grid_points)
+    ee, nn = np.meshgrid(east, north)
+    with np.errstate(divide="ignore"):
+        rate = sum(t.rate(np.stack([ee, nn], axis=-1)) for t in plan.threats)
+        field = np.log10(rate)
+    finite = field[np.isfinite(field)]
+    vmin, vmax = (np.percentile(finite, 2), np.percentile(finite, 99)) if finite.size else (0.0, 1.0)
+    image = axes.imshow(field, origin="lower", extent=[e / _KM for e in (east[0], east[-1], north[0], north[-1])],
+                        cmap="magma_r", vmin=vmin, vmax=vmax, alpha=0.85, interpolation="bilinear")
+    fig.colorbar(image, ax=axes, label="log10 exposure rate (per m)", shrink=0.8)
+    for i, t in enumerate(plan.threats):
+        marker, colour = _THREAT_MARKERS.get(t.kind, ("o", "black"))
+        axes.plot(t.east / _KM, t.north / _KM, marker=marker, color=colour, markersize=9, linestyle="none",
+                  markeredgecolor="white", zorder=5)
+        axes.annotate(str(i), (t.east / _KM, t.north / _KM), textcoords="offset points", xytext=(6, 6),
+                      fontsize="small", color="black", zorder=6)
+    for k, c in enumerate(candidates[1:] if candidates[0].cost == plan.cost else candidates):
+        path = np.asarray(c.path) / _KM
+        axes.plot(path[:, 0], path[:, 1], "-", color=_COLOURS[(k + 1) % len(_COLOURS)], linewidth=1.3, zorder=3,
+                  label=f"{_side_text(c.homotopy)}: cost {c.cost:.4g}" + ("" if c.converged else " (not refined)"))
+    path = np.asarray(plan.path) / _KM
+    axes.plot(path[:, 0], path[:, 1], "-", color=_COLOURS[0], linewidth=3.0, zorder=4,
+              label=CHOSEN_LABEL.format(cost=plan.cost) + f" ({_side_text(plan.homotopy)})")
+    axes.plot(path[0, 0], path[0, 1], "o", color="black", markersize=6, zorder=6)
+    axes.plot(path[-1, 0], path[-1, 1], "*", color="black", markersize=11, zorder=6)
+    region = getattr(plan.solution, "region", None)
+    if region is not None:
+        box = np.vstack([region.corners(), region.corners()[:1]]) / _KM
+        axes.plot(box[:, 0], box[:, 1], ":", color="0.3", linewidth=0.9, label="search region")
+    axes.set_xlim(east[0] / _KM, east[-1] / _KM)
+    axes.set_ylim(north[0] / _KM, north[-1] / _KM)
+    axes.set_aspect("equal", adjustable="box")
+    axes.set_xlabel("east (km)")
+    axes.set_ylabel("north (km)")
+    axes.legend(loc="upper center", bbox_to_anchor=(0.5, -0.08), ncols=2, fontsize="small", frameon=False)
+    axes.set_title(f"{plan.method}: {len(candidates)} homotopy class(es), length {plan.length / _KM:.3g} km",
+                   fontsize="medium")
+    return fig
+
+
+def candidates_png(plan: Any, out: Path) -> Path:
+    """Draw :func:`candidates_figure` to a PNG file (through ``<out>.partial``); returns ``out``.
+
+    Raises
+    ------
+    sim.logs.files.OutputError
+        The file could not be written: nothing is left under either name.
+    """
+    out = Path(out)
+    fig = candidates_figure(plan)
+    with atomic_output(out) as stream:
         fig.savefig(stream, format="png")
     return out
