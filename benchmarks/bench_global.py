@@ -1,0 +1,132 @@
+"""Benchmark: the global planner (guidance.global_planner) against scikit-fmm alone and direct multi-starts.
+
+On the same problems, side by side (CPU time, cost):
+
+* **fmm-281**: scikit-fmm alone on a 281 x 281 grid over the planner's region, the grid optimum's
+  path (gradient descent of the travel times) costed exactly; no length constraint is enforced
+  beyond the weight that meets it on the grid;
+* **direct x20**: the best of 20 seeded multi-starts of the direct method (random smooth starting
+  shapes refined by ``guidance.direct.plan_along``, N doubled to 1e-6);
+* **global**: ``plan_global`` with its defaults.
+
+Targets: two radars in under 0.5 s; a 10-radar field with a budget in under 2 s and at least 10 times
+faster than the 20 multi-starts it must match. Then the acceptance sweep over seeded random fields of
+3-10 radars (budgets 1.1-2 x the distance): global's cost never more than 1e-4 above the best of 20
+multi-starts, and how often it is strictly better. The sweep's size is ``ROSEFLY_BENCH_FIELDS`` (50 by
+default; each field costs about a minute of CPU, so the default sweep takes most of an hour).
+The multi-starts and the global plans are single runs (each takes seconds): the ratios are of CPU
+times measured in this run, one after the other, not medians of pairs.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import time
+
+import numpy as np
+
+__all__ = ["main", "random_field", "multi_start", "fmm_alone"]
+
+_TWO_RADAR_TARGET = 0.5   # s
+_FIELD_TARGET = 2.0       # s
+_SPEEDUP_TARGET = 10.0
+_MATCH = 1e-4             # relative
+_STARTS = 20
+
+
+def random_field(seed: int, count: int | None = None):
+    """Seeded radars between start (0, 0) and goal (1, 0) and a budget of 1.1-2 times the distance."""
+    from rosefly import guidance
+
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(3, 11)) if count is None else count
+    threats = [guidance.Radar(float(x), float(y), power=float(p)) for x, y, p in
+               zip(rng.uniform(0.1, 0.9, n), rng.uniform(-0.35, 0.35, n), rng.uniform(0.5, 2.0, n) * 1e-3)]
+    return guidance.PlanningProblem((0.0, 0.0), (1.0, 0.0), threats, max_length=float(rng.uniform(1.1, 2.0)))
+
+
+def multi_start(problem, starts: int = _STARTS, seed: int = 0):
+    """The cheapest of ``starts`` direct solves from seeded random shapes (straight line plus sine modes)."""
+    from rosefly import guidance
+    from rosefly.guidance.direct import plan_along
+
+    rng = np.random.default_rng(seed)
+    tau = np.linspace(0.0, 1.0, 41)
+    half_width = 0.5 * math.sqrt(problem.max_length**2 - problem.distance**2)
+    axis = (np.asarray(problem.goal) - problem.start) / problem.distance
+    normal = np.array([-axis[1], axis[0]])
+    best = None
+    for _ in range(starts):
+        offset = sum(rng.uniform(-1.0, 1.0) * half_width / k * np.sin(k * math.pi * tau) for k in (1, 2, 3))
+        guide = np.asarray(problem.start) + np.outer(tau * problem.distance, axis) + np.outer(offset, normal)
+        try:
+            p = plan_along(problem, guide)
+        except guidance.PlanningError:
+            continue
+        if best is None or p.cost < best.cost:
+            best = p
+    return best
+
+
+def fmm_alone(problem, points: int = 281) -> tuple[float, float]:
+    """scikit-fmm alone at ``points`` per side: the exact exposure and length of its grid optimum's path."""
+    from rosefly import guidance
+    from rosefly.guidance import global_planner as gp
+
+    region = gp._region(problem)
+    grid = gp._grid(problem, region, points)
+    fields, _ = gp._budget_weight(grid, problem)
+    i, j = fields.best_node()
+    path = fields.path_through(grid, np.array([grid.u[i], grid.v[j]]))
+    return guidance.path_exposure(path, problem.threats), guidance.path_length(path)
+
+
+def _cpu(function):
+    start = time.process_time()
+    value = function()
+    return time.process_time() - start, value
+
+
+def main() -> None:
+    """Print the side-by-side table, the targets and the acceptance sweep."""
+    from rosefly import guidance
+    from rosefly.guidance.global_planner import plan_global
+
+    print("bench_global: guidance.global_planner (CPU time, single runs)")
+    two = guidance.PlanningProblem((-10e3, 0.0), (10e3, 0.0), [guidance.Radar(0.0, 4e3), guidance.Radar(0.0, -4e3)],
+                                   max_length=30e3)
+    field = random_field(10, count=10)
+    for name, problem, target in (("two radars, budget 1.5 d", two, _TWO_RADAR_TARGET),
+                                  ("10 radars, seeded field 10", field, _FIELD_TARGET)):
+        t_fmm, (c_fmm, l_fmm) = _cpu(lambda: fmm_alone(problem))
+        t_global, p = _cpu(lambda: plan_global(problem))
+        t_multi, m = _cpu(lambda: multi_start(problem))
+        print(f"  {name} (budget {problem.max_length:.6g}):")
+        print(f"    fmm-281     cost {c_fmm:.9g}  length {l_fmm:.6g}  {t_fmm:7.2f} s  "
+              f"(cost {c_fmm / p.cost - 1:+.2%} vs global)")
+        print(f"    direct x20  cost {m.cost:.9g}  {t_multi:7.2f} s")
+        print(f"    global      cost {p.cost:.9g}  {t_global:7.2f} s  classes {len(p.candidates)}; "
+              f"target < {target:g} s: {t_global / target:.2f} x target; speed-up over direct x20 "
+              f"{t_multi / t_global:.1f} (target >= {_SPEEDUP_TARGET:g}); global - best multi-start "
+              f"{p.cost / m.cost - 1:+.2e} relative")
+    count = int(os.environ.get("ROSEFLY_BENCH_FIELDS", "50"))
+    better = worse = 0
+    worst = -math.inf
+    for seed in range(count):
+        problem = random_field(seed)
+        p = plan_global(problem)
+        m = multi_start(problem, seed=seed)
+        gap = p.cost / m.cost - 1.0
+        worst = max(worst, gap)
+        better += gap < -1e-6
+        worse += gap > _MATCH
+        print(f"    field {seed:2d}: {len(problem.threats):2d} radars, budget {problem.max_length:.3f}: "
+              f"global - best of {_STARTS} = {gap:+.2e}", flush=True)
+    if count:
+        print(f"  sweep of {count} fields: global above the best multi-start by > {_MATCH:g} in {worse}, strictly "
+              f"better (by > 1e-6) in {better}; largest excess {worst:+.2e}")
+
+
+if __name__ == "__main__":
+    main()
