@@ -51,10 +51,11 @@ REPORT_COLUMNS = (Column("vehicle", "name"), Column("aircraft", "aircraft"), Col
 BATCH_COLUMNS = (Column("scenario", "scenario"),) + REPORT_COLUMNS
 
 
-def _plan_rows(scenario: Scenario) -> list[dict[str, object]]:
+def _plan_rows(scenario: Scenario, plans: list | None = None) -> list[dict[str, object]]:
     from .scenario import plan_vehicle
 
-    return [{"vehicle": spec.name, **plan_vehicle(scenario, i).summary()} for i, spec in enumerate(scenario.vehicles)]
+    plans = plans or [plan_vehicle(scenario, i) for i in range(len(scenario.vehicles))]
+    return [{"vehicle": spec.name, **p.summary()} for spec, p in zip(scenario.vehicles, plans)]
 
 
 def _with_degrees(row: dict[str, object]) -> dict[str, object]:
@@ -75,7 +76,15 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     if args.curve and len(scenario.threats) != 1:  # before planning: the direct method can take seconds
         raise ScenarioError(scenario.source, "threats", "--curve draws the cost-length curve J*(L) around exactly "
                             f"one threat; the scenario has {len(scenario.threats)}")
-    rows = _plan_rows(scenario)
+    from .scenario import plan_vehicle
+
+    plans = [plan_vehicle(scenario, i) for i in range(len(scenario.vehicles))]
+    rows = _plan_rows(scenario, plans)
+    if args.candidates:
+        from .reports.pictures import candidates_png
+
+        for spec, p in zip(scenario.vehicles, plans):
+            print(f"picture: {candidates_png(p, Path(args.out) / f'{scenario.name}-{spec.name}-candidates.png')}")
     if args.curve:
         from .reports.curves import write_cost_length_curves
 
@@ -218,7 +227,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("scenario", type=Path)
     p.add_argument("--json", action="store_true", help="print JSON instead of a table")
     p.add_argument("--curve", action="store_true", help="also print and draw the cost-length curve J*(L)")
-    p.add_argument("--out", default="logs/curves", help="folder for --curve pictures (default logs/curves)")
+    p.add_argument("--candidates", action="store_true",
+                   help="also draw each plan among its alternatives (exposure field, every homotopy class found)")
+    p.add_argument("--out", default="logs/curves",
+                   help="folder for --curve and --candidates pictures (default logs/curves)")
     p.set_defaults(run=_cmd_plan)
 
     p = sub.add_parser("fly", help="fly one scenario and report planned against realised exposure")
