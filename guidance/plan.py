@@ -69,8 +69,10 @@ class Plan:
     solution : object
         The planner's own result: a :class:`~rosefly.guidance.closed_form.SingleThreatSolution` for a
         closed-form plan, a :class:`~rosefly.guidance.constrained.ConstrainedSolution` for a constrained
-        one, a :class:`~rosefly.guidance.direct.DirectSolution` for a direct one; None where there is
-        none (the straight segment of a length equal to the distance).
+        one, a :class:`~rosefly.guidance.direct.DirectSolution` for a direct one, a
+        :class:`~rosefly.guidance.global_planner.GlobalSolution` (grid, through-cost, region) for a
+        global one; None where there is none (the straight segment of a length equal to the
+        distance).
     converged : bool
         False when the planner stopped before meeting its tolerance (the plan may be sub-optimal).
     message : str
