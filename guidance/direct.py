@@ -291,14 +291,15 @@ def _make_family(problem: _Problem, segments: int, smooth: bool, samples: int) -
 class _Objective:
     """Exposure, length and range constraints of a family, with gradients, cached per ``x``."""
 
-    def __init__(self, problem: _Problem, family: _Family, cost_scale: float) -> None:
+    def __init__(self, problem: _Problem, family: _Family, cost_scale: float, batched: bool = False) -> None:
         self.problem, self.family, self.cost_scale = problem, family, cost_scale
         self._key: bytes | None = None
-        # Threats of one kind are integrated in one call, as unit threats at the origin seen from
-        # the path shifted to each (NumPy's per-call overhead, not the arithmetic, dominated a loop
-        # over ten threats); the exposure is linear in power.
+        # batched: threats of one kind are integrated in one call, as unit threats at the origin seen
+        # from the path shifted to each (NumPy's per-call overhead, not the arithmetic, dominated a loop
+        # over ten threats: 1.45x faster); the exposure is linear in power. It rounds differently, so
+        # only plan_along uses it: the other direct plans stay as they were.
         self._groups = []
-        for kind in dict.fromkeys(type(t) for t in problem.threats):
+        for kind in dict.fromkeys(type(t) for t in problem.threats) if batched else ():
             members = [t for t in problem.threats if type(t) is kind]
             self._groups.append((kind(0.0, 0.0), np.array([t.position for t in members])[:, None, :],
                                  np.array([t.power for t in members])[:, None]))
@@ -309,6 +310,11 @@ class _Objective:
             return
         p, slope = self.family.vertices(x)
         cost, grad = 0.0, np.zeros_like(p)
+        for threat in () if self._groups else self.problem.threats:
+            value, d_start, d_end = segment_exposure_gradient(p[:-1], p[1:], threat)
+            cost += float(np.sum(value))
+            grad[:-1] += d_start
+            grad[1:] += d_end
         for unit_threat, positions, powers in self._groups:
             value, d_start, d_end = segment_exposure_gradient(p[:-1] - positions, p[1:] - positions, unit_threat)
             cost += float(np.sum(value * powers))
@@ -401,12 +407,13 @@ def _length_multiplier(problem: _Problem, objective: _Objective, x: np.ndarray, 
     return float(coefficients[0]) / problem.scale
 
 
-def _solve(problem: _Problem, family: _Family, x0: np.ndarray) -> tuple[np.ndarray, object, _Objective]:
+def _solve(problem: _Problem, family: _Family, x0: np.ndarray,
+           batched: bool = False) -> tuple[np.ndarray, object, _Objective]:
     x0 = np.clip(x0, family.lower, family.upper)
-    scale_objective = _Objective(problem, family, 1.0)
+    scale_objective = _Objective(problem, family, 1.0, batched)
     start_cost = scale_objective.fun(x0)
     cost_scale = start_cost if math.isfinite(start_cost) and 0.0 < start_cost < 1e299 else 1.0
-    objective = _Objective(problem, family, cost_scale)
+    objective = _Objective(problem, family, cost_scale, batched)
     vertices = family.base.shape[0]
     # Range constraints on a subset of the vertices (a few per knot interval), and then on every
     # vertex found outside (constraint generation): SLSQP slows down badly with thousands.
@@ -527,13 +534,13 @@ def _candidate_problems(problem: _Problem) -> list[_Problem]:
     return [problem, *polar]
 
 
-def _best_start(problem: _Problem, family: _Family,
-                guesses: list[np.ndarray]) -> tuple[DirectSolution, np.ndarray]:
+def _best_start(problem: _Problem, family: _Family, guesses: list[np.ndarray],
+                batched: bool = False) -> tuple[DirectSolution, np.ndarray]:
     """Solve from every guess; the feasible solution of least cost and its knot values."""
     best: tuple[float, np.ndarray, object, _Objective] | None = None
     iterations = 0
     for x0 in guesses:
-        x, result, objective = _solve(problem, family, x0)
+        x, result, objective = _solve(problem, family, x0, batched)
         iterations += int(result.nit)
         if _feasible(problem, objective, x) and (best is None or objective.cost < best[0]):
             best = (objective.cost, x, result, objective)
@@ -856,12 +863,12 @@ def plan_along(problem: PlanningProblem, guide: ArrayLike, *, method: str = METH
     # of the sampling changes)
     coarse = min(samples, coarse_samples or samples)
     family = _guide_family(base, curve, initial_segments, coarse)
-    solution, x = _best_start(base, family, [np.zeros(initial_segments - 1)])
+    solution, x = _best_start(base, family, [np.zeros(initial_segments - 1)], batched=True)
     iterations, refinements, converged, change = solution.iterations, 0, False, math.inf
     while 2 * family.segments <= max_segments:
         finer = _guide_family(base, curve, 2 * family.segments, coarse)
         try:
-            refined, x_refined = _best_start(base, finer, [_refined_guess(family, x, finer)])
+            refined, x_refined = _best_start(base, finer, [_refined_guess(family, x, finer)], batched=True)
         except PlanningError:  # a finer solve failed: keep the last (converged = False)
             break
         iterations += refined.iterations
@@ -874,7 +881,7 @@ def plan_along(problem: PlanningProblem, guide: ArrayLike, *, method: str = METH
     if coarse < samples:
         final = _guide_family(base, curve, family.segments, samples)
         try:
-            solution, x = _best_start(base, final, [x])
+            solution, x = _best_start(base, final, [x], batched=True)
             iterations += solution.iterations
         except PlanningError:
             pass  # keep the coarsely sampled path: its cost is still exact

@@ -970,7 +970,7 @@ def test_usage_errors_exit_2(argv, message):
 
 
 @pytest.mark.parametrize(("command", "options"), [
-    ("plan", ["--json", "--curve", "--out OUT"]),
+    ("plan", ["--candidates", "--json", "--curve", "--out OUT"]),
     ("fly", ["--json", "--logs LOGS", "--replay"]),
     ("batch", ["-j JOBS, --jobs JOBS", "--json", "--logs LOGS", "--replay", "--no-report", "--resume"]),
     ("replay", ["-o OUTPUT, --output OUTPUT", "--spawn"]),
