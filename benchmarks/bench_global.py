@@ -104,7 +104,7 @@ def main() -> None:
         t_multi, m = _cpu(lambda: multi_start(problem))
         print(f"  {name} (budget {problem.max_length:.6g}):")
         print(f"    fmm-281     cost {c_fmm:.9g}  length {l_fmm:.6g}  {t_fmm:7.2f} s  "
-              f"(cost {c_fmm / p.cost - 1:+.2%} vs global)")
+              f"(cost {c_fmm / p.cost - 1:+.2e} relative to global)")
         print(f"    direct x20  cost {m.cost:.9g}  {t_multi:7.2f} s")
         print(f"    global      cost {p.cost:.9g}  {t_global:7.2f} s  classes {len(p.candidates)}; "
               f"target < {target:g} s: {t_global / target:.2f} x target; speed-up over direct x20 "

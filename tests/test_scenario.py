@@ -330,7 +330,9 @@ SHIPPED = ["radar_symmetric", "radar_symmetric_open_loop", "radar_asymmetric", "
            "radar_asymmetric_ov10", "two_vehicles"]
 # Shipped files whose vehicles need a numerical planner (chapter V), by planner.
 SHIPPED_NUMERICAL = {"radar_exact_length": "constrained", "radar_130_max_length": "constrained",
-                     "passive_fuel_limit": "constrained", "radar_130_max_range": "direct"}
+                     "passive_fuel_limit": "constrained", "radar_130_max_range": "direct",
+                     "two_radars_between": "global", "two_radars_around": "global", "two_radars_unequal": "global",
+                     "radar_field_global": "global", "radar_field_direct": "direct"}
 
 
 def polar(threat: guidance.Threat, point: tuple[float, float]) -> np.ndarray:
