@@ -11,6 +11,9 @@ dissertation's planners:
 3. ``"global"``: several threats (or a length weight) with a length term or a keep-in range: the
    cheapest homotopy class, found on a grid and refined (:mod:`rosefly.guidance.global_planner`);
 4. ``"direct"``: anything else (one threat with a keep-in range; Sec. 5.2).
+
+``"minimax"`` (Sec. 6.4, :mod:`rosefly.guidance.minimax`) follows ``"direct"``, which accepts every
+well-posed problem: it is reached by name only.
 """
 
 from __future__ import annotations
@@ -19,7 +22,7 @@ from collections.abc import Iterable, Sequence
 
 from numpy.typing import ArrayLike
 
-from . import closed_form_plan, constrained, direct, global_planner
+from . import closed_form_plan, constrained, direct, global_planner, minimax
 from .errors import PlanningError
 from .plan import Plan
 from .problem import PlannerEntry, PlanningProblem, as_problem, check_well_posed
@@ -32,7 +35,7 @@ __all__ = ["PlannerEntry", "METHODS", "AUTO", "planner_names", "register_planner
 AUTO = "auto"
 """The method name that lets :func:`plan` choose."""
 
-_BUILT_IN = (closed_form_plan.ENTRY, constrained.ENTRY, global_planner.ENTRY, direct.ENTRY)
+_BUILT_IN = (closed_form_plan.ENTRY, constrained.ENTRY, global_planner.ENTRY, direct.ENTRY, minimax.ENTRY)
 _REGISTRY: list[PlannerEntry] = list(_BUILT_IN)
 
 
@@ -43,7 +46,7 @@ def planner_names() -> tuple[str, ...]:
 
 METHODS: Sequence[str] = LiveNames(planner_names)
 """Planner names accepted by :func:`plan`: ``"auto"``, ``"closed-form"``, ``"constrained"``, ``"global"``,
-``"direct"`` and any registered later."""
+``"direct"``, ``"minimax"`` and any registered later."""
 
 
 def register_planner(entry: PlannerEntry) -> PlannerEntry:

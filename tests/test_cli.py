@@ -854,7 +854,8 @@ def test_replay_bad_input_exits_2(workspace, flown):
 FIGURE_SIZES = {  # px at 100 dpi: the sizes sim.figures draws them at, in the order it writes them
     "radar_paths.png": (1000, 900), "radar_r_max.png": (800, 550), "radar_length.png": (800, 550),
     "passive_paths.png": (1000, 900), "radar_versus_passive.png": (1300, 500),
-    "constrained_paths.png": (1200, 700), "cost_length.png": (800, 550)}
+    "constrained_paths.png": (1200, 700), "cost_length.png": (800, 550),
+    "two_radar_decision.png": (1200, 500), "two_radar_classes.png": (1200, 500), "minimax_paths.png": (800, 550)}
 FAMILY_COLOURS = ((31, 119, 180), (255, 127, 14), (44, 160, 44), (214, 39, 40))  # tab: blue, orange, green, red
 
 
@@ -873,7 +874,7 @@ def test_figures_are_written_with_content(workspace):
         rgb = pixels(out / name)
         for colour in FAMILY_COLOURS:
             assert colour_pixels(rgb, colour) > 100, (name, colour)
-    # Different figures, not one drawn seven times.
+    # Different figures, not one drawn ten times.
     assert len({(out / name).read_bytes() for name in FIGURE_SIZES}) == len(FIGURE_SIZES)
 
 
@@ -1051,7 +1052,7 @@ def console(workspace: Path, flown: dict[str, Any], batch: dict[str, Any]) -> di
 def test_console_usage_error_exit_2(console):
     done = console["no_command"]
     assert done.returncode == 2 and done.stdout == ""
-    assert "usage: rosefly [-h] {plan,fly,batch,replay,figures,regress} ..." in done.stderr
+    assert "usage: rosefly [-h] {plan,fly,batch,campaign,replay,figures,regress} ..." in done.stderr
     assert "the following arguments are required: command" in done.stderr
 
 
