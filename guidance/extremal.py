@@ -474,7 +474,7 @@ def plan_extremal(start: PlanningProblem | ArrayLike, goal: ArrayLike | None = N
         distance); a ``max_range`` is not handled (use the direct method).
     """
     problem = as_problem(start, goal, threats, max_length=max_length, length=length, max_range=max_range)
-    check_well_posed(problem)
+    check_well_posed(problem, local=True)  # a local extremal from the guess: no global minimiser needed
     if problem.max_range is not None:
         raise PlanningError("the extremal planner does not handle max_range (a keep-in range); use the direct "
                             "method", field="max_range")

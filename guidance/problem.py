@@ -229,8 +229,12 @@ def as_problem(start: PlanningProblem | ArrayLike, goal: ArrayLike | None = None
     return PlanningProblem(start, goal, threats, **constraints)
 
 
-def check_well_posed(problem: PlanningProblem) -> None:
+def check_well_posed(problem: PlanningProblem, *, local: bool = False) -> None:
     """Raise when no path at all solves ``problem``; cheap (no planner runs).
+
+    ``local=True`` is for planners that refine a given guess to a local extremal (the
+    Euler-Lagrange boundary-value problem): they need no global minimiser, so several threats
+    without a length term or bound are allowed.
 
     Raises
     ------
@@ -267,7 +271,7 @@ def check_well_posed(problem: PlanningProblem) -> None:
                         f"the {name} is {r:.6g} m from the {t.label} at ({t.east:g}, {t.north:g}) m, beyond "
                         f"max_range = {problem.max_range:.6g} m (the path must stay within max_range of every "
                         "threat)", field="max_range")
-    if len(problem.threats) > 1 and not (problem.bounded or problem.has_length_term):
+    if len(problem.threats) > 1 and not (problem.bounded or problem.has_length_term or local):
         raise PlanningError(
             f"{len(problem.threats)} threats and no length term or bound: a minimum-exposure path need not exist "
             "(for two radars at (0, 0) and (1, 0), start (-0.5, -0.5) and goal (0.5, 0.5) ever wider detours "

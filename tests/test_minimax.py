@@ -51,12 +51,12 @@ def test_one_threat_minimax_is_the_one_threat_optimum():
 
 def test_registry_reaches_it_by_name_only():
     problem = g.PlanningProblem(A, B, TWO, max_length=1.5)
-    assert g.check_problem(problem) == "direct"
+    assert g.check_problem(problem) == "global"  # auto: the global planner for several threats
     assert g.check_problem(problem, "minimax") == "minimax"
     assert g.plan(problem, method="minimax").method == "minimax"
 
 
-@pytest.mark.parametrize("kwargs, match", [({}, "needs a length budget"), ({"length": 1.5}, "not an exact length"),
+@pytest.mark.parametrize("kwargs, match", [({}, "Add a length term"), ({"length": 1.5}, "not an exact length"),
                                            ({"max_range": 3.0}, "does not take max_range")])
 def test_problems_it_does_not_take(kwargs, match):
     with pytest.raises(g.PlanningError, match=match) as info:
