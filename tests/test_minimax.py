@@ -61,7 +61,8 @@ def test_registry_reaches_it_by_name_only():
 def test_problems_it_does_not_take(kwargs, match):
     with pytest.raises(g.PlanningError, match=match) as info:
         g.plan(g.PlanningProblem(A, B, TWO, **kwargs), method="minimax")
-    assert info.value.field == "method"
+    # no budget at all: the problem is not well posed, before any planner (field None)
+    assert info.value.field == (None if not kwargs else "method")
 
 
 @pytest.mark.parametrize("step", [0.0, -1.0, math.nan, math.inf])
