@@ -16,11 +16,12 @@ from .extremal import ExtremalSolution, plan_extremal, solve_extremal
 from .exposure import (arc_length, cumulative_exposure, path_exposure, path_length, segment_exposure,
                        segment_exposure_gradient)
 from .frame import ThreatFrame, wrap_angle
+from .global_planner import GlobalSolution, homotopy_class, plan_global
 from .heading_laws import CourseCommand, FeedbackHeadingLaw, OpenLoopHeadingLaw, heading_law
 from .minimax import plan_minimax
 from .laws import LAW_NAMES, GuidanceLaw, LawState, build_law, law_names, register_law, unregister_law
 from .path_follower import FollowerCommand, PathFollower
-from .plan import Plan
+from .plan import HomotopyClass, Plan
 from .planners import METHODS, check_problem, plan, planner_names, register_planner, unregister_planner
 from .problem import PlannerEntry, PlanningProblem
 from .rendezvous import RendezvousError, RendezvousPlan, rendezvous
@@ -43,6 +44,7 @@ __all__ = [
     "plan_closed_form", "plan_constrained", "constrained_extremal", "cost_length_curve", "length_bounds",
     "ConstrainedSolution", "CostLengthCurve", "plan_direct", "solve_direct", "DirectSolution",
     "rendezvous", "RendezvousPlan", "RendezvousError",
+    "plan_global", "GlobalSolution", "HomotopyClass", "homotopy_class",
     "ExtremalSolution", "plan_extremal", "solve_extremal", "plan_minimax",
     "bisector_costs", "decision_variable", "ApolloniusCircle", "apollonius_circle", "arc_cost",
     "decision_variable_unequal", "critical_angle", "break_even_angle", "ClassCurve", "class_cost_length_curve",

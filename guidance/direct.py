@@ -55,10 +55,10 @@ from .errors import PlanningError, PlanningWarning
 from .exposure import segment_exposure, segment_exposure_gradient
 from .frame import ThreatFrame, course_of_direction
 from .plan import Plan, polyline_plan
-from .problem import PlannerEntry, PlanningProblem, as_problem, require
+from .problem import PlannerEntry, PlanningProblem, as_problem, check_well_posed, require
 from .threats import Threat
 
-__all__ = ["DirectSolution", "solve_direct", "plan_direct", "DEFAULT_TOLERANCE", "DEFAULT_SAMPLES", "METHOD",
+__all__ = ["DirectSolution", "solve_direct", "plan_direct", "plan_along", "GUIDE_POINTS", "DEFAULT_TOLERANCE", "DEFAULT_SAMPLES", "METHOD",
            "ENTRY", "accepts", "solve"]
 
 METHOD = "direct"
@@ -167,6 +167,13 @@ class _Problem:
     theta_f: float
     r0: float
     rf: float
+    length_weight: float = 0.0  # normalised: exposure per unit normalised length (w * scale)
+
+    @property
+    def unbounded(self) -> bool:
+        """No length term and no range bound: the optimum may run away towards infinity."""
+        return (self.max_length is None and self.length is None and self.max_range is None
+                and self.length_weight == 0.0)
 
     def to_physical(self, points: np.ndarray) -> np.ndarray:
         return self.origin + self.scale * points
@@ -284,9 +291,18 @@ def _make_family(problem: _Problem, segments: int, smooth: bool, samples: int) -
 class _Objective:
     """Exposure, length and range constraints of a family, with gradients, cached per ``x``."""
 
-    def __init__(self, problem: _Problem, family: _Family, cost_scale: float) -> None:
+    def __init__(self, problem: _Problem, family: _Family, cost_scale: float, batched: bool = False) -> None:
         self.problem, self.family, self.cost_scale = problem, family, cost_scale
         self._key: bytes | None = None
+        # batched: threats of one kind are integrated in one call, as unit threats at the origin seen
+        # from the path shifted to each (NumPy's per-call overhead, not the arithmetic, dominated a loop
+        # over ten threats: 1.45x faster); the exposure is linear in power. It rounds differently, so
+        # only plan_along uses it: the other direct plans stay as they were.
+        self._groups = []
+        for kind in dict.fromkeys(type(t) for t in problem.threats) if batched else ():
+            members = [t for t in problem.threats if type(t) is kind]
+            self._groups.append((kind(0.0, 0.0), np.array([t.position for t in members])[:, None, :],
+                                 np.array([t.power for t in members])[:, None]))
 
     def evaluate(self, x: np.ndarray) -> None:
         key = x.tobytes()
@@ -294,11 +310,16 @@ class _Objective:
             return
         p, slope = self.family.vertices(x)
         cost, grad = 0.0, np.zeros_like(p)
-        for threat in self.problem.threats:
+        for threat in () if self._groups else self.problem.threats:
             value, d_start, d_end = segment_exposure_gradient(p[:-1], p[1:], threat)
             cost += float(np.sum(value))
             grad[:-1] += d_start
             grad[1:] += d_end
+        for unit_threat, positions, powers in self._groups:
+            value, d_start, d_end = segment_exposure_gradient(p[:-1] - positions, p[1:] - positions, unit_threat)
+            cost += float(np.sum(value * powers))
+            grad[:-1] += np.sum(d_start * powers[..., None], axis=0)
+            grad[1:] += np.sum(d_end * powers[..., None], axis=0)
         d = np.diff(p, axis=0)
         seg = np.hypot(d[:, 0], d[:, 1])
         unit = d / np.where(seg > 0.0, seg, 1.0)[:, None]
@@ -311,12 +332,14 @@ class _Objective:
         self._key = key
 
     def fun(self, x: np.ndarray) -> float:
+        # min integral (G + w) ds: the exposure plus the length weight times the length
         self.evaluate(x)
-        return self.cost / self.cost_scale if math.isfinite(self.cost) else 1e300
+        value = self.cost + self.problem.length_weight * self.length
+        return value / self.cost_scale if math.isfinite(value) else 1e300
 
     def jac(self, x: np.ndarray) -> np.ndarray:
         self.evaluate(x)
-        g = self.cost_gradient / self.cost_scale
+        g = (self.cost_gradient + self.problem.length_weight * self.length_gradient) / self.cost_scale
         return g if np.all(np.isfinite(g)) else np.zeros_like(g)
 
     def length_value(self, x: np.ndarray) -> float:
@@ -384,12 +407,13 @@ def _length_multiplier(problem: _Problem, objective: _Objective, x: np.ndarray, 
     return float(coefficients[0]) / problem.scale
 
 
-def _solve(problem: _Problem, family: _Family, x0: np.ndarray) -> tuple[np.ndarray, object, _Objective]:
+def _solve(problem: _Problem, family: _Family, x0: np.ndarray,
+           batched: bool = False) -> tuple[np.ndarray, object, _Objective]:
     x0 = np.clip(x0, family.lower, family.upper)
-    scale_objective = _Objective(problem, family, 1.0)
+    scale_objective = _Objective(problem, family, 1.0, batched)
     start_cost = scale_objective.fun(x0)
     cost_scale = start_cost if math.isfinite(start_cost) and 0.0 < start_cost < 1e299 else 1.0
-    objective = _Objective(problem, family, cost_scale)
+    objective = _Objective(problem, family, cost_scale, batched)
     vertices = family.base.shape[0]
     # Range constraints on a subset of the vertices (a few per knot interval), and then on every
     # vertex found outside (constraint generation): SLSQP slows down badly with thousands.
@@ -472,7 +496,7 @@ def _normalised(problem: PlanningProblem) -> _Problem:
     out = _Problem(origin=s, scale=scale, goal=(f - s) / scale, threats=normalised,
                    max_length=div(problem.max_length), length=div(problem.length),
                    max_range=div(problem.max_range), family="lateral", polar_threat=None, frame=None,
-                   theta_f=0.0, r0=0.0, rf=0.0)
+                   theta_f=0.0, r0=0.0, rf=0.0, length_weight=(problem.length_weight or 0.0) * scale)
     if len(normalised) == 1:
         polar = _polar_problem(out, 0)
         if polar.theta_f >= _MIN_POLAR_ANGLE:
@@ -496,7 +520,7 @@ def _candidate_problems(problem: _Problem) -> list[_Problem]:
     """
     if len(problem.threats) == 1:
         return [problem]
-    unbounded = problem.max_length is None and problem.length is None and problem.max_range is None
+    unbounded = problem.unbounded
     polar = []
     for i, threat in enumerate(problem.threats):
         candidate = _polar_problem(problem, i)
@@ -510,13 +534,13 @@ def _candidate_problems(problem: _Problem) -> list[_Problem]:
     return [problem, *polar]
 
 
-def _best_start(problem: _Problem, family: _Family,
-                guesses: list[np.ndarray]) -> tuple[DirectSolution, np.ndarray]:
+def _best_start(problem: _Problem, family: _Family, guesses: list[np.ndarray],
+                batched: bool = False) -> tuple[DirectSolution, np.ndarray]:
     """Solve from every guess; the feasible solution of least cost and its knot values."""
     best: tuple[float, np.ndarray, object, _Objective] | None = None
     iterations = 0
     for x0 in guesses:
-        x, result, objective = _solve(problem, family, x0)
+        x, result, objective = _solve(problem, family, x0, batched)
         iterations += int(result.nit)
         if _feasible(problem, objective, x) and (best is None or objective.cost < best[0]):
             best = (objective.cost, x, result, objective)
@@ -563,7 +587,7 @@ def _refined_guess(family: _Family, x: np.ndarray, new_family: _Family) -> np.nd
 def solve_direct(start: ArrayLike, goal: ArrayLike, threats: Threat | Iterable[Threat], segments: int, *,
                  max_length: float | None = None, length: float | None = None,
                  max_range: float | None = None, smooth: bool = False,
-                 samples: int = DEFAULT_SAMPLES) -> DirectSolution:
+                 samples: int = DEFAULT_SAMPLES, length_weight: float | None = None) -> DirectSolution:
     """Direct solve with a fixed number of pieces ``N`` (Sec. 5.2).
 
     Parameters
@@ -583,6 +607,8 @@ def solve_direct(start: ArrayLike, goal: ArrayLike, threats: Threat | Iterable[T
         through the knots, sampled as ``samples`` segments.
     samples : int
         Segments of a smooth path (at least ``4 N`` are used).
+    length_weight : float, optional
+        Exposure per metre added to the integrand (``integral (G + w) ds``).
 
     Returns
     -------
@@ -604,7 +630,8 @@ def solve_direct(start: ArrayLike, goal: ArrayLike, threats: Threat | Iterable[T
         raise PlanningError(f"segments must be an integer >= 2, got {segments!r}")
     if not isinstance(samples, (int, np.integer)) or samples < 2:
         raise PlanningError(f"samples must be an integer >= 2, got {samples!r}")
-    posed = PlanningProblem(start, goal, threats, max_length=max_length, length=length, max_range=max_range)
+    posed = PlanningProblem(start, goal, threats, max_length=max_length, length=length, max_range=max_range,
+                            length_weight=length_weight)
     require(posed, ENTRY)
     _, _, solution, _, iterations = _best_family(_candidate_problems(_normalised(posed)), lambda _: int(segments),
                                                  smooth, int(samples))
@@ -616,7 +643,7 @@ def plan_direct(start: PlanningProblem | ArrayLike, goal: ArrayLike | None = Non
                 max_length: float | None = None, length: float | None = None,
                 max_range: float | None = None, tolerance: float = DEFAULT_TOLERANCE,
                 smooth: bool = True, samples: int = DEFAULT_SAMPLES, initial_segments: int | None = None,
-                max_segments: int = 128) -> Plan:
+                max_segments: int = 128, length_weight: float | None = None) -> Plan:
     """Minimum-exposure plan by the direct method, refined until the cost settles (Eq. 5.2).
 
     Parameters
@@ -648,6 +675,9 @@ def plan_direct(start: PlanningProblem | ArrayLike, goal: ArrayLike | None = Non
         every family is solved at it and only the cheapest is refined.
     max_segments : int
         Largest ``N`` tried; the plan reports ``converged = False`` if the tolerance was not met.
+    length_weight : float, optional
+        Exposure per metre added to the integrand: minimises ``integral (G + w) ds``; the plan's
+        ``cost`` is the exposure alone.
 
     Returns
     -------
@@ -676,7 +706,8 @@ def plan_direct(start: PlanningProblem | ArrayLike, goal: ArrayLike | None = Non
     """
     if not (math.isfinite(tolerance) and tolerance > 0.0):
         raise PlanningError(f"tolerance must be a relative change > 0, got {tolerance!r}")
-    posed = as_problem(start, goal, threats, max_length=max_length, length=length, max_range=max_range)
+    posed = as_problem(start, goal, threats, max_length=max_length, length=length, max_range=max_range,
+                       length_weight=length_weight)
     require(posed, ENTRY)
     problem = _normalised(posed)
     candidates = _candidate_problems(problem)
@@ -704,7 +735,7 @@ def plan_direct(start: PlanningProblem | ArrayLike, goal: ArrayLike | None = Non
         if change < tolerance:
             converged = True
             break
-    unbounded = problem.max_length is None and problem.length is None and problem.max_range is None
+    unbounded = problem.unbounded
     if solution.at_search_bound and unbounded:
         raise PlanningError(
             f"the direct planner's path runs out to the edge of its search region "
@@ -731,6 +762,137 @@ def plan_direct(start: PlanningProblem | ArrayLike, goal: ArrayLike | None = Non
     if math.isfinite(solution.length_multiplier):
         details["lambda"] = solution.length_multiplier
     return polyline_plan(solution.path, posed.threats, METHOD, course=solution.course, details=details,
+                         solution=solution, converged=converged, message=message)
+
+
+def _guide_family(problem: _Problem, curve: CubicSpline, segments: int, samples: int) -> _Family:
+    """Knots moving along the normals of a smooth guide curve ``curve(tau)``, tau in [0, 1] (normalised units).
+
+    The lateral family with the straight start-goal line replaced by the curve: a vertex is
+    ``curve(tau) + y(tau) n(tau)``, ``n`` the unit normal to the left, ``y`` the spline through
+    the knot offsets (zero at both ends).
+    """
+    tau_knots = np.linspace(0.0, 1.0, segments + 1)
+    tau = np.linspace(0.0, 1.0, max(samples, 4 * segments) + 1)
+    spline_fn = CubicSpline(tau_knots, np.eye(segments + 1), axis=0, bc_type="not-a-knot")
+
+    def geometry(t: np.ndarray) -> tuple[np.ndarray, ...]:
+        base, rate, curvature = curve(t), curve(t, 1), curve(t, 2)
+        speed = np.hypot(rate[:, 0], rate[:, 1])
+        unit = rate / speed[:, None]
+        unit_rate = (curvature - np.sum(curvature * unit, axis=1)[:, None] * unit) / speed[:, None]
+        left = np.array([[0.0, -1.0], [1.0, 0.0]])  # a quarter turn counter-clockwise
+        return base, unit @ left.T, rate, unit_rate @ left.T
+
+    base, direction, base_rate, direction_rate = geometry(tau)
+    knot_base, knot_direction, _, _ = geometry(tau_knots)
+    reach = _SEARCH_RADIUS * max([1.0] + [float(np.hypot(*t.position)) for t in problem.threats])
+    return _Family(tau_knots=tau_knots, ends=np.zeros(2), base=base, direction=direction, spline=spline_fn(tau),
+                   spline_rate=spline_fn(tau, 1), base_rate=base_rate, direction_rate=direction_rate,
+                   knot_base=knot_base, knot_direction=knot_direction, k=1, lower=-reach, upper=reach)
+
+
+# A guide path is resampled at this many points equally spaced in arc length before the spline
+# through them: enough to follow a path's bends around threats, few enough that a guide traced on
+# a grid (a staircase at the cell size) gives a curve without wiggles.
+GUIDE_POINTS = 12
+
+
+def _guide_curve(guide: np.ndarray) -> CubicSpline:
+    """The not-a-knot cubic spline through ``GUIDE_POINTS + 1`` points of a polyline, equally spaced in arc length."""
+    s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(guide, axis=0).T))])
+    keep = np.concatenate([[True], np.diff(s) > 0.0])
+    s, guide = s[keep] / s[-1], guide[keep]
+    tau = np.linspace(0.0, 1.0, GUIDE_POINTS + 1)
+    points = np.stack([np.interp(tau, s, guide[:, 0]), np.interp(tau, s, guide[:, 1])], axis=1)
+    return CubicSpline(tau, points, axis=0, bc_type="not-a-knot")
+
+
+def plan_along(problem: PlanningProblem, guide: ArrayLike, *, method: str = METHOD,
+               tolerance: float = DEFAULT_TOLERANCE, samples: int = DEFAULT_SAMPLES, initial_segments: int = 8,
+               max_segments: int = 128, coarse_samples: int | None = 512) -> Plan:
+    """The direct method started from a guide path, in the family of offsets normal to it.
+
+    A global planner finds paths in several homotopy classes on a grid; this refines one of them
+    with exact segment exposure (Sec. 5.2): the guide is smoothed into a spline, the knots move
+    along its normals, ``N`` doubles from ``initial_segments`` until the cost (exposure plus
+    ``length_weight`` times length) changes by less than ``tolerance`` (Eq. 5.2), under the
+    problem's length and range constraints.
+
+    Parameters
+    ----------
+    problem : PlanningProblem
+        Well posed (:func:`~rosefly.guidance.problem.check_well_posed`).
+    guide : array_like, shape (M, 2)
+        East/north polyline from start to goal, m (its end points are replaced by the problem's).
+    method : str
+        The name the plan reports.
+    tolerance, samples, max_segments
+        As for :func:`plan_direct`.
+    initial_segments : int
+        First ``N``.
+    coarse_samples : int or None
+        Spline samples while ``N`` is being settled (None: ``samples`` throughout). At 512 the
+        settled cost is within ~1e-5 of the finely sampled one, whose one final solve from the
+        settled knots then takes few iterations.
+
+    Returns
+    -------
+    Plan
+        ``cost`` the exact exposure of ``path``; ``converged`` False when the tolerance was not met
+        (no warning: the caller compares candidates). Details as :func:`plan_direct`'s, with
+        ``objective`` (exposure plus weight times length).
+
+    Raises
+    ------
+    PlanningError
+        No feasible path found from the guide.
+    """
+    check_well_posed(problem)
+    g = np.array(guide, dtype=float)
+    if g.ndim != 2 or g.shape[0] < 2 or g.shape[1] != 2 or not np.all(np.isfinite(g)):
+        raise PlanningError(f"a guide path must be a finite (M >= 2, 2) array of east/north points, got shape "
+                            f"{g.shape}")
+    base = replace(_normalised(problem), family="along", polar_threat=None, frame=None, theta_f=0.0, r0=0.0, rf=0.0)
+    g = (g - base.origin) / base.scale
+    g[0], g[-1] = 0.0, base.goal
+    curve = _guide_curve(g)
+    objective = (lambda sol: sol.cost + base.length_weight * sol.length / base.scale)
+    # the rounds that settle N sample the spline at min(samples, coarse_samples) points; the last
+    # N is then solved once more at `samples` (warm: the knots have converged, only the chord error
+    # of the sampling changes)
+    coarse = min(samples, coarse_samples or samples)
+    family = _guide_family(base, curve, initial_segments, coarse)
+    solution, x = _best_start(base, family, [np.zeros(initial_segments - 1)], batched=True)
+    iterations, refinements, converged, change = solution.iterations, 0, False, math.inf
+    while 2 * family.segments <= max_segments:
+        finer = _guide_family(base, curve, 2 * family.segments, coarse)
+        try:
+            refined, x_refined = _best_start(base, finer, [_refined_guess(family, x, finer)], batched=True)
+        except PlanningError:  # a finer solve failed: keep the last (converged = False)
+            break
+        iterations += refined.iterations
+        refinements += 1
+        change = abs(objective(refined) - objective(solution)) / abs(objective(refined))
+        family, x, solution = finer, x_refined, refined
+        if change < tolerance:
+            converged = True
+            break
+    if coarse < samples:
+        final = _guide_family(base, curve, family.segments, samples)
+        try:
+            solution, x = _best_start(base, final, [x], batched=True)
+            iterations += solution.iterations
+        except PlanningError:
+            pass  # keep the coarsely sampled path: its cost is still exact
+    message = "" if converged else (f"stopped before converging (relative cost change {change:.2g} > tolerance "
+                                    f"{tolerance:.2g} with {solution.segments} segments)")
+    details = {"segments": solution.segments, "samples": solution.path.shape[0] - 1, "iterations": iterations,
+               "refinements": refinements, "converged": converged, "cost_change": change, "tolerance": tolerance,
+               "objective": objective(solution)}
+    if math.isfinite(solution.length_multiplier):
+        details["lambda"] = solution.length_multiplier
+    return polyline_plan(solution.path, problem.threats, method, course=solution.course, details=details,
                          solution=solution, converged=converged, message=message)
 
 

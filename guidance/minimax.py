@@ -56,6 +56,8 @@ def accepts(problem: PlanningProblem) -> str | None:
     """None when minimax can plan ``problem``: a fuel limit and no keep-in range; else why not."""
     if problem.max_range is not None:
         return f"method {METHOD!r} does not take max_range; use method 'direct'"
+    if problem.length_weight is not None:
+        return f"method {METHOD!r} does not take length_weight; use method 'global' or 'direct'"
     if problem.length is not None:
         return (f"method {METHOD!r} plans with a fuel limit (max_length), not an exact length: its re-planned "
                 "one-threat paths cannot keep an exact total")

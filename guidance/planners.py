@@ -8,7 +8,9 @@ dissertation's planners:
 
 1. ``"closed-form"``: one threat, no constraint active (Theorems 3.3.1 and 4.2.1);
 2. ``"constrained"``: one threat with an active fuel limit or an exact length (ch. V);
-3. ``"direct"``: anything else, several threats or a keep-in range (Sec. 5.2).
+3. ``"global"``: several threats (or a length weight) with a length term or a keep-in range: the
+   cheapest homotopy class, found on a grid and refined (:mod:`rosefly.guidance.global_planner`);
+4. ``"direct"``: anything else (one threat with a keep-in range; Sec. 5.2).
 
 ``"minimax"`` (Sec. 6.4, :mod:`rosefly.guidance.minimax`) follows ``"direct"``, which accepts every
 well-posed problem: it is reached by name only.
@@ -20,7 +22,7 @@ from collections.abc import Iterable, Sequence
 
 from numpy.typing import ArrayLike
 
-from . import closed_form_plan, constrained, direct, minimax
+from . import closed_form_plan, constrained, direct, global_planner, minimax
 from .errors import PlanningError
 from .plan import Plan
 from .problem import PlannerEntry, PlanningProblem, as_problem, check_well_posed
@@ -33,7 +35,7 @@ __all__ = ["PlannerEntry", "METHODS", "AUTO", "planner_names", "register_planner
 AUTO = "auto"
 """The method name that lets :func:`plan` choose."""
 
-_BUILT_IN = (closed_form_plan.ENTRY, constrained.ENTRY, direct.ENTRY, minimax.ENTRY)
+_BUILT_IN = (closed_form_plan.ENTRY, constrained.ENTRY, global_planner.ENTRY, direct.ENTRY, minimax.ENTRY)
 _REGISTRY: list[PlannerEntry] = list(_BUILT_IN)
 
 
@@ -43,8 +45,8 @@ def planner_names() -> tuple[str, ...]:
 
 
 METHODS: Sequence[str] = LiveNames(planner_names)
-"""Planner names accepted by :func:`plan`: ``"auto"``, ``"closed-form"``, ``"constrained"``, ``"direct"``,
-``"minimax"`` and any registered later."""
+"""Planner names accepted by :func:`plan`: ``"auto"``, ``"closed-form"``, ``"constrained"``, ``"global"``,
+``"direct"``, ``"minimax"`` and any registered later."""
 
 
 def register_planner(entry: PlannerEntry) -> PlannerEntry:
@@ -158,7 +160,7 @@ def check_problem(problem: PlanningProblem, method: str = AUTO) -> str:
 def plan(start: PlanningProblem | ArrayLike, goal: ArrayLike | None = None,
          threats: Threat | Iterable[Threat] | None = None, *, method: str = AUTO,
          max_length: float | None = None, length: float | None = None,
-         max_range: float | None = None) -> Plan:
+         max_range: float | None = None, length_weight: float | None = None) -> Plan:
     """Plan a minimum-exposure path: ``plan(problem, method=...)`` or ``plan(start, goal, threats, ...)``.
 
     Parameters
@@ -173,7 +175,8 @@ def plan(start: PlanningProblem | ArrayLike, goal: ArrayLike | None = None,
     method : str
         ``"auto"`` picks the first registered planner that accepts the problem: the closed form
         for one threat when no constraint is active, ``"constrained"`` for one threat with an
-        active length constraint, ``"direct"`` for several threats or a range constraint. Any
+        active length constraint, ``"global"`` for several threats, ``"direct"`` for one threat
+        with a range constraint. Any
         other name of :data:`METHODS` forces that planner.
     max_length : float, optional
         Fuel limit: the plan is no longer than this, m (the direct method holds it to 1e-8
@@ -182,6 +185,9 @@ def plan(start: PlanningProblem | ArrayLike, goal: ArrayLike | None = None,
         Exact path length (arrival time times speed), m.
     max_range : float, optional
         Keep-in: the path stays within this distance of every threat, m (Sec. 5.2.2).
+    length_weight : float, optional
+        Exposure per metre: minimise ``integral (G + length_weight) ds`` (``plan.cost`` stays the
+        exposure).
 
     Returns
     -------
@@ -198,5 +204,6 @@ def plan(start: PlanningProblem | ArrayLike, goal: ArrayLike | None = None,
         Start or goal on a threat, start equal to goal, bad options, or a method that cannot
         solve the problem as posed (see :func:`check_problem`); ``error.field`` names the field.
     """
-    problem = as_problem(start, goal, threats, max_length=max_length, length=length, max_range=max_range)
+    problem = as_problem(start, goal, threats, max_length=max_length, length=length, max_range=max_range,
+                         length_weight=length_weight)
     return planner(check_problem(problem, method)).solve(problem)

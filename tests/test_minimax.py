@@ -51,17 +51,18 @@ def test_one_threat_minimax_is_the_one_threat_optimum():
 
 def test_registry_reaches_it_by_name_only():
     problem = g.PlanningProblem(A, B, TWO, max_length=1.5)
-    assert g.check_problem(problem) == "direct"
+    assert g.check_problem(problem) == "global"  # auto: the global planner for several threats
     assert g.check_problem(problem, "minimax") == "minimax"
     assert g.plan(problem, method="minimax").method == "minimax"
 
 
-@pytest.mark.parametrize("kwargs, match", [({}, "needs a length budget"), ({"length": 1.5}, "not an exact length"),
+@pytest.mark.parametrize("kwargs, match", [({}, "Add a length term"), ({"length": 1.5}, "not an exact length"),
                                            ({"max_range": 3.0}, "does not take max_range")])
 def test_problems_it_does_not_take(kwargs, match):
     with pytest.raises(g.PlanningError, match=match) as info:
         g.plan(g.PlanningProblem(A, B, TWO, **kwargs), method="minimax")
-    assert info.value.field == "method"
+    # no budget at all: the problem is not well posed, before any planner (field None)
+    assert info.value.field == (None if not kwargs else "method")
 
 
 @pytest.mark.parametrize("step", [0.0, -1.0, math.nan, math.inf])
