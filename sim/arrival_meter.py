@@ -24,7 +24,7 @@ import math
 import numpy as np
 
 from .arrival_control import HOLD_TIME, ArrivalControl, schedule_of
-from .meters import MeterContext, Sample, meter_factories, register_meter
+from .meters import MeterContext, NullMeter, Sample, meter_factories, register_meter
 
 __all__ = ["ARRIVAL_COLUMNS", "ArrivalMeter", "arrival_meter", "ensure_registered"]
 
@@ -97,28 +97,11 @@ class ArrivalMeter:
                 "arrival_error": self.arrival_time - self.scheduled, "speed_limited_time": self.limited_time}
 
 
-class _Unscheduled:
-    """No column, no field: a flight without a rendezvous is unchanged."""
-
-    columns: tuple[str, ...] = ()
-
-    def add(self, sample: Sample) -> None:
-        """Nothing to meter."""
-
-    def drain(self) -> dict[str, np.ndarray]:
-        """No columns."""
-        return {}
-
-    def report(self) -> dict[str, float]:
-        """No fields."""
-        return {}
-
-
-def arrival_meter(context: MeterContext) -> ArrivalMeter | _Unscheduled:
+def arrival_meter(context: MeterContext) -> ArrivalMeter | NullMeter:
     """The meter factory: an :class:`ArrivalMeter` for a plan with a ``scheduled_arrival`` detail
     (NaN included: a rendezvous scenario's vehicle that does not take part), none otherwise."""
     if "scheduled_arrival" not in context.plan.details:
-        return _Unscheduled()
+        return NullMeter()
     return ArrivalMeter(context)
 
 

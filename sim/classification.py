@@ -38,7 +38,7 @@ from rosefly.guidance import laws
 from rosefly.guidance.frame import wrap_angle
 from rosefly.guidance.plan import Plan
 
-from .meters import MeterContext, Sample, meter_factories, register_meter
+from .meters import MeterContext, NullMeter, Sample, meter_factories, register_meter
 from .scenario import ClassificationSpec, Scenario, ScenarioError, VehicleSpec
 
 __all__ = ["classification_plan", "plan_missions", "planning_turn_radius", "LookMeter", "look_meter",
@@ -179,27 +179,10 @@ class LookMeter:
         return out
 
 
-class _NoLooks:
-    """The look meter of a vehicle without a mission: no columns, no fields."""
-
-    columns: tuple[str, ...] = ()
-
-    def add(self, sample: Sample) -> None:
-        """Nothing to record."""
-
-    def drain(self) -> dict[str, np.ndarray]:
-        """No columns."""
-        return {}
-
-    def report(self) -> dict[str, float]:
-        """No fields."""
-        return {}
-
-
-def look_meter(context: MeterContext) -> LookMeter | _NoLooks:
+def look_meter(context: MeterContext) -> LookMeter | NullMeter:
     """The meter factory: a :class:`LookMeter` for a mission's plan, else a meter that records nothing."""
     mission = getattr(context.plan, "solution", None)
-    return LookMeter(mission) if isinstance(mission, cl.VehicleMission) else _NoLooks()
+    return LookMeter(mission) if isinstance(mission, cl.VehicleMission) else NullMeter()
 
 
 def register_look_meter() -> None:

@@ -34,7 +34,7 @@ if TYPE_CHECKING:  # annotations only: a meter needs neither JSBSim nor a planne
     from rosefly.aircraft import AircraftState
     from rosefly.guidance import CourseCommand, Plan, Threat, TurnRateCommand
 
-__all__ = ["Sample", "MeterContext", "Meter", "MeterFactory", "HoldsMeter", "SaturationMeter", "BUILT_IN_METERS",
+__all__ = ["Sample", "MeterContext", "Meter", "MeterFactory", "NullMeter", "HoldsMeter", "SaturationMeter", "BUILT_IN_METERS",
            "register_meter", "unregister_meter", "meter_factories", "build_meters"]
 
 
@@ -124,6 +124,24 @@ class Meter(Protocol):
 
 MeterFactory = Callable[[MeterContext], Meter]
 """Makes a vehicle's meter: ``factory(context) -> Meter``."""
+
+
+class NullMeter:
+    """A meter that records nothing: what a meter factory returns for a vehicle it does not apply to
+    (no rendezvous, no classification mission), so that such a flight's log and report are unchanged."""
+
+    columns: tuple[str, ...] = ()
+
+    def add(self, sample: Sample) -> None:
+        """Nothing to meter."""
+
+    def drain(self) -> dict[str, np.ndarray]:
+        """No columns."""
+        return {}
+
+    def report(self) -> dict[str, float]:
+        """No fields."""
+        return {}
 
 
 class HoldsMeter:

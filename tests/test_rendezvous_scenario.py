@@ -127,8 +127,16 @@ def test_an_exact_length_is_not_allowed_for_a_participant():
 def test_a_direct_vehicle_needs_a_budget():
     two = TWO_SHIP.replace("[[vehicles]]", '[[threats]]\nkind = "radar"\neast = 30000.0\nnorth = 30000.0\n\n'
                            "[[vehicles]]", 1)
-    with pytest.raises(ScenarioError) as info:
+    with pytest.raises(ScenarioError) as info:  # with two threats and nothing bounding it, no optimum exists
         load_text(two)
+    assert info.value.field == "vehicles[0].plan"
+    assert "Add a length term (max_length, length or length_weight) or a bound (max_range)" in info.value.reason
+    # bounded by a keep-in range, the problem is well posed, but a rendezvous needs the budget
+    ranged = two.replace("speed = 52.0        # m/s true airspeed\n",
+                         "speed = 52.0        # m/s true airspeed\nplan = { max_range = 60000.0 }\n")
+    assert ranged.count("max_range = 60000.0") == 2  # both ships
+    with pytest.raises(ScenarioError) as info:
+        load_text(ranged)
     assert info.value.field == "vehicles[0].plan.max_length"
     assert "vehicle 'ship1' is planned by the direct method" in info.value.reason
 
