@@ -338,3 +338,26 @@ def test_vehicles_share_one_loop_without_influencing_each_other(nominal, tmp_pat
     log = read_flight_log(result.log_path)
     assert set(log.vehicles) == {"c172", "ov10"} and log.statuses == {"c172": "arrived", "ov10": "arrived"}
     assert log.vehicles["ov10"].states["time"][-1] == pytest.approx(ov10.flight_time)
+
+
+def test_a_goal_mirrored_across_the_east_axis_is_flown_to_and_the_result_names_its_file(tmp_path):
+    # Start (6, -4) km and goal (6, 4) km, mirror images in north, around the passive sensor at the
+    # origin: the miss distance is measured from the first sample on (a sign slip there, north + gn,
+    # would read 0 m and "arrive" at the start). The logs go into folders that do not exist yet; the
+    # result names its scenario file and the loop's wall and CPU time.
+    text = (SCENARIOS / "passive_90.toml").read_text()
+    for old, new in (("start = { east = 10000.0, north = 0.0 }", "start = { east = 6000.0, north = -4000.0 }"),
+                     ("goal = { east = 0.0, north = 10000.0 }", "goal = { east = 6000.0, north = 4000.0 }")):
+        assert old in text
+        text = text.replace(old, new, 1)
+    path = tmp_path / "mirrored.toml"
+    path.write_text(text)
+    scenario = load_scenario(path)
+    logs = tmp_path / "a" / "b" / "logs"
+    result = fly(scenario, logs_dir=logs)
+    (v,) = result.vehicles
+    assert v.status == "arrived" and v.miss_distance < 1.0
+    assert v.flown_length == pytest.approx(v.planned_length, rel=3e-3, abs=0.0)  # not stopped at the start
+    assert v.flight_time > 0.9 * v.planned_length / scenario.vehicles[0].speed
+    assert result.scenario_file == str(path) and result.log_path.parent == logs and result.log_path.exists()
+    assert 0.0 < result.loop_cpu_seconds and 0.0 < result.loop_seconds

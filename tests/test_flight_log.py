@@ -497,3 +497,17 @@ def test_a_failure_is_stored_as_given_and_not_after_close(tmp_path):
     with pytest.raises(FlightLogError) as error:
         writer.mark_failed("too late")
     assert str(error.value) == f"{path}: mark_failed after the log was closed"
+
+
+def test_every_call_after_close_and_bad_metadata_say_exactly_what(tmp_path):
+    path = tmp_path / "f.mcap"
+    with pytest.raises(FlightLogError) as error:
+        FlightLogWriter(path, scenario_name="s", scenario_file=None, scenario_text="", metadata={"runs": 3})
+    assert str(error.value) == f"{path}: metadata must map str to str, got 'runs': 3"
+    writer = FlightLogWriter(path, scenario_name="s", scenario_file=None, scenario_text="", metadata={})
+    writer.close()
+    for call, name in ((lambda: writer.log_state("uav1", _states(3, 1)[0]), "log_state"),
+                       (lambda: writer.set_status("uav1", "arrived"), "set_status")):
+        with pytest.raises(FlightLogError) as error:
+            call()
+        assert str(error.value) == f"{path}: {name} after the log was closed"
