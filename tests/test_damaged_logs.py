@@ -261,3 +261,24 @@ def test_what_cannot_be_recovered_says_why(tmp_path, content, message):
         partial.write_bytes(content)
     with pytest.raises(FlightLogError, match="^" + str(partial).replace(".", r"\.") + message):
         recover_partial_log(partial)
+
+
+def test_a_file_that_is_not_mcap_is_named_so_whatever_its_length(real_log, tmp_path):
+    # shorter and longer than the 8-byte magic; the log's own bytes with its magic changed
+    data = real_log.read_bytes()
+    for content in (b"PK\x03", b"PK\x03\x04" + bytes(96), b"\x89MCAQ0\r\n" + data[8:]):
+        other = tmp_path / "other.mcap"
+        other.write_bytes(content)
+        with pytest.raises(FlightLogError) as error:
+            read_flight_log(other)
+        assert str(error.value) == f"{other}: not an MCAP file (no MCAP magic at its start)"
+
+
+def test_what_a_log_gives_back_cannot_be_changed_by_accident(real_log):
+    # read-only arrays: a caller that writes into a column gets an error, not a silently edited log
+    log = read_flight_log(real_log)
+    track = log.vehicles["c172"]
+    arrays = [*track.states.values(), track.plan.path]
+    assert arrays and all(not a.flags.writeable for a in arrays)
+    with pytest.raises(ValueError, match="read-only"):
+        track.states["airspeed"][0] = 0.0
