@@ -13,7 +13,7 @@ from numpy.typing import ArrayLike
 
 from .closed_form import SingleThreatSolution, single_threat
 from .plan import Plan, polyline_plan
-from .problem import PlannerEntry, PlanningProblem, as_problem, no_optimum, require
+from .problem import PlannerEntry, PlanningProblem, as_problem, no_optimum, one_threat_refusal, require
 from .threats import Threat
 
 __all__ = ["METHOD", "ENTRY", "accepts", "solve", "plan_closed_form", "closed_form_details"]
@@ -27,14 +27,9 @@ _CLOSED_FORM_SAMPLES = 1500
 
 def accepts(problem: PlanningProblem) -> str | None:
     """None when the closed form solves ``problem``, else why not."""
-    count = len(problem.threats)
-    if count != 1:
-        return (f"method {METHOD!r} handles exactly one threat, got {count}; use method 'direct' (or 'auto') for "
-                "several threats")
-    if problem.max_range is not None:
-        return f"method {METHOD!r} does not take max_range; use method 'direct' (or 'auto')"
-    if problem.length_weight is not None:
-        return f"method {METHOD!r} does not take length_weight; use method 'global' or 'direct' (or 'auto')"
+    refusal = one_threat_refusal(problem, METHOD)
+    if refusal is not None:
+        return refusal
     if problem.length is not None:
         return "the closed form has no exact-length variant; use method 'constrained' (or 'auto') with length"
     error = no_optimum(problem)

@@ -67,7 +67,7 @@ from .closed_form import single_threat
 from .errors import InfeasiblePlanError, LengthBoundError, PlanningError
 from .frame import ThreatFrame
 from .plan import Plan, polyline_plan
-from .problem import PlannerEntry, PlanningProblem, as_problem, optimum_exists, require
+from .problem import PlannerEntry, PlanningProblem, as_problem, one_threat_refusal, optimum_exists, require
 from .threats import Threat
 
 __all__ = ["ConstrainedSolution", "CostLengthCurve", "LengthBoundError", "constrained_extremal",
@@ -563,13 +563,9 @@ _NEEDS_ONE = "the constrained planner needs exactly one of max_length (a fuel li
 
 def accepts(problem: PlanningProblem) -> str | None:
     """None when the constrained planner solves ``problem`` (one threat, a length constraint), else why not."""
-    if len(problem.threats) != 1:
-        return (f"method {METHOD!r} handles exactly one threat, got {len(problem.threats)}; use method 'direct' "
-                "(or 'auto') for several threats")
-    if problem.max_range is not None:
-        return f"method {METHOD!r} does not take max_range; use method 'direct' (or 'auto')"
-    if problem.length_weight is not None:
-        return f"method {METHOD!r} does not take length_weight; use method 'global' or 'direct' (or 'auto')"
+    refusal = one_threat_refusal(problem, METHOD)
+    if refusal is not None:
+        return refusal
     if problem.length_limit is None:
         return _NEEDS_ONE
     return None

@@ -26,7 +26,7 @@ from .threats import Threat
 if TYPE_CHECKING:  # annotations only: plan.py does not depend on problems
     from .plan import Plan
 
-__all__ = ["PlanningProblem", "PlannerEntry", "as_problem", "check_well_posed", "require", "optimum_exists",
+__all__ = ["PlanningProblem", "PlannerEntry", "as_problem", "check_well_posed", "one_threat_refusal", "require", "optimum_exists",
            "no_optimum", "EXISTENCE_MARGIN"]
 
 # A start or goal within this fraction of the start-goal distance (at least 1 m) of a threat lies on it.
@@ -64,7 +64,9 @@ def _point(value: ArrayLike, name: str) -> tuple[float, float]:
     return east, north
 
 
-def _length(value: float | None, name: str) -> float | None:
+def _positive(value: float | None, name: str, what: str) -> float | None:
+    """``value`` as a float, None kept; a PlanningError on ``name`` unless finite and > 0 (``what``
+    is the allowed value in words, e.g. ``"a finite length > 0 m"``)."""
     if value is None:
         return None
     try:
@@ -72,20 +74,7 @@ def _length(value: float | None, name: str) -> float | None:
     except (TypeError, ValueError):
         number = math.nan
     if not (math.isfinite(number) and number > 0.0):
-        raise PlanningError(f"{name} must be a finite length > 0 m, got {value!r}", field=name)
-    return number
-
-
-def _weight(value: float | None) -> float | None:
-    if value is None:
-        return None
-    try:
-        number = float(value)
-    except (TypeError, ValueError):
-        number = math.nan
-    if not (math.isfinite(number) and number > 0.0):
-        raise PlanningError(f"length_weight must be a finite exposure per metre > 0, got {value!r}",
-                            field="length_weight")
+        raise PlanningError(f"{name} must be {what}, got {value!r}", field=name)
     return number
 
 
@@ -153,11 +142,13 @@ class PlanningProblem:
             raise PlanningError(f"start and goal are the same point {start} m: nothing to plan", field="goal")
         for name, point in (("start", start), ("goal", goal)):
             _check_clear_of_threats(point, name, threats, distance)
-        constraints = {name: _length(getattr(self, name), name) for name in ("max_length", "length", "max_range")}
+        constraints = {name: _positive(getattr(self, name), name, "a finite length > 0 m")
+                       for name in ("max_length", "length", "max_range")}
         if constraints["max_length"] is not None and constraints["length"] is not None:
             raise PlanningError("give either max_length (a fuel limit) or length (an exact length), not both",
                                 field="length")
-        constraints["length_weight"] = _weight(self.length_weight)
+        constraints["length_weight"] = _positive(self.length_weight, "length_weight",
+                                                 "a finite exposure per metre > 0")
         for name, value in (("start", start), ("goal", goal), ("threats", threats), *constraints.items()):
             object.__setattr__(self, name, value)
         object.__setattr__(self, "_polar", {})  # frames computed so far, by threat index (not a field)
@@ -228,6 +219,18 @@ def as_problem(start: PlanningProblem | ArrayLike, goal: ArrayLike | None = None
                             field="goal" if goal is None else "threats")
     return PlanningProblem(start, goal, threats, **constraints)
 
+
+def one_threat_refusal(problem: PlanningProblem, method: str) -> str | None:
+    """Why a planner of one threat in the open plane (``method``: the closed form, the constrained
+    planner) cannot take ``problem``: several threats, a keep-in range or a length weight; else None."""
+    if len(problem.threats) != 1:
+        return (f"method {method!r} handles exactly one threat, got {len(problem.threats)}; use method 'direct' "
+                "(or 'auto') for several threats")
+    if problem.max_range is not None:
+        return f"method {method!r} does not take max_range; use method 'direct' (or 'auto')"
+    if problem.length_weight is not None:
+        return f"method {method!r} does not take length_weight; use method 'global' or 'direct' (or 'auto')"
+    return None
 
 def check_well_posed(problem: PlanningProblem, *, local: bool = False) -> None:
     """Raise when no path at all solves ``problem``; cheap (no planner runs).

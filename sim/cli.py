@@ -22,7 +22,7 @@ import json
 import math
 import sys
 import warnings
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -267,26 +267,21 @@ def _cmd_rendezvous(args: argparse.Namespace) -> int:
     return 0 if all(r.status == "arrived" for f in flown for r in f.rows) else 1
 
 
-def _jobs(text: str) -> int:
-    """The value of ``-j``: a whole number >= 1 (argparse reports anything else and exits 2)."""
-    try:
-        jobs = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be a whole number >= 1, got {text!r}") from None
-    if jobs < 1:
-        raise argparse.ArgumentTypeError(f"must be a whole number >= 1, got {text!r}")
-    return jobs
+def _whole_number(minimum: int) -> Callable[[str], int]:
+    """An argparse ``type``: a whole number >= ``minimum`` (argparse reports anything else and exits 2)."""
+    def parse(text: str) -> int:
+        try:
+            number: int | None = int(text)
+        except ValueError:
+            number = None
+        if number is None or number < minimum:
+            raise argparse.ArgumentTypeError(f"must be a whole number >= {minimum}, got {text!r}")
+        return number
+    return parse
 
 
-def _seed(text: str) -> int:
-    """The value of ``--seed``: a whole number >= 0."""
-    try:
-        seed = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be a whole number >= 0, got {text!r}") from None
-    if seed < 0:
-        raise argparse.ArgumentTypeError(f"must be a whole number >= 0, got {text!r}")
-    return seed
+_COUNT = _whole_number(1)  # -j, --runs
+_SEED = _whole_number(0)  # --seed
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -313,7 +308,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("batch", help="fly every scenario under the paths in a process pool")
     p.add_argument("paths", nargs="*", help="scenario files or folders (default scenarios/)")
-    p.add_argument("-j", "--jobs", type=_jobs, default=None, help="worker processes (default: one per core)")
+    p.add_argument("-j", "--jobs", type=_COUNT, default=None, help="worker processes (default: one per core)")
     p.add_argument("--json", action="store_true")
     p.add_argument("--logs", default="logs/batch", help="folder for logs and summaries (default logs/batch)")
     p.add_argument("--replay", action="store_true", help="also write each flight's Rerun recording")
@@ -324,9 +319,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("campaign", help="fly a Monte Carlo campaign of a scenario with [dispersions]")
     p.add_argument("scenario", type=Path)
-    p.add_argument("--runs", type=_jobs, default=None, help="number of runs (default: the file's)")
-    p.add_argument("--seed", type=_seed, default=None, help="master seed (default: the file's)")
-    p.add_argument("-j", "--jobs", type=_jobs, default=None, help="worker processes (default: one per core)")
+    p.add_argument("--runs", type=_COUNT, default=None, help="number of runs (default: the file's)")
+    p.add_argument("--seed", type=_SEED, default=None, help="master seed (default: the file's)")
+    p.add_argument("-j", "--jobs", type=_COUNT, default=None, help="worker processes (default: one per core)")
     p.add_argument("--scheduler", default=None,
                    help="run on Dask: 'local' (a LocalCluster of -j workers) or a scheduler's tcp://HOST:PORT")
     p.add_argument("--logs", default=None, help="the campaign's folder (default logs/campaigns/<name>)")
@@ -352,7 +347,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("baseline", type=Path)
     p.add_argument("paths", nargs="*", help="scenario files/folders, or a batch's summary.json (default scenarios/)")
     p.add_argument("--update", action="store_true", help="write the baseline from this run")
-    p.add_argument("-j", "--jobs", type=_jobs, default=None, help="worker processes (default: one per core)")
+    p.add_argument("-j", "--jobs", type=_COUNT, default=None, help="worker processes (default: one per core)")
     p.add_argument("--logs", default="logs/regress", help="folder for the flights' logs (default logs/regress)")
     p.set_defaults(run=_cmd_regress)
 

@@ -51,7 +51,7 @@ from ..logs.summary import SUMMARY_JSON, BatchInfo, RunSummary, ScenarioRecord, 
 from ..logs.summary import write_summary
 from ..scenario import ScenarioError, find_scenarios, load_scenario
 from . import interrupts
-from .executors import default_executor, worker_pids
+from .executors import default_executor, signal_workers
 from .lock import logs_lock
 
 __all__ = ["BatchResult", "run_batch", "fly_and_record", "log_stems", "unique_files", "STOP_GRACE",
@@ -274,11 +274,7 @@ class _Interrupt:
 
 def _stop_workers(executor: Executor, hard: bool) -> None:
     """Tell a pool's workers to stop their flights (:data:`interrupts.STOP_SIGNAL`), or kill them."""
-    for pid in worker_pids(executor):
-        try:
-            os.kill(pid, signal.SIGKILL if hard else interrupts.STOP_SIGNAL)
-        except ProcessLookupError:
-            pass
+    signal_workers(executor, signal.SIGKILL if hard else interrupts.STOP_SIGNAL)
 
 
 def run_batch(paths: Sequence[str | Path] = ("scenarios",), *, jobs: int | None = None,

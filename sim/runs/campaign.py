@@ -47,7 +47,7 @@ from typing import Any, TextIO
 from ..logs.files import atomic_output
 from ..scenario import Scenario, ScenarioError, load_scenario, parse_scenario
 from . import interrupts
-from .executors import default_executor, worker_pids
+from .executors import default_executor, signal_workers
 from .lock import logs_lock
 
 __all__ = ["CampaignError", "CampaignResult", "RECORD_FIELDS", "CAMPAIGN_PARQUET", "fly_runs", "run_campaign",
@@ -425,11 +425,7 @@ def _fly_all(scenario: Scenario, source: str, todo: Sequence[int], seed: int, si
                 for future in [f for f in pending if f.cancel()]:
                     del pending[future]
                 if own:
-                    for pid in worker_pids(executor):
-                        try:
-                            os.kill(pid, interrupts.STOP_SIGNAL)
-                        except ProcessLookupError:
-                            pass
+                    signal_workers(executor, interrupts.STOP_SIGNAL)
             if stopping and not own:  # a caller's executor (a cluster) cannot stop its tasks from here: left to it,
                 break                 # their runs are flown again by --resume
             while not stopping and queue and len(pending) < 2 * jobs:  # two per worker: no worker waits
@@ -472,11 +468,7 @@ def _fly_all(scenario: Scenario, source: str, todo: Sequence[int], seed: int, si
     finally:
         if own:
             if pending:
-                for pid in worker_pids(executor):
-                    try:
-                        os.kill(pid, signal.SIGKILL)
-                    except ProcessLookupError:
-                        pass
+                signal_workers(executor, signal.SIGKILL)
             executor.shutdown(wait=True, cancel_futures=True)
     if stopping and progress is not None:
         progress.write("\n")

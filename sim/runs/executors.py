@@ -20,7 +20,7 @@ from collections.abc import Callable, Iterator
 from concurrent.futures import Executor, Future, ProcessPoolExecutor
 from typing import Any, TypeVar
 
-__all__ = ["InlineExecutor", "default_executor", "worker_pids", "dask_executor", "LOCAL_SCHEDULER",
+__all__ = ["InlineExecutor", "default_executor", "worker_pids", "signal_workers", "dask_executor", "LOCAL_SCHEDULER",
            "SchedulerError"]
 
 T = TypeVar("T")
@@ -56,6 +56,18 @@ def worker_pids(executor: Executor) -> list[int]:
     processes = getattr(executor, "_processes", None) or {}
     return [p.pid for p in list(processes.values()) if p.pid is not None and p.is_alive()]
 
+
+
+def signal_workers(executor: Executor, signum: int) -> None:
+    """Send ``signum`` to a process pool's live workers (to none for other executors).
+
+    A worker that exits between the listing and the signal is skipped.
+    """
+    for pid in worker_pids(executor):
+        try:
+            os.kill(pid, signum)
+        except ProcessLookupError:
+            pass
 
 LOCAL_SCHEDULER = "local"
 """The ``--scheduler`` value that starts a Dask ``LocalCluster`` on this machine."""
