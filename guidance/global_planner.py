@@ -36,6 +36,7 @@ from scipy.ndimage import map_coordinates
 
 from .direct import DEFAULT_SAMPLES, DEFAULT_TOLERANCE, plan_along
 from .errors import PlanningError
+from .extremal import solve_extremal
 from .exposure import path_exposure, path_length
 from .plan import HomotopyClass, Plan, polyline_plan
 from .problem import PlannerEntry, PlanningProblem, require
@@ -62,6 +63,8 @@ _CANDIDATE_RATIO = 1.5
 # _SCREEN_MARGIN (relative) is not refined further: refinement beyond N = 16 lowered costs by less
 # than 2e-3 relative in the fields tried, so such a class cannot win.
 _SCREEN_SEGMENTS = 16
+# ... at this many spline samples (their chord error, ~2e-4 relative, is far below the margin).
+_SCREEN_SAMPLES = 128
 _SCREEN_MARGIN = 0.05
 # The bisection in log w stops when the grid optimum's length is within this fraction below the budget.
 _BUDGET_BAND = 0.03
@@ -286,28 +289,42 @@ class _Descent:
 
     def path(self, start_uv: np.ndarray) -> np.ndarray:
         """Points (along/across, m) from ``start_uv`` down to the source."""
+        return self.paths(np.asarray(start_uv, dtype=float)[None, :])[0]
+
+    def paths(self, starts_uv: np.ndarray) -> list[np.ndarray]:
+        """The descents from several points at once, shape (m, 2) along/across m: one per point.
+
+        All points step together (one interpolation call per step for all of them: a loop per
+        point spent 0.7 s of a 10-radar plan's 1.7 s in NumPy's per-call overhead); each stops
+        within two cells of the source.
+        """
         g = self.grid
         step = 0.5 * g.spacing
         source_uv = np.array([(self.source - g.region.origin) @ g.region.axis,
                               (self.source - g.region.origin) @ np.array([-g.region.axis[1], g.region.axis[0]])])
-        points = [np.asarray(start_uv, dtype=float)]
+        current = np.array(starts_uv, dtype=float).reshape(-1, 2)
+        traces = [[p.copy()] for p in current]
+        active = np.arange(current.shape[0])
         limit = 8 * (g.u.size + g.v.size) * 2
         for _ in range(limit):
-            p = points[-1]
-            if np.hypot(*(p - source_uv)) <= 2.0 * g.spacing:
+            if active.size == 0:
                 break
-            idx = self._index(p)
-            grad = np.array([map_coordinates(self.gu, idx, order=1, mode="nearest")[0],
-                             map_coordinates(self.gv, idx, order=1, mode="nearest")[0]])
-            norm = math.hypot(*grad)
-            if norm == 0.0:
-                break
-            points.append(p - step * grad / norm)
+            p = current[active]
+            near = np.hypot(*(p - source_uv).T) <= 2.0 * g.spacing
+            idx = np.stack([(p[:, 0] - g.u[0]) / g.spacing, (p[:, 1] - g.v[0]) / g.spacing])
+            grad = np.stack([map_coordinates(self.gu, idx, order=1, mode="nearest"),
+                             map_coordinates(self.gv, idx, order=1, mode="nearest")], axis=1)
+            norm = np.hypot(grad[:, 0], grad[:, 1])
+            moving = ~near & (norm > 0.0)
+            nxt = p[moving] - step * grad[moving] / norm[moving, None]
+            for k, q in zip(active[moving], nxt):
+                traces[k].append(q)
+            current[active[moving]] = nxt
+            active = active[moving]
         else:
             raise PlanningError("the global planner's path descent did not reach its source (a travel-time field "
                                 "without a path to the start or goal)")
-        points.append(source_uv)
-        return np.array(points)
+        return [np.vstack([np.array(t), source_uv]) for t in traces]
 
 
 @dataclass(frozen=True)
@@ -328,6 +345,15 @@ class _Fields:
         second = self.goal_descent.path(uv)
         uvs = np.vstack([first, second[1:]])
         return grid.region.to_world(uvs[:, 0], uvs[:, 1])
+
+    def paths_through(self, grid: _Grid, uvs: np.ndarray) -> list[np.ndarray]:
+        """:meth:`path_through` for several points, shape (m, 2) along/across m, descended together."""
+        firsts, seconds = self.start_descent.paths(uvs), self.goal_descent.paths(uvs)
+        out = []
+        for first, second in zip(firsts, seconds):
+            both = np.vstack([first[::-1], second[1:]])
+            out.append(grid.region.to_world(both[:, 0], both[:, 1]))
+        return out
 
 
 def _fields(grid: _Grid, problem: PlanningProblem, weight: float) -> _Fields:
@@ -413,19 +439,68 @@ def _candidate_guides(grid: _Grid, fields: _Fields,
         for direction in (1.0, -1.0):
             seeds.extend(_ray_minima(grid, fields, uv, direction))
     found: dict[tuple[int, ...], tuple[float, HomotopyClass, np.ndarray]] = {}
-    for seed in seeds:
-        cost = float(map_coordinates(np.nan_to_num(fields.through, nan=np.inf),
-                                     [[(seed[0] - grid.u[0]) / grid.spacing], [(seed[1] - grid.v[0]) / grid.spacing]],
-                                     order=1)[0])
-        if not np.isfinite(cost):
-            continue
-        path = fields.path_through(grid, seed)
+    points = np.array(seeds)
+    costs = map_coordinates(np.nan_to_num(fields.through, nan=np.inf),
+                            [(points[:, 0] - grid.u[0]) / grid.spacing, (points[:, 1] - grid.v[0]) / grid.spacing],
+                            order=1)
+    finite = np.isfinite(costs)
+    for cost, path in zip(costs[finite], fields.paths_through(grid, points[finite])):
+        cost = float(cost)
         cls = homotopy_class(path, problem.threats)
         if cls.left not in found or cost < found[cls.left][0]:
             found[cls.left] = (cost, cls, path)
     ordered = sorted(found.values(), key=lambda item: item[0])
     best = ordered[0][0]
     return [item for item in ordered if item[0] <= _CANDIDATE_RATIO * best][:MAX_CANDIDATES]
+
+
+# A class whose grid path is shorter than this fraction of a length budget is tried as a free
+# extremal first: the budget is most likely slack for it, and the fixed-length solve at the budget
+# would look for a longer extremal first (0.1-1 s instead of 5-40 ms, measured on seeded fields).
+_SLACK_GUIDE = 0.95
+# A length budget counts as met to this relative margin (the direct method's feasibility margin).
+_LENGTH_MARGIN = 1e-8
+
+
+def _extremal_candidate(problem: PlanningProblem, guide: np.ndarray, cls: HomotopyClass,
+                        samples: int) -> Plan | None:
+    """The class's Euler-Lagrange extremal from its grid path, or None where that does not apply.
+
+    :func:`~rosefly.guidance.extremal.solve_extremal` (Eq. 6.21-6.22 along arc length, the length
+    multiplier solved for) refines a grid path in 5-50 ms where the direct method's doubling of
+    ``N`` takes 0.2-5 s (measured on seeded 3-10 radar fields), and agrees with a fine direct solve
+    to ~1e-8. It handles a length budget or an exact length, not ``max_range`` or a
+    ``length_weight``; a solve that does not converge, leaves the class, or breaks the budget is
+    discarded (None) and the direct method refines the class instead.
+    """
+    if problem.max_range is not None or problem.length_weight is not None or problem.length_limit is None:
+        return None
+    name, budget = problem.length_limit
+    attempts: list[dict[str, float | None]] = []
+    if name == "length":
+        attempts.append({"length": budget})
+    else:
+        if path_length(guide) < _SLACK_GUIDE * budget:
+            attempts.append({})  # the free extremal: accepted only if it is within the budget
+        attempts.append({"max_length": budget})
+    for kwargs in attempts:
+        try:
+            sol = solve_extremal(problem.start, problem.goal, problem.threats, guide, samples=samples, **kwargs)
+        except PlanningError:
+            continue
+        if homotopy_class(sol.path, problem.threats) != cls:
+            continue
+        if name == "max_length" and sol.length > budget * (1.0 + _LENGTH_MARGIN):
+            continue
+        details = {"extremal": True, "nodes": sol.nodes, "residual": sol.residual,
+                   "constrained": sol.constrained, "converged": True}
+        if sol.constrained and math.isfinite(sol.multiplier):
+            details["lambda"] = sol.multiplier
+        plan = polyline_plan(sol.path, problem.threats, METHOD, course=sol.course,
+                             length=sol.length if sol.constrained else None, details=details, solution=sol)
+        if math.isfinite(plan.cost):
+            return replace(plan, homotopy=cls)
+    return None
 
 
 def _objective(plan: Plan, problem: PlanningProblem) -> float:
@@ -481,23 +556,44 @@ def plan_global(problem: PlanningProblem, *, grid_points: int = GRID_POINTS,
     grid = _grid(problem, region, grid_points)
     fields, solves = _budget_weight(grid, problem)
     guides = _candidate_guides(grid, fields, problem)
+    refined: dict[tuple[int, ...], Plan] = {}
+
+    def keep(p: Plan) -> None:
+        cls = homotopy_class(p.path, problem.threats)
+        p = replace(p, homotopy=cls)
+        if cls.left not in refined or _objective(p, problem) < _objective(refined[cls.left], problem):
+            refined[cls.left] = p
+
+    pending: list[np.ndarray] = []
+    for _, cls, guide in guides:  # the extremal first (tens of ms); the direct method where it fails
+        p = _extremal_candidate(problem, guide, cls, samples)
+        if p is None:
+            pending.append(guide)
+        else:
+            keep(p)
     coarse: list[tuple[Plan, np.ndarray]] = []
     errors = []
     candidate_samples = min(samples, CANDIDATE_SAMPLES)
-    for _, _, guide in guides:  # every class at N = 16 first: cheap, and a bound on what it can reach
+    for guide in pending:  # every such class at N = 16 first: cheap, and a bound on what it can reach
         try:
-            p = plan_along(problem, guide, method=METHOD, tolerance=tolerance, samples=candidate_samples,
-                           coarse_samples=None, max_segments=_SCREEN_SEGMENTS)
+            p = plan_along(problem, guide, method=METHOD, tolerance=tolerance,
+                           samples=min(samples, _SCREEN_SAMPLES), coarse_samples=None, max_segments=_SCREEN_SEGMENTS)
         except PlanningError as exc:  # no feasible path in this class (e.g. a go-around beyond the budget)
             errors.append(str(exc))
             continue
         coarse.append((p, guide))
-    if not coarse:
+    if not coarse and not refined:
         raise PlanningError("the global planner could not refine any of its grid paths: " + "; ".join(errors))
-    best_coarse = min(_objective(p, problem) for p, _ in coarse)
-    refined: dict[tuple[int, ...], Plan] = {}
+    best_coarse = min([_objective(p, problem) for p, _ in coarse] + [_objective(p, problem) for p in refined.values()])
     for p, guide in coarse:
         if _objective(p, problem) * (1.0 - _SCREEN_MARGIN) <= best_coarse:
+            # the extremal again, from the screened path (a grid path that breaks the budget, or
+            # doubles back, is a poor start for it; the screened one is feasible and smooth)
+            extremal = _extremal_candidate(problem, np.asarray(p.path), homotopy_class(p.path, problem.threats),
+                                           samples)
+            if extremal is not None and _objective(extremal, problem) <= _objective(p, problem):
+                keep(extremal)
+                continue
             p = plan_along(problem, guide, method=METHOD, tolerance=tolerance, samples=candidate_samples,
                            coarse_samples=None)
         else:
@@ -505,14 +601,11 @@ def plan_global(problem: PlanningProblem, *, grid_points: int = GRID_POINTS,
             p = replace(p, converged=False,
                         message=f"not refined beyond N = {_SCREEN_SEGMENTS}: {100 * gap:.3g}% above the best class there",
                         details={**dict(p.details), "converged": False})
-        cls = homotopy_class(p.path, problem.threats)
-        p = replace(p, homotopy=cls)
-        if cls.left not in refined or _objective(p, problem) < _objective(refined[cls.left], problem):
-            refined[cls.left] = p
+        keep(replace(p, details={**dict(p.details), "extremal": False}))
     if not refined:
         raise PlanningError("the global planner could not refine any of its grid paths: " + "; ".join(errors))
     ordered = sorted(refined.values(), key=lambda p: _objective(p, problem))
-    if samples > CANDIDATE_SAMPLES:
+    if samples > CANDIDATE_SAMPLES and not ordered[0].details["extremal"]:
         # the winner once more, finely sampled, from its own settled path at its settled N
         n = int(ordered[0].details["segments"])
         try:
