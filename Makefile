@@ -8,7 +8,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test bench clean campaigns
+.PHONY: demo test bench clean campaigns accept
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -24,6 +24,11 @@ test: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/python -m benchmarks
+
+# The acceptance sweeps (pytest -m accept; tests/test_global_acceptance.py: 50 seeded fields, ~45 min of
+# CPU, one process per core): not part of `make test`.
+accept: $(STAMP)
+	CI=$${CI:-1} $(BIN)/python -m pytest -q -s -m accept
 
 # The shipped campaigns (campaigns/*.toml, 200 runs each), compared with their entries in the baseline;
 # `make campaigns UPDATE=1` records them instead (rosefly campaign --update-baseline).

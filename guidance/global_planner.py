@@ -458,6 +458,10 @@ def _candidate_guides(grid: _Grid, fields: _Fields,
 # extremal first: the budget is most likely slack for it, and the fixed-length solve at the budget
 # would look for a longer extremal first (0.1-1 s instead of 5-40 ms, measured on seeded fields).
 _SLACK_GUIDE = 0.95
+# A grid path longer than this multiple of the budget (a class whose unconstrained best is far
+# too long) is not a start for the extremal: the fixed-length solve fails from it after ~0.6 s.
+# Such a class is screened by the direct method, and the extremal tried from the screened path.
+_LONG_GUIDE = 1.1
 # A length budget counts as met to this relative margin (the direct method's feasibility margin).
 _LENGTH_MARGIN = 1e-8
 
@@ -476,6 +480,8 @@ def _extremal_candidate(problem: PlanningProblem, guide: np.ndarray, cls: Homoto
     if problem.max_range is not None or problem.length_weight is not None or problem.length_limit is None:
         return None
     name, budget = problem.length_limit
+    if path_length(guide) > _LONG_GUIDE * budget:
+        return None
     attempts: list[dict[str, float | None]] = []
     if name == "length":
         attempts.append({"length": budget})
