@@ -21,9 +21,19 @@ with exact segment exposure:
    start-goal line is the best path of a class locally (a valley of the through-cost); every threat's
    two rays are searched, and one path per class is kept (its class from the angle it sweeps about
    each threat).
-5. Refinement. Each class's grid path guides the direct method (:func:`~rosefly.guidance.direct.plan_along`:
-   knots moving along the guide's normals, exact segment exposure, the length and range constraints,
-   ``N`` doubled to 1e-6 relative cost). Refined plans are sorted by cost; the cheapest is the plan.
+5. Refinement. With a length budget or an exact length (and no ``max_range`` or ``length_weight``)
+   each class's grid path is first refined as the Euler-Lagrange extremal of its class
+   (:func:`~rosefly.guidance.extremal.solve_extremal`, Eq. 6.21-6.22: 5-50 ms, within ~1e-8 of a
+   fine direct solve), kept if it converges in the class within the budget. Every other class's
+   grid path guides the direct method (:func:`~rosefly.guidance.direct.plan_along`: knots moving
+   along the guide's normals, exact segment exposure, the length and range constraints, ``N``
+   doubled to 1e-6 relative cost), screened at ``N = 16`` first; the extremal is tried once more
+   from a screened path. Refined plans are sorted by cost; the cheapest is the plan.
+
+Speed (benchmarks/bench_global.py): the extremal refinement and the batched grid descents took
+the two-radar benchmark from 2.0 s to 0.22 s and the 10-radar field from 4.8 s to 0.53 s of CPU;
+the direct method's refinement, SLSQP on ~1e3 exact segment-exposure evaluations per class, was
+80-95% of the time before.
 """
 
 from __future__ import annotations
@@ -540,7 +550,9 @@ def plan_global(problem: PlanningProblem, *, grid_points: int = GRID_POINTS,
         the plan first; ``homotopy`` its class; ``solution`` a :class:`GlobalSolution`. Details:
         ``classes`` (refined classes), ``eikonal_solves``, ``weight`` (``w``, exposure per m),
         ``grid_points``, the region's box (``box_along_min`` ... ``box_across_max``, m in start-goal
-        axes) and those of the refined plan (``segments``, ``converged``, ``lambda``...).
+        axes) and those of the refined plan: ``extremal`` (True: refined as the Euler-Lagrange
+        extremal, with ``nodes``, ``residual``, ``constrained``; False: by the direct method, with
+        ``segments``, ``converged``...), ``lambda`` where a length constraint is active.
 
     Raises
     ------

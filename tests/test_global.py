@@ -9,6 +9,7 @@ from rosefly import guidance as g
 from rosefly.guidance.direct import plan_along
 from rosefly.guidance.global_planner import homotopy_class, plan_global
 
+from multi_start import multi_start, random_field
 from quadrature import quadrature_exposure
 
 # The tests refine at 256 spline samples (no 2048-sample polish): the same numerics, a quarter of
@@ -142,45 +143,62 @@ def test_length_weight_is_the_multiplier_of_the_length_constraint():
 
 # --- never trapped: global against multi-starts of the direct method ----------------------------
 
-def _random_field(seed):
-    rng = np.random.default_rng(seed)
-    n = int(rng.integers(3, 11))
-    threats = [g.Radar(float(x), float(y), power=float(p)) for x, y, p in
-               zip(rng.uniform(0.1, 0.9, n), rng.uniform(-0.35, 0.35, n), rng.uniform(0.5, 2.0, n) * 1e-3)]
-    budget = float(rng.uniform(1.1, 2.0))
-    return threats, budget
-
-
-def multi_start(problem, starts, seed, samples=SAMPLES, max_segments=128):
-    """The best of ``starts`` direct solves from seeded random shapes: the straight line plus random sine modes."""
-    rng = np.random.default_rng(seed)
-    tau = np.linspace(0.0, 1.0, 41)
-    half_width = 0.5 * math.sqrt(problem.max_length**2 - problem.distance**2)
-    best = None
-    for _ in range(starts):
-        offset = sum(rng.uniform(-1.0, 1.0) * half_width / k * np.sin(k * math.pi * tau) for k in (1, 2, 3))
-        guide = np.stack([tau * problem.goal[0], offset], axis=1)
-        try:
-            p = plan_along(problem, guide, samples=samples, coarse_samples=None, max_segments=max_segments)
-        except g.PlanningError:
-            continue
-        if best is None or p.cost < best.cost:
-            best = p
-    return best
-
-
 # One field of 3 radars, the multi-starts refined to N = 32 (a class missed costs per cent, a
 # coarser refinement 1e-5): 20 full multi-starts took 93 s here. The full 50 fields, with
-# full multi-starts, run in benchmarks/bench_global.py.
+# full multi-starts, run in tests/test_global_acceptance.py (make accept).
 FIELDS_IN_MAKE_TEST = (23,)
 
 
 @pytest.mark.parametrize("seed", FIELDS_IN_MAKE_TEST)
 def test_global_is_never_above_the_best_of_twenty_direct_multi_starts(seed):
-    threats, budget = _random_field(seed)
-    problem = _problem((0.0, 0.0), (1.0, 0.0), threats, max_length=budget)
+    problem = random_field(seed)
+    threats, budget = problem.threats, problem.max_length
     p = plan_global(problem, samples=SAMPLES)
-    best = multi_start(problem, 20, seed, max_segments=32)
+    best = multi_start(problem, 20, seed, samples=SAMPLES, coarse_samples=None, max_segments=32)
     assert p.cost <= best.cost * (1.0 + 1e-4)
     print(f"seed {seed}: {len(threats)} radars, budget {budget:.3f}: global {p.cost:.9g}, best of 20 {best.cost:.9g}, "
           f"strictly better: {p.cost < best.cost * (1 - 1e-6)}")
+
+
+# --- the refinements ----------------------------------------------------------------------------
+
+def test_each_class_refined_as_an_extremal_matches_the_direct_method_in_that_class():
+    # the extremal (a boundary-value problem) and the direct method (SLSQP on knots, N doubled to
+    # 1e-6) are independent solvers of the same class optimum, both at 2048 samples
+    problem = _problem((-3.0, 0.0), (3.0, 0.0), [g.Radar(0.0, 0.6), g.Radar(0.5, -0.9, power=2.0)], max_length=8.4)
+    p = plan_global(problem)
+    assert p.details["extremal"] is True
+    # the other class, around both radars the other way, needs 9.3 > 8.4 on the grid: its grid
+    # path is no start for the extremal, and the direct method's screen leaves it 137% above
+    assert [c.details["extremal"] for c in p.candidates] == [True, False] and not p.candidates[1].converged
+    for c in p.candidates[:1]:
+        direct = plan_along(problem, c.path)
+        assert homotopy_class(direct.path, problem.threats) == c.homotopy
+        assert direct.length <= 8.4 * (1 + 1e-8) and c.length <= 8.4 * (1 + 1e-8)
+        # observed |difference| <= 3e-7 (the chord error of 2048 samples); 1e-6 is the refinement's tolerance
+        assert c.cost == pytest.approx(direct.cost, rel=1e-6, abs=0.0)
+
+
+def test_a_range_limit_is_refined_by_the_direct_method():
+    # the extremal does not take max_range: every class goes to the direct method, which keeps it
+    problem = _problem((-3.0, 0.0), (3.0, 0.0), [g.Radar(0.0, 0.6), g.Radar(0.5, -0.9, power=2.0)], max_range=5.0)
+    p = plan_global(problem, samples=SAMPLES)
+    assert all(not c.details["extremal"] for c in p.candidates)
+    for c in p.candidates:
+        assert max(np.max(np.hypot(*(c.path - t.position).T)) for t in problem.threats) <= 5.0 * (1 + 1e-8)
+    assert p.cost == pytest.approx(quadrature_exposure(p.path, p.threats), rel=1e-12, abs=0.0)
+
+
+def test_the_batched_grid_descents_are_the_single_ones():
+    from rosefly.guidance import global_planner as gp
+
+    problem = random_field(3)
+    grid = gp._grid(problem, gp._region(problem), gp.GRID_POINTS)
+    fields, _ = gp._budget_weight(grid, problem)
+    # nodes in the valleys of the through-cost (a node on the masked rim may descend along it)
+    i, j = np.nonzero(fields.through <= 1.2 * np.nanmin(fields.through))
+    pick = np.random.default_rng(0).choice(i.size, 7, replace=False)
+    seeds = np.stack([grid.u[i[pick]], grid.v[j[pick]]], axis=1)
+    batched = fields.paths_through(grid, seeds)
+    for seed, path in zip(seeds, batched):
+        np.testing.assert_array_equal(path, fields.path_through(grid, seed))
