@@ -38,6 +38,7 @@ def _field(seed: int) -> tuple[int, int, float, float, float, float, float, int]
     m, full = screened_multi_start(problem, STARTS, seed)
     t_multi = time.process_time() - start
     assert p.length <= problem.max_length * (1.0 + 1e-8)
+    print(f"  (field {seed} done: {p.cost / m.cost - 1.0:+.2e}, {t_global:.2f} s / {t_multi:.1f} s)", flush=True)
     return seed, len(problem.threats), problem.max_length, p.cost, m.cost, t_global, t_multi, full
 
 
