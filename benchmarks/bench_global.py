@@ -6,22 +6,22 @@ On the same problems, side by side (CPU time, cost):
   path (gradient descent of the travel times) costed exactly; no length constraint is enforced
   beyond the weight that meets it on the grid;
 * **direct x20**: the best of 20 seeded multi-starts of the direct method (random smooth starting
-  shapes refined by ``guidance.direct.plan_along``, N doubled to 1e-6);
+  shapes refined by ``guidance.direct.plan_along`` with its defaults, N doubled to 1e-6);
 * **global**: ``plan_global`` with its defaults.
 
 Targets: two radars in under 0.5 s; a 10-radar field with a budget in under 2 s and at least 10 times
-faster than the 20 multi-starts it must match. Then the acceptance sweep over seeded random fields of
-3-10 radars (budgets 1.1-2 x the distance): global's cost never more than 1e-4 above the best of 20
-multi-starts, and how often it is strictly better. The sweep's size is ``ROSEFLY_BENCH_FIELDS`` (50 by
-default; each field costs about a minute of CPU, so the default sweep takes most of an hour).
-The multi-starts and the global plans are single runs (each takes seconds): the ratios are of CPU
-times measured in this run, one after the other, not medians of pairs.
+faster than the 20 multi-starts it must match. The three run interleaved (fmm, global, direct x20,
+then again) ``ROSEFLY_BENCH_ROUNDS`` times (3 by default; the multi-starts of the 10-radar field take
+about two minutes of CPU a round); the times are the medians of the rounds and the speed-up the
+median of the per-round ratios. The acceptance sweep over 50 seeded fields is a test:
+``make accept`` (tests/test_global_acceptance.py).
 """
 
 from __future__ import annotations
 
 import math
 import os
+import statistics
 import time
 
 import numpy as np
@@ -31,7 +31,6 @@ __all__ = ["main", "random_field", "multi_start", "fmm_alone"]
 _TWO_RADAR_TARGET = 0.5   # s
 _FIELD_TARGET = 2.0       # s
 _SPEEDUP_TARGET = 10.0
-_MATCH = 1e-4             # relative
 _STARTS = 20
 
 
@@ -89,43 +88,37 @@ def _cpu(function):
 
 
 def main() -> None:
-    """Print the side-by-side table, the targets and the acceptance sweep."""
+    """Print the side-by-side table and the ratios to the targets."""
     from rosefly import guidance
     from rosefly.guidance.global_planner import plan_global
 
-    print("bench_global: guidance.global_planner (CPU time, single runs)")
+    rounds = int(os.environ.get("ROSEFLY_BENCH_ROUNDS", "3"))
+    print(f"bench_global: guidance.global_planner (CPU time, medians of {rounds} interleaved rounds)")
     two = guidance.PlanningProblem((-10e3, 0.0), (10e3, 0.0), [guidance.Radar(0.0, 4e3), guidance.Radar(0.0, -4e3)],
                                    max_length=30e3)
     field = random_field(10, count=10)
     for name, problem, target in (("two radars, budget 1.5 d", two, _TWO_RADAR_TARGET),
                                   ("10 radars, seeded field 10", field, _FIELD_TARGET)):
-        t_fmm, (c_fmm, l_fmm) = _cpu(lambda: fmm_alone(problem))
-        t_global, p = _cpu(lambda: plan_global(problem))
-        t_multi, m = _cpu(lambda: multi_start(problem))
+        times: dict[str, list[float]] = {"fmm": [], "global": [], "multi": []}
+        ratios = []
+        for _ in range(rounds):
+            t_fmm, (c_fmm, l_fmm) = _cpu(lambda: fmm_alone(problem))
+            t_global, p = _cpu(lambda: plan_global(problem))
+            t_multi, m = _cpu(lambda: multi_start(problem))
+            for key, value in (("fmm", t_fmm), ("global", t_global), ("multi", t_multi)):
+                times[key].append(value)
+            ratios.append(t_multi / t_global)
+        med = {key: statistics.median(values) for key, values in times.items()}
+        speedup = statistics.median(ratios)
         print(f"  {name} (budget {problem.max_length:.6g}):")
-        print(f"    fmm-281     cost {c_fmm:.9g}  length {l_fmm:.6g}  {t_fmm:7.2f} s  "
+        print(f"    fmm-281     cost {c_fmm:.9g}  length {l_fmm:.6g}  {med['fmm']:7.2f} s  "
               f"(cost {c_fmm / p.cost - 1:+.2e} relative to global)")
-        print(f"    direct x20  cost {m.cost:.9g}  {t_multi:7.2f} s")
-        print(f"    global      cost {p.cost:.9g}  {t_global:7.2f} s  classes {len(p.candidates)}; "
-              f"target < {target:g} s: {t_global / target:.2f} x target; speed-up over direct x20 "
-              f"{t_multi / t_global:.1f} (target >= {_SPEEDUP_TARGET:g}); global - best multi-start "
-              f"{p.cost / m.cost - 1:+.2e} relative")
-    count = int(os.environ.get("ROSEFLY_BENCH_FIELDS", "50"))
-    better = worse = 0
-    worst = -math.inf
-    for seed in range(count):
-        problem = random_field(seed)
-        p = plan_global(problem)
-        m = multi_start(problem, seed=seed)
-        gap = p.cost / m.cost - 1.0
-        worst = max(worst, gap)
-        better += gap < -1e-6
-        worse += gap > _MATCH
-        print(f"    field {seed:2d}: {len(problem.threats):2d} radars, budget {problem.max_length:.3f}: "
-              f"global - best of {_STARTS} = {gap:+.2e}", flush=True)
-    if count:
-        print(f"  sweep of {count} fields: global above the best multi-start by > {_MATCH:g} in {worse}, strictly "
-              f"better (by > 1e-6) in {better}; largest excess {worst:+.2e}")
+        print(f"    direct x20  cost {m.cost:.9g}  {med['multi']:7.2f} s")
+        print(f"    global      cost {p.cost:.9g}  {med['global']:7.2f} s  classes {len(p.candidates)} "
+              f"({sum(bool(c.details['extremal']) for c in p.candidates)} refined as extremals); "
+              f"target < {target:g} s: {med['global'] / target:.2f} x target; speed-up over direct x20 "
+              f"{speedup:.1f} (target >= {_SPEEDUP_TARGET:g}); over fmm-281 {med['fmm'] / med['global']:.2f}; "
+              f"global - best multi-start {p.cost / m.cost - 1:+.2e} relative")
 
 
 if __name__ == "__main__":
