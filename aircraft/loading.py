@@ -11,6 +11,7 @@ holds (:mod:`.holds`): the model is loaded from an aircraft folder built for it 
 
 from __future__ import annotations
 
+import functools
 import os
 import pathlib
 
@@ -59,13 +60,15 @@ def silence_jsbsim() -> None:
     _silenced = True
 
 
-def available_models() -> list[str]:
+@functools.cache
+def available_models() -> tuple[str, ...]:
     """Names of the aircraft models bundled with the installed JSBSim, sorted.
 
-    A model is a folder ``<root>/aircraft/<name>`` holding ``<name>.xml``.
+    A model is a folder ``<root>/aircraft/<name>`` holding ``<name>.xml``. Listed once per process
+    (the installed JSBSim does not change under it; a campaign loads a model for every run).
     """
     root = pathlib.Path(jsbsim.get_default_root_dir()) / "aircraft"
-    return sorted(p.name for p in root.iterdir() if (p / f"{p.name}.xml").is_file())
+    return tuple(sorted(p.name for p in root.iterdir() if (p / f"{p.name}.xml").is_file()))
 
 
 def new_executive(model: str, output_dir: os.PathLike[str] | str, dt: float, execrate: int = 6) -> jsbsim.FGFDMExec:
@@ -91,7 +94,7 @@ def new_executive(model: str, output_dir: os.PathLike[str] | str, dt: float, exe
     """
     models = available_models()
     if model not in models:
-        raise UnknownAircraftError(model, tuple(models), "not an aircraft bundled with JSBSim "
+        raise UnknownAircraftError(model, models, "not an aircraft bundled with JSBSim "
                                    f"{jsbsim.__version__}")
     folder = pathlib.Path(output_dir)
     if not folder.is_dir():
@@ -102,10 +105,10 @@ def new_executive(model: str, output_dir: os.PathLike[str] | str, dt: float, exe
     fdm.set_dt(dt)
     fdm.set_aircraft_path(str(aircraft_path(model, execrate)))
     if not fdm.load_model(model):
-        raise UnknownAircraftError(model, tuple(models), "JSBSim failed to load it")
+        raise UnknownAircraftError(model, models, "JSBSim failed to load it")
     engines = fdm.get_propulsion().get_num_engines()
     if engines != engine_count(model):
-        raise UnknownAircraftError(model, tuple(models), f"JSBSim loaded {engines} engines where its file declares "
+        raise UnknownAircraftError(model, models, f"JSBSim loaded {engines} engines where its file declares "
                                    f"{engine_count(model)} (the holds drive that many throttles)")
     fdm.disable_output()
     return fdm

@@ -13,6 +13,7 @@ bytes go through a file object of ours, so that a failed write (a full disk) rai
 from __future__ import annotations
 
 import contextlib
+import functools
 import importlib.metadata
 import math
 import os
@@ -96,6 +97,7 @@ def _time_ns(t: float, what: str) -> int:
     return round(t * NS_PER_S)
 
 
+@functools.cache  # looked up once per process: importlib.metadata reads files (2 ms a flight)
 def _package_version(name: str) -> str:
     try:
         return importlib.metadata.version(name)
