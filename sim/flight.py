@@ -20,6 +20,7 @@ every case, a failed flight included.
 
 from __future__ import annotations
 
+import contextlib
 import math
 import shutil
 import tempfile
@@ -73,8 +74,8 @@ class FlightResult:
     scenario : str
         Scenario name.
     scenario_file : str or None
-    log_path : pathlib.Path
-        The MCAP log of the flight.
+    log_path : pathlib.Path or None
+        The MCAP log of the flight (None for a flight flown with ``log=False``).
     vehicles : tuple of VehicleRecord
         Each vehicle's report, in scenario order.
     loop_seconds, loop_cpu_seconds : float
@@ -86,7 +87,7 @@ class FlightResult:
 
     scenario: str
     scenario_file: str | None
-    log_path: Path
+    log_path: Path | None
     vehicles: tuple[VehicleRecord, ...]
     loop_seconds: float = 0.0
     loop_cpu_seconds: float = 0.0
@@ -177,7 +178,8 @@ def _state_fields(meters: Sequence[Sequence[Meter]]) -> tuple[str, ...]:
 
 
 def fly(scenario: Scenario, *, logs_dir: Path | str = "logs", log_name: str | None = None,
-        should_stop: Callable[[], bool] | None = None, realisation: Realisation | None = None) -> FlightResult:
+        should_stop: Callable[[], bool] | None = None, realisation: Realisation | None = None,
+        log: bool = True) -> FlightResult:
     """Fly every vehicle of a scenario and log the flight.
 
     Parameters
@@ -185,7 +187,7 @@ def fly(scenario: Scenario, *, logs_dir: Path | str = "logs", log_name: str | No
     scenario : Scenario
         A loaded scenario (see :func:`rosefly.sim.scenario.load_scenario`).
     logs_dir : path
-        Folder for the MCAP log (created if missing).
+        Folder for the MCAP log and JSBSim's own files (created if missing).
     log_name : str, optional
         File name of the log; default ``<scenario name>.mcap``.
     should_stop : callable, optional
@@ -195,6 +197,9 @@ def fly(scenario: Scenario, *, logs_dir: Path | str = "logs", log_name: str | No
     realisation : sim.dispersions.Realisation, optional
         One campaign run's world: the vehicles plan against the scenario's nominal threats, and fly
         and are metered in the true threats, wind, initial errors and turbulence of the realisation.
+    log : bool
+        False flies without writing a log (the meters and the report are the same): a campaign's
+        runs whose logs are not kept (:mod:`rosefly.sim.runs.campaign`), 4% of a short run's time.
 
     Returns
     -------
@@ -212,19 +217,22 @@ def fly(scenario: Scenario, *, logs_dir: Path | str = "logs", log_name: str | No
     meters = [build_meters(meter_context(world, i, plan)) for i, plan in enumerate(plans)]
     logs_dir = Path(logs_dir)
     logs_dir.mkdir(parents=True, exist_ok=True)
-    log_path = logs_dir / (log_name or f"{scenario.name}.mcap")
+    log_path = logs_dir / (log_name or f"{scenario.name}.mcap") if log else None
     run = scenario.run
     work = Path(tempfile.mkdtemp(prefix=f".{scenario.name}-jsbsim-", dir=logs_dir))  # JSBSim's own output
     work_lock = lock_folder(work)  # held while flying: another run's sweep_stale leaves the folder alone
     vehicles: list[_Vehicle] = []
     metadata = {"guidance_law": run.guidance_law, "dt": repr(run.dt), "guidance_rate": repr(run.guidance_rate)}
     try:
-        with FlightLogWriter(log_path, scenario_name=scenario.name, scenario_file=scenario.path,
-                             scenario_text=scenario.text, metadata=metadata,
-                             state_fields=_state_fields(meters)) as log:
-            log.log_threats(scenario.threats)
-            for spec, plan in zip(scenario.vehicles, plans):
-                log.log_plan(spec.name, plan)
+        fields = _state_fields(meters)  # checked with or without a log
+        writer = contextlib.nullcontext(None) if log_path is None else FlightLogWriter(
+            log_path, scenario_name=scenario.name, scenario_file=scenario.path, scenario_text=scenario.text,
+            metadata=metadata, state_fields=fields)
+        with writer as log:
+            if log is not None:
+                log.log_threats(scenario.threats)
+                for spec, plan in zip(scenario.vehicles, plans):
+                    log.log_plan(spec.name, plan)
             for i, (spec, plan, vehicle_meters) in enumerate(zip(scenario.vehicles, plans, meters)):
                 plane = Aircraft(spec.aircraft, scenario.origin_lat, scenario.origin_lon, work, dt=run.dt)
                 heading = spec.heading
@@ -245,7 +253,8 @@ def fly(scenario: Scenario, *, logs_dir: Path | str = "logs", log_name: str | No
             finally:  # an exception still logs every buffered sample and the statuses known so far
                 for v in vehicles:
                     _flush(v, log)
-                    log.set_status(v.spec.name, v.status or "failed: the flight was aborted")
+                    if log is not None:
+                        log.set_status(v.spec.name, v.status or "failed: the flight was aborted")
             loop_seconds = time.perf_counter() - started
             loop_cpu_seconds = time.process_time() - started_cpu
     finally:
@@ -273,7 +282,7 @@ def _timeout_steps(timeout: float, dt: float) -> int:
     return max(0, math.ceil(timeout / dt - _STEP_ROUNDING))
 
 
-def _loop(vehicles: list[_Vehicle], scenario: Scenario, log: FlightLogWriter,
+def _loop(vehicles: list[_Vehicle], scenario: Scenario, log: FlightLogWriter | None,
           should_stop: Callable[[], bool] | None = None) -> int:
     """Fly until every vehicle has a status (``interrupted`` once ``should_stop()``); returns the
     number of FDM steps run."""
@@ -299,7 +308,7 @@ def _loop(vehicles: list[_Vehicle], scenario: Scenario, log: FlightLogWriter,
     return fdm_steps
 
 
-def _guide(v: _Vehicle, log: FlightLogWriter, dt: float, capture_radius: float, limit: int) -> None:
+def _guide(v: _Vehicle, log: FlightLogWriter | None, dt: float, capture_radius: float, limit: int) -> None:
     """One guidance tick of one vehicle: state, law, command, meters, termination.
 
     ``dt`` is the FDM step (s) and ``limit`` the timeout in FDM steps (:func:`_timeout_steps`).
@@ -361,8 +370,8 @@ def _went_by(v: _Vehicle, here: float, capture_radius: float) -> bool:
             and v.miss <= v.pass_range and here > v.miss + capture_radius)
 
 
-def _flush(v: _Vehicle, log: FlightLogWriter) -> None:
-    """Drain the meters of the buffered samples and write the samples to the log, as one block."""
+def _flush(v: _Vehicle, log: FlightLogWriter | None) -> None:
+    """Drain the meters of the buffered samples and write the samples to the log (if any), as one block."""
     if not v.rows:
         return
     drained = []
@@ -380,11 +389,12 @@ def _flush(v: _Vehicle, log: FlightLogWriter) -> None:
                 raise ValueError(f"{type(meter).__name__} drained {np.shape(block[name])} values of {name!r} for "
                                  f"{len(v.rows)} samples") from None
             columns.append(column[:, None])
-    log.log_states(v.spec.name, np.hstack(columns))
+    if log is not None:
+        log.log_states(v.spec.name, np.hstack(columns))
     v.rows.clear()
 
 
-def _report(v: _Vehicle, log_path: Path) -> VehicleRecord:
+def _report(v: _Vehicle, log_path: Path | None) -> VehicleRecord:
     """The vehicle's report: the loop's own fields, then its meters' (the unknown ones in ``extra``)."""
     metered: dict[str, float] = {}
     for meter in v.meters:
@@ -396,7 +406,7 @@ def _report(v: _Vehicle, log_path: Path) -> VehicleRecord:
     own = {"name": v.spec.name, "aircraft": v.spec.aircraft, "status": v.status or "unknown",
            "method": v.plan.method, "guidance_law": v.law.name, "planned_cost": v.plan.cost,
            "planned_length": v.plan.length, "ratio": metered.get("realised_planar", math.nan) / v.plan.cost,
-           "flight_time": v.time, "miss_distance": v.miss, "log_path": str(log_path),
+           "flight_time": v.time, "miss_distance": v.miss, "log_path": None if log_path is None else str(log_path),
            "plan_converged": v.plan.converged, "plan_message": v.plan.message}
     clash = own.keys() & metered.keys()
     if clash:

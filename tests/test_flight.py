@@ -115,6 +115,17 @@ def test_two_runs_give_identical_logs_and_reports(tmp_path):
     assert strip(first) == strip(second)
 
 
+def test_a_flight_without_a_log_reports_what_the_logged_flight_reports_and_writes_nothing(tmp_path):
+    scenario = load_scenario(SCENARIOS / "radar_asymmetric_ov10.toml")
+    logged = fly(scenario, logs_dir=tmp_path / "logged")
+    unlogged = fly(scenario, logs_dir=tmp_path / "unlogged", log=False)
+    assert unlogged.log_path is None and all(v.log_path is None for v in unlogged.vehicles)
+    assert list((tmp_path / "unlogged").iterdir()) == []  # no log, no .partial, JSBSim's folder gone
+    strip = lambda r: [{k: v for k, v in x.to_dict().items() if k != "log_path"} for x in r.vehicles]  # noqa: E731
+    assert strip(unlogged) == strip(logged)
+    assert unlogged.fdm_steps == logged.fdm_steps > 0
+
+
 def _run_options(timeout: str, guidance_rate: str, dt: str, capture_radius: str = "150.0",
                  law: str = "feedback") -> str:
     return (f"[run]\ntimeout = {timeout}\ncapture_radius = {capture_radius}\nguidance_law = \"{law}\"\n"

@@ -103,15 +103,13 @@ def _fly_one(scenario: Scenario, index: int, seed: int, work: Path, logs_dir: Pa
     try:
         realisation = realise(scenario, scenario.dispersions, index, seed)
         draws = realisation.draws
-        out = logs_dir if logs_dir is not None else work
+        out = logs_dir if logs_dir is not None else work  # JSBSim's files; the log only when kept
         result = fly(scenario, logs_dir=out, log_name=f"{scenario.name}-run{index:07d}.mcap",
-                     should_stop=interrupts.stop_requested, realisation=realisation)
+                     should_stop=interrupts.stop_requested, realisation=realisation, log=logs_dir is not None)
     except Exception as exc:  # noqa: BLE001 - any failure is this run's outcome; the campaign goes on
         return _failed_rows(scenario, index, exc, draws)
     if any(v.status == "interrupted" for v in result.vehicles):
         return None
-    if logs_dir is None:
-        result.log_path.unlink(missing_ok=True)
     rows = []
     for v in result.vehicles:
         row: dict[str, Any] = {"run": index, "vehicle": v.name, "status": v.status, "error": None,
@@ -139,7 +137,7 @@ def fly_runs(text: str, source: str, indices: Sequence[int], seed: int,
     seed : int
         The master seed.
     logs_dir : str, optional
-        Keep the runs' logs there (default: each log is removed once its record is taken).
+        Write the runs' logs there (default: none is written; the records come from the flights' reports).
 
     Returns
     -------
