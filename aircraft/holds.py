@@ -32,6 +32,7 @@ off (``rosefly/holds/on`` = 0) until trim is done.
 from __future__ import annotations
 
 import atexit
+import fcntl
 import functools
 import math
 import multiprocessing.util
@@ -155,6 +156,12 @@ def build_aircraft_folder(model: str, folder: os.PathLike[str] | str, execrate: 
 # Made once per process, not per executive: creating and removing the files costs tens of ms.
 _folders: dict[tuple[str, int], pathlib.Path] = {}
 _root: pathlib.Path | None = None
+ROOT_PREFIX = "rosefly-jsbsim-aircraft-"
+"""How the root is named in the system's temporary folder (``sim.logs.files.sweep_stale_temporary``
+removes the roots of processes that were killed: SIGKILL runs no clean-up)."""
+# The open root, flocked (shared) while this process and its forked children live: the sweep
+# takes a folder only when it can lock it exclusively, as sim.logs.files.FolderLock's folders
+_root_lock: int | None = None
 
 
 def _remove_root(root: pathlib.Path, owner: int) -> None:
@@ -163,10 +170,17 @@ def _remove_root(root: pathlib.Path, owner: int) -> None:
 
 
 def _process_root() -> pathlib.Path:
-    global _root
+    global _root, _root_lock
     if _root is None or not _root.is_dir():
-        _root = pathlib.Path(tempfile.mkdtemp(prefix="rosefly-jsbsim-aircraft-"))
+        _root = pathlib.Path(tempfile.mkdtemp(prefix=ROOT_PREFIX))
         _folders.clear()
+        if _root_lock is not None:
+            os.close(_root_lock)
+        _root_lock = os.open(_root, os.O_RDONLY | os.O_DIRECTORY | os.O_CLOEXEC)
+        try:
+            fcntl.flock(_root_lock, fcntl.LOCK_SH | fcntl.LOCK_NB)
+        except OSError:  # no flock on this file system: the sweep cannot lock it either and leaves it
+            pass
         pid = os.getpid()
         atexit.register(_remove_root, _root, pid)
         # a multiprocessing worker leaves by os._exit (no atexit) but runs its finalizers

@@ -8,6 +8,8 @@ this one run:
 * the *ideal*: the FDM steps the campaign flew (its records' flight times / dt, summed) at the
   bare ``fdm.run()`` rate of this machine now (CPU time, best of a few), divided by the cores;
   the campaign's wall time on a process pool of one worker per core, against it (target >= 0.8);
+  and the same ideal at the bare rate each process gets while every core runs bare ``fdm.run()``
+  at once (on hyperthreaded cores, about 0.75 of one process alone: what all cores can give);
 * one worker process flying all the runs, then two: the parallel efficiency ``T1 / (2 T2)``
   (target >= 0.9), next to the same ratio for a pure-Python CPU burn run just before, which shows
   how much of two cores the machine gives now (another tenant drops it);
@@ -69,6 +71,28 @@ def _burn_ratio(items: int = 8, n: int = 1_500_000) -> float:
         list(two.map(_burn, [n] * items))
         t2 = time.perf_counter() - start
     return t1 / t2
+
+
+def _bare_busy(folder: str, steps: int = 150_000) -> float:
+    """Bare ``fdm.run()`` steps per CPU second in this process (for :func:`_bare_on_all_cores`)."""
+    from benchmarks.bench_aircraft import stock_executive
+
+    run = stock_executive(Path(folder)).run
+    start = time.process_time()
+    for _ in range(steps):
+        run()
+    return steps / (time.process_time() - start)
+
+
+def _bare_on_all_cores(folder: Path, cores: int) -> float:
+    """Bare ``fdm.run()`` steps per CPU second of one process while every core runs one (the mean).
+
+    What the cores give JSBSim when all are busy: on a machine whose cores are hyperthreads of
+    fewer physical cores, or share a cache, less than one process alone gets.
+    """
+    with ProcessPoolExecutor(cores) as pool:
+        list(pool.map(_burn, [200_000] * cores))  # every worker started and warm
+        return statistics.mean(pool.map(_bare_busy, [str(folder)] * cores))
 
 
 class _RssWatch:
@@ -179,6 +203,7 @@ def main() -> None:
         else:
             tn, cpun = t2, cpu2
         bare_after = bare_rate(folder, clock=time.process_time)
+        bare_busy = _bare_on_all_cores(folder, cores)
         with dask_executor("local", cores) as executor:
             client = executor._client
             client.submit(_burn, 10).result()
@@ -199,6 +224,9 @@ def main() -> None:
     print(f"  ideal on {cores} cores (summed bare time / cores)  {ideal:8.1f} s")
     print(f"  process pool of {cores}                            {tn:8.1f} s   ideal/actual {ideal / tn:.3f}"
           f"   target >= 0.8; in CPU time: bare {bare_cpu:.1f} s / workers' {cpun:.1f} s = {bare_cpu / cpun:.3f}")
+    busy_ideal = steps / bare_busy / cores
+    print(f"  bare fdm.run() with all {cores} cores running it: {bare_busy:.0f} steps per CPU s per process "
+          f"({bare_busy / bare:.3f} of one alone): ideal {busy_ideal:.1f} s, ideal/actual {busy_ideal / tn:.3f}")
     print(f"  Dask LocalCluster of {cores}                       {td:8.1f} s   ideal/actual {ideal / td:.3f}; "
           f"in CPU time {bare_cpu / cpud:.3f}; {tasks} tasks x {per_task * 1e3:.2f} ms no-op round trip = "
           f"{100 * tasks * per_task / td:.3f} % of the campaign (target < 1 %)")

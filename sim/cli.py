@@ -103,12 +103,12 @@ def _cmd_plan(args: argparse.Namespace) -> int:
 
 def _cmd_fly(args: argparse.Namespace) -> int:
     from .flight import fly
-    from .logs.files import sweep_stale
+    from .logs.files import sweep_stale, sweep_stale_temporary
     from .reports.pictures import flight_png
     from .scenario import load_scenario
 
     scenario = load_scenario(args.scenario)
-    for stale in sweep_stale(Path(args.logs)):  # what runs killed in this folder left behind
+    for stale in sweep_stale(Path(args.logs)) + sweep_stale_temporary():  # what runs killed in this folder left behind
         print(f"rosefly: removed {stale}, left by a run that died", file=sys.stderr)
     from .runs.interrupts import catch_stop_signals, clear_stop, stop_requested, stop_signal
 

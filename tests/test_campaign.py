@@ -302,8 +302,10 @@ def test_wilks_bound_covers_the_p95_with_95_percent_confidence():
 
 # --- a real process killed and resumed ------------------------------------------------------------
 
-def _start(campaign_file: Path, logs: Path, *extra: str) -> subprocess.Popen:
+def _start(campaign_file: Path, logs: Path, *extra: str, tmpdir: Path | None = None) -> subprocess.Popen:
     env = {**os.environ, "OPENBLAS_NUM_THREADS": "1"}
+    if tmpdir is not None:  # the campaign's own temporary folder, to see what it leaves there
+        env["TMPDIR"] = str(tmpdir)
     return subprocess.Popen([*ROSEFLY, "campaign", str(campaign_file), "-j", "1", "--logs", str(logs),
                              "--no-replay", *extra], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             env=env, start_new_session=True)
@@ -319,23 +321,31 @@ def _wait_for_parts(logs: Path, count: int, process: subprocess.Popen, timeout: 
 
 @pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGINT])
 def test_a_killed_campaign_resumed_equals_an_uninterrupted_one_run_for_run(campaign_file, serial, tmp_path, sig):
-    logs = tmp_path / "killed"
-    process = _start(campaign_file, logs)
+    logs, tmpdir = tmp_path / "killed", tmp_path / "tmp"
+    tmpdir.mkdir()
+    process = _start(campaign_file, logs, tmpdir=tmpdir)
     _wait_for_parts(logs, 2, process)
     os.killpg(process.pid, sig)
     out, err = process.communicate(timeout=60)
+    left = sorted(p.name for p in tmpdir.iterdir())
     if sig == signal.SIGINT:
         assert process.returncode == 130 and "interrupted by SIGINT" in err, (out, err)
+        assert left == []  # it cleaned up after itself
     else:
         assert process.returncode == -signal.SIGKILL
+        # SIGKILL runs no clean-up: the worker's aircraft folder and its task's work folder stay
+        assert any(n.startswith("rosefly-jsbsim-aircraft-") for n in left), left
+        assert any(n.startswith(".rosefly-campaign-") for n in left), left
+        time.sleep(2.1)  # past the sweep's grace time (a folder that young may be a process starting)
     assert not (logs / CAMPAIGN_PARQUET).exists()
     kept = {r["run"] for r in read_records(logs / "parts")}
     assert 2 <= len(kept) < RUNS
-    resumed = _start(campaign_file, logs, "--resume")
+    resumed = _start(campaign_file, logs, "--resume", tmpdir=tmpdir)
     out, err = resumed.communicate(timeout=300)
     assert resumed.returncode == 0, (out, err)
     assert f"{RUNS - len(kept)} runs flown, {len(kept)} resumed, 0 failed" in out
     assert table(logs).equals(table(serial.folder))
+    assert list(tmpdir.iterdir()) == []  # the resumed campaign swept what the killed one left, then its own
 
 
 def test_resume_into_the_folder_of_another_campaign_is_refused(campaign_file, serial):

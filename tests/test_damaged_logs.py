@@ -210,6 +210,41 @@ def test_sweep_spares_what_a_live_process_is_writing(tmp_path):
     assert sweep_stale(tmp_path / "missing") == []
 
 
+def test_the_temporary_sweep_takes_what_dead_processes_left_and_spares_a_live_aircraft_folder(tmp_path):
+    """A killed process leaves its aircraft folder (with the holds) and its campaign work folder in
+    the temporary folder; a live one holds a lock on its own (here a real JSBSim aircraft folder,
+    built by a child process whose TMPDIR is ``tmp_path``)."""
+    from rosefly.sim.logs.files import sweep_stale_temporary
+
+    old = time.time() - 10
+    dead = [tmp_path / "rosefly-jsbsim-aircraft-dead1", tmp_path / ".rosefly-campaign-dead2"]
+    for folder in dead:
+        (folder / "inner").mkdir(parents=True)
+        os.utime(folder, (old, old))
+    young = tmp_path / ".rosefly-campaign-young"
+    young.mkdir()  # within the grace time: perhaps a process that has not taken its lock yet
+    other = tmp_path / "someone-elses-folder"
+    other.mkdir()
+    os.utime(other, (old, old))
+    holder = subprocess.Popen([sys.executable, "-c", (
+        "import sys; from rosefly.aircraft.holds import aircraft_path\n"
+        "print(aircraft_path('c172x', 12).parent.parent, flush=True); sys.stdin.read()")],
+        stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, env={**ENV, "TMPDIR": str(tmp_path)})
+    try:
+        live = Path(holder.stdout.readline().strip())
+        assert live.parent == tmp_path and live.name.startswith("rosefly-jsbsim-aircraft-")
+        os.utime(live, (old, old))
+        assert sweep_stale_temporary(tmp_path) == sorted(dead)
+        assert live.is_dir() and young.is_dir() and other.is_dir()
+    finally:
+        holder.stdin.close()
+        holder.wait(timeout=30)
+    assert not live.exists()  # its process removed it on the way out
+    os.utime(young, (old, old))
+    assert sweep_stale_temporary(tmp_path) == [young] and other.is_dir()
+    assert sweep_stale_temporary(tmp_path / "missing") == []
+
+
 def _prefix_of(recovered: FlightLog, good: FlightLog) -> bool:
     """Every recovered column is the start of the complete log's column, value for value."""
     for name, track in recovered.vehicles.items():

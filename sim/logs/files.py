@@ -19,6 +19,7 @@ import errno
 import fcntl
 import os
 import shutil
+import tempfile
 import time
 from collections.abc import Iterator
 from pathlib import Path
@@ -224,6 +225,45 @@ def _owner_dead(path: Path) -> bool:
         os.close(fd)  # releases the probe's lock
 
 
+# Folders rosefly processes make in the system's temporary folder and hold a lock on while they live:
+# the aircraft folders with the holds (rosefly.aircraft.holds.ROOT_PREFIX; named here so that
+# sweeping does not load JSBSim) and a campaign task's work folder (sim.runs.campaign).
+TEMPORARY_PREFIXES = ("rosefly-jsbsim-aircraft-", ".rosefly-campaign-")
+
+
+def sweep_stale_temporary(folder: Path | None = None) -> list[Path]:
+    """Remove the temporary folders that killed rosefly processes left (:data:`TEMPORARY_PREFIXES`).
+
+    A process killed outright (SIGKILL, the OOM killer) runs no clean-up; the next batch or
+    campaign sweeps what it left. Folders a live process holds, or younger than the grace time,
+    are left alone, as in :func:`sweep_stale`.
+
+    Parameters
+    ----------
+    folder : pathlib.Path, optional
+        Where to look; default the system's temporary folder (``tempfile.gettempdir()``).
+
+    Returns
+    -------
+    list of pathlib.Path
+        What was removed, sorted.
+    """
+    folder = Path(tempfile.gettempdir() if folder is None else folder)
+    try:
+        entries = sorted(e for e in folder.iterdir() if e.name.startswith(TEMPORARY_PREFIXES))
+    except OSError:
+        return []
+    return [entry for entry in entries if _remove_dead_folder(entry)]
+
+
+def _remove_dead_folder(entry: Path) -> bool:
+    """Remove a folder (not a link) whose owner died; whether it is gone."""
+    if entry.is_symlink() or not entry.is_dir() or not _owner_dead(entry):
+        return False
+    shutil.rmtree(entry, ignore_errors=True)
+    return not entry.exists()
+
+
 def sweep_stale(logs_dir: Path) -> list[Path]:
     """Remove what killed runs left in ``logs_dir``: ``*.partial`` files and ``.*-jsbsim-*`` work folders.
 
@@ -256,9 +296,6 @@ def sweep_stale(logs_dir: Path) -> list[Path]:
                 with contextlib.suppress(FileNotFoundError):
                     entry.unlink()
                     removed.append(entry)
-        elif name.startswith(".") and _WORK_FOLDER_MARK in name and entry.is_dir():
-            if _owner_dead(entry):
-                shutil.rmtree(entry, ignore_errors=True)
-                if not entry.exists():
-                    removed.append(entry)
+        elif name.startswith(".") and _WORK_FOLDER_MARK in name and _remove_dead_folder(entry):
+            removed.append(entry)
     return removed

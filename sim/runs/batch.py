@@ -255,11 +255,13 @@ def _resumable(logs_dir: Path, files: Sequence[str], pictures: bool, replay: boo
 
 def _sweep(logs_dir: Path) -> tuple[str, ...]:
     """What the sweep of stale ``.partial`` logs and JSBSim work folders did in ``logs_dir``."""
-    from ..logs import sweep_stale
+    from ..logs.files import sweep_stale, sweep_stale_temporary
 
     # Run after the folder's lock is taken: no other batch is writing there, and sweep_stale itself
-    # leaves alone whatever a live process (a lone `rosefly fly`) still holds.
-    return tuple(f"removed {path}, left by a run that was killed" for path in sweep_stale(logs_dir))
+    # leaves alone whatever a live process (a lone `rosefly fly`) still holds; and the temporary
+    # folders that killed runs left (each live process holds its own)
+    stale = sweep_stale(logs_dir) + sweep_stale_temporary()
+    return tuple(f"removed {path}, left by a run that was killed" for path in stale)
 
 
 class _Interrupt:

@@ -44,7 +44,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, TextIO
 
-from ..logs.files import atomic_output
+from ..logs.files import TEMPORARY_PREFIXES, atomic_output, lock_folder, sweep_stale_temporary
 from ..scenario import Scenario, ScenarioError, load_scenario, parse_scenario
 from . import interrupts
 from .executors import default_executor, signal_workers
@@ -148,7 +148,8 @@ def fly_runs(text: str, source: str, indices: Sequence[int], seed: int,
     scenario = _parsed(text, source)
     rows: list[dict[str, Any]] = []
     stopped: list[int] = []
-    work = Path(tempfile.mkdtemp(prefix=".rosefly-campaign-"))
+    work = Path(tempfile.mkdtemp(prefix=TEMPORARY_PREFIXES[1]))
+    work_lock = lock_folder(work)  # held while the task flies: sweep_stale_temporary leaves it alone
     try:
         with interrupts.flying():
             for index in indices:
@@ -162,6 +163,7 @@ def fly_runs(text: str, source: str, indices: Sequence[int], seed: int,
                     rows.extend(got)
     finally:
         shutil.rmtree(work, ignore_errors=True)
+        work_lock.close()
     return rows, stopped
 
 
@@ -354,6 +356,9 @@ def run_campaign(path: str | Path, *, runs: int | None = None, seed: int | None 
     started = time.monotonic()
     source = str(path)
     with logs_lock(folder):
+        for stale in sweep_stale_temporary():  # what killed campaigns and batches left in the temporary folder
+            if progress is not None:
+                print(f"removed {stale}, left by a run that was killed", file=progress)
         manifest = _manifest(scenario, source, runs, seed)
         parts = folder / PARTS
         if resume:
