@@ -412,68 +412,109 @@ def _fly_all(scenario: Scenario, source: str, todo: Sequence[int], seed: int, si
              executor: Executor | None, parts: Path, draw_columns: Sequence[str], progress: TextIO | None,
              total: int, done: int, failed: int) -> tuple[int, int]:
     """Submit the chunks of ``todo``, write each chunk's records as it returns; (runs flown, runs failed)."""
-    own = executor is None
-    executor = default_executor(min(jobs, max(1, math.ceil(len(todo) / size)))) if own else executor
-    queue = _chunks(todo, size)
-    queue.reverse()
-    pending: dict[Future[tuple[list[dict[str, Any]], list[int]]], list[int]] = {}
-    flown = failed_now = 0
-    started = time.monotonic()
-    stopping = False
-    _progress(progress, done, total, failed, started, 0)
+    flight = _Flight(scenario, source, seed, jobs, executor, parts, draw_columns, progress, total, done, failed)
+    if flight.own:
+        flight.executor = default_executor(min(jobs, max(1, math.ceil(len(todo) / size))))
+    flight.queue = _chunks(todo, size)[::-1]
     try:
+        flight.run()
+    finally:
+        flight.close()
+    return flight.flown, flight.failed_now
+
+
+class _Flight:
+    """The tasks of one campaign in flight: what is queued, what is pending on which executor, the counts.
+
+    A pool of this module's own (``own``) is stopped and replaced here; a caller's executor (a Dask
+    cluster) is left to its caller: on a stop request its tasks are abandoned (``--resume`` flies
+    their runs again).
+    """
+
+    def __init__(self, scenario: Scenario, source: str, seed: int, jobs: int, executor: Executor | None,
+                 parts: Path, draw_columns: Sequence[str], progress: TextIO | None, total: int, done: int,
+                 failed: int) -> None:
+        self.scenario, self.source, self.seed, self.jobs = scenario, source, seed, jobs
+        self.own = executor is None
+        self.executor: Executor | None = executor
+        self.parts, self.draw_columns, self.progress = parts, draw_columns, progress
+        self.total, self.done, self.failed = total, done, failed
+        self.queue: list[list[int]] = []  # chunks still to submit, the next one last
+        self.pending: dict[Future[tuple[list[dict[str, Any]], list[int]]], list[int]] = {}
+        self.flown = self.failed_now = 0
+        self.started = time.monotonic()
+        self.stopping = False
+
+    def run(self) -> None:
+        """Until every chunk is written, or a stop request has ended the flight."""
+        _progress(self.progress, self.done, self.total, self.failed, self.started, 0)
         while True:
-            if interrupts.stop_requested() and not stopping:
-                stopping = True
-                for future in [f for f in pending if f.cancel()]:
-                    del pending[future]
-                if own:
-                    signal_workers(executor, interrupts.STOP_SIGNAL)
-            if stopping and not own:  # a caller's executor (a cluster) cannot stop its tasks from here: left to it,
-                break                 # their runs are flown again by --resume
-            while not stopping and queue and len(pending) < 2 * jobs:  # two per worker: no worker waits
-                indices = queue.pop()
-                pending[executor.submit(fly_runs, scenario.text, source, indices, seed)] = indices
-            if not pending:
+            if interrupts.stop_requested() and not self.stopping:
+                self._stop()
+            if self.stopping and not self.own:
                 break
-            finished, _ = wait(pending, timeout=_POLL, return_when=FIRST_COMPLETED)
+            while not self.stopping and self.queue and len(self.pending) < 2 * self.jobs:  # two per worker
+                indices = self.queue.pop()
+                self.pending[self.executor.submit(fly_runs, self.scenario.text, self.source, indices,
+                                                  self.seed)] = indices
+            if not self.pending:
+                break
+            finished, _ = wait(self.pending, timeout=_POLL, return_when=FIRST_COMPLETED)
             broken = False
             for future in finished:
-                indices = pending.pop(future)
-                try:
-                    rows, stopped = future.result()
-                except BrokenExecutor as exc:  # a worker died (a crash in JSBSim, out of memory, kill -9)
-                    if stopping:
-                        continue
-                    if own and len(indices) > 1:  # which run killed it is not known: each flown again alone
-                        queue.extend([i] for i in reversed(indices))
-                        broken = True
-                        continue
-                    rows = [row for index in indices for row in _failed_rows(scenario, index, exc, {})]
-                    broken = own
-                except Exception as exc:  # noqa: BLE001 - e.g. an executor that could not send the task
-                    if stopping:
-                        continue
-                    rows = [row for index in indices for row in _failed_rows(scenario, index, exc, {})]
-                if rows:
-                    first, last = rows[0]["run"], rows[-1]["run"]
-                    _write_parquet(_table(rows, draw_columns), parts / f"runs-{first:07d}-{last:07d}.parquet")
-                ran = {r["run"] for r in rows}
-                flown += len(ran)
-                failed_now += len({r["run"] for r in rows if str(r["status"]).startswith("failed")})
-                done += len(ran)
-                _progress(progress, done, total, failed + failed_now, started, flown)
-            if broken and not stopping:  # every task still in the broken pool fails: all flown again, alone
-                for future in wait(pending).done:
-                    queue.extend([i] for i in reversed(pending.pop(future)))
-                executor.shutdown(wait=True, cancel_futures=True)
-                executor = default_executor(jobs)
-    finally:
-        if own:
-            if pending:
-                signal_workers(executor, signal.SIGKILL)
-            executor.shutdown(wait=True, cancel_futures=True)
-    if stopping and progress is not None:
-        progress.write("\n")
-    return flown, failed_now
+                broken |= self._collect(future)
+            if broken and not self.stopping:
+                self._replace_pool()
+        if self.stopping and self.progress is not None:
+            self.progress.write("\n")
+
+    def _stop(self) -> None:
+        """Cancel what has not started; ask our own workers to stop flying (they return what they flew)."""
+        self.stopping = True
+        for future in [f for f in self.pending if f.cancel()]:
+            del self.pending[future]
+        if self.own:
+            signal_workers(self.executor, interrupts.STOP_SIGNAL)
+
+    def _collect(self, future: Future[tuple[list[dict[str, Any]], list[int]]]) -> bool:
+        """Write a finished task's records; whether it found our own pool broken."""
+        indices = self.pending.pop(future)
+        broken = False
+        try:
+            rows, _ = future.result()
+        except BrokenExecutor as exc:  # a worker died (a crash in JSBSim, out of memory, kill -9)
+            if self.stopping:
+                return False
+            if self.own and len(indices) > 1:  # which run killed it is not known: each flown again alone
+                self.queue.extend([i] for i in reversed(indices))
+                return True
+            rows = [row for index in indices for row in _failed_rows(self.scenario, index, exc, {})]
+            broken = self.own
+        except Exception as exc:  # noqa: BLE001 - e.g. an executor that could not send the task
+            if self.stopping:
+                return False
+            rows = [row for index in indices for row in _failed_rows(self.scenario, index, exc, {})]
+        if rows:
+            first, last = rows[0]["run"], rows[-1]["run"]
+            _write_parquet(_table(rows, self.draw_columns), self.parts / f"runs-{first:07d}-{last:07d}.parquet")
+        ran = {r["run"] for r in rows}
+        self.flown += len(ran)
+        self.failed_now += len({r["run"] for r in rows if str(r["status"]).startswith("failed")})
+        self.done += len(ran)
+        _progress(self.progress, self.done, self.total, self.failed + self.failed_now, self.started, self.flown)
+        return broken
+
+    def _replace_pool(self) -> None:
+        """Every task still in the broken pool fails: all its runs queued again, alone, on a new pool."""
+        for future in wait(self.pending).done:
+            self.queue.extend([i] for i in reversed(self.pending.pop(future)))
+        self.executor.shutdown(wait=True, cancel_futures=True)
+        self.executor = default_executor(self.jobs)
+
+    def close(self) -> None:
+        """Our own pool shut down (its workers killed if tasks are still pending: a stop that failed)."""
+        if self.own and self.executor is not None:
+            if self.pending:
+                signal_workers(self.executor, signal.SIGKILL)
+            self.executor.shutdown(wait=True, cancel_futures=True)
 
