@@ -28,6 +28,7 @@ import msgspec
 from rosefly import aircraft
 from rosefly import guidance
 from rosefly.aircraft.envelope import measured_problems
+from rosefly.guidance.closed_form_plan import accepts as closed_form_accepts
 from rosefly.guidance.frame import wrap_angle
 from rosefly.guidance.laws import FOLLOWER
 from rosefly.guidance.registry import LiveNames
@@ -683,14 +684,16 @@ def _check_law(source: str, run: RunOptions, vehicles: Sequence[VehicleSpec], pl
 def _plan_length_bound(v: VehicleSpec, threats: Sequence[guidance.Threat], planner: str) -> tuple[float, str]:
     """A lower bound on the length of vehicle ``v``'s plan (m), and what it is.
 
-    The closed form is solved (about a millisecond); an exact length is the length; otherwise the
-    straight line from start to goal, which no plan is shorter than.
+    The closed form's length is :func:`rosefly.guidance.single_threat`'s (microseconds; the path
+    itself is planned once, for the flight); an exact length is the length; otherwise the straight line from start
+    to goal, which no plan is shorter than.
     """
     if planner == "closed-form":
-        try:
-            return guidance.plan(_problem(v, threats), method=planner).length, "the closed-form plan"
-        except guidance.PlanningError:  # flying it would fail the same way: plan_vehicle says why
-            return math.dist(v.start, v.goal), "the straight line from start to goal"
+        problem = _problem(v, threats)
+        if closed_form_accepts(problem) is None:  # refused: flying it would fail the same way, plan_vehicle says why
+            _, r0, rf, theta_f = problem.polar()
+            return guidance.single_threat(r0, rf, theta_f, problem.threats[0].exponent).length, "the closed-form plan"
+        return math.dist(v.start, v.goal), "the straight line from start to goal"
     if v.plan.length is not None:
         return v.plan.length, "plan.length"
     return math.dist(v.start, v.goal), "the straight line from start to goal"
