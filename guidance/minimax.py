@@ -35,7 +35,7 @@ from . import constrained
 from .errors import PlanningError
 from .exposure import arc_length
 from .plan import Plan, polyline_plan
-from .problem import PlannerEntry, PlanningProblem, as_problem, require
+from .problem import PlannerEntry, PlanningProblem, as_problem, require, unsupported_option_refusal
 from .threats import Threat
 
 __all__ = ["plan_minimax", "METHOD", "ENTRY", "accepts", "solve", "DEFAULT_STEP_FRACTION", "MAX_STEPS"]
@@ -54,10 +54,9 @@ _STRAIGHT = 1e-9
 
 def accepts(problem: PlanningProblem) -> str | None:
     """None when minimax can plan ``problem``: a fuel limit and no keep-in range; else why not."""
-    if problem.max_range is not None:
-        return f"method {METHOD!r} does not take max_range; use method 'direct'"
-    if problem.length_weight is not None:
-        return f"method {METHOD!r} does not take length_weight; use method 'global' or 'direct'"
+    refusal = unsupported_option_refusal(problem, METHOD, auto=False)  # "auto" never picks minimax
+    if refusal is not None:
+        return refusal
     if problem.length is not None:
         return (f"method {METHOD!r} plans with a fuel limit (max_length), not an exact length: its re-planned "
                 "one-threat paths cannot keep an exact total")

@@ -26,7 +26,7 @@ from .threats import Threat
 if TYPE_CHECKING:  # annotations only: plan.py does not depend on problems
     from .plan import Plan
 
-__all__ = ["PlanningProblem", "PlannerEntry", "as_problem", "check_well_posed", "one_threat_refusal", "require", "optimum_exists",
+__all__ = ["PlanningProblem", "PlannerEntry", "as_problem", "check_well_posed", "one_threat_refusal", "unsupported_option_refusal", "require", "optimum_exists",
            "no_optimum", "EXISTENCE_MARGIN"]
 
 # A start or goal within this fraction of the start-goal distance (at least 1 m) of a threat lies on it.
@@ -226,10 +226,19 @@ def one_threat_refusal(problem: PlanningProblem, method: str) -> str | None:
     if len(problem.threats) != 1:
         return (f"method {method!r} handles exactly one threat, got {len(problem.threats)}; use method 'direct' "
                 "(or 'auto') for several threats")
+    return unsupported_option_refusal(problem, method)
+
+
+def unsupported_option_refusal(problem: PlanningProblem, method: str, *, auto: bool = True) -> str | None:
+    """Why ``method`` cannot take ``problem``'s keep-in range or length weight (it takes neither); else None.
+
+    ``auto=False`` for a planner that "auto" never picks: the message then does not offer "auto".
+    """
+    alternative = " (or 'auto')" if auto else ""
     if problem.max_range is not None:
-        return f"method {method!r} does not take max_range; use method 'direct' (or 'auto')"
+        return f"method {method!r} does not take max_range; use method 'direct'{alternative}"
     if problem.length_weight is not None:
-        return f"method {method!r} does not take length_weight; use method 'global' or 'direct' (or 'auto')"
+        return f"method {method!r} does not take length_weight; use method 'global' or 'direct'{alternative}"
     return None
 
 def check_well_posed(problem: PlanningProblem, *, local: bool = False) -> None:
