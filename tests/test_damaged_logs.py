@@ -286,7 +286,7 @@ def test_a_partial_log_recovers_a_prefix_of_the_flight_and_never_a_damaged_value
 
 
 @pytest.mark.parametrize("content, message", [
-    (None, r": cannot be read: No such file or directory$"),
+    (None, r": no such flight log$"),  # as read_flight_log says it
     (b"PK\x03\x04 not a log", r": not an MCAP file \(no MCAP magic at its start\); nothing can be recovered$"),
     (b"\x89MCAP0\r\n", r": an unfinished flight log too short to hold its scenario; nothing can be recovered$"),
 ])

@@ -186,14 +186,7 @@ def read_flight_log(path: Path) -> FlightLog:
         what is wrong.
     """
     path = Path(path)
-    try:
-        data = path.read_bytes()
-    except FileNotFoundError:
-        raise FlightLogError(f"{path}: no such flight log") from None
-    except IsADirectoryError:
-        raise FlightLogError(f"{path}: is a folder, not a flight log") from None
-    except OSError as exc:
-        raise FlightLogError(f"{path}: cannot be read: {exc.strerror or exc}") from None
+    data = _file_bytes(path)
     checked = check_integrity(path, data)
     try:
         log = _read(path, io.BytesIO(data))
@@ -206,6 +199,18 @@ def read_flight_log(path: Path) -> FlightLog:
     if not checked:  # a rosefly log always has its CRCs: one that has none may be damaged unseen
         raise FlightLogError(f"{path}: a flight log without its CRCs (zero): it cannot be checked for damage")
     return log
+
+
+def _file_bytes(path: Path) -> bytes:
+    """The whole file (a log is read at once: every byte is CRC-checked), or one line saying why not."""
+    try:
+        return path.read_bytes()
+    except FileNotFoundError:
+        raise FlightLogError(f"{path}: no such flight log") from None
+    except IsADirectoryError:
+        raise FlightLogError(f"{path}: is a folder, not a flight log") from None
+    except OSError as exc:
+        raise FlightLogError(f"{path}: cannot be read: {exc.strerror or exc}") from None
 
 
 def _unfinished(path: Path, what: str) -> FlightLogError:
@@ -292,10 +297,7 @@ def recover_partial_log(path: Path) -> FlightLog:
         Not even the scenario attachment and a complete chunk could be read.
     """
     path = Path(path)
-    try:
-        data = path.read_bytes()
-    except OSError as exc:
-        raise FlightLogError(f"{path}: cannot be read: {exc.strerror or exc}") from None
+    data = _file_bytes(path)
     if data[:len(_MAGIC)] != _MAGIC:
         raise FlightLogError(f"{path}: not an MCAP file (no MCAP magic at its start); nothing can be recovered")
     schemas: dict[int, Any] = {}
