@@ -39,6 +39,7 @@ def interleaved_rates(scenario_name: str, folder: Path, pairs: int = PAIRS) -> d
     """
     scenario = load_scenario(SCENARIO_DIR / f"{scenario_name}.toml")
     bare, bare_wall, loop, loop_wall, ratios, extra, sim_time = [], [], [], [], [], [], 0.0
+    unlogged_ratios, unlogged_extra = [], []
     per_tick = scenario.run.steps_per_guidance
     for i in range(pairs):
         bare.append(bare_rate(folder, repeats=1, clock=time.process_time))
@@ -51,9 +52,16 @@ def interleaved_rates(scenario_name: str, folder: Path, pairs: int = PAIRS) -> d
         loop_wall.append(result.fdm_steps / result.loop_seconds)
         ratios.append(loop[-1] / bare[-1])
         extra.append(per_tick * (1.0 / loop[-1] - 1.0 / bare[-1]) * 1e6)
+        # the same flight without a log (what a campaign flies for the runs it keeps no log of):
+        # what the logging costs, measured in the same pair
+        quiet = fly(scenario, logs_dir=folder, log=False)
+        rate = quiet.fdm_steps / quiet.loop_cpu_seconds
+        unlogged_ratios.append(rate / bare[-1])
+        unlogged_extra.append(per_tick * (1.0 / rate - 1.0 / bare[-1]) * 1e6)
     return {"bare": max(bare), "loop": max(loop), "bare_wall": max(bare_wall), "loop_wall": max(loop_wall),
             "median_ratio": statistics.median(ratios), "ratios": ratios, "sim_time": sim_time,
-            "extra_us": statistics.median(extra)}
+            "extra_us": statistics.median(extra), "unlogged_ratio": statistics.median(unlogged_ratios),
+            "unlogged_extra_us": statistics.median(unlogged_extra)}
 
 
 def main(pairs: int = PAIRS, batch: bool = True) -> None:
@@ -73,6 +81,8 @@ def main(pairs: int = PAIRS, batch: bool = True) -> None:
                   f"(pairs {min(m['ratios']):.3f}-{max(m['ratios']):.3f}), of the bests {m['loop'] / m['bare']:.3f}"
                   f"   target >= {TARGET_RATIO}")
             print(f"    the loop's own CPU time per guidance tick (median) {m['extra_us']:.1f} us")
+            print(f"    without a log: ratio {m['unlogged_ratio']:.3f}, {m['unlogged_extra_us']:.1f} us a tick "
+                  f"(the log costs {m['extra_us'] - m['unlogged_extra_us']:.1f} us a tick)")
         if batch:
             t1 = run_batch([str(SCENARIO_DIR)], jobs=1, logs_dir=folder / "one", pictures=False,
                            progress=None).wall_time
