@@ -400,6 +400,23 @@ def test_the_two_crosswind_campaigns_fly_the_same_worlds():
 
 # --- regression ---------------------------------------------------------------------------------------
 
+def test_the_baseline_holds_every_shipped_campaign_as_the_file_declares_it():
+    """`make campaigns` compares each shipped campaign with its entry: one per file, with the file's own
+    runs and seed (the comparison refuses any other), percentiles in the order P5 <= P50 <= P95 <= P99."""
+    from rosefly.sim.reports.baseline import load_baseline
+    from rosefly.sim.scenario import load_scenario
+
+    baseline = load_baseline(REPO / "scenarios" / "baseline.json")
+    assert sorted(baseline.campaigns) == [p.relative_to(REPO).as_posix() for p in SHIPPED]  # keys relative to the repository
+    for path in SHIPPED:
+        entry = baseline.campaigns[path.relative_to(REPO).as_posix()]
+        dispersions = load_scenario(path).dispersions
+        assert (entry.scenario, entry.runs, entry.seed) == (path.stem, dispersions.runs, dispersions.seed)
+        for metric in ("ratio", "miss_distance", "flight_time"):
+            p = getattr(entry.metrics, metric)
+            assert p.P5 <= p.P50 <= p.P95 <= p.P99, (path.stem, metric)
+
+
 def test_a_campaign_baseline_entry_is_written_compared_and_catches_a_moved_percentile(serial, campaign_file, tmp_path,
                                                                                        capsys):
     from rosefly.sim.reports.baseline import load_baseline, write_baseline
