@@ -156,7 +156,7 @@ def build_aircraft_folder(model: str, folder: os.PathLike[str] | str, execrate: 
 # Made once per process, not per executive: creating and removing the files costs tens of ms.
 _folders: dict[tuple[str, int], pathlib.Path] = {}
 _root: pathlib.Path | None = None
-ROOT_PREFIX = "rosefly-jsbsim-aircraft-"
+ROOT_PREFIX = "rosefly-holds-"
 """How the root is named in the system's temporary folder (``sim.logs.files.sweep_stale_temporary``
 removes the roots of processes that were killed: SIGKILL runs no clean-up)."""
 # The open root, flocked (shared) while this process and its forked children live: the sweep

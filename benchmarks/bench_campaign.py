@@ -9,7 +9,7 @@ this one run:
   bare ``fdm.run()`` rate of this machine now (CPU time, best of a few), divided by the cores;
   the campaign's wall time on a process pool of one worker per core, against it (target >= 0.8);
   and the same ideal at the bare rate each process gets while every core runs bare ``fdm.run()``
-  at once (on hyperthreaded cores, about 0.75 of one process alone: what all cores can give);
+  at once (what all the cores can give JSBSim; less than one process alone on hyperthreads);
 * one worker process flying all the runs, then two: the parallel efficiency ``T1 / (2 T2)``
   (target >= 0.9), next to the same ratio for a pure-Python CPU burn run just before, which shows
   how much of two cores the machine gives now (another tenant drops it);
@@ -73,26 +73,38 @@ def _burn_ratio(items: int = 8, n: int = 1_500_000) -> float:
     return t1 / t2
 
 
-def _bare_busy(folder: str, steps: int = 150_000) -> float:
-    """Bare ``fdm.run()`` steps per CPU second in this process (for :func:`_bare_on_all_cores`)."""
+def _bare_busy(folder: str, barrier: "threading.Barrier | None" = None, steps: int = 100_000) -> float:
+    """Bare ``fdm.run()`` steps per CPU second in this process, started at the barrier if given."""
     from benchmarks.bench_aircraft import stock_executive
 
     run = stock_executive(Path(folder)).run
+    if barrier is not None:
+        barrier.wait()  # every worker's executive loaded: the loops overlap
     start = time.process_time()
     for _ in range(steps):
         run()
     return steps / (time.process_time() - start)
 
 
-def _bare_on_all_cores(folder: Path, cores: int) -> float:
-    """Bare ``fdm.run()`` steps per CPU second of one process while every core runs one (the mean).
+def _bare_alone_and_busy(folder: Path, cores: int, rounds: int = 3) -> tuple[float, float]:
+    """Bare ``fdm.run()`` steps per CPU second of one process alone, and of each while every core runs one.
 
-    What the cores give JSBSim when all are busy: on a machine whose cores are hyperthreads of
-    fewer physical cores, or share a cache, less than one process alone gets.
+    The same loop and statistic both ways (median over ``rounds`` of alternating measurements; the
+    busy rate is the mean of the workers, which a barrier starts together): what the cores give
+    JSBSim when all are busy, less than one process alone gets on cores that are hyperthreads of
+    fewer physical cores or share a cache.
     """
-    with ProcessPoolExecutor(cores) as pool:
+    import multiprocessing
+
+    alone, busy = [], []
+    with multiprocessing.Manager() as manager, ProcessPoolExecutor(cores) as pool:
         list(pool.map(_burn, [200_000] * cores))  # every worker started and warm
-        return statistics.mean(pool.map(_bare_busy, [str(folder)] * cores))
+        for _ in range(rounds):
+            alone.append(pool.submit(_bare_busy, str(folder)).result())
+            barrier = manager.Barrier(cores)
+            busy.append(statistics.mean(f.result() for f in [pool.submit(_bare_busy, str(folder), barrier)
+                                                             for _ in range(cores)]))
+    return statistics.median(alone), statistics.median(busy)
 
 
 class _RssWatch:
@@ -203,7 +215,7 @@ def main() -> None:
         else:
             tn, cpun = t2, cpu2
         bare_after = bare_rate(folder, clock=time.process_time)
-        bare_busy = _bare_on_all_cores(folder, cores)
+        bare_alone, bare_busy = _bare_alone_and_busy(folder, cores)
         with dask_executor("local", cores) as executor:
             client = executor._client
             client.submit(_burn, 10).result()
@@ -225,8 +237,9 @@ def main() -> None:
     print(f"  process pool of {cores}                            {tn:8.1f} s   ideal/actual {ideal / tn:.3f}"
           f"   target >= 0.8; in CPU time: bare {bare_cpu:.1f} s / workers' {cpun:.1f} s = {bare_cpu / cpun:.3f}")
     busy_ideal = steps / bare_busy / cores
-    print(f"  bare fdm.run() with all {cores} cores running it: {bare_busy:.0f} steps per CPU s per process "
-          f"({bare_busy / bare:.3f} of one alone): ideal {busy_ideal:.1f} s, ideal/actual {busy_ideal / tn:.3f}")
+    print(f"  bare fdm.run() with all {cores} cores running it: {bare_busy:.0f} steps per CPU s per process, "
+          f"{bare_busy / bare_alone:.3f} of one alone ({bare_alone:.0f}; medians of 3 alternating rounds): "
+          f"ideal {busy_ideal:.1f} s, ideal/actual {busy_ideal / tn:.3f}")
     print(f"  Dask LocalCluster of {cores}                       {td:8.1f} s   ideal/actual {ideal / td:.3f}; "
           f"in CPU time {bare_cpu / cpud:.3f}; {tasks} tasks x {per_task * 1e3:.2f} ms no-op round trip = "
           f"{100 * tasks * per_task / td:.3f} % of the campaign (target < 1 %)")

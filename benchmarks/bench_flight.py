@@ -39,29 +39,34 @@ def interleaved_rates(scenario_name: str, folder: Path, pairs: int = PAIRS) -> d
     """
     scenario = load_scenario(SCENARIO_DIR / f"{scenario_name}.toml")
     bare, bare_wall, loop, loop_wall, ratios, extra, sim_time = [], [], [], [], [], [], 0.0
-    unlogged_ratios, unlogged_extra = [], []
+    unlogged_ratios, log_cost, call_saving = [], [], []
     per_tick = scenario.run.steps_per_guidance
     for i in range(pairs):
         bare.append(bare_rate(folder, repeats=1, clock=time.process_time))
         bare_wall.append(bare_rate(folder, repeats=1))
-        result = fly(scenario, logs_dir=folder, log_name=f"bench-{scenario_name}-{i}.mcap")
-        if not result.ok:
-            raise RuntimeError(f"benchmark flight {scenario_name} did not arrive: {result.vehicles}")
+        # the flight with its log, and the same flight without one (what a campaign flies for the
+        # runs it keeps no log of), in alternating order: what the logging costs, pair by pair
+        flown = {}
+        for logged in ((True, False) if i % 2 == 0 else (False, True)):
+            start = time.process_time()
+            result = fly(scenario, logs_dir=folder, log_name=f"bench-{scenario_name}-{i}.mcap", log=logged)
+            if not result.ok:
+                raise RuntimeError(f"benchmark flight {scenario_name} did not arrive: {result.vehicles}")
+            flown[logged] = (result, time.process_time() - start)
+        (result, call), (quiet, quiet_call) = flown[True], flown[False]
         sim_time = result.vehicles[0].flight_time
         loop.append(result.fdm_steps / result.loop_cpu_seconds)
         loop_wall.append(result.fdm_steps / result.loop_seconds)
         ratios.append(loop[-1] / bare[-1])
         extra.append(per_tick * (1.0 / loop[-1] - 1.0 / bare[-1]) * 1e6)
-        # the same flight without a log (what a campaign flies for the runs it keeps no log of):
-        # what the logging costs, measured in the same pair
-        quiet = fly(scenario, logs_dir=folder, log=False)
-        rate = quiet.fdm_steps / quiet.loop_cpu_seconds
-        unlogged_ratios.append(rate / bare[-1])
-        unlogged_extra.append(per_tick * (1.0 / rate - 1.0 / bare[-1]) * 1e6)
+        unlogged = quiet.fdm_steps / quiet.loop_cpu_seconds
+        unlogged_ratios.append(unlogged / bare[-1])
+        log_cost.append(per_tick * (1.0 / loop[-1] - 1.0 / unlogged) * 1e6)
+        call_saving.append(1.0 - quiet_call / call)
     return {"bare": max(bare), "loop": max(loop), "bare_wall": max(bare_wall), "loop_wall": max(loop_wall),
             "median_ratio": statistics.median(ratios), "ratios": ratios, "sim_time": sim_time,
             "extra_us": statistics.median(extra), "unlogged_ratio": statistics.median(unlogged_ratios),
-            "unlogged_extra_us": statistics.median(unlogged_extra)}
+            "log_cost_us": statistics.median(log_cost), "call_saving": statistics.median(call_saving)}
 
 
 def main(pairs: int = PAIRS, batch: bool = True) -> None:
@@ -81,8 +86,9 @@ def main(pairs: int = PAIRS, batch: bool = True) -> None:
                   f"(pairs {min(m['ratios']):.3f}-{max(m['ratios']):.3f}), of the bests {m['loop'] / m['bare']:.3f}"
                   f"   target >= {TARGET_RATIO}")
             print(f"    the loop's own CPU time per guidance tick (median) {m['extra_us']:.1f} us")
-            print(f"    without a log: ratio {m['unlogged_ratio']:.3f}, {m['unlogged_extra_us']:.1f} us a tick "
-                  f"(the log costs {m['extra_us'] - m['unlogged_extra_us']:.1f} us a tick)")
+            print(f"    the same flight without a log: ratio {m['unlogged_ratio']:.3f}; the log costs "
+                  f"{m['log_cost_us']:.1f} us a tick, and {100 * m['call_saving']:.1f} % of the whole fly() call "
+                  "(set-up and close included; medians of the pairs)")
         if batch:
             t1 = run_batch([str(SCENARIO_DIR)], jobs=1, logs_dir=folder / "one", pictures=False,
                            progress=None).wall_time

@@ -35,7 +35,7 @@ from rosefly import guidance
 from rosefly.aircraft import Aircraft, TurnLimits
 
 from .logs.files import lock_folder
-from .logs.schema import LOOP_FIELDS
+from .logs.schema import LOOP_FIELDS, check_state_fields
 from .logs.summary import REPORT_FIELDS, VehicleRecord
 from .logs.writer import FlightLogWriter
 from .arrival_control import arrival_control
@@ -199,7 +199,7 @@ def fly(scenario: Scenario, *, logs_dir: Path | str = "logs", log_name: str | No
         and are metered in the true threats, wind, initial errors and turbulence of the realisation.
     log : bool
         False flies without writing a log (the meters and the report are the same): a campaign's
-        runs whose logs are not kept (:mod:`rosefly.sim.runs.campaign`), 4% of a short run's time.
+        runs whose logs are not kept (:mod:`rosefly.sim.runs.campaign`); `make bench` measures the saving.
 
     Returns
     -------
@@ -224,7 +224,7 @@ def fly(scenario: Scenario, *, logs_dir: Path | str = "logs", log_name: str | No
     vehicles: list[_Vehicle] = []
     metadata = {"guidance_law": run.guidance_law, "dt": repr(run.dt), "guidance_rate": repr(run.guidance_rate)}
     try:
-        fields = _state_fields(meters)  # checked with or without a log
+        fields = check_state_fields(_state_fields(meters))  # a bad meter column fails with or without a log
         writer = contextlib.nullcontext(None) if log_path is None else FlightLogWriter(
             log_path, scenario_name=scenario.name, scenario_file=scenario.path, scenario_text=scenario.text,
             metadata=metadata, state_fields=fields)

@@ -690,9 +690,10 @@ def _plan_length_bound(v: VehicleSpec, threats: Sequence[guidance.Threat], plann
     """
     if planner == "closed-form":
         problem = _problem(v, threats)
-        if closed_form_accepts(problem) is None:  # refused: flying it would fail the same way, plan_vehicle says why
+        if closed_form_accepts(problem) is None:
             _, r0, rf, theta_f = problem.polar()
             return guidance.single_threat(r0, rf, theta_f, problem.threats[0].exponent).length, "the closed-form plan"
+        # (not reached from load_scenario, whose problem check refuses such a vehicle first)
         return math.dist(v.start, v.goal), "the straight line from start to goal"
     if v.plan.length is not None:
         return v.plan.length, "plan.length"

@@ -27,7 +27,7 @@ from rosefly import guidance
 from rosefly.sim.dispersions import realise, run_seed_sequence
 from rosefly.sim.logs.reader import read_flight_log
 from rosefly.sim.reports.campaign_stats import PERCENTILES, wilks_rank, wilks_upper_bound
-from rosefly.sim.runs.campaign import CAMPAIGN_PARQUET, read_records, run_campaign
+from rosefly.sim.runs.campaign import CAMPAIGN_PARQUET, fly_runs, read_records, run_campaign
 from rosefly.sim.scenario import ScenarioError, parse_scenario
 
 ROSEFLY = [sys.executable, "-c", "import sys; from rosefly.sim.cli import main; sys.exit(main())"]
@@ -319,6 +319,39 @@ def _wait_for_parts(logs: Path, count: int, process: subprocess.Popen, timeout: 
         time.sleep(0.05)
 
 
+def test_a_task_in_flight_holds_its_work_folder_against_the_temporary_sweep(tmp_path, monkeypatch):
+    """A sweep made while a task flies (here by a meter of the run itself, after ageing the folder past
+    the grace time) leaves the task's work folder alone: the task holds its lock."""
+    import tempfile
+
+    from rosefly.sim.logs.files import sweep_stale_temporary
+    from rosefly.sim.meters import NullMeter, register_meter, unregister_meter
+
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))  # the task's folders go here
+    seen: dict[str, object] = {}
+
+    class Sweeper(NullMeter):
+        def add(self, sample) -> None:
+            if "removed" in seen:
+                return
+            seen["work"] = [p for p in tmp_path.iterdir() if p.name.startswith(".rosefly-task-")]
+            old = time.time() - 60
+            for p in seen["work"]:
+                os.utime(p, (old, old))
+            seen["removed"] = sweep_stale_temporary()
+
+    factory = register_meter(lambda context: Sweeper())
+    try:
+        path = tmp_path / "c.toml"
+        path.write_text(campaign_text(1), encoding="utf-8")
+        rows, stopped = fly_runs(path.read_text(), str(path), [0], 7)
+    finally:
+        unregister_meter(factory)
+    assert len(seen["work"]) == 1 and seen["removed"] == []
+    assert stopped == [] and rows[0]["status"] == "arrived"
+    assert not seen["work"][0].exists()  # removed by the task itself when it was done
+
+
 @pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGINT])
 def test_a_killed_campaign_resumed_equals_an_uninterrupted_one_run_for_run(campaign_file, serial, tmp_path, sig):
     logs, tmpdir = tmp_path / "killed", tmp_path / "tmp"
@@ -334,8 +367,8 @@ def test_a_killed_campaign_resumed_equals_an_uninterrupted_one_run_for_run(campa
     else:
         assert process.returncode == -signal.SIGKILL
         # SIGKILL runs no clean-up: the worker's aircraft folder and its task's work folder stay
-        assert any(n.startswith("rosefly-jsbsim-aircraft-") for n in left), left
-        assert any(n.startswith(".rosefly-campaign-") for n in left), left
+        assert any(n.startswith("rosefly-holds-") for n in left), left
+        assert any(n.startswith(".rosefly-task-") for n in left), left
         time.sleep(2.1)  # past the sweep's grace time (a folder that young may be a process starting)
     assert not (logs / CAMPAIGN_PARQUET).exists()
     kept = {r["run"] for r in read_records(logs / "parts")}

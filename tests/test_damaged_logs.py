@@ -217,11 +217,11 @@ def test_the_temporary_sweep_takes_what_dead_processes_left_and_spares_a_live_ai
     from rosefly.sim.logs.files import sweep_stale_temporary
 
     old = time.time() - 10
-    dead = [tmp_path / "rosefly-jsbsim-aircraft-dead1", tmp_path / ".rosefly-campaign-dead2"]
+    dead = [tmp_path / "rosefly-holds-dead1", tmp_path / ".rosefly-task-dead2"]
     for folder in dead:
         (folder / "inner").mkdir(parents=True)
         os.utime(folder, (old, old))
-    young = tmp_path / ".rosefly-campaign-young"
+    young = tmp_path / ".rosefly-task-young"
     young.mkdir()  # within the grace time: perhaps a process that has not taken its lock yet
     other = tmp_path / "someone-elses-folder"
     other.mkdir()
@@ -232,7 +232,7 @@ def test_the_temporary_sweep_takes_what_dead_processes_left_and_spares_a_live_ai
         stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, env={**ENV, "TMPDIR": str(tmp_path)})
     try:
         live = Path(holder.stdout.readline().strip())
-        assert live.parent == tmp_path and live.name.startswith("rosefly-jsbsim-aircraft-")
+        assert live.parent == tmp_path and live.name.startswith("rosefly-holds-")
         os.utime(live, (old, old))
         assert sweep_stale_temporary(tmp_path) == sorted(dead)
         assert live.is_dir() and young.is_dir() and other.is_dir()

@@ -126,6 +126,26 @@ def test_a_flight_without_a_log_reports_what_the_logged_flight_reports_and_write
     assert unlogged.fdm_steps == logged.fdm_steps > 0
 
 
+def test_a_meter_column_the_log_would_refuse_fails_the_flight_without_a_log_too(tmp_path):
+    from rosefly.sim.logs.schema import FlightLogError
+    from rosefly.sim.meters import NullMeter, register_meter, unregister_meter
+
+    class BadColumn(NullMeter):
+        columns = ("Bad-Name",)
+
+        def drain(self):
+            return {"Bad-Name": 0.0}
+
+    factory = register_meter(lambda context: BadColumn())
+    try:
+        scenario = load_scenario(SCENARIOS / "radar_asymmetric_ov10.toml")
+        for log in (True, False):  # the same refusal, before anything is flown
+            with pytest.raises(FlightLogError, match="state field 'Bad-Name': a field name is lower-case letters"):
+                fly(scenario, logs_dir=tmp_path / str(log), log=log)
+    finally:
+        unregister_meter(factory)
+
+
 def _run_options(timeout: str, guidance_rate: str, dt: str, capture_radius: str = "150.0",
                  law: str = "feedback") -> str:
     return (f"[run]\ntimeout = {timeout}\ncapture_radius = {capture_radius}\nguidance_law = \"{law}\"\n"

@@ -227,8 +227,10 @@ def _owner_dead(path: Path) -> bool:
 
 # Folders rosefly processes make in the system's temporary folder and hold a lock on while they live:
 # the aircraft folders with the holds (rosefly.aircraft.holds.ROOT_PREFIX; named here so that
-# sweeping does not load JSBSim) and a campaign task's work folder (sim.runs.campaign).
-TEMPORARY_PREFIXES = ("rosefly-jsbsim-aircraft-", ".rosefly-campaign-")
+# sweeping does not load JSBSim) and a campaign task's work folder (sim.runs.campaign). The names
+# are new with the locks: rosefly versions that made such folders without a lock named them
+# otherwise, so a process of an older install is never taken for a dead one.
+TEMPORARY_PREFIXES = ("rosefly-holds-", ".rosefly-task-")
 
 
 def sweep_stale_temporary(folder: Path | None = None) -> list[Path]:

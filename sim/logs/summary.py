@@ -109,8 +109,8 @@ class VehicleRecord:
         limit, times the tick (each command is held for one tick), s.
     max_altitude_error, max_airspeed_error : float
         Largest deviation from the commanded altitude (m) and true airspeed (m/s).
-    log_path : str
-        The flight's MCAP log.
+    log_path : str or None
+        The flight's MCAP log (None for a flight flown without one, as a campaign's runs are).
     plan_converged : bool
         False when the planner stopped before converging (``Plan.converged``; the plan may be
         sub-optimal), so a batch records what an interactive run shows as a PlanningWarning.

@@ -6,8 +6,10 @@ grouped into chunks (many flights per task, so a scheduler's per-task overhead i
 a task) and the chunks are submitted to any :class:`concurrent.futures.Executor`: the calling
 thread (``jobs=1``), a process pool (the default for more jobs, fork-started workers set up like a
 batch's) or a Dask cluster's (:func:`rosefly.sim.runs.executors.dask_executor`). A worker is given the
-scenario's text, not its path, so that workers on other machines need no shared folder; each run's
-log is written to a temporary folder of the worker and removed (only its record is kept).
+scenario's text, not its path, so that workers on other machines need no shared folder; a run
+writes no log (only its record is kept; the report re-flies the best, median and worst runs with
+their logs), and JSBSim's own files go to a temporary folder of the task, locked while it flies
+(:func:`rosefly.sim.logs.files.sweep_stale_temporary` removes those of killed campaigns).
 
 The campaign's folder holds
 
@@ -358,7 +360,7 @@ def run_campaign(path: str | Path, *, runs: int | None = None, seed: int | None 
     with logs_lock(folder):
         for stale in sweep_stale_temporary():  # what killed campaigns and batches left in the temporary folder
             if progress is not None:
-                print(f"removed {stale}, left by a run that was killed", file=progress)
+                print(f"rosefly: removed {stale}, left by a run that died", file=progress)
         manifest = _manifest(scenario, source, runs, seed)
         parts = folder / PARTS
         if resume:
