@@ -27,7 +27,7 @@ from rosefly import guidance
 from rosefly.sim.dispersions import realise, run_seed_sequence
 from rosefly.sim.logs.reader import read_flight_log
 from rosefly.sim.reports.campaign_stats import PERCENTILES, wilks_rank, wilks_upper_bound
-from rosefly.sim.runs.campaign import CAMPAIGN_PARQUET, read_records, run_campaign
+from rosefly.sim.runs.campaign import CAMPAIGN_PARQUET, fly_runs, read_records, run_campaign
 from rosefly.sim.scenario import ScenarioError, parse_scenario
 
 ROSEFLY = [sys.executable, "-c", "import sys; from rosefly.sim.cli import main; sys.exit(main())"]
@@ -319,6 +319,39 @@ def _wait_for_parts(logs: Path, count: int, process: subprocess.Popen, timeout: 
         time.sleep(0.05)
 
 
+def test_a_task_in_flight_holds_its_work_folder_against_the_temporary_sweep(tmp_path, monkeypatch):
+    """A sweep made while a task flies (here by a meter of the run itself, after ageing the folder past
+    the grace time) leaves the task's work folder alone: the task holds its lock."""
+    import tempfile
+
+    from rosefly.sim.logs.files import sweep_stale_temporary
+    from rosefly.sim.meters import NullMeter, register_meter, unregister_meter
+
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))  # the task's folders go here
+    seen: dict[str, object] = {}
+
+    class Sweeper(NullMeter):
+        def add(self, sample) -> None:
+            if "removed" in seen:
+                return
+            seen["work"] = [p for p in tmp_path.iterdir() if p.name.startswith(".rosefly-task-")]
+            old = time.time() - 60
+            for p in seen["work"]:
+                os.utime(p, (old, old))
+            seen["removed"] = sweep_stale_temporary()
+
+    factory = register_meter(lambda context: Sweeper())
+    try:
+        path = tmp_path / "c.toml"
+        path.write_text(campaign_text(1), encoding="utf-8")
+        rows, stopped = fly_runs(path.read_text(), str(path), [0], 7)
+    finally:
+        unregister_meter(factory)
+    assert len(seen["work"]) == 1 and seen["removed"] == []
+    assert stopped == [] and rows[0]["status"] == "arrived"
+    assert not seen["work"][0].exists()  # removed by the task itself when it was done
+
+
 @pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGINT])
 def test_a_killed_campaign_resumed_equals_an_uninterrupted_one_run_for_run(campaign_file, serial, tmp_path, sig):
     logs, tmpdir = tmp_path / "killed", tmp_path / "tmp"
@@ -334,8 +367,8 @@ def test_a_killed_campaign_resumed_equals_an_uninterrupted_one_run_for_run(campa
     else:
         assert process.returncode == -signal.SIGKILL
         # SIGKILL runs no clean-up: the worker's aircraft folder and its task's work folder stay
-        assert any(n.startswith("rosefly-jsbsim-aircraft-") for n in left), left
-        assert any(n.startswith(".rosefly-campaign-") for n in left), left
+        assert any(n.startswith("rosefly-holds-") for n in left), left
+        assert any(n.startswith(".rosefly-task-") for n in left), left
         time.sleep(2.1)  # past the sweep's grace time (a folder that young may be a process starting)
     assert not (logs / CAMPAIGN_PARQUET).exists()
     kept = {r["run"] for r in read_records(logs / "parts")}
@@ -400,6 +433,23 @@ def test_the_two_crosswind_campaigns_fly_the_same_worlds():
 
 # --- regression ---------------------------------------------------------------------------------------
 
+def test_the_baseline_holds_every_shipped_campaign_as_the_file_declares_it():
+    """`make campaigns` compares each shipped campaign with its entry: one per file, with the file's own
+    runs and seed (the comparison refuses any other), percentiles in the order P5 <= P50 <= P95 <= P99."""
+    from rosefly.sim.reports.baseline import load_baseline
+    from rosefly.sim.scenario import load_scenario
+
+    baseline = load_baseline(REPO / "scenarios" / "baseline.json")
+    assert sorted(baseline.campaigns) == [p.relative_to(REPO).as_posix() for p in SHIPPED]  # keys relative to the repository
+    for path in SHIPPED:
+        entry = baseline.campaigns[path.relative_to(REPO).as_posix()]
+        dispersions = load_scenario(path).dispersions
+        assert (entry.scenario, entry.runs, entry.seed) == (path.stem, dispersions.runs, dispersions.seed)
+        for metric in ("ratio", "miss_distance", "flight_time"):
+            p = getattr(entry.metrics, metric)
+            assert p.P5 <= p.P50 <= p.P95 <= p.P99, (path.stem, metric)
+
+
 def test_a_campaign_baseline_entry_is_written_compared_and_catches_a_moved_percentile(serial, campaign_file, tmp_path,
                                                                                        capsys):
     from rosefly.sim.reports.baseline import load_baseline, write_baseline
@@ -417,7 +467,7 @@ def test_a_campaign_baseline_entry_is_written_compared_and_catches_a_moved_perce
     assert len(changes) == 12 and all(c.within for c in changes)
     # the P95 of the ratio moved by 2e-6 relative, twice its default tolerance
     data = json.loads(path.read_text())
-    (key,) = data["campaigns"]
+    (key,) = set(data["campaigns"]) - set(json.loads(shipped.read_text()).get("campaigns", {}))  # beside the shipped
     data["campaigns"][key]["metrics"]["ratio"]["P95"] *= 1.0 + 2e-6
     data["campaigns"][key]["note"] = "kept"
     path.write_text(json.dumps(data))
