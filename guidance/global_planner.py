@@ -294,9 +294,6 @@ class _Descent:
         self.gu, self.gv = np.gradient(filled, grid.spacing)
         self.time = filled
 
-    def _index(self, uv: np.ndarray) -> np.ndarray:
-        return np.array([[(uv[0] - self.grid.u[0]) / self.grid.spacing], [(uv[1] - self.grid.v[0]) / self.grid.spacing]])
-
     def path(self, start_uv: np.ndarray) -> np.ndarray:
         """Points (along/across, m) from ``start_uv`` down to the source."""
         return self.paths(np.asarray(start_uv, dtype=float)[None, :])[0]
