@@ -108,7 +108,8 @@ def _cmd_fly(args: argparse.Namespace) -> int:
     from .scenario import load_scenario
 
     scenario = load_scenario(args.scenario)
-    for stale in sweep_stale(Path(args.logs)) + sweep_stale_temporary():  # what runs killed in this folder left behind
+    sweep_stale_temporary()  # our own temporary folders of killed runs, removed without a word
+    for stale in sweep_stale(Path(args.logs)):  # what runs killed in this folder left behind
         print(f"rosefly: removed {stale}, left by a run that died", file=sys.stderr)
     from .runs.interrupts import catch_stop_signals, clear_stop, stop_requested, stop_signal
 

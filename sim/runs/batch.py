@@ -258,10 +258,10 @@ def _sweep(logs_dir: Path) -> tuple[str, ...]:
     from ..logs.files import sweep_stale, sweep_stale_temporary
 
     # Run after the folder's lock is taken: no other batch is writing there, and sweep_stale itself
-    # leaves alone whatever a live process (a lone `rosefly fly`) still holds; and the temporary
-    # folders that killed runs left (each live process holds its own)
-    stale = sweep_stale(logs_dir) + sweep_stale_temporary()
-    return tuple(f"removed {path}, left by a run that was killed" for path in stale)
+    # leaves alone whatever a live process (a lone `rosefly fly`) still holds; and, without a word
+    # (they are no output of the user's), the temporary folders that killed runs left
+    sweep_stale_temporary()
+    return tuple(f"removed {path}, left by a run that was killed" for path in sweep_stale(logs_dir))
 
 
 class _Interrupt:

@@ -358,9 +358,7 @@ def run_campaign(path: str | Path, *, runs: int | None = None, seed: int | None 
     started = time.monotonic()
     source = str(path)
     with logs_lock(folder):
-        for stale in sweep_stale_temporary():  # what killed campaigns and batches left in the temporary folder
-            if progress is not None:
-                print(f"rosefly: removed {stale}, left by a run that died", file=progress)
+        sweep_stale_temporary()  # what killed runs left in the temporary folder (no output of the user's)
         manifest = _manifest(scenario, source, runs, seed)
         parts = folder / PARTS
         if resume:
