@@ -26,6 +26,7 @@ from .planners import METHODS, check_problem, plan, planner_names, register_plan
 from .problem import PlannerEntry, PlanningProblem
 from .rendezvous import RendezvousError, RendezvousPlan, rendezvous
 from .threats import PassiveSensor, Radar, Threat
+from .decision_map import DecisionMap, best_in_class, decision_map
 from .two_radar import (ApolloniusCircle, ClassCurve, apollonius_circle, arc_cost, bisector_costs, break_even_angle,
                         class_cost_length_curve, critical_angle, decision_variable, decision_variable_unequal)
 
@@ -48,4 +49,5 @@ __all__ = [
     "ExtremalSolution", "plan_extremal", "solve_extremal", "plan_minimax",
     "bisector_costs", "decision_variable", "ApolloniusCircle", "apollonius_circle", "arc_cost",
     "decision_variable_unequal", "critical_angle", "break_even_angle", "ClassCurve", "class_cost_length_curve",
+    "DecisionMap", "decision_map", "best_in_class",
 ]

@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
+from scipy.optimize import brentq
 
 from rosefly import guidance
 from rosefly.guidance import single_threat
@@ -27,6 +28,7 @@ from ..logs.files import atomic_output
 __all__ = ["FigureFunction", "FIGURES", "RANGE_RATIOS", "THETA_F_DEG", "write_figures",
            "radar_paths", "passive_paths", "radar_r_max", "radar_length", "radar_versus_passive",
            "constrained_paths", "cost_length", "two_radar_decision", "two_radar_classes", "minimax_paths",
+           "two_radar_off_edge", "OFF_EDGE_BUDGET",
            "r_max_label",
            "length_label"]
 
@@ -275,6 +277,51 @@ def minimax_paths(fig: Figure) -> None:
     ax.legend(fontsize="small", loc="upper left")
 
 
+OFF_EDGE_BUDGET = 4.0
+"""Length budget of the off-edge decision map, in units of the radar separation."""
+
+
+def _on_edge_break_even(theta_o: float) -> float:
+    """Goal angle ``theta_f`` on the bisector at which ``D(theta_o, theta_f) = 1`` (Eq. 6.30), rad."""
+    return brentq(lambda tf: guidance.decision_variable(theta_o, tf) - 1.0, 0.0, math.pi / 2 - 1e-9, xtol=1e-14)
+
+
+def two_radar_off_edge(fig: Figure) -> None:
+    """Go between or go around for goals off the Voronoi edge (Sec. 8.3's open question), budget 4.
+
+    Radars at (0, 0) and (1, 0); the start on the edge at the symmetric break-even point of Lemma
+    6.3.1 (half the critical angle); every goal of the grid gets the best extremal of each class
+    within the budget (:func:`rosefly.guidance.decision_map`), coloured by ``ln(J_between / J_around)``.
+    """
+    threats = (guidance.Radar(0.0, 0.0), guidance.Radar(1.0, 0.0))
+    theta_o = guidance.critical_angle(1.0) / 2.0
+    start = (0.5, -0.5 * math.tan(theta_o))
+    east, north = np.linspace(-0.75, 1.75, 15), np.linspace(0.04, 1.0, 9)
+    m = guidance.decision_map(start, threats, OFF_EDGE_BUDGET, east, north)
+    ax = fig.subplots(1, 1)
+    ratio = np.clip(m.log_ratio, -1.0, 1.0)
+    mesh = ax.pcolormesh(east, north, np.ma.masked_invalid(ratio), cmap="coolwarm", vmin=-1.0, vmax=1.0,
+                         shading="nearest")
+    fig.colorbar(mesh, ax=ax, label="ln(J_between / J_around): between cheaper below 0")
+    if np.nanmin(ratio) < 0.0 < np.nanmax(ratio):
+        ax.contour(east, north, np.nan_to_num(ratio, nan=1.0, posinf=1.0, neginf=-1.0), levels=[0.0],
+                   colors="black", linewidths=1.2)
+    ax.plot([], [], color="black", label="boundary (between = around)")
+    neither = ~np.isfinite(m.between) & ~np.isfinite(m.around)
+    if neither.any():
+        gx, gy = np.meshgrid(east, north)
+        ax.plot(gx[neither], gy[neither], "x", color="0.4", markersize=4, label="beyond the budget")
+    ax.axvline(0.5, color="black", linestyle="--", linewidth=0.8, label="Voronoi edge")
+    edge_goal = 0.5 * math.tan(_on_edge_break_even(theta_o))
+    ax.plot(0.5, edge_goal, "*", color="gold", markeredgecolor="black", markersize=12,
+            label="on-edge D = 1 (Eq. 6.30, infinite budget)")
+    for t in threats:
+        ax.plot(t.east, t.north, "^", color="black", markersize=8)
+    ax.plot(*start, "s", color="black", markersize=5, label="start")
+    _finish_map(ax, f"goals off the edge, length budget {OFF_EDGE_BUDGET:g} (radar separation 1); "
+                f"{m.solves} extremal solves, {m.unresolved} unresolved", "x", "y", "small")
+
+
 FIGURES: tuple[tuple[str, FigureFunction], ...] = (
     ("radar_paths.png", radar_paths),
     ("radar_r_max.png", radar_r_max),
@@ -286,10 +333,11 @@ FIGURES: tuple[tuple[str, FigureFunction], ...] = (
     ("two_radar_decision.png", two_radar_decision),
     ("two_radar_classes.png", two_radar_classes),
     ("minimax_paths.png", minimax_paths),
+    ("two_radar_off_edge.png", two_radar_off_edge),
 )
 """The registry: ``(file name, function drawing into a Figure)``, written in this order."""
 
-_SIZES = {"two_radar_decision.png": (12.0, 5.0), "two_radar_classes.png": (12.0, 5.0),
+_SIZES = {"two_radar_off_edge.png": (9.0, 6.5), "two_radar_decision.png": (12.0, 5.0), "two_radar_classes.png": (12.0, 5.0),
           "radar_versus_passive.png": (13.0, 5.0), "constrained_paths.png": (12.0, 7.0), "radar_paths.png": (10.0, 9.0),
           "passive_paths.png": (10.0, 9.0)}
 _DEFAULT_SIZE = (8.0, 5.5)  # in
