@@ -296,7 +296,7 @@ def two_radar_off_edge(fig: Figure) -> None:
     threats = (guidance.Radar(0.0, 0.0), guidance.Radar(1.0, 0.0))
     theta_o = guidance.critical_angle(1.0) / 2.0
     start = (0.5, -0.5 * math.tan(theta_o))
-    east, north = np.linspace(-0.75, 1.75, 15), np.linspace(0.04, 1.0, 9)
+    east, north = np.linspace(-0.75, 1.75, 15), np.linspace(0.1, 1.0, 8)
     m = guidance.decision_map(start, threats, OFF_EDGE_BUDGET, east, north)
     ax = fig.subplots(1, 1)
     ratio = np.clip(m.log_ratio, -1.0, 1.0)
