@@ -37,7 +37,7 @@ from .schema import (FLIGHT_STATUS_KEY, METADATA_NAME, SCENARIO_FILE_KEY, SCENAR
                      STATE_FIELDS, STATUS_PREFIX, THREATS_TOPIC, FlightLogError, parse_topic, state_fields_of)
 
 
-__all__ = ["PlanRecord", "ThreatRecord", "VehicleTrack", "FlightLog", "read_flight_log", "recover_partial_log",
+__all__ = ["CandidateRecord", "PlanRecord", "ThreatRecord", "VehicleTrack", "FlightLog", "read_flight_log", "recover_partial_log",
            "check_integrity"]
 
 _MAGIC = b"\x89MCAP0\r\n"
@@ -47,6 +47,29 @@ _DATA_END = struct.Struct("<BQI")  # opcode, record length, data-section CRC
 _DATA_END_OPCODE = 0x0F
 
 _THREAT_TYPES: dict[str, type[Threat]] = {cls.kind: cls for cls in (Radar, PassiveSensor)}
+
+
+@dataclass(frozen=True)
+class CandidateRecord:
+    """One candidate of a global plan as logged: the best path of one homotopy class.
+
+    Attributes
+    ----------
+    cost : float
+        Its exposure.
+    length : float
+        m.
+    path : numpy.ndarray, shape (N, 2)
+        East/north vertices, m (read-only).
+    left, right : tuple of int
+        Indices of the threats (in the log's threat list) it leaves on its left and right.
+    """
+
+    cost: float
+    length: float
+    path: np.ndarray
+    left: tuple[int, ...]
+    right: tuple[int, ...]
 
 
 @dataclass(frozen=True)
@@ -67,6 +90,8 @@ class PlanRecord:
     arc_length, cumulative_exposure, course : numpy.ndarray, shape (N,)
         m; planned exposure to each vertex; rad.
     diagnostics : dict[str, float]
+    candidates : tuple of CandidateRecord
+        A global plan's candidates, cheapest first (the plan is the first); empty otherwise.
     """
 
     method: str
@@ -79,6 +104,7 @@ class PlanRecord:
     cumulative_exposure: np.ndarray
     course: np.ndarray
     diagnostics: dict[str, float] = field(default_factory=dict)
+    candidates: tuple[CandidateRecord, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -163,7 +189,31 @@ def _plan_record(message: Any) -> PlanRecord:
                       departure_course=message.departure_course, arrival_course=message.arrival_course,
                       path=path, arc_length=array(message.arc_length),
                       cumulative_exposure=array(message.cumulative_exposure), course=array(message.course),
-                      diagnostics=dict(zip(message.diagnostic_names, message.diagnostic_values)))
+                      diagnostics=dict(zip(message.diagnostic_names, message.diagnostic_values)),
+                      candidates=_candidate_records(message))
+
+
+def _candidate_records(message: Any) -> tuple[CandidateRecord, ...]:
+    """The candidates of a plan message (none in a log written before they were logged)."""
+    sizes = list(message.candidate_sizes)
+    counts = {len(message.candidate_costs), len(message.candidate_lengths), len(message.candidate_left),
+              len(message.candidate_right), len(sizes)}
+    if len(counts) != 1 or sum(sizes) != len(message.candidate_east) or sum(sizes) != len(message.candidate_north) \
+            or any(n < 2 for n in sizes):
+        raise FlightLogError(f"the plan message of {message.vehicle!r} holds inconsistent candidate fields "
+                             f"(sizes {sizes}, {len(message.candidate_east)} east and {len(message.candidate_north)} "
+                             f"north values, {len(message.candidate_costs)} costs)")
+    east, north = np.asarray(message.candidate_east, dtype=float), np.asarray(message.candidate_north, dtype=float)
+    out, at = [], 0
+    for k, n in enumerate(sizes):
+        path = np.column_stack([east[at:at + n], north[at:at + n]])
+        path.setflags(write=False)
+        at += n
+        sides = [tuple(int(i) for i in text.split(",") if i) for text in
+                 (message.candidate_left[k], message.candidate_right[k])]
+        out.append(CandidateRecord(cost=float(message.candidate_costs[k]), length=float(message.candidate_lengths[k]),
+                                   path=path, left=sides[0], right=sides[1]))
+    return tuple(out)
 
 
 def read_flight_log(path: Path) -> FlightLog:

@@ -14,7 +14,8 @@ into queryable columns; Foxglove reads it too). Per vehicle ``<name>``:
     ``foxglove.FrameTransform``: parent frame ``"enu"``, child frame ``<name>``, the ENU position
     and the attitude quaternion (body x forward, y left, z up).
 ``/vehicles/<name>/plan``
-    ``rosefly.Plan``, once at t = 0: path, arc length, planned cumulative exposure, cost, ...
+    ``rosefly.Plan``, once at t = 0: path, arc length, planned cumulative exposure, cost, ...,
+    and a global plan's candidate paths (one per homotopy class) with their costs and classes
 
 and once per flight ``/threats`` (``rosefly.ThreatList`` at t = 0), the scenario file as an
 attachment (media type ``application/toml``) and, at close, the metadata record ``"rosefly"``
@@ -148,7 +149,14 @@ _PLAN_FIELDS = (
     ("path_east", _D.TYPE_DOUBLE, True), ("path_north", _D.TYPE_DOUBLE, True),
     ("arc_length", _D.TYPE_DOUBLE, True), ("cumulative_exposure", _D.TYPE_DOUBLE, True),
     ("course", _D.TYPE_DOUBLE, True), ("diagnostic_names", _D.TYPE_STRING, True),
-    ("diagnostic_values", _D.TYPE_DOUBLE, True))
+    ("diagnostic_values", _D.TYPE_DOUBLE, True),
+    # A global plan's candidates, one per homotopy class, cheapest first (empty for other planners):
+    # cost, length (m), vertex count, the vertices of all concatenated (m), and the threats each
+    # leaves on its left and right (comma-separated indices in the threat list).
+    ("candidate_costs", _D.TYPE_DOUBLE, True), ("candidate_lengths", _D.TYPE_DOUBLE, True),
+    ("candidate_sizes", _D.TYPE_INT32, True), ("candidate_east", _D.TYPE_DOUBLE, True),
+    ("candidate_north", _D.TYPE_DOUBLE, True), ("candidate_left", _D.TYPE_STRING, True),
+    ("candidate_right", _D.TYPE_STRING, True))
 _THREAT_FIELDS = (("kind", _D.TYPE_STRING), ("east", _D.TYPE_DOUBLE), ("north", _D.TYPE_DOUBLE),
                   ("up", _D.TYPE_DOUBLE), ("power", _D.TYPE_DOUBLE), ("exponent", _D.TYPE_INT32))
 

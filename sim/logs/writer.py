@@ -152,6 +152,20 @@ class _Sink:
                 self.error = exc
 
 
+def _candidate_fields(plan: Plan) -> dict[str, list]:
+    """The plan message's candidate fields: every candidate's cost, length, size, vertices and class."""
+    candidates = tuple(plan.candidates)
+    def sides(c: Plan, side: str) -> str:
+        return "" if c.homotopy is None else ",".join(str(i) for i in getattr(c.homotopy, side))
+    return {"candidate_costs": [float(c.cost) for c in candidates],
+            "candidate_lengths": [float(c.length) for c in candidates],
+            "candidate_sizes": [int(c.path.shape[0]) for c in candidates],
+            "candidate_east": [float(x) for c in candidates for x in c.path[:, 0]],
+            "candidate_north": [float(y) for c in candidates for y in c.path[:, 1]],
+            "candidate_left": [sides(c, "left") for c in candidates],
+            "candidate_right": [sides(c, "right") for c in candidates]}
+
+
 class FlightLogWriter:
     """Writes one flight to one MCAP file; a context manager.
 
@@ -310,7 +324,8 @@ class FlightLogWriter:
             Vehicle name (letters, digits, ``_ . -``).
         plan : guidance.Plan
             Its path, arc length, planned cumulative exposure, cost, length, method, courses and
-            diagnostics are stored (not the closed-form geometry).
+            diagnostics are stored (not the closed-form geometry), and a global plan's
+            ``candidates`` (path, cost, length and homotopy class of each).
         """
         self._check_open("log_plan")
         self._check_vehicle(vehicle)
@@ -326,7 +341,7 @@ class FlightLogWriter:
             path_east=plan.path[:, 0].tolist(), path_north=plan.path[:, 1].tolist(),
             arc_length=plan.arc_length.tolist(), cumulative_exposure=plan.cumulative_exposure.tolist(),
             course=plan.course.tolist(), diagnostic_names=list(diagnostics),
-            diagnostic_values=[float(v) for v in diagnostics.values()])
+            diagnostic_values=[float(v) for v in diagnostics.values()], **_candidate_fields(plan))
         self._channel(plan_topic(vehicle), message.DESCRIPTOR.full_name).log(message.SerializeToString(),
                                                                                    log_time=0)
         self._planned.add(vehicle)

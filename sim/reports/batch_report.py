@@ -1,4 +1,6 @@
-"""The batch report: ``report.md``, a run summary's table and each scenario's picture, in Markdown.
+"""The batch report: ``report.md``, a run summary's table and each scenario's picture, in Markdown;
+from the flight logs, the comparison of methods flying the same problem and global plans' candidates
+(:mod:`.comparison`).
 
 Written from a :class:`rosefly.sim.logs.summary.RunSummary` (a batch's, or ``summary.json`` read back),
 with links relative to the report so that it reads on a code-hosting page. Plain text: no
@@ -12,7 +14,9 @@ import os
 from pathlib import Path
 from typing import Any
 
+from ..logs.reader import FlightLog
 from ..logs.summary import RunSummary, ScenarioRecord, atomic_write_text
+from .comparison import candidate_lines, comparison_groups, comparison_lines, read_logs
 
 __all__ = ["REPORT_NAME", "batch_report"]
 
@@ -97,8 +101,8 @@ def _table(summary: RunSummary) -> list[str]:
     return lines
 
 
-def _section(entry: ScenarioRecord, out_dir: Path, root: Path) -> list[str]:
-    """A scenario's heading, links, error and picture."""
+def _section(entry: ScenarioRecord, out_dir: Path, root: Path, log: FlightLog | None = None) -> list[str]:
+    """A scenario's heading, links, error and picture, and the candidates its log holds."""
     name = _title(entry)
     lines = [f"## {name}", ""]
     links = []
@@ -116,6 +120,8 @@ def _section(entry: ScenarioRecord, out_dir: Path, root: Path) -> list[str]:
         lines += [f"![{name}]({picture})", ""]
     elif not entry.error:
         lines += ["(no picture)", ""]
+    if log is not None:
+        lines += candidate_lines(log)
     return lines
 
 
@@ -155,7 +161,9 @@ def batch_report(summary: RunSummary, out_dir: Path, *, root: Path | None = None
              "", "Exposures are power-weighted line integrals of the rate (m^-3 for radars of power 1); "
              "realised exposure uses planar range, like the plan.", ""]
     lines += _table(summary) + [""]
-    for entry in summary.scenarios:
-        lines += _section(entry, out_dir, root)
+    logs = read_logs(summary, root)   # the flight logs: candidates and same-problem comparisons
+    lines += comparison_lines(comparison_groups(summary, logs))
+    for index, entry in enumerate(summary.scenarios):
+        lines += _section(entry, out_dir, root, logs.get(index))
     path = out_dir / REPORT_NAME
     return atomic_write_text(path, "\n".join(lines))  # a temporary name, renamed when complete

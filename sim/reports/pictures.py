@@ -21,7 +21,7 @@ from .looks import draw_looks
 from .overlays import planned_exposure_at, threat_rings
 
 __all__ = ["flight_figure", "flight_png", "TRACK_LABEL", "PLAN_LABEL", "scale_bar_length", "candidates_figure",
-           "candidates_png", "CHOSEN_LABEL"]
+           "candidates_png", "CHOSEN_LABEL", "candidate_label"]
 
 TRACK_LABEL = "{vehicle} flown"
 """Label of a vehicle's flown-track line in the map axes (``str.format`` with ``vehicle``)."""
@@ -37,6 +37,7 @@ _FIGSIZE = (8.0, 10.0)  # in
 _THREAT_MARKERS = {"radar": ("^", "tab:red"), "passive": ("s", "tab:olive")}
 _COLOURS = ("tab:blue", "tab:orange", "tab:green", "tab:purple", "tab:brown", "tab:pink")
 _KM = 1000.0
+_FIELD_POINTS = 201  # nodes per side of a flight picture's exposure field (drawn when a plan has candidates)
 
 
 def scale_bar_length(extent: float) -> float:
@@ -88,7 +89,9 @@ def flight_figure(log: FlightLog | Path) -> Figure:
         axes, with a scale bar and the rings where each threat's rate equals the planned mean
         rate (the line labelled :data:`TRACK_LABEL` holds the logged positions in km).
         ``fig.axes[1]``: cumulative exposure against time, flown (planar range) and planned at
-        the flown arc length.
+        the flown arc length. A global plan's other candidates (one per homotopy class, read
+        from the log) are drawn thin, labelled by :func:`candidate_label`, over the exposure
+        field (``log10`` of the summed rate, ``fig.axes[0].images[0]``).
     """
     if not isinstance(log, FlightLog):
         log = read_flight_log(Path(log))
@@ -112,6 +115,7 @@ def flight_figure(log: FlightLog | Path) -> Figure:
             map_axes.plot(path[:, 0], path[:, 1], "--", color="black", linewidth=1.0, zorder=3,
                           label=PLAN_LABEL.format(vehicle=name))
             extent_points.append(path)
+            extent_points += _draw_candidates(map_axes, name, track.plan, i)
             map_axes.plot(path[0, 0], path[0, 1], "o", color=colour, markersize=5)
             map_axes.plot(path[-1, 0], path[-1, 1], "*", color=colour, markersize=10)
             for threat in log.threats:
@@ -131,6 +135,14 @@ def flight_figure(log: FlightLog | Path) -> Figure:
                                    color="black", linewidth=1.0, label=f"{name} planned at the flown arc length")
     draw_looks(map_axes, log, _COLOURS)  # a classification mission's target and looks; nothing otherwise
     _frame(map_axes, np.concatenate(extent_points))
+    if log.threats and any(t.plan is not None and len(t.plan.candidates) > 1 for t in log.vehicles.values()):
+        # the alternatives a global plan beat, over the field they were weighed in
+        (x0, x1), (y0, y1) = map_axes.get_xlim(), map_axes.get_ylim()
+        image = _exposure_image(map_axes, [t.to_threat() for t in log.threats],
+                                np.linspace(x0, x1, _FIELD_POINTS) * _KM, np.linspace(y0, y1, _FIELD_POINTS) * _KM)
+        fig.colorbar(image, ax=map_axes, label="log10 exposure rate (per m)", shrink=0.7)
+        map_axes.set_xlim(x0, x1)
+        map_axes.set_ylim(y0, y1)
     map_axes.set_xlabel("east (km)")
     map_axes.set_ylabel("north (km)")
     map_axes.grid(True, linewidth=0.4, alpha=0.5)
@@ -183,6 +195,36 @@ def _side_text(homotopy: Any) -> str:
     return f"left {left} / right {right}"
 
 
+def _exposure_image(axes: Any, threats: Any, east: np.ndarray, north: np.ndarray) -> Any:
+    """``log10`` of the threats' summed exposure rate at the grid nodes (m), as an image in km below the lines."""
+    ee, nn = np.meshgrid(east, north)
+    with np.errstate(divide="ignore"):
+        rate = sum(t.rate(np.stack([ee, nn], axis=-1)) for t in threats)
+        field = np.log10(rate)
+    finite = field[np.isfinite(field)]
+    vmin, vmax = (np.percentile(finite, 2), np.percentile(finite, 99)) if finite.size else (0.0, 1.0)
+    return axes.imshow(field, origin="lower", extent=[e / _KM for e in (east[0], east[-1], north[0], north[-1])],
+                       cmap="magma_r", vmin=vmin, vmax=vmax, alpha=0.85, interpolation="bilinear", zorder=0)
+
+
+def candidate_label(vehicle: str, candidate: Any) -> str:
+    """Legend label of a logged candidate other than the chosen plan in :func:`flight_figure`."""
+    left = ",".join(str(i) for i in candidate.left) or "-"
+    right = ",".join(str(i) for i in candidate.right) or "-"
+    return f"{vehicle} candidate, left {left} / right {right}: cost {candidate.cost:.4g}"
+
+
+def _draw_candidates(map_axes: Any, name: str, plan: Any, first_colour: int) -> list[np.ndarray]:
+    """A logged global plan's other candidates, thin; returns their paths (km) for the frame."""
+    paths = []
+    for k, c in enumerate(plan.candidates[1:]):
+        path = np.asarray(c.path) / _KM
+        map_axes.plot(path[:, 0], path[:, 1], "-", color=_COLOURS[(first_colour + 1 + k) % len(_COLOURS)],
+                      linewidth=1.1, zorder=2, label=candidate_label(name, c))
+        paths.append(path)
+    return paths
+
+
 def candidates_figure(plan: Any, *, grid_points: int = 241) -> Figure:
     """A plan among its alternatives: the exposure field, every candidate class and the chosen path.
 
@@ -213,14 +255,7 @@ def candidates_figure(plan: Any, *, grid_points: int = 241) -> Figure:
     centre = 0.5 * (low + high)
     east = np.linspace(centre[0] - half, centre[0] + half, grid_points)
     north = np.linspace(centre[1] - half, centre[1] + half, grid_points)
-    ee, nn = np.meshgrid(east, north)
-    with np.errstate(divide="ignore"):
-        rate = sum(t.rate(np.stack([ee, nn], axis=-1)) for t in plan.threats)
-        field = np.log10(rate)
-    finite = field[np.isfinite(field)]
-    vmin, vmax = (np.percentile(finite, 2), np.percentile(finite, 99)) if finite.size else (0.0, 1.0)
-    image = axes.imshow(field, origin="lower", extent=[e / _KM for e in (east[0], east[-1], north[0], north[-1])],
-                        cmap="magma_r", vmin=vmin, vmax=vmax, alpha=0.85, interpolation="bilinear")
+    image = _exposure_image(axes, plan.threats, east, north)
     fig.colorbar(image, ax=axes, label="log10 exposure rate (per m)", shrink=0.8)
     for i, t in enumerate(plan.threats):
         marker, colour = _THREAT_MARKERS.get(t.kind, ("o", "black"))
