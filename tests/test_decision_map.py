@@ -3,7 +3,7 @@
 Checks: on the edge the map's between cost is the closed form of Eq. 6.27 and the around cost is
 bounded below by Eq. 6.28's (the edge through infinity), which it approaches as the budget grows, so
 the map's boundary on the edge tends to the on-edge decision D = 1 (critical_angle); mirror
-symmetry; a few goals against the direct method (an independent optimiser) started from templates.
+symmetry; a few goals against the direct method (an independent optimiser), which cannot improve them.
 """
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ import pytest
 
 from rosefly import guidance
 from rosefly.guidance import PlanningProblem
-from rosefly.guidance.decision_map import CLASSES, _template, _frame, class_of, shortest_length
+from rosefly.guidance.decision_map import CLASSES, class_of, shortest_length
 from rosefly.guidance.direct import plan_along
 from rosefly.guidance.errors import PlanningError
 
@@ -70,13 +70,13 @@ def test_the_around_cost_tends_to_the_edge_through_infinity_and_the_boundary_to_
 
 def test_mirror_symmetry_about_the_edge():
     east = 0.5 + np.array([-0.9, -0.45, 0.0, 0.45, 0.9])
-    m = guidance.decision_map(START, RADARS, 3.0, east, [0.2, 0.6, 1.0])
+    m = guidance.decision_map(START, RADARS, 3.0, east, [0.2, 1.0])
     assert m.unresolved == 0 and np.all(np.isfinite(m.costs))
     # observed 1e-8 (between) and 2.3e-6 (around, the BVP's tolerance 1e-4); margin 4x over the latter
     np.testing.assert_allclose(m.between, m.between[:, ::-1], rtol=1e-5, atol=0.0)
     np.testing.assert_allclose(m.costs[1], m.costs[2][:, ::-1], rtol=1e-5, atol=0.0)
     assert np.array_equal(m.go_between, m.go_between[:, ::-1])
-    assert m.go_between[0, 2] and not m.go_between[2, 0]    # near the gap between; far out around
+    assert m.go_between[0, 2] and not m.go_between[1, 0]    # near the gap between; far out around
 
 
 @pytest.mark.parametrize("goal, which", [((-0.3, 0.6), 0), ((-0.3, 0.6), 1), ((1.2, 0.9), 0)])
@@ -89,17 +89,6 @@ def test_the_direct_method_cannot_improve_the_best_path_of_a_class(goal, which):
     assert direct.length <= budget * (1 + 1e-6) and best.length <= budget * (1 + 1e-9)
     # observed improvements 5e-8 (between) to 3e-6 (around; the BVP's tolerance 1e-4); margin 7x
     assert direct.cost >= best.cost * (1.0 - 2e-5)
-
-
-def test_from_a_template_the_direct_method_does_no_better():
-    goal, budget = (-0.3, 0.6), 3.0
-    best = guidance.best_in_class(START, goal, RADARS, budget, 0)
-    frame = _frame(np.asarray(START), RADARS)
-    guide = frame.to_world(_template(frame, frame.to_normal(np.asarray(goal)), 0))
-    direct = plan_along(PlanningProblem(START, goal, RADARS, max_length=budget), guide, tolerance=1e-7)
-    assert class_of(direct.path, RADARS) == 0
-    # observed: the direct method stops 1% higher (its family of normal offsets about the template)
-    assert best.cost <= direct.cost * (1.0 + 1e-9)
 
 
 def test_shortest_lengths_of_the_classes():

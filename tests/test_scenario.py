@@ -332,7 +332,7 @@ SHIPPED = ["radar_symmetric", "radar_symmetric_open_loop", "radar_asymmetric", "
 SHIPPED_NUMERICAL = {"radar_exact_length": "constrained", "radar_130_max_length": "constrained",
                      "passive_fuel_limit": "constrained", "radar_130_max_range": "direct",
                      "two_radars_between": "global", "two_radars_around": "global", "two_radars_unequal": "global",
-                     "radar_field_global": "global", "radar_field_direct": "direct",
+                     "radar_field_global": "global", "radar_field_direct": "direct", "radar_field_minimax": "minimax",
                      "minimax_trap": "minimax"}
 # Shipped classification missions (chapter VII): minimum-time looks, whatever the vehicles' planners.
 SHIPPED_MISSIONS = {name: "min-time" for name in ("classify_two_looks", "classify_swerve", "classify_cooperative",

@@ -135,18 +135,18 @@ def comparison_lines(groups: list[ComparisonGroup]) -> list[str]:
         return []
     lines = [f"## {COMPARISON_HEADING}", "",
              "Scenarios flying the same problem (threats, start and goal as logged) with different planners, "
-             "cheapest realised exposure first; \"excess\" is the realised exposure over the group's best.", ""]
+             "cheapest realised exposure first; \"x best\" is the realised exposure over the group's best.", ""]
     for g in groups:
         lines += [f"**{g.threats} threats, start ({g.start[0]:g}, {g.start[1]:g}) m, goal "
                   f"({g.goal[0]:g}, {g.goal[1]:g}) m**", "",
                   "| scenario | vehicle | method | classes found | planned exposure | realised exposure | "
-                  "realised/planned | excess | planned length (km) |",
+                  "realised/planned | x best | planned length (km) |",
                   "|---|---|---|---|---|---|---|---|---|"]
         best = g.rows[0].realised
         for r in g.rows:
-            excess = r.realised / best - 1.0 if best > 0.0 else math.nan
+            times = r.realised / best if best > 0.0 else math.nan
             lines.append(f"| {r.scenario} | {r.vehicle} | {r.method} | {r.classes or '–'} | {r.planned:.4g} | "
-                         f"{_number(r.realised, '.4g')} | {_number(r.ratio, '.4f')} | {_number(excess, '+.2%')} | "
+                         f"{_number(r.realised, '.4g')} | {_number(r.ratio, '.4f')} | {_number(times, '.4g')} | "
                          f"{r.planned_length / _KM:.3f} |")
         lines.append("")
     return lines
