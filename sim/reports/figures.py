@@ -286,6 +286,19 @@ def _on_edge_break_even(theta_o: float) -> float:
     return brentq(lambda tf: guidance.decision_variable(theta_o, tf) - 1.0, 0.0, math.pi / 2 - 1e-9, xtol=1e-14)
 
 
+def _edge_boundary(start: tuple[float, float], threats: tuple, theta_o: float, low: float) -> float:
+    """North of the goal on the edge where Eq. 6.27's between cost equals the best around extremal within
+    :data:`OFF_EDGE_BUDGET` (above ``low``, the infinite-budget point: a finite budget only raises around)."""
+    guess: list = [None]
+
+    def excess(y: float) -> float:
+        around = guidance.best_in_class(start, (0.5, y), threats, OFF_EDGE_BUDGET, 1, guess=guess[0])
+        guess[0] = around.path
+        return guidance.bisector_costs(theta_o, math.atan(y / 0.5))[0] - around.cost
+
+    return brentq(excess, low, 1.5, xtol=1e-6)
+
+
 def two_radar_off_edge(fig: Figure) -> None:
     """Go between or go around for goals off the Voronoi edge (Sec. 8.3's open question), budget 4.
 
@@ -311,10 +324,17 @@ def two_radar_off_edge(fig: Figure) -> None:
     if neither.any():
         gx, gy = np.meshgrid(east, north)
         ax.plot(gx[neither], gy[neither], "x", color="0.4", markersize=4, label="beyond the budget")
-    ax.axvline(0.5, color="black", linestyle="--", linewidth=0.8, label="Voronoi edge")
+    # On the edge the between optimum is the edge segment: the map's column there against Eq. 6.27.
+    column = int(np.argmin(np.abs(east - 0.5)))
+    closed = np.array([guidance.bisector_costs(theta_o, math.atan(y / 0.5))[0] for y in north])
+    agreement = float(np.max(np.abs(m.between[:, column] / closed - 1.0)))
+    ax.axvline(0.5, color="black", linestyle="--", linewidth=0.8,
+               label=f"Voronoi edge: the map's between cost is Eq. 6.27 to {agreement:.0e}")
     edge_goal = 0.5 * math.tan(_on_edge_break_even(theta_o))
     ax.plot(0.5, edge_goal, "*", color="gold", markeredgecolor="black", markersize=12,
-            label="on-edge D = 1 (Eq. 6.30, infinite budget)")
+            label="on-edge D = 1 (Eq. 6.30: around along the edge through infinity)")
+    ax.plot(0.5, _edge_boundary(start, threats, theta_o, edge_goal), "D", color="white", markeredgecolor="black",
+            markersize=7, label=f"on-edge boundary within the budget (Eq. 6.27 = best around extremal)")
     for t in threats:
         ax.plot(t.east, t.north, "^", color="black", markersize=8)
     ax.plot(*start, "s", color="black", markersize=5, label="start")
