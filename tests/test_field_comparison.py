@@ -124,3 +124,19 @@ def test_the_problem_key_is_the_threats_start_and_goal(field_batch):
     assert problem_key(log, replace(plan, path=moved)) != key
     fewer = replace(log, threats=log.threats[1:])              # another field
     assert problem_key(fewer, plan) != key
+
+
+def test_inconsistent_candidate_fields_are_a_named_log_error():
+    from rosefly.sim.logs.reader import _plan_record
+    from rosefly.sim.logs.schema import FlightLogError, message_types
+
+    plan = message_types().plan
+    good = dict(vehicle="c172", path_east=[0.0, 1.0], path_north=[0.0, 0.0], candidate_costs=[1.0],
+                candidate_lengths=[1.0], candidate_sizes=[2], candidate_east=[0.0, 1.0], candidate_north=[0.0, 0.0],
+                candidate_left=["0,2"], candidate_right=[""])
+    (c,) = _plan_record(plan(**good)).candidates
+    assert (c.left, c.right) == ((0, 2), ()) and np.array_equal(c.path, [[0.0, 0.0], [1.0, 0.0]])
+    assert _plan_record(plan(vehicle="c172", path_east=[0.0, 1.0], path_north=[0.0, 0.0])).candidates == ()
+    for bad in (dict(candidate_sizes=[3]), dict(candidate_costs=[1.0, 2.0]), dict(candidate_north=[0.0])):
+        with pytest.raises(FlightLogError, match="the plan message of 'c172' holds inconsistent candidate fields"):
+            _plan_record(plan(**(good | bad)))

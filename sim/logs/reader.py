@@ -443,7 +443,10 @@ def _assemble(path: Path, metadata: dict[str, str], scenario_text: str, channels
             continue
         vehicle, kind = topics[channel.topic]
         if kind == "plan":
-            plans[vehicle] = _plan_record(message)
+            try:
+                plans[vehicle] = _plan_record(message)
+            except FlightLogError as exc:
+                raise FlightLogError(f"{path}: {exc}") from None
         else:
             rows[vehicle].append(tuple(getattr(message, name) for name in fields))
     vehicles = {}
