@@ -277,7 +277,8 @@ def best_in_class(start: ArrayLike, goal: ArrayLike, threats: Sequence[Threat], 
     which : int
         Index in :data:`CLASSES`.
     guess : array_like, shape (N, 2), optional
-        A path of the class from start to goal, m; default a template of the class.
+        A path of the class from start to goal (or to a nearby goal: its end is moved), m; default a
+        template of the class.
     tol : float
         ``solve_bvp``'s relative residual.
 
@@ -299,11 +300,16 @@ def best_in_class(start: ArrayLike, goal: ArrayLike, threats: Sequence[Threat], 
         out = _from_template(frame, radars, goal_n, limit_n, which, tol)
     else:
         init = _guess_from_path(frame.to_normal(np.asarray(guess, dtype=float)), frame.field)
-        out = _budgeted(frame, goal_n, limit_n, init, tol)
+        out = _budgeted(frame, goal_n, limit_n, _moved(init, goal_n), tol)   # a neighbouring goal's path will do
     if out is None or class_of(frame.to_world(out[1].sol(np.linspace(0, 1, 257))[:2].T), radars) != which:
-        raise PlanningError(f"no {CLASSES[which]} extremal found from start {tuple(a)} to goal {tuple(b)} "
+        raise PlanningError(f"no {CLASSES[which]} extremal found from start {_point(a)} to goal {_point(b)} "
                             f"within {budget:.9g} m")
     return _class_path(frame, out, radars)
+
+
+def _point(p: np.ndarray) -> str:
+    """An east/north point for a message, m."""
+    return f"({float(p[0]):.6g}, {float(p[1]):.6g}) m"
 
 
 def _two(threats: Sequence[Threat]) -> tuple[Threat, Threat]:
@@ -509,8 +515,8 @@ def decision_map(start: ArrayLike, threats: Sequence[Threat], budget: float, eas
     goals = np.stack(np.meshgrid(xs, ys), axis=-1)            # (ny, nx, 2)
     for g in goals.reshape(-1, 2):
         if _side(frame, frame.to_normal(g)) <= 0.0:
-            raise PlanningError(f"goal {tuple(g)} is not on the far side of the line through the radars from the "
-                                f"start {tuple(a)}: every goal of the grid must be", field="north")
+            raise PlanningError(f"goal {_point(g)} is not on the far side of the line through the radars from the "
+                                f"start {_point(a)}: every goal of the grid must be", field="north")
     limit_n = budget / frame.scale
     costs = np.empty((3, ys.size, xs.size))
     lambdas = np.empty_like(costs)
