@@ -51,6 +51,7 @@ import numpy as np
 from scipy.interpolate import CubicHermiteSpline
 from scipy.optimize import brentq, minimize_scalar
 
+from .class_curves import ClassCurve
 from .closed_form import single_threat
 from .constrained import constrained_extremal, cost_length_curve, length_bounds
 from .direct import plan_direct, solve_direct
@@ -270,7 +271,9 @@ class VehicleCurve:
         self.problem, self.name = problem, name
         self.min_length = problem.distance
         single = len(problem.threats) == 1 and problem.max_range is None
-        self.method = "constrained" if single else "direct"
+        # several threats: the global planner's classes, extremals continued in length (class_curves)
+        self.method = "constrained" if single else "direct" if problem.max_range is not None else "extremal"
+        self._classes = ClassCurve(problem, name) if self.method == "extremal" else None
         longest = math.inf
         if single:
             _, self._r0, self._rf, self._theta_f = problem.polar()
@@ -299,6 +302,8 @@ class VehicleCurve:
                 threat = self.problem.threats[0]
                 sol = constrained_extremal(self._r0, self._rf, self._theta_f, threat.exponent, length=key)
                 self._cache[key] = (sol.cost * threat.power, sol.multiplier * threat.power)
+            elif self.method == "extremal":
+                self._cache[key] = self._classes.exact(key)
             else:
                 p = self.problem
                 sol = solve_direct(p.start, p.goal, p.threats, DIRECT_CURVE_SEGMENTS, length=key, max_range=p.max_range,
@@ -313,6 +318,11 @@ class VehicleCurve:
             for length, c, lam in zip(curve.lengths, curve.costs, curve.lambdas):
                 self._cache.setdefault(float(length), (float(c), float(lam)))
             return np.array(curve.costs), np.array(curve.lambdas)
+        if self.method == "extremal":
+            costs, lambdas = self._classes.sample(lengths)
+            for length, c, lam in zip(lengths, costs, lambdas):
+                self._cache.setdefault(float(length), (float(c), float(lam)))
+            return costs, lambdas
         values = np.array([self.exact(length) for length in lengths])
         return values[:, 0], values[:, 1]
 
@@ -322,6 +332,8 @@ class VehicleCurve:
         exact = PlanningProblem(p.start, p.goal, p.threats, length=float(length), max_range=p.max_range)
         if self.method == "direct":
             return plan_direct(exact)
+        if self.method == "extremal":
+            return self._classes.plan(float(length))
         return plan_problem(exact, method="constrained")
 
     def individual(self, speed: float) -> VehicleOptimum:
@@ -345,6 +357,9 @@ class VehicleCurve:
                                     f"{math.degrees(self._theta_f):.6g} deg about the {threat.label}: longer paths "
                                     "always cost less); give it max_length (its budget)", field="max_length")
             return VehicleOptimum(self.max_length, self.exact(self.max_length)[0], self.max_length / speed)
+        if self.method == "extremal":
+            length, cost = self._classes.own_optimum(self.max_length)
+            return VehicleOptimum(length, cost, length / speed)
         own = plan_problem(p, method="direct")
         return VehicleOptimum(own.length, own.cost, own.length / speed)
 
