@@ -208,6 +208,8 @@ class ClassCurve:
                                 f"between {d:.6g} and {longest:.6g} m")
 
     def _best(self, length: float) -> tuple[Branch, _Member]:
+        if not self.searched:  # the classes at the budget (or at this length when there is none)
+            self.prepare(max(float(length), self.problem.max_length or 0.0))
         n = float(length) / self.scale
         best = None
         for b in self.branches:

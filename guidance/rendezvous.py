@@ -45,7 +45,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.interpolate import CubicHermiteSpline
@@ -211,6 +211,9 @@ class RendezvousPlan:
     baseline_reason : str
         Why there is no baseline ("" when there is one).
     curves : RendezvousCurves
+    vehicles : tuple of VehicleCurve
+        Each vehicle's cost curve as solved (its cache and, for several threats, its classes), which
+        :meth:`baseline_plan` reuses.
     """
 
     arrival_time: float
@@ -229,6 +232,13 @@ class RendezvousPlan:
     baseline: Baseline | None
     baseline_reason: str
     curves: RendezvousCurves
+    vehicles: tuple["VehicleCurve", ...] = field(default=(), repr=False, compare=False)
+
+    def baseline_plan(self, index: int) -> Plan:
+        """Vehicle ``index``'s least-exposure plan at its baseline length (its solved curve reused)."""
+        if self.baseline is None:
+            raise PlanningError(f"no baseline: {self.baseline_reason}")
+        return self.vehicles[index].plan(self.baseline.lengths[index])
 
     @property
     def savings(self) -> float:
@@ -586,4 +596,4 @@ def rendezvous(problems: Sequence[PlanningProblem], speeds: float | Sequence[flo
         costs=tuple(float(c) for c in costs), total_cost=float(costs.sum()), worst_cost=float(costs.max()),
         multipliers=tuple(float(x) for x in lambdas), plans=plans, individual=individual, interval=(lo, hi),
         intervals=tuple(intervals), at_bound=at_bound, baseline=baseline, baseline_reason=reason,
-        curves=sampled_curves)
+        curves=sampled_curves, vehicles=tuple(curves))

@@ -17,7 +17,7 @@ from __future__ import annotations
 import dataclasses
 
 from rosefly import guidance
-from rosefly.guidance.rendezvous import RendezvousPlan, VehicleCurve, rendezvous
+from rosefly.guidance.rendezvous import RendezvousPlan, rendezvous
 
 from .arrival_meter import ensure_registered
 from .rendezvous_spec import RendezvousSpec, vehicle_problem
@@ -106,7 +106,7 @@ def rendezvous_plans(scenario: Scenario) -> list[guidance.Plan]:
             p, arrival = solved.plans[k], solved.arrival_time
         else:
             arrival = solved.baseline.arrival_time
-            p = VehicleCurve(vehicle_problem(v, scenario.threats), v.name).plan(solved.baseline.lengths[k])
+            p = solved.baseline_plan(k)
         plans.append(dataclasses.replace(p, details={
             **p.details, "scheduled_arrival": arrival, "min_speed": member.min_speed, "max_speed": member.max_speed,
             "time_control": spec.time_control}))
