@@ -263,9 +263,6 @@ def _solve_once(system: _System, guess: _Guess, tol: float,
             return None
     else:
         length, b = system.length, float(sol.p[0])
-        # q = cos b / (G cos b + sin b) is unchanged by b -> b + pi: solve_bvp may step to another branch
-        # of tan (a negative multiplier, a path longer than the free extremal); the same solution in (-pi/2, pi/2]
-        b -= math.pi * math.floor((b + math.pi / 2 - 1e-9) / math.pi)
         if not -math.pi / 2 < b <= math.pi / 2 + 1e-9:
             return None
     g, _, _ = system.field.gradient_hessian(sol.y[0], sol.y[1])
