@@ -150,3 +150,20 @@ def test_cli_rendezvous_writes_the_report(tmp_path, capsys):
     # a scenario without a rendezvous is bad input (exit 2), before anything flies
     assert main(["rendezvous", str(SCENARIOS / "radar_symmetric.toml"), "--logs", str(tmp_path)]) == 2
     assert "no [rendezvous] table" in capsys.readouterr().err
+
+
+def test_three_vehicles_through_two_radars_arrive_together(tmp_path):
+    """The several-threat rendezvous (extremal curves of the global planner's classes), composite and
+    baseline flown: every vehicle on time and within 2% of plan; the report shows both."""
+    scenario = load_scenario(SCENARIOS / "rendezvous_three_two_radars.toml")
+    report = fly_rendezvous(scenario, tmp_path)
+    # observed errors 0.00-0.03 s, realised/planned 1.0003-1.0026
+    check_flight(scenario, report.composite, tolerance=1.0)
+    check_flight(scenario, report.baseline, tolerance=1.0)
+    plan = report.plan
+    assert [p.method for p in plan.plans] == ["extremal"] * 3
+    assert plan.total_cost < plan.baseline.total_cost
+    text = report_markdown(report)
+    assert f"T* = {plan.arrival_time:.2f} s" in text and "## Baseline" in text
+    for row in report.composite.rows + report.baseline.rows:
+        assert f"| {row.name} | arrived | {row.scheduled:.2f} | {row.arrival_time:.2f} |" in text
