@@ -53,7 +53,7 @@ from scipy.optimize import brentq, minimize_scalar
 
 from .class_curves import ClassCurve
 from .closed_form import single_threat
-from .constrained import constrained_extremal, cost_length_curve, length_bounds
+from .constrained import LengthFamily
 from .direct import plan_direct, solve_direct
 from .errors import PlanningError
 from .plan import Plan
@@ -291,7 +291,9 @@ class VehicleCurve:
                 raise PlanningError(f"{name}: start and goal lie on one ray from the {problem.threats[0].label}; the "
                                     "only minimising path is the radial segment, of one length: it cannot wait",
                                     field="goal")
-            longest = length_bounds(problem)[1] * (1.0 - FOLD_MARGIN)
+            # the family's start and fold found once; every length then warm-starts from its neighbour
+            self._family = LengthFamily(self._r0, self._rf, self._theta_f, problem.threats[0].exponent)
+            longest = self._family.longest * (1.0 - FOLD_MARGIN)
         budget = math.inf if problem.max_length is None else problem.max_length
         if problem.max_length is not None:
             check_well_posed(problem)
@@ -309,9 +311,9 @@ class VehicleCurve:
         key = float(length)
         if key not in self._cache:
             if self.method == "constrained":
-                threat = self.problem.threats[0]
-                sol = constrained_extremal(self._r0, self._rf, self._theta_f, threat.exponent, length=key)
-                self._cache[key] = (sol.cost * threat.power, sol.multiplier * threat.power)
+                power = self.problem.threats[0].power
+                cost, lam = self._family.at(key)
+                self._cache[key] = (cost * power, lam * power)
             elif self.method == "extremal":
                 self._cache[key] = self._classes.exact(key)
             else:
@@ -324,10 +326,12 @@ class VehicleCurve:
     def sample(self, lengths: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Costs and multipliers at increasing ``lengths`` (m): by continuation for one threat."""
         if self.method == "constrained":
-            curve = cost_length_curve(self.problem.start, self.problem.goal, self.problem.threats[0], lengths)
-            for length, c, lam in zip(curve.lengths, curve.costs, curve.lambdas):
+            power = self.problem.threats[0].power
+            costs, lambdas = self._family.sample(lengths)
+            costs, lambdas = costs * power, lambdas * power
+            for length, c, lam in zip(lengths, costs, lambdas):
                 self._cache.setdefault(float(length), (float(c), float(lam)))
-            return np.array(curve.costs), np.array(curve.lambdas)
+            return costs, lambdas
         if self.method == "extremal":
             costs, lambdas = self._classes.sample(lengths)
             for length, c, lam in zip(lengths, costs, lambdas):
@@ -344,7 +348,7 @@ class VehicleCurve:
             return plan_direct(exact)
         if self.method == "extremal":
             return self._classes.plan(float(length))
-        return plan_problem(exact, method="constrained")
+        return self._family.plan(exact, float(length))
 
     def individual(self, speed: float) -> VehicleOptimum:
         """The vehicle's own optimum at ``speed`` (m/s).
