@@ -4,7 +4,13 @@ Timed in CPU time (other tenants of a shared machine inflate wall time), median 
 :func:`rosefly.guidance.rendezvous.rendezvous` for N = 8 vehicles with 50-point cost curves (the curves,
 the composite optimum, the exact refinement, the 8 plans at T* and the baseline; target < 1 s), and
 for reference in the same run one 50-point cost-length curve alone. The composite's and the
-baseline's total exposure are printed side by side.
+baseline's total exposure are printed side by side. The one-threat curves come from
+:class:`rosefly.guidance.constrained.LengthFamily` (the fold found once per vehicle, every length
+warm-started from its neighbour, no path computed): 1.07-1.19 s before it, about 0.5-0.65 s with it.
+
+Then, once (it takes seconds), the three-vehicle two-radar rendezvous of
+``scenarios/rendezvous_three_two_radars.toml``: the global planner once per vehicle and exact-length
+extremals continued along the length (:mod:`rosefly.guidance.class_curves`).
 """
 
 from __future__ import annotations
@@ -63,6 +69,21 @@ def measure() -> dict[str, float]:
             "baseline_time": plan.baseline.arrival_time if plan.baseline else math.nan}
 
 
+def measure_two_radars() -> dict[str, float]:
+    """CPU time (s, one run) of the three-vehicle two-radar rendezvous, and its exposures."""
+    from rosefly import guidance
+    from rosefly.guidance.rendezvous import rendezvous
+
+    radars = (guidance.Radar(0.0, 0.0), guidance.Radar(20e3, 0.0))
+    goal = (7071.068, 7071.068)
+    problems = [guidance.PlanningProblem(s, goal, radars, max_length=15e3)
+                for s in ((10e3, 0.0), (14772.116, 2604.723), (-2e3, 14e3))]
+    seconds, plan = _cpu(lambda: rendezvous(problems, speeds=52.0))
+    return {"rendezvous": seconds, "arrival_time": plan.arrival_time, "composite": plan.total_cost,
+            "baseline": plan.baseline.total_cost, "global_solves": sum(c.classes.global_solves
+                                                                      for c in plan.vehicles)}
+
+
 def main() -> None:
     """Print the measured times, their ratio to the target and the exposures side by side."""
     print(f"bench_rendezvous: guidance.rendezvous, N = {_VEHICLES}, {_POINTS}-point curves (CPU, median of {_RUNS})")
@@ -74,6 +95,10 @@ def main() -> None:
     print(f"  composite: T* = {m['arrival_time']:.2f} s, total exposure {m['composite']:.6g}")
     print(f"  baseline:  T  = {m['baseline_time']:.2f} s, total exposure {m['baseline']:.6g}   "
           f"(composite saves {(m['baseline'] - m['composite']) / m['baseline']:.3%})")
+    t = measure_two_radars()
+    print(f"  three vehicles, two radars (one run): {t['rendezvous']:.2f} s CPU, {t['global_solves']:.0f} global solves")
+    print(f"  composite: T* = {t['arrival_time']:.2f} s, total exposure {t['composite']:.6g}; baseline total "
+          f"{t['baseline']:.6g} (composite saves {(t['baseline'] - t['composite']) / t['baseline']:.3%})")
 
 
 if __name__ == "__main__":

@@ -38,14 +38,7 @@ from .plan import HomotopyClass, Plan, polyline_plan
 from .planners import plan as plan_problem
 from .problem import PlanningProblem
 
-__all__ = ["CLASS_LENGTHS", "TOLERANCE", "Branch", "ClassCurve"]
-
-CLASS_LENGTHS = (1.0,)
-"""Where the global planner looks for classes: fractions of the way from the straight-line distance
-to the longest length the curve is asked for (its budget). Once, at the budget, where the ellipse
-that bounds the paths is widest; a class that is refined there only when it is within 1.5 times the
-best grid cost could be missed at shorter lengths, which the tests check against the global planner
-run at those lengths."""
+__all__ = ["TOLERANCE", "Branch", "ClassCurve"]
 
 TOLERANCE = _extremal.DEFAULT_TOLERANCE
 """``solve_bvp``'s relative residual for every member (the cost then agrees with a fine direct solve
@@ -53,7 +46,7 @@ to ~1e-8)."""
 
 # Largest relative step in length between the member a solve starts from and its target; longer
 # steps go through intermediate members (continuation).
-_STEP = 0.04
+_STEP = 0.1
 # Halvings of a failing step before the branch is declared undefined at a length.
 _HALVINGS = 6
 # A length this close (relative) to a solved member's is that member.
@@ -88,6 +81,7 @@ class Branch:
         self.members: dict[float, _Member] = {}
         self._failed: set[float] = set()
         init = _extremal._guess_from_path((np.asarray(seed.path) - curve.start) / curve.scale, curve.field)
+        self.seed_length = init.length
         first = self._converge(init, init.length)
         if first is not None:
             self.members[init.length] = first
@@ -177,15 +171,17 @@ class ClassCurve:
         self.searched: list[float] = []
         self.global_solves = 0
 
-    def search(self, length: float) -> Plan:
-        """Run the global planner at exact ``length`` (m) and add a branch for every new class found.
+    def search(self, budget: float) -> Plan:
+        """Run the global planner with ``max_length = budget`` (m); a branch for every new class found.
 
-        Returns the global plan (its cost is an independent value of ``J*(length)``).
+        Each class's candidate is its own optimum within the budget (the free extremal when it is
+        shorter), which seeds the branch. Returns the global plan (an independent value of the
+        vehicle's own optimum).
         """
-        exact = PlanningProblem(self.problem.start, self.problem.goal, self.threats, length=float(length))
-        found = plan_problem(exact, method="global")
+        problem = PlanningProblem(self.problem.start, self.problem.goal, self.threats, max_length=float(budget))
+        found = plan_problem(problem, method="global")
         self.global_solves += 1
-        self.searched.append(float(length))
+        self.searched.append(float(budget))
         known = {b.homotopy for b in self.branches}
         for candidate in found.candidates or (found,):
             cls = candidate.homotopy or homotopy_class(candidate.path, self.threats)
@@ -197,15 +193,13 @@ class ClassCurve:
         return found
 
     def prepare(self, longest: float) -> None:
-        """Search for classes at :data:`CLASS_LENGTHS` of the way to ``longest`` (m), once."""
+        """Search for classes within the budget ``longest`` (m), once."""
         if self.searched:
             return
-        d = self.problem.distance
-        for f in CLASS_LENGTHS:
-            self.search(d + f * (longest - d))
+        self.search(longest)
         if not self.branches:
-            raise PlanningError(f"{self.name}: no extremal of any class the global planner found converged "
-                                f"between {d:.6g} and {longest:.6g} m")
+            raise PlanningError(f"{self.name}: no extremal of any class the global planner found within "
+                                f"{longest:.6g} m converged")
 
     def _best(self, length: float) -> tuple[Branch, _Member]:
         if not self.searched:  # the classes at the budget (or at this length when there is none)
@@ -258,33 +252,25 @@ class ClassCurve:
     def own_optimum(self, budget: float) -> tuple[float, float]:
         """The vehicle's own least exposure within ``budget`` (m): its length and cost.
 
-        Per branch: the budget when its multiplier there is positive (the cost still falls), else the
-        free extremal (``lambda = 0``, the length solved for) from the budget's member, when it stays in
-        the class and within the budget. The least of the branches' (a branch's ``J(L)`` is taken to
-        have one minimum).
+        Per branch: its seed is the global planner's optimum of the class within the budget; when
+        shorter than the budget, the free extremal (``lambda = 0``, the length solved for) from it,
+        else the extremal of the budget's length. The least of the branches'.
         """
         self.prepare(budget)
         n = float(budget) / self.scale
         best: tuple[float, float] | None = None
         for b in self.branches:
-            m = b.at(n)
-            if m is None:
-                continue
-            candidate = (float(budget), m.cost)
-            # lambda < 0 at the budget: walk down in length to the first member with lambda > 0 and
-            # solve the free extremal from the last one below zero (the closest to it)
-            x, d = n, self.problem.distance / self.scale
-            while m is not None and m.multiplier < 0.0:
-                below, x = m, d + (x - d) * (1.0 - 4.0 * _STEP)
-                m = b.at(x) if x > d * (1.0 + 1e-6) else None
-                if m is None or m.multiplier >= 0.0:
-                    free = b.free(below)
-                    if free is not None and free[0] <= n * (1.0 + 1e-12) and free[1] < candidate[1]:
-                        candidate = (free[0] * self.scale, free[1])
-                    break
-            if best is None or candidate[1] < best[1]:
+            candidate = None
+            if b.seed_length < n * (1.0 - 1e-6):
+                free = b.free(b.members[b.seed_length])
+                if free is not None and free[0] <= n:
+                    candidate = (free[0] * self.scale, free[1])
+            if candidate is None:
+                m = b.at(n)
+                candidate = None if m is None else (float(budget), m.cost)
+            if candidate is not None and (best is None or candidate[1] < best[1]):
                 best = candidate
         if best is None:
-            raise PlanningError(f"{self.name}: no extremal of length {budget:.9g} m (its budget) was found in any "
+            raise PlanningError(f"{self.name}: no extremal within its budget {budget:.9g} m was found in any "
                                 "class the global planner found", field="max_length")
         return best

@@ -264,7 +264,9 @@ class VehicleCurve:
     Attributes
     ----------
     method : str
-        ``"constrained"`` (one threat, no keep-in) or ``"direct"``.
+        ``"constrained"`` (one threat, no keep-in: :class:`~rosefly.guidance.constrained.LengthFamily`),
+        ``"extremal"`` (several threats, no keep-in: :class:`~rosefly.guidance.class_curves.ClassCurve`)
+        or ``"direct"`` (a keep-in range).
     min_length, max_length : float
         The open interval of lengths of minimising paths, m: the straight-line distance, and the
         fold less :data:`FOLD_MARGIN` or the budget (inf when neither bounds it).
@@ -301,6 +303,11 @@ class VehicleCurve:
         self.limit = ("none" if math.isinf(self.max_length) else
                       "budget" if budget <= longest else "longest minimising path")
         self._cache: dict[float, tuple[float, float]] = {}
+
+    @property
+    def classes(self) -> ClassCurve | None:
+        """The several-threat curve (global classes, continued extremals); None for other methods."""
+        return self._classes
 
     def exact(self, length: float) -> tuple[float, float]:
         """The optimal exposure at ``length`` (m) and its multiplier ``lambda = -dJ/dL``.
