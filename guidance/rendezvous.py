@@ -286,6 +286,10 @@ class VehicleCurve:
         # several threats: the global planner's classes, extremals continued in length (class_curves)
         self.method = "constrained" if single else "direct" if problem.max_range is not None else "extremal"
         self._classes = ClassCurve(problem, name) if self.method == "extremal" else None
+        if self.method == "extremal" and problem.max_length is None:
+            raise PlanningError(f"{name} has several threats and no budget: its least exposure keeps falling "
+                                "with longer paths around them, so no arrival time bounds it; give it max_length "
+                                "(its budget, m)", field="max_length")
         longest = math.inf
         if single:
             _, self._r0, self._rf, self._theta_f = problem.polar()

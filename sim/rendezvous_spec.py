@@ -176,9 +176,8 @@ def check_rendezvous(spec: "RendezvousSpec", vehicles: "Sequence[VehicleSpec]",
             raise error(f"vehicles[{m.index}].plan" + (f".{exc.field}" if exc.field in ("max_length", "max_range")
                                                        else ""), str(exc)) from exc
     for m, curve in zip(spec.vehicles, curves):
-        if curve.method in ("direct", "extremal") and curve.limit == "none":
-            how = "the direct method" if curve.method == "direct" else "extremals among several threats"
-            raise error(f"vehicles[{m.index}].plan.max_length", f"vehicle {m.name!r} is planned by {how}, "
+        if curve.method == "direct" and curve.limit == "none":
+            raise error(f"vehicles[{m.index}].plan.max_length", f"vehicle {m.name!r} is planned by the direct method, "
                         "which knows no longest minimising path: give it max_length (its budget, m) to bound its "
                         "arrival time")
     speeds = [vehicles[m.index].speed for m in spec.vehicles]

@@ -100,3 +100,14 @@ def test_a_class_curve_refuses_a_keep_in_range():
     with pytest.raises(g.PlanningError, match="max_range") as info:
         ClassCurve(g.PlanningProblem((10e3, 0.0), (7e3, 7e3), radars, max_length=15e3, max_range=30e3), "v")
     assert info.value.field == "max_range"
+
+
+def test_a_several_threat_vehicle_needs_a_budget():
+    from rosefly.guidance.rendezvous import rendezvous
+
+    radars = (g.Radar(0.0, 0.0), g.Radar(20e3, 0.0))
+    bounded = g.PlanningProblem((10e3, 0.0), (7e3, 7e3), radars, max_length=15e3)
+    free = g.PlanningProblem((-2e3, 14e3), (7e3, 7e3), radars)
+    with pytest.raises(g.PlanningError, match="vehicle 1 has several threats and no budget") as info:
+        rendezvous([bounded, free])
+    assert info.value.field == "max_length"
