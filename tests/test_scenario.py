@@ -333,7 +333,7 @@ SHIPPED_NUMERICAL = {"radar_exact_length": "constrained", "radar_130_max_length"
                      "passive_fuel_limit": "constrained", "radar_130_max_range": "direct",
                      "two_radars_between": "global", "two_radars_around": "global", "two_radars_unequal": "global",
                      "radar_field_global": "global", "radar_field_direct": "direct",
-                     "minimax_trap": "minimax"}
+                     "minimax_trap": "minimax", "rendezvous_three_two_radars": "global"}
 # Shipped classification missions (chapter VII): minimum-time looks, whatever the vehicles' planners.
 SHIPPED_MISSIONS = {name: "min-time" for name in ("classify_two_looks", "classify_swerve", "classify_cooperative",
                                                    "classify_two_looks_wind")}
