@@ -96,7 +96,8 @@ def main() -> None:
     print(f"  baseline:  T  = {m['baseline_time']:.2f} s, total exposure {m['baseline']:.6g}   "
           f"(composite saves {(m['baseline'] - m['composite']) / m['baseline']:.3%})")
     t = measure_two_radars()
-    print(f"  three vehicles, two radars (one run): {t['rendezvous']:.2f} s CPU, {t['global_solves']:.0f} global solves")
+    print(f"  three vehicles, two radars (one run): {t['rendezvous']:.2f} s CPU, "
+          f"{t['global_solves']:.0f} global solves")
     print(f"  composite: T* = {t['arrival_time']:.2f} s, total exposure {t['composite']:.6g}; baseline total "
           f"{t['baseline']:.6g} (composite saves {(t['baseline'] - t['composite']) / t['baseline']:.3%})")
 

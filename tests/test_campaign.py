@@ -434,7 +434,7 @@ def test_a_campaign_baseline_entry_is_written_compared_and_catches_a_moved_perce
     assert len(changes) == 12 and all(c.within for c in changes)
     # the P95 of the ratio moved by 2e-6 relative, twice its default tolerance
     data = json.loads(path.read_text())
-    (key,) = data["campaigns"]
+    (key,) = set(data["campaigns"]) - set(json.loads(shipped.read_text())["campaigns"])  # beside the shipped ones
     data["campaigns"][key]["metrics"]["ratio"]["P95"] *= 1.0 + 2e-6
     data["campaigns"][key]["note"] = "kept"
     path.write_text(json.dumps(data))

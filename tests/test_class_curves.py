@@ -22,7 +22,8 @@ SCENARIO = Path(__file__).resolve().parent.parent / "scenarios" / "rendezvous_th
 
 @pytest.fixture(autouse=True, scope="module")
 def _arrival_meter_unregistered_after():
-    """Planning a scenario's rendezvous registers the arrival meter; other modules expect the registry as they left it."""
+    """Planning a scenario's rendezvous registers the arrival meter; other modules expect the registry as
+    they left it."""
     from rosefly.sim.arrival_meter import arrival_meter
     from rosefly.sim.meters import meter_factories, unregister_meter
 
