@@ -45,14 +45,15 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.interpolate import CubicHermiteSpline
 from scipy.optimize import brentq, minimize_scalar
 
+from .class_curves import ClassCurve
 from .closed_form import single_threat
-from .constrained import constrained_extremal, cost_length_curve, length_bounds
+from .constrained import LengthFamily
 from .direct import plan_direct, solve_direct
 from .errors import PlanningError
 from .plan import Plan
@@ -210,6 +211,9 @@ class RendezvousPlan:
     baseline_reason : str
         Why there is no baseline ("" when there is one).
     curves : RendezvousCurves
+    vehicles : tuple of VehicleCurve
+        Each vehicle's cost curve as solved (its cache and, for several threats, its classes), which
+        :meth:`baseline_plan` reuses.
     """
 
     arrival_time: float
@@ -228,6 +232,13 @@ class RendezvousPlan:
     baseline: Baseline | None
     baseline_reason: str
     curves: RendezvousCurves
+    vehicles: tuple["VehicleCurve", ...] = field(default=(), repr=False, compare=False)
+
+    def baseline_plan(self, index: int) -> Plan:
+        """Vehicle ``index``'s least-exposure plan at its baseline length (its solved curve reused)."""
+        if self.baseline is None:
+            raise PlanningError(f"no baseline: {self.baseline_reason}")
+        return self.vehicles[index].plan(self.baseline.lengths[index])
 
     @property
     def savings(self) -> float:
@@ -253,7 +264,9 @@ class VehicleCurve:
     Attributes
     ----------
     method : str
-        ``"constrained"`` (one threat, no keep-in) or ``"direct"``.
+        ``"constrained"`` (one threat, no keep-in: :class:`~rosefly.guidance.constrained.LengthFamily`),
+        ``"extremal"`` (several threats, no keep-in: :class:`~rosefly.guidance.class_curves.ClassCurve`)
+        or ``"direct"`` (a keep-in range).
     min_length, max_length : float
         The open interval of lengths of minimising paths, m: the straight-line distance, and the
         fold less :data:`FOLD_MARGIN` or the budget (inf when neither bounds it).
@@ -270,7 +283,13 @@ class VehicleCurve:
         self.problem, self.name = problem, name
         self.min_length = problem.distance
         single = len(problem.threats) == 1 and problem.max_range is None
-        self.method = "constrained" if single else "direct"
+        # several threats: the global planner's classes, extremals continued in length (class_curves)
+        self.method = "constrained" if single else "direct" if problem.max_range is not None else "extremal"
+        self._classes = ClassCurve(problem, name) if self.method == "extremal" else None
+        if self.method == "extremal" and problem.max_length is None:
+            raise PlanningError(f"{name} has several threats and no budget: its least exposure keeps falling "
+                                "with longer paths around them, so no arrival time bounds it; give it max_length "
+                                "(its budget, m)", field="max_length")
         longest = math.inf
         if single:
             _, self._r0, self._rf, self._theta_f = problem.polar()
@@ -278,7 +297,9 @@ class VehicleCurve:
                 raise PlanningError(f"{name}: start and goal lie on one ray from the {problem.threats[0].label}; the "
                                     "only minimising path is the radial segment, of one length: it cannot wait",
                                     field="goal")
-            longest = length_bounds(problem)[1] * (1.0 - FOLD_MARGIN)
+            # the family's start and fold found once; every length then warm-starts from its neighbour
+            self._family = LengthFamily(self._r0, self._rf, self._theta_f, problem.threats[0].exponent)
+            longest = self._family.longest * (1.0 - FOLD_MARGIN)
         budget = math.inf if problem.max_length is None else problem.max_length
         if problem.max_length is not None:
             check_well_posed(problem)
@@ -286,6 +307,11 @@ class VehicleCurve:
         self.limit = ("none" if math.isinf(self.max_length) else
                       "budget" if budget <= longest else "longest minimising path")
         self._cache: dict[float, tuple[float, float]] = {}
+
+    @property
+    def classes(self) -> ClassCurve | None:
+        """The several-threat curve (global classes, continued extremals); None for other methods."""
+        return self._classes
 
     def exact(self, length: float) -> tuple[float, float]:
         """The optimal exposure at ``length`` (m) and its multiplier ``lambda = -dJ/dL``.
@@ -296,9 +322,11 @@ class VehicleCurve:
         key = float(length)
         if key not in self._cache:
             if self.method == "constrained":
-                threat = self.problem.threats[0]
-                sol = constrained_extremal(self._r0, self._rf, self._theta_f, threat.exponent, length=key)
-                self._cache[key] = (sol.cost * threat.power, sol.multiplier * threat.power)
+                power = self.problem.threats[0].power
+                cost, lam = self._family.at(key)
+                self._cache[key] = (cost * power, lam * power)
+            elif self.method == "extremal":
+                self._cache[key] = self._classes.exact(key)
             else:
                 p = self.problem
                 sol = solve_direct(p.start, p.goal, p.threats, DIRECT_CURVE_SEGMENTS, length=key, max_range=p.max_range,
@@ -309,10 +337,17 @@ class VehicleCurve:
     def sample(self, lengths: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Costs and multipliers at increasing ``lengths`` (m): by continuation for one threat."""
         if self.method == "constrained":
-            curve = cost_length_curve(self.problem.start, self.problem.goal, self.problem.threats[0], lengths)
-            for length, c, lam in zip(curve.lengths, curve.costs, curve.lambdas):
+            power = self.problem.threats[0].power
+            costs, lambdas = self._family.sample(lengths)
+            costs, lambdas = costs * power, lambdas * power
+            for length, c, lam in zip(lengths, costs, lambdas):
                 self._cache.setdefault(float(length), (float(c), float(lam)))
-            return np.array(curve.costs), np.array(curve.lambdas)
+            return costs, lambdas
+        if self.method == "extremal":
+            costs, lambdas = self._classes.sample(lengths)
+            for length, c, lam in zip(lengths, costs, lambdas):
+                self._cache.setdefault(float(length), (float(c), float(lam)))
+            return costs, lambdas
         values = np.array([self.exact(length) for length in lengths])
         return values[:, 0], values[:, 1]
 
@@ -322,7 +357,9 @@ class VehicleCurve:
         exact = PlanningProblem(p.start, p.goal, p.threats, length=float(length), max_range=p.max_range)
         if self.method == "direct":
             return plan_direct(exact)
-        return plan_problem(exact, method="constrained")
+        if self.method == "extremal":
+            return self._classes.plan(float(length))
+        return self._family.plan(exact, float(length))
 
     def individual(self, speed: float) -> VehicleOptimum:
         """The vehicle's own optimum at ``speed`` (m/s).
@@ -345,6 +382,9 @@ class VehicleCurve:
                                     f"{math.degrees(self._theta_f):.6g} deg about the {threat.label}: longer paths "
                                     "always cost less); give it max_length (its budget)", field="max_length")
             return VehicleOptimum(self.max_length, self.exact(self.max_length)[0], self.max_length / speed)
+        if self.method == "extremal":
+            length, cost = self._classes.own_optimum(self.max_length)
+            return VehicleOptimum(length, cost, length / speed)
         own = plan_problem(p, method="direct")
         return VehicleOptimum(own.length, own.cost, own.length / speed)
 
@@ -571,4 +611,4 @@ def rendezvous(problems: Sequence[PlanningProblem], speeds: float | Sequence[flo
         costs=tuple(float(c) for c in costs), total_cost=float(costs.sum()), worst_cost=float(costs.max()),
         multipliers=tuple(float(x) for x in lambdas), plans=plans, individual=individual, interval=(lo, hi),
         intervals=tuple(intervals), at_bound=at_bound, baseline=baseline, baseline_reason=reason,
-        curves=sampled_curves)
+        curves=sampled_curves, vehicles=tuple(curves))
