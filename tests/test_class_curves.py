@@ -48,8 +48,12 @@ def test_curves_match_the_global_planner_run_afresh(solved):
         fresh = g.plan(problem, method="global")
         cost, _ = curve.exact(length)
         # the global planner refines to 1e-6 relative cost change; observed 2.5e-8 to 7.9e-8 above the curve
+        # when it refined by the direct method
         assert fresh.cost == pytest.approx(cost, rel=1e-6, abs=0.0)
-        assert fresh.cost >= cost * (1.0 - 1e-9)  # the curve is the least: the global plan is never below it
+        # the curve is the least; the global planner now refines a class as its extremal too, and its
+        # 2048-chord polyline of that extremal may fall below the curve's finer one by the chord
+        # error (observed 9.4e-8; 3-6e-7 for 2048 chords, guidance.extremal.DEFAULT_SAMPLES)
+        assert fresh.cost >= cost * (1.0 - 6e-7)
         assert curve.plan(length).homotopy == fresh.homotopy
 
 
