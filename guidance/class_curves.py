@@ -55,7 +55,7 @@ _SAME = 1e-13
 
 @dataclass(frozen=True)
 class _Member:
-    """A converged extremal of one branch: its normalised mesh (``extremal._Guess``) and solution."""
+    """A converged extremal of one branch: its normalised mesh (``extremal.ExtremalMesh``) and solution."""
 
     mesh: object
     solution: object
@@ -80,7 +80,7 @@ class Branch:
         self.curve, self.homotopy = curve, homotopy
         self.members: dict[float, _Member] = {}
         self._failed: set[float] = set()
-        init = _extremal._guess_from_path((np.asarray(seed.path) - curve.start) / curve.scale, curve.field)
+        init = _extremal.mesh_from_path((np.asarray(seed.path) - curve.start) / curve.scale, curve.field)
         self.seed_length = init.length
         first = self._converge(init, init.length)
         if first is not None:
@@ -94,8 +94,8 @@ class Branch:
     def _converge(self, guess, length: float) -> _Member | None:
         """Solve the extremal of normalised ``length`` from ``guess``; None if it fails or leaves the class."""
         c = self.curve
-        system = _extremal._System(c.field, c.goal_n, length)
-        out = _extremal._solve(system, _extremal._Guess(guess.t, guess.y, length, guess.b), TOLERANCE)
+        system = _extremal.ExtremalSystem(c.field, c.goal_n, length)
+        out = _extremal.solve_mesh(system, _extremal.ExtremalMesh(guess.t, guess.y, length, guess.b), TOLERANCE)
         if out is None:
             return None
         mesh, sol = out
@@ -109,7 +109,7 @@ class Branch:
     def free(self, near: _Member) -> tuple[float, float] | None:
         """The free extremal of this class (``lambda = 0``) from member ``near``: normalised length and cost."""
         c = self.curve
-        out = _extremal._solve(_extremal._System(c.field, c.goal_n, None), near.mesh, TOLERANCE)
+        out = _extremal.solve_mesh(_extremal.ExtremalSystem(c.field, c.goal_n, None), near.mesh, TOLERANCE)
         if out is None:
             return None
         mesh, sol = out
@@ -165,7 +165,7 @@ class ClassCurve:
         self.problem, self.name = problem, name
         self.threats = problem.threats
         self.start, self.goal = np.asarray(problem.start, float), np.asarray(problem.goal, float)
-        self.scale, self.rate, self.field = _extremal._normalise(self.start, self.goal, problem.threats)
+        self.scale, self.rate, self.field = _extremal.normalise(self.start, self.goal, problem.threats)
         self.goal_n = (self.goal - self.start) / self.scale
         self.branches: list[Branch] = []
         self.searched: list[float] = []
@@ -239,7 +239,7 @@ class ClassCurve:
     def plan(self, length: float) -> Plan:
         """The cheapest class's extremal of exact ``length`` (m) as a plan (``method = "extremal"``)."""
         branch, m = self._best(length)
-        sol = _extremal._finish_solution((m.mesh, m.solution), self.scale, self.rate, self.start, self.goal,
+        sol = _extremal.finish_solution((m.mesh, m.solution), self.scale, self.rate, self.start, self.goal,
                                          constrained=True, samples=_extremal.DEFAULT_SAMPLES)
         details = {"nodes": sol.nodes, "residual": sol.residual, "constrained": True,
                    "classes": len(self.branches), "global_solves": self.global_solves}

@@ -38,7 +38,8 @@ from numpy.typing import ArrayLike
 
 from .errors import PlanningError
 from .exposure import path_exposure
-from .extremal import _estimate_b, _Field, _Guess, _guess_from_path, _solve, _solve_once, _System, solve_extremal
+from .extremal import (ExposureField, ExtremalMesh, ExtremalSystem, estimate_multiplier_angle, mesh_from_path,
+                       solve_extremal, solve_mesh, solve_mesh_once)
 from .threats import Threat
 
 __all__ = ["CLASSES", "DecisionMap", "ClassPath", "decision_map", "swept_angles", "class_of", "shortest_length",
@@ -100,7 +101,7 @@ class _Frame:
     start: np.ndarray
     scale: float
     c: float
-    field: _Field
+    field: ExposureField
     radars: np.ndarray   # (2, 2), normalised
     along: np.ndarray    # unit vector radar 1 -> radar 2
     up: np.ndarray       # unit normal to the radar axis, pointing away from the start
@@ -129,7 +130,7 @@ def _frame(start: np.ndarray, threats: tuple[Threat, Threat]) -> _Frame:
                             "(between and around are told apart by the side the goal is on)", field="start")
     if side > 0.0:
         up = -up
-    return _Frame(start=start, scale=scale, c=c, field=_Field(p=radars, w=raw / c, k=k), radars=radars,
+    return _Frame(start=start, scale=scale, c=c, field=ExposureField(p=radars, w=raw / c, k=k), radars=radars,
                   along=along, up=up)
 
 
@@ -192,15 +193,15 @@ class ClassPath:
     swept: np.ndarray
 
 
-def _moved(warm: _Guess, goal_n: np.ndarray) -> _Guess:
+def _moved(warm: ExtremalMesh, goal_n: np.ndarray) -> ExtremalMesh:
     """The warm mesh with its end moved to the new goal, linearly along the parameter."""
     y = warm.y.copy()
     y[:2] += warm.t[None, :] * (goal_n - y[:2, -1])[:, None]
-    return _Guess(warm.t, y, warm.length, warm.b)
+    return ExtremalMesh(warm.t, y, warm.length, warm.b)
 
 
-def _budgeted(frame: _Frame, goal_n: np.ndarray, limit_n: float, guess: _Guess, tol: float,
-              max_nodes: int | None = None) -> tuple[_Guess, object] | None:
+def _budgeted(frame: _Frame, goal_n: np.ndarray, limit_n: float, guess: ExtremalMesh, tol: float,
+              max_nodes: int | None = None) -> tuple[ExtremalMesh, object] | None:
     """The extremal with length at most ``limit_n`` near ``guess``: free if no longer, else of that length.
 
     A constrained guess (``b > 0``) is solved at the budget first and released when its multiplier
@@ -208,23 +209,23 @@ def _budgeted(frame: _Frame, goal_n: np.ndarray, limit_n: float, guess: _Guess, 
     ``max_nodes`` (a warm start) makes a failing solve fail fast, without the coarse retry of
     :func:`~rosefly.guidance.extremal.solve_extremal`.
     """
-    def solve(system: _System, g: _Guess) -> tuple[_Guess, object] | None:
-        return _solve(system, g, tol) if max_nodes is None else _solve_once(system, g, tol, max_nodes)
+    def solve(system: ExtremalSystem, g: ExtremalMesh) -> tuple[ExtremalMesh, object] | None:
+        return solve_mesh(system, g, tol) if max_nodes is None else solve_mesh_once(system, g, tol, max_nodes)
 
-    fixed_system = _System(frame.field, goal_n, limit_n)
-    free_system = _System(frame.field, goal_n, None)
+    fixed_system = ExtremalSystem(frame.field, goal_n, limit_n)
+    free_system = ExtremalSystem(frame.field, goal_n, None)
     if guess.b > 0.0:
-        fixed = solve(fixed_system, _Guess(guess.t, guess.y, limit_n, guess.b))
+        fixed = solve(fixed_system, ExtremalMesh(guess.t, guess.y, limit_n, guess.b))
         if fixed is not None and fixed[0].b > 0.0:
             return fixed
         seed = fixed[0] if fixed is not None else guess
-        free = solve(free_system, _Guess(seed.t, seed.y, seed.length, 0.0))
+        free = solve(free_system, ExtremalMesh(seed.t, seed.y, seed.length, 0.0))
         return free if free is not None and free[0].length <= limit_n * (1.0 + 1e-12) else fixed
     free = solve(free_system, guess)
     if free is not None and free[0].length <= limit_n * (1.0 + 1e-12):
         return free
     seed = free[0] if free is not None else guess
-    return solve(fixed_system, _Guess(seed.t, seed.y, limit_n, max(_estimate_b(frame.field, seed), 0.0)))
+    return solve(fixed_system, ExtremalMesh(seed.t, seed.y, limit_n, max(estimate_multiplier_angle(frame.field, seed), 0.0)))
 
 
 def _template(frame: _Frame, goal_n: np.ndarray, which: int) -> np.ndarray:
@@ -237,7 +238,7 @@ def _template(frame: _Frame, goal_n: np.ndarray, which: int) -> np.ndarray:
     return np.array([np.zeros(2), r + 0.5 * out - 0.5 * frame.up, r + 0.5 * out + 0.5 * frame.up, goal_n])
 
 
-def _class_path(frame: _Frame, out: tuple[_Guess, object], threats: tuple[Threat, Threat]) -> ClassPath:
+def _class_path(frame: _Frame, out: tuple[ExtremalMesh, object], threats: tuple[Threat, Threat]) -> ClassPath:
     mesh, sol = out
     y = sol.sol(np.linspace(0.0, 1.0, COST_SAMPLES + 1))
     path = frame.to_world(y[:2].T)
@@ -248,7 +249,7 @@ def _class_path(frame: _Frame, out: tuple[_Guess, object], threats: tuple[Threat
 
 
 def _from_template(frame: _Frame, threats: tuple[Threat, Threat], goal_n: np.ndarray, limit_n: float, which: int,
-                   tol: float) -> tuple[_Guess, object] | None:
+                   tol: float) -> tuple[ExtremalMesh, object] | None:
     """A class's extremal from its template path (by :func:`solve_extremal`'s continuation in length)."""
     template = frame.to_world(_template(frame, goal_n, which))
     goal = frame.to_world(goal_n)
@@ -259,7 +260,7 @@ def _from_template(frame: _Frame, threats: tuple[Threat, Threat], goal_n: np.nda
         return None
     if class_of(sol.path, threats) != which:
         return None
-    guess = _guess_from_path(frame.to_normal(sol.path), frame.field)
+    guess = mesh_from_path(frame.to_normal(sol.path), frame.field)
     return _budgeted(frame, goal_n, limit_n, guess, tol)
 
 
@@ -299,7 +300,7 @@ def best_in_class(start: ArrayLike, goal: ArrayLike, threats: Sequence[Threat], 
     if guess is None:
         out = _from_template(frame, radars, goal_n, limit_n, which, tol)
     else:
-        init = _guess_from_path(frame.to_normal(np.asarray(guess, dtype=float)), frame.field)
+        init = mesh_from_path(frame.to_normal(np.asarray(guess, dtype=float)), frame.field)
         out = _budgeted(frame, goal_n, limit_n, _moved(init, goal_n), tol)   # a neighbouring goal's path will do
     if out is None or class_of(frame.to_world(out[1].sol(np.linspace(0, 1, 257))[:2].T), radars) != which:
         raise PlanningError(f"no {CLASSES[which]} extremal found from start {_point(a)} to goal {_point(b)} "
@@ -408,7 +409,7 @@ def _visit_order(feasible: np.ndarray, seed: tuple[int, int]) -> list[tuple[int,
 
 def _continue_over(frame: _Frame, threats: tuple[Threat, Threat], goals: np.ndarray, slack: np.ndarray,
                    limit_n: float, which: int, tol: float, order: list[tuple[int, int]],
-                   fallback: dict[tuple[int, int], tuple[_Guess, np.ndarray]]) -> tuple[dict, dict, int]:
+                   fallback: dict[tuple[int, int], tuple[ExtremalMesh, np.ndarray]]) -> tuple[dict, dict, int]:
     """One continuation sweep of class ``which`` over the goals in ``order``.
 
     Each goal is warm-started from its neighbours solved earlier in this sweep (the nearest first),
@@ -416,7 +417,7 @@ def _continue_over(frame: _Frame, threats: tuple[Threat, Threat], goals: np.ndar
     Returns the meshes and paths found (by goal) and the number of solves.
     """
     ny, nx = slack.shape
-    meshes: dict[tuple[int, int], tuple[_Guess, np.ndarray]] = {}
+    meshes: dict[tuple[int, int], tuple[ExtremalMesh, np.ndarray]] = {}
     found: dict[tuple[int, int], ClassPath] = {}
     solves = 0
     for i, j in order:

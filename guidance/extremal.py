@@ -49,7 +49,11 @@ from .problem import PlanningProblem, as_problem, check_well_posed
 from .threats import Threat
 
 __all__ = ["ExtremalSolution", "solve_extremal", "plan_extremal", "METHOD", "DEFAULT_TOLERANCE",
-           "DEFAULT_SAMPLES"]
+           "DEFAULT_SAMPLES",
+           # the mesh-level interface, for continuation from a solved neighbour (guidance.class_curves
+           # along the length, guidance.decision_map over a grid of goals)
+           "ExposureField", "normalise", "ExtremalSystem", "ExtremalMesh", "estimate_multiplier_angle",
+           "mesh_from_path", "solve_mesh", "solve_mesh_once", "finish_solution"]
 
 METHOD = "extremal"
 
@@ -104,7 +108,7 @@ class ExtremalSolution:
 
 
 @dataclass(frozen=True)
-class _Field:
+class ExposureField:
     """The threats in normalised units: positions ``p`` (K, 2), weights ``w`` (K,), exponents ``k`` (K,)."""
 
     p: np.ndarray
@@ -130,23 +134,23 @@ class _Field:
         return g, grad, hess
 
 
-def _normalise(start: np.ndarray, goal: np.ndarray, threats: Sequence[Threat]) -> tuple[float, float, _Field]:
+def normalise(start: np.ndarray, goal: np.ndarray, threats: Sequence[Threat]) -> tuple[float, float, ExposureField]:
     """Scale ``D`` (m), exposure-rate scale ``c`` and the normalised threats (start at the origin)."""
     scale = float(np.hypot(*(goal - start)))
     k = np.array([t.exponent for t in threats], dtype=float)
     raw = np.array([t.power for t in threats]) / scale ** k
     c = float(np.max(raw))
     p = (np.array([t.position for t in threats]) - start) / scale
-    return scale, c, _Field(p=p, w=raw / c, k=k)
+    return scale, c, ExposureField(p=p, w=raw / c, k=k)
 
 
-class _System:
+class ExtremalSystem:
     """Right-hand side, boundary conditions and Jacobians of the extremal BVP in normalised units.
 
     ``length`` None: the free extremal, parameter ``S``; else the extremal of that length, parameter ``b``.
     """
 
-    def __init__(self, field: _Field, goal: np.ndarray, length: float | None) -> None:
+    def __init__(self, field: ExposureField, goal: np.ndarray, length: float | None) -> None:
         self.field, self.goal, self.length = field, goal, length
 
     def _parts(self, y: np.ndarray, p: np.ndarray) -> tuple:
@@ -193,7 +197,7 @@ class _System:
 
 
 @dataclass(frozen=True)
-class _Guess:
+class ExtremalMesh:
     """A mesh ``t`` with states ``y`` (3, M), the length ``S`` and the multiplier parameter ``b``."""
 
     t: np.ndarray
@@ -202,7 +206,7 @@ class _Guess:
     b: float
 
 
-def _estimate_b(field: _Field, guess: _Guess) -> float:
+def estimate_multiplier_angle(field: ExposureField, guess: ExtremalMesh) -> float:
     """Least-squares multiplier of a guess path from its curvature: ``kappa (G + lambda) = grad G . N``."""
     g, grad, _ = field.gradient_hessian(guess.y[0], guess.y[1])
     kappa = np.gradient(np.unwrap(guess.y[2]), guess.t) / guess.length
@@ -215,7 +219,7 @@ def _estimate_b(field: _Field, guess: _Guess) -> float:
     return math.atan(lam)
 
 
-def _guess_from_path(path: np.ndarray, field: _Field, nodes: int = _GUESS_NODES) -> _Guess:
+def mesh_from_path(path: np.ndarray, field: ExposureField, nodes: int = _GUESS_NODES) -> ExtremalMesh:
     """Resample a normalised polyline at equal arc length: positions and tangent angle."""
     s = arc_length(path)
     keep = np.concatenate([[True], np.diff(s) > 0.0])
@@ -229,23 +233,23 @@ def _guess_from_path(path: np.ndarray, field: _Field, nodes: int = _GUESS_NODES)
     mid = 0.5 * (s[1:] + s[:-1])
     psi = np.interp(t * total, mid, seg_psi)
     y3 = np.stack([x, y, psi])
-    guess = _Guess(t=t, y=y3, length=total, b=0.0)
-    return _Guess(t=t, y=y3, length=total, b=_estimate_b(field, guess))
+    guess = ExtremalMesh(t=t, y=y3, length=total, b=0.0)
+    return ExtremalMesh(t=t, y=y3, length=total, b=estimate_multiplier_angle(field, guess))
 
 
-def _solve(system: _System, guess: _Guess, tol: float) -> tuple[_Guess, object] | None:
+def solve_mesh(system: ExtremalSystem, guess: ExtremalMesh, tol: float) -> tuple[ExtremalMesh, object] | None:
     """The converged mesh and solution at ``tol``, or None; a failure at a tight ``tol`` retries at
     ``1e-6`` and tightens from there (a coarse guess may need more nodes than a tight first pass allows)."""
-    out = _solve_once(system, guess, tol)
+    out = solve_mesh_once(system, guess, tol)
     if out is None and tol < _COARSE_TOLERANCE:
-        coarse = _solve_once(system, guess, _COARSE_TOLERANCE)
+        coarse = solve_mesh_once(system, guess, _COARSE_TOLERANCE)
         if coarse is not None:
-            out = _solve_once(system, coarse[0], tol)
+            out = solve_mesh_once(system, coarse[0], tol)
     return out
 
 
-def _solve_once(system: _System, guess: _Guess, tol: float,
-                max_nodes: int = _MAX_NODES) -> tuple[_Guess, object] | None:
+def solve_mesh_once(system: ExtremalSystem, guess: ExtremalMesh, tol: float,
+                    max_nodes: int = _MAX_NODES) -> tuple[ExtremalMesh, object] | None:
     """One ``solve_bvp`` run (at most ``max_nodes``); the converged mesh and solution, or None."""
     p0 = np.array([guess.length if system.length is None else guess.b])
     with warnings.catch_warnings(), np.errstate(all="ignore"):
@@ -268,11 +272,11 @@ def _solve_once(system: _System, guess: _Guess, tol: float,
     g, _, _ = system.field.gradient_hessian(sol.y[0], sol.y[1])
     if np.any(g * math.cos(b) + math.sin(b) <= 0.0):   # g = G + lambda must stay positive (a metric)
         return None
-    return _Guess(t=sol.x, y=sol.y, length=length, b=b), sol
+    return ExtremalMesh(t=sol.x, y=sol.y, length=length, b=b), sol
 
 
-def _continue_length(field: _Field, goal: np.ndarray, known: _Guess, target: float,
-                     tol: float) -> tuple[_Guess, object] | None:
+def _continue_length(field: ExposureField, goal: np.ndarray, known: ExtremalMesh, target: float,
+                     tol: float) -> tuple[ExtremalMesh, object] | None:
     """Continue an extremal of length ``known.length`` to ``target`` in steps (halved on failure)."""
     step = target - known.length
     current = known
@@ -287,10 +291,10 @@ def _continue_length(field: _Field, goal: np.ndarray, known: _Guess, target: flo
         value = current.length + step if abs(step) < abs(remaining) else target
         # Stretch the guess to the new length (positions kept, the speed S changes); members on the
         # way are solved coarsely (fewer nodes: a failing step costs little), the last at ``tol``.
-        guess = _Guess(current.t, current.y, value, current.b)
-        system = _System(field, goal, value)
-        out = (_solve(system, guess, tol) if value == target else
-               _solve_once(system, guess, _COARSE_TOLERANCE, _CONTINUATION_NODES))
+        guess = ExtremalMesh(current.t, current.y, value, current.b)
+        system = ExtremalSystem(field, goal, value)
+        out = (solve_mesh(system, guess, tol) if value == target else
+               solve_mesh_once(system, guess, _COARSE_TOLERANCE, _CONTINUATION_NODES))
         if out is None:
             step *= 0.5
             halvings += 1
@@ -350,7 +354,7 @@ def solve_extremal(start: ArrayLike, goal: ArrayLike, threats: Threat | Iterable
         raise PlanningError(f"tol must be a relative residual in (0, 0.01), got {tol!r}")
     if not isinstance(samples, (int, np.integer)) or samples < 8:
         raise PlanningError(f"samples must be an integer >= 8, got {samples!r}")
-    scale, c, field = _normalise(a, b, items)
+    scale, c, field = normalise(a, b, items)
     goal_n = (b - a) / scale
     if guess is None:
         path = np.stack([np.zeros(2), goal_n])
@@ -368,7 +372,7 @@ def solve_extremal(start: ArrayLike, goal: ArrayLike, threats: Threat | Iterable
     if not math.isfinite(path_exposure(a + scale * path, items)):
         raise PlanningError("the guess passes through a threat (infinite exposure): give a guess path that goes "
                             "round it" + (" (the default guess is the straight segment)" if guess is None else ""))
-    init = _guess_from_path(path, field)
+    init = mesh_from_path(path, field)
     limit = None if length is None and max_length is None else (length if length is not None else max_length) / scale
     if limit is not None and limit < 1.0 - _STRAIGHT:
         raise PlanningError(f"a length of {limit * scale:.9g} m is below the start-goal distance {scale:.9g} m: "
@@ -379,24 +383,24 @@ def solve_extremal(start: ArrayLike, goal: ArrayLike, threats: Threat | Iterable
         return _finish(straight, psi, scale, c, a, b, math.pi / 2, 1.0, True, 2, 0.0)
     which = "length" if length is not None else "max_length"
     if limit is None:
-        free = _solve(_System(field, goal_n, None), init, tol)
+        free = solve_mesh(ExtremalSystem(field, goal_n, None), init, tol)
         if free is None:
             raise PlanningError(
                 "the free Euler-Lagrange extremal did not converge from this guess: the problem may have no "
                 "minimiser (ever longer paths lower the exposure); add a length limit (max_length) or give a "
                 "guess closer to the optimum")
-        return _finish_solution(free, scale, c, a, b, constrained=False, samples=samples)
+        return finish_solution(free, scale, c, a, b, constrained=False, samples=samples)
     fixed = _solve_fixed(field, goal_n, init, limit, tol)
     # A fuel limit is active when the extremal of that length has lambda > 0 (dJ/dL = -lambda < 0);
     # else the free extremal, shorter, is the answer (tried from the fixed one, then from the guess).
     if length is None and (fixed is None or fixed[0].b <= 0.0):
         free = None
         for seed in ([fixed[0]] if fixed is not None else []) + [init]:
-            free = _solve(_System(field, goal_n, None), seed, tol)
+            free = solve_mesh(ExtremalSystem(field, goal_n, None), seed, tol)
             if free is not None:
                 break
         if free is not None and free[0].length <= limit * (1.0 + 1e-12):
-            return _finish_solution(free, scale, c, a, b, constrained=False, samples=samples)
+            return finish_solution(free, scale, c, a, b, constrained=False, samples=samples)
         fixed = None if fixed is None or fixed[0].b < 0.0 else fixed
         if fixed is None and free is not None:   # the free extremal is too long: shorten it to the limit
             fixed = _continue_length(field, goal_n, free[0], limit, tol)
@@ -404,22 +408,24 @@ def solve_extremal(start: ArrayLike, goal: ArrayLike, threats: Threat | Iterable
         raise PlanningError(
             f"no Euler-Lagrange extremal of length {limit * scale:.9g} m was found from this guess "
             "(solve_bvp did not converge, also by continuation in length from the guess)", field=which)
-    return _finish_solution(fixed, scale, c, a, b, constrained=True, samples=samples)
+    return finish_solution(fixed, scale, c, a, b, constrained=True, samples=samples)
 
 
-def _solve_fixed(field: _Field, goal: np.ndarray, init: _Guess, limit: float,
-                 tol: float) -> tuple[_Guess, object] | None:
+def _solve_fixed(field: ExposureField, goal: np.ndarray, init: ExtremalMesh, limit: float,
+                 tol: float) -> tuple[ExtremalMesh, object] | None:
     """The extremal of normalised length ``limit`` from the guess, else by continuation from its own length."""
-    out = _solve(_System(field, goal, limit), _Guess(init.t, init.y, limit, init.b), tol)
+    out = solve_mesh(ExtremalSystem(field, goal, limit), ExtremalMesh(init.t, init.y, limit, init.b), tol)
     if out is None and init.length > 1.0 + _STRAIGHT and abs(init.length - limit) > 1e-12 * limit:
-        own = _solve(_System(field, goal, init.length), init, tol)
+        own = solve_mesh(ExtremalSystem(field, goal, init.length), init, tol)
         if own is not None:
             out = _continue_length(field, goal, own[0], limit, tol)
     return out
 
 
-def _finish_solution(out: tuple[_Guess, object], scale: float, c: float, a: np.ndarray, b: np.ndarray, *,
-                     constrained: bool, samples: int) -> ExtremalSolution:
+def finish_solution(out: tuple[ExtremalMesh, object], scale: float, c: float, a: np.ndarray, b: np.ndarray, *,
+                    constrained: bool, samples: int) -> ExtremalSolution:
+    """The solution in metres of a converged mesh (:func:`solve_mesh`'s result), for a problem from ``a``
+    to ``b`` normalised by :func:`normalise` (``scale`` m, rate scale ``c``), sampled at ``samples`` + 1 points."""
     mesh, sol = out
     y = sol.sol(np.linspace(0.0, 1.0, samples + 1))
     return _finish(y[:2].T, y[2], scale, c, a, b, mesh.b, mesh.length, constrained, mesh.t.size,
