@@ -163,10 +163,5 @@ def solve(problem: PlanningProblem, *, step: float | None = None) -> Plan:
     return polyline_plan(path, threats, METHOD, details=details)
 
 
-def _solve_entry(problem: PlanningProblem) -> Plan:
-    """The registry's solve: the default step."""
-    return solve(problem)
-
-
-ENTRY = PlannerEntry(METHOD, accepts, _solve_entry)
-"""The minimax planner's registry entry (reached by name: ``method="minimax"``)."""
+ENTRY = PlannerEntry(METHOD, accepts, solve, options=("step",))
+"""The minimax planner's registry entry (reached by name: ``method="minimax"``; option ``step``, m)."""

@@ -18,7 +18,8 @@ well-posed problem: it is reached by name only.
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Mapping, Sequence
+from typing import Any
 
 from numpy.typing import ArrayLike
 
@@ -30,7 +31,7 @@ from .registry import LiveNames
 from .threats import Threat
 
 __all__ = ["PlannerEntry", "METHODS", "AUTO", "planner_names", "register_planner", "unregister_planner", "planner",
-           "check_problem", "plan"]
+           "check_problem", "check_options", "plan"]
 
 AUTO = "auto"
 """The method name that lets :func:`plan` choose."""
@@ -160,7 +161,8 @@ def check_problem(problem: PlanningProblem, method: str = AUTO) -> str:
 def plan(start: PlanningProblem | ArrayLike, goal: ArrayLike | None = None,
          threats: Threat | Iterable[Threat] | None = None, *, method: str = AUTO,
          max_length: float | None = None, length: float | None = None,
-         max_range: float | None = None, length_weight: float | None = None) -> Plan:
+         max_range: float | None = None, length_weight: float | None = None,
+         options: Mapping[str, Any] | None = None) -> Plan:
     """Plan a minimum-exposure path: ``plan(problem, method=...)`` or ``plan(start, goal, threats, ...)``.
 
     Parameters
@@ -188,6 +190,9 @@ def plan(start: PlanningProblem | ArrayLike, goal: ArrayLike | None = None,
     length_weight : float, optional
         Exposure per metre: minimise ``integral (G + length_weight) ds`` (``plan.cost`` stays the
         exposure).
+    options : mapping, optional
+        Options of the chosen planner (its :attr:`PlannerEntry.options`), e.g. ``{"step": 2400.0}``
+        for ``"minimax"``'s re-planning step (m).
 
     Returns
     -------
@@ -206,4 +211,22 @@ def plan(start: PlanningProblem | ArrayLike, goal: ArrayLike | None = None,
     """
     problem = as_problem(start, goal, threats, max_length=max_length, length=length, max_range=max_range,
                          length_weight=length_weight)
-    return planner(check_problem(problem, method)).solve(problem)
+    entry = planner(check_problem(problem, method))
+    options = dict(options or {})
+    check_options(entry, options)
+    return entry.solve(problem, **options)
+
+
+def check_options(entry: PlannerEntry, options: Mapping[str, Any]) -> None:
+    """Raise unless every name of ``options`` is one of ``entry``'s options (no solve is run).
+
+    Raises
+    ------
+    PlanningError
+        Naming the first unknown option (``field``) and what the planner takes.
+    """
+    unknown = [name for name in options if name not in entry.options]
+    if unknown:
+        takes = ", ".join(repr(o) for o in entry.options) or "none"
+        raise PlanningError(f"method {entry.name!r} takes no option {unknown[0]!r}; its options: {takes}",
+                            field=unknown[0])

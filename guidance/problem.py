@@ -317,12 +317,16 @@ class PlannerEntry:
         ``accepts(problem) -> str | None``: None when the planner solves ``problem`` as posed,
         else why not (and what to use instead). Cheap: no solve.
     solve : callable
-        ``solve(problem) -> Plan`` for a problem it accepts.
+        ``solve(problem, **options) -> Plan`` for a problem it accepts.
+    options : tuple of str
+        The keyword options ``solve`` takes besides the problem (``plan(..., options=)``), e.g.
+        minimax's re-planning ``step``; none by default.
     """
 
     name: str
     accepts: Callable[[PlanningProblem], str | None]
-    solve: Callable[[PlanningProblem], "Plan"]
+    solve: Callable[..., "Plan"]
+    options: tuple[str, ...] = ()
 
 
 def require(problem: PlanningProblem, entry: PlannerEntry) -> None:

@@ -30,6 +30,7 @@ from rosefly import guidance
 from rosefly.aircraft.envelope import measured_problems
 from rosefly.guidance.closed_form_plan import accepts as closed_form_accepts
 from rosefly.guidance.frame import wrap_angle
+from rosefly.guidance.planners import check_options, planner as planner_entry
 from rosefly.guidance.laws import FOLLOWER
 from rosefly.guidance.registry import LiveNames
 
@@ -147,6 +148,9 @@ class PlanOptions:
         Keep-in: the path stays within this distance of every threat, m.
     length_weight : float or None
         Exposure per metre of path added to the cost (``min integral (G + w) ds``).
+    step : float or None
+        The minimax planner's re-planning step, m (its option ``step``; default 1/50 of the
+        start-goal distance).
     """
 
     method: str = "auto"
@@ -154,11 +158,16 @@ class PlanOptions:
     length: float | None = None
     max_range: float | None = None
     length_weight: float | None = None
+    step: float | None = None
+
+    def options(self) -> dict[str, Any]:
+        """The planner options given (``options`` of :func:`rosefly.guidance.plan`)."""
+        return {} if self.step is None else {"step": self.step}
 
     def kwargs(self) -> dict[str, Any]:
         """Keyword arguments for :func:`rosefly.guidance.plan`."""
         return {"method": self.method, "max_length": self.max_length, "length": self.length,
-                "max_range": self.max_range, "length_weight": self.length_weight}
+                "max_range": self.max_range, "length_weight": self.length_weight, "options": self.options()}
 
 
 @dataclass(frozen=True)
@@ -403,6 +412,8 @@ class PlanTable(FileStruct, kw_only=True):
     length_weight: Annotated[float, number("exposure per m", "Weight on length: minimise exposure + length_weight "
                                            "x length (time-weighted exposure at constant speed)",
                                            gt=0.0)] | msgspec.UnsetType = msgspec.UNSET
+    step: Annotated[float, number("m", "method 'minimax' only: its re-planning step (default 1/50 of the start-goal "
+                                  "distance)", **_PLAN_LENGTH)] | msgspec.UnsetType = msgspec.UNSET
 
 
 _MODELS = sorted(aircraft.SUPPORTED_MODELS)  # named before VehicleTable, whose field `aircraft` hides the package
@@ -541,7 +552,7 @@ def _vehicle(v: VehicleTable) -> VehicleSpec:
                        max_bank=math.radians(v.max_bank), heading=heading,
                        plan=PlanOptions(method=p.method, max_length=_optional(p.max_length),
                                         length=_optional(p.length), max_range=_optional(p.max_range),
-                                        length_weight=_optional(p.length_weight)))
+                                        length_weight=_optional(p.length_weight), step=_optional(p.step)))
 
 
 def _run(r: RunTable) -> RunOptions:
@@ -662,7 +673,9 @@ def _check_problem(source: str, i: int, v: VehicleSpec, threats: Sequence[guidan
         raise ScenarioError(source, f"vehicles[{i}].plan", "both max_length and length are given; allowed: at most "
                             "one of them (max_length is a fuel limit, length an exact length)")
     try:
-        return guidance.check_problem(_problem(v, threats), p.method)
+        name = guidance.check_problem(_problem(v, threats), p.method)
+        check_options(planner_entry(name), p.options())
+        return name
     except guidance.PlanningError as exc:
         raise ScenarioError(source, _problem_field(i, exc.field), _reason(exc)) from exc
 
@@ -938,7 +951,7 @@ def plan_vehicle(scenario: Scenario, index: int) -> guidance.Plan:
 
         return classification_plan(scenario, index)
     try:
-        return guidance.plan(_problem(v, scenario.threats), method=v.plan.method)
+        return guidance.plan(_problem(v, scenario.threats), method=v.plan.method, options=v.plan.options())
     except guidance.PlanningError as exc:
         raise ScenarioError(scenario.source, _problem_field(index, exc.field),
                             f"cannot plan vehicle {v.name!r}: {_reason(exc)}") from exc

@@ -87,7 +87,21 @@ def test_the_trap_scenario_in_plan_and_in_flight(tmp_path):
     # trapped: it keeps to the Voronoi edge between the pairs (observed 29 times the around cost)
     assert v.planned_length <= vehicle.plan.max_length * (1 + 1e-9)
     assert v.planned_cost > 10.0 * around.cost
-    # ... and in flight too: the flown path is worse than the around plan by as much (observed 26x).
-    # The chattering minimax path is not flyable at 477 m turn radius: realised/planned observed 0.90.
+    # ... and in flight too: the flown path is worse than the around plan by as much (observed 31x).
+    # Re-planned every 2.4 km (the file's step) the path is flyable at 477 m turn radius: realised/planned
+    # observed 1.0046 (at the default 800 m step it chatters beyond the turn radius: 0.90)
     assert v.realised_planar > 10.0 * around.cost
-    assert 0.8 < v.ratio < 1.0
+    assert abs(v.ratio - 1.0) < 0.02
+
+
+def test_the_step_is_a_planner_option_that_plan_forwards_and_other_planners_refuse():
+    problem = g.PlanningProblem(A, B, TWO, max_length=1.5)
+    by_option = g.plan(problem, method="minimax", options={"step": 0.1})
+    direct_call = plan_minimax(problem, step=0.1)
+    assert np.array_equal(by_option.path, direct_call.path) and by_option.details["step"] == 0.1
+    assert not np.array_equal(by_option.path, g.plan(problem, method="minimax").path)  # the default step differs
+    with pytest.raises(g.PlanningError, match="method 'global' takes no option 'step'; its options: none") as info:
+        g.plan(problem, method="global", options={"step": 0.1})
+    assert info.value.field == "step"
+    with pytest.raises(g.PlanningError, match="method 'minimax' takes no option 'steps'; its options: 'step'"):
+        g.plan(problem, method="minimax", options={"steps": 0.1})

@@ -222,7 +222,7 @@ def test_radar_beyond_60_loads_with_a_fuel_limit(tmp_path):
     scenario = load_scenario(write(tmp_path, text))
     assert scenario.vehicles[0].plan.max_length == 30000.0
     assert scenario.vehicles[0].plan.kwargs() == {"method": "auto", "max_length": 30000.0, "length": None,
-                                                  "max_range": None, "length_weight": None}
+                                                  "max_range": None, "length_weight": None, "options": {}}
 
 
 def test_duplicate_vehicle_names_are_rejected(tmp_path):
@@ -274,7 +274,7 @@ def test_optional_sections_take_their_defaults():
     text = BASE[:BASE.index("[vehicles.plan]")]  # no plan table and no [run]
     s = parse_scenario(text)
     assert s.vehicles[0].plan.kwargs() == {"method": "auto", "max_length": None, "length": None, "max_range": None,
-                                           "length_weight": None}
+                                           "length_weight": None, "options": {}}
     assert (s.run.timeout, s.run.capture_radius, s.run.guidance_law, s.run.guidance_rate) == (1800.0, 150.0, "feedback", 5.0)
     assert s.run.dt == pytest.approx(1 / 120)
 
@@ -421,7 +421,16 @@ for _path in field_docs(ScenarioFile):
     FIELDS.setdefault(_table, set()).add(_key)
 # length (exact) excludes max_length and forces the constrained planner; max_range forces the direct
 # planner: the example shows them as commented lines.
-COMMENTED_ONLY = {"length", "max_range", "length_weight"}
+COMMENTED_ONLY = {"length", "max_range", "length_weight", "step"}
+
+
+def test_a_minimax_step_is_refused_for_another_planner_naming_the_field(tmp_path):
+    text = (SCENARIOS / "radar_field_minimax.toml").read_text()
+    assert load_scenario(SCENARIOS / "radar_field_minimax.toml").vehicles[0].plan.step == 2500.0
+    other = text.replace('method = "minimax"', 'method = "global"', 1)
+    with pytest.raises(ScenarioError, match=r"vehicles\[0\]\.plan\.step: method 'global' takes no option 'step'; "
+                                            r"its options: none"):
+        parse_scenario(other, "field.toml")
 
 
 def test_example_file_has_every_field_with_a_comment():
