@@ -99,9 +99,8 @@ class Branch:
         if out is None:
             return None
         mesh, sol = out
-        path = c.start + c.scale * sol.sol(np.linspace(0.0, 1.0, _extremal.DEFAULT_SAMPLES + 1))[:2].T
-        path[0], path[-1] = c.start, c.goal
-        if homotopy_class(path, c.threats) != self.homotopy:
+        path = self._path_in_class(sol)
+        if path is None:
             return None
         lam = c.rate * math.tan(mesh.b) if mesh.b < math.pi / 2 else math.inf
         return _Member(mesh=mesh, solution=sol, cost=path_exposure(path, c.threats), multiplier=lam)
@@ -113,11 +112,17 @@ class Branch:
         if out is None:
             return None
         mesh, sol = out
-        path = c.start + c.scale * sol.sol(np.linspace(0.0, 1.0, _extremal.DEFAULT_SAMPLES + 1))[:2].T
-        path[0], path[-1] = c.start, c.goal
-        if homotopy_class(path, c.threats) != self.homotopy:
+        path = self._path_in_class(sol)
+        if path is None:
             return None
         return mesh.length, path_exposure(path, c.threats)
+
+    def _path_in_class(self, sol) -> np.ndarray | None:
+        """The solution's path in metres (exact end points), or None when it left this branch's class."""
+        c = self.curve
+        path = c.start + c.scale * sol.sol(np.linspace(0.0, 1.0, _extremal.DEFAULT_SAMPLES + 1))[:2].T
+        path[0], path[-1] = c.start, c.goal
+        return path if homotopy_class(path, c.threats) == self.homotopy else None
 
     def at(self, length: float) -> _Member | None:
         """The member of normalised ``length`` (continued from the nearest solved one); None if undefined."""
