@@ -94,35 +94,32 @@ class Branch:
     def _converge(self, guess, length: float) -> _Member | None:
         """Solve the extremal of normalised ``length`` from ``guess``; None if it fails or leaves the class."""
         c = self.curve
-        system = _extremal.ExtremalSystem(c.field, c.goal_n, length)
-        out = _extremal.solve_mesh(system, _extremal.ExtremalMesh(guess.t, guess.y, length, guess.b), TOLERANCE)
-        if out is None:
+        solved = self._solve_in_class(length, _extremal.ExtremalMesh(guess.t, guess.y, length, guess.b))
+        if solved is None:
             return None
-        mesh, sol = out
-        path = self._path_in_class(sol)
-        if path is None:
-            return None
+        mesh, sol, path = solved
         lam = c.rate * math.tan(mesh.b) if mesh.b < math.pi / 2 else math.inf
         return _Member(mesh=mesh, solution=sol, cost=path_exposure(path, c.threats), multiplier=lam)
 
     def free(self, near: _Member) -> tuple[float, float] | None:
         """The free extremal of this class (``lambda = 0``) from member ``near``: normalised length and cost."""
+        solved = self._solve_in_class(None, near.mesh)
+        if solved is None:
+            return None
+        mesh, _, path = solved
+        return mesh.length, path_exposure(path, self.curve.threats)
+
+    def _solve_in_class(self, length: float | None, guess: "_extremal.ExtremalMesh") -> tuple | None:
+        """The extremal of normalised ``length`` (None: the free one) from ``guess``: its mesh, solution and
+        path in metres (exact end points); None when the solve fails or the path leaves this branch's class."""
         c = self.curve
-        out = _extremal.solve_mesh(_extremal.ExtremalSystem(c.field, c.goal_n, None), near.mesh, TOLERANCE)
+        out = _extremal.solve_mesh(_extremal.ExtremalSystem(c.field, c.goal_n, length), guess, TOLERANCE)
         if out is None:
             return None
         mesh, sol = out
-        path = self._path_in_class(sol)
-        if path is None:
-            return None
-        return mesh.length, path_exposure(path, c.threats)
-
-    def _path_in_class(self, sol) -> np.ndarray | None:
-        """The solution's path in metres (exact end points), or None when it left this branch's class."""
-        c = self.curve
         path = c.start + c.scale * sol.sol(np.linspace(0.0, 1.0, _extremal.DEFAULT_SAMPLES + 1))[:2].T
         path[0], path[-1] = c.start, c.goal
-        return path if homotopy_class(path, c.threats) == self.homotopy else None
+        return (mesh, sol, path) if homotopy_class(path, c.threats) == self.homotopy else None
 
     def at(self, length: float) -> _Member | None:
         """The member of normalised ``length`` (continued from the nearest solved one); None if undefined."""
