@@ -20,16 +20,6 @@ from rosefly.sim.scenario import load_scenario
 SCENARIO = Path(__file__).resolve().parent.parent / "scenarios" / "rendezvous_three_two_radars.toml"
 
 
-@pytest.fixture(autouse=True, scope="module")
-def _arrival_meter_unregistered_after():
-    """Planning a scenario's rendezvous registers the arrival meter; other modules expect the registry as
-    they left it."""
-    from rosefly.sim.arrival_meter import arrival_meter
-    from rosefly.sim.meters import meter_factories, unregister_meter
-
-    yield
-    if arrival_meter in meter_factories():
-        unregister_meter(arrival_meter)
 
 
 @pytest.fixture(scope="module")

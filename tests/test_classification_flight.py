@@ -8,11 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from rosefly.guidance import laws
 from rosefly.sim import fly, load_scenario
-from rosefly.sim import classification as sc
 from rosefly.sim.logs.reader import read_flight_log
-from rosefly.sim.meters import meter_factories, unregister_meter
 from rosefly.sim.scenario import ScenarioError, parse_scenario, plan_vehicle
 
 SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
@@ -23,14 +20,9 @@ G = 9.80665
 @pytest.fixture(scope="module")
 def flights(tmp_path_factory):
     logs = tmp_path_factory.mktemp("classify")
-    try:
-        yield {name: fly(load_scenario(SCENARIOS / f"{name}.toml"), logs_dir=logs)
-               for name in CALM + ["classify_two_looks_wind"]}
-    finally:  # the mission registers its meter and law: leave the registries as they were
-        if sc.look_meter in meter_factories():
-            unregister_meter(sc.look_meter)
-        if any(e.flies is sc._is_mission for e in laws._registered):
-            laws._registered[:] = [e for e in laws._registered if e.flies is not sc._is_mission]
+    # (the mission registers its meter and law: tests/conftest.py restores the registries after the module)
+    return {name: fly(load_scenario(SCENARIOS / f"{name}.toml"), logs_dir=logs)
+            for name in CALM + ["classify_two_looks_wind"]}
 
 
 @pytest.mark.parametrize("name", CALM)

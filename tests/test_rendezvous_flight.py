@@ -22,16 +22,6 @@ from quadrature import quadrature_exposure
 SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
 
 
-@pytest.fixture(autouse=True, scope="module")
-def _arrival_meter_unregistered_after():
-    """Planning a rendezvous registers the arrival meter for the process; other modules' tests expect
-    the meter registry as they left it."""
-    from rosefly.sim.arrival_meter import arrival_meter
-    from rosefly.sim.meters import meter_factories, unregister_meter
-
-    yield
-    if arrival_meter in meter_factories():
-        unregister_meter(arrival_meter)
 
 
 def logged_arrival(log_path, name, goal):

@@ -13,16 +13,6 @@ from rosefly.sim.scenario import ScenarioError, load_scenario, parse_scenario
 SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
 
 
-@pytest.fixture(autouse=True, scope="module")
-def _arrival_meter_unregistered_after():
-    """Planning a rendezvous registers the arrival meter for the process; other modules' tests expect
-    the meter registry as they left it."""
-    from rosefly.sim.arrival_meter import arrival_meter
-    from rosefly.sim.meters import meter_factories, unregister_meter
-
-    yield
-    if arrival_meter in meter_factories():
-        unregister_meter(arrival_meter)
 TWO_SHIP = (SCENARIOS / "rendezvous_two_ship.toml").read_text(encoding="utf-8")
 
 
