@@ -32,7 +32,7 @@ from .properties import (GEODETIC_HEIGHT, LATITUDE, LONGITUDE, AILERON_CMD, ALTI
                          IC_YAW_RATE, ROLL_RATE, PITCH_RATE, YAW_RATE, WEIGHT_ON_WHEELS, MIXTURE_CMD, PITCH, ROLL, RUDDER_CMD, SIM_TIME,
                          THROTTLE_CMD, TRUE_AIRSPEED, VELOCITY_DOWN, VELOCITY_EAST, VELOCITY_NORTH, WIND_DOWN,
                          WIND_EAST, WIND_NORTH, BoundProperties)
-from .state import AircraftState
+from .state import RAW_FIELDS, AircraftState
 
 __all__ = ["Aircraft", "DEFAULT_MAX_BANK", "DEFAULT_INNER_LOOP_RATE"]
 
@@ -321,52 +321,82 @@ class Aircraft:
         the plane by the projection's differential there, so that a course held by the guidance
         laws moves the projected position along that course.
         """
+        return self.state_of(*self.fix())
+
+    def fix(self) -> tuple[list[float], str | None]:
+        """The lean state read of a guidance tick: a record, and why the flight has failed (or None).
+
+        Returns
+        -------
+        record : list of float
+            :data:`rosefly.aircraft.state.RECORD_FIELDS`: JSBSim's raw values in SI, then the
+            projected east and north (m), course (rad, in the plane), ground speed (m/s) and the
+            projection's azimuths and scale there (NaN for a non-finite state). What the guidance
+            law needs is computed here; the rest of the state is made from many records at once
+            by :func:`rosefly.aircraft.state.state_block` (or from one by :meth:`state_of`).
+        failed : str or None
+            A crash, a stall or a non-finite state.
+        """
         self._executive()
-        p = self.properties
         if self._read_state is None:
-            self._read_state = p.reader(_STATE_ENTRIES)
+            self._read_state = self.properties.reader(_STATE_ENTRIES)
         raw = self._read_state()
-        (x, y, z, v_north, v_east, v_down, sim_time, altitude, altitude_agl, heading, bank, pitch, airspeed,
-         calibrated_airspeed, heading_rate, weight_on_wheels, latitude, longitude, height) = raw
+        (_, _, _, v_north, v_east, _, _, _, altitude_agl, _, _, _, _, calibrated_airspeed, _, weight_on_wheels,
+         latitude, longitude, _) = raw
         if not math.isfinite(sum(raw)):  # any NaN or infinity poisons the sum (the values are far from overflow)
-            names = ("ecef x", "ecef y", "ecef z", "v north", "v east", "v down", "time", "altitude",
-                     "altitude agl", "heading", "bank", "pitch", "airspeed", "calibrated airspeed",
-                     "heading rate", "weight on wheels", "latitude", "longitude", "height")
-            bad = [n for n, v in zip(names, raw) if not math.isfinite(v)]
-            nan = math.nan
-            return AircraftState(time=sim_time - self._start_time, east=nan, north=nan, up=nan, altitude=altitude,
-                                 altitude_agl=altitude_agl, latitude=nan, longitude=nan, course=nan,
-                                 heading=wrap_angle(heading), bank=bank, pitch=pitch, airspeed=airspeed,
-                                 calibrated_airspeed=calibrated_airspeed, ground_speed=nan,
-                                 vertical_speed=-v_down, turn_rate=heading_rate,
-                                 failed=f"the JSBSim state is not finite ({', '.join(bad)})")
+            bad = [n.replace("_", " ") for n, v in zip(RAW_FIELDS, raw) if not math.isfinite(v)]
+            raw += (math.nan,) * 7
+            return raw, f"the JSBSim state is not finite ({', '.join(bad)})"
         # JSBSim's own geodetic latitude, longitude and height of its WGS84 ECEF position (within
         # 1e-4 m of aircraft.geodesy.ecef_to_geodetic's; its altitude above sea level, which the
         # altitude hold holds, is about 1 cm above that height); reading them costs less than
         # converting again
-        lat_deg, lon_deg = math.degrees(latitude), math.degrees(longitude)
         frame = self.frame
-        east, north, azimuth_out, azimuth_here = frame.forward(lat_deg, lon_deg)
+        east, north, azimuth_out, azimuth_here = frame.forward(math.degrees(latitude), math.degrees(longitude))
         scale = frame.transverse_scale(east, north)
-        # frame.to_grid of the ground velocity and of the heading's direction, its rotations shared
+        # frame.to_grid of the ground velocity (its rotations written out: this runs at every tick)
         su, cu = math.sin(azimuth_here), math.cos(azimuth_here)
         so, co = math.sin(azimuth_out), math.cos(azimuth_out)
         along, across = v_east * su + v_north * cu, (v_east * cu - v_north * su) * scale
         course = math.atan2(along * so + across * co, along * co - across * so)
-        sh, ch = math.sin(heading), math.cos(heading)
-        along, across = sh * su + ch * cu, (sh * cu - ch * su) * scale
-        heading = math.atan2(along * so + across * co, along * co - across * so)
+        raw += (east, north, math.pi if course == -math.pi else course, math.hypot(v_east, v_north),
+                azimuth_out, azimuth_here, scale)
         failed = None
         if altitude_agl <= 0.0 or weight_on_wheels > 0.0:
             failed = f"crashed: touched the ground (height above ground {altitude_agl:.1f} m)"
         elif calibrated_airspeed < self.spec.stall_speed:
             failed = (f"stalled: calibrated airspeed {calibrated_airspeed:.1f} m/s below the "
                       f"{self.model} limit {self.spec.stall_speed:.1f} m/s")
+        return raw, failed
+
+    def state_of(self, record: list[float], failed: str | None = None) -> AircraftState:
+        """The :class:`AircraftState` of one record of :meth:`fix` (and its failure)."""
+        (x, y, z, _, _, v_down, sim_time, altitude, altitude_agl, heading, bank, pitch, airspeed,
+         calibrated_airspeed, heading_rate, _, latitude, longitude, height, east, north, course, ground_speed,
+         azimuth_out, azimuth_here, scale) = record
+        if math.isnan(east):
+            nan = math.nan
+            return AircraftState(time=sim_time - self._start_time, east=nan, north=nan, up=nan, altitude=altitude,
+                                 altitude_agl=altitude_agl, latitude=nan, longitude=nan, course=nan,
+                                 heading=wrap_angle(heading), bank=bank, pitch=pitch, airspeed=airspeed,
+                                 calibrated_airspeed=calibrated_airspeed, ground_speed=nan,
+                                 vertical_speed=-v_down, turn_rate=heading_rate, failed=failed)
+        # frame.to_grid of the heading's direction
+        su, cu = math.sin(azimuth_here), math.cos(azimuth_here)
+        so, co = math.sin(azimuth_out), math.cos(azimuth_out)
+        sh, ch = math.sin(heading), math.cos(heading)
+        along, across = sh * su + ch * cu, (sh * cu - ch * su) * scale
+        heading = math.atan2(along * so + across * co, along * co - across * so)
         # positional, in field order (the fastest way to make the tuple)
-        return AircraftState(sim_time - self._start_time, east, north, height, altitude, altitude_agl, lat_deg,
-                             lon_deg, wrap_angle(course), wrap_angle(heading), bank, pitch, airspeed,
-                             calibrated_airspeed, math.hypot(v_east, v_north), -v_down, heading_rate, failed,
+        return AircraftState(sim_time - self._start_time, east, north, height, altitude, altitude_agl,
+                             math.degrees(latitude), math.degrees(longitude), course, wrap_angle(heading), bank,
+                             pitch, airspeed, calibrated_airspeed, ground_speed, -v_down, heading_rate, failed,
                              (x, y, z))
+
+    @property
+    def start_time(self) -> float:
+        """JSBSim's clock at the start of the flight (after trim), s: states count time from it."""
+        return self._start_time
 
     def close(self) -> None:
         """Release the JSBSim executive. Idempotent."""

@@ -24,7 +24,7 @@ import math
 import numpy as np
 
 from .arrival_control import HOLD_TIME, ArrivalControl, schedule_of
-from .meters import MeterContext, NullMeter, Sample, meter_factories, register_meter
+from .meters import MeterContext, NullMeter, Sample, SampleBlock, meter_factories, register_meter
 
 __all__ = ["ARRIVAL_COLUMNS", "ArrivalMeter", "arrival_meter", "ensure_registered"]
 
@@ -56,7 +56,7 @@ class ArrivalMeter:
         self.arrival_time = math.nan
         self.limited_time = 0.0
 
-    def add(self, sample: Sample) -> None:
+    def _add(self, sample: Sample) -> None:
         """Predict the arrival, track the closest approach to the goal, count speed-limited ticks."""
         t, e, n = sample.time, sample.east, sample.north
         error = math.nan
@@ -85,7 +85,13 @@ class ArrivalMeter:
         if r < self.closest:
             self.closest, self.arrival_time = r, a_t + f * (t - a_t)
 
-    def drain(self) -> dict[str, np.ndarray]:
+    def measure(self, block: SampleBlock) -> dict[str, np.ndarray]:
+        """Step through a block's ticks (see :meth:`_add`); returns its columns."""
+        for sample in block.samples():
+            self._add(sample)
+        return self._drain()
+
+    def _drain(self) -> dict[str, np.ndarray]:
         """``arrival_error`` of the samples since the last drain (NaN for a vehicle without a schedule)."""
         out = {"arrival_error": np.array(self._errors, dtype=float)}
         self._errors = []

@@ -38,7 +38,7 @@ from rosefly.guidance import laws
 from rosefly.guidance.frame import wrap_angle
 from rosefly.guidance.plan import Plan
 
-from .meters import MeterContext, NullMeter, Sample, meter_factories, register_meter
+from .meters import MeterContext, NullMeter, Sample, SampleBlock, meter_factories, register_meter
 from .scenario import ClassificationSpec, Scenario, ScenarioError, VehicleSpec
 
 __all__ = ["classification_plan", "plan_missions", "planning_turn_radius", "LookMeter", "look_meter",
@@ -126,7 +126,7 @@ class LookMeter:
         self._range: list[float] = []
         self._prob: list[float] = []
 
-    def add(self, sample: Sample) -> None:
+    def _add(self, sample: Sample) -> None:
         """Take a tick: a look when the range falls through look_range heading at the target."""
         st = sample.state
         heading = st.heading if st is not None else math.nan
@@ -159,7 +159,13 @@ class LookMeter:
                            "aspect_error": math.degrees(wrap_angle(aspect - self._planned[k].aspect)),
                            "in_footprint": 1.0 if inside else 0.0, "probability": p})
 
-    def drain(self) -> dict[str, np.ndarray]:
+    def measure(self, block: SampleBlock) -> dict[str, np.ndarray]:
+        """Step through a block's ticks (see :meth:`_add`); returns its columns."""
+        for sample in block.samples():
+            self._add(sample)
+        return self._drain()
+
+    def _drain(self) -> dict[str, np.ndarray]:
         """``target_range`` (m) and ``mission_probability`` since the last drain."""
         out = {"target_range": np.array(self._range), "mission_probability": np.array(self._prob)}
         self._range, self._prob = [], []

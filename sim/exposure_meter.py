@@ -16,8 +16,8 @@ Three integrals of the threats' rates are kept per vehicle:
 * time: the planar rate integrated over time (``P / r**n dt``, m**-4 s for a radar of power 1),
   what a sensor integrating energy sees when the ground speed is not constant (wind).
 
-Samples are buffered and integrated in vectorised blocks (:meth:`ExposureMeter.drain`): the
-per-sample cost stays far below the flight dynamics' own. The meter is one of the flight loop's
+Samples are integrated in vectorised blocks (:meth:`ExposureMeter.measure`): the per-sample cost
+stays far below the flight dynamics' own. The meter is one of the flight loop's
 plug-ins (:mod:`rosefly.sim.meters`): it logs the rate, the cumulative planar and slant exposure and the
 arc length flown at every sample, and reports the three totals and the length flown.
 """
@@ -35,7 +35,7 @@ from rosefly.aircraft.geodesy import MapProjection
 from .logs.schema import EXPOSURE_FIELDS
 
 if TYPE_CHECKING:
-    from .meters import Sample
+    from .meters import SampleBlock
 
 __all__ = ["ExposureMeter"]
 
@@ -70,23 +70,13 @@ class ExposureMeter:
         if origin is not None:
             projection = MapProjection(*origin)
             self._threat_ecef = np.array([projection.to_ecef(t.east, t.north, t.up) for t in self._threats])
-        self._pending_ecef: list[tuple[float, float, float]] = []
         self._last_ecef: np.ndarray | None = None
-        self._pending: list[tuple[float, float, float, float]] = []
         self._last: tuple[float, float, float, float] | None = None
         self._last_rates = (0.0, 0.0)  # planar, slant rate at the last sample
         self.planar = 0.0
         self.slant = 0.0
         self.time = 0.0
         self.flown = 0.0
-
-    def add(self, sample: Sample) -> None:
-        """Record one sample: its time (s) and position (m; with an origin, its state's ECEF too)."""
-        self._pending.append((sample.time, sample.east, sample.north, sample.up))
-        if self._threat_ecef is not None:
-            if sample.state is None:
-                raise ValueError("an exposure meter with an origin needs each sample's state (its ECEF position)")
-            self._pending_ecef.append(sample.state.ecef)
 
     def _rates(self, p: np.ndarray, ecef: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
         planar = np.zeros(len(p))
@@ -100,14 +90,15 @@ class ExposureMeter:
             slant += t.power / r2 ** (t.exponent // 2)
         return planar, slant
 
-    def drain(self) -> dict[str, np.ndarray]:
-        """Integrate the pending samples; returns their :attr:`columns` (empty arrays when none)."""
-        new = np.array(self._pending, dtype=float).reshape(-1, 4)
-        self._pending.clear()
+    def measure(self, block: SampleBlock) -> dict[str, np.ndarray]:
+        """Integrate a block of samples (time s, east/north/up m; with an origin, the states' ECEF
+        positions too), after the blocks before it; returns its :attr:`columns` (empty arrays for none)."""
+        new = np.column_stack((block.time, block.east, block.north, block.up)).astype(float).reshape(-1, 4)
         new_ecef = None
         if self._threat_ecef is not None:
-            new_ecef = np.array(self._pending_ecef, dtype=float).reshape(-1, 3)
-            self._pending_ecef.clear()
+            if block.state is None:
+                raise ValueError("an exposure meter with an origin needs each sample's state (its ECEF position)")
+            new_ecef = np.asarray(block.state.ecef, dtype=float).reshape(-1, 3)
         rate, slant_rate = self._rates(new, new_ecef)
         if len(new) == 0:
             return dict.fromkeys(self.columns, np.zeros(0))

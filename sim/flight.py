@@ -1,14 +1,19 @@
 """One flight: every vehicle of a scenario flown closed-loop on JSBSim, metered and logged.
 
 The loop, at the scenario's guidance rate (default 5 Hz) and for every vehicle still flying:
-read the aircraft state (SI), call the vehicle's guidance law with it (whatever law
-:func:`rosefly.guidance.build_law` chose for the plan: a heading law for a closed-form plan, the path
-follower for a polyline, or a registered law), turn the course command into a turn-rate command
-limited to the aircraft's maximum turn rate, feed the vehicle's meters (:mod:`rosefly.sim.meters`: the
-exposure meter and the others), buffer the step's log row; then the aircraft's inner loops, inside
-JSBSim, fly the commands for the FDM steps up to the next guidance tick (Python writes three
-commands and runs the steps, nothing more). Every 256 ticks the meters are drained and the rows
-written to the log as one block (:meth:`~rosefly.sim.logs.writer.FlightLogWriter.log_states`).
+read the aircraft's tick record (:meth:`rosefly.aircraft.Aircraft.fix`: JSBSim's values in SI and
+the projected position, course and ground speed), call the vehicle's guidance law with it (whatever
+law :func:`rosefly.guidance.build_law` chose for the plan: a heading law for a closed-form plan, the
+path follower for a polyline, or a registered law), turn the course command into a turn-rate command
+limited to the aircraft's maximum turn rate, buffer the record with the commands; then the
+aircraft's inner loops, inside JSBSim, fly the commands for the FDM steps up to the next guidance
+tick (Python writes three commands and runs the steps, nothing more). Every 256 ticks (and at the
+end) the buffered records become one block: the aircraft states, made from them with NumPy
+(:func:`rosefly.aircraft.state.state_block`), go to the vehicle's meters as a
+:class:`~rosefly.sim.meters.SampleBlock` (:mod:`rosefly.sim.meters`: the exposure meter and the
+others), and the states with the meters' columns to the log
+(:meth:`~rosefly.sim.logs.writer.FlightLogWriter.log_states`). A tick costs the read, the law and
+the termination checks; everything else is done a block at a time.
 
 A vehicle ends *arrived* at its closest approach to the goal when that lies within the capture
 radius (it flies on through the capture circle until the range to the goal grows, so that its
@@ -39,8 +44,9 @@ from .logs.schema import LOOP_FIELDS, check_state_fields
 from .logs.summary import REPORT_FIELDS, VehicleRecord
 from .logs.writer import FlightLogWriter
 from .arrival_control import arrival_control
-from .meters import Meter, MeterContext, Sample, build_meters
+from .meters import Meter, MeterContext, Sample, SampleBlock, build_meters
 from .dispersions import Realisation
+from rosefly.aircraft.state import RECORD_FIELDS, state_block
 from rosefly.aircraft.turbulence import apply_turbulence
 from .scenario import Scenario, VehicleSpec, plan_vehicle
 
@@ -58,11 +64,15 @@ _LOG_BLOCK = 256
 # A timeout this close below a whole number of FDM steps (in steps) counts as that number: a dt
 # written as a decimal (0.008333333333333333 for 1/120 s) must not move the timeout by a step.
 _STEP_ROUNDING = 1e-6
-# The order in which _guide assembles the loop's part of a logged row; the meters' columns follow.
+# The order in which _flush assembles the loop's part of a logged row; the meters' columns follow.
 _ROW_FIELDS = ("time", "east", "north", "up", "latitude", "longitude", "course", "course_command",
                "course_rate_command", "heading", "bank", "pitch", "airspeed", "ground_speed", "vertical_speed")
 if LOOP_FIELDS != _ROW_FIELDS:  # pragma: no cover - a guard against the log schema drifting
     raise ImportError(f"sim.flight assembles log rows as {_ROW_FIELDS}, the log expects {LOOP_FIELDS}")
+# where _guide finds the projected position, course and ground speed, and the height, in a tick record
+_EAST, _UP = RECORD_FIELDS.index("east"), RECORD_FIELDS.index("height")
+if RECORD_FIELDS[_EAST:_EAST + 4] != ("east", "north", "course", "ground_speed"):  # pragma: no cover
+    raise ImportError(f"sim.flight reads east, north, course, ground_speed in a row of a tick record, not {RECORD_FIELDS}")
 
 
 @dataclass(frozen=True)
@@ -137,8 +147,10 @@ class _Vehicle:
         self.limits: TurnLimits = plane.limits
         self.law = guidance.build_law(plan, scenario.run.guidance_law, turn_radius=self.limits.min_turn_radius)
         self.meters = tuple(meters)
-        self.meter_adds = tuple(m.add for m in self.meters)  # bound once: called at every guidance tick
-        self.rows: list[tuple[float, ...]] = []
+        # each tick's record (RECORD_FIELDS), then its time, course command, curvature command,
+        # turn-rate command and saturation (_COMMAND_COLUMNS)
+        self.rows: list[list[float]] = []
+        self.fix = plane.fix  # bound once: called at every guidance tick
         self.status: str | None = None
         self.turn_rate = 0.0
         self.miss = math.inf
@@ -313,26 +325,22 @@ def _guide(v: _Vehicle, log: FlightLogWriter | None, dt: float, capture_radius: 
 
     ``dt`` is the FDM step (s) and ``limit`` the timeout in FDM steps (:func:`_timeout_steps`).
     """
-    s = v.plane.state
+    record, failed = v.fix()
     v.time = t = v.steps * dt  # the loop's clock; JSBSim's own accumulates rounding
-    if s.failed is not None:
-        v.status = f"failed: {s.failed}"
-    east, north = s.east, s.north
+    if failed is not None:
+        v.status = f"failed: {failed}"
+    east, north, course, ground_speed = record[_EAST:_EAST + 4]
     if not (math.isfinite(east) and math.isfinite(north)):
         v.status = v.status or "failed: non-finite position"
         _flush(v, log)
         return
-    course, ground_speed = s.course, s.ground_speed
     command = v.law(LawState(east, north, t, course, ground_speed))
     turn = turn_rate_command(command.course, command.curvature, course, ground_speed, v.max_turn_rate)
     v.turn_rate = turn.turn_rate
-    sample = Sample(t, east, north, s.up, s, command, turn)
     if v.speed_control is not None:  # time-of-arrival control: the airspeed to fly until the next tick
-        v.speed = v.speed_control(sample)
-    for add in v.meter_adds:
-        add(sample)
-    v.rows.append((t, east, north, s.up, s.latitude, s.longitude, course, command.course, turn.turn_rate,
-                   s.heading, s.bank, s.pitch, s.airspeed, ground_speed, s.vertical_speed))
+        v.speed = v.speed_control(Sample(t, east, north, record[_UP], v.plane.state_of(record, failed), command, turn))
+    record += (t, command.course, command.curvature, turn.turn_rate, turn.saturated)
+    v.rows.append(record)
     ge, gn = v.goal
     last = v.last_en
     if last is None:
@@ -371,27 +379,33 @@ def _went_by(v: _Vehicle, here: float, capture_radius: float) -> bool:
 
 
 def _flush(v: _Vehicle, log: FlightLogWriter | None) -> None:
-    """Drain the meters of the buffered samples and write the samples to the log (if any), as one block."""
+    """Make the buffered ticks one block: their states, the meters' columns, and the log's rows (if any)."""
     if not v.rows:
         return
-    drained = []
+    rows = np.array(v.rows, dtype=float)
+    v.rows.clear()
+    n = len(rows)
+    state = state_block(rows[:, :len(RECORD_FIELDS)], v.plane.start_time)
+    time, course_command, curvature_command, turn_rate_command, saturated = rows[:, len(RECORD_FIELDS):].T
+    block = SampleBlock(time=time, east=state.east, north=state.north, up=state.up, state=state,
+                        course_command=course_command, curvature_command=curvature_command,
+                        turn_rate_command=turn_rate_command, saturated=saturated > 0.5)
+    columns = [time, state.east, state.north, state.up, state.latitude, state.longitude, state.course, course_command,
+               turn_rate_command, state.heading, state.bank, state.pitch, state.airspeed, state.ground_speed,
+               state.vertical_speed]  # in _ROW_FIELDS order
     for meter in v.meters:
-        block = meter.drain()
-        if block.keys() != set(meter.columns):
-            raise ValueError(f"{type(meter).__name__} drained {sorted(block)}, its columns are {list(meter.columns)}")
-        drained.append((meter, block))
-    columns = [np.array(v.rows, dtype=float)]
-    for meter, block in drained:
+        measured = meter.measure(block)
+        if not isinstance(measured, dict) or measured.keys() != set(meter.columns):
+            got = sorted(measured) if isinstance(measured, dict) else type(measured).__name__
+            raise ValueError(f"{type(meter).__name__} measured {got}, its columns are {list(meter.columns)}")
         for name in meter.columns:
             try:  # one value per sample (a constant stands for all of them)
-                column = np.broadcast_to(np.asarray(block[name], dtype=float), (len(v.rows),))
+                columns.append(np.broadcast_to(np.asarray(measured[name], dtype=float), (n,)))
             except ValueError:
-                raise ValueError(f"{type(meter).__name__} drained {np.shape(block[name])} values of {name!r} for "
-                                 f"{len(v.rows)} samples") from None
-            columns.append(column[:, None])
+                raise ValueError(f"{type(meter).__name__} measured {np.shape(measured[name])} values of {name!r} for "
+                                 f"{n} samples") from None
     if log is not None:
-        log.log_states(v.spec.name, np.hstack(columns))
-    v.rows.clear()
+        log.log_states(v.spec.name, np.column_stack(columns))
 
 
 def _report(v: _Vehicle, log_path: Path | None) -> VehicleRecord:

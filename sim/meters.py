@@ -1,10 +1,12 @@
-"""Meters: plug-ins of the flight loop that measure each vehicle's flight, tick by tick.
+"""Meters: plug-ins of the flight loop that measure each vehicle's flight, a block of ticks at a time.
 
-At every guidance tick the loop hands each meter of a vehicle a :class:`Sample` (the loop's time,
-the position, the aircraft state and the commands). Every few ticks it drains the meters: each
-returns its log columns for the samples since the last drain, and the loop writes them into the
-vehicle's state messages after its own fields. When the vehicle is done, each meter's
-:meth:`Meter.report` gives its fields of the vehicle's report.
+Every few guidance ticks (256, and at the end) the loop hands each meter of a vehicle a
+:class:`SampleBlock`: the ticks since the last block as arrays (the loop's time, the position, the
+aircraft states, the commands), in time order. The meter returns its log columns for those ticks,
+which the loop writes into the vehicle's state messages after its own fields. When the vehicle is
+done, each meter's :meth:`Meter.report` gives its fields of the vehicle's report. Blocks keep the
+per-tick cost of metering at nothing (a meter works with NumPy on the block); a meter that must see
+the ticks one by one iterates :meth:`SampleBlock.samples`.
 
 A meter is made per vehicle by a factory, ``factory(context) -> Meter``, from a
 :class:`MeterContext`. The built-in meters, in this order:
@@ -22,19 +24,21 @@ appear in every flight's log and report (``VehicleRecord.extra``) until
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, NamedTuple, Protocol, runtime_checkable
 
 import numpy as np
 
+from rosefly.aircraft.state import AircraftState, StateBlock
+from rosefly.guidance import CourseCommand, TurnRateCommand
+
 from .exposure_meter import ExposureMeter
 
-if TYPE_CHECKING:  # annotations only: a meter needs neither JSBSim nor a planner to be imported
-    from rosefly.aircraft import AircraftState
-    from rosefly.guidance import CourseCommand, Plan, Threat, TurnRateCommand
+if TYPE_CHECKING:  # annotations only
+    from rosefly.guidance import Plan, Threat
 
-__all__ = ["Sample", "MeterContext", "Meter", "MeterFactory", "NullMeter", "HoldsMeter", "SaturationMeter", "BUILT_IN_METERS",
+__all__ = ["Sample", "SampleBlock", "MeterContext", "Meter", "MeterFactory", "NullMeter", "HoldsMeter", "SaturationMeter", "BUILT_IN_METERS",
            "register_meter", "unregister_meter", "meter_factories", "build_meters"]
 
 
@@ -62,6 +66,73 @@ class Sample(NamedTuple):
     state: AircraftState | None = None
     command: CourseCommand | None = None
     turn: TurnRateCommand | None = None
+
+
+_STATE_COLUMNS = tuple(name for name in AircraftState._fields if name not in ("failed", "ecef"))
+
+
+@dataclass(frozen=True)
+class SampleBlock:
+    """What a meter sees of a vehicle over a block of guidance ticks: :class:`Sample`'s fields as arrays.
+
+    Attributes
+    ----------
+    time, east, north, up : ndarray
+        The loop's time (s) and the position (m) at each tick, in time order.
+    state : StateBlock or None
+        The aircraft states (SI); None for samples made by hand, outside a flight.
+    course_command, curvature_command : ndarray or None
+        The guidance law's course (rad true) and curvature (rad/m).
+    turn_rate_command : ndarray or None
+        The limited turn-rate command (rad/s) held until the next tick.
+    saturated : ndarray of bool or None
+        Whether that command was at the aircraft's limit.
+    """
+
+    time: np.ndarray
+    east: np.ndarray
+    north: np.ndarray
+    up: np.ndarray
+    state: StateBlock | None = None
+    course_command: np.ndarray | None = None
+    curvature_command: np.ndarray | None = None
+    turn_rate_command: np.ndarray | None = None
+    saturated: np.ndarray | None = None
+
+    def __len__(self) -> int:
+        return len(self.time)
+
+    def samples(self) -> Iterator[Sample]:
+        """The block's ticks one by one, as :class:`Sample` s (for a meter that must step through them)."""
+        has_command = self.course_command is not None
+        has_turn = self.turn_rate_command is not None
+        for i in range(len(self.time)):
+            yield Sample(float(self.time[i]), float(self.east[i]), float(self.north[i]), float(self.up[i]),
+                         None if self.state is None else self.state.row(i),
+                         CourseCommand(float(self.course_command[i]), float(self.curvature_command[i]))
+                         if has_command else None,
+                         TurnRateCommand(float(self.turn_rate_command[i]), bool(self.saturated[i]))
+                         if has_turn else None)
+
+    @classmethod
+    def from_samples(cls, samples: Sequence[Sample]) -> SampleBlock:
+        """A block of samples made one by one (by hand, or a test's); states and commands are kept
+        when every sample has them."""
+        def column(values) -> np.ndarray:
+            return np.array(list(values), dtype=float)
+
+        state = None
+        if all(s.state is not None for s in samples):  # an empty block has empty states and commands
+            fields = {name: column(getattr(s.state, name) for s in samples) for name in _STATE_COLUMNS}
+            state = StateBlock(**fields, ecef=np.array([s.state.ecef for s in samples], dtype=float).reshape(-1, 3))
+        commands = all(s.command is not None for s in samples)
+        turns = all(s.turn is not None for s in samples)
+        return cls(time=column(s.time for s in samples), east=column(s.east for s in samples),
+                   north=column(s.north for s in samples), up=column(s.up for s in samples), state=state,
+                   course_command=column(s.command.course for s in samples) if commands else None,
+                   curvature_command=column(s.command.curvature for s in samples) if commands else None,
+                   turn_rate_command=column(s.turn.turn_rate for s in samples) if turns else None,
+                   saturated=np.array([s.turn.saturated for s in samples], dtype=bool) if turns else None)
 
 
 @dataclass(frozen=True)
@@ -109,12 +180,9 @@ class Meter(Protocol):
 
     columns: tuple[str, ...]
 
-    def add(self, sample: Sample) -> None:
-        """Take one tick's sample (called at every guidance tick, in time order)."""
-        ...
-
-    def drain(self) -> dict[str, np.ndarray]:
-        """Each of :attr:`columns` for the samples added since the last drain (arrays of that length)."""
+    def measure(self, block: SampleBlock) -> dict[str, np.ndarray]:
+        """Take a block of ticks (the blocks come in time order, each after the last); returns each of
+        :attr:`columns` for the block's ticks (arrays of its length, or a constant for all)."""
         ...
 
     def report(self) -> dict[str, float]:
@@ -132,11 +200,8 @@ class NullMeter:
 
     columns: tuple[str, ...] = ()
 
-    def add(self, sample: Sample) -> None:
-        """Nothing to meter."""
-
-    def drain(self) -> dict[str, np.ndarray]:
-        """No columns."""
+    def measure(self, block: SampleBlock) -> dict[str, np.ndarray]:
+        """Nothing to meter: no columns."""
         return {}
 
     def report(self) -> dict[str, float]:
@@ -162,14 +227,14 @@ class HoldsMeter:
         self.max_altitude_error = 0.0
         self.max_airspeed_error = 0.0
 
-    def add(self, sample: Sample) -> None:
-        """Update the largest deviations with the sample's aircraft state."""
-        s = sample.state
-        self.max_altitude_error = max(self.max_altitude_error, abs(s.altitude - self._altitude))
-        self.max_airspeed_error = max(self.max_airspeed_error, abs(s.airspeed - self._airspeed))
-
-    def drain(self) -> dict[str, np.ndarray]:
-        """No columns."""
+    def measure(self, block: SampleBlock) -> dict[str, np.ndarray]:
+        """Update the largest deviations with the block's aircraft states; no columns."""
+        s = block.state
+        if s is None:
+            raise ValueError("the holds meter needs the aircraft states of the samples")
+        if len(block):
+            self.max_altitude_error = max(self.max_altitude_error, float(np.max(np.abs(s.altitude - self._altitude))))
+            self.max_airspeed_error = max(self.max_airspeed_error, float(np.max(np.abs(s.airspeed - self._airspeed))))
         return {}
 
     def report(self) -> dict[str, float]:
@@ -193,13 +258,18 @@ class SaturationMeter:
         self._run = 0  # consecutive saturated ticks up to the last sample
         self.max_run = 0
 
-    def add(self, sample: Sample) -> None:
-        """Count the sample's tick into the current run if its command saturated, else end the run."""
-        self._run = self._run + 1 if sample.turn.saturated else 0
-        self.max_run = max(self.max_run, self._run)
-
-    def drain(self) -> dict[str, np.ndarray]:
-        """No columns."""
+    def measure(self, block: SampleBlock) -> dict[str, np.ndarray]:
+        """Count the block's saturated ticks into runs (a run may go on from the last block); no columns."""
+        if block.saturated is None:
+            raise ValueError("the saturation meter needs the turn-rate commands of the samples")
+        saturated = np.asarray(block.saturated, dtype=bool)
+        if len(saturated):
+            count = np.cumsum(saturated)  # saturated ticks up to each tick
+            ended = np.maximum.accumulate(~saturated)  # a tick at or before this one was not saturated
+            since = np.maximum.accumulate(np.where(saturated, 0, count))  # the count at the last unsaturated tick
+            run = np.where(ended, count - since, self._run + count)
+            self.max_run = max(self.max_run, int(run.max()))
+            self._run = int(run[-1])
         return {}
 
     def report(self) -> dict[str, float]:
@@ -257,5 +327,5 @@ def build_meters(context: MeterContext) -> tuple[Meter, ...]:
     meters = tuple(factory(context) for factory in meter_factories())
     for m in meters:
         if not isinstance(m, Meter):
-            raise TypeError(f"a meter factory made {m!r}, which lacks columns, add, drain or report")
+            raise TypeError(f"a meter factory made {m!r}, which lacks columns, measure or report")
     return meters

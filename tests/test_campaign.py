@@ -331,14 +331,15 @@ def test_a_task_in_flight_holds_its_work_folder_against_the_temporary_sweep(tmp_
     seen: dict[str, object] = {}
 
     class Sweeper(NullMeter):
-        def add(self, sample) -> None:
+        def measure(self, block) -> dict:
             if "removed" in seen:
-                return
+                return {}
             seen["work"] = [p for p in tmp_path.iterdir() if p.name.startswith(".rosefly-task-")]
             old = time.time() - 60
             for p in seen["work"]:
                 os.utime(p, (old, old))
             seen["removed"] = sweep_stale_temporary()
+            return {}
 
     factory = register_meter(lambda context: Sweeper())
     try:

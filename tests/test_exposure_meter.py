@@ -12,7 +12,12 @@ import pytest
 
 from rosefly.guidance import PassiveSensor, Radar
 from rosefly.sim.exposure_meter import ExposureMeter
-from rosefly.sim.meters import Meter, Sample
+from rosefly.sim.meters import Meter, Sample, SampleBlock
+
+
+def _measure(meter: ExposureMeter, samples: list[Sample]) -> dict[str, np.ndarray]:
+    """Give the meter one block made of ``samples``; its columns."""
+    return meter.measure(SampleBlock.from_samples(samples))
 
 
 def _radar_line(x: float, d: float) -> float:
@@ -27,11 +32,9 @@ def _passive_line(x: float, d: float) -> float:
 
 def _straight_line(meter: ExposureMeter, x: np.ndarray, d: float, speed: float, up: float = 0.0,
                    blocks: int = 1) -> None:
-    """Fly the line north = d, east = x (m), at ``speed`` m/s, draining in ``blocks`` blocks."""
+    """Fly the line north = d, east = x (m), at ``speed`` m/s, measured in ``blocks`` blocks."""
     for chunk in np.array_split(np.arange(len(x)), blocks):
-        for i in chunk:
-            meter.add(Sample(float(x[i] - x[0]) / speed, float(x[i]), d, up))
-        meter.drain()
+        _measure(meter, [Sample(float(x[i] - x[0]) / speed, float(x[i]), d, up) for i in chunk])
 
 
 @pytest.mark.parametrize("blocks", [1, 3, 40])
@@ -50,21 +53,19 @@ def test_planar_exposure_of_a_straight_pass_is_the_closed_form(blocks):
     assert meter.flown == pytest.approx(13000.0, rel=1e-14, abs=0.0)    # observed 1.4e-16
 
 
-def test_drained_blocks_are_cumulative_and_keep_the_chord_between_blocks():
+def test_blocks_are_cumulative_and_keep_the_chord_between_blocks():
     radar = Radar(0.0, 0.0)
     x = np.linspace(-2000.0, 2000.0, 9)
     meter = ExposureMeter((radar,))
     cumulative = []
     for first, last in ((0, 1), (1, 5), (5, 9)):
-        for xi in x[first:last]:
-            meter.add(Sample(0.0, float(xi), 1000.0, 0.0))
-        block = meter.drain()
+        block = _measure(meter, [Sample(0.0, float(xi), 1000.0, 0.0) for xi in x[first:last]])
         assert set(block) == set(meter.columns) and len(block["exposure_planar"]) == last - first
         cumulative.extend(block["exposure_planar"])
     expected = [_radar_line(xi, 1000.0) - _radar_line(-2000.0, 1000.0) for xi in x]
     assert cumulative == pytest.approx(expected, rel=1e-12, abs=0.0)  # observed 1.1e-15
     assert cumulative[0] == 0.0  # the first sample is where the flight starts
-    empty = meter.drain()
+    empty = _measure(meter, [])
     assert set(empty) == set(meter.columns) and all(len(column) == 0 for column in empty.values())
 
 
@@ -72,9 +73,7 @@ def test_rates_are_the_threats_rates_at_the_samples():
     radar, passive = Radar(100.0, -50.0, power=3.0), PassiveSensor(-200.0, 400.0, power=0.25)
     meter = ExposureMeter((radar, passive))
     points = [(0.0, 1000.0, 2000.0), (1.0, 1040.0, 2030.0), (2.0, 1080.0, 2060.0)]
-    for t, e, n in points:
-        meter.add(Sample(t, e, n, 1500.0))
-    block = meter.drain()
+    block = _measure(meter, [Sample(t, e, n, 1500.0) for t, e, n in points])
     for (_, e, n), rate in zip(points, block["exposure_rate"]):
         r_radar2 = (e - 100.0) ** 2 + (n + 50.0) ** 2
         r_passive2 = (e + 200.0) ** 2 + (n - 400.0) ** 2
@@ -88,8 +87,7 @@ def test_time_exposure_is_the_rate_integrated_over_time_not_path():
     meter = ExposureMeter((radar,))
     timed = []
     for t in (0.0, 10.0, 30.0):
-        meter.add(Sample(t, 3000.0, 4000.0, 1000.0))
-        meter.drain()
+        _measure(meter, [Sample(t, 3000.0, 4000.0, 1000.0)])
         timed.append(meter.report()["realised_time"])
     assert meter.time == pytest.approx(30.0 / 5000.0**4, rel=1e-14, abs=0.0)
     assert timed == pytest.approx([0.0, 10.0 / 5000.0**4, 30.0 / 5000.0**4], rel=1e-14, abs=0.0)
@@ -101,9 +99,7 @@ def test_time_exposure_of_two_samples_is_the_trapezoid_in_time():
     # the planar exposure the exact integral over 6 km
     passive = PassiveSensor(0.0, 0.0, power=4.0)
     meter = ExposureMeter((passive,))
-    meter.add(Sample(5.0, -3000.0, 2000.0, 0.0))
-    meter.add(Sample(205.0, 3000.0, 2000.0, 0.0))
-    meter.drain()
+    _measure(meter, [Sample(5.0, -3000.0, 2000.0, 0.0), Sample(205.0, 3000.0, 2000.0, 0.0)])
     rate = 4.0 / (3000.0**2 + 2000.0**2)  # the same at both ends
     assert meter.time == pytest.approx(rate * 200.0, rel=1e-14, abs=0.0)
     assert meter.planar == pytest.approx(4.0 * 2.0 * math.atan(1.5) / 2000.0, rel=1e-13, abs=0.0)
@@ -115,9 +111,7 @@ def test_slant_exposure_uses_the_threats_height_and_the_3d_path():
     # 3D-range rate over the 500 m of 3D path; the threat stands 200 m above sea level.
     radar = Radar(0.0, 0.0, up=200.0)
     meter = ExposureMeter((radar,))
-    meter.add(Sample(0.0, 1000.0, 0.0, 1200.0))
-    meter.add(Sample(10.0, 1000.0, 400.0, 1500.0))
-    meter.drain()
+    _measure(meter, [Sample(0.0, 1000.0, 0.0, 1200.0), Sample(10.0, 1000.0, 400.0, 1500.0)])
     rate_a = 1.0 / (1000.0**2 + 1000.0**2) ** 2
     rate_b = 1.0 / (1000.0**2 + 400.0**2 + 1300.0**2) ** 2
     assert meter.slant == pytest.approx(0.5 * (rate_a + rate_b) * 500.0, rel=1e-14, abs=0.0)
@@ -152,9 +146,7 @@ def test_the_meter_is_a_plug_in_whose_report_and_columns_are_its_totals():
     meter = ExposureMeter((passive,))
     assert isinstance(meter, Meter)
     assert meter.columns == ("exposure_rate", "exposure_planar", "exposure_slant", "arc_length")
-    meter.add(Sample(0.0, -2000.0, 3000.0, 0.0))
-    meter.add(Sample(80.0, 2000.0, 3000.0, 0.0))
-    block = meter.drain()
+    block = _measure(meter, [Sample(0.0, -2000.0, 3000.0, 0.0), Sample(80.0, 2000.0, 3000.0, 0.0)])
     report = meter.report()
     assert report == {"realised_planar": meter.planar, "realised_slant": meter.slant, "realised_time": meter.time,
                       "flown_length": meter.flown}
@@ -168,7 +160,7 @@ def test_the_meter_is_a_plug_in_whose_report_and_columns_are_its_totals():
 def test_slant_and_time_exposure_of_two_threats_are_trapezoids_whatever_the_blocks(blocks):
     # A climbing, accelerating track past a radar and a passive sensor, neither at the origin and
     # both above the ground: the slant and time exposures are the trapezoids, written out here, of
-    # the summed 3D-range and planar rates over 3D path and over time; draining in blocks changes
+    # the summed 3D-range and planar rates over 3D path and over time; measuring in blocks changes
     # nothing (the chord between blocks keeps the last sample's rates).
     radar, passive = Radar(700.0, -300.0, up=150.0, power=3.0), PassiveSensor(-900.0, 500.0, up=80.0, power=2e-7)
     t = np.array([0.0, 4.0, 7.0, 9.5, 15.0, 16.0])
@@ -177,9 +169,7 @@ def test_slant_and_time_exposure_of_two_threats_are_trapezoids_whatever_the_bloc
     up = np.array([1000.0, 1040.0, 1100.0, 1130.0, 1180.0, 1200.0])
     meter = ExposureMeter((radar, passive))
     for chunk in np.array_split(np.arange(len(t)), blocks):
-        for i in chunk:
-            meter.add(Sample(float(t[i]), float(east[i]), float(north[i]), float(up[i])))
-        meter.drain()
+        _measure(meter, [Sample(float(t[i]), float(east[i]), float(north[i]), float(up[i])) for i in chunk])
     planar_rate = (3.0 / ((east - 700.0) ** 2 + (north + 300.0) ** 2) ** 2
                    + 2e-7 / ((east + 900.0) ** 2 + (north - 500.0) ** 2))
     slant_rate = (3.0 / ((east - 700.0) ** 2 + (north + 300.0) ** 2 + (up - 150.0) ** 2) ** 2

@@ -16,7 +16,7 @@ from rosefly.sim.flight import fly
 from rosefly.sim.logs.reader import read_flight_log
 from rosefly.sim.logs.schema import STATE_FIELDS
 from rosefly.sim.logs.summary import RunSummary, ScenarioRecord, read_summary, write_summary
-from rosefly.sim.meters import MeterContext, Sample, register_meter, unregister_meter
+from rosefly.sim.meters import MeterContext, SampleBlock, register_meter, unregister_meter
 from rosefly.sim.scenario import parse_scenario
 
 GOAL = (7071.068, 7071.068)
@@ -77,16 +77,13 @@ class GoalRangeMeter:
 
     def __init__(self, context: MeterContext) -> None:
         self.goal = context.goal
-        self.pending: list[float] = []
         self.last = math.nan
 
-    def add(self, sample: Sample) -> None:
-        self.last = math.hypot(sample.east - self.goal[0], sample.north - self.goal[1])
-        self.pending.append(self.last)
-
-    def drain(self) -> dict[str, np.ndarray]:
-        block, self.pending = np.array(self.pending), []
-        return {"goal_range": block}
+    def measure(self, block: SampleBlock) -> dict[str, np.ndarray]:
+        ranges = np.hypot(block.east - self.goal[0], block.north - self.goal[1])
+        if len(ranges):
+            self.last = float(ranges[-1])
+        return {"goal_range": ranges}
 
     def report(self) -> dict[str, float]:
         return {"final_goal_range": self.last}
@@ -126,7 +123,8 @@ def test_the_registered_meter_logs_its_column_and_reports_its_field(extended):
     states = read_flight_log(result.log_path).vehicles["ov10"].states
     assert tuple(states) == STATE_FIELDS + ("goal_range",)  # the built-in columns unchanged, then the meter's
     expected = np.array([math.hypot(e - GOAL[0], n - GOAL[1]) for e, n in zip(states["east"], states["north"])])
-    np.testing.assert_array_equal(states["goal_range"], expected)
+    # the meter's NumPy hypot and math.hypot may differ in the last bit (observed 1.3e-16 on 3 of 427)
+    np.testing.assert_allclose(states["goal_range"], expected, rtol=4e-16, atol=0.0)
     assert v.extra == {"final_goal_range": float(expected[-1])}
     assert expected[-1] < 150.0 and v.miss_distance <= expected[-1]  # it stopped past its closest approach
     assert list(v.to_dict())[-1] == "final_goal_range"

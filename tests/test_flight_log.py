@@ -47,6 +47,14 @@ def _states(seed: int, steps: int) -> np.ndarray:
     return rows
 
 
+def _displayed(times: np.ndarray) -> list[int]:
+    """The rows that get a location fix and a frame transform, counted by hand: the first row of
+    every second of flight (by its time in ns) and the last row."""
+    ns = [round(float(t) * 1e9) for t in times]
+    shown = [i for i in range(len(ns)) if i == 0 or ns[i] // 10**9 != ns[i - 1] // 10**9]
+    return shown if shown[-1] == len(ns) - 1 else shown + [len(ns) - 1]
+
+
 def _write(path: Path, plans: dict[str, guidance.Plan], steps: int = 40, *, fail_at: int | None = None,
            scenario_file: Path | None = Path("scenarios/two-ship.toml")) -> dict[str, np.ndarray]:
     """Write a two-vehicle flight; uav1 as mappings, uav2 as sequences. Returns the rows written."""
@@ -132,12 +140,14 @@ def test_every_field_reads_back_with_the_mcap_library(tmp_path, plans):
             np.testing.assert_array_equal(_bits(list(getattr(plan_message, field_name))), _bits(expected),
                                           err_msg=field_name)
         assert dict(zip(plan_message.diagnostic_names, plan_message.diagnostic_values)) == dict(p.diagnostics)
-        assert len(by_topic[f"/vehicles/{name}/location"]) == len(by_topic[f"/vehicles/{name}/transform"]) == steps
+        shown = len(_displayed(rows[name][:, 0]))
+        assert shown == 4  # at 0, 1 and 2 s, and the last state
+        assert len(by_topic[f"/vehicles/{name}/location"]) == len(by_topic[f"/vehicles/{name}/transform"]) == shown
     (threats,) = by_topic["/threats"]
     assert [(t.kind, t.east, t.north, t.up, t.power, t.exponent) for t in threats.threats] == [
         ("radar", 0.0, 0.0, 120.0, 1.5, 4), ("passive", -3000.0, 8000.0, 0.0, 2.0, 2)]
     # the summary counts what is there: 3 messages per step and vehicle, 2 plans and the threats
-    assert summary.statistics.message_count == 3 * 2 * steps + 3
+    assert summary.statistics.message_count == 2 * (steps + 2 * shown) + 3  # two vehicles, and the threats and plans
     assert sorted(c.topic for c in summary.channels.values()) == sorted(by_topic)
 
 
@@ -280,9 +290,11 @@ def test_times_are_simulation_time(tmp_path, plans):
                 assert stamp == message.log_time
                 stamped += 1
     expected = [round(t * 1e9) for t in rows["uav1"][:, 0]]
-    assert stamped == 2 * (len(rows["uav1"]) + len(rows["uav2"]))
-    for topic in ("state", "location", "transform"):
-        assert seen[f"/vehicles/uav1/{topic}"] == expected
+    shown = _displayed(rows["uav1"][:, 0])
+    assert stamped == 2 * (len(shown) + len(_displayed(rows["uav2"][:, 0])))
+    assert seen["/vehicles/uav1/state"] == expected
+    for topic in ("location", "transform"):
+        assert seen[f"/vehicles/uav1/{topic}"] == [expected[i] for i in shown]
     assert seen["/threats"] == [0] and seen["/vehicles/uav2/plan"] == [0]
 
 
@@ -369,7 +381,9 @@ def test_attitude_quaternion_matches_aircraft_axes():
 
 def test_transform_and_location_follow_the_state(tmp_path, plans):
     path = tmp_path / "flight.mcap"
-    rows = _write(path, plans, steps=5)["uav2"]
+    rows = _write(path, plans, steps=25)["uav2"]
+    rows = rows[_displayed(rows[:, 0])]
+    assert len(rows) == 4  # at 0, 1 and 2 s, and the last state at 2.4 s
     col = {name: i for i, name in enumerate(STATE_FIELDS)}
     with open(path, "rb") as f:
         reader = make_reader(f, decoder_factories=[DecoderFactory()])
@@ -473,9 +487,10 @@ def test_rerun_decodes_the_log(tmp_path, plans):
     decoded = np.array([[s[name] for name in STATE_FIELDS] for s in states])
     np.testing.assert_array_equal(decoded[np.argsort(decoded[:, 0])], rows["uav1"])
     positions = np.array([cell[0] for cell in columns["/vehicles/uav1/location:GeoPoints:positions"]])
-    assert sorted(map(tuple, positions)) == sorted(map(tuple, rows["uav1"][:, 4:6]))
+    shown = rows["uav1"][_displayed(rows["uav1"][:, 0])]
+    assert sorted(map(tuple, positions)) == sorted(map(tuple, shown[:, 4:6]))
     translations = columns["/vehicles/uav2/transform:Transform3D:translation"]
-    assert len(translations) == 12 and "/vehicles/uav2/plan:rosefly.Plan:message" in columns
+    assert len(translations) == len(_displayed(rows["uav2"][:, 0])) == 3 and "/vehicles/uav2/plan:rosefly.Plan:message" in columns
 
 
 def test_state_field_errors_list_exactly_what_is_missing_unknown_and_allowed(tmp_path):

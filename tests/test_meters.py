@@ -14,7 +14,7 @@ from rosefly.guidance import CourseCommand, TurnRateCommand
 from rosefly.sim.exposure_meter import ExposureMeter
 from rosefly.sim.flight import fly, meter_context
 from rosefly.sim.logs.schema import FlightLogError
-from rosefly.sim.meters import (BUILT_IN_METERS, HoldsMeter, Meter, MeterContext, Sample, SaturationMeter,
+from rosefly.sim.meters import (BUILT_IN_METERS, HoldsMeter, Meter, MeterContext, Sample, SampleBlock, SaturationMeter,
                                 build_meters, meter_factories, register_meter, unregister_meter)
 from rosefly.sim.scenario import load_scenario
 
@@ -26,7 +26,7 @@ def _state(altitude: float, airspeed: float) -> AircraftState:
     return AircraftState(time=0.0, east=0.0, north=0.0, up=altitude, altitude=altitude, altitude_agl=altitude,
                          latitude=0.0, longitude=0.0, course=0.0, heading=0.0, bank=0.0, pitch=0.0,
                          airspeed=airspeed, calibrated_airspeed=airspeed, ground_speed=airspeed,
-                         vertical_speed=0.0, turn_rate=0.0, failed=None)
+                         vertical_speed=0.0, turn_rate=0.0, failed=None, ecef=(6378137.0 + altitude, 0.0, 0.0))
 
 
 def _sample(*, altitude: float = 1500.0, airspeed: float = 52.0, saturated: bool = False) -> Sample:
@@ -36,18 +36,54 @@ def _sample(*, altitude: float = 1500.0, airspeed: float = 52.0, saturated: bool
 
 def test_the_holds_meter_keeps_the_largest_deviations():
     meter = HoldsMeter(1500.0, 52.0)
-    for altitude, airspeed in ((1501.5, 51.9), (1497.0, 52.3), (1499.0, 52.0)):
-        meter.add(_sample(altitude=altitude, airspeed=airspeed))
-    assert meter.columns == () and meter.drain() == {}
+    first = SampleBlock.from_samples([_sample(altitude=1501.5, airspeed=51.9), _sample(altitude=1497.0, airspeed=52.3)])
+    assert meter.columns == () and meter.measure(first) == {}
+    assert meter.measure(SampleBlock.from_samples([_sample(altitude=1499.0, airspeed=52.0)])) == {}
+    assert meter.measure(SampleBlock.from_samples([])) == {}  # an empty block changes nothing
     assert meter.report() == pytest.approx({"max_altitude_error": 3.0, "max_airspeed_error": 0.3}, rel=1e-12, abs=0.0)
+
+
+def _longest_run(flags: list[bool]) -> int:
+    """The longest run of True, counted one flag at a time."""
+    best = run = 0
+    for flag in flags:
+        run = run + 1 if flag else 0
+        best = max(best, run)
+    return best
 
 
 def test_the_saturation_meter_times_the_longest_run_of_saturated_ticks():
     meter = SaturationMeter(0.2)
-    for saturated in (True, True, False, True, True, True, False, True):
-        meter.add(_sample(saturated=saturated))
-    assert meter.columns == () and meter.drain() == {}
+    flags = (True, True, False, True, True, True, False, True)
+    assert meter.columns == () and meter.measure(SampleBlock.from_samples([_sample(saturated=f) for f in flags])) == {}
     assert meter.report() == {"max_saturation_time": 3 * 0.2}
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_a_saturated_run_goes_on_across_blocks(seed):
+    """Runs that start in one block and end in a later one (through blocks all saturated, and empty
+    ones) are counted whole: the same as counting tick by tick."""
+    rng = np.random.default_rng(seed)
+    flags = list(rng.random(300) < rng.uniform(0.5, 0.97))
+    cuts = sorted(rng.choice(np.arange(1, 300), size=12, replace=False).tolist()) + [300, 300]
+    meter, start = SaturationMeter(0.2), 0
+    for cut in cuts:
+        meter.measure(SampleBlock.from_samples([_sample(saturated=f) for f in flags[start:cut]]))
+        start = cut
+    assert meter.report() == {"max_saturation_time": _longest_run(flags) * 0.2}
+
+
+def test_a_block_made_of_samples_gives_them_back():
+    samples = [_sample(altitude=1500.0 + i, airspeed=50.0 + i, saturated=i % 2 == 1) for i in range(3)]
+    block = SampleBlock.from_samples(samples)
+    assert len(block) == 3 and len(block.state) == 3
+    assert list(block.samples()) == samples
+    bare = SampleBlock.from_samples([Sample(1.0, 2.0, 3.0, 4.0)])  # no state, no commands
+    assert bare.state is None and bare.saturated is None and list(bare.samples()) == [Sample(1.0, 2.0, 3.0, 4.0)]
+    with pytest.raises(ValueError, match="needs the turn-rate commands"):
+        SaturationMeter(0.2).measure(bare)
+    with pytest.raises(ValueError, match="needs the aircraft states"):
+        HoldsMeter(1500.0, 52.0).measure(bare)
 
 
 def test_the_built_in_meters_of_a_vehicle():
@@ -65,14 +101,10 @@ class _Constant:
     """A meter that logs a constant column and reports it: whatever the loop is given back."""
 
     def __init__(self, columns: tuple[str, ...], block: dict, report: dict) -> None:
-        self.columns, self._block, self._report, self.pending = columns, block, report, 0
+        self.columns, self._block, self._report = columns, block, report
 
-    def add(self, sample: Sample) -> None:
-        self.pending += 1
-
-    def drain(self) -> dict[str, np.ndarray]:
-        n, self.pending = self.pending, 0
-        return {k: np.full(n, v) for k, v in self._block.items()}
+    def measure(self, block: SampleBlock) -> dict[str, np.ndarray]:
+        return {k: np.full(len(block), v) for k, v in self._block.items()}
 
     def report(self) -> dict[str, float]:
         return dict(self._report)
@@ -85,7 +117,7 @@ def test_registration_is_undone_and_a_factory_must_make_a_meter():
     assert register_meter(factory) is factory
     try:
         assert meter_factories() == (*BUILT_IN_METERS, factory)
-        with pytest.raises(TypeError, match="lacks columns, add, drain or report"):
+        with pytest.raises(TypeError, match="lacks columns, measure or report"):
             build_meters(meter_context(load_scenario(SCENARIOS / "radar_symmetric.toml"), 0, None))
     finally:
         unregister_meter(factory)
@@ -101,8 +133,8 @@ def test_registration_is_undone_and_a_factory_must_make_a_meter():
     (("arc_length",), {"arc_length": 1.0}, {}, FlightLogError, "'arc_length' is given twice"),
     # a column name protobuf cannot take
     (("Goal range",), {"Goal range": 1.0}, {}, FlightLogError, "lower-case letters"),
-    # drained columns other than it declares
-    (("goal_range",), {"range": 1.0}, {}, ValueError, r"drained \['range'\], its columns are \['goal_range'\]"),
+    # measured columns other than it declares
+    (("goal_range",), {"range": 1.0}, {}, ValueError, r"measured \['range'\], its columns are \['goal_range'\]"),
     # a report field the loop reports itself, or another meter does
     ((), {}, {"status": 1.0}, ValueError, r"meters report \['status'\], which the flight loop reports itself"),
     ((), {}, {"realised_planar": 1.0}, ValueError, r"reports \['realised_planar'\], which another meter reports"),

@@ -9,10 +9,12 @@ into queryable columns; Foxglove reads it too). Per vehicle ``<name>``:
     :data:`LOOP_FIELDS` come first, then the columns of each meter of the flight, by default the
     exposure meter's :data:`EXPOSURE_FIELDS` (together :data:`STATE_FIELDS`).
 ``/vehicles/<name>/location``
-    ``foxglove.LocationFix``: latitude, longitude (deg) and altitude (m, = ``up``).
+    ``foxglove.LocationFix``: latitude, longitude (deg) and altitude (m, = ``up``), for the map
+    views: at the first state of every second of flight (``writer.DISPLAY_PERIOD``) and the last.
 ``/vehicles/<name>/transform``
     ``foxglove.FrameTransform``: parent frame ``"enu"``, child frame ``<name>``, the ENU position
-    and the attitude quaternion (body x forward, y left, z up).
+    and the attitude quaternion (body x forward, y left, z up), for the 3D views: at the same
+    states as the location fixes.
 ``/vehicles/<name>/plan``
     ``rosefly.Plan``, once at t = 0: path, arc length, planned cumulative exposure, cost, ...,
     and a global plan's candidate paths (one per homotopy class) with their costs and classes

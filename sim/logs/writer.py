@@ -53,7 +53,13 @@ _TRANSFORM_SCHEMA = FrameTransform.get_schema()
 # columns of a state row: the location fix's latitude, longitude, altitude (= up), and the attitude
 _LOCATION_COLUMNS = [LOOP_FIELDS.index(name) for name in ("latitude", "longitude", "up")]
 _HEADING, _PITCH, _BANK = (LOOP_FIELDS.index(name) for name in ("heading", "pitch", "bank"))
-_VehicleChannels = tuple  # (log methods, encoders, [last time ns]) of one vehicle
+_VehicleChannels = tuple  # (log methods, encoders, [last time ns, its display period, held display]) of one vehicle
+DISPLAY_PERIOD = 1.0
+"""Time between a vehicle's location fixes and frame transforms, s (the first state of every second,
+and the last state): what Foxglove's map and 3D panels draw (the 3D panel interpolates transforms
+between them), while every state is in the state messages. A display message per tick cost 3.4 us
+of a guidance tick's CPU (two SDK calls and their encoding, inside a flight)."""
+DISPLAY_PERIOD_NS = round(DISPLAY_PERIOD * NS_PER_S)
 
 
 # --- geometry -----------------------------------------------------------------------------------
@@ -349,7 +355,8 @@ class FlightLogWriter:
         self._planned.add(vehicle)
 
     def log_state(self, vehicle: str, values: Mapping[str, float] | Sequence[float]) -> None:
-        """Write one step of ``vehicle``: its state, location fix and frame transform.
+        """Write one step of ``vehicle``: its state (and its location fix and frame transform, see
+        :meth:`log_states`).
 
         Parameters
         ----------
@@ -357,7 +364,7 @@ class FlightLogWriter:
             Vehicle name (letters, digits, ``_ . -``).
         values : Mapping[str, float] or Sequence[float]
             Exactly the fields of :attr:`state_fields` (a mapping), or their values in that order.
-            ``time`` (s, finite, >= 0) is the log and publish time of all three messages; other
+            ``time`` (s, finite, >= 0) is the log and publish time of its messages; other
             values may be non-finite (a diverging flight is still logged as it was).
         """
         if self._closed:
@@ -377,7 +384,8 @@ class FlightLogWriter:
         self.log_states(vehicle, np.array([row], dtype=float))
 
     def log_states(self, vehicle: str, rows: np.ndarray | Sequence[Sequence[float]]) -> None:
-        """Write a block of steps of ``vehicle`` at once: per row its state, location fix and transform.
+        """Write a block of steps of ``vehicle`` at once: per row its state; a location fix and a frame
+        transform for the first row of every :data:`DISPLAY_PERIOD` and for the vehicle's last row.
 
         What the flight loop calls every few guidance ticks: the block's messages are encoded
         together (:mod:`.encoding`), so a tick costs a few microseconds of logging.
@@ -421,15 +429,37 @@ class FlightLogWriter:
                                  f"its previous state at {int(previous[i]) / NS_PER_S!r} s; times must not decrease")
         last[0] = int(ns[-1])
         times_ns = ns.tolist()
-        stamps = [timestamp_bytes(t) for t in times_ns]
         state_bytes = states.encode(block)
-        location_bytes = locations.encode(stamps, block[:, _LOCATION_COLUMNS])
-        transform_bytes = transforms.encode(stamps, block[:, 1:4], attitude_quaternions(
-            block[:, _HEADING], block[:, _PITCH], block[:, _BANK]))
-        for t, state, location, transform in zip(times_ns, state_bytes, location_bytes, transform_bytes):
+        # the display messages: the first state of every display period, and the last state of the
+        # vehicle (held back until a later one is shown, or written at close)
+        period = ns // DISPLAY_PERIOD_NS
+        shown = period != np.concatenate(([last[1]], period[:-1]))
+        last[1] = int(period[-1])
+        display = np.flatnonzero(shown)
+        encoded = display if shown[-1] else np.append(display, len(block) - 1)
+        display_ns = [times_ns[i] for i in encoded]
+        stamps = [timestamp_bytes(t) for t in display_ns]
+        rows = block[encoded]
+        location_bytes = locations.encode(stamps, rows[:, _LOCATION_COLUMNS])
+        transform_bytes = transforms.encode(stamps, rows[:, 1:4], attitude_quaternions(
+            rows[:, _HEADING], rows[:, _PITCH], rows[:, _BANK]))
+        last[2] = None if shown[-1] else (display_ns[-1], location_bytes[-1], transform_bytes[-1])
+        shown_at = dict(zip(display.tolist(), zip(location_bytes, transform_bytes)))
+        for i, (t, state) in enumerate(zip(times_ns, state_bytes)):
             state_log(state, t, None)
-            location_log(location, t, None)
-            transform_log(transform, t, None)
+            if i in shown_at:
+                location, transform = shown_at[i]
+                location_log(location, t, None)
+                transform_log(transform, t, None)
+
+    def _log_held_display(self) -> None:
+        """Write every vehicle's held-back last location fix and transform (at close)."""
+        for (_, location_log, transform_log), _, last in self._vehicles.values():
+            if last[2] is not None:
+                t, location, transform = last[2]
+                location_log(location, t, None)
+                transform_log(transform, t, None)
+                last[2] = None
 
     def _bad_state_keys(self, vehicle: str, values: Mapping[str, float]) -> None:
         missing = [name for name in self.state_fields if name not in values]
@@ -445,7 +475,7 @@ class FlightLogWriter:
         encoders = (StateEncoder(len(self.state_fields)), LocationEncoder(vehicle),
                     TransformEncoder(WORLD_FRAME, vehicle))
         # the SDK's BaseChannel.log itself: foxglove.Channel.log only checks the type of what it is given
-        entry = (tuple(c.base.log for c in channels), encoders, [0])
+        entry = (tuple(c.base.log for c in channels), encoders, [0, -1, None])
         self._vehicles[vehicle] = entry
         return entry
 
@@ -501,7 +531,8 @@ class FlightLogWriter:
         for vehicle in sorted(set(self._vehicles) | self._planned | set(self._statuses)):
             metadata[STATUS_PREFIX + vehicle] = self._statuses.get(vehicle, "failed" if failed else "unknown")
         error: BaseException | None = self._sink.error
-        for finish in (lambda: self._writer.write_metadata(METADATA_NAME, metadata), self._writer.close,
+        for finish in (self._log_held_display, lambda: self._writer.write_metadata(METADATA_NAME, metadata),
+                       self._writer.close,
                        self._stream.flush, lambda: os.fsync(self._stream.fileno())):
             try:
                 finish()
