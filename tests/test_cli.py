@@ -38,6 +38,7 @@ from mcap_protobuf.decoder import DecoderFactory
 from rerun.chunk import RrdReader
 from scipy.integrate import quad
 from scipy.optimize import brentq
+from log_display import displayed_rows
 
 from rosefly.sim.cli import main
 
@@ -288,8 +289,9 @@ def check_report_against_log(report: dict[str, Any], log_path: Path) -> RawLog:
     assert report["log_path"] == str(log_path)
     assert report["aircraft"] == spec["aircraft"]
     assert report["status"] == raw.metadata[f"status.{name}"]
-    for topic in ("state", "location", "transform"):  # one message of each per guidance tick
-        assert raw.counts[f"/vehicles/{name}/{topic}"] == steps
+    assert raw.counts[f"/vehicles/{name}/state"] == steps  # one per guidance tick
+    shown = len(displayed_rows(states["time"]))  # the display messages: one a second, and the last state
+    assert 0 < shown < steps and raw.counts[f"/vehicles/{name}/location"] == raw.counts[f"/vehicles/{name}/transform"] == shown
     assert [(t.kind, t.east, t.north, t.power) for t in raw.threats] == \
         [(t["kind"], t["east"], t["north"], t.get("power", 1.0)) for t in threats]
     # The plan as logged.

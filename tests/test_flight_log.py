@@ -18,6 +18,7 @@ from mcap.reader import make_reader
 from mcap.writer import Writer as McapWriter
 from mcap_protobuf.decoder import DecoderFactory
 from scipy.spatial.transform import Rotation
+from log_display import displayed_rows
 
 from rosefly import guidance
 from rosefly.sim.logs.reader import read_flight_log
@@ -45,14 +46,6 @@ def _states(seed: int, steps: int) -> np.ndarray:
     if steps > 5:  # a diverging flight is logged as it was (not in the columns the foxglove messages use)
         rows[3, 6], rows[4, 13], rows[5, 15] = math.nan, math.inf, -math.inf
     return rows
-
-
-def _displayed(times: np.ndarray) -> list[int]:
-    """The rows that get a location fix and a frame transform, counted by hand: the first row of
-    every second of flight (by its time in ns) and the last row."""
-    ns = [round(float(t) * 1e9) for t in times]
-    shown = [i for i in range(len(ns)) if i == 0 or ns[i] // 10**9 != ns[i - 1] // 10**9]
-    return shown if shown[-1] == len(ns) - 1 else shown + [len(ns) - 1]
 
 
 def _write(path: Path, plans: dict[str, guidance.Plan], steps: int = 40, *, fail_at: int | None = None,
@@ -140,7 +133,7 @@ def test_every_field_reads_back_with_the_mcap_library(tmp_path, plans):
             np.testing.assert_array_equal(_bits(list(getattr(plan_message, field_name))), _bits(expected),
                                           err_msg=field_name)
         assert dict(zip(plan_message.diagnostic_names, plan_message.diagnostic_values)) == dict(p.diagnostics)
-        shown = len(_displayed(rows[name][:, 0]))
+        shown = len(displayed_rows(rows[name][:, 0]))
         assert shown == 4  # at 0, 1 and 2 s, and the last state
         assert len(by_topic[f"/vehicles/{name}/location"]) == len(by_topic[f"/vehicles/{name}/transform"]) == shown
     (threats,) = by_topic["/threats"]
@@ -290,8 +283,8 @@ def test_times_are_simulation_time(tmp_path, plans):
                 assert stamp == message.log_time
                 stamped += 1
     expected = [round(t * 1e9) for t in rows["uav1"][:, 0]]
-    shown = _displayed(rows["uav1"][:, 0])
-    assert stamped == 2 * (len(shown) + len(_displayed(rows["uav2"][:, 0])))
+    shown = displayed_rows(rows["uav1"][:, 0])
+    assert stamped == 2 * (len(shown) + len(displayed_rows(rows["uav2"][:, 0])))
     assert seen["/vehicles/uav1/state"] == expected
     for topic in ("location", "transform"):
         assert seen[f"/vehicles/uav1/{topic}"] == [expected[i] for i in shown]
@@ -382,7 +375,7 @@ def test_attitude_quaternion_matches_aircraft_axes():
 def test_transform_and_location_follow_the_state(tmp_path, plans):
     path = tmp_path / "flight.mcap"
     rows = _write(path, plans, steps=25)["uav2"]
-    rows = rows[_displayed(rows[:, 0])]
+    rows = rows[displayed_rows(rows[:, 0])]
     assert len(rows) == 4  # at 0, 1 and 2 s, and the last state at 2.4 s
     col = {name: i for i, name in enumerate(STATE_FIELDS)}
     with open(path, "rb") as f:
@@ -487,10 +480,10 @@ def test_rerun_decodes_the_log(tmp_path, plans):
     decoded = np.array([[s[name] for name in STATE_FIELDS] for s in states])
     np.testing.assert_array_equal(decoded[np.argsort(decoded[:, 0])], rows["uav1"])
     positions = np.array([cell[0] for cell in columns["/vehicles/uav1/location:GeoPoints:positions"]])
-    shown = rows["uav1"][_displayed(rows["uav1"][:, 0])]
+    shown = rows["uav1"][displayed_rows(rows["uav1"][:, 0])]
     assert sorted(map(tuple, positions)) == sorted(map(tuple, shown[:, 4:6]))
     translations = columns["/vehicles/uav2/transform:Transform3D:translation"]
-    assert len(translations) == len(_displayed(rows["uav2"][:, 0])) == 3 and "/vehicles/uav2/plan:rosefly.Plan:message" in columns
+    assert len(translations) == len(displayed_rows(rows["uav2"][:, 0])) == 3 and "/vehicles/uav2/plan:rosefly.Plan:message" in columns
 
 
 def test_state_field_errors_list_exactly_what_is_missing_unknown_and_allowed(tmp_path):
