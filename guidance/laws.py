@@ -22,7 +22,7 @@ from typing import Protocol, runtime_checkable
 
 from .closed_form import SingleThreatSolution
 from .heading_laws import CourseCommand, FeedbackHeadingLaw, OpenLoopHeadingLaw
-from .path_follower import PathFollower, search_reach
+from .path_follower import PathFollower
 from .plan import Plan
 from .registry import LiveNames
 
@@ -35,6 +35,8 @@ FOLLOWER = "path-follower"
 
 MIN_APPROACH_DISTANCE = 100.0
 """Least approach distance of the path follower, m (it is twice the turn radius otherwise)."""
+
+_new_command = tuple.__new__
 
 
 @dataclass(frozen=True, slots=True)
@@ -133,19 +135,21 @@ class PathFollowerLaw:
         self.follower = PathFollower(plan, approach_distance=approach_distance)
         self.along = 0.0
         self.cross_track = 0.0
-        self._last: tuple[float, float] | None = None  # the position of the last call, m
+        # The position of the last call, m: NaN before the first, so that the distance flown is
+        # NaN and the first search covers the follower's whole window (as search_reach's None).
+        self._last_east = self._last_north = math.nan
+        self._bounded = self.follower.bounded  # looked up once: it runs at every guidance tick
 
     def __call__(self, state: LawState) -> CourseCommand:
         """Course command at the state's position; the closest point is searched near the last one,
         within the reach of the distance flown since (:func:`~rosefly.guidance.path_follower.search_reach`)."""
-        east, north = state.east, state.north
-        last = self._last
-        reach = None if last is None else search_reach(math.hypot(east - last[0], north - last[1]),
-                                                       self.cross_track, self.follower.max_curvature)
-        c = self.follower(east, north, self.along, reach)
-        self._last = (east, north)
-        self.along, self.cross_track = c.along, c.cross_track
-        return CourseCommand(c.course, c.curvature)
+        east = state.east
+        north = state.north
+        course, curvature, self.along, self.cross_track = self._bounded(
+            east, north, self.along, math.hypot(east - self._last_east, north - self._last_north), self.cross_track)
+        self._last_east = east
+        self._last_north = north
+        return _new_command(CourseCommand, (course, curvature))  # CourseCommand(...) less its Python-level __new__
 
 
 def is_closed_form(plan: Plan) -> bool:

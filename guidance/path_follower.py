@@ -12,7 +12,9 @@ and behind the hint so that paths that come back near themselves are followed in
 the law interface (:func:`rosefly.guidance.laws.build_law`) the law object keeps the hint itself,
 and bounds the window by how far the vehicle can have moved since its last call (``reach``, see
 :func:`search_reach`): a plan of thousands of vertices is then searched over a handful of
-segments at each tick, in plain Python (NumPy's per-call cost would exceed the work).
+segments at each tick, in plain Python (NumPy's per-call cost would exceed the work), by one
+routine, :meth:`PathFollower.bounded`, that gives the same bits as :meth:`PathFollower.__call__`
+with that reach.
 """
 
 from __future__ import annotations
@@ -23,7 +25,6 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .frame import wrap_angle
 from .plan import Plan
 
 __all__ = ["PathFollower", "FollowerCommand", "search_reach", "REACH_MARGIN", "REACH_LIMIT"]
@@ -35,6 +36,7 @@ REACH_LIMIT = 0.5
 """Largest ``max_curvature * (|cross_track| + flown)`` for which the bound of :func:`search_reach` is used."""
 # Windows of at most this many segments are scanned in plain Python, larger ones with NumPy.
 _SCALAR_SEGMENTS = 64
+_PI, _TWO_PI = math.pi, 2.0 * math.pi  # for wrap_angle written out (doubling is exact)
 
 
 def search_reach(flown: float, cross_track: float, max_curvature: float) -> float | None:
@@ -123,30 +125,16 @@ class PathFollower:
         self.length = float(self._s[-1])
         self.max_curvature = float(np.max(np.abs(self._curvature)))
         """Largest curvature of the path's course profile, rad/m (for :func:`search_reach`)."""
-        # the same numbers as Python floats, for the scalar scan of small windows
+        # the same numbers as Python floats, for the scalar scan of small windows (:meth:`_command`):
+        # each segment's start, direction and squared length in one tuple (one subscript per
+        # segment), the lengths the cross-track is divided by, and the gain of the correction
+        # (``a * b * c`` is ``(a * b) * c``: precomputing ``a * b`` keeps the bits)
         self._s_list = self._s.tolist()
-        self._east, self._north = self._path[:, 0].tolist(), self._path[:, 1].tolist()
-        self._seg_east, self._seg_north = seg[:, 0].tolist(), seg[:, 1].tolist()
-        self._seg_len2_list = self._seg_len2.tolist()
         self._course_list, self._curvature_list = course.tolist(), self._curvature.tolist()
-
-    def _closest_scalar(self, east: float, north: float, lo: int, hi: int) -> tuple[int, float]:
-        """Segment and fraction of the closest point among segments ``lo:hi``, scanned one by one.
-
-        The same operations, in the same order, as :meth:`_closest_array`: the same bits.
-        """
-        pe, pn, se, sn, l2 = self._east, self._north, self._seg_east, self._seg_north, self._seg_len2_list
-        best, j, tj = math.inf, lo, 0.0
-        for i in range(lo, hi):
-            re, rn = east - pe[i], north - pn[i]
-            de, dn = se[i], sn[i]
-            t = (re * de + rn * dn) / l2[i]
-            t = 0.0 if t < 0.0 else 1.0 if t > 1.0 else t
-            oe, on = re - t * de, rn - t * dn
-            d2 = oe * oe + on * on
-            if d2 < best:  # the first of equal distances, as argmin
-                best, j, tj = d2, i, t
-        return j, tj
+        self._segments = list(zip(self._path[:-1, 0].tolist(), self._path[:-1, 1].tolist(), seg[:, 0].tolist(),
+                                  seg[:, 1].tolist(), self._seg_len2.tolist()))
+        self._seg_len_list = [math.sqrt(de * de + dn * dn) or 1.0 for _, _, de, dn, _ in self._segments]
+        self._gain = course_approach * (2.0 / math.pi)
 
     def _closest_array(self, east: float, north: float, lo: int, hi: int) -> tuple[int, float]:
         """Segment and fraction of the closest point among segments ``lo:hi``, vectorised."""
@@ -168,16 +156,91 @@ class PathFollower:
         s = self._s_list
         lo = max(bisect.bisect_left(s, hint - half) - 1, 0)  # bisect_left: numpy's searchsorted
         hi = min(bisect.bisect_left(s, hint + half) + 1, len(s) - 1)
-        closest = self._closest_scalar if hi - lo <= _SCALAR_SEGMENTS else self._closest_array
-        i, tj = closest(east, north, lo, hi)
-        along = s[i] + tj * (s[i + 1] - s[i])
+        return FollowerCommand(*self._command(east, north, lo, hi))
+
+    def bounded(self, east: float, north: float, hint: float, flown: float,
+                cross_track: float) -> tuple[float, float, float, float]:
+        """The command of ``self(east, north, hint, search_reach(flown, cross_track, max_curvature))``, bit for bit.
+
+        What :class:`~rosefly.guidance.laws.PathFollowerLaw` calls at every guidance tick: the reach
+        and the window written out in one routine (inside a flight, where JSBSim evicts the
+        interpreter's caches between ticks, every call, tuple and attribute look-up counts).
+
+        Parameters
+        ----------
+        east, north : float
+            Position, m.
+        hint : float
+            Arc length of the closest point found by the last call, m.
+        flown : float
+            Distance from the position of the last call, m (NaN: the whole window is searched).
+        cross_track : float
+            Signed distance from the path at the last call, m.
+
+        Returns
+        -------
+        tuple of float
+            ``(course, curvature, along, cross_track)`` as in :class:`FollowerCommand` (rad, rad/m,
+            m, m).
+        """
+        # search_reach, written out: the same operations in the same order
+        spread = self.max_curvature * (flown + abs(cross_track))
+        half = self._window
+        if spread < REACH_LIMIT:  # not NaN either
+            reach = flown / (1.0 - spread) + REACH_MARGIN
+            if reach < half:
+                half = reach
+        s = self._s_list
+        lo = bisect.bisect_left(s, hint - half) - 1
+        if lo < 0:
+            lo = 0
+        hi = bisect.bisect_left(s, hint + half) + 1
+        if hi >= len(s):
+            hi = len(s) - 1
+        return self._command(east, north, lo, hi)
+
+    def _command(self, east: float, north: float, lo: int, hi: int) -> tuple[float, float, float, float]:
+        """Course, curvature, along and cross-track (rad, rad/m, m, m) at the closest point among segments ``lo:hi``.
+
+        A small window is scanned one segment at a time, with the same operations in the same
+        order as :meth:`_closest_array` (the same bits; the clamped cases skip products whose value
+        is known: ``re - 0.0 * de`` is ``re`` up to the sign of a zero, which squaring drops, and
+        ``re - 1.0 * de`` is ``re - de``), a larger one with NumPy.
+        """
+        if hi - lo > _SCALAR_SEGMENTS:
+            j, tj = self._closest_array(east, north, lo, hi)
+        else:
+            segments = self._segments
+            best, j, tj = math.inf, lo, 0.0
+            for i in range(lo, hi):
+                ae, an, de, dn, l2 = segments[i]
+                re = east - ae
+                rn = north - an
+                t = (re * de + rn * dn) / l2
+                if t < 0.0:
+                    d2 = re * re + rn * rn
+                    if d2 < best:  # the first of equal distances, as argmin
+                        best, j, tj = d2, i, 0.0
+                elif t > 1.0:
+                    oe = re - de
+                    on = rn - dn
+                    d2 = oe * oe + on * on
+                    if d2 < best:
+                        best, j, tj = d2, i, 1.0
+                else:
+                    oe = re - t * de
+                    on = rn - t * dn
+                    d2 = oe * oe + on * on
+                    if d2 < best:
+                        best, j, tj = d2, i, t
+        ae, an, de, dn, _ = self._segments[j]
+        s = self._s_list
+        along = s[j] + tj * (s[j + 1] - s[j])
         c, k = self._course_list, self._curvature_list
-        path_course = c[i] + tj * (c[i + 1] - c[i])
-        curvature = k[i] + tj * (k[i + 1] - k[i])
+        path_course = c[j] + tj * (c[j + 1] - c[j])
+        curvature = k[j] + tj * (k[j + 1] - k[j])
         # signed cross-track: positive when the vehicle is right of the path direction
-        de, dn = self._seg_east[i], self._seg_north[i]
-        re, rn = east - self._east[i], north - self._north[i]
-        cross = (re - tj * de) * dn - (rn - tj * dn) * de
-        cross /= math.sqrt(de * de + dn * dn) or 1.0
-        correction = self._course_approach * (2.0 / math.pi) * math.atan(cross / self._approach_distance)
-        return FollowerCommand(wrap_angle(path_course - correction), curvature, along, cross)
+        cross = ((east - ae) - tj * de) * dn - ((north - an) - tj * dn) * de
+        cross /= self._seg_len_list[j]
+        course = path_course - self._gain * math.atan(cross / self._approach_distance)
+        return _PI - (_PI - course) % _TWO_PI, curvature, along, cross  # wrap_angle, written out

@@ -4,12 +4,17 @@ The turn-rate command it is flown with has its own tests (tests/test_course_cont
 """
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from rosefly import guidance as g
+from rosefly.guidance.laws import PathFollowerLaw
+from rosefly.guidance.path_follower import search_reach
 from rosefly.guidance.plan import polyline_plan
+from rosefly.sim.flight import plan_scenario
+from rosefly.sim.scenario import load_scenario
 
 pytestmark = pytest.mark.filterwarnings("error::rosefly.guidance.PlanningWarning")
 
@@ -126,3 +131,109 @@ def test_bad_follower_parameters():
     for bad in (0.0, math.pi / 2):
         with pytest.raises(ValueError, match="course_approach"):
             g.PathFollower(plan, course_approach=bad)
+
+
+# --- the law's bounded search (PathFollower.bounded) against the follower's own search ----------
+
+SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
+
+
+class _ReferenceLaw:
+    """The law written the plain way: :func:`search_reach` of the distance flown since the last call,
+    then :meth:`PathFollower.__call__` (what :meth:`PathFollower.bounded` writes out in one routine)."""
+
+    def __init__(self, follower):
+        self.follower, self.along, self.cross_track, self.last = follower, 0.0, 0.0, None
+
+    def __call__(self, east, north):
+        last = self.last
+        reach = None if last is None else search_reach(math.hypot(east - last[0], north - last[1]),
+                                                       self.cross_track, self.follower.max_curvature)
+        c = self.follower(east, north, self.along, reach)
+        self.last, self.along, self.cross_track = (east, north), c.along, c.cross_track
+        return c
+
+
+def _flown_like(plan, speed=52.0, rate=5.0, seed=0):
+    """Positions (m) at each guidance tick of a vehicle flying ``plan`` off its path, and which are near it.
+
+    Every ``speed / rate`` m of arc length, off the path by a slowly varying offset of up to 60 m
+    and a little noise; with a few jumps: ahead by 400 m and back by 200 m (windows too large to
+    scan one by one), 3 km off the path (no bound: the whole window), and three ticks in place
+    (nothing flown: the least window).
+    """
+    rng = np.random.default_rng(seed)
+    path, arc = np.asarray(plan.path), np.asarray(plan.arc_length)
+    normal = np.gradient(path, arc, axis=0)[:, ::-1] * (1.0, -1.0)  # to the right of the path
+    s_ticks = list(np.arange(0.0, plan.length, speed / rate))
+    offset = 60.0 * np.sin(np.asarray(s_ticks) / 700.0) + rng.normal(0.0, 2.0, len(s_ticks))
+    points, near = [], []
+    for k, (s, off) in enumerate(zip(s_ticks, offset)):
+        jump = {300: 400.0, 600: -200.0}.get(k, 0.0)
+        s = min(max(s + jump, 0.0), plan.length)
+        i = min(int(np.searchsorted(arc, s)), len(arc) - 1)
+        far = 3000.0 if k in (900, 901) else 0.0
+        p = plan.point_at(s) + (off + far) * normal[i]
+        for _ in range(3 if k == 450 else 1):
+            points.append((float(p[0]), float(p[1])))
+            near.append(far == 0.0)
+    return points, near
+
+
+def _hairpin():
+    """A U-turn whose legs are 120 m apart: the whole path's closest point is often on the other leg."""
+    a = np.linspace(0.0, math.pi, 60)
+    leg = np.linspace(0.0, 3000.0, 1200)
+    path = np.concatenate([np.stack([np.zeros_like(leg), leg], axis=1),
+                           np.stack([60.0 - 60.0 * np.cos(a[1:]), 3000.0 + 60.0 * np.sin(a[1:])], axis=1),
+                           np.stack([np.full_like(leg[1:], 120.0), leg[::-1][1:]], axis=1)])
+    return polyline_plan(path, (g.Radar(5e4, 0.0),), "hairpin")
+
+
+def _bits(*values):
+    return [float(v).hex() for v in values]
+
+
+@pytest.mark.parametrize("name", ["radar_exact_length", "radar_130_max_range", "hairpin"])
+def test_the_law_commands_what_the_follower_searched_with_the_reach_commands(name):
+    """Bit for bit along a flown-like sequence of positions: the same course, curvature, along and cross-track."""
+    if name == "hairpin":
+        plan, radius = _hairpin(), 100.0
+    else:
+        plan, radius = plan_scenario(load_scenario(SCENARIOS / f"{name}.toml"))[0], 300.0
+    law = g.build_law(plan, "feedback", turn_radius=radius)
+    assert isinstance(law, PathFollowerLaw)
+    reference = _ReferenceLaw(g.PathFollower(plan, approach_distance=law.follower._approach_distance))
+    whole = g.PathFollower(plan)  # the independent check: the closest point of the whole path, NumPy
+    s, segments = whole._s_list, len(plan.path) - 1
+    points, near = _flown_like(plan)
+    agree = 0
+    for k, ((e, n), close) in enumerate(zip(points, near)):
+        command = law(g.LawState(e, n, 0.2 * k, 0.0, 52.0))
+        expected = reference(e, n)
+        assert type(command) is g.CourseCommand
+        assert _bits(*command, law.along, law.cross_track) == _bits(*expected), f"tick {k}"
+        i, t = whole._closest_array(e, n, 0, segments)
+        if close and name != "hairpin":  # paths that do not come back near themselves: the same point
+            assert _bits(law.along) == _bits(s[i] + t * (s[i + 1] - s[i])), f"tick {k}"
+        agree += law.along == s[i] + t * (s[i + 1] - s[i])
+    if name == "hairpin":  # the window kept the law on its leg where the whole path's closest point was not
+        assert agree < len(points)
+
+
+def test_bounded_is_the_follower_with_the_reach_of_search_reach():
+    """Every branch: the scalar scan (clamped at either end or not), a window too large to scan one by
+    one, no bound (far from the path, NaN before a first call), the whole window."""
+    plan = _hairpin()
+    f = g.PathFollower(plan, approach_distance=150.0)
+    rng = np.random.default_rng(1)
+    cases = [(30.0, 1500.0, 1500.0, math.nan, 0.0), (30.0, 1500.0, 1500.0, 0.0, 0.0), (1e4, 0.0, 0.0, 10.0, 5e3),
+             (61.0, 3000.0, 3050.0, 12.0, 1.0), (0.0, 0.0, 0.0, 10.0, 0.0), (120.0, 0.0, plan.length, 10.0, 0.0)]
+    for _ in range(400):
+        s = rng.uniform(0.0, plan.length)
+        e, n = plan.point_at(s) + rng.normal(0.0, 40.0, 2)
+        cases.append((float(e), float(n), float(s + rng.normal(0.0, 5.0)), float(rng.choice([0.0, 10.4, 300.0])),
+                      float(rng.normal(0.0, 40.0))))
+    for e, n, hint, flown, cross in cases:
+        expected = f(e, n, hint, search_reach(flown, cross, f.max_curvature))
+        assert _bits(*f.bounded(e, n, hint, flown, cross)) == _bits(*expected), (e, n, hint, flown, cross)
