@@ -18,7 +18,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Protocol, runtime_checkable
+from typing import NamedTuple, Protocol, runtime_checkable
 
 from .closed_form import SingleThreatSolution
 from .heading_laws import CourseCommand, FeedbackHeadingLaw, OpenLoopHeadingLaw
@@ -39,9 +39,9 @@ MIN_APPROACH_DISTANCE = 100.0
 _new_command = tuple.__new__
 
 
-@dataclass(frozen=True, slots=True)
-class LawState:
-    """What a guidance law sees of the vehicle at one tick (SI).
+class LawState(NamedTuple):
+    """What a guidance law sees of the vehicle at one tick (SI; immutable: a named tuple, made at
+    every guidance tick, in less than half the time of a frozen dataclass).
 
     Attributes
     ----------

@@ -1,6 +1,5 @@
 """guidance.build_law: one interface for the heading laws, the path follower and laws registered later."""
 
-import dataclasses
 import math
 
 import numpy as np
@@ -43,7 +42,7 @@ def _fly(law, plan, speed=50.0, dt=0.2, max_turn_rate=math.radians(6.0)):
 def test_law_names_and_state():
     assert g.LAW_NAMES == ("feedback", "open-loop") and "feedback" in g.LAW_NAMES
     s = _state(1.0, 2.0, 3.0, 0.5, 50.0)
-    with pytest.raises(dataclasses.FrozenInstanceError):
+    with pytest.raises(AttributeError):  # immutable
         s.east = 5.0
 
 
