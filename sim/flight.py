@@ -7,7 +7,7 @@ law :func:`rosefly.guidance.build_law` chose for the plan: a heading law for a c
 path follower for a polyline, or a registered law), turn the course command into a turn-rate command
 limited to the aircraft's maximum turn rate, buffer the record with the commands; then the
 aircraft's inner loops, inside JSBSim, fly the commands for the FDM steps up to the next guidance
-tick (Python writes three commands and runs the steps, nothing more). Every 256 ticks (and at the
+tick (Python writes three commands and runs the steps, nothing more). Every 512 ticks (and at the
 end) the buffered records become one block: the aircraft states, made from them with NumPy
 (:func:`rosefly.aircraft.state.state_block`), go to the vehicle's meters as a
 :class:`~rosefly.sim.meters.SampleBlock` (:mod:`rosefly.sim.meters`: the exposure meter and the
@@ -58,9 +58,10 @@ VehicleReport = VehicleRecord
 """What one vehicle planned and what it realised: the :class:`rosefly.sim.logs.summary.VehicleRecord` that
 a run summary holds per vehicle (one type for the flight, the summary, the report and regression)."""
 
-# A block of samples integrated and logged at once (guidance ticks): 256 ticks, 51 s at 5 Hz
-# (the meters' and the log's per-block costs then weigh a few percent of a tick's).
-_LOG_BLOCK = 256
+# A block of samples integrated and logged at once (guidance ticks): 512 ticks, 102 s at 5 Hz (the
+# meters', states' and log's per-block costs then weigh little: 3 us a tick less than at 256, in CPU
+# time inside a flight; 1024 gained nothing more).
+_LOG_BLOCK = 512
 # A timeout this close below a whole number of FDM steps (in steps) counts as that number: a dt
 # written as a decimal (0.008333333333333333 for 1/120 s) must not move the timeout by a step.
 _STEP_ROUNDING = 1e-6
@@ -166,6 +167,7 @@ class _Vehicle:
         self.max_turn_rate = self.limits.max_turn_rate
         self.step = plane.step
         self.ground_flown = 0.0
+        self.half_length = 0.5 * plan.length  # m: a vehicle goes by its goal only after flying this much
         self.steps = 0  # FDM steps flown: time is steps * dt, exact, never a sum of dt
         self.time = 0.0
         # time-of-arrival control of a scheduled plan (sim.arrival_control): the airspeed command per tick
@@ -342,22 +344,26 @@ def _guide(v: _Vehicle, log: FlightLogWriter | None, dt: float, capture_radius: 
     record += (t, command.course, command.curvature, turn.turn_rate, turn.saturated)
     v.rows.append(record)
     ge, gn = v.goal
+    here = math.hypot(east - ge, north - gn)
     last = v.last_en
     if last is None:
-        v.miss = min(v.miss, math.hypot(east - ge, north - gn))
-    else:  # the closest approach on the chord flown since the last tick
+        v.miss = min(v.miss, here)
+    else:
         ae, an = last
         de, dn = east - ae, north - an
         d2 = de * de + dn * dn
-        f = 0.0 if d2 == 0.0 else min(max(((ge - ae) * de + (gn - an) * dn) / d2, 0.0), 1.0)
-        v.miss = min(v.miss, math.hypot(ae + f * de - ge, an + f * dn - gn))
-        v.ground_flown += math.sqrt(d2)
+        chord = math.sqrt(d2)
+        v.ground_flown += chord
+        # the closest approach on the chord flown since the last tick; no point of the chord is
+        # nearer than here - chord, so far from the goal (with a metre to spare) it is not looked for
+        if here - chord < v.miss + 1.0:
+            f = 0.0 if d2 == 0.0 else min(max(((ge - ae) * de + (gn - an) * dn) / d2, 0.0), 1.0)
+            v.miss = min(v.miss, math.hypot(ae + f * de - ge, an + f * dn - gn))
     v.last_en = (east, north)
     if v.status is None:
-        here = math.hypot(east - ge, north - gn)
         if v.miss <= capture_radius and here > v.miss:  # inside the capture radius and past the closest approach
             v.status = "arrived"
-        elif _went_by(v, here, capture_radius):
+        elif v.ground_flown >= v.half_length and _went_by(v, here, capture_radius):
             v.status = "missed"
         elif v.steps >= limit:
             v.status = "timeout"
@@ -374,7 +380,7 @@ def _went_by(v: _Vehicle, here: float, capture_radius: float) -> bool:
     on a path re-solved from a disturbed start, has not gone by the goal: it flies on (to its
     timeout at worst).
     """
-    return (v.ground_flown >= 0.5 * v.plan.length and v.miss < v.start_range - capture_radius
+    return (v.ground_flown >= v.half_length and v.miss < v.start_range - capture_radius
             and v.miss <= v.pass_range and here > v.miss + capture_radius)
 
 

@@ -1,6 +1,6 @@
 """Meters: plug-ins of the flight loop that measure each vehicle's flight, a block of ticks at a time.
 
-Every few guidance ticks (256, and at the end) the loop hands each meter of a vehicle a
+Every few guidance ticks (512, and at the end) the loop hands each meter of a vehicle a
 :class:`SampleBlock`: the ticks since the last block as arrays (the loop's time, the position, the
 aircraft states, the commands), in time order. The meter returns its log columns for those ticks,
 which the loop writes into the vehicle's state messages after its own fields. When the vehicle is
