@@ -34,33 +34,42 @@ def interleaved_rates(scenario_name: str, folder: Path, pairs: int = PAIRS) -> d
     """Bare and closed-loop step rates measured in alternation (machine load hits both alike).
 
     Rates in CPU time (``time.process_time``), which other tenants of a shared machine do not
-    inflate, and in wall time. Returns the best of each, the median of the per-pair CPU-time
+    inflate, and in wall time; each flight against the mean of the bare rates measured just before
+    and just after it. Returns the best of each, the median of the per-pair CPU-time
     ratios, the flight time (s) and the loop's CPU time per guidance tick beyond the bare steps (us).
     """
     scenario = load_scenario(SCENARIO_DIR / f"{scenario_name}.toml")
     bare, bare_wall, loop, loop_wall, ratios, extra, sim_time = [], [], [], [], [], [], 0.0
     unlogged_ratios, log_cost, call_saving = [], [], []
     per_tick = scenario.run.steps_per_guidance
-    for i in range(pairs):
+
+    def bare_now() -> float:
         bare.append(bare_rate(folder, repeats=1, clock=time.process_time))
+        return bare[-1]
+
+    for i in range(pairs):
         bare_wall.append(bare_rate(folder, repeats=1))
         # the flight with its log, and the same flight without one (what a campaign flies for the
-        # runs it keeps no log of), in alternating order: what the logging costs, pair by pair
-        flown = {}
+        # runs it keeps no log of), in alternating order: what the logging costs, pair by pair; each
+        # flight's reference is the bare rate measured just before and just after it (their mean),
+        # so that a machine whose speed drifts over the seconds of a pair slows both alike
+        flown, before = {}, bare_now()
         for logged in ((True, False) if i % 2 == 0 else (False, True)):
             start = time.process_time()
             result = fly(scenario, logs_dir=folder, log_name=f"bench-{scenario_name}-{i}.mcap", log=logged)
             if not result.ok:
                 raise RuntimeError(f"benchmark flight {scenario_name} did not arrive: {result.vehicles}")
-            flown[logged] = (result, time.process_time() - start)
-        (result, call), (quiet, quiet_call) = flown[True], flown[False]
+            after = bare_now()
+            flown[logged] = (result, time.process_time() - start, 0.5 * (before + after))
+            before = after
+        (result, call, reference), (quiet, quiet_call, quiet_reference) = flown[True], flown[False]
         sim_time = result.vehicles[0].flight_time
         loop.append(result.fdm_steps / result.loop_cpu_seconds)
         loop_wall.append(result.fdm_steps / result.loop_seconds)
-        ratios.append(loop[-1] / bare[-1])
-        extra.append(per_tick * (1.0 / loop[-1] - 1.0 / bare[-1]) * 1e6)
+        ratios.append(loop[-1] / reference)
+        extra.append(per_tick * (1.0 / loop[-1] - 1.0 / reference) * 1e6)
         unlogged = quiet.fdm_steps / quiet.loop_cpu_seconds
-        unlogged_ratios.append(unlogged / bare[-1])
+        unlogged_ratios.append(unlogged / quiet_reference)
         log_cost.append(per_tick * (1.0 / loop[-1] - 1.0 / unlogged) * 1e6)
         call_saving.append(1.0 - quiet_call / call)
     return {"bare": max(bare), "loop": max(loop), "bare_wall": max(bare_wall), "loop_wall": max(loop_wall),

@@ -193,7 +193,7 @@ def _state_fields(meters: Sequence[Sequence[Meter]]) -> tuple[str, ...]:
 
 def fly(scenario: Scenario, *, logs_dir: Path | str = "logs", log_name: str | None = None,
         should_stop: Callable[[], bool] | None = None, realisation: Realisation | None = None,
-        log: bool = True) -> FlightResult:
+        log: bool = True, plans: Sequence[guidance.Plan] | None = None) -> FlightResult:
     """Fly every vehicle of a scenario and log the flight.
 
     Parameters
@@ -214,6 +214,9 @@ def fly(scenario: Scenario, *, logs_dir: Path | str = "logs", log_name: str | No
     log : bool
         False flies without writing a log (the meters and the report are the same): a campaign's
         runs whose logs are not kept (:mod:`rosefly.sim.runs.campaign`); `make bench` measures the saving.
+    plans : sequence of guidance.Plan, optional
+        The vehicles' plans, one per vehicle in order, as :func:`plan_scenario` makes them (default:
+        planned here): a campaign plans its nominal scenario once and flies every run with them.
 
     Returns
     -------
@@ -226,7 +229,9 @@ def fly(scenario: Scenario, *, logs_dir: Path | str = "logs", log_name: str | No
     aircraft.AircraftError
         An unknown model or a trim failure (the log is closed, marked failed).
     """
-    plans = plan_scenario(scenario)
+    plans = plan_scenario(scenario) if plans is None else list(plans)
+    if len(plans) != len(scenario.vehicles):
+        raise ValueError(f"{len(plans)} plans given for the {len(scenario.vehicles)} vehicles of {scenario.name!r}")
     world = scenario if realisation is None else realisation.world(scenario)  # the true threats and wind
     meters = [build_meters(meter_context(world, i, plan)) for i, plan in enumerate(plans)]
     logs_dir = Path(logs_dir)

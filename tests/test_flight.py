@@ -392,3 +392,15 @@ def test_a_goal_mirrored_across_the_east_axis_is_flown_to_and_the_result_names_i
     assert v.flight_time > 0.9 * v.planned_length / scenario.vehicles[0].speed
     assert result.scenario_file == str(path) and result.log_path.parent == logs and result.log_path.exists()
     assert 0.0 < result.loop_cpu_seconds and 0.0 < result.loop_seconds
+
+
+def test_plans_given_are_flown_and_must_be_one_per_vehicle(tmp_path):
+    """A campaign plans once and passes the plans to every run: the flight is the one fly plans itself."""
+    scenario = load_scenario(SCENARIOS / "radar_asymmetric_ov10.toml")
+    plans = flight.plan_scenario(scenario)
+    own = fly(scenario, logs_dir=tmp_path / "own", log=False)
+    given = fly(scenario, logs_dir=tmp_path / "given", log=False, plans=plans)
+    assert [v.realised_planar for v in given.vehicles] == [v.realised_planar for v in own.vehicles]
+    assert given.vehicles[0].status == "arrived"
+    with pytest.raises(ValueError, match=r"^2 plans given for the 1 vehicles of 'radar_asymmetric_ov10'$"):
+        fly(scenario, logs_dir=tmp_path / "two", log=False, plans=plans * 2)

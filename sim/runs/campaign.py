@@ -40,7 +40,7 @@ import signal
 import tempfile
 import time
 import traceback
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from concurrent.futures import FIRST_COMPLETED, BrokenExecutor, Executor, Future, wait
 from dataclasses import dataclass
 from pathlib import Path
@@ -89,6 +89,15 @@ def _parsed(text: str, source: str) -> Scenario:
     return parse_scenario(text, source=source)
 
 
+@functools.lru_cache(maxsize=4)
+def _plans(text: str, source: str) -> tuple:
+    """The plans of the campaign's nominal scenario, made once per worker process (every run flies
+    them: the dispersions move the world, not the plan). A planning failure is every run's outcome."""
+    from ..flight import plan_scenario
+
+    return tuple(plan_scenario(_parsed(text, source)))
+
+
 def _failed_rows(scenario: Scenario, index: int, exc: BaseException, draws: dict[str, float]) -> list[dict[str, Any]]:
     cause = f"{type(exc).__name__}: {exc}"
     return [{"run": index, "vehicle": v.name, "status": f"failed: {cause}"[:500], "error": "".join(
@@ -96,7 +105,8 @@ def _failed_rows(scenario: Scenario, index: int, exc: BaseException, draws: dict
         **{f"draw.{k}": x for k, x in draws.items()}} for v in scenario.vehicles]
 
 
-def _fly_one(scenario: Scenario, index: int, seed: int, work: Path, logs_dir: Path | None) -> list[dict[str, Any]] | None:
+def _fly_one(scenario: Scenario, index: int, seed: int, work: Path, logs_dir: Path | None,
+             plans: Callable[[], tuple] | None = None) -> list[dict[str, Any]] | None:
     """The records of run ``index`` (None when it was interrupted); its log kept in ``logs_dir`` if given."""
     from ..dispersions import realise
     from ..flight import fly
@@ -107,7 +117,8 @@ def _fly_one(scenario: Scenario, index: int, seed: int, work: Path, logs_dir: Pa
         draws = realisation.draws
         out = logs_dir if logs_dir is not None else work  # JSBSim's files; the log only when kept
         result = fly(scenario, logs_dir=out, log_name=f"{scenario.name}-run{index:07d}.mcap",
-                     should_stop=interrupts.stop_requested, realisation=realisation, log=logs_dir is not None)
+                     should_stop=interrupts.stop_requested, realisation=realisation, log=logs_dir is not None,
+                     plans=None if plans is None else plans())
     except Exception as exc:  # noqa: BLE001 - any failure is this run's outcome; the campaign goes on
         return _failed_rows(scenario, index, exc, draws)
     if any(v.status == "interrupted" for v in result.vehicles):
@@ -158,7 +169,8 @@ def fly_runs(text: str, source: str, indices: Sequence[int], seed: int,
                 if interrupts.stop_requested():
                     stopped.append(index)
                     continue
-                got = _fly_one(scenario, index, seed, work, Path(logs_dir) if logs_dir else None)
+                got = _fly_one(scenario, index, seed, work, Path(logs_dir) if logs_dir else None,
+                               plans=lambda: _plans(text, source))
                 if got is None:
                     stopped.append(index)
                 else:
