@@ -49,6 +49,14 @@ _STATE_ENTRIES = (ECEF_X, ECEF_Y, ECEF_Z, VELOCITY_NORTH, VELOCITY_EAST, VELOCIT
                   WEIGHT_ON_WHEELS, LATITUDE, LONGITUDE, GEODETIC_HEIGHT)
 
 
+# How a failure message names the values of a raw state read (RAW_FIELDS, in order)
+_RAW_NAMES = ("ecef x", "ecef y", "ecef z", "v north", "v east", "v down", "time", "altitude", "altitude agl",
+              "heading", "bank", "pitch", "airspeed", "calibrated airspeed", "heading rate", "weight on wheels",
+              "latitude", "longitude", "height")
+if len(_RAW_NAMES) != len(RAW_FIELDS):  # pragma: no cover - a guard against the two drifting apart
+    raise ImportError(f"aircraft.aircraft names {len(_RAW_NAMES)} raw state values, RAW_FIELDS has {len(RAW_FIELDS)}")
+
+
 def _require_finite(**values: float) -> None:
     for name, value in values.items():
         if not isinstance(value, (int, float)) or not math.isfinite(value):
@@ -344,7 +352,7 @@ class Aircraft:
         (_, _, _, v_north, v_east, _, _, _, altitude_agl, _, _, _, _, calibrated_airspeed, _, weight_on_wheels,
          latitude, longitude, _) = raw
         if not math.isfinite(sum(raw)):  # any NaN or infinity poisons the sum (the values are far from overflow)
-            bad = [n.replace("_", " ") for n, v in zip(RAW_FIELDS, raw) if not math.isfinite(v)]
+            bad = [n for n, v in zip(_RAW_NAMES, raw) if not math.isfinite(v)]
             raw += (math.nan,) * 7
             return raw, f"the JSBSim state is not finite ({', '.join(bad)})"
         # JSBSim's own geodetic latitude, longitude and height of its WGS84 ECEF position (within

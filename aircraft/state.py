@@ -145,8 +145,9 @@ def state_block(records: np.ndarray, start_time: float = 0.0) -> StateBlock:
 
     The same conversions as :attr:`rosefly.aircraft.Aircraft.state` (tests check them against it):
     the true heading is carried into the plane by the projection's differential at each point
-    (its azimuths and transverse scale in the record), the position, course and ground speed are
-    the record's own (what the guidance law was given).
+    (its azimuths and transverse scale in the record; NumPy's trigonometry puts it within 4e-15
+    rad of the scalar one), the position, course and ground speed are the record's own (what the
+    guidance law was given), the other fields the same bits.
 
     Parameters
     ----------

@@ -24,7 +24,7 @@ _EXPORTS = {
     "Scenario": "scenario", "ScenarioError": "scenario", "load_scenario": "scenario", "parse_scenario": "scenario",
     "find_scenarios": "scenario", "plan_vehicle": "scenario",
     "fly": "flight", "plan_scenario": "flight", "FlightResult": "flight", "VehicleReport": "flight",
-    "Meter": "meters", "MeterContext": "meters", "Sample": "meters", "register_meter": "meters",
+    "Meter": "meters", "MeterContext": "meters", "Sample": "meters", "SampleBlock": "meters", "register_meter": "meters",
     "unregister_meter": "meters",
     "FlightLog": "logs.reader", "read_flight_log": "logs.reader", "FlightLogWriter": "logs.writer",
     "FlightLogError": "logs.schema",

@@ -70,6 +70,8 @@ _ROW_FIELDS = ("time", "east", "north", "up", "latitude", "longitude", "course",
                "course_rate_command", "heading", "bank", "pitch", "airspeed", "ground_speed", "vertical_speed")
 if LOOP_FIELDS != _ROW_FIELDS:  # pragma: no cover - a guard against the log schema drifting
     raise ImportError(f"sim.flight assembles log rows as {_ROW_FIELDS}, the log expects {LOOP_FIELDS}")
+# What _guide appends to a tick's record (RECORD_FIELDS), in this order, and _flush takes back
+_COMMAND_COLUMNS = ("time", "course_command", "curvature_command", "turn_rate_command", "saturated")
 # where _guide finds the projected position, course and ground speed, and the height, in a tick record
 _EAST, _UP = RECORD_FIELDS.index("east"), RECORD_FIELDS.index("height")
 if RECORD_FIELDS[_EAST:_EAST + 4] != ("east", "north", "course", "ground_speed"):  # pragma: no cover
@@ -148,8 +150,7 @@ class _Vehicle:
         self.limits: TurnLimits = plane.limits
         self.law = guidance.build_law(plan, scenario.run.guidance_law, turn_radius=self.limits.min_turn_radius)
         self.meters = tuple(meters)
-        # each tick's record (RECORD_FIELDS), then its time, course command, curvature command,
-        # turn-rate command and saturation (_COMMAND_COLUMNS)
+        # each tick's record (RECORD_FIELDS), then _guide's _COMMAND_COLUMNS
         self.rows: list[list[float]] = []
         self.fix = plane.fix  # bound once: called at every guidance tick
         self.status: str | None = None
@@ -328,7 +329,8 @@ def _loop(vehicles: list[_Vehicle], scenario: Scenario, log: FlightLogWriter | N
 
 
 def _guide(v: _Vehicle, log: FlightLogWriter | None, dt: float, capture_radius: float, limit: int) -> None:
-    """One guidance tick of one vehicle: state, law, command, meters, termination.
+    """One guidance tick of one vehicle: the state record, law, command, termination (the meters and the
+    log take the buffered ticks a block at a time, :func:`_flush`).
 
     ``dt`` is the FDM step (s) and ``limit`` the timeout in FDM steps (:func:`_timeout_steps`).
     """
@@ -346,7 +348,7 @@ def _guide(v: _Vehicle, log: FlightLogWriter | None, dt: float, capture_radius: 
     v.turn_rate = turn.turn_rate
     if v.speed_control is not None:  # time-of-arrival control: the airspeed to fly until the next tick
         v.speed = v.speed_control(Sample(t, east, north, record[_UP], v.plane.state_of(record, failed), command, turn))
-    record += (t, command.course, command.curvature, turn.turn_rate, turn.saturated)
+    record += (t, command.course, command.curvature, turn.turn_rate, turn.saturated)  # _COMMAND_COLUMNS
     v.rows.append(record)
     ge, gn = v.goal
     here = math.hypot(east - ge, north - gn)
@@ -368,7 +370,7 @@ def _guide(v: _Vehicle, log: FlightLogWriter | None, dt: float, capture_radius: 
     if v.status is None:
         if v.miss <= capture_radius and here > v.miss:  # inside the capture radius and past the closest approach
             v.status = "arrived"
-        elif v.ground_flown >= v.half_length and _went_by(v, here, capture_radius):
+        elif _went_by(v, here, capture_radius):
             v.status = "missed"
         elif v.steps >= limit:
             v.status = "timeout"
@@ -397,7 +399,8 @@ def _flush(v: _Vehicle, log: FlightLogWriter | None) -> None:
     v.rows.clear()
     n = len(rows)
     state = state_block(rows[:, :len(RECORD_FIELDS)], v.plane.start_time)
-    time, course_command, curvature_command, turn_rate_command, saturated = rows[:, len(RECORD_FIELDS):].T
+    commands = rows[:, len(RECORD_FIELDS):]
+    time, course_command, curvature_command, turn_rate_command, saturated = commands.T  # _COMMAND_COLUMNS
     block = SampleBlock(time=time, east=state.east, north=state.north, up=state.up, state=state,
                         course_command=course_command, curvature_command=curvature_command,
                         turn_rate_command=turn_rate_command, saturated=saturated > 0.5)

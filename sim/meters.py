@@ -99,6 +99,22 @@ class SampleBlock:
     turn_rate_command: np.ndarray | None = None
     saturated: np.ndarray | None = None
 
+    def __post_init__(self) -> None:
+        n = len(self.time)
+        arrays = {"east": self.east, "north": self.north, "up": self.up, "course_command": self.course_command,
+                  "curvature_command": self.curvature_command, "turn_rate_command": self.turn_rate_command,
+                  "saturated": self.saturated}
+        wrong = [f"{name} ({len(a)})" for name, a in arrays.items() if a is not None and len(a) != n]
+        if self.state is not None and len(self.state) != n:
+            wrong.append(f"state ({len(self.state)})")
+        if wrong:
+            raise ValueError(f"a sample block's arrays have one value per tick ({n} times); not {', '.join(wrong)}")
+        given = [a is not None for a in (self.course_command, self.curvature_command)]
+        turns = [a is not None for a in (self.turn_rate_command, self.saturated)]
+        if len(set(given)) > 1 or len(set(turns)) > 1:
+            raise ValueError("a sample block has both course and curvature commands or neither, and both turn-rate "
+                             "commands and saturation flags or neither")
+
     def __len__(self) -> int:
         return len(self.time)
 
@@ -232,9 +248,11 @@ class HoldsMeter:
         s = block.state
         if s is None:
             raise ValueError("the holds meter needs the aircraft states of the samples")
-        if len(block):
-            self.max_altitude_error = max(self.max_altitude_error, float(np.max(np.abs(s.altitude - self._altitude))))
-            self.max_airspeed_error = max(self.max_airspeed_error, float(np.max(np.abs(s.airspeed - self._airspeed))))
+        # a NaN deviation is passed over, as max() passed over it sample by sample
+        altitude = np.abs(s.altitude - self._altitude)
+        airspeed = np.abs(s.airspeed - self._airspeed)
+        self.max_altitude_error = float(np.fmax.reduce(altitude, initial=self.max_altitude_error))
+        self.max_airspeed_error = float(np.fmax.reduce(airspeed, initial=self.max_airspeed_error))
         return {}
 
     def report(self) -> dict[str, float]:

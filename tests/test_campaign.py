@@ -583,3 +583,21 @@ def test_a_campaign_runs_on_a_scheduler_and_worker_started_with_the_dask_command
                     process.wait(timeout=30)
                 except subprocess.TimeoutExpired:
                     os.killpg(process.pid, signal.SIGKILL)
+
+
+def test_the_plans_made_once_per_worker_register_a_missions_meter_again_when_it_was_removed():
+    """A campaign plans its scenario once per process; planning a classification mission registers its
+    look meter, so the cached plans are made again (registering it again) once the meter was removed."""
+    from rosefly.sim import classification
+    from rosefly.sim.meters import meter_factories, unregister_meter
+    from rosefly.sim.runs.campaign import _plans
+
+    path = REPO / "scenarios" / "classify_two_looks.toml"
+    text = path.read_text(encoding="utf-8")
+    first = _plans(text, str(path))
+    assert classification.look_meter in meter_factories()
+    assert _plans(text, str(path)) is first  # planned once
+    unregister_meter(classification.look_meter)
+    again = _plans(text, str(path))
+    assert classification.look_meter in meter_factories() and again is not first
+    assert [p.cost for p in again] == [p.cost for p in first]

@@ -139,8 +139,9 @@ def test_every_field_reads_back_with_the_mcap_library(tmp_path, plans):
     (threats,) = by_topic["/threats"]
     assert [(t.kind, t.east, t.north, t.up, t.power, t.exponent) for t in threats.threats] == [
         ("radar", 0.0, 0.0, 120.0, 1.5, 4), ("passive", -3000.0, 8000.0, 0.0, 2.0, 2)]
-    # the summary counts what is there: 3 messages per step and vehicle, 2 plans and the threats
-    assert summary.statistics.message_count == 2 * (steps + 2 * shown) + 3  # two vehicles, and the threats and plans
+    # the summary counts what is there: per vehicle a state per step and two display messages per
+    # shown state, and the 2 plans and the threats
+    assert summary.statistics.message_count == 2 * (steps + 2 * shown) + 3
     assert sorted(c.topic for c in summary.channels.values()) == sorted(by_topic)
 
 

@@ -3,6 +3,7 @@
 The turn-rate command it is flown with has its own tests (tests/test_course_control.py).
 """
 
+import bisect
 import math
 from pathlib import Path
 
@@ -11,6 +12,7 @@ import pytest
 
 from rosefly import guidance as g
 from rosefly.guidance.laws import PathFollowerLaw
+from rosefly.guidance.frame import wrap_angle
 from rosefly.guidance.path_follower import search_reach
 from rosefly.guidance.plan import polyline_plan
 from rosefly.sim.flight import plan_scenario
@@ -138,9 +140,44 @@ def test_bad_follower_parameters():
 SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
 
 
+def _reference_command(f, east, north, hint, reach):
+    """PathFollower.__call__ as it was written before ``bounded`` and ``_command`` (d45aa0c), kept
+    here as the reference: its window, its one-segment-at-a-time scan (or the NumPy scan), its tail.
+    Returns (course, curvature, along, cross_track)."""
+    half = f._window if reach is None else min(reach, f._window)
+    s = f._s_list
+    lo = max(bisect.bisect_left(s, hint - half) - 1, 0)
+    hi = min(bisect.bisect_left(s, hint + half) + 1, len(s) - 1)
+    pe, pn = f._path[:, 0].tolist(), f._path[:, 1].tolist()
+    se, sn, l2 = f._seg[:, 0].tolist(), f._seg[:, 1].tolist(), f._seg_len2.tolist()
+    if hi - lo <= 64:
+        best, i, tj = math.inf, lo, 0.0
+        for j in range(lo, hi):
+            re, rn = east - pe[j], north - pn[j]
+            de, dn = se[j], sn[j]
+            t = (re * de + rn * dn) / l2[j]
+            t = 0.0 if t < 0.0 else 1.0 if t > 1.0 else t
+            oe, on = re - t * de, rn - t * dn
+            d2 = oe * oe + on * on
+            if d2 < best:
+                best, i, tj = d2, j, t
+    else:
+        i, tj = f._closest_array(east, north, lo, hi)
+    along = s[i] + tj * (s[i + 1] - s[i])
+    c, k = f._course.tolist(), f._curvature.tolist()
+    path_course = c[i] + tj * (c[i + 1] - c[i])
+    curvature = k[i] + tj * (k[i + 1] - k[i])
+    de, dn = se[i], sn[i]
+    re, rn = east - pe[i], north - pn[i]
+    cross = (re - tj * de) * dn - (rn - tj * dn) * de
+    cross /= math.sqrt(de * de + dn * dn) or 1.0
+    correction = f._course_approach * (2.0 / math.pi) * math.atan(cross / f._approach_distance)
+    return wrap_angle(path_course - correction), curvature, along, cross
+
+
 class _ReferenceLaw:
-    """The law written the plain way: :func:`search_reach` of the distance flown since the last call,
-    then :meth:`PathFollower.__call__` (what :meth:`PathFollower.bounded` writes out in one routine)."""
+    """The law as it was written before (d45aa0c): :func:`search_reach` of the distance flown since
+    the last call, then :func:`_reference_command`."""
 
     def __init__(self, follower):
         self.follower, self.along, self.cross_track, self.last = follower, 0.0, 0.0, None
@@ -149,8 +186,8 @@ class _ReferenceLaw:
         last = self.last
         reach = None if last is None else search_reach(math.hypot(east - last[0], north - last[1]),
                                                        self.cross_track, self.follower.max_curvature)
-        c = self.follower(east, north, self.along, reach)
-        self.last, self.along, self.cross_track = (east, north), c.along, c.cross_track
+        c = _reference_command(self.follower, east, north, self.along, reach)
+        self.last, self.along, self.cross_track = (east, north), c[2], c[3]
         return c
 
 
@@ -235,5 +272,7 @@ def test_bounded_is_the_follower_with_the_reach_of_search_reach():
         cases.append((float(e), float(n), float(s + rng.normal(0.0, 5.0)), float(rng.choice([0.0, 10.4, 300.0])),
                       float(rng.normal(0.0, 40.0))))
     for e, n, hint, flown, cross in cases:
-        expected = f(e, n, hint, search_reach(flown, cross, f.max_curvature))
+        reach = search_reach(flown, cross, f.max_curvature)
+        expected = _reference_command(f, e, n, hint, reach)
         assert _bits(*f.bounded(e, n, hint, flown, cross)) == _bits(*expected), (e, n, hint, flown, cross)
+        assert _bits(*f(e, n, hint, reach)) == _bits(*expected), (e, n, hint, reach)

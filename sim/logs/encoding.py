@@ -1,7 +1,7 @@
 """Protobuf encoding of a block of guidance ticks at once: the log's per-tick messages.
 
-A flight logs three messages per vehicle and tick (:mod:`.schema`): its ``rosefly.VehicleState``,
-a ``foxglove.LocationFix`` and a ``foxglove.FrameTransform``. Building them one at a time as
+A flight logs a ``rosefly.VehicleState`` per vehicle and tick, and a ``foxglove.LocationFix`` and a
+``foxglove.FrameTransform`` for some of them (:mod:`.schema`). Building them one at a time as
 protobuf objects took about 10 us per tick, most of a guidance tick's cost; here a block of ticks
 is encoded with NumPy: every double field is a one- or two-byte tag and eight little-endian
 bytes at a fixed place in a fixed-size record, so the records of a whole block are one array
