@@ -16,8 +16,8 @@ this one run:
 * the same campaign on a Dask LocalCluster of one worker per core, and the scheduler's overhead:
   its tasks times the round trip of a no-op task, as a share of the campaign (target < 1 %);
 * the single worker's RSS after its first chunk and at the end (target: growth < 50 MB over 1000 runs);
-* per-flight overhead in one process: set-up (scenario, planning, loading, trim, log closing) and
-  the campaign's own work per run (drawing, records), CPU time.
+* per-flight overhead in one process: set-up (loading, trim, log closing; the plan is made once per
+  campaign, as the campaign does) and the campaign's own work per run (drawing, records), CPU time.
 
 ``ROSEFLY_BENCH_CAMPAIGN_RUNS`` (default 1000) sets the number of runs.
 """
@@ -166,25 +166,30 @@ def _steps(folder: Path) -> int:
 def _overhead(path: Path, folder: Path, k: int = 20) -> dict[str, float]:
     """Per-flight set-up CPU (the fly call less its loop) and the campaign's own CPU per run."""
     from rosefly.sim.dispersions import realise
-    from rosefly.sim.flight import fly
+    from rosefly.sim.flight import fly, plan_scenario
     from rosefly.sim.runs.campaign import campaign_scenario, fly_runs
 
     scenario = campaign_scenario(path)
-    setup, direct, campaign = [], [], []
+    plans = plan_scenario(scenario)  # once, as a campaign's worker does
+    setup, direct, campaign, draw, flies = [], [], [], [], []
     for _ in range(3):  # interleaved: a busy machine slows both alike; the least of each
         calls = 0.0
         for i in range(k):
             start = time.process_time()
             r = realise(scenario, scenario.dispersions, i)
-            result = fly(scenario, logs_dir=folder, log_name=f"o{i}.mcap", realisation=r)
-            call = time.process_time() - start
-            calls += call
-            setup.append(call - result.loop_cpu_seconds)
+            drawn = time.process_time()
+            result = fly(scenario, logs_dir=folder, log_name=f"o{i}.mcap", realisation=r, log=False, plans=plans)
+            end = time.process_time()
+            calls += end - start
+            draw.append(drawn - start)
+            flies.append(end - drawn)
+            setup.append(end - drawn - result.loop_cpu_seconds)
         direct.append(calls / k)
         start = time.process_time()
         fly_runs(scenario.text, str(path), list(range(k)), scenario.dispersions.seed)
         campaign.append((time.process_time() - start) / k)
-    return {"setup": min(setup), "call": min(direct), "campaign": min(campaign) - min(direct)}
+    return {"setup": min(setup), "call": statistics.median(flies), "draw": statistics.median(draw),
+            "campaign": min(campaign) - min(direct)}
 
 
 def main() -> None:
@@ -246,8 +251,8 @@ def main() -> None:
     print(f"  1 worker {t1:.1f} s, 2 workers {t2:.1f} s: parallel efficiency {t1 / (2 * t2):.3f} (target >= 0.9); "
           f"a CPU burn on 2 processes, just before: {burn / 2:.3f}")
     print(f"  per flight, one process, CPU: fly() {over['call'] * 1e3:.1f} ms of which set-up {over['setup'] * 1e3:.1f}"
-          f" ms (scenario, plan, JSBSim load, trim, log close); campaign drawing and records "
-          f"{over['campaign'] * 1e3:.2f} ms")
+          f" ms (JSBSim load, trim; the plan made once); drawing the run's world {over['draw'] * 1e3:.2f} ms; "
+          f"the campaign's own records and task {over['campaign'] * 1e3:.2f} ms")
     if len(rss) >= 3:
         first = rss[min(len(rss) - 1, max(1, len(rss) // 20))][1]  # after the first ~5 % (imports, caches)
         print(f"  one worker's RSS over its {RUNS} runs: {first / 2**20:.1f} MB after warm-up, {rss[-1][1] / 2**20:.1f}"
