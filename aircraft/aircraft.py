@@ -309,11 +309,13 @@ class Aircraft:
         if not self._initialised:
             self._executive()  # a closed aircraft says so
             raise RuntimeError(f"Aircraft {self.model} is not initialised: call initialise() first")
-        if not (math.isfinite(turn_rate) and math.isfinite(altitude) and math.isfinite(airspeed)):
+        # one check for the three (a NaN or infinity makes the sum so; commands are far from overflow)
+        if not math.isfinite(turn_rate + altitude + airspeed):
             raise ValueError(f"commands must be finite, got turn_rate={turn_rate!r}, altitude={altitude!r}, "
                              f"airspeed={airspeed!r}")
-        if not isinstance(steps, int) or steps < 1:
-            raise ValueError(f"steps must be an int >= 1, got {steps!r}")
+        if type(steps) is not int or steps < 1:
+            if not (isinstance(steps, int) and steps >= 1):  # an int subclass is an int
+                raise ValueError(f"steps must be an int >= 1, got {steps!r}")
         self._airspeed = airspeed
         self._holds.command(turn_rate, altitude, airspeed)
         run = self._run

@@ -230,6 +230,7 @@ class Holds:
         self._turn_rate = properties.node(TURN_RATE_COMMAND).set_double_value
         self._altitude = properties.node(ALTITUDE_COMMAND).set_double_value
         self._airspeed = properties.node(AIRSPEED_COMMAND).set_double_value
+        self._commanded = (math.nan, math.nan)  # the altitude and airspeed last written, m and m/s
         self.stop()
 
     def stop(self) -> None:
@@ -271,6 +272,7 @@ class Holds:
                              (TURN_INTEGRAL, 0.0), (BANK_INTEGRAL, 0.0), (CLIMB_INTEGRAL, 0.0), (SPEED_INTEGRAL, 0.0),
                              (BANK_REFERENCE, p.get(ROLL))):
             p.set(entry, value)
+        self._commanded = (math.nan, math.nan)  # a restart writes every command
         self.command(0.0, altitude, airspeed)
         self._on(1.0)
 
@@ -287,5 +289,8 @@ class Holds:
             True airspeed, m/s.
         """
         self._turn_rate(turn_rate)
-        self._altitude(altitude)
-        self._airspeed(airspeed)
+        if altitude != self._commanded[0]:  # the altitude and airspeed commands rarely change: not written again
+            self._altitude(altitude)
+        if airspeed != self._commanded[1]:
+            self._airspeed(airspeed)
+        self._commanded = (altitude, airspeed)
