@@ -57,8 +57,9 @@ _VehicleChannels = tuple  # (log methods, encoders, [last time ns, its display p
 DISPLAY_PERIOD = 1.0
 """Time between a vehicle's location fixes and frame transforms, s (the first state of every second,
 and the last state): what Foxglove's map and 3D panels draw (the 3D panel interpolates transforms
-between them), while every state is in the state messages. A display message per tick cost 3.4 us
-of a guidance tick's CPU (two SDK calls and their encoding, inside a flight)."""
+between them), while every state is in the state messages. Display messages at every tick cost a
+5 Hz flight 2-9 us of CPU a tick more (two SDK calls and their encoding; passive_90, 9 interleaved
+pairs: 2.3 us between the medians, 9.3 us the median of the pairs' differences)."""
 DISPLAY_PERIOD_NS = round(DISPLAY_PERIOD * NS_PER_S)
 
 
