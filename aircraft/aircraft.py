@@ -204,6 +204,13 @@ class Aircraft:
         for angle_or_rate in (IC_ANGLE_OF_ATTACK, IC_SIDESLIP, IC_BANK, IC_ROLL_RATE, IC_PITCH_RATE, IC_YAW_RATE):
             props.set(angle_or_rate, 0.0)  # nothing left over from an earlier start
         props.set(IC_HEADING, true_heading % (2.0 * math.pi))
+        # JSBSim sets the airspeed along the direction of the initial velocity it has: after an
+        # earlier start (its wind, its track) that was a sideslip or another heading, so restarts
+        # trimmed with a climb rate growing at each one, or failed. The velocity is first laid
+        # along the nose, level (as a fresh executive's is), then given its airspeed.
+        props.set(IC_VELOCITY_NORTH, airspeed * math.cos(true_heading))
+        props.set(IC_VELOCITY_EAST, airspeed * math.sin(true_heading))
+        props.set(IC_VELOCITY_DOWN, 0.0)
         props.set(IC_TRUE_AIRSPEED, airspeed)
         props.set(IC_FLIGHT_PATH_ANGLE, 0.0)
         if self.spec.retract_gear:

@@ -495,3 +495,27 @@ def test_stall_is_reported_as_failure(tmp_path) -> None:
 def test_supported_models_are_bundled() -> None:
     assert set(SUPPORTED_MODELS) <= set(available_models())
     assert jsbsim.__version__ >= "1.3.3"
+
+
+def test_a_restart_in_wind_is_the_start_of_a_fresh_aircraft(tmp_path) -> None:
+    """initialise() may be called again: after a flight on another heading in another wind, the
+    restart trims level and flies as a fresh executive started there (JSBSim keeps the direction of
+    its initial velocity when given an airspeed: restarts used to trim with a climb rate that grew
+    at each one, -0.02, -0.08, ... m/s in a 2.2 m/s wind, then failed)."""
+    start = dict(east=3000.0, north=0.0, altitude=1500.0, airspeed=52.0, heading=0.3, wind_east=2.0, wind_north=1.0)
+    with Aircraft("c172x", *ORIGIN, tmp_path) as fresh, Aircraft("c172x", *ORIGIN, tmp_path) as again:
+        first = fresh.initialise(**start)
+        again.initialise(-2000.0, 500.0, 1200.0, 48.0, -1.0, wind_east=-4.0, wind_north=3.0)
+        fly(again, 10.0, math.radians(3.0), 1200.0, 48.0)
+        for _ in range(6):  # each restart as level as the first
+            restarted = again.initialise(**start)
+            # JSBSim's trim tolerance: observed 5.3e-6 m/s, as a fresh start's (the bug: 0.02 and growing)
+            assert abs(restarted.vertical_speed) < 1e-4 and abs(first.vertical_speed) < 1e-4
+        # observed: heading to 7e-16 rad, course to 5e-9 rad, ground speed to 8e-9 m/s, pitch to 2e-6
+        # rad (the engine's and the controls' own states are not reset by JSBSim)
+        assert restarted.heading == pytest.approx(first.heading, abs=1e-12)
+        assert restarted.course == pytest.approx(first.course, abs=1e-7)
+        assert restarted.ground_speed == pytest.approx(first.ground_speed, abs=1e-6)
+        assert restarted.pitch == pytest.approx(first.pitch, abs=1e-4)
+        a, b = fly(fresh, 20.0, 0.03, 1500.0, 52.0)[-1], fly(again, 20.0, 0.03, 1500.0, 52.0)[-1]
+        assert math.dist((a.east, a.north, a.up), (b.east, b.north, b.up)) < 0.01  # observed 2e-4 m after 20 s
