@@ -43,7 +43,8 @@ __all__ = ["Sample", "SampleBlock", "MeterContext", "Meter", "MeterFactory", "Nu
 
 
 class Sample(NamedTuple):
-    """What a meter sees of a vehicle at one guidance tick.
+    """A vehicle at one guidance tick: one tick of a :class:`SampleBlock` (:meth:`SampleBlock.samples`,
+    for a meter that steps through its ticks), and what the time-of-arrival control is given.
 
     Attributes
     ----------
