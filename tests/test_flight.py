@@ -133,7 +133,7 @@ def test_a_meter_column_the_log_would_refuse_fails_the_flight_without_a_log_too(
     class BadColumn(NullMeter):
         columns = ("Bad-Name",)
 
-        def drain(self):
+        def measure(self, block):
             return {"Bad-Name": 0.0}
 
     factory = register_meter(lambda context: BadColumn())
