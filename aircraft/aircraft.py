@@ -147,7 +147,10 @@ class Aircraft:
                    max_bank: float = DEFAULT_MAX_BANK) -> AircraftState:
         """Place the aircraft, start its engines and trim it in straight and level flight.
 
-        May be called again to restart the flight (the model stays loaded).
+        May be called again to restart the flight (the model stays loaded). A restart trims as a
+        fresh aircraft does, but JSBSim keeps the fuel burned and the engine's own state: after a
+        short flight it flies within 1e-3 m of a fresh start over 20 s, after two minutes of turns
+        within about 0.6 m, its pitch within 3e-4 rad.
 
         Parameters
         ----------

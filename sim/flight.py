@@ -231,6 +231,7 @@ def fly(scenario: Scenario, *, logs_dir: Path | str = "logs", log_name: str | No
         An unknown model or a trim failure (the log is closed, marked failed).
     """
     plans = plan_scenario(scenario) if plans is None else list(plans)
+    _register_mission_plug_ins(scenario)  # with plans given, planning has not done it
     if len(plans) != len(scenario.vehicles):
         raise ValueError(f"{len(plans)} plans given for the {len(scenario.vehicles)} vehicles of {scenario.name!r}")
     world = scenario if realisation is None else realisation.world(scenario)  # the true threats and wind
@@ -286,6 +287,19 @@ def fly(scenario: Scenario, *, logs_dir: Path | str = "logs", log_name: str | No
     return FlightResult(scenario=scenario.name, scenario_file=str(scenario.path) if scenario.path else None,
                         log_path=log_path, vehicles=reports, loop_seconds=loop_seconds,
                         loop_cpu_seconds=loop_cpu_seconds, fdm_steps=fdm_steps)
+
+
+def _register_mission_plug_ins(scenario: Scenario) -> None:
+    """Register the meters and law a mission's flight needs (once per process; later calls do nothing):
+    the look meter and the mission's law for a classification mission, the arrival meter for a rendezvous."""
+    if scenario.classification is not None:
+        from .classification import register_look_meter
+
+        register_look_meter()
+    if scenario.rendezvous is not None:
+        from .arrival_meter import ensure_registered
+
+        ensure_registered()
 
 
 def _timeout_steps(timeout: float, dt: float) -> int:

@@ -585,19 +585,25 @@ def test_a_campaign_runs_on_a_scheduler_and_worker_started_with_the_dask_command
                     os.killpg(process.pid, signal.SIGKILL)
 
 
-def test_the_plans_made_once_per_worker_register_a_missions_meter_again_when_it_was_removed():
-    """A campaign plans its scenario once per process; planning a classification mission registers its
-    look meter, so the cached plans are made again (registering it again) once the meter was removed."""
+def test_a_run_flown_with_plans_made_earlier_has_its_missions_meter_and_law(tmp_path):
+    """A campaign plans its scenario once per process; planning a classification mission registers
+    its look meter and law, so a later run that only reuses the plans (after a caller removed them)
+    must register them itself: the same records as the first run."""
+    from rosefly import guidance
     from rosefly.sim import classification
     from rosefly.sim.meters import meter_factories, unregister_meter
     from rosefly.sim.runs.campaign import _plans
 
-    path = REPO / "scenarios" / "classify_two_looks.toml"
-    text = path.read_text(encoding="utf-8")
-    first = _plans(text, str(path))
+    text = (REPO / "scenarios" / "classify_two_looks.toml").read_text(encoding="utf-8") + (
+        "\n[dispersions]\nruns = 2\nseed = 3\n[[dispersions.vary]]\nquantity = \"wind.speed\"\n"
+        "distribution = \"uniform\"\nlow = 0.0\nhigh = 2.0\n")
+    source = str(tmp_path / "classify.toml")
+    first, _ = fly_runs(text, source, [0], 3)
+    assert _plans(text, source) is _plans(text, source)  # planned once
+    guidance.unregister_law("feedback")  # the mission's law (the built-in feedback law is not registered)
+    again, _ = fly_runs(text, source, [0], 3)
+    unregister_meter(classification.look_meter)  # and the look meter: registered again by the next run
+    assert classification.look_meter not in meter_factories()
+    fly_runs(text, source, [1], 3)
     assert classification.look_meter in meter_factories()
-    assert _plans(text, str(path)) is first  # planned once
-    unregister_meter(classification.look_meter)
-    again = _plans(text, str(path))
-    assert classification.look_meter in meter_factories() and again is not first
-    assert [p.cost for p in again] == [p.cost for p in first]
+    assert again == first  # the mission's law flew it (the built-in follower flies another track)

@@ -89,29 +89,21 @@ def _parsed(text: str, source: str) -> Scenario:
     return parse_scenario(text, source=source)
 
 
-_PLANNED: dict[tuple[str, str], tuple[tuple, frozenset]] = {}  # (text, source) -> plans, meters registered then
-
-
 def _plans(text: str, source: str) -> tuple:
     """The plans of the campaign's nominal scenario, made once per worker process (every run flies
-    them: the dispersions move the world, not the plan). A planning failure is every run's outcome.
+    them: the dispersions move the world, not the plan). A planning failure is every run's outcome."""
+    from rosefly.guidance.planners import AUTO, planner, planner_names
 
-    Planning a mission registers its meters and law (:mod:`rosefly.sim.classification`,
-    :mod:`rosefly.sim.arrival_meter`): when a meter registered then is no longer (a caller removed
-    it), the scenario is planned again, which registers it again.
-    """
+    return _plans_with(text, source, tuple(planner(name) for name in planner_names() if name != AUTO))
+
+
+@functools.lru_cache(maxsize=4)
+def _plans_with(text: str, source: str, planners: tuple) -> tuple:
+    """:func:`_plans` for the planners registered now (``planners``: their entries, part of the cache's key,
+    so that a planner registered again under a name plans again)."""
     from ..flight import plan_scenario
-    from ..meters import meter_factories
 
-    key = (text, source)
-    known = _PLANNED.get(key)
-    if known is not None and known[1] <= set(meter_factories()):
-        return known[0]
-    plans = tuple(plan_scenario(_parsed(text, source)))
-    if len(_PLANNED) >= 4:  # a worker flies the tasks of a campaign or two: the oldest goes
-        _PLANNED.pop(next(iter(_PLANNED)))
-    _PLANNED[key] = (plans, frozenset(meter_factories()))
-    return plans
+    return tuple(plan_scenario(_parsed(text, source)))
 
 
 def _failed_rows(scenario: Scenario, index: int, exc: BaseException, draws: dict[str, float]) -> list[dict[str, Any]]:
