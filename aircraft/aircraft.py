@@ -323,9 +323,8 @@ class Aircraft:
         if not math.isfinite(turn_rate + altitude + airspeed):
             raise ValueError(f"commands must be finite, got turn_rate={turn_rate!r}, altitude={altitude!r}, "
                              f"airspeed={airspeed!r}")
-        if type(steps) is not int or steps < 1:
-            if not (isinstance(steps, int) and steps >= 1):  # an int subclass is an int
-                raise ValueError(f"steps must be an int >= 1, got {steps!r}")
+        if not isinstance(steps, int) or steps < 1:
+            raise ValueError(f"steps must be an int >= 1, got {steps!r}")
         self._airspeed = airspeed
         self._holds.command(turn_rate, altitude, airspeed)
         run = self._run
@@ -401,12 +400,8 @@ class Aircraft:
                                  heading=wrap_angle(heading), bank=bank, pitch=pitch, airspeed=airspeed,
                                  calibrated_airspeed=calibrated_airspeed, ground_speed=nan,
                                  vertical_speed=-v_down, turn_rate=heading_rate, failed=failed)
-        # frame.to_grid of the heading's direction
-        su, cu = math.sin(azimuth_here), math.cos(azimuth_here)
-        so, co = math.sin(azimuth_out), math.cos(azimuth_out)
-        sh, ch = math.sin(heading), math.cos(heading)
-        along, across = sh * su + ch * cu, (sh * cu - ch * su) * scale
-        heading = math.atan2(along * so + across * co, along * co - across * so)
+        heading = math.atan2(*self.frame.to_grid(math.sin(heading), math.cos(heading), azimuth_out, azimuth_here,
+                                                 scale))  # the heading's direction in the plane
         # positional, in field order (the fastest way to make the tuple)
         return AircraftState(sim_time - self._start_time, east, north, height, altitude, altitude_agl,
                              math.degrees(latitude), math.degrees(longitude), course, wrap_angle(heading), bank,
