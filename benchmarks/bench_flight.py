@@ -16,6 +16,7 @@ import time
 from pathlib import Path
 
 from benchmarks.bench_aircraft import bare_rate
+from benchmarks.timing import median_interval
 from rosefly.sim.flight import fly
 from rosefly.sim.runs.batch import run_batch
 from rosefly.sim.scenario import load_scenario
@@ -27,7 +28,7 @@ SCENARIO_DIR = Path(__file__).resolve().parent.parent / "scenarios"
 # (the length-constrained optimum, 6941 segments, 331 s)
 PLANS = {"closed form": "passive_90", "polyline": "radar_exact_length"}
 TARGET_RATIO = 0.9
-PAIRS = 9
+PAIRS = 15  # enough for a distribution-free 95 % interval of the median ratio (benchmarks.timing)
 
 
 def interleaved_rates(scenario_name: str, folder: Path, pairs: int = PAIRS) -> dict[str, float]:
@@ -91,8 +92,11 @@ def main(pairs: int = PAIRS, batch: bool = True) -> None:
             print(f"    bare fdm.run(), best        {m['bare']:10.0f} steps/s  ({m['bare_wall']:.0f})")
             print(f"    closed loop, best           {m['loop']:10.0f} steps/s  ({m['loop_wall']:.0f}; "
                   f"{m['loop'] / 120.0:.0f} x real time)")
-            print(f"    ratio closed loop / bare: median of pairs {m['median_ratio']:.3f} "
-                  f"(pairs {min(m['ratios']):.3f}-{max(m['ratios']):.3f}), of the bests {m['loop'] / m['bare']:.3f}"
+            interval = median_interval(m["ratios"])
+            trust = "too few pairs for a 95 % interval" if interval is None else (
+                f"{100 * interval[2]:.1f} % interval of the median {interval[0]:.3f}-{interval[1]:.3f}")
+            print(f"    ratio closed loop / bare: median of pairs {m['median_ratio']:.3f} ({trust}; "
+                  f"pairs {min(m['ratios']):.3f}-{max(m['ratios']):.3f}), of the bests {m['loop'] / m['bare']:.3f}"
                   f"   target >= {TARGET_RATIO}")
             print(f"    the loop's own CPU time per guidance tick (median) {m['extra_us']:.1f} us")
             print(f"    the same flight without a log: ratio {m['unlogged_ratio']:.3f}; the log costs "
