@@ -64,6 +64,6 @@ mutate: $(MUTATE_STAMP)
 	rm -rf $(MUTATE_DIR)
 	mkdir -p $(MUTATE_DIR)/rosefly
 	cp -R guidance aircraft sim $(MUTATE_DIR)/rosefly/
-	cp -R tests scenarios pyproject.toml $(MUTATE_DIR)/
+	cp -R tests scenarios campaigns benchmarks pyproject.toml $(MUTATE_DIR)/
 	cd $(MUTATE_DIR) && CI=$${CI:-1} $(abspath $(BIN))/mutmut run --max-children $(MUTATE_JOBS) $(MUTANTS)
 	cd $(MUTATE_DIR) && $(abspath $(BIN))/python tests/mutation/report.py --survivors $(abspath $(MUTATE_SURVIVORS))

@@ -208,6 +208,13 @@ def plan(start: PlanningProblem | ArrayLike, goal: ArrayLike | None = None,
     PlanningError
         Start or goal on a threat, start equal to goal, bad options, or a method that cannot
         solve the problem as posed (see :func:`check_problem`); ``error.field`` names the field.
+
+    Notes
+    -----
+    The iterative planners' iterates depend on the order in which BLAS sums, so on its number of
+    threads (the direct planner may converge with two and stop short with one): :mod:`rosefly.sim`
+    plans with one (``threadpoolctl.threadpool_limits(1, "blas")``), and so should a caller who
+    wants the same plan on every machine.
     """
     problem = as_problem(start, goal, threats, max_length=max_length, length=length, max_range=max_range,
                          length_weight=length_weight)

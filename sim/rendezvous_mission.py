@@ -68,9 +68,10 @@ def plan_rendezvous(scenario: Scenario) -> RendezvousPlan:
     if key not in _SOLVED:
         vehicles = [scenario.vehicles[m.index] for m in spec.vehicles]
         try:
-            _SOLVED[key] = rendezvous([vehicle_problem(v, scenario.threats) for v in vehicles],
-                                      speeds=[v.speed for v in vehicles], objective=spec.objective,
-                                      names=[f"vehicle {v.name!r}" for v in vehicles])
+            with single_blas_thread():  # the same curves on every machine (.blas_threads)
+                _SOLVED[key] = rendezvous([vehicle_problem(v, scenario.threats) for v in vehicles],
+                                          speeds=[v.speed for v in vehicles], objective=spec.objective,
+                                          names=[f"vehicle {v.name!r}" for v in vehicles])
         except guidance.PlanningError as exc:
             raise ScenarioError(scenario.source, "rendezvous", f"cannot plan the rendezvous: {exc}") from exc
     return _SOLVED[key]

@@ -34,6 +34,7 @@ from rosefly.guidance.planners import check_options, planner as planner_entry
 from rosefly.guidance.laws import FOLLOWER
 from rosefly.guidance.registry import LiveNames
 
+from .blas_threads import single_blas_thread
 from .dispersions import DispersionError, Dispersions, DispersionsTable, dispersions_of
 from .file_schema import FieldError, FileStruct, decode, number, part, text
 from .rendezvous_spec import RendezvousSpec, RendezvousTable, check_rendezvous, rendezvous_spec
@@ -946,12 +947,13 @@ def plan_vehicle(scenario: Scenario, index: int) -> guidance.Plan:
         raise IndexError(f"scenario {scenario.name!r} has {len(scenario.vehicles)} vehicle(s); "
                          f"index {index} is out of range")
     v = scenario.vehicles[index]
-    if scenario.classification is not None:
-        from .classification import classification_plan  # the mission planner, imported when a mission is flown
+    with single_blas_thread():  # the same plan on every machine and in every worker (.blas_threads)
+        if scenario.classification is not None:
+            from .classification import classification_plan  # the mission planner, imported when a mission is flown
 
-        return classification_plan(scenario, index)
-    try:
-        return guidance.plan(_problem(v, scenario.threats), method=v.plan.method, options=v.plan.options())
-    except guidance.PlanningError as exc:
-        raise ScenarioError(scenario.source, _problem_field(index, exc.field),
-                            f"cannot plan vehicle {v.name!r}: {_reason(exc)}") from exc
+            return classification_plan(scenario, index)
+        try:
+            return guidance.plan(_problem(v, scenario.threats), method=v.plan.method, options=v.plan.options())
+        except guidance.PlanningError as exc:
+            raise ScenarioError(scenario.source, _problem_field(index, exc.field),
+                                f"cannot plan vehicle {v.name!r}: {_reason(exc)}") from exc

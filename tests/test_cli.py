@@ -38,6 +38,7 @@ from mcap_protobuf.decoder import DecoderFactory
 from rerun.chunk import RrdReader
 from scipy.integrate import quad
 from scipy.optimize import brentq
+from threadpoolctl import threadpool_info, threadpool_limits
 from log_display import displayed_rows
 
 from rosefly.sim.cli import main
@@ -562,6 +563,24 @@ TWO_RADARS = ('name = "two_radars"\n[world]\norigin = { lat = 39.78, lon = -84.0
               '[vehicles.plan]\nmethod = "direct"\nmax_length = 84000.0\n')
 """Two radars 10 km apart, flown past from 30 km either side within 84 km: the direct planner, which
 SLSQP stops before converging on this problem (as in tests/test_direct.py)."""
+
+
+def test_a_plan_is_the_same_whatever_blas_threads_its_caller_runs(workspace):
+    """The direct planner's iterates depend on the order in which BLAS sums: under a caller's two
+    OpenBLAS threads the two radars' plan converged (cost 4.1210654e-13) where with one it stops short
+    (4.1210659e-13), so a laptop, a Dask worker (one thread) and a process pool (the caller's) planned
+    the same scenario differently. rosefly plans with one thread (sim.blas_threads) and gives the
+    caller's threads back."""
+    two = workspace / "two_radars.toml"
+    two.write_text(TWO_RADARS)
+    blas = [i for i in threadpool_info() if i["user_api"] == "blas"]
+    assert blas, "no BLAS library loaded: nothing to compare"
+    one = rosefly("plan", two, "--json")
+    with threadpool_limits(limits=2, user_api="blas"):
+        threaded = rosefly("plan", two, "--json")
+        assert [i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas"] == [2] * len(blas)
+    assert one.status == threaded.status == 0
+    assert threaded.out == one.out and json.loads(one.out)[0]["converged"] is False
 
 
 def test_plan_warning_is_one_line_on_stderr(workspace):
