@@ -20,6 +20,7 @@ from rosefly import guidance
 from rosefly.guidance.rendezvous import RendezvousPlan, rendezvous
 
 from .arrival_meter import ensure_registered
+from .blas_threads import single_blas_thread
 from .rendezvous_spec import RendezvousSpec, vehicle_problem
 from .scenario import Scenario, ScenarioError, plan_vehicle
 
