@@ -49,12 +49,19 @@ def median_interval(values: Sequence[float], confidence: float = 0.95) -> tuple[
     Returns
     -------
     (low, high, coverage) or None
-        The interval and its exact coverage; None when too few samples give that confidence
-        (at 0.95, fewer than 6).
+        The interval and its coverage (exact for a continuous distribution, a lower bound with
+        ties); None when too few samples give that confidence (at 0.95, fewer than 6).
+
+    Raises
+    ------
+    ValueError
+        A NaN among the values (it has no rank), or a confidence outside (0, 1).
     """
     if not 0.0 < confidence < 1.0:
         raise ValueError(f"confidence must lie in (0, 1), got {confidence!r}")
     ordered = sorted(values)
+    if any(math.isnan(v) for v in ordered):
+        raise ValueError(f"the values to take a median of include NaN: {ordered}")
     rank = _median_rank(len(ordered), confidence)
     if rank is None:
         return None

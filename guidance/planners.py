@@ -213,8 +213,9 @@ def plan(start: PlanningProblem | ArrayLike, goal: ArrayLike | None = None,
     -----
     The iterative planners' iterates depend on the order in which BLAS sums, so on its number of
     threads (the direct planner may converge with two and stop short with one): :mod:`rosefly.sim`
-    plans with one (``threadpoolctl.threadpool_limits(1, "blas")``), and so should a caller who
-    wants the same plan on every machine.
+    plans with one (``threadpoolctl.threadpool_limits(1, "blas")``, set in the main thread after this
+    package is imported: a limit covers the BLAS libraries loaded when it is set), and so should a
+    caller who wants the same plan on every machine.
     """
     problem = as_problem(start, goal, threats, max_length=max_length, length=length, max_range=max_range,
                          length_weight=length_weight)

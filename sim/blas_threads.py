@@ -5,21 +5,55 @@ direct planner of two radars 10 km apart (tests/test_cli.py's ``TWO_RADARS``) co
 stops at a relative cost change of 5.5e-5 (cost 4.1210654e-13 against 4.1210659e-13). So the same
 scenario was planned one way on a laptop (OpenBLAS takes every core), another in a Dask worker
 (``distributed`` starts its workers with ``OPENBLAS_NUM_THREADS=1``), and as its caller's in a
-process pool, whose forked workers inherit the caller's threads: a campaign's runs then differed
-between backends. Everything :mod:`rosefly.sim` plans runs inside :func:`single_blas_thread`, and
-the command line runs every command in it. The matrices are small: threads gain nothing (make sets
-``OPENBLAS_NUM_THREADS=1`` for speed: collocation ran 10-40x slower threaded on a busy machine).
-A caller of :mod:`rosefly.guidance`'s planners directly gets machine-independent plans the same way.
+process pool, whose forked workers inherit the caller's threads: a direct-planned campaign's
+runs could differ between backends. A scenario's plans (:func:`rosefly.sim.scenario.plan_vehicle`, the rendezvous of
+:mod:`rosefly.sim.rendezvous_mission`) are made inside :func:`single_blas_thread`. The cost-length
+curves and the dissertation figures came out the same, to the bit, with one thread and two, and
+are not wrapped. The matrices are small: threads gain nothing (make sets ``OPENBLAS_NUM_THREADS=1``
+for speed: collocation ran 10-40x slower threaded on a busy machine).
+
+BLAS thread limits are the process's, not a thread's: nested and concurrent holders share one
+limit, set when the first enters; the caller's limits come back when the last leaves. OpenBLAS
+0.3.31 ignores a limit set from another thread once the main thread has set one (measured: a
+thread's one-thread limit left the direct planner converging as with two), so the limit is sure
+in a main thread: the command line's, a process pool worker's. A Dask worker plans in a thread,
+with the one BLAS thread ``distributed`` gives its workers. A BLAS library loaded while a limit is
+held keeps its own threads; :mod:`rosefly.guidance` imports SciPy's optimisers at import, so a plan
+loads none.
 """
 
 from __future__ import annotations
+
+import threading
+from collections.abc import Iterator
+from contextlib import contextmanager
 
 from threadpoolctl import threadpool_limits
 
 __all__ = ["single_blas_thread"]
 
+_LOCK = threading.Lock()
+_holders = 0  # threads inside single_blas_thread
+_limits: threadpool_limits | None = None  # the limit they hold, and the caller's limits to restore
 
-def single_blas_thread() -> threadpool_limits:
-    """A context manager limiting every loaded BLAS library to one thread; the caller's limits come
-    back at its exit. Entering costs about 0.5 ms (threadpoolctl finds the loaded libraries)."""
-    return threadpool_limits(limits=1, user_api="blas")
+
+@contextmanager
+def single_blas_thread() -> Iterator[None]:
+    """Hold every loaded BLAS library at one thread while inside (nesting and threads share one hold).
+
+    The first to enter sets the limit (threadpoolctl finds the loaded libraries: about 0.5 ms); the
+    last to leave gives the limits back that were in force when the first entered.
+    """
+    global _holders, _limits
+    with _LOCK:
+        if _holders == 0:
+            _limits = threadpool_limits(limits=1, user_api="blas")
+        _holders += 1
+    try:
+        yield
+    finally:
+        with _LOCK:
+            _holders -= 1
+            if _holders == 0:
+                _limits.restore_original_limits()
+                _limits = None

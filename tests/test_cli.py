@@ -565,22 +565,52 @@ TWO_RADARS = ('name = "two_radars"\n[world]\norigin = { lat = 39.78, lon = -84.0
 SLSQP stops before converging on this problem (as in tests/test_direct.py)."""
 
 
+def _blas_threads() -> list[int]:
+    return [i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas"]
+
+
 def test_a_plan_is_the_same_whatever_blas_threads_its_caller_runs(workspace):
     """The direct planner's iterates depend on the order in which BLAS sums: under a caller's two
     OpenBLAS threads the two radars' plan converged (cost 4.1210654e-13) where with one it stops short
     (4.1210659e-13), so a laptop, a Dask worker (one thread) and a process pool (the caller's) planned
     the same scenario differently. rosefly plans with one thread (sim.blas_threads) and gives the
     caller's threads back."""
+    import rosefly.guidance as guidance
+
     two = workspace / "two_radars.toml"
     two.write_text(TWO_RADARS)
-    blas = [i for i in threadpool_info() if i["user_api"] == "blas"]
-    assert blas, "no BLAS library loaded: nothing to compare"
+    assert _blas_threads(), "no BLAS library loaded: nothing to compare"
+    radars = [guidance.Radar(0.0, 5000.0), guidance.Radar(0.0, -5000.0)]
+
+    def bare_plan(threads: int) -> tuple[float, bool]:  # guidance's planner itself, under that many threads
+        with threadpool_limits(limits=threads, user_api="blas"), warnings.catch_warnings():
+            warnings.simplefilter("ignore", guidance.PlanningWarning)
+            p = guidance.plan((-30000.0, 0.0), (30000.0, 0.0), radars, method="direct", max_length=84000.0)
+        return p.cost, p.converged
+
+    if bare_plan(1) == bare_plan(2):
+        pytest.skip("this BLAS sums the same with one thread and two: nothing for the limit to change")
     one = rosefly("plan", two, "--json")
     with threadpool_limits(limits=2, user_api="blas"):
         threaded = rosefly("plan", two, "--json")
-        assert [i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas"] == [2] * len(blas)
-    assert one.status == threaded.status == 0
-    assert threaded.out == one.out and json.loads(one.out)[0]["converged"] is False
+        assert _blas_threads() == [2] * len(_blas_threads())  # the caller's threads, back
+    assert one.status == threaded.status == 0 and threaded.out == one.out
+    assert json.loads(one.out)[0]["cost"] == bare_plan(1)[0]  # planned with one thread
+
+
+def test_nested_planning_shares_one_limit_and_the_outermost_gives_the_callers_back():
+    """A plan inside a plan (a rendezvous plans its vehicles) holds one limit: leaving the inner one
+    keeps one thread for the rest of the outer plan; leaving the outer one gives the caller's back."""
+    from rosefly.sim.blas_threads import single_blas_thread
+
+    with threadpool_limits(limits=2, user_api="blas"):
+        n = len(_blas_threads())
+        with single_blas_thread():
+            assert _blas_threads() == [1] * n
+            with single_blas_thread():
+                pass
+            assert _blas_threads() == [1] * n
+        assert _blas_threads() == [2] * n
 
 
 def test_plan_warning_is_one_line_on_stderr(workspace):

@@ -28,8 +28,10 @@ def test_the_median_interval_is_the_tightest_order_statistics_that_keep_the_conf
     assert median_interval(values, confidence=0.8)[:2] == (3, 7)
 
 
-def test_too_few_samples_give_no_interval_and_a_bad_confidence_is_refused() -> None:
+def test_too_few_samples_give_no_interval_and_a_nan_or_a_bad_confidence_is_refused() -> None:
     assert median_interval([1.0, 2.0, 3.0, 4.0, 5.0]) is None  # 1 - 2/32 = 0.9375 < 0.95
     assert median_interval([]) is None
     with pytest.raises(ValueError, match="confidence must lie in"):
         median_interval([1.0, 2.0], confidence=1.0)
+    with pytest.raises(ValueError, match="include NaN"):  # sorted() would put it anywhere
+        median_interval([5.0, 4.0, float("nan"), 3.0, 2.0, 1.0])
