@@ -6,10 +6,10 @@ stops at a relative cost change of 5.5e-5 (cost 4.1210654e-13 against 4.1210659e
 scenario was planned one way on a laptop (OpenBLAS takes every core), another in a Dask worker
 (``distributed`` starts its workers with ``OPENBLAS_NUM_THREADS=1``), and as its caller's in a
 process pool, whose forked workers inherit the caller's threads: a direct-planned campaign's
-runs could differ between backends. A scenario's plans (:func:`rosefly.sim.scenario.plan_vehicle`, the rendezvous of
-:mod:`rosefly.sim.rendezvous_mission`) are made inside :func:`single_blas_thread`. The cost-length
-curves and the dissertation figures came out the same, to the bit, with one thread and two, and
-are not wrapped. The matrices are small: threads gain nothing (make sets ``OPENBLAS_NUM_THREADS=1``
+runs could differ between backends. A scenario's plans (:func:`rosefly.sim.scenario.plan_vehicle`,
+the rendezvous of :mod:`rosefly.sim.rendezvous_mission`) are made inside
+:func:`single_blas_thread`. The cost-length curves and the dissertation figures came out the same,
+to the bit, with one thread and two, and are not wrapped. The matrices are small: threads gain nothing (make sets ``OPENBLAS_NUM_THREADS=1``
 for speed: collocation ran 10-40x slower threaded on a busy machine).
 
 BLAS thread limits are the process's, not a thread's: nested and concurrent holders share one
