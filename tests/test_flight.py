@@ -106,6 +106,17 @@ def test_initial_heading_offsets_the_crosswind():
     assert math.atan2(ground[0], ground[1]) == pytest.approx(course, abs=1e-12)
 
 
+def test_initial_heading_refuses_a_crosswind_as_fast_as_the_aircraft():
+    """A crosswind of the airspeed or more leaves no heading that holds the course (asin's argument
+    reaches 1: at exactly the airspeed the aircraft would crab at 90 deg and make no way along it).
+    Course north, wind from the west: the crosswind is the wind's east component, exactly."""
+    for speed in (52.0, 60.0):
+        with pytest.raises(ValueError, match=rf"^a crosswind of {speed:.1f} m/s cannot be flown at 52.0 m/s airspeed$"):
+            initial_heading(0.0, 52.0, speed, 0.0)
+    h = initial_heading(0.0, 52.0, 51.9, 0.0)  # just below: a heading 86.5 deg into the wind
+    assert h == pytest.approx(-math.asin(51.9 / 52.0), abs=1e-15)
+
+
 def test_two_runs_give_identical_logs_and_reports(tmp_path):
     scenario = load_scenario(SCENARIOS / "radar_asymmetric_ov10.toml")
     first = fly(scenario, logs_dir=tmp_path / "a")

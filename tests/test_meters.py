@@ -134,10 +134,11 @@ def test_registration_is_undone_and_a_factory_must_make_a_meter():
     # a column name protobuf cannot take
     (("Goal range",), {"Goal range": 1.0}, {}, FlightLogError, "lower-case letters"),
     # measured columns other than it declares
-    (("goal_range",), {"range": 1.0}, {}, ValueError, r"measured \['range'\], its columns are \['goal_range'\]"),
+    (("goal_range",), {"range": 1.0}, {}, ValueError, r"_Constant measured \['range'\], its columns are \['goal_range'\]"),
     # a report field the loop reports itself, or another meter does
     ((), {}, {"status": 1.0}, ValueError, r"meters report \['status'\], which the flight loop reports itself"),
-    ((), {}, {"realised_planar": 1.0}, ValueError, r"reports \['realised_planar'\], which another meter reports"),
+    ((), {}, {"realised_planar": 1.0}, ValueError,
+     r"^_Constant reports \['realised_planar'\], which another meter reports"),  # naming the meter
 ])
 def test_the_loop_rejects_a_meter_that_does_not_fit(tmp_path, columns, block, report, error, match):
     def factory(context):
