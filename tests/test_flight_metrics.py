@@ -166,7 +166,8 @@ class Flight:
 
 def _scenario(name: str, *, kind: str = "radar", threat_up: float = 0.0,
               goal: tuple[float, float] = (7071.068, 7071.068), heading: str = '"plan"',
-              wind: tuple[float, float] = (0.0, 0.0), timeout: float = 600.0) -> Scenario:
+              wind: tuple[float, float] = (0.0, 0.0), timeout: float = 600.0,
+              guidance_rate: float = 5.0) -> Scenario:
     """A c172x at 52 m/s and 1500 m starting 10 km east of a threat at the origin."""
     return parse_scenario(f"""
 name = "{name}"
@@ -188,6 +189,7 @@ heading = {heading}
 wind = {{ from = {wind[0]}, speed = {wind[1]} }}
 [run]
 timeout = {timeout}
+guidance_rate = {guidance_rate}
 """, source=f"{name} (test)")
 
 
@@ -223,6 +225,9 @@ BUILDERS = {
     # counter-clockwise rotation.
     "other_way_round": lambda: _scenario("other_way_round", goal=(4993.148, 261.68), heading="60.0", timeout=400.0),
     "follower_heading_300": _follower_heading_offset,
+    # guidance at 60 Hz: chords of 0.87 m, shorter than the metre by which the loop's closest-approach
+    # shortcut keeps looking (sim.flight._guide); at 5 Hz a chord is 10 m and the shortcut never binds
+    "guidance_60_hz": lambda: _scenario("guidance_60_hz", guidance_rate=60.0),
 }
 NAMES = list(BUILDERS)
 
@@ -384,11 +389,11 @@ def test_the_flight_ends_just_past_its_closest_approach(flights, name):
 # follower_heading_300 1.76; bounds about 2-3x (the wind case, whose course loop hunts, 1.8x)
 MISS_BOUNDS = {"symmetric": 1.0, "passive_raised": 1.0, "wind_from_157": 1.0, "wind_from_67": 30.0,
                "heading_90_off": 2.0, "heading_150_off": 1.0, "near_goal_turned_away": 1.0, "other_way_round": 1.0,
-               "follower_heading_300": 4.0}
-# observed realised/planned: 1.0009, 1.0002, 1.0009, 1.0232, 1.0558, 1.1879, 1.9107, 1.0523, 1.1886
+               "follower_heading_300": 4.0, "guidance_60_hz": 1.0}
+# observed realised/planned: 1.0009, 1.0002, 1.0009, 1.0232, 1.0558, 1.1879, 1.9107, 1.0523, 1.1886, 1.0001
 RATIO_BOUNDS = {"symmetric": 1.003, "passive_raised": 1.003, "wind_from_157": 1.003, "wind_from_67": 1.04,
                 "heading_90_off": 1.07, "heading_150_off": 1.21, "near_goal_turned_away": 1.95, "other_way_round": 1.07,
-                "follower_heading_300": 1.21}
+                "follower_heading_300": 1.21, "guidance_60_hz": 1.003}
 
 
 @pytest.mark.parametrize("name", NAMES)
