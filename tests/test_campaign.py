@@ -241,6 +241,25 @@ def test_the_exposure_is_metered_against_the_true_threats(serial):
     assert abs(nominal_exposure / true_exposure - 1.0) > 1e-3  # the radar moved enough to tell them apart
 
 
+def test_a_run_flies_and_meters_its_realised_world_in_this_process(tmp_path):
+    """fly() with a realisation, called here (no campaign, no worker process: mutation testing sees the
+    call): the plan is the nominal one, the exposure the logged track's against the drawn radar."""
+    from tests.quadrature import quadrature_exposure
+    from rosefly.sim.flight import fly, plan_scenario
+
+    scenario = parse_scenario(campaign_text(2), source="short campaign (test)")
+    realisation = realise(scenario, scenario.dispersions, 1)
+    result = fly(scenario, logs_dir=tmp_path, realisation=realisation)
+    (v,) = result.vehicles
+    assert v.planned_cost == plan_scenario(scenario)[0].cost  # planned against the nominal radar
+    track = read_flight_log(result.log_path).vehicles["c172"].states
+    path = np.column_stack([track["east"], track["north"]])
+    true_radar = guidance.Radar(0.0, realisation.draws["threat_north_error.0"])
+    assert v.realised_planar == pytest.approx(quadrature_exposure(path, [true_radar]), rel=1e-12, abs=0.0)
+    nominal = quadrature_exposure(path, [guidance.Radar(0.0, 0.0)])
+    assert abs(nominal / v.realised_planar - 1.0) > 1e-3  # the drawn radar is far enough to tell
+
+
 def _type7_percentile(values: list[float], p: float) -> float:
     """Hyndman and Fan's type 7 by hand: h = (n - 1) p, between the floor(h)-th and next order statistics."""
     x = sorted(values)
