@@ -28,7 +28,8 @@ SCENARIO_DIR = Path(__file__).resolve().parent.parent / "scenarios"
 # (the length-constrained optimum, 6941 segments, 331 s)
 PLANS = {"closed form": "passive_90", "polyline": "radar_exact_length"}
 TARGET_RATIO = 0.9
-PAIRS = 15  # enough for a distribution-free 95 % interval of the median ratio (benchmarks.timing)
+PAIRS = 15  # the median ratio's distribution-free interval (benchmarks.timing) is then the 4th to 12th
+# pair, 96.5 % (6 pairs are the fewest with a 95 % interval, the 1st to 6th: too wide on this machine)
 
 
 def interleaved_rates(scenario_name: str, folder: Path, pairs: int = PAIRS) -> dict[str, float]:

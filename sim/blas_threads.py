@@ -9,8 +9,9 @@ process pool, whose forked workers inherit the caller's threads: a direct-planne
 runs could differ between backends. A scenario's plans (:func:`rosefly.sim.scenario.plan_vehicle`,
 the rendezvous of :mod:`rosefly.sim.rendezvous_mission`) are made inside
 :func:`single_blas_thread`. The cost-length curves and the dissertation figures came out the same,
-to the bit, with one thread and two, and are not wrapped. The matrices are small: threads gain nothing (make sets ``OPENBLAS_NUM_THREADS=1``
-for speed: collocation ran 10-40x slower threaded on a busy machine).
+to the bit, with one thread and two, and are not wrapped. The matrices are small: threads gain
+nothing (make sets ``OPENBLAS_NUM_THREADS=1`` for speed: collocation ran 10-40x slower threaded on
+a busy machine).
 
 BLAS thread limits are the process's, not a thread's: nested and concurrent holders share one
 limit, set when the first enters; the caller's limits come back when the last leaves. OpenBLAS

@@ -588,14 +588,15 @@ def test_a_plan_is_the_same_whatever_blas_threads_its_caller_runs(workspace):
             p = guidance.plan((-30000.0, 0.0), (30000.0, 0.0), radars, method="direct", max_length=84000.0)
         return p.cost, p.converged
 
-    if bare_plan(1) == bare_plan(2):
+    one_thread = bare_plan(1)
+    if one_thread == bare_plan(2):
         pytest.skip("this BLAS sums the same with one thread and two: nothing for the limit to change")
     one = rosefly("plan", two, "--json")
     with threadpool_limits(limits=2, user_api="blas"):
         threaded = rosefly("plan", two, "--json")
         assert _blas_threads() == [2] * len(_blas_threads())  # the caller's threads, back
     assert one.status == threaded.status == 0 and threaded.out == one.out
-    assert json.loads(one.out)[0]["cost"] == bare_plan(1)[0]  # planned with one thread
+    assert json.loads(one.out)[0]["cost"] == one_thread[0]  # planned with one thread
 
 
 def test_nested_planning_shares_one_limit_and_the_outermost_gives_the_callers_back():
