@@ -8,7 +8,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test bench clean campaigns accept
+.PHONY: demo test bench clean campaigns accept portability
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -24,6 +24,12 @@ test: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/python -m benchmarks
+
+# Every shipped scenario planned under each OpenBLAS kernel this CPU can run and 1 and 2 BLAS threads
+# (benchmarks/portability.py; it sets OPENBLAS_CORETYPE in its own subprocesses only): minutes, not
+# part of `make test` or CI. Run it by hand after a planner change.
+portability: $(STAMP)
+	$(BIN)/python -m benchmarks.portability
 
 # The acceptance sweeps (pytest -m accept; tests/test_global_acceptance.py: 50 seeded fields, ~45 min of
 # CPU, one process per core): not part of `make test`.

@@ -21,7 +21,7 @@ from .heading_laws import CourseCommand, FeedbackHeadingLaw, OpenLoopHeadingLaw,
 from .minimax import plan_minimax
 from .laws import LAW_NAMES, GuidanceLaw, LawState, build_law, law_names, register_law, unregister_law
 from .path_follower import FollowerCommand, PathFollower
-from .plan import HomotopyClass, Plan
+from .plan import CONSTRAINT_TOLERANCE, HomotopyClass, Plan
 from .planners import METHODS, check_problem, plan, planner_names, register_planner, unregister_planner
 from .problem import PlannerEntry, PlanningProblem
 from .rendezvous import RendezvousError, RendezvousPlan, rendezvous
@@ -45,7 +45,7 @@ __all__ = [
     "plan_closed_form", "plan_constrained", "constrained_extremal", "cost_length_curve", "length_bounds",
     "ConstrainedSolution", "CostLengthCurve", "plan_direct", "solve_direct", "DirectSolution",
     "rendezvous", "RendezvousPlan", "RendezvousError",
-    "plan_global", "GlobalSolution", "HomotopyClass", "homotopy_class",
+    "plan_global", "GlobalSolution", "HomotopyClass", "CONSTRAINT_TOLERANCE", "homotopy_class",
     "ExtremalSolution", "plan_extremal", "solve_extremal", "plan_minimax",
     "bisector_costs", "decision_variable", "ApolloniusCircle", "apollonius_circle", "arc_cost",
     "decision_variable_unequal", "critical_angle", "break_even_angle", "ClassCurve", "class_cost_length_curve",

@@ -71,7 +71,8 @@ from .problem import PlannerEntry, PlanningProblem, as_problem, one_threat_refus
 from .threats import Threat
 
 __all__ = ["ConstrainedSolution", "CostLengthCurve", "LengthBoundError", "constrained_extremal",
-           "length_bounds", "plan_constrained", "cost_length_curve", "METHOD", "ENTRY", "accepts", "solve"]
+           "length_bounds", "plan_constrained", "cost_length_curve", "METHOD", "ENTRY", "accepts", "solve",
+           "FOLD_TOLERANCE"]
 
 METHOD = "constrained"
 
@@ -81,6 +82,12 @@ METHOD = "constrained"
 _NODES_START = 32
 _SETTINGS = Settings(max_nodes=512, coarse_tail=1e-7, tail_tol=1e-10, newton_tol=1e-13, continue_tol=1e-10,
                      newton_iterations=30)
+FOLD_TOLERANCE = 1e-8
+"""Relative accuracy of the longest minimising path (the fold of Proposition 5.3.1) that
+:func:`length_bounds` and :class:`LengthBoundError` report. Brent locates ``dbeta/dL = 0`` to
+1e-13, but the slope comes from members continued to ``continue_tol`` 1e-10, so the root moves by
+about 1e-10 relative with the bracket and the BLAS kernel (1.0e-10 measured); 100x that is stated."""
+
 # Longest scaled length (in units of r0) searched for the fold of the multiplier.
 _LONGEST_SEARCH = 1e4
 # Vertices of the path: steps of at most _POLYLINE_STEP in both ``ds / r`` (the angle a segment
@@ -651,7 +658,8 @@ def length_bounds(start: PlanningProblem | ArrayLike, goal: ArrayLike | None = N
                   threat: Threat | None = None) -> tuple[float, float]:
     """Lengths of minimising paths: (straight-line distance, longest minimising path), m.
 
-    The upper bound is ``inf`` when no unconstrained optimum exists (radar at 60 deg or more,
+    The upper bound is found to a relative :data:`FOLD_TOLERANCE`; it is ``inf`` when no
+    unconstrained optimum exists (radar at 60 deg or more,
     passive sensor at 180 deg) and the distance itself when start and goal are on one ray.
     ``start`` may be a one-threat :class:`~rosefly.guidance.problem.PlanningProblem` (its constraints
     are ignored).

@@ -54,8 +54,9 @@ from scipy.optimize import minimize
 from .errors import PlanningError, PlanningWarning
 from .exposure import segment_exposure, segment_exposure_gradient
 from .frame import ThreatFrame, course_of_direction
-from .plan import Plan, polyline_plan
+from .plan import CONSTRAINT_TOLERANCE, Plan, polyline_plan
 from .problem import PlannerEntry, PlanningProblem, as_problem, check_well_posed, require
+from .ranking import cheapest
 from .threats import Threat
 
 __all__ = ["DirectSolution", "solve_direct", "plan_direct", "plan_along", "GUIDE_POINTS", "DEFAULT_TOLERANCE", "DEFAULT_SAMPLES", "METHOD",
@@ -79,6 +80,12 @@ _SEARCH_RADIUS = 100.0
 _FTOL = 1e-12
 _MAX_ITERATIONS = 300
 _MAX_CONSTRAINT_ROUNDS = 6
+# SLSQP can stop short on a degenerate step (a failed line search) at a point that differs with the
+# BLAS kernel, just outside the constraints: radar_field_direct at N = 64 on the Katmai kernel
+# stopped with status 8 after 213 iterations, 1.08e-8 above its fuel limit, and the planner took
+# that for "no feasible path" (converged on one kernel, not on another). A restart from that point
+# measured no better (status 8 again); a Gauss-Newton step onto the constraints recovers it
+# (:func:`_restore_feasibility`).
 # At most 2**_MAX_SIDE_THREATS initial guesses pass the threats nearest the line on either side.
 _MAX_SIDE_THREATS = 4
 # Initial guesses pass those threats at this lateral distance, in start-goal distances.
@@ -407,6 +414,41 @@ def _length_multiplier(problem: _Problem, objective: _Objective, x: np.ndarray, 
     return float(coefficients[0]) / problem.scale
 
 
+def _restore_feasibility(objective: _Objective, family: _Family, x: np.ndarray, constraints: list[dict],
+                         steps: int = 3) -> np.ndarray:
+    """Gauss-Newton steps onto the constraints SLSQP left violated (equalities, and inequalities
+    below zero), by the least change of the free unknowns; ``x`` unchanged if they do not help.
+
+    SLSQP that stops short (a failed line search) can leave a fuel limit exceeded by ~1e-8
+    relative, just outside :data:`CONSTRAINT_TOLERANCE`; its cost is already stationary, so the
+    step onto the constraint moves the cost by the multiplier times ~1e-8 of the length.
+    """
+    def violation(z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        rows, values = [], []
+        for c in constraints:
+            value, jac = np.atleast_1d(c["fun"](z)), np.atleast_2d(c["jac"](z))
+            bad = np.ones(value.shape, bool) if c["type"] == "eq" else value < 0.0
+            values.append(value[bad])
+            rows.append(jac[bad])
+        return np.concatenate(values), np.concatenate(rows, axis=0)
+
+    free = (x > family.lower) & (x < family.upper)
+    best, (c, _) = x, violation(x)
+    best_norm = float(np.max(np.abs(c), initial=0.0))
+    z = x.copy()
+    for _ in range(steps):
+        c, a = violation(z)
+        if c.size == 0 or not np.any(free):
+            break
+        step, *_ = np.linalg.lstsq(a[:, free], -c, rcond=None)
+        z = z.copy()
+        z[free] = np.clip(z[free] + step, family.lower, family.upper)
+        norm = float(np.max(np.abs(violation(z)[0]), initial=0.0))
+        if norm < best_norm:
+            best, best_norm = z, norm
+    return best
+
+
 def _solve(problem: _Problem, family: _Family, x0: np.ndarray,
            batched: bool = False) -> tuple[np.ndarray, object, _Objective]:
     x0 = np.clip(x0, family.lower, family.upper)
@@ -426,6 +468,8 @@ def _solve(problem: _Problem, family: _Family, x0: np.ndarray,
                           options={"ftol": _FTOL, "maxiter": _MAX_ITERATIONS})
         x = np.asarray(result.x, dtype=float)
         iterations += int(result.nit)
+        if not result.success and np.all(np.isfinite(x)):
+            x = _restore_feasibility(objective, family, x, _constraints(problem, objective, rows))
         if problem.max_range is None:
             break
         outside = np.flatnonzero(np.min(objective.range_value(x).reshape(len(problem.threats), -1), axis=0) < -1e-10)
@@ -440,11 +484,11 @@ def _feasible(problem: _Problem, objective: _Objective, x: np.ndarray) -> bool:
     objective.evaluate(x)
     ok = math.isfinite(objective.cost)
     if problem.length is not None:
-        ok &= abs(objective.length / problem.length - 1.0) <= 1e-8
+        ok &= abs(objective.length / problem.length - 1.0) <= CONSTRAINT_TOLERANCE
     if problem.max_length is not None:
-        ok &= objective.length <= problem.max_length * (1.0 + 1e-8)
+        ok &= objective.length <= problem.max_length * (1.0 + CONSTRAINT_TOLERANCE)
     if problem.max_range is not None:
-        ok &= bool(np.all(objective.range_value(x) >= -1e-8))
+        ok &= bool(np.all(objective.range_value(x) >= -CONSTRAINT_TOLERANCE))
     return bool(ok)
 
 
@@ -537,17 +581,18 @@ def _candidate_problems(problem: _Problem) -> list[_Problem]:
 def _best_start(problem: _Problem, family: _Family, guesses: list[np.ndarray],
                 batched: bool = False) -> tuple[DirectSolution, np.ndarray]:
     """Solve from every guess; the feasible solution of least cost and its knot values."""
-    best: tuple[float, np.ndarray, object, _Objective] | None = None
+    feasible: list[tuple[float, np.ndarray, object, _Objective]] = []
     iterations = 0
     for x0 in guesses:
         x, result, objective = _solve(problem, family, x0, batched)
         iterations += int(result.nit)
-        if _feasible(problem, objective, x) and (best is None or objective.cost < best[0]):
-            best = (objective.cost, x, result, objective)
-    if best is None:
+        if _feasible(problem, objective, x):
+            feasible.append((objective.cost, x, result, objective))
+    if not feasible:
         raise PlanningError(f"the direct planner found no feasible path with {family.segments} segments from "
                             f"{len(guesses)} initial guesses; the constraints may be too tight")
-    _, x, result, objective = best
+    # mirror-image guesses (both sides of a threat on the start-goal line) tie: the first wins
+    _, x, result, objective = cheapest(feasible, lambda entry: entry[0])
     return _solution(problem, family, x, result, objective, iterations), x
 
 
@@ -558,7 +603,7 @@ def _best_family(candidates: list[_Problem], segments: Callable[[_Problem], int]
     Returns the problem, family, solution and knot values of the winner, and the SLSQP
     iterations of all candidates.
     """
-    best: tuple[_Problem, _Family, DirectSolution, np.ndarray] | None = None
+    solved: list[tuple[_Problem, _Family, DirectSolution, np.ndarray]] = []
     error: PlanningError | None = None
     iterations = 0
     for problem in candidates:
@@ -569,11 +614,11 @@ def _best_family(candidates: list[_Problem], segments: Callable[[_Problem], int]
             error = error or exc
             continue
         iterations += solution.iterations
-        if best is None or solution.cost < best[2].cost:
-            best = (problem, family, solution, x)
-    if best is None:
+        solved.append((problem, family, solution, x))
+    if not solved:
         raise error
-    return (*best, iterations)
+    # families that tie (polar about either of two mirror-image threats): the first tried wins
+    return (*cheapest(solved, lambda entry: entry[2].cost), iterations)
 
 
 def _refined_guess(family: _Family, x: np.ndarray, new_family: _Family) -> np.ndarray:

@@ -48,8 +48,9 @@ from .direct import DEFAULT_SAMPLES, DEFAULT_TOLERANCE, plan_along
 from .errors import PlanningError
 from .extremal import solve_extremal
 from .exposure import path_exposure, path_length
-from .plan import HomotopyClass, Plan, polyline_plan
+from .plan import CONSTRAINT_TOLERANCE, HomotopyClass, Plan, polyline_plan
 from .problem import PlannerEntry, PlanningProblem, require
+from .ranking import cheapest_first
 from .threats import Threat
 
 __all__ = ["METHOD", "ENTRY", "GRID_POINTS", "MAX_CANDIDATES", "CANDIDATE_SAMPLES", "GlobalSolution", "Region", "plan_global",
@@ -456,7 +457,7 @@ def _candidate_guides(grid: _Grid, fields: _Fields,
         cls = homotopy_class(path, problem.threats)
         if cls.left not in found or cost < found[cls.left][0]:
             found[cls.left] = (cost, cls, path)
-    ordered = sorted(found.values(), key=lambda item: item[0])
+    ordered = cheapest_first(found.values(), lambda item: item[0], lambda item: item[1].left)
     best = ordered[0][0]
     return [item for item in ordered if item[0] <= _CANDIDATE_RATIO * best][:MAX_CANDIDATES]
 
@@ -470,7 +471,7 @@ _SLACK_GUIDE = 0.95
 # Such a class is screened by the direct method, and the extremal tried from the screened path.
 _LONG_GUIDE = 1.1
 # A length budget counts as met to this relative margin (the direct method's feasibility margin).
-_LENGTH_MARGIN = 1e-8
+_LENGTH_MARGIN = CONSTRAINT_TOLERANCE
 
 
 def _extremal_candidate(problem: PlanningProblem, guide: np.ndarray, cls: HomotopyClass,
@@ -619,7 +620,9 @@ def plan_global(problem: PlanningProblem, *, grid_points: int = GRID_POINTS,
         keep(replace(p, details={**dict(p.details), "extremal": False}))
     if not refined:
         raise PlanningError("the global planner could not refine any of its grid paths: " + "; ".join(errors))
-    ordered = sorted(refined.values(), key=lambda p: _objective(p, problem))
+    # mirror-image classes (two_radars_around's north and south) tie to the last bits: the class
+    # whose tuple of threats on the left sorts first wins, whatever the rounding
+    ordered = cheapest_first(refined.values(), lambda p: _objective(p, problem), lambda p: p.homotopy.left)
     if samples > CANDIDATE_SAMPLES and not ordered[0].details["extremal"]:
         # the winner once more, finely sampled, from its own settled path at its settled N
         n = int(ordered[0].details["segments"])

@@ -35,6 +35,7 @@ from . import constrained
 from .errors import PlanningError
 from .exposure import arc_length
 from .plan import Plan, polyline_plan
+from .ranking import cheapest
 from .problem import PlannerEntry, PlanningProblem, as_problem, require, unsupported_option_refusal
 from .threats import Threat
 
@@ -68,15 +69,15 @@ def accepts(problem: PlanningProblem) -> str | None:
 
 def _worst_threat_plan(position: np.ndarray, goal: tuple[float, float], threats: tuple[Threat, ...],
                        budget: float) -> tuple[int, Plan]:
-    """The one-threat plan of highest cost from ``position`` to ``goal`` within ``budget`` (m)."""
-    best: tuple[int, Plan] | None = None
-    for i, threat in enumerate(threats):
-        sub = PlanningProblem(tuple(position), goal, (threat,), max_length=budget)
-        p = constrained.solve(sub)
-        if best is None or p.cost > best[1].cost:
-            best = (i, p)
-    assert best is not None
-    return best
+    """The one-threat plan of highest cost from ``position`` to ``goal`` within ``budget`` (m).
+
+    Costs within a relative :data:`~rosefly.guidance.ranking.TIE_TOLERANCE` tie, and the lower
+    index wins: on a symmetric problem (Fig. 6.18's end points on the bisector) the two costs
+    differ only in their last bits, which change with the BLAS kernel.
+    """
+    plans = [(i, constrained.solve(PlanningProblem(tuple(position), goal, (threat,), max_length=budget)))
+             for i, threat in enumerate(threats)]
+    return cheapest(plans, lambda entry: -entry[1].cost)
 
 
 def _head(p: Plan, step: float) -> np.ndarray:

@@ -13,7 +13,14 @@ from .exposure import arc_length, cumulative_exposure
 from .frame import course_of_direction
 from .threats import Threat
 
-__all__ = ["Plan", "HomotopyClass", "polyline_plan"]
+__all__ = ["Plan", "HomotopyClass", "polyline_plan", "CONSTRAINT_TOLERANCE"]
+
+CONSTRAINT_TOLERANCE = 1e-8
+"""Relative margin within which a plan meets its problem's ``max_length``, ``length`` and
+``max_range`` unless it states another (:attr:`Plan.constraint_tolerance`). SLSQP and the
+collocation solvers hold an active constraint to 1e-10-1e-9 relative, and where they stop varies
+with the BLAS kernel (a keep-in range met to 3.0e-9 on one kernel, to 1e-12 on another); the
+direct method accepts a solution as feasible within this margin."""
 
 Detail = float | int | bool
 """A planner's scalar result: a number, a count or a flag."""
@@ -85,6 +92,10 @@ class Plan:
         plan itself is the first); empty for other planners.
     homotopy : HomotopyClass or None
         The side of each threat the path passes, where the planner reports it.
+    constraint_tolerance : float
+        Relative margin within which ``length`` and the path's range from each threat meet the
+        problem's ``max_length``, ``length`` and ``max_range``: ``length <= max_length * (1 +
+        constraint_tolerance)`` (default :data:`CONSTRAINT_TOLERANCE`).
     diagnostics : Mapping[str, float]
         ``details`` as floats (what a flight log stores), read-only: e.g. ``phi``, ``theta_f``,
         ``r_max``, a multiplier ``lambda``.
@@ -108,6 +119,7 @@ class Plan:
     details: Mapping[str, Detail] = field(default_factory=dict)
     candidates: tuple["Plan", ...] = ()
     homotopy: HomotopyClass | None = None
+    constraint_tolerance: float = CONSTRAINT_TOLERANCE
     diagnostics: Mapping[str, float] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:

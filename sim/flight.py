@@ -367,22 +367,20 @@ def _guide(v: _Vehicle, log: FlightLogWriter | None, dt: float, capture_radius: 
     ge, gn = v.goal
     here = math.hypot(east - ge, north - gn)
     last = v.last_en
+    receding = False
     if last is None:
         v.miss = min(v.miss, here)
     else:
-        ae, an = last
-        de, dn = east - ae, north - an
-        d2 = de * de + dn * dn
-        chord = math.sqrt(d2)
+        chord = math.hypot(east - last[0], north - last[1])
         v.ground_flown += chord
-        # the closest approach on the chord flown since the last tick; no point of the chord is
-        # nearer than here - chord, so far from the goal (with a metre to spare) it is not looked for
+        # no point of the chord is nearer than here - chord, so far from the goal (with a metre to
+        # spare) its closest approach is not looked for
         if here - chord < v.miss + 1.0:
-            f = 0.0 if d2 == 0.0 else min(max(((ge - ae) * de + (gn - an) * dn) / d2, 0.0), 1.0)
-            v.miss = min(v.miss, math.hypot(ae + f * de - ge, an + f * dn - gn))
+            nearest, receding = chord_approach(last, (east, north), v.goal)
+            v.miss = min(v.miss, nearest)
     v.last_en = (east, north)
     if v.status is None:
-        if v.miss <= capture_radius and here > v.miss:  # inside the capture radius and past the closest approach
+        if v.miss <= capture_radius and receding:  # inside the capture radius and past the closest approach
             v.status = "arrived"
         elif _went_by(v, here, capture_radius):
             v.status = "missed"
@@ -390,6 +388,23 @@ def _guide(v: _Vehicle, log: FlightLogWriter | None, dt: float, capture_radius: 
             v.status = "timeout"
     if v.status is not None or len(v.rows) >= _LOG_BLOCK:
         _flush(v, log)
+
+
+def chord_approach(a: tuple[float, float], b: tuple[float, float],
+                   goal: tuple[float, float]) -> tuple[float, bool]:
+    """The closest approach to ``goal`` on the chord from ``a`` to ``b`` (east/north, m), and whether
+    the range to the goal grows at ``b`` (the vehicle is past its closest approach).
+
+    Receding is decided by the sign of the range rate at ``b``, never by comparing the range at
+    ``b`` with the nearest distance: where the nearest point is ``b`` itself, ``a + (b - a)``
+    rounds away from ``b`` when a coordinate crosses zero (a goal on an axis), and that ulp ended
+    flights 7 m short of their goal on some BLAS kernels and not on others.
+    """
+    (ae, an), (be, bn), (ge, gn) = a, b, goal
+    de, dn = be - ae, bn - an
+    d2 = de * de + dn * dn
+    f = 0.0 if d2 == 0.0 else min(max(((ge - ae) * de + (gn - an) * dn) / d2, 0.0), 1.0)
+    return math.hypot(ae + f * de - ge, an + f * dn - gn), (be - ge) * de + (bn - gn) * dn > 0.0
 
 
 def _went_by(v: _Vehicle, here: float, capture_radius: float) -> bool:

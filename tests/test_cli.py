@@ -41,6 +41,7 @@ from scipy.optimize import brentq
 from threadpoolctl import threadpool_info, threadpool_limits
 from log_display import displayed_rows
 
+from rosefly.guidance import CONSTRAINT_TOLERANCE
 from rosefly.sim.cli import main
 
 REPO = Path(__file__).resolve().parent.parent
@@ -614,22 +615,35 @@ def test_nested_planning_shares_one_limit_and_the_outermost_gives_the_callers_ba
         assert _blas_threads() == [2] * n
 
 
+NOT_CONVERGING = ('name = "spiral_past_two"\n[world]\norigin = { lat = 39.78, lon = -84.05 }\n'
+                  '[[threats]]\nkind = "radar"\neast = 0.0\nnorth = 0.0\n'
+                  '[[threats]]\nkind = "radar"\neast = 0.0\nnorth = 3000.0\n'
+                  '[[vehicles]]\nname = "v"\nstart = { east = 10000.0, north = 0.0 }\n'
+                  'goal = { east = -8660.254, north = 5000.0 }\naltitude = 1500.0\nspeed = 52.0\n'
+                  '[vehicles.plan]\nmethod = "direct"\nmax_length = 60000.0\n')
+"""A loiter 150 deg round a radar with a second one 3 km from it, within 60 km: the direct planner's
+cost still changes by 1.9e-5 between N = 64 and its largest N = 128, 19 times its tolerance 1e-6 on
+every BLAS kernel (a plan far from the threshold, so that "not converged" does not hang on the
+last bits)."""
+
+
 def test_plan_warning_is_one_line_on_stderr(workspace):
-    two = workspace / "two_radars.toml"
-    two.write_text(TWO_RADARS)
+    two = workspace / "spiral_past_two.toml"
+    two.write_text(NOT_CONVERGING)
     before = warnings.showwarning
     run = rosefly("plan", two, "--json")
     assert warnings.showwarning is before  # main() restores the caller's warning display
     assert run.status == 0
     [row] = json.loads(run.out)
-    assert row["method"] == "direct" and row["converged"] is False
+    assert row["method"] == "direct" and row["converged"] is False and row["segments"] == 128
+    assert row["cost_change"] > 10 * row["tolerance"]  # far from the threshold (observed 19x)
     assert run.err == (f"rosefly: warning: the direct planner stopped before converging (relative cost change "
                        f"{row['cost_change']:.2g} > tolerance 1e-06 with {row['segments']} segments): the plan may "
                        "be sub-optimal; diagnostics['converged'] is False\n")
-    # Still a plan: within the fuel limit and less exposed than the straight line between the radars.
-    radars = [{"kind": "radar", "east": 0.0, "north": 5000.0}, {"kind": "radar", "east": 0.0, "north": -5000.0}]
-    straight = chord_exposure(np.linspace(-30000.0, 30000.0, 601), np.zeros(601), radars)
-    assert row["length"] <= 84000.0 * (1.0 + 1e-9) and row["cost"] < 0.05 * straight  # observed 0.016
+    # Still a plan: within the fuel limit and less exposed than the straight line.
+    radars = [{"kind": "radar", "east": 0.0, "north": 0.0}, {"kind": "radar", "east": 0.0, "north": 3000.0}]
+    straight = chord_exposure(np.linspace(10000.0, -8660.254, 601), np.linspace(0.0, 5000.0, 601), radars)
+    assert row["length"] <= 60000.0 * (1.0 + CONSTRAINT_TOLERANCE) and row["cost"] < 0.5 * straight
 
 
 def test_plan_errors_exit_2_naming_file_and_field(workspace):

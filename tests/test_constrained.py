@@ -10,7 +10,7 @@ from rosefly import guidance as g
 from rosefly.guidance.closed_form import single_threat
 
 pytestmark = pytest.mark.filterwarnings("error::rosefly.guidance.PlanningWarning")
-from rosefly.guidance.constrained import (LengthBoundError, constrained_extremal, cost_length_curve,
+from rosefly.guidance.constrained import (FOLD_TOLERANCE, LengthBoundError, constrained_extremal, cost_length_curve,
                                   length_bounds, plan_constrained)
 
 
@@ -155,7 +155,11 @@ def _direct_optimum(r0, rf, theta_f, exponent, length, segments):
     guess = np.log(np.linspace(r0, rf, segments + 1)[1:-1])
     result = minimize(lambda x: g.path_exposure(path(x), [threat]), guess, method="SLSQP",
                       constraints=[{"type": "eq", "fun": lambda x: g.path_length(path(x)) - length}],
-                      options={"ftol": 1e-15, "maxiter": 500})
+                      # ftol 1e-12, not 1e-15: at 1e-15 SLSQP hovers at the rounding floor (29 to 158
+                      # iterations by BLAS kernel) and one kernel stopped on a rank-deficient subproblem;
+                      # 1e-12 takes 24-65 on every kernel and moves the optimum by < 3e-14 relative,
+                      # far inside the 2e-5 of the extrapolation below
+                      options={"ftol": 1e-12, "maxiter": 500})
     assert result.success, result.message
     return result.fun
 
@@ -257,7 +261,9 @@ def test_length_above_the_longest_minimising_path_is_refused():
     with pytest.raises(LengthBoundError, match=r"longest minimising path .*Proposition 5\.3\.1") as info:
         plan_constrained(start, goal, radar, length=1.02 * longest)
     assert info.value.which == "longest"
-    assert info.value.bound == pytest.approx(longest, rel=1e-15, abs=0.0)  # observed 0
+    # the refusal brackets the fold from its own side: equal to the fold's stated accuracy
+    # (observed 0 on one BLAS kernel, 1e-10 relative on another)
+    assert info.value.bound == pytest.approx(longest, rel=FOLD_TOLERANCE, abs=0.0)
     # just below the bound the multiplier is near its least value lambda_c (the fold)
     curve = cost_length_curve(start, goal, radar, np.linspace(1400.0, 0.999 * longest, 12))
     assert np.all(np.diff(curve.lambdas) < 0.0)

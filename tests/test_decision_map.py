@@ -86,7 +86,7 @@ def test_the_direct_method_cannot_improve_the_best_path_of_a_class(goal, which):
     problem = PlanningProblem(START, goal, RADARS, max_length=budget)
     direct = plan_along(problem, best.path[::16], tolerance=1e-7)   # an independent optimiser, from our path
     assert class_of(direct.path, RADARS) == which == class_of(best.path, RADARS)
-    assert direct.length <= budget * (1 + 1e-6) and best.length <= budget * (1 + 1e-9)
+    assert direct.length <= budget * (1 + 1e-6) and best.length <= budget * (1 + guidance.CONSTRAINT_TOLERANCE)
     # observed improvements 5e-8 (between) to 3e-6 (around; the BVP's tolerance 1e-4); margin 7x
     assert direct.cost >= best.cost * (1.0 - 2e-5)
 

@@ -149,7 +149,7 @@ def test_fuel_limit_on_the_circle_sec_5_2_2():
     # l <= Ro theta_f: the constrained optimum is the circle of radius Ro (Fig. 5.3), cost theta_f / Ro**3,
     # and its multiplier is k / r**n = 3 (the circle is the extremal of Eq. 5.11 at constant range)
     p = plan_direct(START, _goal(45), [RADAR], max_length=math.pi / 4)
-    assert p.length <= math.pi / 4 * (1 + 1e-9)
+    assert p.length <= math.pi / 4 * (1 + p.constraint_tolerance)
     assert p.length == pytest.approx(math.pi / 4, rel=1e-6, abs=0.0)
     assert p.cost == pytest.approx(math.pi / 4, rel=1e-6, abs=0.0)
     assert p.diagnostics["lambda"] == pytest.approx(3.0, rel=1e-3, abs=0.0)
@@ -191,7 +191,7 @@ def test_agrees_with_the_constrained_planner():
 def test_max_range_beyond_60_deg_sec_5_2_2():
     # theta_f = 130 deg, max R <= 4: Hebert's 1e-4 polyline gives cost 0.687642, from above
     p = plan_direct(START, _goal(130), [RADAR], max_range=4.0)
-    assert _max_range(p.path, RADAR) <= 4.0 * (1 + 1e-9)
+    assert _max_range(p.path, RADAR) <= 4.0 * (1 + p.constraint_tolerance)
     assert _max_range(p.path, RADAR) == pytest.approx(4.0, rel=1e-6, abs=0.0)  # the constraint is active
     assert g.go_around_cost(1.0, 1.0) < p.cost < 0.687642
     assert p.cost == pytest.approx(0.687642, rel=5e-3, abs=0.0)
@@ -229,7 +229,9 @@ def _crude(x0, threats, max_length):
 
 
 def _stops_early(call):
-    """Run a plan that this machine's SLSQP stops before converging, asserting the warning says so."""
+    """Run a plan that stops before converging, asserting the warning says so (the plans given here
+    stop with a cost change well above the tolerance on every BLAS kernel: 1.48e-6 against 1e-6 for
+    the keep-in ranges, within 4e-12 of each other on five kernels)."""
     with pytest.warns(g.PlanningWarning, match="stopped before converging") as record:
         p = call()
     assert len(record) == 1 and not p.diagnostics["converged"] and not p.converged
@@ -240,11 +242,15 @@ def _stops_early(call):
 
 
 def test_two_radars_no_worse_than_straight_line_or_either_side():
-    p = _stops_early(lambda: plan_direct(TWO_START, TWO_GOAL, TWO, max_length=TWO_FUEL))
+    # converges at N = 128 (cost change 8.7e-8) on every BLAS kernel: before the planner restored
+    # feasibility after a failed line search, the N = 128 solve failed on some kernels (1e-8 over
+    # the fuel limit) and the plan stopped at N = 64
+    p = plan_direct(TWO_START, TWO_GOAL, TWO, max_length=TWO_FUEL)
+    assert p.converged and p.details["segments"] == 128
     assert p.method == "direct" and not p.diagnostics["polar"]
     # the plan's cost is the exposure of its path (quadrature: observed 8.9e-16; 10x)
     assert p.cost == pytest.approx(quadrature_exposure(p.path, TWO), rel=1e-14, abs=0.0)
-    assert p.length <= TWO_FUEL * (1 + 1e-9)
+    assert p.length <= TWO_FUEL * (1 + p.constraint_tolerance)
     assert p.cost <= g.path_exposure([TWO_START, TWO_GOAL], TWO)
     bump = np.sin(np.pi * np.linspace(0.0, 1.0, 11)[1:-1])
     for name, x0 in (("above both", 1.5 * bump), ("below both", -1.8 * bump), ("between", -0.2 * bump)):
@@ -264,7 +270,7 @@ def test_two_threats_keep_in_every_range():
     threats = [g.Radar(0.0, 1.0), g.Radar(0.0, -1.0)]
     p = _stops_early(lambda: plan_direct(TWO_START, TWO_GOAL, threats, max_range=3.5))
     for t in threats:
-        assert _max_range(p.path, t) <= 3.5 * (1 + 1e-9)
+        assert _max_range(p.path, t) <= 3.5 * (1 + p.constraint_tolerance)
     assert max(_max_range(p.path, t) for t in threats) == pytest.approx(3.5, rel=1e-6, abs=0.0)  # active
     assert p.cost < g.path_exposure([TWO_START, (0.0, 2.5), TWO_GOAL], threats)
 
@@ -315,7 +321,7 @@ def test_dominant_radar_with_fuel_limit_matches_the_single_radar_planner(theta_f
     p = plan_direct(KM_START, _km_goal(theta_f), [DOMINANT, NEGLIGIBLE], max_length=fuel)
     single = constrained.plan_constrained(KM_START, _km_goal(theta_f), DOMINANT, max_length=fuel)
     assert p.cost == pytest.approx(single.cost, rel=1e-5, abs=0.0)
-    assert p.length <= fuel * (1 + 1e-9)
+    assert p.length <= fuel * (1 + p.constraint_tolerance)
     d = p.diagnostics
     assert d["converged"] and d["polar"] and d["polar_threat"] == 0 and d["families"] == 2
 

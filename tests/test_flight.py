@@ -13,8 +13,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 from scipy.constants import g as STANDARD_GRAVITY
 
+from rosefly import guidance
 from rosefly.aircraft import Aircraft, TrimError, UnknownAircraftError
 from rosefly.aircraft.properties import WIND_NORTH
 from rosefly.sim import flight
@@ -363,7 +366,7 @@ def test_numerical_plans_are_flown_by_the_path_follower(tmp_path, name, method):
     if options.length is not None:
         assert v.planned_length == pytest.approx(options.length, rel=1e-6, abs=0.0)
     elif options.max_length is not None:
-        assert v.planned_length <= options.max_length * (1 + 1e-9)
+        assert v.planned_length <= options.max_length * (1 + guidance.CONSTRAINT_TOLERANCE)
     else:  # a keep-in range: planned within it, flown within it to the follower's accuracy
         states = read_flight_log(result.log_path).vehicles[v.name].states
         radar = scenario.threats[0]
@@ -415,3 +418,35 @@ def test_plans_given_are_flown_and_must_be_one_per_vehicle(tmp_path):
     assert given.vehicles[0].status == "arrived"
     with pytest.raises(ValueError, match=r"^2 plans given for the 1 vehicles of 'radar_asymmetric_ov10'$"):
         fly(scenario, logs_dir=tmp_path / "two", log=False, plans=plans * 2)
+
+
+# --- the closest approach that ends a flight ---------------------------------------------------
+
+def test_a_chord_ending_nearest_the_goal_is_approaching_even_across_zero():
+    """The chord's end is its nearest point to a goal on the north axis and the chord crosses east = 0,
+    where ae + (east - ae) rounds to an east one ulp off: the old test `here > miss` took that ulp
+    for 'past the closest approach' and ended flights 7 m short on some BLAS kernels."""
+    a, b, goal = (-4.724507620467719, -60.0), (5.101380514788434, -7.0), (0.0, 0.0)
+    assert a[0] + (b[0] - a[0]) != b[0]  # the rounding the old rule tripped on
+    nearest, receding = flight.chord_approach(a, b, goal)
+    assert not receding
+    assert nearest == pytest.approx(math.hypot(*b), rel=1e-15, abs=0.0)  # the end point, to rounding
+    nearest, receding = flight.chord_approach(b, (10.0, 40.0), goal)  # on through the goal's abeam
+    assert receding and nearest < math.hypot(*b) and nearest < math.hypot(10.0, 40.0)
+
+
+_COORD = st.floats(-200.0, 200.0, allow_subnormal=False)
+_STEP = st.floats(-30.0, 30.0, allow_subnormal=False)
+
+
+@given(_COORD, _COORD, _STEP, _STEP)
+def test_receding_is_the_sign_of_the_range_rate_at_the_chord_end(e, n, de, dn):
+    a, b = (e - de, n - dn), (e, n)
+    nearest, receding = flight.chord_approach(a, b, (0.0, 0.0))
+    de, dn = b[0] - a[0], b[1] - a[1]  # the chord as rounded
+    rate = e * de + n * dn
+    assert receding == (rate > 0.0)
+    # brute force: 2001 points of the chord; the nearest lies within half a spacing of one of them
+    f = np.linspace(0.0, 1.0, 2001)
+    sampled = float(np.min(np.hypot(a[0] + f * de, a[1] + f * dn)))
+    assert sampled - 0.5e-3 * math.hypot(de, dn) - 1e-12 <= nearest <= sampled + 1e-12  # m, rounding

@@ -26,7 +26,7 @@ def test_fig_6_18_first_steps_avoid_radar_1_then_radar_2():
     assert p.method == "minimax" and p.details["first_threat"] == 0 and p.details["switches"] >= 1
     first = p.point_at(0.2)
     assert first[0] > 0.5          # the first step turns away from the radar at the origin
-    assert p.length <= 1.5 * (1.0 + 1e-9)
+    assert p.length <= 1.5 * (1.0 + p.constraint_tolerance)
     assert p.cost == pytest.approx(quadrature_exposure(p.path, TWO), rel=1e-9, abs=0.0)
 
 
@@ -85,7 +85,7 @@ def test_the_trap_scenario_in_plan_and_in_flight(tmp_path):
     (v,) = result.vehicles
     assert v.status == "arrived" and v.method == "minimax"
     # trapped: it keeps to the Voronoi edge between the pairs (observed 29 times the around cost)
-    assert v.planned_length <= vehicle.plan.max_length * (1 + 1e-9)
+    assert v.planned_length <= vehicle.plan.max_length * (1 + g.CONSTRAINT_TOLERANCE)
     assert v.planned_cost > 10.0 * around.cost
     # ... and in flight too: the flown path is worse than the around plan by as much (observed 31x).
     # Re-planned every 2.4 km (the file's step) the path is flyable at 477 m turn radius: realised/planned
