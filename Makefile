@@ -19,8 +19,11 @@ $(STAMP): pyproject.toml
 demo: $(STAMP)
 	$(BIN)/rosefly batch scenarios/ --replay --logs logs/demo
 
+# pytest-xdist: one test process per core, at most TEST_JOBS (the tests that fly batches and
+# campaigns start their own worker processes, so more than a few only contend).
+TEST_JOBS ?= 4
 test: $(STAMP)
-	CI=$${CI:-1} $(BIN)/python -m pytest -q
+	CI=$${CI:-1} $(BIN)/python -m pytest -q -n auto --maxprocesses $(TEST_JOBS)
 
 bench: $(STAMP)
 	$(BIN)/python -m benchmarks

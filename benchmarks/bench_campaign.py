@@ -5,9 +5,14 @@ The campaign is tests/test_campaign.py's short one (a c172x 3 km from a radar, a
 9,400 FDM steps, with wind, turbulence, start, heading and threat-position dispersions). Measured in
 this one run:
 
+* issue 21's restated targets (:func:`restated_targets`): the campaign against a bare-JSBSim
+  reference doing the same per-run loads, trims and steps on the same cores (target >= 0.85), and a
+  Dask LocalCluster against the process pool (target >= 0.9), each the median of rounds in rotating
+  order with its interval;
 * the *ideal*: the FDM steps the campaign flew (its records' flight times / dt, summed) at the
   bare ``fdm.run()`` rate of this machine now (CPU time, best of a few), divided by the cores;
-  the campaign's wall time on a process pool of one worker per core, against it (target >= 0.8);
+  the campaign's wall time on a process pool of one worker per core, against it (issue 13's target
+  0.8, restated by issue 21 against a reference that loads and trims as a campaign does, below);
   and the same ideal at the bare rate each process gets while every core runs bare ``fdm.run()``
   at once (what all the cores can give JSBSim; less than one process alone on hyperthreads);
 * one worker process flying all the runs, then two: the parallel efficiency ``T1 / (2 T2)``
@@ -192,12 +197,94 @@ def _overhead(path: Path, folder: Path, k: int = 20) -> dict[str, float]:
             "campaign": min(campaign) - min(direct)}
 
 
+RESTATED_RUNS = int(os.environ.get("ROSEFLY_BENCH_RESTATED_RUNS", "200"))
+"""Runs of each campaign of the restated targets' rounds."""
+ROUNDS = 7  # pairs for the medians: their distribution-free interval is then the 1st to 7th, 98.4 %
+REFERENCE_TARGET = 0.85
+DASK_TARGET = 0.9
+
+
+def _bare_runs(folder: str, steps: list[int]) -> int:
+    """The bare-JSBSim reference of a campaign task: per run, load and trim the stock c172x and step
+    ``fdm.run()`` as often as that run flew (no guidance, holds, meters, records)."""
+    from benchmarks.bench_aircraft import stock_executive
+
+    for n in steps:
+        run = stock_executive(Path(folder)).run
+        for _ in range(n):
+            run()
+    return len(steps)
+
+
+def _interval_text(values: list[float]) -> str:
+    from benchmarks.timing import median_interval
+
+    interval = median_interval(values)
+    if interval is None:
+        return f"median {statistics.median(values):.3f} (too few rounds for an interval)"
+    return (f"median {statistics.median(values):.3f}, {100 * interval[2]:.1f} % interval {interval[0]:.3f}-"
+            f"{interval[1]:.3f} (rounds {min(values):.3f}-{max(values):.3f})")
+
+
+def restated_targets(folder: Path, cores: int, runs: int = RESTATED_RUNS, rounds: int = ROUNDS) -> dict[str, list[float]]:
+    """Issue 21's targets, each a ratio of wall times measured in interleaved rounds on all cores.
+
+    Every round flies the campaign of ``runs`` runs on a process pool of one worker per core,
+    runs its bare-JSBSim reference (:func:`_bare_runs`: the same loads, trims and FDM steps per
+    run, in tasks of the same size) on the same pool, and flies the campaign again on a Dask
+    LocalCluster of as many workers, in an order that rotates from round to round. Returns the
+    per-round ratios: ``reference`` (reference / campaign, target >= 0.85) and ``dask`` (pool /
+    Dask, target >= 0.9).
+    """
+    from rosefly.sim.runs.campaign import CAMPAIGN_PARQUET, chunk_size, read_records, run_campaign
+    from rosefly.sim.runs.executors import dask_executor
+
+    (folder / "restated").mkdir(parents=True, exist_ok=True)
+    path = _campaign_file(folder / "restated", runs)
+    chunk = chunk_size(runs, cores)
+    ratios: dict[str, list[float]] = {"reference": [], "dask": []}
+    with _pool(cores) as pool, dask_executor("local", cores) as dask:
+        list(pool.map(_burn, [200_000] * cores))  # every worker started
+        first = run_campaign(path, executor=pool, jobs=cores, chunk=chunk, logs_dir=folder / "restated" / "warm",
+                             report=False)
+        records = sorted(read_records(folder / "restated" / "warm" / CAMPAIGN_PARQUET), key=lambda r: r["run"])
+        steps = [round(r["flight_time"] / DT) if math.isfinite(r["flight_time"]) else 0 for r in records]
+        tasks = [steps[i:i + chunk] for i in range(0, len(steps), chunk)]
+        run_campaign(path, executor=dask, logs_dir=folder / "restated" / "dask-warm", report=False)  # Dask warm
+
+        def campaign(executor, name: str, i: int) -> float:
+            return run_campaign(path, executor=executor, jobs=cores, chunk=chunk, report=False,
+                                logs_dir=folder / "restated" / f"{name}-{i}").wall_time
+
+        def reference() -> float:
+            start = time.perf_counter()
+            list(pool.map(_bare_runs, [str(folder)] * len(tasks), tasks))
+            return time.perf_counter() - start
+
+        for i in range(rounds):
+            order = ["pool", "reference", "dask"][i % 3:] + ["pool", "reference", "dask"][:i % 3]
+            times = {}
+            for name in order:
+                times[name] = reference() if name == "reference" else campaign(pool if name == "pool" else dask, name, i)
+            ratios["reference"].append(times["reference"] / times["pool"])
+            ratios["dask"].append(times["pool"] / times["dask"])
+    print(f"restated targets (issue 21): {rounds} rounds of a {runs}-run campaign ({first.wall_time:.1f} s on a pool "
+          f"of {cores}), each round's variants in rotating order, wall times on all {cores} cores:")
+    print(f"  campaign against its bare-JSBSim reference (same loads, trims, steps, tasks; same pool): "
+          f"{_interval_text(ratios['reference'])}   target >= {REFERENCE_TARGET}")
+    print(f"  Dask LocalCluster against the process pool (pool time / Dask time): "
+          f"{_interval_text(ratios['dask'])}   target >= {DASK_TARGET}")
+    return ratios
+
+
 def main() -> None:
     """Print the measurements against the targets."""
     from rosefly.sim.runs.campaign import chunk_size, run_campaign
     from rosefly.sim.runs.executors import dask_executor
 
     cores = os.cpu_count() or 1
+    with tempfile.TemporaryDirectory(prefix="rosefly-bench-campaign-") as tmp:
+        restated_targets(Path(tmp), cores)
     with tempfile.TemporaryDirectory(prefix="rosefly-bench-campaign-") as tmp:
         folder = Path(tmp)
         path = _campaign_file(folder, RUNS)
@@ -240,7 +327,7 @@ def main() -> None:
     bare_cpu = steps / bare
     print(f"  ideal on {cores} cores (summed bare time / cores)  {ideal:8.1f} s")
     print(f"  process pool of {cores}                            {tn:8.1f} s   ideal/actual {ideal / tn:.3f}"
-          f"   target >= 0.8; in CPU time: bare {bare_cpu:.1f} s / workers' {cpun:.1f} s = {bare_cpu / cpun:.3f}")
+          f"   (no target: see the reference above); in CPU time: bare {bare_cpu:.1f} s / workers' {cpun:.1f} s = {bare_cpu / cpun:.3f}")
     busy_ideal = steps / bare_busy / cores
     print(f"  bare fdm.run() with all {cores} cores running it: {bare_busy:.0f} steps per CPU s per process, "
           f"{bare_busy / bare_alone:.3f} of one alone ({bare_alone:.0f}; medians of 3 alternating rounds): "

@@ -27,7 +27,7 @@ SCENARIO_DIR = Path(__file__).resolve().parent.parent / "scenarios"
 # c172x at dt 1/120 s both, as the bare loop: a closed-form plan (427 s of flight) and a polyline
 # (the length-constrained optimum, 6941 segments, 331 s)
 PLANS = {"closed form": "passive_90", "polyline": "radar_exact_length"}
-TARGET_RATIO = 0.9
+TARGET_RATIO = 0.88  # issue 21 (issue 13's findings accepted)
 PAIRS = 15  # the median ratio's distribution-free interval (benchmarks.timing) is then the 4th to 12th
 # pair, 96.5 % (6 pairs are the fewest with a 95 % interval, the 1st to 6th: too wide on this machine)
 

@@ -61,6 +61,7 @@ from scipy.optimize import brentq
 
 from . import closed_form_plan
 from . import collocation
+from .blas_threads import single_blas_thread
 from .collocation import (ChebyshevGrid, Point, Settings, chebyshev_coefficients, chebyshev_grid, continue_to, refine,
                           switch, tail, tangent)
 from .closed_form import single_threat
@@ -606,6 +607,7 @@ ENTRY = PlannerEntry(METHOD, accepts, solve)
 """The constrained planner's registry entry."""
 
 
+@single_blas_thread()  # the same plan whatever BLAS threads the caller runs (.blas_threads)
 def plan_constrained(start: PlanningProblem | ArrayLike, goal: ArrayLike | None = None, threat: Threat | None = None,
                      *, max_length: float | None = None, length: float | None = None) -> Plan:
     """Minimum-exposure plan around one threat with a fuel limit or an exact length.

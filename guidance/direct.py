@@ -45,12 +45,14 @@ import warnings
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, replace
 from itertools import product
+from types import SimpleNamespace
 
 import numpy as np
 from numpy.typing import ArrayLike
 from scipy.interpolate import CubicSpline
 from scipy.optimize import minimize
 
+from .blas_threads import single_blas_thread
 from .errors import PlanningError, PlanningWarning
 from .exposure import segment_exposure, segment_exposure_gradient
 from .frame import ThreatFrame, course_of_direction
@@ -298,15 +300,14 @@ def _make_family(problem: _Problem, segments: int, smooth: bool, samples: int) -
 class _Objective:
     """Exposure, length and range constraints of a family, with gradients, cached per ``x``."""
 
-    def __init__(self, problem: _Problem, family: _Family, cost_scale: float, batched: bool = False) -> None:
+    def __init__(self, problem: _Problem, family: _Family, cost_scale: float) -> None:
         self.problem, self.family, self.cost_scale = problem, family, cost_scale
         self._key: bytes | None = None
-        # batched: threats of one kind are integrated in one call, as unit threats at the origin seen
-        # from the path shifted to each (NumPy's per-call overhead, not the arithmetic, dominated a loop
-        # over ten threats: 1.45x faster); the exposure is linear in power. It rounds differently, so
-        # only plan_along uses it: the other direct plans stay as they were.
+        # threats of one kind are integrated in one call, as unit threats at the origin seen from the
+        # path shifted to each (NumPy's per-call overhead, not the arithmetic, dominated a loop over
+        # ten threats: 1.45x faster); the exposure is linear in power.
         self._groups = []
-        for kind in dict.fromkeys(type(t) for t in problem.threats) if batched else ():
+        for kind in dict.fromkeys(type(t) for t in problem.threats):
             members = [t for t in problem.threats if type(t) is kind]
             self._groups.append((kind(0.0, 0.0), np.array([t.position for t in members])[:, None, :],
                                  np.array([t.power for t in members])[:, None]))
@@ -317,11 +318,6 @@ class _Objective:
             return
         p, slope = self.family.vertices(x)
         cost, grad = 0.0, np.zeros_like(p)
-        for threat in () if self._groups else self.problem.threats:
-            value, d_start, d_end = segment_exposure_gradient(p[:-1], p[1:], threat)
-            cost += float(np.sum(value))
-            grad[:-1] += d_start
-            grad[1:] += d_end
         for unit_threat, positions, powers in self._groups:
             value, d_start, d_end = segment_exposure_gradient(p[:-1] - positions, p[1:] - positions, unit_threat)
             cost += float(np.sum(value * powers))
@@ -449,13 +445,118 @@ def _restore_feasibility(objective: _Objective, family: _Family, x: np.ndarray, 
     return best
 
 
-def _solve(problem: _Problem, family: _Family, x0: np.ndarray,
-           batched: bool = False) -> tuple[np.ndarray, object, _Objective]:
+def _kkt_residual(objective: _Objective, constraints: list[dict], x: np.ndarray, free: np.ndarray,
+                  active: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Gradient of the objective, Jacobian and values of the active constraint rows, over ``free``."""
+    grad = objective.jac(x)[free]
+    rows = [np.atleast_2d(c["jac"](x))[keep][:, free] for c, keep in zip(constraints, active)]
+    values = [np.atleast_1d(c["fun"](x))[keep] for c, keep in zip(constraints, active)]
+    width = int(np.count_nonzero(free))
+    return (grad, np.concatenate(rows, axis=0) if rows else np.zeros((0, width)),
+            np.concatenate(values) if values else np.zeros(0))
+
+
+def _kkt_polish(problem: _Problem, family: _Family, x: np.ndarray, constraints: list[dict],
+                objective: _Objective) -> np.ndarray:
+    """Newton steps on the optimality conditions of SLSQP's active set; ``x`` itself if they do not help.
+
+    SLSQP stops when the cost changes by less than ``ftol`` (1e-12 relative), so the knots are
+    known to about its square root: where it stopped changed with the BLAS kernel, and with it
+    radar_field_direct's length by 3e-8 relative and its courses by 1e-6 rad, although the cost
+    agreed to 1e-12. Newton on ``grad J = A^T lambda``, ``c_active = 0`` (the Hessian of the
+    Lagrangian by forward differences of the exact gradients, once) converges to one point from
+    each of them (there: lengths to 2e-15, courses to 7e-11 rad on four kernels). Bounds and
+    inequalities active at SLSQP's point (within 1e-9) stay active, redundant rows compressed to
+    the directions they constrain; a step is kept only if it lowers the residual, keeps every
+    constraint within :data:`CONSTRAINT_TOLERANCE` and does not raise the cost beyond rounding.
+    A spline riding a keep-in circle (radar_130_max_range: 969 active samples of rank 77 on 127
+    knots) defeats it: the first step raises the cost and SLSQP's point is kept.
+    """
+    span = family.upper - family.lower
+    free = (x - family.lower > 1e-9 * span) & (family.upper - x > 1e-9 * span)
+    if not np.any(free):
+        return x
+    active = []
+    for c in constraints:
+        value = np.atleast_1d(c["fun"](x))
+        active.append(np.ones(value.shape, bool) if c["type"] == "eq" else value < 1e-9)
+
+    def residual(z: np.ndarray) -> tuple[float, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Norm, gradient, compressed active Jacobian and values, their multipliers, and the
+        multipliers of the raw rows (``A_raw^T lam_raw = A^T lam``)."""
+        grad, a, values = _kkt_residual(objective, constraints, z, free, active)
+        lam, lam_raw = np.zeros(0), np.zeros(a.shape[0])
+        if a.shape[0]:
+            u, sigma, vt = np.linalg.svd(a, full_matrices=False)
+            keep = sigma > 1e-8 * sigma[0]
+            a, values, u = sigma[keep, None] * vt[keep], u[:, keep].T @ values, u[:, keep]
+            lam = np.linalg.lstsq(a.T, grad, rcond=None)[0]
+            lam_raw = u @ lam
+        stationarity = grad - a.T @ lam
+        norm = float(max(np.max(np.abs(stationarity)), np.max(np.abs(values), initial=0.0)))
+        return norm, grad, a, values, lam, lam_raw
+
+    start_cost = objective.fun(x)
+    best, (best_norm, grad, a, values, lam, lam_raw) = x, residual(x)
+    index = np.flatnonzero(free)
+    _, a_raw, _ = _kkt_residual(objective, constraints, x, free, active)
+    base = grad - a_raw.T @ lam_raw
+    columns = []
+    for j in index:
+        h = 1e-7 * max(abs(float(x[j])), 1e-3 * span)
+        shifted = x.copy()
+        shifted[j] += h
+        g2, a2, _ = _kkt_residual(objective, constraints, shifted, free, active)
+        columns.append((g2 - a2.T @ lam_raw - base) / h)
+    hessian = np.array(columns).T
+    hessian = 0.5 * (hessian + hessian.T)
+    z = x
+    for _ in range(4):
+        m = a.shape[0]
+        kkt = np.block([[hessian, -a.T], [a, np.zeros((m, m))]])
+        delta = np.linalg.lstsq(kkt, -np.concatenate([grad - a.T @ lam, values]), rcond=1e-13)[0]
+        z = z.copy()
+        z[index] += delta[:index.size]
+        if np.any(z[index] <= family.lower) or np.any(z[index] >= family.upper):
+            break
+        norm, grad, a, values, lam, lam_raw = residual(z)
+        if not (norm < best_norm and _within(constraints, z) and objective.fun(z) <= start_cost * (1 + 1e-12)):
+            break
+        best, best_norm = z, norm
+        if norm < 1e-13:
+            break
+    return best
+
+
+def _within(constraints: list[dict], x: np.ndarray) -> bool:
+    """Whether ``x`` meets every constraint to :data:`CONSTRAINT_TOLERANCE`."""
+    for c in constraints:
+        value = np.atleast_1d(c["fun"](x))
+        if np.any(np.abs(value) > CONSTRAINT_TOLERANCE) if c["type"] == "eq" else np.any(value < -CONSTRAINT_TOLERANCE):
+            return False
+    return True
+
+
+def _polished(problem: _Problem, family: _Family, x: np.ndarray,
+              solution: DirectSolution) -> tuple[DirectSolution, np.ndarray]:
+    """The final solution after :func:`_kkt_polish` (range constraints at every vertex)."""
+    unit = _Objective(problem, family, 1.0)
+    value = unit.fun(x)
+    objective = _Objective(problem, family, value if math.isfinite(value) and 0.0 < value < 1e299 else 1.0)
+    rows = np.arange(family.base.shape[0])
+    polished = _kkt_polish(problem, family, x, _constraints(problem, objective, rows), objective)
+    if polished is x:
+        return solution, x
+    status = SimpleNamespace(success=solution.success, message=solution.message)
+    return _solution(problem, family, polished, status, objective, solution.iterations), polished
+
+
+def _solve(problem: _Problem, family: _Family, x0: np.ndarray) -> tuple[np.ndarray, object, _Objective]:
     x0 = np.clip(x0, family.lower, family.upper)
-    scale_objective = _Objective(problem, family, 1.0, batched)
+    scale_objective = _Objective(problem, family, 1.0)
     start_cost = scale_objective.fun(x0)
     cost_scale = start_cost if math.isfinite(start_cost) and 0.0 < start_cost < 1e299 else 1.0
-    objective = _Objective(problem, family, cost_scale, batched)
+    objective = _Objective(problem, family, cost_scale)
     vertices = family.base.shape[0]
     # Range constraints on a subset of the vertices (a few per knot interval), and then on every
     # vertex found outside (constraint generation): SLSQP slows down badly with thousands.
@@ -578,13 +679,12 @@ def _candidate_problems(problem: _Problem) -> list[_Problem]:
     return [problem, *polar]
 
 
-def _best_start(problem: _Problem, family: _Family, guesses: list[np.ndarray],
-                batched: bool = False) -> tuple[DirectSolution, np.ndarray]:
+def _best_start(problem: _Problem, family: _Family, guesses: list[np.ndarray]) -> tuple[DirectSolution, np.ndarray]:
     """Solve from every guess; the feasible solution of least cost and its knot values."""
     feasible: list[tuple[float, np.ndarray, object, _Objective]] = []
     iterations = 0
     for x0 in guesses:
-        x, result, objective = _solve(problem, family, x0, batched)
+        x, result, objective = _solve(problem, family, x0)
         iterations += int(result.nit)
         if _feasible(problem, objective, x):
             feasible.append((objective.cost, x, result, objective))
@@ -629,6 +729,7 @@ def _refined_guess(family: _Family, x: np.ndarray, new_family: _Family) -> np.nd
         new_family.tau_knots[1:-1], family.tau_knots, values)
 
 
+@single_blas_thread()  # the same plan whatever BLAS threads the caller runs (.blas_threads)
 def solve_direct(start: ArrayLike, goal: ArrayLike, threats: Threat | Iterable[Threat], segments: int, *,
                  max_length: float | None = None, length: float | None = None,
                  max_range: float | None = None, smooth: bool = False,
@@ -683,6 +784,7 @@ def solve_direct(start: ArrayLike, goal: ArrayLike, threats: Threat | Iterable[T
     return replace(solution, iterations=iterations)
 
 
+@single_blas_thread()  # the same plan whatever BLAS threads the caller runs (.blas_threads)
 def plan_direct(start: PlanningProblem | ArrayLike, goal: ArrayLike | None = None,
                 threats: Threat | Iterable[Threat] | None = None, *,
                 max_length: float | None = None, length: float | None = None,
@@ -780,6 +882,7 @@ def plan_direct(start: PlanningProblem | ArrayLike, goal: ArrayLike | None = Non
         if change < tolerance:
             converged = True
             break
+    solution, x = _polished(problem, family, x, solution)
     unbounded = problem.unbounded
     if solution.at_search_bound and unbounded:
         raise PlanningError(
@@ -853,6 +956,7 @@ def _guide_curve(guide: np.ndarray) -> CubicSpline:
     return CubicSpline(tau, points, axis=0, bc_type="not-a-knot")
 
 
+@single_blas_thread()  # the same plan whatever BLAS threads the caller runs (.blas_threads)
 def plan_along(problem: PlanningProblem, guide: ArrayLike, *, method: str = METHOD,
                tolerance: float = DEFAULT_TOLERANCE, samples: int = DEFAULT_SAMPLES, initial_segments: int = 8,
                max_segments: int = 128, coarse_samples: int | None = 512) -> Plan:
@@ -908,12 +1012,12 @@ def plan_along(problem: PlanningProblem, guide: ArrayLike, *, method: str = METH
     # of the sampling changes)
     coarse = min(samples, coarse_samples or samples)
     family = _guide_family(base, curve, initial_segments, coarse)
-    solution, x = _best_start(base, family, [np.zeros(initial_segments - 1)], batched=True)
+    solution, x = _best_start(base, family, [np.zeros(initial_segments - 1)])
     iterations, refinements, converged, change = solution.iterations, 0, False, math.inf
     while 2 * family.segments <= max_segments:
         finer = _guide_family(base, curve, 2 * family.segments, coarse)
         try:
-            refined, x_refined = _best_start(base, finer, [_refined_guess(family, x, finer)], batched=True)
+            refined, x_refined = _best_start(base, finer, [_refined_guess(family, x, finer)])
         except PlanningError:  # a finer solve failed: keep the last (converged = False)
             break
         iterations += refined.iterations
@@ -926,10 +1030,12 @@ def plan_along(problem: PlanningProblem, guide: ArrayLike, *, method: str = METH
     if coarse < samples:
         final = _guide_family(base, curve, family.segments, samples)
         try:
-            solution, x = _best_start(base, final, [x], batched=True)
+            solution, x = _best_start(base, final, [x])
             iterations += solution.iterations
+            family = final
         except PlanningError:
             pass  # keep the coarsely sampled path: its cost is still exact
+    solution, x = _polished(base, family, x, solution)
     message = "" if converged else (f"stopped before converging (relative cost change {change:.2g} > tolerance "
                                     f"{tolerance:.2g} with {solution.segments} segments)")
     details = {"segments": solution.segments, "samples": solution.path.shape[0] - 1, "iterations": iterations,

@@ -186,7 +186,10 @@ def segment_exposure_gradient(start: ArrayLike, end: ArrayLike,
                                     - nu * (n * h_signed * (a1 - u0 * a0))[..., None])
         d_start = scale[..., None] * (-tau * (i_n + n * (u1 * a1 - a2))[..., None]
                                       - nu * (n * h_signed * (u1 * a0 - a1))[..., None])
-    value = segment_exposure(a + threat.position, b + threat.position, threat)
+    # the value as segment_exposure computes it (the same u0, u1, h and I_n, bit for bit), without
+    # integrating I_n a second time
+    crosses = (u0 < 0.0) & (u1 > 0.0) & (h <= 1e-12 * np.maximum(np.abs(u0), np.abs(u1)))
+    value = threat.power * np.where(has_length, np.where(crosses, np.inf, i_n), 0.0)
     d_start = np.where(has_length[..., None], d_start, 0.0)
     d_end = np.where(has_length[..., None], d_end, 0.0)
     return value, d_start, d_end

@@ -41,6 +41,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 from scipy.integrate import solve_bvp
 
+from .blas_threads import single_blas_thread
 from .errors import PlanningError
 from .exposure import arc_length, path_exposure
 from .frame import course_of_direction
@@ -309,6 +310,7 @@ def _as_threats(threats: Threat | Iterable[Threat]) -> tuple[Threat, ...]:
     return (threats,) if isinstance(threats, Threat) else tuple(threats)
 
 
+@single_blas_thread()  # the same plan whatever BLAS threads the caller runs (.blas_threads)
 def solve_extremal(start: ArrayLike, goal: ArrayLike, threats: Threat | Iterable[Threat],
                    guess: ArrayLike | None = None, *, length: float | None = None,
                    max_length: float | None = None, tol: float = DEFAULT_TOLERANCE,
@@ -445,6 +447,7 @@ def _finish(path_n: np.ndarray, psi: np.ndarray, scale: float, c: float, a: np.n
                             constrained=constrained, nodes=nodes, residual=residual)
 
 
+@single_blas_thread()  # the same plan whatever BLAS threads the caller runs (.blas_threads)
 def plan_extremal(start: PlanningProblem | ArrayLike, goal: ArrayLike | None = None,
                   threats: Threat | Iterable[Threat] | None = None, *, guess: ArrayLike | None = None,
                   max_length: float | None = None, length: float | None = None, max_range: float | None = None,

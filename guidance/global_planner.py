@@ -44,6 +44,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 from scipy.ndimage import map_coordinates
 
+from .blas_threads import single_blas_thread
 from .direct import DEFAULT_SAMPLES, DEFAULT_TOLERANCE, plan_along
 from .errors import PlanningError
 from .extremal import solve_extremal
@@ -522,6 +523,7 @@ def _objective(plan: Plan, problem: PlanningProblem) -> float:
     return plan.cost + (problem.length_weight or 0.0) * plan.length
 
 
+@single_blas_thread()  # the same plan whatever BLAS threads the caller runs (.blas_threads)
 def plan_global(problem: PlanningProblem, *, grid_points: int = GRID_POINTS,
                 tolerance: float = DEFAULT_TOLERANCE, samples: int = DEFAULT_SAMPLES) -> Plan:
     """The cheapest path of every homotopy class found on a grid, refined; the cheapest of them all.

@@ -32,6 +32,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from . import constrained
+from .blas_threads import single_blas_thread
 from .errors import PlanningError
 from .exposure import arc_length
 from .plan import Plan, polyline_plan
@@ -87,6 +88,7 @@ def _head(p: Plan, step: float) -> np.ndarray:
     return np.vstack([inside, p.point_at(step)[None, :]])
 
 
+@single_blas_thread()  # the same plan whatever BLAS threads the caller runs (.blas_threads)
 def plan_minimax(start: PlanningProblem | ArrayLike, goal: ArrayLike | None = None,
                  threats: Threat | Iterable[Threat] | None = None, *, max_length: float | None = None,
                  step: float | None = None) -> Plan:

@@ -24,6 +24,7 @@ from typing import Any
 from numpy.typing import ArrayLike
 
 from . import closed_form_plan, constrained, direct, global_planner, minimax
+from .blas_threads import single_blas_thread
 from .errors import PlanningError
 from .plan import Plan
 from .problem import PlannerEntry, PlanningProblem, as_problem, check_well_posed
@@ -158,6 +159,7 @@ def check_problem(problem: PlanningProblem, method: str = AUTO) -> str:
     raise PlanningError("no registered planner solves this problem (" + "; ".join(reasons) + ")")
 
 
+@single_blas_thread()  # the same plan whatever BLAS threads the caller runs (.blas_threads)
 def plan(start: PlanningProblem | ArrayLike, goal: ArrayLike | None = None,
          threats: Threat | Iterable[Threat] | None = None, *, method: str = AUTO,
          max_length: float | None = None, length: float | None = None,

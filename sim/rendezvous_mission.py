@@ -20,7 +20,7 @@ from rosefly import guidance
 from rosefly.guidance.rendezvous import RendezvousPlan, rendezvous
 
 from .arrival_meter import ensure_registered
-from .blas_threads import single_blas_thread
+from rosefly.guidance.blas_threads import single_blas_thread
 from .rendezvous_spec import RendezvousSpec, vehicle_problem
 from .scenario import Scenario, ScenarioError, plan_vehicle
 
@@ -69,7 +69,7 @@ def plan_rendezvous(scenario: Scenario) -> RendezvousPlan:
     if key not in _SOLVED:
         vehicles = [scenario.vehicles[m.index] for m in spec.vehicles]
         try:
-            with single_blas_thread():  # the same curves on every machine (.blas_threads)
+            with single_blas_thread():  # the same curves on every machine (guidance.blas_threads)
                 _SOLVED[key] = rendezvous([vehicle_problem(v, scenario.threats) for v in vehicles],
                                           speeds=[v.speed for v in vehicles], objective=spec.objective,
                                           names=[f"vehicle {v.name!r}" for v in vehicles])

@@ -34,7 +34,7 @@ from rosefly.guidance.planners import check_options, planner as planner_entry
 from rosefly.guidance.laws import FOLLOWER
 from rosefly.guidance.registry import LiveNames
 
-from .blas_threads import single_blas_thread
+from rosefly.guidance.blas_threads import single_blas_thread
 from .dispersions import DispersionError, Dispersions, DispersionsTable, dispersions_of
 from .file_schema import FieldError, FileStruct, decode, number, part, text
 from .rendezvous_spec import RendezvousSpec, RendezvousTable, check_rendezvous, rendezvous_spec
@@ -947,7 +947,7 @@ def plan_vehicle(scenario: Scenario, index: int) -> guidance.Plan:
         raise IndexError(f"scenario {scenario.name!r} has {len(scenario.vehicles)} vehicle(s); "
                          f"index {index} is out of range")
     v = scenario.vehicles[index]
-    with single_blas_thread():  # the same plan on every machine and in every worker (.blas_threads)
+    with single_blas_thread():  # the same plan on every machine and in every worker (guidance.blas_threads)
         if scenario.classification is not None:
             from .classification import classification_plan  # the mission planner, imported when a mission is flown
 

@@ -571,11 +571,11 @@ def _blas_threads() -> list[int]:
 
 
 def test_a_plan_is_the_same_whatever_blas_threads_its_caller_runs(workspace):
-    """The direct planner's iterates depend on the order in which BLAS sums: under a caller's two
-    OpenBLAS threads the two radars' plan converged (cost 4.1210654e-13) where with one it stops short
-    (4.1210659e-13), so a laptop, a Dask worker (one thread) and a process pool (the caller's) planned
-    the same scenario differently. rosefly plans with one thread (sim.blas_threads) and gives the
-    caller's threads back."""
+    """The direct planner's iterates depend on the order in which BLAS sums, so a laptop (every
+    core), a Dask worker (one thread) and a process pool (the caller's) planned one scenario
+    differently. The planners run with one thread (guidance.blas_threads): the command line and
+    the Python API give the same plan, to the bit, under a caller's one and two threads, and give
+    the caller's threads back."""
     import rosefly.guidance as guidance
 
     two = workspace / "two_radars.toml"
@@ -583,27 +583,50 @@ def test_a_plan_is_the_same_whatever_blas_threads_its_caller_runs(workspace):
     assert _blas_threads(), "no BLAS library loaded: nothing to compare"
     radars = [guidance.Radar(0.0, 5000.0), guidance.Radar(0.0, -5000.0)]
 
-    def bare_plan(threads: int) -> tuple[float, bool]:  # guidance's planner itself, under that many threads
+    def api_plan(threads: int) -> guidance.Plan:
         with threadpool_limits(limits=threads, user_api="blas"), warnings.catch_warnings():
             warnings.simplefilter("ignore", guidance.PlanningWarning)
             p = guidance.plan((-30000.0, 0.0), (30000.0, 0.0), radars, method="direct", max_length=84000.0)
-        return p.cost, p.converged
+            assert _blas_threads() == [threads] * len(_blas_threads())  # the caller's threads, back
+        return p
 
-    one_thread = bare_plan(1)
-    if one_thread == bare_plan(2):
-        pytest.skip("this BLAS sums the same with one thread and two: nothing for the limit to change")
+    one_thread, two_threads = api_plan(1), api_plan(2)
+    assert two_threads.cost == one_thread.cost and np.array_equal(two_threads.path, one_thread.path)
     one = rosefly("plan", two, "--json")
     with threadpool_limits(limits=2, user_api="blas"):
         threaded = rosefly("plan", two, "--json")
-        assert _blas_threads() == [2] * len(_blas_threads())  # the caller's threads, back
+        assert _blas_threads() == [2] * len(_blas_threads())
     assert one.status == threaded.status == 0 and threaded.out == one.out
-    assert json.loads(one.out)[0]["cost"] == one_thread[0]  # planned with one thread
+    assert json.loads(one.out)[0]["cost"] == one_thread.cost
+
+
+def test_a_registered_planner_plans_with_one_blas_thread():
+    """What the planners see: a planner added through the registry (no edit of the core) records the
+    BLAS threads during its solve, under a caller that runs two; the caller's two come back."""
+    import rosefly.guidance as guidance
+    from rosefly.guidance.plan import polyline_plan
+    from rosefly.guidance.problem import PlannerEntry
+
+    seen = []
+
+    def solve(problem):
+        seen.append(_blas_threads())
+        return polyline_plan([problem.start, problem.goal], problem.threats, "threads_probe")
+
+    guidance.register_planner(PlannerEntry("threads_probe", lambda problem: None, solve))
+    try:
+        with threadpool_limits(limits=2, user_api="blas"):
+            guidance.plan((0.0, 0.0), (1.0, 0.0), guidance.Radar(0.5, 2.0), method="threads_probe")
+            after = _blas_threads()
+    finally:
+        guidance.unregister_planner("threads_probe")
+    assert seen == [[1] * len(after)] and after == [2] * len(after)
 
 
 def test_nested_planning_shares_one_limit_and_the_outermost_gives_the_callers_back():
     """A plan inside a plan (a rendezvous plans its vehicles) holds one limit: leaving the inner one
     keeps one thread for the rest of the outer plan; leaving the outer one gives the caller's back."""
-    from rosefly.sim.blas_threads import single_blas_thread
+    from rosefly.guidance.blas_threads import single_blas_thread
 
     with threadpool_limits(limits=2, user_api="blas"):
         n = len(_blas_threads())
