@@ -98,11 +98,12 @@ def _flat(row: dict, prefix: str = "") -> dict[str, object]:
     return out
 
 
-def difference(reference: list[dict], other: list[dict]) -> tuple[float, list[str]]:
-    """The largest relative numeric difference of two plans' rows, and every discrete disagreement."""
+def difference(reference: list[dict], other: list[dict]) -> tuple[float, str, list[str]]:
+    """The largest relative numeric difference of two plans' rows, the field it is in, and every
+    discrete disagreement."""
     if len(reference) != len(other):
-        return math.inf, [f"{len(reference)} plans against {len(other)}"]
-    worst, disagreements = 0.0, []
+        return math.inf, "", [f"{len(reference)} plans against {len(other)}"]
+    worst, where, disagreements = 0.0, "", []
     for a, b in zip(reference, other):
         fa, fb = _flat(a), _flat(b)
         for key in sorted(set(fa) | set(fb)):
@@ -114,8 +115,9 @@ def difference(reference: list[dict], other: list[dict]) -> tuple[float, list[st
                 va, vb = float(va), float(vb)
                 scale = 1.0 if "course" in name else max(abs(va), abs(vb), 1e-300)
                 change = abs(va - vb) if "course" not in name else abs(math.remainder(va - vb, 2 * math.pi))
-                worst = max(worst, change / scale)
-    return worst, disagreements
+                if change / scale > worst:
+                    worst, where = change / scale, f"{a.get('vehicle')}.{key}"
+    return worst, where, disagreements
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -152,11 +154,11 @@ def main(argv: list[str] | None = None) -> int:
             if isinstance(other, str):
                 problems.append(f"{name}: {other}")
                 continue
-            change, disagreements = difference(reference, other)
+            change, where, disagreements = difference(reference, other)
             worst = max(worst, change)
             problems += [f"{name}: {d}" for d in disagreements]
             if change > RELATIVE:
-                problems.append(f"{name}: relative difference {change:.3g} > {RELATIVE:g}")
+                problems.append(f"{name}: relative difference {change:.3g} > {RELATIVE:g} ({where})")
         overall = max(overall, worst)
         print(f"{'ok  ' if not problems else 'FAIL'} {label}: largest difference {worst:.3g}", flush=True)
         for p in problems:

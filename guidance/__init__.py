@@ -18,6 +18,7 @@ from .exposure import (arc_length, cumulative_exposure, path_exposure, path_leng
 from .frame import ThreatFrame, wrap_angle
 from .global_planner import GlobalSolution, homotopy_class, plan_global
 from .heading_laws import CourseCommand, FeedbackHeadingLaw, OpenLoopHeadingLaw, heading_law
+from .keep_in import plan_keep_in
 from .minimax import plan_minimax
 from .laws import LAW_NAMES, GuidanceLaw, LawState, build_law, law_names, register_law, unregister_law
 from .path_follower import FollowerCommand, PathFollower
@@ -46,7 +47,7 @@ __all__ = [
     "ConstrainedSolution", "CostLengthCurve", "plan_direct", "solve_direct", "DirectSolution",
     "rendezvous", "RendezvousPlan", "RendezvousError",
     "plan_global", "GlobalSolution", "HomotopyClass", "CONSTRAINT_TOLERANCE", "homotopy_class",
-    "ExtremalSolution", "plan_extremal", "solve_extremal", "plan_minimax",
+    "ExtremalSolution", "plan_extremal", "solve_extremal", "plan_minimax", "plan_keep_in",
     "bisector_costs", "decision_variable", "ApolloniusCircle", "apollonius_circle", "arc_cost",
     "decision_variable_unequal", "critical_angle", "break_even_angle", "ClassCurve", "class_cost_length_curve",
     "DecisionMap", "decision_map", "best_in_class",

@@ -10,7 +10,9 @@ dissertation's planners:
 2. ``"constrained"``: one threat with an active fuel limit or an exact length (ch. V);
 3. ``"global"``: several threats (or a length weight) with a length term or a keep-in range: the
    cheapest homotopy class, found on a grid and refined (:mod:`rosefly.guidance.global_planner`);
-4. ``"direct"``: anything else (one threat with a keep-in range; Sec. 5.2).
+4. ``"keep-in"``: one threat with a binding keep-in range, in closed form (extremal, circle,
+   extremal: :mod:`rosefly.guidance.keep_in`);
+5. ``"direct"``: anything else (Sec. 5.2).
 
 ``"minimax"`` (Sec. 6.4, :mod:`rosefly.guidance.minimax`) follows ``"direct"``, which accepts every
 well-posed problem: it is reached by name only.
@@ -23,7 +25,7 @@ from typing import Any
 
 from numpy.typing import ArrayLike
 
-from . import closed_form_plan, constrained, direct, global_planner, minimax
+from . import closed_form_plan, constrained, direct, global_planner, keep_in, minimax
 from .blas_threads import single_blas_thread
 from .errors import PlanningError
 from .plan import Plan
@@ -37,7 +39,7 @@ __all__ = ["PlannerEntry", "METHODS", "AUTO", "planner_names", "register_planner
 AUTO = "auto"
 """The method name that lets :func:`plan` choose."""
 
-_BUILT_IN = (closed_form_plan.ENTRY, constrained.ENTRY, global_planner.ENTRY, direct.ENTRY, minimax.ENTRY)
+_BUILT_IN = (closed_form_plan.ENTRY, constrained.ENTRY, global_planner.ENTRY, keep_in.ENTRY, direct.ENTRY, minimax.ENTRY)
 _REGISTRY: list[PlannerEntry] = list(_BUILT_IN)
 
 
@@ -48,7 +50,7 @@ def planner_names() -> tuple[str, ...]:
 
 METHODS: Sequence[str] = LiveNames(planner_names)
 """Planner names accepted by :func:`plan`: ``"auto"``, ``"closed-form"``, ``"constrained"``, ``"global"``,
-``"direct"``, ``"minimax"`` and any registered later."""
+``"keep-in"``, ``"direct"``, ``"minimax"`` and any registered later."""
 
 
 def register_planner(entry: PlannerEntry) -> PlannerEntry:
@@ -179,9 +181,9 @@ def plan(start: PlanningProblem | ArrayLike, goal: ArrayLike | None = None,
     method : str
         ``"auto"`` picks the first registered planner that accepts the problem: the closed form
         for one threat when no constraint is active, ``"constrained"`` for one threat with an
-        active length constraint, ``"global"`` for several threats, ``"direct"`` for one threat
-        with a range constraint. Any
-        other name of :data:`METHODS` forces that planner.
+        active length constraint, ``"global"`` for several threats, ``"keep-in"`` for one threat
+        with a binding keep-in range, ``"direct"`` for the rest. Any other name of
+        :data:`METHODS` forces that planner.
     max_length : float, optional
         Fuel limit: the plan is no longer than this, m (the direct method holds it to 1e-8
         relative, its solver's feasibility tolerance).

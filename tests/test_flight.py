@@ -352,7 +352,7 @@ def test_impossible_plan_is_rejected_before_flying():
 
 
 @pytest.mark.parametrize("name, method", [("radar_exact_length", "constrained"), ("radar_130_max_length", "constrained"),
-                                          ("passive_fuel_limit", "constrained"), ("radar_130_max_range", "direct")])
+                                          ("passive_fuel_limit", "constrained"), ("radar_130_max_range", "keep-in")])
 def test_numerical_plans_are_flown_by_the_path_follower(tmp_path, name, method):
     scenario = load_scenario(SCENARIOS / f"{name}.toml")
     result = fly(scenario, logs_dir=tmp_path)

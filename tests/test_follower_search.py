@@ -22,7 +22,7 @@ from rosefly.sim.logs.reader import read_flight_log
 from rosefly.sim.scenario import load_scenario
 
 SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
-POLYLINES = ["radar_exact_length", "radar_130_max_range"]  # constrained (17 km), direct (55 km)
+POLYLINES = ["radar_exact_length", "radar_130_max_range"]  # constrained (17 km), keep-in (55 km)
 
 
 def _exhaustive(path: np.ndarray, arc: np.ndarray, east: float, north: float) -> tuple[float, float]:

@@ -136,7 +136,7 @@ REJECTIONS = [
     pytest.param('kind = "radar"', 'kind = "sam"', "threats[0].kind", ["'radar', 'passive'"], id="unknown-threat-kind"),
     pytest.param("north = 0.0\n\n[[vehicles]]", "north = 0.0\npower = 0.0\n\n[[vehicles]]", "threats[0].power", ["out of range", "> 0"],
                  id="zero-power"),
-    pytest.param('method = "auto"', 'method = "best"', "vehicles[0].plan.method", ["'auto', 'closed-form', 'constrained', 'global', 'direct', 'minimax'"],
+    pytest.param('method = "auto"', 'method = "best"', "vehicles[0].plan.method", ["'auto', 'closed-form', 'constrained', 'global', 'keep-in', 'direct', 'minimax'"],
                  id="unknown-method"),
     pytest.param('name = "alpha"', 'name = "alpha/1"', "vehicles[0].name", ["letters, digits, '_' or '-'"], id="name-with-slash"),
     pytest.param('name = "alpha"', 'name = "alpha"\naircraft = ""', "vehicles[0].aircraft",
@@ -330,7 +330,7 @@ SHIPPED = ["radar_symmetric", "radar_symmetric_open_loop", "radar_asymmetric", "
            "radar_asymmetric_ov10", "two_vehicles", "rendezvous_two_ship", "rendezvous_four_around_radar"]
 # Shipped files whose vehicles need a numerical planner (chapter V), by planner.
 SHIPPED_NUMERICAL = {"radar_exact_length": "constrained", "radar_130_max_length": "constrained",
-                     "passive_fuel_limit": "constrained", "radar_130_max_range": "direct",
+                     "passive_fuel_limit": "constrained", "radar_130_max_range": "keep-in",
                      "two_radars_between": "global", "two_radars_around": "global", "two_radars_unequal": "global",
                      "radar_field_global": "global", "radar_field_direct": "direct", "radar_field_minimax": "minimax",
                      "minimax_trap": "minimax", "rendezvous_three_two_radars": "global"}

@@ -1,0 +1,89 @@
+"""The keep-in closed form (guidance.keep_in) against an independent direct optimisation."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy.optimize import minimize
+
+from rosefly import guidance as g
+from rosefly.guidance.keep_in import plan_keep_in, tangent_angle
+
+
+def _bounded_optimum(r0: float, rf: float, theta_f: float, threat: g.Threat, max_range: float, segments: int) -> float:
+    """Independent check: a polyline at equal polar angles, its log-ranges bounded by log(max_range),
+    minimising the exact polyline exposure (L-BFGS-B, box bounds only: no rosefly planner)."""
+    theta = np.linspace(0.0, theta_f, segments + 1)
+
+    def path(log_r):
+        r = np.concatenate([[r0], np.exp(log_r), [rf]])
+        return np.stack([r * np.cos(theta), r * np.sin(theta)], axis=1)
+
+    guess = np.full(segments - 1, math.log(0.9 * max_range))
+    result = minimize(lambda x: g.path_exposure(path(x), [threat]) * max_range ** (threat.exponent - 1), guess,
+                      method="L-BFGS-B", bounds=[(math.log(0.01 * max_range), math.log(max_range))] * guess.size,
+                      options={"ftol": 1e-15, "gtol": 1e-12, "maxiter": 20000, "maxfun": 200000})
+    assert result.success, result.message
+    return float(result.fun) / max_range ** (threat.exponent - 1)
+
+
+@pytest.mark.parametrize("threat, r0, rf, theta_f_deg, max_range", [
+    (g.Radar(0.0, 0.0), 1.0, 1.0, 130.0, 2.0),     # radar_130_max_range's geometry, in units of 10 km
+    (g.Radar(0.0, 0.0), 1.0, 1.5, 100.0, 2.5),
+    (g.PassiveSensor(0.0, 0.0), 1.0, 1.2, 200.0, 1.6),  # passive: beyond 180 deg no optimum without it
+])
+def test_the_closed_form_is_the_bounded_optimum(threat, r0, rf, theta_f_deg, max_range):
+    theta_f = math.radians(theta_f_deg)
+    start, goal = (r0, 0.0), (rf * math.cos(theta_f), rf * math.sin(theta_f))
+    if theta_f_deg > 180.0:  # the short way round is the other sense: mirror the goal
+        goal = (rf * math.cos(theta_f), -rf * math.sin(theta_f))
+        theta_f = 2 * math.pi - theta_f
+    p = plan_keep_in(start, goal, threat, max_range=max_range)
+    assert p.method == "keep-in" and p.converged
+    assert np.max(np.hypot(*p.path.T)) <= max_range * (1 + 1e-12)  # chords inside the circle
+    coarse, fine = (_bounded_optimum(r0, rf, theta_f, threat, max_range, m) for m in (64, 128))
+    extrapolated = (4.0 * fine - coarse) / 3.0  # polyline error ~ 1/m**2
+    assert fine > p.cost
+    # observed 3.8e-7, 8.5e-7 and -1.4e-7 (the extrapolation's error, N = 64 and 128); the chords of 5e-4
+    # rad sit ~1e-8 above the curve
+    assert p.cost == pytest.approx(extrapolated, rel=2e-6, abs=0.0)
+
+
+def test_radar_130_max_range_is_planned_in_closed_form_and_beats_the_direct_method():
+    radar = g.Radar(0.0, 0.0)
+    start, goal = (10000.0, 0.0), (-6427.876, 7660.444)
+    problem = g.PlanningProblem(start, goal, (radar,), max_range=20000.0)
+    p = g.plan(problem)
+    assert p.method == "keep-in"
+    direct = g.plan(problem, method="direct")
+    assert p.cost <= direct.cost  # the direct method's spline is a feasible path (observed 7.9e-7 above)
+    assert direct.cost == pytest.approx(p.cost, rel=2e-6, abs=0.0)
+    # the pieces: tangent to the circle where the extremal from each end peaks (sin phi = (r/R)**3)
+    phi, theta_1 = tangent_angle(10000.0, 20000.0, 3)
+    assert math.sin(phi) == pytest.approx(0.125, rel=1e-15, abs=0.0) and 3 * theta_1 + phi == pytest.approx(math.pi / 2)
+    s = p.arc_length
+    on_circle = np.abs(np.hypot(*p.path.T) - 20000.0) < 1e-6
+    assert on_circle.sum() > 100 and s[on_circle][-1] - s[on_circle][0] == pytest.approx(
+        20000.0 * p.details["arc_angle"], rel=1e-6, abs=0.0)
+    # the course leaves along the extremal's heading law: phi from the outward radial (east)
+    assert p.departure_course == pytest.approx(math.pi / 2 - phi, abs=1e-12)
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    ({"max_range": 20000.0, "threats": 2}, "exactly one threat"),
+    ({"theta": 40.0}, "needs max_range"),
+    ({"max_range": 20000.0, "length": 60000.0}, "neither an exact length"),
+    ({"max_range": 20000.0, "max_length": 50000.0}, "above max_length"),
+    ({"max_range": 50000.0, "theta": 40.0}, "does not bind"),
+])
+def test_problems_it_refuses_name_the_planner_that_solves_them(kwargs, match):
+    theta = math.radians(kwargs.pop("theta", 130.0))
+    threats = [g.Radar(0.0, 0.0)] + ([g.Radar(0.0, 5000.0)] if kwargs.pop("threats", 1) == 2 else [])
+    problem = g.PlanningProblem((10000.0, 0.0), (10000.0 * math.cos(theta), 10000.0 * math.sin(theta)), threats,
+                                **kwargs)
+    with pytest.raises(g.PlanningError, match=match):
+        g.plan(problem, method="keep-in")
+    if len(threats) == 1 and "length" not in kwargs:
+        assert g.plan(problem).method in ("direct", "closed-form")  # auto still plans it
