@@ -25,10 +25,12 @@ machine. Checked against an independent direct optimisation in ``tests/test_keep
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 from numpy.typing import ArrayLike
 
+from . import closed_form_plan
 from .closed_form import single_threat
 from .plan import Plan, polyline_plan
 from .problem import PlannerEntry, PlanningProblem, as_problem, optimum_exists, require
@@ -62,17 +64,24 @@ def accepts(problem: PlanningProblem) -> str | None:
         return f"method {METHOD!r} needs max_range (the keep-in circle)"
     if problem.length is not None or problem.length_weight is not None:
         return f"method {METHOD!r} takes neither an exact length nor a length weight; use method 'direct'"
-    threat = problem.threats[0]
-    _, r0, rf, theta_f = problem.polar()
-    k = threat.exponent - 1
-    if optimum_exists(theta_f, threat.exponent):
-        if single_threat(r0, rf, theta_f, threat.exponent).r_max <= problem.max_range:
-            return "the keep-in range does not bind (the unconstrained optimum stays inside it): method 'closed-form'"
-    length = _pieces(r0, rf, theta_f, problem.max_range, k)[2]
+    length = _binding_length(problem)
+    if length is None:
+        length = single_threat(*problem.polar()[1:], problem.threats[0].exponent).length
     if problem.max_length is not None and length > problem.max_length:
         return (f"the keep-in optimum is {length:.6g} m long, above max_length = {problem.max_length:.6g} m; "
                 "use method 'direct'")
     return None
+
+
+def _binding_length(problem: PlanningProblem) -> float | None:
+    """The keep-in optimum's length (m) when the range binds; None when the unconstrained optimum
+    (Theorems 3.3.1 / 4.2.1) exists and stays inside it."""
+    threat = problem.threats[0]
+    _, r0, rf, theta_f = problem.polar()
+    if optimum_exists(theta_f, threat.exponent) and \
+            single_threat(r0, rf, theta_f, threat.exponent).r_max <= problem.max_range:
+        return None
+    return _pieces(r0, rf, theta_f, problem.max_range, threat.exponent - 1)[2]
 
 
 def _pieces(r0: float, rf: float, theta_f: float, max_range: float,
@@ -105,8 +114,11 @@ def _pieces(r0: float, rf: float, theta_f: float, max_range: float,
 
 
 def solve(problem: PlanningProblem) -> Plan:
-    """The keep-in plan of a problem :func:`accepts`."""
+    """The keep-in plan of a problem :func:`accepts` (the closed form itself where the range does not bind)."""
     threat = problem.threats[0]
+    if _binding_length(problem) is None:
+        free = closed_form_plan.solve(problem)
+        return replace(free, method=METHOD, details={**dict(free.details), "binding": False})
     frame, r0, rf, theta_f = problem.polar()
     k = threat.exponent - 1
     r, theta, length, from_radial = _pieces(r0, rf, theta_f, problem.max_range, k)
@@ -116,7 +128,7 @@ def solve(problem: PlanningProblem) -> Plan:
     phi_2, theta_2 = tangent_angle(rf, problem.max_range, k)
     details = {"phi": phi_1, "arrival_phi": phi_2, "theta_f": theta_f, "r0": r0, "rf": rf,
                "r_max": problem.max_range, "tangent_angle": theta_1, "arrival_tangent_angle": theta_2,
-               "arc_angle": theta_f - theta_1 - theta_2, "curve_length": length}
+               "arc_angle": theta_f - theta_1 - theta_2, "curve_length": length, "binding": True}
     course = frame.course(theta, from_radial)
     return polyline_plan(points, (threat,), METHOD, course=np.arctan2(np.sin(course), np.cos(course)),
                          details=details)
@@ -145,7 +157,8 @@ def plan_keep_in(start: PlanningProblem | ArrayLike, goal: ArrayLike | None = No
         ``method = "keep-in"``; ``cost`` the exact exposure of the polyline; details ``phi`` and
         ``arrival_phi`` (rad from the radial at the start and, mirrored, at the goal),
         ``tangent_angle``, ``arrival_tangent_angle`` and ``arc_angle`` (rad of polar angle of the
-        three pieces), ``curve_length`` (m, the curve's own).
+        three pieces), ``curve_length`` (m, the curve's own), ``binding`` (False: the range does not
+        bind and the plan is the closed form of Theorems 3.3.1 / 4.2.1, with its details).
 
     Raises
     ------

@@ -76,7 +76,6 @@ def test_radar_130_max_range_is_planned_in_closed_form_and_beats_the_direct_meth
     ({"theta": 40.0}, "needs max_range"),
     ({"max_range": 20000.0, "length": 60000.0}, "neither an exact length"),
     ({"max_range": 20000.0, "max_length": 50000.0}, "above max_length"),
-    ({"max_range": 50000.0, "theta": 40.0}, "does not bind"),
 ])
 def test_problems_it_refuses_name_the_planner_that_solves_them(kwargs, match):
     theta = math.radians(kwargs.pop("theta", 130.0))
@@ -87,3 +86,15 @@ def test_problems_it_refuses_name_the_planner_that_solves_them(kwargs, match):
         g.plan(problem, method="keep-in")
     if len(threats) == 1 and "length" not in kwargs:
         assert g.plan(problem).method in ("direct", "closed-form")  # auto still plans it
+
+
+def test_a_range_that_does_not_bind_gives_the_closed_form():
+    start, goal = (10000.0, 0.0), (10000.0 * math.cos(0.7), 10000.0 * math.sin(0.7))
+    free = g.plan(start, goal, g.Radar(0.0, 0.0))
+    assert free.method == "closed-form" and free.details["r_max"] < 50000.0
+    kept = g.plan(start, goal, g.Radar(0.0, 0.0), max_range=50000.0)
+    assert kept.method == "keep-in" and kept.details["binding"] is False
+    assert kept.cost == free.cost and np.array_equal(kept.path, free.path)
+    # just inside the free optimum's peak the range binds, and the plan costs a little more
+    tight = g.plan(start, goal, g.Radar(0.0, 0.0), max_range=0.999 * free.details["r_max"])
+    assert tight.details["binding"] is True and free.cost < tight.cost < free.cost * (1 + 1e-4)

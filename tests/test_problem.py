@@ -101,7 +101,7 @@ L_STAR = g.single_threat(10000.0, 10000.0, math.radians(45.0)).length  # 13229 m
     (START, GOAL_45, [RADAR], {"max_length": 12e3}, "constrained"),           # active fuel limit
     (START, GOAL_45, [RADAR], {"length": 17198.0}, "constrained"),            # exact length
     (START, GOAL_130, [RADAR], {"max_length": 40e3}, "constrained"),          # beyond 60 deg: always active
-    (START, GOAL_130, [RADAR], {"max_range": 20e3}, "direct"),                # keep-in
+    (START, GOAL_130, [RADAR], {"max_range": 20e3}, "keep-in"),               # keep-in, binding
     (START, _goal(170.0), [g.PassiveSensor(0.0, 0.0)], {}, "closed-form"),    # passive below 180 deg
     ((-30e3, 0.0), (30e3, 0.0), TWO, {"max_length": 84e3}, "global"),         # several threats
 ])
@@ -134,7 +134,7 @@ def test_no_optimum_without_a_constraint(threat, theta_f, limit):
         k = threat.exponent - 1
         assert info.value.infimum_cost == pytest.approx(2.0 * 1e4**-k / k, rel=1e-12, abs=0.0)
     for bound in ({"max_length": 40e3}, {"length": 40e3}, {"max_range": 20e3}):
-        assert g.check_problem(g.PlanningProblem(START, _goal(theta_f), threat, **bound)) in ("constrained", "direct")
+        assert g.check_problem(g.PlanningProblem(START, _goal(theta_f), threat, **bound)) in ("constrained", "keep-in")
 
 
 @pytest.mark.parametrize("exponent, limit_deg", [(4, 60.0), (2, 180.0)])
@@ -189,7 +189,7 @@ def test_a_keep_in_range_must_hold_the_end_points():
     ("closed-form", [RADAR], {"length": 17198.0}, "no exact-length variant"),
     ("closed-form", [RADAR], {"max_length": 12e3}, "the closed-form optimum is 13229 m long, above max_length = 12000"),
     ("constrained", [RADAR], {}, "exactly one of max_length (a fuel limit) and length"),
-    ("magic", [RADAR], {}, "unknown planning method 'magic'; available: auto, closed-form, constrained, global, direct, minimax"),
+    ("magic", [RADAR], {}, "unknown planning method 'magic'; available: auto, closed-form, constrained, global, keep-in, direct, minimax"),
 ])
 def test_a_method_that_cannot_solve_the_problem_names_the_method(method, threats, kwargs, fragment):
     start, goal = ((-30e3, 0.0), (30e3, 0.0)) if len(threats) == 2 else (START, GOAL_45)
