@@ -82,6 +82,8 @@ _SEARCH_RADIUS = 100.0
 _FTOL = 1e-12
 _MAX_ITERATIONS = 300
 _MAX_CONSTRAINT_ROUNDS = 6
+# Samples of the spline on which plan_direct compares its families at the first N.
+_SCREEN_SAMPLES = 512
 # SLSQP can stop short on a degenerate step (a failed line search) at a point that differs with the
 # BLAS kernel, just outside the constraints: radar_field_direct at N = 64 on the Katmai kernel
 # stopped with status 8 after 213 iterations, 1.08e-8 above its fuel limit, and the planner took
@@ -866,7 +868,15 @@ def plan_direct(start: PlanningProblem | ArrayLike, goal: ArrayLike | None = Non
         if n < 2 or n > max_segments:
             raise PlanningError(f"initial_segments must lie in [2, max_segments = {max_segments}], got {n}")
     # Several threats: every family at its coarsest N (cheap), then only the cheapest is refined.
-    problem, family, solution, x, iterations = _best_family(candidates, first_segments, smooth, samples)
+    # The families are compared on a spline sampled at _SCREEN_SAMPLES points (the knots, the
+    # unknowns, do not depend on the sampling): the cheapest is then solved again, sampled in full,
+    # from its knots (radar_field_direct's 9 families: 7.7 s of its 14 s, at 2048 samples).
+    screen = min(samples, _SCREEN_SAMPLES) if smooth and len(candidates) > 1 else samples
+    problem, family, solution, x, iterations = _best_family(candidates, first_segments, smooth, screen)
+    if screen < samples:
+        family = _make_family(problem, family.segments, smooth, samples)
+        solution, x = _best_start(problem, family, [x])
+        iterations += solution.iterations
     refinements, converged, change = 0, False, math.inf
     while 2 * family.segments <= max_segments:
         finer = _make_family(problem, 2 * family.segments, smooth, samples)

@@ -202,7 +202,10 @@ def test_max_range_beyond_60_deg_sec_5_2_2():
 
 
 def test_plan_dispatches_range_problems_here():
-    p = g.plan(START, _goal(45), [RADAR], max_range=2.0)  # inactive: the free optimum
+    # one threat: auto takes the keep-in closed form; the direct method, by name, finds the same
+    # inactive range's free optimum
+    assert g.check_problem(g.PlanningProblem(START, _goal(45), [RADAR], max_range=2.0)) == "keep-in"
+    p = g.plan(START, _goal(45), [RADAR], max_range=2.0, method="direct")  # inactive: the free optimum
     assert p.method == "direct"
     assert p.cost == pytest.approx(g.single_threat(1.0, 1.0, math.pi / 4).cost, rel=1e-6, abs=0.0)
 

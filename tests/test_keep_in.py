@@ -14,16 +14,28 @@ from rosefly.guidance.keep_in import plan_keep_in, tangent_angle
 
 def _bounded_optimum(r0: float, rf: float, theta_f: float, threat: g.Threat, max_range: float, segments: int) -> float:
     """Independent check: a polyline at equal polar angles, its log-ranges bounded by log(max_range),
-    minimising the exact polyline exposure (L-BFGS-B, box bounds only: no rosefly planner)."""
+    minimising the exact polyline exposure with its exact gradient (L-BFGS-B, box bounds only: no
+    rosefly planner)."""
     theta = np.linspace(0.0, theta_f, segments + 1)
 
     def path(log_r):
         r = np.concatenate([[r0], np.exp(log_r), [rf]])
         return np.stack([r * np.cos(theta), r * np.sin(theta)], axis=1)
 
+    scale = max_range ** (threat.exponent - 1)
+
+    def cost_and_gradient(log_r):
+        p = path(log_r)
+        value, d_start, d_end = g.segment_exposure_gradient(p[:-1], p[1:], threat)
+        d_point = np.zeros_like(p)
+        d_point[:-1] += d_start
+        d_point[1:] += d_end
+        # d p / d log r = p at each interior vertex
+        return float(np.sum(value)) * scale, np.sum(d_point[1:-1] * p[1:-1], axis=1) * scale
+
     guess = np.full(segments - 1, math.log(0.9 * max_range))
-    result = minimize(lambda x: g.path_exposure(path(x), [threat]) * max_range ** (threat.exponent - 1), guess,
-                      method="L-BFGS-B", bounds=[(math.log(0.01 * max_range), math.log(max_range))] * guess.size,
+    result = minimize(cost_and_gradient, guess, jac=True, method="L-BFGS-B",
+                      bounds=[(math.log(0.01 * max_range), math.log(max_range))] * guess.size,
                       options={"ftol": 1e-15, "gtol": 1e-12, "maxiter": 20000, "maxfun": 200000})
     assert result.success, result.message
     return float(result.fun) / max_range ** (threat.exponent - 1)
@@ -43,12 +55,12 @@ def test_the_closed_form_is_the_bounded_optimum(threat, r0, rf, theta_f_deg, max
     p = plan_keep_in(start, goal, threat, max_range=max_range)
     assert p.method == "keep-in" and p.converged
     assert np.max(np.hypot(*p.path.T)) <= max_range * (1 + 1e-12)  # chords inside the circle
-    coarse, fine = (_bounded_optimum(r0, rf, theta_f, threat, max_range, m) for m in (64, 128))
+    coarse, fine = (_bounded_optimum(r0, rf, theta_f, threat, max_range, m) for m in (128, 256))
     extrapolated = (4.0 * fine - coarse) / 3.0  # polyline error ~ 1/m**2
     assert fine > p.cost
-    # observed 3.8e-7, 8.5e-7 and -1.4e-7 (the extrapolation's error, N = 64 and 128); the chords of 5e-4
-    # rad sit ~1e-8 above the curve
-    assert p.cost == pytest.approx(extrapolated, rel=2e-6, abs=0.0)
+    # observed -6.9e-8 and -8.2e-8 (radar), -3.8e-8 (passive, at 160 deg): the extrapolation's error at
+    # N = 128 and 256; the plan's chords of 5e-4 rad sit ~1e-8 above the curve
+    assert p.cost == pytest.approx(extrapolated, rel=5e-7, abs=0.0)
 
 
 def test_radar_130_max_range_is_planned_in_closed_form_and_beats_the_direct_method():

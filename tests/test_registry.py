@@ -93,7 +93,7 @@ def test_each_planner_returns_its_own_solution():
     # a length equal to the distance: the straight segment, which has no extremal
     straight = plan_constrained(START, GOAL_45, RADAR, length=math.dist(START, GOAL_45))
     assert straight.solution is None and straight.diagnostics["lambda"] == math.inf
-    direct = g.plan((1.0, 0.0), (math.cos(0.5), math.sin(0.5)), [RADAR], max_range=2.0)
+    direct = g.plan((1.0, 0.0), (math.cos(0.5), math.sin(0.5)), [RADAR], max_range=2.0, method="direct")
     assert isinstance(direct.solution, g.DirectSolution) and direct.converged and direct.message == ""
     assert direct.solution.segments == direct.details["segments"] and type(direct.details["segments"]) is int
     assert direct.details["polar"] is True and direct.details["converged"] is True
