@@ -23,7 +23,7 @@ demo: $(STAMP)
 # campaigns start their own worker processes, so more than a few only contend).
 TEST_JOBS ?= 4
 test: $(STAMP)
-	CI=$${CI:-1} $(BIN)/python -m pytest -q -n auto --maxprocesses $(TEST_JOBS)
+	CI=$${CI:-1} $(BIN)/python -m pytest -q -n auto --maxprocesses $(TEST_JOBS) --dist loadfile
 
 bench: $(STAMP)
 	$(BIN)/python -m benchmarks

@@ -244,8 +244,10 @@ def _lines(draw) -> tuple[Figure, dict[str, object]]:
 
 
 def test_write_figures(tmp_path):
-    written = write_figures(tmp_path / "figures", dpi=60)
-    assert [p.name for p in written] == [name for name, _ in FIGURES]
+    # every figure at the default dpi: tests/test_cli.py's test_figures_are_written_with_content
+    # (rosefly figures, exact sizes); here the first three at another dpi, in order
+    written = write_figures(tmp_path / "figures", FIGURES[:3], dpi=60)
+    assert [p.name for p in written] == [name for name, _ in FIGURES[:3]]
     for path in written:
         width, height = png_size(path)
         assert 300 <= width <= 3000 and 200 <= height <= 3000, path
