@@ -20,7 +20,8 @@ demo: $(STAMP)
 	$(BIN)/rosefly batch scenarios/ --replay --logs logs/demo
 
 # pytest-xdist: one test process per core, at most TEST_JOBS (the tests that fly batches and
-# campaigns start their own worker processes, so more than a few only contend).
+# campaigns start their own worker processes, so more than a few only contend), a test file to a
+# process (--dist loadfile: a module's fixtures, flights among them, are made once, not per process).
 TEST_JOBS ?= 4
 test: $(STAMP)
 	CI=$${CI:-1} $(BIN)/python -m pytest -q -n auto --maxprocesses $(TEST_JOBS) --dist loadfile
