@@ -458,8 +458,7 @@ def _kkt_residual(objective: _Objective, constraints: list[dict], x: np.ndarray,
             np.concatenate(values) if values else np.zeros(0))
 
 
-def _kkt_polish(problem: _Problem, family: _Family, x: np.ndarray, constraints: list[dict],
-                objective: _Objective) -> np.ndarray:
+def _kkt_polish(family: _Family, x: np.ndarray, constraints: list[dict], objective: _Objective) -> np.ndarray:
     """Newton steps on the optimality conditions of SLSQP's active set; ``x`` itself if they do not help.
 
     SLSQP stops when the cost changes by less than ``ftol`` (1e-12 relative), so the knots are
@@ -470,7 +469,8 @@ def _kkt_polish(problem: _Problem, family: _Family, x: np.ndarray, constraints: 
     each of them (there: lengths to 2e-15, courses to 7e-11 rad on four kernels). Bounds and
     inequalities active at SLSQP's point (within 1e-9) stay active, redundant rows compressed to
     the directions they constrain; a step is kept only if it lowers the residual, keeps every
-    constraint within :data:`CONSTRAINT_TOLERANCE` and does not raise the cost beyond rounding.
+    constraint within :data:`CONSTRAINT_TOLERANCE` and, from a feasible start, does not raise the
+    cost beyond rounding.
     A spline riding a keep-in circle (radar_130_max_range: 969 active samples of rank 77 on 127
     knots) defeats it: the first step raises the cost and SLSQP's point is kept.
     """
@@ -498,7 +498,7 @@ def _kkt_polish(problem: _Problem, family: _Family, x: np.ndarray, constraints: 
         norm = float(max(np.max(np.abs(stationarity)), np.max(np.abs(values), initial=0.0)))
         return norm, grad, a, values, lam, lam_raw
 
-    start_cost = objective.fun(x)
+    start_cost, start_within = objective.fun(x), _within(constraints, x)
     best, (best_norm, grad, a, values, lam, lam_raw) = x, residual(x)
     index = np.flatnonzero(free)
     _, a_raw, _ = _kkt_residual(objective, constraints, x, free, active)
@@ -522,7 +522,10 @@ def _kkt_polish(problem: _Problem, family: _Family, x: np.ndarray, constraints: 
         if np.any(z[index] <= family.lower) or np.any(z[index] >= family.upper):
             break
         norm, grad, a, values, lam, lam_raw = residual(z)
-        if not (norm < best_norm and _within(constraints, z) and objective.fun(z) <= start_cost * (1 + 1e-12)):
+        # from a feasible start the cost may not rise beyond rounding; from an infeasible one it
+        # rises as the step restores the constraints
+        cost_ok = objective.fun(z) <= start_cost * (1 + 1e-12) or not start_within
+        if not (norm < best_norm and _within(constraints, z) and cost_ok):
             break
         best, best_norm = z, norm
         if norm < 1e-13:
@@ -546,7 +549,7 @@ def _polished(problem: _Problem, family: _Family, x: np.ndarray,
     value = unit.fun(x)
     objective = _Objective(problem, family, value if math.isfinite(value) and 0.0 < value < 1e299 else 1.0)
     rows = np.arange(family.base.shape[0])
-    polished = _kkt_polish(problem, family, x, _constraints(problem, objective, rows), objective)
+    polished = _kkt_polish(family, x, _constraints(problem, objective, rows), objective)
     if polished is x:
         return solution, x
     status = SimpleNamespace(success=solution.success, message=solution.message)
