@@ -18,7 +18,7 @@ Its optimum has a closed form whenever the keep-in range binds over an arc:
   to 5).
 
 The cost is the exact exposure of the polyline (chords of at most :data:`_ANGLE_STEP` rad of polar
-angle: the curve's cost and length within ~1e-8); no iteration, so the plan is the same on every
+angle: the curve's cost within ~1e-7, its length within ~1e-8); no iteration, so the plan is the same on every
 machine. Checked against an independent direct optimisation in ``tests/test_keep_in.py``.
 """
 
@@ -40,8 +40,8 @@ __all__ = ["METHOD", "ENTRY", "accepts", "solve", "plan_keep_in", "tangent_angle
 
 METHOD = "keep-in"
 
-# Polar angle between vertices, rad: the chord's shortfall in length and exposure is ~step**2 / 24
-# relative (1e-8 at 5e-4 rad).
+# Polar angle between vertices, rad: a chord is ~step**2 / 24 shorter than its arc (1e-8 at 5e-4
+# rad) and, nearer the threat, more exposed: 7.3e-8 above the arc on the circle itself (measured).
 _ANGLE_STEP = 5e-4
 
 
@@ -122,6 +122,8 @@ def solve(problem: PlanningProblem) -> Plan:
     frame, r0, rf, theta_f = problem.polar()
     k = threat.exponent - 1
     r, theta, length, from_radial = _pieces(r0, rf, theta_f, problem.max_range, k)
+    keep = np.concatenate([[True], np.diff(theta) > 0.0])  # a start or goal on the circle: no empty piece
+    r, theta, from_radial = r[keep], theta[keep], from_radial[keep]
     points = frame.to_local(r, theta)
     points[0], points[-1] = problem.start, problem.goal  # exact end points
     phi_1, theta_1 = tangent_angle(r0, problem.max_range, k)

@@ -110,3 +110,15 @@ def test_a_range_that_does_not_bind_gives_the_closed_form():
     # just inside the free optimum's peak the range binds, and the plan costs a little more
     tight = g.plan(start, goal, g.Radar(0.0, 0.0), max_range=0.999 * free.details["r_max"])
     assert tight.details["binding"] is True and free.cost < tight.cost < free.cost * (1 + 1e-4)
+
+
+def test_start_and_goal_on_the_circle_ride_it_by_hand():
+    """Both ends on the keep-in circle: the whole path is the arc, exposure theta_f R**(1-n) (by hand)."""
+    theta_f, radius = math.radians(130.0), 20000.0
+    p = g.plan((radius, 0.0), (radius * math.cos(theta_f), radius * math.sin(theta_f)), g.Radar(0.0, 0.0, power=2.0),
+               max_range=radius)
+    assert p.method == "keep-in" and p.details["arc_angle"] == pytest.approx(theta_f, rel=1e-15, abs=0.0)
+    assert np.min(np.hypot(*np.diff(p.path, axis=0).T)) > 0.0  # no empty extremal piece at either end
+    # chords of 5e-4 rad sit inside the arc: observed 7.3e-8 above the arc's exposure, 1.0e-8 shorter
+    assert p.cost == pytest.approx(2.0 * theta_f / radius**3, rel=1e-7, abs=0.0)
+    assert p.length == pytest.approx(radius * theta_f, rel=2e-8, abs=0.0)
