@@ -51,14 +51,8 @@ REPORT_COLUMNS = (Column("vehicle", "name"), Column("aircraft", "aircraft"), Col
 BATCH_COLUMNS = (Column("scenario", "scenario"),) + REPORT_COLUMNS
 
 
-def _plan_rows(scenario: Scenario, plans: list | None = None) -> list[dict[str, object]]:
-    from .scenario import plan_vehicle
-
-    if plans is None and scenario.rendezvous is not None:  # each vehicle's length and schedule from the rendezvous
-        from .rendezvous_mission import rendezvous_plans
-
-        plans = rendezvous_plans(scenario)
-    plans = plans or [plan_vehicle(scenario, i) for i in range(len(scenario.vehicles))]
+def _plan_rows(scenario: Scenario, plans: list) -> list[dict[str, object]]:
+    """One row per vehicle: its plan's summary."""
     return [{"vehicle": spec.name, **p.summary()} for spec, p in zip(scenario.vehicles, plans)]
 
 
@@ -80,9 +74,9 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     if args.curve and len(scenario.threats) != 1:  # before planning: the direct method can take seconds
         raise ScenarioError(scenario.source, "threats", "--curve draws the cost-length curve J*(L) around exactly "
                             f"one threat; the scenario has {len(scenario.threats)}")
-    from .scenario import plan_vehicle
+    from .scenario import plan_scenario
 
-    plans = [plan_vehicle(scenario, i) for i in range(len(scenario.vehicles))]
+    plans = plan_scenario(scenario)  # the plans fly flies: a rendezvous's, not each vehicle's own
     rows = _plan_rows(scenario, plans)
     if args.candidates:
         from .reports.pictures import candidates_png

@@ -48,7 +48,7 @@ from .meters import Meter, MeterContext, Sample, SampleBlock, build_meters
 from .dispersions import Realisation
 from rosefly.aircraft.state import RECORD_FIELDS, state_block
 from rosefly.aircraft.turbulence import apply_turbulence
-from .scenario import Scenario, VehicleSpec, plan_vehicle
+from .scenario import Scenario, VehicleSpec, plan_scenario
 
 LawState, turn_rate_command = guidance.LawState, guidance.turn_rate_command  # called at every tick
 
@@ -110,15 +110,6 @@ class FlightResult:
     def ok(self) -> bool:
         """True when every vehicle arrived within its capture radius."""
         return all(v.status == "arrived" for v in self.vehicles)
-
-
-def plan_scenario(scenario: Scenario) -> list[guidance.Plan]:
-    """Plans of all vehicles, in order (raises ScenarioError before any flight)."""
-    if scenario.rendezvous is not None:  # lengths and schedules from the rendezvous (sim.rendezvous_mission)
-        from .rendezvous_mission import rendezvous_plans
-
-        return rendezvous_plans(scenario)
-    return [plan_vehicle(scenario, i) for i in range(len(scenario.vehicles))]
 
 
 def initial_heading(course: float, airspeed: float, wind_east: float, wind_north: float) -> float:

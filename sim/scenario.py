@@ -57,6 +57,7 @@ __all__ = [
     "parse_scenario",
     "find_scenarios",
     "plan_vehicle",
+    "plan_scenario",
 ]
 
 GUIDANCE_LAWS: Sequence[str] = LiveNames(lambda: (*guidance.LAW_NAMES, FOLLOWER))
@@ -957,3 +958,14 @@ def plan_vehicle(scenario: Scenario, index: int) -> guidance.Plan:
         except guidance.PlanningError as exc:
             raise ScenarioError(scenario.source, _problem_field(index, exc.field),
                                 f"cannot plan vehicle {v.name!r}: {_reason(exc)}") from exc
+
+
+def plan_scenario(scenario: Scenario) -> list[guidance.Plan]:
+    """Plans of all vehicles, in order, as ``fly``, ``batch``, ``campaign`` and ``rosefly plan`` make
+    them: a rendezvous's coordinated lengths and schedules (:mod:`rosefly.sim.rendezvous_mission`),
+    else each vehicle's own (:func:`plan_vehicle`). Raises ScenarioError before any flight."""
+    if scenario.rendezvous is not None:
+        from .rendezvous_mission import rendezvous_plans
+
+        return rendezvous_plans(scenario)
+    return [plan_vehicle(scenario, i) for i in range(len(scenario.vehicles))]

@@ -1186,3 +1186,36 @@ def test_console_regress_exit_1(console):
     [row] = [line.split() for line in done.stdout.splitlines() if line.startswith("scenarios/ov10_open_loop.toml")]
     assert row[1:3] == ["OV10", "flight_time"] and (row[-3], row[-1]) == ("shorter", "REGRESSION")
     assert float(row[5]) == pytest.approx(-1.0, abs=1e-9)  # the run is 1 s shorter than the doctored baseline
+
+
+# --- plan and fly plan a file the same way ----------------------------------------------------------
+
+@pytest.mark.parametrize("name", ["rendezvous_two_ship", "rendezvous_four_around_radar"])  # (three_two_radars: 7 s)
+def test_plan_prints_the_plans_that_fly_flies(name):
+    """A rendezvous's vehicles fly the coordinated plans (one length each for one arrival time):
+    `rosefly plan` printed each vehicle's own optimum instead (13229.0 and 11876.4 m for the two
+    ships, which fly 12543.77 m each). Both now plan through sim.scenario.plan_scenario."""
+    from rosefly.sim.scenario import plan_scenario
+    from rosefly.sim.scenario import load_scenario
+
+    path = SCENARIOS / f"{name}.toml"
+    run = rosefly("plan", path, "--json")
+    assert run.status == 0, run.err
+    rows = json.loads(run.out)
+    flown = plan_scenario(load_scenario(path))
+    assert [r["length"] for r in rows] == [p.length for p in flown]
+    assert [r["cost"] for r in rows] == [p.cost for p in flown]
+    assert all(r["scheduled_arrival"] == rows[0]["scheduled_arrival"] for r in rows)  # one arrival time
+
+
+def test_plan_and_fly_report_the_same_planned_lengths_and_costs(workspace):
+    path = SCENARIOS / "rendezvous_two_ship.toml"
+    planned = json.loads(rosefly("plan", path, "--json").out)
+    flown = rosefly("fly", path, "--json", "--logs", workspace / "logs")
+    assert flown.status == 0, flown.err
+    vehicles = json.loads(flown.out)["vehicles"]
+    assert [v["planned_length"] for v in vehicles] == [r["length"] for r in planned]
+    assert [v["planned_cost"] for v in vehicles] == [r["cost"] for r in planned]
+    # 12543.77 m each: the same length for the same speed and arrival time, each met by its
+    # constrained plan within the plans' constraint tolerance (observed 3.1e-11 apart)
+    assert planned[0]["length"] == pytest.approx(planned[1]["length"], rel=CONSTRAINT_TOLERANCE, abs=0.0)
