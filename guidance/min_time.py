@@ -36,6 +36,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
+from . import geometry
 from .exposure import arc_length
 from .plan import Plan, polyline_plan
 from .threats import Threat
@@ -372,25 +373,17 @@ def _unit(course: float) -> tuple[float, float]:
 
 
 def air_heading(course: float, airspeed: float, wind: ArrayLike) -> float:
-    """Air heading (rad clockwise from north) whose velocity plus ``wind`` points along ``course``.
+    """Air heading (rad clockwise from north) whose velocity plus ``wind`` (east, north m/s) points
+    along ``course``: :func:`rosefly.guidance.geometry.air_heading`, the one wind triangle.
 
     Raises
     ------
     ValueError
-        When the crosswind is at least the airspeed or the ground speed along the course would not
-        be positive.
+        (:class:`~rosefly.guidance.geometry.WindTriangleError`) When the crosswind is at least the
+        airspeed or the ground speed along the course would not be positive.
     """
     we, wn = (float(v) for v in np.asarray(wind, float))
-    ue, un = _unit(course)
-    cross = we * un - wn * ue  # wind component to the right of the course
-    if abs(cross) >= airspeed:
-        raise ValueError(f"crosswind {cross:.3g} m/s is not below the airspeed {airspeed:.3g} m/s")
-    h = course - math.asin(cross / airspeed)
-    ground = airspeed * math.cos(h - course) + we * ue + wn * un
-    if ground <= 0.0:
-        raise ValueError(f"a wind of {math.hypot(we, wn):.3g} m/s leaves no ground speed along course "
-                         f"{math.degrees(course):.1f} deg at {airspeed:.3g} m/s")
-    return h
+    return geometry.air_heading(course, airspeed, geometry.Wind(we, wn))
 
 
 def shortest_path_to_pose(position: ArrayLike, course: float, goal: ArrayLike, goal_course: float,

@@ -37,6 +37,7 @@ from pathlib import Path
 import numpy as np
 
 from rosefly import guidance
+from rosefly.guidance.geometry import Wind as GeometryWind, air_heading
 from rosefly.aircraft import Aircraft, TurnLimits
 
 from .logs.files import lock_folder
@@ -114,11 +115,11 @@ class FlightResult:
 
 def initial_heading(course: float, airspeed: float, wind_east: float, wind_north: float) -> float:
     """Heading whose air velocity plus the wind is along ``course`` over ground (rad, bearings in the
-    planning plane, like the wind's east and north)."""
-    crosswind = wind_east * math.cos(course) - wind_north * math.sin(course)  # towards the right of course
-    if abs(crosswind) >= airspeed:
-        raise ValueError(f"a crosswind of {crosswind:.1f} m/s cannot be flown at {airspeed:.1f} m/s airspeed")
-    return guidance.wrap_angle(course - math.asin(crosswind / airspeed))
+    planning plane, like the wind's east and north): :func:`rosefly.guidance.geometry.air_heading`.
+
+    Raises ``WindTriangleError`` (a ValueError) for a crosswind of the airspeed or more, or a
+    headwind that leaves no ground speed along the course."""
+    return air_heading(course, airspeed, GeometryWind(wind_east, wind_north))
 
 
 class _Vehicle:

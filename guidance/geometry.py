@@ -1,0 +1,140 @@
+"""Geometry as values: points, poses and winds of the local east-north plane, and the one wind triangle.
+
+Conventions (SI): east and north in m, courses and headings in rad clockwise from true north
+(0 north, pi/2 east), wind as the velocity of the air (the direction it blows *towards*) in m/s,
+with :meth:`Wind.from_direction` for the meteorological "from" direction that files use. A value is
+checked when it is made, so that a NaN or a string is refused where it enters, naming the field,
+not deep inside a planner. Vectorised kernels keep taking arrays.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from .errors import PlanningTypeError
+from .frame import wrap_angle
+
+__all__ = ["Point", "Pose", "Wind", "CALM", "crosswind", "air_heading", "WindTriangleError"]
+
+
+class WindTriangleError(ValueError):
+    """No air heading holds a course in this wind at this airspeed."""
+
+
+def _finite(value: object, field: str, unit: str) -> float:
+    """``value`` as a float, or a :class:`PlanningTypeError` naming ``field`` and what is allowed."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)) and not hasattr(value, "__float__"):
+        raise PlanningTypeError(f"{field} must be a finite number ({unit}), got {value!r}", field=field)
+    number = float(value)  # type: ignore[arg-type]
+    if not math.isfinite(number):
+        raise PlanningTypeError(f"{field} must be a finite number ({unit}), got {number!r}", field=field)
+    return number
+
+
+@dataclass(frozen=True)
+class Point:
+    """A point of the local east-north plane, m."""
+
+    east: float
+    north: float
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "east", _finite(self.east, "east", "m"))
+        object.__setattr__(self, "north", _finite(self.north, "north", "m"))
+
+    def __iter__(self):
+        """``east, north = point`` and ``numpy.asarray(point)`` (shape (2,))."""
+        return iter((self.east, self.north))
+
+    def distance_to(self, other: "Point") -> float:
+        """Distance to ``other``, m."""
+        return math.hypot(other.east - self.east, other.north - self.north)
+
+
+@dataclass(frozen=True)
+class Pose:
+    """A point and a course over ground: where a vehicle is and where it is going."""
+
+    east: float
+    north: float
+    course: float
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "east", _finite(self.east, "east", "m"))
+        object.__setattr__(self, "north", _finite(self.north, "north", "m"))
+        object.__setattr__(self, "course", wrap_angle(_finite(self.course, "course", "rad clockwise from north")))
+
+    @property
+    def point(self) -> Point:
+        """The pose's position."""
+        return Point(self.east, self.north)
+
+
+@dataclass(frozen=True)
+class Wind:
+    """A steady, uniform wind: the velocity of the air, m/s east and north (where it blows to)."""
+
+    east: float = 0.0
+    north: float = 0.0
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "east", _finite(self.east, "wind east", "m/s"))
+        object.__setattr__(self, "north", _finite(self.north, "wind north", "m/s"))
+
+    @classmethod
+    def from_direction(cls, from_direction: float, speed: float) -> "Wind":
+        """The wind blowing *from* ``from_direction`` (rad clockwise from true north) at ``speed`` (m/s >= 0)."""
+        direction = _finite(from_direction, "wind from_direction", "rad clockwise from north")
+        speed = _finite(speed, "wind speed", "m/s")
+        if speed < 0.0:
+            raise PlanningTypeError(f"wind speed must be >= 0 m/s, got {speed!r}", field="wind speed")
+        return cls(-speed * math.sin(direction), -speed * math.cos(direction))
+
+    @property
+    def speed(self) -> float:
+        """m/s."""
+        return math.hypot(self.east, self.north)
+
+
+CALM = Wind()
+"""No wind."""
+
+
+def crosswind(course: float, wind: Wind) -> float:
+    """The wind's component to the right of ``course`` (rad clockwise from north), m/s."""
+    return wind.east * math.cos(course) - wind.north * math.sin(course)
+
+
+def air_heading(course: float, airspeed: float, wind: Wind) -> float:
+    """The air heading whose air velocity plus ``wind`` lies along ``course`` over ground (the wind triangle).
+
+    Parameters
+    ----------
+    course : float
+        Wanted course over ground, rad clockwise from true north.
+    airspeed : float
+        True airspeed, m/s (> 0).
+    wind : Wind
+
+    Returns
+    -------
+    float
+        Heading, rad clockwise from true north, in (-pi, pi].
+
+    Raises
+    ------
+    WindTriangleError
+        A crosswind of the airspeed or more (no heading holds the course: at exactly the airspeed
+        the aircraft would crab at 90 deg and make no way along it), or a headwind that leaves no
+        ground speed along the course.
+    """
+    cross = crosswind(course, wind)
+    if abs(cross) >= airspeed:
+        raise WindTriangleError(f"a crosswind of {cross:.1f} m/s cannot be flown at {airspeed:.1f} m/s airspeed")
+    heading = course - math.asin(cross / airspeed)
+    along = airspeed * math.cos(heading - course) + wind.east * math.sin(course) + wind.north * math.cos(course)
+    if along <= 0.0:
+        raise WindTriangleError(f"a wind of {wind.speed:.3g} m/s leaves no ground speed along course "
+                                f"{math.degrees(course):.1f} deg at {airspeed:.3g} m/s")
+    return wrap_angle(heading)
