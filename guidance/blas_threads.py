@@ -19,7 +19,12 @@ limit, set when the first enters (about 0.5 ms; a nested plan only counts); the 
 come back when the last leaves. OpenBLAS 0.3.31 ignores a limit set from another thread once the
 main thread has set one (measured: a thread's one-thread limit left the direct planner converging
 as with two), so the limit is sure in a main thread: the command line's, a process pool worker's.
-A Dask worker plans in a thread, with the one BLAS thread ``distributed`` gives its workers. A BLAS
+A Dask worker plans in a thread, with the one BLAS thread ``distributed`` gives its workers.
+Two limitations follow from the same fact (measured): when a worker thread is the last holder to
+leave, its restore is ignored and the process stays at one BLAS thread; when a worker thread
+entered first, a main thread planning at the same time runs with the caller's threads. Plans made
+concurrently from threads are therefore only sure when the process runs one BLAS thread anyway
+(``OPENBLAS_NUM_THREADS=1``, as ``make`` and Dask workers set it). A BLAS
 library loaded while a limit is held keeps its own threads; :mod:`rosefly.guidance` imports SciPy's
 optimisers at import, so a plan loads none.
 """

@@ -430,6 +430,8 @@ def _restore_feasibility(objective: _Objective, family: _Family, x: np.ndarray, 
             rows.append(jac[bad])
         return np.concatenate(values), np.concatenate(rows, axis=0)
 
+    if not constraints:  # a length weight alone: nothing to restore
+        return x
     free = (x > family.lower) & (x < family.upper)
     best, (c, _) = x, violation(x)
     best_norm = float(np.max(np.abs(c), initial=0.0))
@@ -877,8 +879,13 @@ def plan_direct(start: PlanningProblem | ArrayLike, goal: ArrayLike | None = Non
     screen = min(samples, _SCREEN_SAMPLES) if smooth and len(candidates) > 1 else samples
     problem, family, solution, x, iterations = _best_family(candidates, first_segments, smooth, screen)
     if screen < samples:
-        family = _make_family(problem, family.segments, smooth, samples)
-        solution, x = _best_start(problem, family, [x])
+        try:
+            full = _make_family(problem, family.segments, smooth, samples)
+            solution, x = _best_start(problem, full, [x])
+            family = full
+        except PlanningError:  # the screened knots fail in full: compare the families in full
+            problem, family, solution, x, more = _best_family(candidates, first_segments, smooth, samples)
+            iterations += more
         iterations += solution.iterations
     refinements, converged, change = 0, False, math.inf
     while 2 * family.segments <= max_segments:
@@ -913,7 +920,7 @@ def plan_direct(start: PlanningProblem | ArrayLike, goal: ArrayLike | None = Non
         message = (f"the direct planner stopped before converging (relative cost change {change:.2g} > "
                    f"tolerance {tolerance:.2g} with {solution.segments} segments): the plan may be "
                    "sub-optimal; diagnostics['converged'] is False")
-        warnings.warn(message, PlanningWarning, stacklevel=2)
+        warnings.warn(message, PlanningWarning, stacklevel=3)  # 3: past single_blas_thread's frame
     details = {"segments": solution.segments, "samples": solution.path.shape[0] - 1,
                "iterations": iterations, "refinements": refinements, "converged": converged,
                "cost_change": change, "tolerance": tolerance,

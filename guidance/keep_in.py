@@ -11,11 +11,12 @@ Its optimum has a closed form whenever the keep-in range binds over an arc:
   free extremal of Eq. 3.4 / 4.4, ``r**k = r0**k sin(k theta + phi) / sin(phi)`` (``k = n - 1``),
   that peaks on the circle: ``sin(phi) = (r0 / R)**k``, reached at ``k theta_1 = pi/2 - phi``;
 * the same from the goal, ``theta_2`` with ``rf``. The three pieces are the optimum; each extremal
-  spans less than ``pi / (2 k)``, inside its existence limit. They never overlap where the range
-  binds: beyond the existence limit ``theta_f >= pi / k > theta_1 + theta_2``; below it the
-  unconstrained optimum peaks above ``R``, and an extremal that peaks lower departs steeper and
-  peaks sooner (0 overlaps in 5,692 random binding cases, radar and passive, ``rf / r0`` from 0.2
-  to 5).
+  spans less than ``pi / (2 k)``, inside its existence limit. Beyond the existence limit
+  ``theta_f >= pi / k > theta_1 + theta_2``; below it the unconstrained optimum peaks above ``R``
+  and an extremal that peaks lower departs steeper and peaks sooner, so the pieces fit (0 overlaps
+  in 5,692 random binding cases). Where they would overlap all the same (an end point an ulp
+  outside the circle, or ``theta_f`` within the existence margin below ``pi / k``) the planner
+  refuses and names the direct method.
 
 The cost is the exact exposure of the polyline (chords of at most :data:`_ANGLE_STEP` rad of polar
 angle: the curve's cost within ~1e-7, its length within ~1e-8); no iteration, so the plan is the same on every
@@ -29,14 +30,15 @@ from dataclasses import replace
 
 import numpy as np
 from numpy.typing import ArrayLike
+from scipy import special
 
 from . import closed_form_plan
 from .closed_form import single_threat
 from .plan import Plan, polyline_plan
-from .problem import PlannerEntry, PlanningProblem, as_problem, optimum_exists, require
+from .problem import _BEYOND_RANGE, PlannerEntry, PlanningProblem, as_problem, optimum_exists, require
 from .threats import Threat
 
-__all__ = ["METHOD", "ENTRY", "accepts", "solve", "plan_keep_in", "tangent_angle"]
+__all__ = ["METHOD", "ENTRY", "accepts", "solve", "plan_keep_in", "tangent_angle", "extremal_length"]
 
 METHOD = "keep-in"
 
@@ -67,6 +69,10 @@ def accepts(problem: PlanningProblem) -> str | None:
     length = _binding_length(problem)
     if length is None:
         length = single_threat(*problem.polar()[1:], problem.threats[0].exponent).length
+    elif _overlap(problem) > 0.0:
+        return (f"the extremals up to the keep-in circle overlap by {math.degrees(_overlap(problem)):.3g} deg "
+                "(the path only touches the circle, or the unconstrained optimum lies within the existence "
+                "margin of Theorems 3.3.1 / 4.2.1): use method 'direct'")
     if problem.max_length is not None and length > problem.max_length:
         return (f"the keep-in optimum is {length:.6g} m long, above max_length = {problem.max_length:.6g} m; "
                 "use method 'direct'")
@@ -78,10 +84,29 @@ def _binding_length(problem: PlanningProblem) -> float | None:
     (Theorems 3.3.1 / 4.2.1) exists and stays inside it."""
     threat = problem.threats[0]
     _, r0, rf, theta_f = problem.polar()
+    # an end point may lie up to _BEYOND_RANGE outside the circle (problem.check_well_posed): the
+    # free optimum whose peak is that end point does not make the range bind
     if optimum_exists(theta_f, threat.exponent) and \
-            single_threat(r0, rf, theta_f, threat.exponent).r_max <= problem.max_range:
+            single_threat(r0, rf, theta_f, threat.exponent).r_max <= problem.max_range * (1.0 + _BEYOND_RANGE):
         return None
     return _pieces(r0, rf, theta_f, problem.max_range, threat.exponent - 1)[2]
+
+
+def _overlap(problem: PlanningProblem) -> float:
+    """``theta_1 + theta_2 - theta_f`` (rad): positive when the two extremals up to the circle overlap."""
+    _, r0, rf, theta_f = problem.polar()
+    k = problem.threats[0].exponent - 1
+    return tangent_angle(r0, problem.max_range, k)[1] + tangent_angle(rf, problem.max_range, k)[1] - theta_f
+
+
+def _extremal_angles(span: float) -> np.ndarray:
+    """Polar angles of an extremal's vertices from its end (0) to its peak (``span``), rad: equal
+    steps of :data:`_ANGLE_STEP`, merged with steps growing geometrically from the end, where a
+    start near the threat leaves almost radially (ds / dtheta ~ sin(psi)**(1/k - 1) is largest)."""
+    even = np.linspace(0.0, span, max(int(math.ceil(span / _ANGLE_STEP)), 1) + 1)
+    if span == 0.0:
+        return even
+    return np.unique(np.concatenate([even, np.geomspace(1e-9 * span, span, 400)]))
 
 
 def _pieces(r0: float, rf: float, theta_f: float, max_range: float,
@@ -90,9 +115,9 @@ def _pieces(r0: float, rf: float, theta_f: float, max_range: float,
     angle from the outward radial (rad)."""
     phi_1, theta_1 = tangent_angle(r0, max_range, k)
     phi_2, theta_2 = tangent_angle(rf, max_range, k)
-    up = np.linspace(0.0, theta_1, max(int(math.ceil(theta_1 / _ANGLE_STEP)), 1) + 1)
+    up = _extremal_angles(theta_1)
     arc = np.linspace(theta_1, theta_f - theta_2, max(int(math.ceil((theta_f - theta_1 - theta_2) / _ANGLE_STEP)), 1) + 1)
-    down = np.linspace(theta_f - theta_2, theta_f, max(int(math.ceil(theta_2 / _ANGLE_STEP)), 1) + 1)
+    down = theta_f - _extremal_angles(theta_2)[::-1]
     # Eq. 3.4 / 4.4 from each end; the heading law's angle from the radial is k theta + phi (Eq. 3.28)
     r_up = r0 * (np.sin(k * up + phi_1) / math.sin(phi_1)) ** (1.0 / k)
     r_down = rf * (np.sin(k * (theta_f - down) + phi_2) / math.sin(phi_2)) ** (1.0 / k)
@@ -101,16 +126,21 @@ def _pieces(r0: float, rf: float, theta_f: float, max_range: float,
     theta = np.concatenate([up, arc[1:-1], down])
     from_radial = np.concatenate([k * up + phi_1, np.full(arc.size - 2, 0.5 * math.pi),
                                   math.pi - (k * (theta_f - down) + phi_2)])
-    # the extremal's length: ds = r dtheta / sin(k theta + phi) (Eq. 3.4 differentiated); both
-    # arcs by Gauss-Legendre on the smooth integrand, the circle exactly
-    length = max_range * (theta_f - theta_1 - theta_2)
-    nodes, weights = np.polynomial.legendre.leggauss(64)
-    for start, phi, span in ((r0, phi_1, theta_1), (rf, phi_2, theta_2)):
-        if span > 0.0:
-            t = 0.5 * span * (nodes + 1.0)
-            s = np.sin(k * t + phi)
-            length += float(0.5 * span * np.sum(weights * start * (s / math.sin(phi)) ** (1.0 / k) / s))
+    length = max_range * (theta_f - theta_1 - theta_2) + extremal_length(phi_1, max_range, k) \
+        + extremal_length(phi_2, max_range, k)
     return r, theta, length, from_radial
+
+
+def extremal_length(phi: float, max_range: float, k: int) -> float:
+    """Length (m) of the extremal from departure angle ``phi`` up to its peak on ``max_range``.
+
+    With ``psi = k theta + phi``, ``ds = r dtheta / sin(psi)`` and ``r = R sin(psi)**(1/k)``:
+    ``(R / k) int_phi^(pi/2) sin(psi)**(1/k - 1) dpsi = (R / 2k) B(1/2, 1/2k) I_(cos^2 phi)(1/2, 1/2k)``
+    (``t = sin^2 psi``; the regularised incomplete beta function). A quadrature of the first form
+    was 2% short where ``phi`` is small (a start near the threat: the integrand peaks at ``psi = 0``).
+    """
+    a = 0.5 / k
+    return float(max_range / (2 * k) * special.beta(0.5, a) * special.betainc(0.5, a, math.cos(phi) ** 2))
 
 
 def solve(problem: PlanningProblem) -> Plan:

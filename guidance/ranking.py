@@ -11,6 +11,7 @@ the candidate given first).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Iterable
 from typing import Any, TypeVar
 
@@ -24,7 +25,10 @@ about 1e-15 relative, and below every solver tolerance that separates distinct o
 
 
 def _ties(best: float, other: float) -> bool:
-    """True when ``other`` is within :data:`TIE_TOLERANCE` (relative) above ``best``."""
+    """True when ``other`` is within :data:`TIE_TOLERANCE` (relative) above ``best`` (an infinite
+    ``best`` ties only with itself)."""
+    if math.isinf(best):
+        return other == best
     return other <= best + TIE_TOLERANCE * abs(best)
 
 
@@ -37,7 +41,8 @@ def cheapest_first(items: Iterable[T], cost: Callable[[T], float],
     items : iterable
         The candidates.
     cost : callable
-        A candidate's cost (any unit; lower is better; finite).
+        A candidate's cost (any unit; lower is better; infinite allowed, NaN refused with a
+        ValueError).
     tiebreak : callable, optional
         A sortable key; among the candidates whose costs are within :data:`TIE_TOLERANCE` of the
         cheapest remaining one, the least key comes first. Default: the order given (the
@@ -51,6 +56,9 @@ def cheapest_first(items: Iterable[T], cost: Callable[[T], float],
         a tied cost by a few ulps.
     """
     remaining = [(float(cost(item)), index, item) for index, item in enumerate(items)]
+    for value, index, _ in remaining:
+        if math.isnan(value):
+            raise ValueError(f"candidate {index} has a NaN cost: it cannot be ranked")
     key = (lambda entry: entry[1]) if tiebreak is None else (lambda entry: (tiebreak(entry[2]), entry[1]))
     ordered: list[T] = []
     while remaining:

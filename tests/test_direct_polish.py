@@ -30,3 +30,12 @@ def test_points_near_the_optimum_polish_to_one_point(index):
         _, again = direct._polished(candidate, family, knots * (1 + push), solution)
         # observed within 5e-14 of the knots' size (Newton from 1e-6 away, on a Hessian by differences)
         assert np.max(np.abs(again - knots)) < 1e-11 * np.max(np.abs(knots)), push
+
+
+def test_an_slsqp_stop_on_a_problem_without_constraints_is_no_error(monkeypatch):
+    """A length weight alone has no constraint to restore: SLSQP stopped by its iteration limit
+    (forced to 2 here) leaves the plan as it is, not a ValueError from an empty restore."""
+    monkeypatch.setattr(direct, "_MAX_ITERATIONS", 2)
+    with pytest.warns(g.PlanningWarning):
+        p = g.plan((-10000.0, 0.0), (10000.0, 0.0), THREATS, length_weight=1e-16, method="direct")
+    assert p.method == "direct" and np.isfinite(p.cost)

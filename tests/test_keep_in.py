@@ -122,3 +122,46 @@ def test_start_and_goal_on_the_circle_ride_it_by_hand():
     # chords of 5e-4 rad sit inside the arc: observed 7.3e-8 above the arc's exposure, 1.0e-8 shorter
     assert p.cost == pytest.approx(2.0 * theta_f / radius**3, rel=1e-7, abs=0.0)
     assert p.length == pytest.approx(radius * theta_f, rel=2e-8, abs=0.0)
+
+
+@pytest.mark.parametrize("k, ratio", [(1, 0.5), (1, 0.001), (3, 0.5), (3, 0.1)])
+def test_the_extremal_length_in_closed_form_against_quadrature(k, ratio):
+    """(R/k) int_phi^(pi/2) sin(psi)**(1/k-1) dpsi as an incomplete beta function, against adaptive
+    quadrature where the integrand is smooth enough for it (k = 3 near the threat defeats quad)."""
+    from scipy.integrate import quad
+
+    from rosefly.guidance.keep_in import extremal_length
+
+    phi, _ = tangent_angle(ratio, 1.0, k)
+    by_quad = quad(lambda psi: math.sin(psi) ** (1.0 / k - 1.0), phi, math.pi / 2, epsabs=0.0, epsrel=1e-13,
+                   limit=200)[0] / k
+    assert extremal_length(phi, 1.0, k) == pytest.approx(by_quad, rel=1e-11, abs=0.0)  # observed 1.2e-12
+
+
+def test_a_start_near_the_threat_is_sampled_and_measured_to_its_fuel_limit():
+    """100 m from the radar and 10 km of keep-in: the extremal leaves almost radially. The curve is
+    36,304 m long (a Gauss-Legendre rule had made it 35,609 m and accepted a 36 km fuel limit)."""
+    theta_f, radar = math.radians(130.0), g.Radar(0.0, 0.0)
+    start, goal = (100.0, 0.0), (100.0 * math.cos(theta_f), 100.0 * math.sin(theta_f))
+    p = g.plan(start, goal, radar, max_range=1e4)
+    assert p.method == "keep-in"
+    assert p.length == pytest.approx(p.details["curve_length"], rel=1e-8, abs=0.0)  # observed 3.5e-10
+    with pytest.raises(g.PlanningError, match="above max_length"):
+        g.plan(start, goal, radar, max_range=1e4, max_length=36000.0, method="keep-in")
+
+
+def test_ends_an_ulp_outside_or_an_angle_at_the_existence_margin_do_not_make_overlapping_pieces():
+    radius = 1e4
+    # the start on the circle by cos/sin, an ulp outside it; the goal well inside, 24.3 deg on
+    start = (radius * (1 + 2.2e-16), 0.0)
+    goal = (2000.0 * math.cos(math.radians(24.3)), 2000.0 * math.sin(math.radians(24.3)))
+    p = g.plan(start, goal, g.Radar(0.0, 0.0), max_range=radius)
+    assert p.method == "keep-in" and p.details["binding"] is False  # the free optimum, heading inwards
+    # just within the existence margin below 60 deg the free optimum stays near the threat, but no
+    # longer counts as existing: the extremals to the circle would overlap, and the direct method plans
+    theta = math.pi / 3 - 5e-7
+    problem = g.PlanningProblem((10.0, 0.0), (10.0 * math.cos(theta), 10.0 * math.sin(theta)), (g.Radar(0.0, 0.0),),
+                                max_range=radius)
+    with pytest.raises(g.PlanningError, match="overlap"):
+        g.plan(problem, method="keep-in")
+    assert g.check_problem(problem) == "direct"

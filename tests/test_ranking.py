@@ -50,3 +50,10 @@ def test_mirror_image_classes_go_round_the_side_the_rule_names(order):
     mirror = [c for c in p.candidates if c.homotopy.left == (0, 1)]
     assert len(mirror) == 1 and mirror[0].cost == pytest.approx(p.cost, rel=TIE_TOLERANCE, abs=0.0)
     assert float(p.path[len(p.path) // 2, 1]) > 4000.0  # north of the northern radar
+
+
+def test_infinite_costs_rank_last_or_first_and_nan_is_refused():
+    assert cheapest_first([2.0, math.inf, 1.0, -math.inf], lambda c: c) == [-math.inf, 1.0, 2.0, math.inf]
+    assert cheapest([math.inf, math.inf], lambda c: c, tiebreak=lambda c: 0) == math.inf
+    with pytest.raises(ValueError, match="candidate 1 has a NaN cost"):
+        cheapest_first([1.0, math.nan], lambda c: c)
