@@ -134,7 +134,7 @@ def air_heading(course: float, airspeed: float, wind: Wind) -> float:
         raise WindTriangleError(f"a crosswind of {cross:.1f} m/s cannot be flown at {airspeed:.1f} m/s airspeed")
     heading = course - math.asin(cross / airspeed)
     along = airspeed * math.cos(heading - course) + wind.east * math.sin(course) + wind.north * math.cos(course)
-    if along <= 0.0:
+    if along <= 1e-9 * airspeed:  # no way made along the course (a zero ground speed within rounding)
         raise WindTriangleError(f"a wind of {wind.speed:.3g} m/s leaves no ground speed along course "
                                 f"{math.degrees(course):.1f} deg at {airspeed:.3g} m/s")
     return wrap_angle(heading)

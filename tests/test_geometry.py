@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import assume, given
+from hypothesis import assume, example, given
 from hypothesis import strategies as st
 
 from rosefly.guidance import PlanningTypeError, min_time
@@ -42,15 +42,16 @@ def test_a_wind_from_a_direction_blows_the_other_way():
         Wind.from_direction(0.0, -1.0)
 
 
+@example(course=-2.0, airspeed=20.0, we=0.0, wn=20.0)  # a ground speed of zero within rounding: refused
 @given(st.floats(-math.pi, math.pi), st.floats(20.0, 120.0), st.floats(-30.0, 30.0), st.floats(-30.0, 30.0))
 def test_the_ground_velocity_lies_along_the_course(course, airspeed, we, wn):
     wind = Wind(we, wn)
     assume(abs(crosswind(course, wind)) < airspeed)
     try:
         h = air_heading(course, airspeed, wind)
-    except WindTriangleError:  # only a headwind that leaves no way along the course
+    except WindTriangleError:  # only a headwind that leaves no way along the course (1e-9 of the airspeed)
         assert airspeed * math.cos(math.asin(crosswind(course, wind) / airspeed)) + we * math.sin(course) \
-            + wn * math.cos(course) <= 0.0
+            + wn * math.cos(course) <= 1e-9 * airspeed + 1e-12
         return
     ground = np.array([airspeed * math.sin(h) + we, airspeed * math.cos(h) + wn])
     along = ground @ [math.sin(course), math.cos(course)]
