@@ -338,3 +338,11 @@ def test_shipped_scenarios_match_the_committed_baseline(tmp_path, capsys):
     out = capsys.readouterr().out
     assert status == 0, ("realised results moved against scenarios/baseline.json (if intended, regenerate "
                          "it with: rosefly regress --update scenarios/baseline.json):\n" + out)
+    # ... and every file's flown plans are the ones `rosefly plan` prints (a rendezvous's too)
+    flown = json.loads((tmp_path / "summary.json").read_text())["scenarios"]
+    assert len(flown) == len(list((REPO / "scenarios").glob("*.toml")))
+    for scenario in flown:
+        assert rosefly(["plan", scenario["file"], "--json"]) == 0
+        planned = json.loads(capsys.readouterr().out)
+        assert [(r["vehicle"], r["length"], r["cost"]) for r in planned] == [
+            (v["name"], v["planned_length"], v["planned_cost"]) for v in scenario["vehicles"]], scenario["file"]
