@@ -544,12 +544,16 @@ def _within(constraints: list[dict], x: np.ndarray) -> bool:
     return True
 
 
+def _scaled_objective(problem: _Problem, family: _Family, x: np.ndarray) -> _Objective:
+    """The family's objective normalised by its value at ``x`` (SLSQP's tolerances then relative)."""
+    value = _Objective(problem, family, 1.0).fun(x)
+    return _Objective(problem, family, value if math.isfinite(value) and 0.0 < value < 1e299 else 1.0)
+
+
 def _polished(problem: _Problem, family: _Family, x: np.ndarray,
               solution: DirectSolution) -> tuple[DirectSolution, np.ndarray]:
     """The final solution after :func:`_kkt_polish` (range constraints at every vertex)."""
-    unit = _Objective(problem, family, 1.0)
-    value = unit.fun(x)
-    objective = _Objective(problem, family, value if math.isfinite(value) and 0.0 < value < 1e299 else 1.0)
+    objective = _scaled_objective(problem, family, x)
     rows = np.arange(family.base.shape[0])
     polished = _kkt_polish(family, x, _constraints(problem, objective, rows), objective)
     if polished is x:
@@ -560,10 +564,7 @@ def _polished(problem: _Problem, family: _Family, x: np.ndarray,
 
 def _solve(problem: _Problem, family: _Family, x0: np.ndarray) -> tuple[np.ndarray, object, _Objective]:
     x0 = np.clip(x0, family.lower, family.upper)
-    scale_objective = _Objective(problem, family, 1.0)
-    start_cost = scale_objective.fun(x0)
-    cost_scale = start_cost if math.isfinite(start_cost) and 0.0 < start_cost < 1e299 else 1.0
-    objective = _Objective(problem, family, cost_scale)
+    objective = _scaled_objective(problem, family, x0)
     vertices = family.base.shape[0]
     # Range constraints on a subset of the vertices (a few per knot interval), and then on every
     # vertex found outside (constraint generation): SLSQP slows down badly with thousands.
@@ -883,10 +884,10 @@ def plan_direct(start: PlanningProblem | ArrayLike, goal: ArrayLike | None = Non
             full = _make_family(problem, family.segments, smooth, samples)
             solution, x = _best_start(problem, full, [x])
             family = full
+            iterations += solution.iterations
         except PlanningError:  # the screened knots fail in full: compare the families in full
             problem, family, solution, x, more = _best_family(candidates, first_segments, smooth, samples)
-            iterations += more
-        iterations += solution.iterations
+            iterations += more  # (every family's iterations, the winner's among them)
     refinements, converged, change = 0, False, math.inf
     while 2 * family.segments <= max_segments:
         finer = _make_family(problem, 2 * family.segments, smooth, samples)

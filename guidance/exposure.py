@@ -51,6 +51,11 @@ def _as_path(path: ArrayLike) -> np.ndarray:
     return p
 
 
+def _through_threat(u0: np.ndarray, u1: np.ndarray, h: np.ndarray) -> np.ndarray:
+    """Segments on the line through the threat (``h`` within round-off) that cross it."""
+    return (u0 < 0.0) & (u1 > 0.0) & (h <= 1e-12 * np.maximum(np.abs(u0), np.abs(u1)))
+
+
 def segment_exposure(start: ArrayLike, end: ArrayLike, threat: Threat) -> np.ndarray:
     """Exact exposure of straight segments to one threat.
 
@@ -82,8 +87,7 @@ def segment_exposure(start: ArrayLike, end: ArrayLike, threat: Threat) -> np.nda
     # A segment on the line through the threat (h within round-off) that crosses it is infinite;
     # _line_integral's radial limit would give the finite |u0**(1-n) - u1**(1-n)| there. (One that
     # starts or ends on the threat is already infinite by that limit: u = 0 at an end.)
-    crosses = (u0 < 0.0) & (u1 > 0.0) & (h <= 1e-12 * np.maximum(np.abs(u0), np.abs(u1)))
-    exposure = np.where(crosses & (length > 0.0), np.inf, exposure)
+    exposure = np.where(_through_threat(u0, u1, h) & (length > 0.0), np.inf, exposure)
     return threat.power * np.where(length > 0.0, exposure, 0.0)
 
 
@@ -188,8 +192,7 @@ def segment_exposure_gradient(start: ArrayLike, end: ArrayLike,
                                       - nu * (n * h_signed * (u1 * a0 - a1))[..., None])
     # the value as segment_exposure computes it (the same u0, u1, h and I_n, bit for bit), without
     # integrating I_n a second time
-    crosses = (u0 < 0.0) & (u1 > 0.0) & (h <= 1e-12 * np.maximum(np.abs(u0), np.abs(u1)))
-    value = threat.power * np.where(has_length, np.where(crosses, np.inf, i_n), 0.0)
+    value = threat.power * np.where(has_length, np.where(_through_threat(u0, u1, h), np.inf, i_n), 0.0)
     d_start = np.where(has_length[..., None], d_start, 0.0)
     d_end = np.where(has_length[..., None], d_end, 0.0)
     return value, d_start, d_end

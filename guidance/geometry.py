@@ -15,7 +15,7 @@ from dataclasses import dataclass
 from .errors import PlanningTypeError
 from .frame import wrap_angle
 
-__all__ = ["Point", "Pose", "Wind", "CALM", "crosswind", "air_heading", "WindTriangleError"]
+__all__ = ["Point", "Pose", "Wind", "CALM", "crosswind", "air_heading", "WindTriangleError", "chord_approach"]
 
 
 class WindTriangleError(ValueError):
@@ -138,3 +138,21 @@ def air_heading(course: float, airspeed: float, wind: Wind) -> float:
         raise WindTriangleError(f"a wind of {wind.speed:.3g} m/s leaves no ground speed along course "
                                 f"{math.degrees(course):.1f} deg at {airspeed:.3g} m/s")
     return wrap_angle(heading)
+
+
+def chord_approach(a: tuple[float, float], b: tuple[float, float],
+                   goal: tuple[float, float]) -> tuple[float, float, bool]:
+    """The closest approach to ``goal`` on the chord from ``a`` to ``b`` (east/north, m): its
+    distance (m), where it lies on the chord (0 at ``a``, 1 at ``b``), and whether the range to the
+    goal grows at ``b`` (past the closest approach).
+
+    Receding is decided by the sign of the range rate at ``b``, never by comparing the range at
+    ``b`` with the nearest distance: where the nearest point is ``b`` itself, ``a + (b - a)``
+    rounds away from ``b`` when a coordinate crosses zero (a goal on an axis), and that ulp ended
+    flights 7 m short of their goal on some BLAS kernels and not on others.
+    """
+    (ae, an), (be, bn), (ge, gn) = a, b, goal
+    de, dn = be - ae, bn - an
+    d2 = de * de + dn * dn
+    f = 0.0 if d2 == 0.0 else min(max(((ge - ae) * de + (gn - an) * dn) / d2, 0.0), 1.0)
+    return math.hypot(ae + f * de - ge, an + f * dn - gn), f, (be - ge) * de + (bn - gn) * dn > 0.0

@@ -471,8 +471,6 @@ _SLACK_GUIDE = 0.95
 # too long) is not a start for the extremal: the fixed-length solve fails from it after ~0.6 s.
 # Such a class is screened by the direct method, and the extremal tried from the screened path.
 _LONG_GUIDE = 1.1
-# A length budget counts as met to this relative margin (the direct method's feasibility margin).
-_LENGTH_MARGIN = CONSTRAINT_TOLERANCE
 
 
 def _extremal_candidate(problem: PlanningProblem, guide: np.ndarray, cls: HomotopyClass,
@@ -505,7 +503,7 @@ def _extremal_candidate(problem: PlanningProblem, guide: np.ndarray, cls: Homoto
             continue
         if homotopy_class(sol.path, problem.threats) != cls:
             continue
-        if name == "max_length" and sol.length > budget * (1.0 + _LENGTH_MARGIN):
+        if name == "max_length" and sol.length > budget * (1.0 + CONSTRAINT_TOLERANCE):
             continue
         details = {"extremal": True, "nodes": sol.nodes, "residual": sol.residual,
                    "constrained": sol.constrained, "converged": True}

@@ -26,7 +26,7 @@ machine. Checked against an independent direct optimisation in ``tests/test_keep
 from __future__ import annotations
 
 import math
-from dataclasses import replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -66,37 +66,53 @@ def accepts(problem: PlanningProblem) -> str | None:
         return f"method {METHOD!r} needs max_range (the keep-in circle)"
     if problem.length is not None or problem.length_weight is not None:
         return f"method {METHOD!r} takes neither an exact length nor a length weight; use method 'direct'"
-    length = _binding_length(problem)
-    if length is None:
+    pieces = _pieces(problem)
+    if pieces is None:
         length = single_threat(*problem.polar()[1:], problem.threats[0].exponent).length
-    elif _overlap(problem) > 0.0:
-        return (f"the extremals up to the keep-in circle overlap by {math.degrees(_overlap(problem)):.3g} deg "
+    elif pieces.overlap > 0.0:
+        return (f"the extremals up to the keep-in circle overlap by {math.degrees(pieces.overlap):.3g} deg "
                 "(the path only touches the circle, or the unconstrained optimum lies within the existence "
                 "margin of Theorems 3.3.1 / 4.2.1): use method 'direct'")
+    else:
+        length = pieces.length
     if problem.max_length is not None and length > problem.max_length:
         return (f"the keep-in optimum is {length:.6g} m long, above max_length = {problem.max_length:.6g} m; "
                 "use method 'direct'")
     return None
 
 
-def _binding_length(problem: PlanningProblem) -> float | None:
-    """The keep-in optimum's length (m) when the range binds; None when the unconstrained optimum
-    (Theorems 3.3.1 / 4.2.1) exists and stays inside it."""
+@dataclass(frozen=True)
+class _Pieces:
+    """The three pieces of a binding keep-in optimum, in the threat's polar frame."""
+
+    phi_1: float     # rad from the outward radial at the start
+    theta_1: float   # rad of polar angle from the start to the circle
+    phi_2: float     # the same from the goal, mirrored
+    theta_2: float
+    arc: float       # rad of polar angle along the circle (negative: the extremals overlap)
+    length: float    # m, the curve's own
+
+    @property
+    def overlap(self) -> float:
+        """``theta_1 + theta_2 - theta_f``, rad: positive when the extremals up to the circle overlap."""
+        return -self.arc
+
+
+def _pieces(problem: PlanningProblem) -> _Pieces | None:
+    """The pieces of the keep-in optimum; None when the unconstrained optimum (Theorems 3.3.1 /
+    4.2.1) exists and stays inside the circle, so that the range does not bind."""
     threat = problem.threats[0]
     _, r0, rf, theta_f = problem.polar()
+    radius, k = problem.max_range, threat.exponent - 1
     # an end point may lie up to _BEYOND_RANGE outside the circle (problem.check_well_posed): the
     # free optimum whose peak is that end point does not make the range bind
     if optimum_exists(theta_f, threat.exponent) and \
-            single_threat(r0, rf, theta_f, threat.exponent).r_max <= problem.max_range * (1.0 + _BEYOND_RANGE):
+            single_threat(r0, rf, theta_f, threat.exponent).r_max <= radius * (1.0 + _BEYOND_RANGE):
         return None
-    return _pieces(r0, rf, theta_f, problem.max_range, threat.exponent - 1)[2]
-
-
-def _overlap(problem: PlanningProblem) -> float:
-    """``theta_1 + theta_2 - theta_f`` (rad): positive when the two extremals up to the circle overlap."""
-    _, r0, rf, theta_f = problem.polar()
-    k = problem.threats[0].exponent - 1
-    return tangent_angle(r0, problem.max_range, k)[1] + tangent_angle(rf, problem.max_range, k)[1] - theta_f
+    (phi_1, theta_1), (phi_2, theta_2) = tangent_angle(r0, radius, k), tangent_angle(rf, radius, k)
+    arc = theta_f - theta_1 - theta_2
+    length = radius * arc + extremal_length(phi_1, radius, k) + extremal_length(phi_2, radius, k)
+    return _Pieces(phi_1, theta_1, phi_2, theta_2, arc, length)
 
 
 def _extremal_angles(span: float) -> np.ndarray:
@@ -109,14 +125,13 @@ def _extremal_angles(span: float) -> np.ndarray:
     return np.unique(np.concatenate([even, np.geomspace(1e-9 * span, span, 400)]))
 
 
-def _pieces(r0: float, rf: float, theta_f: float, max_range: float,
-            k: int) -> tuple[np.ndarray, np.ndarray, float, np.ndarray]:
-    """Polar vertices ``(r, theta)`` of the three pieces, the curve's length (m) and each vertex's
-    angle from the outward radial (rad)."""
-    phi_1, theta_1 = tangent_angle(r0, max_range, k)
-    phi_2, theta_2 = tangent_angle(rf, max_range, k)
+def _vertices(r0: float, rf: float, theta_f: float, max_range: float, k: int,
+              pieces: _Pieces) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Polar vertices ``(r, theta)`` of the three pieces and each vertex's angle from the outward
+    radial (rad)."""
+    phi_1, theta_1, phi_2, theta_2 = pieces.phi_1, pieces.theta_1, pieces.phi_2, pieces.theta_2
     up = _extremal_angles(theta_1)
-    arc = np.linspace(theta_1, theta_f - theta_2, max(int(math.ceil((theta_f - theta_1 - theta_2) / _ANGLE_STEP)), 1) + 1)
+    arc = np.linspace(theta_1, theta_f - theta_2, max(int(math.ceil(pieces.arc / _ANGLE_STEP)), 1) + 1)
     down = theta_f - _extremal_angles(theta_2)[::-1]
     # Eq. 3.4 / 4.4 from each end; the heading law's angle from the radial is k theta + phi (Eq. 3.28)
     r_up = r0 * (np.sin(k * up + phi_1) / math.sin(phi_1)) ** (1.0 / k)
@@ -126,9 +141,7 @@ def _pieces(r0: float, rf: float, theta_f: float, max_range: float,
     theta = np.concatenate([up, arc[1:-1], down])
     from_radial = np.concatenate([k * up + phi_1, np.full(arc.size - 2, 0.5 * math.pi),
                                   math.pi - (k * (theta_f - down) + phi_2)])
-    length = max_range * (theta_f - theta_1 - theta_2) + extremal_length(phi_1, max_range, k) \
-        + extremal_length(phi_2, max_range, k)
-    return r, theta, length, from_radial
+    return r, theta, from_radial
 
 
 def extremal_length(phi: float, max_range: float, k: int) -> float:
@@ -146,21 +159,20 @@ def extremal_length(phi: float, max_range: float, k: int) -> float:
 def solve(problem: PlanningProblem) -> Plan:
     """The keep-in plan of a problem :func:`accepts` (the closed form itself where the range does not bind)."""
     threat = problem.threats[0]
-    if _binding_length(problem) is None:
+    pieces = _pieces(problem)
+    if pieces is None:
         free = closed_form_plan.solve(problem)
         return replace(free, method=METHOD, details={**dict(free.details), "binding": False})
     frame, r0, rf, theta_f = problem.polar()
-    k = threat.exponent - 1
-    r, theta, length, from_radial = _pieces(r0, rf, theta_f, problem.max_range, k)
+    r, theta, from_radial = _vertices(r0, rf, theta_f, problem.max_range, threat.exponent - 1, pieces)
     keep = np.concatenate([[True], np.diff(theta) > 0.0])  # a start or goal on the circle: no empty piece
     r, theta, from_radial = r[keep], theta[keep], from_radial[keep]
     points = frame.to_local(r, theta)
     points[0], points[-1] = problem.start, problem.goal  # exact end points
-    phi_1, theta_1 = tangent_angle(r0, problem.max_range, k)
-    phi_2, theta_2 = tangent_angle(rf, problem.max_range, k)
-    details = {"phi": phi_1, "arrival_phi": phi_2, "theta_f": theta_f, "r0": r0, "rf": rf,
-               "r_max": problem.max_range, "tangent_angle": theta_1, "arrival_tangent_angle": theta_2,
-               "arc_angle": theta_f - theta_1 - theta_2, "curve_length": length, "binding": True}
+    details = {"phi": pieces.phi_1, "arrival_phi": pieces.phi_2, "theta_f": theta_f, "r0": r0, "rf": rf,
+               "r_max": problem.max_range, "tangent_angle": pieces.theta_1,
+               "arrival_tangent_angle": pieces.theta_2, "arc_angle": pieces.arc, "curve_length": pieces.length,
+               "binding": True}
     course = frame.course(theta, from_radial)
     return polyline_plan(points, (threat,), METHOD, course=np.arctan2(np.sin(course), np.cos(course)),
                          details=details)

@@ -23,7 +23,9 @@ import math
 
 import numpy as np
 
-from .arrival_control import HOLD_TIME, ArrivalControl, schedule_of
+from rosefly.guidance.geometry import chord_approach
+
+from .arrival_control import HOLD_TIME, ArrivalControl, along_track_speed, schedule_of
 from .meters import MeterContext, NullMeter, Sample, SampleBlock, meter_factories, register_meter
 
 __all__ = ["ARRIVAL_COLUMNS", "ArrivalMeter", "arrival_meter", "ensure_registered"]
@@ -62,7 +64,7 @@ class ArrivalMeter:
         error = math.nan
         if self._law is not None and sample.state is not None:
             s, te, tn = self._law.progress.locate(e, n)
-            along = sample.state.ground_speed * (math.sin(sample.state.course) * te + math.cos(sample.state.course) * tn)
+            along = along_track_speed(sample.state, te, tn)
             error = t + (self._law.progress.length - s) / max(along, 1.0) - self.scheduled
             if self.scheduled - t > HOLD_TIME:
                 wanted = self._law.required(t, e, n, sample.state)
@@ -73,15 +75,8 @@ class ArrivalMeter:
         self._last = (t, e, n)
 
     def _closest_on_chord(self, t: float, e: float, n: float) -> None:
-        ge, gn = self._goal
-        if self._last is None:
-            a_t, a_e, a_n = t, e, n
-        else:
-            a_t, a_e, a_n = self._last
-        de, dn = e - a_e, n - a_n
-        d2 = de * de + dn * dn
-        f = 0.0 if d2 == 0.0 else min(max(((ge - a_e) * de + (gn - a_n) * dn) / d2, 0.0), 1.0)
-        r = math.hypot(a_e + f * de - ge, a_n + f * dn - gn)
+        a_t, a_e, a_n = (t, e, n) if self._last is None else self._last
+        r, f, _ = chord_approach((a_e, a_n), (e, n), self._goal)
         if r < self.closest:
             self.closest, self.arrival_time = r, a_t + f * (t - a_t)
 

@@ -37,7 +37,7 @@ from pathlib import Path
 import numpy as np
 
 from rosefly import guidance
-from rosefly.guidance.geometry import Wind as GeometryWind, air_heading
+from rosefly.guidance.geometry import Wind as GeometryWind, air_heading, chord_approach
 from rosefly.aircraft import Aircraft, TurnLimits
 
 from .logs.files import lock_folder
@@ -368,7 +368,7 @@ def _guide(v: _Vehicle, log: FlightLogWriter | None, dt: float, capture_radius: 
         # no point of the chord is nearer than here - chord, so far from the goal (with a metre to
         # spare) its closest approach is not looked for
         if here - chord < v.miss + 1.0:
-            nearest, receding = chord_approach(last, (east, north), v.goal)
+            nearest, _, receding = chord_approach(last, (east, north), v.goal)
             v.miss = min(v.miss, nearest)
     v.last_en = (east, north)
     if v.status is None:
@@ -380,23 +380,6 @@ def _guide(v: _Vehicle, log: FlightLogWriter | None, dt: float, capture_radius: 
             v.status = "timeout"
     if v.status is not None or len(v.rows) >= _LOG_BLOCK:
         _flush(v, log)
-
-
-def chord_approach(a: tuple[float, float], b: tuple[float, float],
-                   goal: tuple[float, float]) -> tuple[float, bool]:
-    """The closest approach to ``goal`` on the chord from ``a`` to ``b`` (east/north, m), and whether
-    the range to the goal grows at ``b`` (the vehicle is past its closest approach).
-
-    Receding is decided by the sign of the range rate at ``b``, never by comparing the range at
-    ``b`` with the nearest distance: where the nearest point is ``b`` itself, ``a + (b - a)``
-    rounds away from ``b`` when a coordinate crosses zero (a goal on an axis), and that ulp ended
-    flights 7 m short of their goal on some BLAS kernels and not on others.
-    """
-    (ae, an), (be, bn), (ge, gn) = a, b, goal
-    de, dn = be - ae, bn - an
-    d2 = de * de + dn * dn
-    f = 0.0 if d2 == 0.0 else min(max(((ge - ae) * de + (gn - an) * dn) / d2, 0.0), 1.0)
-    return math.hypot(ae + f * de - ge, an + f * dn - gn), (be - ge) * de + (bn - gn) * dn > 0.0
 
 
 def _went_by(v: _Vehicle, here: float, capture_radius: float) -> bool:

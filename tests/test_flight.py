@@ -428,10 +428,10 @@ def test_a_chord_ending_nearest_the_goal_is_approaching_even_across_zero():
     for 'past the closest approach' and ended flights 7 m short on some BLAS kernels."""
     a, b, goal = (-4.724507620467719, -60.0), (5.101380514788434, -7.0), (0.0, 0.0)
     assert a[0] + (b[0] - a[0]) != b[0]  # the rounding the old rule tripped on
-    nearest, receding = flight.chord_approach(a, b, goal)
+    nearest, _, receding = flight.chord_approach(a, b, goal)
     assert not receding
     assert nearest == pytest.approx(math.hypot(*b), rel=1e-15, abs=0.0)  # the end point, to rounding
-    nearest, receding = flight.chord_approach(b, (10.0, 40.0), goal)  # on through the goal's abeam
+    nearest, _, receding = flight.chord_approach(b, (10.0, 40.0), goal)  # on through the goal's abeam
     assert receding and nearest < math.hypot(*b) and nearest < math.hypot(10.0, 40.0)
 
 
@@ -442,7 +442,7 @@ _STEP = st.floats(-30.0, 30.0, allow_subnormal=False)
 @given(_COORD, _COORD, _STEP, _STEP)
 def test_receding_is_the_sign_of_the_range_rate_at_the_chord_end(e, n, de, dn):
     a, b = (e - de, n - dn), (e, n)
-    nearest, receding = flight.chord_approach(a, b, (0.0, 0.0))
+    nearest, _, receding = flight.chord_approach(a, b, (0.0, 0.0))
     de, dn = b[0] - a[0], b[1] - a[1]  # the chord as rounded
     rate = e * de + n * dn
     assert receding == (rate > 0.0)
