@@ -171,11 +171,12 @@ def _steps(folder: Path) -> int:
 def _overhead(path: Path, folder: Path, k: int = 20) -> dict[str, float]:
     """Per-flight set-up CPU (the fly call less its loop) and the campaign's own CPU per run."""
     from rosefly.sim.dispersions import realise
-    from rosefly.sim.flight import fly, plan_scenario
+    from rosefly.sim.flight import fly
+    from rosefly.sim.missions import plan_scenario
     from rosefly.sim.runs.campaign import campaign_scenario, fly_runs
 
     scenario = campaign_scenario(path)
-    plans = plan_scenario(scenario)  # once, as a campaign's worker does
+    tasks = plan_scenario(scenario)  # once, as a campaign's worker does
     setup, direct, campaign, draw, flies = [], [], [], [], []
     for _ in range(3):  # interleaved: a busy machine slows both alike; the least of each
         calls = 0.0
@@ -183,7 +184,7 @@ def _overhead(path: Path, folder: Path, k: int = 20) -> dict[str, float]:
             start = time.process_time()
             r = realise(scenario, scenario.dispersions, i)
             drawn = time.process_time()
-            result = fly(scenario, logs_dir=folder, log_name=f"o{i}.mcap", realisation=r, log=False, plans=plans)
+            result = fly(scenario, logs_dir=folder, log_name=f"o{i}.mcap", realisation=r, log=False, tasks=tasks)
             end = time.process_time()
             calls += end - start
             draw.append(drawn - start)

@@ -22,8 +22,9 @@ from typing import Any
 # Exported name -> the module (below this package) that defines it.
 _EXPORTS = {
     "Scenario": "scenario", "ScenarioError": "scenario", "load_scenario": "scenario", "parse_scenario": "scenario",
-    "find_scenarios": "scenario", "plan_vehicle": "scenario",
-    "fly": "flight", "plan_scenario": "flight", "FlightResult": "flight", "VehicleReport": "flight",
+    "find_scenarios": "scenario", "plan_vehicle": "missions", "plan_scenario": "missions", "VehicleTask": "missions",
+    "Schedule": "missions", "register_mission": "missions",
+    "fly": "flight", "FlightResult": "flight", "VehicleReport": "flight",
     "Meter": "meters", "MeterContext": "meters", "Sample": "meters", "SampleBlock": "meters", "register_meter": "meters",
     "unregister_meter": "meters",
     "FlightLog": "logs.reader", "read_flight_log": "logs.reader", "FlightLogWriter": "logs.writer",

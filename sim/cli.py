@@ -32,8 +32,9 @@ from .logs.summary import strict_json
 from .runs.interrupts import INTERRUPTED_STATUS
 from .reports.tables import Column, format_table
 
-if TYPE_CHECKING:
-    from .scenario import Scenario
+if TYPE_CHECKING:  # annotations only: the command line imports what a command needs when it runs
+    from .missions.task import VehicleTask
+    from .scenario.model import Scenario
 
 __all__ = ["main", "build_parser"]
 
@@ -51,9 +52,9 @@ REPORT_COLUMNS = (Column("vehicle", "name"), Column("aircraft", "aircraft"), Col
 BATCH_COLUMNS = (Column("scenario", "scenario"),) + REPORT_COLUMNS
 
 
-def _plan_rows(scenario: Scenario, plans: list) -> list[dict[str, object]]:
-    """One row per vehicle: its plan's summary."""
-    return [{"vehicle": spec.name, **p.summary()} for spec, p in zip(scenario.vehicles, plans)]
+def _plan_rows(scenario: Scenario, tasks: Sequence[VehicleTask]) -> list[dict[str, object]]:
+    """One row per vehicle: its task's summary (the plan's, with a schedule's fields)."""
+    return [{"vehicle": spec.name, **t.summary()} for spec, t in zip(scenario.vehicles, tasks)]
 
 
 def _with_degrees(row: dict[str, object]) -> dict[str, object]:
@@ -74,15 +75,15 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     if args.curve and len(scenario.threats) != 1:  # before planning: the direct method can take seconds
         raise ScenarioError(scenario.source, "threats", "--curve draws the cost-length curve J*(L) around exactly "
                             f"one threat; the scenario has {len(scenario.threats)}")
-    from .scenario import plan_scenario
+    from .missions.plan import plan_scenario
 
-    plans = plan_scenario(scenario)  # the plans fly flies: a rendezvous's, not each vehicle's own
-    rows = _plan_rows(scenario, plans)
+    tasks = plan_scenario(scenario)  # what fly flies: a rendezvous's plans, not each vehicle's own
+    rows = _plan_rows(scenario, tasks)
     if args.candidates:
         from .reports.pictures import candidates_png
 
-        for spec, p in zip(scenario.vehicles, plans):
-            print(f"picture: {candidates_png(p, Path(args.out) / f'{scenario.name}-{spec.name}-candidates.png')}")
+        for spec, t in zip(scenario.vehicles, tasks):
+            print(f"picture: {candidates_png(t.plan, Path(args.out) / f'{scenario.name}-{spec.name}-candidates.png')}")
     if args.curve:
         from .reports.curves import write_cost_length_curves
 
@@ -247,11 +248,13 @@ def _cmd_regress(args: argparse.Namespace) -> int:
 
 
 def _cmd_rendezvous(args: argparse.Namespace) -> int:
-    from .reports.rendezvous_report import fly_rendezvous, report_markdown, write_report
+    from .missions.rendezvous import RendezvousSpec
+    from .reports.rendezvous_report import report_markdown, write_report
+    from .runs.rendezvous import fly_rendezvous
     from .scenario import ScenarioError, load_scenario
 
     scenario = load_scenario(args.scenario)
-    if scenario.rendezvous is None:
+    if not isinstance(scenario.mission, RendezvousSpec):
         raise ScenarioError(scenario.source, "rendezvous", "no [rendezvous] table: nothing to coordinate (rosefly "
                             "fly flies it)")
     report = fly_rendezvous(scenario, args.logs, baseline=args.baseline, uncontrolled=args.uncontrolled)
@@ -358,7 +361,7 @@ def build_parser() -> argparse.ArgumentParser:
 # The error types that mean bad input (exit status 2), by the module that defines them. Looked up
 # only in modules already imported: an error of a module that was never imported was not raised,
 # and importing every module to catch its errors would load JSBSim, Rerun and matplotlib for all.
-_INPUT_ERRORS = (("rosefly.sim.scenario", "ScenarioError"), ("rosefly.guidance.errors", "PlanningError"),
+_INPUT_ERRORS = (("rosefly.sim.scenario.model", "ScenarioError"), ("rosefly.guidance.errors", "PlanningError"),
                  ("rosefly.aircraft.errors", "AircraftError"), ("rosefly.sim.logs.schema", "FlightLogError"),
                  ("rosefly.sim.logs.summary", "SummaryError"), ("rosefly.sim.reports.replay", "ReplayError"),
                  ("rosefly.sim.reports.regress", "RegressError"), ("rosefly.sim.reports.baseline", "RegressError"),

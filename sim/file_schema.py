@@ -384,7 +384,7 @@ def _after_decode(value: object, node: _Node, where: tuple[str | int, ...]) -> N
             _after_decode(item, child, (*where, token))
 
 
-def decode(data: object, kind: type[T]) -> T:
+def decode(data: object, kind: type[T], prefix: tuple[str | int, ...] = ()) -> T:
     """A parsed document (from ``tomllib`` or ``json``) as the declared struct ``kind``.
 
     Parameters
@@ -393,6 +393,8 @@ def decode(data: object, kind: type[T]) -> T:
         The parsed document.
     kind : type
         A :class:`FileStruct` class.
+    prefix : tuple of str or int
+        Where ``data`` lies in its file (a table of it: ``("patrol",)``), for the paths of errors.
 
     Returns
     -------
@@ -408,8 +410,8 @@ def decode(data: object, kind: type[T]) -> T:
     try:
         decoded = msgspec.convert(data, kind)
     except msgspec.ValidationError as exc:
-        raise _explain(exc, data, kind, ()) from None
-    _after_decode(data, _root(kind), ())
+        raise _explain(exc, data, kind, prefix) from None
+    _after_decode(data, _root(kind), prefix)
     return decoded
 
 

@@ -4,7 +4,7 @@ The loop, at the scenario's guidance rate (default 5 Hz) and for every vehicle s
 read the aircraft's tick record (:meth:`rosefly.aircraft.Aircraft.fix`: JSBSim's values in SI and
 the projected position, course and ground speed), call the vehicle's guidance law with it (whatever
 law :func:`rosefly.guidance.build_law` chose for the plan: a heading law for a closed-form plan, the
-path follower for a polyline, or a registered law), turn the course command into a turn-rate command
+path follower for a polyline, a registered law, or the law the vehicle's mission task names), turn the course command into a turn-rate command
 limited to the aircraft's maximum turn rate, buffer the record with the commands; then the
 aircraft's inner loops, inside JSBSim, fly the commands for the FDM steps up to the next guidance
 tick (Python writes three commands and runs the steps, nothing more). Every 512 ticks (and at the
@@ -40,16 +40,19 @@ from rosefly import guidance
 from rosefly.guidance.geometry import Wind as GeometryWind, air_heading, chord_approach
 from rosefly.aircraft import Aircraft, TurnLimits
 
+from rosefly.aircraft.state import RECORD_FIELDS, state_block
+from rosefly.aircraft.turbulence import apply_turbulence
+
+from .dispersions import Realisation
 from .logs.files import lock_folder
 from .logs.schema import LOOP_FIELDS, check_state_fields
 from .logs.summary import REPORT_FIELDS, VehicleRecord
 from .logs.writer import FlightLogWriter
-from .arrival_control import arrival_control
 from .meters import Meter, MeterContext, Sample, SampleBlock, build_meters
-from .dispersions import Realisation
-from rosefly.aircraft.state import RECORD_FIELDS, state_block
-from rosefly.aircraft.turbulence import apply_turbulence
-from .scenario import Scenario, VehicleSpec, plan_scenario
+from .missions.arrival_control import Schedule, arrival_control
+from .missions.plan import plan_scenario
+from .missions.task import VehicleTask
+from .scenario.model import Scenario, VehicleSpec
 
 LawState, turn_rate_command = guidance.LawState, guidance.turn_rate_command  # called at every tick
 
@@ -128,7 +131,8 @@ class _Vehicle:
     Parameters
     ----------
     spec : VehicleSpec
-    plan : guidance.Plan
+    task : VehicleTask
+        What its mission gives it to fly: the plan, a schedule, laws.
     scenario : Scenario
     plane : Aircraft
         Initialised at the vehicle's start.
@@ -136,11 +140,12 @@ class _Vehicle:
         The vehicle's meters (:func:`rosefly.sim.meters.build_meters`).
     """
 
-    def __init__(self, spec: VehicleSpec, plan: guidance.Plan, scenario: Scenario, plane: Aircraft,
+    def __init__(self, spec: VehicleSpec, task: VehicleTask, scenario: Scenario, plane: Aircraft,
                  meters: Sequence[Meter]) -> None:
+        plan = task.plan
         self.spec, self.plan, self.plane = spec, plan, plane
         self.limits: TurnLimits = plane.limits
-        self.law = guidance.build_law(plan, scenario.run.guidance_law, turn_radius=self.limits.min_turn_radius)
+        self.law = _law(task, scenario.run.guidance_law, self.limits.min_turn_radius)
         self.meters = tuple(meters)
         # each tick's record (RECORD_FIELDS), then _guide's _COMMAND_COLUMNS
         self.rows: list[list[float]] = []
@@ -163,16 +168,25 @@ class _Vehicle:
         self.half_length = 0.5 * plan.length  # m: a vehicle goes by its goal only after flying this much
         self.steps = 0  # FDM steps flown: time is steps * dt, exact, never a sum of dt
         self.time = 0.0
-        # time-of-arrival control of a scheduled plan (sim.arrival_control): the airspeed command per tick
-        self.speed_control = arrival_control(plan, spec.speed)
+        # time-of-arrival control of a scheduled task (sim.missions.arrival_control): the airspeed per tick
+        self.speed_control = arrival_control(plan, task.schedule, spec.speed)
 
 
-def meter_context(scenario: Scenario, index: int, plan: guidance.Plan) -> MeterContext:
-    """What the meters of vehicle ``index`` of ``scenario``, flying ``plan``, are made from."""
+def _law(task: VehicleTask, preference: str, turn_radius: float) -> guidance.GuidanceLaw:
+    """The law that flies a task: the mission's law of the preferred name, else guidance's choice."""
+    build = task.laws.get(preference)
+    if build is None:
+        return guidance.build_law(task.plan, preference, turn_radius=turn_radius)
+    return build(task.plan, turn_radius)
+
+
+def meter_context(scenario: Scenario, index: int, plan: guidance.Plan,
+                  schedule: Schedule | None = None) -> MeterContext:
+    """What the meters of vehicle ``index`` of ``scenario``, flying ``plan`` (to ``schedule``), are made from."""
     spec, run = scenario.vehicles[index], scenario.run
     return MeterContext(vehicle=spec.name, threats=tuple(scenario.threats), plan=plan, goal=spec.goal,
                         altitude=spec.altitude, airspeed=spec.speed, tick=run.steps_per_guidance * run.dt,
-                        origin=(scenario.origin_lat, scenario.origin_lon))
+                        origin=(scenario.origin_lat, scenario.origin_lon), schedule=schedule)
 
 
 def _state_fields(meters: Sequence[Sequence[Meter]]) -> tuple[str, ...]:
@@ -186,7 +200,7 @@ def _state_fields(meters: Sequence[Sequence[Meter]]) -> tuple[str, ...]:
 
 def fly(scenario: Scenario, *, logs_dir: Path | str = "logs", log_name: str | None = None,
         should_stop: Callable[[], bool] | None = None, realisation: Realisation | None = None,
-        log: bool = True, plans: Sequence[guidance.Plan] | None = None) -> FlightResult:
+        log: bool = True, tasks: Sequence[VehicleTask] | None = None) -> FlightResult:
     """Fly every vehicle of a scenario and log the flight.
 
     Parameters
@@ -207,9 +221,10 @@ def fly(scenario: Scenario, *, logs_dir: Path | str = "logs", log_name: str | No
     log : bool
         False flies without writing a log (the meters and the report are the same): a campaign's
         runs whose logs are not kept (:mod:`rosefly.sim.runs.campaign`); `make bench` measures the saving.
-    plans : sequence of guidance.Plan, optional
-        The vehicles' plans, one per vehicle in order, as :func:`plan_scenario` makes them (default:
-        planned here): a campaign plans its nominal scenario once and flies every run with them.
+    tasks : sequence of VehicleTask, optional
+        The vehicles' tasks, one per vehicle in order, as :func:`rosefly.sim.missions.plan_scenario`
+        makes them (default: planned here): a campaign plans its nominal scenario once and flies every
+        run with them.
 
     Returns
     -------
@@ -222,12 +237,12 @@ def fly(scenario: Scenario, *, logs_dir: Path | str = "logs", log_name: str | No
     aircraft.AircraftError
         An unknown model or a trim failure (the log is closed, marked failed).
     """
-    plans = plan_scenario(scenario) if plans is None else list(plans)
-    _register_mission_plug_ins(scenario)  # with plans given, planning has not done it
-    if len(plans) != len(scenario.vehicles):
-        raise ValueError(f"{len(plans)} plans given for the {len(scenario.vehicles)} vehicles of {scenario.name!r}")
+    tasks = plan_scenario(scenario) if tasks is None else tuple(tasks)
+    if len(tasks) != len(scenario.vehicles) or not all(isinstance(t, VehicleTask) for t in tasks):
+        raise ValueError(f"{len(tasks)} tasks given for the {len(scenario.vehicles)} vehicles of {scenario.name!r}; "
+                         "allowed: one VehicleTask per vehicle, in order (rosefly.sim.missions.plan_scenario)")
     world = scenario if realisation is None else realisation.world(scenario)  # the true threats and wind
-    meters = [build_meters(meter_context(world, i, plan)) for i, plan in enumerate(plans)]
+    meters = [build_meters(meter_context(world, i, t.plan, t.schedule), t.meters) for i, t in enumerate(tasks)]
     logs_dir = Path(logs_dir)
     logs_dir.mkdir(parents=True, exist_ok=True)
     log_path = logs_dir / (log_name or f"{scenario.name}.mcap") if log else None
@@ -244,13 +259,13 @@ def fly(scenario: Scenario, *, logs_dir: Path | str = "logs", log_name: str | No
         with writer as log:
             if log is not None:
                 log.log_threats(scenario.threats)
-                for spec, plan in zip(scenario.vehicles, plans):
-                    log.log_plan(spec.name, plan)
-            for i, (spec, plan, vehicle_meters) in enumerate(zip(scenario.vehicles, plans, meters)):
+                for spec, task in zip(scenario.vehicles, tasks):
+                    log.log_plan(spec.name, task.plan, task.details())
+            for i, (spec, task, vehicle_meters) in enumerate(zip(scenario.vehicles, tasks, meters)):
                 plane = Aircraft(spec.aircraft, scenario.origin_lat, scenario.origin_lon, work, dt=run.dt)
                 heading = spec.heading
                 if heading is None:
-                    heading = initial_heading(plan.departure_course, spec.speed, world.wind.east, world.wind.north)
+                    heading = air_heading(task.plan.departure_course, spec.speed, world.wind.velocity)
                 start = (spec.start[0], spec.start[1], spec.speed, heading)
                 if realisation is not None:
                     start = realisation.initial(i, *start)
@@ -259,7 +274,7 @@ def fly(scenario: Scenario, *, logs_dir: Path | str = "logs", log_name: str | No
                                  max_bank=spec.max_bank)
                 if realisation is not None and realisation.turbulence is not None:
                     apply_turbulence(plane.properties, realisation.turbulence)
-                vehicles.append(_Vehicle(spec, plan, scenario, plane, vehicle_meters))
+                vehicles.append(_Vehicle(spec, task, scenario, plane, vehicle_meters))
             started, started_cpu = time.perf_counter(), time.process_time()
             try:
                 fdm_steps = _loop(vehicles, scenario, log, should_stop)
@@ -279,19 +294,6 @@ def fly(scenario: Scenario, *, logs_dir: Path | str = "logs", log_name: str | No
     return FlightResult(scenario=scenario.name, scenario_file=str(scenario.path) if scenario.path else None,
                         log_path=log_path, vehicles=reports, loop_seconds=loop_seconds,
                         loop_cpu_seconds=loop_cpu_seconds, fdm_steps=fdm_steps)
-
-
-def _register_mission_plug_ins(scenario: Scenario) -> None:
-    """Register the meters and law a mission's flight needs (once per process; later calls do nothing):
-    the look meter and the mission's law for a classification mission, the arrival meter for a rendezvous."""
-    if scenario.classification is not None:
-        from .classification import register_look_meter
-
-        register_look_meter()
-    if scenario.rendezvous is not None:
-        from .arrival_meter import ensure_registered
-
-        ensure_registered()
 
 
 def _timeout_steps(timeout: float, dt: float) -> int:

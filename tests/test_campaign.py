@@ -245,13 +245,14 @@ def test_a_run_flies_and_meters_its_realised_world_in_this_process(tmp_path):
     """fly() with a realisation, called here (no campaign, no worker process: mutation testing sees the
     call): the plan is the nominal one, the exposure the logged track's against the drawn radar."""
     from tests.quadrature import quadrature_exposure
-    from rosefly.sim.flight import fly, plan_scenario
+    from rosefly.sim.flight import fly
+    from rosefly.sim.missions import plan_scenario
 
     scenario = parse_scenario(campaign_text(2), source="short campaign (test)")
     realisation = realise(scenario, scenario.dispersions, 1)
     result = fly(scenario, logs_dir=tmp_path, realisation=realisation)
     (v,) = result.vehicles
-    assert v.planned_cost == plan_scenario(scenario)[0].cost  # planned against the nominal radar
+    assert v.planned_cost == plan_scenario(scenario)[0].plan.cost  # planned against the nominal radar
     track = read_flight_log(result.log_path).vehicles["c172"].states
     path = np.column_stack([track["east"], track["north"]])
     true_radar = guidance.Radar(0.0, realisation.draws["threat_north_error.0"])
@@ -604,25 +605,22 @@ def test_a_campaign_runs_on_a_scheduler_and_worker_started_with_the_dask_command
                     os.killpg(process.pid, signal.SIGKILL)
 
 
-def test_a_run_flown_with_plans_made_earlier_has_its_missions_meter_and_law(tmp_path):
-    """A campaign plans its scenario once per process; planning a classification mission registers
-    its look meter and law, so a later run that only reuses the plans (after a caller removed them)
-    must register them itself: the same records as the first run."""
-    from rosefly import guidance
-    from rosefly.sim import classification
-    from rosefly.sim.meters import meter_factories, unregister_meter
+def test_a_run_flown_with_tasks_made_earlier_has_its_missions_meter_and_law(tmp_path):
+    """A campaign plans its scenario once per process and flies every run with those tasks: a
+    classification mission's look meter and law travel in its tasks, not in a process-wide registry,
+    so a second run flies the same records and flying registers nothing."""
+    from rosefly.guidance import laws
+    from rosefly.sim import meters
     from rosefly.sim.runs.campaign import _plans
 
     text = (REPO / "scenarios" / "classify_two_looks.toml").read_text(encoding="utf-8") + (
         "\n[dispersions]\nruns = 2\nseed = 3\n[[dispersions.vary]]\nquantity = \"wind.speed\"\n"
         "distribution = \"uniform\"\nlow = 0.0\nhigh = 2.0\n")
     source = str(tmp_path / "classify.toml")
+    registered = (list(meters.meter_factories()), list(laws._registered))
     first, _ = fly_runs(text, source, [0], 3)
     assert _plans(text, source) is _plans(text, source)  # planned once
-    guidance.unregister_law("feedback")  # the mission's law (the built-in feedback law is not registered)
     again, _ = fly_runs(text, source, [0], 3)
-    unregister_meter(classification.look_meter)  # and the look meter: registered again by the next run
-    assert classification.look_meter not in meter_factories()
-    fly_runs(text, source, [1], 3)
-    assert classification.look_meter in meter_factories()
-    assert again == first  # the mission's law flew it (the built-in follower flies another track)
+    assert (list(meters.meter_factories()), list(laws._registered)) == registered
+    assert again == first
+    assert [row["guidance_law"] for row in first] == ["path-follower"]  # the mission's follower (its own name)

@@ -14,7 +14,7 @@ import pytest
 
 from rosefly import guidance as g
 from rosefly.guidance.class_curves import ClassCurve
-from rosefly.sim.rendezvous_mission import plan_rendezvous
+from rosefly.sim.missions.rendezvous import plan_rendezvous
 from rosefly.sim.scenario import load_scenario
 
 SCENARIO = Path(__file__).resolve().parent.parent / "scenarios" / "rendezvous_three_two_radars.toml"

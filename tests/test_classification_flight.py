@@ -10,7 +10,8 @@ import pytest
 
 from rosefly.sim import fly, load_scenario
 from rosefly.sim.logs.reader import read_flight_log
-from rosefly.sim.scenario import ScenarioError, parse_scenario, plan_vehicle
+from rosefly.sim.missions import plan_scenario
+from rosefly.sim.scenario import ScenarioError, parse_scenario
 
 SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
 CALM = ["classify_two_looks", "classify_swerve", "classify_cooperative"]
@@ -56,7 +57,7 @@ def test_the_log_holds_the_looks_and_the_plans_use_the_aircrafts_turn_radius(fli
     log = read_flight_log(result.log_path)
     track = log.vehicles["c172"]
     st = track.states
-    spec = scenario.classification
+    spec = scenario.mission
     rng = np.hypot(st["east"] - spec.target[0], st["north"] - spec.target[1])
     assert st["target_range"] == pytest.approx(rng, abs=1e-6)
     # Looks: falls of the range through look_range (found again here from the logged positions).
@@ -70,7 +71,7 @@ def test_the_log_holds_the_looks_and_the_plans_use_the_aircrafts_turn_radius(fli
     assert st["mission_probability"][-1] == pytest.approx(v.extra["mission_probability"], rel=1e-12)
     # The planning turn radius: V**2 / (g tan(bank)) times the margin.
     vs = scenario.vehicles[0]
-    plan = plan_vehicle(scenario, 0)
+    plan = plan_scenario(scenario)[0].plan
     assert plan.details["turn_radius"] == pytest.approx(
         vs.speed**2 / (G * math.tan(vs.max_bank)) * spec.turn_radius_margin, rel=1e-3)
 

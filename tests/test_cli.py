@@ -1194,8 +1194,8 @@ def test_console_regress_exit_1(console):
 def test_plan_prints_the_plans_that_fly_flies(name):
     """A rendezvous's vehicles fly the coordinated plans (one length each for one arrival time):
     `rosefly plan` printed each vehicle's own optimum instead (13229.0 and 11876.4 m for the two
-    ships, which fly 12543.77 m each). Both now plan through sim.scenario.plan_scenario."""
-    from rosefly.sim.scenario import plan_scenario
+    ships, which fly 12543.77 m each). Both now plan through sim.missions.plan_scenario."""
+    from rosefly.sim.missions import plan_scenario
     from rosefly.sim.scenario import load_scenario
 
     path = SCENARIOS / f"{name}.toml"
@@ -1203,8 +1203,8 @@ def test_plan_prints_the_plans_that_fly_flies(name):
     assert run.status == 0, run.err
     rows = json.loads(run.out)
     flown = plan_scenario(load_scenario(path))
-    assert [r["length"] for r in rows] == [p.length for p in flown]
-    assert [r["cost"] for r in rows] == [p.cost for p in flown]
+    assert [r["length"] for r in rows] == [t.plan.length for t in flown]
+    assert [r["cost"] for r in rows] == [t.plan.cost for t in flown]
     assert all(r["scheduled_arrival"] == rows[0]["scheduled_arrival"] for r in rows)  # one arrival time
 
 

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from rosefly.guidance import PassiveSensor, Radar
-from rosefly.sim.exposure_meter import ExposureMeter
+from rosefly.sim.meters.exposure import ExposureMeter
 from rosefly.sim.meters import Meter, Sample, SampleBlock
 
 

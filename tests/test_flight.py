@@ -21,7 +21,9 @@ from rosefly import guidance
 from rosefly.aircraft import Aircraft, TrimError, UnknownAircraftError
 from rosefly.aircraft.properties import WIND_NORTH
 from rosefly.sim import flight
-from rosefly.sim.flight import fly, initial_heading
+from rosefly.guidance.geometry import Wind, air_heading
+from rosefly.sim.flight import fly
+from rosefly.sim.missions import VehicleTask, plan_scenario
 from rosefly.sim.logs.reader import read_flight_log
 from rosefly.sim.logs.writer import FlightLogWriter
 from rosefly.sim.meters import build_meters
@@ -101,22 +103,22 @@ def test_disturbed_cases_under_both_laws(tmp_path, disturbance):
     assert open_loop.status == "arrived" and open_loop.ratio == pytest.approx(1.0, abs=0.01)
 
 
-def test_initial_heading_offsets_the_crosswind():
+def test_the_initial_heading_offsets_the_crosswind():
     course = math.radians(67.5)
     wind_e, wind_n = -10.0 * math.sin(math.radians(337.5)), -10.0 * math.cos(math.radians(337.5))
-    h = initial_heading(course, 52.0, wind_e, wind_n)
+    h = air_heading(course, 52.0, Wind(wind_e, wind_n))  # what fly gives a vehicle whose heading is "plan"
     ground = np.array([52.0 * math.sin(h) + wind_e, 52.0 * math.cos(h) + wind_n])
     assert math.atan2(ground[0], ground[1]) == pytest.approx(course, abs=1e-12)
 
 
-def test_initial_heading_refuses_a_crosswind_as_fast_as_the_aircraft():
+def test_the_initial_heading_refuses_a_crosswind_as_fast_as_the_aircraft():
     """A crosswind of the airspeed or more leaves no heading that holds the course (asin's argument
     reaches 1: at exactly the airspeed the aircraft would crab at 90 deg and make no way along it).
     Course north, wind from the west: the crosswind is the wind's east component, exactly."""
     for speed in (52.0, 60.0):
         with pytest.raises(ValueError, match=rf"^a crosswind of {speed:.1f} m/s cannot be flown at 52.0 m/s airspeed$"):
-            initial_heading(0.0, 52.0, speed, 0.0)
-    h = initial_heading(0.0, 52.0, 51.9, 0.0)  # just below: a heading 86.5 deg into the wind
+            air_heading(0.0, 52.0, Wind(speed, 0.0))
+    h = air_heading(0.0, 52.0, Wind(51.9, 0.0))  # just below: a heading 86.5 deg into the wind
     assert h == pytest.approx(-math.asin(51.9 / 52.0), abs=1e-15)
 
 
@@ -282,13 +284,14 @@ def test_a_non_finite_jsbsim_state_ends_the_vehicle_as_failed(tmp_path):
     The real flight loop must then end the vehicle as failed, its log and report finite.
     """
     scenario = load_scenario(SCENARIOS / "radar_symmetric.toml")
-    (plan,) = flight.plan_scenario(scenario)
+    (task,) = plan_scenario(scenario)
+    plan = task.plan
     spec, run = scenario.vehicles[0], scenario.run
     path = tmp_path / "nan.mcap"
     with Aircraft(spec.aircraft, scenario.origin_lat, scenario.origin_lon, tmp_path, dt=run.dt) as plane:
         plane.initialise(*spec.start, spec.altitude, spec.speed, plan.departure_course, max_bank=spec.max_bank)
         meters = build_meters(flight.meter_context(scenario, 0, plan))
-        vehicle = flight._Vehicle(spec, plan, scenario, plane, meters)
+        vehicle = flight._Vehicle(spec, task, scenario, plane, meters)
         plane.properties.set(WIND_NORTH, math.nan)  # the state is still finite until JSBSim steps
         with FlightLogWriter(path, scenario_name=scenario.name, scenario_file=None, scenario_text=scenario.text,
                              metadata={}) as log:
@@ -408,16 +411,20 @@ def test_a_goal_mirrored_across_the_east_axis_is_flown_to_and_the_result_names_i
     assert 0.0 < result.loop_cpu_seconds and 0.0 < result.loop_seconds
 
 
-def test_plans_given_are_flown_and_must_be_one_per_vehicle(tmp_path):
-    """A campaign plans once and passes the plans to every run: the flight is the one fly plans itself."""
+def test_tasks_given_are_flown_and_must_be_one_per_vehicle(tmp_path):
+    """A campaign plans once and passes the tasks to every run: the flight is the one fly plans itself."""
     scenario = load_scenario(SCENARIOS / "radar_asymmetric_ov10.toml")
-    plans = flight.plan_scenario(scenario)
+    tasks = plan_scenario(scenario)
     own = fly(scenario, logs_dir=tmp_path / "own", log=False)
-    given = fly(scenario, logs_dir=tmp_path / "given", log=False, plans=plans)
+    given = fly(scenario, logs_dir=tmp_path / "given", log=False, tasks=tasks)
     assert [v.realised_planar for v in given.vehicles] == [v.realised_planar for v in own.vehicles]
     assert given.vehicles[0].status == "arrived"
-    with pytest.raises(ValueError, match=r"^2 plans given for the 1 vehicles of 'radar_asymmetric_ov10'$"):
-        fly(scenario, logs_dir=tmp_path / "two", log=False, plans=plans * 2)
+    with pytest.raises(ValueError, match=r"^2 tasks given for the 1 vehicles of 'radar_asymmetric_ov10'; allowed: one "
+                       r"VehicleTask per vehicle"):
+        fly(scenario, logs_dir=tmp_path / "two", log=False, tasks=tasks * 2)
+    with pytest.raises(ValueError, match=r"^1 tasks given"):  # a bare plan is not a task
+        fly(scenario, logs_dir=tmp_path / "plan", log=False, tasks=[tasks[0].plan])
+    assert isinstance(tasks[0], VehicleTask)
 
 
 # --- the closest approach that ends a flight ---------------------------------------------------

@@ -17,7 +17,8 @@ from rosefly import guidance
 from rosefly.aircraft import turn_limits
 from rosefly.guidance.laws import FOLLOWER
 from rosefly.guidance.path_follower import search_reach
-from rosefly.sim.flight import fly, plan_scenario
+from rosefly.sim.flight import fly
+from rosefly.sim.missions import plan_scenario
 from rosefly.sim.logs.reader import read_flight_log
 from rosefly.sim.scenario import load_scenario
 
@@ -44,7 +45,7 @@ def flown(tmp_path_factory):
         scenario = load_scenario(SCENARIOS / f"{name}.toml")
         result = fly(scenario, logs_dir=logs)
         assert result.vehicles[0].guidance_law == FOLLOWER
-        out[name] = (scenario, plan_scenario(scenario)[0], read_flight_log(result.log_path))
+        out[name] = (scenario, plan_scenario(scenario)[0].plan, read_flight_log(result.log_path))
     return out
 
 

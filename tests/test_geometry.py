@@ -11,7 +11,6 @@ from hypothesis import strategies as st
 
 from rosefly.guidance import PlanningTypeError, min_time
 from rosefly.guidance.geometry import CALM, Point, Pose, Wind, WindTriangleError, air_heading, crosswind
-from rosefly.sim.flight import initial_heading
 
 
 @pytest.mark.parametrize("bad", [math.nan, math.inf, -math.inf, "3", None, True, [1.0]])
@@ -58,7 +57,7 @@ def test_the_ground_velocity_lies_along_the_course(course, airspeed, we, wn):
     across = ground @ [math.cos(course), -math.sin(course)]
     assert along > 0.0 and abs(across) <= 1e-12 * airspeed  # m/s: rounding of a few terms of ~100 m/s
     # the public wrappers are the same triangle, to the bit
-    assert min_time.air_heading(course, airspeed, (we, wn)) == h == initial_heading(course, airspeed, we, wn)
+    assert min_time.air_heading(course, airspeed, (we, wn)) == h
 
 
 def test_winds_no_heading_can_fly_are_refused_with_what_happened():

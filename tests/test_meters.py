@@ -11,7 +11,7 @@ import pytest
 from rosefly import guidance
 from rosefly.aircraft import AircraftState
 from rosefly.guidance import CourseCommand, TurnRateCommand
-from rosefly.sim.exposure_meter import ExposureMeter
+from rosefly.sim.meters.exposure import ExposureMeter
 from rosefly.sim.flight import fly, meter_context
 from rosefly.sim.logs.schema import FlightLogError
 from rosefly.sim.meters import (BUILT_IN_METERS, HoldsMeter, Meter, MeterContext, Sample, SampleBlock, SaturationMeter,

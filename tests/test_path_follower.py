@@ -15,7 +15,7 @@ from rosefly.guidance.laws import PathFollowerLaw
 from rosefly.guidance.frame import wrap_angle
 from rosefly.guidance.path_follower import search_reach
 from rosefly.guidance.plan import polyline_plan
-from rosefly.sim.flight import plan_scenario
+from rosefly.sim.missions import plan_scenario
 from rosefly.sim.scenario import load_scenario
 
 pytestmark = pytest.mark.filterwarnings("error::rosefly.guidance.PlanningWarning")
@@ -237,7 +237,7 @@ def test_the_law_commands_what_the_follower_searched_with_the_reach_commands(nam
     if name == "hairpin":
         plan, radius = _hairpin(), 100.0
     else:
-        plan, radius = plan_scenario(load_scenario(SCENARIOS / f"{name}.toml"))[0], 300.0
+        plan, radius = plan_scenario(load_scenario(SCENARIOS / f"{name}.toml"))[0].plan, 300.0
     law = g.build_law(plan, "feedback", turn_radius=radius)
     assert isinstance(law, PathFollowerLaw)
     reference = _ReferenceLaw(g.PathFollower(plan, approach_distance=law.follower._approach_distance))

@@ -14,7 +14,8 @@ import numpy as np
 import pytest
 
 from rosefly.sim.logs.reader import read_flight_log
-from rosefly.sim.reports.rendezvous_report import fly_rendezvous, report_markdown, write_report
+from rosefly.sim.reports.rendezvous_report import report_markdown, write_report
+from rosefly.sim.runs.rendezvous import fly_rendezvous
 from rosefly.sim.scenario import Wind, load_scenario
 
 from quadrature import quadrature_exposure
@@ -45,7 +46,7 @@ def logged_exposure(log_path, name, threats):
 
 def check_flight(scenario, flown, tolerance):
     """Every vehicle arrived within ``tolerance`` s of its schedule (logged track), exposure within 2% of plan."""
-    for member, row in zip(scenario.rendezvous.vehicles, flown.rows):
+    for member, row in zip(scenario.mission.vehicles, flown.rows):
         spec = scenario.vehicles[member.index]
         assert row.status == "arrived"
         arrival = logged_arrival(flown.log_path, row.name, spec.goal)
@@ -73,7 +74,7 @@ def test_two_ship_calm_air_on_time_with_baseline_and_report(two_ship, tmp_path):
     # each ship flew its own length: V T* (composite), V T_b (baseline)
     for flown, time in ((report.composite, report.plan.arrival_time),
                         (report.baseline, report.plan.baseline.arrival_time)):
-        for member in two_ship.rendezvous.vehicles:
+        for member in two_ship.mission.vehicles:
             plan = read_flight_log(flown.log_path).vehicles[member.name].plan
             assert plan.length == pytest.approx(52.0 * time, rel=1e-7, abs=0.0)
     assert report.plan.baseline.total_cost > report.plan.total_cost

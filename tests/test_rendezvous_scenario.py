@@ -6,8 +6,8 @@ from pathlib import Path
 import pytest
 
 from rosefly import guidance as g
-from rosefly.sim.flight import plan_scenario
-from rosefly.sim.rendezvous_mission import plan_rendezvous, rendezvous_plans, with_scheme
+from rosefly.sim.missions import plan_scenario
+from rosefly.sim.missions.rendezvous import plan_rendezvous, rendezvous_tasks, with_scheme
 from rosefly.sim.scenario import ScenarioError, load_scenario, parse_scenario
 
 SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
@@ -22,7 +22,7 @@ def load_text(text):
 
 def test_two_ship_file_loads_and_plans_the_two_ship_example():
     scenario = load_scenario(SCENARIOS / "rendezvous_two_ship.toml")
-    spec = scenario.rendezvous
+    spec = scenario.mission
     assert [m.name for m in spec.vehicles] == ["ship1", "ship2"]
     assert (spec.objective, spec.time_control, spec.scheme) == ("sum", True, "composite")
     assert (spec.vehicles[0].min_speed, spec.vehicles[0].max_speed) == (40.0, 64.0)
@@ -31,15 +31,21 @@ def test_two_ship_file_loads_and_plans_the_two_ship_example():
     # start coordinates rounded to the millimetre
     assert plan.lengths[0] == pytest.approx(12543.773, abs=0.05)
     assert plan.arrival_time == pytest.approx(plan.lengths[0] / 52.0, rel=1e-15, abs=0.0)
-    plans = plan_scenario(scenario)
-    for p in plans:
-        assert p.details["scheduled_arrival"] == plan.arrival_time
-        assert (p.details["min_speed"], p.details["max_speed"], p.details["time_control"]) == (40.0, 64.0, True)
-        assert p.length == pytest.approx(plan.lengths[0], rel=1e-7, abs=0.0)
-    base = rendezvous_plans(with_scheme(scenario, "baseline"))
-    for p in base:
-        assert p.details["scheduled_arrival"] == plan.baseline.arrival_time
-        assert p.length == pytest.approx(52.0 * plan.baseline.arrival_time, rel=1e-7, abs=0.0)
+    tasks = plan_scenario(scenario)
+    for t in tasks:
+        s = t.schedule
+        assert (s.arrival_time, s.min_speed, s.max_speed, s.time_control) == (plan.arrival_time, 40.0, 64.0, True)
+        assert t.plan.length == pytest.approx(plan.lengths[0], rel=1e-7, abs=0.0)
+        assert t.details()["scheduled_arrival"] == plan.arrival_time  # what the log stores with the plan
+    baseline = with_scheme(scenario, "baseline")
+    first = rendezvous_tasks(baseline, plan)
+    for t in first:
+        assert t.schedule.arrival_time == plan.baseline.arrival_time
+        assert t.plan.length == pytest.approx(52.0 * plan.baseline.arrival_time, rel=1e-7, abs=0.0)
+    # solved again from the file: the same tasks, to the bit (a solved rendezvous continues its curves
+    # from the lengths it has already solved, so the first stretch of a fresh solve is compared)
+    again = plan_scenario(baseline)
+    assert [(t.plan.length, t.schedule) for t in again] == [(t.plan.length, t.schedule) for t in first]
 
 
 def test_a_vehicle_outside_the_rendezvous_flies_its_own_plan_unscheduled():
@@ -47,9 +53,11 @@ def test_a_vehicle_outside_the_rendezvous_flies_its_own_plan_unscheduled():
     third = ('[[vehicles]]\nname = "solo"\nstart = { east = 10000.0, north = 0.0 }\n'
              'goal = { east = 7071.068, north = 7071.068 }\naltitude = 1800.0\nspeed = 52.0\n\n[rendezvous]')
     scenario = load_text(text.replace("[rendezvous]", third, 1))
-    plans = plan_scenario(scenario)
-    assert math.isnan(plans[2].details["scheduled_arrival"]) and plans[2].method == "closed-form"
-    assert plans[0].details["scheduled_arrival"] == plans[1].details["scheduled_arrival"]
+    tasks = plan_scenario(scenario)
+    assert not tasks[2].schedule.scheduled and tasks[2].plan.method == "closed-form"
+    assert math.isnan(tasks[2].details()["scheduled_arrival"])  # logged as before: a NaN arrival, no speeds
+    assert "min_speed" not in tasks[2].details()
+    assert tasks[0].schedule.arrival_time == tasks[1].schedule.arrival_time
 
 
 @pytest.mark.parametrize("old, new, field, words", [
@@ -152,7 +160,7 @@ def test_path_progress_against_a_brute_force_projection():
     """Distance along the plan of the nearest point, against the nearest of 200001 points sampled on it."""
     import numpy as np
 
-    from rosefly.sim.arrival_control import PathProgress
+    from rosefly.sim.missions.arrival_control import PathProgress
 
     plan = g.plan((10000.0, 0.0), (7071.068, 7071.068), g.Radar(0.0, 0.0), length=12543.8)
     progress = PathProgress(plan)
@@ -172,4 +180,5 @@ def test_a_rendezvous_and_a_classification_mission_are_not_combined():
                'look_range = 300.0\nfootprint_radius = 150.0\nrun_in = 400.0\nlooks = 2\n\n[run]')
     with pytest.raises(ScenarioError) as info:
         load_text(TWO_SHIP.replace("[run]", mission, 1))
-    assert info.value.field == "rendezvous" and "not both" in info.value.reason
+    assert info.value.field == "rendezvous" and info.value.reason.startswith(
+        "the file declares two missions, [rendezvous] and [classification]; allowed: at most one mission table")

@@ -11,8 +11,8 @@ import pytest
 
 from rosefly import guidance
 from rosefly.sim.file_schema import field_docs
-from rosefly.sim.scenario import (ScenarioError, ScenarioFile, Wind, find_scenarios, load_scenario, parse_scenario,
-                                  plan_vehicle)
+from rosefly.sim.missions import plan_scenario, plan_vehicle
+from rosefly.sim.scenario import ScenarioError, ScenarioFile, Wind, find_scenarios, load_scenario, parse_scenario
 
 SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
 EXAMPLE = SCENARIOS / "radar_symmetric.toml"
@@ -327,16 +327,20 @@ def test_plan_vehicle_plans_the_closed_form_and_converts_planning_errors(tmp_pat
 
 SHIPPED = ["radar_symmetric", "radar_symmetric_open_loop", "radar_asymmetric", "passive_90", "radar_crosswind",
            "radar_crosswind_open_loop", "radar_heading_offset", "radar_heading_offset_open_loop",
-           "radar_asymmetric_ov10", "two_vehicles", "rendezvous_two_ship", "rendezvous_four_around_radar"]
+           "radar_asymmetric_ov10", "two_vehicles"]
 # Shipped files whose vehicles need a numerical planner (chapter V), by planner.
 SHIPPED_NUMERICAL = {"radar_exact_length": "constrained", "radar_130_max_length": "constrained",
                      "passive_fuel_limit": "constrained", "radar_130_max_range": "keep-in",
                      "two_radars_between": "global", "two_radars_around": "global", "two_radars_unequal": "global",
                      "radar_field_global": "global", "radar_field_direct": "direct", "radar_field_minimax": "minimax",
-                     "minimax_trap": "minimax", "rendezvous_three_two_radars": "global"}
+                     "minimax_trap": "minimax"}
 # Shipped classification missions (chapter VII): minimum-time looks, whatever the vehicles' planners.
 SHIPPED_MISSIONS = {name: "min-time" for name in ("classify_two_looks", "classify_swerve", "classify_cooperative",
                                                    "classify_two_looks_wind")}
+# A rendezvous flies exact lengths V_i T*: the constrained planner around one radar, the extremal
+# family of the length-constrained problem between two.
+SHIPPED_MISSIONS |= {"rendezvous_two_ship": "constrained", "rendezvous_four_around_radar": "constrained",
+                     "rendezvous_three_two_radars": "extremal"}
 
 
 def polar(threat: guidance.Threat, point: tuple[float, float]) -> np.ndarray:
@@ -359,8 +363,8 @@ def test_every_shipped_file_loads_and_is_named_after_its_file():
         assert s.name == path.stem and s.path == path and s.description
         assert s.run.capture_radius == 150.0
         flight_times = []
-        for i, v in enumerate(s.vehicles):
-            plan = plan_vehicle(s, i)
+        for v, task in zip(s.vehicles, plan_scenario(s)):
+            plan = task.plan
             assert plan.method == {**SHIPPED_NUMERICAL, **SHIPPED_MISSIONS}.get(path.stem, "closed-form")
             flight_times.append(plan.length / v.speed)
         assert 1.3 * max(flight_times) <= s.run.timeout <= 2.0 * max(flight_times), path.name

@@ -324,7 +324,7 @@ class FlightLogWriter:
         self._channel(THREATS_TOPIC, message.DESCRIPTOR.full_name).log(message.SerializeToString(), log_time=0)
         self._threats_logged = True
 
-    def log_plan(self, vehicle: str, plan: Plan) -> None:
+    def log_plan(self, vehicle: str, plan: Plan, details: Mapping[str, float | bool] | None = None) -> None:
         """Write the plan of ``vehicle`` once, at t = 0, on ``/vehicles/<vehicle>/plan``.
 
         Parameters
@@ -335,6 +335,9 @@ class FlightLogWriter:
             Its path, arc length, planned cumulative exposure, cost, length, method, courses and
             diagnostics are stored (not the closed-form geometry), and a global plan's
             ``candidates`` (path, cost, length and homotopy class of each).
+        details : mapping, optional
+            The diagnostics to store instead of the plan's own (the flight gives its task's:
+            the plan's details, then its schedule's, :meth:`rosefly.sim.missions.VehicleTask.details`).
         """
         self._check_open("log_plan")
         self._check_vehicle(vehicle)
@@ -343,7 +346,7 @@ class FlightLogWriter:
                                  f"got {type(plan).__name__}")
         if vehicle in self._planned:
             raise FlightLogError(f"{self.path}: the plan of {vehicle!r} was already logged")
-        diagnostics = dict(plan.diagnostics)
+        diagnostics = dict(plan.diagnostics) if details is None else {k: float(v) for k, v in details.items()}
         message = self._types.plan(
             vehicle=vehicle, method=plan.method, cost=plan.cost, length=plan.length,
             departure_course=plan.departure_course, arrival_course=plan.arrival_course,

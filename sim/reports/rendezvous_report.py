@@ -1,13 +1,15 @@
 """The rendezvous report: arrivals and exposure of a rendezvous flown, against its plan and the baseline.
 
-:func:`fly_rendezvous` flies a rendezvous scenario (:mod:`rosefly.sim.rendezvous_mission`) as declared
-(the composite optimum ``T*``), and, for comparison, the literature's baseline (every vehicle at its own
-optimum, the early ones stretched to the latest arrival) and, optionally, the composite with the
-time-of-arrival control off. :func:`report_markdown` writes, for each flight, every vehicle's scheduled
+:func:`rosefly.sim.runs.rendezvous.fly_rendezvous` flies a rendezvous scenario
+(:mod:`rosefly.sim.missions.rendezvous`) as declared (the composite optimum ``T*``), and, for
+comparison, the literature's baseline (every vehicle at its own optimum, the early ones stretched to
+the latest arrival) and, optionally, the composite with the time-of-arrival control off; it gives a
+:class:`RendezvousReport`. :func:`report_markdown` writes, for each flight, every vehicle's scheduled
 and realised arrival time and its error, the spread of the arrivals (latest less earliest), planned and
 realised exposure per vehicle and in total, and says which vehicles' speed ranges could not absorb
 their arrival errors (the arrival control asked for an airspeed outside ``[min_speed, max_speed]``:
-``speed_limited_time`` of :mod:`rosefly.sim.arrival_meter`).
+``speed_limited_time`` of :mod:`rosefly.sim.missions.arrival_meter`). This module reads what was
+flown; it flies nothing.
 """
 
 from __future__ import annotations
@@ -17,14 +19,9 @@ from pathlib import Path
 
 from rosefly.guidance.rendezvous import RendezvousPlan
 
-from ..flight import fly
 from ..logs.files import atomic_output
-from ..logs.summary import VehicleRecord
-from ..rendezvous_mission import plan_rendezvous, scheme_of, with_scheme, with_time_control
-from ..scenario import Scenario
 
-__all__ = ["ArrivalRow", "FlownRendezvous", "RendezvousReport", "fly_rendezvous", "report_markdown",
-           "write_report"]
+__all__ = ["ArrivalRow", "FlownRendezvous", "RendezvousReport", "report_markdown", "write_report"]
 
 
 @dataclass(frozen=True)
@@ -126,58 +123,6 @@ class RendezvousReport:
     baseline: FlownRendezvous | None
     uncontrolled: FlownRendezvous | None
     baseline_reason: str = ""
-
-
-def _flown(scenario: Scenario, records: tuple[VehicleRecord, ...], log_path: Path) -> FlownRendezvous:
-    spec = scenario.rendezvous
-    rows = []
-    for member in spec.vehicles:
-        r = records[member.index]
-        x = r.extra
-        rows.append(ArrivalRow(name=r.name, status=r.status, scheduled=x["scheduled_arrival"],
-                               arrival_time=x["arrival_time"], arrival_error=x["arrival_error"],
-                               planned_cost=r.planned_cost, realised_cost=r.realised_planar,
-                               speed_limited_time=x["speed_limited_time"]))
-    return FlownRendezvous(scheme_of(scenario), spec.time_control, tuple(rows), log_path)
-
-
-def fly_rendezvous(scenario: Scenario, logs_dir: Path | str = "logs", *, baseline: bool = True,
-                   uncontrolled: bool = False) -> RendezvousReport:
-    """Fly a rendezvous scenario, its baseline and (optionally) the composite without time control.
-
-    Parameters
-    ----------
-    scenario : Scenario
-        With a ``[rendezvous]`` table.
-    logs_dir : path
-        Logs ``<name>.mcap``, ``<name>_baseline.mcap`` and ``<name>_uncontrolled.mcap``.
-    baseline, uncontrolled : bool
-        Which comparison flights to fly.
-
-    Raises
-    ------
-    ValueError
-        A scenario without a rendezvous.
-    ScenarioError
-        A rendezvous that cannot be planned.
-    """
-    if scenario.rendezvous is None:
-        raise ValueError(f"scenario {scenario.name!r} has no [rendezvous] table")
-    plan = plan_rendezvous(scenario)
-    composite_scenario = with_scheme(scenario, "composite")
-    result = fly(composite_scenario, logs_dir=logs_dir)
-    composite = _flown(composite_scenario, result.vehicles, result.log_path)
-    flown_baseline, reason = None, plan.baseline_reason
-    if baseline and plan.baseline is not None:
-        s = with_scheme(scenario, "baseline")
-        r = fly(s, logs_dir=logs_dir, log_name=f"{scenario.name}_baseline.mcap")
-        flown_baseline = _flown(s, r.vehicles, r.log_path)
-    off = None
-    if uncontrolled:
-        s = with_time_control(composite_scenario, False)
-        r = fly(s, logs_dir=logs_dir, log_name=f"{scenario.name}_uncontrolled.mcap")
-        off = _flown(s, r.vehicles, r.log_path)
-    return RendezvousReport(scenario.name, plan, composite, flown_baseline, off, reason)
 
 
 def _table(flown: FlownRendezvous, tolerance: float) -> list[str]:

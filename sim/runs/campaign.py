@@ -101,9 +101,9 @@ def _plans(text: str, source: str) -> tuple:
 def _plans_with(text: str, source: str, planners: tuple) -> tuple:
     """:func:`_plans` for the planners registered now (``planners``: their entries, part of the cache's key,
     so that a planner registered again under a name plans again)."""
-    from ..flight import plan_scenario
+    from ..missions.plan import plan_scenario
 
-    return tuple(plan_scenario(_parsed(text, source)))
+    return plan_scenario(_parsed(text, source))
 
 
 def _failed_rows(scenario: Scenario, index: int, exc: BaseException, draws: dict[str, float]) -> list[dict[str, Any]]:
@@ -126,7 +126,7 @@ def _fly_one(scenario: Scenario, index: int, seed: int, work: Path, logs_dir: Pa
         out = logs_dir if logs_dir is not None else work  # JSBSim's files; the log only when kept
         result = fly(scenario, logs_dir=out, log_name=f"{scenario.name}-run{index:07d}.mcap",
                      should_stop=interrupts.stop_requested, realisation=realisation, log=logs_dir is not None,
-                     plans=None if plans is None else plans())
+                     tasks=None if plans is None else plans())
     except Exception as exc:  # noqa: BLE001 - any failure is this run's outcome; the campaign goes on
         return _failed_rows(scenario, index, exc, draws)
     if any(v.status == "interrupted" for v in result.vehicles):

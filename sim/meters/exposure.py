@@ -24,18 +24,14 @@ arc length flown at every sample, and reports the three totals and the length fl
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 import numpy as np
 
 from rosefly.guidance import Threat, segment_exposure
 
 from rosefly.aircraft.geodesy import MapProjection
 
-from .logs.schema import EXPOSURE_FIELDS
-
-if TYPE_CHECKING:
-    from .meters import SampleBlock
+from ..logs.schema import EXPOSURE_FIELDS
+from .samples import SampleBlock
 
 __all__ = ["ExposureMeter"]
 

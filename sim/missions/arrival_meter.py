@@ -1,11 +1,9 @@
-"""The time-of-arrival meter: each rendezvous vehicle's arrival against its schedule.
+"""The time-of-arrival meter: each scheduled vehicle's arrival against its schedule.
 
-A plug-in of the flight loop, registered with :func:`rosefly.sim.meters.register_meter` by
-:func:`ensure_registered` when a process first plans a rendezvous
-(:func:`rosefly.sim.rendezvous_mission.rendezvous_plans`, before the flight builds its meters; batch
-workers included). It meters the vehicles whose plan carries a schedule
-(:func:`rosefly.sim.arrival_control.schedule_of`); later flights without one get a meter with no
-column and no field, so their logs and reports are unchanged.
+A meter a mission gives its vehicles (:attr:`rosefly.sim.missions.VehicleTask.meters`: the
+rendezvous gives it to every vehicle, so that one flight logs one layout). It meters a vehicle
+against the :class:`~rosefly.sim.missions.arrival_control.Schedule` of its task
+(:attr:`rosefly.sim.meters.MeterContext.schedule`); a vehicle with no time to keep logs NaN.
 
 * log column ``arrival_error``: at every tick the predicted arrival (the time now plus the distance
   to go along the plan over the ground speed along it) less the scheduled one, s;
@@ -25,10 +23,10 @@ import numpy as np
 
 from rosefly.guidance.geometry import chord_approach
 
-from .arrival_control import HOLD_TIME, ArrivalControl, along_track_speed, schedule_of
-from .meters import MeterContext, NullMeter, Sample, SampleBlock, meter_factories, register_meter
+from ..meters.samples import MeterContext, Sample, SampleBlock
+from .arrival_control import HOLD_TIME, ArrivalControl, along_track_speed
 
-__all__ = ["ARRIVAL_COLUMNS", "ArrivalMeter", "arrival_meter", "ensure_registered"]
+__all__ = ["ARRIVAL_COLUMNS", "ArrivalMeter"]
 
 ARRIVAL_COLUMNS = ("arrival_error",)
 """The log column of a scheduled vehicle."""
@@ -40,17 +38,20 @@ class ArrivalMeter:
     Parameters
     ----------
     context : MeterContext
-        Its plan carries the schedule.
+        Its ``schedule`` is the vehicle's (None or no time to keep: the meter logs NaN).
     """
 
     def __init__(self, context: MeterContext) -> None:
-        schedule = schedule_of(context.plan)
+        schedule = context.schedule
+        if schedule is not None and not schedule.scheduled:
+            schedule = None
         self.columns = ARRIVAL_COLUMNS
         self._goal = context.goal
         self._tick = context.tick
-        self.scheduled = math.nan if schedule is None else schedule[0]
+        self.scheduled = math.nan if schedule is None else schedule.arrival_time
         # The same law as the vehicle's control (a copy: the meter only watches it).
-        self._law = None if schedule is None else ArrivalControl(context.plan, schedule[0], schedule[1], schedule[2],
+        self._law = None if schedule is None else ArrivalControl(context.plan, schedule.arrival_time,
+                                                                 schedule.min_speed, schedule.max_speed,
                                                                  context.airspeed)
         self._errors: list[float] = []
         self._last: tuple[float, float, float] | None = None
@@ -96,17 +97,3 @@ class ArrivalMeter:
         """``scheduled_arrival``, ``arrival_time``, ``arrival_error`` and ``speed_limited_time``, s."""
         return {"scheduled_arrival": self.scheduled, "arrival_time": self.arrival_time,
                 "arrival_error": self.arrival_time - self.scheduled, "speed_limited_time": self.limited_time}
-
-
-def arrival_meter(context: MeterContext) -> ArrivalMeter | NullMeter:
-    """The meter factory: an :class:`ArrivalMeter` for a plan with a ``scheduled_arrival`` detail
-    (NaN included: a rendezvous scenario's vehicle that does not take part), none otherwise."""
-    if "scheduled_arrival" not in context.plan.details:
-        return NullMeter()
-    return ArrivalMeter(context)
-
-
-def ensure_registered() -> None:
-    """Register :func:`arrival_meter` with the flight loop's meters, once per process."""
-    if arrival_meter not in meter_factories():
-        register_meter(arrival_meter)

@@ -1,45 +1,24 @@
-"""Meters: plug-ins of the flight loop that measure each vehicle's flight, a block of ticks at a time.
+"""The meter types: what the flight loop gives a meter (samples, blocks, context) and what a meter is.
 
-Every few guidance ticks (512, and at the end) the loop hands each meter of a vehicle a
-:class:`SampleBlock`: the ticks since the last block as arrays (the loop's time, the position, the
-aircraft states, the commands), in time order. The meter returns its log columns for those ticks,
-which the loop writes into the vehicle's state messages after its own fields. When the vehicle is
-done, each meter's :meth:`Meter.report` gives its fields of the vehicle's report. Blocks keep the
-per-tick cost of metering at nothing (a meter works with NumPy on the block); a meter that must see
-the ticks one by one iterates :meth:`SampleBlock.samples`.
-
-A meter is made per vehicle by a factory, ``factory(context) -> Meter``, from a
-:class:`MeterContext`. The built-in meters, in this order:
-
-* the exposure meter (:class:`rosefly.sim.exposure_meter.ExposureMeter`): the log columns
-  ``exposure_rate``, ``exposure_planar``, ``exposure_slant``, ``arc_length`` and the report fields
-  ``realised_planar``, ``realised_slant``, ``realised_time``, ``flown_length``;
-* :class:`HoldsMeter`: ``max_altitude_error``, ``max_airspeed_error`` (no log columns);
-* :class:`SaturationMeter`: ``max_saturation_time`` (no log columns).
-
-:func:`register_meter` adds a factory after them: its meter's columns and report fields then
-appear in every flight's log and report (``VehicleRecord.extra``) until
-:func:`unregister_meter` removes it.
+A meter is a plug-in of the flight loop (:mod:`rosefly.sim.meters`): made per vehicle by a factory,
+``factory(context) -> Meter``, from a :class:`MeterContext`, it takes the vehicle's ticks a
+:class:`SampleBlock` at a time and gives its log columns and report fields.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, NamedTuple, Protocol, runtime_checkable
+from typing import NamedTuple, Protocol, runtime_checkable
 
 import numpy as np
 
 from rosefly.aircraft.state import AircraftState, StateBlock
-from rosefly.guidance import CourseCommand, TurnRateCommand
+from rosefly.guidance import CourseCommand, Plan, Threat, TurnRateCommand
 
-from .exposure_meter import ExposureMeter
+from ..missions.arrival_control import Schedule
 
-if TYPE_CHECKING:  # annotations only
-    from rosefly.guidance import Plan, Threat
-
-__all__ = ["Sample", "SampleBlock", "MeterContext", "Meter", "MeterFactory", "NullMeter", "HoldsMeter", "SaturationMeter", "BUILT_IN_METERS",
-           "register_meter", "unregister_meter", "meter_factories", "build_meters"]
+__all__ = ["Sample", "SampleBlock", "MeterContext", "Meter", "MeterFactory", "NullMeter"]
 
 
 class Sample(NamedTuple):
@@ -173,6 +152,9 @@ class MeterContext:
     origin : tuple of float or None
         Geodetic latitude and longitude of the world origin, degrees: the planning plane is the
         azimuthal equidistant projection about it (None for samples made by hand on a flat world).
+    schedule : Schedule or None
+        The vehicle's arrival schedule, when its mission gives one
+        (:class:`rosefly.sim.missions.arrival_control.Schedule`).
     """
 
     vehicle: str
@@ -183,6 +165,7 @@ class MeterContext:
     airspeed: float
     tick: float
     origin: tuple[float, float] | None = None
+    schedule: Schedule | None = None
 
 
 @runtime_checkable
@@ -212,8 +195,8 @@ MeterFactory = Callable[[MeterContext], Meter]
 
 
 class NullMeter:
-    """A meter that records nothing: what a meter factory returns for a vehicle it does not apply to
-    (no rendezvous, no classification mission), so that such a flight's log and report are unchanged."""
+    """A meter that records nothing: what a meter factory returns for a vehicle it does not apply to,
+    so that such a flight's log and report are unchanged."""
 
     columns: tuple[str, ...] = ()
 
@@ -224,127 +207,3 @@ class NullMeter:
     def report(self) -> dict[str, float]:
         """No fields."""
         return {}
-
-
-class HoldsMeter:
-    """Largest deviations from the commanded altitude and airspeed (report only, no log columns).
-
-    Parameters
-    ----------
-    altitude : float
-        Commanded altitude above sea level, m.
-    airspeed : float
-        Commanded true airspeed, m/s.
-    """
-
-    columns: tuple[str, ...] = ()
-
-    def __init__(self, altitude: float, airspeed: float) -> None:
-        self._altitude, self._airspeed = altitude, airspeed
-        self.max_altitude_error = 0.0
-        self.max_airspeed_error = 0.0
-
-    def measure(self, block: SampleBlock) -> dict[str, np.ndarray]:
-        """Update the largest deviations with the block's aircraft states; no columns."""
-        s = block.state
-        if s is None:
-            raise ValueError("the holds meter needs the aircraft states of the samples")
-        # a NaN deviation is passed over, as max() passed over it sample by sample
-        altitude = np.abs(s.altitude - self._altitude)
-        airspeed = np.abs(s.airspeed - self._airspeed)
-        self.max_altitude_error = float(np.fmax.reduce(altitude, initial=self.max_altitude_error))
-        self.max_airspeed_error = float(np.fmax.reduce(airspeed, initial=self.max_airspeed_error))
-        return {}
-
-    def report(self) -> dict[str, float]:
-        """``max_altitude_error`` (m) and ``max_airspeed_error`` (m/s)."""
-        return {"max_altitude_error": self.max_altitude_error, "max_airspeed_error": self.max_airspeed_error}
-
-
-class SaturationMeter:
-    """Longest run of consecutive ticks whose turn-rate command is at the aircraft's limit.
-
-    Parameters
-    ----------
-    tick : float
-        Time between guidance ticks, s: a saturated command is held this long.
-    """
-
-    columns: tuple[str, ...] = ()
-
-    def __init__(self, tick: float) -> None:
-        self._tick = tick
-        self._run = 0  # consecutive saturated ticks up to the last sample
-        self.max_run = 0
-
-    def measure(self, block: SampleBlock) -> dict[str, np.ndarray]:
-        """Count the block's saturated ticks into runs (a run may go on from the last block); no columns."""
-        if block.saturated is None:
-            raise ValueError("the saturation meter needs the turn-rate commands of the samples")
-        saturated = np.asarray(block.saturated, dtype=bool)
-        if len(saturated):
-            count = np.cumsum(saturated)  # saturated ticks up to each tick
-            ended = np.maximum.accumulate(~saturated)  # a tick at or before this one was not saturated
-            since = np.maximum.accumulate(np.where(saturated, 0, count))  # the count at the last unsaturated tick
-            run = np.where(ended, count - since, self._run + count)
-            self.max_run = max(self.max_run, int(run.max()))
-            self._run = int(run[-1])
-        return {}
-
-    def report(self) -> dict[str, float]:
-        """``max_saturation_time``, s: the longest run times the tick."""
-        return {"max_saturation_time": self.max_run * self._tick}
-
-
-BUILT_IN_METERS: tuple[MeterFactory, ...] = (
-    lambda c: ExposureMeter(c.threats, origin=c.origin),
-    lambda c: HoldsMeter(c.altitude, c.airspeed),
-    lambda c: SaturationMeter(c.tick),
-)
-"""The factories of the meters every flight has, in column and report order."""
-
-_registered: list[MeterFactory] = []
-
-
-def register_meter(factory: MeterFactory) -> MeterFactory:
-    """Add a meter to every vehicle of every later flight, after the built-in ones.
-
-    Parameters
-    ----------
-    factory : callable
-        ``factory(context: MeterContext) -> Meter``.
-
-    Returns
-    -------
-    callable
-        ``factory`` (so that this works as a decorator).
-    """
-    if not callable(factory):
-        raise TypeError(f"a meter factory is a callable factory(context) -> Meter, got {factory!r}")
-    _registered.append(factory)
-    return factory
-
-
-def unregister_meter(factory: MeterFactory) -> None:
-    """Remove a factory added by :func:`register_meter` (ValueError if it was not registered)."""
-    _registered.remove(factory)
-
-
-def meter_factories() -> tuple[MeterFactory, ...]:
-    """The built-in factories, then the registered ones, in order."""
-    return BUILT_IN_METERS + tuple(_registered)
-
-
-def build_meters(context: MeterContext) -> tuple[Meter, ...]:
-    """A vehicle's meters, one per factory of :func:`meter_factories`.
-
-    Raises
-    ------
-    TypeError
-        A factory that made something that is not a :class:`Meter`.
-    """
-    meters = tuple(factory(context) for factory in meter_factories())
-    for m in meters:
-        if not isinstance(m, Meter):
-            raise TypeError(f"a meter factory made {m!r}, which lacks columns, measure or report")
-    return meters

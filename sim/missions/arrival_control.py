@@ -1,6 +1,6 @@
 """Time-of-arrival control: a vehicle adjusts its airspeed to reach its goal at the scheduled time.
 
-A rendezvous plan (:mod:`rosefly.sim.rendezvous_mission`) gives each vehicle a path of length
+A rendezvous (:mod:`rosefly.sim.missions.rendezvous`) gives each vehicle a path of length
 ``L_i = V_i T*`` and a schedule: arrive at ``T*``. In flight the vehicle falls behind or ahead of
 it (wind, the turns the path follower flies wider or tighter, the airspeed hold's lag). At every
 guidance tick :class:`ArrivalControl` compares the time to go along the plan with the time left to
@@ -15,48 +15,71 @@ guidance tick :class:`ArrivalControl` compares the time to go along the plan wit
   arrival error is driven out (a proportional law on the schedule, no integrator to wind up);
 * limited to the vehicle's ``[min_speed, max_speed]`` (checked inside its aircraft's measured
   envelope when the scenario is loaded). A command at a limit means the range cannot absorb the
-  error: the arrival meter (:mod:`rosefly.sim.arrival_meter`) counts that time and the report says
+  error: the arrival meter (:mod:`rosefly.sim.missions.arrival_meter`) counts that time and the report says
   so.
 
 In the last :data:`HOLD_TIME` seconds the command is held: ``v_req`` divides by a vanishing time
 left and would chase the sampling noise of the position.
 
-The schedule travels with the plan, in its details (``scheduled_arrival`` s, ``min_speed`` and
-``max_speed`` m/s, ``time_control`` 1 or 0), so that the flight loop needs no scenario to build the
-control (:func:`arrival_control`).
+The schedule travels with the plan in the vehicle's task (:class:`Schedule`,
+:class:`rosefly.sim.missions.VehicleTask`), so that the flight loop needs no scenario and asks no
+mission to build the control (:func:`arrival_control`). A log keeps it with the plan's diagnostics
+(:meth:`Schedule.details`: ``scheduled_arrival`` s, ``min_speed`` and ``max_speed`` m/s,
+``time_control`` 1 or 0).
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
 from rosefly import guidance
 
-__all__ = ["HOLD_TIME", "SCHEDULE", "PathProgress", "ArrivalControl", "along_track_speed", "arrival_control",
-           "schedule_of"]
+__all__ = ["HOLD_TIME", "Schedule", "PathProgress", "ArrivalControl", "along_track_speed", "arrival_control"]
 
 HOLD_TIME = 5.0
 """s before the scheduled arrival from which the airspeed command is held."""
-
-SCHEDULE = ("scheduled_arrival", "min_speed", "max_speed", "time_control")
-"""The plan details that carry a vehicle's schedule."""
 
 # Vertices of the plan searched ahead of (and behind) the last nearest one at each tick.
 _AHEAD, _BEHIND = 400, 20
 
 
-def schedule_of(plan: guidance.Plan) -> tuple[float, float, float, bool] | None:
-    """``(scheduled arrival s, min_speed, max_speed m/s, time control on)`` of a plan; None without one.
+@dataclass(frozen=True)
+class Schedule:
+    """When a vehicle is to arrive at its goal, and the airspeeds its time-of-arrival control may command.
 
-    A vehicle of a rendezvous scenario that does not take part has a NaN arrival: None too.
+    Attributes
+    ----------
+    arrival_time : float
+        Scheduled arrival, s from the start of the flight; NaN for a vehicle of a scheduled mission
+        that has no time to keep (a scenario vehicle that does not take part in the rendezvous: its
+        arrival is metered, not controlled).
+    min_speed, max_speed : float
+        Airspeed range of the control, m/s true (NaN without a time to keep).
+    time_control : bool
+        Whether the airspeed is controlled to the schedule (False: flown at the planned speed and
+        metered against the schedule, the literature's open-loop rendezvous).
     """
-    d = plan.details
-    if "scheduled_arrival" not in d or not math.isfinite(float(d["scheduled_arrival"])):
-        return None
-    return (float(d["scheduled_arrival"]), float(d["min_speed"]), float(d["max_speed"]),
-            bool(d.get("time_control", True)))
+
+    arrival_time: float
+    min_speed: float = math.nan
+    max_speed: float = math.nan
+    time_control: bool = True
+
+    @property
+    def scheduled(self) -> bool:
+        """Whether there is an arrival time to keep (a finite ``arrival_time``)."""
+        return math.isfinite(self.arrival_time)
+
+    def details(self) -> dict[str, float | bool]:
+        """The schedule as a log stores it among the plan's diagnostics: ``scheduled_arrival`` alone
+        (NaN) without a time to keep."""
+        if not self.scheduled:
+            return {"scheduled_arrival": self.arrival_time}
+        return {"scheduled_arrival": self.arrival_time, "min_speed": self.min_speed, "max_speed": self.max_speed,
+                "time_control": self.time_control}
 
 
 class PathProgress:
@@ -145,10 +168,9 @@ class ArrivalControl:
         return self.command
 
 
-def arrival_control(plan: guidance.Plan, nominal: float) -> ArrivalControl | None:
-    """The time-of-arrival control of a plan with a schedule and time control on; None otherwise."""
-    schedule = schedule_of(plan)
-    if schedule is None or not schedule[3]:
+def arrival_control(plan: guidance.Plan, schedule: Schedule | None, nominal: float) -> ArrivalControl | None:
+    """The time-of-arrival control of a plan flown to ``schedule`` with its control on; None otherwise
+    (no schedule, no time to keep, or the control off)."""
+    if schedule is None or not schedule.scheduled or not schedule.time_control:
         return None
-    arrival, low, high, _ = schedule
-    return ArrivalControl(plan, arrival, low, high, nominal)
+    return ArrivalControl(plan, schedule.arrival_time, schedule.min_speed, schedule.max_speed, nominal)

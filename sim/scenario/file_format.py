@@ -1,0 +1,206 @@
+"""The scenario file format, declared once: msgspec structs carrying every field's type, range, default,
+unit and description.
+
+Each table of a TOML scenario is a struct; decoding (:func:`rosefly.sim.file_schema.decode`) rejects
+unknown keys, missing keys, wrong types and out-of-range values, naming the field.
+``scenarios/scenario.schema.json`` is exported from :class:`ScenarioFile`
+(:mod:`rosefly.sim.export_schemas`) and ``scenarios/FORMAT.md`` documents it for users
+(``tests/test_schema.py`` keeps the three in step). The missions' tables are their modules'
+(:mod:`rosefly.sim.missions.rendezvous`, :mod:`rosefly.sim.missions.classification`).
+
+Files hold degrees (latitude, longitude, bank, heading, wind direction); the model
+(:mod:`rosefly.sim.scenario.model`) holds radians.
+"""
+
+# No `from __future__ import annotations` here: the file format's annotations are evaluated when
+# its classes are made, so that a field's metadata can use the names of this module.
+
+from collections.abc import Sequence
+from typing import Annotated, Literal
+
+import msgspec
+
+from rosefly import aircraft
+from rosefly import guidance
+from rosefly.guidance.laws import FOLLOWER
+from rosefly.guidance.registry import LiveNames
+
+from ..dispersions import DispersionsTable
+from ..file_schema import FileStruct, number, part, text
+from ..missions.classification import ClassificationTable
+from ..missions.rendezvous import RendezvousTable
+from .checks import MIN_GUIDANCE_TICKS_PER_QUARTER_TURN
+from .model import (DEFAULT_AIRCRAFT, DEFAULT_CAPTURE_RADIUS, DEFAULT_DT, DEFAULT_GUIDANCE_RATE, DEFAULT_MAX_BANK_DEG,
+                    DEFAULT_TIMEOUT)
+
+__all__ = ["ScenarioFile", "GUIDANCE_LAWS", "THREAT_KINDS", "MAX_WIND", "COORDINATE", "DIRECTION", "NAME_PATTERN",
+           "NAME_RULE", "MAX_SPEED", "Origin", "World", "ThreatTable", "Point", "PlanTable", "VehicleTable", "WindTable",
+           "Environment", "RunTable"]
+
+GUIDANCE_LAWS: Sequence[str] = LiveNames(lambda: (*guidance.LAW_NAMES, FOLLOWER))
+"""Values accepted for ``run.guidance_law`` (read when a file is loaded: registered laws count), the
+path follower last."""
+
+THREAT_KINDS: dict[str, type[guidance.Threat]] = {"radar": guidance.Radar, "passive": guidance.PassiveSensor}
+"""Values accepted for ``threats[i].kind`` and the threat class each one builds."""
+
+# Limits on values (FORMAT.md documents them; tests keep it in step).
+MAX_COORDINATE = 1.0e6  # m: a sanity bound of the file format; the real limit is checks.check_extent's
+ALTITUDE_RANGE = (100.0, 20_000.0)  # m above sea level
+THREAT_UP_RANGE = (-500.0, 20_000.0)  # m above sea level
+MAX_SPEED = 1000.0  # m/s true airspeed
+MAX_WIND = 100.0  # m/s
+MAX_BANK_DEG = 60.0
+MAX_LENGTH = 1.0e7  # m: bound of the planner's length options
+# The whole value: `$` also matches before a final newline (in Python and in editors' regexes), hence (?!\n).
+NAME_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9_-]{0,63}$(?!\n)"
+NAME_RULE = "1 to 64 letters, digits, '_' or '-', starting with a letter or digit"
+
+COORDINATE = {"ge": -MAX_COORDINATE, "le": MAX_COORDINATE}
+DIRECTION = {"ge": 0.0, "le": 360.0}
+PLAN_LENGTH = {"gt": 0.0, "le": MAX_LENGTH}
+
+
+class Origin(FileStruct, kw_only=True):
+    """The geodetic position of the local frame's origin."""
+
+    lat: Annotated[float, number("deg", "Geodetic latitude", ge=-90.0, le=90.0)]
+    lon: Annotated[float, number("deg", "Longitude, east positive", ge=-180.0, le=180.0)]
+
+
+class World(FileStruct, kw_only=True):
+    """Where the local east-north-up frame lies on the Earth."""
+
+    origin: Annotated[Origin, part("the frame origin { lat, lon } in deg",
+                                   "Origin of the azimuthal equidistant projection; threats, starts and goals must lie within "
+                                   "250 km of it with a radar, 440 km with passive sensors only")]
+
+
+class ThreatTable(FileStruct, kw_only=True):
+    """A radar or passive sensor; planning uses its horizontal position only."""
+
+    kind: Annotated[str, text("the threat kind", "'radar' (exposure rate power / r^4) or 'passive' (rate power / r^2)",
+                              choices=lambda: tuple(THREAT_KINDS))]
+    east: Annotated[float, number("m", "East position of the threat", **COORDINATE)]
+    north: Annotated[float, number("m", "North position of the threat", **COORDINATE)]
+    up: Annotated[float, number("m above sea level", "Height of the threat, for the slant range metered in flight",
+                                ge=THREAT_UP_RANGE[0], le=THREAT_UP_RANGE[1])] = 0.0
+    power: Annotated[float, number("(exposure-rate scale)", "Exposure rate at unit range", gt=0.0)] = 1.0
+
+
+class Point(FileStruct, kw_only=True):
+    """A horizontal position in the local frame."""
+
+    east: Annotated[float, number("m", "East coordinate", **COORDINATE)]
+    north: Annotated[float, number("m", "North coordinate", **COORDINATE)]
+
+
+class PlanTable(FileStruct, kw_only=True):
+    """How a vehicle's path is planned: the options of guidance.plan."""
+
+    method: Annotated[str, text("the planner", "The planner; 'auto' picks one for the problem",
+                                choices=lambda: guidance.METHODS)] = "auto"
+    max_length: Annotated[float, number("m", "Fuel limit: the path is no longer than this; at least the start-goal "
+                                        "distance", **PLAN_LENGTH)] | msgspec.UnsetType = msgspec.UNSET
+    length: Annotated[float, number("m", "Exact path length (arrival time x speed); not together with max_length",
+                                    **PLAN_LENGTH)] | msgspec.UnsetType = msgspec.UNSET
+    max_range: Annotated[float, number("m", "Keep-in: the path stays within this distance of every threat",
+                                       **PLAN_LENGTH)] | msgspec.UnsetType = msgspec.UNSET
+    length_weight: Annotated[float, number("exposure per m", "Weight on length: minimise exposure + length_weight "
+                                           "x length (time-weighted exposure at constant speed)",
+                                           gt=0.0)] | msgspec.UnsetType = msgspec.UNSET
+    step: Annotated[float, number("m", "method 'minimax' only: its re-planning step (default 1/50 of the start-goal "
+                                  "distance)", **PLAN_LENGTH)] | msgspec.UnsetType = msgspec.UNSET
+
+
+_MODELS = sorted(aircraft.SUPPORTED_MODELS)  # named before VehicleTable, whose field `aircraft` hides the package
+_HEADING_RULE = 'a true heading in [0, 360] deg, or "plan" for the planned departure course'
+_Heading = Annotated[float, number("deg", "Initial true heading, clockwise from north", **DIRECTION)]
+
+
+class VehicleTable(FileStruct, kw_only=True):
+    """One vehicle: all vehicles of a scenario fly at the same time against the same threats."""
+
+    name: Annotated[str, text(f"a vehicle name of {NAME_RULE}",
+                              f"Vehicle name, unique within the file (used in log file and topic names): {NAME_RULE}",
+                              pattern=NAME_PATTERN)]
+    aircraft: Annotated[str, text("a JSBSim aircraft model name such as 'c172x'",
+                                  "A supported JSBSim model (with tuned inner loops)", pattern=r"\S",
+                                  examples=_MODELS)] = DEFAULT_AIRCRAFT
+    start: Annotated[Point, part("the start position { east, north } in m", "Start position in the local frame, m")]
+    goal: Annotated[Point, part("the goal position { east, north } in m", "Goal position in the local frame, m")]
+    altitude: Annotated[float, number("m above sea level", "Altitude, held for the whole flight; within the model's "
+                                      "envelope", ge=ALTITUDE_RANGE[0], le=ALTITUDE_RANGE[1])]
+    speed: Annotated[float, number("m/s true airspeed", "True airspeed, held for the whole flight; within the "
+                                   "model's envelope", gt=0.0, le=MAX_SPEED)]
+    max_bank: Annotated[float, number("deg", "Bank-angle limit of the inner loop", gt=0.0,
+                                      le=MAX_BANK_DEG)] = DEFAULT_MAX_BANK_DEG
+    heading: Annotated[_Heading | Literal["plan"], part(_HEADING_RULE, "Initial true heading in deg, or 'plan' for "
+                                                        "the planned departure course")] = "plan"
+    plan: Annotated[PlanTable, part("the planner options", "How the path is planned")] = msgspec.field(
+        default_factory=PlanTable)
+
+
+class WindTable(FileStruct, kw_only=True):
+    """A steady, uniform wind."""
+
+    from_: Annotated[float, number("deg true (the direction it blows from)", "Direction the wind blows from, "
+                                   "clockwise from north (270 is a westerly)", **DIRECTION)] = msgspec.field(
+        name="from")
+    speed: Annotated[float, number("m/s", "Wind speed; below 0.8 x every vehicle's airspeed", ge=0.0, le=MAX_WIND)]
+
+
+class Environment(FileStruct, kw_only=True):
+    """The air the vehicles fly in."""
+
+    wind: Annotated[WindTable, part("the wind { from, speed }", "Steady wind; calm when absent")] = msgspec.field(
+        default_factory=lambda: WindTable(from_=0.0, speed=0.0))
+
+
+class RunTable(FileStruct, kw_only=True):
+    """How the scenario is flown."""
+
+    timeout: Annotated[float, number("s", "Simulated time after which a vehicle that has not arrived is stopped",
+                                     gt=0.0)] = DEFAULT_TIMEOUT
+    capture_radius: Annotated[float, number("m", "A vehicle has arrived at its closest approach to the goal within "
+                                            "this horizontal distance", gt=0.0)] = DEFAULT_CAPTURE_RADIUS
+    guidance_law: Annotated[str, text("the guidance law", "'feedback' (closed loop: the optimal feedback law for a "
+                                      "closed-form plan, the path follower for a polyline), 'open-loop' (fly the "
+                                      "planned course profile; closed-form plans only) or 'path-follower'",
+                                      choices=lambda: GUIDANCE_LAWS)] = "feedback"
+    dt: Annotated[float, number("s", "JSBSim integration step", ge=aircraft.MIN_DT, le=aircraft.MAX_DT)] = DEFAULT_DT
+    guidance_rate: Annotated[float, number("Hz", "How often the guidance law runs and the flight is logged; "
+                                           "1 / (dt x rate) must be a whole number of steps, at least "
+                                           f"{MIN_GUIDANCE_TICKS_PER_QUARTER_TURN} updates in the time each vehicle "
+                                           "turns 90 deg at its bank limit, and at least one per timeout",
+                                           gt=0.0)] = DEFAULT_GUIDANCE_RATE
+    check_feasibility: Annotated[bool, part("true or false", "false: fly even a start outside the measured "
+                                            "envelope or a plan longer than the timeout allows (to see a flight "
+                                            "fail or time out)")] = True
+
+
+class ScenarioFile(FileStruct, kw_only=True):
+    """A rosefly scenario: threats, vehicles, wind and run options."""
+
+    name: Annotated[str, text(f"a scenario name of {NAME_RULE}", f"Scenario name (used in file names): {NAME_RULE}",
+                              pattern=NAME_PATTERN)]
+    description: Annotated[str, part("a string", "Free text")] = ""
+    world: Annotated[World, part("the [world] table", "Where the local frame lies on the Earth")]
+    threats: Annotated[list[ThreatTable], part("a threat", "The threats, one [[threats]] table each", min_length=1)]
+    vehicles: Annotated[list[VehicleTable], part("a vehicle", "The vehicles, one [[vehicles]] table each",
+                                                 min_length=1)]
+    environment: Annotated[Environment, part("the [environment] table", "The air; calm when absent")] = (
+        msgspec.field(default_factory=Environment))
+    run: Annotated[RunTable, part("the [run] table", "How the scenario is flown; all defaults when absent")] = (
+        msgspec.field(default_factory=RunTable))
+    rendezvous: Annotated[RendezvousTable, part("the [rendezvous] table", "An isochronous rendezvous of some of the "
+                                                "vehicles; none when absent")] | msgspec.UnsetType = msgspec.UNSET
+    classification: Annotated[ClassificationTable, part("the [classification] table",
+                                                        "A target classification mission; none when absent")] | (
+        msgspec.UnsetType) = msgspec.UNSET
+    dispersions: Annotated[DispersionsTable, part("the [dispersions] table", "A Monte Carlo campaign of the "
+                                                  "scenario (rosefly campaign); ignored by fly and batch")] | \
+        msgspec.UnsetType = msgspec.UNSET
+
+
+# --- from the file's tables to SI -----------------------------------------------------------------

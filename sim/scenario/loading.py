@@ -1,0 +1,201 @@
+"""Loading a scenario: a TOML file decoded (:mod:`~rosefly.sim.scenario.file_format`), converted to SI
+(:mod:`~rosefly.sim.scenario.model`), checked (:mod:`~rosefly.sim.scenario.checks`) and given its
+mission (:mod:`rosefly.sim.missions.registry`).
+
+Every error is a :class:`~rosefly.sim.scenario.model.ScenarioError` whose message names the file,
+the field (a path such as ``vehicles[1].plan.max_length``) and what is allowed.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import tomllib
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import msgspec
+
+from rosefly.guidance.frame import wrap_angle
+
+from ..dispersions import DispersionError, dispersions_of
+from ..file_schema import FieldError, decode
+from ..missions.registry import BUILT_IN_MISSIONS, registered_missions
+from . import checks
+from .file_format import MAX_WIND, THREAT_KINDS, RunTable, ScenarioFile, VehicleTable
+from .model import MissionSpec, PlanOptions, RunOptions, Scenario, ScenarioError, VehicleSpec, Wind
+
+__all__ = ["parse_scenario", "load_scenario", "find_scenarios"]
+
+
+def _optional(value: float | msgspec.UnsetType) -> float | None:
+    return None if isinstance(value, msgspec.UnsetType) else value
+
+
+def _vehicle(v: VehicleTable) -> VehicleSpec:
+    p = v.plan
+    heading = None if v.heading == "plan" else wrap_angle(math.radians(v.heading))
+    return VehicleSpec(name=v.name, aircraft=v.aircraft, start=(v.start.east, v.start.north),
+                       goal=(v.goal.east, v.goal.north), altitude=v.altitude, speed=v.speed,
+                       max_bank=math.radians(v.max_bank), heading=heading,
+                       plan=PlanOptions(method=p.method, max_length=_optional(p.max_length),
+                                        length=_optional(p.length), max_range=_optional(p.max_range),
+                                        length_weight=_optional(p.length_weight), step=_optional(p.step)))
+
+
+def _run(r: RunTable) -> RunOptions:
+    return RunOptions(timeout=r.timeout, capture_radius=r.capture_radius, guidance_law=r.guidance_law, dt=r.dt,
+                      guidance_rate=r.guidance_rate, check_feasibility=r.check_feasibility)
+
+
+# --- checks that span several fields --------------------------------------------------------------
+
+
+def parse_scenario(text: str, source: str = "<string>", path: Path | None = None) -> Scenario:
+    """Validate scenario TOML text.
+
+    Parameters
+    ----------
+    text : str
+        The TOML document.
+    source : str
+        Name of the text in error messages (a file name).
+    path : Path, optional
+        The file the text came from, stored in :attr:`Scenario.path`.
+
+    Returns
+    -------
+    Scenario
+
+    Raises
+    ------
+    ScenarioError
+        TOML syntax errors (with the line), unknown or missing keys, wrong types, out-of-range values
+        and impossible planning problems, naming ``source``, the field and what is allowed.
+    """
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(source, None, f"TOML syntax error: {exc}") from None
+    except RecursionError:  # tomllib parses nested arrays and inline tables recursively
+        raise ScenarioError(source, None, "TOML nested too deeply (arrays or inline tables within one another); "
+                            "a scenario nests a few levels at most") from None
+    extra = {kind.table: data.pop(kind.table) for kind in registered_missions() if kind.table in data}
+    try:
+        file = decode(data, ScenarioFile)
+    except FieldError as exc:
+        raise ScenarioError(source, exc.field, exc.reason) from None
+    origin = file.world.origin
+    threats = tuple(THREAT_KINDS[t.kind](east=t.east, north=t.north, power=t.power, up=t.up) for t in file.threats)
+    vehicles = tuple(_vehicle(v) for v in file.vehicles)
+    wind_table = file.environment.wind
+    wind = Wind(from_direction=wrap_angle(math.radians(wind_table.from_)), speed=wind_table.speed)
+    run = _run(file.run)
+    checks.check_names(source, vehicles)
+    checks.check_rates(source, run)
+    checks.check_extent(source, threats, vehicles)
+    planners = []
+    for i, v in enumerate(vehicles):
+        checks.check_end_points(source, i, v, threats, run)
+        planners.append(checks.check_problem(source, i, v, threats))
+        checks.check_aircraft(source, i, v, wind, run, origin.lat)
+    checks.check_guidance_rate(source, run, vehicles)
+    checks.check_law(source, run, vehicles, planners)
+    dispersions = None
+    if not isinstance(file.dispersions, msgspec.UnsetType):
+        try:
+            dispersions = dispersions_of(file.dispersions, [v.speed for v in vehicles], MAX_WIND)
+        except DispersionError as exc:
+            raise ScenarioError(source, exc.field, exc.reason) from None
+    scenario = Scenario(path=path, text=text, name=file.name, description=file.description, origin_lat=origin.lat,
+                        origin_lon=origin.lon, threats=threats, vehicles=vehicles, wind=wind, run=run, source=source,
+                        dispersions=dispersions)
+    mission = _mission(scenario, file, extra)
+    if run.check_feasibility and not (mission is not None and mission.plans_own_paths):
+        for v, planner in zip(vehicles, planners):  # a mission that plans its own paths checks their time
+            checks.check_flight_time(source, v, threats, planner, wind, run)
+    return scenario if mission is None else dataclasses.replace(scenario, mission=mission)
+
+
+def _mission(scenario: Scenario, file: ScenarioFile, extra: dict[str, Any]) -> MissionSpec | None:
+    """The mission of the file's mission table (at most one: a built-in one or a registered one)."""
+    tables = {kind.table: (kind, getattr(file, kind.table)) for kind in BUILT_IN_MISSIONS
+              if not isinstance(getattr(file, kind.table), msgspec.UnsetType)}
+    kinds = {kind.table: kind for kind in registered_missions()}
+    for name, value in extra.items():
+        try:
+            tables[name] = (kinds[name], decode(value, kinds[name].struct, prefix=(name,)))
+        except FieldError as exc:
+            raise ScenarioError(scenario.source, exc.field, exc.reason) from None
+    if not tables:
+        return None
+    if len(tables) > 1:
+        names = " and ".join(f"[{name}]" for name in tables)
+        raise ScenarioError(scenario.source, next(iter(tables)), f"the file declares two missions, {names}; allowed: "
+                            "at most one mission table (each mission plans the vehicles' paths its own way)")
+    kind, table = next(iter(tables.values()))
+    mission = kind.build(table, scenario)
+    if not isinstance(mission, MissionSpec):
+        raise TypeError(f"the [{kind.table}] mission's build made {mission!r}, which lacks name, plans_own_paths "
+                        "or plan (rosefly.sim.scenario.model.MissionSpec)")
+    return mission
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """Load and validate a scenario file.
+
+    Parameters
+    ----------
+    path : str or Path
+        A ``.toml`` scenario file (UTF-8).
+
+    Raises
+    ------
+    ScenarioError
+        A missing or unreadable file, or any error of :func:`parse_scenario`.
+    """
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ScenarioError(str(p), None, "no such scenario file") from None
+    except IsADirectoryError:
+        raise ScenarioError(str(p), None, "is a folder, not a scenario file; use find_scenarios for folders") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ScenarioError(str(p), None, f"cannot read the scenario file: {exc}") from None
+    return parse_scenario(text, source=str(p), path=p)
+
+
+def find_scenarios(paths: Sequence[str | Path]) -> list[Path]:
+    """Every scenario file under the given files and folders.
+
+    Parameters
+    ----------
+    paths : sequence of str or Path
+        Scenario files (taken as given) and folders (searched recursively for ``*.toml``).
+
+    Returns
+    -------
+    list of Path
+        Sorted and without duplicates; empty when the folders hold no ``.toml`` files.
+
+    Raises
+    ------
+    ScenarioError
+        A path that does not exist, or a file that is not ``.toml``.
+    """
+    if isinstance(paths, (str, Path)):
+        paths = [paths]  # a single path is a common slip; accept it rather than iterate its characters
+    found: set[Path] = set()
+    for entry in paths:
+        p = Path(entry)
+        if p.is_dir():
+            found.update(q for q in p.rglob("*.toml") if q.is_file())
+        elif p.is_file():
+            if p.suffix != ".toml":
+                raise ScenarioError(str(p), None, "not a scenario file; allowed: a .toml file or a folder")
+            found.add(p)
+        else:
+            raise ScenarioError(str(p), None, "no such scenario file or folder")
+    return sorted(found)

@@ -1,0 +1,274 @@
+"""The scenario model: what a loaded scenario is, as frozen dataclasses in SI units.
+
+Files hold degrees and tables (:mod:`rosefly.sim.scenario.file_format`); a loaded :class:`Scenario` holds
+radians, metres, m/s, s and Hz. The model knows no file format, no checks and no mission: a mission is a
+:class:`MissionSpec` (the missions themselves live in :mod:`rosefly.sim.missions`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from collections.abc import Sequence
+from typing import Any, Protocol, runtime_checkable
+
+from rosefly import guidance
+from rosefly.guidance.geometry import Wind as GeometryWind
+
+from ..dispersions import Dispersions
+
+__all__ = ["ScenarioError", "PlanOptions", "VehicleSpec", "Wind", "RunOptions", "Scenario", "MissionSpec",
+           "DEFAULT_AIRCRAFT", "DEFAULT_MAX_BANK_DEG", "DEFAULT_TIMEOUT", "DEFAULT_CAPTURE_RADIUS", "DEFAULT_DT",
+           "DEFAULT_GUIDANCE_RATE"]
+
+DEFAULT_AIRCRAFT = "c172x"
+DEFAULT_MAX_BANK_DEG = 30.0
+DEFAULT_TIMEOUT = 1800.0  # s
+DEFAULT_CAPTURE_RADIUS = 150.0  # m
+DEFAULT_DT = 1.0 / 120.0  # s
+DEFAULT_GUIDANCE_RATE = 5.0  # Hz: flights as accurate as at 10 Hz, at half the guidance and logging cost
+
+
+class ScenarioError(ValueError):
+    """A scenario file that cannot be flown as written.
+
+    Parameters
+    ----------
+    source : str
+        The file, or the label of a scenario parsed from a string.
+    field : str or None
+        Path of the offending field, or None for errors of the whole file.
+    reason : str
+        What is wrong and what is allowed.
+
+    Attributes
+    ----------
+    source : str
+        The file (or the ``source`` label given to :func:`parse_scenario`).
+    field : str or None
+        Path of the offending field, e.g. ``"vehicles[1].plan.max_length"``; None for errors of the
+        whole file (missing file, TOML syntax).
+    reason : str
+        What is wrong and what is allowed, without the file and field prefix.
+    """
+
+    def __init__(self, source: str, field: str | None, reason: str) -> None:
+        self.source = source
+        self.field = field
+        self.reason = reason
+        super().__init__(f"{source}: {field}: {reason}" if field else f"{source}: {reason}")
+
+
+@dataclass(frozen=True)
+class PlanOptions:
+    """How a vehicle's path is planned (the keyword arguments of :func:`rosefly.guidance.plan`).
+
+    Attributes
+    ----------
+    method : str
+        One of :data:`rosefly.guidance.METHODS`: ``"auto"``, ``"closed-form"``, ``"constrained"``, ``"direct"``, ``"minimax"``.
+    max_length : float or None
+        Fuel limit: the path is no longer than this, m.
+    length : float or None
+        Exact path length, m.
+    max_range : float or None
+        Keep-in: the path stays within this distance of every threat, m.
+    length_weight : float or None
+        Exposure per metre of path added to the cost (``min integral (G + w) ds``).
+    step : float or None
+        The minimax planner's re-planning step, m (its option ``step``; default 1/50 of the
+        start-goal distance).
+    """
+
+    method: str = "auto"
+    max_length: float | None = None
+    length: float | None = None
+    max_range: float | None = None
+    length_weight: float | None = None
+    step: float | None = None
+
+    def options(self) -> dict[str, Any]:
+        """The planner options given (``options`` of :func:`rosefly.guidance.plan`)."""
+        return {} if self.step is None else {"step": self.step}
+
+    def kwargs(self) -> dict[str, Any]:
+        """Keyword arguments for :func:`rosefly.guidance.plan`."""
+        return {"method": self.method, "max_length": self.max_length, "length": self.length,
+                "max_range": self.max_range, "length_weight": self.length_weight, "options": self.options()}
+
+
+@dataclass(frozen=True)
+class VehicleSpec:
+    """One vehicle of a scenario.
+
+    Attributes
+    ----------
+    name : str
+        Unique within the scenario; letters, digits, ``_`` and ``-`` only (used in file and topic names).
+    aircraft : str
+        JSBSim model name, e.g. ``"c172x"`` (checked by the aircraft package when flown).
+    start, goal : tuple of float
+        East/north positions in the scenario's local frame, m.
+    altitude : float
+        Altitude above sea level, m.
+    speed : float
+        True airspeed, m/s.
+    max_bank : float
+        Bank-angle limit, rad, in (0, 60 deg].
+    heading : float or None
+        Initial true heading, rad clockwise from north in (-pi, pi]; None means the planned
+        departure course.
+    plan : PlanOptions
+    """
+
+    name: str
+    aircraft: str
+    start: tuple[float, float]
+    goal: tuple[float, float]
+    altitude: float
+    speed: float
+    max_bank: float
+    heading: float | None
+    plan: PlanOptions
+
+
+@dataclass(frozen=True)
+class Wind:
+    """A steady, uniform wind.
+
+    Attributes
+    ----------
+    from_direction : float
+        True direction the wind blows from, rad clockwise from north in (-pi, pi].
+    speed : float
+        Wind speed, m/s (0 for calm air).
+    """
+
+    from_direction: float = 0.0
+    speed: float = 0.0
+
+    @property
+    def east(self) -> float:
+        """East component of the velocity of the air (the direction it blows towards), m/s."""
+        return -self.speed * math.sin(self.from_direction)
+
+    @property
+    def north(self) -> float:
+        """North component of the velocity of the air (the direction it blows towards), m/s."""
+        return -self.speed * math.cos(self.from_direction)
+
+    @property
+    def velocity(self) -> GeometryWind:
+        """The velocity of the air as :class:`rosefly.guidance.geometry.Wind` (what kinematics take), m/s."""
+        return GeometryWind(self.east, self.north)
+
+
+@dataclass(frozen=True)
+class RunOptions:
+    """How a scenario is flown.
+
+    Attributes
+    ----------
+    timeout : float
+        Simulated time after which a flight is stopped, s.
+    capture_radius : float
+        A vehicle has arrived when it is within this horizontal distance of its goal, m.
+    guidance_law : str
+        ``"feedback"`` (the optimal feedback law) or ``"open-loop"`` (fly the planned course profile).
+    dt : float
+        JSBSim integration step, s.
+    guidance_rate : float
+        Rate at which the guidance law runs and flights are logged, Hz.
+    check_feasibility : bool
+        Whether the load checked that every start lies in the measured envelope and every plan can
+        be flown within the timeout (False: a scenario written to see a flight fail or time out).
+    """
+
+    timeout: float = DEFAULT_TIMEOUT
+    capture_radius: float = DEFAULT_CAPTURE_RADIUS
+    guidance_law: str = "feedback"
+    dt: float = DEFAULT_DT
+    guidance_rate: float = DEFAULT_GUIDANCE_RATE
+    check_feasibility: bool = True
+
+    @property
+    def fdm_rate(self) -> float:
+        """JSBSim step rate, Hz."""
+        return 1.0 / self.dt
+
+    @property
+    def steps_per_guidance(self) -> int:
+        """Whole number of JSBSim steps between two guidance updates (validated at load)."""
+        return max(1, round(1.0 / (self.dt * self.guidance_rate)))
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A validated scenario.
+
+    Attributes
+    ----------
+    path : Path or None
+        The file it was loaded from; None for :func:`parse_scenario` of a string.
+    text : str
+        The TOML text as written (logged with every flight).
+    name : str
+        Scenario name (letters, digits, ``_`` and ``-``).
+    description : str
+        Free text; empty when not given.
+    origin_lat, origin_lon : float
+        Geodetic position of the local east-north-up origin, deg.
+    threats : tuple of guidance.Threat
+        :class:`rosefly.guidance.Radar` / :class:`rosefly.guidance.PassiveSensor`, positions in m, with ``up`` (m above
+        sea level) and ``power`` set.
+    vehicles : tuple of VehicleSpec
+    wind : Wind
+    run : RunOptions
+    source : str
+        The label used in error messages: the file path, or the ``source`` given to :func:`parse_scenario`.
+    mission : MissionSpec or None
+        The scenario's mission, from its mission table (``[rendezvous]``, ``[classification]`` or a
+        registered one; :mod:`rosefly.sim.missions`); None: every vehicle flies its own problem
+        (:class:`rosefly.sim.missions.transit.Transit`).
+    dispersions : Dispersions or None
+        The ``[dispersions]`` of a campaign (:mod:`rosefly.sim.dispersions`); None for a single flight.
+    """
+
+    path: Path | None
+    text: str
+    name: str
+    description: str
+    origin_lat: float
+    origin_lon: float
+    threats: tuple[guidance.Threat, ...]
+    vehicles: tuple[VehicleSpec, ...]
+    wind: Wind
+    run: RunOptions
+    source: str = "<string>"
+    mission: MissionSpec | None = None
+    dispersions: Dispersions | None = None
+
+
+# --- the file format, declared once ---------------------------------------------------------------
+# Each table of the file is a struct; unknown keys are errors. scenarios/FORMAT.md documents these
+
+
+@runtime_checkable
+class MissionSpec(Protocol):
+    """A scenario's mission, as its mission table made it (:mod:`rosefly.sim.missions`).
+
+    Attributes
+    ----------
+    name : str
+        The mission's name: the table that declares it in a scenario file (``"rendezvous"``).
+    plans_own_paths : bool
+        True when the mission plans paths other than each vehicle's start-goal problem (then the
+        load does not bound the start-goal plan's flight time: the mission checks its own).
+    """
+
+    name: str
+    plans_own_paths: bool
+
+    def plan(self, scenario: "Scenario") -> "Sequence[Any]":
+        """One :class:`rosefly.sim.missions.VehicleTask` per vehicle of ``scenario``, in order."""
