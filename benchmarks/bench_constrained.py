@@ -1,4 +1,4 @@
-"""Benchmark: the path-length-constrained single-threat planner (guidance.constrained).
+"""Benchmark: the path-length-constrained single-threat planner (guidance.planners.constrained).
 
 Timed (best of three): one constrained plan for a few typical problems (target < 50 ms each),
 the Sec. 5.2.2 case beyond 60 deg, and a 50-point cost-length curve including its bounds
@@ -28,7 +28,7 @@ def _problem(r0: float, rf: float, theta_f_deg: float) -> tuple[tuple[float, flo
 def measure() -> dict[str, float]:
     """Best-of-three times, s, of the constrained solves and the cost-length curve."""
     from rosefly import guidance
-    from rosefly.guidance.constrained import cost_length_curve, length_bounds, plan_constrained
+    from rosefly.guidance.planners.constrained import cost_length_curve, length_bounds, plan_constrained
 
     radar, passive = guidance.Radar(0.0, 0.0), guidance.PassiveSensor(0.0, 0.0)
     solves = {  # name: (start, goal, threat, length)
@@ -57,7 +57,7 @@ def measure() -> dict[str, float]:
 
 def main() -> None:
     """Print the measured times and their ratio to the targets."""
-    print("bench_constrained: guidance.constrained (best of 3)")
+    print("bench_constrained: guidance.planners.constrained (best of 3)")
     for name, seconds in measure().items():
         target = _CURVE_TARGET if name.startswith("curve") else _SOLVE_TARGET
         verdict = "ok" if seconds <= target else "OVER"

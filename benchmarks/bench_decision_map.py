@@ -1,8 +1,8 @@
-"""Benchmark: the off-edge go-between / go-around map (guidance.decision_map, Sec. 8.3).
+"""Benchmark: the off-edge go-between / go-around map (guidance.analysis.decision_map, Sec. 8.3).
 
 The map continues each class's extremal over the goal grid from solved neighbours (two sweeps);
 the reference variant solves every goal cold, from the class's template path
-(:func:`~rosefly.guidance.decision_map.best_in_class`, which continues in length from the
+(:func:`~rosefly.guidance.analysis.decision_map.best_in_class`, which continues in length from the
 template when a direct solve fails). Both are timed in CPU time on the same goals, interleaved, the
 median of two pairs; the ratio cold/continued is measured in this run. Accuracy: the largest relative
 difference between the two variants' costs where both found the class (a different branch shows as
@@ -35,7 +35,7 @@ def _cpu(function: Callable[[], object]) -> tuple[float, object]:
 def _cold(start, threats, budget, east, north) -> tuple[np.ndarray, int]:
     """Every goal and class from its template: costs (3, ny, nx) and the unresolved count."""
     from rosefly import guidance as g
-    from rosefly.guidance.decision_map import shortest_length
+    from rosefly.guidance.analysis.decision_map import shortest_length
 
     costs = np.full((3, len(north), len(east)), np.inf)
     unresolved = 0

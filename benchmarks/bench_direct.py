@@ -1,4 +1,4 @@
-"""Benchmark: the direct planner (guidance.direct).
+"""Benchmark: the direct planner (guidance.planners.direct).
 
 Timed (best of three): a direct solve of the single-radar problem to the default relative
 tolerance 1e-6 (target < 2 s), with its error against the closed form; the same with an exact
@@ -25,7 +25,7 @@ def _goal(theta_f_deg: float) -> tuple[float, float]:
 def measure() -> dict[str, tuple[float, str]]:
     """Best-of-three times, s, with a note on each result."""
     from rosefly import guidance
-    from rosefly.guidance.direct import plan_direct, solve_direct
+    from rosefly.guidance.planners.direct import plan_direct, solve_direct
 
     radar = guidance.Radar(0.0, 0.0)
     start = (10e3, 0.0)
@@ -50,7 +50,7 @@ def measure() -> dict[str, tuple[float, str]]:
 
 def main() -> None:
     """Print the measured times and their ratio to the 2 s target."""
-    print("bench_direct: guidance.direct (best of 3)")
+    print("bench_direct: guidance.planners.direct (best of 3)")
     for name, (seconds, note) in measure().items():
         verdict = "ok" if seconds <= _TARGET else "OVER"
         print(f"  {name:<46s} {seconds * 1e3:9.1f} ms  target {_TARGET * 1e3:6.0f} ms  "

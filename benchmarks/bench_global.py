@@ -1,4 +1,4 @@
-"""Benchmark: the global planner (guidance.global_planner) against scikit-fmm alone and direct multi-starts.
+"""Benchmark: the global planner (guidance.planners.global_planner) against scikit-fmm alone and direct multi-starts.
 
 On the same problems, side by side (CPU time, cost):
 
@@ -6,7 +6,7 @@ On the same problems, side by side (CPU time, cost):
   path (gradient descent of the travel times) costed exactly; no length constraint is enforced
   beyond the weight that meets it on the grid;
 * **direct x20**: the best of 20 seeded multi-starts of the direct method (random smooth starting
-  shapes refined by ``guidance.direct.plan_along`` with its defaults, N doubled to 1e-6);
+  shapes refined by ``guidance.planners.direct.plan_along`` with its defaults, N doubled to 1e-6);
 * **global**: ``plan_global`` with its defaults.
 
 Targets: two radars in under 0.5 s; a 10-radar field with a budget in under 2 s and at least 10 times
@@ -48,7 +48,7 @@ def random_field(seed: int, count: int | None = None):
 def multi_start(problem, starts: int = _STARTS, seed: int = 0):
     """The cheapest of ``starts`` direct solves from seeded random shapes (straight line plus sine modes)."""
     from rosefly import guidance
-    from rosefly.guidance.direct import plan_along
+    from rosefly.guidance.planners.direct import plan_along
 
     rng = np.random.default_rng(seed)
     tau = np.linspace(0.0, 1.0, 41)
@@ -71,7 +71,7 @@ def multi_start(problem, starts: int = _STARTS, seed: int = 0):
 def fmm_alone(problem, points: int = 281) -> tuple[float, float]:
     """scikit-fmm alone at ``points`` per side: the exact exposure and length of its grid optimum's path."""
     from rosefly import guidance
-    from rosefly.guidance import global_planner as gp
+    from rosefly.guidance.planners import global_planner as gp
 
     region = gp._region(problem)
     grid = gp._grid(problem, region, points)
@@ -90,10 +90,10 @@ def _cpu(function):
 def main() -> None:
     """Print the side-by-side table and the ratios to the targets."""
     from rosefly import guidance
-    from rosefly.guidance.global_planner import plan_global
+    from rosefly.guidance.planners.global_planner import plan_global
 
     rounds = int(os.environ.get("ROSEFLY_BENCH_ROUNDS", "3"))
-    print(f"bench_global: guidance.global_planner (CPU time, medians of {rounds} interleaved rounds)")
+    print(f"bench_global: guidance.planners.global_planner (CPU time, medians of {rounds} interleaved rounds)")
     two = guidance.PlanningProblem((-10e3, 0.0), (10e3, 0.0), [guidance.Radar(0.0, 4e3), guidance.Radar(0.0, -4e3)],
                                    max_length=30e3)
     field = random_field(10, count=10)

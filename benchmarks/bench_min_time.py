@@ -15,7 +15,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from rosefly.guidance import min_time as mt
+from rosefly.guidance.kinematics import min_time as mt
 
 __all__ = ["main"]
 

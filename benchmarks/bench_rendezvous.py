@@ -1,16 +1,16 @@
-"""Benchmark: an isochronous rendezvous of 8 vehicles around one radar (guidance.rendezvous).
+"""Benchmark: an isochronous rendezvous of 8 vehicles around one radar (guidance.missions.rendezvous).
 
 Timed in CPU time (other tenants of a shared machine inflate wall time), median of 3 runs: the whole
-:func:`rosefly.guidance.rendezvous.rendezvous` for N = 8 vehicles with 50-point cost curves (the curves,
+:func:`rosefly.guidance.missions.rendezvous.rendezvous` for N = 8 vehicles with 50-point cost curves (the curves,
 the composite optimum, the exact refinement, the 8 plans at T* and the baseline; target < 1 s), and
 for reference in the same run one 50-point cost-length curve alone. The composite's and the
 baseline's total exposure are printed side by side. The one-threat curves come from
-:class:`rosefly.guidance.constrained.LengthFamily` (the fold found once per vehicle, every length
+:class:`rosefly.guidance.planners.constrained.LengthFamily` (the fold found once per vehicle, every length
 warm-started from its neighbour, no path computed): 1.07-1.19 s before it, about 0.5-0.65 s with it.
 
 Then, once (it takes seconds), the three-vehicle two-radar rendezvous of
 ``scenarios/rendezvous_three_two_radars.toml``: the global planner once per vehicle and exact-length
-extremals continued along the length (:mod:`rosefly.guidance.class_curves`).
+extremals continued along the length (:mod:`rosefly.guidance.missions.class_curves`).
 """
 
 from __future__ import annotations
@@ -51,8 +51,8 @@ def _problems():
 
 def measure() -> dict[str, float]:
     """Median CPU times (s) and the exposures of the composite optimum and of the baseline."""
-    from rosefly.guidance.constrained import cost_length_curve
-    from rosefly.guidance.rendezvous import rendezvous
+    from rosefly.guidance.planners.constrained import cost_length_curve
+    from rosefly.guidance.missions.rendezvous import rendezvous
 
     problems, radar = _problems()
     speeds = [52.0] * _VEHICLES
@@ -72,7 +72,7 @@ def measure() -> dict[str, float]:
 def measure_two_radars() -> dict[str, float]:
     """CPU time (s, one run) of the three-vehicle two-radar rendezvous, and its exposures."""
     from rosefly import guidance
-    from rosefly.guidance.rendezvous import rendezvous
+    from rosefly.guidance.missions.rendezvous import rendezvous
 
     radars = (guidance.Radar(0.0, 0.0), guidance.Radar(20e3, 0.0))
     goal = (7071.068, 7071.068)
@@ -86,7 +86,7 @@ def measure_two_radars() -> dict[str, float]:
 
 def main() -> None:
     """Print the measured times, their ratio to the target and the exposures side by side."""
-    print(f"bench_rendezvous: guidance.rendezvous, N = {_VEHICLES}, {_POINTS}-point curves (CPU, median of {_RUNS})")
+    print(f"bench_rendezvous: guidance.missions.rendezvous, N = {_VEHICLES}, {_POINTS}-point curves (CPU, median of {_RUNS})")
     m = measure()
     print(f"  rendezvous (curves, T*, plans, baseline) {m['rendezvous'] * 1e3:8.1f} ms   "
           f"ratio to the {_TARGET:g} s target {m['rendezvous'] / _TARGET:.3f}")

@@ -1,4 +1,4 @@
-"""Benchmark: two radars to 1e-6 relative cost with the Euler-Lagrange extremal (guidance.extremal).
+"""Benchmark: two radars to 1e-6 relative cost with the Euler-Lagrange extremal (guidance.planners.extremal).
 
 For each problem, the extremal from a crude three- or four-point guess in the right homotopy class
 and the direct method (its own multi-start) are timed in CPU time, interleaved, the median of three
@@ -54,7 +54,7 @@ def _problems() -> dict[str, tuple]:
 def measure() -> list[dict[str, float | str]]:
     """Per problem: extremal and direct CPU times (median of pairs, s), their costs' errors, the ratio."""
     from rosefly import guidance as g
-    from rosefly.guidance.extremal import plan_extremal
+    from rosefly.guidance.planners.extremal import plan_extremal
 
     rows = []
     for name, (start, goal, threats, guess, constraints) in _problems().items():

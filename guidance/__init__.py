@@ -4,32 +4,38 @@ Pure NumPy/SciPy. SI units throughout: metres, seconds, radians; courses are tru
 ground, clockwise from north.
 """
 
+# The old module paths rendezvous and decision_map (re-exports for one release) share their names with
+# functions exported here: loading a submodule binds its name in this package, so they are loaded first and
+# the functions bound after them (a later `import rosefly.guidance.rendezvous` then finds it loaded and
+# leaves rosefly.guidance.rendezvous the function, as before the move).
+from . import decision_map as _decision_map_path, rendezvous as _rendezvous_path  # noqa: F401  isort: skip
+from .analysis.decision_map import DecisionMap, best_in_class, decision_map
+from .analysis.two_radar import (ApolloniusCircle, ClassCurve, apollonius_circle, arc_cost, bisector_costs,
+                                 break_even_angle, class_cost_length_curve, critical_angle, decision_variable,
+                                 decision_variable_unequal)
 from .closed_form import SingleThreatSolution, go_around_cost, single_threat
-from .closed_form_plan import plan_closed_form
-from .constrained import (ConstrainedSolution, CostLengthCurve, constrained_extremal, cost_length_curve,
-                          length_bounds, plan_constrained)
-from .course_control import TurnRateCommand, turn_rate_command
-from .direct import DirectSolution, plan_direct, solve_direct
 from .errors import (InfeasiblePlanError, LengthBoundError, NoOptimalPathError, PlanningError, PlanningTypeError,
                      PlanningWarning)
-from .extremal import ExtremalSolution, plan_extremal, solve_extremal
 from .exposure import (arc_length, cumulative_exposure, path_exposure, path_length, segment_exposure,
                        segment_exposure_gradient)
 from .frame import ThreatFrame, wrap_angle
-from .global_planner import GlobalSolution, homotopy_class, plan_global
-from .heading_laws import CourseCommand, FeedbackHeadingLaw, OpenLoopHeadingLaw, heading_law
-from .keep_in import plan_keep_in
-from .minimax import plan_minimax
 from .laws import LAW_NAMES, GuidanceLaw, LawState, build_law, law_names, register_law, unregister_law
-from .path_follower import FollowerCommand, PathFollower
+from .laws.course_control import TurnRateCommand, turn_rate_command
+from .laws.heading_laws import CourseCommand, FeedbackHeadingLaw, OpenLoopHeadingLaw, heading_law
+from .laws.path_follower import FollowerCommand, PathFollower
+from .missions.rendezvous import RendezvousError, RendezvousPlan, rendezvous
 from .plan import CONSTRAINT_TOLERANCE, HomotopyClass, Plan
 from .planners import METHODS, check_problem, plan, planner_names, register_planner, unregister_planner
+from .planners.closed_form_plan import plan_closed_form
+from .planners.constrained import (ConstrainedSolution, CostLengthCurve, constrained_extremal, cost_length_curve,
+                                   length_bounds, plan_constrained)
+from .planners.direct import DirectSolution, plan_direct, solve_direct
+from .planners.extremal import ExtremalSolution, plan_extremal, solve_extremal
+from .planners.global_planner import GlobalSolution, homotopy_class, plan_global
+from .planners.keep_in import plan_keep_in
+from .planners.minimax import plan_minimax
 from .problem import PlannerEntry, PlanningProblem
-from .rendezvous import RendezvousError, RendezvousPlan, rendezvous
 from .threats import PassiveSensor, Radar, Threat
-from .decision_map import DecisionMap, best_in_class, decision_map
-from .two_radar import (ApolloniusCircle, ClassCurve, apollonius_circle, arc_cost, bisector_costs, break_even_angle,
-                        class_cost_length_curve, critical_angle, decision_variable, decision_variable_unequal)
 
 __all__ = [
     "Threat", "Radar", "PassiveSensor",

@@ -75,9 +75,9 @@ class Plan:
         True course at each vertex, rad (the course profile path followers feed forward).
     solution : object
         The planner's own result: a :class:`~rosefly.guidance.closed_form.SingleThreatSolution` for a
-        closed-form plan, a :class:`~rosefly.guidance.constrained.ConstrainedSolution` for a constrained
-        one, a :class:`~rosefly.guidance.direct.DirectSolution` for a direct one, a
-        :class:`~rosefly.guidance.global_planner.GlobalSolution` (grid, through-cost, region) for a
+        closed-form plan, a :class:`~rosefly.guidance.planners.constrained.ConstrainedSolution` for a constrained
+        one, a :class:`~rosefly.guidance.planners.direct.DirectSolution` for a direct one, a
+        :class:`~rosefly.guidance.planners.global_planner.GlobalSolution` (grid, through-cost, region) for a
         global one; None where there is none (the straight segment of a length equal to the
         distance).
     converged : bool

@@ -33,7 +33,7 @@ import math
 import numpy as np
 
 from rosefly import aircraft
-from rosefly.guidance import classification as cl
+from rosefly.guidance.missions import classification as cl
 from rosefly.guidance import laws
 from rosefly.guidance.frame import wrap_angle
 from rosefly.guidance.plan import Plan

@@ -17,10 +17,10 @@ from __future__ import annotations
 import dataclasses
 
 from rosefly import guidance
-from rosefly.guidance.rendezvous import RendezvousPlan, rendezvous
+from rosefly.guidance.missions.rendezvous import RendezvousPlan, rendezvous
 
 from .arrival_meter import ensure_registered
-from rosefly.guidance.blas_threads import single_blas_thread
+from rosefly.guidance.numerics.blas_threads import single_blas_thread
 from .rendezvous_spec import RendezvousSpec, vehicle_problem
 from .scenario import Scenario, ScenarioError, plan_vehicle
 

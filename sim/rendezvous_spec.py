@@ -22,7 +22,7 @@ import msgspec
 
 from rosefly import guidance
 from rosefly.aircraft.envelope import measured_speed_ranges
-from rosefly.guidance.rendezvous import OBJECTIVES, RendezvousError, VehicleCurve, common_interval
+from rosefly.guidance.missions.rendezvous import OBJECTIVES, RendezvousError, VehicleCurve, common_interval
 
 from .file_schema import FileStruct, number, part, text
 

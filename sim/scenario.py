@@ -28,13 +28,13 @@ import msgspec
 from rosefly import aircraft
 from rosefly import guidance
 from rosefly.aircraft.envelope import measured_problems
-from rosefly.guidance.closed_form_plan import accepts as closed_form_accepts
+from rosefly.guidance.planners.closed_form_plan import accepts as closed_form_accepts
 from rosefly.guidance.frame import wrap_angle
 from rosefly.guidance.planners import check_options, planner as planner_entry
 from rosefly.guidance.laws import FOLLOWER
 from rosefly.guidance.registry import LiveNames
 
-from rosefly.guidance.blas_threads import single_blas_thread
+from rosefly.guidance.numerics.blas_threads import single_blas_thread
 from .dispersions import DispersionError, Dispersions, DispersionsTable, dispersions_of
 from .file_schema import FieldError, FileStruct, decode, number, part, text
 from .rendezvous_spec import RendezvousSpec, RendezvousTable, check_rendezvous, rendezvous_spec

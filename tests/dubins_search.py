@@ -1,4 +1,4 @@
-"""An exhaustive search of Dubins words, independent of guidance.min_time's closed forms.
+"""An exhaustive search of Dubins words, independent of guidance.kinematics.min_time's closed forms.
 
 Every word is a one-parameter family: after the first arc ``t`` the rest is fixed by tangency
 (``CSC``: the straight line from the end of the first arc is tangent to the goal's circle with the

@@ -4,7 +4,7 @@ Issue 10's acceptance: over seeded random fields of 3-10 radars between (0, 0) a
 length budgets of 1.1-2 times the distance, the global planner's cost is never above the best of
 20 seeded multi-starts of the direct method by more than 1e-4 relative. Each multi-start refines a
 random smooth shape (the straight line plus sine modes of random amplitude within the budget's
-ellipse) with :func:`~rosefly.guidance.direct.plan_along`: a local optimum in whatever class the
+ellipse) with :func:`~rosefly.guidance.planners.direct.plan_along`: a local optimum in whatever class the
 shape falls in, found without the grid.
 """
 
@@ -15,7 +15,7 @@ import math
 import numpy as np
 
 from rosefly import guidance as g
-from rosefly.guidance.direct import plan_along
+from rosefly.guidance.planners.direct import plan_along
 
 
 def random_field(seed: int) -> g.PlanningProblem:

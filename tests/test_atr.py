@@ -1,4 +1,4 @@
-"""guidance.atr against independent computations: quadrature (scipy.integrate.quad) of the
+"""guidance.missions.atr against independent computations: quadrature (scipy.integrate.quad) of the
 integrands written from Eq. 7.1 line by line, and a dense grid search for the maximisers."""
 
 from __future__ import annotations
@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from rosefly.guidance import atr
+from rosefly.guidance.missions import atr
 
 # Table 7.1 of the transcript: b/a, Delta* (deg).
 TABLE_7_1 = [(1, 0.0), (2, 26.0180), (3, 37.8579), (4, 44.4394), (5, 48.5994), (6, 57.3850)]

@@ -1,4 +1,4 @@
-"""Several-threat cost curves J*(L) (guidance/class_curves) and the three-vehicle two-radar rendezvous.
+"""Several-threat cost curves J*(L) (guidance/missions/class_curves) and the three-vehicle two-radar rendezvous.
 
 The curves come from the global planner's classes and exact-length extremals continued in length;
 they are checked against planners that share nothing with the continuation: the global planner run
@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from rosefly import guidance as g
-from rosefly.guidance.class_curves import ClassCurve
+from rosefly.guidance.missions.class_curves import ClassCurve
 from rosefly.sim.rendezvous_mission import plan_rendezvous
 from rosefly.sim.scenario import load_scenario
 
@@ -42,7 +42,7 @@ def test_curves_match_the_global_planner_run_afresh(solved):
         assert fresh.cost == pytest.approx(cost, rel=1e-6, abs=0.0)
         # the curve is the least; the global planner now refines a class as its extremal too, and its
         # 2048-chord polyline of that extremal may fall below the curve's finer one by the chord
-        # error (observed 9.4e-8; 3-6e-7 for 2048 chords, guidance.extremal.DEFAULT_SAMPLES)
+        # error (observed 9.4e-8; 3-6e-7 for 2048 chords, guidance.planners.extremal.DEFAULT_SAMPLES)
         assert fresh.cost >= cost * (1.0 - 6e-7)
         assert curve.plan(length).homotopy == fresh.homotopy
 
@@ -98,7 +98,7 @@ def test_a_class_curve_refuses_a_keep_in_range():
 
 
 def test_a_several_threat_vehicle_needs_a_budget():
-    from rosefly.guidance.rendezvous import rendezvous
+    from rosefly.guidance.missions.rendezvous import rendezvous
 
     radars = (g.Radar(0.0, 0.0), g.Radar(20e3, 0.0))
     bounded = g.PlanningProblem((10e3, 0.0), (7e3, 7e3), radars, max_length=15e3)

@@ -1,4 +1,4 @@
-"""guidance.classification: looks where and when planned, Delta* apart, cooperative candidates
+"""guidance.missions.classification: looks where and when planned, Delta* apart, cooperative candidates
 against a fine search of the common approach course."""
 
 from __future__ import annotations
@@ -8,9 +8,9 @@ import math
 import numpy as np
 import pytest
 
-from rosefly.guidance import atr
-from rosefly.guidance import classification as cl
-from rosefly.guidance import min_time as mt
+from rosefly.guidance.missions import atr
+from rosefly.guidance.missions import classification as cl
+from rosefly.guidance.kinematics import min_time as mt
 from rosefly.guidance.frame import wrap_angle
 
 TARGET = cl.Target(east=400.0, north=-200.0, a=5.0, b=10.0, heading=math.radians(30.0))

@@ -573,7 +573,7 @@ def _blas_threads() -> list[int]:
 def test_a_plan_is_the_same_whatever_blas_threads_its_caller_runs(workspace):
     """The direct planner's iterates depend on the order in which BLAS sums, so a laptop (every
     core), a Dask worker (one thread) and a process pool (the caller's) planned one scenario
-    differently. The planners run with one thread (guidance.blas_threads): the command line and
+    differently. The planners run with one thread (guidance.numerics.blas_threads): the command line and
     the Python API give the same plan, to the bit, under a caller's one and two threads, and give
     the caller's threads back."""
     import rosefly.guidance as guidance
@@ -626,7 +626,7 @@ def test_a_registered_planner_plans_with_one_blas_thread():
 def test_nested_planning_shares_one_limit_and_the_outermost_gives_the_callers_back():
     """A plan inside a plan (a rendezvous plans its vehicles) holds one limit: leaving the inner one
     keeps one thread for the rest of the outer plan; leaving the outer one gives the caller's back."""
-    from rosefly.guidance.blas_threads import single_blas_thread
+    from rosefly.guidance.numerics.blas_threads import single_blas_thread
 
     with threadpool_limits(limits=2, user_api="blas"):
         n = len(_blas_threads())

@@ -1,4 +1,4 @@
-"""guidance.constrained: minimum-exposure paths of given length around one threat (Eq. 5.11)."""
+"""guidance.planners.constrained: minimum-exposure paths of given length around one threat (Eq. 5.11)."""
 
 import math
 
@@ -10,7 +10,7 @@ from rosefly import guidance as g
 from rosefly.guidance.closed_form import single_threat
 
 pytestmark = pytest.mark.filterwarnings("error::rosefly.guidance.PlanningWarning")
-from rosefly.guidance.constrained import (FOLD_TOLERANCE, LengthBoundError, constrained_extremal, cost_length_curve,
+from rosefly.guidance.planners.constrained import (FOLD_TOLERANCE, LengthBoundError, constrained_extremal, cost_length_curve,
                                   length_bounds, plan_constrained)
 
 

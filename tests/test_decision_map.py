@@ -1,4 +1,4 @@
-"""Go between or around two radars for goals off the Voronoi edge (guidance.decision_map, Sec. 8.3).
+"""Go between or around two radars for goals off the Voronoi edge (guidance.analysis.decision_map, Sec. 8.3).
 
 Checks: on the edge the map's between cost is the closed form of Eq. 6.27 and the around cost is
 bounded below by Eq. 6.28's (the edge through infinity), which it approaches as the budget grows, so
@@ -15,8 +15,8 @@ import pytest
 
 from rosefly import guidance
 from rosefly.guidance import PlanningProblem
-from rosefly.guidance.decision_map import CLASSES, class_of, shortest_length
-from rosefly.guidance.direct import plan_along
+from rosefly.guidance.analysis.decision_map import CLASSES, class_of, shortest_length
+from rosefly.guidance.planners.direct import plan_along
 from rosefly.guidance.errors import PlanningError
 
 RADARS = (guidance.Radar(0.0, 0.0), guidance.Radar(1.0, 0.0))

@@ -1,4 +1,4 @@
-"""guidance.direct: the direct (piecewise-linear / spline) method of Hebert chapter V."""
+"""guidance.planners.direct: the direct (piecewise-linear / spline) method of Hebert chapter V."""
 
 import math
 
@@ -8,7 +8,7 @@ from scipy.integrate import quad
 from scipy.optimize import minimize, minimize_scalar
 
 from rosefly import guidance as g
-from rosefly.guidance.direct import _make_family, _normalised, _Objective, plan_direct, solve_direct
+from rosefly.guidance.planners.direct import _make_family, _normalised, _Objective, plan_direct, solve_direct
 from rosefly.guidance.exposure import segment_exposure_gradient
 
 from quadrature import quadrature_exposure
@@ -180,7 +180,7 @@ def test_exact_length_and_its_multiplier(factor):
 
 
 def test_agrees_with_the_constrained_planner():
-    constrained = pytest.importorskip("rosefly.guidance.constrained")
+    constrained = pytest.importorskip("rosefly.guidance.planners.constrained")
     target = 1.3 * g.single_threat(1.0, 1.0, math.pi / 4).length
     direct = plan_direct(START, _goal(45), [RADAR], length=target)
     other = constrained.plan_constrained(START, _goal(45), RADAR, length=target)
@@ -319,7 +319,7 @@ def _km_goal(theta_f_deg):
 def test_dominant_radar_with_fuel_limit_matches_the_single_radar_planner(theta_f):
     # the optimum leaves at 2 theta_f > 90 deg to the start-goal line: the lateral family cannot
     # follow it, the polar family about the dominant radar can
-    constrained = pytest.importorskip("rosefly.guidance.constrained")
+    constrained = pytest.importorskip("rosefly.guidance.planners.constrained")
     fuel = 1.5 * g.single_threat(1e4, 1e4, math.radians(theta_f)).length
     p = plan_direct(KM_START, _km_goal(theta_f), [DOMINANT, NEGLIGIBLE], max_length=fuel)
     single = constrained.plan_constrained(KM_START, _km_goal(theta_f), DOMINANT, max_length=fuel)

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from rosefly import guidance as g
-from rosefly.guidance import direct
+from rosefly.guidance.planners import direct
 
 THREATS = (g.Radar(1800.0, 2400.0), g.Radar(5600.0, -300.0), g.Radar(-3800.0, -1800.0))
 PROBLEM = g.PlanningProblem((-10000.0, 0.0), (10000.0, 0.0), THREATS, max_length=26000.0)

@@ -1,4 +1,4 @@
-"""guidance.extremal: the Euler-Lagrange extremal of the exposure to several threats (a BVP)."""
+"""guidance.planners.extremal: the Euler-Lagrange extremal of the exposure to several threats (a BVP)."""
 
 import math
 
@@ -7,7 +7,7 @@ import pytest
 
 from rosefly import guidance as g
 from rosefly.guidance.exposure import segment_exposure_gradient
-from rosefly.guidance.extremal import plan_extremal, solve_extremal
+from rosefly.guidance.planners.extremal import plan_extremal, solve_extremal
 from rosefly.guidance.plan import polyline_plan
 
 from quadrature import quadrature_exposure

@@ -16,7 +16,7 @@ import pytest
 from rosefly import guidance
 from rosefly.aircraft import turn_limits
 from rosefly.guidance.laws import FOLLOWER
-from rosefly.guidance.path_follower import search_reach
+from rosefly.guidance.laws.path_follower import search_reach
 from rosefly.sim.flight import fly, plan_scenario
 from rosefly.sim.logs.reader import read_flight_log
 from rosefly.sim.scenario import load_scenario

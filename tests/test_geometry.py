@@ -9,7 +9,9 @@ import pytest
 from hypothesis import assume, example, given
 from hypothesis import strategies as st
 
-from rosefly.guidance import PlanningTypeError, min_time
+from rosefly.guidance import PlanningTypeError
+
+from rosefly.guidance.kinematics import min_time
 from rosefly.guidance.geometry import CALM, Point, Pose, Wind, WindTriangleError, air_heading, crosswind
 from rosefly.sim.flight import initial_heading
 

@@ -1,4 +1,4 @@
-"""guidance.global_planner: the global planner through a field of threats (issue 10, part B)."""
+"""guidance.planners.global_planner: the global planner through a field of threats (issue 10, part B)."""
 
 import math
 
@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from rosefly import guidance as g
-from rosefly.guidance.direct import plan_along
-from rosefly.guidance.global_planner import homotopy_class, plan_global
+from rosefly.guidance.planners.direct import plan_along
+from rosefly.guidance.planners.global_planner import homotopy_class, plan_global
 
 from multi_start import multi_start, random_field
 from quadrature import quadrature_exposure
@@ -190,7 +190,7 @@ def test_a_range_limit_is_refined_by_the_direct_method():
 
 
 def test_the_batched_grid_descents_are_the_single_ones():
-    from rosefly.guidance import global_planner as gp
+    from rosefly.guidance.planners import global_planner as gp
 
     problem = random_field(3)
     grid = gp._grid(problem, gp._region(problem), gp.GRID_POINTS)

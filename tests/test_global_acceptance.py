@@ -16,7 +16,7 @@ from concurrent.futures import ProcessPoolExecutor
 
 import pytest
 
-from rosefly.guidance.global_planner import plan_global
+from rosefly.guidance.planners.global_planner import plan_global
 
 from multi_start import random_field, screened_multi_start
 

@@ -1,4 +1,4 @@
-"""The keep-in closed form (guidance.keep_in) against an independent direct optimisation."""
+"""The keep-in closed form (guidance.planners.keep_in) against an independent direct optimisation."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import pytest
 from scipy.optimize import minimize
 
 from rosefly import guidance as g
-from rosefly.guidance.keep_in import plan_keep_in, tangent_angle
+from rosefly.guidance.planners.keep_in import plan_keep_in, tangent_angle
 
 
 def _bounded_optimum(r0: float, rf: float, theta_f: float, threat: g.Threat, max_range: float, segments: int) -> float:
@@ -130,7 +130,7 @@ def test_the_extremal_length_in_closed_form_against_quadrature(k, ratio):
     quadrature where the integrand is smooth enough for it (k = 3 near the threat defeats quad)."""
     from scipy.integrate import quad
 
-    from rosefly.guidance.keep_in import extremal_length
+    from rosefly.guidance.planners.keep_in import extremal_length
 
     phi, _ = tangent_angle(ratio, 1.0, k)
     by_quad = quad(lambda psi: math.sin(psi) ** (1.0 / k - 1.0), phi, math.pi / 2, epsabs=0.0, epsrel=1e-13,

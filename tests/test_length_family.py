@@ -1,4 +1,4 @@
-"""LengthFamily (guidance/constrained): one threat's J*(L) at many lengths, the fold found once.
+"""LengthFamily (guidance/planners/constrained): one threat's J*(L) at many lengths, the fold found once.
 
 Checked against the planner's own entry points restarted at every call (cost_length_curve from the
 closed form, length_bounds' fold search, the constrained plan of an exact-length problem) and against
@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from rosefly import guidance as g
-from rosefly.guidance.constrained import LengthFamily, cost_length_curve, length_bounds
+from rosefly.guidance.planners.constrained import LengthFamily, cost_length_curve, length_bounds
 
 from quadrature import quadrature_exposure
 

@@ -1,4 +1,4 @@
-"""guidance.min_time against independent searches.
+"""guidance.kinematics.min_time against independent searches.
 
 * Poses: the exhaustive search of tests/dubins_search.py (each word's one-parameter family, roots
   bracketed and bisected, every candidate flown by composing its segments).
@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from rosefly.guidance import min_time as mt
+from rosefly.guidance.kinematics import min_time as mt
 from rosefly.guidance.frame import wrap_angle
 
 import dubins_search as ds

@@ -1,4 +1,4 @@
-"""guidance.min_time against OMPL's Dubins and trochoid state spaces (optional: skipped without ``ompl``).
+"""guidance.kinematics.min_time against OMPL's Dubins and trochoid state spaces (optional: skipped without ``ompl``).
 
 OMPL's TrochoidStateSpace takes the yaw as the air heading and the wind as a ratio to the airspeed
 and a direction counter-clockwise from east; its distance is the time at unit airspeed and radius.
@@ -11,7 +11,7 @@ import math
 import numpy as np
 import pytest
 
-from rosefly.guidance import min_time as mt
+from rosefly.guidance.kinematics import min_time as mt
 
 ob = pytest.importorskip("ompl.base")
 

@@ -1,4 +1,4 @@
-"""guidance.minimax: the Sec. 6.4 baseline (Figs. 6.18-6.20) and the shipped trap scenario."""
+"""guidance.planners.minimax: the Sec. 6.4 baseline (Figs. 6.18-6.20) and the shipped trap scenario."""
 
 import math
 from pathlib import Path
@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from rosefly import guidance as g
-from rosefly.guidance.extremal import plan_extremal
-from rosefly.guidance.minimax import plan_minimax
+from rosefly.guidance.planners.extremal import plan_extremal
+from rosefly.guidance.planners.minimax import plan_minimax
 from rosefly.sim.flight import fly
 from rosefly.sim.scenario import load_scenario
 

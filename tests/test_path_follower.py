@@ -13,7 +13,7 @@ import pytest
 from rosefly import guidance as g
 from rosefly.guidance.laws import PathFollowerLaw
 from rosefly.guidance.frame import wrap_angle
-from rosefly.guidance.path_follower import search_reach
+from rosefly.guidance.laws.path_follower import search_reach
 from rosefly.guidance.plan import polyline_plan
 from rosefly.sim.flight import plan_scenario
 from rosefly.sim.scenario import load_scenario

@@ -9,7 +9,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from rosefly import guidance as g
-from rosefly.guidance.ranking import TIE_TOLERANCE, cheapest, cheapest_first
+from rosefly.guidance.numerics.ranking import TIE_TOLERANCE, cheapest, cheapest_first
 
 _COST = st.floats(0.5, 2.0, allow_nan=False)
 

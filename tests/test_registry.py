@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from rosefly import guidance as g
-from rosefly.guidance.constrained import plan_constrained
+from rosefly.guidance.planners.constrained import plan_constrained
 from rosefly.guidance.plan import polyline_plan
 
 pytestmark = pytest.mark.filterwarnings("error::rosefly.guidance.PlanningWarning")

@@ -1,4 +1,4 @@
-"""guidance.rendezvous: one arrival time for several vehicles, least composite exposure (Sec. 6.2).
+"""guidance.missions.rendezvous: one arrival time for several vehicles, least composite exposure (Sec. 6.2).
 
 Every optimum is checked against an independent computation: the summed cost curve of the
 constrained planner minimised on fine grids (no multipliers, no interpolation), multipliers by
@@ -11,9 +11,9 @@ import numpy as np
 import pytest
 
 from rosefly import guidance as g
-from rosefly.guidance.constrained import constrained_extremal, cost_length_curve
-from rosefly.guidance.direct import plan_direct
-from rosefly.guidance.rendezvous import RendezvousError, rendezvous
+from rosefly.guidance.planners.constrained import constrained_extremal, cost_length_curve
+from rosefly.guidance.planners.direct import plan_direct
+from rosefly.guidance.missions.rendezvous import RendezvousError, rendezvous
 
 pytestmark = pytest.mark.filterwarnings("error::rosefly.guidance.PlanningWarning")
 

@@ -540,7 +540,7 @@ def test_an_open_loop_law_for_a_polyline_plan_is_an_error(tmp_path):
 
 
 def test_many_threats_try_a_bounded_number_of_polar_families():
-    from rosefly.guidance import direct
+    from rosefly.guidance.planners import direct
 
     # 20 radars round a ring about the start-goal line: each sees start and goal > 10 deg apart
     threats = [guidance.Radar(east=5000.0 + 4000.0 * math.cos(2 * math.pi * k / 20),

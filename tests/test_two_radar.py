@@ -1,4 +1,4 @@
-"""guidance.two_radar: go between or go around two radars (Sec. 6.3.1, App. C, Table 6.1)."""
+"""guidance.analysis.two_radar: go between or go around two radars (Sec. 6.3.1, App. C, Table 6.1)."""
 
 import math
 
@@ -8,8 +8,8 @@ from scipy.integrate import quad
 from scipy.optimize import brentq
 
 from rosefly import guidance as g
-from rosefly.guidance import two_radar as tr
-from rosefly.guidance.extremal import plan_extremal
+from rosefly.guidance.analysis import two_radar as tr
+from rosefly.guidance.planners.extremal import plan_extremal
 from rosefly.guidance.plan import polyline_plan
 
 from test_extremal import _stationarity

@@ -15,7 +15,7 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from rosefly.guidance.constrained import CostLengthCurve, cost_length_curve, length_bounds
+from rosefly.guidance.planners.constrained import CostLengthCurve, cost_length_curve, length_bounds
 
 from ..logs.files import atomic_output
 from ..scenario import Scenario

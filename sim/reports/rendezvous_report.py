@@ -15,7 +15,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-from rosefly.guidance.rendezvous import RendezvousPlan
+from rosefly.guidance.missions.rendezvous import RendezvousPlan
 
 from ..flight import fly
 from ..logs.files import atomic_output

@@ -5,10 +5,10 @@ guidance tick with a :class:`LawState`, without knowing its kind. Each law keeps
 it needs inside itself (the path follower keeps its progress along the path).
 
 * Closed-form plans are flown by the heading law named by the preference: ``"feedback"``
-  (:class:`~rosefly.guidance.heading_laws.FeedbackHeadingLaw`) or ``"open-loop"``
-  (:class:`~rosefly.guidance.heading_laws.OpenLoopHeadingLaw`).
+  (:class:`~rosefly.guidance.laws.heading_laws.FeedbackHeadingLaw`) or ``"open-loop"``
+  (:class:`~rosefly.guidance.laws.heading_laws.OpenLoopHeadingLaw`).
 * Polyline plans (constrained, direct, ...) are flown by ``"path-follower"``
-  (:class:`~rosefly.guidance.path_follower.PathFollower`) with an approach distance of
+  (:class:`~rosefly.guidance.laws.path_follower.PathFollower`) with an approach distance of
   ``max(2 * turn_radius, 100 m)``.
 * :func:`register_law` adds a law: when a preference names it and it flies the plan, it wins.
 """
@@ -20,11 +20,11 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import NamedTuple, Protocol, runtime_checkable
 
-from .closed_form import SingleThreatSolution
+from ..closed_form import SingleThreatSolution
+from ..plan import Plan
+from ..registry import LiveNames
 from .heading_laws import CourseCommand, FeedbackHeadingLaw, OpenLoopHeadingLaw
 from .path_follower import PathFollower
-from .plan import Plan
-from .registry import LiveNames
 
 __all__ = ["LawState", "CourseCommand", "GuidanceLaw", "LawEntry", "HeadingLaw", "PathFollowerLaw", "build_law",
            "register_law", "unregister_law", "law_names", "is_closed_form", "LAW_NAMES", "FOLLOWER",
@@ -119,7 +119,7 @@ class PathFollowerLaw:
     plan : Plan
         Any plan with a path.
     approach_distance : float
-        See :class:`~rosefly.guidance.path_follower.PathFollower`, m.
+        See :class:`~rosefly.guidance.laws.path_follower.PathFollower`, m.
 
     Attributes
     ----------
@@ -142,7 +142,7 @@ class PathFollowerLaw:
 
     def __call__(self, state: LawState) -> CourseCommand:
         """Course command at the state's position; the closest point is searched near the last one,
-        within the reach of the distance flown since (:func:`~rosefly.guidance.path_follower.search_reach`)."""
+        within the reach of the distance flown since (:func:`~rosefly.guidance.laws.path_follower.search_reach`)."""
         east = state.east
         north = state.north
         course, curvature, self.along, self.cross_track = self._bounded(

@@ -9,12 +9,12 @@ dissertation's planners:
 1. ``"closed-form"``: one threat, no constraint active (Theorems 3.3.1 and 4.2.1);
 2. ``"constrained"``: one threat with an active fuel limit or an exact length (ch. V);
 3. ``"global"``: several threats (or a length weight) with a length term or a keep-in range: the
-   cheapest homotopy class, found on a grid and refined (:mod:`rosefly.guidance.global_planner`);
+   cheapest homotopy class, found on a grid and refined (:mod:`rosefly.guidance.planners.global_planner`);
 4. ``"keep-in"``: one threat with a binding keep-in range, in closed form (extremal, circle,
-   extremal: :mod:`rosefly.guidance.keep_in`);
+   extremal: :mod:`rosefly.guidance.planners.keep_in`);
 5. ``"direct"``: anything else (Sec. 5.2).
 
-``"minimax"`` (Sec. 6.4, :mod:`rosefly.guidance.minimax`) follows ``"direct"``, which accepts every
+``"minimax"`` (Sec. 6.4, :mod:`rosefly.guidance.planners.minimax`) follows ``"direct"``, which accepts every
 well-posed problem: it is reached by name only.
 """
 
@@ -25,13 +25,13 @@ from typing import Any
 
 from numpy.typing import ArrayLike
 
+from ..errors import PlanningError
+from ..numerics.blas_threads import single_blas_thread
+from ..plan import Plan
+from ..problem import PlannerEntry, PlanningProblem, as_problem, check_well_posed
+from ..registry import LiveNames
+from ..threats import Threat
 from . import closed_form_plan, constrained, direct, global_planner, keep_in, minimax
-from .blas_threads import single_blas_thread
-from .errors import PlanningError
-from .plan import Plan
-from .problem import PlannerEntry, PlanningProblem, as_problem, check_well_posed
-from .registry import LiveNames
-from .threats import Threat
 
 __all__ = ["PlannerEntry", "METHODS", "AUTO", "planner_names", "register_planner", "unregister_planner", "planner",
            "check_problem", "check_options", "plan"]
