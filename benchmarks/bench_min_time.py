@@ -15,6 +15,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from rosefly.guidance.geometry import Pose
 from rosefly.guidance.kinematics import min_time as mt
 
 __all__ = ["main"]
@@ -38,7 +39,8 @@ def main() -> None:
     s = rng.uniform(-5000, 5000, (N_VECTOR, 2))
     g = rng.uniform(-5000, 5000, (N_VECTOR, 2))
     c0, c1 = rng.uniform(-np.pi, np.pi, N_VECTOR), rng.uniform(-np.pi, np.pi, N_VECTOR)
-    scalar_queries = [(tuple(s[i]), float(c0[i]), tuple(g[i]), float(c1[i])) for i in range(N_SCALAR)]
+    scalar_queries = [(Pose(float(s[i, 0]), float(s[i, 1]), float(c0[i])), Pose(float(g[i, 0]), float(g[i, 1]), float(c1[i])))
+                      for i in range(N_SCALAR)]
     ref_x = rng.uniform(0, 1, 100_000)
 
     def vector():
@@ -47,7 +49,7 @@ def main() -> None:
 
     def scalar():
         for q in scalar_queries:
-            mt.dubins_length_scalar(q[0], q[1], q[2], q[3], 300.0)
+            mt.dubins_length_scalar(q[0], q[1], 300.0)
 
     def wind():
         return mt.wind_times(s[:N_WIND], c0[:N_WIND], g[:N_WIND], c1[:N_WIND], 300.0, 50.0, (7.0, -7.0))

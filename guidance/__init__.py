@@ -14,8 +14,8 @@ from .analysis.two_radar import (ApolloniusCircle, ClassCurve, apollonius_circle
                                  break_even_angle, class_cost_length_curve, critical_angle, decision_variable,
                                  decision_variable_unequal)
 from .closed_form import SingleThreatSolution, go_around_cost, single_threat
-from .errors import (InfeasiblePlanError, LengthBoundError, NoOptimalPathError, PlanningError, PlanningTypeError,
-                     PlanningWarning)
+from .errors import (InfeasiblePlanError, KinematicsError, LengthBoundError, NoOptimalPathError, PlanningError,
+                     PlanningTypeError, PlanningWarning)
 from .exposure import (arc_length, cumulative_exposure, path_exposure, path_length, segment_exposure,
                        segment_exposure_gradient)
 from .frame import ThreatFrame, wrap_angle
@@ -57,4 +57,5 @@ __all__ = [
     "bisector_costs", "decision_variable", "ApolloniusCircle", "apollonius_circle", "arc_cost",
     "decision_variable_unequal", "critical_angle", "break_even_angle", "ClassCurve", "class_cost_length_curve",
     "DecisionMap", "decision_map", "best_in_class",
+    "KinematicsError",
 ]

@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 
 __all__ = ["PlanningError", "PlanningTypeError", "NoOptimalPathError", "InfeasiblePlanError",
-           "LengthBoundError", "PlanningWarning", "FIELDS"]
+           "LengthBoundError", "PlanningWarning", "KinematicsError", "FIELDS"]
 
 FIELDS = ("start", "goal", "threats", "max_length", "length", "max_range", "length_weight", "method")
 """The fields of a planning problem (and the planner choice) an error may name."""
@@ -94,6 +94,17 @@ class LengthBoundError(InfeasiblePlanError):
         self.length = length
         self.bound = bound
         self.which = which
+
+
+class KinematicsError(ValueError):
+    """No path of the vehicle's kinematics does it: a wind as strong as the airspeed, an unreachable leg.
+
+    Raised by the minimum-time paths (:mod:`rosefly.guidance.kinematics.min_time`) and the missions
+    built on them (:mod:`rosefly.guidance.missions.classification`), and by the wind triangle
+    (:class:`~rosefly.guidance.geometry.WindTriangleError`). A ``ValueError``, as these raised before
+    it existed, so ``except ValueError`` still catches it. Invalid arguments (a turn radius that is
+    not a positive number) remain plain ``ValueError``.
+    """
 
 
 class PlanningWarning(UserWarning):

@@ -12,14 +12,14 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from .errors import PlanningTypeError
+from .errors import KinematicsError, PlanningTypeError
 from .frame import wrap_angle
 
 __all__ = ["Point", "Pose", "Wind", "CALM", "crosswind", "air_heading", "WindTriangleError", "chord_approach"]
 
 
-class WindTriangleError(ValueError):
-    """No air heading holds a course in this wind at this airspeed."""
+class WindTriangleError(KinematicsError):
+    """No air heading holds a course in this wind at this airspeed (a :class:`KinematicsError`, so a ``ValueError``)."""
 
 
 def _finite(value: object, field: str, unit: str) -> float:
@@ -63,7 +63,9 @@ class Pose:
     def __post_init__(self) -> None:
         object.__setattr__(self, "east", _finite(self.east, "east", "m"))
         object.__setattr__(self, "north", _finite(self.north, "north", "m"))
-        object.__setattr__(self, "course", wrap_angle(_finite(self.course, "course", "rad clockwise from north")))
+        course = _finite(self.course, "course", "rad clockwise from north")
+        # A course already in (-pi, pi] is kept bit for bit (wrap_angle's arithmetic would round it).
+        object.__setattr__(self, "course", course if -math.pi < course <= math.pi else wrap_angle(course))
 
     @property
     def point(self) -> Point:

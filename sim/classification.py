@@ -34,6 +34,7 @@ import numpy as np
 
 from rosefly import aircraft
 from rosefly.guidance.missions import classification as cl
+from rosefly.guidance.geometry import Point, Pose, Wind
 from rosefly.guidance import laws
 from rosefly.guidance.frame import wrap_angle
 from rosefly.guidance.plan import Plan
@@ -69,10 +70,11 @@ def _missions(spec: ClassificationSpec, vehicles: tuple[VehicleSpec, ...],
     courses = [_start_course(v, spec, wind) for v in vehicles]
     if len(vehicles) == 1:
         v = vehicles[0]
-        return (cl.plan_single_vehicle(v.start, courses[0], v.goal, target, sensor, radii[0], v.speed,
-                                       looks=spec.looks, wind=wind, model=spec.model),)
-    missions, _ = cl.plan_cooperative([v.start for v in vehicles], courses, [v.goal for v in vehicles], target,
-                                      sensor, radii, [v.speed for v in vehicles], wind=wind, model=spec.model)
+        return (cl.plan_single_vehicle(Pose(*v.start, courses[0]), Point(*v.goal), target, sensor, radii[0],
+                                       v.speed, looks=spec.looks, wind=Wind(*wind), model=spec.model),)
+    missions, _ = cl.plan_cooperative([Pose(*v.start, c) for v, c in zip(vehicles, courses)],
+                                      [Point(*v.goal) for v in vehicles], target, sensor, radii,
+                                      [v.speed for v in vehicles], wind=Wind(*wind), model=spec.model)
     return tuple(missions)
 
 

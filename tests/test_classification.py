@@ -11,7 +11,9 @@ import pytest
 from rosefly.guidance.missions import atr
 from rosefly.guidance.missions import classification as cl
 from rosefly.guidance.kinematics import min_time as mt
+from rosefly.guidance.errors import KinematicsError
 from rosefly.guidance.frame import wrap_angle
+from rosefly.guidance.geometry import Point, Pose, Wind
 
 TARGET = cl.Target(east=400.0, north=-200.0, a=5.0, b=10.0, heading=math.radians(30.0))
 SENSOR = cl.Sensor(look_range=300.0, footprint_radius=150.0)
@@ -31,7 +33,7 @@ def _check_looks(mission, n):
 @pytest.mark.parametrize("wind", [(0.0, 0.0), (6.0, -8.0)])
 def test_single_vehicle_two_looks_delta_star_apart_at_the_least_time(wind):
     start, course, goal = (-3000.0, -2500.0), 0.5, (3000.0, 3000.0)
-    m = cl.plan_single_vehicle(start, course, goal, TARGET, SENSOR, R, V, wind=wind)
+    m = cl.plan_single_vehicle(Pose(*start, course), Point(*goal), TARGET, SENSOR, R, V, wind=Wind(*wind))
     _check_looks(m, 2)
     delta = atr.second_look_angle(5.0, 10.0)
     change = abs(wrap_angle(m.looks[1].course - m.looks[0].course))
@@ -59,16 +61,17 @@ def test_single_vehicle_two_looks_delta_star_apart_at_the_least_time(wind):
 
 
 def test_zero_wind_single_mission_is_the_calm_one():
-    a = cl.plan_single_vehicle((-3000.0, -2500.0), 0.5, (3000.0, 3000.0), TARGET, SENSOR, R, V)
+    a = cl.plan_single_vehicle(Pose(-3000.0, -2500.0, 0.5), Point(3000.0, 3000.0), TARGET, SENSOR, R, V)
     assert a.looks[0].time == pytest.approx(
-        mt.shortest_path_to_circle((-3000.0, -2500.0), 0.5, (400.0, -200.0), 450.0, R).length / V + 150.0 / V,
+        mt.shortest_path_to_circle(Pose(-3000.0, -2500.0, 0.5), Point(400.0, -200.0), 450.0, R).length / V + 150.0 / V,
         rel=1e-12)
 
 
 def test_cooperative_best_candidate_against_a_fine_search():
     starts = [(-3000.0, -2500.0), (3500.0, -2000.0)]
     courses, goals = [0.5, -0.4], [(3000.0, 3000.0), (-3000.0, 3000.0)]
-    missions, ranked = cl.plan_cooperative(starts, courses, goals, TARGET, SENSOR, [R, 300.0], [V, 55.0])
+    missions, ranked = cl.plan_cooperative([Pose(*s, c) for s, c in zip(starts, courses)], [Point(*g) for g in goals],
+                                           TARGET, SENSOR, [R, 300.0], [V, 55.0])
     delta = atr.second_look_angle(5.0, 10.0)
     best = ranked[0]
     assert [c.last_look_time for c in ranked] == sorted(c.last_look_time for c in ranked)
@@ -92,7 +95,7 @@ def test_cooperative_best_candidate_against_a_fine_search():
 
 
 def test_bad_input():
-    with pytest.raises(ValueError, match="inside the look circle"):
-        cl.plan_single_vehicle((400.0, 0.0), 0.0, (0.0, 0.0), TARGET, SENSOR, R, V)
+    with pytest.raises(KinematicsError, match="inside the look circle"):
+        cl.plan_single_vehicle(Pose(400.0, 0.0, 0.0), Point(0.0, 0.0), TARGET, SENSOR, R, V)
     with pytest.raises(ValueError, match="looks"):
-        cl.plan_single_vehicle((-3000.0, 0.0), 0.0, (0.0, 0.0), TARGET, SENSOR, R, V, looks=0)
+        cl.plan_single_vehicle(Pose(-3000.0, 0.0, 0.0), Point(0.0, 0.0), TARGET, SENSOR, R, V, looks=0)

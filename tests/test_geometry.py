@@ -60,7 +60,7 @@ def test_the_ground_velocity_lies_along_the_course(course, airspeed, we, wn):
     across = ground @ [math.cos(course), -math.sin(course)]
     assert along > 0.0 and abs(across) <= 1e-12 * airspeed  # m/s: rounding of a few terms of ~100 m/s
     # the public wrappers are the same triangle, to the bit
-    assert min_time.air_heading(course, airspeed, (we, wn)) == h == initial_heading(course, airspeed, we, wn)
+    assert min_time.air_heading(course, airspeed, Wind(we, wn)) == h == initial_heading(course, airspeed, we, wn)
 
 
 def test_winds_no_heading_can_fly_are_refused_with_what_happened():

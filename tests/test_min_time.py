@@ -17,7 +17,9 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from rosefly.guidance.kinematics import min_time as mt
+from rosefly.guidance.errors import KinematicsError
 from rosefly.guidance.frame import wrap_angle
+from rosefly.guidance.geometry import Point, Pose, Wind
 
 import dubins_search as ds
 
@@ -53,7 +55,7 @@ def test_scalar_and_paths_reach_the_goal_pose():
     lengths, _ = mt.dubins_lengths(s, c0, g, c1, 150.0)
     best, k = mt.shortest_word(lengths)
     for i in range(len(s)):
-        p = mt.shortest_path_to_pose(s[i], c0[i], g[i], c1[i], 150.0)
+        p = mt.shortest_path_to_pose(Pose(*s[i], c0[i]), Pose(*g[i], c1[i]), 150.0)
         assert p.length == pytest.approx(best[i], rel=1e-12)
         assert p.word == mt.WORDS[k[i]]
         e = p.end()
@@ -146,10 +148,10 @@ def test_circle_paths_end_heading_at_the_target_and_type_1_is_turn_then_dash():
     for _ in range(2000):
         s, c0, p, nu = rng.uniform(-3, 3, 2), rng.uniform(-4, 4), rng.uniform(-3, 3, 2), rng.uniform(0, 2)
         if math.hypot(*(p - s)) <= nu:
-            with pytest.raises(ValueError, match="inside the look range"):
-                mt.shortest_path_to_circle(s, c0, p, nu, R)
+            with pytest.raises(KinematicsError, match="inside the look range"):
+                mt.shortest_path_to_circle(Pose(*s, c0), Point(*p), nu, R)
             continue
-        path = mt.shortest_path_to_circle(s, c0, p, nu, R)
+        path = mt.shortest_path_to_circle(Pose(*s, c0), Point(*p), nu, R)
         e = path.end()
         assert math.hypot(p[0] - e[0], p[1] - e[1]) == pytest.approx(nu, abs=1e-9)
         assert abs(wrap_angle(math.atan2(p[0] - e[0], p[1] - e[1]) - e[2])) < 1e-7 or nu < 1e-9
@@ -164,7 +166,7 @@ def test_swerve_eq_7_11_holds_and_eq_7_12_needs_d2_minus_r2(d, phi):
     """Fig. 7.7: left circle centred at the origin, the vehicle at (R, 0) heading north, Pf inside the right circle."""
     target = (d * math.cos(phi), d * math.sin(phi))
     assert (target[0] - 2) ** 2 + target[1] ** 2 < 1
-    path = mt.shortest_path_to_point((1.0, 0.0), 0.0, target, R)
+    path = mt.shortest_path_to_point(Pose(1.0, 0.0, 0.0), Point(*target), R)
     lengths, _ = mt.point_lengths(np.array([1.0, 0.0]), 0.0, np.array(target), R)
     alpha = math.acos((5 - d * d) / 4)
     beta = math.acos((3 / d + d) / 4)
@@ -182,7 +184,7 @@ def test_swerve_eq_7_11_holds_and_eq_7_12_needs_d2_minus_r2(d, phi):
 
 
 def test_plan_is_a_polyline_with_exact_course_and_length():
-    path = mt.shortest_path_to_pose((0.0, 0.0), 0.3, (900.0, -400.0), 2.0, 250.0)
+    path = mt.shortest_path_to_pose(Pose(0.0, 0.0, 0.3), Pose(900.0, -400.0, 2.0), 250.0)
     plan = path.plan()
     assert plan.method == "min-time"
     assert plan.length == pytest.approx(path.length, rel=1e-15)
@@ -200,7 +202,7 @@ def test_plan_is_a_polyline_with_exact_course_and_length():
 def _ode_end(path):
     """Ground end of a path by integrating x' = V u(theta) + w, theta' = s V / R segment by segment."""
     v, w, r = path.airspeed, path.wind, path.turn_radius
-    th = math.pi / 2 - mt.air_heading(path.course, v, w)
+    th = math.pi / 2 - mt.air_heading(path.course, v, Wind(*w))
     state = np.array([path.start[0], path.start[1], th])
     for kind, length in zip(path.word, path.segments):
         rate = 0.0 if kind == "S" else mt._SIGN[kind] * v / r
@@ -217,8 +219,8 @@ def test_zero_wind_is_the_calm_path_exactly():
     t, res = mt.wind_times(s, c0, g, c1, 300.0, 50.0, (0.0, 0.0))
     calm, _ = mt.shortest_word(mt.dubins_lengths(s, c0, g, c1, 300.0)[0])
     assert np.array_equal(t, calm / 50.0)
-    p = mt.shortest_path_in_wind(s[0], c0[0], g[0], c1[0], 300.0, 50.0, (0.0, 0.0))
-    q = mt.shortest_path_to_pose(s[0], c0[0], g[0], c1[0], 300.0)
+    p = mt.shortest_path_in_wind(Pose(*s[0], c0[0]), Pose(*g[0], c1[0]), 300.0, 50.0, Wind(0.0, 0.0))
+    q = mt.shortest_path_to_pose(Pose(*s[0], c0[0]), Pose(*g[0], c1[0]), 300.0)
     assert p.word == q.word and p.segments == q.segments
 
 
@@ -235,7 +237,7 @@ def test_wind_paths_reach_the_ground_pose_at_the_first_root():
         # earliest change of sign of any word that is a crossing, not a jump (a step of less than
         # 3 (V + |w|) dT: a path's length changes by at most that while its goal drifts).
         hg = np.linspace(0.0, (math.hypot(*(g[i] - s[i])) + 4 * math.pi * r) / (v - speeds[i]), 5001)
-        h0, h1 = mt.air_heading(c0[i], v, w), mt.air_heading(c1[i], v, w)
+        h0, h1 = mt.air_heading(c0[i], v, Wind(*w)), mt.air_heading(c1[i], v, Wind(*w))
         goal_air = g[i][None, :] - np.outer(hg, w)
         lw = mt.dubins_lengths(np.broadcast_to(s[i], goal_air.shape), np.full(len(hg), h0), goal_air,
                                np.full(len(hg), h1), r, segments=False)[0] - v * hg[:, None]
@@ -244,7 +246,7 @@ def test_wind_paths_reach_the_ground_pose_at_the_first_root():
         first = min(hg[np.argmax(cross[:, j])] for j in range(6) if cross[:, j].any())
         assert first - 1e-9 <= float(t) <= first + step + 1e-9
         assert float(res) < 1e-6
-        path = mt.shortest_path_in_wind(s[i], c0[i], g[i], c1[i], r, v, w)
+        path = mt.shortest_path_in_wind(Pose(*s[i], c0[i]), Pose(*g[i], c1[i]), r, v, Wind(*w))
         assert path.time == pytest.approx(float(t), rel=1e-9)
         e = path.end()
         assert math.hypot(e[0] - g[i, 0], e[1] - g[i, 1]) < 1e-6
@@ -268,3 +270,32 @@ def test_bad_input_is_named():
         mt.dubins_lengths([0, 0], 0.0, [1, 1], 0.0, -1.0)
     with pytest.raises(ValueError, match="below the airspeed"):
         mt.wind_times([0, 0], 0.0, [1000, 0], 0.0, 100.0, 20.0, (30.0, 0.0))
+
+
+def test_infeasible_kinematics_is_a_kinematics_error_and_still_a_value_error():
+    s, c0, g, c1 = _queries(4, 31, span=2000.0)
+    for wind in ((50.0, 0.0), (40.0, -40.0)):  # as strong as the airspeed, and stronger
+        with pytest.raises(KinematicsError, match="below the airspeed"):
+            mt.wind_times(s, c0, g, c1, 300.0, 50.0, wind)
+        with pytest.raises(ValueError):
+            mt.shortest_path_in_wind(Pose(*s[0], c0[0]), Pose(*g[0], c1[0]), 300.0, 50.0, Wind(*wind))
+    with pytest.raises(KinematicsError, match="crosswind"):  # the wind triangle has no solution
+        mt.air_heading(0.0, 20.0, Wind(25.0, 0.0))
+    with pytest.raises(KinematicsError, match="inside the look range"):  # an unreachable leg
+        mt.shortest_path_to_circle(Pose(0.0, 0.0, 0.0), Point(100.0, 0.0), 450.0, 300.0)
+    assert issubclass(KinematicsError, ValueError)
+    with pytest.raises(ValueError, match="turn_radius") as bad:  # a bad argument is not infeasible kinematics
+        mt.shortest_path_to_pose(Pose(0.0, 0.0, 0.0), Pose(900.0, 0.0, 0.0), -1.0)
+    assert not isinstance(bad.value, KinematicsError)
+
+
+def test_the_pose_functions_are_the_plain_number_paths_bit_for_bit():
+    s, c0, g, c1 = _queries(50, 32, span=3000.0)
+    c0, c1 = np.arctan2(np.sin(c0), np.cos(c0)), np.arctan2(np.sin(c1), np.cos(c1))  # a Pose keeps these as given
+    for i in range(len(s)):
+        a = mt.shortest_path_to_pose(Pose(*s[i], c0[i]), Pose(*g[i], c1[i]), 300.0)
+        b = mt._pose_path(s[i], c0[i], g[i], c1[i], 300.0)
+        assert (a.start, a.course, a.word, a.segments) == (b.start, b.course, b.word, b.segments)
+        a = mt.shortest_path_in_wind(Pose(*s[i], c0[i]), Pose(*g[i], c1[i]), 300.0, 50.0, Wind(6.0, -8.0))
+        b = mt._wind_path(s[i], c0[i], g[i], c1[i], 300.0, 50.0, (6.0, -8.0))
+        assert (a.word, a.segments, a.time) == (b.word, b.segments, b.time)

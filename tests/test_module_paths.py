@@ -29,7 +29,7 @@ MOVED = {
     "decision_map": "analysis.decision_map", "two_radar": "analysis.two_radar",
 }
 
-# rosefly.guidance.__all__ before the regrouping
+# rosefly.guidance.__all__ before the regrouping, and KinematicsError (added with it, issue 22 part 6)
 PUBLIC = [
     "Threat", "Radar", "PassiveSensor", "segment_exposure", "segment_exposure_gradient", "path_exposure",
     "cumulative_exposure", "path_length", "arc_length", "SingleThreatSolution", "single_threat", "go_around_cost",
@@ -45,6 +45,7 @@ PUBLIC = [
     "plan_keep_in", "bisector_costs", "decision_variable", "ApolloniusCircle", "apollonius_circle", "arc_cost",
     "decision_variable_unequal", "critical_angle", "break_even_angle", "ClassCurve", "class_cost_length_curve",
     "DecisionMap", "decision_map", "best_in_class",
+    "KinematicsError",
 ]
 
 SUBPACKAGES = ("planners", "laws", "kinematics", "numerics", "missions", "analysis")

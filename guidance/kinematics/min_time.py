@@ -37,7 +37,9 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from .. import geometry
+from ..errors import KinematicsError
 from ..exposure import arc_length
+from ..geometry import Point, Pose, Wind
 from ..plan import Plan, polyline_plan
 from ..threats import Threat
 
@@ -156,9 +158,15 @@ def shortest_word(lengths: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return np.take_along_axis(filled, k[..., None], axis=-1)[..., 0], k
 
 
-def dubins_length_scalar(start: tuple[float, float], start_course: float, goal: tuple[float, float],
-                         goal_course: float, turn_radius: float) -> tuple[float, str, tuple[float, float, float]]:
+def dubins_length_scalar(start: Pose, goal: Pose, turn_radius: float) -> tuple[float, str, tuple[float, float, float]]:
     """Shortest Dubins path for one query, in plain Python (no NumPy overhead).
+
+    Parameters
+    ----------
+    start, goal : Pose
+        East/north (m) and true course (rad).
+    turn_radius : float
+        R, m.
 
     Returns
     -------
@@ -169,6 +177,12 @@ def dubins_length_scalar(start: tuple[float, float], start_course: float, goal: 
     segments : tuple of float
         Segment lengths in units of R.
     """
+    return _dubins_scalar((start.east, start.north), start.course, (goal.east, goal.north), goal.course, turn_radius)
+
+
+def _dubins_scalar(start: tuple[float, float], start_course: float, goal: tuple[float, float], goal_course: float,
+                   turn_radius: float) -> tuple[float, str, tuple[float, float, float]]:
+    """:func:`dubins_length_scalar` of plain numbers (any course, not wrapped)."""
     r = _check_radius(turn_radius)
     dx, dy = goal[0] - start[0], goal[1] - start[1]
     d = math.hypot(dx, dy) / r
@@ -365,43 +379,51 @@ def path_plan(points: np.ndarray, course: np.ndarray, threats: tuple[Threat, ...
 
 def _air_direction(course: float, airspeed: float, wind: np.ndarray) -> np.ndarray:
     """Unit air-heading vector (east, north) that makes good ``course`` over ground in ``wind``."""
-    return np.array(_unit(air_heading(course, airspeed, wind)))
+    return np.array(_unit(air_heading(course, airspeed, _wind(wind))))
 
 
 def _unit(course: float) -> tuple[float, float]:
     return math.sin(course), math.cos(course)
 
 
-def air_heading(course: float, airspeed: float, wind: ArrayLike) -> float:
-    """Air heading (rad clockwise from north) whose velocity plus ``wind`` (east, north m/s) points
-    along ``course``: :func:`rosefly.guidance.geometry.air_heading`, the one wind triangle.
+def air_heading(course: float, airspeed: float, wind: Wind) -> float:
+    """Air heading (rad clockwise from north) whose velocity plus ``wind`` points along ``course``:
+    :func:`rosefly.guidance.geometry.air_heading`, the one wind triangle.
 
     Raises
     ------
-    ValueError
+    KinematicsError
         (:class:`~rosefly.guidance.geometry.WindTriangleError`) When the crosswind is at least the
         airspeed or the ground speed along the course would not be positive.
     """
+    return geometry.air_heading(course, airspeed, wind)
+
+
+def _wind(wind: ArrayLike) -> Wind:
+    """A wind given as an array (east, north) m/s, as a :class:`Wind`."""
     we, wn = (float(v) for v in np.asarray(wind, float))
-    return geometry.air_heading(course, airspeed, geometry.Wind(we, wn))
+    return Wind(we, wn)
 
 
-def shortest_path_to_pose(position: ArrayLike, course: float, goal: ArrayLike, goal_course: float,
-                          turn_radius: float) -> MinTimePath:
+def shortest_path_to_pose(start: Pose, goal: Pose, turn_radius: float) -> MinTimePath:
     """Shortest path to a pose (Dubins): the best of the six words.
 
     Parameters
     ----------
-    position, goal : array_like, shape (2,)
-        East/north, m.
-    course, goal_course : float
-        True courses, rad.
+    start, goal : Pose
+        East/north (m) and true course (rad).
     turn_radius : float
         R, m.
     """
+    return _pose_path((start.east, start.north), start.course, (goal.east, goal.north), goal.course, turn_radius)
+
+
+def _pose_path(position: ArrayLike, course: float, goal: ArrayLike, goal_course: float,
+               turn_radius: float) -> MinTimePath:
+    """:func:`shortest_path_to_pose` of plain numbers (any course, not wrapped: the missions' approach courses)."""
     p = (float(position[0]), float(position[1]))
-    length, word, seg = dubins_length_scalar(p, float(course), (float(goal[0]), float(goal[1])),
-                                             float(goal_course), turn_radius)
+    length, word, seg = _dubins_scalar(p, float(course), (float(goal[0]), float(goal[1])),
+                                       float(goal_course), turn_radius)
     r = float(turn_radius)
     return MinTimePath(p, float(course), r, word, tuple(x * r for x in seg))
 
@@ -480,13 +502,30 @@ def point_lengths(position: ArrayLike, course: ArrayLike, target: ArrayLike, tur
     return lengths, seg
 
 
-def critical_circle_type(position: ArrayLike, course: float, target: ArrayLike, turn_radius: float,
-                         look_range: float = 0.0) -> int:
+def critical_circle_type(start: Pose, target: Point, turn_radius: float, look_range: float = 0.0) -> int:
     """Type of a circle problem (Sec. 7.5): 1 when the target is outside the critical circle, else 2.
 
     The critical circle has radius ``sqrt(nu**2 + R**2)`` about the centre of the turn circle on the
     target's side (for ``nu = 0`` it is the turn circle itself, Prop. 7.4.1 / Theorem 7.4.1).
+
+    Parameters
+    ----------
+    start : Pose
+        East/north (m) and course (rad).
+    target : Point
+        East/north, m.
+    turn_radius : float
+        R, m.
+    look_range : float
+        nu, m.
     """
+    return _circle_type((start.east, start.north), start.course, (target.east, target.north), turn_radius,
+                        look_range)
+
+
+def _circle_type(position: ArrayLike, course: float, target: ArrayLike, turn_radius: float,
+                 look_range: float = 0.0) -> int:
+    """:func:`critical_circle_type` of plain numbers."""
     r = _check_radius(turn_radius)
     x, y = float(position[0]), float(position[1])
     th = math.pi / 2 - float(course)
@@ -505,7 +544,7 @@ def _point_path(position: ArrayLike, course: float, target: ArrayLike, turn_radi
     tgt = np.asarray(target, float)
     rng = float(np.hypot(*(tgt - pos)))
     if rng <= nu:
-        raise ValueError(f"the start is {rng:.6g} m from the target, inside the look range {nu:.6g} m: "
+        raise KinematicsError(f"the start is {rng:.6g} m from the target, inside the look range {nu:.6g} m: "
                          "the circle cannot be entered from outside")
     lengths, seg = point_lengths(pos, course, tgt, turn_radius, nu)
     best, k = shortest_word(lengths)
@@ -514,18 +553,18 @@ def _point_path(position: ArrayLike, course: float, target: ArrayLike, turn_radi
     first, second = float(seg[k, 0]), float(seg[k, 1])
     word, segments = w, (first, second)
     return MinTimePath((float(pos[0]), float(pos[1])), float(course), float(turn_radius), word, segments,
-                       kind=kind, problem_type=critical_circle_type(pos, course, tgt, turn_radius, nu))
+                       kind=kind, problem_type=_circle_type(pos, course, tgt, turn_radius, nu))
 
 
-def shortest_path_to_point(position: ArrayLike, course: float, target: ArrayLike, turn_radius: float) -> MinTimePath:
+def shortest_path_to_point(start: Pose, target: Point, turn_radius: float) -> MinTimePath:
     """Shortest path to a point with free final course (Prop. 7.4.1, Theorem 7.4.1).
 
     Parameters
     ----------
-    position, target : array_like, shape (2,)
+    start : Pose
+        East/north (m) and start course (rad clockwise from north).
+    target : Point
         East/north, m.
-    course : float
-        Start course, rad clockwise from north.
     turn_radius : float
         R, m.
 
@@ -535,22 +574,34 @@ def shortest_path_to_point(position: ArrayLike, course: float, target: ArrayLike
         Word ``LS``/``RS`` (turn then dash) or ``LR``/``RL`` (swerve); ``.plan()`` gives the Plan,
         ``.length`` the length.
     """
-    return _point_path(position, course, target, turn_radius, 0.0, "point")
+    return _point_path((start.east, start.north), start.course, (target.east, target.north), turn_radius, 0.0,
+                       "point")
 
 
-def shortest_path_to_circle(position: ArrayLike, course: float, target: ArrayLike, look_range: float,
-                            turn_radius: float) -> MinTimePath:
+def shortest_path_to_circle(start: Pose, target: Point, look_range: float, turn_radius: float) -> MinTimePath:
     """Shortest path to the circle of radius ``look_range`` about ``target``, entered heading at it (Sec. 7.5).
 
     Type 1 (outside the critical circle): turn then dash, word ``LS``/``RS``; Type 2: swerve then
     turn, ``LR``/``RL``, ending on the circle heading at the target (Remark 7.5.1).
 
+    Parameters
+    ----------
+    start : Pose
+        East/north (m) and start course (rad).
+    target : Point
+        East/north, m.
+    look_range : float
+        nu, m (>= 0).
+    turn_radius : float
+        R, m.
+
     Raises
     ------
-    ValueError
+    KinematicsError
         If the start is already inside the circle.
     """
-    return _point_path(position, course, target, turn_radius, look_range, "circle")
+    return _point_path((start.east, start.north), start.course, (target.east, target.north), turn_radius,
+                       look_range, "circle")
 
 
 # ---------------------------------------------------------------------------------------------- wind
@@ -558,10 +609,10 @@ def _air_theta(course: np.ndarray, v: float, we: float, wn: float) -> np.ndarray
     ue, un = np.sin(course), np.cos(course)
     cross = we * un - wn * ue
     if np.any(np.abs(cross) >= v):
-        raise ValueError(f"the crosswind reaches the airspeed {v:.3g} m/s")
+        raise KinematicsError(f"the crosswind reaches the airspeed {v:.3g} m/s")
     h = course - np.arcsin(cross / v)
     if np.any(v * np.cos(h - course) + we * ue + wn * un <= 0.0):
-        raise ValueError("the wind leaves no ground speed along a course")
+        raise KinematicsError("the wind leaves no ground speed along a course")
     return h
 
 
@@ -648,7 +699,7 @@ def wind_times(start: ArrayLike, start_course: ArrayLike, goal: ArrayLike, goal_
     we, wn = (float(x) for x in np.asarray(wind, float))
     wmag = math.hypot(we, wn)
     if not (v > 0.0 and wmag < v):
-        raise ValueError(f"the wind speed {wmag:.3g} m/s must be below the airspeed {v!r} m/s")
+        raise KinematicsError(f"the wind speed {wmag:.3g} m/s must be below the airspeed {v!r} m/s")
     s = np.asarray(start, float)
     g = np.asarray(goal, float)
     shape = np.broadcast_shapes(s.shape[:-1], g.shape[:-1], np.shape(start_course), np.shape(goal_course))
@@ -674,7 +725,7 @@ def wind_times(start: ArrayLike, start_course: ArrayLike, goal: ArrayLike, goal_
     t_hi = np.asarray((dist + 4.0 * math.pi * r) / (v - wmag), float)
     t = _first_root(f, t_hi, grid, iterations)
     if np.any(np.isnan(t)):
-        raise ValueError("no arrival time found within the bound: the wind is too strong for this query")
+        raise KinematicsError("no arrival time found within the bound: the wind is too strong for this query")
     lengths = all_words(t, s, g, c0, c1)
     d, k = shortest_word(lengths)
     res = np.abs(d - v * t)
@@ -704,29 +755,38 @@ def wind_times(start: ArrayLike, start_course: ArrayLike, goal: ArrayLike, goal_
     return (t, res, k) if words else (t, res)
 
 
-def shortest_path_in_wind(position: ArrayLike, course: float, goal: ArrayLike, goal_course: float,
-                          turn_radius: float, airspeed: float, wind: ArrayLike) -> MinTimePath:
+def shortest_path_in_wind(start: Pose, goal: Pose, turn_radius: float, airspeed: float, wind: Wind) -> MinTimePath:
     """Minimum-time path to a ground pose in a steady wind (trochoidal over ground).
 
     Parameters
     ----------
-    position, goal : array_like, shape (2,)
-        East/north over ground, m.
-    course, goal_course : float
-        Courses over ground, rad.
+    start, goal : Pose
+        East/north over ground (m) and course over ground (rad).
     turn_radius : float
         Minimum turn radius in the air frame, m (at the airspeed and bank limit).
     airspeed : float
         m/s.
-    wind : array_like, shape (2,)
-        East/north wind velocity, m/s.
+    wind : Wind
+        Steady wind, m/s.
 
     Returns
     -------
     MinTimePath
         The air-frame Dubins path with ``wind`` set; ``.time`` the arrival time, ``.end()`` the exact
         ground end. At zero wind: :func:`shortest_path_to_pose` with ``airspeed``.
+
+    Raises
+    ------
+    KinematicsError
+        If the wind is as strong as the airspeed, or no exact path arrives.
     """
+    return _wind_path((start.east, start.north), start.course, (goal.east, goal.north), goal.course, turn_radius,
+                      airspeed, (wind.east, wind.north))
+
+
+def _wind_path(position: ArrayLike, course: float, goal: ArrayLike, goal_course: float, turn_radius: float,
+               airspeed: float, wind: ArrayLike) -> MinTimePath:
+    """:func:`shortest_path_in_wind` of plain numbers (any course, not wrapped; wind an array east, north m/s)."""
     w = np.asarray(wind, float)
     t, res, k = wind_times(np.asarray(position, float), course, np.asarray(goal, float), goal_course,
                            turn_radius, airspeed, w, words=True)
@@ -734,9 +794,9 @@ def shortest_path_in_wind(position: ArrayLike, course: float, goal: ArrayLike, g
     v = float(airspeed)
     r = float(turn_radius)
     if not res <= 1e-6 * max(v * t, r):
-        raise ValueError(f"no exact minimum-time path in this wind (|L - V T| = {float(res):.3g} m at T = {t:.6g} s)")
-    h0 = air_heading(float(course), v, w)
-    h1 = air_heading(float(goal_course), v, w)
+        raise KinematicsError(f"no exact minimum-time path in this wind (|L - V T| = {float(res):.3g} m at T = {t:.6g} s)")
+    h0 = air_heading(float(course), v, _wind(w))
+    h1 = air_heading(float(goal_course), v, _wind(w))
     g_air = np.array([float(goal[0]) - w[0] * t, float(goal[1]) - w[1] * t])
     p = (float(position[0]), float(position[1]))
     _, seg = dubins_lengths(np.array(p), h0, g_air, h1, r)

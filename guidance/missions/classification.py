@@ -26,12 +26,14 @@ from __future__ import annotations
 
 import itertools
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike
 
+from ..errors import KinematicsError
+from ..geometry import CALM, Point, Pose, Wind
 from ..kinematics import min_time as mt
 from ..plan import Plan
 from ..threats import Threat
@@ -217,9 +219,9 @@ def _leg_to_look(position: ArrayLike, course: float, target: Target, sensor: Sen
     """The path to the entry along ``approach`` and the dash to the look point."""
     ent = _entry(target, sensor.entry_range, np.array(approach))
     if np.any(w):
-        leg = mt.shortest_path_in_wind(position, course, ent, approach, r, v, w)
+        leg = mt._wind_path(position, course, ent, approach, r, v, w)
     else:
-        leg = mt.shortest_path_to_pose(position, course, ent, approach, r)
+        leg = mt._pose_path(position, course, ent, approach, r)
         leg = mt.MinTimePath(leg.start, leg.course, r, leg.word, leg.segments, airspeed=v)
     e = leg.end()
     gs = float(_ground_speed(np.array(approach), v, w))
@@ -243,8 +245,8 @@ def _egress(position: ArrayLike, course: float, goal: ArrayLike, r: float, v: fl
         t, res = mt.wind_times(np.broadcast_to(np.asarray(position, float), (72, 2)), np.full(72, course),
                                np.broadcast_to(np.asarray(goal, float), (72, 2)), courses, r, v, w)
         t = np.where(res < 1e-6, t, np.inf)
-        return mt.shortest_path_in_wind(position, course, goal, float(courses[int(np.argmin(t))]), r, v, w)
-    p = mt.shortest_path_to_point(position, course, goal, r)
+        return mt._wind_path(position, course, goal, float(courses[int(np.argmin(t))]), r, v, w)
+    p = mt._point_path(position, course, goal, r, 0.0, "point")
     return mt.MinTimePath(p.start, p.course, r, p.word, p.segments, airspeed=v, kind="point",
                           problem_type=p.problem_type)
 
@@ -253,7 +255,7 @@ def _first_course(position: ArrayLike, course: float, target: Target, sensor: Se
                   w: np.ndarray) -> float:
     """Approach course of the least-time first look (free orthogonal entry)."""
     if not np.any(w):
-        p = mt.shortest_path_to_circle(position, course, (target.east, target.north), sensor.entry_range, r)
+        p = mt._point_path(position, course, (target.east, target.north), r, sensor.entry_range, "circle")
         return p.end()[2]
     grid = np.linspace(-math.pi, math.pi, 720, endpoint=False)
     t = look_times(position, course, target, sensor, grid, r, v, w)
@@ -262,17 +264,17 @@ def _first_course(position: ArrayLike, course: float, target: Target, sensor: Se
     return float(fine[int(np.argmin(look_times(position, course, target, sensor, fine, r, v, w)))])
 
 
-def plan_single_vehicle(start: ArrayLike, course: float, goal: ArrayLike, target: Target, sensor: Sensor,
-                        turn_radius: float, airspeed: float, *, looks: int = 2, wind: ArrayLike = (0.0, 0.0),
+def plan_single_vehicle(start: Pose, goal: Point, target: Target, sensor: Sensor, turn_radius: float,
+                        airspeed: float, *, looks: int = 2, wind: Wind = CALM,
                         model: atr.Model = "transcript") -> VehicleMission:
     """One vehicle: ``looks`` looks, each ``Delta*`` in aspect from the previous, in least time, then the goal.
 
     Parameters
     ----------
-    start, goal : array_like, shape (2,)
-        East/north, m (the goal is where the vehicle goes after the last look).
-    course : float
-        Start course over ground, rad.
+    start : Pose
+        East/north (m) and start course over ground (rad).
+    goal : Point
+        East/north, m: where the vehicle goes after the last look.
     target : Target
     sensor : Sensor
     turn_radius : float
@@ -281,14 +283,21 @@ def plan_single_vehicle(start: ArrayLike, course: float, goal: ArrayLike, target
         m/s.
     looks : int
         Number of looks (>= 1).
-    wind : array_like, shape (2,)
-        East/north wind, m/s.
+    wind : Wind
+        Steady wind, m/s.
     model : {"transcript", "piecewise"}
         The J model that sets Delta*.
+
+    Raises
+    ------
+    KinematicsError
+        If the start is inside the look circle, or the wind leaves no path.
     """
     if looks < 1:
         raise ValueError(f"looks must be >= 1, got {looks!r}")
-    w = np.asarray(wind, float)
+    course = start.course
+    start, goal = (start.east, start.north), (goal.east, goal.north)
+    w = np.array([wind.east, wind.north])
     r, v = float(turn_radius), float(airspeed)
     _check_start(start, target, sensor)
     delta = atr.second_look_angle(target.a, target.b, model=model)
@@ -314,7 +323,7 @@ def _check_start(start: ArrayLike, target: Target, sensor: Sensor) -> None:
     """A start must lie outside the circle its looks enter."""
     rng = math.hypot(target.east - float(start[0]), target.north - float(start[1]))
     if rng <= sensor.entry_range:
-        raise ValueError(f"a start {rng:.6g} m from the target is inside the look circle "
+        raise KinematicsError(f"a start {rng:.6g} m from the target is inside the look circle "
                          f"(look_range + footprint_radius = {sensor.entry_range:.6g} m)")
 
 
@@ -337,22 +346,22 @@ class CooperativeCandidate:
     last_look_time: float
 
 
-def plan_cooperative(starts: ArrayLike, courses: ArrayLike, goals: ArrayLike, target: Target, sensor: Sensor,
-                     turn_radii: ArrayLike, airspeeds: ArrayLike, *, wind: ArrayLike = (0.0, 0.0),
+def plan_cooperative(starts: Sequence[Pose], goals: Sequence[Point], target: Target, sensor: Sensor,
+                     turn_radii: ArrayLike, airspeeds: ArrayLike, *, wind: Wind = CALM,
                      model: atr.Model = "transcript", grid: int = 360
                      ) -> tuple[list[VehicleMission], list[CooperativeCandidate]]:
     """Several vehicles, one look each, consecutive looks ``Delta*`` apart, the last look as early as possible.
 
     Parameters
     ----------
-    starts, goals : array_like, shape (n, 2)
-        East/north, m.
-    courses : array_like, shape (n,)
-        Start courses over ground, rad.
+    starts : sequence of Pose
+        Each vehicle's east/north (m) and start course over ground (rad).
+    goals : sequence of Point
+        Each vehicle's goal after its look, east/north, m.
     target, sensor : Target, Sensor
     turn_radii, airspeeds : array_like, shape (n,)
         Each vehicle's R (m) and airspeed (m/s).
-    wind : array_like, shape (2,)
+    wind : Wind
     model : {"transcript", "piecewise"}
     grid : int
         Samples of the common approach course before the polish.
@@ -364,11 +373,11 @@ def plan_cooperative(starts: ArrayLike, courses: ArrayLike, goals: ArrayLike, ta
     ranked : list of CooperativeCandidate
         Every candidate (each at its best common course), shortest last-look time first.
     """
-    s = np.asarray(starts, float)
+    s = np.array([(p.east, p.north) for p in starts], float)
     n = len(s)
-    c0 = np.asarray(courses, float)
+    c0 = np.array([p.course for p in starts], float)
     rs, vs = np.asarray(turn_radii, float), np.asarray(airspeeds, float)
-    w = np.asarray(wind, float)
+    w = np.array([wind.east, wind.north])
     for p in s:
         _check_start(p, target, sensor)
     delta = atr.second_look_angle(target.a, target.b, model=model)
@@ -403,7 +412,7 @@ def plan_cooperative(starts: ArrayLike, courses: ArrayLike, goals: ArrayLike, ta
     ranked = unique
     best = ranked[0]
     missions = []
-    g = np.asarray(goals, float)
+    g = np.array([(p.east, p.north) for p in goals], float)
     for i in range(n):
         leg, dash = _leg_to_look(s[i], c0[i], target, sensor, best.courses[i], rs[i], vs[i], w)
         lk = _look(target, best.courses[i], leg.time + dash.time, dash)
