@@ -33,19 +33,20 @@ kind = "radar"
 east = 0.0
 north = 0.0
 [[vehicles]]
-name = "ov10"
-aircraft = "OV10"
+name = "c172"
+aircraft = "c172x"
 start = {{ east = 10000.0, north = 0.0 }}
 goal = {{ east = 7071.068, north = 7071.068 }}
-altitude = 2500.0
-speed = 90.0
+altitude = 1800.0
+speed = 52.0
 [run]
 timeout = 300.0
 [via]
 east = {WAYPOINT[0]}
 north = {WAYPOINT[1]}
 """
-"""An OV10 that must pass over a waypoint 4.5 km from its start on the way to its goal (about 90 s)."""
+"""A C172 that must pass over a waypoint 4.5 km from its start on the way to its goal (about 160 s); the
+straight line from start to goal passes 2.17 km from the waypoint."""
 
 
 # --- the mission, as a user would write it -------------------------------------------------------
@@ -135,13 +136,14 @@ def test_the_mission_flies_over_the_waypoint_with_its_law_and_meter(flown):
     scenario, result = flown
     (v,) = result.vehicles
     assert (v.method, v.status) == ("via-waypoint", "arrived")
-    states = read_flight_log(result.log_path).vehicles["ov10"].states
+    states = read_flight_log(result.log_path).vehicles["c172"].states
     ranges = np.hypot(states["east"] - WAYPOINT[0], states["north"] - WAYPOINT[1])
     np.testing.assert_allclose(states["waypoint_range"], ranges, rtol=4e-16, atol=0.0)  # hypot, to the last bit
     assert v.extra["waypoint_miss"] == float(ranges.min())
-    # The follower cuts the 47 deg corner by about its turn radius at 90 m/s and 30 deg bank (1.4 km)
-    # less its approach: observed within 300 m; a plan that ignored the waypoint passes 2.2 km from it.
-    assert v.extra["waypoint_miss"] < 600.0
+    # The follower cuts the 64 deg corner: it starts its turn about one approach distance (the turn
+    # radius at 52 m/s and 30 deg bank, 477 m) before the corner and flies the turn at that radius;
+    # observed 568 m inside it, against 2.17 km for a plan that ignored the waypoint.
+    assert v.extra["waypoint_miss"] < 700.0
     assert v.flown_length > math.dist((10000.0, 0.0), (7071.068, 7071.068)) + 500.0
     # the mission registered nothing: the meter came with the task
     assert not any(isinstance(f, type) and f is WaypointMeter for f in meter_factories())
@@ -162,11 +164,12 @@ def test_its_table_is_checked_like_the_core_tables(registered):
     assert info.value.field == "via.up" and info.value.reason.startswith("unknown key 'up'; allowed keys here: east, north")
     with pytest.raises(ScenarioError) as info:
         parse_scenario(SCENARIO.replace("north = 4000.0", 'north = "far"'), source="via (test)")
-    assert info.value.field == "via.north" and "got str 'far'" in info.value.reason
-    rendezvous = "[rendezvous]\nvehicles = [{ name = \"ov10\", min_speed = 80.0, max_speed = 100.0 }]\n"
+    assert info.value.field == "via.north" and info.value.reason.endswith("got string 'far'")
+    looks = ("[classification]\ntarget = { east = 0.0, north = 30000.0, a = 5.0, b = 10.0 }\n"
+             "look_range = 300.0\nfootprint_radius = 150.0\n")
     with pytest.raises(ScenarioError) as info:
-        parse_scenario(SCENARIO + rendezvous, source="via (test)")
-    assert "declares two missions" in info.value.reason
+        parse_scenario(SCENARIO + looks, source="via (test)")
+    assert info.value.reason.startswith("the file declares two missions, [classification] and [via]")
 
 
 def test_a_taken_or_malformed_table_name_is_refused():

@@ -33,10 +33,11 @@ from typing import Annotated
 import numpy as np
 
 from rosefly import aircraft
-from rosefly.guidance import classification as cl
+from rosefly.guidance.missions import classification as cl
 from rosefly.guidance import laws
-from rosefly.guidance.blas_threads import single_blas_thread
+from rosefly.guidance.numerics.blas_threads import single_blas_thread
 from rosefly.guidance.frame import wrap_angle
+from rosefly.guidance.geometry import Point, Pose
 from rosefly.guidance.plan import Plan
 
 from ..file_schema import FileStruct, number, part, text
@@ -178,7 +179,8 @@ def plan_missions(scenario: Scenario) -> tuple[cl.VehicleMission, ...]:
     spec = scenario.mission
     if not isinstance(spec, ClassificationSpec):
         raise ScenarioError(scenario.source, "classification", "the scenario has no [classification] table")
-    wind = (scenario.wind.east, scenario.wind.north)
+    air = scenario.wind.velocity
+    wind = (air.east, air.north)
     vehicles = scenario.vehicles
     target = cl.Target(spec.target[0], spec.target[1], spec.a, spec.b, spec.heading)
     sensor = cl.Sensor(spec.look_range, spec.footprint_radius, spec.run_in)
@@ -187,10 +189,11 @@ def plan_missions(scenario: Scenario) -> tuple[cl.VehicleMission, ...]:
     try:
         if len(vehicles) == 1:
             v = vehicles[0]
-            return (cl.plan_single_vehicle(v.start, courses[0], v.goal, target, sensor, radii[0], v.speed,
-                                           looks=spec.looks, wind=wind, model=spec.model),)
-        missions, _ = cl.plan_cooperative([v.start for v in vehicles], courses, [v.goal for v in vehicles], target,
-                                          sensor, radii, [v.speed for v in vehicles], wind=wind, model=spec.model)
+            return (cl.plan_single_vehicle(Pose(*v.start, courses[0]), Point(*v.goal), target, sensor, radii[0],
+                                           v.speed, looks=spec.looks, wind=air, model=spec.model),)
+        missions, _ = cl.plan_cooperative([Pose(*v.start, c) for v, c in zip(vehicles, courses)],
+                                          [Point(*v.goal) for v in vehicles], target, sensor, radii,
+                                          [v.speed for v in vehicles], wind=air, model=spec.model)
     except ValueError as exc:
         raise ScenarioError(scenario.source, "classification", f"cannot plan the mission: {exc}") from exc
     return tuple(missions)

@@ -6,7 +6,7 @@ through :func:`plan_scenario`, so that a file is planned the same way whatever f
 
 from __future__ import annotations
 
-from rosefly.guidance.blas_threads import single_blas_thread
+from rosefly.guidance.numerics.blas_threads import single_blas_thread
 
 from ..scenario.model import Scenario
 from .task import VehicleTask

@@ -30,9 +30,9 @@ from typing import Annotated
 
 from rosefly import guidance
 from rosefly.aircraft.envelope import measured_speed_ranges
-from rosefly.guidance.blas_threads import single_blas_thread
-from rosefly.guidance.rendezvous import (OBJECTIVES, RendezvousError, RendezvousPlan, VehicleCurve, common_interval,
-                                        rendezvous)
+from rosefly.guidance.missions.rendezvous import (OBJECTIVES, RendezvousError, RendezvousPlan, VehicleCurve,
+                                                 common_interval, rendezvous)
+from rosefly.guidance.numerics.blas_threads import single_blas_thread
 
 from ..file_schema import FileStruct, number, part, text
 from ..scenario.model import RunOptions, Scenario, ScenarioError, VehicleSpec

@@ -8,7 +8,7 @@ threats (:func:`plan_vehicle`), flown by the law the scenario names, metered by 
 from __future__ import annotations
 
 from rosefly import guidance
-from rosefly.guidance.blas_threads import single_blas_thread
+from rosefly.guidance.numerics.blas_threads import single_blas_thread
 
 from ..scenario.checks import planning_reason, problem_field, vehicle_problem
 from ..scenario.model import Scenario, ScenarioError

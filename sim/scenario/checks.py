@@ -17,7 +17,7 @@ from rosefly import aircraft
 from rosefly import guidance
 from rosefly.aircraft.envelope import measured_problems
 from rosefly.aircraft.geodesy import PLANAR_EXPOSURE_TOLERANCE, planar_extent
-from rosefly.guidance.closed_form_plan import accepts as closed_form_accepts
+from rosefly.guidance.planners.closed_form_plan import accepts as closed_form_accepts
 from rosefly.guidance.laws import FOLLOWER
 from rosefly.guidance.planners import check_options, planner as planner_entry
 
