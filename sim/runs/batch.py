@@ -37,12 +37,11 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import os
-import signal
 import time
 import traceback
-from collections import Counter, deque
+from collections import Counter
 from collections.abc import Sequence
-from concurrent.futures import FIRST_COMPLETED, BrokenExecutor, Executor, Future, wait
+from concurrent.futures import BrokenExecutor, Executor
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TextIO
@@ -51,15 +50,11 @@ from ..logs.summary import SUMMARY_JSON, BatchInfo, RunSummary, ScenarioRecord, 
 from ..logs.summary import write_summary
 from ..scenario import ScenarioError, find_scenarios, load_scenario
 from . import interrupts
-from .executors import default_executor, signal_workers
 from .lock import logs_lock
+from .scheduler import STOP_GRACE, Progress, Tally, Task, Why, run_tasks
 
 __all__ = ["BatchResult", "run_batch", "fly_and_record", "log_stems", "unique_files", "STOP_GRACE",
            "INTERRUPTED", "NOT_STARTED", "WORKER_DIED"]
-
-STOP_GRACE = 30.0
-"""s a batch waits, after SIGINT/SIGTERM, for its running flights to stop before killing their workers
-(a flight stops at its next guidance tick, a few ms; planning and trim are not interrupted)."""
 
 INTERRUPTED = "interrupted"
 """How the ``error`` of a scenario stopped in flight begins (its vehicles' status is ``interrupted``)."""
@@ -68,7 +63,6 @@ NOT_STARTED = "not started"
 WORKER_DIED = "the worker process flying it died"
 """How the ``error`` of a scenario whose worker died when it flew alone begins."""
 
-_POLL = 0.2  # s between looks at the stop flag while flights run
 
 
 @dataclass(frozen=True)
@@ -200,17 +194,6 @@ def fly_and_record(file: str, logs_dir: str, replay: bool = False, pictures: boo
         return _failed(file, scenario_name, exc)
 
 
-def _progress(stream: TextIO | None, done: int, total: int, label: str) -> None:
-    if stream is None:
-        return
-    width = 24
-    filled = width * done // max(total, 1)
-    stream.write(f"\r[{'#' * filled}{'.' * (width - filled)}] {done}/{total} {label[:40]:<40}")
-    if done == total:
-        stream.write("\n")
-    stream.flush()
-
-
 def _same_file(a: str | Path, b: str | Path) -> bool:
     try:
         return os.path.samefile(a, b)
@@ -262,21 +245,6 @@ def _sweep(logs_dir: Path) -> tuple[str, ...]:
     # (they are no output of the user's), the temporary folders that killed runs left
     sweep_stale_temporary()
     return tuple(f"removed {path}, left by a run that was killed" for path in sweep_stale(logs_dir))
-
-
-class _Interrupt:
-    """What the batch knows of the signals it received."""
-
-    def __init__(self) -> None:
-        self.count = 0
-
-    def __call__(self, signum: int) -> None:  # runs in the signal handler: no more than counting
-        self.count += 1
-
-
-def _stop_workers(executor: Executor, hard: bool) -> None:
-    """Tell a pool's workers to stop their flights (:data:`interrupts.STOP_SIGNAL`), or kill them."""
-    signal_workers(executor, signal.SIGKILL if hard else interrupts.STOP_SIGNAL)
 
 
 def run_batch(paths: Sequence[str | Path] = ("scenarios",), *, jobs: int | None = None,
@@ -333,16 +301,7 @@ def run_batch(paths: Sequence[str | Path] = ("scenarios",), *, jobs: int | None 
         swept = _sweep(logs_dir)
         outcomes = _resumable(logs_dir, files, pictures, replay) if resume else {}
         resumed = len(outcomes)
-        signals = _Interrupt()
-        interrupts.clear_stop()
-        try:
-            with interrupts.catch_stop_signals(signals):
-                _fly_all(files, outcomes, executor, jobs, logs_dir, replay, pictures, progress, signals)
-            interrupted = interrupts.stop_signal()
-            if interrupted is not None and progress is not None:
-                progress.write("\n")  # the bar stopped short of its end, which ends its line
-        finally:
-            interrupts.clear_stop()
+        interrupted = _fly_all(files, outcomes, executor, jobs, logs_dir, replay, pictures, progress)
         if interrupted is not None:
             outcomes = {f: _interrupted(outcomes.get(f), f, interrupted) for f in files}
         result = BatchResult(outcomes=tuple(outcomes[f] for f in files), logs_dir=logs_dir,
@@ -364,78 +323,33 @@ def _interrupted(record: ScenarioRecord | None, file: str, signame: str) -> Scen
 
 
 def _fly_all(files: Sequence[str], outcomes: dict[str, ScenarioRecord], executor: Executor | None, jobs: int,
-             logs_dir: Path, replay: bool, pictures: bool, progress: TextIO | None, signals: _Interrupt) -> None:
-    """Fly the ``files`` not in ``outcomes`` into it, until done or stopped (see the module docstring)."""
+             logs_dir: Path, replay: bool, pictures: bool, progress: TextIO | None) -> str | None:
+    """Fly the ``files`` not in ``outcomes`` into it, until done or stopped (see the module docstring);
+    the signal that stopped them, or None."""
     stems = log_stems(files)
-    own = executor is None
-    executor = default_executor(jobs) if own else executor
-    queue = deque(f for f in files if f not in outcomes)
-    suspects: deque[str] = deque()  # were flying when a worker died: flown again, alone
-    pending: dict[Future[ScenarioRecord], tuple[str, bool]] = {}  # future -> (file, flown alone)
-    _progress(progress, len(outcomes), len(files), "")
-    stopping_since: float | None = None
-    try:
-        while True:
-            if interrupts.stop_requested():
-                if stopping_since is None:  # first look after the signal: stop the flights, start nothing
-                    stopping_since = time.monotonic()
-                    if own:  # a caller's pool's workers do not handle the signal: it would kill them
-                        _stop_workers(executor, hard=False)
-                elif signals.count > 1 or time.monotonic() - stopping_since > STOP_GRACE:
-                    if not own:  # calls in a caller's executor cannot be stopped from here: left to it
-                        for future, (file, _) in list(pending.items()):
-                            outcomes[file] = ScenarioRecord(file=file, error=f"{INTERRUPTED}: left running")
-                            del pending[future]
-                        break
-                    _stop_workers(executor, hard=True)
-            elif suspects:
-                if not pending:
-                    file = suspects.popleft()
-                    pending[executor.submit(fly_and_record, file, str(logs_dir), replay, pictures, stems[file])] = \
-                        (file, True)
-            else:
-                while queue and len(pending) < jobs:
-                    file = queue.popleft()
-                    pending[executor.submit(fly_and_record, file, str(logs_dir), replay, pictures, stems[file])] = \
-                        (file, False)
-            if not pending:
-                break
-            done, _ = wait(pending, timeout=_POLL, return_when=FIRST_COMPLETED)
-            broken = False
-            for future in done:
-                file, alone = pending.pop(future)
-                try:
-                    outcomes[file] = future.result()
-                except BrokenExecutor as exc:  # a worker died (a crash in JSBSim, out of memory, kill -9)
-                    if stopping_since is not None:
-                        outcomes[file] = ScenarioRecord(file=file, error=f"{INTERRUPTED}: its worker was stopped")
-                    elif own and not alone:
-                        broken = True
-                        suspects.append(file)
-                        continue
-                    else:
-                        why = "when it flew alone" if own else "(not retried: the executor is the caller's)"
-                        outcomes[file] = ScenarioRecord(file=file, error=f"{WORKER_DIED} {why}: {exc}",
-                                                        traceback="".join(traceback.format_exception(exc)))
-                        broken = own
-                except Exception as exc:  # noqa: BLE001 - e.g. an executor that could not send the call
-                    outcomes[file] = _failed(file, None, exc)
-                _progress(progress, len(outcomes), len(files), Path(file).name)
-            if broken and stopping_since is None:
-                # The pool is broken: every call still in it fails. Those flying become suspects;
-                # the pool is rebuilt for them and the rest of the queue.
-                for future in wait(pending).done:
-                    file, _ = pending.pop(future)
-                    try:
-                        outcomes[file] = future.result()
-                        _progress(progress, len(outcomes), len(files), Path(file).name)
-                    except Exception:  # noqa: BLE001 - it went down with the pool
-                        suspects.append(file)
-                suspects = deque(sorted(suspects, key=files.index))
-                executor.shutdown(wait=True, cancel_futures=True)
-                executor = default_executor(jobs)
-    finally:
-        if own:
-            if pending:  # left by an exception: whatever is still flying does not outlive the batch
-                _stop_workers(executor, hard=True)
-            executor.shutdown(wait=True, cancel_futures=True)
+    tasks = [Task(file, (file, str(logs_dir), replay, pictures, stems[file]), label=Path(file).name)
+             for file in files if file not in outcomes]
+
+    def on_result(task: Task, record: ScenarioRecord) -> Tally:
+        outcomes[task.key] = record
+        return Tally(1, int(not record.ok))
+
+    def on_failure(task: Task, exc: BaseException | None, why: Why) -> Tally:
+        file = task.key
+        if why is Why.ABANDONED:  # still in a caller's executor, which cannot be stopped from here
+            record = ScenarioRecord(file=file, error=f"{INTERRUPTED}: left running")
+        elif why is Why.STOPPED and isinstance(exc, BrokenExecutor):
+            record = ScenarioRecord(file=file, error=f"{INTERRUPTED}: its worker was stopped")
+        elif why in (Why.WORKER_DIED, Why.NOT_OURS):
+            how = "when it flew alone" if why is Why.WORKER_DIED else "(not retried: the executor is the caller's)"
+            record = ScenarioRecord(file=file, error=f"{WORKER_DIED} {how}: {exc}",
+                                    traceback="".join(traceback.format_exception(exc)))
+        else:
+            record = _failed(file, None, exc)
+        outcomes[file] = record
+        return Tally(1, 1)
+
+    failed = sum(not o.ok for o in outcomes.values())
+    return run_tasks(tasks, fly_and_record, on_result=on_result, on_failure=on_failure, jobs=jobs, executor=executor,
+                     progress=Progress(progress, len(files), initial=len(outcomes), failed=failed, unit="scenario"))
+
