@@ -368,7 +368,7 @@ def test_a_task_in_flight_holds_its_work_folder_against_the_temporary_sweep(tmp_
     finally:
         unregister_meter(factory)
     assert len(seen["work"]) == 1 and seen["removed"] == []
-    assert stopped == [] and rows[0]["status"] == "arrived"
+    assert stopped == [] and rows[0].vehicle.status == "arrived"
     assert not seen["work"][0].exists()  # removed by the task itself when it was done
 
 

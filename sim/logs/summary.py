@@ -3,7 +3,8 @@
 A run summary (:class:`RunSummary`) lists every scenario of a batch in file order
 (:class:`ScenarioRecord`): its file, name, log, picture and recording, and either its vehicles
 (a :class:`VehicleRecord` per flown vehicle, the flight's own report) or the error that stopped
-it, with its traceback. The batch writes it (:func:`write_summary`); ``report.md`` and the
+it, with its traceback. A campaign's per-run records (:class:`RunRecord`) hold the same
+:class:`VehicleRecord`, with the run's index, error and dispersion draws. The batch writes it (:func:`write_summary`); ``report.md`` and the
 regression read it back (:func:`read_summary`) into the same types. Apart from the batch's wall
 time, the same batch gives the same ``summary.json`` (flights are deterministic).
 
@@ -33,6 +34,7 @@ import io
 import json
 import math
 import os
+import traceback
 from collections.abc import Mapping
 from dataclasses import dataclass, field, fields
 from pathlib import Path, PurePosixPath
@@ -41,7 +43,7 @@ from typing import Any
 from .files import atomic_output
 
 __all__ = ["SUMMARY_JSON", "SUMMARY_CSV", "REPORT_FIELDS", "SummaryError", "VehicleRecord", "ScenarioRecord",
-           "BatchInfo", "RunSummary", "strict_json", "write_summary", "parse_summary", "read_summary",
+           "BatchInfo", "RunSummary", "RunRecord", "RUN_FIELDS", "RUN_NUMBERS", "DRAW_PREFIX", "strict_json", "write_summary", "parse_summary", "read_summary",
            "scenario_key", "atomic_write_text"]
 
 SUMMARY_JSON = "summary.json"
@@ -157,6 +159,74 @@ REPORT_FIELDS: tuple[str, ...] = tuple(f.name for f in fields(VehicleRecord) if 
 _REPORT_FIELD_SET = frozenset(REPORT_FIELDS)
 _TEXT_FIELDS = frozenset({"name", "aircraft", "status", "method", "guidance_law", "log_path", "plan_message"})
 _FLAG_FIELDS = frozenset({"plan_converged"})
+
+
+RUN_NUMBERS: tuple[str, ...] = ("planned_cost", "planned_length", "realised_planar", "realised_slant",
+                                 "realised_time", "ratio", "flown_length", "flight_time", "miss_distance",
+                                 "max_altitude_error", "max_airspeed_error")
+"""The :class:`VehicleRecord` numbers a campaign keeps for every vehicle and run."""
+RUN_FIELDS: tuple[str, ...] = ("run", "vehicle", "status", "error", "method", "guidance_law") + RUN_NUMBERS
+"""The columns of every campaign record (``campaign.parquet``), in order; the draws follow as ``draw.<quantity>``."""
+DRAW_PREFIX = "draw."
+
+
+@dataclass(frozen=True, kw_only=True)
+class RunRecord:
+    """One vehicle in one run of a campaign: its :class:`VehicleRecord`, the run's error and draws.
+
+    The vehicle holds what a campaign keeps of a flight's report (its name, status, method, law and
+    :data:`RUN_NUMBERS`, a number that is not finite as None); its other fields are None. A row of
+    ``campaign.parquet`` is :meth:`to_row`, read back by :meth:`from_row`.
+
+    Attributes
+    ----------
+    run : int
+        The run's index.
+    vehicle : VehicleRecord
+    error : str or None
+        The traceback of a run that failed (its vehicle's status ``failed: <cause>``).
+    draws : mapping of str to float
+        The run's dispersion draws (:attr:`rosefly.sim.dispersions.Realisation.draws`), in draw order.
+    """
+
+    run: int
+    vehicle: VehicleRecord
+    error: str | None = None
+    draws: Mapping[str, float] = field(default_factory=dict)
+
+    @classmethod
+    def of_flight(cls, run: int, flown: VehicleRecord, draws: Mapping[str, float]) -> RunRecord:
+        """The record of a vehicle of run ``run`` that flew (``flown``: the flight's report)."""
+        numbers = {name: _finite(getattr(flown, name)) for name in RUN_NUMBERS}
+        vehicle = VehicleRecord(name=flown.name, status=flown.status, method=flown.method,
+                                guidance_law=flown.guidance_law, **numbers)
+        return cls(run=run, vehicle=vehicle, draws=dict(draws))
+
+    @classmethod
+    def failed(cls, run: int, name: str, exc: BaseException, draws: Mapping[str, float]) -> RunRecord:
+        """The record of vehicle ``name`` in run ``run`` stopped by ``exc`` (status and traceback kept short)."""
+        status = f"failed: {type(exc).__name__}: {exc}"[:500]
+        return cls(run=run, vehicle=VehicleRecord(name=name, status=status), draws=dict(draws),
+                   error="".join(traceback.format_exception(exc))[-4000:])
+
+    def to_row(self) -> dict[str, Any]:
+        """The Parquet row: :data:`RUN_FIELDS`, then the draws (``draw.<quantity>``)."""
+        v = self.vehicle
+        return {"run": self.run, "vehicle": v.name, "status": v.status, "error": self.error, "method": v.method,
+                "guidance_law": v.guidance_law, **{name: getattr(v, name) for name in RUN_NUMBERS},
+                **{f"{DRAW_PREFIX}{k}": x for k, x in self.draws.items()}}
+
+    @classmethod
+    def from_row(cls, row: Mapping[str, Any]) -> RunRecord:
+        """The record of a Parquet row (:meth:`to_row`; a draw that is null was not drawn)."""
+        vehicle = VehicleRecord(name=row["vehicle"], status=row["status"], method=row["method"],
+                                guidance_law=row["guidance_law"], **{name: row[name] for name in RUN_NUMBERS})
+        draws = {k[len(DRAW_PREFIX):]: x for k, x in row.items() if k.startswith(DRAW_PREFIX) and x is not None}
+        return cls(run=row["run"], vehicle=vehicle, error=row["error"], draws=draws)
+
+
+def _finite(value: float | None) -> float | None:
+    return float(value) if value is not None and math.isfinite(value) else None
 
 
 @dataclass(frozen=True)

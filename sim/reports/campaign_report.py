@@ -1,18 +1,22 @@
-"""A campaign's report: statistics.json, histograms and empirical CDFs (PNG), the best, median and worst
-runs re-flown with full logs, pictures and Rerun recordings, and report.md.
+"""A campaign's report: statistics.json, histograms and empirical CDFs (PNG), links to the best, median and
+worst runs' logs, pictures and Rerun recordings, and report.md.
+
+The report reads records and logs only: the campaign (:mod:`rosefly.sim.runs.campaign`) flies, and flies
+the ranked runs again with their logs (:func:`rosefly.sim.runs.ranked.fly_ranked_runs`) before the
+report is written.
 
 The statistics (:mod:`rosefly.sim.reports.campaign_stats`) are taken over the vehicle records whose
 flight ended (arrived, missed or timed out); failed runs are counted apart. The runs are ranked by
 their largest realised/planned exposure over their vehicles (a run is as good as its worst
 vehicle): *best* is the lowest, *worst* the highest, *median* the lower median of that ranking
-(ties by run index). Re-flying a run from (seed, index) gives its record again, bit for bit.
+(ties by run index).
 """
 
 from __future__ import annotations
 
 import json
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -21,6 +25,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from ..logs.files import atomic_output
+from ..logs.summary import RunRecord
 from .campaign_stats import METRICS, PERCENTILES, MetricStats, metric_stats
 
 __all__ = ["ENDED", "campaign_statistics", "ranked_runs", "write_campaign_report", "STATISTICS_JSON"]
@@ -30,15 +35,16 @@ ENDED = ("arrived", "missed", "timeout")
 STATISTICS_JSON = "statistics.json"
 
 
-def campaign_statistics(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
+def campaign_statistics(records: Sequence[RunRecord]) -> dict[str, Any]:
     """Counts by status and the statistics of each metric over the ended flights' records."""
-    ended = [r for r in rows if r["status"] in ENDED]
+    ended = [r.vehicle for r in records if r.vehicle.status in ENDED]
     statuses: dict[str, int] = {}
-    for r in rows:
-        key = r["status"] if r["status"] in ENDED or r["status"] == "interrupted" else "failed"
+    for r in records:
+        status = r.vehicle.status
+        key = status if status in ENDED or status == "interrupted" else "failed"
         statuses[key] = statuses.get(key, 0) + 1
-    metrics = {name: metric_stats(name, [r[name] for r in ended]) for name in METRICS}
-    return {"records": len(rows), "runs": len({r["run"] for r in rows}), "statuses": statuses,
+    metrics = {name: metric_stats(name, [v.value(name) for v in ended]) for name in METRICS}
+    return {"records": len(records), "runs": len({r.run for r in records}), "statuses": statuses,
             "metrics": {name: _stats_json(m) for name, m in metrics.items()}}
 
 
@@ -49,15 +55,16 @@ def _stats_json(m: MetricStats) -> dict[str, Any]:
             "p95_upper_bound": finite(m.p95_upper_bound), "wilks_rank": m.wilks_rank}
 
 
-def ranked_runs(rows: Sequence[dict[str, Any]]) -> dict[str, int]:
+def ranked_runs(records: Sequence[RunRecord]) -> dict[str, int]:
     """The best, median and worst runs (see the module docstring); empty when no run ended."""
     worst_ratio: dict[int, float] = {}
     complete: dict[int, bool] = {}
-    for r in rows:
-        ok = r["status"] in ENDED and r["ratio"] is not None
-        complete[r["run"]] = complete.get(r["run"], True) and ok
+    for r in records:
+        ratio = r.vehicle.ratio
+        ok = r.vehicle.status in ENDED and ratio is not None
+        complete[r.run] = complete.get(r.run, True) and ok
         if ok:
-            worst_ratio[r["run"]] = max(worst_ratio.get(r["run"], -math.inf), r["ratio"])
+            worst_ratio[r.run] = max(worst_ratio.get(r.run, -math.inf), ratio)
     order = sorted((ratio, run) for run, ratio in worst_ratio.items() if complete[run])
     if not order:
         return {}
@@ -71,19 +78,19 @@ def _png(figure: Figure, path: Path) -> Path:
     return path
 
 
-def _values(rows: Sequence[dict[str, Any]], metric: str) -> np.ndarray:
-    x = [r[metric] for r in rows if r["status"] in ENDED and r[metric] is not None]
+def _values(records: Sequence[RunRecord], metric: str) -> np.ndarray:
+    x = [r.vehicle.value(metric) for r in records if r.vehicle.status in ENDED and r.vehicle.value(metric) is not None]
     return np.asarray([v for v in x if math.isfinite(v)], dtype=float)
 
 
-def _pictures(name: str, rows: Sequence[dict[str, Any]], stats: dict[str, Any], folder: Path) -> list[Path]:
+def _pictures(name: str, records: Sequence[RunRecord], stats: dict[str, Any], folder: Path) -> list[Path]:
     """histograms.png and ecdf.png: one panel per metric, the percentiles and the Wilks bound marked."""
     out = []
     for kind in ("histograms", "ecdf"):
         figure = Figure(figsize=(6.0, 3.0 * len(METRICS)))
         for k, (metric, label) in enumerate(METRICS.items()):
             axes = figure.add_subplot(len(METRICS), 1, k + 1)
-            x = _values(rows, metric)
+            x = _values(records, metric)
             if len(x):
                 if kind == "histograms":
                     axes.hist(x, bins=max(5, min(50, int(math.sqrt(len(x))) * 2)), color="tab:blue", alpha=0.8)
@@ -102,37 +109,9 @@ def _pictures(name: str, rows: Sequence[dict[str, Any]], stats: dict[str, Any], 
                     axes.axvline(m["p95_upper_bound"], color="tab:red", lw=1.0, label="Wilks 95/95 bound on P95")
                     axes.legend(fontsize=7, loc="center right")
             axes.set_xlabel(label)
-        figure.suptitle(f"{name}: {len({r['run'] for r in rows})} runs")
+        figure.suptitle(f"{name}: {len({r.run for r in records})} runs")
         figure.tight_layout()
         out.append(_png(figure, folder / f"{kind}.png"))
-    return out
-
-
-def _refly(scenario: Any, rows: Sequence[dict[str, Any]], ranked: dict[str, int], seed: int, folder: Path,
-           replay: bool) -> dict[str, dict[str, Any]]:
-    """Fly the ranked runs again with their logs kept, draw them and record them for Rerun."""
-    from ..runs.campaign import fly_runs
-    from .pictures import flight_png
-
-    runs_dir = folder / "runs"
-    out: dict[str, dict[str, Any]] = {}
-    for label, index in ranked.items():
-        same_run = next((e for e in out.values() if e["run"] == index), None)
-        if same_run is not None:  # few runs: best, median and worst may be one run, flown once
-            out[label] = same_run
-            continue
-        again, _ = fly_runs(scenario.text, scenario.source, [index], seed, logs_dir=str(runs_dir))
-        log = runs_dir / f"{scenario.name}-run{index:07d}.mcap"
-        recorded = [r for r in rows if r["run"] == index]
-        same = len(again) == len(recorded) and all(a[k] == b.get(k) for a, b in zip(again, recorded) for k in a)
-        entry: dict[str, Any] = {"run": index, "log": str(log), "same_record": same}
-        if log.exists():
-            entry["png"] = str(flight_png(log, log.with_suffix(".png")))
-            if replay:
-                from .replay import replay as replay_log
-
-                entry["rrd"] = str(replay_log(log))
-        out[label] = entry
     return out
 
 
@@ -158,19 +137,32 @@ def _markdown(scenario: Any, stats: dict[str, Any], flown: dict[str, dict[str, A
     return "\n".join(lines) + "\n"
 
 
-def write_campaign_report(scenario: Any, rows: Sequence[dict[str, Any]], folder: Path, *, seed: int,
-                          replay: bool = True) -> Path:
-    """Write statistics.json, histograms.png, ecdf.png, the ranked runs' logs and report.md into ``folder``.
+def write_campaign_report(scenario: Any, records: Sequence[RunRecord], folder: Path, *, seed: int,
+                          ranked: Mapping[str, Mapping[str, Any]] | None = None) -> Path:
+    """Write statistics.json, histograms.png, ecdf.png and report.md into ``folder``.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The campaign's scenario.
+    records : sequence of RunRecord
+        Every record of the campaign.
+    folder : pathlib.Path
+        The campaign's folder.
+    seed : int
+        The master seed.
+    ranked : mapping, optional
+        The ranked runs flown again (:func:`rosefly.sim.runs.ranked.fly_ranked_runs`: by label, the
+        run, its log, picture and recording), listed in statistics.json and linked from report.md.
 
     Returns
     -------
     pathlib.Path
         report.md.
     """
-    stats = campaign_statistics(rows)
-    ranked = ranked_runs(rows)
-    _pictures(scenario.name, rows, stats, folder)
-    flown = _refly(scenario, rows, ranked, seed, folder, replay)
+    stats = campaign_statistics(records)
+    _pictures(scenario.name, records, stats, folder)
+    flown = {label: dict(entry) for label, entry in (ranked or {}).items()}
     stats["ranked_runs"] = flown
     with atomic_output(folder / STATISTICS_JSON) as stream:
         stream.write((json.dumps(stats, indent=2, allow_nan=False) + "\n").encode())

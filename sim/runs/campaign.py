@@ -36,36 +36,31 @@ import json
 import math
 import os
 import shutil
-import signal
 import tempfile
 import time
-import traceback
 from collections.abc import Callable, Sequence
-from concurrent.futures import FIRST_COMPLETED, BrokenExecutor, Executor, Future, wait
+from concurrent.futures import Executor
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, TextIO
 
 from ..logs.files import TEMPORARY_PREFIXES, atomic_output, lock_folder, sweep_stale_temporary
+from ..logs.summary import RUN_FIELDS, RUN_NUMBERS, RunRecord
 from ..scenario import Scenario, ScenarioError, load_scenario, parse_scenario
 from . import interrupts
-from .executors import default_executor, signal_workers
 from .lock import logs_lock
+from .scheduler import Progress, Tally, Task, Why, run_tasks
 
 __all__ = ["CampaignError", "CampaignResult", "RECORD_FIELDS", "CAMPAIGN_PARQUET", "fly_runs", "run_campaign",
-           "read_records", "chunk_size", "campaign_scenario"]
+           "read_records", "read_run_records", "chunk_size", "campaign_scenario"]
 
 CAMPAIGN_PARQUET = "campaign.parquet"
 MANIFEST = "campaign.json"
 PARTS = "parts"
 
-RECORD_FIELDS = ("run", "vehicle", "status", "error", "method", "guidance_law", "planned_cost", "planned_length",
-                 "realised_planar", "realised_slant", "realised_time", "ratio", "flown_length", "flight_time",
-                 "miss_distance", "max_altitude_error", "max_airspeed_error")
+RECORD_FIELDS = RUN_FIELDS
 """The columns every campaign record has, in order; the dispersion draws follow (``draw.<quantity>``)."""
 
-_NUMBERS = RECORD_FIELDS[6:]
-_POLL = 0.2  # s between looks at the stop flag
 MAX_CHUNK = 64
 """Most runs per task: a task of 64 short flights takes 10-20 s, so a killed campaign loses little."""
 
@@ -106,15 +101,12 @@ def _plans_with(text: str, source: str, planners: tuple) -> tuple:
     return tuple(plan_scenario(_parsed(text, source)))
 
 
-def _failed_rows(scenario: Scenario, index: int, exc: BaseException, draws: dict[str, float]) -> list[dict[str, Any]]:
-    cause = f"{type(exc).__name__}: {exc}"
-    return [{"run": index, "vehicle": v.name, "status": f"failed: {cause}"[:500], "error": "".join(
-        traceback.format_exception(exc))[-4000:], **{k: None for k in RECORD_FIELDS[4:]},
-        **{f"draw.{k}": x for k, x in draws.items()}} for v in scenario.vehicles]
+def _failed(scenario: Scenario, index: int, exc: BaseException, draws: dict[str, float]) -> list[RunRecord]:
+    return [RunRecord.failed(index, v.name, exc, draws) for v in scenario.vehicles]
 
 
 def _fly_one(scenario: Scenario, index: int, seed: int, work: Path, logs_dir: Path | None,
-             plans: Callable[[], tuple] | None = None) -> list[dict[str, Any]] | None:
+             plans: Callable[[], tuple] | None = None) -> list[RunRecord] | None:
     """The records of run ``index`` (None when it was interrupted); its log kept in ``logs_dir`` if given."""
     from ..dispersions import realise
     from ..flight import fly
@@ -128,23 +120,14 @@ def _fly_one(scenario: Scenario, index: int, seed: int, work: Path, logs_dir: Pa
                      should_stop=interrupts.stop_requested, realisation=realisation, log=logs_dir is not None,
                      plans=None if plans is None else plans())
     except Exception as exc:  # noqa: BLE001 - any failure is this run's outcome; the campaign goes on
-        return _failed_rows(scenario, index, exc, draws)
+        return _failed(scenario, index, exc, draws)
     if any(v.status == "interrupted" for v in result.vehicles):
         return None
-    rows = []
-    for v in result.vehicles:
-        row: dict[str, Any] = {"run": index, "vehicle": v.name, "status": v.status, "error": None,
-                               "method": v.method, "guidance_law": v.guidance_law}
-        for name in _NUMBERS:
-            value = getattr(v, name)
-            row[name] = float(value) if value is not None and math.isfinite(value) else None
-        row.update({f"draw.{k}": x for k, x in draws.items()})
-        rows.append(row)
-    return rows
+    return [RunRecord.of_flight(index, v, draws) for v in result.vehicles]
 
 
 def fly_runs(text: str, source: str, indices: Sequence[int], seed: int,
-             logs_dir: str | None = None) -> tuple[list[dict[str, Any]], list[int]]:
+             logs_dir: str | None = None) -> tuple[list[RunRecord], list[int]]:
     """Fly runs ``indices`` of the campaign whose scenario file reads ``text`` (a task of a campaign).
 
     Parameters
@@ -162,12 +145,12 @@ def fly_runs(text: str, source: str, indices: Sequence[int], seed: int,
 
     Returns
     -------
-    (rows, interrupted)
-        The records of the runs flown, and the runs not flown or stopped by a stop request
+    (records, interrupted)
+        The records (:class:`~rosefly.sim.logs.summary.RunRecord`) of the runs flown, and the runs not flown or stopped by a stop request
         (:mod:`rosefly.sim.runs.interrupts`).
     """
     scenario = _parsed(text, source)
-    rows: list[dict[str, Any]] = []
+    records: list[RunRecord] = []
     stopped: list[int] = []
     work = Path(tempfile.mkdtemp(prefix=TEMPORARY_PREFIXES[1]))
     work_lock = lock_folder(work)  # held while the task flies: sweep_stale_temporary leaves it alone
@@ -182,11 +165,11 @@ def fly_runs(text: str, source: str, indices: Sequence[int], seed: int,
                 if got is None:
                     stopped.append(index)
                 else:
-                    rows.extend(got)
+                    records.extend(got)
     finally:
         shutil.rmtree(work, ignore_errors=True)
         work_lock.close()
-    return rows, stopped
+    return records, stopped
 
 
 def chunk_size(runs: int, workers: int) -> int:
@@ -200,14 +183,15 @@ def _chunks(indices: Sequence[int], size: int) -> list[list[int]]:
 
 # --- the records on disk ---------------------------------------------------------------------------
 
-def _table(rows: Sequence[dict[str, Any]], draw_columns: Sequence[str]) -> Any:
-    """A pyarrow table of ``rows``: the record fields, then the draw columns (float64, null where not drawn)."""
+def _table(records: Sequence[RunRecord], draw_columns: Sequence[str]) -> Any:
+    """A pyarrow table of ``records``: the record fields, then the draw columns (float64, null where not drawn)."""
     import pyarrow as pa
 
+    rows = [r.to_row() for r in records]
     columns: dict[str, Any] = {"run": pa.array([r["run"] for r in rows], pa.int64())}
     for name in ("vehicle", "status", "error", "method", "guidance_law"):
         columns[name] = pa.array([r[name] for r in rows], pa.string())
-    for name in (*_NUMBERS, *draw_columns):
+    for name in (*RUN_NUMBERS, *draw_columns):
         columns[name] = pa.array([r.get(name) for r in rows], pa.float64())
     return pa.table(columns)
 
@@ -223,7 +207,7 @@ def _write_parquet(table: Any, path: Path) -> Path:
 
 
 def read_records(path: str | Path) -> list[dict[str, Any]]:
-    """The rows of a campaign's Parquet file (or a folder of parts), as dicts."""
+    """The rows of a campaign's Parquet file (or a folder of parts), as dicts (see :func:`read_run_records`)."""
     import pyarrow.parquet as pq
 
     path = Path(path)
@@ -232,6 +216,11 @@ def read_records(path: str | Path) -> list[dict[str, Any]]:
     for f in files:
         rows.extend(pq.read_table(f).to_pylist())
     return rows
+
+
+def read_run_records(path: str | Path) -> list[RunRecord]:
+    """The records of a campaign's Parquet file (or a folder of parts)."""
+    return [RunRecord.from_row(row) for row in read_records(path)]
 
 
 def _draw_columns(scenario: Scenario) -> list[str]:
@@ -305,22 +294,6 @@ def _check_manifest(folder: Path, wanted: dict[str, Any]) -> None:
                                 "or another --logs folder")
 
 
-def _progress(stream: TextIO | None, done: int, total: int, failed: int, started: float, flown: int) -> None:
-    if stream is None:
-        return
-    width = 24
-    filled = width * done // max(total, 1)
-    elapsed = time.monotonic() - started
-    rate = flown / elapsed if elapsed > 0 and flown else 0.0
-    eta = (total - done) / rate if rate > 0 else math.nan
-    eta_text = "--:--" if not math.isfinite(eta) else time.strftime("%H:%M:%S", time.gmtime(eta))
-    stream.write(f"\r[{'#' * filled}{'.' * (width - filled)}] {done}/{total} runs, {failed} failed, "
-                 f"{rate:.1f} runs/s, ETA {eta_text}  ")
-    if done == total:
-        stream.write("\n")
-    stream.flush()
-
-
 def run_campaign(path: str | Path, *, runs: int | None = None, seed: int | None = None, jobs: int | None = None,
                  executor: Executor | None = None, logs_dir: str | Path | None = None, resume: bool = False,
                  progress: TextIO | None = None, chunk: int | None = None, report: bool = True,
@@ -390,31 +363,30 @@ def run_campaign(path: str | Path, *, runs: int | None = None, seed: int | None 
             (folder / CAMPAIGN_PARQUET).unlink(missing_ok=True)
         with atomic_output(folder / MANIFEST) as stream:
             stream.write((json.dumps(manifest, indent=2) + "\n").encode())
-        done_rows = read_records(parts) if resume and parts.is_dir() else []
-        done = {r["run"] for r in done_rows if r["run"] < runs}
+        done_records = read_run_records(parts) if resume and parts.is_dir() else []
+        done = {r.run for r in done_records if r.run < runs}
         todo = [i for i in range(runs) if i not in done]
         size = chunk or chunk_size(len(todo), jobs)
         draw_columns = _draw_columns(scenario)
-        failed = len({r["run"] for r in done_rows if r["run"] in done and str(r["status"]).startswith("failed")})
-        interrupts.clear_stop()
-        try:
-            with interrupts.catch_stop_signals():
-                flown, failed_now = _fly_all(scenario, source, todo, seed, size, jobs, executor, parts,
-                                             draw_columns, progress, runs, len(done), failed)
-            interrupted = interrupts.stop_signal()
-        finally:
-            interrupts.clear_stop()
-        failed += failed_now
+        failed = len({r.run for r in done_records if r.run in done and _is_failure(r)})
+        flight = _Flight(scenario, source, seed, parts, draw_columns)
+        interrupted = run_tasks(flight.tasks(todo, size), fly_runs, on_result=flight.on_result,
+                                on_failure=flight.on_failure, jobs=jobs, executor=executor, per_worker=2,
+                                split=flight.split, foreign_grace=0.0,
+                                progress=Progress(progress, runs, initial=len(done), failed=failed, unit="run"))
+        flown, failed = flight.flown, failed + flight.failed
         table = report_path = None
         if interrupted is None:
-            rows = [r for r in read_records(parts) if r["run"] < runs] if parts.is_dir() else []
+            records = [r for r in read_run_records(parts) if r.run < runs] if parts.is_dir() else []
             order = {v.name: k for k, v in enumerate(scenario.vehicles)}
-            rows.sort(key=lambda r: (r["run"], order.get(r["vehicle"], len(order))))
-            table = _write_parquet(_table(rows, draw_columns), folder / CAMPAIGN_PARQUET)
+            records.sort(key=lambda r: (r.run, order.get(r.vehicle.name, len(order))))
+            table = _write_parquet(_table(records, draw_columns), folder / CAMPAIGN_PARQUET)
             if report:
-                from ..reports.campaign_report import write_campaign_report
+                from ..reports.campaign_report import ranked_runs, write_campaign_report
+                from .ranked import fly_ranked_runs
 
-                report_path = write_campaign_report(scenario, rows, folder, seed=seed, replay=replay)
+                flown_again = fly_ranked_runs(scenario, records, ranked_runs(records), seed, folder, replay)
+                report_path = write_campaign_report(scenario, records, folder, seed=seed, ranked=flown_again)
     return CampaignResult(scenario=scenario.name, folder=folder, table=table, runs=runs, seed=seed, flown=flown,
                           resumed=len(done), failed=failed, wall_time=time.monotonic() - started, jobs=jobs,
                           chunk=size, interrupted=interrupted, report=report_path)
@@ -428,113 +400,47 @@ def _dask_workers(executor: Executor | None) -> int | None:
     return sum(client.nthreads().values()) or None
 
 
-def _fly_all(scenario: Scenario, source: str, todo: Sequence[int], seed: int, size: int, jobs: int,
-             executor: Executor | None, parts: Path, draw_columns: Sequence[str], progress: TextIO | None,
-             total: int, done: int, failed: int) -> tuple[int, int]:
-    """Submit the chunks of ``todo``, write each chunk's records as it returns; (runs flown, runs failed)."""
-    flight = _Flight(scenario, source, seed, jobs, executor, parts, draw_columns, progress, total, done, failed)
-    if flight.own:
-        flight.executor = default_executor(min(jobs, max(1, math.ceil(len(todo) / size))))
-    flight.queue = _chunks(todo, size)[::-1]
-    try:
-        flight.run()
-    finally:
-        flight.close()
-    return flight.flown, flight.failed_now
+def _is_failure(record: RunRecord) -> bool:
+    return str(record.vehicle.status).startswith("failed")
 
 
 class _Flight:
-    """The tasks of one campaign in flight: what is queued, what is pending on which executor, the counts.
+    """The tasks of one campaign (chunks of runs, :func:`fly_runs` calls) and what came back of them.
 
-    A pool of this module's own (``own``) is stopped and replaced here; a caller's executor (a Dask
-    cluster) is left to its caller: on a stop request its tasks are abandoned (``--resume`` flies
-    their runs again).
+    Each chunk's records are written to ``parts/`` as soon as it returns; a chunk that did not come
+    back is failed (its worker died flying it alone, or the executor could not run it), unless the
+    campaign was stopped: then its runs are not recorded and ``--resume`` flies them again.
     """
 
-    def __init__(self, scenario: Scenario, source: str, seed: int, jobs: int, executor: Executor | None,
-                 parts: Path, draw_columns: Sequence[str], progress: TextIO | None, total: int, done: int,
-                 failed: int) -> None:
-        self.scenario, self.source, self.seed, self.jobs = scenario, source, seed, jobs
-        self.own = executor is None
-        self.executor: Executor | None = executor
-        self.parts, self.draw_columns, self.progress = parts, draw_columns, progress
-        self.total, self.done, self.failed = total, done, failed
-        self.queue: list[list[int]] = []  # chunks still to submit, the next one last
-        self.pending: dict[Future[tuple[list[dict[str, Any]], list[int]]], list[int]] = {}
-        self.flown = self.failed_now = 0
-        self.started = time.monotonic()
-        self.stopping = False
+    def __init__(self, scenario: Scenario, source: str, seed: int, parts: Path, draw_columns: Sequence[str]) -> None:
+        self.scenario, self.source, self.seed, self.parts, self.draw_columns = scenario, source, seed, parts, draw_columns
+        self.flown = self.failed = 0
 
-    def run(self) -> None:
-        """Until every chunk is written, or a stop request has ended the flight."""
-        _progress(self.progress, self.done, self.total, self.failed, self.started, 0)
-        while True:
-            if interrupts.stop_requested() and not self.stopping:
-                self._stop()
-            if self.stopping and not self.own:
-                break
-            while not self.stopping and self.queue and len(self.pending) < 2 * self.jobs:  # two per worker
-                indices = self.queue.pop()
-                self.pending[self.executor.submit(fly_runs, self.scenario.text, self.source, indices,
-                                                  self.seed)] = indices
-            if not self.pending:
-                break
-            finished, _ = wait(self.pending, timeout=_POLL, return_when=FIRST_COMPLETED)
-            broken = False
-            for future in finished:
-                broken |= self._collect(future)
-            if broken and not self.stopping:
-                self._replace_pool()
-        if self.stopping and self.progress is not None:
-            self.progress.write("\n")
+    def _task(self, indices: Sequence[int]) -> Task:
+        return Task(indices[0], (self.scenario.text, self.source, list(indices), self.seed), units=len(indices))
 
-    def _stop(self) -> None:
-        """Cancel what has not started; ask our own workers to stop flying (they return what they flew)."""
-        self.stopping = True
-        for future in [f for f in self.pending if f.cancel()]:
-            del self.pending[future]
-        if self.own:
-            signal_workers(self.executor, interrupts.STOP_SIGNAL)
+    def tasks(self, todo: Sequence[int], size: int) -> list[Task]:
+        """The chunks of ``todo``, ``size`` runs each."""
+        return [self._task(chunk) for chunk in _chunks(todo, size)]
 
-    def _collect(self, future: Future[tuple[list[dict[str, Any]], list[int]]]) -> bool:
-        """Write a finished task's records; whether it found our own pool broken."""
-        indices = self.pending.pop(future)
-        broken = False
-        try:
-            rows, _ = future.result()
-        except BrokenExecutor as exc:  # a worker died (a crash in JSBSim, out of memory, kill -9)
-            if self.stopping:
-                return False
-            if self.own and len(indices) > 1:  # which run killed it is not known: each flown again alone
-                self.queue.extend([i] for i in reversed(indices))
-                return True
-            rows = [row for index in indices for row in _failed_rows(self.scenario, index, exc, {})]
-            broken = self.own
-        except Exception as exc:  # noqa: BLE001 - e.g. an executor that could not send the task
-            if self.stopping:
-                return False
-            rows = [row for index in indices for row in _failed_rows(self.scenario, index, exc, {})]
-        if rows:
-            first, last = rows[0]["run"], rows[-1]["run"]
-            _write_parquet(_table(rows, self.draw_columns), self.parts / f"runs-{first:07d}-{last:07d}.parquet")
-        ran = {r["run"] for r in rows}
+    def split(self, task: Task) -> list[Task]:
+        """A chunk that was in a broken pool, in its runs (which run killed the worker is not known)."""
+        return [self._task([index]) for index in task.args[2]]
+
+    def on_result(self, task: Task, result: tuple[list[RunRecord], list[int]]) -> Tally:
+        return self._write(result[0])
+
+    def on_failure(self, task: Task, exc: BaseException | None, why: Why) -> Tally | None:
+        if why in (Why.STOPPED, Why.ABANDONED):
+            return None
+        return self._write([r for index in task.args[2] for r in _failed(self.scenario, index, exc, {})])
+
+    def _write(self, records: Sequence[RunRecord]) -> Tally:
+        if records:
+            first, last = records[0].run, records[-1].run
+            _write_parquet(_table(records, self.draw_columns), self.parts / f"runs-{first:07d}-{last:07d}.parquet")
+        ran = {r.run for r in records}
+        failed = len({r.run for r in records if _is_failure(r)})
         self.flown += len(ran)
-        self.failed_now += len({r["run"] for r in rows if str(r["status"]).startswith("failed")})
-        self.done += len(ran)
-        _progress(self.progress, self.done, self.total, self.failed + self.failed_now, self.started, self.flown)
-        return broken
-
-    def _replace_pool(self) -> None:
-        """Every task still in the broken pool fails: all its runs queued again, alone, on a new pool."""
-        for future in wait(self.pending).done:
-            self.queue.extend([i] for i in reversed(self.pending.pop(future)))
-        self.executor.shutdown(wait=True, cancel_futures=True)
-        self.executor = default_executor(self.jobs)
-
-    def close(self) -> None:
-        """Our own pool shut down (its workers killed if tasks are still pending: a stop that failed)."""
-        if self.own and self.executor is not None:
-            if self.pending:
-                signal_workers(self.executor, signal.SIGKILL)
-            self.executor.shutdown(wait=True, cancel_futures=True)
-
+        self.failed += failed
+        return Tally(len(ran), failed)
