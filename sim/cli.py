@@ -229,8 +229,8 @@ def _cmd_figures(args: argparse.Namespace) -> int:
 def _cmd_regress(args: argparse.Namespace) -> int:
     """0 when the run matches the baseline within tolerance (or the baseline was written); 1 on a
     regression, or with ``--update`` when a scenario could not be flown and nothing was written."""
-    from .reports.regress import collect_records, compare, format_comparison, format_update, load_baseline
-    from .reports.regress import update_baseline
+    from .reports.regress import compare, format_comparison, format_update, load_baseline, update_baseline
+    from .runs.collect import collect_records
 
     baseline = Path(args.baseline)
     # Read the baseline before flying: a malformed one stops the run and is never overwritten.

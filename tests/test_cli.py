@@ -818,7 +818,8 @@ def test_batch_report_shows_the_flights(batch):
     """The default report.md: a table row per vehicle with the logged ratio, and links that resolve."""
     report = batch["logs"] / "report.md"
     text = report.read_text()
-    assert batch["run"].err.count("\n") >= 1 and "2/2" in batch["run"].err  # the progress bar, on stderr
+    # stderr is not a terminal here: no progress display (tests/test_scheduler.py shows it on a terminal)
+    assert "2/2" not in batch["run"].err and "\r" not in batch["run"].err
     lines = text.splitlines()
     header = next(line for line in lines if line.startswith("| scenario"))
     columns = [c.strip() for c in header.strip("|").split("|")]

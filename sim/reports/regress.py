@@ -2,7 +2,7 @@
 
 For every vehicle of every scenario the baseline records its status and four realised
 quantities: planar and slant exposure, miss distance and flight time. A run (scenario files
-flown by :func:`rosefly.sim.runs.batch.run_batch`, or a batch's ``summary.json``, read as the
+flown by :func:`rosefly.sim.runs.collect.collect_records`, or a batch's ``summary.json``, read as the
 :class:`rosefly.sim.logs.summary.ScenarioRecord` of each scenario) is compared with it: a
 quantity that moved by more than its tolerance, a changed status, a scenario that could not be
 flown, or a scenario or vehicle present on one side only is a regression.
@@ -13,20 +13,18 @@ The baseline file (its format, tolerances and scenario keys) is :mod:`rosefly.si
 from __future__ import annotations
 
 import math
-import sys
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
-from ..logs.summary import SUMMARY_JSON, RunSummary, ScenarioRecord, VehicleRecord, read_summary, scenario_key
+from ..logs.summary import RunSummary, ScenarioRecord, VehicleRecord, read_summary, scenario_key
 from .baseline import (BASELINE_VERSION, DEFAULT_TOLERANCES, QUANTITIES, Baseline, BaselineEntry, RegressError,
                        Tolerance, baseline_from_records, load_baseline, parse_baseline, write_baseline)
 from .tables import Column, format_table
 
 __all__ = ["QUANTITIES", "DEFAULT_TOLERANCES", "BASELINE_VERSION", "RegressError", "Tolerance",
            "BaselineEntry", "Baseline", "Change", "Comparison", "scenario_key",
-           "records_from_summary", "read_records", "collect_records", "load_baseline", "parse_baseline",
+           "records_from_summary", "read_records", "load_baseline", "parse_baseline",
            "baseline_from_records", "write_baseline", "compare", "format_comparison", "BaselineUpdate",
            "update_baseline", "format_update"]
 
@@ -149,62 +147,6 @@ def read_records(path: str | Path, root: str | Path | None = None) -> dict[str, 
         A scenario listed twice.
     """
     return records_from_summary(read_summary(path), str(path), root)
-
-
-def collect_records(paths: Sequence[str | Path], *, jobs: int | None = None, logs_dir: str | Path = "logs/regress",
-                    progress: Any = "stderr") -> dict[str, ScenarioRecord]:
-    """Results of the scenario files and folders in ``paths`` (flown) and of the ``.json`` summaries (read).
-
-    Parameters
-    ----------
-    paths : sequence of path
-        Scenario files or folders, and batch ``summary.json`` files; empty means ``scenarios/``.
-    jobs : int, optional
-        Flights at once in the batch (default one per core).
-    logs_dir : path
-        Folder of the flights' logs and the batch's summaries.
-    progress : text stream or None
-        Where the batch's progress bar goes; ``"stderr"`` (the default) is ``sys.stderr`` as it is
-        when the function is called (not when the module was imported: a test runner swaps it).
-
-    Returns
-    -------
-    dict of str to ScenarioRecord
-        By scenario key: the summaries' scenarios in the order given, then the flown ones.
-
-    Raises
-    ------
-    SummaryError
-        A bad summary.
-    RegressError
-        A scenario present in two summaries (or in a summary and flown).
-    sim.scenario.ScenarioError
-        A scenario path that does not exist, or no scenario files found.
-    """
-    paths = [Path(p) for p in (paths or ["scenarios"])]
-    summaries = [p for p in paths if p.suffix.lower() == ".json"]
-    scenario_paths = [p for p in paths if p.suffix.lower() != ".json"]
-    records: dict[str, ScenarioRecord] = {}
-    origin: dict[str, str] = {}
-
-    def add(found: Mapping[str, ScenarioRecord], label: str) -> None:
-        for key, rec in found.items():
-            if key in records:
-                raise _fail(label, None, f"scenario {key} is also in {origin[key]}; give each scenario once")
-            records[key], origin[key] = rec, label
-
-    for p in summaries:
-        add(read_records(p), str(p))
-    if scenario_paths:
-        from ..runs.batch import run_batch  # flies JSBSim; a comparison of summaries never needs it
-
-        stream = sys.stderr if progress == "stderr" else progress
-        result = run_batch(scenario_paths, jobs=jobs, logs_dir=logs_dir, pictures=False, progress=stream)
-        if result.interrupted:  # its summary is written; a part of the run is no comparison (exit status 130)
-            raise KeyboardInterrupt(result.interrupted)
-        add(records_from_summary(result.summary(), str(result.logs_dir / SUMMARY_JSON)),
-            "the flown scenarios " + ", ".join(map(str, scenario_paths)))
-    return records
 
 
 def _direction(quantity: str, old: float | None, new: float | None) -> str:

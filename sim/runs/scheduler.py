@@ -31,6 +31,7 @@ stream that is a terminal only (nothing at all is written to a pipe, a file or a
 from __future__ import annotations
 
 import enum
+import os
 import signal
 import time
 from collections import deque
@@ -127,6 +128,13 @@ class Progress:
         Failures among those.
     unit : str
         What is counted (``"scenario"``, ``"run"``).
+
+    Attributes
+    ----------
+    done, failed : int
+        Units done so far (resumed ones included), and failures among them.
+    shown : bool
+        Whether anything is written (the stream is a terminal).
     """
 
     def __init__(self, stream: TextIO | None, total: int, *, initial: int = 0, failed: int = 0,
@@ -134,8 +142,10 @@ class Progress:
         self.done, self.failed = initial, failed
         isatty = getattr(stream, "isatty", None)
         self.shown = stream is not None and callable(isatty) and bool(isatty())
+        sized = self.shown and _columns(stream) > 0  # a terminal of no size (a bare pty): 80 by 24
         self._bar = _Bar(total=total, initial=initial, unit=unit, file=stream, disable=not self.shown,
-                         dynamic_ncols=True, leave=True, smoothing=0.1, mininterval=0.2)
+                         dynamic_ncols=sized, ncols=None if sized else 80, nrows=None if sized else 24,
+                         leave=True, smoothing=0.1, mininterval=0.2)
         self._show()
 
     def advance(self, tally: Tally, label: str = "") -> None:
@@ -158,6 +168,13 @@ class Progress:
     def close(self) -> None:
         """End the display's line (short of its total when interrupted)."""
         self._bar.close()
+
+
+def _columns(stream: TextIO) -> int:
+    try:
+        return os.get_terminal_size(stream.fileno()).columns
+    except (AttributeError, OSError, ValueError):
+        return 0
 
 
 class _Signals:
