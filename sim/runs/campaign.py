@@ -21,6 +21,12 @@ The campaign's folder holds
   (readable by pyarrow, pandas, polars and DuckDB);
 * the report (:mod:`rosefly.sim.reports.campaign_report`).
 
+The chunks are scheduled as a batch's scenarios are (:mod:`rosefly.sim.runs.scheduler`): when a worker of
+the campaign's own pool dies, every chunk in the broken pool is flown again run by run, and a run whose
+worker dies when it flies alone is failed. A record is a :class:`rosefly.sim.logs.summary.RunRecord` (the
+summary's :class:`~rosefly.sim.logs.summary.VehicleRecord` with the run's index, error and draws), a row
+of the Parquet files its :meth:`~rosefly.sim.logs.summary.RunRecord.to_row`.
+
 A run that raises (a trim failure, a wind the aircraft cannot fly) is recorded with status
 ``failed: <cause>`` and the exception in ``error``; a run stopped by SIGINT/SIGTERM is not recorded,
 so ``--resume`` flies it again. Records hold no timing: the same (scenario, seed, run) gives the same
