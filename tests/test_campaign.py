@@ -606,21 +606,22 @@ def test_a_campaign_runs_on_a_scheduler_and_worker_started_with_the_dask_command
 
 
 def test_a_run_flown_with_tasks_made_earlier_has_its_missions_meter_and_law(tmp_path):
-    """A campaign plans its scenario once per process and flies every run with those tasks: a
-    classification mission's look meter and law travel in its tasks, not in a process-wide registry,
-    so a second run flies the same records and flying registers nothing."""
+    """A campaign plans its scenario once and sends every chunk of runs those tasks: a classification
+    mission's look meter and law travel in its tasks, not in a process-wide registry, so a run flown
+    with the tasks given flies the same records as one that plans, and flying registers nothing."""
     from rosefly.guidance import laws
     from rosefly.sim import meters
-    from rosefly.sim.runs.campaign import _plans
+    from rosefly.sim.runs.campaign_runs import nominal_tasks
 
     text = (REPO / "scenarios" / "classify_two_looks.toml").read_text(encoding="utf-8") + (
         "\n[dispersions]\nruns = 2\nseed = 3\n[[dispersions.vary]]\nquantity = \"wind.speed\"\n"
         "distribution = \"uniform\"\nlow = 0.0\nhigh = 2.0\n")
     source = str(tmp_path / "classify.toml")
     registered = (list(meters.meter_factories()), list(laws._registered))
-    first, _ = fly_runs(text, source, [0], 3)
-    assert _plans(text, source) is _plans(text, source)  # planned once
-    again, _ = fly_runs(text, source, [0], 3)
+    first, _ = fly_runs(text, source, [0], 3)  # planned in the call
+    tasks = nominal_tasks(parse_scenario(text, source))
+    assert tasks[0].meters and "feedback" in tasks[0].laws  # the look meter and the mission's law
+    again, _ = fly_runs(text, source, [0], 3, tasks=tasks)  # as a campaign's worker flies: the tasks given
     assert (list(meters.meter_factories()), list(laws._registered)) == registered
     assert again == first
-    assert [row["guidance_law"] for row in first] == ["path-follower"]  # the mission's follower (its own name)
+    assert [r.vehicle.guidance_law for r in first] == ["path-follower"]  # the mission's follower (its own name)

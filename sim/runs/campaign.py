@@ -35,26 +35,24 @@ row whatever the executor, the number of workers or the chunking (``tests/test_c
 
 from __future__ import annotations
 
-import functools
 import hashlib
 import io
 import json
 import math
 import os
 import shutil
-import tempfile
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from concurrent.futures import Executor
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, TextIO
 
-from ..logs.files import TEMPORARY_PREFIXES, atomic_output, lock_folder, sweep_stale_temporary
+from ..logs.files import atomic_output, sweep_stale_temporary
 from ..logs.summary import RUN_FIELDS, RUN_NUMBERS, RunRecord
-from ..scenario import Scenario, ScenarioError, load_scenario, parse_scenario
-from . import interrupts
+from ..scenario import Scenario, ScenarioError, load_scenario
 from .lock import logs_lock
+from .campaign_runs import failed_records, fly_runs, nominal_tasks
 from .scheduler import Progress, Tally, Task, Why, run_tasks
 
 __all__ = ["CampaignError", "CampaignResult", "RECORD_FIELDS", "CAMPAIGN_PARQUET", "fly_runs", "run_campaign",
@@ -82,100 +80,6 @@ def campaign_scenario(path: str | Path) -> Scenario:
         raise ScenarioError(str(path), "dispersions", "a campaign needs a [dispersions] table (runs, seed and what "
                             "is dispersed; scenarios/FORMAT.md); allowed: a scenario file with [dispersions]")
     return scenario
-
-
-@functools.lru_cache(maxsize=4)
-def _parsed(text: str, source: str) -> Scenario:
-    """The scenario of ``text``, parsed once per worker process (its checks plan the closed forms)."""
-    return parse_scenario(text, source=source)
-
-
-def _plans(text: str, source: str) -> tuple:
-    """The plans of the campaign's nominal scenario, made once per worker process (every run flies
-    them: the dispersions move the world, not the plan). A planning failure is every run's outcome."""
-    from rosefly.guidance.planners import AUTO, planner, planner_names
-
-    return _plans_with(text, source, tuple(planner(name) for name in planner_names() if name != AUTO))
-
-
-@functools.lru_cache(maxsize=4)
-def _plans_with(text: str, source: str, planners: tuple) -> tuple:
-    """:func:`_plans` for the planners registered now (``planners``: their entries, part of the cache's key,
-    so that a planner registered again under a name plans again)."""
-    from ..missions.plan import plan_scenario
-
-    return plan_scenario(_parsed(text, source))
-
-
-def _failed(scenario: Scenario, index: int, exc: BaseException, draws: dict[str, float]) -> list[RunRecord]:
-    return [RunRecord.failed(index, v.name, exc, draws) for v in scenario.vehicles]
-
-
-def _fly_one(scenario: Scenario, index: int, seed: int, work: Path, logs_dir: Path | None,
-             plans: Callable[[], tuple] | None = None) -> list[RunRecord] | None:
-    """The records of run ``index`` (None when it was interrupted); its log kept in ``logs_dir`` if given."""
-    from ..dispersions import realise
-    from ..flight import fly
-
-    draws: dict[str, float] = {}
-    try:
-        realisation = realise(scenario, scenario.dispersions, index, seed)
-        draws = realisation.draws
-        out = logs_dir if logs_dir is not None else work  # JSBSim's files; the log only when kept
-        result = fly(scenario, logs_dir=out, log_name=f"{scenario.name}-run{index:07d}.mcap",
-                     should_stop=interrupts.stop_requested, realisation=realisation, log=logs_dir is not None,
-                     tasks=None if plans is None else plans())
-    except Exception as exc:  # noqa: BLE001 - any failure is this run's outcome; the campaign goes on
-        return _failed(scenario, index, exc, draws)
-    if any(v.status == "interrupted" for v in result.vehicles):
-        return None
-    return [RunRecord.of_flight(index, v, draws) for v in result.vehicles]
-
-
-def fly_runs(text: str, source: str, indices: Sequence[int], seed: int,
-             logs_dir: str | None = None) -> tuple[list[RunRecord], list[int]]:
-    """Fly runs ``indices`` of the campaign whose scenario file reads ``text`` (a task of a campaign).
-
-    Parameters
-    ----------
-    text : str
-        The scenario file's text (with ``[dispersions]``).
-    source : str
-        Its name, for error messages.
-    indices : sequence of int
-        The runs.
-    seed : int
-        The master seed.
-    logs_dir : str, optional
-        Write the runs' logs there (default: none is written; the records come from the flights' reports).
-
-    Returns
-    -------
-    (records, interrupted)
-        The records (:class:`~rosefly.sim.logs.summary.RunRecord`) of the runs flown, and the runs not flown or stopped by a stop request
-        (:mod:`rosefly.sim.runs.interrupts`).
-    """
-    scenario = _parsed(text, source)
-    records: list[RunRecord] = []
-    stopped: list[int] = []
-    work = Path(tempfile.mkdtemp(prefix=TEMPORARY_PREFIXES[1]))
-    work_lock = lock_folder(work)  # held while the task flies: sweep_stale_temporary leaves it alone
-    try:
-        with interrupts.flying():
-            for index in indices:
-                if interrupts.stop_requested():
-                    stopped.append(index)
-                    continue
-                got = _fly_one(scenario, index, seed, work, Path(logs_dir) if logs_dir else None,
-                               plans=lambda: _plans(text, source))
-                if got is None:
-                    stopped.append(index)
-                else:
-                    records.extend(got)
-    finally:
-        shutil.rmtree(work, ignore_errors=True)
-        work_lock.close()
-    return records, stopped
 
 
 def chunk_size(runs: int, workers: int) -> int:
@@ -421,9 +325,11 @@ class _Flight:
     def __init__(self, scenario: Scenario, source: str, seed: int, parts: Path, draw_columns: Sequence[str]) -> None:
         self.scenario, self.source, self.seed, self.parts, self.draw_columns = scenario, source, seed, parts, draw_columns
         self.flown = self.failed = 0
+        self.tasks_flown = nominal_tasks(scenario)
 
     def _task(self, indices: Sequence[int]) -> Task:
-        return Task(indices[0], (self.scenario.text, self.source, list(indices), self.seed), units=len(indices))
+        return Task(indices[0], (self.scenario.text, self.source, list(indices), self.seed, None, self.tasks_flown),
+                    units=len(indices))
 
     def tasks(self, todo: Sequence[int], size: int) -> list[Task]:
         """The chunks of ``todo``, ``size`` runs each."""
@@ -439,7 +345,7 @@ class _Flight:
     def on_failure(self, task: Task, exc: BaseException | None, why: Why) -> Tally | None:
         if why in (Why.STOPPED, Why.ABANDONED):
             return None
-        return self._write([r for index in task.args[2] for r in _failed(self.scenario, index, exc, {})])
+        return self._write([r for index in task.args[2] for r in failed_records(self.scenario, index, exc, {})])
 
     def _write(self, records: Sequence[RunRecord]) -> Tally:
         if records:

@@ -15,6 +15,7 @@ from typing import Any
 
 from ..logs.summary import RunRecord
 from ..scenario import Scenario
+from .campaign_runs import fly_runs
 
 __all__ = ["fly_ranked_runs", "RUNS_FOLDER"]
 
@@ -47,7 +48,6 @@ def fly_ranked_runs(scenario: Scenario, records: Sequence[RunRecord], ranked: Ma
         By label: ``run``, ``log``, ``same_record`` and, when the log was written, ``png`` (and ``rrd``).
     """
     from ..reports.pictures import flight_png
-    from .campaign import fly_runs
 
     runs_dir = Path(folder) / RUNS_FOLDER
     out: dict[str, dict[str, Any]] = {}
