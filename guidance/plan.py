@@ -127,6 +127,22 @@ class Plan:
         object.__setattr__(self, "details", MappingProxyType(details))
         object.__setattr__(self, "diagnostics", MappingProxyType({k: float(v) for k, v in details.items()}))
 
+    def __getstate__(self) -> dict[str, object]:
+        """What pickling keeps (a campaign sends its plans to its workers): the fields, ``details`` as a
+        plain dict (a read-only mapping view does not pickle); ``diagnostics`` is made again from it."""
+        state = dict(self.__dict__)
+        state["details"] = dict(self.details)
+        del state["diagnostics"]
+        return state
+
+    def __setstate__(self, state: dict[str, object]) -> None:
+        """The unpickled plan: its arrays read-only again and its details a read-only mapping, as made."""
+        for name, value in state.items():
+            if isinstance(value, np.ndarray):
+                value.setflags(write=False)
+            object.__setattr__(self, name, value)
+        self.__post_init__()
+
     def exposure_at(self, s: ArrayLike) -> np.ndarray:
         """Planned exposure accumulated over the first ``s`` metres of path (clipped to the ends)."""
         return np.interp(s, self.arc_length, self.cumulative_exposure)

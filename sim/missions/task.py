@@ -66,6 +66,15 @@ class VehicleTask:
         if not all(callable(m) for m in self.meters):
             raise TypeError("VehicleTask.meters holds meter factories factory(context) -> Meter")
 
+    def __getstate__(self) -> dict[str, object]:
+        """What pickling keeps (a campaign sends its tasks to its workers): ``laws`` as a plain dict."""
+        return {**self.__dict__, "laws": dict(self.laws)}
+
+    def __setstate__(self, state: dict[str, object]) -> None:
+        for name, value in state.items():
+            object.__setattr__(self, name, value)
+        self.__post_init__()
+
     def details(self) -> dict[str, float | bool]:
         """The plan's details, then the schedule's (:meth:`Schedule.details`): what a log stores as the
         plan's diagnostics and ``rosefly plan --json`` prints."""
