@@ -28,6 +28,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from .logs.files import is_storage_error
+from .logs.status import Status
 from .logs.summary import strict_json
 from .runs.interrupts import INTERRUPTED_STATUS
 from .reports.tables import Column, format_table
@@ -262,7 +263,7 @@ def _cmd_rendezvous(args: argparse.Namespace) -> int:
     print(report_markdown(report), end="")
     print(f"rosefly: wrote {path}", file=sys.stderr)
     flown = [f for f in (report.composite, report.baseline) if f is not None]
-    return 0 if all(r.status == "arrived" for f in flown for r in f.rows) else 1
+    return 0 if all(r.status == Status.ARRIVED for f in flown for r in f.rows) else 1
 
 
 def _whole_number(minimum: int) -> Callable[[str], int]:

@@ -21,7 +21,7 @@ distribution takes, a wind the aircraft can fly) and :func:`realise` draws a run
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
-from typing import Annotated, Any
+from typing import Annotated, Any, NamedTuple
 
 import msgspec
 import numpy as np
@@ -33,7 +33,7 @@ from .file_schema import FileStruct, number, part, text
 
 # No `from __future__ import annotations`: the structs' annotations are evaluated (see sim.scenario).
 
-__all__ = ["DISTRIBUTIONS", "QUANTITIES", "Distribution", "Dispersions", "Realisation", "DispersionsTable",
+__all__ = ["DISTRIBUTIONS", "QUANTITIES", "Distribution", "Dispersions", "Realisation", "StartState", "DispersionsTable",
            "dispersions_of", "run_seed_sequence", "realise", "MAX_RUNS"]
 
 MAX_RUNS = 10_000_000
@@ -260,6 +260,19 @@ def _stream(run: np.random.SeedSequence, k: int) -> np.random.Generator:
     return np.random.default_rng(np.random.SeedSequence(run.entropy, spawn_key=(*run.spawn_key, k)))
 
 
+class StartState(NamedTuple):
+    """Where and how a vehicle starts its flight: what :meth:`rosefly.aircraft.Aircraft.initialise` is given."""
+
+    east: float
+    """m, in the planning plane."""
+    north: float
+    """m."""
+    airspeed: float
+    """m/s true."""
+    heading: float
+    """rad clockwise from the plane's north axis."""
+
+
 @dataclass(frozen=True)
 class Realisation:
     """The world of one campaign run (what :func:`rosefly.sim.flight.fly` flies in).
@@ -293,11 +306,11 @@ class Realisation:
         wind = replace(scenario.wind, from_direction=self.wind_from, speed=self.wind_speed)
         return replace(scenario, threats=self.threats, wind=wind)
 
-    def initial(self, index: int, east: float, north: float, airspeed: float,
-                heading: float) -> tuple[float, float, float, float]:
-        """Vehicle ``index``'s true initial (east m, north m, airspeed m/s, heading rad) from its nominal one."""
+    def initial(self, index: int, nominal: StartState) -> StartState:
+        """Vehicle ``index``'s true initial state from its nominal one (its start errors added)."""
         de, dn, dh, dv = self.start_errors[index]
-        return east + de, north + dn, airspeed + dv, guidance.wrap_angle(heading + dh)
+        return StartState(nominal.east + de, nominal.north + dn, nominal.airspeed + dv,
+                          guidance.wrap_angle(nominal.heading + dh))
 
 
 def realise(scenario: Any, dispersions: Dispersions, index: int, seed: int | None = None) -> Realisation:

@@ -43,9 +43,10 @@ from rosefly.aircraft import Aircraft, TurnLimits
 from rosefly.aircraft.state import RECORD_FIELDS, state_block
 from rosefly.aircraft.turbulence import apply_turbulence
 
-from .dispersions import Realisation
+from .dispersions import Realisation, StartState
 from .logs.files import lock_folder
 from .logs.schema import LOOP_FIELDS, check_state_fields
+from .logs.status import Status
 from .logs.summary import REPORT_FIELDS, VehicleRecord
 from .logs.writer import FlightLogWriter
 from .meters import Meter, MeterContext, Sample, SampleBlock, build_meters
@@ -113,7 +114,7 @@ class FlightResult:
     @property
     def ok(self) -> bool:
         """True when every vehicle arrived within its capture radius."""
-        return all(v.status == "arrived" for v in self.vehicles)
+        return all(v.status == Status.ARRIVED for v in self.vehicles)
 
 
 def initial_heading(course: float, airspeed: float, wind_east: float, wind_north: float) -> float:
@@ -266,11 +267,11 @@ def fly(scenario: Scenario, *, logs_dir: Path | str = "logs", log_name: str | No
                 heading = spec.heading
                 if heading is None:
                     heading = air_heading(task.plan.departure_course, spec.speed, world.wind.velocity)
-                start = (spec.start[0], spec.start[1], spec.speed, heading)
+                start = StartState(*spec.start, spec.speed, heading)
                 if realisation is not None:
-                    start = realisation.initial(i, *start)
-                plane.initialise(start[0], start[1], spec.altitude, start[2], start[3],
-                                 wind_east=world.wind.east, wind_north=world.wind.north,
+                    start = realisation.initial(i, start)
+                plane.initialise(east=start.east, north=start.north, altitude=spec.altitude, airspeed=start.airspeed,
+                                 heading=start.heading, wind_east=world.wind.east, wind_north=world.wind.north,
                                  max_bank=spec.max_bank)
                 if realisation is not None and realisation.turbulence is not None:
                     apply_turbulence(plane.properties, realisation.turbulence)
@@ -282,7 +283,7 @@ def fly(scenario: Scenario, *, logs_dir: Path | str = "logs", log_name: str | No
                 for v in vehicles:
                     _flush(v, log)
                     if log is not None:
-                        log.set_status(v.spec.name, v.status or "failed: the flight was aborted")
+                        log.set_status(v.spec.name, v.status or Status.failure("the flight was aborted"))
             loop_seconds = time.perf_counter() - started
             loop_cpu_seconds = time.process_time() - started_cpu
     finally:
@@ -323,7 +324,7 @@ def _loop(vehicles: list[_Vehicle], scenario: Scenario, log: FlightLogWriter | N
     while active:
         if should_stop is not None and should_stop():
             for v in active:
-                v.status = "interrupted"
+                v.status = Status.INTERRUPTED
             break
         for v in active:
             _guide(v, log, dt, capture_radius, limit)
@@ -345,10 +346,10 @@ def _guide(v: _Vehicle, log: FlightLogWriter | None, dt: float, capture_radius: 
     record, failed = v.fix()
     v.time = t = v.steps * dt  # the loop's clock; JSBSim's own accumulates rounding
     if failed is not None:
-        v.status = f"failed: {failed}"
+        v.status = Status.failure(failed)
     east, north, course, ground_speed = record[_EAST:_EAST + 4]
     if not (math.isfinite(east) and math.isfinite(north)):
-        v.status = v.status or "failed: non-finite position"
+        v.status = v.status or Status.failure("non-finite position")
         _flush(v, log)
         return
     command = v.law(LawState(east, north, t, course, ground_speed))
@@ -375,11 +376,11 @@ def _guide(v: _Vehicle, log: FlightLogWriter | None, dt: float, capture_radius: 
     v.last_en = (east, north)
     if v.status is None:
         if v.miss <= capture_radius and receding:  # inside the capture radius and past the closest approach
-            v.status = "arrived"
+            v.status = Status.ARRIVED
         elif _went_by(v, here, capture_radius):
-            v.status = "missed"
+            v.status = Status.MISSED
         elif v.steps >= limit:
-            v.status = "timeout"
+            v.status = Status.TIMEOUT
     if v.status is not None or len(v.rows) >= _LOG_BLOCK:
         _flush(v, log)
 
@@ -437,7 +438,7 @@ def _report(v: _Vehicle, log_path: Path | None) -> VehicleRecord:
         if repeated:
             raise ValueError(f"{type(meter).__name__} reports {sorted(repeated)}, which another meter reports too")
         metered.update(fields)
-    own = {"name": v.spec.name, "aircraft": v.spec.aircraft, "status": v.status or "unknown",
+    own = {"name": v.spec.name, "aircraft": v.spec.aircraft, "status": str(v.status or Status.UNKNOWN),
            "method": v.plan.method, "guidance_law": v.law.name, "planned_cost": v.plan.cost,
            "planned_length": v.plan.length, "ratio": metered.get("realised_planar", math.nan) / v.plan.cost,
            "flight_time": v.time, "miss_distance": v.miss, "log_path": None if log_path is None else str(log_path),

@@ -12,6 +12,7 @@ import re
 import tomllib
 from pathlib import Path
 
+import msgspec
 import pytest
 
 from rosefly import guidance
@@ -182,3 +183,29 @@ def test_a_registered_guidance_law_may_be_named_by_a_scenario(tmp_path):
         assert '"test-law"' not in schema_texts()["scenario.schema.json"]
     finally:
         laws.unregister_law("test-law")
+
+
+def test_msgspec_messages_are_the_ones_file_schema_reads():
+    """sim.file_schema names the field and what is allowed from msgspec's validation messages: an
+    upgrade of msgspec that words them otherwise must fail here, not blur every error of a file."""
+    from rosefly.sim import file_schema as fs
+
+    def message(data):
+        with pytest.raises(msgspec.ValidationError) as info:
+            msgspec.convert(data, _Outer)
+        return fs._split(str(info.value))
+
+    text, path = message({"inner": [{"x": 1.0, "y": 2}]})
+    assert fs._UNKNOWN.match(text).group(1) == "y" and path == ["inner", 0]
+    text, path = message({"inner": [{}]})
+    assert fs._MISSING.match(text).group(1) == "x" and path == ["inner", 0]
+    text, path = message({"inner": [{"x": "far"}]})
+    assert fs._WRONG_TYPE.match(text) and path == ["inner", 0, "x"]
+
+
+class _Inner(msgspec.Struct, forbid_unknown_fields=True):
+    x: float
+
+
+class _Outer(msgspec.Struct, forbid_unknown_fields=True):
+    inner: list[_Inner]

@@ -41,6 +41,7 @@ from pathlib import Path, PurePosixPath
 from typing import Any
 
 from .files import atomic_output
+from .status import Status
 
 __all__ = ["SUMMARY_JSON", "SUMMARY_CSV", "REPORT_FIELDS", "SummaryError", "VehicleRecord", "ScenarioRecord",
            "BatchInfo", "RunSummary", "RunRecord", "RUN_FIELDS", "RUN_NUMBERS", "DRAW_PREFIX", "strict_json", "write_summary", "parse_summary", "read_summary",
@@ -205,7 +206,7 @@ class RunRecord:
     @classmethod
     def failed(cls, run: int, name: str, exc: BaseException, draws: Mapping[str, float]) -> RunRecord:
         """The record of vehicle ``name`` in run ``run`` stopped by ``exc`` (status and traceback kept short)."""
-        status = f"failed: {type(exc).__name__}: {exc}"[:500]
+        status = Status.failure(f"{type(exc).__name__}: {exc}")[:500]
         return cls(run=run, vehicle=VehicleRecord(name=name, status=status), draws=dict(draws),
                    error="".join(traceback.format_exception(exc))[-4000:])
 
@@ -261,7 +262,7 @@ class ScenarioRecord:
     @property
     def ok(self) -> bool:
         """True when the scenario flew and every vehicle arrived."""
-        return self.error is None and all(v.status == "arrived" for v in self.vehicles)
+        return self.error is None and all(v.status == Status.ARRIVED for v in self.vehicles)
 
     def vehicle_map(self) -> dict[str, VehicleRecord]:
         """The vehicles by name, in scenario order."""

@@ -25,12 +25,13 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from ..logs.files import atomic_output
+from ..logs.status import Status
 from ..logs.summary import RunRecord
 from .campaign_stats import METRICS, PERCENTILES, MetricStats, metric_stats
 
 __all__ = ["ENDED", "campaign_statistics", "ranked_runs", "write_campaign_report", "STATISTICS_JSON"]
 
-ENDED = ("arrived", "missed", "timeout")
+ENDED = tuple(s for s in Status if s.ended)
 """The statuses of a flight that ended (the statistics are over these)."""
 STATISTICS_JSON = "statistics.json"
 
@@ -41,7 +42,7 @@ def campaign_statistics(records: Sequence[RunRecord]) -> dict[str, Any]:
     statuses: dict[str, int] = {}
     for r in records:
         status = r.vehicle.status
-        key = status if status in ENDED or status == "interrupted" else "failed"
+        key = status if status in ENDED or status == Status.INTERRUPTED else Status.FAILED
         statuses[key] = statuses.get(key, 0) + 1
     metrics = {name: metric_stats(name, [v.value(name) for v in ended]) for name in METRICS}
     return {"records": len(records), "runs": len({r.run for r in records}), "statuses": statuses,

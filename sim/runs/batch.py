@@ -47,6 +47,7 @@ from pathlib import Path
 from typing import TextIO
 
 from ..logs.summary import SUMMARY_JSON, BatchInfo, RunSummary, ScenarioRecord, SummaryError, read_summary
+from ..logs.status import Status
 from ..logs.summary import write_summary
 from ..scenario import ScenarioError, find_scenarios, load_scenario
 from . import interrupts
@@ -56,7 +57,7 @@ from .scheduler import STOP_GRACE, Progress, Tally, Task, Why, run_tasks
 __all__ = ["BatchResult", "run_batch", "fly_and_record", "log_stems", "unique_files", "STOP_GRACE",
            "INTERRUPTED", "NOT_STARTED", "WORKER_DIED"]
 
-INTERRUPTED = "interrupted"
+INTERRUPTED = Status.INTERRUPTED
 """How the ``error`` of a scenario stopped in flight begins (its vehicles' status is ``interrupted``)."""
 NOT_STARTED = "not started"
 """How the ``error`` of a scenario that an interrupted batch never started begins."""

@@ -49,6 +49,7 @@ from pathlib import Path
 from typing import Any, TextIO
 
 from ..logs.files import atomic_output, sweep_stale_temporary
+from ..logs.status import Status
 from ..logs.summary import RUN_FIELDS, RUN_NUMBERS, RunRecord
 from ..scenario import Scenario, ScenarioError, load_scenario
 from .lock import logs_lock
@@ -311,7 +312,7 @@ def _dask_workers(executor: Executor | None) -> int | None:
 
 
 def _is_failure(record: RunRecord) -> bool:
-    return str(record.vehicle.status).startswith("failed")
+    return Status.of(record.vehicle.status) is Status.FAILED
 
 
 class _Flight:

@@ -16,6 +16,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from ..logs.files import TEMPORARY_PREFIXES, lock_folder
+from ..logs.status import Status
 from ..logs.summary import RunRecord
 from ..missions.task import VehicleTask
 from ..scenario.loading import parse_scenario
@@ -59,7 +60,7 @@ def _fly_one(scenario: Scenario, index: int, seed: int, work: Path, logs_dir: Pa
                      tasks=tasks)
     except Exception as exc:  # noqa: BLE001 - any failure is this run's outcome; the campaign goes on
         return failed_records(scenario, index, exc, draws)
-    if any(v.status == "interrupted" for v in result.vehicles):
+    if any(v.status == Status.INTERRUPTED for v in result.vehicles):
         return None
     return [RunRecord.of_flight(index, v, draws) for v in result.vehicles]
 
