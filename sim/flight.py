@@ -37,7 +37,8 @@ from pathlib import Path
 import numpy as np
 
 from rosefly import guidance
-from rosefly.guidance.geometry import Wind as GeometryWind, air_heading, chord_approach
+from rosefly.guidance.geometry import air_heading, chord_approach
+from rosefly.guidance.signature import SphereRCS
 from rosefly.aircraft import Aircraft, TurnLimits
 
 from rosefly.aircraft.state import RECORD_FIELDS, state_block
@@ -57,7 +58,7 @@ from .scenario.model import Scenario, VehicleSpec
 
 LawState, turn_rate_command = guidance.LawState, guidance.turn_rate_command  # called at every tick
 
-__all__ = ["VehicleReport", "FlightResult", "fly", "plan_scenario", "initial_heading", "meter_context"]
+__all__ = ["VehicleReport", "FlightResult", "fly", "meter_context"]
 
 VehicleReport = VehicleRecord
 """What one vehicle planned and what it realised: the :class:`rosefly.sim.logs.summary.VehicleRecord` that
@@ -115,15 +116,6 @@ class FlightResult:
     def ok(self) -> bool:
         """True when every vehicle arrived within its capture radius."""
         return all(v.status == Status.ARRIVED for v in self.vehicles)
-
-
-def initial_heading(course: float, airspeed: float, wind_east: float, wind_north: float) -> float:
-    """Heading whose air velocity plus the wind is along ``course`` over ground (rad, bearings in the
-    planning plane, like the wind's east and north): :func:`rosefly.guidance.geometry.air_heading`.
-
-    Raises ``WindTriangleError`` (a ValueError) for a crosswind of the airspeed or more, or a
-    headwind that leaves no ground speed along the course."""
-    return air_heading(course, airspeed, GeometryWind(wind_east, wind_north))
 
 
 class _Vehicle:
@@ -185,9 +177,13 @@ def meter_context(scenario: Scenario, index: int, plan: guidance.Plan,
                   schedule: Schedule | None = None) -> MeterContext:
     """What the meters of vehicle ``index`` of ``scenario``, flying ``plan`` (to ``schedule``), are made from."""
     spec, run = scenario.vehicles[index], scenario.run
+    signature = spec.signature
+    if signature is None and (scenario.detectors or any(v.signature is not None for v in scenario.vehicles)):
+        signature = SphereRCS(1.0)  # one flight logs one layout: a vehicle without a signature is a 1 m^2 sphere
     return MeterContext(vehicle=spec.name, threats=tuple(scenario.threats), plan=plan, goal=spec.goal,
                         altitude=spec.altitude, airspeed=spec.speed, tick=run.steps_per_guidance * run.dt,
-                        origin=(scenario.origin_lat, scenario.origin_lon), schedule=schedule)
+                        origin=(scenario.origin_lat, scenario.origin_lon), schedule=schedule, signature=signature,
+                        detectors=tuple(scenario.detectors))
 
 
 def _state_fields(meters: Sequence[Sequence[Meter]]) -> tuple[str, ...]:

@@ -26,12 +26,13 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
+from .detection import DetectionMeter, detection_meter
 from .exposure import ExposureMeter
 from .inner_loop import HoldsMeter, SaturationMeter
 from .samples import Meter, MeterContext, MeterFactory, NullMeter, Sample, SampleBlock
 
 __all__ = ["Sample", "SampleBlock", "MeterContext", "Meter", "MeterFactory", "NullMeter", "HoldsMeter",
-           "SaturationMeter", "ExposureMeter", "BUILT_IN_METERS", "register_meter", "unregister_meter",
+           "SaturationMeter", "ExposureMeter", "DetectionMeter", "BUILT_IN_METERS", "register_meter", "unregister_meter",
            "meter_factories", "build_meters"]
 
 
@@ -39,6 +40,7 @@ BUILT_IN_METERS: tuple[MeterFactory, ...] = (
     lambda c: ExposureMeter(c.threats, origin=c.origin),
     lambda c: HoldsMeter(c.altitude, c.airspeed),
     lambda c: SaturationMeter(c.tick),
+    detection_meter,
 )
 """The factories of the meters every flight has, in column and report order."""
 

@@ -15,6 +15,8 @@ import numpy as np
 
 from rosefly.aircraft.state import AircraftState, StateBlock
 from rosefly.guidance import CourseCommand, Plan, Threat, TurnRateCommand
+from rosefly.guidance.detection import Detector
+from rosefly.guidance.signature import Signature
 
 from ..missions.arrival_control import Schedule
 
@@ -155,6 +157,13 @@ class MeterContext:
     schedule : Schedule or None
         The vehicle's arrival schedule, when its mission gives one
         (:class:`rosefly.sim.missions.arrival_control.Schedule`).
+    signature : Signature or None
+        The vehicle's radar cross-section by aspect (:mod:`rosefly.guidance.signature`): its own, or
+        1 m^2 from every aspect when the scenario declares signatures or detectors but not this
+        vehicle's; None when the scenario declares neither.
+    detectors : tuple of Detector or None
+        Each threat's detector (None for a threat without one), in the order of ``threats``; empty
+        when no threat has one.
     """
 
     vehicle: str
@@ -166,6 +175,8 @@ class MeterContext:
     tick: float
     origin: tuple[float, float] | None = None
     schedule: Schedule | None = None
+    signature: Signature | None = None
+    detectors: tuple[Detector | None, ...] = ()
 
 
 @runtime_checkable

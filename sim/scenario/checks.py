@@ -25,7 +25,7 @@ from .model import RunOptions, ScenarioError, VehicleSpec, Wind
 
 __all__ = ["OPEN_LOOP_LAWS", "POLYLINE_PLANNERS", "MIN_GUIDANCE_TICKS_PER_QUARTER_TURN", "CLEARANCE", "check_names",
            "check_rates", "check_guidance_rate", "check_end_points", "check_problem", "check_law",
-           "check_flight_time", "check_aircraft", "check_extent", "vehicle_problem", "problem_field", "planning_reason"]
+           "check_flight_time", "check_aircraft", "check_extent", "check_scan_periods", "vehicle_problem", "problem_field", "planning_reason"]
 
 OPEN_LOOP_LAWS = ("open-loop",)
 """The built-in laws that fly closed-form plans only and have no stand-in for a polyline: a file that
@@ -231,6 +231,21 @@ def check_aircraft(source: str, i: int, v: VehicleSpec, wind: Wind, run: RunOpti
         first = problems[0]
         raise ScenarioError(source, _ENVELOPE_FIELDS[first.quantity].format(v=f"vehicles[{i}]"),
                             f"{first.message} (vehicle {v.name!r})")
+
+
+def check_scan_periods(source: str, run: RunOptions, detectors: Sequence[object]) -> None:
+    """Every radar scans at guidance ticks: its scan period a whole number of guidance periods (the
+    detection meter evaluates a scan at the tick it falls on, so the scans are neither moved nor missed)."""
+    period = 1.0 / run.guidance_rate
+    for j, detector in enumerate(detectors):
+        if detector is None:
+            continue
+        ticks = detector.scan_period / period
+        if round(ticks) < 1 or abs(ticks - round(ticks)) > STEP_TOLERANCE * max(1.0, round(ticks)):
+            near = max(1, round(ticks)) * period
+            raise ScenarioError(source, f"threats[{j}].detection.scan_period", f"{detector.scan_period:g} s is "
+                                f"not a whole number of guidance periods ({period:g} s at run.guidance_rate = "
+                                f"{run.guidance_rate:g} Hz); allowed: a multiple of {period:g} s, e.g. {near:g} s")
 
 
 def check_extent(source: str, threats: Sequence[guidance.Threat], vehicles: Sequence[VehicleSpec]) -> None:

@@ -30,6 +30,7 @@ from ..file_schema import FileStruct, number, part, text
 from ..missions.classification import ClassificationTable
 from ..missions.rendezvous import RendezvousTable
 from .checks import MIN_GUIDANCE_TICKS_PER_QUARTER_TURN
+from .sensing import DetectionTable, SignatureTable
 from .model import (DEFAULT_AIRCRAFT, DEFAULT_CAPTURE_RADIUS, DEFAULT_DT, DEFAULT_GUIDANCE_RATE, DEFAULT_MAX_BANK_DEG,
                     DEFAULT_TIMEOUT)
 
@@ -86,6 +87,9 @@ class ThreatTable(FileStruct, kw_only=True):
     up: Annotated[float, number("m above sea level", "Height of the threat, for the slant range metered in flight",
                                 ge=THREAT_UP_RANGE[0], le=THREAT_UP_RANGE[1])] = 0.0
     power: Annotated[float, number("(exposure-rate scale)", "Exposure rate at unit range", gt=0.0)] = 1.0
+    detection: Annotated[DetectionTable, part("the detection table { snr_db, range_ref, pfa, model, scan_period }",
+                                              "kind 'radar' only: what the radar detects, scan by scan, metered in "
+                                              "flight; none when absent")] | msgspec.UnsetType = msgspec.UNSET
 
 
 class Point(FileStruct, kw_only=True):
@@ -139,6 +143,9 @@ class VehicleTable(FileStruct, kw_only=True):
                                                         "the planned departure course")] = "plan"
     plan: Annotated[PlanTable, part("the planner options", "How the path is planned")] = msgspec.field(
         default_factory=PlanTable)
+    signature: Annotated[SignatureTable, part("the signature table { kind, area | semi_axes | file }",
+                                              "Radar cross-section by aspect in body axes, metered in flight; "
+                                              "none when absent")] | msgspec.UnsetType = msgspec.UNSET
 
 
 class WindTable(FileStruct, kw_only=True):

@@ -17,13 +17,16 @@ from typing import Any
 
 import msgspec
 
+from rosefly.guidance.detection import Detector
 from rosefly.guidance.frame import wrap_angle
+from rosefly.guidance.signature import Signature
 
 from ..dispersions import DispersionError, dispersions_of
 from ..file_schema import FieldError, decode
 from ..missions.registry import BUILT_IN_MISSIONS, registered_missions
 from . import checks
-from .file_format import MAX_WIND, THREAT_KINDS, RunTable, ScenarioFile, VehicleTable
+from .file_format import MAX_WIND, THREAT_KINDS, RunTable, ScenarioFile, ThreatTable, VehicleTable
+from .sensing import detector_of, signature_of
 from .model import MissionSpec, PlanOptions, RunOptions, Scenario, ScenarioError, VehicleSpec, Wind
 
 __all__ = ["parse_scenario", "load_scenario", "find_scenarios"]
@@ -33,10 +36,10 @@ def _optional(value: float | msgspec.UnsetType) -> float | None:
     return None if isinstance(value, msgspec.UnsetType) else value
 
 
-def _vehicle(v: VehicleTable) -> VehicleSpec:
+def _vehicle(v: VehicleTable, signature: Signature | None) -> VehicleSpec:
     p = v.plan
     heading = None if v.heading == "plan" else wrap_angle(math.radians(v.heading))
-    return VehicleSpec(name=v.name, aircraft=v.aircraft, start=(v.start.east, v.start.north),
+    return VehicleSpec(signature=signature, name=v.name, aircraft=v.aircraft, start=(v.start.east, v.start.north),
                        goal=(v.goal.east, v.goal.north), altitude=v.altitude, speed=v.speed,
                        max_bank=math.radians(v.max_bank), heading=heading,
                        plan=PlanOptions(method=p.method, max_length=_optional(p.max_length),
@@ -88,7 +91,11 @@ def parse_scenario(text: str, source: str = "<string>", path: Path | None = None
         raise ScenarioError(source, exc.field, exc.reason) from None
     origin = file.world.origin
     threats = tuple(THREAT_KINDS[t.kind](east=t.east, north=t.north, power=t.power, up=t.up) for t in file.threats)
-    vehicles = tuple(_vehicle(v) for v in file.vehicles)
+    folder = None if path is None else path.parent
+    vehicles = tuple(_vehicle(v, None if isinstance(v.signature, msgspec.UnsetType) else
+                              signature_of(v.signature, source, f"vehicles[{i}].signature", folder))
+                     for i, v in enumerate(file.vehicles))
+    detectors = _detectors(source, file.threats)
     wind_table = file.environment.wind
     wind = Wind(from_direction=wrap_angle(math.radians(wind_table.from_)), speed=wind_table.speed)
     run = _run(file.run)
@@ -110,12 +117,27 @@ def parse_scenario(text: str, source: str = "<string>", path: Path | None = None
             raise ScenarioError(source, exc.field, exc.reason) from None
     scenario = Scenario(path=path, text=text, name=file.name, description=file.description, origin_lat=origin.lat,
                         origin_lon=origin.lon, threats=threats, vehicles=vehicles, wind=wind, run=run, source=source,
-                        dispersions=dispersions)
+                        dispersions=dispersions, detectors=detectors)
+    checks.check_scan_periods(source, run, detectors)
     mission = _mission(scenario, file, extra)
     if run.check_feasibility and not (mission is not None and mission.plans_own_paths):
         for v, planner in zip(vehicles, planners):  # a mission that plans its own paths checks their time
             checks.check_flight_time(source, v, threats, planner, wind, run)
     return scenario if mission is None else dataclasses.replace(scenario, mission=mission)
+
+
+def _detectors(source: str, threats: Sequence[ThreatTable]) -> tuple[Detector | None, ...]:
+    """Each threat's detector (None without a ``detection`` table); empty when no threat has one."""
+    out = []
+    for j, t in enumerate(threats):
+        if isinstance(t.detection, msgspec.UnsetType):
+            out.append(None)
+            continue
+        if t.kind != "radar":
+            raise ScenarioError(source, f"threats[{j}].detection", f"a {t.kind!r} threat has no detector: detection "
+                                "models a radar's echo (SNR falling as r^-4); allowed: detection on kind 'radar' only")
+        out.append(detector_of(t.detection))
+    return tuple(out) if any(d is not None for d in out) else ()
 
 
 def _mission(scenario: Scenario, file: ScenarioFile, extra: dict[str, Any]) -> MissionSpec | None:

@@ -14,7 +14,9 @@ from collections.abc import Sequence
 from typing import Any, Protocol, runtime_checkable
 
 from rosefly import guidance
+from rosefly.guidance.detection import Detector
 from rosefly.guidance.geometry import Wind as GeometryWind
+from rosefly.guidance.signature import Signature
 
 from ..dispersions import Dispersions
 
@@ -120,6 +122,9 @@ class VehicleSpec:
         Initial true heading, rad clockwise from north in (-pi, pi]; None means the planned
         departure course.
     plan : PlanOptions
+    signature : Signature or None
+        Its radar cross-section by aspect (:mod:`rosefly.guidance.signature`), when the file gives
+        one: the detection meter evaluates it in flight.
     """
 
     name: str
@@ -131,6 +136,7 @@ class VehicleSpec:
     max_bank: float
     heading: float | None
     plan: PlanOptions
+    signature: Signature | None = None
 
 
 @dataclass(frozen=True)
@@ -233,6 +239,9 @@ class Scenario:
         (:class:`rosefly.sim.missions.transit.Transit`).
     dispersions : Dispersions or None
         The ``[dispersions]`` of a campaign (:mod:`rosefly.sim.dispersions`); None for a single flight.
+    detectors : tuple of Detector or None
+        Each threat's detector (its ``detection`` table; None for a threat without one), in the order
+        of ``threats``; empty when no threat has one.
     """
 
     path: Path | None
@@ -248,6 +257,7 @@ class Scenario:
     source: str = "<string>"
     mission: MissionSpec | None = None
     dispersions: Dispersions | None = None
+    detectors: tuple[Detector | None, ...] = ()
 
 
 # --- the file format, declared once ---------------------------------------------------------------
