@@ -1,4 +1,4 @@
-"""Threat-aware path planning: threats, exposure, planning problems, planners, plans and guidance laws.
+"""Threat-aware path planning: threats, exposure, planning problems, planners, plans, guidance laws, signatures.
 
 Pure NumPy/SciPy. SI units throughout: metres, seconds, radians; courses are true courses over
 ground, clockwise from north.
@@ -14,6 +14,7 @@ from .analysis.two_radar import (ApolloniusCircle, ClassCurve, apollonius_circle
                                  break_even_angle, class_cost_length_curve, critical_angle, decision_variable,
                                  decision_variable_unequal)
 from .closed_form import SingleThreatSolution, go_around_cost, single_threat
+from .detection import DETECTION_MODELS, Detector, combine, probability_of_detection
 from .errors import (InfeasiblePlanError, KinematicsError, LengthBoundError, NoOptimalPathError, PlanningError,
                      PlanningTypeError, PlanningWarning)
 from .exposure import (arc_length, cumulative_exposure, path_exposure, path_length, segment_exposure,
@@ -35,6 +36,8 @@ from .planners.global_planner import GlobalSolution, homotopy_class, plan_global
 from .planners.keep_in import plan_keep_in
 from .planners.minimax import plan_minimax
 from .problem import PlannerEntry, PlanningProblem
+from .signature import (EllipsoidRCS, Signature, SphereRCS, TabulatedRCS, azimuth_elevation, example_table,
+                        line_of_sight_body)
 from .threats import PassiveSensor, Radar, Threat
 
 __all__ = [
@@ -58,4 +61,6 @@ __all__ = [
     "decision_variable_unequal", "critical_angle", "break_even_angle", "ClassCurve", "class_cost_length_curve",
     "DecisionMap", "decision_map", "best_in_class",
     "KinematicsError",
+    "Signature", "SphereRCS", "EllipsoidRCS", "TabulatedRCS", "line_of_sight_body", "azimuth_elevation",
+    "example_table", "DETECTION_MODELS", "probability_of_detection", "Detector", "combine",
 ]

@@ -29,7 +29,8 @@ MOVED = {
     "decision_map": "analysis.decision_map", "two_radar": "analysis.two_radar",
 }
 
-# rosefly.guidance.__all__ before the regrouping, and KinematicsError (added with it, issue 22 part 6)
+# rosefly.guidance.__all__ before the regrouping, KinematicsError (added with it, issue 22 part 6), and the
+# signature and detection names (issue 23 items 1 and 2)
 PUBLIC = [
     "Threat", "Radar", "PassiveSensor", "segment_exposure", "segment_exposure_gradient", "path_exposure",
     "cumulative_exposure", "path_length", "arc_length", "SingleThreatSolution", "single_threat", "go_around_cost",
@@ -46,6 +47,8 @@ PUBLIC = [
     "decision_variable_unequal", "critical_angle", "break_even_angle", "ClassCurve", "class_cost_length_curve",
     "DecisionMap", "decision_map", "best_in_class",
     "KinematicsError",
+    "Signature", "SphereRCS", "EllipsoidRCS", "TabulatedRCS", "line_of_sight_body", "azimuth_elevation",
+    "example_table", "DETECTION_MODELS", "probability_of_detection", "Detector", "combine",
 ]
 
 SUBPACKAGES = ("planners", "laws", "kinematics", "numerics", "missions", "analysis")
