@@ -209,7 +209,7 @@ class TabulatedRCS:
         if bad.size:
             i, j = bad[0]
             raise ValueError(f"rcs_m2 must be finite and > 0 m^2 (the table is interpolated in log sigma), "
-                             f"got {rcs[i, j]!r} at {where(i, j)}")
+                             f"got {float(rcs[i, j]):g} at {where(i, j)}")
         if abs(el[0] + 90.0) > _ANGLE_TOLERANCE or abs(el[-1] - 90.0) > _ANGLE_TOLERANCE:
             raise ValueError(f"elevation_deg must run from -90 to 90 deg (every line of sight), "
                              f"got {el[0]:g} to {el[-1]:g} deg")
@@ -221,13 +221,13 @@ class TabulatedRCS:
             k = int(np.argmax(np.abs(rcs[:, j] - rcs[0, j])))
             if not np.isclose(rcs[k, j], rcs[0, j], rtol=_SAME_DIRECTION_RTOL, atol=0.0):
                 raise ValueError(f"at elevation {el[j]:g} deg (a pole) every azimuth is the same direction: "
-                                 f"rcs_m2 must not depend on azimuth there, got {rcs[0, j]!r} at {where(0, j)} "
-                                 f"and {rcs[k, j]!r} at {where(k, j)}")
+                                 f"rcs_m2 must not depend on azimuth there, got {float(rcs[0, j]):g} at {where(0, j)} "
+                                 f"and {float(rcs[k, j]):g} at {where(k, j)}")
         if abs(span - 360.0) <= _ANGLE_TOLERANCE:  # the seam given twice: one direction
             j = int(np.argmax(np.abs(rcs[-1] - rcs[0])))
             if not np.isclose(rcs[-1, j], rcs[0, j], rtol=_SAME_DIRECTION_RTOL, atol=0.0):
                 raise ValueError(f"azimuths {az[0]:g} and {az[-1]:g} deg are the same direction: rcs_m2 must "
-                                 f"agree there, got {rcs[0, j]!r} at {where(0, j)} and {rcs[-1, j]!r} at "
+                                 f"agree there, got {float(rcs[0, j]):g} at {where(0, j)} and {float(rcs[-1, j]):g} at "
                                  f"{where(az.size - 1, j)}")
             az, rcs = az[:-1], rcs[:-1]
         elif az.size < 2 or az[0] + 360.0 - az[-1] > np.max(np.diff(az)) + _ANGLE_TOLERANCE:
