@@ -1,4 +1,4 @@
-"""Threat-aware path planning: threats, exposure, planning problems, planners, plans, guidance laws, signatures.
+"""Threat-aware path planning: threats, signatures and detection, exposure, problems, planners, plans, guidance laws.
 
 Pure NumPy/SciPy. SI units throughout: metres, seconds, radians; courses are true courses over
 ground, clockwise from north.

@@ -7,18 +7,20 @@ signal-to-noise ratio (linear, ``S = 10^(snr_db / 10)``):
 
 * ``"swerling0"`` (steady target, Rice statistic): ``Pd = Q_1(sqrt(2 S), sqrt(2 T))``, Marcum's Q
   function, evaluated as the survival function of a non-central chi-square with 2 degrees of freedom
-  and non-centrality ``2 S`` at ``2 T`` (Richards, *Fundamentals of Radar Signal Processing*, 2nd ed.,
-  Sec. 6.3.3; Mahafza, *Radar Systems Analysis and Design Using MATLAB*, Eq. for Pd of a steady target);
+  and non-centrality ``2 S`` at ``2 T`` (Richards, *Fundamentals of Radar Signal Processing*, the chapter
+  on threshold detection; Mahafza, *Radar Systems Analysis and Design Using MATLAB*, Pd of a steady target);
 * ``"swerling1"`` (Rayleigh amplitude, ``|s|^2`` exponential with mean ``S``, constant over a pulse):
-  ``Pd = Pfa^(1 / (1 + S))`` (Richards, Sec. 6.3.4; ``z`` is then exponential with mean ``1 + S``);
+  ``Pd = Pfa^(1 / (1 + S))`` (Richards, ibid.; ``z`` is then exponential with mean ``1 + S``);
 * ``"swerling3"`` (``|s|^2`` chi-square with 4 degrees of freedom, mean ``S``: one dominant scatterer
-  and many small ones): ``Pd = exp(-2 T / (2 + S)) (1 + 2 S T / (2 + S)^2)``, the single-pulse
-  (``n_p = 1``) case of Mahafza's Swerling III result ``K_0 = exp(-V_T / (1 + n_p S / 2))
-  (1 + 2 / (n_p S))^(n_p - 2) (1 + V_T / (1 + n_p S / 2) - 2 (n_p - 2) / (n_p S))`` (Mahafza, Sec.
-  "Detection of Swerling III Targets", after Meyer & Mayer, *Radar Target Detection*, 1973; the same
-  single-sample expression is tabulated by Richards, Sec. 6.3.4). With ``n_p = 1`` and ``V_T = T`` it
-  simplifies to the form above; ``tests/test_detection.py`` checks it against the quadrature of the
-  steady-target Pd over the chi-square-4 fluctuation and against a Monte Carlo of the detector.
+  and many small ones): ``Pd = exp(-2 T / (2 + S)) (1 + 2 S T / (2 + S)^2)``. This is the single-pulse
+  case of Mahafza's Swerling III result for ``n_p <= 2`` pulses (Mahafza, the section on detecting
+  Swerling III targets, after Meyer & Mayer, *Radar Target Detection*, 1973),
+  ``K_0 = exp(-V_T / (1 + n_p S / 2)) (1 + 2 / (n_p S))^(n_p - 2) (1 + V_T / (1 + n_p S / 2)
+  - 2 (n_p - 2) / (n_p S))``: with ``n_p = 1`` and ``V_T = T``,
+  ``(S / (2 + S)) ((2 + S) / S + 2 T / (2 + S)) = 1 + 2 S T / (2 + S)^2``. Richards lists the same
+  single-sample expression among the Swerling models' Pd. ``tests/test_detection.py`` checks it
+  against the quadrature of the steady-target Pd over the chi-square-4 fluctuation and against a Monte
+  Carlo of the detector.
 
 A radar scans: :class:`Detector` has one look per ``scan_period`` and the looks are independent, so the
 chance of at least one detection along a track is ``1 - prod_k (1 - Pd(t_k))``; several radars
@@ -164,8 +166,9 @@ class Detector:
     """A scanning radar's detection law: one independent look every ``scan_period``.
 
     The mean signal-to-noise ratio of a target of cross-section ``sigma`` at slant range ``r`` is the
-    radar equation scaled from a reference (Skolnik, *Introduction to Radar Systems*, 3rd ed., Eq. 2.1;
-    Richards, Sec. 2.1): ``SNR(sigma, r) = snr_db + 10 log10(sigma / 1 m^2) + 40 log10(range_ref / r)`` dB.
+    radar equation scaled from a reference (Skolnik, *Introduction to Radar Systems*, the simple form of
+    the radar equation; the range enters as 1 / r^4):
+    ``SNR(sigma, r) = snr_db + 10 log10(sigma / 1 m^2) + 40 log10(range_ref / r)`` dB.
 
     Parameters
     ----------

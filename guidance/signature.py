@@ -6,7 +6,7 @@ Conventions (issue 23)
 * The **line of sight** is the unit vector from the aircraft to the radar, in body axes, shape
   ``(..., 3)``; the models normalise what they are given.
 * NED -> body is the 3-2-1 (yaw-pitch-roll) rotation with yaw = heading, pitch = pitch and
-  roll = bank (Stevens, Lewis & Johnson, *Aircraft Control and Simulation*, 3rd ed., Eq. 1.3-20);
+  roll = bank (Stevens, Lewis & Johnson, *Aircraft Control and Simulation*, the Euler-angle DCM);
   positions come in the local east-north-up frame and ENU -> NED is ``(north, east, -up)``.
 * **Azimuth and elevation** of a body-axis line of sight ``(u, v, w)``:
   ``azimuth = atan2(v, u)``, in (-180, 180] deg, 0 on the nose, positive to the right (the right
@@ -122,9 +122,9 @@ class EllipsoidRCS:
     """The optical-region (physical-optics) cross-section of an ellipsoid aligned with the body axes.
 
     ``sigma = pi a^2 b^2 c^2 / (a^2 u^2 + b^2 v^2 + c^2 w^2)^2`` with ``(u, v, w)`` the unit line of
-    sight in body axes (Mahafza, *Radar Systems Analysis and Design Using MATLAB*, Sec. "Ellipsoid",
-    the ellipsoid RCS in the optical region; Knott, Shaeffer & Tuley, *Radar Cross Section*, 2nd ed.,
-    Table 5.1). It is ``pi R_1 R_2``, the product of the principal radii of curvature at the specular
+    sight in body axes (Mahafza, *Radar Systems Analysis and Design Using MATLAB*, the ellipsoid's RCS
+    in the optical region; Knott, Shaeffer & Tuley, *Radar Cross Section*, the specular return of doubly
+    curved surfaces). It is ``pi R_1 R_2``, the product of the principal radii of curvature at the specular
     point: along body x, ``pi b^2 c^2 / a^2``; a sphere (a = b = c = r) gives ``pi r^2``.
 
     Parameters
@@ -404,7 +404,7 @@ def example_table() -> TabulatedRCS:
     """The table shipped with rosefly: ``rosefly/guidance/data/c172_like_rcs.csv``.
 
     An **illustrative model, not a measured aircraft**: computed by rosefly (:func:`_c172_like_rcs`,
-    ``python -m rosefly.guidance.signature`` rewrites it) for a light aircraft of roughly Cessna 172
+    ``signature._write_example_table()`` rewrites it) for a light aircraft of roughly Cessna 172
     proportions, on a 5 deg grid in azimuth (-180 to 180) and elevation (-90 to 90). It is the
     incoherent sum (powers add, no interference between parts) of
 
@@ -415,7 +415,8 @@ def example_table() -> TabulatedRCS:
     each plate by physical optics, ``sigma = 4 pi A^2 / lambda^2`` at normal incidence, falling off as
     ``n^2 sinc^2(k l_1 p) sinc^2(k l_2 q)`` (``sinc x = sin x / x``, ``k = 2 pi / lambda``, ``(p, q, n)``
     the line of sight along the plate's sides and normal; Knott, Shaeffer & Tuley, *Radar Cross
-    Section*, 2nd ed., Sec. 5.3; Balanis, *Advanced Engineering Electromagnetics*, Sec. 11.3), at the
+    Section*, the flat plate by physical optics; Balanis, *Advanced Engineering Electromagnetics*, the
+    rectangular plate's scattering), at the
     wavelength 2 m (150 MHz, a VHF surveillance radar): long enough that the wing's specular lobe
     (first null 5.2 deg off the normal across the span) is resolved by the 5 deg grid. At this
     wavelength the smaller parts are in the resonance region, where neither formula is accurate, and
@@ -440,7 +441,7 @@ def _plate_rcs(p: np.ndarray, q: np.ndarray, n: np.ndarray, side_p: float, side_
 
     ``(p, q, n)`` are the unit line of sight's components along the plate's two sides and its normal.
     ``4 pi (side_p side_q)^2 / lambda^2 * n^2 * sinc^2(k side_p p) * sinc^2(k side_q q)`` (Knott et al.,
-    Sec. 5.3): the phase across the plate is ``2 k`` times the position along the line of sight, and
+    the flat plate): the phase across the plate is ``2 k`` times the position along the line of sight, and
     ``np.sinc(x) = sin(pi x) / (pi x)``, hence the argument ``2 side p / lambda``.
     """
     peak = 4.0 * math.pi * (side_p * side_q) ** 2 / wavelength ** 2
@@ -468,8 +469,9 @@ def _example_grid() -> tuple[np.ndarray, np.ndarray]:
     return (np.arange(-180, 181, _EXAMPLE_STEP, dtype=float), np.arange(-90, 91, _EXAMPLE_STEP, dtype=float))
 
 
-def _write_example_table(path: str | Path) -> None:
-    """Write the example table (:func:`example_table`) to ``path``."""
+def _write_example_table(path: str | Path | None = None) -> None:
+    """Write the example table (:func:`example_table`) to ``path``, by default over the shipped file."""
+    path = Path(__file__).resolve().parent / "data" / EXAMPLE_TABLE if path is None else path
     az, el = _example_grid()
     sigma = _c172_like_rcs(_los_from_angles(az[:, None], el[None, :]))
     sigma[:, 0] = sigma[0, 0]  # the poles: one direction (cos(90 deg) leaves ~1e-17 of azimuth in the vector)
@@ -477,14 +479,17 @@ def _write_example_table(path: str | Path) -> None:
     header = [
         "# Radar cross-section of a light aircraft of roughly Cessna 172 proportions: an ILLUSTRATIVE MODEL,",
         "# NOT A MEASURED AIRCRAFT. Computed by rosefly (rosefly.guidance.signature._c172_like_rcs;",
-        "# `python -m rosefly.guidance.signature` rewrites this file) as the incoherent sum of",
+        "# rosefly.guidance.signature._write_example_table() rewrites this file) as the incoherent sum of",
         f"#   the fuselage: optical-region ellipsoid, semi-axes {_EXAMPLE_FUSELAGE} m along body x, y, z",
         "#     (sigma = pi a^2 b^2 c^2 / (a^2 u^2 + b^2 v^2 + c^2 w^2)^2);",
-        f"#   the wing: flat plate in the body x-y plane, {_EXAMPLE_WING[0]} m chord (x) by {_EXAMPLE_WING[1]} m span (y);",
-        f"#   the fin: flat plate in the body x-z plane, {_EXAMPLE_FIN[0]} m chord (x) by {_EXAMPLE_FIN[1]} m height (z);",
+        f"#   the wing: flat plate in the body x-y plane, {_EXAMPLE_WING[0]} m chord (x) by "
+        f"{_EXAMPLE_WING[1]} m span (y);",
+        f"#   the fin: flat plate in the body x-z plane, {_EXAMPLE_FIN[0]} m chord (x) by "
+        f"{_EXAMPLE_FIN[1]} m height (z);",
         "#   each plate by physical optics: sigma = 4 pi A^2 / lambda^2 at normal incidence, times",
-        "#   n^2 sinc^2(k l1 p) sinc^2(k l2 q) off it (Knott, Shaeffer & Tuley, Radar Cross Section, Sec. 5.3),",
-        f"#   at the wavelength {_EXAMPLE_WAVELENGTH} m (150 MHz, VHF), so that the 5 deg grid resolves the wing's lobe.",
+        "#   n^2 sinc^2(k l1 p) sinc^2(k l2 q) off it (Knott, Shaeffer & Tuley, Radar Cross Section),",
+        f"#   at the wavelength {_EXAMPLE_WAVELENGTH} m (150 MHz, VHF), so that the 5 deg grid resolves "
+        "the wing's lobe.",
         "# The smaller parts are in the resonance region at this wavelength, where these formulas are not accurate;",
         "# engine, propeller, struts and tailplane are left out.",
         "# Body axes: x forward, y right, z down; (u, v, w) the unit line of sight from the aircraft to the radar.",
@@ -502,7 +507,7 @@ def line_of_sight_body(aircraft_enu: ArrayLike, radar_enu: ArrayLike, heading: A
 
     The ENU offset ``radar - aircraft`` becomes NED as ``(north, east, -up)`` and body axes by the 3-2-1
     rotation ``C = R_x(bank) R_y(pitch) R_z(heading)`` (frame rotations; Stevens, Lewis & Johnson,
-    Eq. 1.3-20): ``los_body = C @ d_ned / |d_ned|``.
+    *Aircraft Control and Simulation*): ``los_body = C @ d_ned / |d_ned|``.
 
     Parameters
     ----------
@@ -560,6 +565,3 @@ def line_of_sight_body(aircraft_enu: ArrayLike, radar_enu: ArrayLike, heading: A
     z3 = -sr * y1 + cr * z2
     return np.stack(np.broadcast_arrays(x2, y3, z3), axis=-1)
 
-
-if __name__ == "__main__":  # rewrite the shipped example table
-    _write_example_table(Path(__file__).resolve().parent / "data" / EXAMPLE_TABLE)

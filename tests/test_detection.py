@@ -1,4 +1,4 @@
-"""Probability of detection (guidance/detection.py) against a Monte Carlo of the detector, quadrature, and hand loops."""
+"""Probability of detection (guidance/detection.py) against a Monte Carlo of the detector, quadrature, hand loops."""
 
 import math
 from types import SimpleNamespace
@@ -71,8 +71,8 @@ def test_the_fluctuating_closed_forms_are_the_steady_pd_averaged_over_the_fluctu
 
 def test_pd_against_the_textbook_operating_point():
     # Pfa = 1e-6, Pd = 0.9 of a steady target needs 13.2 dB single-pulse (Skolnik, Introduction to Radar
-    # Systems, Fig. 2.7; Albersheim's approximation gives 13.1 dB): read off a figure to 0.1 dB, about
-    # 0.01 of Pd at this slope
+    # Systems, the Pd-SNR chart of the radar-equation chapter; Albersheim's approximation gives 13.1 dB):
+    # read off a chart to 0.1 dB, about 0.01 of Pd at this slope
     assert float(g.probability_of_detection(13.2, 1e-6, "swerling0")) == pytest.approx(0.9, abs=0.015)
     # Swerling 1 in closed form: Pd = 0.9 at S = ln(1e-6) / ln(0.9) - 1 = 130.1 (21.14 dB); exact arithmetic
     snr_db = 10 * math.log10(math.log(1e-6) / math.log(0.9) - 1)

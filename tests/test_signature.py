@@ -156,7 +156,8 @@ def test_a_bad_line_of_sight_argument_is_named(args, error, words):
 
 
 def test_azimuth_and_elevation_follow_the_stated_convention():
-    az, el = g.azimuth_elevation([(1, 0, 0), (0, 1, 0), (-1, 0, 0), (0, -1, 0), (0, 0, 1), (0, 0, -1), (1, 1, -math.sqrt(2))])
+    los = [(1, 0, 0), (0, 1, 0), (-1, 0, 0), (0, -1, 0), (0, 0, 1), (0, 0, -1), (1, 1, -math.sqrt(2))]
+    az, el = g.azimuth_elevation(los)
     np.testing.assert_allclose(az[[0, 1, 2, 3, 6]], [0, 90, 180, -90, 45], atol=1e-13)  # deg, rounding of atan2
     np.testing.assert_allclose(el, [0, 0, 0, 0, -90, 90, 45], atol=1e-13)  # below the belly is -90
 
