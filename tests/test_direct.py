@@ -8,7 +8,9 @@ from scipy.integrate import quad
 from scipy.optimize import minimize, minimize_scalar
 
 from rosefly import guidance as g
-from rosefly.guidance.planners.direct import _make_family, _normalised, _Objective, plan_direct, solve_direct
+from rosefly.guidance.planners.direct import plan_direct, solve_direct
+from rosefly.guidance.planners.direct.objective import _Objective
+from rosefly.guidance.planners.direct.transcription import _make_family, _normalised
 from rosefly.guidance.exposure import segment_exposure_gradient
 
 from quadrature import quadrature_exposure

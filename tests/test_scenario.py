@@ -544,15 +544,15 @@ def test_an_open_loop_law_for_a_polyline_plan_is_an_error(tmp_path):
 
 
 def test_many_threats_try_a_bounded_number_of_polar_families():
-    from rosefly.guidance.planners import direct
+    from rosefly.guidance.planners.direct import screening, transcription
 
     # 20 radars round a ring about the start-goal line: each sees start and goal > 10 deg apart
     threats = [guidance.Radar(east=5000.0 + 4000.0 * math.cos(2 * math.pi * k / 20),
                               north=4000.0 * math.sin(2 * math.pi * k / 20)) for k in range(20)]
     problem = guidance.PlanningProblem((0.0, 0.0), (10000.0, 0.0), threats, max_length=20000.0)
-    candidates = direct._candidate_problems(direct._normalised(problem))
+    candidates = screening._candidate_problems(transcription._normalised(problem))
     polar = [c.polar_threat for c in candidates if c.family == "polar"]
-    assert len(candidates) == 1 + direct.MAX_POLAR_FAMILIES and len(polar) == direct.MAX_POLAR_FAMILIES
+    assert len(candidates) == 1 + screening.MAX_POLAR_FAMILIES and len(polar) == screening.MAX_POLAR_FAMILIES
     # the kept ones expose the straight line most: the radars nearest it (k near 5 and 15 lie on it)
-    nearest = sorted(range(20), key=lambda k: abs(math.sin(2 * math.pi * k / 20)))[:direct.MAX_POLAR_FAMILIES]
+    nearest = sorted(range(20), key=lambda k: abs(math.sin(2 * math.pi * k / 20)))[:screening.MAX_POLAR_FAMILIES]
     assert set(polar) == set(nearest)
