@@ -17,6 +17,9 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from rosefly.guidance.kinematics import min_time as mt
+from rosefly.guidance.kinematics.min_time.path import _pose_path
+from rosefly.guidance.kinematics.min_time.wind import _wind_path
+from rosefly.guidance.kinematics.min_time.words import _SIGN
 from rosefly.guidance.errors import KinematicsError
 from rosefly.guidance.frame import wrap_angle
 from rosefly.guidance.geometry import Point, Pose, Wind
@@ -205,7 +208,7 @@ def _ode_end(path):
     th = math.pi / 2 - mt.air_heading(path.course, v, Wind(*w))
     state = np.array([path.start[0], path.start[1], th])
     for kind, length in zip(path.word, path.segments):
-        rate = 0.0 if kind == "S" else mt._SIGN[kind] * v / r
+        rate = 0.0 if kind == "S" else _SIGN[kind] * v / r
 
         def rhs(t, y):
             return [v * math.cos(y[2]) + w[0], v * math.sin(y[2]) + w[1], rate]
@@ -294,8 +297,8 @@ def test_the_pose_functions_are_the_plain_number_paths_bit_for_bit():
     c0, c1 = np.arctan2(np.sin(c0), np.cos(c0)), np.arctan2(np.sin(c1), np.cos(c1))  # a Pose keeps these as given
     for i in range(len(s)):
         a = mt.shortest_path_to_pose(Pose(*s[i], c0[i]), Pose(*g[i], c1[i]), 300.0)
-        b = mt._pose_path(s[i], c0[i], g[i], c1[i], 300.0)
+        b = _pose_path(s[i], c0[i], g[i], c1[i], 300.0)
         assert (a.start, a.course, a.word, a.segments) == (b.start, b.course, b.word, b.segments)
         a = mt.shortest_path_in_wind(Pose(*s[i], c0[i]), Pose(*g[i], c1[i]), 300.0, 50.0, Wind(6.0, -8.0))
-        b = mt._wind_path(s[i], c0[i], g[i], c1[i], 300.0, 50.0, (6.0, -8.0))
+        b = _wind_path(s[i], c0[i], g[i], c1[i], 300.0, 50.0, (6.0, -8.0))
         assert (a.word, a.segments, a.time) == (b.word, b.segments, b.time)

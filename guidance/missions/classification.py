@@ -35,6 +35,9 @@ from numpy.typing import ArrayLike
 from ..errors import KinematicsError
 from ..geometry import CALM, Point, Pose, Wind
 from ..kinematics import min_time as mt
+from ..kinematics.min_time.path import _pose_path
+from ..kinematics.min_time.targets import _point_path
+from ..kinematics.min_time.wind import _wind_path
 from ..plan import Plan
 from ..threats import Threat
 from . import atr
@@ -219,9 +222,9 @@ def _leg_to_look(position: ArrayLike, course: float, target: Target, sensor: Sen
     """The path to the entry along ``approach`` and the dash to the look point."""
     ent = _entry(target, sensor.entry_range, np.array(approach))
     if np.any(w):
-        leg = mt._wind_path(position, course, ent, approach, r, v, w)
+        leg = _wind_path(position, course, ent, approach, r, v, w)
     else:
-        leg = mt._pose_path(position, course, ent, approach, r)
+        leg = _pose_path(position, course, ent, approach, r)
         leg = mt.MinTimePath(leg.start, leg.course, r, leg.word, leg.segments, airspeed=v)
     e = leg.end()
     gs = float(_ground_speed(np.array(approach), v, w))
@@ -245,8 +248,8 @@ def _egress(position: ArrayLike, course: float, goal: ArrayLike, r: float, v: fl
         t, res = mt.wind_times(np.broadcast_to(np.asarray(position, float), (72, 2)), np.full(72, course),
                                np.broadcast_to(np.asarray(goal, float), (72, 2)), courses, r, v, w)
         t = np.where(res < 1e-6, t, np.inf)
-        return mt._wind_path(position, course, goal, float(courses[int(np.argmin(t))]), r, v, w)
-    p = mt._point_path(position, course, goal, r, 0.0, "point")
+        return _wind_path(position, course, goal, float(courses[int(np.argmin(t))]), r, v, w)
+    p = _point_path(position, course, goal, r, 0.0, "point")
     return mt.MinTimePath(p.start, p.course, r, p.word, p.segments, airspeed=v, kind="point",
                           problem_type=p.problem_type)
 
@@ -255,7 +258,7 @@ def _first_course(position: ArrayLike, course: float, target: Target, sensor: Se
                   w: np.ndarray) -> float:
     """Approach course of the least-time first look (free orthogonal entry)."""
     if not np.any(w):
-        p = mt._point_path(position, course, (target.east, target.north), r, sensor.entry_range, "circle")
+        p = _point_path(position, course, (target.east, target.north), r, sensor.entry_range, "circle")
         return p.end()[2]
     grid = np.linspace(-math.pi, math.pi, 720, endpoint=False)
     t = look_times(position, course, target, sensor, grid, r, v, w)
