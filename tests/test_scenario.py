@@ -327,7 +327,7 @@ def test_plan_vehicle_plans_the_closed_form_and_converts_planning_errors(tmp_pat
 
 SHIPPED = ["radar_symmetric", "radar_symmetric_open_loop", "radar_asymmetric", "passive_90", "radar_crosswind",
            "radar_crosswind_open_loop", "radar_heading_offset", "radar_heading_offset_open_loop",
-           "radar_asymmetric_ov10", "two_vehicles"]
+           "radar_asymmetric_ov10", "two_vehicles", "radar_detection"]
 # Shipped files whose vehicles need a numerical planner (chapter V), by planner.
 SHIPPED_NUMERICAL = {"radar_exact_length": "constrained", "radar_130_max_length": "constrained",
                      "passive_fuel_limit": "constrained", "radar_130_max_range": "keep-in",

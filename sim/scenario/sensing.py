@@ -103,9 +103,10 @@ def signature_of(table: SignatureTable, source: str, field: str, folder: Path | 
     path = Path(table.file)
     if not path.is_absolute() and folder is not None:
         path = folder / path
+    if not path.is_file():
+        raise ScenarioError(source, f"{field}.file", f"no such RCS table {str(path)!r} (a file is found relative "
+                            "to the scenario file's folder)")
     try:
         return TabulatedRCS.from_csv(path)
-    except FileNotFoundError:
-        raise ScenarioError(source, f"{field}.file", f"no such RCS table {str(path)!r}") from None
-    except (OSError, UnicodeDecodeError, ValueError) as exc:
-        raise ScenarioError(source, f"{field}.file", f"cannot read the RCS table: {exc}") from None
+    except (OSError, UnicodeDecodeError, ValueError) as exc:  # the table's message names its file, line and column
+        raise ScenarioError(source, f"{field}.file", str(exc)) from None
