@@ -77,7 +77,8 @@ def test_update_then_compare_flies_and_reports_no_change(tmp_path, capsys):
     reported = json.loads((tmp_path / "logs" / "summary.json").read_text())["scenarios"][0]["vehicles"][0]
     written = json.loads(baseline.read_text())
     assert written["tolerances"] == {"realised_planar": {"rel": 1e-6}, "realised_slant": {"rel": 1e-6},
-                                     "miss_distance": {"abs": 0.5}, "flight_time": {"abs": 0.05}}
+                                     "miss_distance": {"abs": 0.5}, "flight_time": {"abs": 0.05},
+                                     "detection_probability": {"rel": 1e-6}, "signature_exposure": {"rel": 1e-6}}
     assert written["scenarios"][SCENARIO]["vehicles"][VEHICLE] == {
         "status": reported["status"], **{q: reported[q] for q in QUANTITIES}}
     # A second real flight is deterministic: nothing moves.
@@ -346,3 +347,31 @@ def test_shipped_scenarios_match_the_committed_baseline(tmp_path, capsys):
         planned = json.loads(capsys.readouterr().out)
         assert [(r["vehicle"], r["length"], r["cost"]) for r in planned] == [
             (v["name"], v["planned_length"], v["planned_cost"]) for v in scenario["vehicles"]], scenario["file"]
+
+
+def test_the_detection_meters_quantities_are_compared_when_the_baseline_records_them():
+    """detection_probability and signature_exposure (a scenario with a signature or a detector): the
+    baseline holds them for the vehicles that reported them and regress compares them like the others."""
+    from rosefly.sim.logs.summary import ScenarioRecord, VehicleRecord
+    from rosefly.sim.reports.baseline import SENSED_QUANTITIES
+
+    numbers = {"realised_planar": 6.2e-13, "realised_slant": 6.0e-13, "miss_distance": 0.5, "flight_time": 254.8}
+    recorded = {"status": "arrived", **numbers, "detection_probability": 0.25, "signature_exposure": 1.2e-12}
+    baseline = parse_baseline({"version": 1, "tolerances": {q: t.to_dict() for q, t in DEFAULT_TOLERANCES.items()},
+                               "scenarios": {"a.toml": {"vehicles": {"c172": recorded}}}})
+    assert set(baseline.scenarios["a.toml"].vehicles["c172"].extra) == set(SENSED_QUANTITIES)
+
+    def run(**sensed):
+        vehicle = VehicleRecord(name="c172", status="arrived", **numbers, extra=sensed)
+        return compare(baseline, {"a.toml": ScenarioRecord(file="a.toml", scenario="a", vehicles=(vehicle,))})
+
+    assert run(detection_probability=0.25, signature_exposure=1.2e-12).ok
+    moved = run(detection_probability=0.25 * (1 + 1e-7), signature_exposure=1.2e-12)  # within rel 1e-6
+    assert moved.ok and [c.quantity for c in moved.changes] == ["detection_probability"]
+    worse = run(detection_probability=0.3, signature_exposure=1.2e-12)
+    assert not worse.ok and [c.quantity for c in worse.regressions] == ["detection_probability"]
+    # a baseline written before the meter (no sensed quantities) compares the others only
+    old = parse_baseline({"version": 1, "tolerances": {q: DEFAULT_TOLERANCES[q].to_dict() for q in QUANTITIES},
+                          "scenarios": {"a.toml": {"vehicles": {"c172": {"status": "arrived", **numbers}}}}})
+    vehicle = VehicleRecord(name="c172", status="arrived", **numbers, extra={"detection_probability": 0.9})
+    assert compare(old, {"a.toml": ScenarioRecord(file="a.toml", scenario="a", vehicles=(vehicle,))}).ok

@@ -44,7 +44,7 @@ from ..logs.summary import ScenarioRecord, VehicleRecord, atomic_write_text, sce
 # No `from __future__ import annotations` here: the file format's annotations are evaluated when
 # its classes are made, so that a field's metadata can use the names of this module.
 
-__all__ = ["QUANTITIES", "QUANTITY_UNITS", "DEFAULT_TOLERANCES", "BASELINE_VERSION", "RegressError", "Tolerance",
+__all__ = ["QUANTITIES", "QUANTITY_UNITS", "SENSED_QUANTITIES", "SENSED_UNITS", "COMPARED", "DEFAULT_TOLERANCES", "BASELINE_VERSION", "RegressError", "Tolerance",
            "BaselineEntry", "Baseline", "BaselineFile", "parse_baseline", "load_baseline", "baseline_from_records",
            "write_baseline", "CampaignEntry", "CAMPAIGN_METRICS", "CAMPAIGN_PERCENTILES", "CAMPAIGN_TOLERANCES"]
 
@@ -53,7 +53,17 @@ QUANTITY_UNITS = {"realised_planar": "m**-3 for radars of power 1", "realised_sl
 """The compared quantities (fields of :class:`rosefly.sim.logs.summary.VehicleRecord`) and their units, in table order."""
 
 QUANTITIES = tuple(QUANTITY_UNITS)
-"""The compared quantities, in table order."""
+"""The compared quantities every vehicle has, in table order."""
+
+SENSED_UNITS = {"detection_probability": "probability that some scan of some radar detected the vehicle",
+                "signature_exposure": "m**-1 for radars of power 1 (RCS in m**2 times m**-3)"}
+"""The quantities of the detection meter (:mod:`rosefly.sim.meters.detection`), in table order: recorded
+for a vehicle whose flight reported them (a scenario with a signature or a detector), compared when the
+baseline has them."""
+SENSED_QUANTITIES = tuple(SENSED_UNITS)
+COMPARED = QUANTITIES + SENSED_QUANTITIES
+"""Every quantity a baseline may record, in table order."""
+_UNITS = {**QUANTITY_UNITS, **SENSED_UNITS}
 
 BASELINE_VERSION = 1
 """The version this module reads and writes (``Literal[1]`` in :class:`BaselineFile`)."""
@@ -91,23 +101,28 @@ class ToleranceTable(FileStruct, kw_only=True):
 
 def _tolerance_part(quantity: str) -> Any:
     return Annotated[ToleranceTable, part('a tolerance such as {"rel": 1e-6} or {"abs": 0.5} (or both)',
-                                          f"Tolerance of {quantity} ({QUANTITY_UNITS[quantity]})")]
+                                          f"Tolerance of {quantity} ({_UNITS[quantity]})")]
 
 
 # The quantities are fields of these tables, made from QUANTITIES so that each is named once.
 DefaultTolerances = msgspec.defstruct(
-    "DefaultTolerances", [(q, _tolerance_part(q)) for q in QUANTITIES], bases=(FileStruct,), module=__name__)
+    "DefaultTolerances", [(q, _tolerance_part(q)) for q in QUANTITIES]
+    + [(q, _tolerance_part(q) | msgspec.UnsetType, msgspec.UNSET) for q in SENSED_QUANTITIES],
+    bases=(FileStruct,), module=__name__, omit_defaults=True)
 DefaultTolerances.__doc__ = "The default tolerance of every compared quantity."
 ToleranceOverrides = msgspec.defstruct(
-    "ToleranceOverrides", [(q, _tolerance_part(q) | msgspec.UnsetType, msgspec.UNSET) for q in QUANTITIES],
+    "ToleranceOverrides", [(q, _tolerance_part(q) | msgspec.UnsetType, msgspec.UNSET) for q in COMPARED],
     bases=(FileStruct,), module=__name__)
 ToleranceOverrides.__doc__ = "A scenario's own tolerances, replacing the defaults of the quantities named."
 VehicleResults = msgspec.defstruct(
     "VehicleResults",
     [("status", Annotated[str, text("a status such as 'arrived'", "arrived, missed, timeout or 'failed: <why>'")])]
     + [(q, Annotated[float | None, part("a number or null", f"Realised {q} ({QUANTITY_UNITS[q]}); null when not "
-                                        "measured")]) for q in QUANTITIES],
-    bases=(FileStruct,), module=__name__)
+                                        "measured")]) for q in QUANTITIES]
+    + [(q, Annotated[float | None, part("a number or null", f"Realised {q} ({SENSED_UNITS[q]}); absent when the "
+                                        "flight did not report it")] | msgspec.UnsetType, msgspec.UNSET)
+       for q in SENSED_QUANTITIES],
+    bases=(FileStruct,), module=__name__, omit_defaults=True)
 VehicleResults.__doc__ = "A vehicle's status and realised quantities."
 
 
@@ -212,7 +227,9 @@ CAMPAIGN_TOLERANCES: Mapping[str, Tolerance] = {"ratio": Tolerance(rel=1e-6), "m
 
 DEFAULT_TOLERANCES: Mapping[str, Tolerance] = {
     "realised_planar": Tolerance(rel=1e-6), "realised_slant": Tolerance(rel=1e-6),
-    "miss_distance": Tolerance(abs=0.5), "flight_time": Tolerance(abs=0.05)}
+    "miss_distance": Tolerance(abs=0.5), "flight_time": Tolerance(abs=0.05),
+    # smooth functions of the track, like the exposures: the same margin for other CPUs
+    "detection_probability": Tolerance(rel=1e-6), "signature_exposure": Tolerance(rel=1e-6)}
 
 
 @dataclass(frozen=True)
@@ -275,11 +292,16 @@ class Baseline:
 
 
 def _tolerance_tables(tolerances: Mapping[str, Tolerance]) -> dict[str, ToleranceTable]:
-    return {q: ToleranceTable(**tolerances[q].to_dict()) for q in QUANTITIES if q in tolerances}
+    return {q: ToleranceTable(**tolerances[q].to_dict()) for q in COMPARED if q in tolerances}
+
+
+def _sensed(record: VehicleRecord) -> dict[str, float | None]:
+    """The sensed quantities a vehicle's record holds (none for a flight without a detection meter)."""
+    return {q: record.extra[q] for q in SENSED_QUANTITIES if q in record.extra}
 
 
 def _entry_table(entry: BaselineEntry) -> ScenarioEntry:
-    vehicles = {name: VehicleResults(status=v.status, **{q: v.value(q) for q in QUANTITIES})
+    vehicles = {name: VehicleResults(status=v.status, **{q: v.value(q) for q in QUANTITIES}, **_sensed(v))
                 for name, v in entry.vehicles.items()}
     overrides = ToleranceOverrides(**_tolerance_tables(entry.tolerances)) if entry.tolerances else msgspec.UNSET
     return ScenarioEntry(scenario=entry.scenario, note=entry.note, tolerances=overrides, vehicles=vehicles)
@@ -290,7 +312,7 @@ def _entry_table(entry: BaselineEntry) -> ScenarioEntry:
 def _tolerances(source: str, where: str, table: Any) -> dict[str, Tolerance]:
     """The tolerances given in a decoded tolerance table (none if absent); each must give abs, rel or both."""
     out = {}
-    for q in QUANTITIES:
+    for q in COMPARED:
         t = getattr(table, q, msgspec.UNSET)
         if isinstance(t, msgspec.UnsetType):
             continue
@@ -335,7 +357,9 @@ def parse_baseline(data: Any, source: str = "baseline") -> Baseline:
     scenarios: dict[str, BaselineEntry] = {}
     for key, entry in file.scenarios.items():
         where = f"scenarios.{key}"
-        vehicles = {name: VehicleRecord(name=name, status=v.status, **{q: getattr(v, q) for q in QUANTITIES})
+        vehicles = {name: VehicleRecord(name=name, status=v.status, **{q: getattr(v, q) for q in QUANTITIES},
+                                        extra={q: getattr(v, q) for q in SENSED_QUANTITIES
+                                               if not isinstance(getattr(v, q), msgspec.UnsetType)})
                     for name, v in entry.vehicles.items()}
         key_norm = scenario_key(key)
         if key_norm in scenarios:
@@ -351,7 +375,8 @@ def parse_baseline(data: Any, source: str = "baseline") -> Baseline:
                 raise RegressError(source, f"campaigns.{key}.tolerances.{metric}", 'expected a table such as '
                                    '{"rel": 1e-6} or {"abs": 0.5} (or both), got an empty table')
         campaigns[scenario_key(key)] = entry
-    return Baseline(tolerances=_tolerances(source, "tolerances", file.tolerances), scenarios=scenarios,
+    defaults = {**DEFAULT_TOLERANCES, **_tolerances(source, "tolerances", file.tolerances)}
+    return Baseline(tolerances=defaults, scenarios=scenarios,
                     note=file.note, campaigns=campaigns)
 
 
@@ -408,8 +433,8 @@ def baseline_from_records(records: Mapping[str, ScenarioRecord], previous: Basel
     old = previous.scenarios if previous is not None else {}
     scenarios = {}
     for key, rec in sorted(records.items()):
-        vehicles = {v.name: VehicleRecord(name=v.name, status=v.status, **{q: v.value(q) for q in QUANTITIES})
-                    for v in rec.vehicles}
+        vehicles = {v.name: VehicleRecord(name=v.name, status=v.status, **{q: v.value(q) for q in QUANTITIES},
+                                          extra=_sensed(v)) for v in rec.vehicles}
         kept = old.get(key)
         scenarios[key] = BaselineEntry(scenario=rec.scenario, vehicles=vehicles,
                                        tolerances=dict(kept.tolerances) if kept else {},

@@ -18,8 +18,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..logs.summary import RunSummary, ScenarioRecord, VehicleRecord, read_summary, scenario_key
-from .baseline import (BASELINE_VERSION, DEFAULT_TOLERANCES, QUANTITIES, Baseline, BaselineEntry, RegressError,
-                       Tolerance, baseline_from_records, load_baseline, parse_baseline, write_baseline)
+from .baseline import (BASELINE_VERSION, COMPARED, DEFAULT_TOLERANCES, QUANTITIES, SENSED_QUANTITIES, Baseline,
+                       BaselineEntry, RegressError, Tolerance, baseline_from_records, load_baseline, parse_baseline,
+                       write_baseline)
 from .tables import Column, format_table
 
 __all__ = ["QUANTITIES", "DEFAULT_TOLERANCES", "BASELINE_VERSION", "RegressError", "Tolerance",
@@ -28,7 +29,8 @@ __all__ = ["QUANTITIES", "DEFAULT_TOLERANCES", "BASELINE_VERSION", "RegressError
            "baseline_from_records", "write_baseline", "compare", "format_comparison", "BaselineUpdate",
            "update_baseline", "format_update"]
 
-_LOWER_IS_BETTER = {"realised_planar": True, "realised_slant": True, "miss_distance": True, "flight_time": None}
+_LOWER_IS_BETTER = {"realised_planar": True, "realised_slant": True, "miss_distance": True, "flight_time": None,
+                    "detection_probability": True, "signature_exposure": True}
 
 
 @dataclass(frozen=True)
@@ -49,7 +51,7 @@ class Change:
     relative : float or None
         ``delta / |old|`` (None for a status or a zero baseline value).
     direction : str
-        ``better``/``worse`` (exposure, miss distance), ``longer``/``shorter`` (flight time),
+        ``better``/``worse`` (exposure, miss distance, detection), ``longer``/``shorter`` (flight time),
         ``changed`` (status, non-finite values).
     allowed : float or None
         Largest allowed ``|delta|`` (None for a status, which must not change).
@@ -166,12 +168,15 @@ def _same(old: float | None, new: float | None) -> bool:
 
 def _vehicle_changes(baseline: Baseline, key: str, vehicle: str, old: VehicleRecord,
                      new: VehicleRecord) -> list[Change]:
-    """What differs between a vehicle's baseline and its run: its status, then each of :data:`QUANTITIES`."""
+    """What differs between a vehicle's baseline and its run: its status, then each of :data:`QUANTITIES` and
+    the sensed quantities the baseline records."""
     changes = []
     if new.status != old.status:
         changes.append(Change(key, vehicle, "status", old.status, new.status, None, None, "changed", None, False))
-    for q in QUANTITIES:
-        a, b = getattr(old, q), getattr(new, q)
+    for q in COMPARED:
+        if q in SENSED_QUANTITIES and q not in old.extra:  # not recorded (regress --update records it)
+            continue
+        a, b = old.value(q), new.value(q)
         if _same(a, b):
             continue
         tol = baseline.tolerance(key, q)
