@@ -44,7 +44,7 @@ from .files import atomic_output
 from .status import Status
 
 __all__ = ["SUMMARY_JSON", "SUMMARY_CSV", "REPORT_FIELDS", "SummaryError", "VehicleRecord", "ScenarioRecord",
-           "BatchInfo", "RunSummary", "RunRecord", "RUN_FIELDS", "RUN_NUMBERS", "DRAW_PREFIX", "strict_json", "write_summary", "parse_summary", "read_summary",
+           "BatchInfo", "RunSummary", "RunRecord", "RUN_FIELDS", "RUN_NUMBERS", "RUN_SENSED", "DRAW_PREFIX", "strict_json", "write_summary", "parse_summary", "read_summary",
            "scenario_key", "atomic_write_text"]
 
 SUMMARY_JSON = "summary.json"
@@ -166,6 +166,9 @@ RUN_NUMBERS: tuple[str, ...] = ("planned_cost", "planned_length", "realised_plan
                                  "realised_time", "ratio", "flown_length", "flight_time", "miss_distance",
                                  "max_altitude_error", "max_airspeed_error")
 """The :class:`VehicleRecord` numbers a campaign keeps for every vehicle and run."""
+RUN_SENSED: tuple[str, ...] = ("detection_probability", "signature_exposure")
+"""The detection meter's numbers (:mod:`rosefly.sim.meters.detection`) a campaign keeps when its flights report
+them (a scenario with a signature or a detector): columns after :data:`RUN_NUMBERS`, in the vehicle's ``extra``."""
 RUN_FIELDS: tuple[str, ...] = ("run", "vehicle", "status", "error", "method", "guidance_law") + RUN_NUMBERS
 """The columns of every campaign record (``campaign.parquet``), in order; the draws follow as ``draw.<quantity>``."""
 DRAW_PREFIX = "draw."
@@ -199,8 +202,9 @@ class RunRecord:
     def of_flight(cls, run: int, flown: VehicleRecord, draws: Mapping[str, float]) -> RunRecord:
         """The record of a vehicle of run ``run`` that flew (``flown``: the flight's report)."""
         numbers = {name: _finite(getattr(flown, name)) for name in RUN_NUMBERS}
+        sensed = {name: _finite(flown.extra[name]) for name in RUN_SENSED if name in flown.extra}
         vehicle = VehicleRecord(name=flown.name, status=flown.status, method=flown.method,
-                                guidance_law=flown.guidance_law, **numbers)
+                                guidance_law=flown.guidance_law, **numbers, extra=sensed)
         return cls(run=run, vehicle=vehicle, draws=dict(draws))
 
     @classmethod
@@ -211,17 +215,20 @@ class RunRecord:
                    error="".join(traceback.format_exception(exc))[-4000:])
 
     def to_row(self) -> dict[str, Any]:
-        """The Parquet row: :data:`RUN_FIELDS`, then the draws (``draw.<quantity>``)."""
+        """The Parquet row: :data:`RUN_FIELDS`, the :data:`RUN_SENSED` numbers the vehicle has, then the
+        draws (``draw.<quantity>``)."""
         v = self.vehicle
         return {"run": self.run, "vehicle": v.name, "status": v.status, "error": self.error, "method": v.method,
                 "guidance_law": v.guidance_law, **{name: getattr(v, name) for name in RUN_NUMBERS},
+                **{name: v.extra[name] for name in RUN_SENSED if name in v.extra},
                 **{f"{DRAW_PREFIX}{k}": x for k, x in self.draws.items()}}
 
     @classmethod
     def from_row(cls, row: Mapping[str, Any]) -> RunRecord:
         """The record of a Parquet row (:meth:`to_row`; a draw that is null was not drawn)."""
         vehicle = VehicleRecord(name=row["vehicle"], status=row["status"], method=row["method"],
-                                guidance_law=row["guidance_law"], **{name: row[name] for name in RUN_NUMBERS})
+                                guidance_law=row["guidance_law"], **{name: row[name] for name in RUN_NUMBERS},
+                                extra={name: row[name] for name in RUN_SENSED if name in row})
         draws = {k[len(DRAW_PREFIX):]: x for k, x in row.items() if k.startswith(DRAW_PREFIX) and x is not None}
         return cls(run=row["run"], vehicle=vehicle, error=row["error"], draws=draws)
 

@@ -27,7 +27,7 @@ from matplotlib.figure import Figure
 from ..logs.files import atomic_output
 from ..logs.status import Status
 from ..logs.summary import RunRecord
-from .campaign_stats import METRICS, PERCENTILES, MetricStats, metric_stats
+from .campaign_stats import METRICS, PERCENTILES, SENSED_METRICS, MetricStats, metric_stats, metrics_of
 
 __all__ = ["ENDED", "campaign_statistics", "ranked_runs", "write_campaign_report", "STATISTICS_JSON"]
 
@@ -44,7 +44,7 @@ def campaign_statistics(records: Sequence[RunRecord]) -> dict[str, Any]:
         status = r.vehicle.status
         key = status if status in ENDED or status == Status.INTERRUPTED else Status.FAILED
         statuses[key] = statuses.get(key, 0) + 1
-    metrics = {name: metric_stats(name, [v.value(name) for v in ended]) for name in METRICS}
+    metrics = {name: metric_stats(name, [v.value(name) for v in ended]) for name in metrics_of(records)}
     return {"records": len(records), "runs": len({r.run for r in records}), "statuses": statuses,
             "metrics": {name: _stats_json(m) for name, m in metrics.items()}}
 
@@ -87,10 +87,11 @@ def _values(records: Sequence[RunRecord], metric: str) -> np.ndarray:
 def _pictures(name: str, records: Sequence[RunRecord], stats: dict[str, Any], folder: Path) -> list[Path]:
     """histograms.png and ecdf.png: one panel per metric, the percentiles and the Wilks bound marked."""
     out = []
+    metrics = metrics_of(records)
     for kind in ("histograms", "ecdf"):
-        figure = Figure(figsize=(6.0, 3.0 * len(METRICS)))
-        for k, (metric, label) in enumerate(METRICS.items()):
-            axes = figure.add_subplot(len(METRICS), 1, k + 1)
+        figure = Figure(figsize=(6.0, 3.0 * len(metrics)))
+        for k, (metric, label) in enumerate(metrics.items()):
+            axes = figure.add_subplot(len(metrics), 1, k + 1)
             x = _values(records, metric)
             if len(x):
                 if kind == "histograms":
@@ -122,8 +123,9 @@ def _markdown(scenario: Any, stats: dict[str, Any], flown: dict[str, dict[str, A
              "| metric | n | P5 | P50 | P95 | P99 | mean | P95 upper bound (Wilks 95 %) |",
              "| --- | --- | --- | --- | --- | --- | --- | --- |"]
     show = lambda x: "n/a" if x is None else f"{x:.6g}"  # noqa: E731
-    for metric, label in METRICS.items():
-        m = stats["metrics"][metric]
+    labels = {**METRICS, **SENSED_METRICS}
+    for metric in stats["metrics"]:
+        label, m = labels[metric], stats["metrics"][metric]
         p = m["percentiles"]
         bound = "n/a (fewer than 59 runs)" if m["p95_upper_bound"] is None else \
             f"{show(m['p95_upper_bound'])} ({m['wilks_rank']}. largest)"

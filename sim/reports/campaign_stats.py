@@ -14,11 +14,12 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from scipy import stats
 
-__all__ = ["PERCENTILES", "METRICS", "MetricStats", "wilks_rank", "wilks_upper_bound", "metric_stats"]
+__all__ = ["PERCENTILES", "METRICS", "SENSED_METRICS", "metrics_of", "MetricStats", "wilks_rank", "wilks_upper_bound", "metric_stats"]
 
 PERCENTILES = (5.0, 50.0, 95.0, 99.0)
 """The percentiles a campaign reports."""
@@ -26,6 +27,16 @@ PERCENTILES = (5.0, 50.0, 95.0, 99.0)
 METRICS = {"ratio": "realised/planned exposure", "miss_distance": "miss distance (m)",
            "flight_time": "flight time (s)"}
 """The per-run metrics a campaign reports (record column -> label)."""
+
+SENSED_METRICS = {"detection_probability": "probability of detection", "signature_exposure": "signature exposure"}
+"""The detection meter's metrics, reported when the campaign's flights report them (a scenario with a
+signature or a detector)."""
+
+
+def metrics_of(records: Sequence[Any]) -> dict[str, str]:
+    """:data:`METRICS`, then the :data:`SENSED_METRICS` some record holds (record column -> label)."""
+    sensed = {m: label for m, label in SENSED_METRICS.items() if any(m in r.vehicle.extra for r in records)}
+    return {**METRICS, **sensed}
 
 TOLERANCE_QUANTILE = 0.95
 TOLERANCE_CONFIDENCE = 0.95
