@@ -14,8 +14,9 @@ from rosefly.guidance import CourseCommand, TurnRateCommand
 from rosefly.sim.meters.exposure import ExposureMeter
 from rosefly.sim.flight import fly, meter_context
 from rosefly.sim.logs.schema import FlightLogError
-from rosefly.sim.meters import (BUILT_IN_METERS, HoldsMeter, Meter, MeterContext, Sample, SampleBlock, SaturationMeter,
-                                build_meters, meter_factories, register_meter, unregister_meter)
+from rosefly.sim.meters import (BUILT_IN_METERS, DetectionMeter, HoldsMeter, Meter, MeterContext, NullMeter, Sample,
+                                SampleBlock, SaturationMeter, build_meters, meter_factories, register_meter,
+                                unregister_meter)
 from rosefly.sim.scenario import load_scenario
 
 SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
@@ -93,8 +94,13 @@ def test_the_built_in_meters_of_a_vehicle():
     assert context == MeterContext(vehicle="c172", threats=scenario.threats, plan=plan, goal=(7071.068, 7071.068),
                                    altitude=1500.0, airspeed=52.0, tick=0.2, origin=(39.78, -84.05))
     meters = build_meters(context)
-    assert [type(m) for m in meters] == [ExposureMeter, HoldsMeter, SaturationMeter]
+    # the detection meter records nothing in a scenario without a signature or a detector
+    assert [type(m) for m in meters] == [ExposureMeter, HoldsMeter, SaturationMeter, NullMeter]
     assert all(isinstance(m, Meter) for m in meters) and meter_factories() == BUILT_IN_METERS
+    detection = load_scenario(SCENARIOS / "radar_detection.toml")
+    sensed = build_meters(meter_context(detection, 0, plan))
+    assert [type(m) for m in sensed] == [ExposureMeter, HoldsMeter, SaturationMeter, DetectionMeter]
+    assert sensed[-1].columns == ("rcs_0", "pd_0", "detection_probability", "signature_exposure")
 
 
 class _Constant:
