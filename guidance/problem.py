@@ -21,12 +21,13 @@ from numpy.typing import ArrayLike
 from .closed_form import go_around_cost
 from .errors import InfeasiblePlanError, LengthBoundError, NoOptimalPathError, PlanningError, PlanningTypeError
 from .frame import ThreatFrame
+from .signature import Signature
 from .threats import Threat
 
 if TYPE_CHECKING:  # annotations only: plan.py does not depend on problems
     from .plan import Plan
 
-__all__ = ["PlanningProblem", "PlannerEntry", "as_problem", "check_well_posed", "one_threat_refusal", "unsupported_option_refusal", "require", "optimum_exists",
+__all__ = ["PlanningProblem", "PlannerEntry", "as_problem", "check_well_posed", "one_threat_refusal", "unsupported_option_refusal", "signature_refusal", "require", "optimum_exists",
            "no_optimum", "EXISTENCE_MARGIN"]
 
 # A start or goal within this fraction of the start-goal distance (at least 1 m) of a threat lies on it.
@@ -99,12 +100,21 @@ class PlanningProblem:
         A weight on length, exposure per metre (m**-4 for radars of power 1): the problem is then
         ``min integral (G + length_weight) ds``, which is also time-weighted exposure at constant
         speed. ``plan.cost`` stays the exposure alone.
+    signature : Signature, optional
+        The aircraft's radar cross-section by aspect
+        (:mod:`rosefly.guidance.signature`): the problem is then the signature-weighted exposure
+        ``integral sigma(aspect) P / r**4 ds`` of level, unbanked flight with the heading along the
+        path (:mod:`rosefly.guidance.signature_exposure`), at slant range. None (default): the
+        isotropic planar problem of the dissertation, unchanged.
+    altitude : float, optional
+        Flight height, m, in the frame of the threats' ``up`` (required with ``signature``, finite,
+        above every threat's ``up``; not allowed without one).
 
     Raises
     ------
     PlanningError
         A field that is not allowed; ``error.field`` names it (``"start"``, ``"goal"``,
-        ``"threats"``, ``"max_length"``, ``"length"``, ``"max_range"`` or ``"length_weight"``).
+        ``"threats"``, ``"max_length"``, ``"length"``, ``"max_range"``, ``"length_weight"``, ``"signature"`` or ``"altitude"``).
     PlanningTypeError
         A threat that is not a :class:`~rosefly.guidance.threats.Threat` (also a ``TypeError``).
 
@@ -122,6 +132,8 @@ class PlanningProblem:
     length: float | None = None
     max_range: float | None = None
     length_weight: float | None = None
+    signature: Signature | None = None
+    altitude: float | None = None
 
     def __post_init__(self) -> None:
         start, goal = _point(self.start, "start"), _point(self.goal, "goal")
@@ -149,6 +161,7 @@ class PlanningProblem:
                                 field="length")
         constraints["length_weight"] = _positive(self.length_weight, "length_weight",
                                                  "a finite exposure per metre > 0")
+        constraints["altitude"] = _altitude(self.signature, self.altitude, threats)
         for name, value in (("start", start), ("goal", goal), ("threats", threats), *constraints.items()):
             object.__setattr__(self, name, value)
         object.__setattr__(self, "_polar", {})  # frames computed so far, by threat index (not a field)
@@ -169,6 +182,11 @@ class PlanningProblem:
         return self.max_length is not None or self.length is not None or self.length_weight is not None
 
     @property
+    def signature_weighted(self) -> bool:
+        """Whether the exposure is weighted by the aircraft's cross-section (``signature`` given)."""
+        return self.signature is not None
+
+    @property
     def length_limit(self) -> tuple[str, float] | None:
         """The length constraint as ``(name, value in m)``: ``max_length`` or ``length``; None without one."""
         if self.length is not None:
@@ -185,6 +203,34 @@ class PlanningProblem:
         if index not in self._polar:
             self._polar[index] = ThreatFrame.from_points(self.threats[index].position, self.start, self.goal)
         return self._polar[index]
+
+
+def _altitude(signature: object, altitude: object, threats: tuple[Threat, ...]) -> float | None:
+    """The validated flight height (m) of a signature-weighted problem; None without a signature."""
+    if signature is None:
+        if altitude is not None:
+            raise PlanningError(f"altitude = {altitude!r} is given without a signature: the isotropic problem is "
+                                "planar (give signature= too, or leave altitude out)", field="altitude")
+        return None
+    if not isinstance(signature, Signature):
+        raise PlanningTypeError(f"signature must be a Signature (SphereRCS, EllipsoidRCS, TabulatedRCS or any "
+                                f"object with .rcs(los_body)), got {type(signature).__name__}", field="signature")
+    if altitude is None:
+        raise PlanningError("a signature-weighted problem needs altitude (the flight height in m, in the frame of "
+                            "the threats' up): the aspect the aircraft shows a radar depends on it",
+                            field="altitude")
+    try:
+        height = float(altitude)
+    except (TypeError, ValueError):
+        height = math.nan
+    if isinstance(altitude, bool) or not math.isfinite(height):
+        raise PlanningError(f"altitude must be a finite height in m, got {altitude!r}", field="altitude")
+    for j, threat in enumerate(threats):
+        if not height > threat.up:
+            raise PlanningError(f"altitude = {height:.9g} m must lie above every threat's up: the {threat.label} "
+                                f"threats[{j}] is at up = {threat.up:.9g} m (the plan assumes level flight above "
+                                "the threats)", field="altitude")
+    return height
 
 
 def _check_clear_of_threats(point: tuple[float, float], name: str, threats: Iterable[Threat], scale: float) -> None:
@@ -227,6 +273,22 @@ def one_threat_refusal(problem: PlanningProblem, method: str) -> str | None:
         return (f"method {method!r} handles exactly one threat, got {len(problem.threats)}; use method 'direct' "
                 "(or 'auto') for several threats")
     return unsupported_option_refusal(problem, method)
+
+
+def signature_refusal(problem: PlanningProblem, method: str) -> str | None:
+    """Why ``method``, a planner derived for an isotropic target, cannot take a signature-weighted
+    problem; None for an isotropic one.
+
+    The closed form (Eq. 3.4 / 4.4), the constrained extremals (ch. V), the keep-in pieces and the
+    Euler-Lagrange extremals (Eq. 6.21-6.22) all integrate ``P / r**n``, a rate of position alone; with a
+    signature the rate ``sigma(aspect) P / r**4`` depends on the heading too, and none of those
+    derivations holds.
+    """
+    if problem.signature is None:
+        return None
+    return (f"method {method!r} does not apply to a signature-weighted problem: the integrand sigma(aspect) P / r**4 "
+            "depends on the heading, and its Euler-Lagrange derivation assumes an isotropic target; use method "
+            "'direct' or 'global' (or 'auto')")
 
 
 def unsupported_option_refusal(problem: PlanningProblem, method: str, *, auto: bool = True) -> str | None:

@@ -46,7 +46,7 @@ from ..exposure import arc_length, path_exposure
 from ..frame import course_of_direction
 from ..numerics.blas_threads import single_blas_thread
 from ..plan import Plan, polyline_plan
-from ..problem import PlanningProblem, as_problem, check_well_posed
+from ..problem import PlanningProblem, as_problem, check_well_posed, signature_refusal
 from ..threats import Threat
 
 __all__ = ["ExtremalSolution", "solve_extremal", "plan_extremal", "METHOD", "DEFAULT_TOLERANCE",
@@ -484,6 +484,9 @@ def plan_extremal(start: PlanningProblem | ArrayLike, goal: ArrayLike | None = N
     """
     problem = as_problem(start, goal, threats, max_length=max_length, length=length, max_range=max_range)
     check_well_posed(problem, local=True)  # a local extremal from the guess: no global minimiser needed
+    refusal = signature_refusal(problem, METHOD)
+    if refusal is not None:
+        raise PlanningError(refusal, field="signature")
     if problem.max_range is not None:
         raise PlanningError("the extremal planner does not handle max_range (a keep-in range); use the direct "
                             "method", field="max_range")

@@ -34,7 +34,8 @@ from scipy import special
 
 from ..closed_form import single_threat
 from ..plan import Plan, polyline_plan
-from ..problem import _BEYOND_RANGE, PlannerEntry, PlanningProblem, as_problem, optimum_exists, require
+from ..problem import (_BEYOND_RANGE, PlannerEntry, PlanningProblem, as_problem, optimum_exists, require,
+                        signature_refusal)
 from ..threats import Threat
 from . import closed_form_plan
 
@@ -60,6 +61,9 @@ def tangent_angle(r: float, max_range: float, k: int) -> tuple[float, float]:
 
 def accepts(problem: PlanningProblem) -> str | None:
     """None when the keep-in closed form solves ``problem``, else why not."""
+    signature = signature_refusal(problem, METHOD)
+    if signature is not None:
+        return signature
     if len(problem.threats) != 1:
         return f"method {METHOD!r} handles exactly one threat, got {len(problem.threats)}; use method 'direct'"
     if problem.max_range is None:

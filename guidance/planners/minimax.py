@@ -36,7 +36,8 @@ from ..exposure import arc_length
 from ..numerics.blas_threads import single_blas_thread
 from ..numerics.ranking import cheapest
 from ..plan import Plan, polyline_plan
-from ..problem import PlannerEntry, PlanningProblem, as_problem, require, unsupported_option_refusal
+from ..problem import (PlannerEntry, PlanningProblem, as_problem, require, signature_refusal,
+                        unsupported_option_refusal)
 from ..threats import Threat
 from . import constrained
 
@@ -56,6 +57,9 @@ _STRAIGHT = 1e-9
 
 def accepts(problem: PlanningProblem) -> str | None:
     """None when minimax can plan ``problem``: a fuel limit and no keep-in range; else why not."""
+    signature = signature_refusal(problem, METHOD)
+    if signature is not None:
+        return signature
     refusal = unsupported_option_refusal(problem, METHOD, auto=False)  # "auto" never picks minimax
     if refusal is not None:
         return refusal
