@@ -22,7 +22,9 @@ from collections.abc import Iterable, Sequence
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .threats import Threat
+from .signature import Signature
+from .signature_exposure import signature_cumulative_exposure, signature_path_exposure
+from .threats import Threat, as_path as _as_path, threat_list as _threat_list
 
 __all__ = ["segment_exposure", "segment_exposure_gradient", "path_exposure", "cumulative_exposure",
            "path_length", "arc_length"]
@@ -40,15 +42,6 @@ def _g_small(b: np.ndarray) -> np.ndarray:
         1 / 39916800 - y2 * (1 / 6227020800 - y2 / 1307674368000))))))
     direct = y - np.sin(y)
     return 0.25 * np.where(b < _SERIES_LIMIT, series, direct)
-
-
-def _as_path(path: ArrayLike) -> np.ndarray:
-    p = np.asarray(path, dtype=float)
-    if p.ndim != 2 or p.shape[1] != 2 or p.shape[0] < 2:
-        raise ValueError(f"a path is an (N, 2) array of east/north points with N >= 2, got shape {p.shape}")
-    if not np.all(np.isfinite(p)):
-        raise ValueError("a path must contain only finite coordinates")
-    return p
 
 
 def _through_threat(u0: np.ndarray, u1: np.ndarray, h: np.ndarray) -> np.ndarray:
@@ -198,24 +191,15 @@ def segment_exposure_gradient(start: ArrayLike, end: ArrayLike,
     return value, d_start, d_end
 
 
-def _threat_list(threats: Threat | Iterable[Threat]) -> Sequence[Threat]:
-    items = [threats] if isinstance(threats, Threat) else list(threats)
-    if not items:
-        raise ValueError("at least one threat is needed to evaluate exposure")
-    for item in items:
-        if not isinstance(item, Threat):
-            raise TypeError(f"threats must be Radar or PassiveSensor objects, got {type(item).__name__}")
-    return items
-
-
 def segment_exposures(path: ArrayLike, threats: Threat | Iterable[Threat]) -> np.ndarray:
     """Exposure of each segment of a polyline to the sum of the threats, shape (N-1,)."""
     p = _as_path(path)
     return sum(segment_exposure(p[:-1], p[1:], threat) for threat in _threat_list(threats))
 
 
-def path_exposure(path: ArrayLike, threats: Threat | Iterable[Threat]) -> float:
-    """Exact exposure of a polyline to one or several threats.
+def path_exposure(path: ArrayLike, threats: Threat | Iterable[Threat], signature: Signature | None = None,
+                  altitude: float | None = None) -> float:
+    """Exposure of a polyline to one or several threats: exact (isotropic, planar), or signature-weighted.
 
     Parameters
     ----------
@@ -223,17 +207,42 @@ def path_exposure(path: ArrayLike, threats: Threat | Iterable[Threat]) -> float:
         East/north vertices, m.
     threats : Threat or iterable of Threat
         The rates of all threats are summed.
+    signature : Signature, optional
+        None (default): the isotropic planar exposure of Hebert's Eq. 3.1 / 4.1, in closed form per
+        segment. Given: the signature-weighted exposure ``integral sigma(aspect) P / r**4 ds`` at slant
+        range, level unbanked flight with the heading along each segment, by Gauss-Legendre quadrature
+        (:func:`rosefly.guidance.signature_exposure.signature_path_exposure`; passive sensors are not
+        weighted by ``sigma``).
+    altitude : float, optional
+        Flight height, m, in the frame of the threats' ``up``: required with ``signature``, and only
+        with it.
 
     Returns
     -------
     float
-        Integral of the summed exposure rate over arc length (m**-3 for radars of power 1).
+        Integral of the summed exposure rate over arc length (m**-3 for radars of power 1; m**-1
+        with a signature in m^2).
     """
+    if signature is not None or altitude is not None:
+        return signature_path_exposure(path, threats, *_weighting(signature, altitude))
     return float(np.sum(segment_exposures(path, threats)))
 
 
-def cumulative_exposure(path: ArrayLike, threats: Threat | Iterable[Threat]) -> np.ndarray:
-    """Exposure accumulated from the first vertex to each vertex, shape (N,), starting at 0."""
+def _weighting(signature: Signature | None, altitude: float | None) -> tuple[Signature, float]:
+    if signature is None or altitude is None:
+        raise ValueError("signature-weighted exposure needs both signature and altitude (m); the isotropic planar "
+                         f"exposure neither (got signature={signature!r}, altitude={altitude!r})")
+    return signature, altitude
+
+
+def cumulative_exposure(path: ArrayLike, threats: Threat | Iterable[Threat], signature: Signature | None = None,
+                        altitude: float | None = None) -> np.ndarray:
+    """Exposure accumulated from the first vertex to each vertex, shape (N,), starting at 0.
+
+    ``signature`` and ``altitude`` as for :func:`path_exposure`.
+    """
+    if signature is not None or altitude is not None:
+        return signature_cumulative_exposure(path, threats, *_weighting(signature, altitude))
     return np.concatenate([[0.0], np.cumsum(segment_exposures(path, threats))])
 
 

@@ -8,6 +8,7 @@ sensor exponent 2 (one-way, Eq. 4.1).
 
 from __future__ import annotations
 
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from typing import ClassVar
 
@@ -91,3 +92,24 @@ class PassiveSensor(Threat):
     exponent: ClassVar[int] = 2
     kind: ClassVar[str] = "passive"
     label: ClassVar[str] = "passive sensor"
+
+
+def as_path(path: ArrayLike) -> np.ndarray:
+    """A path as a finite (N >= 2, 2) float array of east/north points, m, or a ValueError saying why not."""
+    p = np.asarray(path, dtype=float)
+    if p.ndim != 2 or p.shape[1] != 2 or p.shape[0] < 2:
+        raise ValueError(f"a path is an (N, 2) array of east/north points with N >= 2, got shape {p.shape}")
+    if not np.all(np.isfinite(p)):
+        raise ValueError("a path must contain only finite coordinates")
+    return p
+
+
+def threat_list(threats: Threat | Iterable[Threat]) -> Sequence[Threat]:
+    """One threat or an iterable of them as a non-empty list, or a ValueError / TypeError saying why not."""
+    items = [threats] if isinstance(threats, Threat) else list(threats)
+    if not items:
+        raise ValueError("at least one threat is needed to evaluate exposure")
+    for item in items:
+        if not isinstance(item, Threat):
+            raise TypeError(f"threats must be Radar or PassiveSensor objects, got {type(item).__name__}")
+    return items
