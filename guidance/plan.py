@@ -11,6 +11,7 @@ from numpy.typing import ArrayLike
 
 from .exposure import arc_length, cumulative_exposure
 from .frame import course_of_direction
+from .signature import Signature
 from .threats import Threat
 
 __all__ = ["Plan", "HomotopyClass", "polyline_plan", "CONSTRAINT_TOLERANCE"]
@@ -162,7 +163,8 @@ class Plan:
 def polyline_plan(path: ArrayLike, threats: tuple[Threat, ...], method: str, *,
                   course: ArrayLike | None = None, length: float | None = None,
                   details: Mapping[str, Detail] | None = None, solution: object = None,
-                  converged: bool = True, message: str = "") -> Plan:
+                  converged: bool = True, message: str = "", signature: Signature | None = None,
+                  altitude: float | None = None) -> Plan:
     """Build a :class:`Plan` from its vertices: cost, arc length and exposure profile are exact.
 
     Parameters
@@ -183,10 +185,14 @@ def polyline_plan(path: ArrayLike, threats: tuple[Threat, ...], method: str, *,
     converged : bool
     message : str
         See :class:`Plan`.
+    signature, altitude : optional
+        A signature-weighted problem's (issue 23): the cost and the exposure profile are then
+        ``integral sigma(aspect) P / r**4 ds`` (:func:`~rosefly.guidance.exposure.cumulative_exposure`).
     """
     p = _frozen(path)
     s = _frozen(arc_length(p))
-    e = _frozen(cumulative_exposure(p, threats))
+    e = _frozen(cumulative_exposure(p, threats) if signature is None else
+                cumulative_exposure(p, threats, signature, altitude))
     if course is None:
         d = np.gradient(p, s, axis=0)
         course = course_of_direction(d[:, 0], d[:, 1])

@@ -30,6 +30,7 @@ from ..numerics.blas_threads import single_blas_thread
 from ..plan import Plan
 from ..problem import PlannerEntry, PlanningProblem, as_problem, check_well_posed
 from ..registry import LiveNames
+from ..signature import Signature
 from ..threats import Threat
 from . import closed_form_plan, constrained, direct, global_planner, keep_in, minimax
 
@@ -166,6 +167,7 @@ def plan(start: PlanningProblem | ArrayLike, goal: ArrayLike | None = None,
          threats: Threat | Iterable[Threat] | None = None, *, method: str = AUTO,
          max_length: float | None = None, length: float | None = None,
          max_range: float | None = None, length_weight: float | None = None,
+         signature: Signature | None = None, altitude: float | None = None,
          options: Mapping[str, Any] | None = None) -> Plan:
     """Plan a minimum-exposure path: ``plan(problem, method=...)`` or ``plan(start, goal, threats, ...)``.
 
@@ -194,6 +196,16 @@ def plan(start: PlanningProblem | ArrayLike, goal: ArrayLike | None = None,
     length_weight : float, optional
         Exposure per metre: minimise ``integral (G + length_weight) ds`` (``plan.cost`` stays the
         exposure).
+    signature : Signature, optional
+        The aircraft's radar cross-section by aspect (issue 23): minimise the signature-weighted
+        exposure ``integral sigma(aspect) P / r**4 ds`` at slant range, in level unbanked flight with
+        the heading along the path at ``altitude``. The closed form, constrained, keep-in, minimax and
+        extremal planners assume an isotropic target and refuse it; ``"auto"`` then picks
+        ``"direct"`` (one threat) or ``"global"`` (several). ``plan.cost`` is the weighted exposure
+        (m^-1 for a radar of power 1 and sigma in m^2), ``plan.details["signature_weighted"]`` True.
+    altitude : float, optional
+        Flight height, m, in the frame of the threats' ``up``; required with ``signature`` (above
+        every threat's ``up``), refused without one.
     options : mapping, optional
         Options of the chosen planner (its :attr:`PlannerEntry.options`), e.g. ``{"step": 2400.0}``
         for ``"minimax"``'s re-planning step (m).
@@ -222,7 +234,7 @@ def plan(start: PlanningProblem | ArrayLike, goal: ArrayLike | None = None,
     caller who wants the same plan on every machine.
     """
     problem = as_problem(start, goal, threats, max_length=max_length, length=length, max_range=max_range,
-                         length_weight=length_weight)
+                         length_weight=length_weight, signature=signature, altitude=altitude)
     entry = planner(check_problem(problem, method))
     options = dict(options or {})
     check_options(entry, options)

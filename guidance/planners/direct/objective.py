@@ -4,7 +4,9 @@ Every straight segment between the path's vertices is integrated in closed form
 (:func:`~rosefly.guidance.exposure.segment_exposure_gradient`) and its gradient pulled back
 through the family's map to the unknowns; the length and the keep-in constraints (every vertex
 within ``max_range`` of every threat) likewise. SLSQP sees them as SciPy constraint dicts
-(:func:`_constraints`), the objective normalised to about 1 (:func:`_scaled_objective`).
+(:func:`_constraints`), the objective normalised to about 1 (:func:`_scaled_objective`). A
+signature-weighted problem (issue 23) integrates ``sigma(aspect) P / r**4`` by quadrature instead, with the
+gradient of the quadrature sum (:mod:`.weighted_objective`).
 """
 
 from __future__ import annotations
@@ -15,6 +17,7 @@ import numpy as np
 
 from ...exposure import segment_exposure_gradient
 from .transcription import _Family, _Problem
+from .weighted_objective import weighted_exposure_gradient
 
 __all__: list[str] = []
 
@@ -39,12 +42,16 @@ class _Objective:
         if key == self._key:
             return
         p, slope = self.family.vertices(x)
-        cost, grad = 0.0, np.zeros_like(p)
-        for unit_threat, positions, powers in self._groups:
-            value, d_start, d_end = segment_exposure_gradient(p[:-1] - positions, p[1:] - positions, unit_threat)
-            cost += float(np.sum(value * powers))
-            grad[:-1] += np.sum(d_start * powers[..., None], axis=0)
-            grad[1:] += np.sum(d_end * powers[..., None], axis=0)
+        if self.problem.signature is not None:  # issue 23: sigma(aspect) P / r**4 by quadrature (.weighted_objective)
+            cost, grad = weighted_exposure_gradient(p, self.problem.threats, self.problem.heights,
+                                                    self.problem.signature)
+        else:
+            cost, grad = 0.0, np.zeros_like(p)
+            for unit_threat, positions, powers in self._groups:
+                value, d_start, d_end = segment_exposure_gradient(p[:-1] - positions, p[1:] - positions, unit_threat)
+                cost += float(np.sum(value * powers))
+                grad[:-1] += np.sum(d_start * powers[..., None], axis=0)
+                grad[1:] += np.sum(d_end * powers[..., None], axis=0)
         d = np.diff(p, axis=0)
         seg = np.hypot(d[:, 0], d[:, 1])
         unit = d / np.where(seg > 0.0, seg, 1.0)[:, None]

@@ -235,8 +235,11 @@ def plan_direct(start: PlanningProblem | ArrayLike, goal: ArrayLike | None = Non
         details["polar_threat"] = problem.polar_threat
     if math.isfinite(solution.length_multiplier):
         details["lambda"] = solution.length_multiplier
+    if posed.signature is not None:
+        details["signature_weighted"] = True
     return polyline_plan(solution.path, posed.threats, METHOD, course=solution.course, details=details,
-                         solution=solution, converged=converged, message=message)
+                         solution=solution, converged=converged, message=message, signature=posed.signature,
+                         altitude=posed.altitude)
 
 
 @single_blas_thread()  # the same plan whatever BLAS threads the caller runs (.blas_threads)
@@ -326,8 +329,11 @@ def plan_along(problem: PlanningProblem, guide: ArrayLike, *, method: str = METH
                "objective": objective(solution)}
     if math.isfinite(solution.length_multiplier):
         details["lambda"] = solution.length_multiplier
+    if problem.signature is not None:
+        details["signature_weighted"] = True
     return polyline_plan(solution.path, problem.threats, method, course=solution.course, details=details,
-                         solution=solution, converged=converged, message=message)
+                         solution=solution, converged=converged, message=message, signature=problem.signature,
+                         altitude=problem.altitude)
 
 
 def accepts(problem: PlanningProblem) -> str | None:

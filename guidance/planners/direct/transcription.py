@@ -20,6 +20,7 @@ from scipy.interpolate import CubicSpline
 
 from ...frame import ThreatFrame, course_of_direction
 from ...problem import PlanningProblem
+from ...signature import Signature
 from ...threats import Threat
 
 __all__ = ["GUIDE_POINTS"]
@@ -50,6 +51,8 @@ class _Problem:
     r0: float
     rf: float
     length_weight: float = 0.0  # normalised: exposure per unit normalised length (w * scale)
+    signature: Signature | None = None  # signature-weighted exposure (issue 23), else isotropic planar
+    heights: tuple[float, ...] | None = None  # with a signature: (altitude - up) / scale per threat
 
     @property
     def unbounded(self) -> bool:
@@ -182,6 +185,9 @@ def _normalised(problem: PlanningProblem) -> _Problem:
                    max_length=div(problem.max_length), length=div(problem.length),
                    max_range=div(problem.max_range), family="lateral", polar_threat=None, frame=None,
                    theta_f=0.0, r0=0.0, rf=0.0, length_weight=(problem.length_weight or 0.0) * scale)
+    if problem.signature is not None:
+        out = replace(out, signature=problem.signature,
+                      heights=tuple((problem.altitude - t.up) / scale for t in problem.threats))
     if len(normalised) == 1:
         polar = _polar_problem(out, 0)
         if polar.theta_f >= _MIN_POLAR_ANGLE:
