@@ -51,7 +51,8 @@ from ..numerics.ranking import cheapest_first
 from ..plan import CONSTRAINT_TOLERANCE, HomotopyClass, Plan, polyline_plan
 from ..problem import PlannerEntry, PlanningProblem, require
 from ..threats import Threat
-from .direct import DEFAULT_SAMPLES, DEFAULT_TOLERANCE, plan_along
+from ..signature_exposure import direction_averaged_rcs
+from .direct import DEFAULT_SAMPLES, DEFAULT_TOLERANCE, SIGNATURE_SEGMENTS, plan_along
 from .extremal import solve_extremal
 
 __all__ = ["METHOD", "ENTRY", "GRID_POINTS", "MAX_CANDIDATES", "CANDIDATE_SAMPLES", "GlobalSolution", "Region", "plan_global",
@@ -182,7 +183,8 @@ def _reference_cost(problem: PlanningProblem) -> float:
     paths = [np.array([s, f])] + [np.array([s, 0.5 * (s + f) + k * normal, f]) for k in (-1.0, -0.5, -0.25, 0.25,
                                                                                           0.5, 1.0)]
     w = problem.length_weight or 0.0
-    return min(path_exposure(p, problem.threats) + w * path_length(p) for p in paths)
+    return min(path_exposure(p, problem.threats, problem.signature, problem.altitude) + w * path_length(p)
+               for p in paths)
 
 
 def _region(problem: PlanningProblem) -> Region:
@@ -247,7 +249,12 @@ def _grid(problem: PlanningProblem, region: Region, points_per_side: int) -> _Gr
         # the rate at a node within half a cell of a threat is that at half a cell: the grid cannot
         # resolve it, and an infinite rate would stop the front
         r2 = np.maximum(np.sum((points - t.position) ** 2, axis=-1), (0.5 * spacing) ** 2)
-        rate += t.power / r2 ** (t.exponent // 2)
+        if problem.signature is None:
+            rate += t.power / r2 ** (t.exponent // 2)
+        else:  # the eikonal cost is isotropic: sigma averaged over headings, at slant range (the guide only)
+            sigma = direction_averaged_rcs(problem.signature, problem.altitude - t.up, np.sqrt(r2)) \
+                if t.exponent == 4 else 1.0
+            rate += sigma * t.power / (r2 + (problem.altitude - t.up) ** 2) ** (t.exponent // 2)
     outside = np.zeros(uu.shape, dtype=bool)
     d = problem.distance
     if region.ellipse is not None:
@@ -484,7 +491,8 @@ def _extremal_candidate(problem: PlanningProblem, guide: np.ndarray, cls: Homoto
     ``length_weight``; a solve that does not converge, leaves the class, or breaks the budget is
     discarded (None) and the direct method refines the class instead.
     """
-    if problem.max_range is not None or problem.length_weight is not None or problem.length_limit is None:
+    if (problem.max_range is not None or problem.length_weight is not None or problem.length_limit is None
+            or problem.signature is not None):  # the extremal assumes an isotropic target
         return None
     name, budget = problem.length_limit
     if path_length(guide) > _LONG_GUIDE * budget:
@@ -564,7 +572,8 @@ def plan_global(problem: PlanningProblem, *, grid_points: int = GRID_POINTS,
     if limit is not None and limit[1] <= problem.distance * (1.0 + _STRAIGHT):
         # a budget equal to the distance admits the straight segment only
         straight = polyline_plan([problem.start, problem.goal], problem.threats, METHOD,
-                                 details={"classes": 1, "eikonal_solves": 0})
+                                 details={"classes": 1, "eikonal_solves": 0}, signature=problem.signature,
+                                 altitude=problem.altitude)
         cls = homotopy_class(straight.path, problem.threats)
         straight = replace(straight, homotopy=cls)
         return replace(straight, candidates=(straight,))
@@ -590,6 +599,8 @@ def plan_global(problem: PlanningProblem, *, grid_points: int = GRID_POINTS,
     coarse: list[tuple[Plan, np.ndarray]] = []
     errors = []
     candidate_samples = min(samples, CANDIDATE_SAMPLES)
+    # a signature-weighted problem chatters beyond a few knots (direct.SIGNATURE_SEGMENTS): N is capped there
+    capped = {} if problem.signature is None else {"max_segments": SIGNATURE_SEGMENTS}
     for guide in pending:  # every such class at N = 16 first: cheap, and a bound on what it can reach
         try:
             p = plan_along(problem, guide, method=METHOD, tolerance=tolerance,
@@ -611,7 +622,7 @@ def plan_global(problem: PlanningProblem, *, grid_points: int = GRID_POINTS,
                 keep(extremal)
                 continue
             p = plan_along(problem, guide, method=METHOD, tolerance=tolerance, samples=candidate_samples,
-                           coarse_samples=None)
+                           coarse_samples=None, **capped)
         else:
             gap = _objective(p, problem) / best_coarse - 1.0
             p = replace(p, converged=False,

@@ -27,7 +27,7 @@ from .screening import _best_family, _candidate_problems, _refined_guess
 from .slsqp import DirectSolution, _best_start
 from .transcription import GUIDE_POINTS, _SEARCH_RADIUS, _guide_curve, _guide_family, _make_family, _normalised, _Problem
 
-__all__ = ["DirectSolution", "solve_direct", "plan_direct", "plan_along", "GUIDE_POINTS", "DEFAULT_TOLERANCE", "DEFAULT_SAMPLES", "METHOD",
+__all__ = ["DirectSolution", "solve_direct", "plan_direct", "plan_along", "GUIDE_POINTS", "SIGNATURE_SEGMENTS", "DEFAULT_TOLERANCE", "DEFAULT_SAMPLES", "METHOD",
            "ENTRY", "accepts", "solve"]
 
 METHOD = "direct"
@@ -341,8 +341,26 @@ def accepts(problem: PlanningProblem) -> str | None:
     return None
 
 
+SIGNATURE_SEGMENTS = 16
+"""Largest ``N`` of a signature-weighted plan (issue 23).
+
+The weighted problem assumes level flight with the heading along the path and no limit on the turn
+rate, so a corner turns for free; with a strongly anisotropic target (a long thin ellipsoid, ~40 dB from
+nose to beam) a zigzag that keeps the radar off the beam on every leg is cheaper than any smooth path,
+and ever finer zigzags cheaper still (the infimum is a chattering relaxation, not a path): at
+``R0 = Rf = 10 km``, ``theta_f = 45 deg``, 1500 m, ``EllipsoidRCS((6, 0.5, 0.5))`` and a 20 km budget,
+``N = 128`` reached 1.3e-14 with 38 heading reversals against 8.3e-13 at ``N = 8`` and 16. Until the
+plan models turns (bank and turn rate), :func:`solve` caps ``N`` here: the plan is the optimum among
+splines through 17 knots, and reports ``converged`` False when ``N = 8 -> 16`` moved the cost by more
+than the tolerance.
+"""
+
+
 def solve(problem: PlanningProblem) -> Plan:
-    """The direct plan of a well-posed problem, with the default options of :func:`plan_direct`."""
+    """The direct plan of a well-posed problem, with the default options of :func:`plan_direct`
+    (``max_segments`` :data:`SIGNATURE_SEGMENTS` for a signature-weighted problem)."""
+    if problem.signature is not None:
+        return plan_direct(problem, max_segments=SIGNATURE_SEGMENTS)
     return plan_direct(problem)
 
 
