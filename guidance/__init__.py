@@ -38,6 +38,7 @@ from .planners.minimax import plan_minimax
 from .problem import PlannerEntry, PlanningProblem
 from .signature import (EllipsoidRCS, Signature, SphereRCS, TabulatedRCS, azimuth_elevation, example_table,
                         line_of_sight_body)
+from .signature_exposure import signature_cumulative_exposure, signature_path_exposure, signature_segment_exposures
 from .threats import PassiveSensor, Radar, Threat
 
 __all__ = [
@@ -63,4 +64,5 @@ __all__ = [
     "KinematicsError",
     "Signature", "SphereRCS", "EllipsoidRCS", "TabulatedRCS", "line_of_sight_body", "azimuth_elevation",
     "example_table", "DETECTION_MODELS", "probability_of_detection", "Detector", "combine",
+    "signature_path_exposure", "signature_cumulative_exposure", "signature_segment_exposures",
 ]
