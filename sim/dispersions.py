@@ -33,7 +33,8 @@ from .file_schema import FileStruct, number, part, text
 
 # No `from __future__ import annotations`: the structs' annotations are evaluated (see sim.scenario).
 
-__all__ = ["DISTRIBUTIONS", "QUANTITIES", "Distribution", "Dispersions", "Realisation", "StartState", "DispersionsTable",
+__all__ = ["DISTRIBUTIONS", "QUANTITIES", "Distribution", "Dispersions", "Realisation", "StartState", "RunWorldError",
+           "CLEARANCE", "DispersionsTable",
            "dispersions_of", "run_seed_sequence", "realise", "MAX_RUNS"]
 
 MAX_RUNS = 10_000_000
@@ -207,7 +208,8 @@ def _distribution(i: int, v: VaryTable) -> Distribution:
     return Distribution(v.distribution, **given)
 
 
-def dispersions_of(table: DispersionsTable, airspeeds: Sequence[float], max_wind: float) -> Dispersions:
+def dispersions_of(table: DispersionsTable, airspeeds: Sequence[float], max_wind: float,
+                   airspeed_ranges: Sequence[tuple[float, float]] | None = None) -> Dispersions:
     """Validate a decoded ``[dispersions]`` table.
 
     Parameters
@@ -217,6 +219,9 @@ def dispersions_of(table: DispersionsTable, airspeeds: Sequence[float], max_wind
         The vehicles' true airspeeds, m/s.
     max_wind : float
         Largest wind speed the file format allows, m/s.
+    airspeed_ranges : sequence of (float, float), optional
+        Each vehicle's flyable true airspeeds, m/s (its aircraft's measured envelope at its altitude and
+        bank limit, the interval holding its speed): an airspeed error must keep every vehicle inside.
 
     Raises
     ------
@@ -239,6 +244,18 @@ def dispersions_of(table: DispersionsTable, airspeeds: Sequence[float], max_wind
             raise DispersionError(f"{where}.distribution", f"the wind speed can be drawn in [{low:g}, {high:g}] m/s; "
                                   f"allowed: a bounded distribution ('uniform' or 'truncated-normal') within "
                                   f"[0, {limit:g}] m/s (0.8 x the slowest vehicle's airspeed)")
+    error = vary.get("airspeed")
+    if error is not None and airspeed_ranges is not None:
+        where = f"dispersions.vary[{list(vary).index('airspeed')}]"
+        low, high = error.bounds
+        allowed_low = max(lo - v for v, (lo, _) in zip(airspeeds, airspeed_ranges))
+        allowed_high = min(hi - v for v, (_, hi) in zip(airspeeds, airspeed_ranges))
+        if not (low >= allowed_low and high <= allowed_high):
+            raise DispersionError(f"{where}.distribution", f"the initial airspeed error can be drawn in "
+                                  f"[{low:g}, {high:g}] m/s, which takes a vehicle outside the airspeeds its "
+                                  "aircraft was measured to fly at its altitude and bank limit; allowed: a bounded "
+                                  "distribution ('uniform' or 'truncated-normal') within "
+                                  f"[{allowed_low:.6g}, {allowed_high:.6g}] m/s")
     turbulence = None
     if not isinstance(table.turbulence, msgspec.UnsetType):
         t = table.turbulence
@@ -258,6 +275,15 @@ def run_seed_sequence(seed: int, index: int) -> np.random.SeedSequence:
 def _stream(run: np.random.SeedSequence, k: int) -> np.random.Generator:
     """Stream ``k`` of a run: its ``k``-th child, ``run.spawn(k + 1)[k]`` (computed without spawning)."""
     return np.random.default_rng(np.random.SeedSequence(run.entropy, spawn_key=(*run.spawn_key, k)))
+
+
+CLEARANCE = 1.0
+"""m: a true threat this close to a vehicle's start or goal makes the run's world unflyable (the
+scenario's own start and goal must be farther than this from every threat, sim.scenario.checks)."""
+
+
+class RunWorldError(ValueError):
+    """A run's drawn world that cannot be flown (a threat on a start or goal), in words."""
 
 
 class StartState(NamedTuple):
@@ -302,7 +328,25 @@ class Realisation:
     draws: dict[str, float]
 
     def world(self, scenario: Any) -> Any:
-        """``scenario`` with the true threats and wind (its vehicles and plans options unchanged)."""
+        """``scenario`` with the true threats and wind (its vehicles and plans options unchanged).
+
+        Raises
+        ------
+        RunWorldError
+            A true threat drawn onto a vehicle's true start or its goal (within :data:`CLEARANCE`):
+            the exposure there is infinite, which no flight can meter; the run fails with these words.
+        """
+        for i, v in enumerate(scenario.vehicles):
+            de, dn, _, _ = self.start_errors[i]
+            start = (v.start[0] + de, v.start[1] + dn)
+            for j, t in enumerate(self.threats):
+                for where, (e, n) in (("start", start), ("goal", v.goal)):
+                    d = math.hypot(e - t.east, n - t.north)
+                    if d <= CLEARANCE:
+                        raise RunWorldError(f"run {self.index}: the true {t.label} threats[{j}] was drawn at "
+                                            f"({t.east:.6g}, {t.north:.6g}) m, {d:.3g} m from vehicle {v.name!r}'s "
+                                            f"{where} ({e:.6g}, {n:.6g}) m, where the exposure is infinite; the "
+                                            "run cannot be flown (narrow the threats' dispersion)")
         wind = replace(scenario.wind, from_direction=self.wind_from, speed=self.wind_speed)
         return replace(scenario, threats=self.threats, wind=wind)
 

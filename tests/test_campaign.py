@@ -128,8 +128,8 @@ def test_draws_depend_on_seed_and_index_alone_and_on_nothing_drawn_before():
     assert len({r["wind_speed"] for r in forward}) == 5  # different runs, different winds
     assert realise(scenario, d, 2, seed=8).draws != forward[2]
     # A quantity added to the file leaves the others' draws as they were (one stream per quantity).
-    more = parse_scenario(campaign_text() + '[[dispersions.vary]]\nquantity = "airspeed"\ndistribution = "normal"\n'
-                          'mean = 0.0\nsd = 1.0\n', "c.toml")
+    more = parse_scenario(campaign_text() + '[[dispersions.vary]]\nquantity = "airspeed"\n'
+                          'distribution = "truncated-normal"\nmean = 0.0\nsd = 1.0\nlow = -3.0\nhigh = 3.0\n', "c.toml")
     again = realise(more, more.dispersions, 2).draws
     assert {k: again[k] for k in forward[2]} == forward[2] and "airspeed_error.c172" in again
 

@@ -84,6 +84,26 @@ def _values(records: Sequence[RunRecord], metric: str) -> np.ndarray:
     return np.asarray([v for v in x if math.isfinite(v)], dtype=float)
 
 
+def _degenerate(x: np.ndarray) -> str:
+    """Why the finite values ``x`` of a metric cannot be drawn as a distribution ("" when they can): none,
+    or every run the same value (a histogram of no width)."""
+    if len(x) == 0:
+        return "no finite value: every run failed, or none reports this metric"
+    low, high = float(np.min(x)), float(np.max(x))
+    if high - low <= 1e-12 * max(abs(low), abs(high)) or not np.isfinite(high - low):
+        return f"all {len(x)} runs: {low:.6g} (no spread to draw)"
+    try:
+        np.histogram_bin_edges(x, bins=_bins(len(x)))
+    except ValueError:  # a spread too narrow for finite-sized bins at this magnitude
+        return f"{len(x)} runs within [{low:.6g}, {high:.6g}]: too narrow a spread to bin"
+    return ""
+
+
+def _bins(n: int) -> int:
+    """Histogram bins for ``n`` values: twice the square root, between 5 and 50."""
+    return max(5, min(50, int(math.sqrt(n)) * 2))
+
+
 def _pictures(name: str, records: Sequence[RunRecord], stats: dict[str, Any], folder: Path) -> list[Path]:
     """histograms.png and ecdf.png: one panel per metric, the percentiles and the Wilks bound marked."""
     out = []
@@ -93,9 +113,13 @@ def _pictures(name: str, records: Sequence[RunRecord], stats: dict[str, Any], fo
         for k, (metric, label) in enumerate(metrics.items()):
             axes = figure.add_subplot(len(metrics), 1, k + 1)
             x = _values(records, metric)
-            if len(x):
+            degenerate = _degenerate(x)
+            if degenerate:  # nothing to bin or to spread along an axis: say what the data are
+                axes.text(0.5, 0.5, degenerate, ha="center", va="center", transform=axes.transAxes, fontsize=9)
+                axes.set_yticks([])
+            else:
                 if kind == "histograms":
-                    axes.hist(x, bins=max(5, min(50, int(math.sqrt(len(x))) * 2)), color="tab:blue", alpha=0.8)
+                    axes.hist(x, bins=_bins(len(x)), color="tab:blue", alpha=0.8)
                     axes.set_ylabel("runs")
                 else:
                     xs = np.sort(x)

@@ -17,6 +17,7 @@ from typing import Any
 
 import msgspec
 
+from rosefly.aircraft.envelope import measured_speed_ranges
 from rosefly.guidance.detection import Detector
 from rosefly.guidance.frame import wrap_angle
 from rosefly.guidance.signature import Signature
@@ -25,7 +26,7 @@ from ..dispersions import DispersionError, dispersions_of
 from ..file_schema import FieldError, decode
 from ..missions.registry import BUILT_IN_MISSIONS, registered_missions
 from . import checks
-from .file_format import MAX_WIND, THREAT_KINDS, RunTable, ScenarioFile, ThreatTable, VehicleTable
+from .file_format import MAX_SPEED, MAX_WIND, THREAT_KINDS, RunTable, ScenarioFile, ThreatTable, VehicleTable
 from .sensing import detector_of, signature_of
 from .model import MissionSpec, PlanOptions, RunOptions, Scenario, ScenarioError, VehicleSpec, Wind
 
@@ -112,7 +113,8 @@ def parse_scenario(text: str, source: str = "<string>", path: Path | None = None
     dispersions = None
     if not isinstance(file.dispersions, msgspec.UnsetType):
         try:
-            dispersions = dispersions_of(file.dispersions, [v.speed for v in vehicles], MAX_WIND)
+            dispersions = dispersions_of(file.dispersions, [v.speed for v in vehicles], MAX_WIND,
+                                         _airspeed_ranges(vehicles, run))
         except DispersionError as exc:
             raise ScenarioError(source, exc.field, exc.reason) from None
     scenario = Scenario(path=path, text=text, name=file.name, description=file.description, origin_lat=origin.lat,
@@ -124,6 +126,21 @@ def parse_scenario(text: str, source: str = "<string>", path: Path | None = None
         for v, planner in zip(vehicles, planners):  # a mission that plans its own paths checks their time
             checks.check_flight_time(source, v, threats, planner, wind, run)
     return scenario if mission is None else dataclasses.replace(scenario, mission=mission)
+
+
+def _airspeed_ranges(vehicles: Sequence[VehicleSpec], run: RunOptions) -> list[tuple[float, float]]:
+    """Each vehicle's flyable true airspeeds: the interval of its aircraft's measured envelope at its
+    altitude and bank limit that holds its speed (with ``run.check_feasibility`` false, the file format's
+    sanity range, (0, MAX_SPEED])."""
+    out = []
+    for v in vehicles:
+        interval = (math.nextafter(0.0, 1.0), MAX_SPEED)
+        if run.check_feasibility:
+            for lo, hi in measured_speed_ranges(v.aircraft, v.altitude, v.max_bank):
+                if lo - 1e-9 <= v.speed <= hi + 1e-9:
+                    interval = (lo, hi)
+        out.append(interval)
+    return out
 
 
 def _detectors(source: str, threats: Sequence[ThreatTable]) -> tuple[Detector | None, ...]:
