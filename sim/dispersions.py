@@ -343,10 +343,10 @@ class Realisation:
                 for where, (e, n) in (("start", start), ("goal", v.goal)):
                     d = math.hypot(e - t.east, n - t.north)
                     if d <= CLEARANCE:
-                        raise RunWorldError(f"run {self.index}: the true {t.label} threats[{j}] was drawn at "
-                                            f"({t.east:.6g}, {t.north:.6g}) m, {d:.3g} m from vehicle {v.name!r}'s "
-                                            f"{where} ({e:.6g}, {n:.6g}) m, where the exposure is infinite; the "
-                                            "run cannot be flown (narrow the threats' dispersion)")
+                        raise RunWorldError(f"run {self.index}: the true {t.label} threats[{j}] at "
+                                            f"({t.east:.6g}, {t.north:.6g}) m is {d:.3g} m from vehicle {v.name!r}'s "
+                                            f"true {where} ({e:.6g}, {n:.6g}) m, where the exposure is infinite; the "
+                                            "run cannot be flown (narrow the threats' or the starts' dispersion)")
         wind = replace(scenario.wind, from_direction=self.wind_from, speed=self.wind_speed)
         return replace(scenario, threats=self.threats, wind=wind)
 

@@ -62,8 +62,8 @@ def test_an_airspeed_dispersion_inside_the_envelope_loads():
     assert scenario.dispersions.vary["airspeed"].bounds == (-3.0, 3.0)
 
 
-@pytest.mark.parametrize("quantity, value, at", [("threats.east", 10000.0, "(10000, 0) m, 0 m from"),
-                                                 ("start.east", -10000.0, "(0, 0) m, 0 m from")])
+@pytest.mark.parametrize("quantity, value, at", [("threats.east", 10000.0, "(10000, 0) m is 0 m from"),
+                                                 ("start.east", -10000.0, "(0, 0) m is 0 m from")])
 def test_a_threat_drawn_onto_the_start_fails_the_runs_in_words_and_the_report_is_written(quantity, value, at,
                                                                                           tmp_path):
     """The true radar drawn onto the start, or the start drawn onto the radar: each run fails saying so
@@ -77,7 +77,7 @@ def test_a_threat_drawn_onto_the_start_fails_the_runs_in_words_and_the_report_is
     assert len(records) == 2
     for r in records:
         assert r.vehicle.status.startswith("failed: RunWorldError: run ")
-        assert f"the true radar threats[0] was drawn at {at} vehicle 'c172''s start" in r.vehicle.status
+        assert f"the true radar threats[0] at {at} vehicle 'c172''s true start" in r.vehicle.status
     report = result.report.read_text()
     assert "failed 2" in report and (tmp_path / "out" / "histograms.png").is_file()
     stats = json.loads((tmp_path / "out" / "statistics.json").read_text())
