@@ -53,7 +53,7 @@ from .logs.writer import FlightLogWriter
 from .meters import Meter, MeterContext, Sample, SampleBlock, build_meters
 from .missions.arrival_control import Schedule, arrival_control
 from .missions.plan import plan_scenario
-from .missions.task import VehicleTask
+from .missions.task import PlanSwitch, VehicleTask
 from .scenario.model import Scenario, VehicleSpec
 
 LawState, turn_rate_command = guidance.LawState, guidance.turn_rate_command  # called at every tick
@@ -134,11 +134,15 @@ class _Vehicle:
     """
 
     def __init__(self, spec: VehicleSpec, task: VehicleTask, scenario: Scenario, plane: Aircraft,
-                 meters: Sequence[Meter]) -> None:
+                 meters: Sequence[Meter], true_threats: Sequence[guidance.Threat] = ()) -> None:
         plan = task.plan
         self.spec, self.plan, self.plane = spec, plan, plane
         self.limits: TurnLimits = plane.limits
-        self.law = _law(task, scenario.run.guidance_law, self.limits.min_turn_radius)
+        self.laws, self.preference = task.laws, scenario.run.guidance_law
+        self.law = _law(task.laws, plan, self.preference, self.limits.min_turn_radius)
+        # the task's re-planner for this flight (asked at every tick), and how often it switched plans
+        self.replanner = None if task.replan is None else task.replan(tuple(true_threats), self.limits.min_turn_radius)
+        self.replans = 0
         self.meters = tuple(meters)
         # each tick's record (RECORD_FIELDS), then _guide's _COMMAND_COLUMNS
         self.rows: list[list[float]] = []
@@ -165,12 +169,12 @@ class _Vehicle:
         self.speed_control = arrival_control(plan, task.schedule, spec.speed)
 
 
-def _law(task: VehicleTask, preference: str, turn_radius: float) -> guidance.GuidanceLaw:
-    """The law that flies a task: the mission's law of the preferred name, else guidance's choice."""
-    build = task.laws.get(preference)
+def _law(laws, plan: guidance.Plan, preference: str, turn_radius: float) -> guidance.GuidanceLaw:
+    """The law that flies a task's plan: the mission's law (``laws``) of the preferred name, else guidance's choice."""
+    build = laws.get(preference)
     if build is None:
-        return guidance.build_law(task.plan, preference, turn_radius=turn_radius)
-    return build(task.plan, turn_radius)
+        return guidance.build_law(plan, preference, turn_radius=turn_radius)
+    return build(plan, turn_radius)
 
 
 def meter_context(scenario: Scenario, index: int, plan: guidance.Plan,
@@ -271,7 +275,7 @@ def fly(scenario: Scenario, *, logs_dir: Path | str = "logs", log_name: str | No
                                  max_bank=spec.max_bank)
                 if realisation is not None and realisation.turbulence is not None:
                     apply_turbulence(plane.properties, realisation.turbulence)
-                vehicles.append(_Vehicle(spec, task, scenario, plane, vehicle_meters))
+                vehicles.append(_Vehicle(spec, task, scenario, plane, vehicle_meters, world.threats))
             started, started_cpu = time.perf_counter(), time.process_time()
             try:
                 fdm_steps = _loop(vehicles, scenario, log, should_stop)
@@ -348,6 +352,10 @@ def _guide(v: _Vehicle, log: FlightLogWriter | None, dt: float, capture_radius: 
         v.status = v.status or Status.failure("non-finite position")
         _flush(v, log)
         return
+    if v.replanner is not None:  # a mission that re-plans in flight (sim.missions.replanning)
+        switch = v.replanner(LawState(east, north, t, course, ground_speed), v.ground_flown)
+        if switch is not None:
+            _switch(v, switch, log)
     command = v.law(LawState(east, north, t, course, ground_speed))
     turn = turn_rate_command(command.course, command.curvature, course, ground_speed, v.max_turn_rate)
     v.turn_rate = turn.turn_rate
@@ -379,6 +387,18 @@ def _guide(v: _Vehicle, log: FlightLogWriter | None, dt: float, capture_radius: 
             v.status = Status.TIMEOUT
     if v.status is not None or len(v.rows) >= _LOG_BLOCK:
         _flush(v, log)
+
+
+def _switch(v: _Vehicle, switch: PlanSwitch, log: FlightLogWriter | None) -> None:
+    """Log a re-planner's event; fly its plan from this tick (a new law), or end the flight it ends."""
+    if log is not None:
+        log.log_replan(v.spec.name, switch)
+    if switch.plan is not None:
+        v.law = _law(v.laws, switch.plan, v.preference, v.limits.min_turn_radius)
+        v.replans += 1
+        v.half_length = v.ground_flown + 0.5 * switch.plan.length  # _went_by: half of the plan flown now
+    if switch.ends is not None and v.status is None:
+        v.status = switch.ends
 
 
 def _went_by(v: _Vehicle, here: float, capture_radius: float) -> bool:
@@ -443,4 +463,6 @@ def _report(v: _Vehicle, log_path: Path | None) -> VehicleRecord:
     if clash:
         raise ValueError(f"meters report {sorted(clash)}, which the flight loop reports itself")
     known = {k: metered.pop(k) for k in list(metered) if k in REPORT_FIELDS}
+    if v.replanner is not None:
+        metered["replans"] = float(v.replans)
     return VehicleRecord(**own, **known, extra=metered)

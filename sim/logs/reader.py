@@ -128,6 +128,47 @@ class ThreatRecord:
 
 
 @dataclass(frozen=True)
+class ReplanRecord:
+    """One in-flight event of a re-planning mission as logged (``/vehicles/<name>/replans``).
+
+    Attributes
+    ----------
+    time : float
+        s of flight time.
+    event, outcome, reason : str
+        What happened; ``"switched"`` (to ``path``), ``"kept"`` (the last plan) or the status that
+        ended the flight; why not switched (empty when switched).
+    method : str
+    cost, length : float
+        The plan switched to: planned exposure, m (NaN when none).
+    path, arc_length, cumulative_exposure, course : numpy.ndarray
+        Its vertices (N, 2) m, arc length m, planned exposure and course rad at each (empty when none).
+    """
+
+    time: float
+    event: str
+    outcome: str
+    reason: str
+    method: str
+    cost: float
+    length: float
+    path: np.ndarray
+    arc_length: np.ndarray
+    cumulative_exposure: np.ndarray
+    course: np.ndarray
+
+
+def _replan_record(message: Any) -> ReplanRecord:
+    return ReplanRecord(time=message.time, event=message.event, outcome=message.outcome, reason=message.reason,
+                        method=message.method, cost=message.cost, length=message.length,
+                        path=np.column_stack([np.asarray(message.path_east, float),
+                                              np.asarray(message.path_north, float)]).reshape(-1, 2),
+                        arc_length=np.asarray(message.arc_length, float),
+                        cumulative_exposure=np.asarray(message.cumulative_exposure, float),
+                        course=np.asarray(message.course, float))
+
+
+@dataclass(frozen=True)
 class VehicleTrack:
     """One vehicle read back: its plan (None if the flight failed before logging it) and states."""
 
@@ -136,6 +177,8 @@ class VehicleTrack:
     states: dict[str, np.ndarray]
     """State field -> array of shape (steps,), SI units, in log order: the fields of the file's
     state schema (:data:`~.schema.STATE_FIELDS` for a flight with the built-in meters)."""
+    replans: tuple[ReplanRecord, ...] = ()
+    """Its in-flight events, in time order (a re-planning mission's; empty otherwise)."""
 
     @property
     def realised_ratio(self) -> float:
@@ -433,6 +476,7 @@ def _assemble(path: Path, metadata: dict[str, str], scenario_text: str, channels
     names = sorted({vehicle for vehicle, _ in topics.values()} | set(statuses))
     plans: dict[str, PlanRecord] = {}
     rows: dict[str, list[tuple[float, ...]]] = {name: [] for name in names}
+    replans: dict[str, list[ReplanRecord]] = {name: [] for name in names}
     threats: tuple[ThreatRecord, ...] = ()
     for _, channel, _, message in messages:
         if channel.topic == THREATS_TOPIC:
@@ -447,6 +491,8 @@ def _assemble(path: Path, metadata: dict[str, str], scenario_text: str, channels
                 plans[vehicle] = _plan_record(message)
             except FlightLogError as exc:
                 raise FlightLogError(f"{path}: {exc}") from None
+        elif kind == "replans":
+            replans[vehicle].append(_replan_record(message))
         else:
             rows[vehicle].append(tuple(getattr(message, name) for name in fields))
     vehicles = {}
@@ -457,6 +503,6 @@ def _assemble(path: Path, metadata: dict[str, str], scenario_text: str, channels
             column = np.ascontiguousarray(table[:, i])
             column.setflags(write=False)
             states[field_name] = column
-        vehicles[name] = VehicleTrack(name=name, plan=plans.get(name), states=states)
+        vehicles[name] = VehicleTrack(name=name, plan=plans.get(name), states=states, replans=tuple(replans[name]))
     return FlightLog(path=path, scenario_name=metadata[SCENARIO_KEY], scenario_text=scenario_text,
                      metadata=metadata, statuses=statuses, threats=threats, vehicles=vehicles)

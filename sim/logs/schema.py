@@ -19,6 +19,12 @@ into queryable columns; Foxglove reads it too). Per vehicle ``<name>``:
     ``rosefly.Plan``, once at t = 0: path, arc length, planned cumulative exposure, cost, ...,
     and a global plan's candidate paths (one per homotopy class) with their costs and classes
 
+``/vehicles/<name>/replans``
+    ``rosefly.Replan``, one per in-flight event of a re-planning mission
+    (:mod:`rosefly.sim.missions.replanning`), at the event's time: the event, the outcome
+    (``switched``, ``kept`` the last plan, or the status that ended the flight), why, and the
+    plan switched to (path, cost, length, method); none in other flights.
+
 and once per flight ``/threats`` (``rosefly.ThreatList`` at t = 0), the scenario file as an
 attachment (media type ``application/toml``) and, at close, the metadata record ``"rosefly"``
 (scenario name, versions, flight status and the status of every vehicle).
@@ -42,6 +48,7 @@ __all__ = [
     "LOOP_FIELDS", "EXPOSURE_FIELDS", "STATE_FIELDS", "WORLD_FRAME", "METADATA_NAME", "SCENARIO_MEDIA_TYPE",
     "THREATS_TOPIC", "FlightLogError", "MessageTypes", "message_types", "check_state_fields", "state_fields_of",
     "partial_path", "state_topic", "location_topic", "transform_topic", "plan_topic", "parse_topic",
+    "replan_topic", "replan_type", "REPLAN_FIELDS",
 ]
 
 LOOP_FIELDS: tuple[str, ...] = (
@@ -78,7 +85,7 @@ STATUS_PREFIX = "status."
 RESERVED_KEYS = frozenset({FLIGHT_STATUS_KEY, ERROR_KEY, SCENARIO_KEY, SCENARIO_FILE_KEY})
 NS_PER_S = 1_000_000_000
 
-_TOPIC = re.compile(r"/vehicles/(?P<vehicle>[^/]+)/(?P<kind>state|plan)")
+_TOPIC = re.compile(r"/vehicles/(?P<vehicle>[^/]+)/(?P<kind>state|plan|replans)")
 _FIELD_NAME = re.compile(r"[a-z][a-z0-9_]*")
 
 
@@ -106,8 +113,13 @@ def plan_topic(vehicle: str) -> str:
     return f"/vehicles/{vehicle}/plan"
 
 
+def replan_topic(vehicle: str) -> str:
+    """Topic of the ``rosefly.Replan`` messages of ``vehicle`` (one per in-flight event)."""
+    return f"/vehicles/{vehicle}/replans"
+
+
 def parse_topic(topic: str) -> tuple[str, str] | None:
-    """``(vehicle, "state" | "plan")`` of a state or plan topic; None for any other topic."""
+    """``(vehicle, "state" | "plan" | "replans")`` of a state, plan or re-plan topic; None for any other topic."""
     match = _TOPIC.fullmatch(topic)
     return (match["vehicle"], match["kind"]) if match else None
 
@@ -232,3 +244,27 @@ def state_fields_of(schema_data: bytes) -> tuple[str, ...]:
             if file_proto.package == "rosefly" and message.name == "VehicleState":
                 return tuple(f.name for f in sorted(message.field, key=lambda f: f.number))
     raise FlightLogError("the state schema holds no rosefly.VehicleState message")
+
+
+REPLAN_FIELDS = (
+    ("vehicle", _D.TYPE_STRING, False), ("time", _D.TYPE_DOUBLE, False), ("event", _D.TYPE_STRING, False),
+    ("outcome", _D.TYPE_STRING, False), ("reason", _D.TYPE_STRING, False), ("method", _D.TYPE_STRING, False),
+    ("cost", _D.TYPE_DOUBLE, False), ("length", _D.TYPE_DOUBLE, False),
+    ("path_east", _D.TYPE_DOUBLE, True), ("path_north", _D.TYPE_DOUBLE, True),
+    ("arc_length", _D.TYPE_DOUBLE, True), ("cumulative_exposure", _D.TYPE_DOUBLE, True),
+    ("course", _D.TYPE_DOUBLE, True))
+"""Fields of ``rosefly.Replan``: time s; outcome ``switched``, ``kept`` or an ending status; the plan
+switched to (empty path and NaN cost and length when none): m, planned exposure, rad."""
+
+
+@functools.cache
+def replan_type() -> Any:
+    """The ``rosefly.Replan`` message class, in a file and pool of its own (so that the other message types,
+    and every log without re-plans, are as before)."""
+    proto = descriptor_pb2.FileDescriptorProto(name="rosefly/replan.proto", package="rosefly", syntax="proto3")
+    message = proto.message_type.add(name="Replan")
+    for number, (name, kind, repeated) in enumerate(REPLAN_FIELDS, start=1):
+        _add_field(message, name, number, kind, repeated)
+    pool = descriptor_pool.DescriptorPool()
+    pool.Add(proto)
+    return message_factory.GetMessageClass(pool.FindMessageTypeByName("rosefly.Replan"))

@@ -24,6 +24,8 @@ class Status(StrEnum):
     """The scenario's timeout came first."""
     INTERRUPTED = "interrupted"
     """A stop request (SIGINT, SIGTERM) ended the flight; a batch or campaign flies it again on resume."""
+    UNREACHABLE = "unreachable"
+    """An event in flight (a threat appeared) left the goal unreachable within the fuel limit."""
     FAILED = "failed"
     """The aircraft or the loop failed (crash, stall, NaN, an exception); stored as ``failed: <why>``."""
     UNKNOWN = "unknown"

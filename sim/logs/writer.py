@@ -35,8 +35,8 @@ from .encoding import LocationEncoder, StateEncoder, TransformEncoder, attitude_
 from .files import discard_partial, open_partial, output_error
 from .schema import (ERROR_KEY, FLIGHT_STATUS_KEY, LOOP_FIELDS, METADATA_NAME, NS_PER_S, RESERVED_KEYS, SCENARIO_FILE_KEY,
                      SCENARIO_KEY, SCENARIO_MEDIA_TYPE, STATE_FIELDS, STATUS_PREFIX, THREATS_TOPIC, WORLD_FRAME,
-                     FlightLogError, location_topic, message_types, partial_path, plan_topic, state_topic,
-                     transform_topic)
+                     FlightLogError, location_topic, message_types, partial_path, plan_topic, replan_topic,
+                     replan_type, state_topic, transform_topic)
 
 __all__ = ["FlightLogWriter", "attitude_quaternion"]
 
@@ -261,7 +261,8 @@ class FlightLogWriter:
             self._schemas = {cls.DESCRIPTOR.full_name: foxglove.Schema(
                 name=cls.DESCRIPTOR.full_name, encoding="protobuf",
                 data=build_file_descriptor_set(cls).SerializeToString())
-                for cls in (self._types.state, self._types.plan, self._types.threat_list)}
+                for cls in (self._types.state, self._types.plan, self._types.threat_list, replan_type())}
+            self._replan_channels: dict[str, foxglove.Channel] = {}  # made at a vehicle's first re-plan
             # the foxglove messages are encoded here (.encoding) and logged under the SDK's own schemas
             self._schemas.update({schema.name: schema for schema in (_LOCATION_SCHEMA, _TRANSFORM_SCHEMA)})
             self._writer.attach(log_time=0, create_time=0, name=attachment_name, media_type=SCENARIO_MEDIA_TYPE,
@@ -357,6 +358,34 @@ class FlightLogWriter:
         self._channel(plan_topic(vehicle), message.DESCRIPTOR.full_name).log(message.SerializeToString(),
                                                                                    log_time=0)
         self._planned.add(vehicle)
+
+    def log_replan(self, vehicle: str, switch: object) -> None:
+        """Write one in-flight event of ``vehicle`` on ``/vehicles/<vehicle>/replans``, at its time.
+
+        Parameters
+        ----------
+        vehicle : str
+            Vehicle name (letters, digits, ``_ . -``).
+        switch : sim.missions.task.PlanSwitch
+            The event (time s, what happened), the plan switched to (or None: the last plan kept),
+            why not, and the status it ends the flight with (or None).
+        """
+        self._check_open("log_replan")
+        self._check_vehicle(vehicle)
+        plan = switch.plan
+        outcome = str(switch.ends) if switch.ends is not None else ("kept" if plan is None else "switched")
+        fields: dict = {"vehicle": vehicle, "time": float(switch.time), "event": switch.event, "outcome": outcome,
+                        "reason": switch.reason, "cost": math.nan, "length": math.nan}
+        if plan is not None:
+            fields.update(method=plan.method, cost=plan.cost, length=plan.length, path_east=plan.path[:, 0].tolist(),
+                          path_north=plan.path[:, 1].tolist(), arc_length=plan.arc_length.tolist(),
+                          cumulative_exposure=plan.cumulative_exposure.tolist(), course=plan.course.tolist())
+        message = replan_type()(**fields)
+        when = _time_ns(float(switch.time), "a re-plan's time")
+        channel = self._replan_channels.get(vehicle)
+        if channel is None:
+            channel = self._replan_channels[vehicle] = self._channel(replan_topic(vehicle), message.DESCRIPTOR.full_name)
+        channel.log(message.SerializeToString(), log_time=when)
 
     def log_state(self, vehicle: str, values: Mapping[str, float] | Sequence[float]) -> None:
         """Write one step of ``vehicle``: its state (and its location fix and frame transform, see

@@ -19,11 +19,44 @@ from rosefly.guidance import GuidanceLaw, Plan
 from ..meters.samples import MeterFactory
 from .arrival_control import Schedule
 
-__all__ = ["VehicleTask", "LawFactory"]
+__all__ = ["VehicleTask", "LawFactory", "PlanSwitch", "ReplannerFactory"]
 
 LawFactory = Callable[[Plan, float], GuidanceLaw]
 """Makes the law that flies a plan: ``factory(plan, turn_radius) -> GuidanceLaw`` (``turn_radius``
 the vehicle's minimum turn radius, m), as :func:`rosefly.guidance.register_law`'s ``build``."""
+
+
+
+@dataclass(frozen=True)
+class PlanSwitch:
+    """What a re-planner tells the loop at a tick: an event, and the plan to fly from now on.
+
+    Attributes
+    ----------
+    time : float
+        Flight time of the event, s.
+    event : str
+        What happened (``"threat 1 appeared"``).
+    plan : guidance.Plan or None
+        The plan to switch to (it starts at the aircraft's position, tangent to its course); None:
+        keep the last plan.
+    reason : str
+        Why there is no plan (a failed re-plan, the goal out of reach); empty with a plan.
+    ends : str or None
+        A status that ends the vehicle's flight (``Status.UNREACHABLE``); None: fly on.
+    """
+
+    time: float
+    event: str
+    plan: Plan | None
+    reason: str = ""
+    ends: str | None = None
+
+
+ReplannerFactory = Callable[..., Callable[..., "PlanSwitch | None"]]
+"""Makes one flight's re-planner: ``factory(true_threats, turn_radius) -> replanner``, and the loop asks
+``replanner(state, flown) -> PlanSwitch | None`` at every guidance tick (``state`` a
+:class:`rosefly.guidance.LawState`, ``flown`` the ground distance flown, m)."""
 
 
 @dataclass(frozen=True)
@@ -44,12 +77,16 @@ class VehicleTask:
         The mission's meters, made for this vehicle after the built-in and registered ones
         (:func:`rosefly.sim.meters.build_meters`). Every vehicle of a flight logs the same columns,
         so a mission gives all its vehicles the same meters.
+    replan : ReplannerFactory or None
+        Makes the vehicle's re-planner for one flight (:mod:`rosefly.sim.missions.replanning`); the
+        loop asks it at every tick whether to switch plans. None: the plan is flown to the end.
     """
 
     plan: Plan
     schedule: Schedule | None = None
     laws: Mapping[str, LawFactory] = field(default_factory=dict)
     meters: tuple[MeterFactory, ...] = ()
+    replan: ReplannerFactory | None = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.plan, Plan):
@@ -65,6 +102,8 @@ class VehicleTask:
         object.__setattr__(self, "meters", tuple(self.meters))
         if not all(callable(m) for m in self.meters):
             raise TypeError("VehicleTask.meters holds meter factories factory(context) -> Meter")
+        if self.replan is not None and not callable(self.replan):
+            raise TypeError("VehicleTask.replan is a factory(true_threats, turn_radius) -> replanner, or None")
 
     def __getstate__(self) -> dict[str, object]:
         """What pickling keeps (a campaign sends its tasks to its workers): ``laws`` as a plain dict."""

@@ -77,6 +77,13 @@ class World(FileStruct, kw_only=True):
                                    "250 km of it with a radar, 440 km with passive sensors only")]
 
 
+class Point(FileStruct, kw_only=True):
+    """A horizontal position in the local frame."""
+
+    east: Annotated[float, number("m", "East coordinate", **COORDINATE)]
+    north: Annotated[float, number("m", "North coordinate", **COORDINATE)]
+
+
 class ThreatTable(FileStruct, kw_only=True):
     """A radar or passive sensor; planning uses its horizontal position only."""
 
@@ -90,13 +97,16 @@ class ThreatTable(FileStruct, kw_only=True):
     detection: Annotated[DetectionTable, part("the detection table { snr_db, range_ref, pfa, model, scan_period }",
                                               "kind 'radar' only: what the radar detects, scan by scan, metered in "
                                               "flight; none when absent")] | msgspec.UnsetType = msgspec.UNSET
-
-
-class Point(FileStruct, kw_only=True):
-    """A horizontal position in the local frame."""
-
-    east: Annotated[float, number("m", "East coordinate", **COORDINATE)]
-    north: Annotated[float, number("m", "North coordinate", **COORDINATE)]
+    appears_at: Annotated[float, number("s of flight time", "A pop-up threat: it switches on at this time and the "
+                                        "planner learns of it then (the re-planning mission); not together with "
+                                        "appears_within; known from take-off when both are absent",
+                                        gt=0.0, le=1.0e6)] | msgspec.UnsetType = msgspec.UNSET
+    appears_within: Annotated[float, number("m", "A pop-up threat: it switches on when a vehicle comes within this "
+                                            "horizontal distance of its true position (the re-planning mission)",
+                                            gt=0.0, le=MAX_COORDINATE)] | msgspec.UnsetType = msgspec.UNSET
+    known_position: Annotated[Point, part("the known position { east, north } in m", "Where the planner is told the "
+                                          "threat is (the true east, north fly and are metered); the true position "
+                                          "when absent")] | msgspec.UnsetType = msgspec.UNSET
 
 
 class PlanTable(FileStruct, kw_only=True):

@@ -24,10 +24,11 @@ from rosefly.guidance.signature import Signature
 from ..dispersions import DispersionError, dispersions_of
 from ..file_schema import FieldError, decode
 from ..missions.registry import BUILT_IN_MISSIONS, registered_missions
+from ..missions.replanning import REPLANNING
 from . import checks
 from .file_format import MAX_WIND, THREAT_KINDS, RunTable, ScenarioFile, ThreatTable, VehicleTable
 from .sensing import detector_of, signature_of
-from .model import MissionSpec, PlanOptions, RunOptions, Scenario, ScenarioError, VehicleSpec, Wind
+from .model import Appearance, MissionSpec, PlanOptions, RunOptions, Scenario, ScenarioError, VehicleSpec, Wind
 
 __all__ = ["parse_scenario", "load_scenario", "find_scenarios"]
 
@@ -96,6 +97,7 @@ def parse_scenario(text: str, source: str = "<string>", path: Path | None = None
                               signature_of(v.signature, source, f"vehicles[{i}].signature", folder))
                      for i, v in enumerate(file.vehicles))
     detectors = _detectors(source, file.threats)
+    appearances = _appearances(source, file.threats, file.vehicles)
     wind_table = file.environment.wind
     wind = Wind(from_direction=wrap_angle(math.radians(wind_table.from_)), speed=wind_table.speed)
     run = _run(file.run)
@@ -117,7 +119,7 @@ def parse_scenario(text: str, source: str = "<string>", path: Path | None = None
             raise ScenarioError(source, exc.field, exc.reason) from None
     scenario = Scenario(path=path, text=text, name=file.name, description=file.description, origin_lat=origin.lat,
                         origin_lon=origin.lon, threats=threats, vehicles=vehicles, wind=wind, run=run, source=source,
-                        dispersions=dispersions, detectors=detectors)
+                        dispersions=dispersions, detectors=detectors, appearances=appearances)
     checks.check_scan_periods(source, run, detectors)
     mission = _mission(scenario, file, extra)
     if run.check_feasibility and not (mission is not None and mission.plans_own_paths):
@@ -140,6 +142,31 @@ def _detectors(source: str, threats: Sequence[ThreatTable]) -> tuple[Detector | 
     return tuple(out) if any(d is not None for d in out) else ()
 
 
+def _appearances(source: str, threats: Sequence[ThreatTable], vehicles: Sequence[VehicleTable]) -> tuple[Appearance, ...]:
+    """Each threat's :class:`Appearance`; empty when no threat carries ``appears_at``, ``appears_within`` or
+    ``known_position``."""
+    out = []
+    for j, t in enumerate(threats):
+        at, within = _optional(t.appears_at), _optional(t.appears_within)
+        if at is not None and within is not None:
+            raise ScenarioError(source, f"threats[{j}].appears_within", "a threat switches on at appears_at or "
+                                "within appears_within, not both; allowed: one of them")
+        known = None if isinstance(t.known_position, msgspec.UnsetType) else (t.known_position.east,
+                                                                              t.known_position.north)
+        out.append(Appearance(at=at, within=within, known=known))
+    if not any(a.pops_up or a.known is not None for a in out):
+        return ()
+    if all(a.pops_up for a in out):
+        raise ScenarioError(source, "threats", "every threat pops up: the take-off plan needs one known from "
+                            "take-off; allowed: at least one threat without appears_at and appears_within")
+    for i, v in enumerate(vehicles):
+        if not isinstance(v.plan.length, msgspec.UnsetType):
+            raise ScenarioError(source, f"vehicles[{i}].plan.length", "a re-planning flight (threats with "
+                                "appears_at, appears_within or known_position) cannot keep an exact length; "
+                                "allowed: plan.max_length")
+    return tuple(out)
+
+
 def _mission(scenario: Scenario, file: ScenarioFile, extra: dict[str, Any]) -> MissionSpec | None:
     """The mission of the file's mission table (at most one: a built-in one or a registered one)."""
     tables = {kind.table: (kind, getattr(file, kind.table)) for kind in BUILT_IN_MISSIONS
@@ -150,6 +177,13 @@ def _mission(scenario: Scenario, file: ScenarioFile, extra: dict[str, Any]) -> M
             tables[name] = (kinds[name], decode(value, kinds[name].struct, prefix=(name,)))
         except FieldError as exc:
             raise ScenarioError(scenario.source, exc.field, exc.reason) from None
+    if scenario.appearances:
+        if tables:
+            j = next(j for j, a in enumerate(scenario.appearances) if a.pops_up or a.known is not None)
+            raise ScenarioError(scenario.source, f"threats[{j}]", f"appears_at, appears_within and known_position "
+                                f"are flown by the re-planning mission, not with [{next(iter(tables))}]; allowed: "
+                                "a scenario without a mission table")
+        return REPLANNING
     if not tables:
         return None
     if len(tables) > 1:

@@ -7,6 +7,7 @@ radians, metres, m/s, s and Hz. The model knows no file format, no checks and no
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -22,7 +23,7 @@ from ..dispersions import Dispersions
 
 __all__ = ["ScenarioError", "PlanOptions", "VehicleSpec", "Wind", "RunOptions", "Scenario", "MissionSpec",
            "DEFAULT_AIRCRAFT", "DEFAULT_MAX_BANK_DEG", "DEFAULT_TIMEOUT", "DEFAULT_CAPTURE_RADIUS", "DEFAULT_DT",
-           "DEFAULT_GUIDANCE_RATE"]
+           "DEFAULT_GUIDANCE_RATE", "Appearance"]
 
 DEFAULT_AIRCRAFT = "c172x"
 DEFAULT_MAX_BANK_DEG = 30.0
@@ -210,6 +211,44 @@ class RunOptions:
 
 
 @dataclass(frozen=True)
+class Appearance:
+    """When the planner learns of a threat, and where it is told the threat is.
+
+    Attributes
+    ----------
+    at : float or None
+        It switches on at this flight time, s (``appears_at``); None: not by time.
+    within : float or None
+        It switches on when a vehicle comes within this horizontal distance of its true position, m
+        (``appears_within``); None: not by range.
+    known : tuple of float or None
+        East/north position the planner is told, m (``known_position``); None: the true position.
+    """
+
+    at: float | None = None
+    within: float | None = None
+    known: tuple[float, float] | None = None
+
+    @property
+    def pops_up(self) -> bool:
+        """Whether the threat is unknown at take-off (it carries ``appears_at`` or ``appears_within``)."""
+        return self.at is not None or self.within is not None
+
+    def planned(self, threat: guidance.Threat) -> guidance.Threat:
+        """The threat as the planner is told it: at its known position (the same object without one)."""
+        if self.known is None:
+            return threat
+        return dataclasses.replace(threat, east=self.known[0], north=self.known[1])
+
+    def appeared(self, time: float, east: float, north: float, threat: guidance.Threat) -> bool:
+        """Whether the threat (its true position) has switched on for a vehicle at ``east``, ``north`` (m) at
+        ``time`` (s): from then on the planner knows it."""
+        if self.at is not None and time >= self.at:
+            return True
+        return self.within is not None and math.hypot(east - threat.east, north - threat.north) <= self.within
+
+
+@dataclass(frozen=True)
 class Scenario:
     """A validated scenario.
 
@@ -242,6 +281,9 @@ class Scenario:
     detectors : tuple of Detector or None
         Each threat's detector (its ``detection`` table; None for a threat without one), in the order
         of ``threats``; empty when no threat has one.
+    appearances : tuple of Appearance
+        Each threat's appearance (``appears_at``, ``appears_within``, ``known_position``), in the order
+        of ``threats``; empty when no threat has one (every threat known, where it is, from take-off).
     """
 
     path: Path | None
@@ -258,6 +300,7 @@ class Scenario:
     mission: MissionSpec | None = None
     dispersions: Dispersions | None = None
     detectors: tuple[Detector | None, ...] = ()
+    appearances: tuple[Appearance, ...] = ()
 
 
 # --- the file format, declared once ---------------------------------------------------------------
