@@ -341,6 +341,9 @@ SHIPPED_MISSIONS = {name: "min-time" for name in ("classify_two_looks", "classif
 # family of the length-constrained problem between two.
 SHIPPED_MISSIONS |= {"rendezvous_two_ship": "constrained", "rendezvous_four_around_radar": "constrained",
                      "rendezvous_three_two_radars": "extremal"}
+# A re-planning transit (issue 26): the take-off plan of the one radar known then, by the global planner
+# (it takes the length_weight); in flight it re-plans when the second radar pops up.
+SHIPPED_MISSIONS |= {"popup_transit": "global"}
 
 
 def polar(threat: guidance.Threat, point: tuple[float, float]) -> np.ndarray:
@@ -444,6 +447,8 @@ def test_example_file_has_every_field_with_a_comment():
     for table, keys in FIELDS.items():
         if table.startswith("rendezvous"):  # a rendezvous needs two vehicles: rendezvous_two_ship.toml shows it
             continue
+        if table == "threats.known_position":  # a re-planning flight's: popup_transit.toml shows appearances
+            continue
         keys = keys - {"rendezvous"} if table == "" else keys
         if table.startswith("classification"):  # a mission changes what the example flies: commented out
             prefix = "# target = {" if table == "classification.target" else "# "
@@ -462,7 +467,9 @@ def test_example_file_has_every_field_with_a_comment():
         for part in filter(None, table.split(".")):
             node = node[part][0] if isinstance(node[part], list) else node[part]
         present = set(node)
-        keys = keys - {"detection"} if table == "threats" else keys - {"signature"} if table == "vehicles" else keys
+        # a pop-up threat's keys make the example a re-planning flight: popup_transit.toml shows them
+        keys = (keys - {"detection", "appears_at", "appears_within", "known_position"} if table == "threats"
+                else keys - {"signature"} if table == "vehicles" else keys)
         if table in ("vehicles.plan", "run"):  # a key that only makes sense in some files is commented out
             commented = COMMENTED_ONLY if table == "vehicles.plan" else {"check_feasibility"}
             assert present == keys - commented

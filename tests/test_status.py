@@ -16,7 +16,8 @@ def test_stored_texts_read_back_as_their_status(text, status):
 
 
 def test_the_members_are_the_stored_words():
-    assert [s.value for s in Status] == ["arrived", "missed", "timeout", "interrupted", "failed", "unknown"]
+    assert [s.value for s in Status] == ["arrived", "missed", "timeout", "interrupted", "unreachable", "failed",
+                                           "unknown"]
     assert Status.ARRIVED == "arrived" and f"{Status.TIMEOUT}" == "timeout" and str(Status.MISSED) == "missed"
     assert Status.failure("non-finite position") == "failed: non-finite position"
     assert type(Status.failure("x")) is str  # stored as plain text
