@@ -248,6 +248,20 @@ def _cmd_regress(args: argparse.Namespace) -> int:
     return 0 if update.written else 1
 
 
+def _cmd_export(args: argparse.Namespace) -> int:
+    from .exports.export import export
+
+    result = export(args.scenario, args.format, args.output, args.max_waypoints, args.vehicle)
+    for name, d in result.decimations.items():
+        print(f"{name}: {d.count} waypoints of {d.plan_vertices} plan vertices, exposure {d.factor:.6f} x the "
+              f"plan's (bound {d.bound:g}), corners flyable to {d.summary()['flyable_radius_m']:.0f} m "
+              f"(turn radius {d.turn_radius:.0f} m)")
+        if not d.within_bound:
+            print(f"rosefly: {name}: {d.shortfall()}", file=sys.stderr)
+    print(f"wrote {result.path}")
+    return 0 if result.within_bound else 1
+
+
 def _cmd_rendezvous(args: argparse.Namespace) -> int:
     from .missions.rendezvous import RendezvousSpec
     from .reports.rendezvous_report import report_markdown, write_report
@@ -281,6 +295,17 @@ def _whole_number(minimum: int) -> Callable[[str], int]:
 
 _COUNT = _whole_number(1)  # -j, --runs
 _SEED = _whole_number(0)  # --seed
+
+
+def _export_budget(text: str) -> int:
+    """--max-waypoints: a whole number within [2, 500] (the hard cap of rosefly.sim.exports.decimation)."""
+    number = _whole_number(2)(text)
+    if number > 500:
+        raise argparse.ArgumentTypeError(f"must be at most 500 (the hard cap), got {text!r}")
+    return number
+
+
+_EXPORT_BUDGET = _export_budget
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -349,6 +374,20 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-j", "--jobs", type=_COUNT, default=None, help="worker processes (default: one per core)")
     p.add_argument("--logs", default="logs/regress", help="folder for the flights' logs (default logs/regress)")
     p.set_defaults(run=_cmd_regress)
+
+    p = sub.add_parser("export", help="write a plan (or, for acmi, a flight log) for autopilots, maps or Tacview",
+                       description="Export a scenario's plans as waypoints decimated within 1.005 x the plan's "
+                       "exposure and flyable at each vehicle's turn radius (qgc, wpl: one vehicle; geojson, kml: all, "
+                       "with threats and rings of equal exposure rate), or a flight log's track (acmi). Exit status "
+                       "0, 1 when a decimation misses its bound (the file is written and the shortfall printed), "
+                       "2 for bad input.")
+    p.add_argument("scenario", type=Path, help="a scenario .toml (acmi: a flight log .mcap)")
+    p.add_argument("--format", required=True, choices=("qgc", "wpl", "geojson", "kml", "acmi"))
+    p.add_argument("--max-waypoints", type=_EXPORT_BUDGET, default=100,
+                   help="waypoints per vehicle at most, start and goal included (default 100, at most 500)")
+    p.add_argument("--vehicle", default=None, help="the vehicle to export (qgc and wpl, several vehicles)")
+    p.add_argument("-o", "--output", type=Path, default=None, help="the file (default: next to the input)")
+    p.set_defaults(run=_cmd_export)
 
     p = sub.add_parser("rendezvous", help="fly a rendezvous scenario, its baseline, and report the arrivals")
     p.add_argument("scenario", type=Path)

@@ -322,18 +322,20 @@ def decimate(path: ArrayLike, threats: Threat | Iterable[Threat], *, max_waypoin
     full_exposure = path_exposure(full, threat_list) if threat_list else 0.0
     candidates = _distinct(full)
     refinement = _Refinement(full[candidates], threat_list, turn_radius)
-    error = abs(refinement.error(0, len(candidates) - 1, refinement.leg_cost(0, len(candidates) - 1))) \
-        if threat_list else 0.0
+    last = len(candidates) - 1
+    errors = {0: abs(refinement.error(0, last, refinement.leg_cost(0, last))) if threat_list else 0.0}
     tolerance = (bound - 1.0) * full_exposure
     refinement.evaluate(0)
     count = 2
-    while count < max_waypoints and error > tolerance:
+    while count < max_waypoints and sum(errors.values()) > tolerance:  # summed afresh: an infinite leg stays exact
         best = refinement.pop()
         if best is None:
             break
-        i, k, gain = best
+        i, k, _ = best
+        j = refinement.next[i]
         refinement.split(i, k)
-        error -= gain
+        errors[i] = abs(refinement.error(i, k, refinement.leg_cost(i, k)))
+        errors[k] = abs(refinement.error(k, j, refinement.leg_cost(k, j)))
         count += 1
     kept = candidates[refinement.kept()]
     waypoints = full[kept]
