@@ -185,11 +185,27 @@ def test_budget_validation():
         decimate(np.array([[0.0, 0.0], [1.0, 0.0]]), [], max_waypoints=HARD_CAP + 1)
 
 
-@pytest.mark.slow
+# One scenario per kind of plan, for make test (about 10 s of planning): the closed form, the constrained
+# and keep-in polylines, the global planner, minimax, a rendezvous and a min-time mission. Every shipped
+# scenario (72 s of planning) is the acceptance sweep (make accept).
+REPRESENTATIVE = ("radar_symmetric", "radar_exact_length", "radar_130_max_range", "two_radars_around",
+                  "minimax_trap", "rendezvous_two_ship", "classify_two_looks")
+
+
+@pytest.mark.parametrize("budget", [100, HARD_CAP])
+def test_one_scenario_of_each_plan_kind_within_bound_and_cap(budget, representative_plans):
+    _check_within_bound_and_cap(budget, representative_plans, KNOWN_SHORT & {("classify_two_looks", "c172")})
+
+
+@pytest.mark.accept
 @pytest.mark.parametrize("budget", [100, HARD_CAP])
 def test_every_shipped_scenario_within_bound_and_cap(budget, shipped_plans):
+    _check_within_bound_and_cap(budget, shipped_plans, KNOWN_SHORT)
+
+
+def _check_within_bound_and_cap(budget, plans, known_short):
     short = set()
-    for scenario, spec, plan in shipped_plans:
+    for scenario, spec, plan in plans:
         radius = turn_limits(spec.speed, spec.max_bank).min_turn_radius
         d = decimate(plan.path, scenario.threats, max_waypoints=budget, turn_radius=radius)
         assert 2 <= d.count <= budget
@@ -198,13 +214,22 @@ def test_every_shipped_scenario_within_bound_and_cap(budget, shipped_plans):
         if not d.within_bound:
             short.add((scenario.name, spec.name))
             assert d.shortfall()
-    assert short == KNOWN_SHORT
+    assert short == known_short
+
+
+def _plans(paths):
+    out = []
+    for path in paths:
+        scenario = load_scenario(path)
+        out.extend((scenario, spec, task.plan) for spec, task in zip(scenario.vehicles, plan_scenario(scenario)))
+    return out
 
 
 @pytest.fixture(scope="module")
 def shipped_plans():
-    out = []
-    for path in sorted(SCENARIOS.glob("*.toml")):
-        scenario = load_scenario(path)
-        out.extend((scenario, spec, task.plan) for spec, task in zip(scenario.vehicles, plan_scenario(scenario)))
-    return out
+    return _plans(sorted(SCENARIOS.glob("*.toml")))
+
+
+@pytest.fixture(scope="module")
+def representative_plans():
+    return _plans(SCENARIOS / f"{name}.toml" for name in REPRESENTATIVE)
