@@ -24,7 +24,6 @@ the approach courses are ground courses.
 
 from __future__ import annotations
 
-import itertools
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -41,6 +40,7 @@ from ..kinematics.min_time.wind import _wind_path
 from ..plan import Plan
 from ..threats import Threat
 from . import atr
+from .look_assignment import MAX_VEHICLES, search_looks
 
 __all__ = ["Target", "Sensor", "Look", "VehicleMission", "CooperativeCandidate", "approach_offsets",
            "look_times", "plan_single_vehicle", "plan_cooperative"]
@@ -178,6 +178,11 @@ class VehicleMission:
                    "probability": atr.classification_probability([lk.probability for lk in self.looks])}
         return mt.path_plan(np.concatenate(pts), np.concatenate(course), tuple(threats), length=None,
                             details=details, solution=self)
+
+
+EVERY_TIE = 2
+"""Up to this many vehicles :func:`plan_cooperative` polishes every candidate the exhaustive search could
+rank first (the same result bit for bit); with more, the least on the grid only."""
 
 
 def approach_offsets(delta: float) -> tuple[float, ...]:
@@ -386,26 +391,26 @@ def plan_cooperative(starts: Sequence[Pose], goals: Sequence[Point], target: Tar
     delta = atr.second_look_angle(target.a, target.b, model=model)
     # Look k's course is psi + offset_k; offsets are cumulative sums of the four changes of Fig. 7.23.
     changes = approach_offsets(delta)
-    offset_sets = {tuple(np.cumsum((0.0,) + combo)) for combo in itertools.product(changes, repeat=n - 1)}
     psi = np.linspace(-math.pi, math.pi, grid, endpoint=False)
 
     def times(vehicle: int, crs: np.ndarray) -> np.ndarray:
         return look_times(s[vehicle], c0[vehicle], target, sensor, crs, rs[vehicle], vs[vehicle], w)
 
-    ranked = []
-    for offs in sorted(offset_sets):
-        for perm in itertools.permutations(range(n)):
-            # vehicle perm[k] takes look k
-            def last(ps: np.ndarray) -> np.ndarray:
-                return np.max([times(perm[k], ps + offs[k]) for k in range(n)], axis=0)
-            table = last(psi)
-            k = int(np.argmin(table))
-            best_psi = _polish(last, psi[k] - 2 * math.pi / grid, psi[k] + 2 * math.pi / grid, psi[k], table[k])
-            crs = [0.0] * n
-            for j in range(n):
-                crs[perm[j]] = math.remainder(float(best_psi + offs[j]), 2 * math.pi)
-            tt = tuple(float(times(i, np.array([crs[i]]))[0]) for i in range(n))
-            ranked.append(CooperativeCandidate(tuple(crs), tt, max(tt)))
+    # Only the candidates the branch and bound cannot rule out are polished, in the order of the
+    # exhaustive search (offset sequences sorted, assignments lexicographic), so that ties rank alike.
+    found, _ = search_looks(n, times, changes, psi, every_tie=n <= EVERY_TIE)
+    polished: dict[tuple[tuple[float, ...], tuple[int, ...]], CooperativeCandidate] = {}
+    least = math.inf
+    for c in found:  # least bound first: one whose bound is past the best polished cannot win
+        if c.lower > least * (1.0 + 1e-9):
+            break
+        offs = tuple(np.cumsum((0.0,) + tuple(changes[j] for j in c.changes)))
+        perm = c.assignment
+        if (offs, perm) in polished:
+            continue
+        polished[(offs, perm)] = _polished(times, psi, offs, perm)
+        least = min(least, polished[(offs, perm)].last_look_time)
+    ranked = [polished[key] for key in sorted(polished)]
     ranked.sort(key=lambda c: c.last_look_time)
     unique: list[CooperativeCandidate] = []  # the same courses reached through different offsets
     for c in ranked:
@@ -422,6 +427,23 @@ def plan_cooperative(starts: Sequence[Pose], goals: Sequence[Point], target: Tar
         egress = _egress(lk.position, best.courses[i], g[i], rs[i], vs[i], w)
         missions.append(VehicleMission((leg, dash, egress), (lk,), target, sensor, float(rs[i])))
     return missions, ranked
+
+
+def _polished(times: Callable[[int, np.ndarray], np.ndarray], psi: np.ndarray, offs: tuple[float, ...],
+              perm: tuple[int, ...]) -> CooperativeCandidate:
+    """Vehicle ``perm[k]`` takes look ``k`` at ``psi + offs[k]``: the best common course on the grid, polished."""
+    n, grid = len(perm), len(psi)
+
+    def last(ps: np.ndarray) -> np.ndarray:
+        return np.max([times(perm[k], ps + offs[k]) for k in range(n)], axis=0)
+    table = last(psi)
+    k = int(np.argmin(table))
+    best_psi = _polish(last, psi[k] - 2 * math.pi / grid, psi[k] + 2 * math.pi / grid, psi[k], table[k])
+    crs = [0.0] * n
+    for j in range(n):
+        crs[perm[j]] = math.remainder(float(best_psi + offs[j]), 2 * math.pi)
+    tt = tuple(float(times(i, np.array([crs[i]]))[0]) for i in range(n))
+    return CooperativeCandidate(tuple(crs), tt, max(tt))
 
 
 def _polish(f: Callable[[np.ndarray], np.ndarray], lo: float, hi: float, x0: float, f0: float,
