@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from . import checks
 from .errors import KinematicsError, PlanningTypeError
 from .frame import wrap_angle
 
@@ -22,14 +23,7 @@ class WindTriangleError(KinematicsError):
     """No air heading holds a course in this wind at this airspeed (a :class:`KinematicsError`, so a ``ValueError``)."""
 
 
-def _finite(value: object, field: str, unit: str) -> float:
-    """``value`` as a float, or a :class:`PlanningTypeError` naming ``field`` and what is allowed."""
-    if isinstance(value, bool) or not isinstance(value, (int, float)) and not hasattr(value, "__float__"):
-        raise PlanningTypeError(f"{field} must be a finite number ({unit}), got {value!r}", field=field)
-    number = float(value)  # type: ignore[arg-type]
-    if not math.isfinite(number):
-        raise PlanningTypeError(f"{field} must be a finite number ({unit}), got {number!r}", field=field)
-    return number
+_finite = checks.finite  # the name the types below were written with
 
 
 @dataclass(frozen=True)

@@ -37,6 +37,8 @@ import numpy as np
 from numpy.typing import ArrayLike
 from scipy.optimize import minimize_scalar
 
+from .. import checks
+
 __all__ = ["rho", "max_probability_aspect", "classification_probability", "two_look_cost",
            "second_look_angle", "feedback_second_look", "two_look_probability", "Model", "MODELS"]
 
@@ -67,7 +69,8 @@ def rho(theta: ArrayLike, a: float, b: float) -> np.ndarray:
     Parameters
     ----------
     theta : array_like
-        Aspect angle: line of sight relative to the target's axis, rad (any value; period pi).
+        Aspect angle: line of sight relative to the target's axis, rad (any finite value; period pi).
+        A NaN or infinite aspect is refused (ValueError), not passed through.
     a, b : float
         Target sides, m (any order): ``a`` seen face-on along the axis, ``b`` broadside.
 
@@ -78,6 +81,8 @@ def rho(theta: ArrayLike, a: float, b: float) -> np.ndarray:
     """
     a, b = _sides(a, b)
     t = np.asarray(theta, float)
+    if not np.all(np.isfinite(t)):
+        raise ValueError(f"theta (aspect) must be finite rad, got {theta!r}")
     return (a * np.abs(np.cos(t)) + b * np.abs(np.sin(t))) / (a + b)
 
 
@@ -197,9 +202,10 @@ def feedback_second_look(theta_first: float, a: float, b: float) -> float:
     signed change ``theta_second - theta_first`` in ``(-pi/2, pi/2]``.
     """
     a, b = _sides(a, b)
+    first = checks.finite(theta_first, "theta_first (the first look's aspect)", "rad")
     t = max_probability_aspect(a, b)
     cands = np.array([t, -t, math.pi - t, t - math.pi])
-    d = (cands - float(theta_first) + math.pi) % (2 * math.pi) - math.pi
+    d = (cands - first + math.pi) % (2 * math.pi) - math.pi
     return float(d[np.argmin(np.abs(d))])
 
 

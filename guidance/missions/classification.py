@@ -31,6 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
+from .. import checks
 from ..errors import KinematicsError
 from ..geometry import CALM, Point, Pose, Wind
 from ..kinematics import min_time as mt
@@ -66,9 +67,21 @@ class Target:
     b: float
     heading: float
 
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "east", checks.coordinate(self.east, "target east"))
+        object.__setattr__(self, "north", checks.coordinate(self.north, "target north"))
+        object.__setattr__(self, "a", checks.positive(self.a, "target a (side)", "m"))
+        object.__setattr__(self, "b", checks.positive(self.b, "target b (side)", "m"))
+        object.__setattr__(self, "heading", checks.finite(self.heading, "target heading", "rad clockwise from north"))
+
     def aspect(self, line_of_sight: ArrayLike) -> np.ndarray:
-        """Aspect angle of a look along ``line_of_sight`` (rad true): relative to the axis, in (-pi, pi]."""
-        d = np.asarray(line_of_sight, float) - self.heading
+        """Aspect angle of a look along ``line_of_sight`` (rad true): relative to the axis, in (-pi, pi].
+
+        A NaN or infinite line of sight is refused (ValueError)."""
+        los = np.asarray(line_of_sight, float)
+        if not np.all(np.isfinite(los)):
+            raise ValueError(f"line_of_sight must be finite rad, got {line_of_sight!r}")
+        d = los - self.heading
         return np.pi - np.mod(np.pi - d, 2 * np.pi)
 
     def probability(self, line_of_sight: ArrayLike) -> np.ndarray:
@@ -98,10 +111,8 @@ class Sensor:
 
     def __post_init__(self) -> None:
         for name in ("look_range", "footprint_radius", "run_in"):
-            x = getattr(self, name)
-            if not (math.isfinite(x) and (x >= 0.0 if name == "run_in" else x > 0.0)):
-                raise ValueError(f"sensor {name} must be finite and {'>= 0' if name == 'run_in' else '> 0'} m, "
-                                 f"got {x!r}")
+            check = checks.non_negative if name == "run_in" else checks.positive
+            object.__setattr__(self, name, check(getattr(self, name), f"sensor {name}", "m"))
 
     @property
     def entry_range(self) -> float:
@@ -201,7 +212,8 @@ def look_times(position: ArrayLike, course: float, target: Target, sensor: Senso
     """Minimum times to looks along many approach courses (vectorised), s.
 
     The time to the orthogonal entry at range ``nu + run_in`` with course ``approach`` plus the dash
-    of ``r + run_in`` to the look point at the ground speed along it.
+    of ``r + run_in`` to the look point at the ground speed along it. A kernel: nothing is checked
+    but the turn radius; NaN in, NaN out (a NaN course or position gives a NaN time).
     """
     app = np.asarray(approach, float)
     w = np.asarray(wind, float)
@@ -301,8 +313,11 @@ def plan_single_vehicle(start: Pose, goal: Point, target: Target, sensor: Sensor
     KinematicsError
         If the start is inside the look circle, or the wind leaves no path.
     """
-    if looks < 1:
-        raise ValueError(f"looks must be >= 1, got {looks!r}")
+    looks = checks.integer(looks, "looks", minimum=1)
+    checks.place(start, Pose, "start"), checks.place(goal, Point, "goal")
+    checks.instance(target, Target, "target"), checks.instance(sensor, Sensor, "sensor")
+    checks.positive(turn_radius, "turn_radius", "m"), checks.positive(airspeed, "airspeed", "m/s")
+    checks.instance(wind, Wind, "wind")
     course = start.course
     start, goal = (start.east, start.north), (goal.east, goal.north)
     w = np.array([wind.east, wind.north])
@@ -381,10 +396,21 @@ def plan_cooperative(starts: Sequence[Pose], goals: Sequence[Point], target: Tar
     ranked : list of CooperativeCandidate
         Every candidate (each at its best common course), shortest last-look time first.
     """
+    starts, goals = list(starts), list(goals)
+    radii, speeds = np.atleast_1d(np.asarray(turn_radii, float)), np.atleast_1d(np.asarray(airspeeds, float))
+    n = checks.same_length(("starts", starts), ("goals", goals), ("turn_radii", radii), ("airspeeds", speeds))
+    if not 1 <= n <= MAX_VEHICLES:
+        raise ValueError(f"plan_cooperative takes at least one and at most {MAX_VEHICLES} vehicles, got {n} "
+                         "(the search grows as 4**(n-1) n! in the worst case)")
+    grid = checks.integer(grid, "grid (samples of the common approach course)", minimum=4)
+    for i in range(n):
+        checks.place(starts[i], Pose, f"starts[{i}]"), checks.place(goals[i], Point, f"goals[{i}]")
+        checks.positive(radii[i], f"turn_radii[{i}]", "m"), checks.positive(speeds[i], f"airspeeds[{i}]", "m/s")
+    checks.instance(target, Target, "target"), checks.instance(sensor, Sensor, "sensor")
+    checks.instance(wind, Wind, "wind")
     s = np.array([(p.east, p.north) for p in starts], float)
-    n = len(s)
     c0 = np.array([p.course for p in starts], float)
-    rs, vs = np.asarray(turn_radii, float), np.asarray(airspeeds, float)
+    rs, vs = radii, speeds
     w = np.array([wind.east, wind.north])
     for p in s:
         _check_start(p, target, sensor)

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ... import geometry
+from ... import checks, geometry
 from ...exposure import arc_length
 from ...geometry import Pose, Wind
 from ...plan import Plan, polyline_plan
@@ -209,6 +209,7 @@ def shortest_path_to_pose(start: Pose, goal: Pose, turn_radius: float) -> MinTim
     turn_radius : float
         R, m.
     """
+    checks.place(start, Pose, "start"), checks.place(goal, Pose, "goal")
     return _pose_path((start.east, start.north), start.course, (goal.east, goal.north), goal.course, turn_radius)
 
 

@@ -15,6 +15,7 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike
 
+from ... import checks
 from ...errors import KinematicsError
 from ...geometry import Point, Pose
 from .path import MinTimePath
@@ -41,7 +42,8 @@ def point_lengths(position: ArrayLike, course: ArrayLike, target: ArrayLike, tur
     Returns
     -------
     lengths : numpy.ndarray, shape (..., 6)
-        Length of each candidate of :data:`POINT_WORDS`, m (NaN where it does not exist).
+        Length of each candidate of :data:`POINT_WORDS`, m (NaN where it does not exist; NaN in,
+        NaN out: a query with a NaN among its numbers gives NaN, nothing but the turn radius is checked).
     segments : numpy.ndarray, shape (..., 6, 3)
         Each candidate's (first arc, second arc or dash) in m, and a zero third entry.
 
@@ -113,6 +115,8 @@ def critical_circle_type(start: Pose, target: Point, turn_radius: float, look_ra
     look_range : float
         nu, m.
     """
+    checks.place(start, Pose, "start"), checks.place(target, Point, "target")
+    checks.non_negative(look_range, "look_range", "m")
     return _circle_type((start.east, start.north), start.course, (target.east, target.north), turn_radius,
                         look_range)
 
@@ -168,6 +172,7 @@ def shortest_path_to_point(start: Pose, target: Point, turn_radius: float) -> Mi
         Word ``LS``/``RS`` (turn then dash) or ``LR``/``RL`` (swerve); ``.plan()`` gives the Plan,
         ``.length`` the length.
     """
+    checks.place(start, Pose, "start"), checks.place(target, Point, "target")
     return _point_path((start.east, start.north), start.course, (target.east, target.north), turn_radius, 0.0,
                        "point")
 
@@ -194,5 +199,6 @@ def shortest_path_to_circle(start: Pose, target: Point, look_range: float, turn_
     KinematicsError
         If the start is already inside the circle.
     """
+    checks.place(start, Pose, "start"), checks.place(target, Point, "target")
     return _point_path((start.east, start.north), start.course, (target.east, target.north), turn_radius,
-                       look_range, "circle")
+                       checks.non_negative(look_range, "look_range", "m"), "circle")

@@ -14,6 +14,7 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike
 
+from ... import checks
 from ...errors import KinematicsError
 from ...geometry import Pose, Wind
 from .path import MinTimePath, _wind, air_heading
@@ -98,7 +99,8 @@ def wind_times(start: ArrayLike, start_course: ArrayLike, goal: ArrayLike, goal_
     Returns
     -------
     time : numpy.ndarray, shape (...)
-        T, s: the smallest root of ``D(T) = V T``.
+        T, s: the smallest root of ``D(T) = V T`` (NaN in, NaN out: a query with a NaN among its
+        numbers gives NaN; only the scalars turn radius, airspeed and wind are checked).
     residual : numpy.ndarray, shape (...)
         ``|L(T) - V T|`` of the arriving word, m (0 up to rounding when the path is exact).
     word : numpy.ndarray of int, shape (...)
@@ -197,6 +199,8 @@ def shortest_path_in_wind(start: Pose, goal: Pose, turn_radius: float, airspeed:
     KinematicsError
         If the wind is as strong as the airspeed, or no exact path arrives.
     """
+    checks.place(start, Pose, "start"), checks.place(goal, Pose, "goal")
+    checks.positive(airspeed, "airspeed", "m/s")
     return _wind_path((start.east, start.north), start.course, (goal.east, goal.north), goal.course, turn_radius,
                       airspeed, (wind.east, wind.north))
 

@@ -14,6 +14,7 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike
 
+from ... import checks
 from ...geometry import Pose
 
 __all__ = ["WORDS", "POINT_WORDS", "dubins_lengths", "shortest_word", "dubins_length_scalar"]
@@ -37,10 +38,7 @@ def _theta(course: ArrayLike) -> np.ndarray:
 
 
 def _check_radius(turn_radius: float) -> float:
-    r = float(turn_radius)
-    if not (math.isfinite(r) and r > 0.0):
-        raise ValueError(f"turn_radius must be finite and > 0 m, got {turn_radius!r}")
-    return r
+    return checks.positive(turn_radius, "turn_radius", "m")
 
 
 # --------------------------------------------------------------------------------------------- poses
@@ -62,7 +60,9 @@ def dubins_lengths(start: ArrayLike, start_course: ArrayLike, goal: ArrayLike, g
     Returns
     -------
     lengths : numpy.ndarray, shape (..., 6)
-        Length of each word of :data:`WORDS`, m; NaN where the word does not exist.
+        Length of each word of :data:`WORDS`, m; NaN where the word does not exist, and in every
+        column of a query with a NaN among its numbers (NaN in, NaN out, as NumPy; nothing is checked
+        but the turn radius: the scalar entry points check their arguments).
     segments : numpy.ndarray, shape (..., 6, 3) or None
         Each word's three segment lengths in units of R (turn angles in rad for arcs).
 
@@ -147,6 +147,7 @@ def dubins_length_scalar(start: Pose, goal: Pose, turn_radius: float) -> tuple[f
     segments : tuple of float
         Segment lengths in units of R.
     """
+    checks.place(start, Pose, "start"), checks.place(goal, Pose, "goal")
     return _dubins_scalar((start.east, start.north), start.course, (goal.east, goal.north), goal.course, turn_radius)
 
 
