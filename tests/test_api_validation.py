@@ -127,3 +127,12 @@ def test_the_checks_vocabulary():
         checks.integer(True, "n", minimum=1)
     with pytest.raises(ValueError, match=r"b has 1 entries for 2 a"):
         checks.same_length(("a", [1, 2]), ("b", [1]))
+
+
+def test_huge_sides_do_not_overflow():
+    # found by tests/test_fuzz_api.py: two_look_probability(1e300) overflowed r * r; Eq. 7.8 squared the sides
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert atr.second_look_angle(1e200, 1e300) == atr.second_look_angle(1.0, 1e100)
+        assert math.isfinite(atr.second_look_angle(1e200, 2e200)) and atr.second_look_angle(1e200, 2e200) > 0.0
+        assert float(atr.two_look_probability(1e300)) == 1.0

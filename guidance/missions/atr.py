@@ -174,6 +174,8 @@ def second_look_angle(a: float, b: float, *, model: Model = "transcript") -> flo
         Delta*, in ``[0, pi/2]``.
     """
     a, b = _sides(a, b)
+    if max(a, b) > 1e150:  # Delta* depends on b / a only: scale huge sides so that a**2 cannot overflow
+        a, b = a / max(a, b), b / max(a, b)
     if _model(model) == "transcript":
         if b <= a:
             return 0.0
@@ -224,5 +226,5 @@ def two_look_probability(aspect_ratio: ArrayLike) -> np.ndarray:
     r = np.asarray(aspect_ratio, float)
     if np.any(~np.isfinite(r)) or np.any(r <= 0.0):
         raise ValueError("aspect_ratio must be finite and > 0")
-    best = np.sqrt(r * r + 1.0) / (r + 1.0)
+    best = np.hypot(r, 1.0) / (r + 1.0)  # hypot: no overflow for a huge ratio
     return 2.0 / math.pi + (1.0 - 2.0 / math.pi) * best
