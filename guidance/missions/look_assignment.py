@@ -23,8 +23,11 @@ The slack covers what the grid does not see: the caller's golden-section polish 
 ``+-2 pi / grid`` about a candidate's grid minimum and can lower it by at most the look time's
 slope times that width. The slope is measured on the tables (the steepest grid step of any
 vehicle, doubled); a candidate whose grid minimum, less that slack, exceeds the best grid minimum
-found is one the polish cannot make the best. The search is exact on the grid: the candidates it
-returns include every one that the exhaustive search would rank first.
+found is one the polish cannot make the best. With ``every_tie`` the candidates returned include
+every one that the exhaustive search would rank first (exponentially many as ``n`` grows: when one
+vehicle's look is the last, the others' choices all tie); without it, the search keeps only the
+least grid minimum, cutting a branch as soon as its bound reaches the best so far, and the polished
+result is within the slack of the exhaustive optimum (equal to 1e-12 in the tests).
 """
 
 from __future__ import annotations
