@@ -184,6 +184,8 @@ class Detector:
     scan_period : float
         Time between looks, s (> 0). Looks are at ``t_k = k * scan_period``, k = 0, 1, ...
 
+    Notes
+    -----
     Detectors are immutable, compare equal by their parameters and pickle.
     """
 

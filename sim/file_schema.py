@@ -435,6 +435,10 @@ class FieldDoc:
         The declared range of a number, e.g. ``"[100, 20000]"`` (empty for other fields).
     choices : tuple
         The values a field of fixed choices allows (empty for other fields).
+    description : str
+        The declared description (what editors show; a number's unit appended), empty if none.
+    unit : str
+        The declared unit of a number, e.g. ``"m/s true airspeed"`` (empty for other fields).
     """
 
     path: str
@@ -443,6 +447,8 @@ class FieldDoc:
     allowed: str
     interval: str
     choices: tuple[Any, ...]
+    description: str = ""
+    unit: str = ""
 
 
 def _bracketed(node: _Node) -> str:
@@ -467,8 +473,11 @@ def field_docs(kind: type) -> dict[str, FieldDoc]:
             child = _node(f.type)
             path = f"{prefix}.{f.encode_name}" if prefix else f.encode_name
             default = None if f.default in (msgspec.NODEFAULT, msgspec.UNSET) else f.default
+            described = [m for m in (child, *_members(child)) if m.description]
+            units = [m.extra["unit"] for m in (child, *_members(child)) if m.extra.get("unit")]
             out[path] = FieldDoc(path, f.required, default, _expected(child, f.encode_name), _bracketed(child),
-                                 _choices(child) or ())
+                                 _choices(child) or (), described[0].description if described else "",
+                                 units[0] if units else "")
             walk(child, path)
 
     walk(_root(kind), "")
