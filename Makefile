@@ -8,7 +8,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test bench clean campaigns accept portability
+.PHONY: demo test bench clean campaigns accept portability docs
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -49,7 +49,18 @@ campaigns: $(STAMP)
 	    $(if $(UPDATE),--update-baseline,) || exit $$?; done
 
 clean:
-	rm -rf $(VENV) build *.egg-info .pytest_cache
+	rm -rf $(VENV) build *.egg-info .pytest_cache site
+
+# The documentation site (mkdocs.yml, docs/): the `docs` extra installed into the venv, then built strictly
+# (a warning, a broken link or an unresolved reference fails) into site/ (not committed).
+# docs/hooks/generate.py generates the scenario file page and the API reference from the code.
+DOCS_STAMP := $(VENV)/.installed-docs
+$(DOCS_STAMP): $(STAMP)
+	$(BIN)/python -m pip install --quiet -e ".[test,docs]"
+	touch $(DOCS_STAMP)
+
+docs: $(DOCS_STAMP)
+	NO_MKDOCS_2_WARNING=1 $(BIN)/mkdocs build --strict --clean
 
 # Mutation testing of the core modules (long; not part of `make test`; tests/mutation/README.md).
 # mutmut names modules by file path, so it runs in $(MUTATE_DIR), a fresh copy of the checkout laid

@@ -283,9 +283,19 @@ _COUNT = _whole_number(1)  # -j, --runs
 _SEED = _whole_number(0)  # --seed
 
 
+def _version() -> str:
+    """The installed distribution's version (pyproject.toml's), as importlib.metadata reports it."""
+    from importlib.metadata import PackageNotFoundError, version
+    try:
+        return version("rosefly")
+    except PackageNotFoundError:  # pragma: no cover - run from a checkout that was never installed
+        return "unknown (not installed)"
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``rosefly``."""
     parser = argparse.ArgumentParser(prog="rosefly", description="Threat-aware path planning, flown on JSBSim.")
+    parser.add_argument("--version", action="version", version=f"rosefly {_version()}")
     sub = parser.add_subparsers(dest="command", required=True)
 
     p = sub.add_parser("plan", help="plan every vehicle of a scenario without flying")

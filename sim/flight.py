@@ -233,6 +233,20 @@ def fly(scenario: Scenario, *, logs_dir: Path | str = "logs", log_name: str | No
         A vehicle's planning problem cannot be solved (before anything is flown).
     aircraft.AircraftError
         An unknown model or a trim failure (the log is closed, marked failed).
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> import rosefly.sim
+    >>> from rosefly.sim.scenario import load_scenario
+    >>> shipped = Path(rosefly.sim.__file__).resolve().parents[1] / "scenarios"
+    >>> result = fly(load_scenario(shipped / "radar_symmetric.toml"), logs_dir=tempfile.mkdtemp())
+    >>> v = result.vehicles[0]
+    >>> v.status, v.method, abs(v.ratio - 1.0) < 0.01, v.miss_distance < 150.0
+    ('arrived', 'closed-form', True, True)
+    >>> result.log_path.suffix
+    '.mcap'
     """
     tasks = plan_scenario(scenario) if tasks is None else tuple(tasks)
     if len(tasks) != len(scenario.vehicles) or not all(isinstance(t, VehicleTask) for t in tasks):

@@ -104,6 +104,15 @@ class FeedbackHeadingLaw(_ClosedFormLaw):
     ----------
     plan : Plan
         A closed-form plan.
+
+    Examples
+    --------
+    >>> import math
+    >>> from rosefly import guidance as g
+    >>> law = g.FeedbackHeadingLaw(g.plan((10000.0, 0.0), (7071.07, 7071.07), [g.Radar(0.0, 0.0)]))
+    >>> course, curvature = law(10000.0, 0.0)  # at the start: the optimal departure course
+    >>> f"{math.degrees(course):.2f} deg", curvature < 0.0  # away from the radar, curving left to the goal
+    ('67.50 deg', True)
     """
 
     def __call__(self, east: float, north: float) -> CourseCommand:

@@ -97,6 +97,14 @@ def plan_closed_form(start: PlanningProblem | ArrayLike, goal: ArrayLike | None 
         Beyond the existence limit (``theta_f >= 60 deg`` radar, ``180 deg`` passive).
     PlanningError
         A problem the closed form does not solve (see :func:`accepts`).
+
+    Examples
+    --------
+    >>> from rosefly.guidance import Radar
+    >>> from rosefly.guidance.planners.closed_form_plan import plan_closed_form
+    >>> p = plan_closed_form((10000.0, 0.0), (7071.07, 7071.07), [Radar(0.0, 0.0)])
+    >>> p.method, f"{p.cost:.4e}", p.path[0].tolist(), p.path[-1].tolist()
+    ('closed-form', '6.1592e-13', [10000.0, 0.0], [7071.07, 7071.07])
     """
     problem = as_problem(start, goal, threat)
     require(problem, ENTRY)

@@ -232,6 +232,16 @@ def plan(start: PlanningProblem | ArrayLike, goal: ArrayLike | None = None,
     plans with one (``threadpoolctl.threadpool_limits(1, "blas")``, set in the main thread after this
     package is imported: a limit covers the BLAS libraries loaded when it is set), and so should a
     caller who wants the same plan on every machine.
+
+    Examples
+    --------
+    >>> from rosefly import guidance as g
+    >>> radar = g.Radar(east=0.0, north=0.0)
+    >>> p = g.plan((10000.0, 0.0), (7071.07, 7071.07), [radar])
+    >>> p.method, f"{p.cost:.4e}", round(p.length)
+    ('closed-form', '6.1592e-13', 13229)
+    >>> g.plan((10000.0, 0.0), (7071.07, 7071.07), [radar], length=17198.0).method
+    'constrained'
     """
     problem = as_problem(start, goal, threats, max_length=max_length, length=length, max_range=max_range,
                          length_weight=length_weight, signature=signature, altitude=altitude)

@@ -193,6 +193,15 @@ def load_scenario(path: str | Path) -> Scenario:
     ------
     ScenarioError
         A missing or unreadable file, or any error of :func:`parse_scenario`.
+
+    Examples
+    --------
+    >>> from pathlib import Path
+    >>> import rosefly.sim
+    >>> shipped = Path(rosefly.sim.__file__).resolve().parents[1] / "scenarios"
+    >>> s = load_scenario(shipped / "radar_symmetric.toml")
+    >>> s.name, len(s.threats), [v.name for v in s.vehicles]
+    ('radar_symmetric', 1, ['c172'])
     """
     p = Path(path)
     try:
