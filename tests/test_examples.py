@@ -21,7 +21,7 @@ EXPECTED = {
     "fly_and_read.py": ([r"^c172: arrived, .* ratio 1\.00\d\d", r"^log radar_symmetric\.mcap: \d+ states"],
                         ["logs/radar_symmetric.mcap", "logs/radar_symmetric.png"]),
     "small_campaign.py": ([r"^radar_symmetric_turbulence: 6 runs flown, 0 failed", r"^ratio\s+n=6 P5 1\.00"],
-                          ["campaign/radar_symmetric_turbulence/campaign.parquet"]),
+                          ["campaign/campaign.parquet"]),
     "extend.py": ([r"^ov10: planned by straight, flown by aim: arrived"], ["logs/extensions.mcap"]),
     "custom_mission.py": ([r"^planned: via-waypoint", r"^c172: arrived, passed \d+\.\d m from the waypoint"],
                           ["logs/via_waypoint.mcap"]),
