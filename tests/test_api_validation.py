@@ -136,3 +136,17 @@ def test_huge_sides_do_not_overflow():
         assert atr.second_look_angle(1e200, 1e300) == atr.second_look_angle(1.0, 1e100)
         assert math.isfinite(atr.second_look_angle(1e200, 2e200)) and atr.second_look_angle(1e200, 2e200) > 0.0
         assert float(atr.two_look_probability(1e300)) == 1.0
+
+
+def test_the_laws_constructors_refuse_what_is_not_a_plan_by_name():
+    """A heading law or the path follower given a tuple raised AttributeError from inside the law."""
+    from rosefly import guidance as g
+    from rosefly.guidance.errors import PlanningTypeError
+
+    plan = g.plan((10000.0, 0.0), (7071.068, 7071.068), g.Radar(0.0, 0.0))
+    for build in (g.FeedbackHeadingLaw, g.OpenLoopHeadingLaw, lambda p: g.PathFollower(p, approach_distance=300.0)):
+        with pytest.raises(PlanningTypeError, match=r"^plan must be a Plan, got \(1, 2\)$"):
+            build((1, 2))
+        assert build(plan) is not None
+    with pytest.raises(ValueError, match=r"^window must be > 0 m, got nan$"):
+        g.PathFollower(plan, approach_distance=300.0, window=float("nan"))

@@ -24,6 +24,7 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike
 
+from .. import checks
 from ..closed_form import SingleThreatSolution, solve_departure_angle
 from ..frame import ThreatFrame, wrap_angle
 from ..plan import Plan
@@ -59,6 +60,7 @@ class _ClosedFormLaw:
     """What both heading laws keep of a closed-form plan: its threat frame and solution."""
 
     def __init__(self, plan: Plan) -> None:
+        checks.instance(plan, Plan, "plan")
         self._frame, self._solution = _closed_form(plan)
         self._k = self._solution.k
         self._phi = self._solution.phi                       # open loop: the planned departure angle

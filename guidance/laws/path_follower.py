@@ -25,6 +25,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from .. import checks
 from ..plan import Plan
 
 __all__ = ["PathFollower", "FollowerCommand", "search_reach", "REACH_MARGIN", "REACH_LIMIT"]
@@ -106,10 +107,13 @@ class PathFollower:
 
     def __init__(self, plan: Plan, *, approach_distance: float = 300.0,
                  course_approach: float = math.radians(60.0), window: float = 2000.0) -> None:
+        checks.instance(plan, Plan, "plan")
         if not approach_distance > 0.0:
             raise ValueError(f"approach_distance must be > 0 m, got {approach_distance!r}")
         if not 0.0 < course_approach < math.pi / 2:
             raise ValueError(f"course_approach must lie in (0, pi/2) rad, got {course_approach!r}")
+        if not window > 0.0:
+            raise ValueError(f"window must be > 0 m, got {window!r}")
         self._path = np.asarray(plan.path, float)
         self._s = np.asarray(plan.arc_length, float)
         seg = np.diff(self._path, axis=0)
