@@ -39,6 +39,9 @@ from .problem import PlannerEntry, PlanningProblem
 from .signature import (EllipsoidRCS, Signature, SphereRCS, TabulatedRCS, azimuth_elevation, example_table,
                         line_of_sight_body)
 from .signature_exposure import signature_cumulative_exposure, signature_path_exposure, signature_segment_exposures
+from .terrain import Terrain, TerrainError
+from .line_of_sight import (EARTH_RADIUS, STANDARD_REFRACTION, clearance, line_of_sight, masking_altitude,
+                            radar_horizon)
 from .threats import PassiveSensor, Radar, Threat
 
 __all__ = [
@@ -65,4 +68,6 @@ __all__ = [
     "Signature", "SphereRCS", "EllipsoidRCS", "TabulatedRCS", "line_of_sight_body", "azimuth_elevation",
     "example_table", "DETECTION_MODELS", "probability_of_detection", "Detector", "combine",
     "signature_path_exposure", "signature_cumulative_exposure", "signature_segment_exposures",
+    "Terrain", "TerrainError", "EARTH_RADIUS", "STANDARD_REFRACTION", "clearance", "line_of_sight", "masking_altitude",
+    "radar_horizon",
 ]

@@ -50,6 +50,8 @@ PUBLIC = [
     "Signature", "SphereRCS", "EllipsoidRCS", "TabulatedRCS", "line_of_sight_body", "azimuth_elevation",
     "example_table", "DETECTION_MODELS", "probability_of_detection", "Detector", "combine",
     "signature_path_exposure", "signature_cumulative_exposure", "signature_segment_exposures",
+    "Terrain", "TerrainError", "EARTH_RADIUS", "STANDARD_REFRACTION", "clearance", "line_of_sight", "masking_altitude",
+    "radar_horizon",
 ]
 
 SUBPACKAGES = ("planners", "laws", "kinematics", "numerics", "missions", "analysis")
