@@ -38,6 +38,7 @@ import numpy as np
 
 from rosefly import guidance
 from rosefly.guidance.geometry import air_heading, chord_approach
+from rosefly.guidance.line_of_sight import STANDARD_REFRACTION
 from rosefly.guidance.signature import SphereRCS
 from rosefly.aircraft import Aircraft, TurnLimits
 
@@ -183,7 +184,9 @@ def meter_context(scenario: Scenario, index: int, plan: guidance.Plan,
     return MeterContext(vehicle=spec.name, threats=tuple(scenario.threats), plan=plan, goal=spec.goal,
                         altitude=spec.altitude, airspeed=spec.speed, tick=run.steps_per_guidance * run.dt,
                         origin=(scenario.origin_lat, scenario.origin_lon), schedule=schedule, signature=signature,
-                        detectors=tuple(scenario.detectors))
+                        detectors=tuple(scenario.detectors),
+                        terrain=None if scenario.terrain is None else scenario.terrain.terrain,
+                        refraction=STANDARD_REFRACTION if scenario.terrain is None else scenario.terrain.refraction)
 
 
 def _state_fields(meters: Sequence[Sequence[Meter]]) -> tuple[str, ...]:

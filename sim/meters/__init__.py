@@ -15,7 +15,9 @@ A meter is made per vehicle by a factory, ``factory(context) -> Meter``, from a
   ``exposure_rate``, ``exposure_planar``, ``exposure_slant``, ``arc_length`` and the report fields
   ``realised_planar``, ``realised_slant``, ``realised_time``, ``flown_length``;
 * :class:`HoldsMeter`: ``max_altitude_error``, ``max_airspeed_error`` (no log columns);
-* :class:`SaturationMeter`: ``max_saturation_time`` (no log columns).
+* :class:`SaturationMeter`: ``max_saturation_time`` (no log columns);
+* the detection meter (:mod:`rosefly.sim.meters.detection`), with a signature or a detector only;
+* the terrain masking meter (:mod:`rosefly.sim.meters.terrain`), with ``[terrain]`` only.
 
 :func:`register_meter` adds a factory after them: its meter's columns and report fields then
 appear in every flight's log and report (``VehicleRecord.extra``) until
@@ -29,10 +31,11 @@ from collections.abc import Sequence
 from .detection import DetectionMeter, detection_meter
 from .exposure import ExposureMeter
 from .inner_loop import HoldsMeter, SaturationMeter
+from .terrain import TerrainMeter, terrain_meter
 from .samples import Meter, MeterContext, MeterFactory, NullMeter, Sample, SampleBlock
 
 __all__ = ["Sample", "SampleBlock", "MeterContext", "Meter", "MeterFactory", "NullMeter", "HoldsMeter",
-           "SaturationMeter", "ExposureMeter", "DetectionMeter", "BUILT_IN_METERS", "register_meter", "unregister_meter",
+           "SaturationMeter", "ExposureMeter", "DetectionMeter", "TerrainMeter", "BUILT_IN_METERS", "register_meter", "unregister_meter",
            "meter_factories", "build_meters"]
 
 
@@ -41,6 +44,7 @@ BUILT_IN_METERS: tuple[MeterFactory, ...] = (
     lambda c: HoldsMeter(c.altitude, c.airspeed),
     lambda c: SaturationMeter(c.tick),
     detection_meter,
+    terrain_meter,
 )
 """The factories of the meters every flight has, in column and report order."""
 

@@ -16,7 +16,9 @@ import numpy as np
 from rosefly.aircraft.state import AircraftState, StateBlock
 from rosefly.guidance import CourseCommand, Plan, Threat, TurnRateCommand
 from rosefly.guidance.detection import Detector
+from rosefly.guidance.line_of_sight import STANDARD_REFRACTION
 from rosefly.guidance.signature import Signature
+from rosefly.guidance.terrain import Terrain
 
 from ..missions.arrival_control import Schedule
 
@@ -164,6 +166,10 @@ class MeterContext:
     detectors : tuple of Detector or None
         Each threat's detector (None for a threat without one), in the order of ``threats``; empty
         when no threat has one.
+    terrain : Terrain or None
+        The ground under the scenario (its ``[terrain]``), on the planning plane; None: no terrain.
+    refraction : float
+        The effective-Earth factor of the threats' line of sight over ``terrain`` (4/3).
     """
 
     vehicle: str
@@ -177,6 +183,8 @@ class MeterContext:
     schedule: Schedule | None = None
     signature: Signature | None = None
     detectors: tuple[Detector | None, ...] = ()
+    terrain: Terrain | None = None
+    refraction: float = STANDARD_REFRACTION
 
 
 @runtime_checkable

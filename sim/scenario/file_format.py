@@ -31,6 +31,7 @@ from ..missions.classification import ClassificationTable
 from ..missions.rendezvous import RendezvousTable
 from .checks import MIN_GUIDANCE_TICKS_PER_QUARTER_TURN
 from .sensing import DetectionTable, SignatureTable
+from .terrain_table import TerrainTable
 from .model import (DEFAULT_AIRCRAFT, DEFAULT_CAPTURE_RADIUS, DEFAULT_DT, DEFAULT_GUIDANCE_RATE, DEFAULT_MAX_BANK_DEG,
                     DEFAULT_TIMEOUT)
 
@@ -86,6 +87,9 @@ class ThreatTable(FileStruct, kw_only=True):
     north: Annotated[float, number("m", "North position of the threat", **COORDINATE)]
     up: Annotated[float, number("m above sea level", "Height of the threat, for the slant range metered in flight",
                                 ge=THREAT_UP_RANGE[0], le=THREAT_UP_RANGE[1])] = 0.0
+    above_ground: Annotated[float, number("m above the terrain", "With [terrain]: the threat's height above the "
+                                          "terrain under it, instead of up", ge=0.0,
+                                          le=THREAT_UP_RANGE[1])] | msgspec.UnsetType = msgspec.UNSET
     power: Annotated[float, number("(exposure-rate scale)", "Exposure rate at unit range", gt=0.0)] = 1.0
     detection: Annotated[DetectionTable, part("the detection table { snr_db, range_ref, pfa, model, scan_period }",
                                               "kind 'radar' only: what the radar detects, scan by scan, metered in "
@@ -205,6 +209,9 @@ class ScenarioFile(FileStruct, kw_only=True):
     classification: Annotated[ClassificationTable, part("the [classification] table",
                                                         "A target classification mission; none when absent")] | (
         msgspec.UnsetType) = msgspec.UNSET
+    terrain: Annotated[TerrainTable, part("the [terrain] table", "The ground under the scenario: what hides the "
+                                          "vehicles from the threats; none when absent")] | msgspec.UnsetType = \
+        msgspec.UNSET
     dispersions: Annotated[DispersionsTable, part("the [dispersions] table", "A Monte Carlo campaign of the "
                                                   "scenario (rosefly campaign); ignored by fly and batch")] | \
         msgspec.UnsetType = msgspec.UNSET

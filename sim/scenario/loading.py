@@ -27,7 +27,8 @@ from ..missions.registry import BUILT_IN_MISSIONS, registered_missions
 from . import checks
 from .file_format import MAX_WIND, THREAT_KINDS, RunTable, ScenarioFile, ThreatTable, VehicleTable
 from .sensing import detector_of, signature_of
-from .model import MissionSpec, PlanOptions, RunOptions, Scenario, ScenarioError, VehicleSpec, Wind
+from .terrain_table import check_clearance, ground_height, terrain_of
+from .model import MissionSpec, PlanOptions, TerrainSpec, RunOptions, Scenario, ScenarioError, VehicleSpec, Wind
 
 __all__ = ["parse_scenario", "load_scenario", "find_scenarios"]
 
@@ -90,8 +91,12 @@ def parse_scenario(text: str, source: str = "<string>", path: Path | None = None
     except FieldError as exc:
         raise ScenarioError(source, exc.field, exc.reason) from None
     origin = file.world.origin
-    threats = tuple(THREAT_KINDS[t.kind](east=t.east, north=t.north, power=t.power, up=t.up) for t in file.threats)
     folder = None if path is None else path.parent
+    terrain = None
+    if not isinstance(file.terrain, msgspec.UnsetType):
+        terrain = terrain_of(file.terrain, source, folder, (origin.lat, origin.lon))
+    threats = tuple(THREAT_KINDS[t.kind](east=t.east, north=t.north, power=t.power, up=_threat_up(source, j, t, terrain))
+                    for j, t in enumerate(file.threats))
     vehicles = tuple(_vehicle(v, None if isinstance(v.signature, msgspec.UnsetType) else
                               signature_of(v.signature, source, f"vehicles[{i}].signature", folder))
                      for i, v in enumerate(file.vehicles))
@@ -102,6 +107,8 @@ def parse_scenario(text: str, source: str = "<string>", path: Path | None = None
     checks.check_names(source, vehicles)
     checks.check_rates(source, run)
     checks.check_extent(source, threats, vehicles)
+    if terrain is not None:
+        check_clearance(source, terrain, vehicles)
     planners = []
     for i, v in enumerate(vehicles):
         checks.check_end_points(source, i, v, threats, run)
@@ -117,13 +124,27 @@ def parse_scenario(text: str, source: str = "<string>", path: Path | None = None
             raise ScenarioError(source, exc.field, exc.reason) from None
     scenario = Scenario(path=path, text=text, name=file.name, description=file.description, origin_lat=origin.lat,
                         origin_lon=origin.lon, threats=threats, vehicles=vehicles, wind=wind, run=run, source=source,
-                        dispersions=dispersions, detectors=detectors)
+                        dispersions=dispersions, detectors=detectors, terrain=terrain)
     checks.check_scan_periods(source, run, detectors)
     mission = _mission(scenario, file, extra)
     if run.check_feasibility and not (mission is not None and mission.plans_own_paths):
         for v, planner in zip(vehicles, planners):  # a mission that plans its own paths checks their time
             checks.check_flight_time(source, v, threats, planner, wind, run)
     return scenario if mission is None else dataclasses.replace(scenario, mission=mission)
+
+
+def _threat_up(source: str, j: int, t: ThreatTable, terrain: TerrainSpec | None) -> float:
+    """A threat's height above sea level: ``up``, or the terrain under it plus ``above_ground``."""
+    if isinstance(t.above_ground, msgspec.UnsetType):
+        return t.up
+    field = f"threats[{j}].above_ground"
+    if terrain is None:
+        raise ScenarioError(source, field, "a height above the terrain needs a [terrain] table; allowed: up (m above "
+                            "sea level) without one")
+    if t.up != 0.0:
+        raise ScenarioError(source, field, f"given with up = {t.up:g}; allowed: one of up (m above sea level) and "
+                            "above_ground (m above the terrain)")
+    return ground_height(source, f"threats[{j}]", terrain, t.east, t.north) + t.above_ground
 
 
 def _detectors(source: str, threats: Sequence[ThreatTable]) -> tuple[Detector | None, ...]:

@@ -17,10 +17,11 @@ from rosefly import guidance
 from rosefly.guidance.detection import Detector
 from rosefly.guidance.geometry import Wind as GeometryWind
 from rosefly.guidance.signature import Signature
+from rosefly.guidance.terrain import Terrain
 
 from ..dispersions import Dispersions
 
-__all__ = ["ScenarioError", "PlanOptions", "VehicleSpec", "Wind", "RunOptions", "Scenario", "MissionSpec",
+__all__ = ["ScenarioError", "TerrainSpec", "PlanOptions", "VehicleSpec", "Wind", "RunOptions", "Scenario", "MissionSpec",
            "DEFAULT_AIRCRAFT", "DEFAULT_MAX_BANK_DEG", "DEFAULT_TIMEOUT", "DEFAULT_CAPTURE_RADIUS", "DEFAULT_DT",
            "DEFAULT_GUIDANCE_RATE"]
 
@@ -140,6 +141,28 @@ class VehicleSpec:
 
 
 @dataclass(frozen=True)
+class TerrainSpec:
+    """The ground under a scenario (its ``[terrain]`` table).
+
+    Attributes
+    ----------
+    terrain : Terrain
+        The elevation grid on the planning plane about the world origin, m above sea level.
+    refraction : float
+        Effective-Earth factor ``k`` of the threats' line of sight (4/3: standard radar refraction).
+    min_clearance : float
+        Least height above the terrain of every start and goal, m.
+    source : str
+        The file's ``terrain.source`` (a sample name or a path as written).
+    """
+
+    terrain: Terrain
+    refraction: float
+    min_clearance: float
+    source: str
+
+
+@dataclass(frozen=True)
 class Wind:
     """A steady, uniform wind.
 
@@ -242,6 +265,8 @@ class Scenario:
     detectors : tuple of Detector or None
         Each threat's detector (its ``detection`` table; None for a threat without one), in the order
         of ``threats``; empty when no threat has one.
+    terrain : TerrainSpec or None
+        The ground under the scenario (its ``[terrain]`` table); None: no terrain (nothing hides a vehicle).
     """
 
     path: Path | None
@@ -258,6 +283,7 @@ class Scenario:
     mission: MissionSpec | None = None
     dispersions: Dispersions | None = None
     detectors: tuple[Detector | None, ...] = ()
+    terrain: TerrainSpec | None = None
 
 
 # --- the file format, declared once ---------------------------------------------------------------

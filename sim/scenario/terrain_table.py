@@ -1,0 +1,133 @@
+"""The ground under a scenario, as its file declares it: the ``[terrain]`` table and heights above it.
+
+``[terrain] source = "jacksboro"`` (matplotlib's sample elevation model, :meth:`rosefly.guidance.Terrain.sample`)
+or a file (``.npz`` in matplotlib's layout, ``.tif`` / ``.tiff`` through the optional extra
+``rosefly[terrain]``), relative to the scenario file; the grid is projected onto the planning plane
+about ``[world] origin``. ``refraction`` is the effective-Earth factor of the radars' line of sight
+(4/3) and ``min_clearance`` the least height above the terrain a vehicle's start and goal may have.
+A threat may give its height as ``above_ground`` (m above the terrain under it) instead of ``up``.
+In flight the terrain masking meter (:mod:`rosefly.sim.meters.terrain`) logs what each threat sees.
+A scenario without ``[terrain]`` is flown over no terrain, as before.
+"""
+
+# No `from __future__ import annotations`: the file format's annotations are evaluated when its classes are
+# made (as in sim/scenario/file_format.py), so that a field's metadata can use the names of this module.
+
+import functools
+import math
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Annotated
+
+from rosefly.guidance.line_of_sight import STANDARD_REFRACTION
+from rosefly.guidance.terrain import SAMPLES, Terrain, TerrainError
+
+from ..file_schema import FileStruct, number, text
+from .model import ScenarioError, TerrainSpec
+
+__all__ = ["TerrainTable", "TERRAIN_FILES", "terrain_of", "ground_height", "check_clearance"]
+
+TERRAIN_FILES = (".npz", ".tif", ".tiff")
+"""File suffixes ``terrain.source`` accepts (besides the names of :data:`rosefly.guidance.terrain.SAMPLES`)."""
+
+
+class TerrainTable(FileStruct, kw_only=True):
+    """The terrain under the scenario: an elevation model and the radars' refraction."""
+
+    source: Annotated[str, text("a sample name or an elevation file", "'jacksboro' (matplotlib's sample DEM) or "
+                                "an .npz / GeoTIFF file relative to the scenario file", pattern=r"\S",
+                                examples=tuple(SAMPLES))]
+    refraction: Annotated[float, number("(effective-Earth factor k)", "Radar refraction: rays are straight over an "
+                                        "Earth of radius k R (4/3: standard atmosphere; 1: geometric)",
+                                        gt=0.0, le=100.0)] = STANDARD_REFRACTION
+    min_clearance: Annotated[float, number("m", "Least height above the terrain of every vehicle's start and goal",
+                                           ge=0.0, le=10_000.0)] = 0.0
+
+
+@functools.lru_cache(maxsize=8)
+def _load(source: str, path: str | None, mtime: float, origin: tuple[float, float]) -> Terrain:
+    """One resampling per source and origin in a process (a batch plans and flies each file more than once)."""
+    if path is None:
+        return Terrain.sample(source, origin=origin)
+    if path.lower().endswith(".npz"):
+        return Terrain.from_npz(path, origin=origin)
+    return Terrain.from_geotiff(path, origin=origin)
+
+
+def terrain_of(table: TerrainTable, source: str, folder: Path | None, origin: tuple[float, float]) -> TerrainSpec:
+    """The :class:`TerrainSpec` of a decoded ``[terrain]`` table.
+
+    Parameters
+    ----------
+    table : TerrainTable
+    source : str
+        The scenario (file), for errors.
+    folder : Path or None
+        The scenario file's folder, where a file is found (None: the working directory).
+    origin : tuple of float
+        The world origin (lat, lon), deg: the terrain is projected about it.
+
+    Raises
+    ------
+    ScenarioError
+        On ``terrain.source``: an unknown sample, a missing file, a suffix not allowed, an unreadable grid,
+        or a grid that does not cover the origin's surroundings.
+    """
+    name = table.source
+    path = None
+    if name not in SAMPLES:
+        p = Path(name)
+        if p.suffix.lower() not in TERRAIN_FILES:
+            raise ScenarioError(source, "terrain.source", f"{name!r} is neither a sample nor an elevation file; "
+                                f"allowed: {', '.join(map(repr, SAMPLES))} or a file ending "
+                                f"{', '.join(TERRAIN_FILES)}")
+        if not p.is_absolute() and folder is not None:
+            p = folder / p
+        if not p.is_file():
+            raise ScenarioError(source, "terrain.source", f"no such elevation file {str(p)!r} (a file is found "
+                                "relative to the scenario file's folder)")
+        path = str(p)
+    try:
+        terrain = _load(name, path, 0.0 if path is None else Path(path).stat().st_mtime, tuple(origin))
+    except TerrainError as exc:
+        raise ScenarioError(source, "terrain.source", str(exc)) from None
+    return TerrainSpec(terrain=terrain, refraction=table.refraction, min_clearance=table.min_clearance,
+                       source=name)
+
+
+def _bounds_text(terrain: Terrain) -> str:
+    west, east, south, north = terrain.bounds
+    return f"east [{west:.0f}, {east:.0f}] m and north [{south:.0f}, {north:.0f}] m about the world origin"
+
+
+def ground_height(source: str, field: str, spec: TerrainSpec, east: float, north: float) -> float:
+    """The terrain's height under a point, m above sea level.
+
+    Raises
+    ------
+    ScenarioError
+        On ``field``: the point lies beyond the terrain's grid (or where it is unknown).
+    """
+    z = float(spec.terrain.elevation(east, north))
+    if math.isnan(z):
+        raise ScenarioError(source, field, f"({east:g}, {north:g}) m lies beyond the terrain {spec.source!r}, which "
+                            f"covers {_bounds_text(spec.terrain)}; allowed: a position over the terrain")
+    return z
+
+
+def check_clearance(source: str, spec: TerrainSpec, vehicles: Sequence) -> None:
+    """Every vehicle's start and goal lie over the terrain, at least ``min_clearance`` above it.
+
+    Raises
+    ------
+    ScenarioError
+        On ``vehicles[i].start`` / ``.goal`` beyond the grid, or ``vehicles[i].altitude`` too low.
+    """
+    for i, v in enumerate(vehicles):
+        for end, (east, north) in (("start", v.start), ("goal", v.goal)):
+            z = ground_height(source, f"vehicles[{i}].{end}", spec, east, north)
+            if v.altitude - z < spec.min_clearance:
+                raise ScenarioError(source, f"vehicles[{i}].altitude", f"{v.altitude:g} m is {v.altitude - z:.1f} m "
+                                    f"above the terrain at the {end} ({z:.1f} m); allowed: at least "
+                                    f"{z + spec.min_clearance:.1f} m (terrain + terrain.min_clearance "
+                                    f"{spec.min_clearance:g} m)")
