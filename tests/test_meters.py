@@ -94,13 +94,13 @@ def test_the_built_in_meters_of_a_vehicle():
     assert context == MeterContext(vehicle="c172", threats=scenario.threats, plan=plan, goal=(7071.068, 7071.068),
                                    altitude=1500.0, airspeed=52.0, tick=0.2, origin=(39.78, -84.05))
     meters = build_meters(context)
-    # the detection meter records nothing in a scenario without a signature or a detector
-    assert [type(m) for m in meters] == [ExposureMeter, HoldsMeter, SaturationMeter, NullMeter]
+    # the detection and terrain meters record nothing in a scenario without a signature, a detector or terrain
+    assert [type(m) for m in meters] == [ExposureMeter, HoldsMeter, SaturationMeter, NullMeter, NullMeter]
     assert all(isinstance(m, Meter) for m in meters) and meter_factories() == BUILT_IN_METERS
     detection = load_scenario(SCENARIOS / "radar_detection.toml")
     sensed = build_meters(meter_context(detection, 0, plan))
-    assert [type(m) for m in sensed] == [ExposureMeter, HoldsMeter, SaturationMeter, DetectionMeter]
-    assert sensed[-1].columns == ("rcs_0", "pd_0", "detection_probability", "signature_exposure")
+    assert [type(m) for m in sensed] == [ExposureMeter, HoldsMeter, SaturationMeter, DetectionMeter, NullMeter]
+    assert sensed[-2].columns == ("rcs_0", "pd_0", "detection_probability", "signature_exposure")
 
 
 class _Constant:

@@ -14,6 +14,8 @@ from rosefly.guidance.line_of_sight import (EARTH_RADIUS, clearance, line_of_sig
                                             radar_horizon)
 from rosefly.guidance.terrain import Terrain, TerrainError
 
+from terrain_rays import sphere_ray_visible
+
 TWO_KR = 2.0 * 4.0 / 3.0 * EARTH_RADIUS
 
 
@@ -154,28 +156,6 @@ def test_ridge_shadow():
     assert mask.elevation(4000.0, 0.0) == pytest.approx(0.0, abs=1e-9)  # the ground itself
 
 
-def _sphere_ray_visible(terrain: Terrain, radar, point, k=4.0 / 3.0, samples=2000) -> bool:
-    """An independent ray test: the radar and the point placed on a true sphere of radius k R (ground
-    distance -> central angle, the plane's azimuth kept), the straight 3D chord between them sampled,
-    each sample's ground position and height above the sphere read back."""
-    rk = k * EARTH_RADIUS
-    def to_3d(e, n, h):
-        de, dn = e - radar[0], n - radar[1]
-        s, az = math.hypot(de, dn), math.atan2(de, dn)
-        a = s / rk
-        return (rk + h) * np.array([math.sin(a) * math.sin(az), math.sin(a) * math.cos(az), math.cos(a)])
-    a, b = to_3d(*radar), to_3d(*point)
-    t = np.linspace(0.0, 1.0, samples)[1:-1, None]
-    p = a + t * (b - a)
-    rho = np.linalg.norm(p, axis=1)
-    ang = np.arccos(np.clip(p[:, 2] / rho, -1.0, 1.0))
-    az = np.arctan2(p[:, 0], p[:, 1])
-    e, n = radar[0] + rk * ang * np.sin(az), radar[1] + rk * ang * np.cos(az)
-    z = terrain.elevation(e, n)
-    under = terrain.elevation(point[0], point[1])
-    return bool(np.all(np.isnan(z) | (rho - rk >= z)) and not point[2] < under)
-
-
 def test_summit_visible_fraction(jacksboro):
     """From a radar 10 m above the summit, points 150 m above the ground: the visible fraction by the
     ray test, by the masking raster and by the independent sphere ray test agree."""
@@ -188,7 +168,7 @@ def test_summit_visible_fraction(jacksboro):
     pts = np.column_stack([rng.uniform(west, east, n), rng.uniform(south, north, n), np.zeros(n)])
     pts[:, 2] = jacksboro.elevation(pts[:, 0], pts[:, 1]) + 150.0
     seen = line_of_sight(jacksboro, radar, pts)
-    independent = np.array([_sphere_ray_visible(jacksboro, radar, p) for p in pts])
+    independent = np.array([sphere_ray_visible(jacksboro, radar, p) for p in pts])
     mask = masking_altitude(jacksboro, radar)
     raster = pts[:, 2] >= mask.elevation(pts[:, 0], pts[:, 1])
     assert 0.2 < seen.mean() < 0.9  # the hills hide part of the map and not all of it
