@@ -16,6 +16,7 @@ from rosefly.sim.scenario import ScenarioError, ScenarioFile, Wind, find_scenari
 
 SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
 EXAMPLE = SCENARIOS / "radar_symmetric.toml"
+TERRAIN_EXAMPLE = Path(__file__).resolve().parent / "data" / "terrain_jacksboro.toml"
 
 # A small valid scenario that each rejection case edits in one place.
 BASE = """\
@@ -452,17 +453,21 @@ def test_example_file_has_every_field_with_a_comment():
             continue
         if table.startswith("dispersions"):  # a campaign's: campaigns/radar_symmetric_turbulence.toml shows them
             continue
+        if table == "terrain":  # flown over real ground: tests/data/terrain_jacksboro.toml shows every key
+            shown = tomllib.loads(TERRAIN_EXAMPLE.read_text())
+            assert set(shown["terrain"]) == keys and "above_ground" in shown["threats"][0]
+            continue
         if table in ("threats.detection", "vehicles.signature"):  # metered in flight: commented out, inline
             name = table.split(".")[1]
             (line,) = [line for line in lines if line.startswith(f"# {name} = {{")]
             assert all(key in line for key in keys), (table, keys)  # a signature's kinds take different keys
             continue
-        keys = keys - {"dispersions"} if table == "" else keys
+        keys = keys - {"dispersions", "terrain"} if table == "" else keys
         node = data
         for part in filter(None, table.split(".")):
             node = node[part][0] if isinstance(node[part], list) else node[part]
         present = set(node)
-        keys = keys - {"detection"} if table == "threats" else keys - {"signature"} if table == "vehicles" else keys
+        keys = keys - {"detection", "above_ground"} if table == "threats" else keys - {"signature"} if table == "vehicles" else keys
         if table in ("vehicles.plan", "run"):  # a key that only makes sense in some files is commented out
             commented = COMMENTED_ONLY if table == "vehicles.plan" else {"check_feasibility"}
             assert present == keys - commented
