@@ -28,6 +28,7 @@ from __future__ import annotations
 import contextlib
 import math
 import shutil
+import sys
 import tempfile
 import time
 from collections.abc import Callable, Sequence
@@ -57,8 +58,9 @@ from .missions.task import PlanSwitch, VehicleTask
 from .scenario.model import Scenario, VehicleSpec
 
 LawState, turn_rate_command = guidance.LawState, guidance.turn_rate_command  # called at every tick
+CourseCommand, TurnRateCommand = guidance.CourseCommand, guidance.TurnRateCommand
 
-__all__ = ["VehicleReport", "FlightResult", "fly", "meter_context"]
+__all__ = ["VehicleReport", "FlightResult", "ClosedLoop", "fly", "meter_context"]
 
 VehicleReport = VehicleRecord
 """What one vehicle planned and what it realised: the :class:`rosefly.sim.logs.summary.VehicleRecord` that
@@ -167,6 +169,10 @@ class _Vehicle:
         self.time = 0.0
         # time-of-arrival control of a scheduled task (sim.missions.arrival_control): the airspeed per tick
         self.speed_control = arrival_control(plan, task.schedule, spec.speed)
+        # this tick's reading (_observe), for its command (_command)
+        self.state: guidance.LawState | None = None
+        self.record: list[float] = []
+        self.failed: str | None = None
 
 
 def _law(laws, plan: guidance.Plan, preference: str, turn_radius: float) -> guidance.GuidanceLaw:
@@ -197,6 +203,150 @@ def _state_fields(meters: Sequence[Sequence[Meter]]) -> tuple[str, ...]:
         raise ValueError(f"the vehicles' meters log different columns ({sorted(layouts)}); one flight log "
                          "holds one layout")
     return LOOP_FIELDS + (layouts.pop() if layouts else ())
+
+
+class ClosedLoop:
+    """The closed loop of one flight, a guidance tick at a time: what :func:`fly` runs, and what an
+    environment steps (:mod:`rosefly.sim.gym`).
+
+    ``with ClosedLoop(scenario) as loop: loop.run()`` is :func:`fly`. Stepped from outside, a tick is
+    :meth:`observe` (every vehicle still flying reads its state: position, course, and whether it
+    has arrived, missed, timed out or failed) then :meth:`command` (each vehicle's command, from its
+    law or given, is buffered with its state, and the vehicles still flying run the FDM steps up to
+    the next tick); :meth:`close` (or leaving the ``with``) flushes the meters and the log, and
+    :attr:`result` holds the :class:`FlightResult`. The parameters are :func:`fly`'s.
+    """
+
+    def __init__(self, scenario: Scenario, *, logs_dir: Path | str = "logs", log_name: str | None = None,
+                 realisation: Realisation | None = None, log: bool = True,
+                 tasks: Sequence[VehicleTask] | None = None) -> None:
+        tasks = plan_scenario(scenario) if tasks is None else tuple(tasks)
+        if len(tasks) != len(scenario.vehicles) or not all(isinstance(t, VehicleTask) for t in tasks):
+            raise ValueError(f"{len(tasks)} tasks given for the {len(scenario.vehicles)} vehicles of "
+                             f"{scenario.name!r}; allowed: one VehicleTask per vehicle, in order "
+                             "(rosefly.sim.missions.plan_scenario)")
+        self.scenario, self.tasks, self.realisation = scenario, tasks, realisation
+        self.world = scenario if realisation is None else realisation.world(scenario)  # the true threats and wind
+        self._meters = [build_meters(meter_context(self.world, i, t.plan, t.schedule), t.meters)
+                        for i, t in enumerate(tasks)]
+        self.logs_dir = Path(logs_dir)
+        self.log_path = self.logs_dir / (log_name or f"{scenario.name}.mcap") if log else None
+        run = scenario.run
+        self._steps, self._dt, self._capture = run.steps_per_guidance, run.dt, run.capture_radius
+        self._limit = _timeout_steps(run.timeout, run.dt)
+        self.vehicles: list[_Vehicle] = []
+        self.active: list[_Vehicle] = []  # the vehicles still flying
+        self._observed: list[_Vehicle] = []  # observed at this tick, their commands due
+        self.fdm_steps = 0
+        self.result: FlightResult | None = None
+        self._log: FlightLogWriter | None = None
+        self._stack: contextlib.ExitStack | None = None
+        self._started = self._started_cpu = self._loop_seconds = self._loop_cpu_seconds = 0.0
+
+    def __enter__(self) -> ClosedLoop:
+        self.start()
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self._close(*exc)
+
+    def start(self) -> None:
+        """Open the log, load and initialise every aircraft at its start: the loop is then at its first tick."""
+        scenario, tasks, world, realisation, run = self.scenario, self.tasks, self.world, self.realisation, self.scenario.run
+        self.logs_dir.mkdir(parents=True, exist_ok=True)
+        stack = self._stack = contextlib.ExitStack()
+        try:
+            work = Path(tempfile.mkdtemp(prefix=f".{scenario.name}-jsbsim-", dir=self.logs_dir))  # JSBSim's own output
+            stack.callback(lock_folder(work).close)  # held while flying: another run's sweep_stale leaves the folder alone
+            stack.callback(shutil.rmtree, work, ignore_errors=True)
+            stack.callback(self._close_planes)
+            fields = check_state_fields(_state_fields(self._meters))  # a bad meter column fails with or without a log
+            metadata = {"guidance_law": run.guidance_law, "dt": repr(run.dt), "guidance_rate": repr(run.guidance_rate)}
+            log = None if self.log_path is None else stack.enter_context(FlightLogWriter(
+                self.log_path, scenario_name=scenario.name, scenario_file=scenario.path, scenario_text=scenario.text,
+                metadata=metadata, state_fields=fields))
+            self._log = log
+            if log is not None:
+                log.log_threats(scenario.threats)
+                for spec, task in zip(scenario.vehicles, tasks):
+                    log.log_plan(spec.name, task.plan, task.details())
+            for i, (spec, task, vehicle_meters) in enumerate(zip(scenario.vehicles, tasks, self._meters)):
+                plane = Aircraft(spec.aircraft, scenario.origin_lat, scenario.origin_lon, work, dt=run.dt)
+                heading = spec.heading
+                if heading is None:
+                    heading = air_heading(task.plan.departure_course, spec.speed, world.wind.velocity)
+                start = StartState(*spec.start, spec.speed, heading)
+                if realisation is not None:
+                    start = realisation.initial(i, start)
+                plane.initialise(east=start.east, north=start.north, altitude=spec.altitude, airspeed=start.airspeed,
+                                 heading=start.heading, wind_east=world.wind.east, wind_north=world.wind.north,
+                                 max_bank=spec.max_bank)
+                if realisation is not None and realisation.turbulence is not None:
+                    apply_turbulence(plane.properties, realisation.turbulence)
+                self.vehicles.append(_Vehicle(spec, task, scenario, plane, vehicle_meters, world.threats))
+        except BaseException:
+            if not stack.__exit__(*sys.exc_info()):
+                raise
+        self.active = list(self.vehicles)
+        stack.callback(self._end_clock)  # after the flush below
+        stack.callback(self._flush_all)  # an exception still logs every buffered sample and the statuses known so far
+        self._started, self._started_cpu = time.perf_counter(), time.process_time()
+
+    def run(self, should_stop: Callable[[], bool] | None = None) -> None:
+        """Fly until every vehicle has a status (``interrupted`` once ``should_stop()``), each by its law."""
+        self.fdm_steps += _loop(self.active, self.scenario, self._log, should_stop)
+        self.active = []
+
+    def observe(self) -> list[_Vehicle]:
+        """This tick's reading of every vehicle still flying, and its status; returns the vehicles read
+        (``state``: a ``LawState``, ``record``: the tick's record), all but those whose position is not finite."""
+        self._observed = [v for v in self.active if _observe(v, self._log, self._dt, self._capture, self._limit)]
+        return list(self._observed)
+
+    def command(self, turn_rates: Sequence[float | None] | None = None) -> None:
+        """Each observed vehicle's command (its law's, or ``turn_rates[i]`` rad/s for vehicle ``i`` when not
+        None), buffered with its state; then the vehicles still flying fly to the next tick."""
+        for v in self._observed:
+            _command(v, self._log, None if turn_rates is None else turn_rates[self.vehicles.index(v)])
+        self._observed = []
+        self.active, steps = _advance(self.active, self._steps)
+        self.fdm_steps += steps
+
+    def stop(self) -> None:
+        """End the vehicles still flying ``interrupted`` (their ticks so far are metered and logged)."""
+        for v in self.active:
+            v.status = Status.INTERRUPTED
+        self.active = []
+
+    def close(self) -> FlightResult:
+        """Meter and log the buffered ticks, close the log and the aircraft; returns :attr:`result`."""
+        self._close(None, None, None)
+        return self.result
+
+    def _close(self, *exc) -> None:
+        stack, self._stack = self._stack, None
+        if stack is None:
+            return
+        stack.__exit__(*exc)
+        reports = tuple(_report(v, self.log_path) for v in self.vehicles)
+        scenario = self.scenario
+        self.result = FlightResult(scenario=scenario.name, scenario_file=str(scenario.path) if scenario.path else None,
+                                   log_path=self.log_path, vehicles=reports, loop_seconds=self._loop_seconds,
+                                   loop_cpu_seconds=self._loop_cpu_seconds, fdm_steps=self.fdm_steps)
+
+    def _flush_all(self) -> None:
+        for v in self.vehicles:
+            _flush(v, self._log)
+            if self._log is not None:
+                self._log.set_status(v.spec.name, v.status or Status.failure("the flight was aborted"))
+
+    def _end_clock(self) -> None:
+        self._loop_seconds = time.perf_counter() - self._started
+        self._loop_cpu_seconds = time.process_time() - self._started_cpu
+
+    def _close_planes(self) -> None:
+        for v in self.vehicles:
+            v.plane.close()
 
 
 def fly(scenario: Scenario, *, logs_dir: Path | str = "logs", log_name: str | None = None,
@@ -238,63 +388,10 @@ def fly(scenario: Scenario, *, logs_dir: Path | str = "logs", log_name: str | No
     aircraft.AircraftError
         An unknown model or a trim failure (the log is closed, marked failed).
     """
-    tasks = plan_scenario(scenario) if tasks is None else tuple(tasks)
-    if len(tasks) != len(scenario.vehicles) or not all(isinstance(t, VehicleTask) for t in tasks):
-        raise ValueError(f"{len(tasks)} tasks given for the {len(scenario.vehicles)} vehicles of {scenario.name!r}; "
-                         "allowed: one VehicleTask per vehicle, in order (rosefly.sim.missions.plan_scenario)")
-    world = scenario if realisation is None else realisation.world(scenario)  # the true threats and wind
-    meters = [build_meters(meter_context(world, i, t.plan, t.schedule), t.meters) for i, t in enumerate(tasks)]
-    logs_dir = Path(logs_dir)
-    logs_dir.mkdir(parents=True, exist_ok=True)
-    log_path = logs_dir / (log_name or f"{scenario.name}.mcap") if log else None
-    run = scenario.run
-    work = Path(tempfile.mkdtemp(prefix=f".{scenario.name}-jsbsim-", dir=logs_dir))  # JSBSim's own output
-    work_lock = lock_folder(work)  # held while flying: another run's sweep_stale leaves the folder alone
-    vehicles: list[_Vehicle] = []
-    metadata = {"guidance_law": run.guidance_law, "dt": repr(run.dt), "guidance_rate": repr(run.guidance_rate)}
-    try:
-        fields = check_state_fields(_state_fields(meters))  # a bad meter column fails with or without a log
-        writer = contextlib.nullcontext(None) if log_path is None else FlightLogWriter(
-            log_path, scenario_name=scenario.name, scenario_file=scenario.path, scenario_text=scenario.text,
-            metadata=metadata, state_fields=fields)
-        with writer as log:
-            if log is not None:
-                log.log_threats(scenario.threats)
-                for spec, task in zip(scenario.vehicles, tasks):
-                    log.log_plan(spec.name, task.plan, task.details())
-            for i, (spec, task, vehicle_meters) in enumerate(zip(scenario.vehicles, tasks, meters)):
-                plane = Aircraft(spec.aircraft, scenario.origin_lat, scenario.origin_lon, work, dt=run.dt)
-                heading = spec.heading
-                if heading is None:
-                    heading = air_heading(task.plan.departure_course, spec.speed, world.wind.velocity)
-                start = StartState(*spec.start, spec.speed, heading)
-                if realisation is not None:
-                    start = realisation.initial(i, start)
-                plane.initialise(east=start.east, north=start.north, altitude=spec.altitude, airspeed=start.airspeed,
-                                 heading=start.heading, wind_east=world.wind.east, wind_north=world.wind.north,
-                                 max_bank=spec.max_bank)
-                if realisation is not None and realisation.turbulence is not None:
-                    apply_turbulence(plane.properties, realisation.turbulence)
-                vehicles.append(_Vehicle(spec, task, scenario, plane, vehicle_meters, world.threats))
-            started, started_cpu = time.perf_counter(), time.process_time()
-            try:
-                fdm_steps = _loop(vehicles, scenario, log, should_stop)
-            finally:  # an exception still logs every buffered sample and the statuses known so far
-                for v in vehicles:
-                    _flush(v, log)
-                    if log is not None:
-                        log.set_status(v.spec.name, v.status or Status.failure("the flight was aborted"))
-            loop_seconds = time.perf_counter() - started
-            loop_cpu_seconds = time.process_time() - started_cpu
-    finally:
-        for v in vehicles:
-            v.plane.close()
-        shutil.rmtree(work, ignore_errors=True)
-        work_lock.close()
-    reports = tuple(_report(v, log_path) for v in vehicles)
-    return FlightResult(scenario=scenario.name, scenario_file=str(scenario.path) if scenario.path else None,
-                        log_path=log_path, vehicles=reports, loop_seconds=loop_seconds,
-                        loop_cpu_seconds=loop_cpu_seconds, fdm_steps=fdm_steps)
+    loop = ClosedLoop(scenario, logs_dir=logs_dir, log_name=log_name, realisation=realisation, log=log, tasks=tasks)
+    with loop:
+        loop.run(should_stop)
+    return loop.result
 
 
 def _timeout_steps(timeout: float, dt: float) -> int:
@@ -313,8 +410,8 @@ def _timeout_steps(timeout: float, dt: float) -> int:
 
 def _loop(vehicles: list[_Vehicle], scenario: Scenario, log: FlightLogWriter | None,
           should_stop: Callable[[], bool] | None = None) -> int:
-    """Fly until every vehicle has a status (``interrupted`` once ``should_stop()``); returns the
-    number of FDM steps run."""
+    """Fly until every vehicle has a status (``interrupted`` once ``should_stop()``), each by its law;
+    returns the number of FDM steps run."""
     run = scenario.run
     steps = run.steps_per_guidance
     limit = _timeout_steps(run.timeout, run.dt)
@@ -327,19 +424,27 @@ def _loop(vehicles: list[_Vehicle], scenario: Scenario, log: FlightLogWriter | N
                 v.status = Status.INTERRUPTED
             break
         for v in active:
-            _guide(v, log, dt, capture_radius, limit)
-        if any(v.status is not None for v in active):
-            active = [v for v in active if v.status is None]
-        for v in active:
-            v.step(v.turn_rate, v.altitude, v.speed, steps)  # the holds fly the commands inside JSBSim
-            v.steps += steps
-        fdm_steps += steps * len(active)
+            if _observe(v, log, dt, capture_radius, limit):
+                _command(v, log)
+        active, flown = _advance(active, steps)
+        fdm_steps += flown
     return fdm_steps
 
 
-def _guide(v: _Vehicle, log: FlightLogWriter | None, dt: float, capture_radius: float, limit: int) -> None:
-    """One guidance tick of one vehicle: the state record, law, command, termination (the meters and the
-    log take the buffered ticks a block at a time, :func:`_flush`).
+def _advance(active: list[_Vehicle], steps: int) -> tuple[list[_Vehicle], int]:
+    """The vehicles still flying, each flown ``steps`` FDM steps to the next tick; and the FDM steps run."""
+    if any(v.status is not None for v in active):
+        active = [v for v in active if v.status is None]
+    for v in active:
+        v.step(v.turn_rate, v.altitude, v.speed, steps)  # the holds fly the commands inside JSBSim
+        v.steps += steps
+    return active, steps * len(active)
+
+
+def _observe(v: _Vehicle, log: FlightLogWriter | None, dt: float, capture_radius: float, limit: int) -> bool:
+    """The first half of one guidance tick of one vehicle: the state record, a re-plan, the closest
+    approach and termination; False when the position is not finite (the vehicle then ends, its
+    ticks flushed, and has no command to make: :func:`_command`).
 
     ``dt`` is the FDM step (s) and ``limit`` the timeout in FDM steps (:func:`_timeout_steps`).
     """
@@ -351,18 +456,13 @@ def _guide(v: _Vehicle, log: FlightLogWriter | None, dt: float, capture_radius: 
     if not (math.isfinite(east) and math.isfinite(north)):
         v.status = v.status or Status.failure("non-finite position")
         _flush(v, log)
-        return
+        return False
+    v.record, v.failed = record, failed
     if v.replanner is not None:  # a mission that re-plans in flight (sim.missions.replanning)
         switch = v.replanner(LawState(east, north, t, course, ground_speed), v.ground_flown)
         if switch is not None:
             _switch(v, switch, log)
-    command = v.law(LawState(east, north, t, course, ground_speed))
-    turn = turn_rate_command(command.course, command.curvature, course, ground_speed, v.max_turn_rate)
-    v.turn_rate = turn.turn_rate
-    if v.speed_control is not None:  # time-of-arrival control: the airspeed to fly until the next tick
-        v.speed = v.speed_control(Sample(t, east, north, record[_UP], v.plane.state_of(record, failed), command, turn))
-    record += (t, command.course, command.curvature, turn.turn_rate, turn.saturated)  # _COMMAND_COLUMNS
-    v.rows.append(record)
+    v.state = LawState(east, north, t, course, ground_speed)
     ge, gn = v.goal
     here = math.hypot(east - ge, north - gn)
     last = v.last_en
@@ -385,6 +485,33 @@ def _guide(v: _Vehicle, log: FlightLogWriter | None, dt: float, capture_radius: 
             v.status = Status.MISSED
         elif v.steps >= limit:
             v.status = Status.TIMEOUT
+    return True
+
+
+def _command(v: _Vehicle, log: FlightLogWriter | None, turn_rate: float | None = None) -> None:
+    """The second half of one guidance tick of one vehicle: its command, buffered with the state record
+    (the meters and the log take the buffered ticks a block at a time, :func:`_flush`).
+
+    The command is the law's, turned into a limited turn rate, or ``turn_rate`` (rad/s, limited to
+    the aircraft's maximum turn rate) given from outside: its course command is then the course
+    flown and its curvature ``turn_rate / ground_speed``, what a law asking for that turn rate asks.
+    """
+    state, record = v.state, v.record
+    if turn_rate is None:
+        command = v.law(state)
+        turn = turn_rate_command(command.course, command.curvature, state.course, state.ground_speed,
+                                 v.max_turn_rate)
+    else:
+        limited = min(max(float(turn_rate), -v.max_turn_rate), v.max_turn_rate)
+        command = CourseCommand(state.course, limited / state.ground_speed if state.ground_speed > 0.0 else 0.0)
+        turn = TurnRateCommand(limited, abs(limited) >= v.max_turn_rate)
+    v.turn_rate = turn.turn_rate
+    t = state.time
+    if v.speed_control is not None:  # time-of-arrival control: the airspeed to fly until the next tick
+        v.speed = v.speed_control(Sample(t, state.east, state.north, record[_UP], v.plane.state_of(record, v.failed),
+                                         command, turn))
+    record += (t, command.course, command.curvature, turn.turn_rate, turn.saturated)  # _COMMAND_COLUMNS
+    v.rows.append(record)
     if v.status is not None or len(v.rows) >= _LOG_BLOCK:
         _flush(v, log)
 

@@ -1,0 +1,220 @@
+"""A Gymnasium environment over the closed loop of :func:`rosefly.sim.flight.fly`, scored against the optimum.
+
+One episode is one flight of a single-vehicle scenario on JSBSim: the same aircraft, inner loops
+(inside JSBSim), meters and log as :func:`~rosefly.sim.flight.fly` (the same
+:class:`~rosefly.sim.flight.ClosedLoop`), with the vehicle's guidance law replaced by the agent. One
+step is one guidance tick (``1 / guidance_rate`` s, 0.2 s at the default 5 Hz: ``dt * guidance_rate``
+FDM steps).
+
+Action
+    ``Box(-1, 1, (1,), float32)``: the course-rate command as a fraction of the aircraft's maximum
+    turn rate ``g tan(max_bank) / V`` (+ turning right), held until the next tick; the holds inside
+    JSBSim fly it as :func:`~rosefly.sim.flight.fly` flies a law's turn-rate command.
+
+Observation
+    ``Box(float64)`` of ``7 + 2 * n_threats`` values, SI, in the scenario's east-north plane:
+
+    ====================  ======  ================================================================
+    index                 unit    what
+    ====================  ======  ================================================================
+    0, 1                  m       the goal's east, north minus the aircraft's
+    2 + 2i, 3 + 2i        m       threat i's east, north minus the aircraft's (the scenario's
+                                  nominal threats, what the vehicle planned against)
+    2 + 2n                rad     course over ground, true, in (-pi, pi]
+    3 + 2n                m/s     ground speed
+    4 + 2n                m/s     true airspeed
+    5 + 2n                1       planar exposure received so far / the optimum's cost
+    6 + 2n                s       time since the start of the flight
+    ====================  ======  ================================================================
+
+Reward
+    ``-(planar exposure received this step) / J*``, with ``J*`` the cost of the plan the scenario's
+    planners make for the same problem (:func:`rosefly.sim.missions.plan_scenario`: the closed form,
+    the constrained optimum, the global plan). The exposure of a step is the exact integral over the
+    chord between two ticks (:func:`rosefly.guidance.segment_exposure`, the exposure meter's own),
+    in the true threats. On arrival ``+1``: the return of an episode that arrives is then
+    ``-regret``, with ``regret = realised / J* - 1``. On a miss, a failure (crash, stall) or the
+    timeout, ``-miss_penalty`` (default 10: worse than an arrival with a regret up to 1000 %).
+
+Termination
+    ``terminated``: arrived, missed (went by the goal and is leaving it), failed or ended by the
+    mission; ``truncated``: the scenario's timeout.
+
+Info
+    ``optimum`` (J*, m^-3 for a radar of power 1), ``method`` (its planner), ``exposure`` (received
+    so far), ``regret`` (``exposure / optimum - 1`` so far), ``status`` (None while flying, else the
+    flight's status), ``time`` (s); at the end of an episode also ``flight``, the
+    :class:`~rosefly.sim.flight.FlightResult` (its meters' report, and its log if the environment logs).
+"""
+
+from __future__ import annotations
+
+import math
+import shutil
+import tempfile
+from pathlib import Path
+
+import gymnasium
+import numpy as np
+from gymnasium import spaces
+
+from rosefly.guidance import segment_exposure
+from rosefly.aircraft.state import RECORD_FIELDS
+
+from ..flight import ClosedLoop, FlightResult
+from ..logs.status import Status
+from ..missions.plan import plan_scenario
+from ..scenario.loading import load_scenario
+from ..scenario.model import Scenario
+
+__all__ = ["RoseflyEnv"]
+
+_AIRSPEED = RECORD_FIELDS.index("airspeed")
+
+
+class RoseflyEnv(gymnasium.Env):
+    """A single-vehicle scenario as a Gymnasium environment (see the module docstring for the spaces).
+
+    Parameters
+    ----------
+    scenario : str, Path or Scenario
+        A scenario file or a loaded scenario, with one vehicle and at least one threat.
+    logs_dir : str or Path, optional
+        Write each episode as an MCAP log there (``<scenario>-<episode>.mcap``, replayable as any
+        flight's); default: no log.
+    miss_penalty : float
+        Subtracted from the last reward of an episode that does not arrive (> 0).
+    render_mode : None
+        No rendering: replay a logged episode in Rerun (``rosefly replay``).
+
+    Raises
+    ------
+    ValueError
+        A scenario with several vehicles, without threats, or whose plan has no positive finite cost.
+    """
+
+    metadata = {"render_modes": []}
+
+    def __init__(self, scenario: str | Path | Scenario, *, logs_dir: str | Path | None = None,
+                 miss_penalty: float = 10.0, render_mode: None = None) -> None:
+        self.scenario = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
+        name = self.scenario.name
+        if len(self.scenario.vehicles) != 1:
+            raise ValueError(f"{name!r} has {len(self.scenario.vehicles)} vehicles; a rosefly environment flies one")
+        if not self.scenario.threats:
+            raise ValueError(f"{name!r} has no threats: no exposure to score")
+        if not (math.isfinite(miss_penalty) and miss_penalty > 0.0):
+            raise ValueError(f"miss_penalty must be a finite number > 0, got {miss_penalty!r}")
+        if render_mode is not None:
+            raise ValueError(f"render_mode must be None (replay a logged episode in Rerun), got {render_mode!r}")
+        self.render_mode = None
+        self.tasks = plan_scenario(self.scenario)
+        plan = self.tasks[0].plan
+        if not (math.isfinite(plan.cost) and plan.cost > 0.0):
+            raise ValueError(f"the plan of {name!r} costs {plan.cost!r}; the reward needs a positive finite optimum")
+        self.optimum, self.method = float(plan.cost), plan.method
+        self.miss_penalty = float(miss_penalty)
+        self.logs_dir = None if logs_dir is None else Path(logs_dir)
+        self._work = Path(tempfile.mkdtemp(prefix=f"rosefly-gym-{name}-"))  # JSBSim's folder when nothing is logged
+        self._targets = np.array([self.scenario.vehicles[0].goal] + [(t.east, t.north) for t in self.scenario.threats])
+        n = len(self.scenario.threats)
+        low = np.full(7 + 2 * n, -np.inf)
+        high = np.full(7 + 2 * n, np.inf)
+        low[2 + 2 * n:], high[2 + 2 * n] = (-math.pi, 0.0, 0.0, 0.0, 0.0), math.pi
+        self.observation_space = spaces.Box(low, high, dtype=np.float64)
+        self.action_space = spaces.Box(-1.0, 1.0, shape=(1,), dtype=np.float32)
+        self._loop: ClosedLoop | None = None
+        self._episodes = 0
+        self._threats: tuple = ()
+        # the action's scale (rad/s) and the aircraft's minimum turn radius (m), known from the first reset
+        self.max_turn_rate = self.turn_radius = self._exposure = 0.0
+        self._obs = np.zeros(7 + 2 * n)
+        self._position: tuple[float, float] | None = None
+        self.result: FlightResult | None = None
+
+    def _start(self) -> None:
+        """A new flight of the scenario's task at its start, observed at its first tick."""
+        self._end()
+        self._episodes += 1
+        name = self.scenario.name
+        logs_dir = self._work if self.logs_dir is None else self.logs_dir
+        loop = ClosedLoop(self.scenario, logs_dir=logs_dir, log_name=f"{name}-{self._episodes}.mcap",
+                          log=self.logs_dir is not None, tasks=self.tasks)
+        loop.start()
+        self._loop, self.result = loop, None
+        self._threats = tuple(loop.world.threats)
+        self.max_turn_rate = loop.vehicles[0].max_turn_rate
+        self.turn_radius = loop.vehicles[0].limits.min_turn_radius
+        self._exposure = 0.0
+        self._position = None
+        self._take(loop.observe())
+
+    def _take(self, observed: list) -> float:
+        """The observation of this tick (``observed``: :meth:`ClosedLoop.observe`'s); returns the planar
+        exposure of the chord flown since the last tick, in the true threats."""
+        if not observed:
+            return 0.0  # a non-finite position: the flight has failed, the last observation stands
+        v = observed[0]
+        here = (v.state.east, v.state.north)
+        gained = 0.0
+        if self._position is not None:
+            gained = float(sum(segment_exposure(self._position, here, t) for t in self._threats))
+        self._position = here
+        self._exposure += gained
+        n = len(self._targets) - 1
+        obs = self._obs
+        obs[:2 + 2 * n] = (self._targets - here).ravel()
+        obs[2 + 2 * n:] = (v.state.course, v.state.ground_speed, v.record[_AIRSPEED], self._exposure / self.optimum,
+                           v.state.time)
+        return gained
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None) -> tuple[np.ndarray, dict]:
+        """Start an episode: the aircraft trimmed at the scenario's start, on the plan's departure heading.
+
+        The flight itself draws nothing at random: every episode starts from the same state, and the
+        same actions give the same observations bit for bit.
+        """
+        super().reset(seed=seed)
+        self._start()
+        return self._obs.copy(), self._info()
+
+    def step(self, action) -> tuple[np.ndarray, float, bool, bool, dict]:
+        """One guidance tick: fly ``action`` (a fraction of the maximum turn rate) to the next tick."""
+        loop = self._loop
+        if loop is None or not loop.active:
+            raise RuntimeError("the episode is over (or never began): call reset()")
+        fraction = float(np.clip(np.asarray(action, dtype=float).reshape(-1)[0], -1.0, 1.0))
+        turn_rate = fraction * self.max_turn_rate
+        loop.command([turn_rate])
+        gained = self._take(loop.observe())
+        reward = -gained / self.optimum
+        v = loop.vehicles[0]
+        status = v.status
+        if status is None:
+            return self._obs.copy(), reward, False, False, self._info()
+        loop.command([turn_rate])  # the last tick: logged and metered with the command held
+        self.result = loop.close()
+        self._loop = None
+        reward += 1.0 if status == Status.ARRIVED else -self.miss_penalty
+        info = self._info(status)
+        info["flight"] = self.result
+        return self._obs.copy(), reward, status != Status.TIMEOUT, status == Status.TIMEOUT, info
+
+    def _info(self, status: str | None = None) -> dict:
+        t = float(self._obs[-1])
+        return {"optimum": self.optimum, "method": self.method, "exposure": self._exposure,
+                "regret": self._exposure / self.optimum - 1.0, "status": None if status is None else str(status),
+                "time": t}
+
+    def _end(self) -> None:
+        """End a flight still under way (``interrupted``), its log closed."""
+        if self._loop is not None:
+            loop, self._loop = self._loop, None
+            loop.stop()
+            self.result = loop.close()
+
+    def close(self) -> None:
+        """End the flight under way and remove JSBSim's folder."""
+        self._end()
+        shutil.rmtree(self._work, ignore_errors=True)
+        super().close()
