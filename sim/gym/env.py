@@ -87,6 +87,15 @@ class RoseflyEnv(gymnasium.Env):
     render_mode : None
         No rendering: replay a logged episode in Rerun (``rosefly replay``).
 
+    Attributes
+    ----------
+    optimum : float
+        J*, the planned optimum's cost (m^-3 for a radar of power 1); ``method`` its planner.
+    max_turn_rate, turn_radius : float
+        The aircraft's turn limit (rad/s, the action's scale) and minimum turn radius (m), from the first reset.
+    result : FlightResult or None
+        The flight of the last episode that ended (one left by a reset or ``close`` ends ``interrupted``).
+
     Raises
     ------
     ValueError
@@ -141,7 +150,7 @@ class RoseflyEnv(gymnasium.Env):
         loop = ClosedLoop(self.scenario, logs_dir=logs_dir, log_name=f"{name}-{self._episodes}.mcap",
                           log=self.logs_dir is not None, tasks=self.tasks)
         loop.start()
-        self._loop, self.result = loop, None
+        self._loop = loop
         self._threats = tuple(loop.world.threats)
         self.max_turn_rate = loop.vehicles[0].max_turn_rate
         self.turn_radius = loop.vehicles[0].limits.min_turn_radius

@@ -1,0 +1,175 @@
+"""rosefly.sim.gym: the Gymnasium environment over the flight loop, scored against the optimum.
+
+Real JSBSim flights of the shipped radar_symmetric scenario (a closed-form flight is ~255 s simulated,
+about a second of CPU), or of a copy cut short by its timeout.
+"""
+
+from __future__ import annotations
+
+import importlib
+import math
+import sys
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+gymnasium = pytest.importorskip("gymnasium", reason="rosefly.sim.gym needs the gym extra (pip install 'rosefly[gym]')")
+
+from gymnasium.utils.env_checker import check_env  # noqa: E402
+
+from rosefly.sim.gym import LawPolicy, RoseflyEnv, register_environments, shipped_scenarios, straight_policy  # noqa: E402
+from rosefly.sim.logs.reader import read_flight_log  # noqa: E402
+
+SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
+
+
+def _short(tmp_path: Path, timeout: float = 20.0) -> Path:
+    """radar_symmetric with a timeout of ``timeout`` s: an episode of timeout * 5 steps, truncated."""
+    text = (SCENARIOS / "radar_symmetric.toml").read_text(encoding="utf-8")
+    text = text.replace("timeout = 400.0", f"timeout = {timeout}")
+    text = text.replace("# check_feasibility = false", "check_feasibility = false")  # a timeout shorter than the plan
+    assert f"timeout = {timeout}" in text and "\ncheck_feasibility = false" in text
+    path = tmp_path / "short.toml"
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+def _episode(env, policy, seed=None):
+    """(observations, rewards, last info, terminated, truncated) of one episode."""
+    obs, info = env.reset(seed=seed)
+    observations, rewards = [obs], []
+    terminated = truncated = False
+    while not (terminated or truncated):
+        obs, reward, terminated, truncated, info = env.step(policy(obs))
+        observations.append(obs)
+        rewards.append(reward)
+    return np.array(observations), np.array(rewards), info, terminated, truncated
+
+
+@pytest.fixture(scope="module")
+def law_episode():
+    """radar_symmetric flown by the feedback heading law as a policy (the observation is all it sees)."""
+    env = gymnasium.make("rosefly/radar_symmetric-v0")
+    env.reset()
+    policy = LawPolicy(env.unwrapped)
+    episode = _episode(env, policy)
+    env.close()
+    return env.unwrapped, episode
+
+
+def test_registered_ids_are_the_single_vehicle_scenarios():
+    ids = register_environments()
+    assert "rosefly/radar_symmetric-v0" in ids and "rosefly/two_radars_around-v0" in ids
+    assert "rosefly/two_vehicles-v0" not in ids and not any("rendezvous" in i for i in ids)
+    assert set(ids) == {f"rosefly/{name}-v0" for name in shipped_scenarios()}
+    assert "rosefly/Scenario-v0" in gymnasium.envs.registration.registry
+
+
+def test_check_env_passes_on_a_registered_id():
+    env = gymnasium.make("rosefly/radar_symmetric-v0")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the unbounded positions, exposure and time: warnings, not failures
+        check_env(env.unwrapped)
+    env.close()
+
+
+def test_spaces_and_first_observation():
+    env = RoseflyEnv(SCENARIOS / "radar_symmetric.toml")
+    obs, info = env.reset(seed=3)
+    assert env.action_space.shape == (1,) and env.action_space.low[0] == -1.0 and env.action_space.high[0] == 1.0
+    assert obs.shape == (9,) and env.observation_space.contains(obs)
+    np.testing.assert_allclose(obs[:2], (7071.068 - 10000.0, 7071.068), atol=1.0)  # goal minus aircraft, m
+    np.testing.assert_allclose(obs[2:4], (-10000.0, 0.0), atol=1.0)  # the radar minus aircraft, m
+    assert obs[4] == pytest.approx(math.radians(67.5), abs=0.01)  # the plan's departure course, rad
+    assert obs[5] == pytest.approx(52.0, abs=0.5) and obs[6] == pytest.approx(52.0, abs=0.5)  # m/s
+    assert obs[7] == 0.0 and obs[8] == 0.0
+    assert info["method"] == "closed-form" and info["optimum"] == pytest.approx(6.1592e-13, rel=1e-4)
+    assert info["status"] is None
+    # the turn limit: g tan(30 deg) / 52 m/s
+    assert env.max_turn_rate == pytest.approx(9.80665 * math.tan(math.radians(30.0)) / 52.0, rel=1e-3)
+    env.close()
+
+
+def test_seeded_episodes_are_bit_identical(tmp_path):
+    """Two episodes with the same seed and actions (of one environment and of a second one) observe the same bits."""
+    scenario = _short(tmp_path)
+    actions = np.sin(np.arange(200) / 7.0).astype(np.float32)
+
+    def policy_of():
+        steps = iter(actions)
+        return lambda obs: np.array([next(steps)], dtype=np.float32)
+
+    env, other = RoseflyEnv(scenario), RoseflyEnv(scenario)
+    first = _episode(env, policy_of(), seed=7)
+    second = _episode(env, policy_of(), seed=7)
+    third = _episode(other, policy_of(), seed=7)
+    for a, b in ((first, second), (first, third)):
+        assert np.array_equal(a[0], b[0]) and np.array_equal(a[1], b[1])
+    assert first[4] and not first[3] and first[2]["status"] == "timeout"  # the timeout truncates
+    assert len(first[1]) == 100 and first[0][-1, -1] == pytest.approx(20.0, abs=1e-9)
+    assert first[1][-1] < -9.0  # the timeout's penalty
+    env.close()
+    other.close()
+
+
+def test_summed_exposure_is_the_flight_meters(law_episode):
+    env, (observations, rewards, info, terminated, truncated) = law_episode
+    assert terminated and not truncated and info["status"] == "arrived"
+    realised = info["flight"].vehicles[0].realised_planar  # the exposure meter's, over the logged samples
+    summed = (1.0 - rewards.sum()) * env.optimum  # every step's -exposure/J*, and +1 on arrival
+    assert summed == pytest.approx(realised, rel=1e-12, abs=0.0)
+    assert info["exposure"] == pytest.approx(realised, rel=1e-12, abs=0.0)
+    assert observations[-1, 7] == pytest.approx(realised / env.optimum, rel=1e-12)
+
+
+def test_the_feedback_heading_law_as_a_policy_scores_its_regret(law_episode):
+    """radar_symmetric (closed form): within 0.2 % of the optimum (observed 0.149 %, as fly flies it)."""
+    env, (_, rewards, info, _, _) = law_episode
+    regret = info["flight"].vehicles[0].realised_planar / env.optimum - 1.0
+    assert 0.0 < regret < 0.002
+    assert info["regret"] == pytest.approx(regret, rel=1e-9)
+    assert rewards.sum() == pytest.approx(-regret, rel=1e-9)  # an arrival's return is -regret
+    assert info["time"] == pytest.approx(254.8, abs=2.0)
+
+
+def test_a_logged_episode_is_a_flight_log(tmp_path):
+    env = RoseflyEnv(_short(tmp_path, timeout=10.0), logs_dir=tmp_path / "logs")
+    observations, _, info, _, _ = _episode(env, straight_policy)
+    log = read_flight_log(info["flight"].log_path)
+    states = log.vehicles["c172"].states
+    assert len(states["time"]) == len(observations)  # one logged sample per observation
+    np.testing.assert_array_equal(states["time"], observations[:, -1])
+    assert states["exposure_planar"][-1] == pytest.approx(info["exposure"], rel=1e-12)
+    assert np.all(states["course_rate_command"] == 0.0)  # the straight policy's command
+    env.close()
+
+
+def test_reset_mid_episode_and_step_after_the_end(tmp_path):
+    env = RoseflyEnv(_short(tmp_path, timeout=1.0))
+    with pytest.raises(RuntimeError, match="reset"):
+        env.step(np.zeros(1, np.float32))
+    env.reset()
+    env.step(np.ones(1, np.float32))
+    assert env.reset()[1]["time"] == 0.0
+    assert env.result.vehicles[0].status == "interrupted"  # the episode left behind
+    _episode(env, straight_policy)
+    with pytest.raises(RuntimeError, match="reset"):
+        env.step(np.zeros(1, np.float32))
+    env.close()
+
+
+def test_scenarios_it_cannot_fly():
+    with pytest.raises(ValueError, match="2 vehicles"):
+        RoseflyEnv(SCENARIOS / "two_vehicles.toml")
+    with pytest.raises(ValueError, match="miss_penalty"):
+        RoseflyEnv(SCENARIOS / "radar_symmetric.toml", miss_penalty=-1.0)
+
+
+def test_without_gymnasium_the_import_names_the_extra(monkeypatch):
+    for name in [m for m in sys.modules if m == "rosefly.sim.gym" or m.startswith("rosefly.sim.gym.")]:
+        monkeypatch.delitem(sys.modules, name)
+    monkeypatch.setitem(sys.modules, "gymnasium", None)  # what an import of an absent package finds
+    with pytest.raises(ImportError, match=r"rosefly\[gym\]"):
+        importlib.import_module("rosefly.sim.gym")
