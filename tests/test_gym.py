@@ -85,7 +85,7 @@ def test_spaces_and_first_observation():
     assert obs[4] == pytest.approx(math.radians(67.5), abs=0.01)  # the plan's departure course, rad
     assert obs[5] == pytest.approx(52.0, abs=0.5) and obs[6] == pytest.approx(52.0, abs=0.5)  # m/s
     assert obs[7] == 0.0 and obs[8] == 0.0
-    assert info["method"] == "closed-form" and info["optimum"] == pytest.approx(6.1592e-13, rel=1e-4)
+    assert info["method"] == "closed-form" and info["optimum"] == pytest.approx(6.1592e-13, rel=1e-4, abs=0.0)
     assert info["status"] is None
     # the turn limit: g tan(30 deg) / 52 m/s
     assert env.max_turn_rate == pytest.approx(9.80665 * math.tan(math.radians(30.0)) / 52.0, rel=1e-3)
@@ -141,7 +141,7 @@ def test_a_logged_episode_is_a_flight_log(tmp_path):
     states = log.vehicles["c172"].states
     assert len(states["time"]) == len(observations)  # one logged sample per observation
     np.testing.assert_array_equal(states["time"], observations[:, -1])
-    assert states["exposure_planar"][-1] == pytest.approx(info["exposure"], rel=1e-12)
+    assert states["exposure_planar"][-1] == pytest.approx(info["exposure"], rel=1e-12, abs=0.0)
     assert np.all(states["course_rate_command"] == 0.0)  # the straight policy's command
     env.close()
 
@@ -173,3 +173,53 @@ def test_without_gymnasium_the_import_names_the_extra(monkeypatch):
     monkeypatch.setitem(sys.modules, "gymnasium", None)  # what an import of an absent package finds
     with pytest.raises(ImportError, match=r"rosefly\[gym\]"):
         importlib.import_module("rosefly.sim.gym")
+
+
+CAMPAIGNS = Path(__file__).resolve().parent.parent / "campaigns"
+
+
+def _steps(env, n, seed=None, options=None):
+    """The observations of the reset and of ``n`` steps turning at a third of the limit."""
+    observations = [env.reset(seed=seed, options=options)[0]]
+    for _ in range(n):
+        observations.append(env.step(np.full(1, 1.0 / 3.0, np.float32))[0])
+    return np.array(observations)
+
+
+def test_drawn_tasks_are_reproducible_from_the_seed():
+    """A task drawn from a campaign file's [dispersions]: the same seed draws the same task and flies it bit
+    for bit; another seed draws another; the optimum is planned for the drawn threat position."""
+    env = RoseflyEnv(CAMPAIGNS / "radar_threat_position_error.toml")
+    first = _steps(env, 20, seed=11, options={"dispersed": True})
+    run, optimum = env.run, env.optimum
+    second = _steps(env, 20, seed=11, options={"dispersed": True})
+    assert env.run == run and np.array_equal(first, second)
+    _steps(env, 0, seed=12, options={"dispersed": True})
+    assert env.run != run
+    from rosefly.guidance import plan as plan_of
+    from rosefly.sim.dispersions import realise
+    nominal = env.scenario
+    (threat,) = realise(nominal, nominal.dispersions, run).threats  # the campaign's run `run`, draw for draw
+    observed = _steps(env, 0, options={"run": run})[0]
+    assert env.run == run and np.array_equal(observed, first[0])
+    spec = nominal.vehicles[0]
+    np.testing.assert_allclose(observed[2:4] - observed[:2], (threat.east - spec.goal[0], threat.north - spec.goal[1]),
+                               atol=1e-6)  # the threat observed is the drawn one
+    assert optimum == pytest.approx(plan_of(spec.start, spec.goal, [threat]).cost, rel=1e-9, abs=0.0)
+    assert optimum != pytest.approx(env.tasks[0].plan.cost, rel=1e-3, abs=0.0)  # not the nominal optimum
+    assert _steps(env, 0)[0][2] == pytest.approx(nominal.threats[0].east - spec.start[0], abs=1.0)  # nominal again
+    assert env.run is None
+    env.close()
+
+
+def test_reset_options_that_are_refused():
+    env = RoseflyEnv(SCENARIOS / "radar_symmetric.toml")
+    with pytest.raises(ValueError, match="no \\[dispersions\\]"):
+        env.reset(options={"dispersed": True})
+    with pytest.raises(ValueError, match="unknown reset options"):
+        env.reset(options={"runs": 1})
+    campaign = RoseflyEnv(CAMPAIGNS / "radar_symmetric_turbulence.toml")
+    with pytest.raises(ValueError, match="'run' must be an int"):
+        campaign.reset(options={"run": -1})
+    env.close()
+    campaign.close()

@@ -18,8 +18,8 @@ Observation
     index                 unit    what
     ====================  ======  ================================================================
     0, 1                  m       the goal's east, north minus the aircraft's
-    2 + 2i, 3 + 2i        m       threat i's east, north minus the aircraft's (the scenario's
-                                  nominal threats, what the vehicle planned against)
+    2 + 2i, 3 + 2i        m       threat i's east, north minus the aircraft's (the threats of the
+                                  task: the file's, or a drawn task's true ones)
     2 + 2n                rad     course over ground, true, in (-pi, pi]
     3 + 2n                m/s     ground speed
     4 + 2n                m/s     true airspeed
@@ -36,6 +36,11 @@ Reward
     ``-regret``, with ``regret = realised / J* - 1``. On a miss, a failure (crash, stall) or the
     timeout, ``-miss_penalty`` (default 10: worse than an arrival with a regret up to 1000 %).
 
+Randomised tasks
+    ``reset(options={"dispersed": True})`` draws the task from a campaign file's ``[dispersions]``
+    (threat positions, wind, start position and errors, turbulence), reproducibly from the seed, its
+    optimum planned per draw and cached (:mod:`rosefly.sim.gym.tasks`).
+
 Termination
     ``terminated``: arrived, missed (went by the goal and is leaving it), failed or ended by the
     mission; ``truncated``: the scenario's timeout.
@@ -43,7 +48,7 @@ Termination
 Info
     ``optimum`` (J*, m^-3 for a radar of power 1), ``method`` (its planner), ``exposure`` (received
     so far), ``regret`` (``exposure / optimum - 1`` so far), ``status`` (None while flying, else the
-    flight's status), ``time`` (s); at the end of an episode also ``flight``, the
+    flight's status), ``time`` (s), ``run`` (a drawn task's run index, else None); at the end of an episode also ``flight``, the
     :class:`~rosefly.sim.flight.FlightResult` (its meters' report, and its log if the environment logs).
 """
 
@@ -66,6 +71,7 @@ from ..logs.status import Status
 from ..missions.plan import plan_scenario
 from ..scenario.loading import load_scenario
 from ..scenario.model import Scenario
+from .tasks import DrawnTask, TaskDraws
 
 __all__ = ["RoseflyEnv"]
 
@@ -89,8 +95,10 @@ class RoseflyEnv(gymnasium.Env):
 
     Attributes
     ----------
+    plan : rosefly.guidance.Plan
+        The episode's planned optimum (the scenario's, or a drawn task's).
     optimum : float
-        J*, the planned optimum's cost (m^-3 for a radar of power 1); ``method`` its planner.
+        J*, its cost (m^-3 for a radar of power 1); ``method`` its planner.
     max_turn_rate, turn_radius : float
         The aircraft's turn limit (rad/s, the action's scale) and minimum turn radius (m), from the first reset.
     result : FlightResult or None
@@ -121,11 +129,13 @@ class RoseflyEnv(gymnasium.Env):
         plan = self.tasks[0].plan
         if not (math.isfinite(plan.cost) and plan.cost > 0.0):
             raise ValueError(f"the plan of {name!r} costs {plan.cost!r}; the reward needs a positive finite optimum")
-        self.optimum, self.method = float(plan.cost), plan.method
+        self.plan, self.optimum, self.method = plan, float(plan.cost), plan.method
+        self.run: int | None = None  # the drawn task's run index (None: the scenario's own task)
+        self._draws = None if self.scenario.dispersions is None else TaskDraws(self.scenario)
         self.miss_penalty = float(miss_penalty)
         self.logs_dir = None if logs_dir is None else Path(logs_dir)
         self._work = Path(tempfile.mkdtemp(prefix=f"rosefly-gym-{name}-"))  # JSBSim's folder when nothing is logged
-        self._targets = np.array([self.scenario.vehicles[0].goal] + [(t.east, t.north) for t in self.scenario.threats])
+        self._targets = np.zeros((1 + len(self.scenario.threats), 2))
         n = len(self.scenario.threats)
         low = np.full(7 + 2 * n, -np.inf)
         high = np.full(7 + 2 * n, np.inf)
@@ -141,14 +151,19 @@ class RoseflyEnv(gymnasium.Env):
         self._position: tuple[float, float] | None = None
         self.result: FlightResult | None = None
 
-    def _start(self) -> None:
-        """A new flight of the scenario's task at its start, observed at its first tick."""
+    def _start(self, task: DrawnTask | None) -> None:
+        """A new flight of the scenario's task (or of a drawn one) at its start, observed at its first tick."""
         self._end()
         self._episodes += 1
+        scenario, tasks, realisation = (self.scenario, self.tasks, None) if task is None else task[1:]
+        self.plan = tasks[0].plan
+        self.optimum, self.method = float(self.plan.cost), self.plan.method
+        self.run = None if task is None else task.index
+        self._targets = np.array([scenario.vehicles[0].goal] + [(t.east, t.north) for t in scenario.threats])
         name = self.scenario.name
         logs_dir = self._work if self.logs_dir is None else self.logs_dir
-        loop = ClosedLoop(self.scenario, logs_dir=logs_dir, log_name=f"{name}-{self._episodes}.mcap",
-                          log=self.logs_dir is not None, tasks=self.tasks)
+        loop = ClosedLoop(scenario, logs_dir=logs_dir, log_name=f"{name}-{self._episodes}.mcap",
+                          log=self.logs_dir is not None, tasks=tasks, realisation=realisation)
         loop.start()
         self._loop = loop
         self._threats = tuple(loop.world.threats)
@@ -178,13 +193,32 @@ class RoseflyEnv(gymnasium.Env):
         return gained
 
     def reset(self, *, seed: int | None = None, options: dict | None = None) -> tuple[np.ndarray, dict]:
-        """Start an episode: the aircraft trimmed at the scenario's start, on the plan's departure heading.
+        """Start an episode: the aircraft trimmed at the start, on the plan's departure heading.
 
-        The flight itself draws nothing at random: every episode starts from the same state, and the
-        same actions give the same observations bit for bit.
+        Parameters
+        ----------
+        seed : int, optional
+            Seeds the environment's generator, which only the drawn tasks use: the flight itself
+            draws nothing at random, and the same task and actions give the same observations bit for bit.
+        options : dict, optional
+            ``{"dispersed": True}``: a task drawn from the scenario's ``[dispersions]`` with the
+            environment's generator (reproducible from ``seed``); ``{"run": i}``: the task of the
+            campaign's run ``i`` (:mod:`rosefly.sim.gym.tasks`: the drawn threats, wind and start, the
+            optimum planned for them). Default: the scenario's own task.
         """
         super().reset(seed=seed)
-        self._start()
+        options = dict(options or {})
+        dispersed, run = bool(options.pop("dispersed", False)), options.pop("run", None)
+        if options:
+            raise ValueError(f"unknown reset options {sorted(options)}; allowed: 'dispersed' (bool), 'run' (int >= 0)")
+        task = None
+        if dispersed or run is not None:
+            if self._draws is None:
+                raise ValueError(f"{self.scenario.name!r} has no [dispersions] section: no tasks to draw")
+            if run is not None and (isinstance(run, bool) or not isinstance(run, (int, np.integer)) or run < 0):
+                raise ValueError(f"the reset option 'run' must be an int >= 0, got {run!r}")
+            task = self._draws.task(int(run)) if run is not None else self._draws.draw(self.np_random)
+        self._start(task)
         return self._obs.copy(), self._info()
 
     def step(self, action) -> tuple[np.ndarray, float, bool, bool, dict]:
@@ -213,7 +247,7 @@ class RoseflyEnv(gymnasium.Env):
         t = float(self._obs[-1])
         return {"optimum": self.optimum, "method": self.method, "exposure": self._exposure,
                 "regret": self._exposure / self.optimum - 1.0, "status": None if status is None else str(status),
-                "time": t}
+                "time": t, "run": self.run}
 
     def _end(self) -> None:
         """End a flight still under way (``interrupted``), its log closed."""

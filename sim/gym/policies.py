@@ -25,7 +25,8 @@ class LawPolicy:
     Parameters
     ----------
     env : RoseflyEnv
-        Reset at least once (the turn limits are the aircraft's, known from its start).
+        Reset (the turn limits are the aircraft's, known from its start); the policy flies the plan of
+        the episode begun (a drawn task's own: make one per episode).
     law : str
         A law name of :func:`rosefly.guidance.build_law` (``"feedback"``: the feedback heading law of a
         closed-form plan, the path follower of a polyline).
@@ -34,9 +35,8 @@ class LawPolicy:
     def __init__(self, env: RoseflyEnv, law: str = "feedback") -> None:
         if not env.max_turn_rate > 0.0:
             raise ValueError("reset the environment before making a LawPolicy of it (its turn limits are the aircraft's)")
-        plan = env.tasks[0].plan
-        self.law = guidance.build_law(plan, law, turn_radius=env.turn_radius)
-        self.goal = np.asarray(env.scenario.vehicles[0].goal, dtype=float)
+        self.law = guidance.build_law(env.plan, law, turn_radius=env.turn_radius)
+        self.goal = np.asarray(env.plan.goal, dtype=float)
         self.max_turn_rate = env.max_turn_rate
         self._course = 2 + 2 * len(env.scenario.threats)
 
