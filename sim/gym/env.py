@@ -226,7 +226,7 @@ class RoseflyEnv(gymnasium.Env):
         loop = self._loop
         if loop is None or not loop.active:
             raise RuntimeError("the episode is over (or never began): call reset()")
-        fraction = float(np.clip(np.asarray(action, dtype=float).reshape(-1)[0], -1.0, 1.0))
+        fraction = min(max(float(np.ravel(action)[0]), -1.0), 1.0)
         turn_rate = fraction * self.max_turn_rate
         loop.command([turn_rate])
         gained = self._take(loop.observe())
