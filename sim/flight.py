@@ -15,6 +15,9 @@ others), and the states with the meters' columns to the log
 (:meth:`~rosefly.sim.logs.writer.FlightLogWriter.log_states`). A tick costs the read, the law and
 the termination checks; everything else is done a block at a time.
 
+:class:`ClosedLoop` is that loop a tick at a time (:meth:`~ClosedLoop.observe`, then :meth:`~ClosedLoop.command`
+with the laws' commands or given turn rates): :func:`fly` runs it, :mod:`rosefly.sim.gym` steps it.
+
 A vehicle ends *arrived* at its closest approach to the goal when that lies within the capture
 radius (it flies on through the capture circle until the range to the goal grows, so that its
 exposure covers the whole path); *missed* when it went by the goal farther out and is leaving it
@@ -328,6 +331,8 @@ class ClosedLoop:
         if stack is None:
             return
         stack.__exit__(*exc)
+        if exc[0] is not None:
+            return  # the exception goes on; no report is made of an aborted flight
         reports = tuple(_report(v, self.log_path) for v in self.vehicles)
         scenario = self.scenario
         self.result = FlightResult(scenario=scenario.name, scenario_file=str(scenario.path) if scenario.path else None,
