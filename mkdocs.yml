@@ -54,6 +54,7 @@ nav:
       - Classification: guides/classification.md
       - What a radar sees: guides/radar.md
       - Exports: guides/exports.md
+      - Gymnasium: guides/gymnasium.md
       - Extending rosefly: guides/extending.md
   - Explanations:
       - How a flight works: explanations/flight.md
