@@ -1144,7 +1144,7 @@ def test_console_usage_error_exit_2(console):
     done = console["no_command"]
     assert done.returncode == 2 and done.stdout == ""
     # argparse wraps the usage line once the commands are many: compare it with its whitespace joined
-    assert "usage: rosefly [-h] [--version] {plan,fly,batch,campaign,replay,figures,regress,rendezvous} ..." in " ".join(
+    assert "usage: rosefly [-h] [--version] {plan,fly,batch,campaign,replay,figures,regress,export,rendezvous} ..." in " ".join(
         done.stderr.split())
     assert "the following arguments are required: command" in done.stderr
 
