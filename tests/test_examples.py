@@ -34,8 +34,13 @@ def _run(args: list[str], cwd: Path) -> str:
     return done.stdout
 
 
+# Examples run by a test file of their own (with its own arguments and time bound).
+RUN_ELSEWHERE = {"gym_policy_search.py": "tests/test_gym_example.py"}
+
+
 def test_every_example_is_checked():
-    assert sorted(p.name for p in EXAMPLES.glob("*.py")) == sorted(EXPECTED)
+    assert sorted(p.name for p in EXAMPLES.glob("*.py")) == sorted([*EXPECTED, *RUN_ELSEWHERE])
+    assert all((ROOT / test).is_file() for test in RUN_ELSEWHERE.values())
 
 
 @pytest.mark.parametrize("name", sorted(EXPECTED))
