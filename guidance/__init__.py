@@ -35,6 +35,7 @@ from .planners.extremal import ExtremalSolution, plan_extremal, solve_extremal
 from .planners.global_planner import GlobalSolution, homotopy_class, plan_global
 from .planners.keep_in import plan_keep_in
 from .planners.minimax import plan_minimax
+from .planners.voronoi import VoronoiGraph, VoronoiSolution, plan_voronoi, voronoi_graph
 from .problem import PlannerEntry, PlanningProblem
 from .signature import (EllipsoidRCS, Signature, SphereRCS, TabulatedRCS, azimuth_elevation, example_table,
                         line_of_sight_body)
@@ -65,4 +66,5 @@ __all__ = [
     "Signature", "SphereRCS", "EllipsoidRCS", "TabulatedRCS", "line_of_sight_body", "azimuth_elevation",
     "example_table", "DETECTION_MODELS", "probability_of_detection", "Detector", "combine",
     "signature_path_exposure", "signature_cumulative_exposure", "signature_segment_exposures",
+    "plan_voronoi", "voronoi_graph", "VoronoiGraph", "VoronoiSolution",
 ]

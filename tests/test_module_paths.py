@@ -30,7 +30,8 @@ MOVED = {
 }
 
 # rosefly.guidance.__all__ before the regrouping, KinematicsError (added with it, issue 22 part 6), and the
-# signature and detection names (issue 23 items 1 and 2) and the signature-weighted evaluator (item 5)
+# signature and detection names (issue 23 items 1 and 2), the signature-weighted evaluator (item 5) and the
+# Voronoi-graph planner (issue 25 item 1)
 PUBLIC = [
     "Threat", "Radar", "PassiveSensor", "segment_exposure", "segment_exposure_gradient", "path_exposure",
     "cumulative_exposure", "path_length", "arc_length", "SingleThreatSolution", "single_threat", "go_around_cost",
@@ -50,6 +51,7 @@ PUBLIC = [
     "Signature", "SphereRCS", "EllipsoidRCS", "TabulatedRCS", "line_of_sight_body", "azimuth_elevation",
     "example_table", "DETECTION_MODELS", "probability_of_detection", "Detector", "combine",
     "signature_path_exposure", "signature_cumulative_exposure", "signature_segment_exposures",
+    "plan_voronoi", "voronoi_graph", "VoronoiGraph", "VoronoiSolution",
 ]
 
 SUBPACKAGES = ("planners", "laws", "kinematics", "numerics", "missions", "analysis")

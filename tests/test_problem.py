@@ -189,7 +189,7 @@ def test_a_keep_in_range_must_hold_the_end_points():
     ("closed-form", [RADAR], {"length": 17198.0}, "no exact-length variant"),
     ("closed-form", [RADAR], {"max_length": 12e3}, "the closed-form optimum is 13229 m long, above max_length = 12000"),
     ("constrained", [RADAR], {}, "exactly one of max_length (a fuel limit) and length"),
-    ("magic", [RADAR], {}, "unknown planning method 'magic'; available: auto, closed-form, constrained, global, keep-in, direct, minimax"),
+    ("magic", [RADAR], {}, "unknown planning method 'magic'; available: auto, closed-form, constrained, global, keep-in, direct, minimax, voronoi"),
 ])
 def test_a_method_that_cannot_solve_the_problem_names_the_method(method, threats, kwargs, fragment):
     start, goal = ((-30e3, 0.0), (30e3, 0.0)) if len(threats) == 2 else (START, GOAL_45)

@@ -33,13 +33,13 @@ def extra_planner():
 
 
 def test_built_in_names():
-    assert g.METHODS == ("auto", "closed-form", "constrained", "global", "keep-in", "direct", "minimax")
+    assert g.METHODS == ("auto", "closed-form", "constrained", "global", "keep-in", "direct", "minimax", "voronoi")
     assert g.planner_names() == tuple(g.METHODS) and "direct" in g.METHODS and list(g.METHODS)[1] == "closed-form"
-    assert ", ".join(g.METHODS) == "auto, closed-form, constrained, global, keep-in, direct, minimax"
+    assert ", ".join(g.METHODS) == "auto, closed-form, constrained, global, keep-in, direct, minimax, voronoi"
 
 
 def test_an_extra_planner_plans_without_editing_guidance(extra_planner):
-    assert g.METHODS == ("auto", "closed-form", "constrained", "global", "keep-in", "direct", "minimax", "straight-line")
+    assert g.METHODS == ("auto", "closed-form", "constrained", "global", "keep-in", "direct", "minimax", "voronoi", "straight-line")
     # two threats are well posed with a length term (here a fuel limit the straight line meets)
     problem = g.PlanningProblem(START, GOAL_45, [RADAR, g.PassiveSensor(3e3, -4e3)], max_length=30e3)
     assert g.check_problem(problem, "straight-line") == "straight-line"

@@ -136,7 +136,7 @@ REJECTIONS = [
     pytest.param('kind = "radar"', 'kind = "sam"', "threats[0].kind", ["'radar', 'passive'"], id="unknown-threat-kind"),
     pytest.param("north = 0.0\n\n[[vehicles]]", "north = 0.0\npower = 0.0\n\n[[vehicles]]", "threats[0].power", ["out of range", "> 0"],
                  id="zero-power"),
-    pytest.param('method = "auto"', 'method = "best"', "vehicles[0].plan.method", ["'auto', 'closed-form', 'constrained', 'global', 'keep-in', 'direct', 'minimax'"],
+    pytest.param('method = "auto"', 'method = "best"', "vehicles[0].plan.method", ["'auto', 'closed-form', 'constrained', 'global', 'keep-in', 'direct', 'minimax', 'voronoi'"],
                  id="unknown-method"),
     pytest.param('name = "alpha"', 'name = "alpha/1"', "vehicles[0].name", ["letters, digits, '_' or '-'"], id="name-with-slash"),
     pytest.param('name = "alpha"', 'name = "alpha"\naircraft = ""', "vehicles[0].aircraft",

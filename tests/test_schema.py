@@ -55,7 +55,7 @@ def test_scenario_schema_holds_the_rules_an_editor_checks():
     assert (speed["exclusiveMinimum"], speed["maximum"], speed["description"].endswith("(m/s true airspeed)")) == (
         0.0, 1000.0, True)
     plan = _definition(schema, vehicle["properties"]["plan"])
-    assert plan["properties"]["method"]["enum"] == ["auto", "closed-form", "constrained", "global", "keep-in", "direct", "minimax"]
+    assert plan["properties"]["method"]["enum"] == ["auto", "closed-form", "constrained", "global", "keep-in", "direct", "minimax", "voronoi"]
     run = _definition(schema, top["properties"]["run"])
     assert run["properties"]["guidance_law"]["enum"] == ["feedback", "open-loop", "path-follower"]
     assert run["properties"]["dt"]["default"] == 1.0 / 120.0

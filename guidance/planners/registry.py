@@ -14,8 +14,9 @@ dissertation's planners:
    extremal: :mod:`rosefly.guidance.planners.keep_in`);
 5. ``"direct"``: anything else (Sec. 5.2).
 
-``"minimax"`` (Sec. 6.4, :mod:`rosefly.guidance.planners.minimax`) follows ``"direct"``, which accepts every
-well-posed problem: it is reached by name only.
+``"minimax"`` (Sec. 6.4, :mod:`rosefly.guidance.planners.minimax`) and ``"voronoi"`` (Fig. 6.5, the
+Voronoi-graph baseline, :mod:`rosefly.guidance.planners.voronoi`) follow ``"direct"``, which accepts every
+well-posed problem: they are reached by name only.
 """
 
 from __future__ import annotations
@@ -32,7 +33,7 @@ from ..problem import PlannerEntry, PlanningProblem, as_problem, check_well_pose
 from ..registry import LiveNames
 from ..signature import Signature
 from ..threats import Threat
-from . import closed_form_plan, constrained, direct, global_planner, keep_in, minimax
+from . import closed_form_plan, constrained, direct, global_planner, keep_in, minimax, voronoi
 
 __all__ = ["PlannerEntry", "METHODS", "AUTO", "planner_names", "register_planner", "unregister_planner", "planner",
            "check_problem", "check_options", "plan"]
@@ -40,7 +41,8 @@ __all__ = ["PlannerEntry", "METHODS", "AUTO", "planner_names", "register_planner
 AUTO = "auto"
 """The method name that lets :func:`plan` choose."""
 
-_BUILT_IN = (closed_form_plan.ENTRY, constrained.ENTRY, global_planner.ENTRY, keep_in.ENTRY, direct.ENTRY, minimax.ENTRY)
+_BUILT_IN = (closed_form_plan.ENTRY, constrained.ENTRY, global_planner.ENTRY, keep_in.ENTRY, direct.ENTRY, minimax.ENTRY,
+              voronoi.ENTRY)
 _REGISTRY: list[PlannerEntry] = list(_BUILT_IN)
 
 
@@ -51,7 +53,7 @@ def planner_names() -> tuple[str, ...]:
 
 METHODS: Sequence[str] = LiveNames(planner_names)
 """Planner names accepted by :func:`plan`: ``"auto"``, ``"closed-form"``, ``"constrained"``, ``"global"``,
-``"keep-in"``, ``"direct"``, ``"minimax"`` and any registered later."""
+``"keep-in"``, ``"direct"``, ``"minimax"``, ``"voronoi"`` and any registered later."""
 
 
 def register_planner(entry: PlannerEntry) -> PlannerEntry:
