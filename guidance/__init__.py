@@ -20,6 +20,7 @@ from .errors import (InfeasiblePlanError, KinematicsError, LengthBoundError, NoO
 from .exposure import (arc_length, cumulative_exposure, path_exposure, path_length, segment_exposure,
                        segment_exposure_gradient)
 from .frame import ThreatFrame, wrap_angle
+from .goal_curves import GoalCircle, GoalCurve, GoalLine
 from .laws import LAW_NAMES, GuidanceLaw, LawState, build_law, law_names, register_law, unregister_law
 from .laws.course_control import TurnRateCommand, turn_rate_command
 from .laws.heading_laws import CourseCommand, FeedbackHeadingLaw, OpenLoopHeadingLaw, heading_law
@@ -66,5 +67,5 @@ __all__ = [
     "Signature", "SphereRCS", "EllipsoidRCS", "TabulatedRCS", "line_of_sight_body", "azimuth_elevation",
     "example_table", "DETECTION_MODELS", "probability_of_detection", "Detector", "combine",
     "signature_path_exposure", "signature_cumulative_exposure", "signature_segment_exposures",
-    "plan_voronoi", "voronoi_graph", "VoronoiGraph", "VoronoiSolution",
+    "plan_voronoi", "voronoi_graph", "VoronoiGraph", "VoronoiSolution", "GoalCurve", "GoalLine", "GoalCircle",
 ]

@@ -31,7 +31,7 @@ MOVED = {
 
 # rosefly.guidance.__all__ before the regrouping, KinematicsError (added with it, issue 22 part 6), and the
 # signature and detection names (issue 23 items 1 and 2), the signature-weighted evaluator (item 5) and the
-# Voronoi-graph planner (issue 25 item 1)
+# Voronoi-graph planner (issue 25 item 1) and the goal curves of variable end points (item 3)
 PUBLIC = [
     "Threat", "Radar", "PassiveSensor", "segment_exposure", "segment_exposure_gradient", "path_exposure",
     "cumulative_exposure", "path_length", "arc_length", "SingleThreatSolution", "single_threat", "go_around_cost",
@@ -51,7 +51,7 @@ PUBLIC = [
     "Signature", "SphereRCS", "EllipsoidRCS", "TabulatedRCS", "line_of_sight_body", "azimuth_elevation",
     "example_table", "DETECTION_MODELS", "probability_of_detection", "Detector", "combine",
     "signature_path_exposure", "signature_cumulative_exposure", "signature_segment_exposures",
-    "plan_voronoi", "voronoi_graph", "VoronoiGraph", "VoronoiSolution",
+    "plan_voronoi", "voronoi_graph", "VoronoiGraph", "VoronoiSolution", "GoalCurve", "GoalLine", "GoalCircle",
 ]
 
 SUBPACKAGES = ("planners", "laws", "kinematics", "numerics", "missions", "analysis")

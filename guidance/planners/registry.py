@@ -24,6 +24,7 @@ from __future__ import annotations
 from collections.abc import Iterable, Mapping, Sequence
 from typing import Any
 
+import numpy as np
 from numpy.typing import ArrayLike
 
 from ..errors import PlanningError
@@ -33,7 +34,9 @@ from ..problem import PlannerEntry, PlanningProblem, as_problem, check_well_pose
 from ..registry import LiveNames
 from ..signature import Signature
 from ..threats import Threat
-from . import closed_form_plan, constrained, direct, global_planner, keep_in, minimax, voronoi
+from ..goal_curves import GoalCurve
+from ..threats import threat_list
+from . import closed_form_plan, constrained, direct, global_planner, keep_in, minimax, variable_end, voronoi
 
 __all__ = ["PlannerEntry", "METHODS", "AUTO", "planner_names", "register_planner", "unregister_planner", "planner",
            "check_problem", "check_options", "plan"]
@@ -165,7 +168,7 @@ def check_problem(problem: PlanningProblem, method: str = AUTO) -> str:
 
 
 @single_blas_thread()  # the same plan whatever BLAS threads the caller runs (.blas_threads)
-def plan(start: PlanningProblem | ArrayLike, goal: ArrayLike | None = None,
+def plan(start: PlanningProblem | ArrayLike, goal: ArrayLike | GoalCurve | None = None,
          threats: Threat | Iterable[Threat] | None = None, *, method: str = AUTO,
          max_length: float | None = None, length: float | None = None,
          max_range: float | None = None, length_weight: float | None = None,
@@ -178,8 +181,12 @@ def plan(start: PlanningProblem | ArrayLike, goal: ArrayLike | None = None,
     start : PlanningProblem or array_like, shape (2,)
         A :class:`~rosefly.guidance.problem.PlanningProblem` (then no goal, threats or constraints), or
         the east/north start, m.
-    goal : array_like, shape (2,), optional
-        East/north goal, m.
+    goal : array_like, shape (2,), or GoalCurve, optional
+        East/north goal, m; or a :class:`~rosefly.guidance.goal_curves.GoalLine` (a border) or
+        :class:`~rosefly.guidance.goal_curves.GoalCircle` (leave a lethality circle): the variable end
+        point of Sec. 8.3, the best point of the curve for the chosen method
+        (:func:`~rosefly.guidance.planners.variable_end.plan_to_curve`: ``plan.details`` gains
+        ``end_parameter`` and ``transversality``, 0 where the path meets the curve orthogonally).
     threats : Threat or iterable of Threat, optional
         The sensors to avoid.
     method : str
@@ -235,6 +242,10 @@ def plan(start: PlanningProblem | ArrayLike, goal: ArrayLike | None = None,
     package is imported: a limit covers the BLAS libraries loaded when it is set), and so should a
     caller who wants the same plan on every machine.
     """
+    if isinstance(goal, GoalCurve):
+        return _plan_to_curve(start, goal, threats, method=method, max_length=max_length, length=length,
+                              max_range=max_range, length_weight=length_weight, signature=signature,
+                              altitude=altitude, options=options)
     problem = as_problem(start, goal, threats, max_length=max_length, length=length, max_range=max_range,
                          length_weight=length_weight, signature=signature, altitude=altitude)
     entry = planner(check_problem(problem, method))
@@ -256,3 +267,14 @@ def check_options(entry: PlannerEntry, options: Mapping[str, Any]) -> None:
         takes = ", ".join(repr(o) for o in entry.options) or "none"
         raise PlanningError(f"method {entry.name!r} takes no option {unknown[0]!r}; its options: {takes}",
                             field=unknown[0])
+
+
+def _plan_to_curve(start: PlanningProblem | ArrayLike, curve: GoalCurve, threats: Threat | Iterable[Threat] | None,
+                   **kwargs: Any) -> Plan:
+    """:func:`plan` to the best point of a goal curve (Sec. 8.3's variable end point)."""
+    if isinstance(start, PlanningProblem) or threats is None:
+        raise PlanningError("a goal curve needs start and threats, not a PlanningProblem", field="goal")
+    origin = np.asarray(start, dtype=float)
+    scale = max([float(np.hypot(*(t.position - origin))) for t in threat_list(threats)] + [curve.distance_to(origin)])
+    return variable_end.plan_to_curve(lambda end: plan(start, end, threats, **kwargs), origin, curve, scale,
+                                      length_weight=kwargs.get("length_weight"))
