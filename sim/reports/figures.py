@@ -1,4 +1,4 @@
-"""The dissertation's characteristic figures (Hebert chapters III-VI), redrawn from our planners.
+"""The dissertation's characteristic figures (Hebert chapters III-VI and VIII), redrawn from our planners.
 
 Every figure is a function that draws into a :class:`matplotlib.figure.Figure`; :data:`FIGURES`
 registers them with their file names, and :func:`write_figures` writes them all. A later planner
@@ -28,7 +28,7 @@ from ..logs.files import atomic_output
 __all__ = ["FigureFunction", "FIGURES", "RANGE_RATIOS", "THETA_F_DEG", "write_figures",
            "radar_paths", "passive_paths", "radar_r_max", "radar_length", "radar_versus_passive",
            "constrained_paths", "cost_length", "two_radar_decision", "two_radar_classes", "minimax_paths",
-           "two_radar_off_edge", "OFF_EDGE_BUDGET",
+           "two_radar_off_edge", "OFF_EDGE_BUDGET", "voronoi_paths", "variable_end_paths", "VORONOI_SEED",
            "r_max_label",
            "length_label"]
 
@@ -277,6 +277,59 @@ def minimax_paths(fig: Figure) -> None:
     ax.legend(fontsize="small", loc="upper left")
 
 
+VORONOI_SEED = 5
+"""Seed of Fig. 6.5's 12 random radars (uniform in a 10 x 10 square, as the dissertation's)."""
+
+
+def voronoi_paths(fig: Figure) -> None:
+    """The Voronoi-graph baseline among 12 random radars (Fig. 6.5), against the global planner: the graph, its
+    least-exposure path from A to B within a budget of 1.6 times the distance, refined in its class, and the
+    global optimum, each with its exact exposure."""
+    rng = np.random.default_rng(VORONOI_SEED)
+    threats = tuple(guidance.Radar(float(x), float(y)) for x, y in rng.uniform(0.0, 10.0, (12, 2)))
+    start, goal = (1.0, 1.0), (9.0, 9.0)
+    problem = guidance.PlanningProblem(start, goal, threats, max_length=1.6 * math.dist(start, goal))
+    graph = guidance.voronoi_graph(problem)
+    ax = fig.subplots(1, 1)
+    for k, (a, b) in enumerate(graph.edges):
+        ax.plot(*graph.nodes[[a, b]].T, color="tab:gray", linewidth=0.5, label="Voronoi graph" if k == 0 else None)
+    for p, colour, label in ((guidance.plan(problem, method="voronoi"), "tab:red", "Voronoi path"),
+                             (guidance.plan(problem, method="voronoi", options={"refine": True}), "tab:orange",
+                              "Voronoi + refinement"),
+                             (guidance.plan(problem, method="global"), "tab:green", "global")):
+        ax.plot(p.path[:, 0], p.path[:, 1], color=colour, linewidth=1.4, label=f"{label}: exposure {p.cost:.4g}")
+    for t in threats:
+        ax.plot(t.east, t.north, "^", color="black", markersize=6)
+    ax.annotate("A", start, xytext=(-12, -4), textcoords="offset points")
+    ax.annotate("B", goal, xytext=(6, -4), textcoords="offset points")
+    ax.set_xlim(-0.5, 10.5)
+    ax.set_ylim(-0.5, 10.5)
+    _finish_map(ax, "Voronoi-graph planning (Fig. 6.5), 12 random radars, budget 1.6 x |AB|", "x", "y", "small")
+
+
+def variable_end_paths(fig: Figure) -> None:
+    """Variable end points (Figs. 8.1-8.2): one radar at the origin; paths from A to a border y = 2 and out of
+    the circle of radius 2, each meeting its curve orthogonally (the transversality condition). (A start below
+    the radar has no optimum to the border without a length term: every end point lies beyond 60 deg.)"""
+    border, escape = fig.subplots(1, 2)
+    radar = guidance.Radar(0.0, 0.0)
+    for start, colour in zip(((1.0, 0.5), (-1.0, 1.0), (0.2, 1.2)), _COLOURS):
+        p = guidance.plan(start, guidance.GoalLine((0.0, 2.0), (1.0, 0.0)), [radar])
+        border.plot(p.path[:, 0], p.path[:, 1], color=colour,
+                    label=f"A = {start}: exposure {p.cost:.4g}, cos = {p.details['transversality']:.1e}")
+        q = guidance.plan(start, guidance.GoalCircle((0.0, 0.0), 2.0), [radar])
+        escape.plot(q.path[:, 0], q.path[:, 1], color=colour, label=f"A = {start}: exposure {q.cost:.4g}")
+        for ax in (border, escape):
+            ax.plot(*start, "s", color=colour, markersize=4)
+    border.axhline(2.0, color="black", linestyle="--", linewidth=0.8, label="border (Fig. 8.1)")
+    circle = np.linspace(0.0, 2.0 * math.pi, 200)
+    escape.plot(2.0 * np.cos(circle), 2.0 * np.sin(circle), "k--", linewidth=0.8, label="lethality circle")
+    for ax in (border, escape):
+        ax.plot(0.0, 0.0, "^", color="black", markersize=8)
+    _finish_map(border, "to a border: the path meets it orthogonally", "x", "y", "x-small")
+    _finish_map(escape, "out of the circle: radial, (1/r0³ - 1/R³)/3", "x", "y", "x-small")
+
+
 OFF_EDGE_BUDGET = 4.0
 """Length budget of the off-edge decision map, in units of the radar separation."""
 
@@ -354,12 +407,15 @@ FIGURES: tuple[tuple[str, FigureFunction], ...] = (
     ("two_radar_classes.png", two_radar_classes),
     ("minimax_paths.png", minimax_paths),
     ("two_radar_off_edge.png", two_radar_off_edge),
+    ("voronoi_paths.png", voronoi_paths),
+    ("variable_end_paths.png", variable_end_paths),
 )
 """The registry: ``(file name, function drawing into a Figure)``, written in this order."""
 
 _SIZES = {"two_radar_off_edge.png": (9.0, 6.5), "two_radar_decision.png": (12.0, 5.0), "two_radar_classes.png": (12.0, 5.0),
           "radar_versus_passive.png": (13.0, 5.0), "constrained_paths.png": (12.0, 7.0), "radar_paths.png": (10.0, 9.0),
-          "passive_paths.png": (10.0, 9.0)}
+          "passive_paths.png": (10.0, 9.0), "voronoi_paths.png": (8.0, 8.0),
+          "variable_end_paths.png": (12.0, 6.0)}
 _DEFAULT_SIZE = (8.0, 5.5)  # in
 
 
