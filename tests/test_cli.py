@@ -946,7 +946,8 @@ FIGURE_SIZES = {  # px at 100 dpi: the sizes sim.figures draws them at, in the o
     "passive_paths.png": (1000, 900), "radar_versus_passive.png": (1300, 500),
     "constrained_paths.png": (1200, 700), "cost_length.png": (800, 550),
     "two_radar_decision.png": (1200, 500), "two_radar_classes.png": (1200, 500), "minimax_paths.png": (800, 550),
-    "two_radar_off_edge.png": (900, 650), "voronoi_paths.png": (800, 800), "variable_end_paths.png": (1200, 600)}
+    "two_radar_off_edge.png": (900, 650), "voronoi_paths.png": (800, 800), "variable_end_paths.png": (1200, 600),
+    "exposure_maximisation.png": (800, 550)}
 FAMILY_COLOURS = ((31, 119, 180), (255, 127, 14), (44, 160, 44), (214, 39, 40))  # tab: blue, orange, green, red
 
 

@@ -29,6 +29,7 @@ __all__ = ["FigureFunction", "FIGURES", "RANGE_RATIOS", "THETA_F_DEG", "write_fi
            "radar_paths", "passive_paths", "radar_r_max", "radar_length", "radar_versus_passive",
            "constrained_paths", "cost_length", "two_radar_decision", "two_radar_classes", "minimax_paths",
            "two_radar_off_edge", "OFF_EDGE_BUDGET", "voronoi_paths", "variable_end_paths", "VORONOI_SEED",
+           "exposure_maximisation",
            "r_max_label",
            "length_label"]
 
@@ -330,6 +331,28 @@ def variable_end_paths(fig: Figure) -> None:
     _finish_map(escape, "out of the circle: radial, (1/r0³ - 1/R³)/3", "x", "y", "x-small")
 
 
+def exposure_maximisation(fig: Figure) -> None:
+    """Radar exposure maximisation (App. B, Fig. B.2): the extremals of Eq. B.5 at theta_f = 45 deg, Ro = Rf = 1,
+    for several multipliers lambda > 0 (both branches; they merge at lambda_c = 8.093), and the lambda = -8.9
+    extremal as Eq. B.5 prints it, which is the length-priced minimiser (see
+    :mod:`rosefly.guidance.analysis.exposure_max`)."""
+    from rosefly.guidance.analysis.exposure_max import FIG_B2_THETA_F, exposure_extremals
+
+    ax = fig.subplots(1, 1)
+    for lam, colour in zip((8.1, 8.242, 8.9, 12.0), _COLOURS):
+        for e, style in zip(exposure_extremals(FIG_B2_THETA_F, lam), ("-", "--")):
+            ax.plot(e.path[:, 0], e.path[:, 1], style, color=colour,
+                    label=f"λ = {lam:g}, Rm = {e.r_min:.4f}: l = {e.length:.4f}, J = {e.exposure:.4f}")
+    for e in exposure_extremals(FIG_B2_THETA_F, -8.9):
+        ax.plot(e.path[:, 0], e.path[:, 1], color="black", linewidth=0.8,
+                label=f"λ = -8.9 (as printed): minimiser, l = {e.length:.4f}")
+    chord = np.array([[1.0, 0.0], [math.cos(FIG_B2_THETA_F), math.sin(FIG_B2_THETA_F)]])
+    ax.plot(chord[:, 0], chord[:, 1], ":", color="gray", label=f"chord, l = {2 * math.sin(FIG_B2_THETA_F / 2):.4f}")
+    ax.plot(0.0, 0.0, "^", color="black", markersize=8)
+    _finish_map(ax, "exposure maximisation (App. B): printed l ≈ 0.8418 at λ = -8.9 is the far branch at λ = 8.242",
+                "x", "y", "x-small")
+
+
 OFF_EDGE_BUDGET = 4.0
 """Length budget of the off-edge decision map, in units of the radar separation."""
 
@@ -409,6 +432,7 @@ FIGURES: tuple[tuple[str, FigureFunction], ...] = (
     ("two_radar_off_edge.png", two_radar_off_edge),
     ("voronoi_paths.png", voronoi_paths),
     ("variable_end_paths.png", variable_end_paths),
+    ("exposure_maximisation.png", exposure_maximisation),
 )
 """The registry: ``(file name, function drawing into a Figure)``, written in this order."""
 
