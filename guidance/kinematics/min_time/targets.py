@@ -52,6 +52,14 @@ def point_lengths(position: ArrayLike, course: ArrayLike, target: ArrayLike, tur
     ``CC``: the second circle's centre ``C2`` lies at ``2R`` from ``C1`` (the circles touch) and at
     ``nu' = sqrt(nu**2 + R**2)`` from the target, so that the turn on it ends heading at the target
     at range ``nu`` (the construction of Fig. 7.9 and Fig. 7.21); two intersections each.
+
+    Type 2 length (Eq. 7.15). In Hebert's frame (left turn circle about the origin, start at (R, 0) heading
+    north, ``Pf = d (cos phi, sin phi)``), with the solution triangle's angles ``beta`` (between ``d`` and
+    ``2R``) and ``alpha`` (between ``2R`` and ``nu'``), the swerve turns ``phi + beta`` left then
+    ``2 pi - alpha - Arctan(nu/R)`` right: ``l/R = beta + phi + 2 pi - alpha - Arctan(nu/R)``. The
+    transcript prints the first line of Eq. 7.15 garbled (``beta + phi + 2 pi [alpha + Arctan(nu/R)]``)
+    and heads the formula of ``alpha`` "beta"; its second line is right. This construction does not use the
+    equation; tests/test_swerve_length.py checks it against both Type 2 formulas and an integration of the arcs.
     """
     r = _check_radius(turn_radius)
     pos = np.asarray(position, float)
