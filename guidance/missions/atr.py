@@ -38,7 +38,7 @@ from numpy.typing import ArrayLike
 from scipy.optimize import minimize_scalar
 
 __all__ = ["rho", "max_probability_aspect", "classification_probability", "two_look_cost",
-           "second_look_angle", "feedback_second_look", "two_look_probability", "Model", "MODELS"]
+           "second_look_angle", "signed_second_look_angle", "feedback_second_look", "two_look_probability", "Model", "MODELS"]
 
 Model = Literal["transcript", "piecewise"]
 MODELS: tuple[str, ...] = ("transcript", "piecewise")
@@ -167,6 +167,18 @@ def second_look_angle(a: float, b: float, *, model: Model = "transcript") -> flo
     -------
     float
         Delta*, in ``[0, pi/2]``.
+
+    Notes
+    -----
+    Not symmetric in ``a`` and ``b`` (issue 25 item 8), and by the model, not by a slip: relabelling the
+    sides is ``rho(theta; b, a) = rho(pi/2 - theta; a, b)``, and with the first aspect uniform on
+    ``[0, pi/2]`` (Sec. 7.3) the substitution ``u = pi/2 - theta`` gives exactly
+    ``J(Delta; b, a) = J(-Delta; a, b)``: relabelling reverses the sense of the change of aspect. Sec. 7.3
+    allows only ``Delta >= 0``, so for ``a > b``, whose best change is negative, it returns the best
+    non-negative one (0 for Eq. 7.8, pi/2 for the piecewise model). With the sign free
+    (:func:`signed_second_look_angle`) ``Delta*(b, a) = -Delta*(a, b)``: the same magnitude, as the
+    rotation argument expects; tests/test_second_look_symmetry.py checks both by brute force over the
+    first aspect. The classification missions keep this function (their plans are unchanged).
     """
     a, b = _sides(a, b)
     if _model(model) == "transcript":
@@ -187,6 +199,48 @@ def second_look_angle(a: float, b: float, *, model: Model = "transcript") -> flo
         if float(two_look_cost(edge, a, b, model="piecewise")) > -float(res.fun):
             best = edge
     return best
+
+
+def _signed_cost(delta: float, a: float, b: float) -> float:
+    """J(Delta) of the piecewise model for a signed change of aspect, Delta in [-pi/2, pi/2] (first aspect
+    uniform on [0, pi/2]); the second look's kink in [0, pi/2] is at pi/2 - Delta (Delta > 0) or -Delta."""
+    kink = math.pi / 2 - delta if delta >= 0.0 else -delta
+    total = 0.0
+    for lo, hi in ((0.0, kink), (kink, math.pi / 2)):
+        if hi <= lo:
+            continue
+        th = 0.5 * (hi - lo) * _GL_X + 0.5 * (hi + lo)
+        r1, r2 = rho(th, a, b), rho(th + delta, a, b)
+        total += 0.5 * (hi - lo) * float(np.dot(_GL_W, r1 + r2 - r1 * r2))
+    return total
+
+
+def signed_second_look_angle(a: float, b: float) -> float:
+    """The best signed change of aspect for the second look, first aspect unknown (Sec. 7.3 with Delta's sign free).
+
+    The maximiser over ``Delta`` in ``[-pi/2, pi/2]`` of the piecewise model's ``J(Delta)`` (Eq. 7.7 with
+    Eq. 7.1 in every quadrant), by a scan and bounded Brent. Symmetric under relabelling the sides:
+    ``signed_second_look_angle(b, a) == -signed_second_look_angle(a, b)`` (see :func:`second_look_angle`).
+
+    Parameters
+    ----------
+    a, b : float
+        Target sides, m.
+
+    Returns
+    -------
+    float
+        Delta*, rad, in ``[-pi/2, pi/2]``; equal to ``second_look_angle(a, b, model="piecewise")`` when
+        that one is positive and below pi/2.
+    """
+    a, b = _sides(a, b)
+    grid = np.linspace(-math.pi / 2, math.pi / 2, 181)
+    j = np.array([_signed_cost(float(x), a, b) for x in grid])
+    k = int(np.argmax(j))
+    lo, hi = grid[max(k - 1, 0)], grid[min(k + 1, len(grid) - 1)]
+    res = minimize_scalar(lambda x: -_signed_cost(float(x), a, b), bounds=(lo, hi), method="bounded",
+                          options={"xatol": 1e-12})
+    return float(res.x) if -res.fun >= j[k] else float(grid[k])
 
 
 def feedback_second_look(theta_first: float, a: float, b: float) -> float:
