@@ -55,6 +55,7 @@ nav:
       - What a radar sees: guides/radar.md
       - Exports: guides/exports.md
       - Gymnasium: guides/gymnasium.md
+      - Voronoi baseline and variable end points: guides/voronoi.md
       - Extending rosefly: guides/extending.md
   - Explanations:
       - How a flight works: explanations/flight.md

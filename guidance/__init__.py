@@ -20,6 +20,7 @@ from .errors import (InfeasiblePlanError, KinematicsError, LengthBoundError, NoO
 from .exposure import (arc_length, cumulative_exposure, path_exposure, path_length, segment_exposure,
                        segment_exposure_gradient)
 from .frame import ThreatFrame, wrap_angle
+from .goal_curves import GoalCircle, GoalCurve, GoalLine
 from .laws import LAW_NAMES, GuidanceLaw, LawState, build_law, law_names, register_law, unregister_law
 from .laws.course_control import TurnRateCommand, turn_rate_command
 from .laws.heading_laws import CourseCommand, FeedbackHeadingLaw, OpenLoopHeadingLaw, heading_law
@@ -35,6 +36,7 @@ from .planners.extremal import ExtremalSolution, plan_extremal, solve_extremal
 from .planners.global_planner import GlobalSolution, homotopy_class, plan_global
 from .planners.keep_in import plan_keep_in
 from .planners.minimax import plan_minimax
+from .planners.voronoi import VoronoiGraph, VoronoiSolution, plan_voronoi, voronoi_graph
 from .problem import PlannerEntry, PlanningProblem
 from .signature import (EllipsoidRCS, Signature, SphereRCS, TabulatedRCS, azimuth_elevation, example_table,
                         line_of_sight_body)
@@ -70,4 +72,5 @@ __all__ = [
     "signature_path_exposure", "signature_cumulative_exposure", "signature_segment_exposures",
     "Terrain", "TerrainError", "EARTH_RADIUS", "STANDARD_REFRACTION", "clearance", "line_of_sight", "masking_altitude",
     "radar_horizon",
+    "plan_voronoi", "voronoi_graph", "VoronoiGraph", "VoronoiSolution", "GoalCurve", "GoalLine", "GoalCircle",
 ]

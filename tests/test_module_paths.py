@@ -30,7 +30,8 @@ MOVED = {
 }
 
 # rosefly.guidance.__all__ before the regrouping, KinematicsError (added with it, issue 22 part 6), and the
-# signature and detection names (issue 23 items 1 and 2) and the signature-weighted evaluator (item 5)
+# signature and detection names (issue 23 items 1 and 2), the signature-weighted evaluator (item 5) and the
+# Voronoi-graph planner (issue 25 item 1) and the goal curves of variable end points (item 3)
 PUBLIC = [
     "Threat", "Radar", "PassiveSensor", "segment_exposure", "segment_exposure_gradient", "path_exposure",
     "cumulative_exposure", "path_length", "arc_length", "SingleThreatSolution", "single_threat", "go_around_cost",
@@ -52,6 +53,7 @@ PUBLIC = [
     "signature_path_exposure", "signature_cumulative_exposure", "signature_segment_exposures",
     "Terrain", "TerrainError", "EARTH_RADIUS", "STANDARD_REFRACTION", "clearance", "line_of_sight", "masking_altitude",
     "radar_horizon",
+    "plan_voronoi", "voronoi_graph", "VoronoiGraph", "VoronoiSolution", "GoalCurve", "GoalLine", "GoalCircle",
 ]
 
 SUBPACKAGES = ("planners", "laws", "kinematics", "numerics", "missions", "analysis")
