@@ -71,11 +71,11 @@ def multi_start(problem, starts: int = _STARTS, seed: int = 0):
 def fmm_alone(problem, points: int = 281) -> tuple[float, float]:
     """scikit-fmm alone at ``points`` per side: the exact exposure and length of its grid optimum's path."""
     from rosefly import guidance
-    from rosefly.guidance.planners import global_planner as gp
+    from rosefly.guidance.planners import global_field as gf
 
-    region = gp._region(problem)
-    grid = gp._grid(problem, region, points)
-    fields, _ = gp._budget_weight(grid, problem)
+    region = gf.region_of(problem)
+    grid = gf.grid_of(problem, region, points)
+    fields, _ = gf.budget_weight(grid, problem)
     i, j = fields.best_node()
     path = fields.path_through(grid, np.array([grid.u[i], grid.v[j]]))
     return guidance.path_exposure(path, problem.threats), guidance.path_length(path)

@@ -190,11 +190,11 @@ def test_a_range_limit_is_refined_by_the_direct_method():
 
 
 def test_the_batched_grid_descents_are_the_single_ones():
-    from rosefly.guidance.planners import global_planner as gp
+    from rosefly.guidance.planners import global_field as gf, global_planner as gp
 
     problem = random_field(3)
-    grid = gp._grid(problem, gp._region(problem), gp.GRID_POINTS)
-    fields, _ = gp._budget_weight(grid, problem)
+    grid = gf.grid_of(problem, gf.region_of(problem), gp.GRID_POINTS)
+    fields, _ = gf.budget_weight(grid, problem)
     # nodes in the valleys of the through-cost (a node on the masked rim may descend along it)
     i, j = np.nonzero(fields.through <= 1.2 * np.nanmin(fields.through))
     pick = np.random.default_rng(0).choice(i.size, 7, replace=False)
