@@ -246,6 +246,7 @@ def _stops_early(call):
     return p
 
 
+@pytest.mark.accept  # 12 s of CPU: make accept (make test stays under 4 minutes on 2 cores)
 def test_two_radars_no_worse_than_straight_line_or_either_side():
     # converges at N = 128 (cost change 8.7e-8) on every BLAS kernel: before the planner restored
     # feasibility after a failed line search, the N = 128 solve failed on some kernels (1e-8 over

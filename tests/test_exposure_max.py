@@ -83,6 +83,7 @@ def _augmented(r_inner, lam, n):
     return float(np.sum(ds * (rm**-4 - lam))), float(np.sum(ds))
 
 
+@pytest.mark.accept  # a fine direct optimisation, 4-6 s: make accept (the ODE shooting checks stay in make test)
 def test_the_near_branch_is_a_local_maximum_and_the_minimiser_a_minimum_by_direct_optimisation():
     n = 100
     near = exposure_extremals(FIG_B2_THETA_F, 8.9)[0]

@@ -21,6 +21,9 @@ from rosefly.sim.logs.reader import read_flight_log
 from rosefly.sim.reports.comparison import COMPARISON_HEADING, problem_key
 from rosefly.sim.reports.pictures import candidate_label, flight_figure
 
+# An acceptance test (make accept), not part of make test: make test stays under 4 minutes on 2 cores.
+pytestmark = pytest.mark.accept
+
 FIELD = ((-1125.0, 675.0), (-300.0, -525.0), (225.0, 225.0), (900.0, -750.0), (1275.0, 600.0), (450.0, 1125.0))
 START, GOAL, BUDGET = (-2250.0, 0.0), (2250.0, 0.0), 5625.0
 METHODS = ("global", "minimax", "direct")

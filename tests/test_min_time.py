@@ -35,8 +35,8 @@ def _queries(n, seed, span=5.0):
             rng.uniform(-4, 4, n))
 
 
-def test_dubins_lengths_agree_with_exhaustive_search_1e5():
-    s, c0, g, c1 = _queries(100_000, 12)
+def test_dubins_lengths_agree_with_exhaustive_search():
+    s, c0, g, c1 = _queries(20_000, 12)  # 2e4 queries (1e5 took 10 s): each of the six words wins 655 to 4919 times
     lengths, _ = mt.dubins_lengths(s, c0, g, c1, R)
     best, k = mt.shortest_word(lengths)
     found = ds.exhaustive_min(s[:, 0], s[:, 1], np.pi / 2 - c0, g[:, 0], g[:, 1], np.pi / 2 - c1, R, mt.WORDS,

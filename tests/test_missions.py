@@ -121,3 +121,21 @@ def test_a_mission_that_plans_the_wrong_tasks_is_named(planned):
     with pytest.raises(TypeError, match=r"^mission 'short' planned \(VehicleTask\) for the 2 vehicle\(s\) of "
                        r"'two_vehicles'; a mission's plan\(scenario\) gives one VehicleTask per vehicle$"):
         plan_scenario(broken)
+
+
+def test_each_shipped_file_is_planned_by_its_planner_with_a_timeout_of_1_3_to_2_flight_times(planned):
+    """(Moved from test_scenario, which planned every file a second time.) radar_field_direct, left out of
+    the fixture, is checked without a solve: guidance.check_problem names the planner "auto" picks."""
+    from rosefly.sim.scenario.checks import vehicle_problem
+    from test_scenario import SHIPPED_MISSIONS, SHIPPED_NUMERICAL
+
+    expected = {**SHIPPED_NUMERICAL, **SHIPPED_MISSIONS}
+    for name, (scenario, tasks) in planned.items():
+        times = []
+        for v, task in zip(scenario.vehicles, tasks):
+            assert task.plan.method == expected.get(name, "closed-form"), name
+            times.append(task.plan.length / v.speed)
+        assert 1.3 * max(times) <= scenario.run.timeout <= 2.0 * max(times), name
+    direct = load_scenario(SCENARIOS / "radar_field_direct.toml")
+    (v,) = direct.vehicles
+    assert guidance.check_problem(vehicle_problem(v, direct.threats), v.plan.method) == expected["radar_field_direct"]

@@ -14,6 +14,9 @@ from scipy.integrate import quad
 from rosefly import guidance as g
 from rosefly.guidance.analysis.planner_comparison import COMPARED, compare_planners, seeded_field
 
+# An acceptance test (make accept), not part of make test: make test stays under 4 minutes on 2 cores.
+pytestmark = pytest.mark.accept
+
 
 @pytest.mark.parametrize("seed, count, methods", [(0, 3, COMPARED), (2, 5, ("voronoi", "voronoi+refine", "global")),
                                                   (0, 10, ("voronoi", "global"))])

@@ -159,7 +159,8 @@ def test_max_objective_against_a_dense_grid():
         assert plan.costs[0] == pytest.approx(plan.costs[1], rel=1e-8, abs=0.0)
 
 
-@pytest.mark.parametrize("count", range(2, 9))
+# 2 to 4 vehicles in make test; 5 to 8 (2 s each) in make accept (make test stays under 4 minutes on 2 cores)
+@pytest.mark.parametrize("count", [2, 3, 4, *(pytest.param(n, marks=pytest.mark.accept) for n in range(5, 9))])
 def test_random_vehicles_never_above_baseline_nor_grid(count):
     rng = np.random.default_rng(100 + count)
     goal = polar(1.0, 0.0)

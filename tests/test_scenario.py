@@ -360,18 +360,14 @@ def geometry(s) -> tuple[float, float, float]:
 
 
 def test_every_shipped_file_loads_and_is_named_after_its_file():
+    """Names, paths and run options here; each file's planner and its timeout against the planned flight
+    time are checked on the plans tests/test_missions.py makes once (planning every file twice cost 18 s)."""
     found = find_scenarios([SCENARIOS])
     assert sorted(p.stem for p in found) == sorted(SHIPPED + list(SHIPPED_NUMERICAL) + list(SHIPPED_MISSIONS))
     for path in found:
         s = load_scenario(path)
         assert s.name == path.stem and s.path == path and s.description
         assert s.run.capture_radius == 150.0
-        flight_times = []
-        for v, task in zip(s.vehicles, plan_scenario(s)):
-            plan = task.plan
-            assert plan.method == {**SHIPPED_NUMERICAL, **SHIPPED_MISSIONS}.get(path.stem, "closed-form")
-            flight_times.append(plan.length / v.speed)
-        assert 1.3 * max(flight_times) <= s.run.timeout <= 2.0 * max(flight_times), path.name
 
 
 @pytest.mark.parametrize("name, kind, r0, rf, angle", [

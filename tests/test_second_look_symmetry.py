@@ -50,6 +50,7 @@ def test_the_signed_optimum_is_antisymmetric_and_the_restricted_one_is_not(a, b)
     assert atr.second_look_angle(b, a) == 0.0 and atr.second_look_angle(a, b) > 0.0
 
 
+@pytest.mark.accept  # a brute force over the first aspect, 3 s: make accept
 def test_with_the_first_aspect_uniform_on_the_circle_the_optimum_is_symmetric():
     a, b = 1.0, 2.0
     full = [_brute_cost(d, a, b, span=2 * math.pi, n=40000) for d in DELTAS]

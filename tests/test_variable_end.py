@@ -82,6 +82,7 @@ def test_one_radar_to_a_border_line_against_brute_force_and_a_fine_direct_optimi
     assert direct_path[-1, 0] == pytest.approx(p.goal[0], abs=5.0)
 
 
+@pytest.mark.accept  # the global planner over a scan of end points, 5 s: make accept
 def test_two_radars_to_a_border_with_the_global_planner_meet_it_orthogonally():
     threats = [g.Radar(-3e3, 6e3), g.Radar(4e3, 5e3)]
     start, line = (0.0, 0.0), GoalLine((0.0, 12e3), (1.0, 0.0))

@@ -158,6 +158,7 @@ def field_table():
     return rows
 
 
+@pytest.mark.accept  # plans the shipped fields with both planners, 6 s: make accept
 def test_the_global_planner_never_loses_to_the_graph_on_the_shipped_fields(field_table):
     print("\nfield                 voronoi      voronoi+refine  global       (exact exposure, m^-3)")
     for name, row in field_table.items():
@@ -176,6 +177,7 @@ def test_the_global_planner_never_loses_to_the_graph_on_the_shipped_fields(field
         assert field_table[name]["global"].cost == pytest.approx(best, rel=2e-3)
 
 
+@pytest.mark.accept  # shares the shipped fields' plans (6 s) with the test above: make accept
 def test_between_two_equal_radars_the_graph_path_is_the_voronoi_edge_the_extremal_of_app_c(field_table):
     # two_radars_between: start and goal on the bisector; the graph path is the bisector itself, which is
     # the Euler-Lagrange extremal (Lemma C.2.1) and the global optimum there (Sec. 6.3)
