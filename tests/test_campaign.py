@@ -573,6 +573,7 @@ def test_a_worker_killed_mid_campaign_costs_no_run(campaign_file, serial, tmp_pa
     assert singles
 
 
+@pytest.mark.accept  # 13 s (a scheduler and a worker process): make accept; make test runs a LocalCluster above
 def test_a_campaign_runs_on_a_scheduler_and_worker_started_with_the_dask_command_line(campaign_file, serial, tmp_path):
     """What the README says: `dask scheduler`, `dask worker ADDRESS --nthreads 1`, `rosefly campaign --scheduler`."""
     dask = str(Path(sys.executable).parent / "dask")

@@ -951,6 +951,7 @@ FIGURE_SIZES = {  # px at 100 dpi: the sizes sim.figures draws them at, in the o
 FAMILY_COLOURS = ((31, 119, 180), (255, 127, 14), (44, 160, 44), (214, 39, 40))  # tab: blue, orange, green, red
 
 
+@pytest.mark.accept  # every figure of the dissertation drawn, 16 s: make accept (make test stays under 4 minutes)
 def test_figures_are_written_with_content(workspace):
     out = workspace / "figures"
     run = rosefly("figures", "--out", out)

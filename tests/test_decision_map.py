@@ -79,7 +79,9 @@ def test_mirror_symmetry_about_the_edge():
     assert m.go_between[0, 2] and not m.go_between[1, 0]    # near the gap between; far out around
 
 
-@pytest.mark.parametrize("goal, which", [((-0.3, 0.6), 0), ((-0.3, 0.6), 1), ((1.2, 0.9), 0)])
+# one goal and class in make test; the other two (4 s each) in make accept
+@pytest.mark.parametrize("goal, which", [((-0.3, 0.6), 0), pytest.param((-0.3, 0.6), 1, marks=pytest.mark.accept),
+                                         pytest.param((1.2, 0.9), 0, marks=pytest.mark.accept)])
 def test_the_direct_method_cannot_improve_the_best_path_of_a_class(goal, which):
     budget = 3.0
     best = guidance.best_in_class(START, goal, RADARS, budget, which)
