@@ -186,6 +186,10 @@ class SingleThreatSolution:
         return r, theta
 
 
+MIN_RANGE, MAX_RANGE = 1e-6, 1e8
+"""m: the ranges the closed form takes (``(rf / r0) ** (k + 1)`` and its kin overflow a float beyond)."""
+
+
 def single_threat(r0: float, rf: float, theta_f: float, exponent: int = 4) -> SingleThreatSolution:
     """Closed-form minimum-exposure path around one threat at the origin.
 
@@ -210,12 +214,14 @@ def single_threat(r0: float, rf: float, theta_f: float, exponent: int = 4) -> Si
         When ``theta_f >= pi / (exponent - 1)`` (60 deg for a radar, 180 deg for a passive
         sensor): no minimiser exists, only the go-around infimum.
     ValueError
-        For non-positive ranges or an angle outside [0, pi].
+        For ranges outside [MIN_RANGE, MAX_RANGE] or an angle outside [0, pi].
     """
     k = _k_of(exponent)
     for name, value in (("r0", r0), ("rf", rf)):
         if not (math.isfinite(value) and value > 0.0):
             raise ValueError(f"{name} must be a finite range > 0 m, got {value!r}")
+        if not MIN_RANGE <= value <= MAX_RANGE:  # powers of the range ratio overflow beyond (found by fuzzing)
+            raise ValueError(f"{name} must be a range in [{MIN_RANGE:g}, {MAX_RANGE:g}] m, got {value!r}")
     if not (math.isfinite(theta_f) and 0.0 <= theta_f <= math.pi):
         raise ValueError(f"theta_f must be an angle in [0, pi] rad, got {theta_f!r}")
     if k * theta_f >= math.pi:

@@ -15,6 +15,8 @@ from typing import ClassVar
 import numpy as np
 from numpy.typing import ArrayLike
 
+from .checks import MAX_COORDINATE
+
 __all__ = ["Threat", "Radar", "PassiveSensor"]
 
 
@@ -49,6 +51,10 @@ class Threat:
                 raise ValueError(f"{type(self).__name__}.{name} must be finite, got {value!r}")
         if self.power <= 0.0:
             raise ValueError(f"{type(self).__name__}.power must be > 0, got {self.power!r}")
+        for name in ("east", "north", "up"):  # squared distances of 1e300 m overflow (found by fuzzing)
+            if abs(getattr(self, name)) > MAX_COORDINATE:
+                raise ValueError(f"{type(self).__name__}.{name} must lie within +-{MAX_COORDINATE:g} m, "
+                                 f"got {getattr(self, name)!r}")
         if type(self) is Threat:
             raise TypeError("Threat is abstract: use Radar or PassiveSensor")
 

@@ -155,3 +155,41 @@ def test_cooperative_mission(starts, goals, radii, speeds, grid):
         for m, goal in zip(missions, goals):
             e, n, _ = m.legs[-1].end()
             assert math.hypot(e - goal.east, n - goal.north) <= 1e-6 * (1.0 + abs(goal.east) + abs(goal.north) + 1e4)
+
+
+# --- the planners' entry point (guidance.plan) and the closed form -------------------------------------
+
+RANGE = st.one_of(st.floats(500.0, 30000.0), PATHOLOGICAL)
+
+
+@FUZZ
+@given(start=st.tuples(NUMBER, NUMBER), goal=st.tuples(NUMBER, NUMBER), east=NUMBER, north=NUMBER, power=POSITIVE,
+       max_length=st.one_of(st.none(), RANGE), method=st.sampled_from(["auto", "closed-form", "constrained"]))
+def test_plan_returns_a_plan_that_ends_at_the_goal_or_refuses_in_words(start, goal, east, north, power, max_length,
+                                                                        method):
+    """One radar, an optional fuel limit: the closed form or the constrained optimum (milliseconds) plans it,
+    or the problem is refused with a PlanningError naming what is wrong (a non-finite start, a goal on the
+    radar, a limit below the straight line, theta_f >= 60 deg without a limit)."""
+    from rosefly import guidance as g
+
+    radar = _built(g.Radar, east, north, power)
+    if radar is None:
+        return
+    plan = _call(g.plan, start, goal, radar, method=method, max_length=max_length)
+    if plan is None:
+        return
+    assert math.isfinite(plan.cost) and plan.cost >= 0.0 and math.isfinite(plan.length)
+    scale = max(1.0, math.dist(start, goal))
+    assert math.dist(plan.path[0], start) <= 1e-6 * scale and math.dist(plan.path[-1], goal) <= 1e-6 * scale
+    if max_length is not None:
+        assert plan.length <= max_length * (1 + plan.constraint_tolerance)
+
+
+@FUZZ
+@given(r0=NUMBER, rf=NUMBER, theta_f=NUMBER, exponent=st.sampled_from([2, 4, 3, 0, -4]))
+def test_the_closed_form_returns_finite_numbers_or_refuses_in_words(r0, rf, theta_f, exponent):
+    from rosefly import guidance as g
+
+    solution = _call(g.single_threat, r0, rf, theta_f, exponent)
+    if solution is not None:
+        assert math.isfinite(solution.cost) and math.isfinite(solution.length) and solution.length >= 0.0
