@@ -267,8 +267,12 @@ def as_problem(start: PlanningProblem | ArrayLike, goal: ArrayLike | None = None
 
 
 def one_threat_refusal(problem: PlanningProblem, method: str) -> str | None:
-    """Why a planner of one threat in the open plane (``method``: the closed form, the constrained
-    planner) cannot take ``problem``: several threats, a keep-in range or a length weight; else None."""
+    """Why a planner of one isotropic threat in the open plane (``method``: the closed form, the
+    constrained planner) cannot take ``problem``: a signature (:func:`signature_refusal`), several
+    threats, a keep-in range or a length weight; else None."""
+    signature = signature_refusal(problem, method)
+    if signature is not None:
+        return signature
     if len(problem.threats) != 1:
         return (f"method {method!r} handles exactly one threat, got {len(problem.threats)}; use method 'direct' "
                 "(or 'auto') for several threats")

@@ -13,8 +13,7 @@ from numpy.typing import ArrayLike
 
 from ..closed_form import SingleThreatSolution, single_threat
 from ..plan import Plan, polyline_plan
-from ..problem import (PlannerEntry, PlanningProblem, as_problem, no_optimum, one_threat_refusal, require,
-                        signature_refusal)
+from ..problem import PlannerEntry, PlanningProblem, as_problem, no_optimum, one_threat_refusal, require
 from ..threats import Threat
 
 __all__ = ["METHOD", "ENTRY", "accepts", "solve", "plan_closed_form", "closed_form_details"]
@@ -28,9 +27,6 @@ _CLOSED_FORM_SAMPLES = 1500
 
 def accepts(problem: PlanningProblem) -> str | None:
     """None when the closed form solves ``problem``, else why not."""
-    signature = signature_refusal(problem, METHOD)
-    if signature is not None:
-        return signature
     refusal = one_threat_refusal(problem, METHOD)
     if refusal is not None:
         return refusal

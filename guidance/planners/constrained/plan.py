@@ -18,8 +18,7 @@ from ...errors import InfeasiblePlanError, LengthBoundError, PlanningError
 from ...frame import ThreatFrame
 from ...numerics.blas_threads import single_blas_thread
 from ...plan import Plan, polyline_plan
-from ...problem import (PlannerEntry, PlanningProblem, as_problem, one_threat_refusal, optimum_exists, require,
-                           signature_refusal)
+from ...problem import PlannerEntry, PlanningProblem, as_problem, one_threat_refusal, optimum_exists, require
 from ...threats import Threat
 from .. import closed_form_plan
 from .extremal import (_FINE_SAMPLES, _STRAIGHT_REL, ConstrainedSolution, _check_problem, _fold, _fold_member, _solution,
@@ -83,9 +82,6 @@ _NEEDS_ONE = "the constrained planner needs exactly one of max_length (a fuel li
 
 def accepts(problem: PlanningProblem) -> str | None:
     """None when the constrained planner solves ``problem`` (one threat, a length constraint), else why not."""
-    signature = signature_refusal(problem, METHOD)
-    if signature is not None:
-        return signature
     refusal = one_threat_refusal(problem, METHOD)
     if refusal is not None:
         return refusal
