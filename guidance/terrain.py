@@ -124,19 +124,7 @@ class Terrain:
             Height above sea level, m, of the broadcast shape; NaN beyond the grid.
         """
         e, n = np.broadcast_arrays(np.asarray(east, dtype=float), np.asarray(north, dtype=float))
-        rows, cols = self.shape
-        x = (e - self.east0) / self.d_east
-        y = (n - self.north0) / self.d_north
-        inside = (x >= 0.0) & (x <= cols - 1) & (y >= 0.0) & (y <= rows - 1)
-        x = np.clip(np.nan_to_num(x), 0.0, cols - 1)
-        y = np.clip(np.nan_to_num(y), 0.0, rows - 1)
-        j = np.minimum(x.astype(np.intp), cols - 2)
-        i = np.minimum(y.astype(np.intp), rows - 2)
-        fx, fy = x - j, y - i
-        h = self.heights
-        z = ((h[i, j] * (1.0 - fx) + h[i, j + 1] * fx) * (1.0 - fy)
-             + (h[i + 1, j] * (1.0 - fx) + h[i + 1, j + 1] * fx) * fy)
-        return np.where(inside, z, np.nan)
+        return _bilinear_pixels(self.heights, (n - self.north0) / self.d_north, (e - self.east0) / self.d_east)
 
     def offset(self, east: float, north: float) -> Terrain:
         """The same terrain moved by (east, north) m on the plane (its features then lie that much further
@@ -319,7 +307,7 @@ def _bilinear_pixels(h: np.ndarray, row: np.ndarray, col: np.ndarray) -> np.ndar
     i = np.minimum(r.astype(np.intp), rows - 2)
     j = np.minimum(c.astype(np.intp), cols - 2)
     fr, fc = r - i, c - j
-    z = (h[i, j] * (1 - fr) + h[i + 1, j] * fr) * (1 - fc) + (h[i, j + 1] * (1 - fr) + h[i + 1, j + 1] * fr) * fc
+    z = (h[i, j] * (1.0 - fc) + h[i, j + 1] * fc) * (1.0 - fr) + (h[i + 1, j] * (1.0 - fc) + h[i + 1, j + 1] * fc) * fr
     return np.where(inside, z, np.nan)
 
 
