@@ -42,6 +42,7 @@ from rosefly.guidance.plan import Plan
 
 from ..file_schema import FileStruct, number, part, text
 from ..meters.samples import MeterContext, Sample, SampleBlock
+from ..scenario.limits import COORDINATE, DIRECTION
 from ..scenario.model import Scenario, ScenarioError, VehicleSpec
 from .task import VehicleTask
 
@@ -49,19 +50,17 @@ __all__ = ["TargetTable", "ClassificationTable", "ClassificationSpec", "classifi
            "classification_tasks", "planning_turn_radius", "LookMeter", "look_meter", "mission_law",
            "LOOK_HEADING_TOLERANCE", "APPROACH_FRACTION"]
 
-_COORDINATE = {"ge": -1.0e6, "le": 1.0e6}  # m: the scenario format's bound on coordinates (file_format.MAX_COORDINATE)
-_DIRECTION = {"ge": 0.0, "le": 360.0}  # deg
 
 
 class TargetTable(FileStruct, kw_only=True):
     """The rectangular target of a classification mission."""
 
-    east: Annotated[float, number("m", "East coordinate of the target", **_COORDINATE)]
-    north: Annotated[float, number("m", "North coordinate of the target", **_COORDINATE)]
+    east: Annotated[float, number("m", "East coordinate of the target", **COORDINATE)]
+    north: Annotated[float, number("m", "North coordinate of the target", **COORDINATE)]
     a: Annotated[float, number("m", "Side seen face-on when looking along the target's axis", gt=0.0, le=10000.0)]
     b: Annotated[float, number("m", "Side seen broadside (along the axis)", gt=0.0, le=10000.0)]
     heading: Annotated[float, number("deg", "Direction of the target's axis, clockwise from north",
-                                     **_DIRECTION)] = 0.0
+                                     **DIRECTION)] = 0.0
 
 
 class ClassificationTable(FileStruct, kw_only=True):

@@ -35,6 +35,7 @@ from rosefly.guidance.missions.rendezvous import (OBJECTIVES, RendezvousError, R
 from rosefly.guidance.numerics.blas_threads import single_blas_thread
 
 from ..file_schema import FileStruct, number, part, text
+from ..scenario.limits import MAX_SPEED, NAME_PATTERN
 from ..scenario.model import RunOptions, Scenario, ScenarioError, VehicleSpec
 from .arrival_control import Schedule
 from .arrival_meter import ArrivalMeter
@@ -48,21 +49,19 @@ __all__ = ["RendezvousVehicleTable", "RendezvousTable", "RendezvousVehicle", "Re
 SCHEMES = ("composite", "baseline")
 """What a rendezvous scenario flies: the composite optimum ``T*`` or the literature's baseline."""
 
-_NAME_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9_-]{0,63}$(?!\n)"  # the vehicles' own name rule (sim.scenario)
-_MAX_SPEED = 1000.0  # m/s, the bound of [[vehicles]].speed
 
 
 class RendezvousVehicleTable(FileStruct, kw_only=True):
     """A vehicle that takes part in the rendezvous, and the airspeeds its arrival control may command."""
 
     name: Annotated[str, text("the name of a [[vehicles]] table", "The vehicle (its [[vehicles]] name)",
-                              pattern=_NAME_PATTERN)]
+                              pattern=NAME_PATTERN)]
     min_speed: Annotated[float, number("m/s true airspeed", "Least airspeed the time-of-arrival control may command; "
                                        "at most the vehicle's speed, within its aircraft's measured envelope",
-                                       gt=0.0, le=_MAX_SPEED)]
+                                       gt=0.0, le=MAX_SPEED)]
     max_speed: Annotated[float, number("m/s true airspeed", "Greatest airspeed the time-of-arrival control may "
                                        "command; at least the vehicle's speed, within its aircraft's measured "
-                                       "envelope", gt=0.0, le=_MAX_SPEED)]
+                                       "envelope", gt=0.0, le=MAX_SPEED)]
 
 
 class RendezvousTable(FileStruct, kw_only=True):

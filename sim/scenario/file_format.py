@@ -30,6 +30,8 @@ from ..file_schema import FileStruct, number, part, text
 from ..missions.classification import ClassificationTable
 from ..missions.rendezvous import RendezvousTable
 from .checks import MIN_GUIDANCE_TICKS_PER_QUARTER_TURN
+from .limits import (ALTITUDE_RANGE, COORDINATE, DIRECTION, MAX_BANK_DEG, MAX_COORDINATE, MAX_SPEED,
+                     MAX_WIND, NAME_PATTERN, NAME_RULE, PLAN_LENGTH, THREAT_UP_RANGE)
 from .sensing import DetectionTable, SignatureTable
 from .terrain_table import TerrainTable
 from .model import (DEFAULT_AIRCRAFT, DEFAULT_CAPTURE_RADIUS, DEFAULT_DT, DEFAULT_GUIDANCE_RATE, DEFAULT_MAX_BANK_DEG,
@@ -46,21 +48,6 @@ path follower last."""
 THREAT_KINDS: dict[str, type[guidance.Threat]] = {"radar": guidance.Radar, "passive": guidance.PassiveSensor}
 """Values accepted for ``threats[i].kind`` and the threat class each one builds."""
 
-# Limits on values (FORMAT.md documents them; tests keep it in step).
-MAX_COORDINATE = 1.0e6  # m: a sanity bound of the file format; the real limit is checks.check_extent's
-ALTITUDE_RANGE = (100.0, 20_000.0)  # m above sea level
-THREAT_UP_RANGE = (-500.0, 20_000.0)  # m above sea level
-MAX_SPEED = 1000.0  # m/s true airspeed
-MAX_WIND = 100.0  # m/s
-MAX_BANK_DEG = 60.0
-MAX_LENGTH = 1.0e7  # m: bound of the planner's length options
-# The whole value: `$` also matches before a final newline (in Python and in editors' regexes), hence (?!\n).
-NAME_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9_-]{0,63}$(?!\n)"
-NAME_RULE = "1 to 64 letters, digits, '_' or '-', starting with a letter or digit"
-
-COORDINATE = {"ge": -MAX_COORDINATE, "le": MAX_COORDINATE}
-DIRECTION = {"ge": 0.0, "le": 360.0}
-PLAN_LENGTH = {"gt": 0.0, "le": MAX_LENGTH}
 
 
 class Origin(FileStruct, kw_only=True):
