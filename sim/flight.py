@@ -18,7 +18,10 @@ the termination checks; everything else is done a block at a time.
 :class:`ClosedLoop` is that loop a tick at a time (:meth:`~ClosedLoop.observe`, then :meth:`~ClosedLoop.command`
 with the laws' commands or given turn rates): :func:`fly` runs it, :mod:`rosefly.sim.gym` steps it.
 
-A vehicle ends *arrived* at its closest approach to the goal when that lies within the capture
+A vehicle whose goal is a line or a circle (Sec. 8.3's variable end point) ends *arrived* at the
+first guidance tick past the curve (the sign of :meth:`~rosefly.guidance.GoalCurve.side` changed),
+or *timeout*; its miss distance is its closest approach to the plan's end. Otherwise a vehicle ends
+*arrived* at its closest approach to the goal when that lies within the capture
 radius (it flies on through the capture circle until the range to the goal grows, so that its
 exposure covers the whole path); *missed* when it went by the goal farther out and is leaving it
 (see :func:`_went_by`); *timeout* at the first guidance tick at or after the scenario's timeout
@@ -156,13 +159,18 @@ class _Vehicle:
         self.status: str | None = None
         self.turn_rate = 0.0
         self.miss = math.inf
-        self.start_range = math.dist(spec.start, spec.goal)  # m from the goal, where the plan starts
+        # a goal curve (Sec. 8.3): the flight ends when the vehicle crosses it; the goal point watched
+        # for the closest approach is then the plan's end, the curve's best point
+        self.curve = spec.goal_curve
+        goal = spec.goal if self.curve is None else _plan_end(plan)
+        self.start_side = 0.0 if self.curve is None else self.curve.side(plan.path[0])
+        self.start_range = math.dist(spec.start, goal)  # m from the goal, where the plan starts
         # a closest approach within this of the goal (m) is a pass by it, not a point of a path that
         # swings out and comes back: two turn diameters would have been enough to reach the goal
         self.pass_range = 4.0 * self.limits.min_turn_radius
         self.last_en: tuple[float, float] | None = None
         # looked up once: the loop reads them at every guidance tick
-        self.goal = spec.goal
+        self.goal = goal
         self.altitude = spec.altitude
         self.speed = spec.speed  # the commanded true airspeed, m/s
         self.max_turn_rate = self.limits.max_turn_rate
@@ -177,6 +185,11 @@ class _Vehicle:
         self.state: guidance.LawState | None = None
         self.record: list[float] = []
         self.failed: str | None = None
+
+
+def _plan_end(plan: guidance.Plan) -> tuple[float, float]:
+    """The east/north end of a plan, m: a goal curve's point the plan ends at."""
+    return float(plan.path[-1][0]), float(plan.path[-1][1])
 
 
 def _law(laws, plan: guidance.Plan, preference: str, turn_radius: float) -> guidance.GuidanceLaw:
@@ -194,7 +207,8 @@ def meter_context(scenario: Scenario, index: int, plan: guidance.Plan,
     signature = spec.signature
     if signature is None and (scenario.detectors or any(v.signature is not None for v in scenario.vehicles)):
         signature = SphereRCS(1.0)  # one flight logs one layout: a vehicle without a signature is a 1 m^2 sphere
-    return MeterContext(vehicle=spec.name, threats=tuple(scenario.threats), plan=plan, goal=spec.goal,
+    goal = spec.goal if spec.goal_curve is None else _plan_end(plan)
+    return MeterContext(vehicle=spec.name, threats=tuple(scenario.threats), plan=plan, goal=goal,
                         altitude=spec.altitude, airspeed=spec.speed, tick=run.steps_per_guidance * run.dt,
                         origin=(scenario.origin_lat, scenario.origin_lon), schedule=schedule, signature=signature,
                         detectors=tuple(scenario.detectors),
@@ -500,7 +514,13 @@ def _observe(v: _Vehicle, log: FlightLogWriter | None, dt: float, capture_radius
             nearest, _, receding = chord_approach(last, (east, north), v.goal)
             v.miss = min(v.miss, nearest)
     v.last_en = (east, north)
-    if v.status is None:
+    if v.status is None and v.curve is not None:
+        # a goal curve: arrived on crossing it (its side's sign changes from the start's); no miss
+        if v.curve.side((east, north)) * v.start_side <= 0.0:
+            v.status = Status.ARRIVED
+        elif v.steps >= limit:
+            v.status = Status.TIMEOUT
+    elif v.status is None:
         if v.miss <= capture_radius and receding:  # inside the capture radius and past the closest approach
             v.status = Status.ARRIVED
         elif _went_by(v, here, capture_radius):

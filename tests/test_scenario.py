@@ -328,13 +328,13 @@ def test_plan_vehicle_plans_the_closed_form_and_converts_planning_errors(tmp_pat
 
 SHIPPED = ["radar_symmetric", "radar_symmetric_open_loop", "radar_asymmetric", "passive_90", "radar_crosswind",
            "radar_crosswind_open_loop", "radar_heading_offset", "radar_heading_offset_open_loop",
-           "radar_asymmetric_ov10", "two_vehicles", "radar_detection"]
+           "radar_asymmetric_ov10", "two_vehicles", "radar_detection", "radar_escape_circle"]
 # Shipped files whose vehicles need a numerical planner (chapter V), by planner.
 SHIPPED_NUMERICAL = {"radar_exact_length": "constrained", "radar_130_max_length": "constrained",
                      "passive_fuel_limit": "constrained", "radar_130_max_range": "keep-in",
                      "two_radars_between": "global", "two_radars_around": "global", "two_radars_unequal": "global",
                      "radar_field_global": "global", "radar_field_direct": "direct", "radar_field_minimax": "minimax",
-                     "minimax_trap": "minimax"}
+                     "minimax_trap": "minimax", "radar_border_fuel_limit": "constrained"}
 # Shipped classification missions (chapter VII): minimum-time looks, whatever the vehicles' planners.
 SHIPPED_MISSIONS = {name: "min-time" for name in ("classify_two_looks", "classify_swerve", "classify_cooperative",
                                                    "classify_two_looks_wind")}
@@ -446,6 +446,11 @@ def test_example_file_has_every_field_with_a_comment():
             continue
         if table == "threats.known_position":  # a re-planning flight's: popup_transit.toml shows appearances
             continue
+        if table in ("vehicles.goal_line", "vehicles.goal_circle"):  # instead of goal: their shipped files show them
+            shown = tomllib.loads((SCENARIOS / ("radar_border_fuel_limit.toml" if table.endswith("line")
+                                                else "radar_escape_circle.toml")).read_text())
+            assert set(shown["vehicles"][0][table.split(".")[1]]) == keys
+            continue
         keys = keys - {"rendezvous"} if table == "" else keys
         if table.startswith("classification"):  # a mission changes what the example flies: commented out
             prefix = "# target = {" if table == "classification.target" else "# "
@@ -469,9 +474,11 @@ def test_example_file_has_every_field_with_a_comment():
             node = node[part][0] if isinstance(node[part], list) else node[part]
         present = set(node)
         # a pop-up threat's keys make the example a re-planning flight (popup_transit.toml shows them), and
-        # above_ground needs a [terrain] table (tests/data/terrain_jacksboro.toml shows it)
+        # above_ground needs a [terrain] table (tests/data/terrain_jacksboro.toml shows it); a vehicle has one goal:
+        # radar_border_fuel_limit.toml and radar_escape_circle.toml show goal_line and goal_circle
         keys = (keys - {"detection", "appears_at", "appears_within", "known_position", "above_ground"}
-                if table == "threats" else keys - {"signature"} if table == "vehicles" else keys)
+                if table == "threats" else keys - {"signature", "goal_line", "goal_circle"} if table == "vehicles"
+                else keys)
         if table in ("vehicles.plan", "run"):  # a key that only makes sense in some files is commented out
             commented = COMMENTED_ONLY if table == "vehicles.plan" else {"check_feasibility"}
             assert present == keys - commented

@@ -30,8 +30,8 @@ def plan_vehicle(scenario: Scenario, index: int) -> guidance.Plan:
     Returns
     -------
     guidance.Plan
-        The plan of :func:`rosefly.guidance.plan` for the vehicle's start, goal and options against
-        all the scenario's threats (whatever the scenario's mission: this is the vehicle's own
+        The plan of :func:`rosefly.guidance.plan` for the vehicle's start, goal (a point, or its goal
+        curve: the plan then ends at the curve's best point) and options against all the scenario's threats (whatever the scenario's mission: this is the vehicle's own
         problem).
 
     Raises
@@ -48,10 +48,12 @@ def plan_vehicle(scenario: Scenario, index: int) -> guidance.Plan:
     v = scenario.vehicles[index]
     with single_blas_thread():  # the same plan on every machine and in every worker (guidance.blas_threads)
         try:
+            if v.goal_curve is not None:  # the variable end point of Sec. 8.3: the best point of the curve
+                return guidance.plan(v.start, v.goal_curve, tuple(scenario.threats), **v.plan.kwargs())
             return guidance.plan(vehicle_problem(v, scenario.threats), method=v.plan.method,
                                  options=v.plan.options())
         except guidance.PlanningError as exc:
-            raise ScenarioError(scenario.source, problem_field(index, exc.field),
+            raise ScenarioError(scenario.source, problem_field(index, exc.field, v.goal_field),
                                 f"cannot plan vehicle {v.name!r}: {planning_reason(exc)}") from exc
 
 

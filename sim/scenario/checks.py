@@ -99,7 +99,7 @@ def check_guidance_rate(source: str, run: RunOptions, vehicles: Sequence[Vehicle
 def check_end_points(source: str, i: int, v: VehicleSpec, threats: Sequence[guidance.Threat],
                       run: RunOptions) -> None:
     """Start and goal clear of every threat, and a goal the flight does not capture at once."""
-    for key, point in (("start", v.start), ("goal", v.goal)):
+    for key, point in (("start", v.start), (v.goal_field, v.goal)):
         for j, threat in enumerate(threats):
             d = math.hypot(point[0] - threat.east, point[1] - threat.north)
             if d <= CLEARANCE:
@@ -107,6 +107,13 @@ def check_end_points(source: str, i: int, v: VehicleSpec, threats: Sequence[guid
                                     f"from the {threat.label} threats[{j}] at ({threat.east:g}, {threat.north:g}) m, "
                                     f"where the exposure is infinite; allowed: more than {CLEARANCE:g} m "
                                     "(horizontally) from every threat")
+    if v.goal_curve is not None:
+        distance = v.goal_curve.distance_to(v.start)
+        if distance <= CLEARANCE:
+            raise ScenarioError(source, f"vehicles[{i}].{v.goal_field}", f"the start ({v.start[0]:g}, {v.start[1]:g}) m "
+                                f"is {distance:.3g} m from the goal curve: nothing to plan; allowed: a start more "
+                                f"than {CLEARANCE:g} m from the curve")
+        return
     distance = math.dist(v.start, v.goal)
     if distance < CLEARANCE:
         raise ScenarioError(source, f"vehicles[{i}].goal", f"the goal ({v.goal[0]:g}, {v.goal[1]:g}) m equals the "
@@ -120,15 +127,24 @@ def check_end_points(source: str, i: int, v: VehicleSpec, threats: Sequence[guid
 # --- problems that no planner or flight can solve -------------------------------------------------
 
 def vehicle_problem(v: VehicleSpec, threats: Sequence[guidance.Threat]) -> guidance.PlanningProblem:
-    """The vehicle's planning problem (raises guidance.PlanningError naming a field of the problem)."""
+    """The vehicle's planning problem (raises guidance.PlanningError naming a field of the problem).
+
+    With a goal curve, the problem to its nearest point (:attr:`VehicleSpec.goal`), which the load's
+    checks ask guidance about; the plan itself is to the curve (:func:`rosefly.sim.missions.transit.plan_vehicle`).
+    """
     p = v.plan
     return guidance.PlanningProblem(v.start, v.goal, threats, max_length=p.max_length, length=p.length,
                                     max_range=p.max_range, length_weight=p.length_weight)
 
 
-def problem_field(i: int, field: str | None) -> str:
-    """The scenario field of a field of vehicle ``i``'s planning problem (``PlanningError.field``)."""
-    if field in ("start", "goal"):
+def problem_field(i: int, field: str | None, goal_field: str = "goal") -> str:
+    """The scenario field of a field of vehicle ``i``'s planning problem (``PlanningError.field``).
+
+    ``goal_field`` is the file's name of the vehicle's goal (:attr:`VehicleSpec.goal_field`).
+    """
+    if field == "goal":
+        return f"vehicles[{i}].{goal_field}"
+    if field == "start":
         return f"vehicles[{i}].{field}"
     if field == "threats":
         return "threats"
@@ -158,11 +174,19 @@ def check_problem(source: str, i: int, v: VehicleSpec, threats: Sequence[guidanc
         raise ScenarioError(source, f"vehicles[{i}].plan", "both max_length and length are given; allowed: at most "
                             "one of them (max_length is a fuel limit, length an exact length)")
     try:
-        name = guidance.check_problem(vehicle_problem(v, threats), p.method)
+        try:
+            name = guidance.check_problem(vehicle_problem(v, threats), p.method)
+        except (guidance.NoOptimalPathError, guidance.LengthBoundError) as exc:
+            # A goal curve's stand-in point is one end point of many: whether an optimum exists, or a
+            # length is below the longest minimising path, depends on the end point, so planning
+            # decides (a length below the distance to the curve is below every end point's: refused).
+            if v.goal_curve is None or getattr(exc, "which", None) == "distance":
+                raise
+            return p.method
         check_options(planner_entry(name), p.options())
         return name
     except guidance.PlanningError as exc:
-        raise ScenarioError(source, problem_field(i, exc.field), planning_reason(exc)) from exc
+        raise ScenarioError(source, problem_field(i, exc.field, v.goal_field), planning_reason(exc)) from exc
 
 
 def check_law(source: str, run: RunOptions, vehicles: Sequence[VehicleSpec], planners: Sequence[str]) -> None:
@@ -186,6 +210,8 @@ def plan_length_bound(v: VehicleSpec, threats: Sequence[guidance.Threat], planne
     itself is planned once, for the flight); an exact length is the length; otherwise the straight line from start
     to goal, which no plan is shorter than.
     """
+    if v.goal_curve is not None:  # every path to the curve is at least as long as its distance
+        return math.dist(v.start, v.goal), "the distance from the start to the goal curve"
     if planner == "closed-form":
         problem = vehicle_problem(v, threats)
         if closed_form_accepts(problem) is None:

@@ -38,7 +38,7 @@ from .model import (DEFAULT_AIRCRAFT, DEFAULT_CAPTURE_RADIUS, DEFAULT_DT, DEFAUL
                     DEFAULT_TIMEOUT)
 
 __all__ = ["ScenarioFile", "GUIDANCE_LAWS", "THREAT_KINDS", "MAX_WIND", "COORDINATE", "DIRECTION", "NAME_PATTERN",
-           "NAME_RULE", "MAX_SPEED", "Origin", "World", "ThreatTable", "Point", "PlanTable", "VehicleTable", "WindTable",
+           "NAME_RULE", "MAX_SPEED", "Origin", "World", "ThreatTable", "Point", "GoalLineTable", "GoalCircleTable", "PlanTable", "VehicleTable", "WindTable",
            "Environment", "RunTable"]
 
 GUIDANCE_LAWS: Sequence[str] = LiveNames(lambda: (*guidance.LAW_NAMES, FOLLOWER))
@@ -70,6 +70,23 @@ class Point(FileStruct, kw_only=True):
 
     east: Annotated[float, number("m", "East coordinate", **COORDINATE)]
     north: Annotated[float, number("m", "North coordinate", **COORDINATE)]
+
+
+class GoalLineTable(FileStruct, kw_only=True):
+    """A border to cross: the straight line through a point along a bearing (Hebert Sec. 8.3, Fig. 8.1)."""
+
+    east: Annotated[float, number("m", "East coordinate of a point of the line", **COORDINATE)]
+    north: Annotated[float, number("m", "North coordinate of a point of the line", **COORDINATE)]
+    bearing: Annotated[float, number("deg true", "Direction of the line, clockwise from north (a line has two: "
+                                     "either)", **DIRECTION)]
+
+
+class GoalCircleTable(FileStruct, kw_only=True):
+    """A circle to cross: e.g. a radar's lethality circle, left from inside (Hebert Sec. 8.3)."""
+
+    east: Annotated[float, number("m", "East coordinate of the centre", **COORDINATE)]
+    north: Annotated[float, number("m", "North coordinate of the centre", **COORDINATE)]
+    radius: Annotated[float, number("m", "Radius of the circle", gt=0.0, le=MAX_COORDINATE)]
 
 
 class ThreatTable(FileStruct, kw_only=True):
@@ -133,7 +150,15 @@ class VehicleTable(FileStruct, kw_only=True):
                                   "A supported JSBSim model (with tuned inner loops)", pattern=r"\S",
                                   examples=_MODELS)] = DEFAULT_AIRCRAFT
     start: Annotated[Point, part("the start position { east, north } in m", "Start position in the local frame, m")]
-    goal: Annotated[Point, part("the goal position { east, north } in m", "Goal position in the local frame, m")]
+    goal: Annotated[Point, part("the goal position { east, north } in m", "Goal position in the local frame, m; "
+                                "exactly one of goal, goal_line and goal_circle")] | msgspec.UnsetType = msgspec.UNSET
+    goal_line: Annotated[GoalLineTable, part("the goal line { east, north, bearing }", "A border as the goal: the "
+                                             "path ends at its best point of the line and the flight when the "
+                                             "vehicle crosses it; instead of goal")] | msgspec.UnsetType = msgspec.UNSET
+    goal_circle: Annotated[GoalCircleTable, part("the goal circle { east, north, radius }", "A circle as the goal "
+                                                 "(leave a lethality circle): the path ends at its best point of "
+                                                 "the circle and the flight when the vehicle crosses it; instead of "
+                                                 "goal")] | msgspec.UnsetType = msgspec.UNSET
     altitude: Annotated[float, number("m above sea level", "Altitude, held for the whole flight; within the model's "
                                       "envelope", ge=ALTITUDE_RANGE[0], le=ALTITUDE_RANGE[1])]
     speed: Annotated[float, number("m/s true airspeed", "True airspeed, held for the whole flight; within the "

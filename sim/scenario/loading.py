@@ -20,6 +20,7 @@ import msgspec
 from rosefly.aircraft.envelope import measured_speed_ranges
 from rosefly.guidance.detection import Detector
 from rosefly.guidance.frame import wrap_angle
+from rosefly.guidance.goal_curves import GoalCircle, GoalCurve, GoalLine
 from rosefly.guidance.signature import Signature
 
 from ..dispersions import DispersionError, dispersions_of
@@ -39,11 +40,41 @@ def _optional(value: float | msgspec.UnsetType) -> float | None:
     return None if isinstance(value, msgspec.UnsetType) else value
 
 
-def _vehicle(v: VehicleTable, signature: Signature | None) -> VehicleSpec:
+def _goal(source: str, i: int, v: VehicleTable) -> tuple[tuple[float, float], GoalCurve | None]:
+    """The goal point and curve of a vehicle's file table: exactly one of goal, goal_line, goal_circle.
+
+    A curve's point is its nearest point to the start (:attr:`VehicleSpec.goal`).
+    """
+    given = [name for name in ("goal", "goal_line", "goal_circle")
+             if not isinstance(getattr(v, name), msgspec.UnsetType)]
+    if len(given) != 1:
+        what = "none of them" if not given else " and ".join(given)
+        raise ScenarioError(source, f"vehicles[{i}].{given[-1] if given else 'goal'}",
+                            f"a vehicle has one goal, but {what} is given; allowed: exactly one of goal "
+                            "{ east, north }, goal_line { east, north, bearing } and goal_circle "
+                            "{ east, north, radius }")
+    start = (v.start.east, v.start.north)
+    if given[0] == "goal":
+        return (v.goal.east, v.goal.north), None
+    if given[0] == "goal_line":
+        line = v.goal_line
+        bearing = math.radians(line.bearing)
+        curve: GoalCurve = GoalLine((line.east, line.north), (math.sin(bearing), math.cos(bearing)))
+        nearest = curve.point_at(curve.foot(start))
+    else:
+        circle = v.goal_circle
+        curve = GoalCircle((circle.east, circle.north), circle.radius)
+        d = (start[0] - circle.east, start[1] - circle.north)
+        nearest = curve.point_at(math.atan2(d[1], d[0]) if d != (0.0, 0.0) else 0.0)
+    return (float(nearest[0]), float(nearest[1])), curve
+
+
+def _vehicle(source: str, i: int, v: VehicleTable, signature: Signature | None) -> VehicleSpec:
     p = v.plan
     heading = None if v.heading == "plan" else wrap_angle(math.radians(v.heading))
+    goal, curve = _goal(source, i, v)
     return VehicleSpec(signature=signature, name=v.name, aircraft=v.aircraft, start=(v.start.east, v.start.north),
-                       goal=(v.goal.east, v.goal.north), altitude=v.altitude, speed=v.speed,
+                       goal=goal, goal_curve=curve, altitude=v.altitude, speed=v.speed,
                        max_bank=math.radians(v.max_bank), heading=heading,
                        plan=PlanOptions(method=p.method, max_length=_optional(p.max_length),
                                         length=_optional(p.length), max_range=_optional(p.max_range),
@@ -99,7 +130,7 @@ def parse_scenario(text: str, source: str = "<string>", path: Path | None = None
         terrain = terrain_of(file.terrain, source, folder, (origin.lat, origin.lon))
     threats = tuple(THREAT_KINDS[t.kind](east=t.east, north=t.north, power=t.power, up=_threat_up(source, j, t, terrain))
                     for j, t in enumerate(file.threats))
-    vehicles = tuple(_vehicle(v, None if isinstance(v.signature, msgspec.UnsetType) else
+    vehicles = tuple(_vehicle(source, i, v, None if isinstance(v.signature, msgspec.UnsetType) else
                               signature_of(v.signature, source, f"vehicles[{i}].signature", folder))
                      for i, v in enumerate(file.vehicles))
     detectors = _detectors(source, file.threats)
@@ -206,6 +237,15 @@ def _appearances(source: str, threats: Sequence[ThreatTable], vehicles: Sequence
     return tuple(out)
 
 
+def _refuse_goal_curves(scenario: Scenario, mission: str) -> None:
+    """A mission plans to goal points: a goal line or circle is the transit's only."""
+    for i, v in enumerate(scenario.vehicles):
+        if v.goal_curve is not None:
+            raise ScenarioError(scenario.source, f"vehicles[{i}].{v.goal_field}", f"{mission} plans to goal points; "
+                                "a goal curve is planned and flown by the transit only (a scenario without a "
+                                "mission table or pop-up threats); allowed: goal { east, north }")
+
+
 def _mission(scenario: Scenario, file: ScenarioFile, extra: dict[str, Any]) -> MissionSpec | None:
     """The mission of the file's mission table (at most one: a built-in one or a registered one)."""
     tables = {kind.table: (kind, getattr(file, kind.table)) for kind in BUILT_IN_MISSIONS
@@ -222,9 +262,11 @@ def _mission(scenario: Scenario, file: ScenarioFile, extra: dict[str, Any]) -> M
             raise ScenarioError(scenario.source, f"threats[{j}]", f"appears_at, appears_within and known_position "
                                 f"are flown by the re-planning mission, not with [{next(iter(tables))}]; allowed: "
                                 "a scenario without a mission table")
+        _refuse_goal_curves(scenario, "the re-planning mission (pop-up threats or known positions)")
         return REPLANNING
     if not tables:
         return None
+    _refuse_goal_curves(scenario, " and ".join(f"[{name}]" for name in tables))
     if len(tables) > 1:
         names = " and ".join(f"[{name}]" for name in tables)
         raise ScenarioError(scenario.source, next(iter(tables)), f"the file declares two missions, {names}; allowed: "

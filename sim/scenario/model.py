@@ -113,7 +113,9 @@ class VehicleSpec:
     aircraft : str
         JSBSim model name, e.g. ``"c172x"`` (checked by the aircraft package when flown).
     start, goal : tuple of float
-        East/north positions in the scenario's local frame, m.
+        East/north positions in the scenario's local frame, m. With a goal curve, ``goal`` is the
+        curve's nearest point to the start: what the load's checks (clearance, extent, terrain) look
+        at; the plan ends at the curve's best point instead.
     altitude : float
         Altitude above sea level, m.
     speed : float
@@ -127,6 +129,10 @@ class VehicleSpec:
     signature : Signature or None
         Its radar cross-section by aspect (:mod:`rosefly.guidance.signature`), when the file gives
         one: the detection meter evaluates it in flight.
+    goal_curve : guidance.GoalCurve or None
+        A goal line (a border) or circle (``vehicles[i].goal_line`` / ``goal_circle``): the plan ends at
+        its best point (Hebert Sec. 8.3, :func:`rosefly.guidance.plan` with the curve) and the flight
+        when the vehicle crosses it. None: the goal is the point ``goal``.
     """
 
     name: str
@@ -139,6 +145,14 @@ class VehicleSpec:
     heading: float | None
     plan: PlanOptions
     signature: Signature | None = None
+    goal_curve: guidance.GoalCurve | None = None
+
+    @property
+    def goal_field(self) -> str:
+        """The file's name for the goal: ``"goal"``, ``"goal_line"`` or ``"goal_circle"``."""
+        if self.goal_curve is None:
+            return "goal"
+        return "goal_line" if isinstance(self.goal_curve, guidance.GoalLine) else "goal_circle"
 
 
 @dataclass(frozen=True)
