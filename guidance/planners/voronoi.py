@@ -21,7 +21,9 @@ the locally optimal path (App. C), but a path made of edges is in general not op
 3. Weights. Each edge's exact exposure to *all* threats (:func:`~rosefly.guidance.exposure.segment_exposure`,
    Eq. 3.1 / 4.1 along a segment), plus ``w`` times its length (Fig. 6.5's cost; ``w`` the
    problem's ``length_weight``, 0 without one).
-4. Search. Dijkstra's shortest path (:func:`scipy.sparse.csgraph.dijkstra`). With a fuel limit
+4. Search. Dijkstra's shortest path (:func:`scipy.sparse.csgraph.dijkstra`); with option
+   ``classes = k``, Yen's k shortest loopless paths until k homotopy classes are found, the best of
+   each class scored (and refined). With a fuel limit
    (``max_length``) a multiplier ``mu >= 0`` is added to ``w`` (the Lagrangian of the length
    constraint, Eq. 5.11's ``lambda``) and found by bisection in ``log mu``: the least ``mu`` whose
    graph path meets the budget. A graph path's length is piecewise constant in ``mu``, so the
@@ -41,7 +43,7 @@ its ties (SciPy's, on bit-identical weights) do not depend on the kernel or thre
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -136,6 +138,87 @@ class VoronoiGraph:
         while route[-1] != self.start:
             route.append(int(pred[route[-1]]))
         return np.array(route[::-1])
+
+    def shortest_paths(self, weight: float) -> Iterator[np.ndarray]:
+        """Start-goal routes (node indices) in increasing ``exposure + weight * length``: Yen's algorithm.
+
+        Yen's k shortest loopless paths (Yen 1971): the next path is the cheapest of the candidates made
+        by leaving each earlier path at one of its nodes (the spur) with that path's next edges and its
+        root's nodes removed, and a Dijkstra search from the spur. Ties go to the lexicographically
+        least node sequence, so the order is deterministic. A generator: take what you need.
+
+        Raises
+        ------
+        PlanningError
+            The goal cannot be reached on the graph (at the first path).
+        """
+        w = self.exposure + weight * self.length
+        w = np.where(w > 0.0, w, np.finfo(float).tiny)
+        n = len(self.nodes)
+        u = np.concatenate([self.edges[:, 0], self.edges[:, 1]])
+        v = np.concatenate([self.edges[:, 1], self.edges[:, 0]])
+        ww = np.concatenate([w, w])
+        position = {(int(a), int(b)): i for i, (a, b) in enumerate(zip(u, v))}
+
+        def cost(route: tuple[int, ...]) -> float:
+            return float(sum(ww[position[(a, b)]] for a, b in zip(route[:-1], route[1:])))
+
+        def spur_route(source: int, banned_nodes: list[int], banned: set[tuple[int, int]]) -> tuple[int, ...] | None:
+            keep = ~(np.isin(u, banned_nodes) | np.isin(v, banned_nodes))
+            keep[[position[pair] for pair in banned]] = False
+            matrix = coo_matrix((ww[keep], (u[keep], v[keep])), shape=(n, n)).tocsr()
+            dist, pred = dijkstra(matrix, directed=True, indices=source, return_predecessors=True)
+            if not math.isfinite(dist[self.goal]):
+                return None
+            route = [self.goal]
+            while route[-1] != source:
+                route.append(int(pred[route[-1]]))
+            return tuple(route[::-1])
+
+        found = [tuple(int(i) for i in self.shortest_path(weight))]
+        yield np.array(found[0])
+        candidates: dict[tuple[int, ...], float] = {}
+        while True:
+            last = found[-1]
+            for i in range(len(last) - 1):
+                root = last[:i + 1]
+                banned = {(p[i], p[i + 1]) for p in found if len(p) > i + 1 and p[:i + 1] == root}
+                spur = spur_route(last[i], list(root[:-1]), banned)
+                if spur is None:
+                    continue
+                total = root[:-1] + spur
+                if total not in candidates and total not in found:
+                    candidates[total] = cost(total)
+            if not candidates:
+                return
+            best = min(candidates, key=lambda r: (candidates[r], r))
+            del candidates[best]
+            found.append(best)
+            yield np.array(best)
+
+    def class_routes(self, weight: float, threats: tuple[Threat, ...], classes: int, *,
+                     budget: float | None = None, max_paths: int | None = None) -> list[np.ndarray]:
+        """The cheapest route of each of up to ``classes`` homotopy classes, in increasing cost.
+
+        Routes come from :meth:`shortest_paths` (at most ``max_paths``, default ``50 * classes``);
+        one longer than ``budget`` (m) is skipped. A class is the side of each threat the route passes
+        (:func:`~rosefly.guidance.planners.global_field.homotopy_class`).
+        """
+        if not (isinstance(classes, int) and not isinstance(classes, bool) and classes >= 1):
+            raise PlanningError(f"classes must be an integer >= 1, got {classes!r}", field="classes")
+        limit = 50 * classes if max_paths is None else max_paths
+        out: list[np.ndarray] = []
+        seen = set()
+        for count, route in enumerate(self.shortest_paths(weight)):
+            if count >= limit or len(out) >= classes:
+                break
+            if budget is not None and self.route_cost(route)[1] > budget:
+                continue
+            cls = homotopy_class(self.nodes[route], threats)
+            if cls not in seen:
+                seen.add(cls)
+                out.append(route)
+        return out
 
     def route_cost(self, route: np.ndarray) -> tuple[float, float]:
         """Exposure and length (m) of a route of node indices, summed over its edges."""
@@ -281,7 +364,8 @@ def accepts(problem: PlanningProblem) -> str | None:
 @single_blas_thread()  # the refinement's iterates depend on BLAS threads (.blas_threads)
 def plan_voronoi(start: PlanningProblem | ArrayLike, goal: ArrayLike | None = None,
                  threats: Threat | Iterable[Threat] | None = None, *, max_length: float | None = None,
-                 length_weight: float | None = None, margin: float = DEFAULT_MARGIN, refine: bool = False) -> Plan:
+                 length_weight: float | None = None, margin: float = DEFAULT_MARGIN, refine: bool = False,
+                 classes: int = 1) -> Plan:
     """The least-cost path over the Voronoi graph of the threats (Fig. 6.5), optionally refined.
 
     Parameters
@@ -298,13 +382,19 @@ def plan_voronoi(start: PlanningProblem | ArrayLike, goal: ArrayLike | None = No
         The box's widening (:data:`DEFAULT_MARGIN`).
     refine : bool
         Refine the graph path by the direct method along it (exact exposure, the length constraint).
+    classes : int
+        With more than 1, the cheapest graph paths of up to this many homotopy classes (Yen's k
+        shortest paths, :meth:`VoronoiGraph.class_routes`, within the fuel limit) are each scored
+        (and refined with ``refine``); the best is kept. The graph's own choice of class is what
+        refinement cannot undo (the comparison of Sec. 8.3).
 
     Returns
     -------
     Plan
         ``method = "voronoi"``, ``cost`` the exact exposure of the path; ``solution`` a
         :class:`VoronoiSolution`; ``details``: ``nodes``, ``edges``, ``route_nodes``, ``multiplier``
-        (exposure per m), ``graph_cost``, ``refined``.
+        (exposure per m), ``graph_cost``, ``refined``, ``classes`` (the classes tried) and
+        ``class_rank`` (the chosen one's rank among them by graph cost, 0 the cheapest).
 
     Raises
     ------
@@ -312,35 +402,54 @@ def plan_voronoi(start: PlanningProblem | ArrayLike, goal: ArrayLike | None = No
         No length term, an exact length, ``max_range`` or a signature; no graph path within ``max_length``.
     """
     problem = as_problem(start, goal, threats, max_length=max_length, length_weight=length_weight)
-    return solve(problem, margin=margin, refine=refine)
+    return solve(problem, margin=margin, refine=refine, classes=classes)
 
 
-def solve(problem: PlanningProblem, *, margin: float = DEFAULT_MARGIN, refine: bool = False) -> Plan:
+def solve(problem: PlanningProblem, *, margin: float = DEFAULT_MARGIN, refine: bool = False,
+          classes: int = 1) -> Plan:
     """The Voronoi plan of a problem :func:`accepts` (see :func:`plan_voronoi`)."""
     require(problem, ENTRY)
     if not isinstance(refine, bool):
         raise PlanningError(f"refine must be True or False, got {refine!r}", field="refine")
+    if not (isinstance(classes, int) and not isinstance(classes, bool) and classes >= 1):
+        raise PlanningError(f"classes must be an integer >= 1, got {classes!r}", field="classes")
     graph = voronoi_graph(problem, margin=margin)
     base = problem.length_weight or 0.0
     if problem.max_length is None:
         route, mu = graph.shortest_path(base), 0.0
     else:
         route, mu = _budget_route(graph, base, problem.max_length)
-    path = graph.nodes[route]
-    keep = np.concatenate([[True], np.hypot(*np.diff(path, axis=0).T) > 0.0])
-    path = path[keep]
-    graph_cost = graph.route_cost(route)[0]
-    solution = VoronoiSolution(graph=graph, route=route, multiplier=mu, graph_cost=graph_cost)
-    details = {"nodes": len(graph.nodes), "edges": len(graph.edges), "route_nodes": len(route),
-               "multiplier": mu, "graph_cost": graph_cost, "refined": refine}
-    if not refine:
-        return polyline_plan(path, problem.threats, METHOD, details=details, solution=solution)
-    refined = _refine(problem, path)
-    base_objective = graph_cost + base * path_length(path)
-    if refined is None or not refined.cost + base * refined.length <= base_objective:
-        return polyline_plan(path, problem.threats, METHOD, details={**details, "refined": False},
-                             solution=solution)
-    return replace(refined, method=METHOD, details={**refined.details, **details}, solution=solution)
+    # the k-shortest graph paths of distinct homotopy classes (Yen): the first is Dijkstra's route
+    # (with refine the other classes' graph paths may be longer than the fuel limit: refinement in the
+    # class may bring them within it, and a candidate that stays too long is dropped)
+    routes = [route] if classes == 1 else graph.class_routes(base + mu, problem.threats, classes,
+                                                             budget=None if refine else problem.max_length)
+    budget = math.inf if problem.max_length is None else problem.max_length * (1.0 + CONSTRAINT_TOLERANCE)
+    best: tuple[float, Plan] | None = None
+    for k, candidate in enumerate(routes):
+        path = graph.nodes[candidate]
+        keep = np.concatenate([[True], np.hypot(*np.diff(path, axis=0).T) > 0.0])
+        path = path[keep]
+        graph_cost = graph.route_cost(candidate)[0]
+        solution = VoronoiSolution(graph=graph, route=candidate, multiplier=mu, graph_cost=graph_cost)
+        details = {"nodes": len(graph.nodes), "edges": len(graph.edges), "route_nodes": len(candidate),
+                   "multiplier": mu, "graph_cost": graph_cost, "refined": refine, "classes": len(routes),
+                   "class_rank": k}
+        plan: Plan | None = polyline_plan(path, problem.threats, METHOD, details={**details, "refined": False},
+                                          solution=solution)
+        if plan.length > budget:
+            plan = None
+        if refine:
+            refined = _refine(problem, path)
+            if (refined is not None and refined.length <= budget
+                    and (plan is None or refined.cost + base * refined.length <= plan.cost + base * plan.length)):
+                plan = replace(refined, method=METHOD, details={**refined.details, **details}, solution=solution)
+        if plan is None:
+            continue
+        objective = plan.cost + base * plan.length
+        if best is None or objective < best[0]:
+            best = (objective, plan)
+    return best[1]
 
 
 def _refine(problem: PlanningProblem, path: np.ndarray) -> Plan | None:
@@ -368,5 +477,6 @@ def _refine(problem: PlanningProblem, path: np.ndarray) -> Plan | None:
     return replace(refined, details={**refined.details, "extremal": False})
 
 
-ENTRY = PlannerEntry(METHOD, accepts, solve, options=("margin", "refine"))
-"""The Voronoi planner's registry entry (reached by name: ``method="voronoi"``; options ``margin``, ``refine``)."""
+ENTRY = PlannerEntry(METHOD, accepts, solve, options=("margin", "refine", "classes"))
+"""The Voronoi planner's registry entry (reached by name: ``method="voronoi"``; options ``margin``, ``refine``,
+``classes``)."""
