@@ -35,8 +35,10 @@ the locally optimal path (App. C), but a path made of edges is in general not op
    worse: the "Voronoi + refinement" row of the comparison Sec. 8.3 asks for.
 
 The diagram is of the threat *positions* (Fig. 6.5's equal-power case); with unequal powers the
-equal-rate locus is an Apollonius circle (Sec. 6.3), which this graph does not follow, but every
-edge is still scored by the exact power-weighted exposure. Dijkstra uses no BLAS: the search and
+equal-rate locus is an Apollonius circle (Sec. 6.3), which that graph does not follow (every edge is
+still scored by the exact power-weighted exposure); option ``weighted=True`` searches the Apollonius
+(multiplicatively weighted) diagram instead, whose edges are arcs of those circles
+(:func:`apollonius_graph`). Dijkstra uses no BLAS: the search and
 its ties (SciPy's, on bit-identical weights) do not depend on the kernel or thread count.
 """
 
@@ -62,7 +64,8 @@ from .direct import plan_along
 from .extremal import solve_extremal
 from .global_planner import homotopy_class
 
-__all__ = ["METHOD", "ENTRY", "DEFAULT_MARGIN", "REFINE_SEGMENTS", "VoronoiGraph", "VoronoiSolution", "voronoi_graph", "plan_voronoi",
+__all__ = ["METHOD", "ENTRY", "DEFAULT_MARGIN", "REFINE_SEGMENTS", "VoronoiGraph", "VoronoiSolution", "voronoi_graph",
+           "apollonius_graph", "plan_voronoi",
            "accepts", "solve"]
 
 METHOD = "voronoi"
@@ -321,6 +324,200 @@ def voronoi_graph(problem: PlanningProblem, *, margin: float = DEFAULT_MARGIN) -
                         length=np.hypot(*(b - a).T), box=box)
 
 
+# --------------------------------------------------------------------------------------------
+# Threats of unequal power: the Apollonius (multiplicatively weighted) diagram
+
+
+# Samples of each pair's equal-rate locus (a circle or, for equal weights, a line across the box),
+# bisections of an arc's end, and the longest piece of a discretised arc (a fraction of the box).
+_LOCUS_SAMPLES = 2048
+_END_BISECTIONS = 60
+_PIECE = 1.0 / 64.0
+# Arc ends this close (a fraction of the box) are one vertex.
+_MERGE = 1e-7
+
+
+def _site_weights(problem: PlanningProblem) -> tuple[np.ndarray, np.ndarray]:
+    """Unique threat positions and their weights ``(sum of powers)**(1/n)``: equal rates where ``r_i / w_i = r_j / w_j``."""
+    exponents = {t.exponent for t in problem.threats}
+    if len(exponents) != 1:
+        raise PlanningError("weighted=True needs threats of one kind (all radars or all passive sensors): the "
+                            "equal-rate locus of a 1/r**4 and a 1/r**2 threat is no Apollonius circle",
+                            field="weighted")
+    n = exponents.pop()
+    power: dict[tuple[float, float], float] = {}
+    for t in problem.threats:
+        key = (float(t.east), float(t.north))
+        power[key] = power.get(key, 0.0) + t.power  # co-located threats add their rates
+    keys = sorted(power)
+    return np.array(keys, dtype=float), np.array([power[k] ** (1.0 / n) for k in keys])
+
+
+def apollonius_graph(problem: PlanningProblem, *, margin: float = DEFAULT_MARGIN) -> VoronoiGraph:
+    """The graph of the threats' equal-rate edges for unequal powers: the Apollonius diagram (Sec. 6.3).
+
+    Two threats of powers ``P_i``, ``P_j`` and one exponent ``n`` have equal rates where
+    ``r_i / w_i = r_j / w_j`` with ``w = P**(1/n)``: the Apollonius circle of centre
+    ``(p_i - k**2 p_j) / (1 - k**2)`` and radius ``k |p_i - p_j| / |1 - k**2|``, ``k = w_i / w_j``
+    (the perpendicular bisector when ``k = 1``). The diagram's edge between i and j is the part of
+    that locus where no third threat has a larger rate: each pair's locus is sampled
+    (:data:`_LOCUS_SAMPLES` points), its runs of such points are the arcs, and each arc's ends are
+    bisected to where a third threat (or the box side) takes over. The arcs are cut into straight
+    pieces of at most 1/64 of the box (their nodes on the locus), the ends shared by arcs merged into
+    vertices. The box clips the diagram as in :func:`voronoi_graph`: mirror images of the threats with
+    their weights in the box's sides, whose equal-rate loci with their originals are the sides. The
+    start and goal are joined to every node of their cell's boundary (a weighted cell need not be
+    convex: a join may cross another cell; it is scored exactly all the same), and to each other when
+    they share a cell. An arc shorter than the sampling step can be missed (the graph is a baseline).
+    With equal powers the vertices are the Voronoi vertices (tests/test_voronoi_classes.py).
+    """
+    if not (isinstance(margin, (int, float)) and math.isfinite(margin) and margin > 0.0):
+        raise PlanningError(f"margin must be a fraction > 0 of the field's size, got {margin!r}", field="margin")
+    sites, weights = _site_weights(problem)
+    e0, e1, n0, n1 = box = _box(problem, margin)
+    m = len(sites)
+    mirrors = [np.column_stack([2 * e0 - sites[:, 0], sites[:, 1]]), np.column_stack([2 * e1 - sites[:, 0], sites[:, 1]]),
+               np.column_stack([sites[:, 0], 2 * n0 - sites[:, 1]]), np.column_stack([sites[:, 0], 2 * n1 - sites[:, 1]])]
+    every = np.vstack([sites, *mirrors])
+    every_w = np.tile(weights, 5)
+    size = max(e1 - e0, n1 - n0)
+    tol = _ON_BOX * size
+    centre = np.array([(e0 + e1) / 2.0, (n0 + n1) / 2.0])
+
+    def margin_of(points: np.ndarray, i: int, j: int) -> np.ndarray:
+        """>= 0 where the locus point is in the box and no third site has a smaller weighted distance."""
+        rho = np.hypot(points[:, None, 0] - every[None, :, 0], points[:, None, 1] - every[None, :, 1]) / every_w
+        own = 0.5 * (rho[:, i] + rho[:, j])
+        rho[:, [i, j]] = np.inf
+        inside = np.minimum.reduce([points[:, 0] - e0, e1 - points[:, 0], points[:, 1] - n0, n1 - points[:, 1]]) + tol
+        return np.minimum((rho.min(axis=1) - own) / np.maximum(own, 1e-300), inside / size)
+
+    arcs: list[tuple[np.ndarray, bool]] = []  # (polyline on the locus, closed)
+    for i in range(5 * m):
+        for j in range(i + 1, 5 * m):
+            if i >= m and j >= m:
+                continue
+            pi, pj = every[i], every[j]
+            k = every_w[i] / every_w[j]
+            if abs(k - 1.0) < 1e-12:  # equal weights: the perpendicular bisector, across the box
+                mid = 0.5 * (pi + pj)
+                direction = np.array([-(pj - pi)[1], (pj - pi)[0]]) / math.dist(pi, pj)
+                reach = math.hypot(e1 - e0, n1 - n0) + math.dist(mid, centre)
+
+                def at(s: np.ndarray, mid=mid, direction=direction, reach=reach) -> np.ndarray:
+                    return mid + ((2.0 * np.asarray(s) - 1.0) * reach)[..., None] * direction
+                closed = False
+            else:
+                c = (pi - k * k * pj) / (1.0 - k * k)
+                radius = k * math.dist(pi, pj) / abs(1.0 - k * k)
+
+                def at(s: np.ndarray, c=c, radius=radius) -> np.ndarray:
+                    a = 2.0 * math.pi * np.asarray(s)
+                    return c + radius * np.stack([np.cos(a), np.sin(a)], axis=-1)
+                closed = True
+            s = np.arange(_LOCUS_SAMPLES) / (_LOCUS_SAMPLES if closed else _LOCUS_SAMPLES - 1.0)
+            good = margin_of(at(s), i, j) >= 0.0
+            if not good.any():
+                continue
+            if good.all() and closed:
+                arcs.append((at(np.linspace(0.0, 1.0, max(8, _pieces(at, 0.0, 1.0, size)) + 1)), True))
+                continue
+            step = 1.0 / _LOCUS_SAMPLES if closed else 1.0 / (_LOCUS_SAMPLES - 1.0)
+            for lo, hi in _runs(good, closed):
+                ends = []
+                for index, outward in ((lo, -1.0), (hi, 1.0)):
+                    a = index * step                 # on the arc (a closed locus's parameter may pass 1)
+                    b = a + outward * step           # off it
+                    if not closed and not 0.0 <= b <= 1.0:
+                        ends.append(a)
+                        continue
+                    for _ in range(_END_BISECTIONS):
+                        middle = 0.5 * (a + b)
+                        if margin_of(at(np.array([middle])), i, j)[0] >= 0.0:
+                            a = middle
+                        else:
+                            b = middle
+                    ends.append(a)
+                start_s, end_s = ends
+                if end_s <= start_s:
+                    continue
+                arcs.append((at(np.linspace(start_s, end_s, _pieces(at, start_s, end_s, size) + 1)), False))
+    return _arc_graph(problem, arcs, sites, weights, box, size)
+
+
+def _pieces(at, a: float, b: float, size: float) -> int:
+    """Straight pieces for the locus between parameters a and b: each at most _PIECE of the box long."""
+    fine = at(np.linspace(a, b, 65))
+    return max(1, math.ceil(float(np.sum(np.hypot(*np.diff(fine, axis=0).T))) / (_PIECE * size)))
+
+
+def _runs(good: np.ndarray, closed: bool) -> list[tuple[int, int]]:
+    """Index ranges (first, last) of the runs of True; on a closed locus a run across the wrap ends past ``n``."""
+    n = len(good)
+    runs, i = [], 0
+    while i < n:
+        if good[i]:
+            j = i
+            while j + 1 < n and good[j + 1]:
+                j += 1
+            runs.append((i, j))
+            i = j + 1
+        else:
+            i += 1
+    if closed and len(runs) > 1 and runs[0][0] == 0 and runs[-1][1] == n - 1:
+        first, last = runs.pop(0), runs.pop()
+        runs.append((last[0], first[1] + n))  # one run across the parameter's wrap
+    return runs
+
+
+def _arc_graph(problem: PlanningProblem, arcs: list[tuple[np.ndarray, bool]], sites: np.ndarray,
+               weights: np.ndarray, box: tuple[float, float, float, float], size: float) -> VoronoiGraph:
+    """Nodes and edges of the arcs (shared ends merged), with the start and goal joined to their cells."""
+    nodes: list[np.ndarray] = []
+    ends: list[int] = []  # node indices of arc ends, for merging
+
+    def node_of(point: np.ndarray, end: bool) -> int:
+        if end:
+            for k in ends:
+                if math.dist(nodes[k], point) <= _MERGE * size:
+                    return k
+        nodes.append(np.asarray(point, dtype=float))
+        if end:
+            ends.append(len(nodes) - 1)
+        return len(nodes) - 1
+
+    pairs: set[tuple[int, int]] = set()
+    for points, closed in arcs:
+        if closed:
+            chain = [node_of(p, False) for p in points[:-1]]
+            chain.append(chain[0])
+        else:
+            chain = [node_of(points[0], True), *(node_of(p, False) for p in points[1:-1]), node_of(points[-1], True)]
+        for a, b in zip(chain[:-1], chain[1:]):
+            if a != b:
+                pairs.add((min(a, b), max(a, b)))
+    graph_nodes = np.array(nodes) if nodes else np.empty((0, 2))
+    s, g = len(nodes), len(nodes) + 1
+    owners = []
+    for point in (np.asarray(problem.start), np.asarray(problem.goal)):
+        owners.append(int(np.argmin(np.hypot(*(sites - point).T) / weights)))
+    if len(graph_nodes):
+        rho = np.hypot(graph_nodes[:, None, 0] - sites[None, :, 0], graph_nodes[:, None, 1] - sites[None, :, 1]) / weights
+        nearest = rho.min(axis=1)
+        for end, owner in zip((s, g), owners):
+            # a node of the owner's cell boundary: the owner is (one of) its weighted-nearest threats
+            on = np.flatnonzero(rho[:, owner] <= nearest * (1.0 + 1e-9))
+            pairs.update((int(k), end) for k in on)
+    if owners[0] == owners[1]:
+        pairs.add((s, g))
+    all_nodes = np.vstack([graph_nodes, problem.start, problem.goal])
+    edges = np.array(sorted(pairs), dtype=int)
+    a, b = all_nodes[edges[:, 0]], all_nodes[edges[:, 1]]
+    exposure = sum(segment_exposure(a, b, t) for t in problem.threats)
+    return VoronoiGraph(nodes=all_nodes, edges=edges, exposure=np.asarray(exposure, dtype=float),
+                        length=np.hypot(*(b - a).T), box=box)
+
+
 def _budget_route(graph: VoronoiGraph, base: float, budget: float) -> tuple[np.ndarray, float]:
     """The route of least ``mu`` (bisection in ``log mu``) whose length meets ``budget``, and ``mu``."""
     route = graph.shortest_path(base)
@@ -365,7 +562,7 @@ def accepts(problem: PlanningProblem) -> str | None:
 def plan_voronoi(start: PlanningProblem | ArrayLike, goal: ArrayLike | None = None,
                  threats: Threat | Iterable[Threat] | None = None, *, max_length: float | None = None,
                  length_weight: float | None = None, margin: float = DEFAULT_MARGIN, refine: bool = False,
-                 classes: int = 1) -> Plan:
+                 classes: int = 1, weighted: bool = False) -> Plan:
     """The least-cost path over the Voronoi graph of the threats (Fig. 6.5), optionally refined.
 
     Parameters
@@ -387,6 +584,9 @@ def plan_voronoi(start: PlanningProblem | ArrayLike, goal: ArrayLike | None = No
         shortest paths, :meth:`VoronoiGraph.class_routes`, within the fuel limit) are each scored
         (and refined with ``refine``); the best is kept. The graph's own choice of class is what
         refinement cannot undo (the comparison of Sec. 8.3).
+    weighted : bool
+        Search the Apollonius diagram of unequal powers (:func:`apollonius_graph`: the equal-rate
+        circles of Sec. 6.3) instead of the Voronoi diagram of the positions; threats of one kind.
 
     Returns
     -------
@@ -402,18 +602,20 @@ def plan_voronoi(start: PlanningProblem | ArrayLike, goal: ArrayLike | None = No
         No length term, an exact length, ``max_range`` or a signature; no graph path within ``max_length``.
     """
     problem = as_problem(start, goal, threats, max_length=max_length, length_weight=length_weight)
-    return solve(problem, margin=margin, refine=refine, classes=classes)
+    return solve(problem, margin=margin, refine=refine, classes=classes, weighted=weighted)
 
 
 def solve(problem: PlanningProblem, *, margin: float = DEFAULT_MARGIN, refine: bool = False,
-          classes: int = 1) -> Plan:
+          classes: int = 1, weighted: bool = False) -> Plan:
     """The Voronoi plan of a problem :func:`accepts` (see :func:`plan_voronoi`)."""
     require(problem, ENTRY)
     if not isinstance(refine, bool):
         raise PlanningError(f"refine must be True or False, got {refine!r}", field="refine")
     if not (isinstance(classes, int) and not isinstance(classes, bool) and classes >= 1):
         raise PlanningError(f"classes must be an integer >= 1, got {classes!r}", field="classes")
-    graph = voronoi_graph(problem, margin=margin)
+    if not isinstance(weighted, bool):
+        raise PlanningError(f"weighted must be True or False, got {weighted!r}", field="weighted")
+    graph = apollonius_graph(problem, margin=margin) if weighted else voronoi_graph(problem, margin=margin)
     base = problem.length_weight or 0.0
     if problem.max_length is None:
         route, mu = graph.shortest_path(base), 0.0
@@ -434,7 +636,7 @@ def solve(problem: PlanningProblem, *, margin: float = DEFAULT_MARGIN, refine: b
         solution = VoronoiSolution(graph=graph, route=candidate, multiplier=mu, graph_cost=graph_cost)
         details = {"nodes": len(graph.nodes), "edges": len(graph.edges), "route_nodes": len(candidate),
                    "multiplier": mu, "graph_cost": graph_cost, "refined": refine, "classes": len(routes),
-                   "class_rank": k}
+                   "class_rank": k, "weighted": weighted}
         plan: Plan | None = polyline_plan(path, problem.threats, METHOD, details={**details, "refined": False},
                                           solution=solution)
         if plan.length > budget:
@@ -477,6 +679,6 @@ def _refine(problem: PlanningProblem, path: np.ndarray) -> Plan | None:
     return replace(refined, details={**refined.details, "extremal": False})
 
 
-ENTRY = PlannerEntry(METHOD, accepts, solve, options=("margin", "refine", "classes"))
+ENTRY = PlannerEntry(METHOD, accepts, solve, options=("margin", "refine", "classes", "weighted"))
 """The Voronoi planner's registry entry (reached by name: ``method="voronoi"``; options ``margin``, ``refine``,
-``classes``)."""
+``classes``, ``weighted``)."""
