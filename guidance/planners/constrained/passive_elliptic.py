@@ -57,9 +57,11 @@ The Legendre integrals are evaluated in Carlson's symmetric form (``scipy.specia
 ``elliprd``) from ``sin(phi) = tanh(sigma)``, ``cos(phi) = 1 / cosh(sigma)`` and ``1 - m
 sin(phi)**2 = cos(phi)**2 + (1 - m) sin(phi)**2``: near the separatrix ``kappa = 1`` (where
 ``phi -> pi/2`` and ``m -> 1``) ``ellipkinc(phi, m)`` would lose digits to the rounding of
-``phi``. Accuracy: lengths and costs are differences of terms of size ``1 / (nu r0)``, so near
-``lambda = 0`` the relative error grows like ``1e-16 / |lambda r0**2|``; at ``|lambda r0**2| >=
-1e-4`` (the tests' range) it is below 1e-11.
+``phi``. Accuracy: lengths are differences of terms of size ``1 / (nu r0)``, so near ``lambda = 0``
+their relative error grows like ``1e-16 / |lambda r0**2|`` (measured: 3e-14 at ``lambda r0**2 =
+1.7e-4``, 7e-13 at 1.7e-5), and the multiplier, fixed by the length, follows: against the collocation
+it agrees to 2e-10 (relative) at 1.7e-4 and 2e-7 at 1.7e-5, the cost to 1e-15 throughout. The tests'
+geometries have ``|lambda r0**2|`` from 5.5e-4 to 7.2.
 """
 
 from __future__ import annotations
