@@ -134,3 +134,15 @@ def test_missions_other_than_the_transit_refuse_a_goal_curve():
     with pytest.raises(ScenarioError, match=r"vehicles\[0\]\.goal_circle.*re-planning mission.*plans to goal "
                        r"points; a goal curve is planned and flown by the transit only"):
         parse_scenario(popup, source="popup.toml")
+
+
+@pytest.mark.parametrize("path", [CIRCLE, BORDER], ids=lambda p: p.stem)
+def test_the_flight_picture_draws_the_goal_curve(flown, path):
+    from rosefly.sim.reports.pictures import GOAL_CURVE_LABEL, flight_figure
+
+    fig = flight_figure(flown[path.stem].log_path)
+    curve = load_scenario(path).vehicles[0].goal_curve
+    (line,) = [ln for ln in fig.axes[0].lines if ln.get_label() == GOAL_CURVE_LABEL.format(vehicle="c172")]
+    points = np.column_stack(line.get_data()) * 1000.0  # km -> m
+    # drawn on the curve (a 361-point circle, a two-point line): to rounding of the km conversion
+    assert max(curve.distance_to(p) for p in points) < 1e-6

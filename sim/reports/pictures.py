@@ -7,6 +7,7 @@ pyplot's global state, so nothing needs a display and figures never leak between
 from __future__ import annotations
 
 import math
+import tomllib
 from pathlib import Path
 from typing import Any
 
@@ -20,8 +21,8 @@ from ..logs.reader import FlightLog, read_flight_log
 from .looks import draw_looks
 from .overlays import planned_exposure_at, threat_rings
 
-__all__ = ["flight_figure", "flight_png", "TRACK_LABEL", "PLAN_LABEL", "scale_bar_length", "candidates_figure",
-           "candidates_png", "CHOSEN_LABEL", "candidate_label"]
+__all__ = ["flight_figure", "flight_png", "TRACK_LABEL", "PLAN_LABEL", "GOAL_CURVE_LABEL", "scale_bar_length",
+           "candidates_figure", "candidates_png", "CHOSEN_LABEL", "candidate_label"]
 
 TRACK_LABEL = "{vehicle} flown"
 """Label of a vehicle's flown-track line in the map axes (``str.format`` with ``vehicle``)."""
@@ -74,6 +75,47 @@ def _frame(axes: Any, points_km: np.ndarray) -> None:
     axes.set_aspect("equal", adjustable="box")
 
 
+GOAL_CURVE_LABEL = "{vehicle} goal"
+"""Label of a vehicle's goal line or circle (``goal_line`` / ``goal_circle``) in the map axes."""
+
+
+def _goal_curves(log: FlightLog) -> dict[str, tuple[str, tuple[float, ...]]]:
+    """The goal lines and circles of the logged scenario's vehicles, by name: ("line", (east, north, bearing
+    deg)) or ("circle", (east, north, radius)), m; read from the scenario text the log holds."""
+    try:
+        vehicles = tomllib.loads(log.scenario_text).get("vehicles", [])
+    except (tomllib.TOMLDecodeError, AttributeError):
+        return {}
+    out = {}
+    for v in vehicles if isinstance(vehicles, list) else []:
+        for key, kind, fields in (("goal_line", "line", ("east", "north", "bearing")),
+                                  ("goal_circle", "circle", ("east", "north", "radius"))):
+            table = v.get(key) if isinstance(v, dict) else None
+            if isinstance(table, dict) and all(isinstance(table.get(f), (int, float)) for f in fields):
+                out[str(v.get("name"))] = (kind, tuple(float(table[f]) for f in fields))
+    return out
+
+
+def _draw_goal_curve(axes: Any, name: str, curve: tuple[str, tuple[float, ...]], colour: str) -> None:
+    """A goal line across the frame drawn so far, or a goal circle, thin and dotted in the vehicle's colour."""
+    kind, (east, north, size) = curve
+    if kind == "circle":
+        a = np.linspace(0.0, 2.0 * math.pi, 361)
+        xy = np.column_stack([east + size * np.cos(a), north + size * np.sin(a)]) / _KM
+    else:
+        (x0, x1), (y0, y1) = axes.get_xlim(), axes.get_ylim()
+        reach = 2.0 * math.hypot(x1 - x0, y1 - y0) + math.hypot(east / _KM - 0.5 * (x0 + x1),
+                                                                 north / _KM - 0.5 * (y0 + y1))
+        b = math.radians(size)
+        t = np.array([-reach, reach])
+        xy = np.column_stack([east / _KM + t * math.sin(b), north / _KM + t * math.cos(b)])
+    limits = axes.get_xlim(), axes.get_ylim()
+    axes.plot(xy[:, 0], xy[:, 1], linestyle=(0, (1, 1.5)), color=colour, linewidth=1.5, zorder=2,
+              label=GOAL_CURVE_LABEL.format(vehicle=name))
+    axes.set_xlim(*limits[0])
+    axes.set_ylim(*limits[1])
+
+
 def flight_figure(log: FlightLog | Path) -> Figure:
     """The flight picture as a figure: map above, exposure against time below.
 
@@ -87,7 +129,8 @@ def flight_figure(log: FlightLog | Path) -> Figure:
     matplotlib.figure.Figure
         ``fig.axes[0]``: plans (dashed) and flown tracks over the threats, east/north in km, equal
         axes, with a scale bar and the rings where each threat's rate equals the planned mean
-        rate (the line labelled :data:`TRACK_LABEL` holds the logged positions in km).
+        rate (the line labelled :data:`TRACK_LABEL` holds the logged positions in km); a vehicle's goal
+        line or circle dotted (:data:`GOAL_CURVE_LABEL`).
         ``fig.axes[1]``: cumulative exposure against time, flown (planar range) and planned at
         the flown arc length. A global plan's other candidates (one per homotopy class, read
         from the log) are drawn thin, labelled by :func:`candidate_label`, over the exposure
@@ -134,7 +177,11 @@ def flight_figure(log: FlightLog | Path) -> Figure:
                 exposure_axes.plot(s["time"], planned_exposure_at(track.plan, s["arc_length"]), "--",
                                    color="black", linewidth=1.0, label=f"{name} planned at the flown arc length")
     draw_looks(map_axes, log, _COLOURS)  # a classification mission's target and looks; nothing otherwise
+    curves = _goal_curves(log)  # goal lines and circles (Sec. 8.3); none for goal points
     _frame(map_axes, np.concatenate(extent_points))
+    for i, name in enumerate(log.vehicles):
+        if name in curves:
+            _draw_goal_curve(map_axes, name, curves[name], _COLOURS[i % len(_COLOURS)])
     if log.threats and any(t.plan is not None and len(t.plan.candidates) > 1 for t in log.vehicles.values()):
         # the alternatives a global plan beat, over the field they were weighed in
         (x0, x1), (y0, y1) = map_axes.get_xlim(), map_axes.get_ylim()
