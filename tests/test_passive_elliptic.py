@@ -129,6 +129,21 @@ def test_eq_4_37_holds_on_the_inner_branch_with_its_factor():
     np.testing.assert_allclose(best, expected, rtol=1e-12)
 
 
+@pytest.mark.parametrize("factor", [1.05, 1.5, 3.0])
+def test_at_a_half_turn_the_family_is_reached_without_the_circle(factor):
+    """theta_f = pi: no unconstrained optimum (Theorem 4.2.1), lambda > 0 for every length (Sec. 5.3.2.1)."""
+    r0, rf = 1000.0, 1500.0
+    length = factor * (r0 + rf)
+    closed = passive_elliptic_extremal(r0, rf, math.pi, length)
+    numeric = constrained_extremal(r0, rf, math.pi, 2, length=length)
+    assert closed.multiplier > 0.0 and closed.length == pytest.approx(length, rel=1e-13)
+    # observed: cost 1.4e-14, multiplier 5.6e-14, range 2.2e-12 (relative; regimes outer, crossing, inner)
+    assert closed.cost == pytest.approx(numeric.cost, rel=1e-8)
+    assert closed.multiplier == pytest.approx(numeric.multiplier, rel=1e-8)
+    r, theta, _ = numeric.polar_points(np.linspace(0.0, 1.0, 21))
+    np.testing.assert_allclose(closed.range_at(theta), r, rtol=1e-8, atol=0.0)
+
+
 def test_refusals_name_the_bound():
     r0, rf, theta_f = 1000.0, 500.0, 0.3
     d = math.sqrt(r0 * r0 + rf * rf - 2.0 * r0 * rf * math.cos(theta_f))
@@ -138,8 +153,8 @@ def test_refusals_name_the_bound():
     with pytest.raises(LengthBoundError, match="longest minimising path") as above:
         passive_elliptic_extremal(r0, rf, theta_f, 1.2 * single_threat(r0, rf, theta_f, 2).length)
     assert above.value.which == "longest"
-    with pytest.raises(PlanningError, match=r"theta_f must lie in \(0, pi\)"):
-        passive_elliptic_extremal(r0, rf, math.pi, 3000.0)
+    with pytest.raises(PlanningError, match=r"theta_f must lie in \(0, pi\]"):
+        passive_elliptic_extremal(r0, rf, 3.5, 3000.0)
     with pytest.raises(PlanningError, match="r0 must be finite"):
         passive_elliptic_extremal(-1.0, rf, theta_f, 3000.0)
     with pytest.raises(PlanningError, match="Legendre condition"):

@@ -40,7 +40,9 @@ circle through the sensor.
 As Sec. 4.6 says, ``lambda`` (and here also ``c``) is found iteratively: for a fixed multiplier
 the start heading and the span ``int ds / r`` are fixed by Newton's method on the two closed-form
 end conditions (range and sweep at the goal), the family is followed in ``beta = atan(lambda
-r0**2)`` from the circle, and Brent's method on the closed-form length fixes ``beta``.
+r0**2)`` from the circle, and Brent's method on the closed-form length fixes ``beta``. At
+``theta_f = pi`` (no circle) a member is reached from the circle of a smaller sweep, continued in
+the sweep at a fixed ``beta``.
 :func:`passive_elliptic_extremal` is independent of the collocation of :mod:`.extremal`; the tests
 compare the two to 1e-8.
 
@@ -238,7 +240,7 @@ class PassiveEllipticSolution:
     r0, rf : float
         Start and goal range, m.
     theta_f : float
-        Polar angle of the goal, rad, in (0, pi).
+        Polar angle of the goal, rad, in (0, pi].
     multiplier : float
         Lagrange multiplier ``lambda``, m**-2: ``dJ*/dL = -lambda``.
     first_integral : float
@@ -352,6 +354,36 @@ def _walk(members: dict[float, tuple[float, float]], beta: float, uf: float, the
     return member
 
 
+# theta_f = pi: the family is reached from Sec. 4.2's circle at this sweep, continued to this beta,
+# then in the sweep to pi at that beta.
+_HALF_TURN_FROM = 2.6
+_HALF_TURN_BETA = 0.3
+
+
+def _half_turn_member(uf: float) -> tuple[float, tuple[float, float]]:
+    """A member for ``theta_f = pi`` (no unconstrained circle: Theorem 4.2.1): (beta, (heading, span)).
+
+    From the circle to ``(e**uf, _HALF_TURN_FROM)`` the family is continued to beta =
+    :data:`_HALF_TURN_BETA`, then that multiplier's extremal is continued in the sweep to pi.
+    """
+    start = {0.0: _circle_member(math.exp(uf), _HALF_TURN_FROM)}
+    member = _walk(start, _HALF_TURN_BETA, uf, _HALF_TURN_FROM)
+    sweep, step = _HALF_TURN_FROM, 0.05
+    while member is not None and sweep < math.pi:
+        trial = min(sweep + step, math.pi)
+        got = _member(_HALF_TURN_BETA, member, uf, trial)
+        if got is None:
+            step *= 0.5
+            if step < 1e-7:
+                member = None
+            continue
+        sweep, member = trial, got
+    if member is None:
+        raise PlanningError(f"passive closed form: no member of the theta_f = pi family reached for rf/r0 = "
+                            f"{math.exp(uf):.6g} (continuation from the circle at {_HALF_TURN_FROM} rad failed)")
+    return _HALF_TURN_BETA, member
+
+
 def _circle_member(rf: float, theta_f: float) -> tuple[float, float]:
     """Heading and span of the unconstrained optimum (Sec. 4.2's circle): ``sigma = ln tan(a / 2)``."""
     phi = single_threat(1.0, rf, theta_f, 2).phi
@@ -366,7 +398,9 @@ def passive_elliptic_extremal(r0: float, rf: float, theta_f: float, length: floa
     r0, rf : float
         Start and goal range from the sensor, m (> 0).
     theta_f : float
-        Polar angle of the goal, rad, in (0, pi) (from pi on no unconstrained circle starts the family).
+        Polar angle of the goal, rad, in (0, pi] (at pi, where no unconstrained optimum exists, the
+        family is reached by continuation in the sweep from a circle's; every length above the
+        distance has lambda > 0 there).
     length : float
         Exact path length, m: above the straight-line distance and below the longest minimising path.
 
@@ -385,27 +419,31 @@ def passive_elliptic_extremal(r0: float, rf: float, theta_f: float, length: floa
     for name, value in (("r0", r0), ("rf", rf), ("length", length)):
         if not (math.isfinite(value) and value > 0.0):
             raise PlanningError(f"{name} must be finite and > 0 m, got {value!r}")
-    if not (math.isfinite(theta_f) and 0.0 < theta_f < math.pi):
-        raise PlanningError(f"theta_f must lie in (0, pi) rad for the closed form (the family starts on "
-                            f"Sec. 4.2's circle, which needs theta_f < pi), got {theta_f!r}")
+    if not (math.isfinite(theta_f) and 0.0 < theta_f <= math.pi):
+        raise PlanningError(f"theta_f must lie in (0, pi] rad, got {theta_f!r}")
     uf, target = math.log(rf / r0), length / r0
     d = math.sqrt(max(1.0 + (rf / r0) ** 2 - 2.0 * (rf / r0) * math.cos(theta_f), 0.0))
     if target <= d * (1.0 + _STRAIGHT_REL):
         raise LengthBoundError(f"length {length:.9g} m is not above the straight-line distance {d * r0:.9g} m "
                                "(Remark 5.3.1)", length=float(length), bound=d * r0, which="distance")
-    beta, member = 0.0, _circle_member(rf / r0, theta_f)
-    l_star = _ends(0.0, *member)[2]
-    if target == l_star:
-        return _solution(r0, rf, theta_f, 0.0, member)
-    direction = 1.0 if target < l_star else -1.0   # shorter: lambda > 0; longer: lambda < 0
-    members = {0.0: member}
-    lengths = {0.0: l_star}
+    if theta_f < math.pi:
+        beta, member = 0.0, _circle_member(rf / r0, theta_f)
+    else:
+        beta, member = _half_turn_member(uf)
+    first = _ends(beta, *member)[2]
+    if target == first:
+        return _solution(r0, rf, theta_f, beta, member)
+    direction = 1.0 if target < first else -1.0   # shorter: a larger lambda; longer: a smaller one
+    members = {beta: member}
+    lengths = {beta: first}
     step = _BETA_STEP
-    # March beta away from the circle until the length passes the target (L decreases with beta).
+    # March beta away from the start until the length passes the target (L decreases with beta).
     while True:
         trial = beta + direction * step
         if direction > 0.0 and trial >= math.pi / 2.0:
             trial = 0.5 * (beta + math.pi / 2.0)
+        if direction < 0.0 and theta_f == math.pi and trial <= 0.0:
+            trial = 0.5 * beta  # at theta_f = pi lambda > 0 for every length (L -> inf as lambda -> 0)
         got = _member(trial, member, uf, theta_f)
         ok = got is not None
         if ok:
