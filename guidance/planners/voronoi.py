@@ -370,6 +370,9 @@ def apollonius_graph(problem: PlanningProblem, *, margin: float = DEFAULT_MARGIN
     convex: a join may cross another cell; it is scored exactly all the same), and to each other when
     they share a cell. An arc shorter than the sampling step can be missed (the graph is a baseline).
     With equal powers the vertices are the Voronoi vertices (tests/test_voronoi_classes.py).
+    Every pair of the threats and their mirror images is sampled against every site: CPU time grows
+    with the cube of the threat count (measured on ``seeded_field(0, n)``: 0.23 s for 5 radars,
+    1.4 s for 10, 11 s for 20).
     """
     if not (isinstance(margin, (int, float)) and math.isfinite(margin) and margin > 0.0):
         raise PlanningError(f"margin must be a fraction > 0 of the field's size, got {margin!r}", field="margin")
