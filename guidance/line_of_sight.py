@@ -99,7 +99,8 @@ def clearance(terrain: Terrain, radar: ArrayLike, points: ArrayLike, k: float = 
     ndarray, shape (N,) (or a scalar for one point)
         ``min(c(x))`` over the ray's inner samples and the point's own height above the terrain under
         it, m: negative when the terrain hides the point. Terrain beyond the grid (NaN) hides nothing;
-        a point beyond the grid has only its ray tested.
+        a point beyond the grid has only its ray tested. Each ray is sampled on its own (``ceil(d /
+        step)`` equal parts of its ground length ``d``): a point's answer does not depend on the others.
     """
     _check_model(k, radius)
     r = np.asarray(radar, dtype=float).reshape(3)
@@ -114,19 +115,23 @@ def clearance(terrain: Terrain, radar: ArrayLike, points: ArrayLike, k: float = 
         return out
     d = np.hypot(p[:, 0] - r[0], p[:, 1] - r[1])
     own = p[:, 2] - terrain.elevation(p[:, 0], p[:, 1])
-    samples = max(1, int(math.ceil(float(np.max(d)) / step)))
-    t = np.arange(1, samples) / samples  # inner fractions of each ray: the ends are the radar and the point
-    per = max(1, _CHUNK // max(1, len(t)))
+    # each ray is sampled as if it were tested alone (n = ceil(d / step) equal parts, its n - 1 inner
+    # fractions), so that a point's answer never depends on the other points of the call
+    counts = np.maximum(1.0, np.ceil(d / step))
+    samples = int(np.max(counts))
+    index = np.arange(1, samples, dtype=float)
+    per = max(1, _CHUNK // max(1, len(index)))
     for a in range(0, len(p), per):
         b = min(len(p), a + per)
-        if len(t) == 0:
+        if len(index) == 0:
             out[a:b] = np.inf
             continue
-        tt = t[None, :]
+        n = counts[a:b, None]
+        tt = index[None, :] / n  # beyond a ray's own n - 1 samples the fractions pass the point: not tested
         pe, pn, pu, dd = p[a:b, 0:1], p[a:b, 1:2], p[a:b, 2:3], d[a:b, None]
         ray = r[2] + tt * (pu - r[2]) - (tt * dd) * ((1.0 - tt) * dd) / (2.0 * k * radius)
         z = terrain.elevation(r[0] + tt * (pe - r[0]), r[1] + tt * (pn - r[1]))
-        margin = np.where(np.isnan(z), np.inf, ray - z)
+        margin = np.where(np.isnan(z) | (index[None, :] >= n), np.inf, ray - z)
         out[a:b] = margin.min(axis=1)
     out = np.minimum(out, np.where(np.isnan(own), np.inf, own))
     return out[0] if single else out

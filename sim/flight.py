@@ -56,6 +56,7 @@ from .logs.status import Status
 from .logs.summary import REPORT_FIELDS, VehicleRecord
 from .logs.writer import FlightLogWriter
 from .meters import Meter, MeterContext, Sample, SampleBlock, build_meters
+from .meters.visibility import Visibility, needs_visibility
 from .missions.arrival_control import Schedule, arrival_control
 from .missions.plan import plan_scenario
 from .missions.task import PlanSwitch, VehicleTask
@@ -194,12 +195,15 @@ def meter_context(scenario: Scenario, index: int, plan: guidance.Plan,
     signature = spec.signature
     if signature is None and (scenario.detectors or any(v.signature is not None for v in scenario.vehicles)):
         signature = SphereRCS(1.0)  # one flight logs one layout: a vehicle without a signature is a 1 m^2 sphere
+    terrain = None if scenario.terrain is None else scenario.terrain.terrain
+    refraction = STANDARD_REFRACTION if scenario.terrain is None else scenario.terrain.refraction
+    gate = None  # the vehicle's one gate of what each threat sees, shared by its meters
+    if needs_visibility(terrain, scenario.appearances):
+        gate = Visibility(scenario.threats, terrain, refraction, scenario.appearances)
     return MeterContext(vehicle=spec.name, threats=tuple(scenario.threats), plan=plan, goal=spec.goal,
                         altitude=spec.altitude, airspeed=spec.speed, tick=run.steps_per_guidance * run.dt,
                         origin=(scenario.origin_lat, scenario.origin_lon), schedule=schedule, signature=signature,
-                        detectors=tuple(scenario.detectors),
-                        terrain=None if scenario.terrain is None else scenario.terrain.terrain,
-                        refraction=STANDARD_REFRACTION if scenario.terrain is None else scenario.terrain.refraction)
+                        detectors=tuple(scenario.detectors), terrain=terrain, refraction=refraction, visibility=gate)
 
 
 def _state_fields(meters: Sequence[Sequence[Meter]]) -> tuple[str, ...]:

@@ -185,3 +185,41 @@ def test_slant_and_time_exposure_of_two_threats_are_trapezoids_whatever_the_bloc
 def test_the_meter_without_a_threat_says_so_exactly():
     with pytest.raises(ValueError, match=r"^an exposure meter needs at least one threat$"):
         ExposureMeter(())
+
+
+@pytest.mark.parametrize("blocks", [1, 4])
+def test_a_pop_up_radar_counts_from_its_switch_on_and_half_the_chord_before(blocks):
+    # A known radar and a pop-up one (switches on at t = 50 s), both 3 km off the line north = 3000 m
+    # flown east at 50 m/s, sampled every 100 m (2 s) from -8 km to 5 km: the known radar's exposure is
+    # the closed form over the whole line; the pop-up's starts at the tick of t = 50 s (x = -5500 m) and
+    # the chord ending there counts half (its ends are off and on: the trapezoid of the indicator).
+    from rosefly.sim.meters.visibility import Visibility
+    from rosefly.sim.scenario.model import Appearance
+
+    known, pop_up = Radar(0.0, 0.0, power=2.0), Radar(0.0, 6000.0, power=3.0)
+    gate = Visibility((known, pop_up), appearances=(Appearance(), Appearance(at=50.0)))
+    meter = ExposureMeter((known, pop_up), visibility=gate)
+    x = np.linspace(-8000.0, 5000.0, 131)
+    blocks_of = np.array_split(np.arange(len(x)), blocks)
+    rates = []
+    for chunk in blocks_of:
+        block = SampleBlock.from_samples([Sample(float(x[i] + 8000.0) / 50.0, float(x[i]), 3000.0, 0.0) for i in chunk])
+        rates.extend(meter.measure(block)["exposure_rate"])
+    on = -5500.0
+    expected = (2.0 * (_radar_line(5000.0, 3000.0) - _radar_line(-8000.0, 3000.0))
+                + 3.0 * (_radar_line(5000.0, 3000.0) - _radar_line(on, 3000.0))
+                + 0.5 * 3.0 * (_radar_line(on, 3000.0) - _radar_line(on - 100.0, 3000.0)))
+    assert meter.planar == pytest.approx(expected, rel=1e-12, abs=0.0)
+    r4 = (x**2 + 3000.0**2) ** 2
+    assert rates == pytest.approx(2.0 / r4 + np.where(x >= on, 3.0 / r4, 0.0), rel=1e-14, abs=0.0)
+    # the time exposure: the trapezoid of the gated rate over time
+    gated = 2.0 / r4 + np.where(x >= on, 3.0 / r4, 0.0)
+    assert meter.time == pytest.approx(float(np.sum(0.5 * (gated[:-1] + gated[1:]) * 2.0)), rel=1e-14, abs=0.0)
+    np.testing.assert_array_equal(gate.seen(block)[1], x[blocks_of[-1]] >= on)  # the gate of the last block
+
+
+def test_a_gate_over_other_threats_is_refused():
+    from rosefly.sim.meters.visibility import Visibility
+
+    with pytest.raises(ValueError, match="the visibility gate has 2 threats, the exposure meter 1"):
+        ExposureMeter((Radar(0.0, 0.0),), visibility=Visibility((Radar(0.0, 0.0), Radar(1.0, 0.0))))

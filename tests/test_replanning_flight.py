@@ -80,7 +80,32 @@ def test_replanning_captures_most_of_the_clairvoyant_saving(flights):
     assert all(r.vehicles[0].status == Status.ARRIVED for r, _ in out.values())
     assert exposure["a"] > 10 * exposure["c"]  # the ignoring plan flies close by the pop-up radar
     fraction = (exposure["a"] - exposure["b"]) / (exposure["a"] - exposure["c"])
-    assert fraction >= 0.9, fraction  # issue 26's target on this example (measured 0.9925)
+    # issue 26's target on this example: measured 0.9941 with the pop-up radar counted from its switch-on
+    # (0.9925 when it was counted over the whole flight); the clairvoyant path never comes within 5 km, so
+    # the radar never switches on for it
+    assert fraction >= 0.9, fraction
+    assert out["c"][1].states["visible_1"].max() == 0.0
+
+
+def test_the_pop_up_radar_counts_only_from_the_tick_it_switches_on(flights):
+    s, out = flights
+    _, track = out["b"]
+    st = track.states
+    k = int(np.searchsorted(st["time"], track.replans[0].time))
+    # the gate switches at the re-plan's tick and stays on; the known radar sees the vehicle throughout
+    np.testing.assert_array_equal(st["visible_1"], (np.arange(len(st["time"])) >= k).astype(float))
+    assert np.all(st["visible_0"] == 1.0)
+    # before the switch the logged rate is the known radar's alone: P / r^4 of the ground range
+    known, pop_up = s.threats
+    def rate(t):
+        return t.power / ((st["east"] - t.east) ** 2 + (st["north"] - t.north) ** 2) ** 2
+    np.testing.assert_allclose(st["exposure_rate"][:k], rate(known)[:k], rtol=1e-12, atol=0)
+    np.testing.assert_allclose(st["exposure_rate"][k:], (rate(known) + rate(pop_up))[k:], rtol=1e-12, atol=0)
+    # the ignoring plan flies by the pop-up radar: it counts from that flight's own first tick within 5 km
+    st_a = out["a"][1].states
+    within = np.hypot(st_a["east"] - pop_up.east, st_a["north"] - pop_up.north) <= 5000.0
+    first = int(np.argmax(within))
+    assert within.any() and st_a["visible_1"][:first].max() == 0.0 and st_a["visible_1"][first:].min() == 1.0
 
 
 def test_an_event_beyond_the_fuel_limit_ends_the_flight_unreachable(tmp_path):

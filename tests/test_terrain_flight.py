@@ -1,4 +1,4 @@
-"""The terrain masking meter in a real JSBSim flight over the Jacksboro DEM, recomputed from its own MCAP
+"""Terrain masking in a real JSBSim flight (the visibility gate and the exposure meter behind it) over the Jacksboro DEM, recomputed from its own MCAP
 log by an independent ray test; the [terrain] table's fields and refusals."""
 
 from __future__ import annotations
@@ -10,7 +10,7 @@ import pytest
 
 from rosefly.sim.flight import fly
 from rosefly.sim.logs.reader import read_flight_log
-from rosefly.sim.meters import NullMeter, TerrainMeter, build_meters
+from rosefly.sim.meters import NullMeter, Visibility, VisibilityMeter, build_meters
 from rosefly.sim.flight import meter_context
 from rosefly.sim.missions import plan_scenario
 from rosefly.sim.scenario import ScenarioError, load_scenario, parse_scenario
@@ -55,25 +55,40 @@ def test_visibility_at_every_sample_agrees_with_an_independent_ray_test(flown):
     assert changes >= 1  # at least one stretch seen and one hidden
 
 
-def test_masked_exposure_is_the_trapezoid_of_the_seen_rate_along_the_3d_track(flown):
+def _chord_exposure(a: np.ndarray, b: np.ndarray, threat) -> np.ndarray:
+    """Each chord's planar exposure by 8-point Gauss-Legendre quadrature (independent of guidance.exposure)."""
+    nodes, weights = np.polynomial.legendre.leggauss(8)
+    nodes, weights = 0.5 * (nodes + 1.0), 0.5 * weights
+    points = a[:, None, :] + nodes[None, :, None] * (b - a)[:, None, :]
+    r2 = np.sum((points - [threat.east, threat.north]) ** 2, axis=-1)
+    return np.hypot(*(b - a).T) * np.sum(weights * threat.power / r2 ** (threat.exponent // 2), axis=1)
+
+
+def test_the_exposure_meter_counts_nothing_while_the_terrain_hides_the_vehicle(flown):
     scenario, result, st = flown
     (radar,) = scenario.threats
-    here = np.column_stack([st["east"], st["north"], st["up"]])
-    r = np.linalg.norm(here - [radar.east, radar.north, radar.up], axis=1)
-    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(here, axis=0), axis=1))])
-    rate = radar.power / r**4
+    seen = st["visible_0"]
+    ground = np.column_stack([st["east"], st["north"]])
+    # the logged rate: the radar's planar rate where it sees the vehicle, zero where the terrain hides it
+    rate = radar.power / np.sum((ground - [radar.east, radar.north]) ** 2, axis=1) ** 2
+    np.testing.assert_allclose(st["exposure_rate"], seen * rate, rtol=1e-12, atol=0)
+    # the planar exposure: every chord's integral weighted by the mean visibility of its ends, recomputed
+    # by quadrature (8 Gauss points on chords of 10 m, 2 to 22 km from the radar: 1e-12 relative)
+    chords = _chord_exposure(ground[:-1], ground[1:], radar) * 0.5 * (seen[:-1] + seen[1:])
+    expected = np.concatenate([[0.0], np.cumsum(chords)])
+    np.testing.assert_allclose(st["exposure_planar"], expected, rtol=1e-9, atol=1e-30)
+    hidden = seen == 0.0
+    step = np.diff(st["exposure_planar"])
+    assert np.all(step[hidden[1:] & hidden[:-1]] == 0.0) and np.all(step >= 0.0)  # nothing while hidden
     (v,) = result.vehicles
-    # the same trapezoids summed in another order: rounding only
-    assert v.extra["masked_exposure"] == pytest.approx(np.trapezoid(st["visible_0"] * rate, s), rel=1e-12)
-    assert v.extra["unmasked_exposure"] == pytest.approx(np.trapezoid(rate, s), rel=1e-12)
-    assert st["masked_exposure"][-1] == v.extra["masked_exposure"]
-    assert np.all(np.diff(st["masked_exposure"]) >= 0.0)
-    hidden = st["visible_0"] == 0.0
-    assert np.all(np.diff(st["masked_exposure"])[hidden[1:] & hidden[:-1]] == 0.0)  # nothing while hidden
-    # the unmasked integral on the plane with geodetic heights against the ECEF slant exposure of the
-    # exposure meter: the Earth's curvature lifts the track by at most d^2 / 2R = 30 m at 20 km (1000 m up)
-    assert v.extra["unmasked_exposure"] == pytest.approx(v.realised_slant, rel=0.05)
-    assert 0.3 < v.extra["masked_exposure"] / v.extra["unmasked_exposure"] < 0.8
+    assert v.realised_planar == st["exposure_planar"][-1]
+    # against the whole crossing seen: the terrain hid about half the exposure (the hidden stretch is the
+    # near half of the track: more than its share)
+    unmasked = float(np.sum(_chord_exposure(ground[:-1], ground[1:], radar)))
+    assert 0.2 < v.realised_planar / unmasked < 0.8, v.realised_planar / unmasked
+    # the slant and time exposures are the trapezoids of the gated rates: also zero over hidden stretches
+    assert np.all(np.diff(st["exposure_slant"])[hidden[1:] & hidden[:-1]] == 0.0)
+    assert v.realised_slant == pytest.approx(v.realised_planar, rel=0.05)  # 1000 m up at 2-22 km: cos^4 of slant
 
 
 def test_ground_clearance_is_the_height_above_the_terrain(flown):
@@ -87,14 +102,18 @@ def test_ground_clearance_is_the_height_above_the_terrain(flown):
     assert v.status == "arrived"
 
 
-def test_without_terrain_the_meter_is_a_null_meter():
+def test_without_terrain_or_pop_up_there_is_no_gate_and_no_visibility_meter():
     scenario = load_scenario(SYMMETRIC)
     (task,) = plan_scenario(scenario)
-    meters = build_meters(meter_context(scenario, 0, task.plan))
-    assert any(isinstance(m, NullMeter) for m in meters) and not any(isinstance(m, TerrainMeter) for m in meters)
+    context = meter_context(scenario, 0, task.plan)
+    meters = build_meters(context)
+    assert context.visibility is None
+    assert any(isinstance(m, NullMeter) for m in meters) and not any(isinstance(m, VisibilityMeter) for m in meters)
     with_terrain = load_scenario(JACKSBORO)
     (task,) = plan_scenario(with_terrain)
-    assert any(isinstance(m, TerrainMeter) for m in build_meters(meter_context(with_terrain, 0, task.plan)))
+    context = meter_context(with_terrain, 0, task.plan)
+    assert isinstance(context.visibility, Visibility)
+    assert any(isinstance(m, VisibilityMeter) for m in build_meters(context))
 
 
 def _edited(old: str, new: str) -> str:
@@ -126,3 +145,22 @@ def test_above_ground_needs_a_terrain_table():
     with pytest.raises(ScenarioError, match=r"threats\[0\].above_ground: a height above the terrain needs a "
                                             r"\[terrain\] table"):
         parse_scenario(text, "s.toml")
+
+
+def test_the_detection_meter_sees_through_the_same_gate(tmp_path):
+    # the Jacksboro crossing with a detector on the radar (a scan every 10 s): a scan while the terrain hides
+    # the vehicle detects nothing, and the signature-weighted exposure grows only while the radar sees it
+    text = _edited("above_ground = 10.0", 'above_ground = 10.0\ndetection = { snr_db = 10.0, range_ref = 15000.0, '
+                   'pfa = 1e-6, model = "swerling1", scan_period = 10.0 }')
+    scenario = parse_scenario(text, "t.toml", path=JACKSBORO)
+    result = fly(scenario, logs_dir=tmp_path)
+    st = read_flight_log(result.log_path).vehicles["c172"].states
+    seen = st["visible_0"] == 1.0
+    scans = ~np.isnan(st["pd_0"])
+    assert np.count_nonzero(scans & ~seen) >= 5 and np.count_nonzero(scans & seen) >= 5
+    assert np.all(st["pd_0"][scans & ~seen] == 0.0) and np.all(st["pd_0"][scans & seen] > 0.0)
+    hidden = ~seen
+    assert np.all(np.diff(st["signature_exposure"])[hidden[1:] & hidden[:-1]] == 0.0)
+    # the cumulative probability: 1 - prod(1 - Pd) over the scans seen (the hidden ones add nothing)
+    expected = 1.0 - np.prod(1.0 - st["pd_0"][scans & seen])
+    assert result.vehicles[0].extra["detection_probability"] == pytest.approx(expected, rel=1e-12)

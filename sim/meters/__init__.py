@@ -17,7 +17,9 @@ A meter is made per vehicle by a factory, ``factory(context) -> Meter``, from a
 * :class:`HoldsMeter`: ``max_altitude_error``, ``max_airspeed_error`` (no log columns);
 * :class:`SaturationMeter`: ``max_saturation_time`` (no log columns);
 * the detection meter (:mod:`rosefly.sim.meters.detection`), with a signature or a detector only;
-* the terrain masking meter (:mod:`rosefly.sim.meters.terrain`), with ``[terrain]`` only.
+* the visibility meter (:mod:`rosefly.sim.meters.visibility`), with ``[terrain]`` or a pop-up threat only:
+  ``visible_<j>`` per threat and ``ground_clearance``; its gate (:class:`Visibility`, the context's
+  ``visibility``) is what the exposure and detection meters count a threat through.
 
 :func:`register_meter` adds a factory after them: its meter's columns and report fields then
 appear in every flight's log and report (``VehicleRecord.extra``) until
@@ -31,20 +33,20 @@ from collections.abc import Sequence
 from .detection import DetectionMeter, detection_meter
 from .exposure import ExposureMeter
 from .inner_loop import HoldsMeter, SaturationMeter
-from .terrain import TerrainMeter, terrain_meter
-from .samples import Meter, MeterContext, MeterFactory, NullMeter, Sample, SampleBlock
+from .samples import Gate, Meter, MeterContext, MeterFactory, NullMeter, Sample, SampleBlock
+from .visibility import Visibility, VisibilityMeter, visibility_meter
 
-__all__ = ["Sample", "SampleBlock", "MeterContext", "Meter", "MeterFactory", "NullMeter", "HoldsMeter",
-           "SaturationMeter", "ExposureMeter", "DetectionMeter", "TerrainMeter", "BUILT_IN_METERS", "register_meter", "unregister_meter",
-           "meter_factories", "build_meters"]
+__all__ = ["Sample", "SampleBlock", "Gate", "MeterContext", "Meter", "MeterFactory", "NullMeter", "HoldsMeter",
+           "SaturationMeter", "ExposureMeter", "DetectionMeter", "Visibility", "VisibilityMeter", "BUILT_IN_METERS",
+           "register_meter", "unregister_meter", "meter_factories", "build_meters"]
 
 
 BUILT_IN_METERS: tuple[MeterFactory, ...] = (
-    lambda c: ExposureMeter(c.threats, origin=c.origin),
+    lambda c: ExposureMeter(c.threats, origin=c.origin, visibility=c.visibility),
     lambda c: HoldsMeter(c.altitude, c.airspeed),
     lambda c: SaturationMeter(c.tick),
     detection_meter,
-    terrain_meter,
+    visibility_meter,
 )
 """The factories of the meters every flight has, in column and report order."""
 

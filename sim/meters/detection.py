@@ -22,6 +22,11 @@ for each radar with a detector), ``detection_probability`` (cumulative, all rada
 path, trapezoidal between ticks). Report fields: ``detection_probability`` (NaN without a detector)
 and ``signature_exposure``. A scenario that declares no signature and no detector gets no columns
 and no fields (its logs and reports unchanged).
+
+With a visibility gate (:mod:`rosefly.sim.meters.visibility`: terrain or pop-up threats) a radar counts
+only at the ticks it sees the vehicle: its signature-weighted rate is zero at the others, and a scan
+made while it does not see the vehicle (switched off, or the terrain in the way) detects nothing
+(``pd_<j>`` = 0 there). ``rcs_<j>`` is logged at every tick (the aspect does not depend on being seen).
 """
 
 from __future__ import annotations
@@ -57,6 +62,7 @@ class DetectionMeter:
         if len(detectors) != len(threats):
             raise ValueError(f"{len(detectors)} detectors for {len(threats)} threats; one per threat (None for none)")
         self._signature = context.signature
+        self._visibility = context.visibility
         self._radars = [(j, t, detectors[j]) for j, t in enumerate(threats) if t.kind == "radar"]
         self._positions = np.array([(t.east, t.north, t.up) for _, t, _ in self._radars], dtype=float).reshape(-1, 3)
         self.columns = (tuple(f"rcs_{j}" for j, _, _ in self._radars)
@@ -78,19 +84,25 @@ class DetectionMeter:
         rate = np.zeros(n)
         pd_columns = {}
         missed = np.ones(n)
+        seen = None if self._visibility is None else self._visibility.seen(block)
         for k, (j, threat, detector) in enumerate(self._radars):
             radar = self._positions[k]
             los = line_of_sight_body(here, radar, state.heading, state.pitch, state.bank)
             sigma = np.asarray(self._signature.rcs(los), dtype=float).reshape(n)
             r = np.linalg.norm(here - radar, axis=1)
             out[f"rcs_{j}"] = sigma
-            rate += sigma * threat.power / r**4
+            if seen is None:
+                rate += sigma * threat.power / r**4
+            else:  # nothing from a radar that does not see the vehicle
+                rate += np.where(seen[j], sigma * threat.power / r**4, 0.0)
             if detector is not None:
                 scans = block.time / detector.scan_period
                 at_scan = np.abs(scans - np.round(scans)) <= SCAN_TOLERANCE
                 pd = np.full(n, math.nan)
                 if at_scan.any():
                     pd[at_scan] = detector.pd(sigma[at_scan], r[at_scan])
+                    if seen is not None:  # a scan that cannot see the vehicle detects nothing
+                        pd[at_scan & ~seen[j]] = 0.0
                 pd_columns[f"pd_{j}"] = pd
                 missed *= np.where(at_scan, 1.0 - np.nan_to_num(pd, nan=0.0), 1.0)
         out.update(pd_columns)

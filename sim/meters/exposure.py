@@ -16,6 +16,13 @@ Three integrals of the threats' rates are kept per vehicle:
 * time: the planar rate integrated over time (``P / r**n dt``, m**-4 s for a radar of power 1),
   what a sensor integrating energy sees when the ground speed is not constant (wind).
 
+With a visibility gate (:mod:`rosefly.sim.meters.visibility`: terrain or pop-up threats) a threat counts
+only while it sees the vehicle: its rates are zero at the ticks it does not (the logged ``exposure_rate``
+too), and each chord's exact planar integral is weighted by the mean of its two ends' visibility (0,
+1/2 or 1: the trapezoid rule of the on/off indicator, as the slant and time integrals' trapezoids of
+the gated rates give), so a chord across a shadow edge counts half. Without a gate the integrals are
+exactly those of an ungated meter.
+
 Samples are integrated in vectorised blocks (:meth:`ExposureMeter.measure`): the per-sample cost
 stays far below the flight dynamics' own. The meter is one of the flight loop's
 plug-ins (:mod:`rosefly.sim.meters`): it logs the rate, the cumulative planar and slant exposure and the
@@ -31,7 +38,7 @@ from rosefly.guidance import Threat, segment_exposure
 from rosefly.aircraft.geodesy import MapProjection
 
 from ..logs.schema import EXPOSURE_FIELDS
-from .samples import SampleBlock
+from .samples import Gate, SampleBlock
 
 __all__ = ["ExposureMeter"]
 
@@ -45,6 +52,9 @@ class ExposureMeter:
     origin : tuple of float, optional
         Latitude and longitude of the world origin, degrees: slant ranges are then true 3D ones in
         ECEF, from each sample's ``state.ecef`` (see the module docstring).
+    visibility : Gate, optional
+        Which threats see the vehicle at each tick (:class:`rosefly.sim.meters.visibility.Visibility`,
+        over the same threats): a threat counts only while it does. None: every threat, everywhere.
 
     Attributes
     ----------
@@ -58,10 +68,16 @@ class ExposureMeter:
 
     columns: tuple[str, ...] = EXPOSURE_FIELDS
 
-    def __init__(self, threats: tuple[Threat, ...], origin: tuple[float, float] | None = None) -> None:
+    def __init__(self, threats: tuple[Threat, ...], origin: tuple[float, float] | None = None,
+                 visibility: Gate | None = None) -> None:
         if not threats:
             raise ValueError("an exposure meter needs at least one threat")
         self._threats = tuple(threats)
+        if visibility is not None and len(visibility.threats) != len(self._threats):
+            raise ValueError(f"the visibility gate has {len(visibility.threats)} threats, the exposure meter "
+                             f"{len(self._threats)}; one gate over the same threats")
+        self._visibility = visibility
+        self._last_seen: np.ndarray | None = None  # each threat's visibility at the last sample (with a gate)
         self._threat_ecef: np.ndarray | None = None
         if origin is not None:
             projection = MapProjection(*origin)
@@ -74,16 +90,21 @@ class ExposureMeter:
         self.time = 0.0
         self.flown = 0.0
 
-    def _rates(self, p: np.ndarray, ecef: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+    def _rates(self, p: np.ndarray, ecef: np.ndarray | None,
+               seen: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         planar = np.zeros(len(p))
         slant = np.zeros(len(p))
         for i, t in enumerate(self._threats):
-            planar += t.rate(p[:, 1:3])
+            rate = t.rate(p[:, 1:3])
             if ecef is None:
                 r2 = (p[:, 1] - t.east) ** 2 + (p[:, 2] - t.north) ** 2 + (p[:, 3] - t.up) ** 2  # flat 3D range
             else:
                 r2 = np.sum((ecef - self._threat_ecef[i]) ** 2, axis=1)  # true 3D range
-            slant += t.power / r2 ** (t.exponent // 2)
+            slant_rate = t.power / r2 ** (t.exponent // 2)
+            if seen is not None:  # nothing from a threat that does not see the vehicle
+                rate, slant_rate = np.where(seen[i], rate, 0.0), np.where(seen[i], slant_rate, 0.0)
+            planar += rate
+            slant += slant_rate
         return planar, slant
 
     def measure(self, block: SampleBlock) -> dict[str, np.ndarray]:
@@ -95,19 +116,29 @@ class ExposureMeter:
             if block.state is None:
                 raise ValueError("an exposure meter with an origin needs each sample's state (its ECEF position)")
             new_ecef = np.asarray(block.state.ecef, dtype=float).reshape(-1, 3)
-        rate, slant_rate = self._rates(new, new_ecef)
+        seen = None if self._visibility is None else self._visibility.seen(block)
+        rate, slant_rate = self._rates(new, new_ecef, seen)
         if len(new) == 0:
             return dict.fromkeys(self.columns, np.zeros(0))
         if self._last is None:  # the first sample is its own predecessor: a zero-length chord
             self._last, self._last_rates = tuple(new[0]), (float(rate[0]), float(slant_rate[0]))
             if new_ecef is not None:
                 self._last_ecef = new_ecef[0]
+            if seen is not None:
+                self._last_seen = seen[:, 0].astype(float)
         points = np.vstack([np.array(self._last)[None, :], new])
         all_rate = np.concatenate([[self._last_rates[0]], rate])
         all_slant = np.concatenate([[self._last_rates[1]], slant_rate])
         d = np.diff(points, axis=0)
         ground = np.hypot(d[:, 1], d[:, 2])
-        seg_planar = sum(segment_exposure(points[:-1, 1:3], points[1:, 1:3], t) for t in self._threats)
+        if seen is None:
+            seg_planar = sum(segment_exposure(points[:-1, 1:3], points[1:, 1:3], t) for t in self._threats)
+        else:  # each chord's exact integral, weighted by the mean visibility of its ends
+            ends = np.hstack([self._last_seen[:, None], seen.astype(float)])
+            weight = 0.5 * (ends[:, :-1] + ends[:, 1:])
+            seg_planar = sum(weight[i] * segment_exposure(points[:-1, 1:3], points[1:, 1:3], t)
+                             for i, t in enumerate(self._threats))
+            self._last_seen = ends[:, -1]
         if new_ecef is None:
             chord = np.sqrt(ground**2 + d[:, 3] ** 2)
         else:

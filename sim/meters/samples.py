@@ -22,7 +22,7 @@ from rosefly.guidance.terrain import Terrain
 
 from ..missions.arrival_control import Schedule
 
-__all__ = ["Sample", "SampleBlock", "MeterContext", "Meter", "MeterFactory", "NullMeter"]
+__all__ = ["Sample", "SampleBlock", "Gate", "MeterContext", "Meter", "MeterFactory", "NullMeter"]
 
 
 class Sample(NamedTuple):
@@ -135,6 +135,25 @@ class SampleBlock:
                    saturated=np.array([s.turn.saturated for s in samples], dtype=bool) if turns else None)
 
 
+class Gate(Protocol):
+    """Which threats see a vehicle at each tick (:class:`rosefly.sim.meters.visibility.Visibility`).
+
+    Attributes
+    ----------
+    threats : tuple of Threat
+        The threats it gates, in scenario order.
+    terrain : Terrain or None
+        The ground that hides the vehicle (None: only switching on and off gates it).
+    """
+
+    threats: tuple[Threat, ...]
+    terrain: Terrain | None
+
+    def seen(self, block: SampleBlock) -> np.ndarray:
+        """Whether each threat sees the vehicle at each tick of the block, shape (threats, ticks), bool."""
+        ...
+
+
 @dataclass(frozen=True)
 class MeterContext:
     """What a meter factory knows of the vehicle it meters.
@@ -170,6 +189,11 @@ class MeterContext:
         The ground under the scenario (its ``[terrain]``), on the planning plane; None: no terrain.
     refraction : float
         The effective-Earth factor of the threats' line of sight over ``terrain`` (4/3).
+    visibility : Gate or None
+        The vehicle's one gate of which threats see it at each tick (a
+        :class:`rosefly.sim.meters.visibility.Visibility`: switched on and in line of sight), shared by
+        its exposure, detection and visibility meters; None when the scenario has neither terrain nor a
+        pop-up threat (every threat sees the vehicle everywhere).
     """
 
     vehicle: str
@@ -185,6 +209,7 @@ class MeterContext:
     detectors: tuple[Detector | None, ...] = ()
     terrain: Terrain | None = None
     refraction: float = STANDARD_REFRACTION
+    visibility: Gate | None = None
 
 
 @runtime_checkable

@@ -6,7 +6,7 @@ or a file (``.npz`` in matplotlib's layout, ``.tif`` / ``.tiff`` through the opt
 about ``[world] origin``. ``refraction`` is the effective-Earth factor of the radars' line of sight
 (4/3) and ``min_clearance`` the least height above the terrain a vehicle's start and goal may have.
 A threat may give its height as ``above_ground`` (m above the terrain under it) instead of ``up``.
-In flight the terrain masking meter (:mod:`rosefly.sim.meters.terrain`) logs what each threat sees.
+In flight a threat counts only while it sees the vehicle (:mod:`rosefly.sim.meters.visibility`).
 A scenario without ``[terrain]`` is flown over no terrain, as before.
 """
 
