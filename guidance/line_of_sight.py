@@ -34,7 +34,8 @@ from numpy.typing import ArrayLike
 
 from .terrain import Terrain
 
-__all__ = ["EARTH_RADIUS", "STANDARD_REFRACTION", "radar_horizon", "clearance", "line_of_sight", "masking_altitude"]
+__all__ = ["EARTH_RADIUS", "STANDARD_REFRACTION", "radar_horizon", "clearance", "line_of_sight", "visible_height",
+           "masking_altitude", "masking_band"]
 
 EARTH_RADIUS = 6_371_000.0
 """Mean Earth radius, m (IUGG), the ``R`` of the effective Earth ``k R``."""
@@ -216,3 +217,88 @@ def masking_altitude(terrain: Terrain, radar: ArrayLike, k: float = STANDARD_REF
     mask = np.where(np.isnan(terrain.heights), np.nan, np.maximum(mask, terrain.heights))
     return Terrain(mask, terrain.east0, terrain.north0, terrain.d_east, terrain.d_north,
                    f"masking altitude of {terrain.name}")
+
+
+def visible_height(terrain: Terrain, radar: ArrayLike, points: ArrayLike, k: float = STANDARD_REFRACTION,
+                   step: float | None = None, radius: float = EARTH_RADIUS) -> np.ndarray:
+    """The lowest height at which each point's east and north is visible, by the ray test of :func:`clearance`.
+
+    The clearance condition ``c(x) >= 0`` at a ray's sample ``x = t d`` reads ``h_p >= h_r + (z(x) - h_r
+    + x (d - x) / (2 k R)) / t``; the lowest visible height is the largest of these over the ray's
+    samples (those :func:`clearance` takes for a point at that ground distance) and the terrain under the
+    point. A point is visible when its height is at least this (to the rounding of the two forms).
+
+    Parameters and the model as :func:`clearance` (the points' heights are not used).
+
+    Returns
+    -------
+    ndarray, shape (N,) (or a scalar for one point)
+        m above sea level; -inf where nothing along the ray or under the point is known (beyond the grid).
+    """
+    _check_model(k, radius)
+    r = np.asarray(radar, dtype=float).reshape(3)
+    p = np.asarray(points, dtype=float)
+    single = p.ndim == 1
+    p = p.reshape(-1, 3)
+    step = 0.5 * terrain.spacing if step is None else float(step)
+    if not (math.isfinite(step) and step > 0.0):
+        raise ValueError(f"step is a positive ground distance in m, got {step!r}")
+    d = np.hypot(p[:, 0] - r[0], p[:, 1] - r[1])
+    own = terrain.elevation(p[:, 0], p[:, 1])
+    out = np.where(np.isnan(own), -np.inf, own)
+    counts = np.maximum(1.0, np.ceil(d / step))  # clearance's samples of each ray
+    index = np.arange(1, int(np.max(counts, initial=1.0)), dtype=float)
+    per = max(1, _CHUNK // max(1, len(index)))
+    for a in range(0, len(p) if len(index) else 0, per):
+        b = min(len(p), a + per)
+        n = counts[a:b, None]
+        tt = index[None, :] / n
+        dd = d[a:b, None]
+        z = terrain.elevation(r[0] + tt * (p[a:b, 0:1] - r[0]), r[1] + tt * (p[a:b, 1:2] - r[1]))
+        need = r[2] + (z - r[2] + (tt * dd) * ((1.0 - tt) * dd) / (2.0 * k * radius)) / tt
+        need = np.where(np.isnan(z) | (index[None, :] >= n), -np.inf, need)
+        out[a:b] = np.maximum(out[a:b], need.max(axis=1))
+    return out[0] if single else out
+
+
+def masking_band(terrain: Terrain, radar: ArrayLike, mask: Terrain, k: float = STANDARD_REFRACTION,
+                 points: int = 4000, seed: int = 0, radius: float = EARTH_RADIUS) -> float:
+    """How far a masking-altitude raster's lookup may be from the ray test: a measured error band, m.
+
+    The raster (:func:`masking_altitude`) approximates each point's lowest visible height
+    (:func:`visible_height`) by its nearest sweep ray and bilinear interpolation; its error grows
+    with the terrain's roughness across rays. This measures it: at ``points`` points spread uniformly
+    (seeded: the same points every time) over the grid, the largest ``|mask(e, n) -
+    visible_height(e, n)|``, doubled, plus a metre. A point whose height lies farther than the band
+    from the lookup is, in every measurement made so far, on the side of the shadow edge the lookup
+    says (see ``tests/test_terrain_flight.py``, which checks that on a real flight).
+
+    Parameters
+    ----------
+    terrain : Terrain
+    radar : array_like, shape (3,)
+        East, north and height above sea level of the radar, m (the raster's).
+    mask : Terrain
+        The radar's masking altitude over ``terrain``.
+    k : float
+        Effective-Earth factor (the raster's).
+    points : int
+        How many points to measure at (4000: about 1.6 million terrain samples on the sample DEM).
+    seed : int
+        Seed of the points' positions.
+    radius : float
+        Earth radius, m.
+
+    Returns
+    -------
+    float
+        The band, m (positive).
+    """
+    west, east, south, north = terrain.bounds
+    rng = np.random.default_rng(seed)
+    e, n = rng.uniform(west, east, points), rng.uniform(south, north, points)
+    lookup = mask.elevation(e, n)
+    exact = visible_height(terrain, radar, np.column_stack([e, n, np.zeros(points)]), k=k, radius=radius)
+    known = np.isfinite(lookup) & np.isfinite(exact)
+    error = float(np.max(np.abs(lookup[known] - exact[known]), initial=0.0))
+    return 2.0 * error + 1.0

@@ -164,3 +164,22 @@ def test_the_detection_meter_sees_through_the_same_gate(tmp_path):
     # the cumulative probability: 1 - prod(1 - Pd) over the scans seen (the hidden ones add nothing)
     expected = 1.0 - np.prod(1.0 - st["pd_0"][scans & seen])
     assert result.vehicles[0].extra["detection_probability"] == pytest.approx(expected, rel=1e-12)
+
+
+def test_the_screened_gate_is_the_full_ray_test_at_every_tick(flown):
+    # the raster screens the ray test: on the logged track, with the switch-on of every tick, the screened
+    # gate and the gate that ray-tests every tick agree at every tick, and the screen spared most rays
+    from rosefly.sim.meters import SampleBlock
+
+    scenario, _, st = flown
+    terrain, k = scenario.terrain.terrain, scenario.terrain.refraction
+    # the track lowered and raised through the shadow edges too: heights from 200 m below to 600 m above
+    rows = [np.asarray(st[c]) for c in ("time", "east", "north", "up")]
+    for lift in (0.0, -200.0, 150.0, 600.0):
+        block = SampleBlock(time=rows[0], east=rows[1], north=rows[2], up=rows[3] + lift)
+        screened = Visibility(scenario.threats, terrain, k)
+        full = Visibility(scenario.threats, terrain, k, screen=False)
+        np.testing.assert_array_equal(screened.seen(block), full.seen(block))
+        assert full.ray_tested == len(rows[0])
+        if lift == 0.0:
+            assert screened.ray_tested < 0.2 * len(rows[0]), screened.ray_tested

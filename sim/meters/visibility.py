@@ -14,6 +14,16 @@ A threat ``j`` sees the vehicle at a guidance tick when both hold:
   sampled every half grid cell along the ray. Positions are the planning plane's with geodetic
   heights, as the log holds them, so that a log can be tested again exactly.
 
+The ray test costs about 0.5 ms per tick and threat on the sample DEM; the gate screens it. Once per
+threat and terrain in a process (cached), it sweeps the threat's masking-altitude raster
+(:func:`rosefly.guidance.line_of_sight.masking_altitude`) and measures the raster's error band
+(:func:`rosefly.guidance.line_of_sight.masking_band`: twice the largest error found at 4000 points,
+plus a metre; 27.9 m for the example radar of ``tests/data/terrain_jacksboro.toml``). At each tick one
+bilinear lookup of the raster decides: a height more than the band above the masking altitude is
+seen, more than the band below is hidden, and only the ticks within the band (near a shadow edge) or
+off the raster are ray-tested. The answer is the full ray test's at every tick of the flights checked
+(``tests/test_terrain_flight.py``); ``Visibility(..., screen=False)`` ray-tests every tick.
+
 :class:`Visibility` holds that gate for one vehicle (its state: which pop-ups are on); the meters of
 the vehicle share it through :attr:`rosefly.sim.meters.MeterContext.visibility` and ask it once per
 block (:meth:`Visibility.seen`, memoised on the block). The exposure meter
@@ -31,13 +41,14 @@ terrain, ``min_ground_clearance`` (m).
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Sequence
 
 import numpy as np
 
 from rosefly.guidance import Threat
-from rosefly.guidance.line_of_sight import STANDARD_REFRACTION, line_of_sight
+from rosefly.guidance.line_of_sight import STANDARD_REFRACTION, line_of_sight, masking_altitude, masking_band
 from rosefly.guidance.terrain import Terrain
 
 from .samples import MeterContext, NullMeter, SampleBlock
@@ -64,10 +75,18 @@ class Visibility:
     appearances : sequence of Appearance, optional
         Each threat's appearance (:class:`rosefly.sim.scenario.model.Appearance`), in the order of
         ``threats``; empty: every threat is on from take-off.
+    screen : bool
+        Screen the ray test with each threat's masking-altitude raster (see the module); False
+        ray-tests every tick.
+
+    Attributes
+    ----------
+    ray_tested, ticks : int
+        Ticks ray-tested (of threats switched on) and ticks gated, summed over the threats.
     """
 
     def __init__(self, threats: Sequence[Threat], terrain: Terrain | None = None,
-                 refraction: float = STANDARD_REFRACTION, appearances: Sequence = ()) -> None:
+                 refraction: float = STANDARD_REFRACTION, appearances: Sequence = (), screen: bool = True) -> None:
         self.threats = tuple(threats)
         if appearances and len(appearances) != len(self.threats):
             raise ValueError(f"{len(appearances)} appearances for {len(self.threats)} threats; one per threat or none")
@@ -79,6 +98,8 @@ class Visibility:
         self._positions = np.array([(t.east, t.north, t.up) for t in self.threats], dtype=float).reshape(-1, 3)
         self._block: SampleBlock | None = None
         self._seen = np.zeros((len(self.threats), 0), dtype=bool)
+        self._screen = bool(screen) and terrain is not None
+        self.ray_tested = self.ticks = 0
 
     def seen(self, block: SampleBlock) -> np.ndarray:
         """Whether each threat sees the vehicle at each tick of the block, shape (threats, ticks), bool.
@@ -95,8 +116,16 @@ class Visibility:
         if self.terrain is not None and n:
             here = np.column_stack((block.east, block.north, block.up)).astype(float).reshape(-1, 3)
             for j in range(len(self.threats)):
-                on = seen[j]
+                on = seen[j].copy()
+                self.ticks += n
+                if self._screen and on.any():
+                    mask, band = _screen(self.terrain, tuple(self._positions[j]), self.refraction)
+                    lookup = mask.elevation(here[:, 0], here[:, 1])
+                    above, below = here[:, 2] >= lookup + band, here[:, 2] < lookup - band  # NaN: neither
+                    seen[j] = on & above
+                    on &= ~(above | below)  # near the shadow edge or off the raster: the ray decides
                 if on.any():  # a threat still off needs no ray
+                    self.ray_tested += int(np.count_nonzero(on))
                     seen[j, on] = np.asarray(line_of_sight(self.terrain, self._positions[j], here[on],
                                                            k=self.refraction), dtype=bool).reshape(-1)
         self._block, self._seen = block, seen
@@ -113,6 +142,14 @@ class Visibility:
                 self._on[j] = True
                 return np.arange(n) >= i
         return np.zeros(n, dtype=bool)
+
+
+@functools.lru_cache(maxsize=16)
+def _screen(terrain: Terrain, radar: tuple[float, float, float], k: float) -> tuple[Terrain, float]:
+    """A threat's masking-altitude raster over the terrain and its measured error band (m): once per
+    threat position, terrain and refraction in a process (a batch's or campaign's flights share it)."""
+    mask = masking_altitude(terrain, radar, k=k)
+    return mask, masking_band(terrain, radar, mask, k=k)
 
 
 class VisibilityMeter:
