@@ -126,6 +126,30 @@ class Terrain:
         e, n = np.broadcast_arrays(np.asarray(east, dtype=float), np.asarray(north, dtype=float))
         return _bilinear_pixels(self.heights, (n - self.north0) / self.d_north, (e - self.east0) / self.d_east)
 
+    def height_at(self, east: float, north: float) -> float:
+        """:meth:`elevation` of one point, without NumPy's per-call cost (a flight's tick asks it once).
+
+        Parameters
+        ----------
+        east, north : float
+            Position, m.
+
+        Returns
+        -------
+        float
+            Height above sea level, m (the same bilinear formula and order of operations as
+            :meth:`elevation`); NaN beyond the grid.
+        """
+        rows, cols = self.heights.shape
+        row, col = (north - self.north0) / self.d_north, (east - self.east0) / self.d_east
+        if not (0.0 <= row <= rows - 1 and 0.0 <= col <= cols - 1):
+            return math.nan
+        i, j = min(int(row), rows - 2), min(int(col), cols - 2)
+        fr, fc = row - i, col - j
+        h = self.heights
+        return float((h[i, j] * (1.0 - fc) + h[i, j + 1] * fc) * (1.0 - fr)
+                     + (h[i + 1, j] * (1.0 - fc) + h[i + 1, j + 1] * fc) * fr)
+
     def offset(self, east: float, north: float) -> Terrain:
         """The same terrain moved by (east, north) m on the plane (its features then lie that much further
         east and north)."""

@@ -22,7 +22,9 @@ A vehicle ends *arrived* at its closest approach to the goal when that lies with
 radius (it flies on through the capture circle until the range to the goal grows, so that its
 exposure covers the whole path); *missed* when it went by the goal farther out and is leaving it
 (see :func:`_went_by`); *timeout* at the first guidance tick at or after the scenario's timeout
-(time counted in whole FDM steps); or *failed: ...* (crash, stall, NaN). The log is closed in
+(time counted in whole FDM steps); *ground_strike: ...* at the first tick at which the aircraft is at or
+below the scenario's terrain under it (``[terrain]``: JSBSim knows only its sea-level ground); or
+*failed: ...* (crash, stall, NaN). The log is closed in
 every case, a failed flight included.
 """
 
@@ -178,6 +180,8 @@ class _Vehicle:
         self.state: guidance.LawState | None = None
         self.record: list[float] = []
         self.failed: str | None = None
+        # the terrain's height under a point (m above sea level), asked at every tick for a ground strike
+        self.ground = None if scenario.terrain is None else scenario.terrain.terrain.height_at
 
 
 def _law(laws, plan: guidance.Plan, preference: str, turn_radius: float) -> guidance.GuidanceLaw:
@@ -504,6 +508,8 @@ def _observe(v: _Vehicle, log: FlightLogWriter | None, dt: float, capture_radius
             nearest, _, receding = chord_approach(last, (east, north), v.goal)
             v.miss = min(v.miss, nearest)
     v.last_en = (east, north)
+    if v.status is None and v.ground is not None:
+        _ground_strike(v, east, north, record[_UP], t)
     if v.status is None:
         if v.miss <= capture_radius and receding:  # inside the capture radius and past the closest approach
             v.status = Status.ARRIVED
@@ -512,6 +518,14 @@ def _observe(v: _Vehicle, log: FlightLogWriter | None, dt: float, capture_radius
         elif v.steps >= limit:
             v.status = Status.TIMEOUT
     return True
+
+
+def _ground_strike(v: _Vehicle, east: float, north: float, up: float, t: float) -> None:
+    """End the flight ``ground_strike`` when the aircraft is at or below the terrain under it (m, s)."""
+    ground = v.ground(east, north)
+    if up - ground <= 0.0:  # NaN beyond the grid: nothing to strike
+        v.status = Status.struck(f"the aircraft touched the terrain at {t:.1f} s, east {east:.0f} m, north "
+                                 f"{north:.0f} m: {up:.1f} m above sea level, the terrain {ground:.1f} m")
 
 
 def _command(v: _Vehicle, log: FlightLogWriter | None, turn_rate: float | None = None) -> None:

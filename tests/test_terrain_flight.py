@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from rosefly.sim.flight import fly
+from rosefly.sim.logs.status import Status
 from rosefly.sim.logs.reader import read_flight_log
 from rosefly.sim.meters import NullMeter, Visibility, VisibilityMeter, build_meters
 from rosefly.sim.flight import meter_context
@@ -183,3 +184,22 @@ def test_the_screened_gate_is_the_full_ray_test_at_every_tick(flown):
         assert full.ray_tested == len(rows[0])
         if lift == 0.0:
             assert screened.ray_tested < 0.2 * len(rows[0]), screened.ray_tested
+
+
+def test_a_flight_into_a_hill_ends_in_a_ground_strike(tmp_path):
+    # the crossing at 800 m (the start 152 m above the terrain): the plan (bending north, away from the
+    # radar) meets the hills north of the start. Flown with the tasks given (the path check of a planned flight
+    # would refuse this plan), the flight ends at the first tick at or below the terrain
+    scenario = parse_scenario(_edited("altitude = 1000.0", "altitude = 800.0"), "t.toml", path=JACKSBORO)
+    result = fly(scenario, logs_dir=tmp_path, tasks=plan_scenario(scenario))
+    (v,) = result.vehicles
+    assert Status.of(v.status) is Status.GROUND_STRIKE and not result.ok
+    assert v.status.startswith("ground_strike: the aircraft touched the terrain at ")
+    log = read_flight_log(result.log_path)
+    assert log.statuses["c172"] == v.status
+    st = log.vehicles["c172"].states
+    clearance = st["up"] - scenario.terrain.terrain.elevation(st["east"], st["north"])
+    assert clearance[-1] <= 0.0 and np.all(clearance[:-1] > 0.0)  # it ends at the tick of the strike
+    assert st["time"][-1] == v.flight_time and f"at {v.flight_time:.1f} s" in v.status
+    assert f"east {st['east'][-1]:.0f} m, north {st['north'][-1]:.0f} m" in v.status
+    assert v.extra["min_ground_clearance"] == pytest.approx(clearance.min(), abs=1e-9)

@@ -1,7 +1,7 @@
 """How a vehicle's flight ended: one :class:`Status` per vehicle, written in logs and records as text.
 
-A status is one of the words below; a failed flight's is ``failed: <why>`` (the cause kept with
-the word, as logs, summaries, baselines and campaign records have always stored it). Compare with
+A status is one of the words below; a failed flight's is ``failed: <why>`` and a flight into the
+terrain's ``ground_strike: <where>`` (the cause kept with the word, as logs, summaries, baselines and campaign records have always stored it). Compare with
 :class:`Status` members (a ``StrEnum``: ``Status.ARRIVED == "arrived"``) and read a stored text
 back with :meth:`Status.of`.
 """
@@ -26,6 +26,9 @@ class Status(StrEnum):
     """A stop request (SIGINT, SIGTERM) ended the flight; a batch or campaign flies it again on resume."""
     UNREACHABLE = "unreachable"
     """An event in flight (a threat appeared) left the goal unreachable within the fuel limit."""
+    GROUND_STRIKE = "ground_strike"
+    """The aircraft touched the terrain (its height at or below the scenario's ``[terrain]`` under it);
+    stored as ``ground_strike: <where>``."""
     FAILED = "failed"
     """The aircraft or the loop failed (crash, stall, NaN, an exception); stored as ``failed: <why>``."""
     UNKNOWN = "unknown"
@@ -37,9 +40,14 @@ class Status(StrEnum):
         return f"{cls.FAILED.value}: {why}"
 
     @classmethod
+    def struck(cls, where: str) -> str:
+        """The stored text of a flight that struck the terrain: ``ground_strike: <where>``."""
+        return f"{cls.GROUND_STRIKE.value}: {where}"
+
+    @classmethod
     def of(cls, text: str | None) -> Status:
-        """The status of a stored text (``failed: ...`` is :attr:`FAILED`; None or an unknown word
-        :attr:`UNKNOWN`)."""
+        """The status of a stored text (``failed: ...`` is :attr:`FAILED`, ``ground_strike: ...``
+        :attr:`GROUND_STRIKE`; None or an unknown word :attr:`UNKNOWN`)."""
         if text is None:
             return cls.UNKNOWN
         word = text.split(":", 1)[0].strip()

@@ -43,6 +43,8 @@ def campaign_statistics(records: Sequence[RunRecord]) -> dict[str, Any]:
     for r in records:
         status = r.vehicle.status
         key = status if status in ENDED or status == Status.INTERRUPTED else Status.FAILED
+        if Status.of(status) is Status.GROUND_STRIKE:  # counted apart from the failures: the terrain's doing
+            key = Status.GROUND_STRIKE
         statuses[key] = statuses.get(key, 0) + 1
     metrics = {name: metric_stats(name, [v.value(name) for v in ended]) for name in metrics_of(records)}
     return {"records": len(records), "runs": len({r.run for r in records}), "statuses": statuses,
