@@ -331,6 +331,19 @@ class Aircraft:
         for _ in range(steps):
             run()
 
+    def follow_terrain(self, reference: float) -> None:
+        """Terrain following: from now on the altitude command of :meth:`step` is a height above
+        ``reference`` (m above sea level: the terrain ahead, written at each guidance tick), held by
+        the altitude hold inside JSBSim. Without this call the command is above sea level."""
+        if not math.isfinite(reference):
+            raise ValueError(f"the terrain reference is a finite height above sea level in m, got {reference!r}")
+        self._holds.follow(reference)
+
+    @property
+    def max_climb_rate(self) -> float:
+        """The altitude hold's climb-rate limit, m/s (the model's gains)."""
+        return self.spec.gains.max_climb_rate
+
     @property
     def state(self) -> AircraftState:
         """The current state, SI units, in the planning plane (``failed`` says if the flight is over).

@@ -11,9 +11,11 @@ as fast as a bare ``fdm.run()`` loop (a Python loop between the FDM steps cost 1
   a smooth roll-in) tracked by the ailerons with a PI on bank error and roll-rate damping, a
   bank protection past the limit less 1 deg, a turn-rate integral that trims out the slow
   heading drift of the spiral mode, and a yaw damper on the rudder.
-- Altitude (m above sea level): a climb-rate command proportional to the altitude error
-  (limited), tracked by a PI on climb rate that sets a pitch attitude about the trimmed one,
-  tracked by the elevator with pitch-rate damping.
+- Altitude (m above sea level, or m above a reference the caller writes at the guidance rate: the
+  terrain ahead of a terrain-following aircraft, :meth:`Holds.follow`; the reference is 0 otherwise,
+  which adds nothing): a climb-rate command proportional to the altitude error (limited), tracked
+  by a PI on climb rate that sets a pitch attitude about the trimmed one, tracked by the elevator
+  with pitch-rate damping.
 - True airspeed (m/s): PI on throttle (all engines) with conditional integration.
 
 Every loop starts from the trimmed control values (aileron and rudder trims are not zero after
@@ -49,7 +51,8 @@ from .models import LoopGains
 from .properties import (AIRSPEED_COMMAND, ALTITUDE_COMMAND, BANK_APPROACH, BANK_INTEGRAL, BANK_REFERENCE, BANK_STEP,
                          CLIMB_INTEGRAL, CLIMB_INTEGRAL_LIMIT, HOLD_GAINS, HOLDS_DT, HOLDS_ON, MAX_LATERAL_ACCELERATION,
                          PROTECTED_BANK, ROLL, SPEED_INTEGRAL, TAN_MAX_BANK, TRIM_AILERON, TRIM_ELEVATOR, TRIM_PITCH,
-                         TRIM_RUDDER, TRIM_THROTTLE, TURN_INTEGRAL, TURN_RATE_COMMAND, BoundProperties)
+                         TERRAIN_REFERENCE, TRIM_RUDDER, TRIM_THROTTLE, TURN_INTEGRAL, TURN_RATE_COMMAND,
+                         BoundProperties)
 from .units import GRAVITY
 
 __all__ = ["SYSTEM_FILE", "SYSTEM_NAME", "TrimmedControls", "Holds", "build_aircraft_folder", "aircraft_path",
@@ -230,6 +233,7 @@ class Holds:
         self._turn_rate = properties.node(TURN_RATE_COMMAND).set_double_value
         self._altitude = properties.node(ALTITUDE_COMMAND).set_double_value
         self._airspeed = properties.node(AIRSPEED_COMMAND).set_double_value
+        self._reference = properties.node(TERRAIN_REFERENCE).set_double_value
         self._commanded = (math.nan, math.nan)  # the altitude and airspeed last written, m and m/s
         self.stop()
 
@@ -270,11 +274,17 @@ class Holds:
                              (TRIM_THROTTLE, trim.throttle), (TRIM_PITCH, trim.pitch),
                              # the states: integrators at zero, the bank reference at the present bank
                              (TURN_INTEGRAL, 0.0), (BANK_INTEGRAL, 0.0), (CLIMB_INTEGRAL, 0.0), (SPEED_INTEGRAL, 0.0),
-                             (BANK_REFERENCE, p.get(ROLL))):
+                             (BANK_REFERENCE, p.get(ROLL)), (TERRAIN_REFERENCE, 0.0)):
             p.set(entry, value)
         self._commanded = (math.nan, math.nan)  # a restart writes every command
         self.command(0.0, altitude, airspeed)
         self._on(1.0)
+
+    def follow(self, reference: float) -> None:
+        """Set the altitude command's reference, m above sea level: the terrain ahead of a terrain-following
+        aircraft, whose altitude command (:meth:`command`) is then its height above it. It stays 0 (the
+        command above sea level) unless this is called; a restart (:meth:`start`) sets it to 0."""
+        self._reference(reference)
 
     def command(self, turn_rate: float, altitude: float, airspeed: float) -> None:
         """Set the commands the loops hold until the next call.

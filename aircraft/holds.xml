@@ -22,6 +22,9 @@
   <!-- commands, written at the guidance rate -->
   <property value="0">rosefly/holds/turn-rate-cmd-rad_sec</property>
   <property value="0">rosefly/holds/altitude-cmd-m</property>
+  <!-- the altitude command's reference: 0 (the command is above sea level), or the terrain ahead of a
+       terrain-following aircraft (the command is then its height above that), written at the guidance rate -->
+  <property value="0">rosefly/holds/terrain-ref-m</property>
   <property value="0">rosefly/holds/airspeed-cmd-mps</property>
   <!-- limits and the trimmed operating point, written once per start -->
   <property value="0.5773502691896257">rosefly/holds/tan-max-bank</property>
@@ -213,12 +216,14 @@
       <output>fcs/rudder-cmd-norm</output>
     </fcs_function>
 
-    <!-- Longitudinal: altitude -> climb rate -> pitch attitude -> elevator (+ pitches nose down) -->
+    <!-- Longitudinal: altitude (the command above its reference: sea level, or the terrain ahead) -> climb
+         rate -> pitch attitude -> elevator (+ pitches nose down) -->
     <fcs_function name="rosefly/holds/climb-cmd-mps">
       <function>
         <product>
           <property>rosefly/holds/gains/altitude_kp</property>
-          <difference><property>rosefly/holds/altitude-cmd-m</property>
+          <difference><sum><property>rosefly/holds/altitude-cmd-m</property>
+                           <property>rosefly/holds/terrain-ref-m</property></sum>
                       <product><property>position/h-sl-ft</property><value>0.3048</value></product></difference>
         </product>
       </function>

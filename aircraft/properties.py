@@ -88,6 +88,7 @@ __all__ = [
     "HOLDS_DT",
     "TURN_RATE_COMMAND",
     "ALTITUDE_COMMAND",
+    "TERRAIN_REFERENCE",
     "AIRSPEED_COMMAND",
     "TAN_MAX_BANK",
     "MAX_LATERAL_ACCELERATION",
@@ -215,7 +216,10 @@ HOLDS_ON = Property("rosefly/holds/on", "bool", "1 while the holds run (0 while 
 HOLDS_DT = Property("rosefly/holds/dt-sec", "s", "time between runs of the holds (execrate * dt)", True)
 TURN_RATE_COMMAND = Property("rosefly/holds/turn-rate-cmd-rad_sec", "rad/s", "commanded heading rate, + right",
                              True)
-ALTITUDE_COMMAND = Property("rosefly/holds/altitude-cmd-m", "m", "commanded altitude above sea level", True)
+ALTITUDE_COMMAND = Property("rosefly/holds/altitude-cmd-m", "m", "commanded altitude above its reference "
+                            "(TERRAIN_REFERENCE: 0, sea level, unless terrain following)", True)
+TERRAIN_REFERENCE = Property("rosefly/holds/terrain-ref-m", "m", "the altitude command's reference: 0, or the "
+                             "terrain ahead of a terrain-following aircraft (m above sea level)", True)
 AIRSPEED_COMMAND = Property("rosefly/holds/airspeed-cmd-mps", "m/s", "commanded true airspeed", True)
 TAN_MAX_BANK = Property("rosefly/holds/tan-max-bank", "1", "tangent of the bank limit", True)
 MAX_LATERAL_ACCELERATION = Property("rosefly/holds/max-lateral-accel", "m/s2",

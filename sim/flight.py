@@ -46,6 +46,7 @@ from rosefly import guidance
 from rosefly.guidance.geometry import air_heading, chord_approach
 from rosefly.guidance.line_of_sight import STANDARD_REFRACTION
 from rosefly.guidance.signature import SphereRCS
+from rosefly.guidance.terrain_following import terrain_ahead
 from rosefly.aircraft import Aircraft, TurnLimits
 
 from rosefly.aircraft.state import RECORD_FIELDS, state_block
@@ -63,6 +64,7 @@ from .missions.arrival_control import Schedule, arrival_control
 from .missions.plan import plan_scenario
 from .missions.task import PlanSwitch, VehicleTask
 from .scenario.model import Scenario, VehicleSpec
+from .scenario.terrain_table import check_path
 
 LawState, turn_rate_command = guidance.LawState, guidance.turn_rate_command  # called at every tick
 CourseCommand, TurnRateCommand = guidance.CourseCommand, guidance.TurnRateCommand
@@ -182,6 +184,11 @@ class _Vehicle:
         self.failed: str | None = None
         # the terrain's height under a point (m above sea level), asked at every tick for a ground strike
         self.ground = None if scenario.terrain is None else scenario.terrain.terrain.height_at
+        # terrain following: the altitude command is then the height above the terrain ahead, the hold's reference
+        self.follow = None
+        if spec.above_ground is not None:
+            self.follow = TerrainFollowing(scenario.terrain.terrain, spec.speed, plane.max_climb_rate)
+            self.altitude = spec.above_ground
 
 
 def _law(laws, plan: guidance.Plan, preference: str, turn_radius: float) -> guidance.GuidanceLaw:
@@ -205,7 +212,7 @@ def meter_context(scenario: Scenario, index: int, plan: guidance.Plan,
     if needs_visibility(terrain, scenario.appearances):
         gate = Visibility(scenario.threats, terrain, refraction, scenario.appearances)
     return MeterContext(vehicle=spec.name, threats=tuple(scenario.threats), plan=plan, goal=spec.goal,
-                        altitude=spec.altitude, airspeed=spec.speed, tick=run.steps_per_guidance * run.dt,
+                        altitude=spec.altitude if spec.above_ground is None else math.nan, airspeed=spec.speed, tick=run.steps_per_guidance * run.dt,
                         origin=(scenario.origin_lat, scenario.origin_lon), schedule=schedule, signature=signature,
                         detectors=tuple(scenario.detectors), terrain=terrain, refraction=refraction, visibility=gate)
 
@@ -234,7 +241,12 @@ class ClosedLoop:
     def __init__(self, scenario: Scenario, *, logs_dir: Path | str = "logs", log_name: str | None = None,
                  realisation: Realisation | None = None, log: bool = True,
                  tasks: Sequence[VehicleTask] | None = None) -> None:
-        tasks = plan_scenario(scenario) if tasks is None else tuple(tasks)
+        if tasks is None:
+            tasks = plan_scenario(scenario)
+            if scenario.terrain is not None:  # a planned path at the vehicle's altitude clears the terrain
+                for i, (spec, task) in enumerate(zip(scenario.vehicles, tasks)):
+                    check_path(scenario.source, scenario.terrain, i, spec, task.plan.path)
+        tasks = tuple(tasks)
         if len(tasks) != len(scenario.vehicles) or not all(isinstance(t, VehicleTask) for t in tasks):
             raise ValueError(f"{len(tasks)} tasks given for the {len(scenario.vehicles)} vehicles of "
                              f"{scenario.name!r}; allowed: one VehicleTask per vehicle, in order "
@@ -292,7 +304,12 @@ class ClosedLoop:
                 start = StartState(*spec.start, spec.speed, heading)
                 if realisation is not None:
                     start = realisation.initial(i, start)
-                plane.initialise(east=start.east, north=start.north, altitude=spec.altitude, airspeed=start.airspeed,
+                altitude = spec.altitude
+                if spec.above_ground is not None:  # terrain following: start at the reference ahead on the first course
+                    altitude = spec.above_ground + TerrainFollowing(scenario.terrain.terrain, spec.speed,
+                                                                    plane.max_climb_rate)(
+                        start.east, start.north, task.plan.departure_course, spec.speed)
+                plane.initialise(east=start.east, north=start.north, altitude=altitude, airspeed=start.airspeed,
                                  heading=start.heading, wind_east=world.wind.east, wind_north=world.wind.north,
                                  max_bank=spec.max_bank)
                 if realisation is not None and realisation.turbulence is not None:
@@ -391,7 +408,9 @@ def fly(scenario: Scenario, *, logs_dir: Path | str = "logs", log_name: str | No
     tasks : sequence of VehicleTask, optional
         The vehicles' tasks, one per vehicle in order, as :func:`rosefly.sim.missions.plan_scenario`
         makes them (default: planned here): a campaign plans its nominal scenario once and flies every
-        run with them.
+        run with them. Planned here over a ``[terrain]``, an ``altitude`` vehicle's path is checked to
+        clear the terrain by ``min_clearance`` (:func:`rosefly.sim.scenario.terrain_table.check_path`);
+        given tasks are flown as given.
 
     Returns
     -------
@@ -400,7 +419,8 @@ def fly(scenario: Scenario, *, logs_dir: Path | str = "logs", log_name: str | No
     Raises
     ------
     ScenarioError
-        A vehicle's planning problem cannot be solved (before anything is flown).
+        A vehicle's planning problem cannot be solved, or its planned path passes below the terrain
+        (before anything is flown).
     aircraft.AircraftError
         An unknown model or a trim failure (the log is closed, marked failed).
 
@@ -520,6 +540,43 @@ def _observe(v: _Vehicle, log: FlightLogWriter | None, dt: float, capture_radius
     return True
 
 
+class TerrainFollowing:
+    """The altitude hold's reference of a terrain-following vehicle at a tick: the terrain ahead along
+    its course (:func:`rosefly.guidance.terrain_following.terrain_ahead`) over :attr:`HORIZON` s of
+    ground track, with a climb gradient of :attr:`CLIMB_SHARE` of the hold's climb-rate limit over the
+    commanded airspeed. Beyond the terrain's grid the last reference is kept.
+
+    Parameters
+    ----------
+    terrain : Terrain
+    airspeed : float
+        Commanded true airspeed, m/s.
+    max_climb_rate : float
+        The altitude hold's climb-rate limit, m/s.
+    """
+
+    HORIZON = 60.0
+    """s of ground track looked ahead (3.1 km at 52 m/s: a 5.8 % climb gains 180 m over it)."""
+    CLIMB_SHARE = 0.5
+    """Share of the hold's climb-rate limit counted on (the hold's climb command is proportional below it)."""
+
+    def __init__(self, terrain, airspeed: float, max_climb_rate: float) -> None:
+        self.terrain = terrain
+        self.gradient = self.CLIMB_SHARE * max_climb_rate / airspeed
+        self.last = math.nan
+
+    def __call__(self, east: float, north: float, course: float, ground_speed: float) -> float:
+        """The reference, m above sea level, at a position (m) on a course (rad) at a ground speed (m/s)."""
+        reference = terrain_ahead(self.terrain, east, north, course, max(ground_speed, 0.0) * self.HORIZON,
+                                  self.gradient)
+        if math.isfinite(reference):
+            self.last = reference
+        elif not math.isfinite(self.last):
+            raise ValueError(f"terrain following at east {east:.0f} m, north {north:.0f} m: no terrain under or "
+                             "ahead of the aircraft")
+        return self.last
+
+
 def _ground_strike(v: _Vehicle, east: float, north: float, up: float, t: float) -> None:
     """End the flight ``ground_strike`` when the aircraft is at or below the terrain under it (m, s)."""
     ground = v.ground(east, north)
@@ -547,6 +604,8 @@ def _command(v: _Vehicle, log: FlightLogWriter | None, turn_rate: float | None =
         turn = TurnRateCommand(limited, abs(limited) >= v.max_turn_rate)
     v.turn_rate = turn.turn_rate
     t = state.time
+    if v.follow is not None:  # the terrain ahead along the course flown, the altitude hold's reference
+        v.plane.follow_terrain(v.follow(state.east, state.north, state.course, state.ground_speed))
     if v.speed_control is not None:  # time-of-arrival control: the airspeed to fly until the next tick
         v.speed = v.speed_control(Sample(t, state.east, state.north, record[_UP], v.plane.state_of(record, v.failed),
                                          command, turn))

@@ -11,7 +11,7 @@ import pytest
 
 from rosefly.aircraft.geodesy import MapProjection
 from rosefly.guidance.line_of_sight import (EARTH_RADIUS, clearance, line_of_sight, masking_altitude,
-                                            radar_horizon)
+                                            masking_band, radar_horizon, visible_height)
 from rosefly.guidance.terrain import Terrain, TerrainError
 
 from terrain_rays import sphere_ray_visible
@@ -188,3 +188,49 @@ def test_refusals():
     with pytest.raises(TerrainError, match="d_east is a positive spacing"):
         Terrain(np.zeros((2, 2)), 0.0, 0.0, 0.0, 1.0)
     assert not line_of_sight(flat, (0, 0, 10), (100, 0, -5.0))  # below the ground
+
+
+def test_a_ray_test_does_not_depend_on_the_other_points_of_the_call(jacksboro):
+    # each ray is sampled as if it were tested alone: a near point gives the same clearance with a far one
+    radar = (0.0, 0.0, float(jacksboro.elevation(0.0, 0.0)) + 10.0)
+    near, far = (1234.5, -876.0, 700.0), (12000.0, 9000.0, 900.0)
+    assert clearance(jacksboro, radar, [near, far])[0] == clearance(jacksboro, radar, near)
+    assert clearance(jacksboro, radar, [far, near])[1] == clearance(jacksboro, radar, near)
+
+
+def test_visible_height_is_the_ray_tests_threshold(jacksboro):
+    # a millimetre above the lowest visible height the ray test sees the point, a millimetre below it does not
+    radar = (3000.0, -11000.0, float(jacksboro.elevation(3000.0, -11000.0)) + 10.0)
+    rng = np.random.default_rng(7)
+    west, east, south, north = jacksboro.bounds
+    n = 500
+    pts = np.column_stack([rng.uniform(west, east, n), rng.uniform(south, north, n), np.zeros(n)])
+    h = visible_height(jacksboro, radar, pts)
+    assert np.all(np.isfinite(h)) and np.all(h >= jacksboro.elevation(pts[:, 0], pts[:, 1]))
+    for offset, seen in ((1e-3, True), (-1e-3, False)):
+        pts[:, 2] = h + offset
+        assert np.all(line_of_sight(jacksboro, radar, pts) == seen)
+
+
+def test_the_masking_band_bounds_the_rasters_error_at_other_points(jacksboro):
+    # the band is measured at 4000 seeded points; at 4000 others the raster's lookup lies within it of the
+    # exact lowest visible height (measured there: the largest error is about half the band)
+    radar = (3000.0, -11000.0, float(jacksboro.elevation(3000.0, -11000.0)) + 10.0)
+    mask = masking_altitude(jacksboro, radar)
+    band = masking_band(jacksboro, radar, mask)
+    assert 1.0 < band < 60.0
+    rng = np.random.default_rng(99)
+    west, east, south, north = jacksboro.bounds
+    pts = np.column_stack([rng.uniform(west, east, 4000), rng.uniform(south, north, 4000), np.zeros(4000)])
+    error = np.abs(mask.elevation(pts[:, 0], pts[:, 1]) - visible_height(jacksboro, radar, pts))
+    assert np.nanmax(error) < band
+
+
+def test_height_at_is_elevation_for_one_point(jacksboro):
+    rng = np.random.default_rng(3)
+    west, east, south, north = jacksboro.bounds
+    e, n = rng.uniform(west - 500.0, east + 500.0, 300), rng.uniform(south - 500.0, north + 500.0, 300)
+    by_array = jacksboro.elevation(e, n)
+    by_point = np.array([jacksboro.height_at(float(a), float(b)) for a, b in zip(e, n)])
+    np.testing.assert_array_equal(by_point, by_array)  # the same formula in the same order: to the bit
+    assert np.isnan(by_point).any()  # some beyond the grid

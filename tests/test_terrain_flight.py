@@ -3,6 +3,7 @@ log by an independent ray test; the [terrain] table's fields and refusals."""
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
@@ -203,3 +204,89 @@ def test_a_flight_into_a_hill_ends_in_a_ground_strike(tmp_path):
     assert st["time"][-1] == v.flight_time and f"at {v.flight_time:.1f} s" in v.status
     assert f"east {st['east'][-1]:.0f} m, north {st['north'][-1]:.0f} m" in v.status
     assert v.extra["min_ground_clearance"] == pytest.approx(clearance.min(), abs=1e-9)
+
+
+FOLLOWING = HERE / "data" / "terrain_following.toml"
+
+
+def test_terrain_following_holds_its_height_above_the_hills_and_never_strikes(tmp_path):
+    # a real JSBSim flight 150 m above the terrain ahead over the Jacksboro hills: the altitude hold inside
+    # JSBSim flies 150 m above the reference the loop writes at every tick (the terrain ahead along the course)
+    scenario = load_scenario(FOLLOWING)
+    (v,) = scenario.vehicles
+    ground = float(scenario.terrain.terrain.elevation(*v.start))
+    assert v.above_ground == 150.0 and v.altitude == pytest.approx(ground + 150.0, abs=1e-9)
+    result = fly(scenario, logs_dir=tmp_path)
+    (record,) = result.vehicles
+    assert record.status == "arrived"
+    st = read_flight_log(result.log_path).vehicles["c172"].states
+    agl = st["up"] - scenario.terrain.terrain.elevation(st["east"], st["north"])
+    # measured: min 141.2 m, median 230.5 m, max 381.3 m (the c172x climbs and descends at most 3 m/s at
+    # 52 m/s, 5.8 %, and the hills rise and fall by 15 % over kilometres: it rides over the valleys)
+    assert 130.0 < agl.min() and 200.0 < np.median(agl) < 260.0 and agl.max() < 420.0, (agl.min(), np.median(agl),
+                                                                                      agl.max())
+    assert record.extra["min_ground_clearance"] == pytest.approx(agl.min(), abs=1e-9)
+    # it climbs and descends with the terrain (measured: the altitude flown spans 0.65 of the terrain's span
+    # under it, correlation 0.76; an altitude hold would span nothing); it starts at the reference ahead
+    z = scenario.terrain.terrain.elevation(st["east"], st["north"])
+    assert np.ptp(st["up"]) > 0.55 * np.ptp(z) and np.corrcoef(st["up"], z)[0, 1] > 0.7
+    assert st["up"][0] > v.altitude + 10.0  # the ridge 4 km ahead raises the start above ground + 150 m
+    assert np.isnan(record.max_altitude_error)  # no one altitude to hold
+
+
+def test_the_reference_is_the_terrain_ahead_less_the_climb_it_allows():
+    from rosefly.guidance.terrain import Terrain
+    from rosefly.guidance.terrain_following import terrain_ahead
+
+    # a ramp rising 10 % eastward from 100 m at east 0 (heights exact in the bilinear grid): flying east with a
+    # 4 % gradient the largest z(x) - g x is at the end of the look-ahead; flying west, right under the aircraft
+    ramp = Terrain(np.tile(100.0 + 0.1 * np.arange(0.0, 5001.0, 50.0), (11, 1)), 0.0, -250.0, 50.0, 50.0)
+    east = terrain_ahead(ramp, 1000.0, 0.0, math.pi / 2, 2000.0, 0.04)
+    assert east == pytest.approx(100.0 + 0.1 * 3000.0 - 0.04 * 2000.0, abs=1e-9)
+    west = terrain_ahead(ramp, 3000.0, 0.0, -math.pi / 2, 2000.0, 0.04)
+    assert west == pytest.approx(100.0 + 0.1 * 3000.0, abs=1e-9)
+    # a gradient steeper than the ramp: the terrain under the aircraft decides either way
+    assert terrain_ahead(ramp, 1000.0, 0.0, math.pi / 2, 2000.0, 0.2) == pytest.approx(200.0, abs=1e-9)
+    assert math.isnan(terrain_ahead(ramp, -9000.0, 0.0, -math.pi / 2, 100.0, 0.0))  # off the grid
+    with pytest.raises(ValueError, match="look-ahead distance"):
+        terrain_ahead(ramp, 0.0, 0.0, 0.0, -1.0, 0.0)
+
+
+def _following(old: str, new: str) -> str:
+    text = FOLLOWING.read_text(encoding="utf-8")
+    assert old in text
+    return text.replace(old, new, 1)
+
+
+@pytest.mark.parametrize("old, new, field, reason", [
+    ("above_ground = 150.0", "above_ground = 150.0\naltitude = 1000.0", "vehicles[0].above_ground", "not both"),
+    ("above_ground = 150.0", "# neither altitude nor above_ground", "vehicles[0].altitude", "missing; allowed: altitude"),
+    ("above_ground = 150.0", "above_ground = 50.0", "vehicles[0].above_ground",
+     "below terrain.min_clearance; allowed: at least 100 m"),
+    ('start = { east = -6000.0, north = 3000.0 }', 'start = { east = -60000.0, north = 3000.0 }', "vehicles[0].start",
+     "lies beyond the terrain"),
+])
+def test_vehicle_height_refusals_name_the_field(old, new, field, reason):
+    text = _following(old, new)
+    with pytest.raises(ScenarioError) as info:
+        parse_scenario(text, "t.toml", path=FOLLOWING)
+    assert info.value.field == field and reason in info.value.reason, info.value.reason
+
+
+def test_terrain_following_needs_a_terrain_table():
+    text = SYMMETRIC.read_text(encoding="utf-8")
+    text = text[:text.index("altitude =")] + "above_ground = 150.0\n" + text[text.index("speed ="):]
+    with pytest.raises(ScenarioError, match=r"vehicles\[0\].above_ground: terrain following needs a \[terrain\]"):
+        parse_scenario(text, "s.toml")
+
+
+def test_a_planned_path_through_the_hills_is_refused_naming_the_vehicle(tmp_path):
+    # at 800 m the start and goal clear the terrain by 150 m, the planned path does not: refused when the
+    # flight plans it, before anything is flown
+    scenario = parse_scenario(_edited("altitude = 1000.0", "altitude = 800.0"), "t.toml", path=JACKSBORO)
+    with pytest.raises(ScenarioError) as info:
+        fly(scenario, logs_dir=tmp_path)
+    assert info.value.field == "vehicles[0].altitude"
+    assert info.value.reason.startswith("vehicle 'c172''s planned path passes -") and "allowed: an altitude of at " \
+        "least" in info.value.reason, info.value.reason
+    assert not list(tmp_path.glob("*.mcap"))

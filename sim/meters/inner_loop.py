@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .samples import SampleBlock
@@ -15,7 +17,7 @@ class HoldsMeter:
     Parameters
     ----------
     altitude : float
-        Commanded altitude above sea level, m.
+        Commanded altitude above sea level, m (NaN: a terrain-following vehicle).
     airspeed : float
         Commanded true airspeed, m/s.
     """
@@ -40,8 +42,10 @@ class HoldsMeter:
         return {}
 
     def report(self) -> dict[str, float]:
-        """``max_altitude_error`` (m) and ``max_airspeed_error`` (m/s)."""
-        return {"max_altitude_error": self.max_altitude_error, "max_airspeed_error": self.max_airspeed_error}
+        """``max_altitude_error`` (m; NaN for a terrain-following vehicle, which holds no one altitude) and
+        ``max_airspeed_error`` (m/s)."""
+        altitude = math.nan if math.isnan(self._altitude) else self.max_altitude_error
+        return {"max_altitude_error": altitude, "max_airspeed_error": self.max_airspeed_error}
 
 
 class SaturationMeter:

@@ -169,7 +169,7 @@ class MeterContext:
     goal : tuple of float
         East, north, m.
     altitude, airspeed : float
-        Commanded altitude (m above sea level) and true airspeed (m/s).
+        Commanded altitude (m above sea level; NaN for a terrain-following vehicle) and true airspeed (m/s).
     tick : float
         Time between guidance ticks, s (each command is held this long).
     origin : tuple of float or None

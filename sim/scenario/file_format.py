@@ -135,7 +135,12 @@ class VehicleTable(FileStruct, kw_only=True):
     start: Annotated[Point, part("the start position { east, north } in m", "Start position in the local frame, m")]
     goal: Annotated[Point, part("the goal position { east, north } in m", "Goal position in the local frame, m")]
     altitude: Annotated[float, number("m above sea level", "Altitude, held for the whole flight; within the model's "
-                                      "envelope", ge=ALTITUDE_RANGE[0], le=ALTITUDE_RANGE[1])]
+                                      "envelope; required unless above_ground is given",
+                                      ge=ALTITUDE_RANGE[0], le=ALTITUDE_RANGE[1])] | msgspec.UnsetType = msgspec.UNSET
+    above_ground: Annotated[float, number("m above the terrain", "With [terrain], instead of altitude: terrain "
+                                          "following at this height above the terrain ahead (the altitude hold's "
+                                          "reference is the terrain along the course)", gt=0.0,
+                                          le=ALTITUDE_RANGE[1])] | msgspec.UnsetType = msgspec.UNSET
     speed: Annotated[float, number("m/s true airspeed", "True airspeed, held for the whole flight; within the "
                                    "model's envelope", gt=0.0, le=MAX_SPEED)]
     max_bank: Annotated[float, number("deg", "Bank-angle limit of the inner loop", gt=0.0,

@@ -29,7 +29,7 @@ from ..missions.replanning import REPLANNING
 from . import checks
 from .file_format import MAX_SPEED, MAX_WIND, THREAT_KINDS, RunTable, ScenarioFile, ThreatTable, VehicleTable
 from .sensing import detector_of, signature_of
-from .terrain_table import check_clearance, ground_height, terrain_of
+from .terrain_table import check_clearance, ground_height, terrain_of, vehicle_height
 from .model import Appearance, MissionSpec, PlanOptions, RunOptions, Scenario, ScenarioError, TerrainSpec, VehicleSpec, Wind
 
 __all__ = ["parse_scenario", "load_scenario", "find_scenarios"]
@@ -39,11 +39,11 @@ def _optional(value: float | msgspec.UnsetType) -> float | None:
     return None if isinstance(value, msgspec.UnsetType) else value
 
 
-def _vehicle(v: VehicleTable, signature: Signature | None) -> VehicleSpec:
+def _vehicle(v: VehicleTable, signature: Signature | None, altitude: float, above_ground: float | None) -> VehicleSpec:
     p = v.plan
     heading = None if v.heading == "plan" else wrap_angle(math.radians(v.heading))
     return VehicleSpec(signature=signature, name=v.name, aircraft=v.aircraft, start=(v.start.east, v.start.north),
-                       goal=(v.goal.east, v.goal.north), altitude=v.altitude, speed=v.speed,
+                       goal=(v.goal.east, v.goal.north), altitude=altitude, above_ground=above_ground, speed=v.speed,
                        max_bank=math.radians(v.max_bank), heading=heading,
                        plan=PlanOptions(method=p.method, max_length=_optional(p.max_length),
                                         length=_optional(p.length), max_range=_optional(p.max_range),
@@ -100,7 +100,8 @@ def parse_scenario(text: str, source: str = "<string>", path: Path | None = None
     threats = tuple(THREAT_KINDS[t.kind](east=t.east, north=t.north, power=t.power, up=_threat_up(source, j, t, terrain))
                     for j, t in enumerate(file.threats))
     vehicles = tuple(_vehicle(v, None if isinstance(v.signature, msgspec.UnsetType) else
-                              signature_of(v.signature, source, f"vehicles[{i}].signature", folder))
+                              signature_of(v.signature, source, f"vehicles[{i}].signature", folder),
+                              *vehicle_height(source, i, v, terrain))
                      for i, v in enumerate(file.vehicles))
     detectors = _detectors(source, file.threats)
     appearances = _appearances(source, file.threats, file.vehicles)

@@ -115,7 +115,8 @@ class VehicleSpec:
     start, goal : tuple of float
         East/north positions in the scenario's local frame, m.
     altitude : float
-        Altitude above sea level, m.
+        Altitude above sea level, m: held for the whole flight, or, with ``above_ground``, the start's
+        (the terrain under the start plus ``above_ground``).
     speed : float
         True airspeed, m/s.
     max_bank : float
@@ -127,6 +128,9 @@ class VehicleSpec:
     signature : Signature or None
         Its radar cross-section by aspect (:mod:`rosefly.guidance.signature`), when the file gives
         one: the detection meter evaluates it in flight.
+    above_ground : float or None
+        Terrain following: the height held above the terrain ahead, m (the scenario's ``[terrain]``); None:
+        ``altitude`` above sea level is held.
     """
 
     name: str
@@ -139,6 +143,7 @@ class VehicleSpec:
     heading: float | None
     plan: PlanOptions
     signature: Signature | None = None
+    above_ground: float | None = None
 
 
 @dataclass(frozen=True)

@@ -5,7 +5,10 @@ or a file (``.npz`` in matplotlib's layout, ``.tif`` / ``.tiff`` through the opt
 ``rosefly[terrain]``), relative to the scenario file; the grid is projected onto the planning plane
 about ``[world] origin``. ``refraction`` is the effective-Earth factor of the radars' line of sight
 (4/3) and ``min_clearance`` the least height above the terrain a vehicle's start and goal may have.
-A threat may give its height as ``above_ground`` (m above the terrain under it) instead of ``up``.
+A threat may give its height as ``above_ground`` (m above the terrain under it) instead of ``up``, and a
+vehicle ``above_ground`` (terrain following: m above the terrain ahead) instead of ``altitude``. A vehicle's
+start and goal lie at least ``min_clearance`` above the terrain (at load, :func:`check_clearance`), and so
+does an ``altitude`` vehicle's planned path (when a flight plans it, :func:`check_path`).
 In flight a threat counts only while it sees the vehicle (:mod:`rosefly.sim.meters.visibility`).
 A scenario without ``[terrain]`` is flown over no terrain, as before.
 """
@@ -19,13 +22,17 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Annotated
 
+import msgspec
+import numpy as np
+
 from rosefly.guidance.line_of_sight import STANDARD_REFRACTION
 from rosefly.guidance.terrain import SAMPLES, Terrain, TerrainError
 
 from ..file_schema import FileStruct, number, text
 from .model import ScenarioError, TerrainSpec
 
-__all__ = ["TerrainTable", "TERRAIN_FILES", "terrain_of", "ground_height", "check_clearance"]
+__all__ = ["TerrainTable", "TERRAIN_FILES", "terrain_of", "ground_height", "vehicle_height", "check_clearance",
+           "check_path", "PATH_STEP"]
 
 TERRAIN_FILES = (".npz", ".tif", ".tiff")
 """File suffixes ``terrain.source`` accepts (besides the names of :data:`rosefly.guidance.terrain.SAMPLES`)."""
@@ -115,6 +122,36 @@ def ground_height(source: str, field: str, spec: TerrainSpec, east: float, north
     return z
 
 
+def vehicle_height(source: str, i: int, v, terrain: TerrainSpec | None) -> tuple[float, float | None]:
+    """A vehicle table's altitude above sea level (m; the start's, for terrain following) and its
+    height above the terrain (m; None for an ``altitude`` vehicle).
+
+    Raises
+    ------
+    ScenarioError
+        On ``vehicles[i].altitude`` when neither it nor ``above_ground`` is given, or on
+        ``vehicles[i].above_ground`` when both are, or without a ``[terrain]`` table.
+    """
+    has_altitude, has_height = (not isinstance(x, msgspec.UnsetType) for x in (v.altitude, v.above_ground))
+    if has_altitude and has_height:
+        raise ScenarioError(source, f"vehicles[{i}].above_ground", "a vehicle holds an altitude or a height above the "
+                            "terrain, not both; allowed: one of altitude (m above sea level) or above_ground (m above "
+                            "the terrain)")
+    if not has_height:
+        if not has_altitude:
+            raise ScenarioError(source, f"vehicles[{i}].altitude", "missing; allowed: altitude (m above sea level) "
+                                "or, with a [terrain] table, above_ground (m above the terrain)")
+        return v.altitude, None
+    if terrain is None:
+        raise ScenarioError(source, f"vehicles[{i}].above_ground", "terrain following needs a [terrain] table; "
+                            "allowed: altitude (m above sea level), or a [terrain] table")
+    if v.above_ground < terrain.min_clearance:
+        raise ScenarioError(source, f"vehicles[{i}].above_ground", f"{v.above_ground:g} m is below "
+                            f"terrain.min_clearance; allowed: at least {terrain.min_clearance:g} m")
+    z = ground_height(source, f"vehicles[{i}].start", terrain, v.start.east, v.start.north)
+    return z + v.above_ground, v.above_ground
+
+
 def check_clearance(source: str, spec: TerrainSpec, vehicles: Sequence) -> None:
     """Every vehicle's start and goal lie over the terrain, at least ``min_clearance`` above it.
 
@@ -126,8 +163,52 @@ def check_clearance(source: str, spec: TerrainSpec, vehicles: Sequence) -> None:
     for i, v in enumerate(vehicles):
         for end, (east, north) in (("start", v.start), ("goal", v.goal)):
             z = ground_height(source, f"vehicles[{i}].{end}", spec, east, north)
-            if v.altitude - z < spec.min_clearance:
+            if v.above_ground is None and v.altitude - z < spec.min_clearance:
                 raise ScenarioError(source, f"vehicles[{i}].altitude", f"{v.altitude:g} m is {v.altitude - z:.1f} m "
                                     f"above the terrain at the {end} ({z:.1f} m); allowed: at least "
                                     f"{z + spec.min_clearance:.1f} m (terrain + terrain.min_clearance "
                                     f"{spec.min_clearance:g} m)")
+
+
+PATH_STEP = 0.5
+"""A planned path is checked every this many terrain spacings (half a cell) along it."""
+
+
+def check_path(source: str, spec: TerrainSpec, index: int, vehicle, path) -> None:
+    """An ``altitude`` vehicle's planned path lies at least ``min_clearance`` above the terrain everywhere
+    (sampled every :data:`PATH_STEP` terrain spacings); a terrain-following vehicle's always does.
+
+    Parameters
+    ----------
+    source : str
+        The scenario, for errors.
+    spec : TerrainSpec
+    index : int
+        The vehicle's position in the scenario.
+    vehicle : VehicleSpec
+    path : array_like, shape (N, 2)
+        The planned path, east and north, m.
+
+    Raises
+    ------
+    ScenarioError
+        On ``vehicles[index].altitude``, naming the vehicle, where the path passes lowest and by how much.
+    """
+    if vehicle.above_ground is not None:
+        return
+    p = np.asarray(path, dtype=float).reshape(-1, 2)
+    step = PATH_STEP * spec.terrain.spacing
+    chords = np.hypot(*np.diff(p, axis=0).T)
+    pieces = np.maximum(1, np.ceil(chords / step)).astype(int)
+    points = [p[:1]] + [a + np.arange(1, k + 1)[:, None] / k * (b - a) for a, b, k in zip(p[:-1], p[1:], pieces)]
+    points = np.vstack(points)
+    z = spec.terrain.elevation(points[:, 0], points[:, 1])
+    clearance = vehicle.altitude - z
+    if np.all(np.isnan(clearance)) or np.nanmin(clearance) >= spec.min_clearance:
+        return
+    k = int(np.nanargmin(clearance))
+    raise ScenarioError(source, f"vehicles[{index}].altitude", f"vehicle {vehicle.name!r}'s planned path passes "
+                        f"{clearance[k]:.1f} m above the terrain at east {points[k, 0]:.0f} m, north "
+                        f"{points[k, 1]:.0f} m (terrain {z[k]:.1f} m); allowed: an altitude of at least "
+                        f"{np.nanmax(z) + spec.min_clearance:.1f} m along it (terrain + terrain.min_clearance "
+                        f"{spec.min_clearance:g} m), or above_ground (terrain following)")
