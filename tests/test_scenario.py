@@ -469,9 +469,13 @@ def test_example_file_has_every_field_with_a_comment():
             node = node[part][0] if isinstance(node[part], list) else node[part]
         present = set(node)
         # a pop-up threat's keys make the example a re-planning flight (popup_transit.toml shows them), and
-        # above_ground needs a [terrain] table (tests/data/terrain_jacksboro.toml shows it)
+        # above_ground needs a [terrain] table (tests/data/terrain_jacksboro.toml shows a threat's,
+        # tests/data/terrain_following.toml a vehicle's)
+        if table == "vehicles":
+            following = tomllib.loads((TERRAIN_EXAMPLE.parent / "terrain_following.toml").read_text())
+            assert "above_ground" in following["vehicles"][0] and "altitude" not in following["vehicles"][0]
         keys = (keys - {"detection", "appears_at", "appears_within", "known_position", "above_ground"}
-                if table == "threats" else keys - {"signature"} if table == "vehicles" else keys)
+                if table == "threats" else keys - {"signature", "above_ground"} if table == "vehicles" else keys)
         if table in ("vehicles.plan", "run"):  # a key that only makes sense in some files is commented out
             commented = COMMENTED_ONLY if table == "vehicles.plan" else {"check_feasibility"}
             assert present == keys - commented
