@@ -78,7 +78,10 @@ def _cmd_plan(args: argparse.Namespace) -> int:
                             f"one threat; the scenario has {len(scenario.threats)}")
     from .missions.plan import plan_scenario
 
+    from .scenario.terrain_table import check_paths
+
     tasks = plan_scenario(scenario)  # what fly flies: a rendezvous's plans, not each vehicle's own
+    check_paths(scenario, tasks)  # over [terrain]: a path below it is refused, as fly refuses it
     rows = _plan_rows(scenario, tasks)
     if args.candidates:
         from .reports.pictures import candidates_png

@@ -64,7 +64,7 @@ from .missions.arrival_control import Schedule, arrival_control
 from .missions.plan import plan_scenario
 from .missions.task import PlanSwitch, VehicleTask
 from .scenario.model import Scenario, VehicleSpec
-from .scenario.terrain_table import check_path
+from .scenario.terrain_table import check_paths
 
 LawState, turn_rate_command = guidance.LawState, guidance.turn_rate_command  # called at every tick
 CourseCommand, TurnRateCommand = guidance.CourseCommand, guidance.TurnRateCommand
@@ -243,9 +243,7 @@ class ClosedLoop:
                  tasks: Sequence[VehicleTask] | None = None) -> None:
         if tasks is None:
             tasks = plan_scenario(scenario)
-            if scenario.terrain is not None:  # a planned path at the vehicle's altitude clears the terrain
-                for i, (spec, task) in enumerate(zip(scenario.vehicles, tasks)):
-                    check_path(scenario.source, scenario.terrain, i, spec, task.plan.path)
+            check_paths(scenario, tasks)  # a planned path at the vehicle's altitude clears the terrain
         tasks = tuple(tasks)
         if len(tasks) != len(scenario.vehicles) or not all(isinstance(t, VehicleTask) for t in tasks):
             raise ValueError(f"{len(tasks)} tasks given for the {len(scenario.vehicles)} vehicles of "
@@ -409,7 +407,7 @@ def fly(scenario: Scenario, *, logs_dir: Path | str = "logs", log_name: str | No
         The vehicles' tasks, one per vehicle in order, as :func:`rosefly.sim.missions.plan_scenario`
         makes them (default: planned here): a campaign plans its nominal scenario once and flies every
         run with them. Planned here over a ``[terrain]``, an ``altitude`` vehicle's path is checked to
-        clear the terrain by ``min_clearance`` (:func:`rosefly.sim.scenario.terrain_table.check_path`);
+        clear the terrain by ``min_clearance`` (:func:`rosefly.sim.scenario.terrain_table.check_paths`);
         given tasks are flown as given.
 
     Returns

@@ -290,3 +290,14 @@ def test_a_planned_path_through_the_hills_is_refused_naming_the_vehicle(tmp_path
     assert info.value.reason.startswith("vehicle 'c172''s planned path passes -") and "allowed: an altitude of at " \
         "least" in info.value.reason, info.value.reason
     assert not list(tmp_path.glob("*.mcap"))
+
+
+def test_rosefly_plan_refuses_a_path_below_the_terrain_as_fly_does(tmp_path, capsys):
+    from rosefly.sim.cli import main
+
+    low = tmp_path / "low.toml"
+    low.write_text(_edited("altitude = 1000.0", "altitude = 800.0").replace("#:schema ../../scenarios/",
+                                                                            "#:schema "), encoding="utf-8")
+    assert main(["plan", str(low)]) == 2
+    err = capsys.readouterr().err
+    assert "vehicles[0].altitude" in err and "vehicle 'c172''s planned path passes" in err, err

@@ -31,9 +31,12 @@ def nominal_tasks(scenario: Scenario) -> tuple[VehicleTask, ...] | None:
     when they cannot be planned: then each run plans again and fails with the planner's error, which
     is every run's outcome."""
     from ..missions.plan import plan_scenario
+    from ..scenario.terrain_table import check_paths
 
     try:
-        return plan_scenario(scenario)
+        tasks = plan_scenario(scenario)
+        check_paths(scenario, tasks)  # a path below the terrain: every run refuses it, saying so
+        return tasks
     except Exception:  # noqa: BLE001 - reported per run, by the run that plans again
         return None
 

@@ -32,7 +32,7 @@ from ..file_schema import FileStruct, number, text
 from .model import ScenarioError, TerrainSpec
 
 __all__ = ["TerrainTable", "TERRAIN_FILES", "terrain_of", "ground_height", "vehicle_height", "check_clearance",
-           "check_path", "PATH_STEP"]
+           "check_path", "check_paths", "PATH_STEP"]
 
 TERRAIN_FILES = (".npz", ".tif", ".tiff")
 """File suffixes ``terrain.source`` accepts (besides the names of :data:`rosefly.guidance.terrain.SAMPLES`)."""
@@ -212,3 +212,12 @@ def check_path(source: str, spec: TerrainSpec, index: int, vehicle, path) -> Non
                         f"{points[k, 1]:.0f} m (terrain {z[k]:.1f} m); allowed: an altitude of at least "
                         f"{np.nanmax(z) + spec.min_clearance:.1f} m along it (terrain + terrain.min_clearance "
                         f"{spec.min_clearance:g} m), or above_ground (terrain following)")
+
+
+def check_paths(scenario, tasks: Sequence) -> None:
+    """:func:`check_path` of every vehicle's planned task (a scenario without terrain has nothing to check):
+    what a flight, a campaign's nominal plan and ``rosefly plan`` check of the tasks they plan."""
+    if scenario.terrain is None:
+        return
+    for i, (spec, task) in enumerate(zip(scenario.vehicles, tasks)):
+        check_path(scenario.source, scenario.terrain, i, spec, task.plan.path)
