@@ -12,6 +12,9 @@ repeats interleaved with the bare step rate:
   and radar, vectorised over the blocks: target <= 1 us;
 * the screened gate (the lookup, then the ray test of the ticks within the band) and the full ray test
   of every tick, per tick and radar;
+* what the loop itself adds per tick over a terrain: the ground-strike check (``Terrain.height_at``) and,
+  for a terrain-following vehicle, its reference (``terrain_ahead`` over 60 s of track at 52 m/s, computed
+  once a second);
 * for scale, the bare ``fdm.run()`` steps of one guidance tick.
 
 ``python -m benchmarks terrain`` runs it; ``python -m benchmarks.bench_terrain --repeats N`` sets the repeats.
@@ -29,7 +32,8 @@ import numpy as np
 
 from benchmarks.bench_aircraft import bare_rate
 from rosefly.guidance.line_of_sight import line_of_sight, masking_altitude, masking_band
-from rosefly.sim.flight import fly
+from rosefly.guidance.terrain_following import terrain_ahead
+from rosefly.sim.flight import TerrainFollowing, fly
 from rosefly.sim.logs.reader import read_flight_log
 from rosefly.sim.meters import SampleBlock, Visibility
 from rosefly.sim.scenario import load_scenario
@@ -63,6 +67,17 @@ def main(repeats: int = REPEATS) -> None:
         mask = masking_altitude(terrain, position, k=k)
         band = masking_band(terrain, position, mask, k=k)
         raster, bands, lookup, gated, full, bare, tested = [], [], [], [], [], [], 0
+        strike, ahead = [], []
+        course = np.asarray(st["course"], dtype=float)
+
+        def strikes():
+            height_at = terrain.height_at
+            for e, n in zip(track[1].tolist(), track[2].tolist()):
+                height_at(e, n)
+
+        def follows():
+            for e, n, c in zip(track[1].tolist(), track[2].tolist(), course.tolist()):
+                terrain_ahead(terrain, e, n, c, 52.0 * 60.0, 0.029)
 
         def look():
             for b in blocks:
@@ -89,6 +104,8 @@ def main(repeats: int = REPEATS) -> None:
             gated.append(_cpu(gate) / ticks * 1e6)
             if i < 3:  # the full ray test takes seconds a repeat
                 full.append(_cpu(rays) / ticks * 1e6)
+            strike.append(_cpu(strikes) / ticks * 1e6)
+            ahead.append(_cpu(follows) / ticks * 1e6)
             bare.append(steps / bare_rate(Path(folder), repeats=1, clock=time.process_time) * 1e6)
     med = statistics.median
     print(f"terrain masking ({SCENARIO.stem}: {ticks} ticks of a real flight in {len(blocks)} blocks, 1 radar, "
@@ -100,6 +117,9 @@ def main(repeats: int = REPEATS) -> None:
     print(f"  screened gate: median {med(gated):.2f} us per tick per radar ({tested} of {ticks} ticks "
           f"ray-tested, {100 * tested / ticks:.1f} %); full ray test: median {med(full):.1f} us "
           f"({med(full) / med(gated):.0f} x the gate)")
+    period = TerrainFollowing.PERIOD * scenario.run.guidance_rate  # ticks between two references
+    print(f"  the loop's own terrain work per tick: ground-strike check {med(strike):.2f} us; terrain-following "
+          f"reference {med(ahead):.1f} us a computation, once every {period:.0f} ticks: {med(ahead) / period:.1f} us")
     print(f"  for scale: the bare fdm.run() steps of one tick cost {med(bare):.0f} us (median); the lookup is "
           f"{100 * med(lookup) / med(bare):.3f} % of them, the screened gate {100 * med(gated) / med(bare):.2f} %")
 

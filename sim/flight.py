@@ -69,7 +69,7 @@ from .scenario.terrain_table import check_paths
 LawState, turn_rate_command = guidance.LawState, guidance.turn_rate_command  # called at every tick
 CourseCommand, TurnRateCommand = guidance.CourseCommand, guidance.TurnRateCommand
 
-__all__ = ["VehicleReport", "FlightResult", "ClosedLoop", "fly", "meter_context"]
+__all__ = ["VehicleReport", "FlightResult", "ClosedLoop", "fly", "meter_context", "TerrainFollowing"]
 
 VehicleReport = VehicleRecord
 """What one vehicle planned and what it realised: the :class:`rosefly.sim.logs.summary.VehicleRecord` that
@@ -542,7 +542,7 @@ class TerrainFollowing:
     """The altitude hold's reference of a terrain-following vehicle at a tick: the terrain ahead along
     its course (:func:`rosefly.guidance.terrain_following.terrain_ahead`) over :attr:`HORIZON` s of
     ground track, with a climb gradient of :attr:`CLIMB_SHARE` of the hold's climb-rate limit over the
-    commanded airspeed. Beyond the terrain's grid the last reference is kept.
+    commanded airspeed, once every :attr:`PERIOD` s. Beyond the terrain's grid the last reference is kept.
 
     Parameters
     ----------
@@ -557,14 +557,24 @@ class TerrainFollowing:
     """s of ground track looked ahead (3.1 km at 52 m/s: a 5.8 % climb gains 180 m over it)."""
     CLIMB_SHARE = 0.5
     """Share of the hold's climb-rate limit counted on (the hold's climb command is proportional below it)."""
+    PERIOD = 1.0
+    """s between two computations of the reference (held between them): the look-ahead spans 60 of them,
+    and one costs about 70 us, a quarter of a tick's FDM steps."""
 
     def __init__(self, terrain, airspeed: float, max_climb_rate: float) -> None:
         self.terrain = terrain
         self.gradient = self.CLIMB_SHARE * max_climb_rate / airspeed
         self.last = math.nan
+        self.due = -math.inf  # flight time of the next computation, s
 
-    def __call__(self, east: float, north: float, course: float, ground_speed: float) -> float:
-        """The reference, m above sea level, at a position (m) on a course (rad) at a ground speed (m/s)."""
+    def __call__(self, east: float, north: float, course: float, ground_speed: float,
+                 time: float | None = None) -> float:
+        """The reference, m above sea level, at a position (m) on a course (rad) at a ground speed (m/s);
+        given the flight ``time`` (s), computed again only :attr:`PERIOD` after the last computation."""
+        if time is not None:
+            if time < self.due:
+                return self.last
+            self.due = time + self.PERIOD
         reference = terrain_ahead(self.terrain, east, north, course, max(ground_speed, 0.0) * self.HORIZON,
                                   self.gradient)
         if math.isfinite(reference):
@@ -602,8 +612,9 @@ def _command(v: _Vehicle, log: FlightLogWriter | None, turn_rate: float | None =
         turn = TurnRateCommand(limited, abs(limited) >= v.max_turn_rate)
     v.turn_rate = turn.turn_rate
     t = state.time
-    if v.follow is not None:  # the terrain ahead along the course flown, the altitude hold's reference
-        v.plane.follow_terrain(v.follow(state.east, state.north, state.course, state.ground_speed))
+    if v.follow is not None and t >= v.follow.due:  # the terrain ahead, the altitude hold's reference, once a
+        # second (TerrainFollowing.PERIOD): the hold keeps it in between
+        v.plane.follow_terrain(v.follow(state.east, state.north, state.course, state.ground_speed, t))
     if v.speed_control is not None:  # time-of-arrival control: the airspeed to fly until the next tick
         v.speed = v.speed_control(Sample(t, state.east, state.north, record[_UP], v.plane.state_of(record, v.failed),
                                          command, turn))

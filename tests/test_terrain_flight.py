@@ -221,7 +221,7 @@ def test_terrain_following_holds_its_height_above_the_hills_and_never_strikes(tm
     assert record.status == "arrived"
     st = read_flight_log(result.log_path).vehicles["c172"].states
     agl = st["up"] - scenario.terrain.terrain.elevation(st["east"], st["north"])
-    # measured: min 141.2 m, median 230.5 m, max 381.3 m (the c172x climbs and descends at most 3 m/s at
+    # measured: min 140.4 m, median 230.6 m, max 382.4 m (the c172x climbs and descends at most 3 m/s at
     # 52 m/s, 5.8 %, and the hills rise and fall by 15 % over kilometres: it rides over the valleys)
     assert 130.0 < agl.min() and 200.0 < np.median(agl) < 260.0 and agl.max() < 420.0, (agl.min(), np.median(agl),
                                                                                       agl.max())
