@@ -36,6 +36,7 @@ from rosefly.guidance.terrain_following import terrain_ahead
 from rosefly.sim.flight import TerrainFollowing, fly
 from rosefly.sim.logs.reader import read_flight_log
 from rosefly.sim.meters import SampleBlock, Visibility
+from rosefly.sim.meters.visibility import SCREEN_AFTER
 from rosefly.sim.scenario import load_scenario
 
 __all__ = ["main"]
@@ -86,7 +87,7 @@ def main(repeats: int = REPEATS) -> None:
 
         def gate():
             nonlocal tested
-            g = Visibility(scenario.threats, terrain, k)
+            g = Visibility(scenario.threats, terrain, k, screen=True)
             for b in blocks:
                 g.seen(b)
             tested = g.ray_tested
@@ -95,7 +96,7 @@ def main(repeats: int = REPEATS) -> None:
             for b in blocks:
                 line_of_sight(terrain, position, np.column_stack([b.east, b.north, b.up]), k=k)
 
-        gate()  # the screen's raster and band, cached for the gate's repeats
+        gate()  # the screen's raster and band, made and cached for the gate's repeats
         steps = scenario.run.steps_per_guidance
         for i in range(repeats):
             raster.append(_cpu(lambda: masking_altitude(terrain, position, k=k)))
@@ -118,6 +119,10 @@ def main(repeats: int = REPEATS) -> None:
           f"ray-tested, {100 * tested / ticks:.1f} %); full ray test: median {med(full):.1f} us "
           f"({med(full) / med(gated):.0f} x the gate)")
     period = TerrainFollowing.PERIOD * scenario.run.guidance_rate  # ticks between two references
+    setup = med(raster) + med(bands)
+    print(f"  a screen pays for itself after {setup / (med(full) - med(gated)) * 1e6:.0f} ticks ray-tested (its "
+          f"set-up {setup:.2f} s; this flight's full ray test {med(full) * ticks * 1e-6:.3f} s): the gate makes one "
+          f"after SCREEN_AFTER = {SCREEN_AFTER} ticks, or uses one already made in the process")
     print(f"  the loop's own terrain work per tick: ground-strike check {med(strike):.2f} us; terrain-following "
           f"reference {med(ahead):.1f} us a computation, once every {period:.0f} ticks: {med(ahead) / period:.1f} us")
     print(f"  for scale: the bare fdm.run() steps of one tick cost {med(bare):.0f} us (median); the lookup is "

@@ -179,7 +179,7 @@ def test_the_screened_gate_is_the_full_ray_test_at_every_tick(flown):
     rows = [np.asarray(st[c]) for c in ("time", "east", "north", "up")]
     for lift in (0.0, -200.0, 150.0, 600.0):
         block = SampleBlock(time=rows[0], east=rows[1], north=rows[2], up=rows[3] + lift)
-        screened = Visibility(scenario.threats, terrain, k)
+        screened = Visibility(scenario.threats, terrain, k, screen=True)
         full = Visibility(scenario.threats, terrain, k, screen=False)
         np.testing.assert_array_equal(screened.seen(block), full.seen(block))
         assert full.ray_tested == len(rows[0])
@@ -301,3 +301,23 @@ def test_rosefly_plan_refuses_a_path_below_the_terrain_as_fly_does(tmp_path, cap
     assert main(["plan", str(low)]) == 2
     err = capsys.readouterr().err
     assert "vehicles[0].altitude" in err and "vehicle 'c172''s planned path passes" in err, err
+
+
+def test_the_default_gate_screens_once_the_ray_tests_would_have_paid_for_it(flown, monkeypatch):
+    # a threat's screen is made after SCREEN_AFTER ticks ray-tested (here 500, for the test), unless one is
+    # cached: a fresh copy of the terrain (another grid object) has none. Same answer as the full ray test.
+    from rosefly.sim.meters import SampleBlock
+    from rosefly.sim.meters import visibility
+
+    scenario, _, st = flown
+    terrain, k = scenario.terrain.terrain.offset(0.0, 0.0), scenario.terrain.refraction
+    monkeypatch.setattr(visibility, "SCREEN_AFTER", 500)
+    rows = [np.asarray(st[c]) for c in ("time", "east", "north", "up")]
+    blocks = [SampleBlock(*(a[i:i + 512] for a in rows)) for i in range(0, len(rows[0]), 512)]
+    auto, full = Visibility(scenario.threats, terrain, k), Visibility(scenario.threats, terrain, k, screen=False)
+    for block in blocks:
+        np.testing.assert_array_equal(auto.seen(block), full.seen(block))
+    assert 512 <= auto.ray_tested < 512 + 0.2 * (len(rows[0]) - 512)  # the first block all, then the edges only
+    again = Visibility(scenario.threats, terrain, k)  # the next flight: the screen is cached, used at once
+    again.seen(blocks[0])
+    assert again.ray_tested < 0.2 * len(blocks[0])

@@ -14,15 +14,20 @@ A threat ``j`` sees the vehicle at a guidance tick when both hold:
   sampled every half grid cell along the ray. Positions are the planning plane's with geodetic
   heights, as the log holds them, so that a log can be tested again exactly.
 
-The ray test costs about 0.5 ms per tick and threat on the sample DEM; the gate screens it. Once per
-threat and terrain in a process (cached), it sweeps the threat's masking-altitude raster
-(:func:`rosefly.guidance.line_of_sight.masking_altitude`) and measures the raster's error band
-(:func:`rosefly.guidance.line_of_sight.masking_band`: twice the largest error found at 4000 points,
-plus a metre; 27.9 m for the example radar of ``tests/data/terrain_jacksboro.toml``). At each tick one
-bilinear lookup of the raster decides: a height more than the band above the masking altitude is
-seen, more than the band below is hidden, and only the ticks within the band (near a shadow edge) or
-off the raster are ray-tested. The answer is the full ray test's at every tick of the flights checked
-(``tests/test_terrain_flight.py``); ``Visibility(..., screen=False)`` ray-tests every tick.
+The ray test of a block of ticks costs about 22 us per tick and threat on the sample DEM (``python -m
+benchmarks terrain``); the gate screens it. Per threat and terrain (cached in the process), it sweeps
+the threat's masking-altitude raster (:func:`rosefly.guidance.line_of_sight.masking_altitude`) and
+measures the raster's error band (:func:`rosefly.guidance.line_of_sight.masking_band`: twice the
+largest error found at 4000 points, plus a metre; 27.9 m for the example radar of
+``tests/data/terrain_jacksboro.toml``). At each tick one bilinear lookup of the raster decides: a
+height more than the band above the masking altitude is seen, more than the band below is hidden,
+and only the ticks within the band (near a shadow edge) or off the raster are ray-tested. The answer
+is the full ray test's at every tick of the flights checked (``tests/test_terrain_flight.py``).
+Making a screen costs about 0.45 s (raster and band), the ray tests of some 20,000 ticks: the gate
+uses a screen already made in the process at once (a batch's or campaign's later flights near the
+same threat), and otherwise ray-tests every tick until a threat has had :data:`SCREEN_AFTER` ticks
+ray-tested, then makes its screen. ``Visibility(..., screen=True)`` screens from the first tick,
+``screen=False`` never does; the answer is the same.
 
 :class:`Visibility` holds that gate for one vehicle (its state: which pop-ups are on); the meters of
 the vehicle share it through :attr:`rosefly.sim.meters.MeterContext.visibility` and ask it once per
@@ -41,7 +46,6 @@ terrain, ``min_ground_clearance`` (m).
 
 from __future__ import annotations
 
-import functools
 import math
 from collections.abc import Sequence
 
@@ -53,7 +57,11 @@ from rosefly.guidance.terrain import Terrain
 
 from .samples import MeterContext, NullMeter, SampleBlock
 
-__all__ = ["Visibility", "VisibilityMeter", "visibility_meter", "needs_visibility"]
+__all__ = ["Visibility", "VisibilityMeter", "visibility_meter", "needs_visibility", "SCREEN_AFTER"]
+
+SCREEN_AFTER = 20_000
+"""Ticks ray-tested for a threat after which the gate makes its screen (when none is cached): about what
+making one costs (0.45 s) in ray tests (22 us a tick on the sample DEM)."""
 
 
 def needs_visibility(terrain: Terrain | None, appearances: Sequence) -> bool:
@@ -75,9 +83,10 @@ class Visibility:
     appearances : sequence of Appearance, optional
         Each threat's appearance (:class:`rosefly.sim.scenario.model.Appearance`), in the order of
         ``threats``; empty: every threat is on from take-off.
-    screen : bool
-        Screen the ray test with each threat's masking-altitude raster (see the module); False
-        ray-tests every tick.
+    screen : bool or None
+        Screen the ray test with each threat's masking-altitude raster (see the module): True from the
+        first tick, False never, None (default) when a screen is cached or after :data:`SCREEN_AFTER`
+        ticks ray-tested.
 
     Attributes
     ----------
@@ -86,7 +95,7 @@ class Visibility:
     """
 
     def __init__(self, threats: Sequence[Threat], terrain: Terrain | None = None,
-                 refraction: float = STANDARD_REFRACTION, appearances: Sequence = (), screen: bool = True) -> None:
+                 refraction: float = STANDARD_REFRACTION, appearances: Sequence = (), screen: bool | None = None) -> None:
         self.threats = tuple(threats)
         if appearances and len(appearances) != len(self.threats):
             raise ValueError(f"{len(appearances)} appearances for {len(self.threats)} threats; one per threat or none")
@@ -98,7 +107,8 @@ class Visibility:
         self._positions = np.array([(t.east, t.north, t.up) for t in self.threats], dtype=float).reshape(-1, 3)
         self._block: SampleBlock | None = None
         self._seen = np.zeros((len(self.threats), 0), dtype=bool)
-        self._screen = bool(screen) and terrain is not None
+        self._screen = screen if terrain is not None else False
+        self._tested = [0] * len(self.threats)  # ticks ray-tested per threat
         self.ray_tested = self.ticks = 0
 
     def seen(self, block: SampleBlock) -> np.ndarray:
@@ -118,14 +128,18 @@ class Visibility:
             for j in range(len(self.threats)):
                 on = seen[j].copy()
                 self.ticks += n
-                if self._screen and on.any():
-                    mask, band = _screen(self.terrain, tuple(self._positions[j]), self.refraction)
+                key = (self.terrain, tuple(self._positions[j]), self.refraction)
+                screened = self._screen if self._screen is not None else (
+                    self._tested[j] >= SCREEN_AFTER or key in _SCREENS)
+                if screened and on.any():
+                    mask, band = _screen(*key)
                     lookup = mask.elevation(here[:, 0], here[:, 1])
                     above, below = here[:, 2] >= lookup + band, here[:, 2] < lookup - band  # NaN: neither
                     seen[j] = on & above
                     on &= ~(above | below)  # near the shadow edge or off the raster: the ray decides
                 if on.any():  # a threat still off needs no ray
                     self.ray_tested += int(np.count_nonzero(on))
+                    self._tested[j] += int(np.count_nonzero(on))
                     seen[j, on] = np.asarray(line_of_sight(self.terrain, self._positions[j], here[on],
                                                            k=self.refraction), dtype=bool).reshape(-1)
         self._block, self._seen = block, seen
@@ -144,12 +158,20 @@ class Visibility:
         return np.zeros(n, dtype=bool)
 
 
-@functools.lru_cache(maxsize=16)
+_SCREENS: dict[tuple, tuple[Terrain, float]] = {}  # made in this process: (terrain, radar, k) -> (raster, band)
+_KEPT = 16  # screens kept (the oldest goes first)
+
+
 def _screen(terrain: Terrain, radar: tuple[float, float, float], k: float) -> tuple[Terrain, float]:
-    """A threat's masking-altitude raster over the terrain and its measured error band (m): once per
+    """A threat's masking-altitude raster over the terrain and its measured error band (m): made once per
     threat position, terrain and refraction in a process (a batch's or campaign's flights share it)."""
-    mask = masking_altitude(terrain, radar, k=k)
-    return mask, masking_band(terrain, radar, mask, k=k)
+    key = (terrain, radar, k)  # a Terrain hashes by identity: one loaded grid
+    if key not in _SCREENS:
+        mask = masking_altitude(terrain, radar, k=k)
+        _SCREENS[key] = (mask, masking_band(terrain, radar, mask, k=k))
+        while len(_SCREENS) > _KEPT:
+            del _SCREENS[next(iter(_SCREENS))]
+    return _SCREENS[key]
 
 
 class VisibilityMeter:
