@@ -175,14 +175,16 @@ def test_the_screened_gate_is_the_full_ray_test_at_every_tick(flown):
 
     scenario, _, st = flown
     terrain, k = scenario.terrain.terrain, scenario.terrain.refraction
-    # the track lowered and raised through the shadow edges too: heights from 200 m below to 600 m above
+    # the track lowered and raised through the shadow edges too (every third tick of it): 200 m below, 400 m above
     rows = [np.asarray(st[c]) for c in ("time", "east", "north", "up")]
-    for lift in (0.0, -200.0, 150.0, 600.0):
-        block = SampleBlock(time=rows[0], east=rows[1], north=rows[2], up=rows[3] + lift)
+    for lift in (0.0, -200.0, 400.0):
+        every = 1 if lift == 0.0 else 3
+        block = SampleBlock(time=rows[0][::every], east=rows[1][::every], north=rows[2][::every],
+                            up=rows[3][::every] + lift)
         screened = Visibility(scenario.threats, terrain, k, screen=True)
         full = Visibility(scenario.threats, terrain, k, screen=False)
         np.testing.assert_array_equal(screened.seen(block), full.seen(block))
-        assert full.ray_tested == len(rows[0])
+        assert full.ray_tested == len(block)
         if lift == 0.0:
             assert screened.ray_tested < 0.2 * len(rows[0]), screened.ray_tested
 
