@@ -157,7 +157,8 @@ class TerrainSpec:
     refraction : float
         Effective-Earth factor ``k`` of the threats' line of sight (4/3: standard radar refraction).
     min_clearance : float
-        Least height above the terrain of every start and goal, m.
+        Least height above the terrain of every start and goal and of an ``altitude`` vehicle's planned
+        path, and least ``above_ground``, m.
     source : str
         The file's ``terrain.source`` (a sample name or a path as written).
     """

@@ -47,7 +47,8 @@ class TerrainTable(FileStruct, kw_only=True):
     refraction: Annotated[float, number("(effective-Earth factor k)", "Radar refraction: rays are straight over an "
                                         "Earth of radius k R (4/3: standard atmosphere; 1: geometric)",
                                         gt=0.0, le=100.0)] = STANDARD_REFRACTION
-    min_clearance: Annotated[float, number("m", "Least height above the terrain of every vehicle's start and goal",
+    min_clearance: Annotated[float, number("m", "Least height above the terrain of every vehicle's start, goal "
+                                           "and planned path (altitude vehicles), and least above_ground",
                                            ge=0.0, le=10_000.0)] = 0.0
 
 
