@@ -25,7 +25,9 @@ or *timeout*; its miss distance is its closest approach to the plan's end. Other
 radius (it flies on through the capture circle until the range to the goal grows, so that its
 exposure covers the whole path); *missed* when it went by the goal farther out and is leaving it
 (see :func:`_went_by`); *timeout* at the first guidance tick at or after the scenario's timeout
-(time counted in whole FDM steps); or *failed: ...* (crash, stall, NaN). The log is closed in
+(time counted in whole FDM steps); *ground_strike: ...* at the first tick at which the aircraft is at or
+below the scenario's terrain under it (``[terrain]``: JSBSim knows only its sea-level ground); or
+*failed: ...* (crash, stall, NaN). The log is closed in
 every case, a failed flight included.
 """
 
@@ -47,6 +49,7 @@ from rosefly import guidance
 from rosefly.guidance.geometry import air_heading, chord_approach
 from rosefly.guidance.line_of_sight import STANDARD_REFRACTION
 from rosefly.guidance.signature import SphereRCS
+from rosefly.guidance.terrain_following import terrain_ahead
 from rosefly.aircraft import Aircraft, TurnLimits
 
 from rosefly.aircraft.state import RECORD_FIELDS, state_block
@@ -59,15 +62,17 @@ from .logs.status import Status
 from .logs.summary import REPORT_FIELDS, VehicleRecord
 from .logs.writer import FlightLogWriter
 from .meters import Meter, MeterContext, Sample, SampleBlock, build_meters
+from .meters.visibility import Visibility, needs_visibility
 from .missions.arrival_control import Schedule, arrival_control
 from .missions.plan import plan_scenario
 from .missions.task import PlanSwitch, VehicleTask
 from .scenario.model import Scenario, VehicleSpec
+from .scenario.terrain_table import check_paths
 
 LawState, turn_rate_command = guidance.LawState, guidance.turn_rate_command  # called at every tick
 CourseCommand, TurnRateCommand = guidance.CourseCommand, guidance.TurnRateCommand
 
-__all__ = ["VehicleReport", "FlightResult", "ClosedLoop", "fly", "meter_context"]
+__all__ = ["VehicleReport", "FlightResult", "ClosedLoop", "fly", "meter_context", "TerrainFollowing"]
 
 VehicleReport = VehicleRecord
 """What one vehicle planned and what it realised: the :class:`rosefly.sim.logs.summary.VehicleRecord` that
@@ -185,6 +190,13 @@ class _Vehicle:
         self.state: guidance.LawState | None = None
         self.record: list[float] = []
         self.failed: str | None = None
+        # the terrain's height under a point (m above sea level), asked at every tick for a ground strike
+        self.ground = None if scenario.terrain is None else scenario.terrain.terrain.height_at
+        # terrain following: the altitude command is then the height above the terrain ahead, the hold's reference
+        self.follow = None
+        if spec.above_ground is not None:
+            self.follow = TerrainFollowing(scenario.terrain.terrain, spec.speed, plane.max_climb_rate)
+            self.altitude = spec.above_ground
 
 
 def _plan_end(plan: guidance.Plan) -> tuple[float, float]:
@@ -208,12 +220,16 @@ def meter_context(scenario: Scenario, index: int, plan: guidance.Plan,
     if signature is None and (scenario.detectors or any(v.signature is not None for v in scenario.vehicles)):
         signature = SphereRCS(1.0)  # one flight logs one layout: a vehicle without a signature is a 1 m^2 sphere
     goal = spec.goal if spec.goal_curve is None else _plan_end(plan)
+    terrain = None if scenario.terrain is None else scenario.terrain.terrain
+    refraction = STANDARD_REFRACTION if scenario.terrain is None else scenario.terrain.refraction
+    gate = None  # the vehicle's one gate of what each threat sees, shared by its meters
+    if needs_visibility(terrain, scenario.appearances):
+        gate = Visibility(scenario.threats, terrain, refraction, scenario.appearances)
     return MeterContext(vehicle=spec.name, threats=tuple(scenario.threats), plan=plan, goal=goal,
-                        altitude=spec.altitude, airspeed=spec.speed, tick=run.steps_per_guidance * run.dt,
+                        altitude=spec.altitude if spec.above_ground is None else math.nan,
+                        airspeed=spec.speed, tick=run.steps_per_guidance * run.dt,
                         origin=(scenario.origin_lat, scenario.origin_lon), schedule=schedule, signature=signature,
-                        detectors=tuple(scenario.detectors),
-                        terrain=None if scenario.terrain is None else scenario.terrain.terrain,
-                        refraction=STANDARD_REFRACTION if scenario.terrain is None else scenario.terrain.refraction)
+                        detectors=tuple(scenario.detectors), terrain=terrain, refraction=refraction, visibility=gate)
 
 
 def _state_fields(meters: Sequence[Sequence[Meter]]) -> tuple[str, ...]:
@@ -240,7 +256,10 @@ class ClosedLoop:
     def __init__(self, scenario: Scenario, *, logs_dir: Path | str = "logs", log_name: str | None = None,
                  realisation: Realisation | None = None, log: bool = True,
                  tasks: Sequence[VehicleTask] | None = None) -> None:
-        tasks = plan_scenario(scenario) if tasks is None else tuple(tasks)
+        if tasks is None:
+            tasks = plan_scenario(scenario)
+            check_paths(scenario, tasks)  # a planned path at the vehicle's altitude clears the terrain
+        tasks = tuple(tasks)
         if len(tasks) != len(scenario.vehicles) or not all(isinstance(t, VehicleTask) for t in tasks):
             raise ValueError(f"{len(tasks)} tasks given for the {len(scenario.vehicles)} vehicles of "
                              f"{scenario.name!r}; allowed: one VehicleTask per vehicle, in order "
@@ -298,7 +317,12 @@ class ClosedLoop:
                 start = StartState(*spec.start, spec.speed, heading)
                 if realisation is not None:
                     start = realisation.initial(i, start)
-                plane.initialise(east=start.east, north=start.north, altitude=spec.altitude, airspeed=start.airspeed,
+                altitude = spec.altitude
+                if spec.above_ground is not None:  # terrain following: start at the reference ahead on the first course
+                    altitude = spec.above_ground + TerrainFollowing(scenario.terrain.terrain, spec.speed,
+                                                                    plane.max_climb_rate)(
+                        start.east, start.north, task.plan.departure_course, spec.speed)
+                plane.initialise(east=start.east, north=start.north, altitude=altitude, airspeed=start.airspeed,
                                  heading=start.heading, wind_east=world.wind.east, wind_north=world.wind.north,
                                  max_bank=spec.max_bank)
                 if realisation is not None and realisation.turbulence is not None:
@@ -397,7 +421,9 @@ def fly(scenario: Scenario, *, logs_dir: Path | str = "logs", log_name: str | No
     tasks : sequence of VehicleTask, optional
         The vehicles' tasks, one per vehicle in order, as :func:`rosefly.sim.missions.plan_scenario`
         makes them (default: planned here): a campaign plans its nominal scenario once and flies every
-        run with them.
+        run with them. Planned here over a ``[terrain]``, an ``altitude`` vehicle's path is checked to
+        clear the terrain by ``min_clearance`` (:func:`rosefly.sim.scenario.terrain_table.check_paths`);
+        given tasks are flown as given.
 
     Returns
     -------
@@ -406,7 +432,8 @@ def fly(scenario: Scenario, *, logs_dir: Path | str = "logs", log_name: str | No
     Raises
     ------
     ScenarioError
-        A vehicle's planning problem cannot be solved (before anything is flown).
+        A vehicle's planning problem cannot be solved, or its planned path passes below the terrain
+        (before anything is flown).
     aircraft.AircraftError
         An unknown model or a trim failure (the log is closed, marked failed).
 
@@ -514,6 +541,8 @@ def _observe(v: _Vehicle, log: FlightLogWriter | None, dt: float, capture_radius
             nearest, _, receding = chord_approach(last, (east, north), v.goal)
             v.miss = min(v.miss, nearest)
     v.last_en = (east, north)
+    if v.status is None and v.ground is not None:
+        _ground_strike(v, east, north, record[_UP], t)
     if v.status is None and v.curve is not None:
         # a goal curve: arrived on crossing it (its side's sign changes from the start's); no miss
         if v.curve.side((east, north)) * v.start_side <= 0.0:
@@ -528,6 +557,61 @@ def _observe(v: _Vehicle, log: FlightLogWriter | None, dt: float, capture_radius
         elif v.steps >= limit:
             v.status = Status.TIMEOUT
     return True
+
+
+class TerrainFollowing:
+    """The altitude hold's reference of a terrain-following vehicle at a tick: the terrain ahead along
+    its course (:func:`rosefly.guidance.terrain_following.terrain_ahead`) over :attr:`HORIZON` s of
+    ground track, with a climb gradient of :attr:`CLIMB_SHARE` of the hold's climb-rate limit over the
+    commanded airspeed, once every :attr:`PERIOD` s. Beyond the terrain's grid the last reference is kept.
+
+    Parameters
+    ----------
+    terrain : Terrain
+    airspeed : float
+        Commanded true airspeed, m/s.
+    max_climb_rate : float
+        The altitude hold's climb-rate limit, m/s.
+    """
+
+    HORIZON = 60.0
+    """s of ground track looked ahead (3.1 km at 52 m/s: a 5.8 % climb gains 180 m over it)."""
+    CLIMB_SHARE = 0.5
+    """Share of the hold's climb-rate limit counted on (the hold's climb command is proportional below it)."""
+    PERIOD = 1.0
+    """s between two computations of the reference (held between them): the look-ahead spans 60 of them,
+    and one costs about 70 us, a quarter of a tick's FDM steps."""
+
+    def __init__(self, terrain, airspeed: float, max_climb_rate: float) -> None:
+        self.terrain = terrain
+        self.gradient = self.CLIMB_SHARE * max_climb_rate / airspeed
+        self.last = math.nan
+        self.due = -math.inf  # flight time of the next computation, s
+
+    def __call__(self, east: float, north: float, course: float, ground_speed: float,
+                 time: float | None = None) -> float:
+        """The reference, m above sea level, at a position (m) on a course (rad) at a ground speed (m/s);
+        given the flight ``time`` (s), computed again only :attr:`PERIOD` after the last computation."""
+        if time is not None:
+            if time < self.due:
+                return self.last
+            self.due = time + self.PERIOD
+        reference = terrain_ahead(self.terrain, east, north, course, max(ground_speed, 0.0) * self.HORIZON,
+                                  self.gradient)
+        if math.isfinite(reference):
+            self.last = reference
+        elif not math.isfinite(self.last):
+            raise ValueError(f"terrain following at east {east:.0f} m, north {north:.0f} m: no terrain under or "
+                             "ahead of the aircraft")
+        return self.last
+
+
+def _ground_strike(v: _Vehicle, east: float, north: float, up: float, t: float) -> None:
+    """End the flight ``ground_strike`` when the aircraft is at or below the terrain under it (m, s)."""
+    ground = v.ground(east, north)
+    if up - ground <= 0.0:  # NaN beyond the grid: nothing to strike
+        v.status = Status.struck(f"the aircraft touched the terrain at {t:.1f} s, east {east:.0f} m, north "
+                                 f"{north:.0f} m: {up:.1f} m above sea level, the terrain {ground:.1f} m")
 
 
 def _command(v: _Vehicle, log: FlightLogWriter | None, turn_rate: float | None = None) -> None:
@@ -549,6 +633,9 @@ def _command(v: _Vehicle, log: FlightLogWriter | None, turn_rate: float | None =
         turn = TurnRateCommand(limited, abs(limited) >= v.max_turn_rate)
     v.turn_rate = turn.turn_rate
     t = state.time
+    if v.follow is not None and t >= v.follow.due:  # the terrain ahead, the altitude hold's reference, once a
+        # second (TerrainFollowing.PERIOD): the hold keeps it in between
+        v.plane.follow_terrain(v.follow(state.east, state.north, state.course, state.ground_speed, t))
     if v.speed_control is not None:  # time-of-arrival control: the airspeed to fly until the next tick
         v.speed = v.speed_control(Sample(t, state.east, state.north, record[_UP], v.plane.state_of(record, v.failed),
                                          command, turn))

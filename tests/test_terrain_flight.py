@@ -1,16 +1,18 @@
-"""The terrain masking meter in a real JSBSim flight over the Jacksboro DEM, recomputed from its own MCAP
+"""Terrain masking in a real JSBSim flight (the visibility gate and the exposure meter behind it) over the Jacksboro DEM, recomputed from its own MCAP
 log by an independent ray test; the [terrain] table's fields and refusals."""
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 from rosefly.sim.flight import fly
+from rosefly.sim.logs.status import Status
 from rosefly.sim.logs.reader import read_flight_log
-from rosefly.sim.meters import NullMeter, TerrainMeter, build_meters
+from rosefly.sim.meters import NullMeter, Visibility, VisibilityMeter, build_meters
 from rosefly.sim.flight import meter_context
 from rosefly.sim.missions import plan_scenario
 from rosefly.sim.scenario import ScenarioError, load_scenario, parse_scenario
@@ -55,25 +57,40 @@ def test_visibility_at_every_sample_agrees_with_an_independent_ray_test(flown):
     assert changes >= 1  # at least one stretch seen and one hidden
 
 
-def test_masked_exposure_is_the_trapezoid_of_the_seen_rate_along_the_3d_track(flown):
+def _chord_exposure(a: np.ndarray, b: np.ndarray, threat) -> np.ndarray:
+    """Each chord's planar exposure by 8-point Gauss-Legendre quadrature (independent of guidance.exposure)."""
+    nodes, weights = np.polynomial.legendre.leggauss(8)
+    nodes, weights = 0.5 * (nodes + 1.0), 0.5 * weights
+    points = a[:, None, :] + nodes[None, :, None] * (b - a)[:, None, :]
+    r2 = np.sum((points - [threat.east, threat.north]) ** 2, axis=-1)
+    return np.hypot(*(b - a).T) * np.sum(weights * threat.power / r2 ** (threat.exponent // 2), axis=1)
+
+
+def test_the_exposure_meter_counts_nothing_while_the_terrain_hides_the_vehicle(flown):
     scenario, result, st = flown
     (radar,) = scenario.threats
-    here = np.column_stack([st["east"], st["north"], st["up"]])
-    r = np.linalg.norm(here - [radar.east, radar.north, radar.up], axis=1)
-    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(here, axis=0), axis=1))])
-    rate = radar.power / r**4
+    seen = st["visible_0"]
+    ground = np.column_stack([st["east"], st["north"]])
+    # the logged rate: the radar's planar rate where it sees the vehicle, zero where the terrain hides it
+    rate = radar.power / np.sum((ground - [radar.east, radar.north]) ** 2, axis=1) ** 2
+    np.testing.assert_allclose(st["exposure_rate"], seen * rate, rtol=1e-12, atol=0)
+    # the planar exposure: every chord's integral weighted by the mean visibility of its ends, recomputed
+    # by quadrature (8 Gauss points on chords of 10 m, 2 to 22 km from the radar: 1e-12 relative)
+    chords = _chord_exposure(ground[:-1], ground[1:], radar) * 0.5 * (seen[:-1] + seen[1:])
+    expected = np.concatenate([[0.0], np.cumsum(chords)])
+    np.testing.assert_allclose(st["exposure_planar"], expected, rtol=1e-9, atol=1e-30)
+    hidden = seen == 0.0
+    step = np.diff(st["exposure_planar"])
+    assert np.all(step[hidden[1:] & hidden[:-1]] == 0.0) and np.all(step >= 0.0)  # nothing while hidden
     (v,) = result.vehicles
-    # the same trapezoids summed in another order: rounding only
-    assert v.extra["masked_exposure"] == pytest.approx(np.trapezoid(st["visible_0"] * rate, s), rel=1e-12)
-    assert v.extra["unmasked_exposure"] == pytest.approx(np.trapezoid(rate, s), rel=1e-12)
-    assert st["masked_exposure"][-1] == v.extra["masked_exposure"]
-    assert np.all(np.diff(st["masked_exposure"]) >= 0.0)
-    hidden = st["visible_0"] == 0.0
-    assert np.all(np.diff(st["masked_exposure"])[hidden[1:] & hidden[:-1]] == 0.0)  # nothing while hidden
-    # the unmasked integral on the plane with geodetic heights against the ECEF slant exposure of the
-    # exposure meter: the Earth's curvature lifts the track by at most d^2 / 2R = 30 m at 20 km (1000 m up)
-    assert v.extra["unmasked_exposure"] == pytest.approx(v.realised_slant, rel=0.05)
-    assert 0.3 < v.extra["masked_exposure"] / v.extra["unmasked_exposure"] < 0.8
+    assert v.realised_planar == st["exposure_planar"][-1]
+    # against the whole crossing seen: the terrain hid about half the exposure (the hidden stretch is the
+    # near half of the track: more than its share)
+    unmasked = float(np.sum(_chord_exposure(ground[:-1], ground[1:], radar)))
+    assert 0.2 < v.realised_planar / unmasked < 0.8, v.realised_planar / unmasked
+    # the slant and time exposures are the trapezoids of the gated rates: also zero over hidden stretches
+    assert np.all(np.diff(st["exposure_slant"])[hidden[1:] & hidden[:-1]] == 0.0)
+    assert v.realised_slant == pytest.approx(v.realised_planar, rel=0.05)  # 1000 m up at 2-22 km: cos^4 of slant
 
 
 def test_ground_clearance_is_the_height_above_the_terrain(flown):
@@ -87,14 +104,18 @@ def test_ground_clearance_is_the_height_above_the_terrain(flown):
     assert v.status == "arrived"
 
 
-def test_without_terrain_the_meter_is_a_null_meter():
+def test_without_terrain_or_pop_up_there_is_no_gate_and_no_visibility_meter():
     scenario = load_scenario(SYMMETRIC)
     (task,) = plan_scenario(scenario)
-    meters = build_meters(meter_context(scenario, 0, task.plan))
-    assert any(isinstance(m, NullMeter) for m in meters) and not any(isinstance(m, TerrainMeter) for m in meters)
+    context = meter_context(scenario, 0, task.plan)
+    meters = build_meters(context)
+    assert context.visibility is None
+    assert any(isinstance(m, NullMeter) for m in meters) and not any(isinstance(m, VisibilityMeter) for m in meters)
     with_terrain = load_scenario(JACKSBORO)
     (task,) = plan_scenario(with_terrain)
-    assert any(isinstance(m, TerrainMeter) for m in build_meters(meter_context(with_terrain, 0, task.plan)))
+    context = meter_context(with_terrain, 0, task.plan)
+    assert isinstance(context.visibility, Visibility)
+    assert any(isinstance(m, VisibilityMeter) for m in build_meters(context))
 
 
 def _edited(old: str, new: str) -> str:
@@ -126,3 +147,179 @@ def test_above_ground_needs_a_terrain_table():
     with pytest.raises(ScenarioError, match=r"threats\[0\].above_ground: a height above the terrain needs a "
                                             r"\[terrain\] table"):
         parse_scenario(text, "s.toml")
+
+
+def test_the_detection_meter_sees_through_the_same_gate(tmp_path):
+    # the Jacksboro crossing with a detector on the radar (a scan every 10 s): a scan while the terrain hides
+    # the vehicle detects nothing, and the signature-weighted exposure grows only while the radar sees it
+    text = _edited("above_ground = 10.0", 'above_ground = 10.0\ndetection = { snr_db = 10.0, range_ref = 15000.0, '
+                   'pfa = 1e-6, model = "swerling1", scan_period = 10.0 }')
+    scenario = parse_scenario(text, "t.toml", path=JACKSBORO)
+    result = fly(scenario, logs_dir=tmp_path)
+    st = read_flight_log(result.log_path).vehicles["c172"].states
+    seen = st["visible_0"] == 1.0
+    scans = ~np.isnan(st["pd_0"])
+    assert np.count_nonzero(scans & ~seen) >= 5 and np.count_nonzero(scans & seen) >= 5
+    assert np.all(st["pd_0"][scans & ~seen] == 0.0) and np.all(st["pd_0"][scans & seen] > 0.0)
+    hidden = ~seen
+    assert np.all(np.diff(st["signature_exposure"])[hidden[1:] & hidden[:-1]] == 0.0)
+    # the cumulative probability: 1 - prod(1 - Pd) over the scans seen (the hidden ones add nothing)
+    expected = 1.0 - np.prod(1.0 - st["pd_0"][scans & seen])
+    assert result.vehicles[0].extra["detection_probability"] == pytest.approx(expected, rel=1e-12)
+
+
+def test_the_screened_gate_is_the_full_ray_test_at_every_tick(flown):
+    # the raster screens the ray test: on the logged track, with the switch-on of every tick, the screened
+    # gate and the gate that ray-tests every tick agree at every tick, and the screen spared most rays
+    from rosefly.sim.meters import SampleBlock
+
+    scenario, _, st = flown
+    terrain, k = scenario.terrain.terrain, scenario.terrain.refraction
+    # the track lowered and raised through the shadow edges too (every third tick of it): 200 m below, 400 m above
+    rows = [np.asarray(st[c]) for c in ("time", "east", "north", "up")]
+    for lift in (0.0, -200.0, 400.0):
+        every = 1 if lift == 0.0 else 3
+        block = SampleBlock(time=rows[0][::every], east=rows[1][::every], north=rows[2][::every],
+                            up=rows[3][::every] + lift)
+        screened = Visibility(scenario.threats, terrain, k, screen=True)
+        full = Visibility(scenario.threats, terrain, k, screen=False)
+        np.testing.assert_array_equal(screened.seen(block), full.seen(block))
+        assert full.ray_tested == len(block)
+        if lift == 0.0:
+            assert screened.ray_tested < 0.2 * len(rows[0]), screened.ray_tested
+
+
+def test_a_flight_into_a_hill_ends_in_a_ground_strike(tmp_path):
+    # the crossing at 800 m (the start 152 m above the terrain): the plan (bending north, away from the
+    # radar) meets the hills north of the start. Flown with the tasks given (the path check of a planned flight
+    # would refuse this plan), the flight ends at the first tick at or below the terrain
+    scenario = parse_scenario(_edited("altitude = 1000.0", "altitude = 800.0"), "t.toml", path=JACKSBORO)
+    result = fly(scenario, logs_dir=tmp_path, tasks=plan_scenario(scenario))
+    (v,) = result.vehicles
+    assert Status.of(v.status) is Status.GROUND_STRIKE and not result.ok
+    assert v.status.startswith("ground_strike: the aircraft touched the terrain at ")
+    log = read_flight_log(result.log_path)
+    assert log.statuses["c172"] == v.status
+    st = log.vehicles["c172"].states
+    clearance = st["up"] - scenario.terrain.terrain.elevation(st["east"], st["north"])
+    assert clearance[-1] <= 0.0 and np.all(clearance[:-1] > 0.0)  # it ends at the tick of the strike
+    assert st["time"][-1] == v.flight_time and f"at {v.flight_time:.1f} s" in v.status
+    assert f"east {st['east'][-1]:.0f} m, north {st['north'][-1]:.0f} m" in v.status
+    assert v.extra["min_ground_clearance"] == pytest.approx(clearance.min(), abs=1e-9)
+
+
+FOLLOWING = HERE / "data" / "terrain_following.toml"
+
+
+def test_terrain_following_holds_its_height_above_the_hills_and_never_strikes(tmp_path):
+    # a real JSBSim flight 150 m above the terrain ahead over the Jacksboro hills: the altitude hold inside
+    # JSBSim flies 150 m above the reference the loop writes at every tick (the terrain ahead along the course)
+    scenario = load_scenario(FOLLOWING)
+    (v,) = scenario.vehicles
+    ground = float(scenario.terrain.terrain.elevation(*v.start))
+    assert v.above_ground == 150.0 and v.altitude == pytest.approx(ground + 150.0, abs=1e-9)
+    result = fly(scenario, logs_dir=tmp_path)
+    (record,) = result.vehicles
+    assert record.status == "arrived"
+    st = read_flight_log(result.log_path).vehicles["c172"].states
+    agl = st["up"] - scenario.terrain.terrain.elevation(st["east"], st["north"])
+    # measured: min 140.4 m, median 230.6 m, max 382.4 m (the c172x climbs and descends at most 3 m/s at
+    # 52 m/s, 5.8 %, and the hills rise and fall by 15 % over kilometres: it rides over the valleys)
+    assert 130.0 < agl.min() and 200.0 < np.median(agl) < 260.0 and agl.max() < 420.0, (agl.min(), np.median(agl),
+                                                                                      agl.max())
+    assert record.extra["min_ground_clearance"] == pytest.approx(agl.min(), abs=1e-9)
+    # it climbs and descends with the terrain (measured: the altitude flown spans 0.65 of the terrain's span
+    # under it, correlation 0.76; an altitude hold would span nothing); it starts at the reference ahead
+    z = scenario.terrain.terrain.elevation(st["east"], st["north"])
+    assert np.ptp(st["up"]) > 0.55 * np.ptp(z) and np.corrcoef(st["up"], z)[0, 1] > 0.7
+    assert st["up"][0] > v.altitude + 10.0  # the ridge 4 km ahead raises the start above ground + 150 m
+    assert np.isnan(record.max_altitude_error)  # no one altitude to hold
+
+
+def test_the_reference_is_the_terrain_ahead_less_the_climb_it_allows():
+    from rosefly.guidance.terrain import Terrain
+    from rosefly.guidance.terrain_following import terrain_ahead
+
+    # a ramp rising 10 % eastward from 100 m at east 0 (heights exact in the bilinear grid): flying east with a
+    # 4 % gradient the largest z(x) - g x is at the end of the look-ahead; flying west, right under the aircraft
+    ramp = Terrain(np.tile(100.0 + 0.1 * np.arange(0.0, 5001.0, 50.0), (11, 1)), 0.0, -250.0, 50.0, 50.0)
+    east = terrain_ahead(ramp, 1000.0, 0.0, math.pi / 2, 2000.0, 0.04)
+    assert east == pytest.approx(100.0 + 0.1 * 3000.0 - 0.04 * 2000.0, abs=1e-9)
+    west = terrain_ahead(ramp, 3000.0, 0.0, -math.pi / 2, 2000.0, 0.04)
+    assert west == pytest.approx(100.0 + 0.1 * 3000.0, abs=1e-9)
+    # a gradient steeper than the ramp: the terrain under the aircraft decides either way
+    assert terrain_ahead(ramp, 1000.0, 0.0, math.pi / 2, 2000.0, 0.2) == pytest.approx(200.0, abs=1e-9)
+    assert math.isnan(terrain_ahead(ramp, -9000.0, 0.0, -math.pi / 2, 100.0, 0.0))  # off the grid
+    with pytest.raises(ValueError, match="look-ahead distance"):
+        terrain_ahead(ramp, 0.0, 0.0, 0.0, -1.0, 0.0)
+
+
+def _following(old: str, new: str) -> str:
+    text = FOLLOWING.read_text(encoding="utf-8")
+    assert old in text
+    return text.replace(old, new, 1)
+
+
+@pytest.mark.parametrize("old, new, field, reason", [
+    ("above_ground = 150.0", "above_ground = 150.0\naltitude = 1000.0", "vehicles[0].above_ground", "not both"),
+    ("above_ground = 150.0", "# neither altitude nor above_ground", "vehicles[0].altitude", "missing; allowed: altitude"),
+    ("above_ground = 150.0", "above_ground = 50.0", "vehicles[0].above_ground",
+     "below terrain.min_clearance; allowed: at least 100 m"),
+    ('start = { east = -6000.0, north = 3000.0 }', 'start = { east = -60000.0, north = 3000.0 }', "vehicles[0].start",
+     "lies beyond the terrain"),
+])
+def test_vehicle_height_refusals_name_the_field(old, new, field, reason):
+    text = _following(old, new)
+    with pytest.raises(ScenarioError) as info:
+        parse_scenario(text, "t.toml", path=FOLLOWING)
+    assert info.value.field == field and reason in info.value.reason, info.value.reason
+
+
+def test_terrain_following_needs_a_terrain_table():
+    text = SYMMETRIC.read_text(encoding="utf-8")
+    text = text[:text.index("altitude =")] + "above_ground = 150.0\n" + text[text.index("speed ="):]
+    with pytest.raises(ScenarioError, match=r"vehicles\[0\].above_ground: terrain following needs a \[terrain\]"):
+        parse_scenario(text, "s.toml")
+
+
+def test_a_planned_path_through_the_hills_is_refused_naming_the_vehicle(tmp_path):
+    # at 800 m the start and goal clear the terrain by 150 m, the planned path does not: refused when the
+    # flight plans it, before anything is flown
+    scenario = parse_scenario(_edited("altitude = 1000.0", "altitude = 800.0"), "t.toml", path=JACKSBORO)
+    with pytest.raises(ScenarioError) as info:
+        fly(scenario, logs_dir=tmp_path)
+    assert info.value.field == "vehicles[0].altitude"
+    assert info.value.reason.startswith("vehicle 'c172''s planned path passes -") and "allowed: an altitude of at " \
+        "least" in info.value.reason, info.value.reason
+    assert not list(tmp_path.glob("*.mcap"))
+
+
+def test_rosefly_plan_refuses_a_path_below_the_terrain_as_fly_does(tmp_path, capsys):
+    from rosefly.sim.cli import main
+
+    low = tmp_path / "low.toml"
+    low.write_text(_edited("altitude = 1000.0", "altitude = 800.0").replace("#:schema ../../scenarios/",
+                                                                            "#:schema "), encoding="utf-8")
+    assert main(["plan", str(low)]) == 2
+    err = capsys.readouterr().err
+    assert "vehicles[0].altitude" in err and "vehicle 'c172''s planned path passes" in err, err
+
+
+def test_the_default_gate_screens_once_the_ray_tests_would_have_paid_for_it(flown, monkeypatch):
+    # a threat's screen is made after SCREEN_AFTER ticks ray-tested (here 500, for the test), unless one is
+    # cached: a fresh copy of the terrain (another grid object) has none. Same answer as the full ray test.
+    from rosefly.sim.meters import SampleBlock
+    from rosefly.sim.meters import visibility
+
+    scenario, _, st = flown
+    terrain, k = scenario.terrain.terrain.offset(0.0, 0.0), scenario.terrain.refraction
+    monkeypatch.setattr(visibility, "SCREEN_AFTER", 500)
+    rows = [np.asarray(st[c]) for c in ("time", "east", "north", "up")]
+    blocks = [SampleBlock(*(a[i:i + 512] for a in rows)) for i in range(0, len(rows[0]), 512)]
+    auto, full = Visibility(scenario.threats, terrain, k), Visibility(scenario.threats, terrain, k, screen=False)
+    for block in blocks:
+        np.testing.assert_array_equal(auto.seen(block), full.seen(block))
+    assert 512 <= auto.ray_tested < 512 + 0.2 * (len(rows[0]) - 512)  # the first block all, then the edges only
+    again = Visibility(scenario.threats, terrain, k)  # the next flight: the screen is cached, used at once
+    again.seen(blocks[0])
+    assert again.ray_tested < 0.2 * len(blocks[0])

@@ -117,7 +117,8 @@ class VehicleSpec:
         curve's nearest point to the start: what the load's checks (clearance, extent, terrain) look
         at; the plan ends at the curve's best point instead.
     altitude : float
-        Altitude above sea level, m.
+        Altitude above sea level, m: held for the whole flight, or, with ``above_ground``, the start's
+        (the terrain under the start plus ``above_ground``).
     speed : float
         True airspeed, m/s.
     max_bank : float
@@ -133,6 +134,9 @@ class VehicleSpec:
         A goal line (a border) or circle (``vehicles[i].goal_line`` / ``goal_circle``): the plan ends at
         its best point (Hebert Sec. 8.3, :func:`rosefly.guidance.plan` with the curve) and the flight
         when the vehicle crosses it. None: the goal is the point ``goal``.
+    above_ground : float or None
+        Terrain following: the height held above the terrain ahead, m (the scenario's ``[terrain]``); None:
+        ``altitude`` above sea level is held.
     """
 
     name: str
@@ -146,6 +150,7 @@ class VehicleSpec:
     plan: PlanOptions
     signature: Signature | None = None
     goal_curve: guidance.GoalCurve | None = None
+    above_ground: float | None = None
 
     @property
     def goal_field(self) -> str:
@@ -166,7 +171,8 @@ class TerrainSpec:
     refraction : float
         Effective-Earth factor ``k`` of the threats' line of sight (4/3: standard radar refraction).
     min_clearance : float
-        Least height above the terrain of every start and goal, m.
+        Least height above the terrain of every start and goal and of an ``altitude`` vehicle's planned
+        path, and least ``above_ground``, m.
     source : str
         The file's ``terrain.source`` (a sample name or a path as written).
     """
