@@ -120,7 +120,7 @@ def text(what: str, description: str, *, pattern: str | None = None,
                         extra={"what": what, "choices": choices})
 
 
-def part(what: str, description: str, **constraints: Any) -> msgspec.Meta:
+def part(what: str, description: str, *, schema: Mapping[str, Any] | None = None, **constraints: Any) -> msgspec.Meta:
     """A table (struct), array, mapping or union, described for messages and editors.
 
     Parameters
@@ -129,6 +129,9 @@ def part(what: str, description: str, **constraints: Any) -> msgspec.Meta:
         What it holds, as it reads in messages, e.g. ``"the start position { east, north } in m"``.
     description : str
         What the field is, for editors.
+    schema : mapping, optional
+        Further JSON Schema keywords of the field, for rules editors can check but msgspec does not
+        (e.g. ``oneOf`` two sets of required keys; the owning module checks them after decoding).
     **constraints
         Further ``msgspec.Meta`` constraints, e.g. ``min_length=1``.
 
@@ -137,7 +140,8 @@ def part(what: str, description: str, **constraints: Any) -> msgspec.Meta:
     msgspec.Meta
         For ``Annotated[SomeStruct, ...]``, ``Annotated[list[...], ...]`` and so on.
     """
-    return msgspec.Meta(description=description, extra={"what": what}, **constraints)
+    return msgspec.Meta(description=description, extra={"what": what},
+                        extra_json_schema=dict(schema) if schema else None, **constraints)
 
 
 # --- the declaration, walked ----------------------------------------------------------------------
@@ -464,6 +468,10 @@ def field_docs(kind: type) -> dict[str, FieldDoc]:
     out: dict[str, FieldDoc] = {}
 
     def walk(node: _Node, prefix: str) -> None:
+        for member in _members(node):  # each alternative of a union (an array of tables or a table)
+            walk_member(member, prefix)
+
+    def walk_member(node: _Node, prefix: str) -> None:
         info = node.info
         if isinstance(info, mi.ListType):
             node, info = _node(info.item_type), _node(info.item_type).info
@@ -499,5 +507,22 @@ def schema_text(kind: type, title: str) -> str:
     str
         Indented JSON with a final newline; the same declaration always gives the same text.
     """
-    document = {"$schema": "http://json-schema.org/draft-07/schema#", "title": title, **msgspec.json.schema(kind)}
+    document = {"$schema": "http://json-schema.org/draft-07/schema#", "title": title,
+                **_ref_siblings_in_all_of(msgspec.json.schema(kind))}
     return json.dumps(document, indent=2, ensure_ascii=False) + "\n"
+
+
+_ANNOTATIONS = frozenset({"$ref", "$defs", "description", "title", "default", "examples"})
+
+
+def _ref_siblings_in_all_of(node: Any) -> Any:
+    """The schema with every ``$ref`` that has rules beside it (a field's ``oneOf``) moved into an ``allOf``:
+    draft 7 ignores the siblings of ``$ref``, so an editor would not check them."""
+    if isinstance(node, list):
+        return [_ref_siblings_in_all_of(item) for item in node]
+    if not isinstance(node, dict):
+        return node
+    out = {key: _ref_siblings_in_all_of(value) for key, value in node.items()}
+    if "$ref" in out and set(out) - _ANNOTATIONS:
+        out["allOf"] = [{"$ref": out.pop("$ref")}, *out.get("allOf", [])]
+    return out

@@ -333,7 +333,8 @@ SHIPPED = ["radar_symmetric", "radar_symmetric_open_loop", "radar_asymmetric", "
 SHIPPED_NUMERICAL = {"radar_exact_length": "constrained", "radar_130_max_length": "constrained",
                      "passive_fuel_limit": "constrained", "radar_130_max_range": "keep-in",
                      "two_radars_between": "global", "two_radars_around": "global", "two_radars_unequal": "global",
-                     "radar_field_global": "global", "radar_field_direct": "direct", "radar_field_minimax": "minimax",
+                     "radar_field_global": "global", "radar_field_geojson": "global", "radar_field_direct": "direct",
+                     "radar_field_minimax": "minimax",
                      "minimax_trap": "minimax"}
 # Shipped classification missions (chapter VII): minimum-time looks, whatever the vehicles' planners.
 SHIPPED_MISSIONS = {name: "min-time" for name in ("classify_two_looks", "classify_swerve", "classify_cooperative",
@@ -446,6 +447,10 @@ def test_example_file_has_every_field_with_a_comment():
             continue
         if table == "threats.known_position":  # a re-planning flight's: popup_transit.toml shows appearances
             continue
+        if table in ("vehicles.start", "vehicles.goal"):  # east and north here; radar_field_geojson.toml: lat, lon
+            geodetic = tomllib.loads((SCENARIOS / "radar_field_geojson.toml").read_text())["vehicles"][0]
+            assert set(data["vehicles"][0][table.split(".")[1]]) | set(geodetic[table.split(".")[1]]) == keys
+            continue
         keys = keys - {"rendezvous"} if table == "" else keys
         if table.startswith("classification"):  # a mission changes what the example flies: commented out
             prefix = "# target = {" if table == "classification.target" else "# "
@@ -470,7 +475,8 @@ def test_example_file_has_every_field_with_a_comment():
         present = set(node)
         # a pop-up threat's keys make the example a re-planning flight (popup_transit.toml shows them), and
         # above_ground needs a [terrain] table (tests/data/terrain_jacksboro.toml shows it)
-        keys = (keys - {"detection", "appears_at", "appears_within", "known_position", "above_ground"}
+        # and threats from a file (file) replace the [[threats]] tables (radar_field_geojson.toml shows it)
+        keys = (keys - {"detection", "appears_at", "appears_within", "known_position", "above_ground", "file"}
                 if table == "threats" else keys - {"signature"} if table == "vehicles" else keys)
         if table in ("vehicles.plan", "run"):  # a key that only makes sense in some files is commented out
             commented = COMMENTED_ONLY if table == "vehicles.plan" else {"check_feasibility"}

@@ -65,6 +65,15 @@ def test_scenario_schema_holds_the_rules_an_editor_checks():
 
 def _walk(schema: dict, node: object, definition: dict, where: str) -> None:
     """Check that ``node`` has only the keys ``definition`` declares, and all it requires, all the way down."""
+    if "oneOf" in definition:  # a start or goal: exactly one alternative's keys (draft 7: required and not)
+        def holds(rule: dict) -> bool:
+            banned = [set(r["required"]) for r in rule.get("not", {}).get("anyOf", [])]
+            return set(rule["required"]) <= set(node) and not any(b <= set(node) for b in banned)
+        assert sum(holds(rule) for rule in definition["oneOf"]) == 1, where
+    if "allOf" in definition:  # a $ref with rules beside it
+        (definition,) = [d for d in definition["allOf"] if "$ref" in d]
+    if "anyOf" in definition and isinstance(node, (list, dict)):  # an array of tables or a table (threats)
+        (definition,) = [d for d in definition["anyOf"] if ("items" in d) == isinstance(node, list)]
     if "$ref" in definition:
         definition = _definition(schema, definition)
     if isinstance(node, list):

@@ -38,8 +38,8 @@ from .model import (DEFAULT_AIRCRAFT, DEFAULT_CAPTURE_RADIUS, DEFAULT_DT, DEFAUL
                     DEFAULT_TIMEOUT)
 
 __all__ = ["ScenarioFile", "GUIDANCE_LAWS", "THREAT_KINDS", "MAX_WIND", "COORDINATE", "DIRECTION", "NAME_PATTERN",
-           "NAME_RULE", "MAX_SPEED", "Origin", "World", "ThreatTable", "Point", "PlanTable", "VehicleTable", "WindTable",
-           "Environment", "RunTable"]
+           "NAME_RULE", "MAX_SPEED", "Origin", "World", "ThreatTable", "ThreatFileTable", "Point", "Position",
+           "PlanTable", "VehicleTable", "WindTable", "Environment", "RunTable"]
 
 GUIDANCE_LAWS: Sequence[str] = LiveNames(lambda: (*guidance.LAW_NAMES, FOLLOWER))
 """Values accepted for ``run.guidance_law`` (read when a file is loaded: registered laws count), the
@@ -72,6 +72,31 @@ class Point(FileStruct, kw_only=True):
     north: Annotated[float, number("m", "North coordinate", **COORDINATE)]
 
 
+class Position(FileStruct, kw_only=True):
+    """A start or goal: east and north in the local frame, or latitude and longitude (converted through
+    the planning plane about ``world.origin``, :class:`rosefly.aircraft.geodesy.MapProjection`).
+
+    Every key is optional here; :func:`rosefly.sim.scenario.loading.parse_scenario` asks for exactly
+    one of the pairs (east, north) and (lat, lon).
+    """
+
+    east: Annotated[float, number("m", "East coordinate in the local frame; with north, instead of lat and lon",
+                                  **COORDINATE)] | msgspec.UnsetType = msgspec.UNSET
+    north: Annotated[float, number("m", "North coordinate in the local frame; with east, instead of lat and lon",
+                                   **COORDINATE)] | msgspec.UnsetType = msgspec.UNSET
+    lat: Annotated[float, number("deg", "Geodetic latitude; with lon, instead of east and north",
+                                 ge=-90.0, le=90.0)] | msgspec.UnsetType = msgspec.UNSET
+    lon: Annotated[float, number("deg", "Longitude, east positive; with lat, instead of east and north",
+                                 ge=-180.0, le=180.0)] | msgspec.UnsetType = msgspec.UNSET
+
+
+# A JSON Schema for editors: one of the two pairs, and nothing else
+_POSITION_SCHEMA = {"oneOf": [{"required": ["east", "north"], "not": {"anyOf": [{"required": ["lat"]},
+                                                                                 {"required": ["lon"]}]}},
+                              {"required": ["lat", "lon"], "not": {"anyOf": [{"required": ["east"]},
+                                                                             {"required": ["north"]}]}}]}
+
+
 class ThreatTable(FileStruct, kw_only=True):
     """A radar or passive sensor; planning uses its horizontal position only."""
 
@@ -98,6 +123,14 @@ class ThreatTable(FileStruct, kw_only=True):
     known_position: Annotated[Point, part("the known position { east, north } in m", "Where the planner is told the "
                                           "threat is (the true east, north fly and are metered); the true position "
                                           "when absent")] | msgspec.UnsetType = msgspec.UNSET
+
+
+class ThreatFileTable(FileStruct, kw_only=True):
+    """Threats read from a GeoJSON file (:mod:`rosefly.sim.scenario.threat_file`)."""
+
+    file: Annotated[str, text("a GeoJSON file name", "A GeoJSON FeatureCollection of Point features, one threat "
+                              "each (the properties are the [[threats]] keys but east and north); found relative "
+                              "to the scenario file's folder", pattern=r"\S")]
 
 
 class PlanTable(FileStruct, kw_only=True):
@@ -132,8 +165,10 @@ class VehicleTable(FileStruct, kw_only=True):
     aircraft: Annotated[str, text("a JSBSim aircraft model name such as 'c172x'",
                                   "A supported JSBSim model (with tuned inner loops)", pattern=r"\S",
                                   examples=_MODELS)] = DEFAULT_AIRCRAFT
-    start: Annotated[Point, part("the start position { east, north } in m", "Start position in the local frame, m")]
-    goal: Annotated[Point, part("the goal position { east, north } in m", "Goal position in the local frame, m")]
+    start: Annotated[Position, part("the start position { east, north } in m or { lat, lon } in deg",
+                                    "Start position: in the local frame, m, or geodetic, deg", schema=_POSITION_SCHEMA)]
+    goal: Annotated[Position, part("the goal position { east, north } in m or { lat, lon } in deg",
+                                   "Goal position: in the local frame, m, or geodetic, deg", schema=_POSITION_SCHEMA)]
     altitude: Annotated[float, number("m above sea level", "Altitude, held for the whole flight; within the model's "
                                       "envelope", ge=ALTITUDE_RANGE[0], le=ALTITUDE_RANGE[1])]
     speed: Annotated[float, number("m/s true airspeed", "True airspeed, held for the whole flight; within the "
@@ -194,7 +229,9 @@ class ScenarioFile(FileStruct, kw_only=True):
                               pattern=NAME_PATTERN)]
     description: Annotated[str, part("a string", "Free text")] = ""
     world: Annotated[World, part("the [world] table", "Where the local frame lies on the Earth")]
-    threats: Annotated[list[ThreatTable], part("a threat", "The threats, one [[threats]] table each", min_length=1)]
+    threats: Annotated[Annotated[list[ThreatTable], msgspec.Meta(min_length=1)] | ThreatFileTable,
+                       part("[[threats]] tables (at least one) or a threat file { file = \"threats.geojson\" }",
+                            "The threats: one [[threats]] table each, or a GeoJSON file of them")]
     vehicles: Annotated[list[VehicleTable], part("a vehicle", "The vehicles, one [[vehicles]] table each",
                                                  min_length=1)]
     environment: Annotated[Environment, part("the [environment] table", "The air; calm when absent")] = (

@@ -18,6 +18,7 @@ from typing import Any
 import msgspec
 
 from rosefly.aircraft.envelope import measured_speed_ranges
+from rosefly.aircraft.geodesy import MapProjection
 from rosefly.guidance.detection import Detector
 from rosefly.guidance.frame import wrap_angle
 from rosefly.guidance.signature import Signature
@@ -27,9 +28,12 @@ from ..file_schema import FieldError, decode
 from ..missions.registry import BUILT_IN_MISSIONS, registered_missions
 from ..missions.replanning import REPLANNING
 from . import checks
-from .file_format import MAX_SPEED, MAX_WIND, THREAT_KINDS, RunTable, ScenarioFile, ThreatTable, VehicleTable
+from .file_format import (MAX_SPEED, MAX_WIND, THREAT_KINDS, Position, RunTable, ScenarioFile, ThreatFileTable,
+                          ThreatTable, VehicleTable)
+from .limits import MAX_COORDINATE
 from .sensing import detector_of, signature_of
 from .terrain_table import check_clearance, ground_height, terrain_of
+from .threat_file import threat_tables
 from .model import Appearance, MissionSpec, PlanOptions, RunOptions, Scenario, ScenarioError, TerrainSpec, VehicleSpec, Wind
 
 __all__ = ["parse_scenario", "load_scenario", "find_scenarios"]
@@ -39,11 +43,41 @@ def _optional(value: float | msgspec.UnsetType) -> float | None:
     return None if isinstance(value, msgspec.UnsetType) else value
 
 
-def _vehicle(v: VehicleTable, signature: Signature | None) -> VehicleSpec:
+def _position(source: str, field: str, p: Position, projection: MapProjection) -> tuple[float, float]:
+    """A start or goal in the local frame, m: its east and north, or its lat and lon projected through
+    the planning plane (exactly one of the two pairs)."""
+    given = {k for k in ("east", "north", "lat", "lon") if not isinstance(getattr(p, k), msgspec.UnsetType)}
+    local, geodetic = given & {"east", "north"}, given & {"lat", "lon"}
+    if local and geodetic:
+        raise ScenarioError(source, f"{field}.{min(geodetic)}", f"given with {' and '.join(sorted(local))}; allowed: "
+                            "one of { east, north } (m, the local frame) and { lat, lon } (deg)")
+    if geodetic:
+        if geodetic != {"lat", "lon"}:
+            missing = ({"lat", "lon"} - geodetic).pop()
+            raise ScenarioError(source, f"{field}.{missing}", f"missing required key; expected a number in "
+                                f"{'[-90, 90]' if missing == 'lat' else '[-180, 180]'} deg (with "
+                                f"{geodetic.pop()}), or east and north in m instead")
+        east, north, _, _ = projection.forward(p.lat, p.lon)
+        if max(abs(east), abs(north)) > MAX_COORDINATE:
+            raise ScenarioError(source, field, f"({p.lat:g}, {p.lon:g}) deg lies {math.hypot(east, north) / 1e3:.0f} km "
+                                f"from world.origin; allowed: within {MAX_COORDINATE / 1e3:.0f} km east and north "
+                                "of it (and the planning plane's extent)")
+        return east, north
+    for key in ("east", "north"):
+        if key not in local:
+            raise ScenarioError(source, f"{field}.{key}", "missing required key; expected a number in [-1000000, "
+                                "1000000] m (or lat and lon in deg instead of east and north)")
+    return p.east, p.north
+
+
+def _vehicle(source: str, i: int, v: VehicleTable, signature: Signature | None,
+             projection: MapProjection) -> VehicleSpec:
     p = v.plan
     heading = None if v.heading == "plan" else wrap_angle(math.radians(v.heading))
-    return VehicleSpec(signature=signature, name=v.name, aircraft=v.aircraft, start=(v.start.east, v.start.north),
-                       goal=(v.goal.east, v.goal.north), altitude=v.altitude, speed=v.speed,
+    return VehicleSpec(signature=signature, name=v.name, aircraft=v.aircraft,
+                       start=_position(source, f"vehicles[{i}].start", v.start, projection),
+                       goal=_position(source, f"vehicles[{i}].goal", v.goal, projection),
+                       altitude=v.altitude, speed=v.speed,
                        max_bank=math.radians(v.max_bank), heading=heading,
                        plan=PlanOptions(method=p.method, max_length=_optional(p.max_length),
                                         length=_optional(p.length), max_range=_optional(p.max_range),
@@ -94,13 +128,17 @@ def parse_scenario(text: str, source: str = "<string>", path: Path | None = None
         raise ScenarioError(source, exc.field, exc.reason) from None
     origin = file.world.origin
     folder = None if path is None else path.parent
+    projection = MapProjection(origin.lat, origin.lon)
+    if isinstance(file.threats, ThreatFileTable):  # from here on a file's threats are [[threats]] tables
+        file = msgspec.structs.replace(file, threats=threat_tables(file.threats, source, folder,
+                                                                   (origin.lat, origin.lon)))
     terrain = None
     if not isinstance(file.terrain, msgspec.UnsetType):
         terrain = terrain_of(file.terrain, source, folder, (origin.lat, origin.lon))
     threats = tuple(THREAT_KINDS[t.kind](east=t.east, north=t.north, power=t.power, up=_threat_up(source, j, t, terrain))
                     for j, t in enumerate(file.threats))
-    vehicles = tuple(_vehicle(v, None if isinstance(v.signature, msgspec.UnsetType) else
-                              signature_of(v.signature, source, f"vehicles[{i}].signature", folder))
+    vehicles = tuple(_vehicle(source, i, v, None if isinstance(v.signature, msgspec.UnsetType) else
+                              signature_of(v.signature, source, f"vehicles[{i}].signature", folder), projection)
                      for i, v in enumerate(file.vehicles))
     detectors = _detectors(source, file.threats)
     appearances = _appearances(source, file.threats, file.vehicles)
