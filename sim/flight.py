@@ -202,6 +202,19 @@ def meter_context(scenario: Scenario, index: int, plan: guidance.Plan,
                         refraction=STANDARD_REFRACTION if scenario.terrain is None else scenario.terrain.refraction)
 
 
+def _log_map_layers(log: FlightLogWriter, scenario: Scenario, tasks: Sequence[VehicleTask]) -> None:
+    """The plans, threats and exposure-rate rings as map layers of the log (``[run] map = true``): the
+    threats planned against (a re-planning flight's pop-ups too: they are the scenario's)."""
+    from rosefly.aircraft.geodesy import MapProjection  # a flight without map layers imports neither
+
+    from .exports.map_layers import map_layers
+
+    layers = map_layers(MapProjection(scenario.origin_lat, scenario.origin_lon), [v.name for v in scenario.vehicles],
+                        [t.plan.path for t in tasks], [v.altitude for v in scenario.vehicles], scenario.threats)
+    for topic, document in layers.items():
+        log.log_geojson(topic, document)
+
+
 def _state_fields(meters: Sequence[Sequence[Meter]]) -> tuple[str, ...]:
     """The log's state fields: the loop's, then every meter's columns (the same for every vehicle)."""
     layouts = {tuple(c for m in vehicle for c in m.columns) for vehicle in meters}
@@ -276,6 +289,8 @@ class ClosedLoop:
                 log.log_threats(scenario.threats)
                 for spec, task in zip(scenario.vehicles, tasks):
                     log.log_plan(spec.name, task.plan, task.details())
+                if run.map:
+                    _log_map_layers(log, scenario, tasks)
             for i, (spec, task, vehicle_meters) in enumerate(zip(scenario.vehicles, tasks, self._meters)):
                 plane = Aircraft(spec.aircraft, scenario.origin_lat, scenario.origin_lon, work, dt=run.dt)
                 heading = spec.heading

@@ -480,7 +480,9 @@ def test_example_file_has_every_field_with_a_comment():
                 if table == "threats" else keys - {"signature"} if table == "vehicles" else keys)
         if table in ("vehicles.plan", "run"):  # a key that only makes sense in some files is commented out
             commented = COMMENTED_ONLY if table == "vehicles.plan" else {"check_feasibility"}
-            assert present == keys - commented
+            # run.map changes only the log (tests/test_map_layers.py flies it): not in the shipped example, whose
+            # logs stay byte for byte as they were
+            assert present == keys - commented - {"map"}
             for key in commented:
                 assert any(line.startswith(f"# {key} = ") for line in text.splitlines()), key
         else:

@@ -22,7 +22,7 @@ from rosefly.guidance.threats import Threat
 from .rings import Ring
 from .routes import Route, geodetic, threat_kind
 
-__all__ = ["feature_collection", "geojson_text"]
+__all__ = ["feature_collection", "geojson_text", "plan_feature", "threat_features", "ring_features"]
 
 
 def _positions(lat: np.ndarray, lon: np.ndarray, height: float | None = None) -> list[list[float]]:
@@ -51,6 +51,30 @@ def _ring_geometry(projection: MapProjection, ring: Ring) -> dict[str, Any]:
     return {"type": "MultiPolygon", "coordinates": polygons}
 
 
+def plan_feature(vehicle: str, latitude: np.ndarray, longitude: np.ndarray, altitude: float) -> dict[str, Any]:
+    """A vehicle's full plan as a LineString feature (``kind`` ``"plan"``), at its altitude (m)."""
+    return {"type": "Feature", "geometry": {"type": "LineString", "coordinates": _positions(
+        latitude, longitude, altitude)}, "properties": {"kind": "plan", "vehicle": vehicle}}
+
+
+def threat_features(projection: MapProjection, threats: Sequence[Threat]) -> list[dict[str, Any]]:
+    """Each threat as a Point feature (``kind`` ``"threat"``) at its height ``up`` (m)."""
+    features = []
+    for n, t in enumerate(threats):
+        lat, lon, _, _ = projection.inverse(t.east, t.north)
+        features.append({"type": "Feature", "geometry": {"type": "Point", "coordinates": [lon, lat, t.up]},
+                         "properties": {"kind": "threat", "index": n, "threat_kind": threat_kind(t),
+                                        "power": t.power, "up": t.up, "exponent": t.exponent}})
+    return features
+
+
+def ring_features(projection: MapProjection, rings: Sequence[Ring]) -> list[dict[str, Any]]:
+    """Each ring that has a region as a MultiPolygon feature (``kind`` ``"ring"``, its ``level``)."""
+    return [{"type": "Feature", "geometry": _ring_geometry(projection, ring),
+             "properties": {"kind": "ring", "level": ring.level, "unit": "exposure rate per m"}}
+            for ring in rings if ring.polygons]
+
+
 def feature_collection(scenario_name: str, projection: MapProjection, routes: Sequence[Route],
                        threats: Sequence[Threat], rings: Sequence[Ring]) -> dict[str, Any]:
     """The FeatureCollection of a scenario's routes, plans, threats and rings."""
@@ -59,17 +83,9 @@ def feature_collection(scenario_name: str, projection: MapProjection, routes: Se
         features.append({"type": "Feature", "geometry": {"type": "LineString", "coordinates": _positions(
             r.latitude, r.longitude, r.altitude)}, "properties": {"kind": "route", "vehicle": r.vehicle,
                                                                 "altitude_m": r.altitude, **r.decimation.summary()}})
-        features.append({"type": "Feature", "geometry": {"type": "LineString", "coordinates": _positions(
-            r.plan_latitude, r.plan_longitude, r.altitude)}, "properties": {"kind": "plan", "vehicle": r.vehicle}})
-    for n, t in enumerate(threats):
-        lat, lon, _, _ = projection.inverse(t.east, t.north)
-        features.append({"type": "Feature", "geometry": {"type": "Point", "coordinates": [lon, lat, t.up]},
-                         "properties": {"kind": "threat", "index": n, "threat_kind": threat_kind(t),
-                                        "power": t.power, "up": t.up, "exponent": t.exponent}})
-    for ring in rings:
-        if ring.polygons:
-            features.append({"type": "Feature", "geometry": _ring_geometry(projection, ring),
-                             "properties": {"kind": "ring", "level": ring.level, "unit": "exposure rate per m"}})
+        features.append(plan_feature(r.vehicle, r.plan_latitude, r.plan_longitude, r.altitude))
+    features += threat_features(projection, threats)
+    features += ring_features(projection, rings)
     return {"type": "FeatureCollection", "features": features, "rosefly": {"scenario": scenario_name,
             "height": "m above the WGS84 ellipsoid (rosefly's sea level)"}}
 

@@ -25,7 +25,9 @@ into queryable columns; Foxglove reads it too). Per vehicle ``<name>``:
     (``switched``, ``kept`` the last plan, or the status that ended the flight), why, and the
     plan switched to (path, cost, length, method); none in other flights.
 
-and once per flight ``/threats`` (``rosefly.ThreatList`` at t = 0), the scenario file as an
+and once per flight ``/threats`` (``rosefly.ThreatList`` at t = 0), with ``[run] map = true`` the map layers
+``/map/plans``, ``/map/threats`` and ``/map/rings`` (:data:`MAP_TOPICS`: ``foxglove.GeoJSON``, its one field
+``geojson`` a FeatureCollection as text, at t = 0, :mod:`rosefly.sim.exports.map_layers`), the scenario file as an
 attachment (media type ``application/toml``) and, at close, the metadata record ``"rosefly"``
 (scenario name, versions, flight status and the status of every vehicle).
 """
@@ -46,7 +48,7 @@ from .files import partial_of
 
 __all__ = [
     "LOOP_FIELDS", "EXPOSURE_FIELDS", "STATE_FIELDS", "WORLD_FRAME", "METADATA_NAME", "SCENARIO_MEDIA_TYPE",
-    "THREATS_TOPIC", "FlightLogError", "MessageTypes", "message_types", "check_state_fields", "state_fields_of",
+    "THREATS_TOPIC", "MAP_TOPICS", "FlightLogError", "MessageTypes", "message_types", "check_state_fields", "state_fields_of",
     "partial_path", "state_topic", "location_topic", "transform_topic", "plan_topic", "parse_topic",
     "replan_topic", "replan_type", "REPLAN_FIELDS",
 ]
@@ -76,6 +78,9 @@ METADATA_NAME = "rosefly"
 SCENARIO_MEDIA_TYPE = "application/toml"
 
 THREATS_TOPIC = "/threats"
+
+MAP_TOPICS = ("/map/plans", "/map/threats", "/map/rings")
+"""Topics of the map layers (``foxglove.GeoJSON`` at t = 0), written when ``[run] map = true``."""
 
 FLIGHT_STATUS_KEY = "flight_status"
 ERROR_KEY = "error"

@@ -26,14 +26,14 @@ from typing import BinaryIO
 import foxglove
 import numpy as np
 from foxglove.mcap import MCAPWriteOptions
-from foxglove.messages import FrameTransform, LocationFix
+from foxglove.messages import FrameTransform, GeoJson, LocationFix
 from mcap_protobuf.schema import build_file_descriptor_set
 
 from rosefly.guidance import Plan, Threat
 
 from .encoding import LocationEncoder, StateEncoder, TransformEncoder, attitude_quaternions, timestamp_bytes
 from .files import discard_partial, open_partial, output_error
-from .schema import (ERROR_KEY, FLIGHT_STATUS_KEY, LOOP_FIELDS, METADATA_NAME, NS_PER_S, RESERVED_KEYS, SCENARIO_FILE_KEY,
+from .schema import (ERROR_KEY, FLIGHT_STATUS_KEY, LOOP_FIELDS, MAP_TOPICS, METADATA_NAME, NS_PER_S, RESERVED_KEYS, SCENARIO_FILE_KEY,
                      SCENARIO_KEY, SCENARIO_MEDIA_TYPE, STATE_FIELDS, STATUS_PREFIX, THREATS_TOPIC, WORLD_FRAME,
                      FlightLogError, location_topic, message_types, partial_path, plan_topic, replan_topic,
                      replan_type, state_topic, transform_topic)
@@ -239,6 +239,7 @@ class FlightLogWriter:
         self._vehicles: dict[str, _VehicleChannels] = {}
         self._planned: set[str] = set()
         self._threats_logged = False
+        self._map_topics: set[str] = set()
         self._closed = False
         self._final_path: Path | None = None
         self._failure: str | None = None
@@ -324,6 +325,28 @@ class FlightLogWriter:
                                 power=threat.power, exponent=threat.exponent)
         self._channel(THREATS_TOPIC, message.DESCRIPTOR.full_name).log(message.SerializeToString(), log_time=0)
         self._threats_logged = True
+
+    def log_geojson(self, topic: str, document: str) -> None:
+        """Write one ``foxglove.GeoJSON`` message at t = 0 on ``topic``: a map layer (``[run] map = true``).
+
+        Parameters
+        ----------
+        topic : str
+            One of :data:`~.schema.MAP_TOPICS`, each written at most once.
+        document : str
+            The layer as GeoJSON text (a FeatureCollection; the writer stores it as given).
+        """
+        self._check_open("log_geojson")
+        if topic not in MAP_TOPICS:
+            raise FlightLogError(f"{self.path}: map layer topic {topic!r} is not one of {', '.join(MAP_TOPICS)}")
+        if topic in self._map_topics:
+            raise FlightLogError(f"{self.path}: the map layer {topic} was already logged")
+        if not isinstance(document, str):
+            raise FlightLogError(f"{self.path}: a map layer is GeoJSON text, got {type(document).__name__}")
+        schema = GeoJson.get_schema()  # made here: a log without map layers holds no GeoJSON schema
+        self._schemas.setdefault(schema.name, schema)
+        self._channel(topic, schema.name).log(GeoJson(geojson=document).encode(), log_time=0)
+        self._map_topics.add(topic)
 
     def log_plan(self, vehicle: str, plan: Plan, details: Mapping[str, float | bool] | None = None) -> None:
         """Write the plan of ``vehicle`` once, at t = 0, on ``/vehicles/<vehicle>/plan``.

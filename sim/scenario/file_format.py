@@ -220,6 +220,10 @@ class RunTable(FileStruct, kw_only=True):
     check_feasibility: Annotated[bool, part("true or false", "false: fly even a start outside the measured "
                                             "envelope or a plan longer than the timeout allows (to see a flight "
                                             "fail or time out)")] = True
+    map: Annotated[bool, part("true or false", "true: the flight log also holds the plans, the threats and rings "
+                              "of equal exposure rate as foxglove.GeoJSON messages at t = 0 (topics /map/plans, "
+                              "/map/threats, /map/rings), drawn by Foxglove's Map panel over the vehicles' "
+                              "tracks")] = False
 
 
 class ScenarioFile(FileStruct, kw_only=True):

@@ -86,7 +86,7 @@ def _vehicle(source: str, i: int, v: VehicleTable, signature: Signature | None,
 
 def _run(r: RunTable) -> RunOptions:
     return RunOptions(timeout=r.timeout, capture_radius=r.capture_radius, guidance_law=r.guidance_law, dt=r.dt,
-                      guidance_rate=r.guidance_rate, check_feasibility=r.check_feasibility)
+                      guidance_rate=r.guidance_rate, check_feasibility=r.check_feasibility, map=r.map)
 
 
 # --- checks that span several fields --------------------------------------------------------------

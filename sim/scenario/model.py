@@ -213,6 +213,9 @@ class RunOptions:
     check_feasibility : bool
         Whether the load checked that every start lies in the measured envelope and every plan can
         be flown within the timeout (False: a scenario written to see a flight fail or time out).
+    map : bool
+        Whether the flight log also holds the map layers (the plans, threats and exposure-rate rings as
+        ``foxglove.GeoJSON`` messages, :func:`rosefly.sim.exports.map_layers.map_layers`).
     """
 
     timeout: float = DEFAULT_TIMEOUT
@@ -221,6 +224,7 @@ class RunOptions:
     dt: float = DEFAULT_DT
     guidance_rate: float = DEFAULT_GUIDANCE_RATE
     check_feasibility: bool = True
+    map: bool = False
 
     @property
     def fdm_rate(self) -> float:
