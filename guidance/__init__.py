@@ -25,6 +25,7 @@ from .laws import LAW_NAMES, GuidanceLaw, LawState, build_law, law_names, regist
 from .laws.course_control import TurnRateCommand, turn_rate_command
 from .laws.heading_laws import CourseCommand, FeedbackHeadingLaw, OpenLoopHeadingLaw, heading_law
 from .laws.path_follower import FollowerCommand, PathFollower
+from .laws.waypoint_law import WaypointLaw
 from .missions.rendezvous import RendezvousError, RendezvousPlan, rendezvous
 from .plan import CONSTRAINT_TOLERANCE, HomotopyClass, Plan
 from .planners import METHODS, check_problem, plan, planner_names, register_planner, unregister_planner
@@ -57,7 +58,7 @@ __all__ = [
     "Plan", "plan", "METHODS",
     "CourseCommand", "OpenLoopHeadingLaw", "FeedbackHeadingLaw", "heading_law",
     "LawState", "GuidanceLaw", "build_law", "register_law", "unregister_law", "law_names", "LAW_NAMES",
-    "FollowerCommand", "PathFollower", "TurnRateCommand", "turn_rate_command",
+    "FollowerCommand", "PathFollower", "WaypointLaw", "TurnRateCommand", "turn_rate_command",
     "plan_closed_form", "plan_constrained", "constrained_extremal", "cost_length_curve", "length_bounds",
     "ConstrainedSolution", "CostLengthCurve", "plan_direct", "solve_direct", "DirectSolution",
     "rendezvous", "RendezvousPlan", "RendezvousError",

@@ -43,6 +43,7 @@ import numpy as np
 from rosefly import guidance
 from rosefly.guidance.geometry import air_heading, chord_approach
 from rosefly.guidance.line_of_sight import STANDARD_REFRACTION
+from rosefly.guidance.laws.waypoint_law import WAYPOINTS
 from rosefly.guidance.signature import SphereRCS
 from rosefly.aircraft import Aircraft, TurnLimits
 
@@ -182,6 +183,8 @@ class _Vehicle:
 def _law(laws, plan: guidance.Plan, preference: str, turn_radius: float) -> guidance.GuidanceLaw:
     """The law that flies a task's plan: the mission's law (``laws``) of the preferred name, else guidance's choice."""
     build = laws.get(preference)
+    if build is None and preference == WAYPOINTS:  # the exported waypoints, flown by the L1 law
+        from .exports.waypoint_flight import waypoint_law as build
     if build is None:
         return guidance.build_law(plan, preference, turn_radius=turn_radius)
     return build(plan, turn_radius)

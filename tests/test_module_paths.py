@@ -39,7 +39,7 @@ PUBLIC = [
     "PlanningWarning", "ThreatFrame", "wrap_angle", "PlanningProblem", "check_problem", "PlannerEntry",
     "register_planner", "unregister_planner", "planner_names", "Plan", "plan", "METHODS", "CourseCommand",
     "OpenLoopHeadingLaw", "FeedbackHeadingLaw", "heading_law", "LawState", "GuidanceLaw", "build_law", "register_law",
-    "unregister_law", "law_names", "LAW_NAMES", "FollowerCommand", "PathFollower", "TurnRateCommand",
+    "unregister_law", "law_names", "LAW_NAMES", "FollowerCommand", "PathFollower", "WaypointLaw", "TurnRateCommand",
     "turn_rate_command", "plan_closed_form", "plan_constrained", "constrained_extremal", "cost_length_curve",
     "length_bounds", "ConstrainedSolution", "CostLengthCurve", "plan_direct", "solve_direct", "DirectSolution",
     "rendezvous", "RendezvousPlan", "RendezvousError", "plan_global", "GlobalSolution", "HomotopyClass",

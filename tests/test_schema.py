@@ -57,7 +57,7 @@ def test_scenario_schema_holds_the_rules_an_editor_checks():
     plan = _definition(schema, vehicle["properties"]["plan"])
     assert plan["properties"]["method"]["enum"] == ["auto", "closed-form", "constrained", "global", "keep-in", "direct", "minimax", "voronoi"]
     run = _definition(schema, top["properties"]["run"])
-    assert run["properties"]["guidance_law"]["enum"] == ["feedback", "open-loop", "path-follower"]
+    assert run["properties"]["guidance_law"]["enum"] == ["feedback", "open-loop", "path-follower", "waypoints"]
     assert run["properties"]["dt"]["default"] == 1.0 / 120.0
     wind = _definition(schema, _definition(schema, top["properties"]["environment"])["properties"]["wind"])
     assert set(wind["properties"]) == {"from", "speed"}  # the file's key, not the Python attribute

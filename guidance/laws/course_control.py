@@ -13,7 +13,10 @@ from typing import NamedTuple
 
 from ..frame import wrap_angle
 
-__all__ = ["TurnRateCommand", "turn_rate_command"]
+__all__ = ["TurnRateCommand", "turn_rate_command", "COURSE_GAIN"]
+
+COURSE_GAIN = 0.4
+"""Default proportional gain of :func:`turn_rate_command` on the course error, 1/s."""
 
 
 class TurnRateCommand(NamedTuple):
@@ -32,7 +35,7 @@ class TurnRateCommand(NamedTuple):
 
 
 def turn_rate_command(course_command: float, curvature: float, course: float, ground_speed: float,
-                      max_turn_rate: float, course_gain: float = 0.4) -> TurnRateCommand:
+                      max_turn_rate: float, course_gain: float = COURSE_GAIN) -> TurnRateCommand:
     """Turn rate that tracks a course command.
 
     Parameters

@@ -23,6 +23,7 @@ import msgspec
 from rosefly import aircraft
 from rosefly import guidance
 from rosefly.guidance.laws import FOLLOWER
+from rosefly.guidance.laws.waypoint_law import WAYPOINTS
 from rosefly.guidance.registry import LiveNames
 
 from ..dispersions import DispersionsTable
@@ -41,9 +42,9 @@ __all__ = ["ScenarioFile", "GUIDANCE_LAWS", "THREAT_KINDS", "MAX_WIND", "COORDIN
            "NAME_RULE", "MAX_SPEED", "Origin", "World", "ThreatTable", "ThreatFileTable", "Point", "Position",
            "PlanTable", "VehicleTable", "WindTable", "Environment", "RunTable"]
 
-GUIDANCE_LAWS: Sequence[str] = LiveNames(lambda: (*guidance.LAW_NAMES, FOLLOWER))
+GUIDANCE_LAWS: Sequence[str] = LiveNames(lambda: (*guidance.LAW_NAMES, FOLLOWER, WAYPOINTS))
 """Values accepted for ``run.guidance_law`` (read when a file is loaded: registered laws count), the
-path follower last."""
+path follower, then the L1 law on the exported waypoints."""
 
 THREAT_KINDS: dict[str, type[guidance.Threat]] = {"radar": guidance.Radar, "passive": guidance.PassiveSensor}
 """Values accepted for ``threats[i].kind`` and the threat class each one builds."""
@@ -209,7 +210,8 @@ class RunTable(FileStruct, kw_only=True):
                                             "this horizontal distance", gt=0.0)] = DEFAULT_CAPTURE_RADIUS
     guidance_law: Annotated[str, text("the guidance law", "'feedback' (closed loop: the optimal feedback law for a "
                                       "closed-form plan, the path follower for a polyline), 'open-loop' (fly the "
-                                      "planned course profile; closed-form plans only) or 'path-follower'",
+                                      "planned course profile; closed-form plans only), 'path-follower' or 'waypoints' "
+                                      "(the plan's exported waypoints, flown by an autopilot's L1 law)",
                                       choices=lambda: GUIDANCE_LAWS)] = "feedback"
     dt: Annotated[float, number("s", "JSBSim integration step", ge=aircraft.MIN_DT, le=aircraft.MAX_DT)] = DEFAULT_DT
     guidance_rate: Annotated[float, number("Hz", "How often the guidance law runs and the flight is logged; "
