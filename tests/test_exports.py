@@ -21,6 +21,7 @@ import pytest
 from rosefly.aircraft import turn_limits
 from rosefly.aircraft.geodesy import MapProjection
 from rosefly.guidance import Radar
+from rosefly.guidance.exposure import path_exposure
 from rosefly.sim.cli import main
 from rosefly.sim.exports.decimation import HARD_CAP, decimate, flyable_radius
 from rosefly.sim.exports.export import export
@@ -32,7 +33,7 @@ TWO_RADARS = SCENARIOS / "two_radars_around.toml"
 DEG = 1e-7
 # Min-time (Dubins) plans turn at exactly the aircraft's radius: chords between vertices of such an arc
 # cannot be flown at that radius, so their looks cannot be kept within the bound (reported, exit 1).
-KNOWN_SHORT = {("classify_two_looks", "c172"), ("classify_two_looks_wind", "c172")}
+KNOWN_SHORT: set[tuple[str, str]] = set()  # the min-time plans too since the refinement is repaired when stuck
 
 
 def _expected(path: Path):
@@ -173,10 +174,11 @@ def test_cli_errors_and_exit_status(tmp_path, capsys):
                  "-o", str(tmp_path / "x")]) == 2
     assert not (tmp_path / "x").exists()
     assert main(["export", str(SCENARIOS / "classify_two_looks.toml"), "--format", "wpl", "-o",
-                 str(tmp_path / "c.waypoints")]) == 1
-    assert "beyond the bound" in capsys.readouterr().err and (tmp_path / "c.waypoints").exists()
+                 str(tmp_path / "c.waypoints")]) == 0  # within the bound at 14 waypoints (0.84 x before the repair)
+    capsys.readouterr()
     assert main(["export", str(TWO_RADARS), "--format", "qgc", "--max-waypoints", "3", "-o",
                  str(tmp_path / "b.plan")]) == 1
+    assert "beyond the bound" in capsys.readouterr().err
     assert len(json.loads((tmp_path / "b.plan").read_text())["mission"]["items"]) == 2
 
 
@@ -233,3 +235,27 @@ def shipped_plans():
 @pytest.fixture(scope="module")
 def representative_plans():
     return _plans(SCENARIOS / f"{name}.toml" for name in REPRESENTATIVE)
+
+
+def test_a_refinement_stuck_on_its_turn_limit_is_repaired(representative_plans):
+    """classify_two_looks: kept flyable at every step the refinement stops at 0.84 x with 100 waypoints; refined
+    without the limit and repaired it is within the bound and flyable at the c172's radius."""
+    from rosefly.sim.exports.decimation import _distinct, _made_flyable, _refine
+
+    ((scenario, spec, plan),) = [p for p in representative_plans if p[0].name == "classify_two_looks"]
+    radius = turn_limits(spec.speed, spec.max_bank).min_turn_radius
+    distinct = plan.path[_distinct(plan.path)]
+    full = path_exposure(plan.path, scenario.threats)
+    stuck = distinct[_refine(distinct, scenario.threats, radius, 100, 1.005, full)]
+    assert path_exposure(stuck, scenario.threats) / full < 0.9  # the refinement's own result, far from the bound
+    free = _refine(distinct, scenario.threats, 0.0, 100, 1.005, full)
+    repaired = _made_flyable(distinct, free, radius, 100)
+    d = decimate(plan.path, scenario.threats, turn_radius=radius)
+    assert d.within_bound and flyable_radius(d.waypoints) >= radius
+    assert np.array_equal(d.waypoints, distinct[repaired])
+    # independently of lead_distances: each leg holds the tangent lengths R tan(a/2) of its two corners
+    w = d.waypoints
+    legs = np.diff(w, axis=0)
+    turns = np.abs(np.angle(np.exp(1j * np.diff(np.arctan2(legs[:, 0], legs[:, 1])))))
+    lead = np.concatenate(([0.0], radius * np.tan(turns / 2), [0.0]))
+    assert np.all(np.hypot(legs[:, 0], legs[:, 1]) >= (lead[:-1] + lead[1:]) * (1 - 1e-9))

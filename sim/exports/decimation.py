@@ -21,6 +21,12 @@ affected legs flyable) lowers the total exposure most, until the bound holds, th
 no flyable split is left. Each split is evaluated for every candidate vertex at once (NumPy). When
 the budget (or the turn radius) cannot meet the bound, the result says so and by how much
 (:attr:`Decimation.within_bound`, :meth:`Decimation.shortfall`).
+
+Keeping every intermediate polyline flyable can leave the refinement stuck short of the bound, every
+split left making some corner too sharp (the min-time classification plans: 0.84 and 0.91 x with 100
+waypoints). Then the refinement is run again without the turn limit and its result made flyable by
+splitting the legs next to each too-sharp corner (:func:`_made_flyable`); it is taken when it is within
+the bound.
 """
 
 from __future__ import annotations
@@ -321,9 +327,63 @@ def decimate(path: ArrayLike, threats: Threat | Iterable[Threat], *, max_waypoin
     threat_list = [threats] if isinstance(threats, Threat) else list(threats)
     full_exposure = path_exposure(full, threat_list) if threat_list else 0.0
     candidates = _distinct(full)
-    refinement = _Refinement(full[candidates], threat_list, turn_radius)
-    last = len(candidates) - 1
-    errors = {0: abs(refinement.error(0, last, refinement.leg_cost(0, last))) if threat_list else 0.0}
+    kept = candidates[_refine(full[candidates], threat_list, turn_radius, max_waypoints, bound, full_exposure)]
+    result = _decimation(full, kept, threat_list, full_exposure, bound, max_waypoints, turn_radius)
+    if result.within_bound or turn_radius == 0.0:
+        return result
+    # The refinement kept every intermediate polyline flyable and got stuck; refined without the turn limit,
+    # then made flyable by splitting the legs next to each corner too sharp (classify_two_looks*: 14 and 59
+    # waypoints within the bound, where the first reached 0.84 and 0.91 x with 100)
+    free = _refine(full[candidates], threat_list, 0.0, max_waypoints, bound, full_exposure)
+    repaired = _made_flyable(full[candidates], free, turn_radius, max_waypoints)
+    if repaired is not None:
+        alternative = _decimation(full, candidates[repaired], threat_list, full_exposure, bound, max_waypoints,
+                                  turn_radius)
+        if alternative.within_bound:
+            return alternative
+    return result
+
+
+def _decimation(full: np.ndarray, kept: np.ndarray, threats: Sequence[Threat], full_exposure: float, bound: float,
+                max_waypoints: int, turn_radius: float) -> Decimation:
+    waypoints = full[kept]
+    exact = path_exposure(waypoints, threats) if threats else 0.0  # summed afresh, not by increments
+    return Decimation(waypoints=waypoints, indices=kept, exposure=exact, full_exposure=full_exposure, bound=bound,
+                      max_waypoints=max_waypoints, turn_radius=turn_radius, plan_vertices=len(full))
+
+
+def _made_flyable(path: np.ndarray, kept: np.ndarray, turn_radius: float, max_waypoints: int) -> np.ndarray | None:
+    """``kept`` (indices into ``path``) with vertices added until every leg fits its two turns, or None.
+
+    While a leg is shorter than the lead distances of its two corners, the legs before and after it are
+    split at their middle vertex (by index): a chord of a shorter stretch of the plan turns less at the
+    short leg's ends. None when a leg cannot be split or the budget is spent first.
+    """
+    kept_list = [int(k) for k in kept]
+    while True:
+        w = path[kept_list]
+        lead = lead_distances(w, turn_radius)
+        legs = np.hypot(*np.diff(w, axis=0).T)
+        slack = legs - (lead[:-1] + lead[1:])
+        bad = np.flatnonzero(slack < -1e-9 * legs)
+        if len(bad) == 0:
+            return np.asarray(kept_list, dtype=int)
+        q = int(bad[np.argmin(slack[bad] / legs[bad])])  # the leg shortest for its turns, relatively
+        splits = [(kept_list[a] + kept_list[b]) // 2 for a, b in ((q - 1, q), (q + 1, q + 2))
+                  if a >= 0 and b < len(kept_list) and kept_list[b] - kept_list[a] >= 2]
+        if not splits and kept_list[q + 1] - kept_list[q] >= 2:
+            splits = [(kept_list[q] + kept_list[q + 1]) // 2]
+        if not splits or len(kept_list) + len(splits) > max_waypoints:
+            return None
+        kept_list = sorted(set(kept_list) | set(splits))
+
+
+def _refine(path: np.ndarray, threats: Sequence[Threat], turn_radius: float, max_waypoints: int, bound: float,
+            full_exposure: float) -> np.ndarray:
+    """The greedy refinement's kept vertices (indices into ``path``, the distinct vertices of the plan)."""
+    refinement = _Refinement(path, threats, turn_radius)
+    last = len(path) - 1
+    errors = {0: abs(refinement.error(0, last, refinement.leg_cost(0, last))) if threats else 0.0}
     tolerance = (bound - 1.0) * full_exposure
     refinement.evaluate(0)
     count = 2
@@ -337,8 +397,4 @@ def decimate(path: ArrayLike, threats: Threat | Iterable[Threat], *, max_waypoin
         errors[i] = abs(refinement.error(i, k, refinement.leg_cost(i, k)))
         errors[k] = abs(refinement.error(k, j, refinement.leg_cost(k, j)))
         count += 1
-    kept = candidates[refinement.kept()]
-    waypoints = full[kept]
-    exact = path_exposure(waypoints, threat_list) if threat_list else 0.0  # summed afresh, not by increments
-    return Decimation(waypoints=waypoints, indices=kept, exposure=exact, full_exposure=full_exposure, bound=bound,
-                      max_waypoints=max_waypoints, turn_radius=turn_radius, plan_vertices=len(full))
+    return refinement.kept()
