@@ -191,3 +191,17 @@ def test_a_bad_geodetic_start_names_the_field(tmp_path, start, field, words):
     with pytest.raises(ScenarioError) as info:
         load_scenario(path)
     assert (info.value.field, words in info.value.reason) == (field, True), str(info.value)
+
+
+def test_a_log_of_a_file_threat_exports_as_acmi_without_the_file(tmp_path):
+    """ACMI takes the track and threats from the log and only the origin from the attached scenario, so the
+    GeoJSON file need not lie beside the log."""
+    from rosefly.sim.exports.export import export
+    from rosefly.sim.flight import fly
+
+    scenario = load_scenario(_write(tmp_path, {"type": "FeatureCollection", "features": [GOOD]}))
+    result = fly(scenario, logs_dir=tmp_path / "logs")
+    (tmp_path / "threats.geojson").unlink()
+    written = export(Path(result.vehicles[0].log_path), "acmi", tmp_path / "t.acmi")
+    lines = written.path.read_text().splitlines()
+    assert "0,ReferenceLatitude=39.78" in lines and sum("Type=Ground" in line for line in lines) == 1

@@ -89,13 +89,24 @@ def _acmi(source: Path) -> str:
     if source.suffix != ".mcap":
         raise ScenarioError(str(source), None, "--format acmi exports a flown track: give a flight log (.mcap), "
                             "e.g. one written by rosefly fly")
+    import tomllib
+
+    from ..file_schema import FieldError, decode
     from ..logs.reader import read_flight_log
-    from ..scenario.loading import parse_scenario
+    from ..scenario.file_format import World
     from .acmi import acmi_text
 
     log = read_flight_log(source)
-    scenario = parse_scenario(log.scenario_text, source=f"{source} (its attached scenario)")
-    return acmi_text(log, scenario.origin_lat, scenario.origin_lon)
+    # the track and the threats are the log's; of the attached scenario only the origin is needed (its
+    # threat, terrain or signature files need not lie beside the log)
+    label = f"{source} (its attached scenario)"
+    try:
+        world = decode(tomllib.loads(log.scenario_text).get("world"), World, prefix=("world",))
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(label, None, f"TOML syntax error: {exc}") from None
+    except FieldError as exc:
+        raise ScenarioError(label, exc.field, exc.reason) from None
+    return acmi_text(log, world.origin.lat, world.origin.lon)
 
 
 def _scenario_text(source: Path, fmt: str, max_waypoints: int,
