@@ -48,6 +48,7 @@ import numpy as np
 from rosefly import guidance
 from rosefly.guidance.geometry import air_heading, chord_approach
 from rosefly.guidance.line_of_sight import STANDARD_REFRACTION
+from rosefly.guidance.laws.waypoint_law import WAYPOINTS
 from rosefly.guidance.signature import SphereRCS
 from rosefly.guidance.terrain_following import terrain_ahead
 from rosefly.aircraft import Aircraft, TurnLimits
@@ -207,6 +208,8 @@ def _plan_end(plan: guidance.Plan) -> tuple[float, float]:
 def _law(laws, plan: guidance.Plan, preference: str, turn_radius: float) -> guidance.GuidanceLaw:
     """The law that flies a task's plan: the mission's law (``laws``) of the preferred name, else guidance's choice."""
     build = laws.get(preference)
+    if build is None and preference == WAYPOINTS:  # the exported waypoints, flown by the L1 law
+        from .exports.waypoint_flight import waypoint_law as build
     if build is None:
         return guidance.build_law(plan, preference, turn_radius=turn_radius)
     return build(plan, turn_radius)
@@ -230,6 +233,19 @@ def meter_context(scenario: Scenario, index: int, plan: guidance.Plan,
                         airspeed=spec.speed, tick=run.steps_per_guidance * run.dt,
                         origin=(scenario.origin_lat, scenario.origin_lon), schedule=schedule, signature=signature,
                         detectors=tuple(scenario.detectors), terrain=terrain, refraction=refraction, visibility=gate)
+
+
+def _log_map_layers(log: FlightLogWriter, scenario: Scenario, tasks: Sequence[VehicleTask]) -> None:
+    """The plans, threats and exposure-rate rings as map layers of the log (``[run] map = true``): the
+    threats planned against (a re-planning flight's pop-ups too: they are the scenario's)."""
+    from rosefly.aircraft.geodesy import MapProjection  # a flight without map layers imports neither
+
+    from .exports.map_layers import map_layers
+
+    layers = map_layers(MapProjection(scenario.origin_lat, scenario.origin_lon), [v.name for v in scenario.vehicles],
+                        [t.plan.path for t in tasks], [v.altitude for v in scenario.vehicles], scenario.threats)
+    for topic, document in layers.items():
+        log.log_geojson(topic, document)
 
 
 def _state_fields(meters: Sequence[Sequence[Meter]]) -> tuple[str, ...]:
@@ -309,6 +325,8 @@ class ClosedLoop:
                 log.log_threats(scenario.threats)
                 for spec, task in zip(scenario.vehicles, tasks):
                     log.log_plan(spec.name, task.plan, task.details())
+                if run.map:
+                    _log_map_layers(log, scenario, tasks)
             for i, (spec, task, vehicle_meters) in enumerate(zip(scenario.vehicles, tasks, self._meters)):
                 plane = Aircraft(spec.aircraft, scenario.origin_lat, scenario.origin_lon, work, dt=run.dt)
                 heading = spec.heading

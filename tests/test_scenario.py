@@ -333,8 +333,9 @@ SHIPPED = ["radar_symmetric", "radar_symmetric_open_loop", "radar_asymmetric", "
 SHIPPED_NUMERICAL = {"radar_exact_length": "constrained", "radar_130_max_length": "constrained",
                      "passive_fuel_limit": "constrained", "radar_130_max_range": "keep-in",
                      "two_radars_between": "global", "two_radars_around": "global", "two_radars_unequal": "global",
-                     "radar_field_global": "global", "radar_field_direct": "direct", "radar_field_minimax": "minimax",
-                     "minimax_trap": "minimax", "radar_border_fuel_limit": "constrained"}
+                     "radar_field_global": "global", "radar_field_geojson": "global", "radar_field_direct": "direct",
+                     "radar_field_minimax": "minimax", "minimax_trap": "minimax",
+                     "radar_border_fuel_limit": "constrained"}
 # Shipped classification missions (chapter VII): minimum-time looks, whatever the vehicles' planners.
 SHIPPED_MISSIONS = {name: "min-time" for name in ("classify_two_looks", "classify_swerve", "classify_cooperative",
                                                    "classify_two_looks_wind")}
@@ -451,6 +452,10 @@ def test_example_file_has_every_field_with_a_comment():
                                                 else "radar_escape_circle.toml")).read_text())
             assert set(shown["vehicles"][0][table.split(".")[1]]) == keys
             continue
+        if table in ("vehicles.start", "vehicles.goal"):  # east and north here; radar_field_geojson.toml: lat, lon
+            geodetic = tomllib.loads((SCENARIOS / "radar_field_geojson.toml").read_text())["vehicles"][0]
+            assert set(data["vehicles"][0][table.split(".")[1]]) | set(geodetic[table.split(".")[1]]) == keys
+            continue
         keys = keys - {"rendezvous"} if table == "" else keys
         if table.startswith("classification"):  # a mission changes what the example flies: commented out
             prefix = "# target = {" if table == "classification.target" else "# "
@@ -476,15 +481,19 @@ def test_example_file_has_every_field_with_a_comment():
         # a pop-up threat's keys make the example a re-planning flight (popup_transit.toml shows them), and
         # above_ground needs a [terrain] table (tests/data/terrain_jacksboro.toml shows a threat's,
         # tests/data/terrain_following.toml a vehicle's); a vehicle has one goal:
-        # radar_border_fuel_limit.toml and radar_escape_circle.toml show goal_line and goal_circle
+        # radar_border_fuel_limit.toml and radar_escape_circle.toml show goal_line and goal_circle;
+        # threats from a file (file) replace the [[threats]] tables (radar_field_geojson.toml shows it)
         if table == "vehicles":
             following = tomllib.loads((TERRAIN_EXAMPLE.parent / "terrain_following.toml").read_text())
             assert "above_ground" in following["vehicles"][0] and "altitude" not in following["vehicles"][0]
-        keys = (keys - {"detection", "appears_at", "appears_within", "known_position", "above_ground"}
-                if table == "threats" else keys - {"signature", "above_ground", "goal_line", "goal_circle"} if table == "vehicles" else keys)
+        keys = (keys - {"detection", "appears_at", "appears_within", "known_position", "above_ground", "file"}
+                if table == "threats" else keys - {"signature", "above_ground", "goal_line", "goal_circle"}
+                if table == "vehicles" else keys)
         if table in ("vehicles.plan", "run"):  # a key that only makes sense in some files is commented out
             commented = COMMENTED_ONLY if table == "vehicles.plan" else {"check_feasibility"}
-            assert present == keys - commented
+            # run.map changes only the log (tests/test_map_layers.py flies it): not in the shipped example, whose
+            # logs stay byte for byte as they were
+            assert present == keys - commented - {"map"}
             for key in commented:
                 assert any(line.startswith(f"# {key} = ") for line in text.splitlines()), key
         else:

@@ -23,6 +23,7 @@ import msgspec
 from rosefly import aircraft
 from rosefly import guidance
 from rosefly.guidance.laws import FOLLOWER
+from rosefly.guidance.laws.waypoint_law import WAYPOINTS
 from rosefly.guidance.registry import LiveNames
 
 from ..dispersions import DispersionsTable
@@ -38,12 +39,13 @@ from .model import (DEFAULT_AIRCRAFT, DEFAULT_CAPTURE_RADIUS, DEFAULT_DT, DEFAUL
                     DEFAULT_TIMEOUT)
 
 __all__ = ["ScenarioFile", "GUIDANCE_LAWS", "THREAT_KINDS", "MAX_WIND", "COORDINATE", "DIRECTION", "NAME_PATTERN",
-           "NAME_RULE", "MAX_SPEED", "Origin", "World", "ThreatTable", "Point", "GoalLineTable", "GoalCircleTable", "PlanTable", "VehicleTable", "WindTable",
-           "Environment", "RunTable"]
+           "NAME_RULE", "MAX_SPEED", "Origin", "World", "ThreatTable", "ThreatFileTable", "Point", "Position",
+           "GoalLineTable", "GoalCircleTable", "PlanTable", "VehicleTable", "WindTable", "Environment",
+           "RunTable"]
 
-GUIDANCE_LAWS: Sequence[str] = LiveNames(lambda: (*guidance.LAW_NAMES, FOLLOWER))
+GUIDANCE_LAWS: Sequence[str] = LiveNames(lambda: (*guidance.LAW_NAMES, FOLLOWER, WAYPOINTS))
 """Values accepted for ``run.guidance_law`` (read when a file is loaded: registered laws count), the
-path follower last."""
+path follower, then the L1 law on the exported waypoints."""
 
 THREAT_KINDS: dict[str, type[guidance.Threat]] = {"radar": guidance.Radar, "passive": guidance.PassiveSensor}
 """Values accepted for ``threats[i].kind`` and the threat class each one builds."""
@@ -89,6 +91,31 @@ class GoalCircleTable(FileStruct, kw_only=True):
     radius: Annotated[float, number("m", "Radius of the circle", gt=0.0, le=MAX_COORDINATE)]
 
 
+class Position(FileStruct, kw_only=True):
+    """A start or goal: east and north in the local frame, or latitude and longitude (converted through
+    the planning plane about ``world.origin``, :class:`rosefly.aircraft.geodesy.MapProjection`).
+
+    Every key is optional here; :func:`rosefly.sim.scenario.loading.parse_scenario` asks for exactly
+    one of the pairs (east, north) and (lat, lon).
+    """
+
+    east: Annotated[float, number("m", "East coordinate in the local frame; with north, instead of lat and lon",
+                                  **COORDINATE)] | msgspec.UnsetType = msgspec.UNSET
+    north: Annotated[float, number("m", "North coordinate in the local frame; with east, instead of lat and lon",
+                                   **COORDINATE)] | msgspec.UnsetType = msgspec.UNSET
+    lat: Annotated[float, number("deg", "Geodetic latitude; with lon, instead of east and north",
+                                 ge=-90.0, le=90.0)] | msgspec.UnsetType = msgspec.UNSET
+    lon: Annotated[float, number("deg", "Longitude, east positive; with lat, instead of east and north",
+                                 ge=-180.0, le=180.0)] | msgspec.UnsetType = msgspec.UNSET
+
+
+# A JSON Schema for editors: one of the two pairs, and nothing else
+_POSITION_SCHEMA = {"oneOf": [{"required": ["east", "north"], "not": {"anyOf": [{"required": ["lat"]},
+                                                                                 {"required": ["lon"]}]}},
+                              {"required": ["lat", "lon"], "not": {"anyOf": [{"required": ["east"]},
+                                                                             {"required": ["north"]}]}}]}
+
+
 class ThreatTable(FileStruct, kw_only=True):
     """A radar or passive sensor; planning uses its horizontal position only."""
 
@@ -115,6 +142,14 @@ class ThreatTable(FileStruct, kw_only=True):
     known_position: Annotated[Point, part("the known position { east, north } in m", "Where the planner is told the "
                                           "threat is (the true east, north fly and are metered); the true position "
                                           "when absent")] | msgspec.UnsetType = msgspec.UNSET
+
+
+class ThreatFileTable(FileStruct, kw_only=True):
+    """Threats read from a GeoJSON file (:mod:`rosefly.sim.scenario.threat_file`)."""
+
+    file: Annotated[str, text("a GeoJSON file name", "A GeoJSON FeatureCollection of Point features, one threat "
+                              "each (the properties are the [[threats]] keys but east and north); found relative "
+                              "to the scenario file's folder", pattern=r"\S")]
 
 
 class PlanTable(FileStruct, kw_only=True):
@@ -149,9 +184,12 @@ class VehicleTable(FileStruct, kw_only=True):
     aircraft: Annotated[str, text("a JSBSim aircraft model name such as 'c172x'",
                                   "A supported JSBSim model (with tuned inner loops)", pattern=r"\S",
                                   examples=_MODELS)] = DEFAULT_AIRCRAFT
-    start: Annotated[Point, part("the start position { east, north } in m", "Start position in the local frame, m")]
-    goal: Annotated[Point, part("the goal position { east, north } in m", "Goal position in the local frame, m; "
-                                "exactly one of goal, goal_line and goal_circle")] | msgspec.UnsetType = msgspec.UNSET
+    start: Annotated[Position, part("the start position { east, north } in m or { lat, lon } in deg",
+                                    "Start position: in the local frame, m, or geodetic, deg", schema=_POSITION_SCHEMA)]
+    goal: Annotated[Position, part("the goal position { east, north } in m or { lat, lon } in deg",
+                                   "Goal position: in the local frame, m, or geodetic, deg; exactly one of goal, "
+                                   "goal_line and goal_circle",
+                                   schema=_POSITION_SCHEMA)] | msgspec.UnsetType = msgspec.UNSET
     goal_line: Annotated[GoalLineTable, part("the goal line { east, north, bearing }", "A border as the goal: the "
                                              "path ends at its best point of the line and the flight when the "
                                              "vehicle crosses it; instead of goal")] | msgspec.UnsetType = msgspec.UNSET
@@ -204,7 +242,8 @@ class RunTable(FileStruct, kw_only=True):
                                             "this horizontal distance", gt=0.0)] = DEFAULT_CAPTURE_RADIUS
     guidance_law: Annotated[str, text("the guidance law", "'feedback' (closed loop: the optimal feedback law for a "
                                       "closed-form plan, the path follower for a polyline), 'open-loop' (fly the "
-                                      "planned course profile; closed-form plans only) or 'path-follower'",
+                                      "planned course profile; closed-form plans only), 'path-follower' or 'waypoints' "
+                                      "(the plan's exported waypoints, flown by an autopilot's L1 law)",
                                       choices=lambda: GUIDANCE_LAWS)] = "feedback"
     dt: Annotated[float, number("s", "JSBSim integration step", ge=aircraft.MIN_DT, le=aircraft.MAX_DT)] = DEFAULT_DT
     guidance_rate: Annotated[float, number("Hz", "How often the guidance law runs and the flight is logged; "
@@ -215,6 +254,10 @@ class RunTable(FileStruct, kw_only=True):
     check_feasibility: Annotated[bool, part("true or false", "false: fly even a start outside the measured "
                                             "envelope or a plan longer than the timeout allows (to see a flight "
                                             "fail or time out)")] = True
+    map: Annotated[bool, part("true or false", "true: the flight log also holds the plans, the threats and rings "
+                              "of equal exposure rate as foxglove.GeoJSON messages at t = 0 (topics /map/plans, "
+                              "/map/threats, /map/rings), drawn by Foxglove's Map panel over the vehicles' "
+                              "tracks")] = False
 
 
 class ScenarioFile(FileStruct, kw_only=True):
@@ -224,7 +267,9 @@ class ScenarioFile(FileStruct, kw_only=True):
                               pattern=NAME_PATTERN)]
     description: Annotated[str, part("a string", "Free text")] = ""
     world: Annotated[World, part("the [world] table", "Where the local frame lies on the Earth")]
-    threats: Annotated[list[ThreatTable], part("a threat", "The threats, one [[threats]] table each", min_length=1)]
+    threats: Annotated[Annotated[list[ThreatTable], msgspec.Meta(min_length=1)] | ThreatFileTable,
+                       part("[[threats]] tables (at least one) or a threat file { file = \"threats.geojson\" }",
+                            "The threats: one [[threats]] table each, or a GeoJSON file of them")]
     vehicles: Annotated[list[VehicleTable], part("a vehicle", "The vehicles, one [[vehicles]] table each",
                                                  min_length=1)]
     environment: Annotated[Environment, part("the [environment] table", "The air; calm when absent")] = (

@@ -18,6 +18,7 @@ from typing import Any
 import msgspec
 
 from rosefly.aircraft.envelope import measured_speed_ranges
+from rosefly.aircraft.geodesy import MapProjection
 from rosefly.guidance.detection import Detector
 from rosefly.guidance.frame import wrap_angle
 from rosefly.guidance.goal_curves import GoalCircle, GoalCurve, GoalLine
@@ -28,9 +29,12 @@ from ..file_schema import FieldError, decode
 from ..missions.registry import BUILT_IN_MISSIONS, registered_missions
 from ..missions.replanning import REPLANNING
 from . import checks
-from .file_format import MAX_SPEED, MAX_WIND, THREAT_KINDS, RunTable, ScenarioFile, ThreatTable, VehicleTable
+from .file_format import (MAX_SPEED, MAX_WIND, THREAT_KINDS, Position, RunTable, ScenarioFile, ThreatFileTable,
+                          ThreatTable, VehicleTable)
+from .limits import MAX_COORDINATE
 from .sensing import detector_of, signature_of
 from .terrain_table import check_clearance, ground_height, terrain_of, vehicle_height
+from .threat_file import threat_tables
 from .model import Appearance, MissionSpec, PlanOptions, RunOptions, Scenario, ScenarioError, TerrainSpec, VehicleSpec, Wind
 
 __all__ = ["parse_scenario", "load_scenario", "find_scenarios"]
@@ -40,7 +44,35 @@ def _optional(value: float | msgspec.UnsetType) -> float | None:
     return None if isinstance(value, msgspec.UnsetType) else value
 
 
-def _goal(source: str, i: int, v: VehicleTable) -> tuple[tuple[float, float], GoalCurve | None]:
+def _position(source: str, field: str, p: Position, projection: MapProjection) -> tuple[float, float]:
+    """A start or goal in the local frame, m: its east and north, or its lat and lon projected through
+    the planning plane (exactly one of the two pairs)."""
+    given = {k for k in ("east", "north", "lat", "lon") if not isinstance(getattr(p, k), msgspec.UnsetType)}
+    local, geodetic = given & {"east", "north"}, given & {"lat", "lon"}
+    if local and geodetic:
+        raise ScenarioError(source, f"{field}.{min(geodetic)}", f"given with {' and '.join(sorted(local))}; allowed: "
+                            "one of { east, north } (m, the local frame) and { lat, lon } (deg)")
+    if geodetic:
+        if geodetic != {"lat", "lon"}:
+            missing = ({"lat", "lon"} - geodetic).pop()
+            raise ScenarioError(source, f"{field}.{missing}", f"missing required key; expected a number in "
+                                f"{'[-90, 90]' if missing == 'lat' else '[-180, 180]'} deg (with "
+                                f"{geodetic.pop()}), or east and north in m instead")
+        east, north, _, _ = projection.forward(p.lat, p.lon)
+        if max(abs(east), abs(north)) > MAX_COORDINATE:
+            raise ScenarioError(source, field, f"({p.lat:g}, {p.lon:g}) deg lies {math.hypot(east, north) / 1e3:.0f} km "
+                                f"from world.origin; allowed: within {MAX_COORDINATE / 1e3:.0f} km east and north "
+                                "of it (and the planning plane's extent)")
+        return east, north
+    for key in ("east", "north"):
+        if key not in local:
+            raise ScenarioError(source, f"{field}.{key}", "missing required key; expected a number in [-1000000, "
+                                "1000000] m (or lat and lon in deg instead of east and north)")
+    return p.east, p.north
+
+
+def _goal(source: str, i: int, v: VehicleTable, start: tuple[float, float],
+          projection: MapProjection) -> tuple[tuple[float, float], GoalCurve | None]:
     """The goal point and curve of a vehicle's file table: exactly one of goal, goal_line, goal_circle.
 
     A curve's point is its nearest point to the start (:attr:`VehicleSpec.goal`).
@@ -53,9 +85,8 @@ def _goal(source: str, i: int, v: VehicleTable) -> tuple[tuple[float, float], Go
                             f"a vehicle has one goal, but {what} is given; allowed: exactly one of goal "
                             "{ east, north }, goal_line { east, north, bearing } and goal_circle "
                             "{ east, north, radius }")
-    start = (v.start.east, v.start.north)
     if given[0] == "goal":
-        return (v.goal.east, v.goal.north), None
+        return _position(source, f"vehicles[{i}].goal", v.goal, projection), None
     if given[0] == "goal_line":
         line = v.goal_line
         bearing = math.radians(line.bearing)
@@ -69,12 +100,20 @@ def _goal(source: str, i: int, v: VehicleTable) -> tuple[tuple[float, float], Go
     return (float(nearest[0]), float(nearest[1])), curve
 
 
-def _vehicle(source: str, i: int, v: VehicleTable, signature: Signature | None, altitude: float,
-             above_ground: float | None) -> VehicleSpec:
+def _heights(source: str, i: int, v: VehicleTable, terrain: TerrainSpec | None,
+             projection: MapProjection) -> tuple[tuple[float, float], float, float | None]:
+    """A vehicle's start (east, north, m), its altitude above sea level (m) and its height above the
+    terrain (m, or None): :func:`_vehicle`'s last three arguments."""
+    start = _position(source, f"vehicles[{i}].start", v.start, projection)
+    return (start, *vehicle_height(source, i, v, terrain, start))
+
+
+def _vehicle(source: str, i: int, v: VehicleTable, signature: Signature | None, projection: MapProjection,
+             start: tuple[float, float], altitude: float, above_ground: float | None) -> VehicleSpec:
     p = v.plan
     heading = None if v.heading == "plan" else wrap_angle(math.radians(v.heading))
-    goal, curve = _goal(source, i, v)
-    return VehicleSpec(signature=signature, name=v.name, aircraft=v.aircraft, start=(v.start.east, v.start.north),
+    goal, curve = _goal(source, i, v, start, projection)
+    return VehicleSpec(signature=signature, name=v.name, aircraft=v.aircraft, start=start,
                        goal=goal, goal_curve=curve, altitude=altitude, above_ground=above_ground, speed=v.speed,
                        max_bank=math.radians(v.max_bank), heading=heading,
                        plan=PlanOptions(method=p.method, max_length=_optional(p.max_length),
@@ -84,7 +123,7 @@ def _vehicle(source: str, i: int, v: VehicleTable, signature: Signature | None, 
 
 def _run(r: RunTable) -> RunOptions:
     return RunOptions(timeout=r.timeout, capture_radius=r.capture_radius, guidance_law=r.guidance_law, dt=r.dt,
-                      guidance_rate=r.guidance_rate, check_feasibility=r.check_feasibility)
+                      guidance_rate=r.guidance_rate, check_feasibility=r.check_feasibility, map=r.map)
 
 
 # --- checks that span several fields --------------------------------------------------------------
@@ -126,14 +165,18 @@ def parse_scenario(text: str, source: str = "<string>", path: Path | None = None
         raise ScenarioError(source, exc.field, exc.reason) from None
     origin = file.world.origin
     folder = None if path is None else path.parent
+    projection = MapProjection(origin.lat, origin.lon)
+    if isinstance(file.threats, ThreatFileTable):  # from here on a file's threats are [[threats]] tables
+        file = msgspec.structs.replace(file, threats=threat_tables(file.threats, source, folder,
+                                                                   (origin.lat, origin.lon)))
     terrain = None
     if not isinstance(file.terrain, msgspec.UnsetType):
         terrain = terrain_of(file.terrain, source, folder, (origin.lat, origin.lon))
     threats = tuple(THREAT_KINDS[t.kind](east=t.east, north=t.north, power=t.power, up=_threat_up(source, j, t, terrain))
                     for j, t in enumerate(file.threats))
     vehicles = tuple(_vehicle(source, i, v, None if isinstance(v.signature, msgspec.UnsetType) else
-                              signature_of(v.signature, source, f"vehicles[{i}].signature", folder),
-                              *vehicle_height(source, i, v, terrain))
+                              signature_of(v.signature, source, f"vehicles[{i}].signature", folder), projection,
+                              *_heights(source, i, v, terrain, projection))
                      for i, v in enumerate(file.vehicles))
     detectors = _detectors(source, file.threats)
     appearances = _appearances(source, file.threats, file.vehicles)

@@ -123,9 +123,11 @@ def ground_height(source: str, field: str, spec: TerrainSpec, east: float, north
     return z
 
 
-def vehicle_height(source: str, i: int, v, terrain: TerrainSpec | None) -> tuple[float, float | None]:
+def vehicle_height(source: str, i: int, v, terrain: TerrainSpec | None,
+                   start: tuple[float, float]) -> tuple[float, float | None]:
     """A vehicle table's altitude above sea level (m; the start's, for terrain following) and its
-    height above the terrain (m; None for an ``altitude`` vehicle).
+    height above the terrain (m; None for an ``altitude`` vehicle); ``start`` is its start's east and
+    north, m.
 
     Raises
     ------
@@ -149,7 +151,7 @@ def vehicle_height(source: str, i: int, v, terrain: TerrainSpec | None) -> tuple
     if v.above_ground < terrain.min_clearance:
         raise ScenarioError(source, f"vehicles[{i}].above_ground", f"{v.above_ground:g} m is below "
                             f"terrain.min_clearance; allowed: at least {terrain.min_clearance:g} m")
-    z = ground_height(source, f"vehicles[{i}].start", terrain, v.start.east, v.start.north)
+    z = ground_height(source, f"vehicles[{i}].start", terrain, *start)
     return z + v.above_ground, v.above_ground
 
 
