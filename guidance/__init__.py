@@ -17,7 +17,7 @@ from .closed_form import SingleThreatSolution, go_around_cost, single_threat
 from .detection import DETECTION_MODELS, Detector, combine, probability_of_detection
 from .errors import (InfeasiblePlanError, KinematicsError, LengthBoundError, NoOptimalPathError, PlanningError,
                      PlanningTypeError, PlanningWarning)
-from .exposure import (arc_length, cumulative_exposure, path_exposure, path_length, segment_exposure,
+from .exposure import (arc_length, chord_exposure, cumulative_exposure, path_exposure, path_length, segment_exposure,
                        segment_exposure_gradient)
 from .frame import ThreatFrame, wrap_angle
 from .goal_curves import GoalCircle, GoalCurve, GoalLine
@@ -48,7 +48,8 @@ from .threats import PassiveSensor, Radar, Threat
 
 __all__ = [
     "Threat", "Radar", "PassiveSensor",
-    "segment_exposure", "segment_exposure_gradient", "path_exposure", "cumulative_exposure", "path_length", "arc_length",
+    "segment_exposure", "chord_exposure", "segment_exposure_gradient", "path_exposure", "cumulative_exposure",
+    "path_length", "arc_length",
     "SingleThreatSolution", "single_threat", "go_around_cost",
     "PlanningError", "PlanningTypeError", "NoOptimalPathError", "InfeasiblePlanError", "LengthBoundError",
     "PlanningWarning",

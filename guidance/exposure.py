@@ -26,7 +26,7 @@ from .signature import Signature
 from .signature_exposure import signature_cumulative_exposure, signature_path_exposure
 from .threats import Threat, as_path as _as_path, threat_list as _threat_list
 
-__all__ = ["segment_exposure", "segment_exposure_gradient", "path_exposure", "cumulative_exposure",
+__all__ = ["segment_exposure", "chord_exposure", "segment_exposure_gradient", "path_exposure", "cumulative_exposure",
            "path_length", "arc_length"]
 
 # Series of (y - sin y) / 4 in y = 2b, used below this angle (rad): truncation error < 1e-20 relative.
@@ -84,6 +84,73 @@ def segment_exposure(start: ArrayLike, end: ArrayLike, threat: Threat) -> np.nda
     return threat.power * np.where(length > 0.0, exposure, 0.0)
 
 
+def chord_exposure(start_east: float, start_north: float, end_east: float, end_north: float,
+                   threats: Sequence[Threat]) -> float:
+    """Exact exposure of one straight segment to the sum of ``threats``: :func:`segment_exposure`
+    for a single chord, in scalar Python arithmetic.
+
+    The same closed form, the same branches and the same order of operations as
+    :func:`segment_exposure` (and :func:`_line_integral`); only the elementary functions are the
+    ``math`` module's instead of NumPy's, so the two agree to a few ulp (tests: 1e-12 relative).
+    A guidance tick's chord costs about 1 us a threat here against about 25 us through NumPy's
+    array machinery (:mod:`rosefly.sim.gym` integrates one chord a step).
+
+    Parameters
+    ----------
+    start_east, start_north, end_east, end_north : float
+        The segment's end points, m.
+    threats : sequence of Threat
+        Their rates are summed (exponents 2 and 4).
+
+    Returns
+    -------
+    float
+        Exposure of the segment (m**-3 for radars of power 1, m**-1 for passive sensors); ``inf``
+        for a segment through a threat, 0 for a segment of zero length.
+    """
+    dx, dy = end_east - start_east, end_north - start_north
+    length = math.hypot(dx, dy)
+    if not length > 0.0:
+        return 0.0
+    tx, ty = dx / length, dy / length
+    total = 0.0
+    for threat in threats:
+        m = threat.exponent
+        if m != 2 and m != 4:
+            raise ValueError(f"no closed-form segment exposure for exponent {m} ({type(threat).__name__})")
+        ax, ay = start_east - threat.east, start_north - threat.north
+        u0 = ax * tx + ay * ty  # along-track coordinates of the end points
+        u1 = u0 + length
+        h = abs(ax * ty - ay * tx)  # distance of the line from the threat
+        far = max(abs(u0), abs(u1))
+        if h > 1e-12 * far:
+            # u = h cot(beta): h**(1-m) times the integral of sin(beta)**(m-2), on the closest point's near side
+            g0, g1 = _sin_power_scalar(math.atan2(h, abs(u0)), m), _sin_power_scalar(math.atan2(h, abs(u1)), m)
+            if u0 < 0.0 and u1 > 0.0:
+                angular = 2.0 * (_HALF_4 if m == 4 else _HALF_2) - g0 - g1
+            else:
+                angular = (1.0 if u1 > 0.0 else -1.0) * (g0 - g1)
+            exposure = angular / h ** (m - 1)
+        elif (u0 < 0.0 and u1 > 0.0) or u0 == 0.0 or u1 == 0.0:
+            return math.inf  # through the threat, or from or to it (the radial integral diverges)
+        else:  # the radial limit h -> 0
+            exposure = abs(abs(u0) ** (1 - m) - abs(u1) ** (1 - m)) / (m - 1)
+        total += threat.power * exposure
+    return total
+
+
+def _sin_power_scalar(b: float, m: int) -> float:
+    """:func:`_sin_power_integral` of one angle (rad, in [0, pi/2]) for m in {2, 4}, in ``math``."""
+    if m == 2:
+        return b
+    y = 2.0 * b
+    if b < _SERIES_LIMIT:  # _g_small's series, the same Horner form
+        y2 = y * y
+        return 0.25 * (y * y2 * (1 / 6 - y2 * (1 / 120 - y2 * (1 / 5040 - y2 * (1 / 362880 - y2 * (
+            1 / 39916800 - y2 * (1 / 6227020800 - y2 / 1307674368000)))))))
+    return 0.25 * (y - math.sin(y))
+
+
 # Series of int_0^b sin^4 = (1/8) sum_{k>=2} (-1)^k (16^k - 4^(k+1)) b^(2k+1) / ((2k+1) (2k)!), k = 2..10:
 # below _SERIES_LIMIT the omitted terms are < 1e-17 relative.
 _SIN4_SERIES = tuple((-1) ** k * (16**k - 4 ** (k + 1)) / (8 * (2 * k + 1) * math.factorial(2 * k))
@@ -103,6 +170,11 @@ def _sin_power_integral(b: np.ndarray, m: int) -> np.ndarray:
     series = series * b**5
     direct = 3.0 * b / 8.0 - np.sin(2.0 * b) / 4.0 + np.sin(4.0 * b) / 32.0
     return np.where(b < _SERIES_LIMIT, series, direct)
+
+
+# int_0^{pi/2} sin(beta)**(m-2) dbeta for m = 2, 4, as _line_integral takes it (chord_exposure's)
+_HALF_2 = float(_sin_power_integral(np.array(np.pi / 2), 2))
+_HALF_4 = float(_sin_power_integral(np.array(np.pi / 2), 4))
 
 
 def _line_integral(u0: np.ndarray, u1: np.ndarray, h: np.ndarray, m: int) -> np.ndarray:

@@ -179,3 +179,55 @@ def test_segment_gradient_of_a_zero_length_segment_is_zero_and_quiet():
 def test_threats_must_be_threats():
     with pytest.raises(TypeError, match=r"^threats must be Radar or PassiveSensor objects, got str$"):
         g.path_exposure([[1.0, 1.0], [2.0, 2.0]], ["radar"])
+
+
+def _chords(rng, count, threats):
+    """Random chords and guidance ticks (10 m chords 0.5-10 km out) no shorter than a thousandth of
+    their range from any of ``threats``: the closed form's angle difference ``g(b0) - g(b1)`` then
+    loses at most 3 digits, in either form, so that last-bit differences of the elementary
+    functions stay below 1e-12 relative (a chord 1e-6 of its range out differs by up to 1e-9)."""
+    a = rng.normal(size=(count, 2)) * 3000.0
+    short = a + rng.normal(size=(count, 2)) * (3000.0 * 10.0 ** rng.uniform(-2.5, 0.5, count))[:, None]
+    heading = rng.uniform(-math.pi, math.pi, count)
+    far = rng.normal(size=(count, 2))
+    far *= (rng.uniform(500.0, 10000.0, count) / np.hypot(*far.T))[:, None]
+    ticks = far + 10.0 * np.column_stack([np.sin(heading), np.cos(heading)])
+    starts, ends = np.concatenate([a, far]), np.concatenate([short, ticks])
+    ranges = np.max([np.hypot(*(starts - t.position).T) for t in threats], axis=0)
+    keep = np.hypot(*(ends - starts).T) >= 1e-3 * ranges
+    return starts[keep], ends[keep]
+
+
+def test_chord_exposure_is_segment_exposure_of_one_chord():
+    # The scalar form of one chord (the Gymnasium environment's fast path) against the vectorised
+    # one, several threats summed: the same formula and branches, math's elementary functions
+    # instead of NumPy's (they differ in the last bit of atan2, hypot and pow); observed 3.4e-13
+    # relative on these chords (4.2e-13 with other seeds), 1e-12 allowed (issue 28's bound).
+    rng = np.random.default_rng(28)
+    threats = [g.Radar(40.0, -25.0, power=2.0), g.PassiveSensor(-300.0, 120.0, power=0.7), g.Radar(0.0, 0.0)]
+    starts, ends = _chords(rng, 2000, threats)
+    assert len(starts) > 3000
+    vectorised = sum(g.segment_exposure(starts, ends, t) for t in threats)
+    scalar = np.array([g.chord_exposure(*s, *e, threats) for s, e in zip(starts, ends)])
+    np.testing.assert_allclose(scalar, vectorised, rtol=1e-12, atol=0.0)
+    for threat in threats:  # one threat at a time too
+        one = np.array([g.chord_exposure(*s, *e, [threat]) for s, e in zip(starts[:200], ends[:200])])
+        np.testing.assert_allclose(one, g.segment_exposure(starts[:200], ends[:200], threat), rtol=1e-12, atol=0.0)
+
+
+@pytest.mark.parametrize("threat", [g.Radar(0.0, 0.0, power=2.0), g.PassiveSensor(0.0, 0.0, power=2.0)])
+def test_chord_exposure_on_a_line_through_the_threat(threat):
+    # the edge cases of test_segments_on_a_line_through_the_threat, one chord at a time
+    n = threat.exponent
+    finite = 2.0 * (0.5 ** (1 - n) - 10.0 ** (1 - n)) / (n - 1)
+    assert g.chord_exposure(0.5, 0.0, 10.0, 0.0, [threat]) == pytest.approx(finite, rel=1e-15, abs=0.0)
+    assert g.chord_exposure(-10.0, 0.0, -0.5, 0.0, [threat]) == pytest.approx(finite, rel=1e-15, abs=0.0)
+    for start, end in zip([[0.0, 0.0], [-0.25, 0.0], [1.0, 1e-13], [0.0, 1e-14]],
+                          [[10.0, 0.0], [0.25, 0.0], [-1.0, 1e-13], [10.0, 1e-14]]):
+        assert math.isinf(g.chord_exposure(*start, *end, [threat]))
+        assert math.isinf(g.chord_exposure(*end, *start, [threat]))
+    assert math.isinf(g.chord_exposure(10.0, 0.0, 0.0, 0.0, [threat, g.Radar(50.0, 50.0)]))
+    assert g.chord_exposure(3.0, 4.0, 3.0, 4.0, [threat]) == 0.0
+    assert g.chord_exposure(3.0, 4.0, 5.0, 4.0, []) == 0.0
+    for h in (1e-14, 1e-10, 1e-7):  # near-radial: the series branch and the radial limit, as the vectorised form
+        assert g.chord_exposure(1.0, h, 3.0, h, [threat]) == float(g.segment_exposure([1.0, h], [3.0, h], threat))

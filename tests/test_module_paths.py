@@ -33,8 +33,8 @@ MOVED = {
 # signature and detection names (issue 23 items 1 and 2), the signature-weighted evaluator (item 5) and the
 # Voronoi-graph planner (issue 25 item 1) and the goal curves of variable end points (item 3)
 PUBLIC = [
-    "Threat", "Radar", "PassiveSensor", "segment_exposure", "segment_exposure_gradient", "path_exposure",
-    "cumulative_exposure", "path_length", "arc_length", "SingleThreatSolution", "single_threat", "go_around_cost",
+    "Threat", "Radar", "PassiveSensor", "segment_exposure", "chord_exposure", "segment_exposure_gradient",
+    "path_exposure", "cumulative_exposure", "path_length", "arc_length", "SingleThreatSolution", "single_threat", "go_around_cost",
     "PlanningError", "PlanningTypeError", "NoOptimalPathError", "InfeasiblePlanError", "LengthBoundError",
     "PlanningWarning", "ThreatFrame", "wrap_angle", "PlanningProblem", "check_problem", "PlannerEntry",
     "register_planner", "unregister_planner", "planner_names", "Plan", "plan", "METHODS", "CourseCommand",

@@ -31,8 +31,8 @@ Reward
     ``-(planar exposure received this step) / J*``, with ``J*`` the cost of the plan the scenario's
     planners make for the same problem (:func:`rosefly.sim.missions.plan_scenario`: the closed form,
     the constrained optimum, the global plan). The exposure of a step is the exact integral over the
-    chord between two ticks (:func:`rosefly.guidance.segment_exposure`, the exposure meter's own),
-    in the true threats. On arrival ``+1``: the return of an episode that arrives is then
+    chord between two ticks (:func:`rosefly.guidance.chord_exposure`: the exposure meter's
+    :func:`~rosefly.guidance.segment_exposure` for one chord, in scalar arithmetic), in the true threats. On arrival ``+1``: the return of an episode that arrives is then
     ``-regret``, with ``regret = realised / J* - 1``. On a miss, a failure (crash, stall) or the
     timeout, ``-miss_penalty`` (default 10: worse than an arrival with a regret up to 1000 %).
 
@@ -63,7 +63,7 @@ import gymnasium
 import numpy as np
 from gymnasium import spaces
 
-from rosefly.guidance import segment_exposure
+from rosefly.guidance import chord_exposure
 from rosefly.aircraft.state import RECORD_FIELDS
 
 from ..flight import ClosedLoop, FlightResult
@@ -182,7 +182,7 @@ class RoseflyEnv(gymnasium.Env):
         here = (v.state.east, v.state.north)
         gained = 0.0
         if self._position is not None:
-            gained = float(sum(segment_exposure(self._position, here, t) for t in self._threats))
+            gained = chord_exposure(*self._position, *here, self._threats)
         self._position = here
         self._exposure += gained
         n = len(self._targets) - 1
