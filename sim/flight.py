@@ -309,9 +309,10 @@ class ClosedLoop:
         self._observed = [v for v in self.active if _observe(v, self._log, self._dt, self._capture, self._limit)]
         return list(self._observed)
 
-    def command(self, turn_rates: Sequence[float | None] | None = None) -> None:
-        """Each observed vehicle's command (its law's, or ``turn_rates[i]`` rad/s for vehicle ``i`` when not
-        None), buffered with its state; then the vehicles still flying fly to the next tick."""
+    def command(self, turn_rates: Sequence[float | guidance.CourseCommand | None] | None = None) -> None:
+        """Each observed vehicle's command (its law's, or ``turn_rates[i]`` for vehicle ``i`` when not None: a
+        turn rate, rad/s, or a :class:`~rosefly.guidance.CourseCommand` turned into one as a law's is),
+        buffered with its state; then the vehicles still flying fly to the next tick."""
         for v in self._observed:
             _command(v, self._log, None if turn_rates is None else turn_rates[self.vehicles.index(v)])
         self._observed = []
@@ -510,17 +511,19 @@ def _observe(v: _Vehicle, log: FlightLogWriter | None, dt: float, capture_radius
     return True
 
 
-def _command(v: _Vehicle, log: FlightLogWriter | None, turn_rate: float | None = None) -> None:
+def _command(v: _Vehicle, log: FlightLogWriter | None,
+             turn_rate: float | guidance.CourseCommand | None = None) -> None:
     """The second half of one guidance tick of one vehicle: its command, buffered with the state record
     (the meters and the log take the buffered ticks a block at a time, :func:`_flush`).
 
-    The command is the law's, turned into a limited turn rate, or ``turn_rate`` (rad/s, limited to
-    the aircraft's maximum turn rate) given from outside: its course command is then the course
-    flown and its curvature ``turn_rate / ground_speed``, what a law asking for that turn rate asks.
+    The command is the law's, or a course command given from outside, turned into a limited turn
+    rate; or ``turn_rate`` (rad/s, limited to the aircraft's maximum turn rate) given from outside:
+    its course command is then the course flown and its curvature ``turn_rate / ground_speed``,
+    what a law asking for that turn rate asks.
     """
     state, record = v.state, v.record
-    if turn_rate is None:
-        command = v.law(state)
+    if turn_rate is None or isinstance(turn_rate, CourseCommand):
+        command = v.law(state) if turn_rate is None else turn_rate
         turn = turn_rate_command(command.course, command.curvature, state.course, state.ground_speed,
                                  v.max_turn_rate)
     else:

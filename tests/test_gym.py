@@ -146,6 +146,31 @@ def test_a_logged_episode_is_a_flight_log(tmp_path):
     env.close()
 
 
+def test_the_course_action(tmp_path):
+    """action="course": the action is the course to fly / pi, which the loop turns into a turn rate
+    as it turns a law's course command (0.4 /s on the course error, limited to the turn limit)."""
+    env = RoseflyEnv(_short(tmp_path, timeout=30.0), logs_dir=tmp_path / "logs", action="course")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the unbounded observation: warnings, not failures
+        check_env(env)
+    east = np.array([0.5], dtype=np.float32)  # fly east (the start flies 67.5 deg)
+    observations, _, info, _, _ = _episode(env, lambda obs: east)
+    assert observations[-1, 4] == pytest.approx(math.pi / 2, abs=0.01)  # turned to east and holds it
+    states = read_flight_log(info["flight"].log_path).vehicles["c172"].states
+    np.testing.assert_array_equal(states["course_command"], math.pi / 2)
+    error = np.angle(np.exp(1j * (math.pi / 2 - states["course"])))  # wrapped, independently of guidance.wrap_angle
+    wanted = np.clip(0.4 * error, -env.max_turn_rate, env.max_turn_rate)
+    np.testing.assert_allclose(states["course_rate_command"], wanted, rtol=1e-12, atol=1e-15)
+    assert np.any(np.abs(states["course_rate_command"]) == env.max_turn_rate)  # the first turn is at the limit
+    env.close()
+    # the feedback heading law's course command as a policy (no curvature feed-forward): observed 0.117 %
+    law = RoseflyEnv(SCENARIOS / "radar_symmetric.toml", action="course")
+    law.reset()
+    _, rewards, info, terminated, _ = _episode(law, LawPolicy(law))
+    assert terminated and info["status"] == "arrived" and 0.0 < info["regret"] < 0.002
+    law.close()
+
+
 def test_reset_mid_episode_and_step_after_the_end(tmp_path):
     env = RoseflyEnv(_short(tmp_path, timeout=1.0))
     with pytest.raises(RuntimeError, match="reset"):
@@ -165,6 +190,15 @@ def test_scenarios_it_cannot_fly():
         RoseflyEnv(SCENARIOS / "two_vehicles.toml")
     with pytest.raises(ValueError, match="miss_penalty"):
         RoseflyEnv(SCENARIOS / "radar_symmetric.toml", miss_penalty=-1.0)
+    with pytest.raises(ValueError, match="action must be one of 'course_rate', 'course', got 'bank'"):
+        RoseflyEnv(SCENARIOS / "radar_symmetric.toml", action="bank")
+    env = RoseflyEnv(SCENARIOS / "radar_symmetric.toml")
+    env.reset()
+    with pytest.raises(ValueError, match="the action must be finite"):
+        env.step(np.array([np.nan], dtype=np.float32))
+    env.step([2.0])  # a list, and clipped to the turn limit
+    assert env._loop.vehicles[0].turn_rate == env.max_turn_rate
+    env.close()
 
 
 def test_without_gymnasium_the_import_names_the_extra(monkeypatch):

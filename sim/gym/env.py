@@ -7,9 +7,19 @@ step is one guidance tick (``1 / guidance_rate`` s, 0.2 s at the default 5 Hz: `
 FDM steps).
 
 Action
-    ``Box(-1, 1, (1,), float32)``: the course-rate command as a fraction of the aircraft's maximum
-    turn rate ``g tan(max_bank) / V`` (+ turning right), held until the next tick; the holds inside
-    JSBSim fly it as :func:`~rosefly.sim.flight.fly` flies a law's turn-rate command.
+    ``Box(-1, 1, (1,), float32)``, held until the next tick (a value outside [-1, 1] is clipped to it,
+    a non-finite one refused), by the option ``action``:
+
+    ``"course_rate"`` (default)
+        The course-rate command as a fraction of the aircraft's maximum turn rate
+        ``g tan(max_bank) / V`` (+ turning right); the holds inside JSBSim fly it as
+        :func:`~rosefly.sim.flight.fly` flies a law's turn-rate command.
+    ``"course"``
+        The course to fly, true over ground, as a fraction of pi (0 north, 0.5 east, +-1 south):
+        turned into a limited turn rate at every tick as :func:`~rosefly.sim.flight.fly` turns a
+        law's course command (:func:`rosefly.guidance.turn_rate_command`: the course error times
+        0.4 /s, limited to the turn limit), with no curvature feed-forward. The agent then commands
+        a direction, the flight-control system turns to it.
 
 Observation
     ``Box(float64)`` of ``7 + 2 * n_threats`` values, SI, in the scenario's east-north plane:
@@ -63,7 +73,7 @@ import gymnasium
 import numpy as np
 from gymnasium import spaces
 
-from rosefly.guidance import chord_exposure
+from rosefly.guidance import CourseCommand, chord_exposure
 from rosefly.aircraft.state import RECORD_FIELDS
 
 from ..flight import ClosedLoop, FlightResult
@@ -73,7 +83,10 @@ from ..scenario.loading import load_scenario
 from ..scenario.model import Scenario
 from .tasks import DrawnTask, TaskDraws
 
-__all__ = ["RoseflyEnv"]
+__all__ = ["RoseflyEnv", "ACTIONS"]
+
+ACTIONS = ("course_rate", "course")
+"""What an environment's action can command (the option ``action``): a turn rate, or a course."""
 
 _AIRSPEED = RECORD_FIELDS.index("airspeed")
 
@@ -90,6 +103,9 @@ class RoseflyEnv(gymnasium.Env):
         flight's); default: no log.
     miss_penalty : float
         Subtracted from the last reward of an episode that does not arrive (> 0).
+    action : {"course_rate", "course"}
+        What the action commands: a fraction of the maximum turn rate (default), or a course (see the
+        module docstring).
     render_mode : None
         No rendering: replay a logged episode in Rerun (``rosefly replay``).
 
@@ -113,7 +129,7 @@ class RoseflyEnv(gymnasium.Env):
     metadata = {"render_modes": []}
 
     def __init__(self, scenario: str | Path | Scenario, *, logs_dir: str | Path | None = None,
-                 miss_penalty: float = 10.0, render_mode: None = None) -> None:
+                 miss_penalty: float = 10.0, render_mode: None = None, action: str = "course_rate") -> None:
         self.scenario = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
         name = self.scenario.name
         if len(self.scenario.vehicles) != 1:
@@ -124,6 +140,10 @@ class RoseflyEnv(gymnasium.Env):
             raise ValueError(f"miss_penalty must be a finite number > 0, got {miss_penalty!r}")
         if render_mode is not None:
             raise ValueError(f"render_mode must be None (replay a logged episode in Rerun), got {render_mode!r}")
+        if action not in ACTIONS:
+            raise ValueError(f"action must be one of {', '.join(map(repr, ACTIONS))}, got {action!r}")
+        self.action = action
+        self._course_action = action == "course"
         self.render_mode = None
         self.tasks = plan_scenario(self.scenario)
         plan = self.tasks[0].plan
@@ -135,7 +155,7 @@ class RoseflyEnv(gymnasium.Env):
         self.miss_penalty = float(miss_penalty)
         self.logs_dir = None if logs_dir is None else Path(logs_dir)
         self._work = Path(tempfile.mkdtemp(prefix=f"rosefly-gym-{name}-"))  # JSBSim's folder when nothing is logged
-        self._targets = np.zeros((1 + len(self.scenario.threats), 2))
+        self._targets: tuple[tuple[float, float], ...] = ()  # the goal's and the threats' east, north (m)
         n = len(self.scenario.threats)
         low = np.full(7 + 2 * n, -np.inf)
         high = np.full(7 + 2 * n, np.inf)
@@ -159,7 +179,7 @@ class RoseflyEnv(gymnasium.Env):
         self.plan = tasks[0].plan
         self.optimum, self.method = float(self.plan.cost), self.plan.method
         self.run = None if task is None else task.index
-        self._targets = np.array([scenario.vehicles[0].goal] + [(t.east, t.north) for t in scenario.threats])
+        self._targets = ((*scenario.vehicles[0].goal,),) + tuple((t.east, t.north) for t in scenario.threats)
         name = self.scenario.name
         logs_dir = self._work if self.logs_dir is None else self.logs_dir
         loop = ClosedLoop(scenario, logs_dir=logs_dir, log_name=f"{name}-{self._episodes}.mcap",
@@ -174,22 +194,27 @@ class RoseflyEnv(gymnasium.Env):
         self._take(loop.observe())
 
     def _take(self, observed: list) -> float:
-        """The observation of this tick (``observed``: :meth:`ClosedLoop.observe`'s); returns the planar
-        exposure of the chord flown since the last tick, in the true threats."""
+        """The observation of this tick (``observed``: :meth:`ClosedLoop.observe`'s), a new array; returns
+        the planar exposure of the chord flown since the last tick, in the true threats.
+
+        Scalar Python and one array made at the end: at every step this is most of the environment's
+        own cost (issue 28 item 5: the step's overhead beyond the FDM steps it runs)."""
         if not observed:
             return 0.0  # a non-finite position: the flight has failed, the last observation stands
         v = observed[0]
-        here = (v.state.east, v.state.north)
+        state = v.state
+        east, north = state.east, state.north
         gained = 0.0
-        if self._position is not None:
-            gained = chord_exposure(*self._position, *here, self._threats)
-        self._position = here
-        self._exposure += gained
-        n = len(self._targets) - 1
-        obs = self._obs
-        obs[:2 + 2 * n] = (self._targets - here).ravel()
-        obs[2 + 2 * n:] = (v.state.course, v.state.ground_speed, v.record[_AIRSPEED], self._exposure / self.optimum,
-                           v.state.time)
+        last = self._position
+        if last is not None:
+            gained = chord_exposure(last[0], last[1], east, north, self._threats)
+            self._exposure += gained
+        self._position = (east, north)
+        values: list[float] = []
+        for target_east, target_north in self._targets:
+            values += (target_east - east, target_north - north)
+        values += (state.course, state.ground_speed, v.record[_AIRSPEED], self._exposure / self.optimum, state.time)
+        self._obs = np.array(values)
         return gained
 
     def reset(self, *, seed: int | None = None, options: dict | None = None) -> tuple[np.ndarray, dict]:
@@ -226,16 +251,22 @@ class RoseflyEnv(gymnasium.Env):
         loop = self._loop
         if loop is None or not loop.active:
             raise RuntimeError("the episode is over (or never began): call reset()")
-        fraction = min(max(float(np.ravel(action)[0]), -1.0), 1.0)
-        turn_rate = fraction * self.max_turn_rate
-        loop.command([turn_rate])
+        try:
+            value = float(action.item(0))  # an array's first value (the action space's arrays: (1,) float32)
+        except AttributeError:
+            value = float(np.ravel(action)[0])
+        if not -math.inf < value < math.inf:
+            raise ValueError(f"the action must be finite (a fraction in [-1, 1]), got {action!r}")
+        fraction = min(max(value, -1.0), 1.0)
+        # the turn rate flown (rad/s), or the course to fly (rad) turned into one as a law's is (ClosedLoop.command)
+        command = CourseCommand(math.pi * fraction, 0.0) if self._course_action else fraction * self.max_turn_rate
+        loop.command((command,))
         gained = self._take(loop.observe())
         reward = -gained / self.optimum
-        v = loop.vehicles[0]
-        status = v.status
+        status = loop.vehicles[0].status
         if status is None:
-            return self._obs.copy(), reward, False, False, self._info()
-        loop.command([turn_rate])  # the last tick: logged and metered with the command held
+            return self._obs, reward, False, False, self._info()  # _take made the observation's array
+        loop.command((command,))  # the last tick: logged and metered with the command held
         self.result = loop.close()
         self._loop = None
         reward += 1.0 if status == Status.ARRIVED else -self.miss_penalty
