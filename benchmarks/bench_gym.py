@@ -6,6 +6,13 @@ not the environment's), no log; in alternation with the bare stock model (``benc
 and with ``fly`` of the same scenario without a log. Rates in CPU time (``time.process_time``), medians of
 the pairs; the overhead is the step loop's CPU time beyond the bare steps it runs, as a fraction of them.
 
+Then the vector environments of Gymnasium over it (``gymnasium.make_vec``, as a user makes them):
+``SyncVectorEnv(n)``'s CPU time a sub-environment step against the single environment's step, in
+alternation (target <= 5 % beyond it); and ``AsyncVectorEnv(2)``'s wall-clock rate of env steps
+against one environment stepped in this process (target >= 1.8x on 2 quiet cores), next to the same
+ratio for a pure-Python CPU burn on a 2-process pool measured in the same pairs: on a shared machine the
+burn shows how much of the second core there was to have.
+
 ``python -m benchmarks gym`` runs it; ``python -m benchmarks.bench_gym --pairs N`` sets the pairs.
 """
 
@@ -22,12 +29,16 @@ import numpy as np
 from benchmarks.bench_aircraft import bare_rate
 from benchmarks.timing import median_interval
 
-__all__ = ["main", "interleaved"]
+__all__ = ["main", "interleaved", "vector_interleaved"]
 
 SCENARIO_DIR = Path(__file__).resolve().parent.parent / "scenarios"
 SCENARIO = "radar_symmetric"
 TARGET_OVERHEAD = 0.03  # issue 28: Env.step <= 3 % beyond the bare JSBSim steps it runs
+TARGET_SYNC = 0.05  # SyncVectorEnv(n) <= 5 % beyond the environment's own step
+TARGET_ASYNC = 1.8  # AsyncVectorEnv(2) >= 1.8x one environment, on 2 quiet cores
+SYNC_ENVS = 4
 PAIRS = 7
+VECTOR_PAIRS = 5
 
 
 def _actions(env) -> list[np.ndarray]:
@@ -90,7 +101,78 @@ def interleaved(folder: Path, pairs: int = PAIRS) -> dict[str, object]:
             "steps": n, "per_tick": per_tick}
 
 
-def main(pairs: int = PAIRS) -> None:
+def _single_rate(env, actions: list[np.ndarray], clock) -> float:
+    """Env steps per second (``clock``) of one environment over its episode but the last step."""
+    env.reset()
+    step = env.step
+    start = clock()
+    for action in actions[:-1]:
+        step(action)
+    rate = (len(actions) - 1) / (clock() - start)
+    step(actions[-1])
+    return rate
+
+
+def _vector_rate(vector, batches: list[np.ndarray], clock) -> float:
+    """Sub-environment steps per second (``clock``) of a vector environment over the batches (no episode ends)."""
+    vector.reset(seed=0)
+    step = vector.step
+    start = clock()
+    for batch in batches:
+        step(batch)
+    return len(batches) * vector.num_envs / (clock() - start)
+
+
+def vector_interleaved(pairs: int = VECTOR_PAIRS, sync_envs: int = SYNC_ENVS) -> dict[str, object]:
+    """SyncVectorEnv(n) against one environment (CPU time), AsyncVectorEnv(2) against one (wall time)
+    and a CPU burn's 2-process speed-up, in alternation; per-pair ratios."""
+    import gymnasium
+
+    from benchmarks.bench_campaign import _burn_ratio
+    from rosefly.sim.gym import RoseflyEnv
+
+    env_id = f"rosefly/{SCENARIO}-v0"
+    env = RoseflyEnv(SCENARIO_DIR / f"{SCENARIO}.toml")
+    actions = _actions(env)
+    steps = len(actions) - 1  # every step of the episode but the one that ends it (no autoreset timed)
+    sync = gymnasium.make_vec(env_id, num_envs=sync_envs, vectorization_mode="sync")
+    parallel = gymnasium.make_vec(env_id, num_envs=2, vectorization_mode="async")
+    sync_batches = [np.repeat(a[None, :], sync_envs, axis=0) for a in actions[:steps]]
+    async_batches = [np.repeat(a[None, :], 2, axis=0) for a in actions[:steps]]
+    sync_over, async_speedup, burn_speedup, one_cpu, sync_cpu, one_wall, async_wall = [], [], [], [], [], [], []
+    try:
+        for _ in range(pairs):
+            single = _single_rate(env, actions, time.process_time)
+            vector = _vector_rate(sync, sync_batches, time.process_time)
+            one = _single_rate(env, actions, time.perf_counter)
+            two = _vector_rate(parallel, async_batches, time.perf_counter)
+            burn = _burn_ratio()
+            one_cpu.append(single)
+            sync_cpu.append(vector)
+            one_wall.append(one)
+            async_wall.append(two)
+            sync_over.append(single / vector - 1.0)
+            async_speedup.append(two / one)
+            burn_speedup.append(burn)
+    finally:
+        sync.close()
+        parallel.close()
+        env.close()
+    return {"sync_over": sync_over, "async_speedup": async_speedup, "burn_speedup": burn_speedup,
+            "one_cpu": statistics.median(one_cpu), "sync_cpu": statistics.median(sync_cpu),
+            "one_wall": statistics.median(one_wall), "async_wall": statistics.median(async_wall),
+            "sync_envs": sync_envs, "steps": steps}
+
+
+def _trust(values: list[float], percent: bool = True) -> str:
+    interval = median_interval(values)
+    if interval is None:
+        return "too few pairs for a 95 % interval"
+    scale, unit = (100.0, " %") if percent else (1.0, "x")
+    return f"{100 * interval[2]:.1f} % interval {scale * interval[0]:.2f}-{scale * interval[1]:.2f}{unit}"
+
+
+def main(pairs: int = PAIRS, vector_pairs: int = VECTOR_PAIRS) -> None:
     """Print the measurements against the target."""
     with tempfile.TemporaryDirectory(prefix="rosefly-bench-gym-") as folder:
         m = interleaved(Path(folder), pairs)
@@ -107,9 +189,25 @@ def main(pairs: int = PAIRS) -> None:
           f"{100 * TARGET_OVERHEAD:.0f} %")
     print(f"    of which fly's own loop (the holds inside JSBSim, state reads, meters): {100 * m['loop_over_bare']:.1f} %;"
           f" the environment beyond fly's loop: {100 * m['env_over_loop']:.1f} % ({m['extra_us']:.1f} us a step)")
+    if vector_pairs < 1:
+        return
+    v = vector_interleaved(vector_pairs)
+    print(f"Vector environments of rosefly/{SCENARIO}-v0 (gymnasium.make_vec, {v['steps']} steps each, no episode "
+          f"ends in the timed steps); {vector_pairs} pairs in alternation, medians:")
+    sync_over = statistics.median(v["sync_over"])
+    print(f"  SyncVectorEnv({v['sync_envs']}): {v['sync_cpu']:.0f} sub-env steps per CPU s against one env's "
+          f"{v['one_cpu']:.0f}: {100 * sync_over:.1f} % beyond the env's step ({_trust(v['sync_over'])})   "
+          f"target <= {100 * TARGET_SYNC:.0f} %")
+    speedup, burn = statistics.median(v["async_speedup"]), statistics.median(v["burn_speedup"])
+    print(f"  AsyncVectorEnv(2): {v['async_wall']:.0f} env steps per wall s against one env's {v['one_wall']:.0f}: "
+          f"{speedup:.2f}x ({_trust(v['async_speedup'], percent=False)})   target >= {TARGET_ASYNC}x on 2 quiet cores")
+    print(f"    reference, a pure-Python CPU burn on a 2-process pool in the same pairs: {burn:.2f}x "
+          f"(the second core this machine had to give); the env's speed-up / the burn's: {speedup / burn:.2f}")
 
 
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--pairs", type=int, default=PAIRS)
-    main(parser.parse_args().pairs)
+    parser.add_argument("--vector-pairs", type=int, default=VECTOR_PAIRS, help="0: no vector environments")
+    arguments = parser.parse_args()
+    main(arguments.pairs, arguments.vector_pairs)

@@ -87,6 +87,9 @@ def test_spaces_and_first_observation():
     assert obs[7] == 0.0 and obs[8] == 0.0
     assert info["method"] == "closed-form" and info["optimum"] == pytest.approx(6.1592e-13, rel=1e-4, abs=0.0)
     assert info["status"] is None
+    assert set(info) == {"optimum", "exposure", "regret", "status", "method", "time", "run"}
+    _, _, _, _, step_info = env.step(np.zeros(1, np.float32))  # a step in between: four keys
+    assert set(step_info) == {"optimum", "exposure", "regret", "status"} and step_info["status"] is None
     # the turn limit: g tan(30 deg) / 52 m/s
     assert env.max_turn_rate == pytest.approx(9.80665 * math.tan(math.radians(30.0)) / 52.0, rel=1e-3)
     env.close()

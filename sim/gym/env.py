@@ -56,10 +56,14 @@ Termination
     mission; ``truncated``: the scenario's timeout.
 
 Info
-    ``optimum`` (J*, m^-3 for a radar of power 1), ``method`` (its planner), ``exposure`` (received
-    so far), ``regret`` (``exposure / optimum - 1`` so far), ``status`` (None while flying, else the
-    flight's status), ``time`` (s), ``run`` (a drawn task's run index, else None); at the end of an episode also ``flight``, the
-    :class:`~rosefly.sim.flight.FlightResult` (its meters' report, and its log if the environment logs).
+    At every step ``optimum`` (J*, m^-3 for a radar of power 1), ``exposure`` (received so far),
+    ``regret`` (``exposure / optimum - 1`` so far) and ``status`` (None while flying, else the
+    flight's status). From ``reset`` and at the end of an episode also ``method`` (the optimum's
+    planner), ``time`` (s; the observation's last value at every step) and ``run`` (a drawn task's
+    run index, else None); at the end also ``flight``, the :class:`~rosefly.sim.flight.FlightResult`
+    (its meters' report, and its log if the environment logs). (The steps in between carry four keys,
+    not seven: a vector environment batches every key of every sub-environment's info at every step,
+    about 2.5 us a key.)
 """
 
 from __future__ import annotations
@@ -244,7 +248,7 @@ class RoseflyEnv(gymnasium.Env):
                 raise ValueError(f"the reset option 'run' must be an int >= 0, got {run!r}")
             task = self._draws.task(int(run)) if run is not None else self._draws.draw(self.np_random)
         self._start(task)
-        return self._obs.copy(), self._info()
+        return self._obs.copy(), self._info(None, True)
 
     def step(self, action) -> tuple[np.ndarray, float, bool, bool, dict]:
         """One guidance tick: fly ``action`` (a fraction of the maximum turn rate) to the next tick."""
@@ -265,20 +269,22 @@ class RoseflyEnv(gymnasium.Env):
         reward = -gained / self.optimum
         status = loop.vehicles[0].status
         if status is None:
-            return self._obs, reward, False, False, self._info()  # _take made the observation's array
+            return self._obs, reward, False, False, self._info(None, False)  # _take made the observation's array
         loop.command((command,))  # the last tick: logged and metered with the command held
         self.result = loop.close()
         self._loop = None
         reward += 1.0 if status == Status.ARRIVED else -self.miss_penalty
-        info = self._info(status)
+        info = self._info(status, True)
         info["flight"] = self.result
         return self._obs.copy(), reward, status != Status.TIMEOUT, status == Status.TIMEOUT, info
 
-    def _info(self, status: str | None = None) -> dict:
-        t = float(self._obs[-1])
-        return {"optimum": self.optimum, "method": self.method, "exposure": self._exposure,
-                "regret": self._exposure / self.optimum - 1.0, "status": None if status is None else str(status),
-                "time": t, "run": self.run}
+    def _info(self, status: str | None, full: bool) -> dict:
+        """The info of a reset or the last step (``full``), or of a step in between (see the module docstring)."""
+        info = {"optimum": self.optimum, "exposure": self._exposure, "regret": self._exposure / self.optimum - 1.0,
+                "status": None if status is None else str(status)}
+        if full:
+            info.update(method=self.method, time=float(self._obs[-1]), run=self.run)
+        return info
 
     def _end(self) -> None:
         """End a flight still under way (``interrupted``), its log closed."""
