@@ -101,66 +101,88 @@ def interleaved(folder: Path, pairs: int = PAIRS) -> dict[str, object]:
             "steps": n, "per_tick": per_tick}
 
 
-def _single_rate(env, actions: list[np.ndarray], clock) -> float:
-    """Env steps per second (``clock``) of one environment over its episode but the last step."""
-    env.reset()
-    step = env.step
-    start = clock()
-    for action in actions[:-1]:
-        step(action)
-    rate = (len(actions) - 1) / (clock() - start)
-    step(actions[-1])
-    return rate
+CHUNK = 25  # env steps of one variant before the next takes its turn (5 s of flight)
 
 
-def _vector_rate(vector, batches: list[np.ndarray], clock) -> float:
-    """Sub-environment steps per second (``clock``) of a vector environment over the batches (no episode ends)."""
-    vector.reset(seed=0)
-    step = vector.step
-    start = clock()
-    for batch in batches:
-        step(batch)
-    return len(batches) * vector.num_envs / (clock() - start)
+def _chunked_rates(variants: list, steps: int, clock) -> list[float]:
+    """Sub-environment steps per second (``clock``) of each variant over ``steps`` steps, the variants
+    taking turns every :data:`CHUNK` steps (a shared machine's load then weighs on all alike).
+
+    A variant is ``(reset, step, width)``: ``step(i)`` makes step ``i`` of its ``width`` sub-environments.
+    """
+    for reset, _, _ in variants:
+        reset()
+    seconds = [0.0] * len(variants)
+    for first in range(0, steps, CHUNK):
+        chunk = range(first, min(first + CHUNK, steps))
+        for k, (_, step, _) in enumerate(variants):
+            began = clock()
+            for i in chunk:
+                step(i)
+            seconds[k] += clock() - began
+    return [steps * width / s for (_, _, width), s in zip(variants, seconds)]
+
+
+def _one(env, actions: list[np.ndarray]) -> tuple:
+    """One environment as a variant of :func:`_chunked_rates`."""
+    return (env.reset, lambda i: env.step(actions[i]), 1)
+
+
+def _in_turn(envs: list, actions: list[np.ndarray]) -> tuple:
+    """``envs`` stepped in turn by a plain loop: a vector environment of them without its machinery (the same
+    FDMs in memory)."""
+    def reset() -> None:
+        for env in envs:
+            env.reset()
+
+    def step(i: int) -> None:
+        action = actions[i]
+        for env in envs:
+            env.step(action)
+    return (reset, step, len(envs))
+
+
+def _vector(vector, actions: list[np.ndarray]) -> tuple:
+    """A vector environment, every sub-environment given the same actions."""
+    batches = [np.repeat(a[None, :], vector.num_envs, axis=0) for a in actions]
+    return (lambda: vector.reset(seed=0), lambda i: vector.step(batches[i]), vector.num_envs)
 
 
 def vector_interleaved(pairs: int = VECTOR_PAIRS, sync_envs: int = SYNC_ENVS) -> dict[str, object]:
-    """SyncVectorEnv(n) against one environment (CPU time), AsyncVectorEnv(2) against one (wall time)
-    and a CPU burn's 2-process speed-up, in alternation; per-pair ratios."""
+    """SyncVectorEnv(n) against one environment and against n stepped in turn (CPU time), AsyncVectorEnv(2)
+    against one (wall time), each over an episode but its last step in chunks that take turns; and a CPU
+    burn's 2-process speed-up after each; per-pair ratios."""
     import gymnasium
 
     from benchmarks.bench_campaign import _burn_ratio
     from rosefly.sim.gym import RoseflyEnv
 
     env_id = f"rosefly/{SCENARIO}-v0"
-    env = RoseflyEnv(SCENARIO_DIR / f"{SCENARIO}.toml")
+    path = SCENARIO_DIR / f"{SCENARIO}.toml"
+    env = RoseflyEnv(path)
     actions = _actions(env)
     steps = len(actions) - 1  # every step of the episode but the one that ends it (no autoreset timed)
+    envs = [RoseflyEnv(path) for _ in range(sync_envs)]
     sync = gymnasium.make_vec(env_id, num_envs=sync_envs, vectorization_mode="sync")
     parallel = gymnasium.make_vec(env_id, num_envs=2, vectorization_mode="async")
-    sync_batches = [np.repeat(a[None, :], sync_envs, axis=0) for a in actions[:steps]]
-    async_batches = [np.repeat(a[None, :], 2, axis=0) for a in actions[:steps]]
-    sync_over, async_speedup, burn_speedup, one_cpu, sync_cpu, one_wall, async_wall = [], [], [], [], [], [], []
+    cpu_variants = [_one(env, actions), _in_turn(envs, actions), _vector(sync, actions)]
+    wall_variants = [_one(env, actions), _vector(parallel, actions)]
+    rows = []
     try:
         for _ in range(pairs):
-            single = _single_rate(env, actions, time.process_time)
-            vector = _vector_rate(sync, sync_batches, time.process_time)
-            one = _single_rate(env, actions, time.perf_counter)
-            two = _vector_rate(parallel, async_batches, time.perf_counter)
-            burn = _burn_ratio()
-            one_cpu.append(single)
-            sync_cpu.append(vector)
-            one_wall.append(one)
-            async_wall.append(two)
-            sync_over.append(single / vector - 1.0)
-            async_speedup.append(two / one)
-            burn_speedup.append(burn)
+            one_cpu, turns, vector = _chunked_rates(cpu_variants, steps, time.process_time)
+            one_wall, two = _chunked_rates(wall_variants, steps, time.perf_counter)
+            rows.append((one_cpu, turns, vector, one_wall, two, _burn_ratio()))
     finally:
-        sync.close()
-        parallel.close()
-        env.close()
-    return {"sync_over": sync_over, "async_speedup": async_speedup, "burn_speedup": burn_speedup,
-            "one_cpu": statistics.median(one_cpu), "sync_cpu": statistics.median(sync_cpu),
-            "one_wall": statistics.median(one_wall), "async_wall": statistics.median(async_wall),
+        for closing in (sync, parallel, env, *envs):
+            closing.close()
+    one_cpu, turns, vector, one_wall, two, burn = (list(c) for c in zip(*rows))
+    return {"sync_over": [o / v - 1.0 for o, v in zip(one_cpu, vector)],
+            "sync_over_turns": [t / v - 1.0 for t, v in zip(turns, vector)],  # the vector's own machinery
+            "turns_over_one": [o / t - 1.0 for o, t in zip(one_cpu, turns)],  # n FDMs in memory instead of one
+            "async_speedup": [t / o for t, o in zip(two, one_wall)], "burn_speedup": burn,
+            "one_cpu": statistics.median(one_cpu), "sync_cpu": statistics.median(vector),
+            "one_wall": statistics.median(one_wall), "async_wall": statistics.median(two),
             "sync_envs": sync_envs, "steps": steps}
 
 
@@ -193,11 +215,15 @@ def main(pairs: int = PAIRS, vector_pairs: int = VECTOR_PAIRS) -> None:
         return
     v = vector_interleaved(vector_pairs)
     print(f"Vector environments of rosefly/{SCENARIO}-v0 (gymnasium.make_vec, {v['steps']} steps each, no episode "
-          f"ends in the timed steps); {vector_pairs} pairs in alternation, medians:")
+          f"ends in the timed steps, the variants taking turns every {CHUNK} steps); {vector_pairs} pairs, medians:")
     sync_over = statistics.median(v["sync_over"])
     print(f"  SyncVectorEnv({v['sync_envs']}): {v['sync_cpu']:.0f} sub-env steps per CPU s against one env's "
           f"{v['one_cpu']:.0f}: {100 * sync_over:.1f} % beyond the env's step ({_trust(v['sync_over'])})   "
           f"target <= {100 * TARGET_SYNC:.0f} %")
+    print(f"    of which the vector's machinery (against the {v['sync_envs']} envs stepped in turn by a plain loop): "
+          f"{100 * statistics.median(v['sync_over_turns']):.1f} % ({_trust(v['sync_over_turns'])}); "
+          f"{v['sync_envs']} FDMs in memory instead of one (the loop against one env): "
+          f"{100 * statistics.median(v['turns_over_one']):.1f} %")
     speedup, burn = statistics.median(v["async_speedup"]), statistics.median(v["burn_speedup"])
     print(f"  AsyncVectorEnv(2): {v['async_wall']:.0f} env steps per wall s against one env's {v['one_wall']:.0f}: "
           f"{speedup:.2f}x ({_trust(v['async_speedup'], percent=False)})   target >= {TARGET_ASYNC}x on 2 quiet cores")
