@@ -2,18 +2,24 @@
 
 One episode of ``rosefly/radar_symmetric-v0`` (c172x, dt 1/120 s, 5 Hz guidance: 24 FDM steps a step),
 its actions those the feedback heading law chose in a first episode (replayed: the policy's cost is
-not the environment's), no log; in alternation with the bare stock model (``benchmarks.bench_aircraft``)
-and with ``fly`` of the same scenario without a log. Rates in CPU time (``time.process_time``), medians of
-the pairs; the overhead is the step loop's CPU time beyond the bare steps it runs, as a fraction of them.
+not the environment's), no log, all its steps but the last; against the bare stock model
+(``benchmarks.bench_aircraft.stock_executive``, 24 ``run()`` calls a step) and ``fly``'s loop of the
+same scenario (:class:`rosefly.sim.flight.ClosedLoop` with its law, no log, a tick at a time). The three
+take turns every :data:`CHUNK` steps over the episode (a shared machine's load changing within an
+episode then weighs on all three alike), a pair being one episode of each. Rates in CPU time
+(``time.process_time``), medians of the pairs; the overhead is the step loop's CPU time beyond the bare
+steps it runs, as a fraction of them.
 
-Then the vector environments of Gymnasium over it (``gymnasium.make_vec``, as a user makes them):
-``SyncVectorEnv(n)``'s CPU time a sub-environment step against the single environment's step, in
-alternation (target <= 5 % beyond it); and ``AsyncVectorEnv(2)``'s wall-clock rate of env steps
-against one environment stepped in this process (target >= 1.8x on 2 quiet cores), next to the same
-ratio for a pure-Python CPU burn on a 2-process pool measured in the same pairs: on a shared machine the
-burn shows how much of the second core there was to have.
+Then the vector environments of Gymnasium over it (``gymnasium.make_vec``, as a user makes them), in
+chunks that take turns likewise: ``SyncVectorEnv(n)``'s CPU time a sub-environment step against the
+single environment's step (target <= 5 % beyond it), split into the vector's own machinery (against
+the n environments stepped in turn by a plain loop) and the cost of n FDMs in memory instead of one;
+and ``AsyncVectorEnv(2)``'s wall-clock rate of env steps against one environment stepped in this
+process (target >= 1.8x on 2 quiet cores), next to the same ratio for a pure-Python CPU burn on a
+2-process pool measured after each pair: on a shared machine the burn shows how much of the second
+core there was to have.
 
-``python -m benchmarks gym`` runs it; ``python -m benchmarks.bench_gym --pairs N`` sets the pairs.
+``python -m benchmarks gym`` runs it; ``python -m benchmarks.bench_gym --pairs N --vector-pairs M`` sets the pairs.
 """
 
 from __future__ import annotations
@@ -26,7 +32,7 @@ from pathlib import Path
 
 import numpy as np
 
-from benchmarks.bench_aircraft import bare_rate
+from benchmarks.bench_aircraft import stock_executive
 from benchmarks.timing import median_interval
 
 __all__ = ["main", "interleaved", "vector_interleaved"]
@@ -56,21 +62,45 @@ def _actions(env) -> list[np.ndarray]:
     return actions
 
 
-def _episode_rate(env, actions: list[np.ndarray]) -> tuple[float, int]:
-    """FDM steps per CPU second of the step calls of one episode (reset and the end's close not counted)."""
-    env.reset()
-    step = env.step
-    start = time.process_time()
-    for action in actions[:-1]:
-        step(action)
-    seconds = time.process_time() - start
-    step(actions[-1])  # the last step closes the flight: not a step's cost
-    steps = env.result.fdm_steps - env.scenario.run.steps_per_guidance  # all but the last step's
-    return steps / seconds, len(actions)
+def _bare(folder: Path, per_tick: int) -> tuple:
+    """Bare ``fdm.run()`` of the stock model, ``per_tick`` steps a step, as a variant of :func:`_chunked_rates`."""
+    runs = []
+
+    def reset() -> None:
+        runs[:] = [stock_executive(folder).run]
+
+    def step(i: int) -> None:
+        run = runs[0]
+        for _ in range(per_tick):
+            run()
+    return (reset, step, 1)
+
+
+def _fly_loop(scenario, folder: Path) -> tuple:
+    """``fly``'s loop (:class:`rosefly.sim.flight.ClosedLoop` with the vehicle's law, no log) a tick at a time."""
+    from rosefly.sim.flight import ClosedLoop
+
+    loops = []
+
+    def reset() -> None:
+        for old in loops:
+            old.stop()
+            old.close()
+        loops[:] = [ClosedLoop(scenario, logs_dir=folder, log=False)]
+        loops[0].start()
+
+    def step(i: int) -> None:
+        loop = loops[0]
+        if not loop.active:
+            raise RuntimeError(f"fly's loop ended at tick {i}, before the environment's episode")
+        loop.observe()
+        loop.command()
+    return (reset, step, 1)
 
 
 def interleaved(folder: Path, pairs: int = PAIRS) -> dict[str, object]:
-    """Bare, environment and fly-loop rates measured in alternation; the medians of the per-pair ratios."""
+    """Bare, environment and fly-loop rates (FDM steps per CPU second) over the episode but its last step, in
+    chunks that take turns; the medians, and the per-pair ratios."""
     from rosefly.sim.flight import fly
     from rosefly.sim.gym import RoseflyEnv
     from rosefly.sim.scenario import load_scenario
@@ -79,26 +109,23 @@ def interleaved(folder: Path, pairs: int = PAIRS) -> dict[str, object]:
     env = RoseflyEnv(scenario)
     actions = _actions(env)
     per_tick = scenario.run.steps_per_guidance
-    bare, envs, loops, env_over_bare, env_over_loop, loop_over_bare, extra_us = [], [], [], [], [], [], []
+    ticks = fly(scenario, logs_dir=folder, log=False).fdm_steps // per_tick  # fly's own episode, the same law
+    steps = min(len(actions), ticks) - 1
+    variants = [_bare(folder, per_tick), _one(env, actions), _fly_loop(scenario, folder)]
+    bare, envs, loops = [], [], []
     for _ in range(pairs):
-        before = bare_rate(folder, repeats=1, clock=time.process_time)
-        rate, n = _episode_rate(env, actions)
-        result = fly(scenario, logs_dir=folder, log=False)
-        loop = result.fdm_steps / result.loop_cpu_seconds
-        after = bare_rate(folder, repeats=1, clock=time.process_time)
-        reference = 0.5 * (before + after)
-        bare.append(reference)
-        envs.append(rate)
-        loops.append(loop)
-        env_over_bare.append(reference / rate - 1.0)  # the step loop's time beyond the bare steps, / them
-        loop_over_bare.append(reference / loop - 1.0)
-        env_over_loop.append(loop / rate - 1.0)
-        extra_us.append(per_tick * (1.0 / rate - 1.0 / loop) * 1e6)
+        b, e, f = (rate * per_tick for rate in _chunked_rates(variants, steps, time.process_time))
+        bare.append(b)
+        envs.append(e)
+        loops.append(f)
+    variants[2][0]()  # the last loop closed
     env.close()
     return {"bare": statistics.median(bare), "env": statistics.median(envs), "loop": statistics.median(loops),
-            "env_over_bare": env_over_bare, "loop_over_bare": statistics.median(loop_over_bare),
-            "env_over_loop": statistics.median(env_over_loop), "extra_us": statistics.median(extra_us),
-            "steps": n, "per_tick": per_tick}
+            "env_over_bare": [b / e - 1.0 for b, e in zip(bare, envs)],  # the step's time beyond the bare steps, / them
+            "loop_over_bare": statistics.median([b / f - 1.0 for b, f in zip(bare, loops)]),
+            "env_over_loop": statistics.median([f / e - 1.0 for f, e in zip(loops, envs)]),
+            "extra_us": statistics.median([per_tick * (1.0 / e - 1.0 / f) * 1e6 for e, f in zip(envs, loops)]),
+            "steps": steps, "per_tick": per_tick}
 
 
 CHUNK = 25  # env steps of one variant before the next takes its turn (5 s of flight)
@@ -199,7 +226,8 @@ def main(pairs: int = PAIRS, vector_pairs: int = VECTOR_PAIRS) -> None:
     with tempfile.TemporaryDirectory(prefix="rosefly-bench-gym-") as folder:
         m = interleaved(Path(folder), pairs)
     print(f"Env.step of rosefly/{SCENARIO}-v0 ({m['steps']} steps of {m['per_tick']} FDM steps, no log) against bare "
-          f"fdm.run() (c172x, dt 1/120 s) and fly's loop (no log); {pairs} pairs in alternation, CPU time, medians:")
+          f"fdm.run() (c172x, dt 1/120 s) and fly's loop (no log); {pairs} pairs, turns every {CHUNK} steps, "
+          "CPU time, medians:")
     print(f"  bare fdm.run()          {m['bare']:10.0f} steps/s ({m['bare'] / m['per_tick']:.0f} guidance ticks/s)")
     print(f"  fly's loop              {m['loop']:10.0f} steps/s")
     print(f"  Env.step                {m['env']:10.0f} steps/s ({m['env'] / m['per_tick']:.0f} env steps/s)")

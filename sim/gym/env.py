@@ -42,8 +42,9 @@ Reward
     planners make for the same problem (:func:`rosefly.sim.missions.plan_scenario`: the closed form,
     the constrained optimum, the global plan). The exposure of a step is the exact integral over the
     chord between two ticks (:func:`rosefly.guidance.chord_exposure`: the exposure meter's
-    :func:`~rosefly.guidance.segment_exposure` for one chord, in scalar arithmetic), in the true threats. On arrival ``+1``: the return of an episode that arrives is then
-    ``-regret``, with ``regret = realised / J* - 1``. On a miss, a failure (crash, stall) or the
+    :func:`~rosefly.guidance.segment_exposure` for one chord, in scalar arithmetic), in the true
+    threats. On arrival ``+1``: the return of an episode that arrives is then ``-regret``, with
+    ``regret = realised / J* - 1``. On a miss, a failure (crash, stall) or the
     timeout, ``-miss_penalty`` (default 10: worse than an arrival with a regret up to 1000 %).
 
 Randomised tasks

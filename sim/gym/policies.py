@@ -1,8 +1,8 @@
 """Reference policies of a :class:`~rosefly.sim.gym.env.RoseflyEnv`: a guidance law as a policy, and a straight line.
 
-A policy maps an observation to an action (a fraction of the maximum turn rate, or of pi for a course). :class:`LawPolicy`
-reads the aircraft's position, course and ground speed back from the observation and asks a
-guidance law of :mod:`rosefly.guidance` for its command, turned into a turn rate by
+A policy maps an observation to an action (a fraction of the maximum turn rate, or of pi for a
+course). :class:`LawPolicy` reads the aircraft's position, course and ground speed back from the
+observation and asks a guidance law of :mod:`rosefly.guidance` for its command, turned into a turn rate by
 :func:`rosefly.guidance.turn_rate_command` as the flight loop turns it: it flies what
 :func:`rosefly.sim.flight.fly` flies, and scores the plan's regret (a reference point for learned
 policies, and a check of the environment's scale).
