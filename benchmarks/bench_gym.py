@@ -213,6 +213,57 @@ def vector_interleaved(pairs: int = VECTOR_PAIRS, sync_envs: int = SYNC_ENVS) ->
             "sync_envs": sync_envs, "steps": steps}
 
 
+def _model_bare(env, per_tick: int) -> tuple:
+    """The environment's own JSBSim model (rosefly's holds inside it) run bare from the episode's start,
+    ``per_tick`` ``run()`` calls a step and nothing else: the FDM steps' cost with the holds."""
+    runs = []
+
+    def reset() -> None:
+        env.reset()
+        runs[:] = [env._loop.vehicles[0].plane._run]
+
+    def step(i: int) -> None:
+        run = runs[0]
+        for _ in range(per_tick):
+            run()
+    return (reset, step, 1)
+
+
+def _nothing() -> bool:
+    return True
+
+
+def _python_alone(env, actions: list[np.ndarray]) -> tuple:
+    """The environment's steps with JSBSim's ``run()`` made a no-op (the aircraft stands still at its start):
+    the Python of a step alone, a measurement only (the episode it flies is not a flight)."""
+    def reset() -> None:
+        env.reset()
+        env._loop.vehicles[0].plane._run = _nothing
+
+    return (reset, lambda i: env.step(actions[i]), 1)
+
+
+def decomposition(pairs: int = PAIRS) -> dict[str, float]:
+    """Where a step's time goes, us a step (medians of pairs in chunks that take turns, CPU time): the bare
+    stock steps, the same steps of the environment's model with the holds, the environment's step, and its
+    Python alone."""
+    from rosefly.sim.gym import RoseflyEnv
+
+    path = SCENARIO_DIR / f"{SCENARIO}.toml"
+    env, model, alone = RoseflyEnv(path), RoseflyEnv(path), RoseflyEnv(path)
+    actions = _actions(env)
+    per_tick = env.scenario.run.steps_per_guidance
+    with tempfile.TemporaryDirectory(prefix="rosefly-bench-gym-") as folder:
+        variants = [_bare(Path(folder), per_tick), _model_bare(model, per_tick), _one(env, actions),
+                    _python_alone(alone, actions)]
+        rows = [[1e6 / r for r in _chunked_rates(variants, len(actions) - 1, time.process_time)] for _ in range(pairs)]
+    for closing in (env, model, alone):
+        closing.close()
+    bare, holds, step, python = (statistics.median(c) for c in zip(*rows))
+    return {"bare": bare, "holds": holds - bare, "step": step, "python": python,
+            "rest": statistics.median([s - h - p for _, h, s, p in rows])}
+
+
 def _trust(values: list[float], percent: bool = True) -> str:
     interval = median_interval(values)
     if interval is None:
@@ -239,6 +290,10 @@ def main(pairs: int = PAIRS, vector_pairs: int = VECTOR_PAIRS) -> None:
           f"{100 * TARGET_OVERHEAD:.0f} %")
     print(f"    of which fly's own loop (the holds inside JSBSim, state reads, meters): {100 * m['loop_over_bare']:.1f} %;"
           f" the environment beyond fly's loop: {100 * m['env_over_loop']:.1f} % ({m['extra_us']:.1f} us a step)")
+    d = decomposition(pairs)
+    print(f"  where a step's {d['step']:.0f} us go (CPU time, medians of {pairs} pairs in turns): the bare stock steps "
+          f"{d['bare']:.0f} us; rosefly's holds inside JSBSim {d['holds']:+.1f} us; the step's Python alone (run() a "
+          f"no-op) {d['python']:.1f} us; the rest (the FDM's steps slower between Python's, caches) {d['rest']:+.1f} us")
     if vector_pairs < 1:
         return
     v = vector_interleaved(vector_pairs)
