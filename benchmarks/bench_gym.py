@@ -175,6 +175,31 @@ def _vector(vector, actions: list[np.ndarray]) -> tuple:
     return (lambda: vector.reset(seed=0), lambda i: vector.step(batches[i]), vector.num_envs)
 
 
+def _processes_cpu(pids: list[int]) -> float:
+    """CPU seconds (user + system) used so far by the processes ``pids`` (Linux: /proc/<pid>/stat, 10 ms ticks)."""
+    import os
+
+    tick = os.sysconf("SC_CLK_TCK")
+    total = 0
+    for pid in pids:
+        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+        total += int(fields[11]) + int(fields[12])  # utime, stime (fields 14 and 15 of stat(5))
+    return total / tick
+
+
+def _async_cpu(vector, actions: list[np.ndarray], steps: int) -> tuple[float, float]:
+    """CPU seconds a step of AsyncVectorEnv: a worker's (per sub-environment step) and the main process's
+    (per vector step), over ``steps`` steps (the workers' CPU read from /proc)."""
+    pids = [p.pid for p in vector.processes]
+    batches = [np.repeat(a[None, :], vector.num_envs, axis=0) for a in actions[:steps]]
+    vector.reset(seed=0)
+    workers, main = _processes_cpu(pids), time.process_time()
+    for batch in batches:
+        vector.step(batch)
+    main, workers = time.process_time() - main, _processes_cpu(pids) - workers
+    return workers / (steps * vector.num_envs), main / steps
+
+
 def vector_interleaved(pairs: int = VECTOR_PAIRS, sync_envs: int = SYNC_ENVS) -> dict[str, object]:
     """SyncVectorEnv(n) against one environment and against n stepped in turn (CPU time), AsyncVectorEnv(2)
     against one (wall time), each over an episode but its last step in chunks that take turns; and a CPU
@@ -199,18 +224,22 @@ def vector_interleaved(pairs: int = VECTOR_PAIRS, sync_envs: int = SYNC_ENVS) ->
         for _ in range(pairs):
             one_cpu, turns, vector = _chunked_rates(cpu_variants, steps, time.process_time)
             one_wall, two = _chunked_rates(wall_variants, steps, time.perf_counter)
-            rows.append((one_cpu, turns, vector, one_wall, two, _burn_ratio()))
+            worker, main = _async_cpu(parallel, actions, steps)
+            # on 2 quiet cores a vector step takes a worker's step and the main process's share in series
+            projected = 2.0 * (1.0 / one_cpu) / (worker + main)
+            rows.append((one_cpu, turns, vector, one_wall, two, _burn_ratio(), worker, main, projected))
     finally:
         for closing in (sync, parallel, env, *envs):
             closing.close()
-    one_cpu, turns, vector, one_wall, two, burn = (list(c) for c in zip(*rows))
+    one_cpu, turns, vector, one_wall, two, burn, worker, main, projected = (list(c) for c in zip(*rows))
     return {"sync_over": [o / v - 1.0 for o, v in zip(one_cpu, vector)],
             "sync_over_turns": [t / v - 1.0 for t, v in zip(turns, vector)],  # the vector's own machinery
             "turns_over_one": [o / t - 1.0 for o, t in zip(one_cpu, turns)],  # n FDMs in memory instead of one
             "async_speedup": [t / o for t, o in zip(two, one_wall)], "burn_speedup": burn,
             "one_cpu": statistics.median(one_cpu), "sync_cpu": statistics.median(vector),
             "one_wall": statistics.median(one_wall), "async_wall": statistics.median(two),
-            "sync_envs": sync_envs, "steps": steps}
+            "worker_us": 1e6 * statistics.median(worker), "main_us": 1e6 * statistics.median(main),
+            "projected": projected, "sync_envs": sync_envs, "steps": steps}
 
 
 def _model_bare(env, per_tick: int) -> tuple:
@@ -274,26 +303,27 @@ def _trust(values: list[float], percent: bool = True) -> str:
 
 def main(pairs: int = PAIRS, vector_pairs: int = VECTOR_PAIRS) -> None:
     """Print the measurements against the target."""
-    with tempfile.TemporaryDirectory(prefix="rosefly-bench-gym-") as folder:
-        m = interleaved(Path(folder), pairs)
-    print(f"Env.step of rosefly/{SCENARIO}-v0 ({m['steps']} steps of {m['per_tick']} FDM steps, no log) against bare "
-          f"fdm.run() (c172x, dt 1/120 s) and fly's loop (no log); {pairs} pairs, turns every {CHUNK} steps, "
-          "CPU time, medians:")
-    print(f"  bare fdm.run()          {m['bare']:10.0f} steps/s ({m['bare'] / m['per_tick']:.0f} guidance ticks/s)")
-    print(f"  fly's loop              {m['loop']:10.0f} steps/s")
-    print(f"  Env.step                {m['env']:10.0f} steps/s ({m['env'] / m['per_tick']:.0f} env steps/s)")
-    overhead = statistics.median(m["env_over_bare"])
-    interval = median_interval(m["env_over_bare"])
-    trust = "too few pairs for a 95 % interval" if interval is None else (
-        f"{100 * interval[2]:.1f} % interval {100 * interval[0]:.1f}-{100 * interval[1]:.1f} %")
-    print(f"  Env.step beyond the bare steps it runs: {100 * overhead:.1f} % ({trust})   target <= "
-          f"{100 * TARGET_OVERHEAD:.0f} %")
-    print(f"    of which fly's own loop (the holds inside JSBSim, state reads, meters): {100 * m['loop_over_bare']:.1f} %;"
-          f" the environment beyond fly's loop: {100 * m['env_over_loop']:.1f} % ({m['extra_us']:.1f} us a step)")
-    d = decomposition(pairs)
-    print(f"  where a step's {d['step']:.0f} us go (CPU time, medians of {pairs} pairs in turns): the bare stock steps "
-          f"{d['bare']:.0f} us; rosefly's holds inside JSBSim {d['holds']:+.1f} us; the step's Python alone (run() a "
-          f"no-op) {d['python']:.1f} us; the rest (the FDM's steps slower between Python's, caches) {d['rest']:+.1f} us")
+    if pairs >= 1:
+        with tempfile.TemporaryDirectory(prefix="rosefly-bench-gym-") as folder:
+            m = interleaved(Path(folder), pairs)
+        print(f"Env.step of rosefly/{SCENARIO}-v0 ({m['steps']} steps of {m['per_tick']} FDM steps, no log) against bare "
+              f"fdm.run() (c172x, dt 1/120 s) and fly's loop (no log); {pairs} pairs, turns every {CHUNK} steps, "
+              "CPU time, medians:")
+        print(f"  bare fdm.run()          {m['bare']:10.0f} steps/s ({m['bare'] / m['per_tick']:.0f} guidance ticks/s)")
+        print(f"  fly's loop              {m['loop']:10.0f} steps/s")
+        print(f"  Env.step                {m['env']:10.0f} steps/s ({m['env'] / m['per_tick']:.0f} env steps/s)")
+        overhead = statistics.median(m["env_over_bare"])
+        interval = median_interval(m["env_over_bare"])
+        trust = "too few pairs for a 95 % interval" if interval is None else (
+            f"{100 * interval[2]:.1f} % interval {100 * interval[0]:.1f}-{100 * interval[1]:.1f} %")
+        print(f"  Env.step beyond the bare steps it runs: {100 * overhead:.1f} % ({trust})   target <= "
+              f"{100 * TARGET_OVERHEAD:.0f} %")
+        print(f"    of which fly's own loop (the holds inside JSBSim, state reads, meters): {100 * m['loop_over_bare']:.1f} %;"
+              f" the environment beyond fly's loop: {100 * m['env_over_loop']:.1f} % ({m['extra_us']:.1f} us a step)")
+        d = decomposition(pairs)
+        print(f"  where a step's {d['step']:.0f} us go (CPU time, medians of {pairs} pairs in turns): the bare stock steps "
+              f"{d['bare']:.0f} us; rosefly's holds inside JSBSim {d['holds']:+.1f} us; the step's Python alone (run() a "
+              f"no-op) {d['python']:.1f} us; the rest (the FDM's steps slower between Python's, caches) {d['rest']:+.1f} us")
     if vector_pairs < 1:
         return
     v = vector_interleaved(vector_pairs)
@@ -312,6 +342,10 @@ def main(pairs: int = PAIRS, vector_pairs: int = VECTOR_PAIRS) -> None:
           f"{speedup:.2f}x ({_trust(v['async_speedup'], percent=False)})   target >= {TARGET_ASYNC}x on 2 quiet cores")
     print(f"    reference, a pure-Python CPU burn on a 2-process pool in the same pairs: {burn:.2f}x "
           f"(the second core this machine had to give); the env's speed-up / the burn's: {speedup / burn:.2f}")
+    print(f"    CPU time a step: a worker's {v['worker_us']:.0f} us a sub-env step (one env in this process "
+          f"{1e6 / v['one_cpu']:.0f} us), the main process's {v['main_us']:.0f} us a vector step: at these costs "
+          f"at most {statistics.median(v['projected']):.2f}x (2 x one env's step / (a worker's + the main's), "
+          "no wake-up latency; a worker that sleeps between steps on a loaded machine wakes to cold caches)")
 
 
 if __name__ == "__main__":
