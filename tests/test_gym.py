@@ -75,6 +75,30 @@ def test_check_env_passes_on_a_registered_id():
     env.close()
 
 
+# the cheap ones in make test (planned in well under a second each); every id under make accept
+_CHEAP_IDS = ("rosefly/passive_90-v0", "rosefly/two_radars_unequal-v0", "rosefly/radar_crosswind-v0")
+
+
+@pytest.mark.parametrize("env_id", _CHEAP_IDS)
+def test_check_env_passes_on_other_registered_ids(env_id):
+    _check_env_of(env_id, "course_rate")
+
+
+@pytest.mark.accept  # every registered id with both actions: about 90 s of CPU (radar_field_direct plans for 24 s)
+@pytest.mark.parametrize("env_id", register_environments())
+@pytest.mark.parametrize("action", ["course_rate", "course"])
+def test_check_env_passes_on_every_registered_id(env_id, action):
+    _check_env_of(env_id, action)
+
+
+def _check_env_of(env_id: str, action: str) -> None:
+    env = gymnasium.make(env_id, action=action)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the unbounded positions, exposure and time: warnings, not failures
+        check_env(env.unwrapped)
+    env.close()
+
+
 def test_spaces_and_first_observation():
     env = RoseflyEnv(SCENARIOS / "radar_symmetric.toml")
     obs, info = env.reset(seed=3)
