@@ -252,7 +252,8 @@ class RoseflyEnv(gymnasium.Env):
         return self._obs.copy(), self._info(None, True)
 
     def step(self, action) -> tuple[np.ndarray, float, bool, bool, dict]:
-        """One guidance tick: fly ``action`` (a fraction of the maximum turn rate) to the next tick."""
+        """One guidance tick: fly ``action`` (a fraction of the maximum turn rate, or with ``action="course"`` the
+        course to fly / pi) to the next tick."""
         loop = self._loop
         if loop is None or not loop.active:
             raise RuntimeError("the episode is over (or never began): call reset()")
