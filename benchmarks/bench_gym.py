@@ -2,11 +2,24 @@
 
 One episode of ``rosefly/radar_symmetric-v0`` (c172x, dt 1/120 s, 5 Hz guidance: 24 FDM steps a step),
 its actions those the feedback heading law chose in a first episode (replayed: the policy's cost is
-not the environment's), no log; in alternation with the bare stock model (``benchmarks.bench_aircraft``)
-and with ``fly`` of the same scenario without a log. Rates in CPU time (``time.process_time``), medians of
-the pairs; the overhead is the step loop's CPU time beyond the bare steps it runs, as a fraction of them.
+not the environment's), no log, all its steps but the last; against the bare stock model
+(``benchmarks.bench_aircraft.stock_executive``, 24 ``run()`` calls a step) and ``fly``'s loop of the
+same scenario (:class:`rosefly.sim.flight.ClosedLoop` with its law, no log, a tick at a time). The three
+take turns every :data:`CHUNK` steps over the episode (a shared machine's load changing within an
+episode then weighs on all three alike), a pair being one episode of each. Rates in CPU time
+(``time.process_time``), medians of the pairs; the overhead is the step loop's CPU time beyond the bare
+steps it runs, as a fraction of them.
 
-``python -m benchmarks gym`` runs it; ``python -m benchmarks.bench_gym --pairs N`` sets the pairs.
+Then the vector environments of Gymnasium over it (``gymnasium.make_vec``, as a user makes them), in
+chunks that take turns likewise: ``SyncVectorEnv(n)``'s CPU time a sub-environment step against the
+single environment's step (target <= 5 % beyond it), split into the vector's own machinery (against
+the n environments stepped in turn by a plain loop) and the cost of n FDMs in memory instead of one;
+and ``AsyncVectorEnv(2)``'s wall-clock rate of env steps against one environment stepped in this
+process (target >= 1.8x on 2 quiet cores), next to the same ratio for a pure-Python CPU burn on a
+2-process pool measured after each pair: on a shared machine the burn shows how much of the second
+core there was to have.
+
+``python -m benchmarks gym`` runs it; ``python -m benchmarks.bench_gym --pairs N --vector-pairs M`` sets the pairs.
 """
 
 from __future__ import annotations
@@ -19,15 +32,19 @@ from pathlib import Path
 
 import numpy as np
 
-from benchmarks.bench_aircraft import bare_rate
+from benchmarks.bench_aircraft import stock_executive
 from benchmarks.timing import median_interval
 
-__all__ = ["main", "interleaved"]
+__all__ = ["main", "interleaved", "vector_interleaved"]
 
 SCENARIO_DIR = Path(__file__).resolve().parent.parent / "scenarios"
 SCENARIO = "radar_symmetric"
 TARGET_OVERHEAD = 0.03  # issue 28: Env.step <= 3 % beyond the bare JSBSim steps it runs
+TARGET_SYNC = 0.05  # SyncVectorEnv(n) <= 5 % beyond the environment's own step
+TARGET_ASYNC = 1.8  # AsyncVectorEnv(2) >= 1.8x one environment, on 2 quiet cores
+SYNC_ENVS = 4
 PAIRS = 7
+VECTOR_PAIRS = 5
 
 
 def _actions(env) -> list[np.ndarray]:
@@ -45,21 +62,45 @@ def _actions(env) -> list[np.ndarray]:
     return actions
 
 
-def _episode_rate(env, actions: list[np.ndarray]) -> tuple[float, int]:
-    """FDM steps per CPU second of the step calls of one episode (reset and the end's close not counted)."""
-    env.reset()
-    step = env.step
-    start = time.process_time()
-    for action in actions[:-1]:
-        step(action)
-    seconds = time.process_time() - start
-    step(actions[-1])  # the last step closes the flight: not a step's cost
-    steps = env.result.fdm_steps - env.scenario.run.steps_per_guidance  # all but the last step's
-    return steps / seconds, len(actions)
+def _bare(folder: Path, per_tick: int) -> tuple:
+    """Bare ``fdm.run()`` of the stock model, ``per_tick`` steps a step, as a variant of :func:`_chunked_rates`."""
+    runs = []
+
+    def reset() -> None:
+        runs[:] = [stock_executive(folder).run]
+
+    def step(i: int) -> None:
+        run = runs[0]
+        for _ in range(per_tick):
+            run()
+    return (reset, step, 1)
+
+
+def _fly_loop(scenario, folder: Path) -> tuple:
+    """``fly``'s loop (:class:`rosefly.sim.flight.ClosedLoop` with the vehicle's law, no log) a tick at a time."""
+    from rosefly.sim.flight import ClosedLoop
+
+    loops = []
+
+    def reset() -> None:
+        for old in loops:
+            old.stop()
+            old.close()
+        loops[:] = [ClosedLoop(scenario, logs_dir=folder, log=False)]
+        loops[0].start()
+
+    def step(i: int) -> None:
+        loop = loops[0]
+        if not loop.active:
+            raise RuntimeError(f"fly's loop ended at tick {i}, before the environment's episode")
+        loop.observe()
+        loop.command()
+    return (reset, step, 1)
 
 
 def interleaved(folder: Path, pairs: int = PAIRS) -> dict[str, object]:
-    """Bare, environment and fly-loop rates measured in alternation; the medians of the per-pair ratios."""
+    """Bare, environment and fly-loop rates (FDM steps per CPU second) over the episode but its last step, in
+    chunks that take turns; the medians, and the per-pair ratios."""
     from rosefly.sim.flight import fly
     from rosefly.sim.gym import RoseflyEnv
     from rosefly.sim.scenario import load_scenario
@@ -68,48 +109,248 @@ def interleaved(folder: Path, pairs: int = PAIRS) -> dict[str, object]:
     env = RoseflyEnv(scenario)
     actions = _actions(env)
     per_tick = scenario.run.steps_per_guidance
-    bare, envs, loops, env_over_bare, env_over_loop, loop_over_bare, extra_us = [], [], [], [], [], [], []
+    ticks = fly(scenario, logs_dir=folder, log=False).fdm_steps // per_tick  # fly's own episode, the same law
+    steps = min(len(actions), ticks) - 1
+    variants = [_bare(folder, per_tick), _one(env, actions), _fly_loop(scenario, folder)]
+    bare, envs, loops = [], [], []
     for _ in range(pairs):
-        before = bare_rate(folder, repeats=1, clock=time.process_time)
-        rate, n = _episode_rate(env, actions)
-        result = fly(scenario, logs_dir=folder, log=False)
-        loop = result.fdm_steps / result.loop_cpu_seconds
-        after = bare_rate(folder, repeats=1, clock=time.process_time)
-        reference = 0.5 * (before + after)
-        bare.append(reference)
-        envs.append(rate)
-        loops.append(loop)
-        env_over_bare.append(reference / rate - 1.0)  # the step loop's time beyond the bare steps, / them
-        loop_over_bare.append(reference / loop - 1.0)
-        env_over_loop.append(loop / rate - 1.0)
-        extra_us.append(per_tick * (1.0 / rate - 1.0 / loop) * 1e6)
+        b, e, f = (rate * per_tick for rate in _chunked_rates(variants, steps, time.process_time))
+        bare.append(b)
+        envs.append(e)
+        loops.append(f)
+    variants[2][0]()  # the last loop closed
     env.close()
     return {"bare": statistics.median(bare), "env": statistics.median(envs), "loop": statistics.median(loops),
-            "env_over_bare": env_over_bare, "loop_over_bare": statistics.median(loop_over_bare),
-            "env_over_loop": statistics.median(env_over_loop), "extra_us": statistics.median(extra_us),
-            "steps": n, "per_tick": per_tick}
+            "env_over_bare": [b / e - 1.0 for b, e in zip(bare, envs)],  # the step's time beyond the bare steps, / them
+            "loop_over_bare": statistics.median([b / f - 1.0 for b, f in zip(bare, loops)]),
+            "env_over_loop": statistics.median([f / e - 1.0 for f, e in zip(loops, envs)]),
+            "extra_us": statistics.median([per_tick * (1.0 / e - 1.0 / f) * 1e6 for e, f in zip(envs, loops)]),
+            "steps": steps, "per_tick": per_tick}
 
 
-def main(pairs: int = PAIRS) -> None:
-    """Print the measurements against the target."""
+CHUNK = 25  # env steps of one variant before the next takes its turn (5 s of flight)
+
+
+def _chunked_rates(variants: list, steps: int, clock) -> list[float]:
+    """Sub-environment steps per second (``clock``) of each variant over ``steps`` steps, the variants
+    taking turns every :data:`CHUNK` steps (a shared machine's load then weighs on all alike).
+
+    A variant is ``(reset, step, width)``: ``step(i)`` makes step ``i`` of its ``width`` sub-environments.
+    """
+    for reset, _, _ in variants:
+        reset()
+    seconds = [0.0] * len(variants)
+    for first in range(0, steps, CHUNK):
+        chunk = range(first, min(first + CHUNK, steps))
+        for k, (_, step, _) in enumerate(variants):
+            began = clock()
+            for i in chunk:
+                step(i)
+            seconds[k] += clock() - began
+    return [steps * width / s for (_, _, width), s in zip(variants, seconds)]
+
+
+def _one(env, actions: list[np.ndarray]) -> tuple:
+    """One environment as a variant of :func:`_chunked_rates`."""
+    return (env.reset, lambda i: env.step(actions[i]), 1)
+
+
+def _in_turn(envs: list, actions: list[np.ndarray]) -> tuple:
+    """``envs`` stepped in turn by a plain loop: a vector environment of them without its machinery (the same
+    FDMs in memory)."""
+    def reset() -> None:
+        for env in envs:
+            env.reset()
+
+    def step(i: int) -> None:
+        action = actions[i]
+        for env in envs:
+            env.step(action)
+    return (reset, step, len(envs))
+
+
+def _vector(vector, actions: list[np.ndarray]) -> tuple:
+    """A vector environment, every sub-environment given the same actions."""
+    batches = [np.repeat(a[None, :], vector.num_envs, axis=0) for a in actions]
+    return (lambda: vector.reset(seed=0), lambda i: vector.step(batches[i]), vector.num_envs)
+
+
+def _processes_cpu(pids: list[int]) -> float:
+    """CPU seconds (user + system) used so far by the processes ``pids`` (Linux: /proc/<pid>/stat, 10 ms ticks)."""
+    import os
+
+    tick = os.sysconf("SC_CLK_TCK")
+    total = 0
+    for pid in pids:
+        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+        total += int(fields[11]) + int(fields[12])  # utime, stime (fields 14 and 15 of stat(5))
+    return total / tick
+
+
+def _async_cpu(vector, actions: list[np.ndarray], steps: int) -> tuple[float, float]:
+    """CPU seconds a step of AsyncVectorEnv: a worker's (per sub-environment step) and the main process's
+    (per vector step), over ``steps`` steps (the workers' CPU read from /proc)."""
+    pids = [p.pid for p in vector.processes]
+    batches = [np.repeat(a[None, :], vector.num_envs, axis=0) for a in actions[:steps]]
+    vector.reset(seed=0)
+    workers, main = _processes_cpu(pids), time.process_time()
+    for batch in batches:
+        vector.step(batch)
+    main, workers = time.process_time() - main, _processes_cpu(pids) - workers
+    return workers / (steps * vector.num_envs), main / steps
+
+
+def vector_interleaved(pairs: int = VECTOR_PAIRS, sync_envs: int = SYNC_ENVS) -> dict[str, object]:
+    """SyncVectorEnv(n) against one environment and against n stepped in turn (CPU time), AsyncVectorEnv(2)
+    against one (wall time), each over an episode but its last step in chunks that take turns; and a CPU
+    burn's 2-process speed-up after each; per-pair ratios."""
+    import gymnasium
+
+    from benchmarks.bench_campaign import _burn_ratio
+    from rosefly.sim.gym import RoseflyEnv
+
+    env_id = f"rosefly/{SCENARIO}-v0"
+    path = SCENARIO_DIR / f"{SCENARIO}.toml"
+    env = RoseflyEnv(path)
+    actions = _actions(env)
+    steps = len(actions) - 1  # every step of the episode but the one that ends it (no autoreset timed)
+    envs = [RoseflyEnv(path) for _ in range(sync_envs)]
+    sync = gymnasium.make_vec(env_id, num_envs=sync_envs, vectorization_mode="sync")
+    parallel = gymnasium.make_vec(env_id, num_envs=2, vectorization_mode="async")
+    cpu_variants = [_one(env, actions), _in_turn(envs, actions), _vector(sync, actions)]
+    wall_variants = [_one(env, actions), _vector(parallel, actions)]
+    rows = []
+    try:
+        for _ in range(pairs):
+            one_cpu, turns, vector = _chunked_rates(cpu_variants, steps, time.process_time)
+            one_wall, two = _chunked_rates(wall_variants, steps, time.perf_counter)
+            worker, main = _async_cpu(parallel, actions, steps)
+            # on 2 quiet cores a vector step takes a worker's step and the main process's share in series
+            projected = 2.0 * (1.0 / one_cpu) / (worker + main)
+            rows.append((one_cpu, turns, vector, one_wall, two, _burn_ratio(), worker, main, projected))
+    finally:
+        for closing in (sync, parallel, env, *envs):
+            closing.close()
+    one_cpu, turns, vector, one_wall, two, burn, worker, main, projected = (list(c) for c in zip(*rows))
+    return {"sync_over": [o / v - 1.0 for o, v in zip(one_cpu, vector)],
+            "sync_over_turns": [t / v - 1.0 for t, v in zip(turns, vector)],  # the vector's own machinery
+            "turns_over_one": [o / t - 1.0 for o, t in zip(one_cpu, turns)],  # n FDMs in memory instead of one
+            "async_speedup": [t / o for t, o in zip(two, one_wall)], "burn_speedup": burn,
+            "one_cpu": statistics.median(one_cpu), "sync_cpu": statistics.median(vector),
+            "one_wall": statistics.median(one_wall), "async_wall": statistics.median(two),
+            "worker_us": 1e6 * statistics.median(worker), "main_us": 1e6 * statistics.median(main),
+            "projected": projected, "sync_envs": sync_envs, "steps": steps}
+
+
+def _model_bare(env, per_tick: int) -> tuple:
+    """The environment's own JSBSim model (rosefly's holds inside it) run bare from the episode's start,
+    ``per_tick`` ``run()`` calls a step and nothing else: the FDM steps' cost with the holds."""
+    runs = []
+
+    def reset() -> None:
+        env.reset()
+        runs[:] = [env._loop.vehicles[0].plane._run]
+
+    def step(i: int) -> None:
+        run = runs[0]
+        for _ in range(per_tick):
+            run()
+    return (reset, step, 1)
+
+
+def _nothing() -> bool:
+    return True
+
+
+def _python_alone(env, actions: list[np.ndarray]) -> tuple:
+    """The environment's steps with JSBSim's ``run()`` made a no-op (the aircraft stands still at its start):
+    the Python of a step alone, a measurement only (the episode it flies is not a flight)."""
+    def reset() -> None:
+        env.reset()
+        env._loop.vehicles[0].plane._run = _nothing
+
+    return (reset, lambda i: env.step(actions[i]), 1)
+
+
+def decomposition(pairs: int = PAIRS) -> dict[str, float]:
+    """Where a step's time goes, us a step (medians of pairs in chunks that take turns, CPU time): the bare
+    stock steps, the same steps of the environment's model with the holds, the environment's step, and its
+    Python alone."""
+    from rosefly.sim.gym import RoseflyEnv
+
+    path = SCENARIO_DIR / f"{SCENARIO}.toml"
+    env, model, alone = RoseflyEnv(path), RoseflyEnv(path), RoseflyEnv(path)
+    actions = _actions(env)
+    per_tick = env.scenario.run.steps_per_guidance
     with tempfile.TemporaryDirectory(prefix="rosefly-bench-gym-") as folder:
-        m = interleaved(Path(folder), pairs)
-    print(f"Env.step of rosefly/{SCENARIO}-v0 ({m['steps']} steps of {m['per_tick']} FDM steps, no log) against bare "
-          f"fdm.run() (c172x, dt 1/120 s) and fly's loop (no log); {pairs} pairs in alternation, CPU time, medians:")
-    print(f"  bare fdm.run()          {m['bare']:10.0f} steps/s ({m['bare'] / m['per_tick']:.0f} guidance ticks/s)")
-    print(f"  fly's loop              {m['loop']:10.0f} steps/s")
-    print(f"  Env.step                {m['env']:10.0f} steps/s ({m['env'] / m['per_tick']:.0f} env steps/s)")
-    overhead = statistics.median(m["env_over_bare"])
-    interval = median_interval(m["env_over_bare"])
-    trust = "too few pairs for a 95 % interval" if interval is None else (
-        f"{100 * interval[2]:.1f} % interval {100 * interval[0]:.1f}-{100 * interval[1]:.1f} %")
-    print(f"  Env.step beyond the bare steps it runs: {100 * overhead:.1f} % ({trust})   target <= "
-          f"{100 * TARGET_OVERHEAD:.0f} %")
-    print(f"    of which fly's own loop (the holds inside JSBSim, state reads, meters): {100 * m['loop_over_bare']:.1f} %;"
-          f" the environment beyond fly's loop: {100 * m['env_over_loop']:.1f} % ({m['extra_us']:.1f} us a step)")
+        variants = [_bare(Path(folder), per_tick), _model_bare(model, per_tick), _one(env, actions),
+                    _python_alone(alone, actions)]
+        rows = [[1e6 / r for r in _chunked_rates(variants, len(actions) - 1, time.process_time)] for _ in range(pairs)]
+    for closing in (env, model, alone):
+        closing.close()
+    bare, holds, step, python = (statistics.median(c) for c in zip(*rows))
+    return {"bare": bare, "holds": holds - bare, "step": step, "python": python,
+            "rest": statistics.median([s - h - p for _, h, s, p in rows])}
+
+
+def _trust(values: list[float], percent: bool = True) -> str:
+    interval = median_interval(values)
+    if interval is None:
+        return "too few pairs for a 95 % interval"
+    scale, unit = (100.0, " %") if percent else (1.0, "x")
+    return f"{100 * interval[2]:.1f} % interval {scale * interval[0]:.2f}-{scale * interval[1]:.2f}{unit}"
+
+
+def main(pairs: int = PAIRS, vector_pairs: int = VECTOR_PAIRS) -> None:
+    """Print the measurements against the target."""
+    if pairs >= 1:
+        with tempfile.TemporaryDirectory(prefix="rosefly-bench-gym-") as folder:
+            m = interleaved(Path(folder), pairs)
+        print(f"Env.step of rosefly/{SCENARIO}-v0 ({m['steps']} steps of {m['per_tick']} FDM steps, no log) against bare "
+              f"fdm.run() (c172x, dt 1/120 s) and fly's loop (no log); {pairs} pairs, turns every {CHUNK} steps, "
+              "CPU time, medians:")
+        print(f"  bare fdm.run()          {m['bare']:10.0f} steps/s ({m['bare'] / m['per_tick']:.0f} guidance ticks/s)")
+        print(f"  fly's loop              {m['loop']:10.0f} steps/s")
+        print(f"  Env.step                {m['env']:10.0f} steps/s ({m['env'] / m['per_tick']:.0f} env steps/s)")
+        overhead = statistics.median(m["env_over_bare"])
+        interval = median_interval(m["env_over_bare"])
+        trust = "too few pairs for a 95 % interval" if interval is None else (
+            f"{100 * interval[2]:.1f} % interval {100 * interval[0]:.1f}-{100 * interval[1]:.1f} %")
+        print(f"  Env.step beyond the bare steps it runs: {100 * overhead:.1f} % ({trust})   target <= "
+              f"{100 * TARGET_OVERHEAD:.0f} %")
+        print(f"    of which fly's own loop (the holds inside JSBSim, state reads, meters): {100 * m['loop_over_bare']:.1f} %;"
+              f" the environment beyond fly's loop: {100 * m['env_over_loop']:.1f} % ({m['extra_us']:.1f} us a step)")
+        d = decomposition(pairs)
+        print(f"  where a step's {d['step']:.0f} us go (CPU time, medians of {pairs} pairs in turns): the bare stock steps "
+              f"{d['bare']:.0f} us; rosefly's holds inside JSBSim {d['holds']:+.1f} us; the step's Python alone (run() a "
+              f"no-op) {d['python']:.1f} us; the rest (the FDM's steps slower between Python's, caches) {d['rest']:+.1f} us")
+    if vector_pairs < 1:
+        return
+    v = vector_interleaved(vector_pairs)
+    print(f"Vector environments of rosefly/{SCENARIO}-v0 (gymnasium.make_vec, {v['steps']} steps each, no episode "
+          f"ends in the timed steps, the variants taking turns every {CHUNK} steps); {vector_pairs} pairs, medians:")
+    sync_over = statistics.median(v["sync_over"])
+    print(f"  SyncVectorEnv({v['sync_envs']}): {v['sync_cpu']:.0f} sub-env steps per CPU s against one env's "
+          f"{v['one_cpu']:.0f}: {100 * sync_over:.1f} % beyond the env's step ({_trust(v['sync_over'])})   "
+          f"target <= {100 * TARGET_SYNC:.0f} %")
+    print(f"    of which the vector's machinery (against the {v['sync_envs']} envs stepped in turn by a plain loop): "
+          f"{100 * statistics.median(v['sync_over_turns']):.1f} % ({_trust(v['sync_over_turns'])}); "
+          f"{v['sync_envs']} FDMs in memory instead of one (the loop against one env): "
+          f"{100 * statistics.median(v['turns_over_one']):.1f} %")
+    speedup, burn = statistics.median(v["async_speedup"]), statistics.median(v["burn_speedup"])
+    print(f"  AsyncVectorEnv(2): {v['async_wall']:.0f} env steps per wall s against one env's {v['one_wall']:.0f}: "
+          f"{speedup:.2f}x ({_trust(v['async_speedup'], percent=False)})   target >= {TARGET_ASYNC}x on 2 quiet cores")
+    print(f"    reference, a pure-Python CPU burn on a 2-process pool in the same pairs: {burn:.2f}x "
+          f"(the second core this machine had to give); the env's speed-up / the burn's: {speedup / burn:.2f}")
+    print(f"    CPU time a step: a worker's {v['worker_us']:.0f} us a sub-env step (one env in this process "
+          f"{1e6 / v['one_cpu']:.0f} us), the main process's {v['main_us']:.0f} us a vector step: at these costs "
+          f"at most {statistics.median(v['projected']):.2f}x (2 x one env's step / (a worker's + the main's), "
+          "no wake-up latency; a worker that sleeps between steps on a loaded machine wakes to cold caches)")
 
 
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--pairs", type=int, default=PAIRS)
-    main(parser.parse_args().pairs)
+    parser.add_argument("--vector-pairs", type=int, default=VECTOR_PAIRS, help="0: no vector environments")
+    arguments = parser.parse_args()
+    main(arguments.pairs, arguments.vector_pairs)
