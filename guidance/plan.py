@@ -11,6 +11,7 @@ from numpy.typing import ArrayLike
 
 from .exposure import arc_length, cumulative_exposure
 from .frame import course_of_direction
+from .masking import TerrainMasking
 from .signature import Signature
 from .threats import Threat
 
@@ -164,7 +165,7 @@ def polyline_plan(path: ArrayLike, threats: tuple[Threat, ...], method: str, *,
                   course: ArrayLike | None = None, length: float | None = None,
                   details: Mapping[str, Detail] | None = None, solution: object = None,
                   converged: bool = True, message: str = "", signature: Signature | None = None,
-                  altitude: float | None = None) -> Plan:
+                  altitude: float | None = None, masking: TerrainMasking | None = None) -> Plan:
     """Build a :class:`Plan` from its vertices: cost, arc length and exposure profile are exact.
 
     Parameters
@@ -188,11 +189,18 @@ def polyline_plan(path: ArrayLike, threats: tuple[Threat, ...], method: str, *,
     signature, altitude : optional
         A signature-weighted problem's (issue 23): the cost and the exposure profile are then
         ``integral sigma(aspect) P / r**4 ds`` (:func:`~rosefly.guidance.exposure.cumulative_exposure`).
+    masking : TerrainMasking, optional
+        A problem over terrain's (issue 24): the cost and the exposure profile are then the masked
+        exposure (:meth:`~rosefly.guidance.masking.TerrainMasking.cumulative`: only what the terrain
+        does not hide, at the 3D range).
     """
     p = _frozen(path)
     s = _frozen(arc_length(p))
-    e = _frozen(cumulative_exposure(p, threats) if signature is None else
-                cumulative_exposure(p, threats, signature, altitude))
+    if masking is not None:
+        e = _frozen(masking.cumulative(p))
+    else:
+        e = _frozen(cumulative_exposure(p, threats) if signature is None else
+                    cumulative_exposure(p, threats, signature, altitude))
     if course is None:
         d = np.gradient(p, s, axis=0)
         course = course_of_direction(d[:, 0], d[:, 1])

@@ -20,14 +20,18 @@ from numpy.typing import ArrayLike
 
 from .closed_form import go_around_cost
 from .errors import InfeasiblePlanError, LengthBoundError, NoOptimalPathError, PlanningError, PlanningTypeError
+from .checks import finite
 from .frame import ThreatFrame
+from .line_of_sight import STANDARD_REFRACTION
+from .masking import TerrainMasking
 from .signature import Signature
+from .terrain import Terrain
 from .threats import Threat
 
 if TYPE_CHECKING:  # annotations only: plan.py does not depend on problems
     from .plan import Plan
 
-__all__ = ["PlanningProblem", "PlannerEntry", "as_problem", "check_well_posed", "one_threat_refusal", "unsupported_option_refusal", "signature_refusal", "require", "optimum_exists",
+__all__ = ["PlanningProblem", "PlannerEntry", "as_problem", "check_well_posed", "one_threat_refusal", "unsupported_option_refusal", "signature_refusal", "terrain_refusal", "require", "optimum_exists",
            "no_optimum", "EXISTENCE_MARGIN"]
 
 # A start or goal within this fraction of the start-goal distance (at least 1 m) of a threat lies on it.
@@ -108,13 +112,24 @@ class PlanningProblem:
         isotropic planar problem of the dissertation, unchanged.
     altitude : float, optional
         Flight height, m, in the frame of the threats' ``up`` (required with ``signature``, finite,
-        above every threat's ``up``; not allowed without one).
+        above every threat's ``up``). With ``terrain``: the flight's height above sea level. Not
+        allowed without either.
+    terrain : Terrain, optional
+        The ground under the flight (issue 24): the exposure then counts a threat only while the
+        terrain does not hide the aircraft from it (:mod:`rosefly.guidance.masking`), at the 3D range.
+        Needs the flight height: ``altitude`` (above sea level) or ``above_ground``; the threats'
+        ``up`` are heights above sea level. Planned by ``"global"`` only.
+    above_ground : float, optional
+        With ``terrain``: the flight's height above the terrain under it, m (> 0).
+    refraction : float
+        With ``terrain``: the effective-Earth factor ``k`` of the threats' line of sight (4/3).
 
     Raises
     ------
     PlanningError
         A field that is not allowed; ``error.field`` names it (``"start"``, ``"goal"``,
-        ``"threats"``, ``"max_length"``, ``"length"``, ``"max_range"``, ``"length_weight"``, ``"signature"`` or ``"altitude"``).
+        ``"threats"``, ``"max_length"``, ``"length"``, ``"max_range"``, ``"length_weight"``, ``"signature"``,
+        ``"altitude"``, ``"terrain"``, ``"above_ground"`` or ``"refraction"``).
     PlanningTypeError
         A threat that is not a :class:`~rosefly.guidance.threats.Threat` (also a ``TypeError``).
 
@@ -134,6 +149,9 @@ class PlanningProblem:
     length_weight: float | None = None
     signature: Signature | None = None
     altitude: float | None = None
+    terrain: Terrain | None = None
+    above_ground: float | None = None
+    refraction: float = STANDARD_REFRACTION
 
     def __post_init__(self) -> None:
         start, goal = _point(self.start, "start"), _point(self.goal, "goal")
@@ -161,10 +179,31 @@ class PlanningProblem:
                                 field="length")
         constraints["length_weight"] = _positive(self.length_weight, "length_weight",
                                                  "a finite exposure per metre > 0")
-        constraints["altitude"] = _altitude(self.signature, self.altitude, threats)
+        if self.terrain is None:
+            constraints["altitude"] = _altitude(self.signature, self.altitude, threats)
+            if self.above_ground is not None:
+                raise PlanningError(f"above_ground = {self.above_ground!r} is given without terrain: a height above "
+                                    "the terrain needs terrain= (a Terrain)", field="above_ground")
+            if self.refraction != STANDARD_REFRACTION:
+                raise PlanningError(f"refraction = {self.refraction!r} is given without terrain: the line of sight "
+                                    "over terrain needs terrain= (a Terrain)", field="refraction")
+        else:
+            constraints.update(_terrain_fields(self, threats, start, goal))
         for name, value in (("start", start), ("goal", goal), ("threats", threats), *constraints.items()):
             object.__setattr__(self, name, value)
         object.__setattr__(self, "_polar", {})  # frames computed so far, by threat index (not a field)
+
+    @property
+    def masking(self) -> TerrainMasking | None:
+        """What the terrain hides of the flight from each threat (its masking rasters, made once); None
+        without terrain."""
+        if self.terrain is None:
+            return None
+        if "_masking" not in self.__dict__:
+            object.__setattr__(self, "_masking", TerrainMasking(self.terrain, self.threats, altitude=self.altitude,
+                                                                above_ground=self.above_ground,
+                                                                refraction=self.refraction))
+        return self.__dict__["_masking"]
 
     @property
     def distance(self) -> float:
@@ -231,6 +270,36 @@ def _altitude(signature: object, altitude: object, threats: tuple[Threat, ...]) 
                                 f"threats[{j}] is at up = {threat.up:.9g} m (the plan assumes level flight above "
                                 "the threats)", field="altitude")
     return height
+
+
+def _terrain_fields(problem: PlanningProblem, threats: tuple[Threat, ...], start: tuple[float, float],
+                    goal: tuple[float, float]) -> dict[str, object]:
+    """The validated terrain, flight height and refraction of a problem over terrain."""
+    if not isinstance(problem.terrain, Terrain):
+        raise PlanningTypeError(f"terrain must be a Terrain (rosefly.guidance.Terrain), got "
+                                f"{type(problem.terrain).__name__}", field="terrain")
+    if problem.signature is not None:
+        raise PlanningError("a signature-weighted problem over terrain is not planned: give signature or terrain, "
+                            "not both", field="signature")
+    if (problem.altitude is None) == (problem.above_ground is None):
+        raise PlanningError("a problem over terrain needs the flight height as exactly one of altitude (m above sea "
+                            f"level) and above_ground (m above the terrain), got altitude={problem.altitude!r}, "
+                            f"above_ground={problem.above_ground!r}", field="altitude")
+    out: dict[str, object] = {"refraction": _positive(problem.refraction, "refraction",
+                                                      "a finite effective-Earth factor > 0 (4/3: standard)")}
+    if problem.altitude is not None:
+        if isinstance(problem.altitude, bool):
+            raise PlanningError(f"altitude must be a finite height in m, got {problem.altitude!r}", field="altitude")
+        out["altitude"] = finite(problem.altitude, "altitude", "m above sea level")
+        for name, (east, north) in (("start", start), ("goal", goal)):
+            ground = float(problem.terrain.elevation(east, north))
+            if out["altitude"] < ground:
+                raise PlanningError(f"altitude = {out['altitude']:.9g} m lies below the terrain at the {name} "
+                                    f"({ground:.1f} m above sea level): the flight would start or end underground",
+                                    field="altitude")
+    else:
+        out["above_ground"] = _positive(problem.above_ground, "above_ground", "a finite height > 0 m above the terrain")
+    return out
 
 
 def _check_clear_of_threats(point: tuple[float, float], name: str, threats: Iterable[Threat], scale: float) -> None:
@@ -387,12 +456,25 @@ class PlannerEntry:
     options : tuple of str
         The keyword options ``solve`` takes besides the problem (``plan(..., options=)``), e.g.
         minimax's re-planning ``step``; none by default.
+    terrain : bool
+        Whether the planner plans over terrain (a problem with ``terrain``: the exposure counts only
+        what the hills do not hide); False by default, and such a problem is then refused for it
+        (:func:`terrain_refusal`) before its ``accepts`` is asked.
     """
 
     name: str
     accepts: Callable[[PlanningProblem], str | None]
     solve: Callable[..., "Plan"]
     options: tuple[str, ...] = ()
+    terrain: bool = False
+
+
+def terrain_refusal(problem: PlanningProblem, entry: PlannerEntry) -> str | None:
+    """Why ``entry``'s planner cannot take ``problem``'s terrain (it plans over open ground); else None."""
+    if problem.terrain is None or entry.terrain:
+        return None
+    return (f"method {entry.name!r} plans over open ground: it does not know what the terrain hides; a problem with "
+            "terrain is planned by method 'global' (or 'auto')")
 
 
 def require(problem: PlanningProblem, entry: PlannerEntry) -> None:
@@ -404,6 +486,6 @@ def require(problem: PlanningProblem, entry: PlannerEntry) -> None:
         From :func:`check_well_posed`, or the planner's reason with ``field = "method"``.
     """
     check_well_posed(problem)
-    reason = entry.accepts(problem)
+    reason = terrain_refusal(problem, entry) or entry.accepts(problem)
     if reason is not None:
         raise PlanningError(reason, field="method")

@@ -103,7 +103,9 @@ def reference_cost(problem: PlanningProblem) -> float:
     paths = [np.array([s, f])] + [np.array([s, 0.5 * (s + f) + k * normal, f]) for k in (-1.0, -0.5, -0.25, 0.25,
                                                                                           0.5, 1.0)]
     w = problem.length_weight or 0.0
-    return min(path_exposure(p, problem.threats, problem.signature, problem.altitude) + w * path_length(p)
+    # over terrain the open-ground exposure at the planar range bounds the masked one at the 3D range
+    altitude = None if problem.signature is None else problem.altitude
+    return min(path_exposure(p, problem.threats, problem.signature, altitude) + w * path_length(p)
                for p in paths)
 
 
@@ -164,6 +166,8 @@ def grid_of(problem: PlanningProblem, region: Region, points_per_side: int) -> G
     v = np.arange(region.across[0] - 2 * spacing, region.across[1] + 2.5 * spacing, spacing)
     uu, vv = np.meshgrid(u, v, indexing="ij")
     points = region.to_world(uu, vv)
+    if problem.terrain is not None:
+        return _terrain_grid(problem, region, u, v, points, spacing)
     rate = np.zeros(uu.shape)
     for t in problem.threats:
         # the rate at a node within half a cell of a threat is that at half a cell: the grid cannot
@@ -185,6 +189,50 @@ def grid_of(problem: PlanningProblem, region: Region, points_per_side: int) -> G
             outside |= np.hypot(*(points - t.position).transpose(2, 0, 1)) > region.max_range + spacing
     rate_scale = float(np.median(rate[~outside]))  # the straight line may pass through a threat
     return Grid(region, u, v, points, rate, outside, spacing, d, rate_scale)
+
+
+# Over terrain a node the terrain hides from every threat has no exposure rate; the fast-marching speed
+# 1 / (G + w) needs G + w > 0, so a hidden node's rate is this fraction of the region's median unmasked
+# rate (a tie-break towards the shorter of two hidden paths, far below any seen rate's effect).
+_HIDDEN_RATE = 0.05
+
+
+def _region_mask(problem: PlanningProblem, region: Region, uu: np.ndarray, vv: np.ndarray, points: np.ndarray,
+                 spacing: float) -> np.ndarray:
+    """Nodes outside the region that bounds every admissible path (the ellipse, the keep-in disks)."""
+    outside = np.zeros(uu.shape, dtype=bool)
+    if region.ellipse is not None:
+        outside |= np.hypot(uu, vv) + np.hypot(uu - problem.distance, vv) > region.ellipse + spacing
+    if region.max_range is not None:
+        for t in problem.threats:
+            outside |= np.hypot(*(points - t.position).transpose(2, 0, 1)) > region.max_range + spacing
+    return outside
+
+
+def _terrain_grid(problem: PlanningProblem, region: Region, u: np.ndarray, v: np.ndarray, points: np.ndarray,
+                  spacing: float) -> Grid:
+    """The grid of a problem over terrain: the rate of threat j is zero where the terrain hides the
+    aircraft at its planned height from threat j (the masking rasters, one lookup per node), at the 3D
+    range; a node where the terrain rises above a flight at a fixed altitude is outside."""
+    masking = problem.masking
+    uu, vv = np.meshgrid(u, v, indexing="ij")
+    east, north = points[..., 0], points[..., 1]
+    # the rate at a node within half a cell of a threat is that at half a cell (as over open ground)
+    near = [np.hypot(east - t.east, north - t.north) < 0.5 * spacing for t in problem.threats]
+    seen = masking.rate(east, north)
+    full = masking.rate(east, north, masked=False)
+    for t, close in zip(problem.threats, near):
+        if np.any(close):
+            cap = t.power / (0.25 * spacing**2) ** (t.exponent // 2)
+            seen, full = np.where(close, np.minimum(seen, cap), seen), np.where(close, np.minimum(full, cap), full)
+    outside = _region_mask(problem, region, uu, vv, points, spacing)
+    if masking.altitude is not None:  # a flight at a fixed altitude cannot cross terrain above it
+        ground = problem.terrain.elevation(east, north)
+        outside |= np.nan_to_num(ground, nan=-np.inf) > masking.altitude
+    inside = ~outside
+    rate_scale = float(np.median(full[inside])) if np.any(inside) else float(np.median(full))
+    rate = np.maximum(seen, _HIDDEN_RATE * rate_scale)
+    return Grid(region, u, v, points, rate, outside, spacing, problem.distance, rate_scale)
 
 
 def travel_time(grid: Grid, source: np.ndarray, weight: float) -> np.ndarray:

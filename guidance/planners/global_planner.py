@@ -137,7 +137,8 @@ def _extremal_candidate(problem: PlanningProblem, guide: np.ndarray, cls: Homoto
     discarded (None) and the direct method refines the class instead.
     """
     if (problem.max_range is not None or problem.length_weight is not None or problem.length_limit is None
-            or problem.signature is not None):  # the extremal assumes an isotropic target
+            or problem.signature is not None  # the extremal assumes an isotropic target
+            or problem.terrain is not None):  # ... and a rate that every threat adds everywhere
         return None
     name, budget = problem.length_limit
     if path_length(guide) > _LONG_GUIDE * budget:
@@ -218,7 +219,7 @@ def plan_global(problem: PlanningProblem, *, grid_points: int = GRID_POINTS,
         # a budget equal to the distance admits the straight segment only
         straight = polyline_plan([problem.start, problem.goal], problem.threats, METHOD,
                                  details={"classes": 1, "eikonal_solves": 0}, signature=problem.signature,
-                                 altitude=problem.altitude)
+                                 altitude=problem.altitude, masking=problem.masking)
         cls = homotopy_class(straight.path, problem.threats)
         straight = replace(straight, homotopy=cls)
         return replace(straight, candidates=(straight,))
@@ -310,8 +311,8 @@ def plan_global(problem: PlanningProblem, *, grid_points: int = GRID_POINTS,
 
 
 def accepts(problem: PlanningProblem) -> str | None:
-    """None for several threats (or a length weight) with a length term or ``max_range``; else why not."""
-    if len(problem.threats) < 2 and problem.length_weight is None:
+    """None for several threats (or a length weight, or terrain) with a length term or ``max_range``; else why not."""
+    if len(problem.threats) < 2 and problem.length_weight is None and problem.terrain is None:
         return (f"method {METHOD!r} plans among several threats (or with a length_weight); for one threat use "
                 "'closed-form', 'constrained' or 'direct' (or 'auto')")
     if not (problem.has_length_term or problem.max_range is not None):
@@ -325,5 +326,5 @@ def solve(problem: PlanningProblem) -> Plan:
     return plan_global(problem)
 
 
-ENTRY = PlannerEntry(METHOD, accepts, solve)
+ENTRY = PlannerEntry(METHOD, accepts, solve, terrain=True)
 """The global planner's registry entry."""

@@ -30,9 +30,11 @@ from numpy.typing import ArrayLike
 from ..errors import PlanningError
 from ..numerics.blas_threads import single_blas_thread
 from ..plan import Plan
-from ..problem import PlannerEntry, PlanningProblem, as_problem, check_well_posed
+from ..problem import PlannerEntry, PlanningProblem, as_problem, check_well_posed, terrain_refusal
 from ..registry import LiveNames
 from ..signature import Signature
+from ..line_of_sight import STANDARD_REFRACTION
+from ..terrain import Terrain
 from ..threats import Threat
 from ..goal_curves import GoalCurve
 from ..threats import threat_list
@@ -154,13 +156,13 @@ def check_problem(problem: PlanningProblem, method: str = AUTO) -> str:
         entry = planner(method)
     check_well_posed(problem)
     if method != AUTO:
-        reason = entry.accepts(problem)
+        reason = terrain_refusal(problem, entry) or entry.accepts(problem)
         if reason is not None:
             raise PlanningError(reason, field="method")
         return entry.name
     reasons = []
     for entry in _REGISTRY:
-        reason = entry.accepts(problem)
+        reason = terrain_refusal(problem, entry) or entry.accepts(problem)
         if reason is None:
             return entry.name
         reasons.append(f"{entry.name}: {reason}")
@@ -173,7 +175,8 @@ def plan(start: PlanningProblem | ArrayLike, goal: ArrayLike | GoalCurve | None 
          max_length: float | None = None, length: float | None = None,
          max_range: float | None = None, length_weight: float | None = None,
          signature: Signature | None = None, altitude: float | None = None,
-         options: Mapping[str, Any] | None = None) -> Plan:
+         terrain: Terrain | None = None, above_ground: float | None = None,
+         refraction: float = STANDARD_REFRACTION, options: Mapping[str, Any] | None = None) -> Plan:
     """Plan a minimum-exposure path: ``plan(problem, method=...)`` or ``plan(start, goal, threats, ...)``.
 
     Parameters
@@ -214,7 +217,20 @@ def plan(start: PlanningProblem | ArrayLike, goal: ArrayLike | GoalCurve | None 
         (m^-1 for a radar of power 1 and sigma in m^2), ``plan.details["signature_weighted"]`` True.
     altitude : float, optional
         Flight height, m, in the frame of the threats' ``up``; required with ``signature`` (above
-        every threat's ``up``), refused without one.
+        every threat's ``up``); with ``terrain`` the flight's height above sea level; refused without
+        either.
+    terrain : Terrain, optional
+        The ground under the flight (issue 24): the exposure counts a threat only while the terrain
+        does not hide the aircraft from it (3D range, the threats' ``up`` above sea level), so the plan
+        uses valleys and ridges. Needs ``altitude`` (m above sea level) or ``above_ground``; planned by
+        ``"global"`` (``"auto"`` picks it, also for one threat); every other planner refuses it.
+        ``plan.cost`` is the masked exposure with the masking-altitude rasters' visibility
+        (:class:`~rosefly.guidance.masking.TerrainMasking`); score a path by the ray test with
+        :func:`~rosefly.guidance.masking.masked_path_exposure`.
+    above_ground : float, optional
+        With ``terrain``: the flight's height above the terrain under it, m (> 0).
+    refraction : float
+        With ``terrain``: the effective-Earth factor of the line of sight (4/3).
     options : mapping, optional
         Options of the chosen planner (its :attr:`PlannerEntry.options`), e.g. ``{"step": 2400.0}``
         for ``"minimax"``'s re-planning step (m).
@@ -255,9 +271,12 @@ def plan(start: PlanningProblem | ArrayLike, goal: ArrayLike | GoalCurve | None 
     if isinstance(goal, GoalCurve):
         return _plan_to_curve(start, goal, threats, method=method, max_length=max_length, length=length,
                               max_range=max_range, length_weight=length_weight, signature=signature,
-                              altitude=altitude, options=options)
+                              altitude=altitude, terrain=terrain, above_ground=above_ground,
+                              refraction=refraction, options=options)
+    over = {} if terrain is None and above_ground is None and refraction == STANDARD_REFRACTION else {"terrain": terrain, "above_ground": above_ground,
+                                                                 "refraction": refraction}
     problem = as_problem(start, goal, threats, max_length=max_length, length=length, max_range=max_range,
-                         length_weight=length_weight, signature=signature, altitude=altitude)
+                         length_weight=length_weight, signature=signature, altitude=altitude, **over)
     entry = planner(check_problem(problem, method))
     options = dict(options or {})
     check_options(entry, options)

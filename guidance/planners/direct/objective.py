@@ -6,7 +6,8 @@ through the family's map to the unknowns; the length and the keep-in constraints
 within ``max_range`` of every threat) likewise. SLSQP sees them as SciPy constraint dicts
 (:func:`_constraints`), the objective normalised to about 1 (:func:`_scaled_objective`). A
 signature-weighted problem (issue 23) integrates ``sigma(aspect) P / r**4`` by quadrature instead, with the
-gradient of the quadrature sum (:mod:`.weighted_objective`).
+gradient of the quadrature sum (:mod:`.weighted_objective`); a problem over terrain (issue 24) the smooth
+surrogate of the masked exposure (:meth:`rosefly.guidance.masking.TerrainMasking.smooth_exposure`).
 """
 
 from __future__ import annotations
@@ -42,7 +43,10 @@ class _Objective:
         if key == self._key:
             return
         p, slope = self.family.vertices(x)
-        if self.problem.signature is not None:  # issue 23: sigma(aspect) P / r**4 by quadrature (.weighted_objective)
+        if self.problem.masking is not None:  # issue 24: the smooth masked exposure, in physical units
+            cost, grad = self.problem.masking.smooth_exposure(self.problem.to_physical(p))
+            grad = grad * self.problem.scale
+        elif self.problem.signature is not None:  # issue 23: sigma(aspect) P / r**4 by quadrature (.weighted_objective)
             cost, grad = weighted_exposure_gradient(p, self.problem.threats, self.problem.heights,
                                                     self.problem.signature)
         else:

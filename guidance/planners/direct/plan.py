@@ -331,9 +331,11 @@ def plan_along(problem: PlanningProblem, guide: ArrayLike, *, method: str = METH
         details["lambda"] = solution.length_multiplier
     if problem.signature is not None:
         details["signature_weighted"] = True
+    if problem.terrain is not None:
+        details["terrain_masked"] = True
     return polyline_plan(solution.path, problem.threats, method, course=solution.course, details=details,
                          solution=solution, converged=converged, message=message, signature=problem.signature,
-                         altitude=problem.altitude)
+                         altitude=problem.altitude, masking=problem.masking)
 
 
 def accepts(problem: PlanningProblem) -> str | None:

@@ -19,6 +19,7 @@ import numpy as np
 from scipy.interpolate import CubicSpline
 
 from ...frame import ThreatFrame, course_of_direction
+from ...masking import TerrainMasking
 from ...problem import PlanningProblem
 from ...signature import Signature
 from ...threats import Threat
@@ -53,6 +54,7 @@ class _Problem:
     length_weight: float = 0.0  # normalised: exposure per unit normalised length (w * scale)
     signature: Signature | None = None  # signature-weighted exposure (issue 23), else isotropic planar
     heights: tuple[float, ...] | None = None  # with a signature: (altitude - up) / scale per threat
+    masking: TerrainMasking | None = None  # over terrain (issue 24): the smooth masked exposure, physical units
 
     @property
     def unbounded(self) -> bool:
@@ -188,6 +190,8 @@ def _normalised(problem: PlanningProblem) -> _Problem:
     if problem.signature is not None:
         out = replace(out, signature=problem.signature,
                       heights=tuple((problem.altitude - t.up) / scale for t in problem.threats))
+    if problem.terrain is not None:
+        out = replace(out, masking=problem.masking)
     if len(normalised) == 1:
         polar = _polar_problem(out, 0)
         if polar.theta_f >= _MIN_POLAR_ANGLE:
