@@ -335,6 +335,9 @@ SHIPPED_NUMERICAL = {"radar_exact_length": "constrained", "radar_130_max_length"
                      "two_radars_between": "global", "two_radars_around": "global", "two_radars_unequal": "global",
                      "radar_field_global": "global", "radar_field_direct": "direct", "radar_field_minimax": "minimax",
                      "minimax_trap": "minimax"}
+# Over terrain (issue 24): one radar and a fuel limit, planned terrain-blind (the constrained planner) and
+# terrain-aware (the global planner, the only one that plans over terrain).
+SHIPPED_NUMERICAL |= {"terrain_jacksboro_blind": "constrained", "terrain_jacksboro_aware": "global"}
 # Shipped classification missions (chapter VII): minimum-time looks, whatever the vehicles' planners.
 SHIPPED_MISSIONS = {name: "min-time" for name in ("classify_two_looks", "classify_swerve", "classify_cooperative",
                                                    "classify_two_looks_wind")}

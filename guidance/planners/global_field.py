@@ -155,6 +155,7 @@ class Grid:
     spacing: float
     length_scale: float    # the start-goal distance, m
     rate_scale: float      # the median rate over the region (exposure per m)
+    order: int = 2         # of the fast-marching scheme (1 over terrain: see _terrain_grid)
 
 
 def grid_of(problem: PlanningProblem, region: Region, points_per_side: int) -> Grid:
@@ -232,7 +233,9 @@ def _terrain_grid(problem: PlanningProblem, region: Region, u: np.ndarray, v: np
     inside = ~outside
     rate_scale = float(np.median(full[inside])) if np.any(inside) else float(np.median(full))
     rate = np.maximum(seen, _HIDDEN_RATE * rate_scale)
-    return Grid(region, u, v, points, rate, outside, spacing, problem.distance, rate_scale)
+    # first order: the rate jumps by orders of magnitude at every shadow's edge, where the second-order
+    # scheme's overshoots left pits in the travel time that the descent to the start circled in
+    return Grid(region, u, v, points, rate, outside, spacing, problem.distance, rate_scale, order=1)
 
 
 def travel_time(grid: Grid, source: np.ndarray, weight: float) -> np.ndarray:
@@ -245,7 +248,7 @@ def travel_time(grid: Grid, source: np.ndarray, weight: float) -> np.ndarray:
     # 1e-16 per m give speeds the solver cannot take), then scaled back
     phi = np.ma.MaskedArray((r - radius) / grid.length_scale, mask=grid.outside & (r > radius))
     speed = grid.rate_scale / (grid.rate + weight)
-    t = skfmm.travel_time(phi, speed, dx=float(grid.spacing / grid.length_scale), order=2)
+    t = skfmm.travel_time(phi, speed, dx=float(grid.spacing / grid.length_scale), order=grid.order)
     out = np.ma.filled(t, np.inf).astype(float) * grid.rate_scale * grid.length_scale
     # inside the source circle: the cost of the straight run from the source (the rate barely varies there)
     inside = r <= radius
@@ -260,6 +263,29 @@ def through_cost(cost_start: np.ndarray, cost_goal: np.ndarray) -> np.ndarray:
     return np.where(np.isfinite(total), total, np.nan)
 
 
+def _inside_gradient(time: np.ndarray, spacing: float, axis: int) -> np.ndarray:
+    """The travel time's derivative along ``axis`` from finite nodes only: central differences where both
+    neighbours are finite, one-sided where one is, zero where neither.
+
+    Over terrain a hidden valley's travel time rises a thousandth as fast as over open ground, so a
+    cliff to a filled value beyond the region's edge (what :func:`numpy.gradient` differences against
+    there) outweighed the slope along the valley and held the descent at the edge.
+    """
+    t = np.where(np.isfinite(time), time, np.nan)
+    t = np.moveaxis(t, axis, 0)
+    out = np.zeros_like(t)
+    ahead, behind = np.full_like(t, np.nan), np.full_like(t, np.nan)
+    ahead[:-1] = behind[1:] = t[1:] - t[:-1]
+    ok = np.isfinite(t)
+    ahead[~(ok & np.isfinite(ahead))] = np.nan
+    behind[~(ok & np.isfinite(behind))] = np.nan
+    both = np.isfinite(ahead) & np.isfinite(behind)
+    out[both] = 0.5 * (ahead[both] + behind[both])
+    only_ahead, only_behind = np.isfinite(ahead) & ~both, np.isfinite(behind) & ~both
+    out[only_ahead], out[only_behind] = ahead[only_ahead], behind[only_behind]
+    return np.moveaxis(out / spacing, 0, axis)
+
+
 class Descent:
     """Gradient descent of a travel-time field to its source: the best path from a point."""
 
@@ -268,7 +294,10 @@ class Descent:
         top = np.max(time[finite]) if np.any(finite) else 1.0
         filled = np.where(finite, time, 2.0 * top)
         self.grid, self.source = grid, source
-        self.gu, self.gv = np.gradient(filled, grid.spacing)
+        if grid.order == 1:  # over terrain: see _inside_gradient
+            self.gu, self.gv = _inside_gradient(time, grid.spacing, 0), _inside_gradient(time, grid.spacing, 1)
+        else:
+            self.gu, self.gv = np.gradient(filled, grid.spacing)
         self.time = filled
 
     def path(self, start_uv: np.ndarray) -> np.ndarray:
@@ -306,9 +335,39 @@ class Descent:
             current[active[moving]] = nxt
             active = active[moving]
         else:
-            raise PlanningError("the global planner's path descent did not reach its source (a travel-time field "
-                                "without a path to the start or goal)")
+            if g.order != 1:
+                raise PlanningError("the global planner's path descent did not reach its source (a travel-time "
+                                    "field without a path to the start or goal)")
+            for k in active:  # over terrain: down the nodes instead (see _node_descent)
+                traces[k] = list(self._node_descent(np.asarray(starts_uv, dtype=float).reshape(-1, 2)[k],
+                                                    source_uv))
         return [np.vstack([np.array(t), source_uv]) for t in traces]
+
+    def _node_descent(self, start_uv: np.ndarray, source_uv: np.ndarray) -> np.ndarray:
+        """From the node nearest ``start_uv`` to the cheapest of its 8 neighbours until within two cells of
+        the source (along/across points, m).
+
+        The first-order scheme computes every node from cheaper neighbours, so a cheaper neighbour
+        exists all the way down; the gradient's descent can still circle where a shadow's edge leaves
+        the interpolated gradient pointing across a hidden valley, and this is the way out.
+        """
+        g = self.grid
+        i = int(np.clip(round((start_uv[0] - g.u[0]) / g.spacing), 0, g.u.size - 1))
+        j = int(np.clip(round((start_uv[1] - g.v[0]) / g.spacing), 0, g.v.size - 1))
+        time = self.time
+        out = [np.array([g.u[i], g.v[j]])]
+        for _ in range(time.size):
+            if math.hypot(g.u[i] - source_uv[0], g.v[j] - source_uv[1]) <= 2.0 * g.spacing:
+                return np.array(out)
+            lo_i, hi_i, lo_j, hi_j = max(i - 1, 0), min(i + 2, g.u.size), max(j - 1, 0), min(j + 2, g.v.size)
+            block = time[lo_i:hi_i, lo_j:hi_j]
+            a, b = np.unravel_index(np.argmin(block), block.shape)
+            if not block[a, b] < time[i, j]:
+                break
+            i, j = lo_i + int(a), lo_j + int(b)
+            out.append(np.array([g.u[i], g.v[j]]))
+        raise PlanningError("the global planner's path descent did not reach its source (a travel-time field "
+                            "without a path to the start or goal)")
 
 
 @dataclass(frozen=True)

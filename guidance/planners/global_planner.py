@@ -54,7 +54,7 @@ from .extremal import solve_extremal
 from .global_field import (MAX_CANDIDATES, Region, budget_weight, candidate_guides, grid_of, homotopy_class,
                            region_of, through_cost)
 
-__all__ = ["METHOD", "ENTRY", "GRID_POINTS", "MAX_CANDIDATES", "CANDIDATE_SAMPLES", "GlobalSolution", "Region", "plan_global",
+__all__ = ["METHOD", "ENTRY", "GRID_POINTS", "TERRAIN_TOLERANCE", "MAX_CANDIDATES", "CANDIDATE_SAMPLES", "GlobalSolution", "Region", "plan_global",
            "homotopy_class", "through_cost", "accepts", "solve"]
 
 METHOD = "global"
@@ -65,6 +65,15 @@ GRID_POINTS = 161
 CANDIDATE_SAMPLES = 512
 """Spline samples of the candidates' refinement (their cost is within ~1e-5 of a 2048-sample path's)."""
 
+
+TERRAIN_TOLERANCE = 1e-3
+"""The least relative cost change that ends a refinement over terrain.
+
+The masked cost is defined to the masking rasters' resolution (a sample within a cell of a shadow's
+edge may be seen or hidden; the ray-test evaluator and the plan's cost differ by 1e-3 relative on the
+shipped example), and the refinement's smooth surrogate still changed by 3e-4 between ``N = 64`` and
+128 as its knots resolve the raster's cells: refining beyond that chases the raster, not the terrain.
+"""
 
 # Every class is first refined to this N; one whose cost there exceeds the best class's by more than
 # _SCREEN_MARGIN (relative) is not refined further: refinement beyond N = 16 lowered costs by less
@@ -188,7 +197,8 @@ def plan_global(problem: PlanningProblem, *, grid_points: int = GRID_POINTS,
     grid_points : int
         Grid nodes along the longer side of the region (at least 21).
     tolerance : float
-        Relative cost change that ends each refinement (Eq. 5.2).
+        Relative cost change that ends each refinement (Eq. 5.2); over terrain at least
+        :data:`TERRAIN_TOLERANCE`.
     samples : int
         Segments of the returned path. Every class is refined at ``min(samples,
         CANDIDATE_SAMPLES)`` until ``N`` settles; the cheapest is then solved once more at
@@ -214,6 +224,8 @@ def plan_global(problem: PlanningProblem, *, grid_points: int = GRID_POINTS,
     if not isinstance(grid_points, int) or grid_points < 21:
         raise PlanningError(f"grid_points must be an integer >= 21, got {grid_points!r}")
     require(problem, ENTRY)
+    if problem.terrain is not None:
+        tolerance = max(tolerance, TERRAIN_TOLERANCE)
     limit = problem.length_limit
     if limit is not None and limit[1] <= problem.distance * (1.0 + _STRAIGHT):
         # a budget equal to the distance admits the straight segment only

@@ -32,7 +32,8 @@ def plan_vehicle(scenario: Scenario, index: int) -> guidance.Plan:
     guidance.Plan
         The plan of :func:`rosefly.guidance.plan` for the vehicle's start, goal and options against
         all the scenario's threats (whatever the scenario's mission: this is the vehicle's own
-        problem).
+        problem); over the scenario's terrain at the vehicle's altitude when ``[terrain] planning =
+        "aware"``.
 
     Raises
     ------
@@ -48,7 +49,7 @@ def plan_vehicle(scenario: Scenario, index: int) -> guidance.Plan:
     v = scenario.vehicles[index]
     with single_blas_thread():  # the same plan on every machine and in every worker (guidance.blas_threads)
         try:
-            return guidance.plan(vehicle_problem(v, scenario.threats), method=v.plan.method,
+            return guidance.plan(vehicle_problem(v, scenario.threats, scenario.terrain), method=v.plan.method,
                                  options=v.plan.options())
         except guidance.PlanningError as exc:
             raise ScenarioError(scenario.source, problem_field(index, exc.field),

@@ -19,6 +19,7 @@ from ..logs.files import atomic_output
 from ..logs.reader import FlightLog, read_flight_log
 from .looks import draw_looks
 from .overlays import planned_exposure_at, threat_rings
+from .terrain_layer import draw_masking, draw_terrain, log_terrain
 
 __all__ = ["flight_figure", "flight_png", "TRACK_LABEL", "PLAN_LABEL", "scale_bar_length", "candidates_figure",
            "candidates_png", "CHOSEN_LABEL", "candidate_label"]
@@ -91,13 +92,21 @@ def flight_figure(log: FlightLog | Path) -> Figure:
         ``fig.axes[1]``: cumulative exposure against time, flown (planar range) and planned at
         the flown arc length. A global plan's other candidates (one per homotopy class, read
         from the log) are drawn thin, labelled by :func:`candidate_label`, over the exposure
-        field (``log10`` of the summed rate, ``fig.axes[0].images[0]``).
+        field (``log10`` of the summed rate, ``fig.axes[0].images[0]``). When the scenario has
+        terrain the map is drawn over its hillshade and contours instead of that field
+        (``fig.axes[0].images[0]``), and each track's stretches seen by a threat (red) and hidden from
+        every threat (white) are overdrawn from the log's ``visible_<j>`` columns
+        (:mod:`.terrain_layer`).
     """
     if not isinstance(log, FlightLog):
         log = read_flight_log(Path(log))
     fig = Figure(figsize=_FIGSIZE, dpi=_DPI, layout="constrained")
     FigureCanvasAgg(fig)
     map_axes, exposure_axes = fig.subplots(2, 1, height_ratios=(3.0, 1.4))
+    terrain, terrain_note = log_terrain(log)
+    if terrain is not None:  # under everything else (issue 24)
+        draw_terrain(map_axes, terrain)
+    masking_labelled = False
 
     for i, threat in enumerate(log.threats):
         marker, colour = _THREAT_MARKERS.get(threat.kind, ("o", "black"))
@@ -127,15 +136,22 @@ def flight_figure(log: FlightLog | Path) -> Figure:
         if len(s["time"]):
             map_axes.plot(s["east"] / _KM, s["north"] / _KM, "-", color=colour, linewidth=2.5,
                           label=TRACK_LABEL.format(vehicle=name))
+            masking_labelled |= draw_masking(map_axes, s, masking_labelled)
             extent_points.append(np.column_stack([s["east"], s["north"]]) / _KM)
             exposure_axes.plot(s["time"], s["exposure_planar"], "-", color=colour, linewidth=2.0,
                                label=f"{name} flown")
+            if "masked_exposure" in s:  # the terrain meter's: only while a threat saw the vehicle (3D range)
+                exposure_axes.plot(s["time"], s["masked_exposure"], "-.", color=colour, linewidth=1.5,
+                                   label=f"{name} flown, counted only while seen over the terrain")
             if track.plan is not None:
                 exposure_axes.plot(s["time"], planned_exposure_at(track.plan, s["arc_length"]), "--",
                                    color="black", linewidth=1.0, label=f"{name} planned at the flown arc length")
     draw_looks(map_axes, log, _COLOURS)  # a classification mission's target and looks; nothing otherwise
     _frame(map_axes, np.concatenate(extent_points))
-    if log.threats and any(t.plan is not None and len(t.plan.candidates) > 1 for t in log.vehicles.values()):
+    if terrain_note:
+        map_axes.text(0.01, 0.99, terrain_note, transform=map_axes.transAxes, va="top", fontsize="x-small")
+    if terrain is None and log.threats and any(t.plan is not None and len(t.plan.candidates) > 1
+                                               for t in log.vehicles.values()):
         # the alternatives a global plan beat, over the field they were weighed in
         (x0, x1), (y0, y1) = map_axes.get_xlim(), map_axes.get_ylim()
         image = _exposure_image(map_axes, [t.to_threat() for t in log.threats],

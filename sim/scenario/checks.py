@@ -21,7 +21,7 @@ from rosefly.guidance.planners.closed_form_plan import accepts as closed_form_ac
 from rosefly.guidance.laws import FOLLOWER
 from rosefly.guidance.planners import check_options, planner as planner_entry
 
-from .model import RunOptions, ScenarioError, VehicleSpec, Wind
+from .model import RunOptions, ScenarioError, TerrainSpec, VehicleSpec, Wind
 
 __all__ = ["OPEN_LOOP_LAWS", "POLYLINE_PLANNERS", "MIN_GUIDANCE_TICKS_PER_QUARTER_TURN", "CLEARANCE", "check_names",
            "check_rates", "check_guidance_rate", "check_end_points", "check_problem", "check_law",
@@ -119,11 +119,18 @@ def check_end_points(source: str, i: int, v: VehicleSpec, threats: Sequence[guid
 
 # --- problems that no planner or flight can solve -------------------------------------------------
 
-def vehicle_problem(v: VehicleSpec, threats: Sequence[guidance.Threat]) -> guidance.PlanningProblem:
-    """The vehicle's planning problem (raises guidance.PlanningError naming a field of the problem)."""
+def vehicle_problem(v: VehicleSpec, threats: Sequence[guidance.Threat],
+                    terrain: TerrainSpec | None = None) -> guidance.PlanningProblem:
+    """The vehicle's planning problem (raises guidance.PlanningError naming a field of the problem).
+
+    With a terrain whose ``planning`` is ``"aware"`` the problem is over that terrain at the vehicle's
+    altitude (m above sea level) with its refraction; otherwise over open ground.
+    """
     p = v.plan
+    over = {} if terrain is None or not terrain.aware else {
+        "terrain": terrain.terrain, "altitude": v.altitude, "refraction": terrain.refraction}
     return guidance.PlanningProblem(v.start, v.goal, threats, max_length=p.max_length, length=p.length,
-                                    max_range=p.max_range, length_weight=p.length_weight)
+                                    max_range=p.max_range, length_weight=p.length_weight, **over)
 
 
 def problem_field(i: int, field: str | None) -> str:
@@ -132,6 +139,10 @@ def problem_field(i: int, field: str | None) -> str:
         return f"vehicles[{i}].{field}"
     if field == "threats":
         return "threats"
+    if field == "altitude":  # a problem over terrain (terrain.planning = "aware") flies at the vehicle's altitude
+        return f"vehicles[{i}].altitude"
+    if field == "refraction":
+        return "terrain.refraction"
     return f"vehicles[{i}].plan" + (f".{field}" if field else "")
 
 
@@ -147,8 +158,11 @@ def planning_reason(exc: guidance.PlanningError) -> str:
     return message
 
 
-def check_problem(source: str, i: int, v: VehicleSpec, threats: Sequence[guidance.Threat]) -> str:
+def check_problem(source: str, i: int, v: VehicleSpec, threats: Sequence[guidance.Threat],
+                  terrain: TerrainSpec | None = None) -> str:
     """Reject vehicle problems that no registered planner can solve as posed, before any flight.
+
+    ``terrain`` is the scenario's (its ``planning`` says whether the problem is over it).
 
     Whether a problem is well posed (existence theorems, length bounds, a keep-in range that excludes
     an end point, a planner that does not take it) is guidance's to say: it is asked, without a solve.
@@ -158,7 +172,7 @@ def check_problem(source: str, i: int, v: VehicleSpec, threats: Sequence[guidanc
         raise ScenarioError(source, f"vehicles[{i}].plan", "both max_length and length are given; allowed: at most "
                             "one of them (max_length is a fuel limit, length an exact length)")
     try:
-        name = guidance.check_problem(vehicle_problem(v, threats), p.method)
+        name = guidance.check_problem(vehicle_problem(v, threats, terrain), p.method)
         check_options(planner_entry(name), p.options())
         return name
     except guidance.PlanningError as exc:

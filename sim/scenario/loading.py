@@ -115,7 +115,7 @@ def parse_scenario(text: str, source: str = "<string>", path: Path | None = None
     planners = []
     for i, v in enumerate(vehicles):
         checks.check_end_points(source, i, v, threats, run)
-        planners.append(checks.check_problem(source, i, v, threats))
+        planners.append(checks.check_problem(source, i, v, threats, terrain))
         checks.check_aircraft(source, i, v, wind, run, origin.lat)
     checks.check_guidance_rate(source, run, vehicles)
     checks.check_law(source, run, vehicles, planners)

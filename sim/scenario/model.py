@@ -155,12 +155,21 @@ class TerrainSpec:
         Least height above the terrain of every start and goal, m.
     source : str
         The file's ``terrain.source`` (a sample name or a path as written).
+    planning : str
+        ``"blind"``: vehicles are planned over open ground; ``"aware"``: knowing what the terrain hides
+        at each vehicle's altitude (``terrain.planning``).
     """
 
     terrain: Terrain
     refraction: float
     min_clearance: float
     source: str
+    planning: str = "blind"
+
+    @property
+    def aware(self) -> bool:
+        """Whether the vehicles are planned knowing what the terrain hides."""
+        return self.planning == "aware"
 
 
 @dataclass(frozen=True)

@@ -4,7 +4,10 @@
 or a file (``.npz`` in matplotlib's layout, ``.tif`` / ``.tiff`` through the optional extra
 ``rosefly[terrain]``), relative to the scenario file; the grid is projected onto the planning plane
 about ``[world] origin``. ``refraction`` is the effective-Earth factor of the radars' line of sight
-(4/3) and ``min_clearance`` the least height above the terrain a vehicle's start and goal may have.
+(4/3) and ``min_clearance`` the least height above the terrain a vehicle's start and goal may have;
+``planning = "aware"`` plans every vehicle knowing what the terrain hides at its altitude (the
+global planner over the masking rasters, :mod:`rosefly.guidance.masking`), ``"blind"`` (the default)
+over open ground.
 A threat may give its height as ``above_ground`` (m above the terrain under it) instead of ``up``.
 In flight the terrain masking meter (:mod:`rosefly.sim.meters.terrain`) logs what each threat sees.
 A scenario without ``[terrain]`` is flown over no terrain, as before.
@@ -25,7 +28,10 @@ from rosefly.guidance.terrain import SAMPLES, Terrain, TerrainError
 from ..file_schema import FileStruct, number, text
 from .model import ScenarioError, TerrainSpec
 
-__all__ = ["TerrainTable", "TERRAIN_FILES", "terrain_of", "ground_height", "check_clearance"]
+__all__ = ["TerrainTable", "PLANNING", "TERRAIN_FILES", "terrain_of", "ground_height", "check_clearance"]
+
+PLANNING = ("blind", "aware")
+"""The values of ``terrain.planning``: plan over open ground (the default), or knowing what the terrain hides."""
 
 TERRAIN_FILES = (".npz", ".tif", ".tiff")
 """File suffixes ``terrain.source`` accepts (besides the names of :data:`rosefly.guidance.terrain.SAMPLES`)."""
@@ -42,6 +48,10 @@ class TerrainTable(FileStruct, kw_only=True):
                                         gt=0.0, le=100.0)] = STANDARD_REFRACTION
     min_clearance: Annotated[float, number("m", "Least height above the terrain of every vehicle's start and goal",
                                            ge=0.0, le=10_000.0)] = 0.0
+    planning: Annotated[str, text("'blind' or 'aware'", "How the vehicles' paths are planned: 'blind' over open "
+                                  "ground (the terrain only hides in flight), 'aware' knowing what the terrain "
+                                  "hides at each vehicle's altitude (the global planner)",
+                                  choices=lambda: PLANNING)] = "blind"
 
 
 @functools.lru_cache(maxsize=8)
@@ -92,7 +102,7 @@ def terrain_of(table: TerrainTable, source: str, folder: Path | None, origin: tu
     except TerrainError as exc:
         raise ScenarioError(source, "terrain.source", str(exc)) from None
     return TerrainSpec(terrain=terrain, refraction=table.refraction, min_clearance=table.min_clearance,
-                       source=name)
+                       source=name, planning=table.planning)
 
 
 def _bounds_text(terrain: Terrain) -> str:
