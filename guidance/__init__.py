@@ -44,6 +44,7 @@ from .signature_exposure import signature_cumulative_exposure, signature_path_ex
 from .terrain import Terrain, TerrainError
 from .line_of_sight import (EARTH_RADIUS, STANDARD_REFRACTION, clearance, line_of_sight, masking_altitude,
                             radar_horizon)
+from .masking import TerrainMasking, masked_path_exposure
 from .threats import PassiveSensor, Radar, Threat
 
 __all__ = [
@@ -71,6 +72,6 @@ __all__ = [
     "example_table", "DETECTION_MODELS", "probability_of_detection", "Detector", "combine",
     "signature_path_exposure", "signature_cumulative_exposure", "signature_segment_exposures",
     "Terrain", "TerrainError", "EARTH_RADIUS", "STANDARD_REFRACTION", "clearance", "line_of_sight", "masking_altitude",
-    "radar_horizon",
+    "radar_horizon", "TerrainMasking", "masked_path_exposure",
     "plan_voronoi", "voronoi_graph", "VoronoiGraph", "VoronoiSolution", "GoalCurve", "GoalLine", "GoalCircle",
 ]

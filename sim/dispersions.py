@@ -52,7 +52,8 @@ QUANTITIES = {
     "start.north": (3, "m", "each vehicle's error of start position north"),
     "heading": (4, "deg", "each vehicle's error of initial heading"),
     "airspeed": (5, "m/s", "each vehicle's error of initial true airspeed (the commanded airspeed is the nominal)"),
-    "threats.east": (6, "m", "each threat's true position error east (the plan uses the nominal position)"),
+    "threats.east": (6, "m", "each threat's true position error east (the plan uses the nominal position; over "
+                             "terrain the threat keeps its height above the ground)"),
     "threats.north": (7, "m", "each threat's true position error north"),
 }
 """The quantities a file may disperse: name -> (its random stream within a run, unit, meaning)."""
@@ -357,6 +358,20 @@ class Realisation:
                           guidance.wrap_angle(nominal.heading + dh))
 
 
+def _moved(scenario: Any, threat: guidance.Threat, de: float, dn: float) -> guidance.Threat:
+    """The threat moved by (de, dn) m; over terrain it keeps its height above the ground (a radar on its mast
+    stands on the ground where it truly is), where both places lie over the terrain's grid."""
+    moved = replace(threat, east=threat.east + de, north=threat.north + dn)
+    terrain = getattr(scenario, "terrain", None)
+    if terrain is None or (de == 0.0 and dn == 0.0):
+        return moved
+    here = float(terrain.terrain.elevation(threat.east, threat.north))
+    there = float(terrain.terrain.elevation(moved.east, moved.north))
+    if math.isnan(here) or math.isnan(there):
+        return moved
+    return replace(moved, up=threat.up - here + there)
+
+
 def realise(scenario: Any, dispersions: Dispersions, index: int, seed: int | None = None) -> Realisation:
     """Draw run ``index`` of a campaign of ``scenario``.
 
@@ -405,7 +420,7 @@ def realise(scenario: Any, dispersions: Dispersions, index: int, seed: int | Non
             for v, value in zip(scenario.vehicles, values):
                 draws[f"{column}.{v.name}"] = float(value)
     threat_east, threat_north = draw("threats.east", n_threats), draw("threats.north", n_threats)
-    threats = tuple(replace(t, east=t.east + float(de), north=t.north + float(dn))
+    threats = tuple(_moved(scenario, t, float(de), float(dn))
                     for t, de, dn in zip(scenario.threats, threat_east, threat_north))
     for quantity, values, column in (("threats.east", threat_east, "threat_east_error"),
                                      ("threats.north", threat_north, "threat_north_error")):

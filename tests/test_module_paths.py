@@ -52,7 +52,7 @@ PUBLIC = [
     "example_table", "DETECTION_MODELS", "probability_of_detection", "Detector", "combine",
     "signature_path_exposure", "signature_cumulative_exposure", "signature_segment_exposures",
     "Terrain", "TerrainError", "EARTH_RADIUS", "STANDARD_REFRACTION", "clearance", "line_of_sight", "masking_altitude",
-    "radar_horizon",
+    "radar_horizon", "TerrainMasking", "masked_path_exposure",
     "plan_voronoi", "voronoi_graph", "VoronoiGraph", "VoronoiSolution", "GoalCurve", "GoalLine", "GoalCircle",
 ]
 

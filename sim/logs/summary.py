@@ -166,9 +166,10 @@ RUN_NUMBERS: tuple[str, ...] = ("planned_cost", "planned_length", "realised_plan
                                  "realised_time", "ratio", "flown_length", "flight_time", "miss_distance",
                                  "max_altitude_error", "max_airspeed_error")
 """The :class:`VehicleRecord` numbers a campaign keeps for every vehicle and run."""
-RUN_SENSED: tuple[str, ...] = ("detection_probability", "signature_exposure")
-"""The detection meter's numbers (:mod:`rosefly.sim.meters.detection`) a campaign keeps when its flights report
-them (a scenario with a signature or a detector): columns after :data:`RUN_NUMBERS`, in the vehicle's ``extra``."""
+RUN_SENSED: tuple[str, ...] = ("detection_probability", "signature_exposure", "masked_exposure", "unmasked_exposure")
+"""The detection and terrain meters' numbers (:mod:`rosefly.sim.meters.detection`, :mod:`rosefly.sim.meters.terrain`) a
+campaign keeps when its flights report them (a scenario with a signature or a detector; with terrain): columns
+after :data:`RUN_NUMBERS`, in the vehicle's ``extra``."""
 RUN_FIELDS: tuple[str, ...] = ("run", "vehicle", "status", "error", "method", "guidance_law") + RUN_NUMBERS
 """The columns of every campaign record (``campaign.parquet``), in order; the draws follow as ``draw.<quantity>``."""
 DRAW_PREFIX = "draw."
