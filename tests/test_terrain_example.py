@@ -101,3 +101,14 @@ def test_flown_masked_exposure_recomputed_from_the_logs(planned, tmp_path):
         assert v.extra["visible_fraction_0"] == pytest.approx(seen, abs=0.01)
     # measured 8.67e-13 (aware) against 1.908e-12 (blind): 2.20 times less
     assert received["aware"] < received["blind"] / 2.0
+
+
+def test_aware_planning_with_a_mission_is_refused():
+    from rosefly.sim.scenario import ScenarioError, parse_scenario
+
+    text = FILES["aware"].read_text(encoding="utf-8")
+    text = text.replace("[[vehicles]]", '[[threats]]\nkind = "radar"\neast = -5000.0\nnorth = 0.0\nup = 500.0\n'
+                        "appears_within = 5000.0\n\n[[vehicles]]", 1)  # a pop-up radar: the re-planning mission
+    with pytest.raises(ScenarioError) as info:
+        parse_scenario(text, "t.toml")
+    assert info.value.field == "terrain.planning" and "plans over open ground" in info.value.reason

@@ -132,6 +132,11 @@ def parse_scenario(text: str, source: str = "<string>", path: Path | None = None
                         terrain=terrain)
     checks.check_scan_periods(source, run, detectors)
     mission = _mission(scenario, file, extra)
+    if terrain is not None and terrain.aware and mission is not None:
+        # the missions plan their own problems (a rendezvous, looks, re-planning) over open ground
+        raise ScenarioError(source, "terrain.planning", f"'aware' plans transit vehicles over the terrain, but this "
+                            f"scenario flies the {getattr(mission, 'name', type(mission).__name__)!r} mission, which "
+                            "plans over open ground; allowed: 'blind' with a mission, 'aware' without one")
     if run.check_feasibility and not (mission is not None and mission.plans_own_paths):
         for v, planner in zip(vehicles, planners):  # a mission that plans its own paths checks their time
             checks.check_flight_time(source, v, threats, planner, wind, run)
