@@ -427,7 +427,8 @@ SHIPPED = sorted((REPO / "campaigns").glob("*.toml"))
 
 def test_the_shipped_campaigns_are_the_ones_documented():
     assert [p.stem for p in SHIPPED] == ["radar_crosswind_feedback", "radar_crosswind_open_loop", "radar_detection",
-                                         "radar_symmetric_turbulence", "radar_threat_position_error"]
+                                         "radar_symmetric_turbulence", "radar_threat_position_error",
+                                         "terrain_jacksboro"]
 
 
 @pytest.mark.parametrize("path", SHIPPED, ids=lambda p: p.stem)

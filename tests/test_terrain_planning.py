@@ -110,9 +110,9 @@ def test_aware_plan_is_near_the_best_on_a_fine_grid(ridge):
     def objective(path: np.ndarray) -> float:
         return masked_path_exposure(path, [RADAR], ridge, altitude=ALTITUDE) + weight * g.path_length(path)
 
-    # both scored by the ray-test evaluator: measured 1.46204e-12 (plan) against 1.46284e-12 (grid);
-    # the grid's 16 directions make its paths up to 2.6% long on a slant, so a plan within 1% above
-    # it would still be near the best
+    # both scored by the ray-test evaluator: measured 1.46330e-12 (plan) against 1.46264e-12 (the 150 m
+    # grid's path), 0.05% above it (the refinement stops at TERRAIN_TOLERANCE = 1e-3); the grid's 16
+    # directions make its paths up to 2.6% long on a slant, so a plan within 1% of it is near the best
     assert objective(aware.path) <= objective(grid_path) * 1.01
 
 
