@@ -55,6 +55,13 @@ SHADOW_BIAS = 2.0
 def resample_path(path: ArrayLike, step: float) -> tuple[np.ndarray, np.ndarray]:
     """A polyline cut into equal pieces of at most ``step`` m per segment.
 
+    Parameters
+    ----------
+    path : array_like, shape (N, 2)
+        East/north vertices, m.
+    step : float
+        Largest piece, m (> 0).
+
     Returns
     -------
     points : ndarray, shape (M, 2)
