@@ -103,7 +103,9 @@ def reference_cost(problem: PlanningProblem) -> float:
     paths = [np.array([s, f])] + [np.array([s, 0.5 * (s + f) + k * normal, f]) for k in (-1.0, -0.5, -0.25, 0.25,
                                                                                           0.5, 1.0)]
     w = problem.length_weight or 0.0
-    return min(path_exposure(p, problem.threats, problem.signature, problem.altitude) + w * path_length(p)
+    # over terrain the open-ground exposure at the planar range bounds the masked one at the 3D range
+    altitude = None if problem.signature is None else problem.altitude
+    return min(path_exposure(p, problem.threats, problem.signature, altitude) + w * path_length(p)
                for p in paths)
 
 
@@ -153,6 +155,7 @@ class Grid:
     spacing: float
     length_scale: float    # the start-goal distance, m
     rate_scale: float      # the median rate over the region (exposure per m)
+    order: int = 2         # of the fast-marching scheme (1 over terrain: see _terrain_grid)
 
 
 def grid_of(problem: PlanningProblem, region: Region, points_per_side: int) -> Grid:
@@ -164,6 +167,8 @@ def grid_of(problem: PlanningProblem, region: Region, points_per_side: int) -> G
     v = np.arange(region.across[0] - 2 * spacing, region.across[1] + 2.5 * spacing, spacing)
     uu, vv = np.meshgrid(u, v, indexing="ij")
     points = region.to_world(uu, vv)
+    if problem.terrain is not None:
+        return _terrain_grid(problem, region, u, v, points, spacing)
     rate = np.zeros(uu.shape)
     for t in problem.threats:
         # the rate at a node within half a cell of a threat is that at half a cell: the grid cannot
@@ -187,6 +192,52 @@ def grid_of(problem: PlanningProblem, region: Region, points_per_side: int) -> G
     return Grid(region, u, v, points, rate, outside, spacing, d, rate_scale)
 
 
+# Over terrain a node the terrain hides from every threat has no exposure rate; the fast-marching speed
+# 1 / (G + w) needs G + w > 0, so a hidden node's rate is this fraction of the region's median unmasked
+# rate (a tie-break towards the shorter of two hidden paths, far below any seen rate's effect).
+_HIDDEN_RATE = 0.05
+
+
+def _region_mask(problem: PlanningProblem, region: Region, uu: np.ndarray, vv: np.ndarray, points: np.ndarray,
+                 spacing: float) -> np.ndarray:
+    """Nodes outside the region that bounds every admissible path (the ellipse, the keep-in disks)."""
+    outside = np.zeros(uu.shape, dtype=bool)
+    if region.ellipse is not None:
+        outside |= np.hypot(uu, vv) + np.hypot(uu - problem.distance, vv) > region.ellipse + spacing
+    if region.max_range is not None:
+        for t in problem.threats:
+            outside |= np.hypot(*(points - t.position).transpose(2, 0, 1)) > region.max_range + spacing
+    return outside
+
+
+def _terrain_grid(problem: PlanningProblem, region: Region, u: np.ndarray, v: np.ndarray, points: np.ndarray,
+                  spacing: float) -> Grid:
+    """The grid of a problem over terrain: the rate of threat j is zero where the terrain hides the
+    aircraft at its planned height from threat j (the masking rasters, one lookup per node), at the 3D
+    range; a node where the terrain rises above a flight at a fixed altitude is outside."""
+    masking = problem.masking
+    uu, vv = np.meshgrid(u, v, indexing="ij")
+    east, north = points[..., 0], points[..., 1]
+    # the rate at a node within half a cell of a threat is that at half a cell (as over open ground)
+    near = [np.hypot(east - t.east, north - t.north) < 0.5 * spacing for t in problem.threats]
+    seen = masking.rate(east, north)
+    full = masking.rate(east, north, masked=False)
+    for t, close in zip(problem.threats, near):
+        if np.any(close):
+            cap = t.power / (0.25 * spacing**2) ** (t.exponent // 2)
+            seen, full = np.where(close, np.minimum(seen, cap), seen), np.where(close, np.minimum(full, cap), full)
+    outside = _region_mask(problem, region, uu, vv, points, spacing)
+    if masking.altitude is not None:  # a flight at a fixed altitude cannot cross terrain above it
+        ground = problem.terrain.elevation(east, north)
+        outside |= np.nan_to_num(ground, nan=-np.inf) > masking.altitude
+    inside = ~outside
+    rate_scale = float(np.median(full[inside])) if np.any(inside) else float(np.median(full))
+    rate = np.maximum(seen, _HIDDEN_RATE * rate_scale)
+    # first order: the rate jumps by orders of magnitude at every shadow's edge, where the second-order
+    # scheme's overshoots left pits in the travel time that the descent to the start circled in
+    return Grid(region, u, v, points, rate, outside, spacing, problem.distance, rate_scale, order=1)
+
+
 def travel_time(grid: Grid, source: np.ndarray, weight: float) -> np.ndarray:
     """Fast-marching cost-to-come of ``integral (G + w) ds`` from ``source`` (east/north m); inf outside."""
     import skfmm  # imported on first use: importing rosefly.guidance does not need it
@@ -197,7 +248,7 @@ def travel_time(grid: Grid, source: np.ndarray, weight: float) -> np.ndarray:
     # 1e-16 per m give speeds the solver cannot take), then scaled back
     phi = np.ma.MaskedArray((r - radius) / grid.length_scale, mask=grid.outside & (r > radius))
     speed = grid.rate_scale / (grid.rate + weight)
-    t = skfmm.travel_time(phi, speed, dx=float(grid.spacing / grid.length_scale), order=2)
+    t = skfmm.travel_time(phi, speed, dx=float(grid.spacing / grid.length_scale), order=grid.order)
     out = np.ma.filled(t, np.inf).astype(float) * grid.rate_scale * grid.length_scale
     # inside the source circle: the cost of the straight run from the source (the rate barely varies there)
     inside = r <= radius
@@ -212,6 +263,29 @@ def through_cost(cost_start: np.ndarray, cost_goal: np.ndarray) -> np.ndarray:
     return np.where(np.isfinite(total), total, np.nan)
 
 
+def _inside_gradient(time: np.ndarray, spacing: float, axis: int) -> np.ndarray:
+    """The travel time's derivative along ``axis`` from finite nodes only: central differences where both
+    neighbours are finite, one-sided where one is, zero where neither.
+
+    Over terrain a hidden valley's travel time rises a thousandth as fast as over open ground, so a
+    cliff to a filled value beyond the region's edge (what :func:`numpy.gradient` differences against
+    there) outweighed the slope along the valley and held the descent at the edge.
+    """
+    t = np.where(np.isfinite(time), time, np.nan)
+    t = np.moveaxis(t, axis, 0)
+    out = np.zeros_like(t)
+    ahead, behind = np.full_like(t, np.nan), np.full_like(t, np.nan)
+    ahead[:-1] = behind[1:] = t[1:] - t[:-1]
+    ok = np.isfinite(t)
+    ahead[~(ok & np.isfinite(ahead))] = np.nan
+    behind[~(ok & np.isfinite(behind))] = np.nan
+    both = np.isfinite(ahead) & np.isfinite(behind)
+    out[both] = 0.5 * (ahead[both] + behind[both])
+    only_ahead, only_behind = np.isfinite(ahead) & ~both, np.isfinite(behind) & ~both
+    out[only_ahead], out[only_behind] = ahead[only_ahead], behind[only_behind]
+    return np.moveaxis(out / spacing, 0, axis)
+
+
 class Descent:
     """Gradient descent of a travel-time field to its source: the best path from a point."""
 
@@ -220,7 +294,10 @@ class Descent:
         top = np.max(time[finite]) if np.any(finite) else 1.0
         filled = np.where(finite, time, 2.0 * top)
         self.grid, self.source = grid, source
-        self.gu, self.gv = np.gradient(filled, grid.spacing)
+        if grid.order == 1:  # over terrain: see _inside_gradient
+            self.gu, self.gv = _inside_gradient(time, grid.spacing, 0), _inside_gradient(time, grid.spacing, 1)
+        else:
+            self.gu, self.gv = np.gradient(filled, grid.spacing)
         self.time = filled
 
     def path(self, start_uv: np.ndarray) -> np.ndarray:
@@ -258,9 +335,39 @@ class Descent:
             current[active[moving]] = nxt
             active = active[moving]
         else:
-            raise PlanningError("the global planner's path descent did not reach its source (a travel-time field "
-                                "without a path to the start or goal)")
+            if g.order != 1:
+                raise PlanningError("the global planner's path descent did not reach its source (a travel-time "
+                                    "field without a path to the start or goal)")
+            for k in active:  # over terrain: down the nodes instead (see _node_descent)
+                traces[k] = list(self._node_descent(np.asarray(starts_uv, dtype=float).reshape(-1, 2)[k],
+                                                    source_uv))
         return [np.vstack([np.array(t), source_uv]) for t in traces]
+
+    def _node_descent(self, start_uv: np.ndarray, source_uv: np.ndarray) -> np.ndarray:
+        """From the node nearest ``start_uv`` to the cheapest of its 8 neighbours until within two cells of
+        the source (along/across points, m).
+
+        The first-order scheme computes every node from cheaper neighbours, so a cheaper neighbour
+        exists all the way down; the gradient's descent can still circle where a shadow's edge leaves
+        the interpolated gradient pointing across a hidden valley, and this is the way out.
+        """
+        g = self.grid
+        i = int(np.clip(round((start_uv[0] - g.u[0]) / g.spacing), 0, g.u.size - 1))
+        j = int(np.clip(round((start_uv[1] - g.v[0]) / g.spacing), 0, g.v.size - 1))
+        time = self.time
+        out = [np.array([g.u[i], g.v[j]])]
+        for _ in range(time.size):
+            if math.hypot(g.u[i] - source_uv[0], g.v[j] - source_uv[1]) <= 2.0 * g.spacing:
+                return np.array(out)
+            lo_i, hi_i, lo_j, hi_j = max(i - 1, 0), min(i + 2, g.u.size), max(j - 1, 0), min(j + 2, g.v.size)
+            block = time[lo_i:hi_i, lo_j:hi_j]
+            a, b = np.unravel_index(np.argmin(block), block.shape)
+            if not block[a, b] < time[i, j]:
+                break
+            i, j = lo_i + int(a), lo_j + int(b)
+            out.append(np.array([g.u[i], g.v[j]]))
+        raise PlanningError("the global planner's path descent did not reach its source (a travel-time field "
+                            "without a path to the start or goal)")
 
 
 @dataclass(frozen=True)

@@ -54,7 +54,7 @@ from .extremal import solve_extremal
 from .global_field import (MAX_CANDIDATES, Region, budget_weight, candidate_guides, grid_of, homotopy_class,
                            region_of, through_cost)
 
-__all__ = ["METHOD", "ENTRY", "GRID_POINTS", "MAX_CANDIDATES", "CANDIDATE_SAMPLES", "GlobalSolution", "Region", "plan_global",
+__all__ = ["METHOD", "ENTRY", "GRID_POINTS", "TERRAIN_TOLERANCE", "MAX_CANDIDATES", "CANDIDATE_SAMPLES", "GlobalSolution", "Region", "plan_global",
            "homotopy_class", "through_cost", "accepts", "solve"]
 
 METHOD = "global"
@@ -65,6 +65,15 @@ GRID_POINTS = 161
 CANDIDATE_SAMPLES = 512
 """Spline samples of the candidates' refinement (their cost is within ~1e-5 of a 2048-sample path's)."""
 
+
+TERRAIN_TOLERANCE = 1e-3
+"""The least relative cost change that ends a refinement over terrain.
+
+The masked cost is defined to the masking rasters' resolution (a sample within a cell of a shadow's
+edge may be seen or hidden; the ray-test evaluator and the plan's cost differ by 1e-3 relative on the
+shipped example), and the refinement's smooth surrogate still changed by 3e-4 between ``N = 64`` and
+128 as its knots resolve the raster's cells: refining beyond that chases the raster, not the terrain.
+"""
 
 # Every class is first refined to this N; one whose cost there exceeds the best class's by more than
 # _SCREEN_MARGIN (relative) is not refined further: refinement beyond N = 16 lowered costs by less
@@ -137,7 +146,8 @@ def _extremal_candidate(problem: PlanningProblem, guide: np.ndarray, cls: Homoto
     discarded (None) and the direct method refines the class instead.
     """
     if (problem.max_range is not None or problem.length_weight is not None or problem.length_limit is None
-            or problem.signature is not None):  # the extremal assumes an isotropic target
+            or problem.signature is not None  # the extremal assumes an isotropic target
+            or problem.terrain is not None):  # ... and a rate that every threat adds everywhere
         return None
     name, budget = problem.length_limit
     if path_length(guide) > _LONG_GUIDE * budget:
@@ -187,7 +197,8 @@ def plan_global(problem: PlanningProblem, *, grid_points: int = GRID_POINTS,
     grid_points : int
         Grid nodes along the longer side of the region (at least 21).
     tolerance : float
-        Relative cost change that ends each refinement (Eq. 5.2).
+        Relative cost change that ends each refinement (Eq. 5.2); over terrain at least
+        :data:`TERRAIN_TOLERANCE`.
     samples : int
         Segments of the returned path. Every class is refined at ``min(samples,
         CANDIDATE_SAMPLES)`` until ``N`` settles; the cheapest is then solved once more at
@@ -213,12 +224,14 @@ def plan_global(problem: PlanningProblem, *, grid_points: int = GRID_POINTS,
     if not isinstance(grid_points, int) or grid_points < 21:
         raise PlanningError(f"grid_points must be an integer >= 21, got {grid_points!r}")
     require(problem, ENTRY)
+    if problem.terrain is not None:
+        tolerance = max(tolerance, TERRAIN_TOLERANCE)
     limit = problem.length_limit
     if limit is not None and limit[1] <= problem.distance * (1.0 + _STRAIGHT):
         # a budget equal to the distance admits the straight segment only
         straight = polyline_plan([problem.start, problem.goal], problem.threats, METHOD,
                                  details={"classes": 1, "eikonal_solves": 0}, signature=problem.signature,
-                                 altitude=problem.altitude)
+                                 altitude=problem.altitude, masking=problem.masking)
         cls = homotopy_class(straight.path, problem.threats)
         straight = replace(straight, homotopy=cls)
         return replace(straight, candidates=(straight,))
@@ -310,8 +323,8 @@ def plan_global(problem: PlanningProblem, *, grid_points: int = GRID_POINTS,
 
 
 def accepts(problem: PlanningProblem) -> str | None:
-    """None for several threats (or a length weight) with a length term or ``max_range``; else why not."""
-    if len(problem.threats) < 2 and problem.length_weight is None:
+    """None for several threats (or a length weight, or terrain) with a length term or ``max_range``; else why not."""
+    if len(problem.threats) < 2 and problem.length_weight is None and problem.terrain is None:
         return (f"method {METHOD!r} plans among several threats (or with a length_weight); for one threat use "
                 "'closed-form', 'constrained' or 'direct' (or 'auto')")
     if not (problem.has_length_term or problem.max_range is not None):
@@ -325,5 +338,5 @@ def solve(problem: PlanningProblem) -> Plan:
     return plan_global(problem)
 
 
-ENTRY = PlannerEntry(METHOD, accepts, solve)
+ENTRY = PlannerEntry(METHOD, accepts, solve, terrain=True)
 """The global planner's registry entry."""

@@ -31,8 +31,9 @@ def plan_vehicle(scenario: Scenario, index: int) -> guidance.Plan:
     -------
     guidance.Plan
         The plan of :func:`rosefly.guidance.plan` for the vehicle's start, goal (a point, or its goal
-        curve: the plan then ends at the curve's best point) and options against all the scenario's threats (whatever the scenario's mission: this is the vehicle's own
-        problem).
+        curve: the plan then ends at the curve's best point) and options against all the scenario's
+        threats (whatever the scenario's mission: this is the vehicle's own problem); over the
+        scenario's terrain at the vehicle's height when ``[terrain] planning = "aware"``.
 
     Raises
     ------
@@ -50,7 +51,7 @@ def plan_vehicle(scenario: Scenario, index: int) -> guidance.Plan:
         try:
             if v.goal_curve is not None:  # the variable end point of Sec. 8.3: the best point of the curve
                 return guidance.plan(v.start, v.goal_curve, tuple(scenario.threats), **v.plan.kwargs())
-            return guidance.plan(vehicle_problem(v, scenario.threats), method=v.plan.method,
+            return guidance.plan(vehicle_problem(v, scenario.threats, scenario.terrain), method=v.plan.method,
                                  options=v.plan.options())
         except guidance.PlanningError as exc:
             raise ScenarioError(scenario.source, problem_field(index, exc.field, v.goal_field),

@@ -21,7 +21,7 @@ from rosefly.guidance.planners.closed_form_plan import accepts as closed_form_ac
 from rosefly.guidance.laws import FOLLOWER
 from rosefly.guidance.planners import check_options, planner as planner_entry
 
-from .model import RunOptions, ScenarioError, VehicleSpec, Wind
+from .model import RunOptions, ScenarioError, TerrainSpec, VehicleSpec, Wind
 
 __all__ = ["OPEN_LOOP_LAWS", "POLYLINE_PLANNERS", "MIN_GUIDANCE_TICKS_PER_QUARTER_TURN", "CLEARANCE", "check_names",
            "check_rates", "check_guidance_rate", "check_end_points", "check_problem", "check_law",
@@ -126,15 +126,23 @@ def check_end_points(source: str, i: int, v: VehicleSpec, threats: Sequence[guid
 
 # --- problems that no planner or flight can solve -------------------------------------------------
 
-def vehicle_problem(v: VehicleSpec, threats: Sequence[guidance.Threat]) -> guidance.PlanningProblem:
+def vehicle_problem(v: VehicleSpec, threats: Sequence[guidance.Threat],
+                    terrain: TerrainSpec | None = None) -> guidance.PlanningProblem:
     """The vehicle's planning problem (raises guidance.PlanningError naming a field of the problem).
 
     With a goal curve, the problem to its nearest point (:attr:`VehicleSpec.goal`), which the load's
     checks ask guidance about; the plan itself is to the curve (:func:`rosefly.sim.missions.transit.plan_vehicle`).
+    With a terrain whose ``planning`` is ``"aware"`` the problem is over that terrain at the vehicle's
+    altitude (m above sea level) or, terrain following, its ``above_ground`` height, with its refraction;
+    otherwise over open ground.
     """
     p = v.plan
+    over = {}
+    if terrain is not None and terrain.aware:
+        height = {"altitude": v.altitude} if v.above_ground is None else {"above_ground": v.above_ground}
+        over = {"terrain": terrain.terrain, "refraction": terrain.refraction, **height}
     return guidance.PlanningProblem(v.start, v.goal, threats, max_length=p.max_length, length=p.length,
-                                    max_range=p.max_range, length_weight=p.length_weight)
+                                    max_range=p.max_range, length_weight=p.length_weight, **over)
 
 
 def problem_field(i: int, field: str | None, goal_field: str = "goal") -> str:
@@ -148,6 +156,10 @@ def problem_field(i: int, field: str | None, goal_field: str = "goal") -> str:
         return f"vehicles[{i}].{field}"
     if field == "threats":
         return "threats"
+    if field in ("altitude", "above_ground"):  # a problem over terrain (terrain.planning = "aware") flies at its height
+        return f"vehicles[{i}].{field}"
+    if field == "refraction":
+        return "terrain.refraction"
     return f"vehicles[{i}].plan" + (f".{field}" if field else "")
 
 
@@ -163,8 +175,11 @@ def planning_reason(exc: guidance.PlanningError) -> str:
     return message
 
 
-def check_problem(source: str, i: int, v: VehicleSpec, threats: Sequence[guidance.Threat]) -> str:
+def check_problem(source: str, i: int, v: VehicleSpec, threats: Sequence[guidance.Threat],
+                  terrain: TerrainSpec | None = None) -> str:
     """Reject vehicle problems that no registered planner can solve as posed, before any flight.
+
+    ``terrain`` is the scenario's (its ``planning`` says whether the problem is over it).
 
     Whether a problem is well posed (existence theorems, length bounds, a keep-in range that excludes
     an end point, a planner that does not take it) is guidance's to say: it is asked, without a solve.
@@ -175,7 +190,7 @@ def check_problem(source: str, i: int, v: VehicleSpec, threats: Sequence[guidanc
                             "one of them (max_length is a fuel limit, length an exact length)")
     try:
         try:
-            name = guidance.check_problem(vehicle_problem(v, threats), p.method)
+            name = guidance.check_problem(vehicle_problem(v, threats, terrain), p.method)
         except (guidance.NoOptimalPathError, guidance.LengthBoundError) as exc:
             # A goal curve's stand-in point is one end point of many: whether an optimum exists, or a
             # length is below the longest minimising path, depends on the end point, so planning

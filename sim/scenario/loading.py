@@ -191,7 +191,7 @@ def parse_scenario(text: str, source: str = "<string>", path: Path | None = None
     planners = []
     for i, v in enumerate(vehicles):
         checks.check_end_points(source, i, v, threats, run)
-        planners.append(checks.check_problem(source, i, v, threats))
+        planners.append(checks.check_problem(source, i, v, threats, terrain))
         checks.check_aircraft(source, i, v, wind, run, origin.lat)
     checks.check_guidance_rate(source, run, vehicles)
     checks.check_law(source, run, vehicles, planners)
@@ -208,6 +208,17 @@ def parse_scenario(text: str, source: str = "<string>", path: Path | None = None
                         terrain=terrain)
     checks.check_scan_periods(source, run, detectors)
     mission = _mission(scenario, file, extra)
+    if terrain is not None and terrain.aware and mission is not None:
+        # the missions plan their own problems (a rendezvous, looks, re-planning) over open ground
+        raise ScenarioError(source, "terrain.planning", f"'aware' plans transit vehicles over the terrain, but this "
+                            f"scenario flies the {getattr(mission, 'name', type(mission).__name__)!r} mission, which "
+                            "plans over open ground; allowed: 'blind' with a mission, 'aware' without one")
+    curved = next((i for i, v in enumerate(vehicles) if v.goal_curve is not None), None)
+    if terrain is not None and terrain.aware and curved is not None:
+        # a goal curve's end point is chosen over open ground (guidance.plan with the curve)
+        raise ScenarioError(source, "terrain.planning", f"'aware' plans over the terrain to a goal point, but "
+                            f"vehicles[{curved}] has a {vehicles[curved].goal_field}; allowed: 'blind' with a goal "
+                            "line or circle, 'aware' with goal points")
     if run.check_feasibility and not (mission is not None and mission.plans_own_paths):
         for v, planner in zip(vehicles, planners):  # a mission that plans its own paths checks their time
             checks.check_flight_time(source, v, threats, planner, wind, run)

@@ -9,7 +9,9 @@ A threat may give its height as ``above_ground`` (m above the terrain under it) 
 vehicle ``above_ground`` (terrain following: m above the terrain ahead) instead of ``altitude``. A vehicle's
 start and goal lie at least ``min_clearance`` above the terrain (at load, :func:`check_clearance`), and so
 does an ``altitude`` vehicle's planned path (when a flight plans it, :func:`check_path`).
-In flight a threat counts only while it sees the vehicle (:mod:`rosefly.sim.meters.visibility`).
+``planning = "aware"`` plans every vehicle knowing what the terrain hides at its height (the global
+planner over the masking rasters, :mod:`rosefly.guidance.masking`), ``"blind"`` (the default) over
+open ground. In flight a threat counts only while it sees the vehicle (:mod:`rosefly.sim.meters.visibility`).
 A scenario without ``[terrain]`` is flown over no terrain, as before.
 """
 
@@ -31,8 +33,11 @@ from rosefly.guidance.terrain import SAMPLES, Terrain, TerrainError
 from ..file_schema import FileStruct, number, text
 from .model import ScenarioError, TerrainSpec
 
-__all__ = ["TerrainTable", "TERRAIN_FILES", "terrain_of", "ground_height", "vehicle_height", "check_clearance",
-           "check_path", "check_paths", "PATH_STEP"]
+__all__ = ["TerrainTable", "PLANNING", "TERRAIN_FILES", "terrain_of", "ground_height", "vehicle_height",
+           "check_clearance", "check_path", "check_paths", "PATH_STEP"]
+
+PLANNING = ("blind", "aware")
+"""The values of ``terrain.planning``: plan over open ground (the default), or knowing what the terrain hides."""
 
 TERRAIN_FILES = (".npz", ".tif", ".tiff")
 """File suffixes ``terrain.source`` accepts (besides the names of :data:`rosefly.guidance.terrain.SAMPLES`)."""
@@ -50,6 +55,10 @@ class TerrainTable(FileStruct, kw_only=True):
     min_clearance: Annotated[float, number("m", "Least height above the terrain of every vehicle's start, goal "
                                            "and planned path (altitude vehicles), and least above_ground",
                                            ge=0.0, le=10_000.0)] = 0.0
+    planning: Annotated[str, text("'blind' or 'aware'", "How the vehicles' paths are planned: 'blind' over open "
+                                  "ground (the terrain only hides in flight), 'aware' knowing what the terrain "
+                                  "hides at each vehicle's altitude (the global planner)",
+                                  choices=lambda: PLANNING)] = "blind"
 
 
 @functools.lru_cache(maxsize=8)
@@ -100,7 +109,7 @@ def terrain_of(table: TerrainTable, source: str, folder: Path | None, origin: tu
     except TerrainError as exc:
         raise ScenarioError(source, "terrain.source", str(exc)) from None
     return TerrainSpec(terrain=terrain, refraction=table.refraction, min_clearance=table.min_clearance,
-                       source=name)
+                       source=name, planning=table.planning)
 
 
 def _bounds_text(terrain: Terrain) -> str:
