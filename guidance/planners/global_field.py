@@ -13,6 +13,7 @@ planner's.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -298,8 +299,14 @@ def fields_of(grid: Grid, problem: PlanningProblem, weight: float) -> Fields:
     return Fields(weight, ts, tg, through_cost(ts, tg), Descent(grid, ts, s), Descent(grid, tg, f))
 
 
-def budget_weight(grid: Grid, problem: PlanningProblem) -> tuple[Fields, int]:
-    """The fields at the weight that meets the length budget (bisection in log w); and the solves made."""
+def budget_weight(grid: Grid, problem: PlanningProblem, warm_weight: float | None = None) -> tuple[Fields, int]:
+    """The fields at the weight that meets the length budget (bisection in log w); and the solves made.
+
+    ``warm_weight`` (exposure per m), a re-plan's last weight: the bracket grows from it (by factors
+    of :data:`_WARM_FACTOR`) instead of from the field's typical rate, and the bracket's ends are
+    tried from there. A re-plan's multiplier moves little, so the bisection starts a few solves from
+    its answer; the band it stops in is the same.
+    """
     base = problem.length_weight or 0.0
     fields = fields_of(grid, problem, base)
     solves = 2
@@ -317,6 +324,13 @@ def budget_weight(grid: Grid, problem: PlanningProblem) -> tuple[Fields, int]:
     # the typical rate sets the scale of the multiplier
     scale = grid.rate_scale
     low, high = base, base + scale
+    if warm_weight is not None and math.isfinite(warm_weight) and warm_weight > base:
+        low, high, short, tried = _warm_bracket(grid, problem, base, warm_weight - base, budget, length_at)
+        solves += 2 * tried
+        if short is not None:
+            if length_at(short) >= budget * (1.0 - _BUDGET_BAND):  # the last weight still meets the budget
+                return short, solves
+            return _bisect(grid, problem, base, low, high, short, budget, length_at, solves, scale)
     best = None
     for _ in range(_BISECTIONS):  # grow until short enough
         trial = fields_of(grid, problem, high)
@@ -327,6 +341,45 @@ def budget_weight(grid: Grid, problem: PlanningProblem) -> tuple[Fields, int]:
         low, high = high, base + 10.0 * (high - base)
     if best is None:
         return trial, solves  # the refinement enforces the budget
+    return _bisect(grid, problem, base, low, high, best, budget, length_at, solves, scale)
+
+
+# A warm bracket: the last weight times and divided by this factor (a re-plan's multiplier moved by less
+# than a factor 3 in the seeded re-plans of benchmarks/bench_replanning.py).
+_WARM_FACTOR = 3.0
+
+
+def _warm_bracket(grid: Grid, problem: PlanningProblem, base: float, warm: float, budget: float,
+                  length_at: Callable[[Fields], float]) -> tuple[float, float, Fields | None, int]:
+    """``(low, high, fields at high, weights tried)``: a bracket of the budget's weight about ``base + warm``.
+
+    ``high``'s grid optimum meets the budget and ``low``'s does not (``low = base`` when the warm
+    weight divided by :data:`_WARM_FACTOR` also meets it). The fields are None when no weight up to
+    ``_WARM_FACTOR ** _BISECTIONS`` times the warm one meets it (the caller's cold growth goes on from
+    ``high``).
+    """
+    high = base + warm
+    trial = fields_of(grid, problem, high)
+    tried = 1
+    if length_at(trial) <= budget:  # short at the warm weight: is it long a factor below?
+        down = base + warm / _WARM_FACTOR
+        probe = fields_of(grid, problem, down)
+        if length_at(probe) > budget:
+            return down, high, trial, 2
+        return base, down, probe, 2
+    low = high
+    for _ in range(_BISECTIONS):  # long at the warm weight: up by factors until short
+        low, high = high, base + _WARM_FACTOR * (high - base)
+        trial = fields_of(grid, problem, high)
+        tried += 1
+        if length_at(trial) <= budget:
+            return low, high, trial, tried
+    return low, high, None, tried
+
+
+def _bisect(grid: Grid, problem: PlanningProblem, base: float, low: float, high: float, best: Fields,
+            budget: float, length_at: Callable[[Fields], float], solves: int, scale: float) -> tuple[Fields, int]:
+    """Bisection in ``log(w - base)`` between a long ``low`` and a short ``high`` (whose fields are ``best``)."""
     for _ in range(_BISECTIONS):
         middle = base + math.sqrt(max(low - base, 1e-30 * scale) * (high - base))
         trial = fields_of(grid, problem, middle)

@@ -44,7 +44,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from ..errors import PlanningError
-from ..exposure import path_length
+from ..exposure import path_exposure, path_length
 from ..numerics.blas_threads import single_blas_thread
 from ..numerics.ranking import cheapest_first
 from ..plan import CONSTRAINT_TOLERANCE, HomotopyClass, Plan, polyline_plan
@@ -169,6 +169,43 @@ def _extremal_candidate(problem: PlanningProblem, guide: np.ndarray, cls: Homoto
     return None
 
 
+# A warm start's candidate is a seed of the re-plan when the new start lies within this fraction of the
+# start-goal distance of its path (the aircraft flies the last plan within its tracking error).
+_ON_PATH = 0.02
+
+
+def _remainders(warm: Plan, problem: PlanningProblem) -> dict[tuple[int, ...], np.ndarray]:
+    """The rest of each of ``warm``'s candidates from ``problem.start`` to the goal, by its class among ``problem``'s threats.
+
+    Only candidates that pass within :data:`_ON_PATH` of the start and end at the goal are kept: the
+    start is prepended to the path beyond its nearest point.
+    """
+    out: dict[tuple[int, ...], np.ndarray] = {}
+    start, goal = np.asarray(problem.start), np.asarray(problem.goal)
+    for c in warm.candidates or (warm,):
+        path = np.asarray(c.path, dtype=float)
+        if len(path) < 2 or np.hypot(*(path[-1] - goal)) > 1e-9 * max(1.0, problem.distance):
+            continue
+        a, d = path[:-1], np.diff(path, axis=0)
+        t = np.clip(np.einsum("ij,ij->i", start - a, d) / np.maximum(np.einsum("ij,ij->i", d, d), 1e-300), 0.0, 1.0)
+        gap = np.hypot(*(a + t[:, None] * d - start).T)
+        k = int(np.argmin(gap))
+        if gap[k] > _ON_PATH * problem.distance:
+            continue
+        rest = np.vstack([start, path[k + 1:]])
+        if len(rest) < 2 or not math.isfinite(path_length(rest)):
+            continue
+        cls = homotopy_class(rest, problem.threats)
+        out.setdefault(cls.left, rest)
+    return out
+
+
+def _path_objective(path: np.ndarray, problem: PlanningProblem) -> float:
+    """Exposure plus the length weight times the length of a polyline (east/north m)."""
+    return path_exposure(path, problem.threats, problem.signature, problem.altitude) + \
+        (problem.length_weight or 0.0) * path_length(path)
+
+
 def _objective(plan: Plan, problem: PlanningProblem) -> float:
     """Exposure plus the length weight times the length: what the problem minimises."""
     return plan.cost + (problem.length_weight or 0.0) * plan.length
@@ -176,7 +213,7 @@ def _objective(plan: Plan, problem: PlanningProblem) -> float:
 
 @single_blas_thread()  # the same plan whatever BLAS threads the caller runs (.blas_threads)
 def plan_global(problem: PlanningProblem, *, grid_points: int = GRID_POINTS,
-                tolerance: float = DEFAULT_TOLERANCE, samples: int = DEFAULT_SAMPLES) -> Plan:
+                tolerance: float = DEFAULT_TOLERANCE, samples: int = DEFAULT_SAMPLES, warm: Plan | None = None) -> Plan:
     """The cheapest path of every homotopy class found on a grid, refined; the cheapest of them all.
 
     Parameters
@@ -224,8 +261,10 @@ def plan_global(problem: PlanningProblem, *, grid_points: int = GRID_POINTS,
         return replace(straight, candidates=(straight,))
     region = region_of(problem)
     grid = grid_of(problem, region, grid_points)
-    fields, solves = budget_weight(grid, problem)
+    warm_weight = warm.solution.weight if warm is not None and isinstance(warm.solution, GlobalSolution) else None
+    fields, solves = budget_weight(grid, problem, warm_weight)
     guides = candidate_guides(grid, fields, problem)
+    seeds = {} if warm is None else _remainders(warm, problem)
     refined: dict[tuple[int, ...], Plan] = {}
 
     def keep(p: Plan) -> None:
@@ -236,7 +275,13 @@ def plan_global(problem: PlanningProblem, *, grid_points: int = GRID_POINTS,
 
     pending: list[np.ndarray] = []
     for _, cls, guide in guides:  # the extremal first (tens of ms); the direct method where it fails
-        p = _extremal_candidate(problem, guide, cls, samples)
+        seed = seeds.get(cls.left)
+        # the last plan's path first where it is the better start (it exposes less than the grid path:
+        # one that runs by the new threat is a slow start, the extremal then fails from it in ~0.5 s)
+        p = None if seed is None or _path_objective(seed, problem) > _path_objective(guide, problem) else \
+            _extremal_candidate(problem, seed, cls, samples)
+        if p is None:
+            p = _extremal_candidate(problem, guide, cls, samples)
         if p is None:
             pending.append(guide)
         else:
@@ -320,10 +365,13 @@ def accepts(problem: PlanningProblem) -> str | None:
     return None
 
 
-def solve(problem: PlanningProblem) -> Plan:
-    """The global plan of a problem :func:`accepts`, with the default options."""
-    return plan_global(problem)
+def solve(problem: PlanningProblem, warm: Plan | None = None) -> Plan:
+    """The global plan of a problem :func:`accepts`, with the default options; ``warm`` a re-plan's last plan."""
+    if warm is not None and not isinstance(warm, Plan):
+        raise PlanningError(f"option 'warm' is the last global Plan of a re-plan, got {type(warm).__name__}",
+                            field="options")
+    return plan_global(problem, warm=warm)
 
 
-ENTRY = PlannerEntry(METHOD, accepts, solve)
+ENTRY = PlannerEntry(METHOD, accepts, solve, options=("warm",))
 """The global planner's registry entry."""

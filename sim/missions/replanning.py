@@ -48,7 +48,9 @@ JOIN_ALLOWANCE = 2.0
 """Turn radii of fuel kept for the join: a re-plan under a fuel limit plans within what is left less this."""
 
 
-def known_threats(scenario: Scenario, appeared: Sequence[bool] | None = None) -> tuple[guidance.Threat, ...]:
+def known_threats(scenario: Scenario, appeared: Sequence[bool] | None = None,
+                  refined: Sequence[int] | None = None,
+                  true_threats: Sequence[guidance.Threat] | None = None) -> tuple[guidance.Threat, ...]:
     """The threats the planner knows: those known from take-off and the appeared ones, at their known positions.
 
     Parameters
@@ -56,25 +58,40 @@ def known_threats(scenario: Scenario, appeared: Sequence[bool] | None = None) ->
     scenario : Scenario
     appeared : sequence of bool, optional
         Per threat, whether it has switched on; default none has (take-off).
+    refined : sequence of int, optional
+        Per threat, how many times its position estimate's error has halved
+        (:meth:`~rosefly.sim.scenario.model.Appearance.refinements`); default none (take-off).
+    true_threats : sequence of Threat, optional
+        The true threats the estimates converge to (a campaign run's realisation); default the
+        scenario's. Needed only with ``refined``.
     """
+    true = scenario.threats if true_threats is None else tuple(true_threats)
     out = []
     for j, threat in enumerate(scenario.threats):
         a = scenario.appearances[j] if scenario.appearances else None
         if a is None:
             out.append(threat)
         elif not a.pops_up or (appeared is not None and appeared[j]):
-            out.append(a.planned(threat))
+            k = 0 if refined is None else refined[j]
+            out.append(a.planned(threat) if k == 0 else a.estimate(true[j], k))
     return tuple(out)
 
 
 def _plan(v: VehicleSpec, start: Sequence[float], threats: Sequence[guidance.Threat],
-          max_length: float | None) -> guidance.Plan:
-    """guidance.plan of the vehicle's options from ``start`` (m) to its goal (raises PlanningError)."""
+          max_length: float | None, warm: guidance.Plan | None = None) -> guidance.Plan:
+    """guidance.plan of the vehicle's options from ``start`` (m) to its goal (raises PlanningError).
+
+    ``warm``: the last plan, when it is the global planner's: the re-plan is the global planner's too,
+    warm-started from it (:func:`rosefly.guidance.planners.global_planner.plan_global`'s ``warm``).
+    """
     p = v.plan
+    method, options = p.method, p.options()
+    if warm is not None and warm.method == "global":
+        method, options = "global", {**options, "warm": warm}
     with single_blas_thread():
-        return guidance.plan((float(start[0]), float(start[1])), v.goal, tuple(threats), method=p.method,
+        return guidance.plan((float(start[0]), float(start[1])), v.goal, tuple(threats), method=method,
                              max_length=max_length, max_range=p.max_range, length_weight=p.length_weight,
-                             options=p.options())
+                             options=options)
 
 
 def ignoring_plan(scenario: Scenario, index: int) -> guidance.Plan:
@@ -140,7 +157,7 @@ def joined_plan(pose: Pose, turn_radius: float, plan: guidance.Plan,
 
 
 class Replanner:
-    """One vehicle's re-planning in one flight (mutable: which threats have appeared).
+    """One vehicle's re-planning in one flight (mutable: which threats have appeared, what is known of them).
 
     Parameters
     ----------
@@ -150,18 +167,60 @@ class Replanner:
         The vehicle's position in ``scenario.vehicles``.
     true_threats : sequence of Threat
         The threats as they are (a campaign run's realisation), in scenario order: a pop-up switches
-        on by its true position.
+        on by its true position, and a position estimate converges to it.
     turn_radius : float
         The vehicle's minimum turn radius, m (of its join).
+    last : guidance.Plan, optional
+        The take-off plan (a global plan warm-starts the first re-plan).
+
+    Notes
+    -----
+    The events of a tick, in this order: threats that switch on (``"threat 1 appeared"``), position
+    estimates that improve (``"threat 2 position updated (error 250 m)"``: the error of the known
+    position halves at ``refines_within`` and every halving of the range, see
+    :class:`~rosefly.sim.scenario.model.Appearance`), and the period (``"periodic re-plan"``, every
+    ``plan.replan_period`` s from take-off). Several at one tick make one re-plan, their events joined by
+    ``"; "``. An estimate of a threat not yet switched on improves silently (it is not planned against).
     """
 
     def __init__(self, scenario: Scenario, index: int, true_threats: Sequence[guidance.Threat],
-                 turn_radius: float) -> None:
+                 turn_radius: float, last: guidance.Plan | None = None) -> None:
         self.scenario, self.vehicle = scenario, scenario.vehicles[index]
         self.true = tuple(true_threats)
         self.turn_radius = float(turn_radius)
         self.appeared = [False] * len(self.true)
+        self.refined = [0] * len(self.true)
         self.watch = [j for j, a in enumerate(scenario.appearances) if a.pops_up]
+        self.refining = [j for j, a in enumerate(scenario.appearances) if a.refines_within is not None]
+        self.period = self.vehicle.plan.replan_period
+        self.next_periodic = self.period
+        self.last = last
+
+    def _events(self, state: guidance.LawState) -> list[str]:
+        """This tick's events (:class:`Replanner`'s notes); updates what is known."""
+        events = []
+        a = self.scenario.appearances
+        new = [j for j in self.watch if not self.appeared[j]
+               and a[j].appeared(state.time, state.east, state.north, self.true[j])]
+        for j in new:
+            self.appeared[j] = True
+        if new:
+            events.append(f"threat {', '.join(str(j) for j in new)} appeared")
+        for j in self.refining:
+            k = a[j].refinements(math.hypot(state.east - self.true[j].east, state.north - self.true[j].north))
+            if k <= self.refined[j]:
+                continue
+            self.refined[j] = k
+            if a[j].pops_up and not self.appeared[j]:
+                continue
+            known = a[j].known
+            error = 2.0 ** -k * math.hypot(known[0] - self.true[j].east, known[1] - self.true[j].north)
+            events.append(f"threat {j} position updated (error {error:.0f} m)")
+        if self.period is not None and state.time >= self.next_periodic - 1e-9:
+            while self.next_periodic <= state.time + 1e-9:
+                self.next_periodic += self.period
+            events.append("periodic re-plan")
+        return events
 
     def __call__(self, state: guidance.LawState, flown: float) -> PlanSwitch | None:
         """The plan to switch to at this tick (None: fly on).
@@ -173,14 +232,11 @@ class Replanner:
         flown : float
             Ground distance flown so far, m (against the fuel limit).
         """
-        new = [j for j in self.watch if not self.appeared[j]
-               and self.scenario.appearances[j].appeared(state.time, state.east, state.north, self.true[j])]
-        if not new:
+        events = self._events(state)
+        if not events:
             return None
-        for j in new:
-            self.appeared[j] = True
-        event = f"threat {', '.join(str(j) for j in new)} appeared"
-        threats = known_threats(self.scenario, self.appeared)
+        event = "; ".join(events)
+        threats = known_threats(self.scenario, self.appeared, self.refined, self.true)
         v = self.vehicle
         budget = None if v.plan.max_length is None else v.plan.max_length - flown
         here = (state.east, state.north)
@@ -189,7 +245,8 @@ class Replanner:
                               f"{math.dist(here, v.goal):.0f} m away", Status.UNREACHABLE)
         try:
             # the join may add up to about two turn radii to the re-planned path: plan within what is left of that
-            replanned = _plan(v, here, threats, None if budget is None else budget - JOIN_ALLOWANCE * self.turn_radius)
+            replanned = _plan(v, here, threats, None if budget is None else budget - JOIN_ALLOWANCE * self.turn_radius,
+                              self.last)
             joined = joined_plan(Pose(state.east, state.north, state.course), self.turn_radius, replanned, threats)
         except guidance.PlanningError as exc:
             if isinstance(exc, guidance.LengthBoundError) and exc.which == "distance":
@@ -198,6 +255,7 @@ class Replanner:
         if budget is not None and joined.length > budget:
             return PlanSwitch(state.time, event, None, f"the joined re-plan is {joined.length:.0f} m, {budget:.0f} m "
                               "of fuel left", Status.UNREACHABLE)
+        self.last = replanned
         return PlanSwitch(state.time, event, joined, "")
 
 
@@ -207,9 +265,10 @@ class _ReplannerFactory:
 
     scenario: Scenario
     index: int
+    plan: guidance.Plan | None = None
 
     def __call__(self, true_threats: Sequence[guidance.Threat], turn_radius: float) -> Replanner:
-        return Replanner(self.scenario, self.index, true_threats, turn_radius)
+        return Replanner(self.scenario, self.index, true_threats, turn_radius, self.plan)
 
 
 class Replanning:
@@ -228,7 +287,7 @@ class Replanning:
                 raise ScenarioError(scenario.source, f"vehicles[{i}].plan",
                                     f"cannot plan vehicle {v.name!r} against the threats known at take-off: "
                                     f"{planning_reason(exc)}") from exc
-            tasks.append(VehicleTask(plan, replan=_ReplannerFactory(scenario, i)))
+            tasks.append(VehicleTask(plan, replan=_ReplannerFactory(scenario, i, plan)))
         return tuple(tasks)
 
 

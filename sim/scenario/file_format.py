@@ -98,6 +98,10 @@ class ThreatTable(FileStruct, kw_only=True):
     known_position: Annotated[Point, part("the known position { east, north } in m", "Where the planner is told the "
                                           "threat is (the true east, north fly and are metered); the true position "
                                           "when absent")] | msgspec.UnsetType = msgspec.UNSET
+    refines_within: Annotated[float, number("m", "With known_position: the position estimate's error halves when a "
+                                            "vehicle comes within this distance of the true position, and again at "
+                                            "each halving of that distance; each update re-plans",
+                                            gt=0.0, le=MAX_COORDINATE)] | msgspec.UnsetType = msgspec.UNSET
 
 
 class PlanTable(FileStruct, kw_only=True):
@@ -116,6 +120,10 @@ class PlanTable(FileStruct, kw_only=True):
                                            gt=0.0)] | msgspec.UnsetType = msgspec.UNSET
     step: Annotated[float, number("m", "method 'minimax' only: its re-planning step (default 1/50 of the start-goal "
                                   "distance)", **PLAN_LENGTH)] | msgspec.UnsetType = msgspec.UNSET
+    replan_period: Annotated[float, number("s", "A re-planning flight (threats with appears_at, appears_within or "
+                                           "known_position) also re-plans every this many seconds of flight time, "
+                                           "besides its events; none when absent", gt=0.0,
+                                           le=1.0e6)] | msgspec.UnsetType = msgspec.UNSET
 
 
 _MODELS = sorted(aircraft.SUPPORTED_MODELS)  # named before VehicleTable, whose field `aircraft` hides the package

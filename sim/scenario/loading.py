@@ -47,7 +47,8 @@ def _vehicle(v: VehicleTable, signature: Signature | None) -> VehicleSpec:
                        max_bank=math.radians(v.max_bank), heading=heading,
                        plan=PlanOptions(method=p.method, max_length=_optional(p.max_length),
                                         length=_optional(p.length), max_range=_optional(p.max_range),
-                                        length_weight=_optional(p.length_weight), step=_optional(p.step)))
+                                        length_weight=_optional(p.length_weight), step=_optional(p.step),
+                                        replan_period=_optional(p.replan_period)))
 
 
 def _run(r: RunTable) -> RunOptions:
@@ -192,8 +193,17 @@ def _appearances(source: str, threats: Sequence[ThreatTable], vehicles: Sequence
                                 "within appears_within, not both; allowed: one of them")
         known = None if isinstance(t.known_position, msgspec.UnsetType) else (t.known_position.east,
                                                                               t.known_position.north)
-        out.append(Appearance(at=at, within=within, known=known))
+        refines = _optional(t.refines_within)
+        if refines is not None and known is None:
+            raise ScenarioError(source, f"threats[{j}].refines_within", "refines a known position: the estimate "
+                                "moves from known_position toward the true east, north; allowed: with known_position")
+        out.append(Appearance(at=at, within=within, known=known, refines_within=refines))
     if not any(a.pops_up or a.known is not None for a in out):
+        for i, v in enumerate(vehicles):
+            if not isinstance(v.plan.replan_period, msgspec.UnsetType):
+                raise ScenarioError(source, f"vehicles[{i}].plan.replan_period", "re-plans a re-planning flight; "
+                                    "allowed: with a threat that carries appears_at, appears_within or "
+                                    "known_position")
         return ()
     if all(a.pops_up for a in out):
         raise ScenarioError(source, "threats", "every threat pops up: the take-off plan needs one known from "

@@ -24,7 +24,7 @@ from ..dispersions import Dispersions
 
 __all__ = ["ScenarioError", "TerrainSpec", "PlanOptions", "VehicleSpec", "Wind", "RunOptions", "Scenario", "MissionSpec",
            "DEFAULT_AIRCRAFT", "DEFAULT_MAX_BANK_DEG", "DEFAULT_TIMEOUT", "DEFAULT_CAPTURE_RADIUS", "DEFAULT_DT",
-           "DEFAULT_GUIDANCE_RATE", "Appearance"]
+           "DEFAULT_GUIDANCE_RATE", "Appearance", "MAX_REFINEMENTS"]
 
 DEFAULT_AIRCRAFT = "c172x"
 DEFAULT_MAX_BANK_DEG = 30.0
@@ -83,6 +83,9 @@ class PlanOptions:
     step : float or None
         The minimax planner's re-planning step, m (its option ``step``; default 1/50 of the
         start-goal distance).
+    replan_period : float or None
+        A re-planning flight's period, s: it re-plans every this many seconds as well as at its
+        events (:mod:`rosefly.sim.missions.replanning`); None: at events only.
     """
 
     method: str = "auto"
@@ -91,6 +94,7 @@ class PlanOptions:
     max_range: float | None = None
     length_weight: float | None = None
     step: float | None = None
+    replan_period: float | None = None
 
     def options(self) -> dict[str, Any]:
         """The planner options given (``options`` of :func:`rosefly.guidance.plan`)."""
@@ -233,6 +237,11 @@ class RunOptions:
         return max(1, round(1.0 / (self.dt * self.guidance_rate)))
 
 
+MAX_REFINEMENTS = 6
+"""Most halvings of a threat's position error (``refines_within``): 1/64 of the take-off error, a few
+metres for the errors of a few hundred metres tried; a close pass re-plans no more after that."""
+
+
 @dataclass(frozen=True)
 class Appearance:
     """When the planner learns of a threat, and where it is told the threat is.
@@ -246,11 +255,40 @@ class Appearance:
         (``appears_within``); None: not by range.
     known : tuple of float or None
         East/north position the planner is told, m (``known_position``); None: the true position.
+    refines_within : float or None
+        With ``known``: the estimate's error halves when a vehicle comes within this distance of the
+        true position, m, and again at every halving of that distance (:meth:`refinements`); None:
+        the known position stays as told.
     """
 
     at: float | None = None
     within: float | None = None
     known: tuple[float, float] | None = None
+    refines_within: float | None = None
+
+    def refinements(self, distance: float) -> int:
+        """How many times the estimate's error has halved at ``distance`` (m) from the true position.
+
+        0 beyond ``refines_within``, then ``1 + floor(log2(refines_within / distance))``: the
+        error is ``2**-k`` of the take-off one, where ``k`` is this count (at most :data:`MAX_REFINEMENTS`).
+        """
+        if self.refines_within is None or distance > self.refines_within:
+            return 0
+        if distance <= self.refines_within * 2.0 ** -MAX_REFINEMENTS:
+            return MAX_REFINEMENTS
+        return min(MAX_REFINEMENTS, 1 + math.floor(math.log2(self.refines_within / distance)))
+
+    def estimate(self, threat: guidance.Threat, refinements: int) -> guidance.Threat:
+        """The threat as the planner is told it after ``refinements`` halvings of the error of ``known``.
+
+        ``threat`` is the true one; its position moves from ``known`` toward it, the error ``2**-k``
+        of the take-off one (the same object when there is no known position).
+        """
+        if self.known is None:
+            return threat
+        f = 2.0 ** -refinements
+        return dataclasses.replace(threat, east=threat.east + f * (self.known[0] - threat.east),
+                                   north=threat.north + f * (self.known[1] - threat.north))
 
     @property
     def pops_up(self) -> bool:
