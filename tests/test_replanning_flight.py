@@ -112,3 +112,38 @@ def test_every_threat_popping_up_is_refused():
     with pytest.raises(ScenarioError, match="at least one threat") as info:
         parse_scenario(text, source="popup")
     assert info.value.field == "threats"
+
+
+def test_replan_period_replans_every_period_as_well_as_at_events(tmp_path):
+    text = POPUP.read_text().replace("length_weight = 4.0e-16", "length_weight = 4.0e-16\nreplan_period = 150.0")
+    s = parse_scenario(text, source="popup_period")
+    assert s.vehicles[0].plan.replan_period == 150.0
+    result = fly(s, logs_dir=tmp_path)
+    track = read_flight_log(result.log_path).vehicles["c172"]
+    assert result.vehicles[0].status == Status.ARRIVED
+    times = track.states["time"]
+    periodic = [r for r in track.replans if "periodic re-plan" in r.event]
+    # one at the first tick at or after every multiple of the period flown (0.2 s ticks)
+    due = [150.0 * k for k in range(1, int(times[-1] // 150.0) + 1)]
+    expected = [float(times[np.searchsorted(times, t - 1e-9)]) for t in due]
+    assert [r.time for r in periodic] == expected and len(expected) >= 4
+    assert [r.event for r in track.replans if r not in periodic] == ["threat 1 appeared"]
+    assert all(r.outcome == "switched" for r in track.replans)
+    assert result.vehicles[0].extra["replans"] == float(len(track.replans))
+    for r in track.replans:  # every switch starts where the aircraft was, tangent to its course
+        k = int(np.searchsorted(times, r.time))
+        assert math.dist(r.path[0], (track.states["east"][k], track.states["north"][k])) < 1e-6
+        assert abs(math.remainder(r.course[0] - track.states["course"][k], math.tau)) < 1e-9
+
+
+@pytest.mark.parametrize("pops_up, period, match", [
+    (True, "0.0", "replan_period"),          # the period must be positive
+    (False, "60.0", "re-planning flight"),   # no threat appears or is mis-known: nothing re-plans
+])
+def test_replan_period_is_validated(pops_up, period, match):
+    text = POPUP.read_text().replace("length_weight = 4.0e-16", f"length_weight = 4.0e-16\nreplan_period = {period}")
+    if not pops_up:
+        text = text.replace("appears_within = 5000.0", "")
+    with pytest.raises(ScenarioError, match=match) as info:
+        parse_scenario(text, source="popup")
+    assert info.value.field == "vehicles[0].plan.replan_period"

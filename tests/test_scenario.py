@@ -345,6 +345,8 @@ SHIPPED_MISSIONS |= {"rendezvous_two_ship": "constrained", "rendezvous_four_arou
 # A re-planning transit (issue 26): the take-off plan of the one radar known then, by the global planner
 # (it takes the length_weight); in flight it re-plans when the second radar pops up.
 SHIPPED_MISSIONS |= {"popup_transit": "global"}
+# Position estimates that converge on approach (issue 26): each update re-plans, by the global planner.
+SHIPPED_MISSIONS |= {"refined_positions": "global"}
 
 
 def polar(threat: guidance.Threat, point: tuple[float, float]) -> np.ndarray:
@@ -470,8 +472,13 @@ def test_example_file_has_every_field_with_a_comment():
         present = set(node)
         # a pop-up threat's keys make the example a re-planning flight (popup_transit.toml shows them), and
         # above_ground needs a [terrain] table (tests/data/terrain_jacksboro.toml shows it)
-        keys = (keys - {"detection", "appears_at", "appears_within", "known_position", "above_ground"}
+        keys = (keys - {"detection", "appears_at", "appears_within", "known_position", "refines_within",
+                        "above_ground"}
                 if table == "threats" else keys - {"signature"} if table == "vehicles" else keys)
+        if table == "vehicles.plan":  # a re-planning flight's period: refined_positions.toml shows it, commented
+            keys = keys - {"replan_period"}
+            assert any(line.startswith("# replan_period = ")
+                       for line in (SCENARIOS / "refined_positions.toml").read_text().splitlines())
         if table in ("vehicles.plan", "run"):  # a key that only makes sense in some files is commented out
             commented = COMMENTED_ONLY if table == "vehicles.plan" else {"check_feasibility"}
             assert present == keys - commented

@@ -249,6 +249,9 @@ def plan_global(problem: PlanningProblem, *, grid_points: int = GRID_POINTS,
     """
     if not isinstance(grid_points, int) or grid_points < 21:
         raise PlanningError(f"grid_points must be an integer >= 21, got {grid_points!r}")
+    if warm is not None and not isinstance(warm, Plan):
+        raise PlanningError(f"warm must be the last Plan of a re-plan (or None), got {type(warm).__name__}",
+                            field="warm")
     require(problem, ENTRY)
     limit = problem.length_limit
     if limit is not None and limit[1] <= problem.distance * (1.0 + _STRAIGHT):
@@ -365,13 +368,10 @@ def accepts(problem: PlanningProblem) -> str | None:
     return None
 
 
-def solve(problem: PlanningProblem, warm: Plan | None = None) -> Plan:
-    """The global plan of a problem :func:`accepts`, with the default options; ``warm`` a re-plan's last plan."""
-    if warm is not None and not isinstance(warm, Plan):
-        raise PlanningError(f"option 'warm' is the last global Plan of a re-plan, got {type(warm).__name__}",
-                            field="options")
-    return plan_global(problem, warm=warm)
+def solve(problem: PlanningProblem) -> Plan:
+    """The global plan of a problem :func:`accepts`, with the default options."""
+    return plan_global(problem)
 
 
-ENTRY = PlannerEntry(METHOD, accepts, solve, options=("warm",))
+ENTRY = PlannerEntry(METHOD, accepts, solve)
 """The global planner's registry entry."""

@@ -31,6 +31,7 @@ from rosefly.guidance.geometry import Pose
 from rosefly.guidance.kinematics.min_time import shortest_path_to_pose
 from rosefly.guidance.numerics.blas_threads import single_blas_thread
 from rosefly.guidance.plan import polyline_plan
+from rosefly.guidance.planners.global_planner import plan_global
 
 from ..logs.status import Status
 from ..scenario.checks import planning_reason
@@ -85,13 +86,14 @@ def _plan(v: VehicleSpec, start: Sequence[float], threats: Sequence[guidance.Thr
     warm-started from it (:func:`rosefly.guidance.planners.global_planner.plan_global`'s ``warm``).
     """
     p = v.plan
-    method, options = p.method, p.options()
-    if warm is not None and warm.method == "global":
-        method, options = "global", {**options, "warm": warm}
+    here = (float(start[0]), float(start[1]))
     with single_blas_thread():
-        return guidance.plan((float(start[0]), float(start[1])), v.goal, tuple(threats), method=method,
-                             max_length=max_length, max_range=p.max_range, length_weight=p.length_weight,
-                             options=options)
+        if warm is not None and warm.method == "global":
+            problem = guidance.PlanningProblem(here, v.goal, tuple(threats), max_length=max_length,
+                                               max_range=p.max_range, length_weight=p.length_weight)
+            return plan_global(problem, warm=warm)
+        return guidance.plan(here, v.goal, tuple(threats), method=p.method, max_length=max_length,
+                             max_range=p.max_range, length_weight=p.length_weight, options=p.options())
 
 
 def ignoring_plan(scenario: Scenario, index: int) -> guidance.Plan:
