@@ -54,10 +54,13 @@ QUANTITIES = {
     "airspeed": (5, "m/s", "each vehicle's error of initial true airspeed (the commanded airspeed is the nominal)"),
     "threats.east": (6, "m", "each threat's true position error east (the plan uses the nominal position)"),
     "threats.north": (7, "m", "each threat's true position error north"),
+    "popups.east": (9, "m", "each pop-up threat's (appears_at, appears_within) true position error east, added to "
+                    "threats.east; the threats known from take-off are not moved"),
+    "popups.north": (10, "m", "each pop-up threat's true position error north"),
 }
 """The quantities a file may disperse: name -> (its random stream within a run, unit, meaning)."""
 
-_TURBULENCE_STREAM = 8  # the stream of the JSBSim turbulence seed (after every quantity's)
+_TURBULENCE_STREAM = 8  # the stream of the JSBSim turbulence seed (the pop-up quantities, added later, take 9 and 10)
 
 
 # --- the file format -------------------------------------------------------------------------------
@@ -405,13 +408,25 @@ def realise(scenario: Any, dispersions: Dispersions, index: int, seed: int | Non
             for v, value in zip(scenario.vehicles, values):
                 draws[f"{column}.{v.name}"] = float(value)
     threat_east, threat_north = draw("threats.east", n_threats), draw("threats.north", n_threats)
-    threats = tuple(replace(t, east=t.east + float(de), north=t.north + float(dn))
-                    for t, de, dn in zip(scenario.threats, threat_east, threat_north))
+    # a pop-up's own error (its stream drawn for every threat, so that the draws do not depend on which
+    # threats pop up; the known ones' values are not used)
+    pops = [j for j, a in enumerate(getattr(scenario, "appearances", ()) or ()) if a.pops_up]
+    popup_east, popup_north = draw("popups.east", n_threats), draw("popups.north", n_threats)
+    keep = np.zeros(n_threats, dtype=bool)
+    keep[pops] = True
+    threats = tuple(replace(t, east=t.east + float(de) + float(pe * k), north=t.north + float(dn) + float(pn * k))
+                    for t, de, dn, pe, pn, k in zip(scenario.threats, threat_east, threat_north, popup_east,
+                                                    popup_north, keep))
     for quantity, values, column in (("threats.east", threat_east, "threat_east_error"),
                                      ("threats.north", threat_north, "threat_north_error")):
         if quantity in dispersions.vary:
             for j, value in enumerate(values):
                 draws[f"{column}.{j}"] = float(value)
+    for quantity, values, column in (("popups.east", popup_east, "popup_east_error"),
+                                     ("popups.north", popup_north, "popup_north_error")):
+        if quantity in dispersions.vary:
+            for j in pops:
+                draws[f"{column}.{j}"] = float(values[j])
     turbulence = None
     if dispersions.turbulence is not None:
         model, severity, wind_at_20ft = dispersions.turbulence

@@ -44,7 +44,7 @@ from .files import atomic_output
 from .status import Status
 
 __all__ = ["SUMMARY_JSON", "SUMMARY_CSV", "REPORT_FIELDS", "SummaryError", "VehicleRecord", "ScenarioRecord",
-           "BatchInfo", "RunSummary", "RunRecord", "RUN_FIELDS", "RUN_NUMBERS", "RUN_SENSED", "DRAW_PREFIX", "strict_json", "write_summary", "parse_summary", "read_summary",
+           "BatchInfo", "RunSummary", "RunRecord", "RUN_FIELDS", "RUN_NUMBERS", "RUN_SENSED", "RUN_REPLANNING", "RUN_EXTRAS", "DRAW_PREFIX", "strict_json", "write_summary", "parse_summary", "read_summary",
            "scenario_key", "atomic_write_text"]
 
 SUMMARY_JSON = "summary.json"
@@ -169,6 +169,14 @@ RUN_NUMBERS: tuple[str, ...] = ("planned_cost", "planned_length", "realised_plan
 RUN_SENSED: tuple[str, ...] = ("detection_probability", "signature_exposure")
 """The detection meter's numbers (:mod:`rosefly.sim.meters.detection`) a campaign keeps when its flights report
 them (a scenario with a signature or a detector): columns after :data:`RUN_NUMBERS`, in the vehicle's ``extra``."""
+RUN_REPLANNING: tuple[str, ...] = ("replans", "realised_ignoring", "realised_clairvoyant", "replanning_fraction")
+"""A re-planning campaign's numbers (:mod:`rosefly.sim.runs.replanning_value`), kept when its runs report them:
+the re-plans switched to, the realised planar exposure of the same run flown on the take-off plan that ignores
+what is learnt in flight (a) and on the clairvoyant plan of the run's true threats (c), and the fraction
+(a - b) / (a - c) of the saving re-planning (b, the run's own flight) achieves; columns after
+:data:`RUN_SENSED`."""
+RUN_EXTRAS: tuple[str, ...] = RUN_SENSED + RUN_REPLANNING
+"""The optional columns of a campaign record, in order (from the vehicle's ``extra``)."""
 RUN_FIELDS: tuple[str, ...] = ("run", "vehicle", "status", "error", "method", "guidance_law") + RUN_NUMBERS
 """The columns of every campaign record (``campaign.parquet``), in order; the draws follow as ``draw.<quantity>``."""
 DRAW_PREFIX = "draw."
@@ -199,10 +207,13 @@ class RunRecord:
     draws: Mapping[str, float] = field(default_factory=dict)
 
     @classmethod
-    def of_flight(cls, run: int, flown: VehicleRecord, draws: Mapping[str, float]) -> RunRecord:
-        """The record of a vehicle of run ``run`` that flew (``flown``: the flight's report)."""
+    def of_flight(cls, run: int, flown: VehicleRecord, draws: Mapping[str, float],
+                  extra: Mapping[str, float | None] | None = None) -> RunRecord:
+        """The record of a vehicle of run ``run`` that flew (``flown``: the flight's report); ``extra``: numbers
+        of :data:`RUN_EXTRAS` measured beyond the flight (a re-planning campaign's, None where undefined)."""
         numbers = {name: _finite(getattr(flown, name)) for name in RUN_NUMBERS}
-        sensed = {name: _finite(flown.extra[name]) for name in RUN_SENSED if name in flown.extra}
+        given = {**dict(flown.extra), **dict(extra or {})}
+        sensed = {name: _finite(given[name]) for name in RUN_EXTRAS if name in given}
         vehicle = VehicleRecord(name=flown.name, status=flown.status, method=flown.method,
                                 guidance_law=flown.guidance_law, **numbers, extra=sensed)
         return cls(run=run, vehicle=vehicle, draws=dict(draws))
@@ -215,12 +226,12 @@ class RunRecord:
                    error="".join(traceback.format_exception(exc))[-4000:])
 
     def to_row(self) -> dict[str, Any]:
-        """The Parquet row: :data:`RUN_FIELDS`, the :data:`RUN_SENSED` numbers the vehicle has, then the
+        """The Parquet row: :data:`RUN_FIELDS`, the :data:`RUN_EXTRAS` numbers the vehicle has, then the
         draws (``draw.<quantity>``)."""
         v = self.vehicle
         return {"run": self.run, "vehicle": v.name, "status": v.status, "error": self.error, "method": v.method,
                 "guidance_law": v.guidance_law, **{name: getattr(v, name) for name in RUN_NUMBERS},
-                **{name: v.extra[name] for name in RUN_SENSED if name in v.extra},
+                **{name: v.extra[name] for name in RUN_EXTRAS if name in v.extra},
                 **{f"{DRAW_PREFIX}{k}": x for k, x in self.draws.items()}}
 
     @classmethod
@@ -228,7 +239,7 @@ class RunRecord:
         """The record of a Parquet row (:meth:`to_row`; a draw that is null was not drawn)."""
         vehicle = VehicleRecord(name=row["vehicle"], status=row["status"], method=row["method"],
                                 guidance_law=row["guidance_law"], **{name: row[name] for name in RUN_NUMBERS},
-                                extra={name: row[name] for name in RUN_SENSED if name in row})
+                                extra={name: row[name] for name in RUN_EXTRAS if name in row})
         draws = {k[len(DRAW_PREFIX):]: x for k, x in row.items() if k.startswith(DRAW_PREFIX) and x is not None}
         return cls(run=row["run"], vehicle=vehicle, error=row["error"], draws=draws)
 

@@ -102,10 +102,14 @@ def ignoring_plan(scenario: Scenario, index: int) -> guidance.Plan:
     return _plan(v, v.start, known_threats(scenario), v.plan.max_length)
 
 
-def clairvoyant_plan(scenario: Scenario, index: int) -> guidance.Plan:
-    """The plan of vehicle ``index`` that knew every threat, at its true position, at take-off."""
+def clairvoyant_plan(scenario: Scenario, index: int,
+                     true_threats: Sequence[guidance.Threat] | None = None) -> guidance.Plan:
+    """The plan of vehicle ``index`` that knew every threat, at its true position, at take-off.
+
+    ``true_threats``: the true threats (a campaign run's realisation); default the scenario's.
+    """
     v = scenario.vehicles[index]
-    return _plan(v, v.start, scenario.threats, v.plan.max_length)
+    return _plan(v, v.start, scenario.threats if true_threats is None else tuple(true_threats), v.plan.max_length)
 
 
 def joined_plan(pose: Pose, turn_radius: float, plan: guidance.Plan,

@@ -27,7 +27,8 @@ from matplotlib.figure import Figure
 from ..logs.files import atomic_output
 from ..logs.status import Status
 from ..logs.summary import RunRecord
-from .campaign_stats import METRICS, PERCENTILES, SENSED_METRICS, MetricStats, metric_stats, metrics_of
+from .campaign_stats import (METRICS, PERCENTILES, REPLANNING_METRICS, SENSED_METRICS, MetricStats, metric_stats,
+                             metrics_of)
 
 __all__ = ["ENDED", "campaign_statistics", "ranked_runs", "write_campaign_report", "STATISTICS_JSON"]
 
@@ -147,7 +148,7 @@ def _markdown(scenario: Any, stats: dict[str, Any], flown: dict[str, dict[str, A
              "| metric | n | P5 | P50 | P95 | P99 | mean | P95 upper bound (Wilks 95 %) |",
              "| --- | --- | --- | --- | --- | --- | --- | --- |"]
     show = lambda x: "n/a" if x is None else f"{x:.6g}"  # noqa: E731
-    labels = {**METRICS, **SENSED_METRICS}
+    labels = {**METRICS, **SENSED_METRICS, **REPLANNING_METRICS}
     for metric in stats["metrics"]:
         label, m = labels[metric], stats["metrics"][metric]
         p = m["percentiles"]

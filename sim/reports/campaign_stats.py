@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 from scipy import stats
 
-__all__ = ["PERCENTILES", "METRICS", "SENSED_METRICS", "metrics_of", "MetricStats", "wilks_rank", "wilks_upper_bound", "metric_stats"]
+__all__ = ["PERCENTILES", "METRICS", "SENSED_METRICS", "REPLANNING_METRICS", "metrics_of", "MetricStats", "wilks_rank", "wilks_upper_bound", "metric_stats"]
 
 PERCENTILES = (5.0, 50.0, 95.0, 99.0)
 """The percentiles a campaign reports."""
@@ -33,9 +33,17 @@ SENSED_METRICS = {"detection_probability": "probability of detection", "signatur
 signature or a detector)."""
 
 
+REPLANNING_METRICS = {"replanning_fraction": "(a - b)/(a - c): share of the clairvoyant saving re-planning makes",
+                      "replans": "re-plans switched to", "realised_ignoring": "(a) exposure ignoring what is learnt",
+                      "realised_clairvoyant": "(c) exposure of the clairvoyant plan"}
+"""A re-planning campaign's metrics (:mod:`rosefly.sim.runs.replanning_value`), reported when its records hold them."""
+
+
 def metrics_of(records: Sequence[Any]) -> dict[str, str]:
-    """:data:`METRICS`, then the :data:`SENSED_METRICS` some record holds (record column -> label)."""
-    sensed = {m: label for m, label in SENSED_METRICS.items() if any(m in r.vehicle.extra for r in records)}
+    """:data:`METRICS`, then the :data:`SENSED_METRICS` and :data:`REPLANNING_METRICS` some record holds
+    (record column -> label)."""
+    optional = {**SENSED_METRICS, **REPLANNING_METRICS}
+    sensed = {m: label for m, label in optional.items() if any(m in r.vehicle.extra for r in records)}
     return {**METRICS, **sensed}
 
 TOLERANCE_QUANTILE = 0.95

@@ -50,7 +50,7 @@ from typing import Any, TextIO
 
 from ..logs.files import atomic_output, sweep_stale_temporary
 from ..logs.status import Status
-from ..logs.summary import RUN_FIELDS, RUN_NUMBERS, RUN_SENSED, RunRecord
+from ..logs.summary import RUN_EXTRAS, RUN_FIELDS, RUN_NUMBERS, RunRecord
 from ..scenario import Scenario, ScenarioError, load_scenario
 from .lock import logs_lock
 from .campaign_runs import failed_records, fly_runs, nominal_tasks
@@ -96,7 +96,8 @@ def _chunks(indices: Sequence[int], size: int) -> list[list[int]]:
 
 def _table(records: Sequence[RunRecord], draw_columns: Sequence[str]) -> Any:
     """A pyarrow table of ``records``: the record fields, the detection meter's numbers when the flights
-    reported them (:data:`~rosefly.sim.logs.summary.RUN_SENSED`), then the draw columns (float64, null
+    reported them (:data:`~rosefly.sim.logs.summary.RUN_SENSED`) and a re-planning campaign's numbers
+    (:data:`~rosefly.sim.logs.summary.RUN_REPLANNING`), then the draw columns (float64, null
     where not drawn)."""
     import pyarrow as pa
 
@@ -104,7 +105,7 @@ def _table(records: Sequence[RunRecord], draw_columns: Sequence[str]) -> Any:
     columns: dict[str, Any] = {"run": pa.array([r["run"] for r in rows], pa.int64())}
     for name in ("vehicle", "status", "error", "method", "guidance_law"):
         columns[name] = pa.array([r[name] for r in rows], pa.string())
-    sensed = [name for name in RUN_SENSED if any(name in r.vehicle.extra for r in records)]
+    sensed = [name for name in RUN_EXTRAS if any(name in r.vehicle.extra for r in records)]
     for name in (*RUN_NUMBERS, *sensed, *draw_columns):
         columns[name] = pa.array([r.get(name) for r in rows], pa.float64())
     return pa.table(columns)

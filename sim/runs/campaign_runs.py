@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import shutil
 import tempfile
+import warnings
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -22,6 +23,7 @@ from ..missions.task import VehicleTask
 from ..scenario.loading import parse_scenario
 from ..scenario.model import Scenario
 from . import interrupts
+from .replanning_value import is_replanning, replanning_value, variant_log_name
 
 __all__ = ["fly_runs", "nominal_tasks", "failed_records"]
 
@@ -62,7 +64,29 @@ def _fly_one(scenario: Scenario, index: int, seed: int, work: Path, logs_dir: Pa
         return failed_records(scenario, index, exc, draws)
     if any(v.status == Status.INTERRUPTED for v in result.vehicles):
         return None
-    return [RunRecord.of_flight(index, v, draws) for v in result.vehicles]
+    extras: list[dict[str, float | None]] = [{} for _ in result.vehicles]
+    if is_replanning(scenario) and tasks is not None:  # (a) and (c) in the same world: the value of re-planning
+        def fly_variant(name: str, variant_tasks: tuple[VehicleTask, ...]):
+            flown = fly(scenario, logs_dir=out, log_name=variant_log_name(scenario, index, name),
+                        should_stop=interrupts.stop_requested, realisation=realisation, log=logs_dir is not None,
+                        tasks=variant_tasks)
+            if any(v.status == Status.INTERRUPTED for v in flown.vehicles):
+                raise _Interrupted
+            return flown.vehicles
+
+        try:
+            extras = replanning_value(scenario, tasks, result.vehicles, fly_variant, realisation.threats)
+        except _Interrupted:
+            return None
+        except Exception as exc:  # noqa: BLE001 - a variant that fails leaves the fraction undefined, with why
+            extras = [{"replanning_fraction": None} for _ in result.vehicles]
+            warnings.warn(f"run {index}: the value of re-planning could not be flown: {type(exc).__name__}: {exc}",
+                          RuntimeWarning, stacklevel=1)
+    return [RunRecord.of_flight(index, v, draws, extra) for v, extra in zip(result.vehicles, extras)]
+
+
+class _Interrupted(Exception):
+    """A variant flight of a run stopped by a stop request: the run is not recorded (``--resume`` flies it)."""
 
 
 def fly_runs(text: str, source: str, indices: Sequence[int], seed: int, logs_dir: str | None = None,

@@ -127,6 +127,11 @@ def parse_scenario(text: str, source: str = "<string>", path: Path | None = None
                                          _airspeed_ranges(vehicles, run))
         except DispersionError as exc:
             raise ScenarioError(source, exc.field, exc.reason) from None
+        popups = [i for i, v in enumerate(file.dispersions.vary) if v.quantity.startswith("popups.")]
+        if popups and not any(a.pops_up for a in appearances):
+            raise ScenarioError(source, f"dispersions.vary[{popups[0]}].quantity", "disperses the pop-up threats' "
+                                "positions, and no threat pops up; allowed: with a threat that carries appears_at or "
+                                "appears_within, or threats.east / threats.north")
     scenario = Scenario(path=path, text=text, name=file.name, description=file.description, origin_lat=origin.lat,
                         origin_lon=origin.lon, threats=threats, vehicles=vehicles, wind=wind, run=run, source=source,
                         dispersions=dispersions, detectors=detectors, appearances=appearances,
