@@ -56,6 +56,7 @@ nav:
       - Exports: guides/exports.md
       - Gymnasium: guides/gymnasium.md
       - Voronoi baseline and variable end points: guides/voronoi.md
+      - Re-planning in flight: guides/replanning.md
       - Extending rosefly: guides/extending.md
   - Explanations:
       - How a flight works: explanations/flight.md

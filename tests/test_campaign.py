@@ -426,8 +426,8 @@ SHIPPED = sorted((REPO / "campaigns").glob("*.toml"))
 
 
 def test_the_shipped_campaigns_are_the_ones_documented():
-    assert [p.stem for p in SHIPPED] == ["radar_crosswind_feedback", "radar_crosswind_open_loop", "radar_detection",
-                                         "radar_symmetric_turbulence", "radar_threat_position_error"]
+    assert [p.stem for p in SHIPPED] == ["popup_transit", "radar_crosswind_feedback", "radar_crosswind_open_loop",
+                                         "radar_detection", "radar_symmetric_turbulence", "radar_threat_position_error"]
 
 
 @pytest.mark.parametrize("path", SHIPPED, ids=lambda p: p.stem)

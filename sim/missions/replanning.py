@@ -12,6 +12,12 @@ re-planned path from there. The loop flies the joined plan with a new law (the p
 polyline), logs every event (:meth:`~rosefly.sim.logs.writer.FlightLogWriter.log_replan`) and
 counts the re-plans in the vehicle's report (``replans``).
 
+Two more kinds of event re-plan the same way: a position estimate that improves (a threat with
+``known_position`` and ``refines_within``: the error of the position the planner is told halves as the
+aircraft closes on the true one, :meth:`~rosefly.sim.scenario.model.Appearance.refinements`), and the
+period ``plan.replan_period`` (s). A re-plan by the global planner is warm-started from the last plan
+(:func:`~rosefly.guidance.planners.global_planner.plan_global`'s ``warm``; benchmarks/bench_replanning.py).
+
 A re-plan that fails (the planner raises) keeps the last plan and logs why. An event after which the
 goal cannot be reached within the fuel limit (``plan.max_length`` less the ground flown) ends the
 flight with status ``unreachable``. Re-plans are computed at the tick of the event; the simulated
