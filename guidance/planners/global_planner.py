@@ -175,7 +175,9 @@ _ON_PATH = 0.02
 
 
 def _remainders(warm: Plan, problem: PlanningProblem) -> dict[tuple[int, ...], np.ndarray]:
-    """The rest of each of ``warm``'s candidates from ``problem.start`` to the goal, by its class among ``problem``'s threats.
+    """The rest of each of ``warm``'s candidates from ``problem.start`` to the goal, by its class.
+
+    The class is among ``problem``'s threats (a re-plan's: the new ones included).
 
     Only candidates that pass within :data:`_ON_PATH` of the start and end at the goal are kept: the
     start is prepended to the path beyond its nearest point.

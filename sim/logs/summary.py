@@ -44,7 +44,8 @@ from .files import atomic_output
 from .status import Status
 
 __all__ = ["SUMMARY_JSON", "SUMMARY_CSV", "REPORT_FIELDS", "SummaryError", "VehicleRecord", "ScenarioRecord",
-           "BatchInfo", "RunSummary", "RunRecord", "RUN_FIELDS", "RUN_NUMBERS", "RUN_SENSED", "RUN_REPLANNING", "RUN_EXTRAS", "DRAW_PREFIX", "strict_json", "write_summary", "parse_summary", "read_summary",
+           "BatchInfo", "RunSummary", "RunRecord", "RUN_FIELDS", "RUN_NUMBERS", "RUN_SENSED",
+           "RUN_REPLANNING", "RUN_EXTRAS", "DRAW_PREFIX", "strict_json", "write_summary", "parse_summary", "read_summary",
            "scenario_key", "atomic_write_text"]
 
 SUMMARY_JSON = "summary.json"

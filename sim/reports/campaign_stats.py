@@ -19,7 +19,8 @@ from typing import Any
 import numpy as np
 from scipy import stats
 
-__all__ = ["PERCENTILES", "METRICS", "SENSED_METRICS", "REPLANNING_METRICS", "metrics_of", "MetricStats", "wilks_rank", "wilks_upper_bound", "metric_stats"]
+__all__ = ["PERCENTILES", "METRICS", "SENSED_METRICS", "REPLANNING_METRICS", "metrics_of", "MetricStats", "wilks_rank",
+           "wilks_upper_bound", "metric_stats"]
 
 PERCENTILES = (5.0, 50.0, 95.0, 99.0)
 """The percentiles a campaign reports."""

@@ -59,7 +59,9 @@ def saving_fraction(ignoring: float | None, replanned: float | None, clairvoyant
 def replanning_value(scenario: Scenario, tasks: Sequence[VehicleTask], replanned: Sequence[VehicleRecord],
                      fly_variant: Callable[[str, tuple[VehicleTask, ...]], Sequence[VehicleRecord]],
                      true_threats: Sequence) -> list[dict[str, float | None]]:
-    """Per vehicle, the run's re-planning numbers: ``realised_ignoring``, ``realised_clairvoyant``, ``replanning_fraction``.
+    """Per vehicle, the run's re-planning numbers.
+
+    ``realised_ignoring`` (a), ``realised_clairvoyant`` (c) and ``replanning_fraction`` (:func:`saving_fraction`).
 
     Parameters
     ----------
