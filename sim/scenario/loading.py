@@ -118,7 +118,8 @@ def _vehicle(source: str, i: int, v: VehicleTable, signature: Signature | None, 
                        max_bank=math.radians(v.max_bank), heading=heading,
                        plan=PlanOptions(method=p.method, max_length=_optional(p.max_length),
                                         length=_optional(p.length), max_range=_optional(p.max_range),
-                                        length_weight=_optional(p.length_weight), step=_optional(p.step)))
+                                        length_weight=_optional(p.length_weight), step=_optional(p.step),
+                                        replan_period=_optional(p.replan_period)))
 
 
 def _run(r: RunTable) -> RunOptions:
@@ -202,6 +203,11 @@ def parse_scenario(text: str, source: str = "<string>", path: Path | None = None
                                          _airspeed_ranges(vehicles, run))
         except DispersionError as exc:
             raise ScenarioError(source, exc.field, exc.reason) from None
+        popups = [i for i, v in enumerate(file.dispersions.vary) if v.quantity.startswith("popups.")]
+        if popups and not any(a.pops_up for a in appearances):
+            raise ScenarioError(source, f"dispersions.vary[{popups[0]}].quantity", "disperses the pop-up threats' "
+                                "positions, and no threat pops up; allowed: with a threat that carries appears_at or "
+                                "appears_within, or threats.east / threats.north")
     scenario = Scenario(path=path, text=text, name=file.name, description=file.description, origin_lat=origin.lat,
                         origin_lon=origin.lon, threats=threats, vehicles=vehicles, wind=wind, run=run, source=source,
                         dispersions=dispersions, detectors=detectors, appearances=appearances,
@@ -279,8 +285,17 @@ def _appearances(source: str, threats: Sequence[ThreatTable], vehicles: Sequence
                                 "within appears_within, not both; allowed: one of them")
         known = None if isinstance(t.known_position, msgspec.UnsetType) else (t.known_position.east,
                                                                               t.known_position.north)
-        out.append(Appearance(at=at, within=within, known=known))
+        refines = _optional(t.refines_within)
+        if refines is not None and known is None:
+            raise ScenarioError(source, f"threats[{j}].refines_within", "refines a known position: the estimate "
+                                "moves from known_position toward the true east, north; allowed: with known_position")
+        out.append(Appearance(at=at, within=within, known=known, refines_within=refines))
     if not any(a.pops_up or a.known is not None for a in out):
+        for i, v in enumerate(vehicles):
+            if not isinstance(v.plan.replan_period, msgspec.UnsetType):
+                raise ScenarioError(source, f"vehicles[{i}].plan.replan_period", "re-plans a re-planning flight; "
+                                    "allowed: with a threat that carries appears_at, appears_within or "
+                                    "known_position")
         return ()
     if all(a.pops_up for a in out):
         raise ScenarioError(source, "threats", "every threat pops up: the take-off plan needs one known from "
