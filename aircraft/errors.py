@@ -7,8 +7,24 @@ from .units import FOOT, KNOT
 __all__ = ["AircraftError", "UnknownAircraftError", "UnknownPropertyError", "TrimError"]
 
 
+def _rebuilt(cls: type[BaseException], args: tuple, state: dict) -> BaseException:
+    """An exception of ``cls`` with these ``args`` and attributes, made without calling its ``__init__``."""
+    error = cls.__new__(cls, *args)
+    error.args = args
+    error.__dict__.update(state)
+    return error
+
+
 class AircraftError(Exception):
-    """Base class of the aircraft package's errors."""
+    """Base class of the aircraft package's errors.
+
+    They pickle by their ``args`` and attributes, not by calling ``__init__`` again (whose arguments are
+    not the ``args``), so that one raised in a worker process reaches the parent with its message
+    (as :class:`rosefly.guidance.errors.PicklableError` does; the aircraft package imports nothing of guidance).
+    """
+
+    def __reduce__(self):
+        return _rebuilt, (type(self), self.args, dict(self.__dict__))
 
 
 class UnknownAircraftError(AircraftError, ValueError):

@@ -5,13 +5,34 @@ from __future__ import annotations
 import math
 
 __all__ = ["PlanningError", "PlanningTypeError", "NoOptimalPathError", "InfeasiblePlanError",
-           "LengthBoundError", "PlanningWarning", "KinematicsError", "FIELDS"]
+           "LengthBoundError", "PlanningWarning", "KinematicsError", "FIELDS", "PicklableError"]
 
 FIELDS = ("start", "goal", "threats", "max_length", "length", "max_range", "length_weight", "method")
 """The fields of a planning problem (and the planner choice) an error may name."""
 
 
-class PlanningError(ValueError):
+def _rebuilt(cls: type[BaseException], args: tuple, state: dict) -> BaseException:
+    """An exception of ``cls`` with these ``args`` and attributes, made without calling its ``__init__``."""
+    error = cls.__new__(cls, *args)
+    error.args = args
+    error.__dict__.update(state)
+    return error
+
+
+class PicklableError:
+    """Mixin (first among the bases) of an exception whose ``__init__`` takes other arguments than its
+    ``args``: it pickles by its ``args`` and attributes, not by calling ``__init__`` again.
+
+    Python pickles an exception as ``type(e)(*e.args)``, which fails for ``ScenarioError(source, field,
+    reason)`` (its ``args`` is the one message): a process pool's worker that raised one broke the pool
+    (``BrokenProcessPool``) instead of handing the parent the error and its message.
+    """
+
+    def __reduce__(self):
+        return _rebuilt, (type(self), self.args, dict(self.__dict__))
+
+
+class PlanningError(PicklableError, ValueError):
     """A planning problem that cannot be solved as posed (a ``ValueError``).
 
     Parameters

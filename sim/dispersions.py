@@ -28,6 +28,7 @@ import numpy as np
 
 from rosefly import guidance
 from rosefly.aircraft.turbulence import MAX_SEED, SEVERITIES, TURBULENCE_MODELS, Turbulence
+from rosefly.guidance.errors import PicklableError
 
 from .file_schema import FileStruct, number, part, text
 
@@ -179,7 +180,7 @@ class Dispersions:
     vary: dict[str, Distribution]
 
 
-class DispersionError(ValueError):
+class DispersionError(PicklableError, ValueError):
     """A ``[dispersions]`` section that cannot be drawn from: ``field`` is its path, ``reason`` what is allowed."""
 
     def __init__(self, field: str, reason: str) -> None:

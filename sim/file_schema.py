@@ -31,6 +31,8 @@ from typing import Any, TypeVar
 import msgspec
 from msgspec import inspect as mi
 
+from rosefly.guidance.errors import PicklableError
+
 __all__ = ["FileStruct", "FieldError", "FieldDoc", "number", "text", "part", "decode", "field_docs",
            "schema_text"]
 
@@ -45,7 +47,7 @@ class FileStruct(msgspec.Struct, forbid_unknown_fields=True, frozen=True):
     """
 
 
-class FieldError(ValueError):
+class FieldError(PicklableError, ValueError):
     """A document that does not match its declaration.
 
     Parameters

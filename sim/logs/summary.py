@@ -40,6 +40,8 @@ from dataclasses import dataclass, field, fields
 from pathlib import Path, PurePosixPath
 from typing import Any
 
+from rosefly.guidance.errors import PicklableError
+
 from .files import atomic_output
 from .status import Status
 
@@ -52,7 +54,7 @@ SUMMARY_JSON = "summary.json"
 SUMMARY_CSV = "summary.csv"
 
 
-class SummaryError(ValueError):
+class SummaryError(PicklableError, ValueError):
     """A summary file that cannot be used as written.
 
     Parameters

@@ -38,6 +38,8 @@ from typing import Annotated, Any, Literal
 
 import msgspec
 
+from rosefly.guidance.errors import PicklableError
+
 from ..file_schema import FieldError, FileStruct, decode, number, part, text
 from ..logs.summary import ScenarioRecord, VehicleRecord, atomic_write_text, scenario_key
 
@@ -69,7 +71,7 @@ BASELINE_VERSION = 1
 """The version this module reads and writes (``Literal[1]`` in :class:`BaselineFile`)."""
 
 
-class RegressError(ValueError):
+class RegressError(PicklableError, ValueError):
     """A baseline (or another file of the regression) that cannot be used as written.
 
     Parameters

@@ -333,7 +333,9 @@ class _Flight:
         self.tasks_flown = nominal_tasks(scenario)
 
     def _task(self, indices: Sequence[int]) -> Task:
-        return Task(indices[0], (self.scenario.text, self.source, list(indices), self.seed, None, self.tasks_flown),
+        path = None if self.scenario.path is None else str(Path(self.scenario.path).resolve())
+        return Task(indices[0], (self.scenario.text, self.source, list(indices), self.seed, None, self.tasks_flown,
+                                 path),
                     units=len(indices))
 
     def tasks(self, todo: Sequence[int], size: int) -> list[Task]:

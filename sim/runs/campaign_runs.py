@@ -93,7 +93,8 @@ class _Interrupted(Exception):
 
 
 def fly_runs(text: str, source: str, indices: Sequence[int], seed: int, logs_dir: str | None = None,
-             tasks: Sequence[VehicleTask] | None = None) -> tuple[list[RunRecord], list[int]]:
+             tasks: Sequence[VehicleTask] | None = None,
+             path: str | None = None) -> tuple[list[RunRecord], list[int]]:
     """Fly runs ``indices`` of the campaign whose scenario file reads ``text`` (a task of a campaign).
 
     Parameters
@@ -110,6 +111,10 @@ def fly_runs(text: str, source: str, indices: Sequence[int], seed: int, logs_dir
         Write the runs' logs there (default: none is written; the records come from the flights' reports).
     tasks : sequence of VehicleTask, optional
         What every run flies (:func:`nominal_tasks`); default: planned here, once for the chunk.
+    path : str, optional
+        The scenario file the text was read from: the files it names (``threats.file``, ``terrain.source``,
+        a signature's table) are found relative to its folder, as when it was loaded, whatever the worker's
+        working directory. Default: relative to the working directory.
 
     Returns
     -------
@@ -117,7 +122,7 @@ def fly_runs(text: str, source: str, indices: Sequence[int], seed: int, logs_dir
         The records (:class:`~rosefly.sim.logs.summary.RunRecord`) of the runs flown, and the runs not
         flown or stopped by a stop request (:mod:`rosefly.sim.runs.interrupts`).
     """
-    scenario = parse_scenario(text, source=source)
+    scenario = parse_scenario(text, source=source, path=None if path is None else Path(path))
     if tasks is None:
         tasks = nominal_tasks(scenario)  # None again when it cannot be planned: each run fails with why
     records: list[RunRecord] = []

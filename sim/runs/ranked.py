@@ -56,7 +56,8 @@ def fly_ranked_runs(scenario: Scenario, records: Sequence[RunRecord], ranked: Ma
         if same_run is not None:  # few runs: best, median and worst may be one run, flown once
             out[label] = same_run
             continue
-        again, _ = fly_runs(scenario.text, scenario.source, [index], seed, logs_dir=str(runs_dir))
+        again, _ = fly_runs(scenario.text, scenario.source, [index], seed, logs_dir=str(runs_dir),
+                            path=None if scenario.path is None else str(scenario.path))
         log = runs_dir / f"{scenario.name}-run{index:07d}.mcap"
         recorded = [r.to_row() for r in records if r.run == index]
         flown = [r.to_row() for r in again]

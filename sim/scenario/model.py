@@ -16,6 +16,7 @@ from typing import Any, Protocol, runtime_checkable
 
 from rosefly import guidance
 from rosefly.guidance.detection import Detector
+from rosefly.guidance.errors import PicklableError
 from rosefly.guidance.geometry import Wind as GeometryWind
 from rosefly.guidance.signature import Signature
 from rosefly.guidance.terrain import Terrain
@@ -34,7 +35,7 @@ DEFAULT_DT = 1.0 / 120.0  # s
 DEFAULT_GUIDANCE_RATE = 5.0  # Hz: flights as accurate as at 10 Hz, at half the guidance and logging cost
 
 
-class ScenarioError(ValueError):
+class ScenarioError(PicklableError, ValueError):
     """A scenario file that cannot be flown as written.
 
     Parameters
