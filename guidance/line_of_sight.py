@@ -52,6 +52,20 @@ def _check_model(k: float, radius: float) -> None:
         raise ValueError(f"the Earth radius is a positive length in m, got {radius!r}")
 
 
+def _rays(terrain: Terrain, radar: ArrayLike, points: ArrayLike, k: float, radius: float,
+          step: float | None) -> tuple[np.ndarray, np.ndarray, bool, float]:
+    """The checked arguments of a ray test: the radar (3,), the points (N, 3), whether one point was
+    given, and the ground step of the rays' samples (m; half the terrain's spacing by default)."""
+    _check_model(k, radius)
+    r = np.asarray(radar, dtype=float).reshape(3)
+    p = np.asarray(points, dtype=float)
+    single = p.ndim == 1
+    step = 0.5 * terrain.spacing if step is None else float(step)
+    if not (math.isfinite(step) and step > 0.0):
+        raise ValueError(f"step is a positive ground distance in m, got {step!r}")
+    return r, p.reshape(-1, 3), single, step
+
+
 def radar_horizon(h_radar: ArrayLike, h_target: ArrayLike, k: float = STANDARD_REFRACTION,
                   radius: float = EARTH_RADIUS) -> np.ndarray:
     """Ground distance at which a target at ``h_target`` rises above the horizon of a radar at ``h_radar``.
@@ -103,14 +117,7 @@ def clearance(terrain: Terrain, radar: ArrayLike, points: ArrayLike, k: float = 
         a point beyond the grid has only its ray tested. Each ray is sampled on its own (``ceil(d /
         step)`` equal parts of its ground length ``d``): a point's answer does not depend on the others.
     """
-    _check_model(k, radius)
-    r = np.asarray(radar, dtype=float).reshape(3)
-    p = np.asarray(points, dtype=float)
-    single = p.ndim == 1
-    p = p.reshape(-1, 3)
-    step = 0.5 * terrain.spacing if step is None else float(step)
-    if not (math.isfinite(step) and step > 0.0):
-        raise ValueError(f"step is a positive ground distance in m, got {step!r}")
+    r, p, single, step = _rays(terrain, radar, points, k, radius, step)
     out = np.empty(len(p))
     if len(p) == 0:
         return out
@@ -235,14 +242,7 @@ def visible_height(terrain: Terrain, radar: ArrayLike, points: ArrayLike, k: flo
     ndarray, shape (N,) (or a scalar for one point)
         m above sea level; -inf where nothing along the ray or under the point is known (beyond the grid).
     """
-    _check_model(k, radius)
-    r = np.asarray(radar, dtype=float).reshape(3)
-    p = np.asarray(points, dtype=float)
-    single = p.ndim == 1
-    p = p.reshape(-1, 3)
-    step = 0.5 * terrain.spacing if step is None else float(step)
-    if not (math.isfinite(step) and step > 0.0):
-        raise ValueError(f"step is a positive ground distance in m, got {step!r}")
+    r, p, single, step = _rays(terrain, radar, points, k, radius, step)
     d = np.hypot(p[:, 0] - r[0], p[:, 1] - r[1])
     own = terrain.elevation(p[:, 0], p[:, 1])
     out = np.where(np.isnan(own), -np.inf, own)
