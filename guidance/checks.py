@@ -15,14 +15,28 @@ from __future__ import annotations
 import math
 from collections.abc import Sized
 
-from .errors import PlanningTypeError
+from .errors import PlanningError, PlanningTypeError
 
-__all__ = ["MAX_COORDINATE", "finite", "positive", "non_negative", "coordinate", "integer", "same_length",
-           "instance", "place"]
+__all__ = ["MAX_COORDINATE", "MAX_LENGTH", "POWER_RANGE", "finite", "positive", "non_negative", "coordinate",
+           "distance", "power", "integer", "same_length", "instance", "place"]
 
 MAX_COORDINATE = 1e7
 """Largest east or north coordinate the planners take, m (10 000 km: beyond it the local plane means
 nothing, and squared distances near 1e300 overflow)."""
+
+MAX_LENGTH = 1e8
+"""Longest path length, fuel limit or keep-in range the planners take, m (100 000 km, ten times
+:data:`MAX_COORDINATE`: a limit beyond it bounds nothing a planner can represent; the global planner's
+grid and the direct planner's squared ranges of 1e300 m overflowed, and minimax re-planned for minutes
+along a 1e7 m detour; found by fuzzing, issue 30)."""
+
+POWER_RANGE = (1e-100, 1e100)
+"""The powers a threat may have (its exposure rate at unit range, m**(exponent - 1) per m of path).
+
+Exposures, their gradients and the solvers' squared residuals stay normal floats inside it: a power of
+1e300 overflowed the direct planner's gradient, and 1e-300 left exposures subnormal (5e-317), below
+which relative tolerances mean nothing (fuzzing, issue 30). The shipped scenarios use 1-3, the tests
+1e-30 to 4."""
 
 
 def finite(value: object, field: str, unit: str) -> float:
@@ -62,11 +76,41 @@ def coordinate(value: object, field: str) -> float:
     return number
 
 
-def integer(value: object, field: str, *, minimum: int) -> int:
-    """An integer >= ``minimum`` (not a bool, not a float), or a ValueError naming ``field``."""
-    if isinstance(value, bool) or not hasattr(value, "__index__") or int(value.__index__()) < minimum:  # type: ignore[attr-defined]
-        raise ValueError(f"{field} must be an integer >= {minimum}, got {value!r}")
-    return int(value.__index__())  # type: ignore[attr-defined]
+def distance(value: object, field: str) -> float:
+    """A length in m (a fuel limit, an exact length, a keep-in range): finite, > 0 and at most
+    :data:`MAX_LENGTH`; else a :class:`~rosefly.guidance.errors.PlanningError` naming ``field``."""
+    try:
+        number = finite(value, field, "m")
+    except PlanningTypeError:
+        number = math.nan
+    if not number > 0.0:
+        raise PlanningError(f"{field} must be a finite length > 0 m, got {value!r}", field=field)
+    if number > MAX_LENGTH:
+        raise PlanningError(f"{field} must be at most {MAX_LENGTH:.0e} m (checks.MAX_LENGTH), got {value!r}",
+                            field=field)
+    return number
+
+
+def power(value: object, field: str) -> float:
+    """A threat's power: finite and within :data:`POWER_RANGE`; else a ValueError naming ``field``."""
+    low, high = POWER_RANGE
+    number = _number(value, field, "", f"in [{low:.0e}, {high:.0e}]")
+    if not low <= number <= high:
+        raise ValueError(f"{field} must be finite and in [{low:.0e}, {high:.0e}] (the exposure rate at unit range), "
+                         f"got {number!r}")
+    return number
+
+
+def integer(value: object, field: str, *, minimum: int, maximum: int | None = None) -> int:
+    """An integer >= ``minimum`` and <= ``maximum`` if given (not a bool, not a float), or a
+    :class:`~rosefly.guidance.errors.PlanningError` (a ValueError) naming ``field``."""
+    allowed = f">= {minimum}" if maximum is None else f"in [{minimum}, {maximum}]"
+    if isinstance(value, bool) or not hasattr(value, "__index__"):
+        raise PlanningError(f"{field} must be an integer {allowed}, got {value!r}", field=field)
+    number = int(value.__index__())  # type: ignore[attr-defined]
+    if number < minimum or maximum is not None and number > maximum:
+        raise PlanningError(f"{field} must be an integer {allowed}, got {value!r}", field=field)
+    return number
 
 
 def same_length(first: tuple[str, Sized], *others: tuple[str, Sized]) -> int:

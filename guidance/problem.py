@@ -18,6 +18,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import ArrayLike
 
+from . import checks
 from .closed_form import go_around_cost
 from .errors import InfeasiblePlanError, LengthBoundError, NoOptimalPathError, PlanningError, PlanningTypeError
 from .frame import ThreatFrame
@@ -27,7 +28,7 @@ from .threats import Threat
 if TYPE_CHECKING:  # annotations only: plan.py does not depend on problems
     from .plan import Plan
 
-__all__ = ["PlanningProblem", "PlannerEntry", "as_problem", "check_well_posed", "one_threat_refusal", "unsupported_option_refusal", "signature_refusal", "require", "optimum_exists",
+__all__ = ["PlanningProblem", "PlannerEntry", "as_problem", "check_well_posed", "one_threat_refusal", "unsupported_option_refusal", "signature_refusal", "require", "optimum_exists", "STRAIGHT_ONLY",
            "no_optimum", "EXISTENCE_MARGIN"]
 
 # A start or goal within this fraction of the start-goal distance (at least 1 m) of a threat lies on it.
@@ -36,6 +37,10 @@ _ON_THREAT = 1e-9
 _BELOW_DISTANCE = 1e-12
 # A start or goal this far beyond max_range (relative) is outside it.
 _BEYOND_RANGE = 1e-12
+
+STRAIGHT_ONLY = 1e-9
+"""A length limit within this fraction above the start-goal distance leaves only the straight segment
+(the planners fly it: minimax does, and SLSQP cannot tell a path 1e-9 longer from it)."""
 
 EXISTENCE_MARGIN = 1e-6
 """A goal within this angle (rad) of the existence limit about a threat counts as at it.
@@ -62,7 +67,15 @@ def _point(value: ArrayLike, name: str) -> tuple[float, float]:
     east, north = (float(a[0]), float(a[1])) if a.shape == (2,) else (math.nan, math.nan)
     if not (math.isfinite(east) and math.isfinite(north)):  # scalar checks: np.all costs microseconds
         raise PlanningError(f"{name} must be a finite (east, north) pair in m, got {value!r}", field=name)
+    if max(abs(east), abs(north)) > checks.MAX_COORDINATE:  # a start at 1e300 m overflowed the planners
+        raise PlanningError(f"{name} must lie within +-{checks.MAX_COORDINATE:.0e} m of the origin, got "
+                            f"({east!r}, {north!r})", field=name)
     return east, north
+
+
+def _length(value: float | None, name: str) -> float | None:
+    """A length constraint (m) as a float, None kept (:func:`~rosefly.guidance.checks.distance`)."""
+    return None if value is None else checks.distance(value, name)
 
 
 def _positive(value: float | None, name: str, what: str) -> float | None:
@@ -95,7 +108,9 @@ class PlanningProblem:
         Exact path length (arrival time times speed), m. At most one of ``max_length`` and
         ``length``.
     max_range : float, optional
-        Keep-in: the path stays within this distance of every threat, m (Sec. 5.2.2).
+        Keep-in: the path stays within this distance of every threat, m (Sec. 5.2.2). The three
+        lengths are at most :data:`~rosefly.guidance.checks.MAX_LENGTH` (1e8 m), the end points within
+        :data:`~rosefly.guidance.checks.MAX_COORDINATE` (1e7 m) of the origin.
     length_weight : float, optional
         A weight on length, exposure per metre (m**-4 for radars of power 1): the problem is then
         ``min integral (G + length_weight) ds``, which is also time-weighted exposure at constant
@@ -154,8 +169,7 @@ class PlanningProblem:
             raise PlanningError(f"start and goal are the same point {start} m: nothing to plan", field="goal")
         for name, point in (("start", start), ("goal", goal)):
             _check_clear_of_threats(point, name, threats, distance)
-        constraints = {name: _positive(getattr(self, name), name, "a finite length > 0 m")
-                       for name in ("max_length", "length", "max_range")}
+        constraints = {name: _length(getattr(self, name), name) for name in ("max_length", "length", "max_range")}
         if constraints["max_length"] is not None and constraints["length"] is not None:
             raise PlanningError("give either max_length (a fuel limit) or length (an exact length), not both",
                                 field="length")
@@ -241,6 +255,21 @@ def _check_clear_of_threats(point: tuple[float, float], name: str, threats: Iter
                 f"the {name} ({point[0]:.9g}, {point[1]:.9g}) m lies on a {threat.label} at ({threat.east:.9g}, "
                 f"{threat.north:.9g}) m (threats[{j}]): a path whose {name} lies on the {threat.label} has "
                 "infinite exposure", field=name)
+
+
+def _check_segment_clear(problem: PlanningProblem, name: str) -> None:
+    """Raise when the straight segment, the only path a length limit ``name`` at the distance leaves, runs
+    through a threat (within :data:`_ON_THREAT` of the distance): its exposure is infinite (found by
+    fuzzing: minimax returned a plan of infinite cost, issue 30)."""
+    s, f = np.asarray(problem.start), np.asarray(problem.goal)
+    d = problem.distance
+    for j, threat in enumerate(problem.threats):
+        u = min(max(float((threat.position - s) @ (f - s)) / d**2, 0.0), 1.0)
+        if math.hypot(*(s + u * (f - s) - threat.position)) <= _ON_THREAT * max(d, 1.0):
+            raise InfeasiblePlanError(
+                f"{name} = {problem.length_limit[1]:.9g} m leaves only the straight segment from start to goal "  # type: ignore[index]
+                f"({d:.9g} m), and it runs through the {threat.label} at ({threat.east:.9g}, {threat.north:.9g}) m "
+                f"(threats[{j}]): its exposure is infinite; allow a longer path", field=name)
 
 
 def as_problem(start: PlanningProblem | ArrayLike, goal: ArrayLike | None = None,
@@ -340,6 +369,8 @@ def check_well_posed(problem: PlanningProblem, *, local: bool = False) -> None:
             f"{name} = {value:.9g} m is shorter than the straight line from start to goal: below the "
             f"straight-line distance {d:.9g} m no path exists (Remark 5.3.1)",
             length=value, bound=d, which="distance", field=name)
+    if limit is not None and limit[1] <= d * (1.0 + STRAIGHT_ONLY):
+        _check_segment_clear(problem, limit[0])
     if problem.max_range is not None:
         for t in problem.threats:
             for name, (east, north) in (("start", problem.start), ("goal", problem.goal)):

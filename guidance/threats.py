@@ -15,6 +15,7 @@ from typing import ClassVar
 import numpy as np
 from numpy.typing import ArrayLike
 
+from . import checks
 from .checks import MAX_COORDINATE
 
 __all__ = ["Threat", "Radar", "PassiveSensor"]
@@ -29,7 +30,8 @@ class Threat:
     east, north : float
         Position in the local frame, m.
     power : float
-        Exposure-rate scale: the rate at unit range (m**(exponent-1) per m of path).
+        Exposure-rate scale: the rate at unit range (m**(exponent-1) per m of path), within
+        :data:`~rosefly.guidance.checks.POWER_RANGE` (1e-100 to 1e100).
     up : float
         Height of the sensor above sea level, m. Planning is planar and ignores it; the flight
         testbed uses it for the slant-range exposure.
@@ -49,8 +51,7 @@ class Threat:
             value = getattr(self, name)
             if not np.isfinite(value):
                 raise ValueError(f"{type(self).__name__}.{name} must be finite, got {value!r}")
-        if self.power <= 0.0:
-            raise ValueError(f"{type(self).__name__}.power must be > 0, got {self.power!r}")
+        checks.power(self.power, f"{type(self).__name__}.power")  # > 0, and no overflow (checks.POWER_RANGE)
         for name in ("east", "north", "up"):  # squared distances of 1e300 m overflow (found by fuzzing)
             if abs(getattr(self, name)) > MAX_COORDINATE:
                 raise ValueError(f"{type(self).__name__}.{name} must lie within +-{MAX_COORDINATE:g} m, "

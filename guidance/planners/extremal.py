@@ -41,6 +41,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 from scipy.integrate import solve_bvp
 
+from .. import checks
 from ..errors import PlanningError
 from ..exposure import arc_length, path_exposure
 from ..frame import course_of_direction
@@ -48,6 +49,7 @@ from ..numerics.blas_threads import single_blas_thread
 from ..plan import Plan, polyline_plan
 from ..problem import PlanningProblem, as_problem, check_well_posed, signature_refusal
 from ..threats import Threat
+from .direct import MAX_SAMPLES
 
 __all__ = ["ExtremalSolution", "solve_extremal", "plan_extremal", "METHOD", "DEFAULT_TOLERANCE",
            "DEFAULT_SAMPLES",
@@ -306,10 +308,6 @@ def _continue_length(field: ExposureField, goal: np.ndarray, known: ExtremalMesh
         step *= 2.0
 
 
-def _as_threats(threats: Threat | Iterable[Threat]) -> tuple[Threat, ...]:
-    return (threats,) if isinstance(threats, Threat) else tuple(threats)
-
-
 @single_blas_thread()  # the same plan whatever BLAS threads the caller runs (.blas_threads)
 def solve_extremal(start: ArrayLike, goal: ArrayLike, threats: Threat | Iterable[Threat],
                    guess: ArrayLike | None = None, *, length: float | None = None,
@@ -345,17 +343,14 @@ def solve_extremal(start: ArrayLike, goal: ArrayLike, threats: Threat | Iterable
         Bad options, or no extremal found from the guess (the free problem may have no
         minimiser: the BVP then diverges; add a length or give a better guess).
     """
-    a = np.asarray(start, dtype=float)
-    b = np.asarray(goal, dtype=float)
-    items = _as_threats(threats)
-    if not items:
-        raise PlanningError("the extremal needs at least one threat", field="threats")
-    if length is not None and max_length is not None:
-        raise PlanningError("give either max_length or length, not both", field="length")
-    if not (math.isfinite(tol) and 0.0 < tol < 1e-2):
+    # the problem's own checks (finite end points within range, threats, lengths within MAX_LENGTH, a
+    # length not below the distance): a NaN start reached solve_bvp before (fuzzing, issue 30)
+    posed = PlanningProblem(start, goal, threats, length=length, max_length=max_length)
+    check_well_posed(posed, local=True)
+    a, b, items = np.asarray(posed.start), np.asarray(posed.goal), posed.threats
+    if not (isinstance(tol, (int, float)) and math.isfinite(tol) and 0.0 < tol < 1e-2):
         raise PlanningError(f"tol must be a relative residual in (0, 0.01), got {tol!r}")
-    if not isinstance(samples, (int, np.integer)) or samples < 8:
-        raise PlanningError(f"samples must be an integer >= 8, got {samples!r}")
+    samples = checks.integer(samples, "samples", minimum=8, maximum=MAX_SAMPLES)
     scale, c, field = normalise(a, b, items)
     goal_n = (b - a) / scale
     if guess is None:

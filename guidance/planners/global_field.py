@@ -18,6 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.ndimage import map_coordinates
 
+from ..checks import MAX_LENGTH
 from ..errors import PlanningError
 from ..exposure import path_exposure, path_length
 from ..plan import HomotopyClass
@@ -42,6 +43,8 @@ _BUDGET_BAND = 0.03
 _BISECTIONS = 24
 # The region's narrower side has at least this many cells.
 _MIN_CELLS_ACROSS = 24
+# Fewest grid cells between start and goal: a coarser grid cannot tell the homotopy classes apart.
+_MIN_CELLS_BETWEEN = 4
 
 
 @dataclass(frozen=True)
@@ -120,6 +123,13 @@ def region_of(problem: PlanningProblem) -> Region:
         # w * length(optimum) <= cost(optimum) <= cost(any path): the straight line, or a detour when
         # the straight line runs through a threat
         bound = reference_cost(problem) / problem.length_weight
+        if major is None and not bound <= MAX_LENGTH:  # (also an infinite or NaN bound)
+            # a weight this weak lets the optimum wander beyond any grid (a region of 1e300 m
+            # overflowed; found by fuzzing, issue 30)
+            raise PlanningError(f"length_weight = {problem.length_weight:.6g} is too weak a length term against "
+                                f"these threats: it bounds the optimum's length only by {bound:.6g} m, beyond the "
+                                f"{MAX_LENGTH:.0e} m the planners take; use a larger weight, or add max_length or "
+                                "max_range", field="length_weight")
         major = bound if major is None else min(major, bound)
     boxes = []
     if major is not None:
@@ -159,6 +169,13 @@ def grid_of(problem: PlanningProblem, region: Region, points_per_side: int) -> G
     width_u, width_v = np.diff(region.along)[0], np.diff(region.across)[0]
     spacing = max(min(max(width_u, width_v) / (points_per_side - 1), min(width_u, width_v) / _MIN_CELLS_ACROSS),
                   max(width_u, width_v) / (4 * points_per_side))
+    if spacing > problem.distance / _MIN_CELLS_BETWEEN:
+        # start and goal a cell or two apart: the descent from one to the other finds nothing (a
+        # max_length of 1e8 m for a 20 km leg, found by fuzzing, issue 30)
+        raise PlanningError(f"the region the constraints allow ({max(width_u, width_v):.6g} m across) is too large "
+                            f"for a grid of {points_per_side} points to resolve the start-goal distance "
+                            f"{problem.distance:.6g} m (cells of {spacing:.6g} m); tighten max_length, length, "
+                            "length_weight or max_range, or raise grid_points", field="method")
     # two cells of margin so that the start and goal (on the box of a max_range disk) are inside
     u = np.arange(region.along[0] - 2 * spacing, region.along[1] + 2.5 * spacing, spacing)
     v = np.arange(region.across[0] - 2 * spacing, region.across[1] + 2.5 * spacing, spacing)

@@ -43,24 +43,29 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from .. import checks
 from ..errors import PlanningError
 from ..exposure import path_length
 from ..numerics.blas_threads import single_blas_thread
 from ..numerics.ranking import cheapest_first
 from ..plan import CONSTRAINT_TOLERANCE, HomotopyClass, Plan, polyline_plan
 from ..problem import PlannerEntry, PlanningProblem, require
-from .direct import DEFAULT_SAMPLES, DEFAULT_TOLERANCE, SIGNATURE_SEGMENTS, plan_along
+from .direct import DEFAULT_SAMPLES, DEFAULT_TOLERANCE, MAX_SAMPLES, SIGNATURE_SEGMENTS, plan_along
 from .extremal import solve_extremal
 from .global_field import (MAX_CANDIDATES, Region, budget_weight, candidate_guides, grid_of, homotopy_class,
                            region_of, through_cost)
 
-__all__ = ["METHOD", "ENTRY", "GRID_POINTS", "MAX_CANDIDATES", "CANDIDATE_SAMPLES", "GlobalSolution", "Region", "plan_global",
+__all__ = ["METHOD", "ENTRY", "GRID_POINTS", "MAX_GRID_POINTS", "MAX_CANDIDATES", "CANDIDATE_SAMPLES", "GlobalSolution", "Region", "plan_global",
            "homotopy_class", "through_cost", "accepts", "solve"]
 
 METHOD = "global"
 
 GRID_POINTS = 161
 """Grid nodes along the longer side of the region (the classes only need the grid; the cost is exact)."""
+
+MAX_GRID_POINTS = 1601
+"""Most grid nodes along the region's longer side (2.6 million nodes; the eikonal solves grow with
+their square, and a grid without a limit is a hang)."""
 
 CANDIDATE_SAMPLES = 512
 """Spline samples of the candidates' refinement (their cost is within ~1e-5 of a 2048-sample path's)."""
@@ -185,7 +190,7 @@ def plan_global(problem: PlanningProblem, *, grid_points: int = GRID_POINTS,
         Well posed, with a length term (``max_length``, ``length``, ``length_weight``) or
         ``max_range``.
     grid_points : int
-        Grid nodes along the longer side of the region (at least 21).
+        Grid nodes along the longer side of the region (21 to :data:`MAX_GRID_POINTS`).
     tolerance : float
         Relative cost change that ends each refinement (Eq. 5.2).
     samples : int
@@ -210,8 +215,11 @@ def plan_global(problem: PlanningProblem, *, grid_points: int = GRID_POINTS,
     PlanningError
         A problem the planner does not take (see :func:`accepts`), or no class could be refined.
     """
-    if not isinstance(grid_points, int) or grid_points < 21:
-        raise PlanningError(f"grid_points must be an integer >= 21, got {grid_points!r}")
+    checks.instance(problem, PlanningProblem, "problem")
+    grid_points = checks.integer(grid_points, "grid_points", minimum=21, maximum=MAX_GRID_POINTS)
+    samples = checks.integer(samples, "samples", minimum=8, maximum=MAX_SAMPLES)
+    if not (isinstance(tolerance, (int, float)) and math.isfinite(tolerance) and tolerance > 0.0):
+        raise PlanningError(f"tolerance must be a relative change > 0, got {tolerance!r}")
     require(problem, ENTRY)
     limit = problem.length_limit
     if limit is not None and limit[1] <= problem.distance * (1.0 + _STRAIGHT):

@@ -36,7 +36,7 @@ from ..exposure import arc_length
 from ..numerics.blas_threads import single_blas_thread
 from ..numerics.ranking import cheapest
 from ..plan import Plan, polyline_plan
-from ..problem import (PlannerEntry, PlanningProblem, as_problem, require, signature_refusal,
+from ..problem import (STRAIGHT_ONLY, PlannerEntry, PlanningProblem, as_problem, require, signature_refusal,
                         unsupported_option_refusal)
 from ..threats import Threat
 from . import constrained
@@ -51,8 +51,9 @@ DEFAULT_STEP_FRACTION = 0.02
 MAX_STEPS = 5000
 """Most re-planning steps before the planner gives up (a step far too small for the budget)."""
 
-# A remaining budget within this relative margin above the distance left is flown straight.
-_STRAIGHT = 1e-9
+# A remaining budget within this relative margin above the distance left is flown straight (the
+# margin within which a problem's limit leaves only the straight segment).
+_STRAIGHT = STRAIGHT_ONLY
 
 
 def accepts(problem: PlanningProblem) -> str | None:
@@ -149,6 +150,12 @@ def solve(problem: PlanningProblem, *, step: float | None = None) -> Plan:
             pieces.append(goal[None, :])
             break
         index, p = _worst_threat_plan(position, problem.goal, threats, budget)
+        if not chosen and p.length > MAX_STEPS * step:
+            # refused up front: the first plan is what the steps follow, and flying 5000 steps of it
+            # before refusing took minutes (a 1e7 m budget beyond 60 deg, found by fuzzing, issue 30)
+            raise PlanningError(f"the first minimax plan is {p.length:.6g} m long: more than MAX_STEPS = {MAX_STEPS} "
+                                f"steps of {step:.6g} m; use a step of at least {p.length / MAX_STEPS:.6g} m (or a "
+                                "smaller max_length)", field="method")
         chosen.append(index)
         if p.length <= step * (1.0 + 1e-9):
             pieces.append(p.path[1:])

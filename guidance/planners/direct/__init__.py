@@ -42,8 +42,8 @@ The modules, one concept each: :mod:`.transcription` (normalised problem, path f
 :mod:`.screening` (families and initial guesses) and :mod:`.plan` (the planner's entries).
 """
 
-from .plan import (DEFAULT_SAMPLES, DEFAULT_TOLERANCE, ENTRY, GUIDE_POINTS, METHOD, SIGNATURE_SEGMENTS, DirectSolution, accepts, plan_along,
-                   plan_direct, solve, solve_direct)
+from .plan import (DEFAULT_SAMPLES, DEFAULT_TOLERANCE, ENTRY, GUIDE_POINTS, MAX_SAMPLES, MAX_SEGMENTS, METHOD, SIGNATURE_SEGMENTS,
+                   DirectSolution, accepts, plan_along, plan_direct, solve, solve_direct)
 
 __all__ = ["DirectSolution", "solve_direct", "plan_direct", "plan_along", "GUIDE_POINTS", "SIGNATURE_SEGMENTS", "DEFAULT_TOLERANCE", "DEFAULT_SAMPLES", "METHOD",
-           "ENTRY", "accepts", "solve"]
+           "ENTRY", "accepts", "solve", "MAX_SEGMENTS", "MAX_SAMPLES"]

@@ -17,6 +17,7 @@ from dataclasses import replace
 import numpy as np
 from numpy.typing import ArrayLike
 
+from ... import checks
 from ...errors import PlanningError, PlanningWarning
 from ...numerics.blas_threads import single_blas_thread
 from ...plan import Plan, polyline_plan
@@ -28,7 +29,7 @@ from .slsqp import DirectSolution, _best_start
 from .transcription import GUIDE_POINTS, _SEARCH_RADIUS, _guide_curve, _guide_family, _make_family, _normalised, _Problem
 
 __all__ = ["DirectSolution", "solve_direct", "plan_direct", "plan_along", "GUIDE_POINTS", "SIGNATURE_SEGMENTS", "DEFAULT_TOLERANCE", "DEFAULT_SAMPLES", "METHOD",
-           "ENTRY", "accepts", "solve"]
+           "ENTRY", "accepts", "solve", "MAX_SEGMENTS", "MAX_SAMPLES"]
 
 METHOD = "direct"
 
@@ -37,6 +38,13 @@ DEFAULT_TOLERANCE = 1e-6
 
 DEFAULT_SAMPLES = 2048
 """Number of straight segments of a smooth path (its chord error is ~1e-7 relative)."""
+
+MAX_SEGMENTS = 4096
+"""Largest ``N`` the direct planner takes (Hebert's polyline needs ``N`` near 1000 for 1e-6; 1e9 ran for
+minutes before failing, found by fuzzing, issue 30)."""
+
+MAX_SAMPLES = 1 << 17
+"""Most segments of a smooth path (131 072; the default is 2048, and 1e9 asked for 37 GiB)."""
 
 # Samples of the spline on which plan_direct compares its families at the first N.
 _SCREEN_SAMPLES = 512
@@ -85,10 +93,8 @@ def solve_direct(start: ArrayLike, goal: ArrayLike, threats: Threat | Iterable[T
     PlanningError
         Bad input, or no feasible path found.
     """
-    if not isinstance(segments, (int, np.integer)) or segments < 2:
-        raise PlanningError(f"segments must be an integer >= 2, got {segments!r}")
-    if not isinstance(samples, (int, np.integer)) or samples < 2:
-        raise PlanningError(f"samples must be an integer >= 2, got {samples!r}")
+    segments = checks.integer(segments, "segments", minimum=2, maximum=MAX_SEGMENTS)
+    samples = checks.integer(samples, "samples", minimum=2, maximum=MAX_SAMPLES)
     posed = PlanningProblem(start, goal, threats, max_length=max_length, length=length, max_range=max_range,
                             length_weight=length_weight)
     require(posed, ENTRY)
@@ -164,8 +170,12 @@ def plan_direct(start: PlanningProblem | ArrayLike, goal: ArrayLike | None = Non
         ``max_range``). When the cheapest family is the polar one about a threat with
         ``k theta_f < pi`` and it converges (one threat dominates), the plan is returned.
     """
-    if not (math.isfinite(tolerance) and tolerance > 0.0):
+    if not (isinstance(tolerance, (int, float)) and math.isfinite(tolerance) and tolerance > 0.0):
         raise PlanningError(f"tolerance must be a relative change > 0, got {tolerance!r}")
+    samples = checks.integer(samples, "samples", minimum=2, maximum=MAX_SAMPLES)
+    max_segments = checks.integer(max_segments, "max_segments", minimum=2, maximum=MAX_SEGMENTS)
+    if initial_segments is not None:
+        initial_segments = checks.integer(initial_segments, "initial_segments", minimum=2, maximum=max_segments)
     posed = as_problem(start, goal, threats, max_length=max_length, length=length, max_range=max_range,
                        length_weight=length_weight)
     require(posed, ENTRY)
@@ -283,8 +293,19 @@ def plan_along(problem: PlanningProblem, guide: ArrayLike, *, method: str = METH
     PlanningError
         No feasible path found from the guide.
     """
+    checks.instance(problem, PlanningProblem, "problem")
     check_well_posed(problem)
-    g = np.array(guide, dtype=float)
+    if not (isinstance(tolerance, (int, float)) and math.isfinite(tolerance) and tolerance > 0.0):
+        raise PlanningError(f"tolerance must be a relative change > 0, got {tolerance!r}")
+    samples = checks.integer(samples, "samples", minimum=2, maximum=MAX_SAMPLES)
+    max_segments = checks.integer(max_segments, "max_segments", minimum=2, maximum=MAX_SEGMENTS)
+    initial_segments = checks.integer(initial_segments, "initial_segments", minimum=2, maximum=max_segments)
+    if coarse_samples is not None:
+        coarse_samples = checks.integer(coarse_samples, "coarse_samples", minimum=2, maximum=MAX_SAMPLES)
+    try:
+        g = np.array(guide, dtype=float)
+    except (TypeError, ValueError):
+        raise PlanningError(f"a guide path must be a finite (M >= 2, 2) array of east/north points, got {guide!r}") from None
     if g.ndim != 2 or g.shape[0] < 2 or g.shape[1] != 2 or not np.all(np.isfinite(g)):
         raise PlanningError(f"a guide path must be a finite (M >= 2, 2) array of east/north points, got shape "
                             f"{g.shape}")
