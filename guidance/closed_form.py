@@ -78,12 +78,19 @@ def _length_by_quadrature(r0: float, rf: float, theta_f: float, k: int) -> float
     """Length of the image of the segment w0 -> wf, m: int |dz| = (|d|/k) int_0^1 |w(t)|**(-(k+1)/k) dt.
 
     Smooth on [0, 1] (the segment stays away from w = 0), so adaptive quadrature is exact to
-    round-off; used where the closed forms lose digits.
+    round-off; used where the closed forms lose digits. Where ``|d|`` is large (a goal far nearer
+    the threat than the start) the integrand falls by ``|d|**(-(k+1)/k)`` within ``t ~ 1/|d|``, and
+    a plain adaptive rule missed that spike: at ``r0 = 1e4``, ``rf = 0.25`` m it returned a negative
+    integral (a length of -0.25 m for 9999.75, with an IntegrationWarning; fuzzing, issue 30). The
+    interval is therefore split at ``1/|d|, 10/|d|, ...``, one decade a piece.
     """
     wf = (r0 / rf) ** k * complex(math.cos(k * theta_f), -math.sin(k * theta_f))
     d = wf - 1.0
-    value, _ = quad(lambda t: abs(1.0 + t * d) ** (-(k + 1.0) / k), 0.0, 1.0, epsabs=0.0, epsrel=1e-13)
-    return r0 * abs(d) * value / k
+    size = abs(d)
+    points = np.geomspace(1.0 / size, 1.0, int(math.ceil(math.log10(size))) + 1)[:-1] if size > 10.0 else None
+    value, _ = quad(lambda t: abs(1.0 + t * d) ** (-(k + 1.0) / k), 0.0, 1.0, epsabs=0.0, epsrel=1e-13,
+                    points=points, limit=50 + (0 if points is None else 2 * points.size))
+    return r0 * size * value / k
 
 
 def _psi(x: float) -> float:

@@ -30,6 +30,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from .. import checks
 from ..errors import PlanningError
 from ..exposure import path_exposure
 from ..plan import HomotopyClass, Plan, polyline_plan
@@ -161,6 +162,7 @@ class ClassCurve:
     """
 
     def __init__(self, problem: PlanningProblem, name: str) -> None:
+        checks.instance(problem, PlanningProblem, "problem")  # (an AttributeError before; fuzzing, issue 30)
         if problem.max_range is not None:
             raise PlanningError(f"{name}: the extremal cost curve does not handle max_range (a keep-in range)",
                                 field="max_range")
@@ -173,6 +175,17 @@ class ClassCurve:
         self.searched: list[float] = []
         self.global_solves = 0
 
+    def _length(self, value: float, field: str) -> float:
+        """A path length (m) this curve is asked at: within :data:`~rosefly.guidance.checks.MAX_LENGTH` and not
+        below the start-goal distance, else a PlanningError naming ``field`` (a length of -1 m ran the global
+        planner for seconds before failing; fuzzing, issue 30)."""
+        length = checks.distance(value, field)
+        d = self.problem.distance
+        if length < d * (1.0 - 1e-12):
+            raise PlanningError(f"{self.name}: {field} = {length:.9g} m is below the straight-line distance {d:.9g} m "
+                                "from start to goal: no path is that short", field="max_length")
+        return length
+
     def search(self, budget: float) -> Plan:
         """Run the global planner with ``max_length = budget`` (m); a branch for every new class found.
 
@@ -180,6 +193,7 @@ class ClassCurve:
         shorter), which seeds the branch. Returns the global plan (an independent value of the
         vehicle's own optimum).
         """
+        budget = self._length(budget, "budget")
         problem = PlanningProblem(self.problem.start, self.problem.goal, self.threats, max_length=float(budget))
         found = plan_problem(problem, method="global")
         self.global_solves += 1
@@ -196,6 +210,7 @@ class ClassCurve:
 
     def prepare(self, longest: float) -> None:
         """Search for classes within the budget ``longest`` (m), once."""
+        longest = self._length(longest, "longest")
         if self.searched:
             return
         self.search(longest)
@@ -204,6 +219,7 @@ class ClassCurve:
                                 f"{longest:.6g} m converged")
 
     def _best(self, length: float) -> tuple[Branch, _Member]:
+        length = self._length(length, "length")
         if not self.searched:  # the classes at the budget (or at this length when there is none)
             self.prepare(max(float(length), self.problem.max_length or 0.0))
         n = float(length) / self.scale
@@ -228,7 +244,15 @@ class ClassCurve:
         Each branch is continued outwards from its member nearest the lengths, so that every solve
         starts from its neighbour.
         """
-        lengths = np.asarray(lengths, dtype=float)
+        try:
+            lengths = np.asarray(lengths, dtype=float)
+        except (TypeError, ValueError):
+            raise PlanningError(f"{self.name}: lengths must be a 1-D array of lengths in m, got {lengths!r}") from None
+        if lengths.ndim != 1 or lengths.size == 0 or not np.all(np.isfinite(lengths)) or np.any(np.diff(lengths) <= 0.0):
+            raise PlanningError(f"{self.name}: lengths must be a non-empty, increasing 1-D array of finite lengths in m, got "
+                                f"shape {lengths.shape}")  # (an IndexError for [] before; fuzzing, issue 30)
+        for x in (lengths[0], lengths[-1]):
+            self._length(float(x), "lengths")
         self.prepare(float(lengths[-1]))
         n = lengths / self.scale
         for b in self.branches:
@@ -258,6 +282,7 @@ class ClassCurve:
         shorter than the budget, the free extremal (``lambda = 0``, the length solved for) from it,
         else the extremal of the budget's length. The least of the branches'.
         """
+        budget = self._length(budget, "budget")
         self.prepare(budget)
         n = float(budget) / self.scale
         best: tuple[float, float] | None = None

@@ -74,6 +74,8 @@ _MAX_NODES = 5000
 _STRAIGHT = 1e-9
 # The tolerance of a first pass when a tight one fails from a coarse guess.
 _COARSE_TOLERANCE = 1e-6
+# The smallest tol: solve_bvp raises its own tol to 100 machine epsilons (with a warning) below it.
+_MIN_TOL = 100 * float(np.finfo(float).eps)
 # Largest number of halvings of a continuation step in length, and the mesh nodes of its members.
 _MAX_HALVINGS = 8
 _CONTINUATION_NODES = 1000
@@ -348,8 +350,9 @@ def solve_extremal(start: ArrayLike, goal: ArrayLike, threats: Threat | Iterable
     posed = PlanningProblem(start, goal, threats, length=length, max_length=max_length)
     check_well_posed(posed, local=True)
     a, b, items = np.asarray(posed.start), np.asarray(posed.goal), posed.threats
-    if not (isinstance(tol, (int, float)) and math.isfinite(tol) and 0.0 < tol < 1e-2):
-        raise PlanningError(f"tol must be a relative residual in (0, 0.01), got {tol!r}")
+    if not (isinstance(tol, (int, float)) and math.isfinite(tol) and _MIN_TOL <= tol < 1e-2):
+        raise PlanningError(f"tol must be a relative residual in [{_MIN_TOL:.2g}, 0.01) (solve_bvp's floor is "
+                            f"100 machine epsilons), got {tol!r}")
     samples = checks.integer(samples, "samples", minimum=8, maximum=MAX_SAMPLES)
     scale, c, field = normalise(a, b, items)
     goal_n = (b - a) / scale

@@ -32,6 +32,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 from scipy import special
 
+from .. import checks
 from ..closed_form import single_threat
 from ..plan import Plan, polyline_plan
 from ..problem import (_BEYOND_RANGE, PlannerEntry, PlanningProblem, as_problem, optimum_exists, require,
@@ -55,7 +56,10 @@ def tangent_angle(r: float, max_range: float, k: int) -> tuple[float, float]:
     the polar angle it spans to the peak, ``k theta = pi/2 - phi`` (rad). ``r == R`` gives
     ``(pi/2, 0)``.
     """
-    phi = math.asin(min((r / max_range) ** k, 1.0))
+    r, max_range = checks.distance(r, "r"), checks.distance(max_range, "max_range")
+    k = checks.integer(k, "k (the threat's exponent less one)", minimum=1)
+    ratio = r / max_range  # (ratio ** k overflowed for r = 1e300 m, found by fuzzing, issue 30)
+    phi = 0.5 * math.pi if ratio >= 1.0 else math.asin(ratio**k)
     return phi, (0.5 * math.pi - phi) / k
 
 
@@ -156,6 +160,11 @@ def extremal_length(phi: float, max_range: float, k: int) -> float:
     (``t = sin^2 psi``; the regularised incomplete beta function). A quadrature of the first form
     was 2% short where ``phi`` is small (a start near the threat: the integrand peaks at ``psi = 0``).
     """
+    phi = checks.finite(phi, "phi", "rad")
+    if not 0.0 <= phi <= 0.5 * math.pi:
+        raise ValueError(f"phi must be a departure angle in [0, pi/2] rad from the outward radial, got {phi!r}")
+    max_range = checks.distance(max_range, "max_range")
+    k = checks.integer(k, "k (the threat's exponent less one)", minimum=1)
     a = 0.5 / k
     return float(max_range / (2 * k) * special.beta(0.5, a) * special.betainc(0.5, a, math.cos(phi) ** 2))
 

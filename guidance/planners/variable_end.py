@@ -107,7 +107,17 @@ def plan_to_curve(solve_to: Callable[[np.ndarray], Plan], start: ArrayLike, curv
                             field="goal")
     step = ts[1] - ts[0]
     a, b = ts[i] - step, ts[i] + step
-    result = minimize_scalar(objective, bounds=(a, b), method="bounded", options={"xatol": _XTOL * step})
+    # Brent's parabolic steps on an infinite value (an end point no plan reaches, e.g. beyond a radar's
+    # existence limit next to the best one) made NaNs ("invalid value" warnings; fuzzing, issue 30): such
+    # a point is given a finite value above every reached one instead
+    worst = float(np.max(values[np.isfinite(values)]))
+    penalty = 2.0 * abs(worst) + 1.0
+
+    def bracketed(t: float) -> float:
+        value = objective(t)
+        return value if math.isfinite(value) else penalty
+
+    result = minimize_scalar(bracketed, bounds=(a, b), method="bounded", options={"xatol": _XTOL * step})
     best_t = float(result.x) if result.fun <= values[i] else float(ts[i])
     objective(best_t)
     p = plans[best_t]

@@ -60,7 +60,7 @@ from .direct import plan_along
 from .extremal import solve_extremal
 from .global_planner import homotopy_class
 
-__all__ = ["METHOD", "ENTRY", "DEFAULT_MARGIN", "REFINE_SEGMENTS", "VoronoiGraph", "VoronoiSolution", "voronoi_graph", "plan_voronoi",
+__all__ = ["METHOD", "ENTRY", "DEFAULT_MARGIN", "MAX_MARGIN", "REFINE_SEGMENTS", "VoronoiGraph", "VoronoiSolution", "voronoi_graph", "plan_voronoi",
            "accepts", "solve"]
 
 METHOD = "voronoi"
@@ -68,6 +68,10 @@ METHOD = "voronoi"
 DEFAULT_MARGIN = 0.25
 """The bounding box is that of the start, goal and threats, widened on every side by this fraction
 of its larger side."""
+
+MAX_MARGIN = 100.0
+"""Largest ``margin``: a box 200 field sizes wide (a margin of 1e300 left Qhull no finite points to
+triangulate, found by fuzzing, issue 30)."""
 
 REFINE_SEGMENTS = 64
 """Most segments of the direct method's refinement of a graph path (where the extremal does not apply)."""
@@ -186,8 +190,9 @@ def voronoi_graph(problem: PlanningProblem, *, margin: float = DEFAULT_MARGIN) -
     -------
     VoronoiGraph
     """
-    if not (isinstance(margin, (int, float)) and math.isfinite(margin) and margin > 0.0):
-        raise PlanningError(f"margin must be a fraction > 0 of the field's size, got {margin!r}", field="margin")
+    if not (isinstance(margin, (int, float)) and math.isfinite(margin) and 0.0 < margin <= MAX_MARGIN):
+        raise PlanningError(f"margin must be a fraction in (0, {MAX_MARGIN:g}] of the field's size, got {margin!r}",
+                            field="margin")
     e0, e1, n0, n1 = box = _box(problem, margin)
     sites = np.unique(np.array([t.position for t in problem.threats], dtype=float), axis=0)
     m = len(sites)
