@@ -15,10 +15,12 @@ from __future__ import annotations
 import math
 from collections.abc import Sized
 
+import numpy as np
+
 from .errors import PlanningError, PlanningTypeError
 
 __all__ = ["MAX_COORDINATE", "MAX_LENGTH", "POWER_RANGE", "finite", "positive", "non_negative", "coordinate",
-           "distance", "power", "integer", "same_length", "instance", "place"]
+           "distance", "power", "east_north", "integer", "same_length", "instance", "place"]
 
 MAX_COORDINATE = 1e7
 """Largest east or north coordinate the planners take, m (10 000 km: beyond it the local plane means
@@ -74,6 +76,22 @@ def coordinate(value: object, field: str) -> float:
     if abs(number) > MAX_COORDINATE:
         raise ValueError(f"{field} must lie within +-{MAX_COORDINATE:.0e} m of the origin, got {number!r}")
     return number
+
+
+def east_north(value: object, field: str) -> tuple[float, float]:
+    """An (east, north) pair in m, finite and within +-:data:`MAX_COORDINATE` m; else a
+    :class:`~rosefly.guidance.errors.PlanningError` naming ``field`` (a planning problem's start and goal)."""
+    try:
+        a = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        a = np.empty(0)
+    east, north = (float(a[0]), float(a[1])) if a.shape == (2,) else (math.nan, math.nan)
+    if not (math.isfinite(east) and math.isfinite(north)):  # scalar checks: np.all costs microseconds
+        raise PlanningError(f"{field} must be a finite (east, north) pair in m, got {value!r}", field=field)
+    if max(abs(east), abs(north)) > MAX_COORDINATE:  # a start at 1e300 m overflowed the planners
+        raise PlanningError(f"{field} must lie within +-{MAX_COORDINATE:.0e} m of the origin, got "
+                            f"({east!r}, {north!r})", field=field)
+    return east, north
 
 
 def distance(value: object, field: str) -> float:

@@ -82,8 +82,12 @@ def _length_by_quadrature(r0: float, rf: float, theta_f: float, k: int) -> float
     the threat than the start) the integrand falls by ``|d|**(-(k+1)/k)`` within ``t ~ 1/|d|``, and
     a plain adaptive rule missed that spike: at ``r0 = 1e4``, ``rf = 0.25`` m it returned a negative
     integral (a length of -0.25 m for 9999.75, with an IntegrationWarning; fuzzing, issue 30). The
-    interval is therefore split at ``1/|d|, 10/|d|, ...``, one decade a piece.
+    interval is therefore split at ``1/|d|, 10/|d|, ...``, one decade a piece. A goal far beyond the
+    start (``|wf| < 1e-3``) puts the spike at ``t = 1`` instead: the path reversed is the optimum from
+    the goal to the start, of the same length, and its spike is at ``t = 0``.
     """
+    if (r0 / rf) ** k < 1e-3:
+        return _length_by_quadrature(rf, r0, theta_f, k)
     wf = (r0 / rf) ** k * complex(math.cos(k * theta_f), -math.sin(k * theta_f))
     d = wf - 1.0
     size = abs(d)

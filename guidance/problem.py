@@ -60,17 +60,7 @@ def optimum_exists(theta_f: float, exponent: int) -> bool:
 
 
 def _point(value: ArrayLike, name: str) -> tuple[float, float]:
-    try:
-        a = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        a = np.empty(0)
-    east, north = (float(a[0]), float(a[1])) if a.shape == (2,) else (math.nan, math.nan)
-    if not (math.isfinite(east) and math.isfinite(north)):  # scalar checks: np.all costs microseconds
-        raise PlanningError(f"{name} must be a finite (east, north) pair in m, got {value!r}", field=name)
-    if max(abs(east), abs(north)) > checks.MAX_COORDINATE:  # a start at 1e300 m overflowed the planners
-        raise PlanningError(f"{name} must lie within +-{checks.MAX_COORDINATE:.0e} m of the origin, got "
-                            f"({east!r}, {north!r})", field=name)
-    return east, north
+    return checks.east_north(value, name)
 
 
 def _length(value: float | None, name: str) -> float | None:

@@ -372,14 +372,16 @@ def test_an_extremal_tolerance_below_solve_bvps_floor_is_refused():
 
 def test_the_closed_form_length_near_the_threat_is_the_radial_distance():
     """Before: a goal 0.25 m from a radar 10 km from the start, at a polar angle of 1e-5 rad, had a length of
-    -0.25 m (the length quadrature missed its spike, an IntegrationWarning); the path is then almost radial,
-    so its length lies between the chord and the chord plus the arc ``r0 * theta_f`` (independent bounds)."""
+    -0.25 m (the length quadrature missed its spike, an IntegrationWarning), and a goal 1e7 m out an
+    IntegrationWarning; the path is then almost radial, so its length lies between the chord and the chord
+    plus the arc ``max(r0, rf) * theta_f`` (independent bounds)."""
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        for k, rf, theta_f in ((4, 0.25, 1e-5), (4, 1.0, 1e-4), (2, 0.25, 1e-5), (4, 1e-6, 1e-6)):
+        for k, rf, theta_f in ((4, 0.25, 1e-5), (4, 1.0, 1e-4), (2, 0.25, 1e-5), (4, 1e-6, 1e-6),
+                               (4, 1e7, 1e-5), (2, 1e7, 1e-4)):  # the goal far beyond: the spike at the end
             solution = g.single_threat(10000.0, rf, theta_f, k)
             chord = math.dist((10000.0, 0.0), (rf * math.cos(theta_f), rf * math.sin(theta_f)))
-            assert chord * (1 - 1e-12) <= solution.length <= chord + 10000.0 * theta_f
+            assert chord * (1 - 1e-12) <= solution.length <= chord + max(10000.0, rf) * theta_f
 
 
 def test_a_goal_curve_beside_unreachable_end_points_gives_a_finite_plan():

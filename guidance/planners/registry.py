@@ -27,6 +27,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
+from .. import checks
 from ..errors import PlanningError
 from ..numerics.blas_threads import single_blas_thread
 from ..plan import Plan
@@ -284,7 +285,7 @@ def _plan_to_curve(start: PlanningProblem | ArrayLike, curve: GoalCurve, threats
     """:func:`plan` to the best point of a goal curve (Sec. 8.3's variable end point)."""
     if isinstance(start, PlanningProblem) or threats is None:
         raise PlanningError("a goal curve needs start and threats, not a PlanningProblem", field="goal")
-    origin = np.asarray(start, dtype=float)
+    origin = np.asarray(checks.east_north(start, "start"))  # (a start at inf reached the curve's maths before)
     scale = max([float(np.hypot(*(t.position - origin))) for t in threat_list(threats)] + [curve.distance_to(origin)])
     return variable_end.plan_to_curve(lambda end: plan(start, end, threats, **kwargs), origin, curve, scale,
                                       length_weight=kwargs.get("length_weight"))
