@@ -82,16 +82,18 @@ def _length_by_quadrature(r0: float, rf: float, theta_f: float, k: int) -> float
     the threat than the start) the integrand falls by ``|d|**(-(k+1)/k)`` within ``t ~ 1/|d|``, and
     a plain adaptive rule missed that spike: at ``r0 = 1e4``, ``rf = 0.25`` m it returned a negative
     integral (a length of -0.25 m for 9999.75, with an IntegrationWarning; fuzzing, issue 30). The
-    interval is therefore split at ``1/|d|, 10/|d|, ...``, one decade a piece. A goal far beyond the
-    start (``|wf| < 1e-3``) puts the spike at ``t = 1`` instead: the path reversed is the optimum from
-    the goal to the start, of the same length, and its spike is at ``t = 0``.
+    interval is therefore split at ``1/|d|, 10/|d|, ...``, one decade a piece, where ``|d| > 1e6`` (below
+    it the plain rule was right, measured to 3e-16, and its values are kept bit for bit). A goal far
+    beyond the start (``|wf| < 1e-6``) puts the spike at ``t = 1`` instead (rf = 1e6 m from r0 = 1e4 m
+    gave -1e4 m): the path reversed is the optimum from the goal to the start, of the same length,
+    and its spike is at ``t = 0``.
     """
-    if (r0 / rf) ** k < 1e-3:
+    if (r0 / rf) ** k < 1e-6:
         return _length_by_quadrature(rf, r0, theta_f, k)
     wf = (r0 / rf) ** k * complex(math.cos(k * theta_f), -math.sin(k * theta_f))
     d = wf - 1.0
     size = abs(d)
-    points = np.geomspace(1.0 / size, 1.0, int(math.ceil(math.log10(size))) + 1)[:-1] if size > 10.0 else None
+    points = np.geomspace(1.0 / size, 1.0, int(math.ceil(math.log10(size))) + 1)[:-1] if size > 1e6 else None
     value, _ = quad(lambda t: abs(1.0 + t * d) ** (-(k + 1.0) / k), 0.0, 1.0, epsabs=0.0, epsrel=1e-13,
                     points=points, limit=50 + (0 if points is None else 2 * points.size))
     return r0 * size * value / k
