@@ -4,8 +4,8 @@ The reference is tests/cooperative_exhaustive.py (the shipped search: every offs
 assignment). Random seeded cases of 1 to 3 vehicles, in calm air and in wind: for n <= 2 the best
 candidate is the same bit for bit; for 3 the last look's time agrees to 1e-12 relative (the polish of
 equal candidates differs in the last bits). Four vehicles take the exhaustive search ~50 s of CPU
-whatever the grid (1536 candidates, each polished): ``test_accept_four_vehicles_*`` compares them in
-``make accept``; in ``make test`` the branch and bound's grid minimum (``search_looks``, before the
+whatever the grid (1536 candidates, each polished; in wind over an hour): ``test_accept_four_vehicles_*``
+compares them in calm air in ``make accept``; in ``make test`` the branch and bound's grid minimum (``search_looks``, before the
 polish) is compared with an exhaustive enumeration on the same grid for 3 to 5 vehicles (each
 vehicle's table at an offset computed once, so 4**(n-1) n! candidates cost a max of n rows each).
 """
@@ -123,8 +123,9 @@ def test_the_branch_and_bound_finds_the_exhaustive_grid_minimum(n, seed, wind):
     assert found.lower <= found.grid_time and slack >= 0.0
 
 
-@pytest.mark.accept  # reason: the exhaustive search of 4 vehicles takes ~50 s of CPU per case
-@pytest.mark.parametrize("seed,wind", [(0, CALM), (1, CALM), (2, CALM), (0, WIND), (1, WIND)])
+@pytest.mark.accept  # reason: the exhaustive search of 4 vehicles takes ~50 s of CPU per case in calm air
+# (in wind each of its 1536 polishes costs ~3 s, over an hour: wind is compared on the grid above)
+@pytest.mark.parametrize("seed,wind", [(0, CALM), (1, CALM), (2, CALM)])
 def test_accept_four_vehicles_the_same_optimum_as_the_exhaustive_search(seed, wind):
     starts, goals, radii, speeds = _case(seed, 4)
     _, ranked = cl.plan_cooperative(starts, goals, TARGET, SENSOR, radii, speeds, grid=90, wind=wind)
