@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from .units import FOOT, KNOT
 
-__all__ = ["AircraftError", "UnknownAircraftError", "UnknownPropertyError", "TrimError"]
+__all__ = ["AircraftError", "UnknownAircraftError", "UnknownPropertyError", "TrimError", "PicklableError"]
 
 
 def _rebuilt(cls: type[BaseException], args: tuple, state: dict) -> BaseException:
@@ -15,16 +15,23 @@ def _rebuilt(cls: type[BaseException], args: tuple, state: dict) -> BaseExceptio
     return error
 
 
-class AircraftError(Exception):
-    """Base class of the aircraft package's errors.
+class PicklableError:
+    """Mixin (first among the bases) of an exception whose ``__init__`` takes other arguments than its
+    ``args``: it pickles by its ``args`` and attributes, not by calling ``__init__`` again.
 
-    They pickle by their ``args`` and attributes, not by calling ``__init__`` again (whose arguments are
-    not the ``args``), so that one raised in a worker process reaches the parent with its message
-    (as :class:`rosefly.guidance.errors.PicklableError` does; the aircraft package imports nothing of guidance).
+    Python pickles an exception as ``type(e)(*e.args)``, which fails for ``ScenarioError(source, field,
+    reason)`` (its ``args`` is the one message): a process pool's worker that raised one broke the pool
+    (``BrokenProcessPool``) instead of handing the parent the error and its message. The sim package's
+    errors use this one (a light module: importing it loads no SciPy); guidance's have their own
+    (:class:`rosefly.guidance.errors.PicklableError`: guidance imports nothing of the aircraft package).
     """
 
     def __reduce__(self):
         return _rebuilt, (type(self), self.args, dict(self.__dict__))
+
+
+class AircraftError(PicklableError, Exception):
+    """Base class of the aircraft package's errors (:class:`PicklableError`: they cross process boundaries)."""
 
 
 class UnknownAircraftError(AircraftError, ValueError):

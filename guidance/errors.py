@@ -25,7 +25,9 @@ class PicklableError:
 
     Python pickles an exception as ``type(e)(*e.args)``, which fails for ``ScenarioError(source, field,
     reason)`` (its ``args`` is the one message): a process pool's worker that raised one broke the pool
-    (``BrokenProcessPool``) instead of handing the parent the error and its message.
+    (``BrokenProcessPool``) instead of handing the parent the error and its message. The same mechanism
+    as :class:`rosefly.aircraft.errors.PicklableError`, which the sim package uses: guidance imports nothing
+    of the aircraft package.
     """
 
     def __reduce__(self):

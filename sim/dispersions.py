@@ -27,8 +27,8 @@ import msgspec
 import numpy as np
 
 from rosefly import guidance
+from rosefly.aircraft.errors import PicklableError
 from rosefly.aircraft.turbulence import MAX_SEED, SEVERITIES, TURBULENCE_MODELS, Turbulence
-from rosefly.guidance.errors import PicklableError
 
 from .file_schema import FileStruct, number, part, text
 

@@ -31,7 +31,7 @@ from typing import Any, TypeVar
 import msgspec
 from msgspec import inspect as mi
 
-from rosefly.guidance.errors import PicklableError
+from rosefly.aircraft.errors import PicklableError
 
 __all__ = ["FileStruct", "FieldError", "FieldDoc", "number", "text", "part", "decode", "field_docs",
            "schema_text"]

@@ -40,7 +40,7 @@ from dataclasses import dataclass, field, fields
 from pathlib import Path, PurePosixPath
 from typing import Any
 
-from rosefly.guidance.errors import PicklableError
+from rosefly.aircraft.errors import PicklableError
 
 from .files import atomic_output
 from .status import Status

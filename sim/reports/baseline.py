@@ -38,7 +38,7 @@ from typing import Annotated, Any, Literal
 
 import msgspec
 
-from rosefly.guidance.errors import PicklableError
+from rosefly.aircraft.errors import PicklableError
 
 from ..file_schema import FieldError, FileStruct, decode, number, part, text
 from ..logs.summary import ScenarioRecord, VehicleRecord, atomic_write_text, scenario_key

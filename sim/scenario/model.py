@@ -15,8 +15,8 @@ from collections.abc import Sequence
 from typing import Any, Protocol, runtime_checkable
 
 from rosefly import guidance
+from rosefly.aircraft.errors import PicklableError
 from rosefly.guidance.detection import Detector
-from rosefly.guidance.errors import PicklableError
 from rosefly.guidance.geometry import Wind as GeometryWind
 from rosefly.guidance.signature import Signature
 from rosefly.guidance.terrain import Terrain
