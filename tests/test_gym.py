@@ -284,3 +284,15 @@ def test_reset_options_that_are_refused():
         campaign.reset(options={"run": -1})
     env.close()
     campaign.close()
+
+
+@pytest.mark.parametrize("name", ["terrain_jacksboro_aware.toml", "popup_transit.toml"])
+def test_a_scenario_the_reward_cannot_follow_is_refused_and_not_registered(name):
+    # over terrain or with a pop-up radar the meters count a threat only while it sees the aircraft; the
+    # reward counts every threat all the time, so the environment refuses rather than score another quantity
+    from rosefly.sim.gym.registration import shipped_scenarios
+
+    path = Path(__file__).resolve().parent.parent / "scenarios" / name
+    with pytest.raises(ValueError, match="open ground"):
+        RoseflyEnv(path)
+    assert path not in shipped_scenarios().values()

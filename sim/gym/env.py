@@ -88,12 +88,18 @@ from ..scenario.loading import load_scenario
 from ..scenario.model import Scenario
 from .tasks import DrawnTask, TaskDraws
 
-__all__ = ["RoseflyEnv", "ACTIONS"]
+__all__ = ["RoseflyEnv", "ACTIONS", "open_ground"]
 
 ACTIONS = ("course_rate", "course")
 """What an environment's action can command (the option ``action``): a turn rate, or a course."""
 
 _AIRSPEED = RECORD_FIELDS.index("airspeed")
+
+
+def open_ground(scenario: Scenario) -> bool:
+    """Whether every threat of ``scenario`` sees its vehicle all the time: no ``[terrain]`` and no pop-up threat
+    (the environment's reward, the chords' exposure of every threat, is then the exposure meter's)."""
+    return scenario.terrain is None and not any(a is not None and a.pops_up for a in scenario.appearances)
 
 
 class RoseflyEnv(gymnasium.Env):
@@ -141,6 +147,13 @@ class RoseflyEnv(gymnasium.Env):
             raise ValueError(f"{name!r} has {len(self.scenario.vehicles)} vehicles; a rosefly environment flies one")
         if not self.scenario.threats:
             raise ValueError(f"{name!r} has no threats: no exposure to score")
+        if not open_ground(self.scenario):
+            # the reward sums every threat's chord exposure; the meters count a threat only while it sees
+            # the aircraft (rosefly.sim.meters.visibility), which the reward does not yet follow
+            raise ValueError(f"{name!r} has a [terrain] table or a pop-up threat; a rosefly environment scores "
+                             "over open ground with every threat on from take-off, so its reward would not be the "
+                             "exposure meter's; allowed: a scenario without [terrain] and without appears_at or "
+                             "appears_within")
         if not (math.isfinite(miss_penalty) and miss_penalty > 0.0):
             raise ValueError(f"miss_penalty must be a finite number > 0, got {miss_penalty!r}")
         if render_mode is not None:
