@@ -146,3 +146,17 @@ def test_the_flight_picture_draws_the_goal_curve(flown, path):
     points = np.column_stack(line.get_data()) * 1000.0  # km -> m
     # drawn on the curve (a 361-point circle, a two-point line): to rounding of the km conversion
     assert max(curve.distance_to(p) for p in points) < 1e-6
+
+
+@pytest.mark.parametrize("field, value", [("length", "12000.0"), ("max_range", "12000.0")])
+def test_an_exact_length_or_a_keep_in_range_with_a_goal_curve_is_refused(field, value):
+    # an exact length longer than the best path crossed the circle early (the flight ended there, 2994 m of a
+    # 30000 m plan); a keep-in range was refused for the curve's nearest point only, and the API's search ran
+    # for minutes: both are refused up front, in the file and in the API
+    text = _variant(BORDER, "max_length = 9000.0", f"{field} = {value}")
+    with pytest.raises(ScenarioError, match=rf"vehicles\[0\]\.plan\.{field}: not with a goal_line"):
+        parse_scenario(text, source="border.toml")
+    radar = guidance.Radar(east=0.0, north=0.0)
+    with pytest.raises(guidance.PlanningError, match=f"{field} with a goal curve") as caught:
+        guidance.plan((-6000.0, 500.0), guidance.GoalCircle((0.0, 0.0), 9000.0), [radar], **{field: float(value)})
+    assert caught.value.field == field

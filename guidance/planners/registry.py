@@ -299,12 +299,25 @@ def check_options(entry: PlannerEntry, options: Mapping[str, Any]) -> None:
                             field=unknown[0])
 
 
+CURVE_REFUSALS = {
+    "length": "a path of an exact length longer than the best one may cross the curve before its end, where "
+              "the flight would end (the best path to the curve is the shorter one that stops there)",
+    "max_range": "a keep-in range is checked against each end point, and the search over the curve has no "
+                 "bound on how long that takes",
+}
+"""Problem fields :func:`plan` refuses with a goal curve, and why."""
+
+
 def _plan_to_curve(start: PlanningProblem | ArrayLike, curve: GoalCurve, threats: Threat | Iterable[Threat] | None,
                    **kwargs: Any) -> Plan:
     """:func:`plan` to the best point of a goal curve (Sec. 8.3's variable end point)."""
     if isinstance(start, PlanningProblem) or threats is None:
         raise PlanningError("a goal curve needs start and threats, not a PlanningProblem", field="goal")
     origin = np.asarray(checks.east_north(start, "start"))  # (a start at inf reached the curve's maths before)
+    for field, why in CURVE_REFUSALS.items():
+        if kwargs.get(field) is not None:
+            raise PlanningError(f"{field} with a goal curve: {why}; allowed: max_length (a fuel limit) or "
+                                "length_weight", field=field)
     scale = max([float(np.hypot(*(t.position - origin))) for t in threat_list(threats)] + [curve.distance_to(origin)])
     return variable_end.plan_to_curve(lambda end: plan(start, end, threats, **kwargs), origin, curve, scale,
                                       length_weight=kwargs.get("length_weight"))

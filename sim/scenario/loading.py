@@ -22,6 +22,7 @@ from rosefly.aircraft.geodesy import MapProjection
 from rosefly.guidance.detection import Detector
 from rosefly.guidance.frame import wrap_angle
 from rosefly.guidance.goal_curves import GoalCircle, GoalCurve, GoalLine
+from rosefly.guidance.planners.registry import CURVE_REFUSALS
 from rosefly.guidance.signature import Signature
 
 from ..dispersions import DispersionError, dispersions_of
@@ -189,6 +190,11 @@ def parse_scenario(text: str, source: str = "<string>", path: Path | None = None
     checks.check_extent(source, threats, vehicles)
     if terrain is not None:
         check_clearance(source, terrain, vehicles)
+    for i, v in enumerate(vehicles):  # before the load's checks, which look at the curve's nearest point only
+        for field, why in CURVE_REFUSALS.items():
+            if v.goal_curve is not None and getattr(v.plan, field) is not None:
+                raise ScenarioError(source, f"vehicles[{i}].plan.{field}", f"not with a {v.goal_field}: {why}; "
+                                    "allowed: max_length (a fuel limit) or length_weight")
     planners = []
     for i, v in enumerate(vehicles):
         checks.check_end_points(source, i, v, threats, run)
