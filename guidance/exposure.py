@@ -108,6 +108,17 @@ def chord_exposure(start_east: float, start_north: float, end_east: float, end_n
         Exposure of the segment (m**-3 for radars of power 1, m**-1 for passive sensors); ``inf``
         for a segment through a threat, 0 for a segment of zero length.
     """
+    try:
+        return _chord_sum(start_east, start_north, end_east, end_north, threats)
+    except (OverflowError, ZeroDivisionError):
+        # within ~1e-103 m of a threat Python's float ** and / raise where NumPy gives inf: the
+        # exposure is as unbounded as segment_exposure says
+        return math.inf
+
+
+def _chord_sum(start_east: float, start_north: float, end_east: float, end_north: float,
+               threats: Sequence[Threat]) -> float:
+    """:func:`chord_exposure`'s arithmetic (which turns its overflows into ``inf``)."""
     dx, dy = end_east - start_east, end_north - start_north
     length = math.hypot(dx, dy)
     if not length > 0.0:

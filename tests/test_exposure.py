@@ -231,3 +231,15 @@ def test_chord_exposure_on_a_line_through_the_threat(threat):
     assert g.chord_exposure(3.0, 4.0, 5.0, 4.0, []) == 0.0
     for h in (1e-14, 1e-10, 1e-7):  # near-radial: the series branch and the radial limit, as the vectorised form
         assert g.chord_exposure(1.0, h, 3.0, h, [threat]) == float(g.segment_exposure([1.0, h], [3.0, h], threat))
+
+
+def test_chord_exposure_is_inf_where_float_arithmetic_overflows():
+    # chords within ~1e-103 m of a threat: Python's float ** and / raised OverflowError and ZeroDivisionError
+    # where the vectorised form gives inf (NumPy's overflow); the scalar form now says inf too
+    radar, passive = g.Radar(0.0, 0.0), g.PassiveSensor(0.0, 0.0)
+    for (start, end), threat in [(((1e-110, 0.0), (1.0, 0.0)), radar), (((1e-110, 1e-110), (2e-110, 3e-110)), radar),
+                                 (((1e-320, 0.0), (1.0, 0.0)), passive)]:
+        with np.errstate(over="ignore", divide="ignore", invalid="ignore"):
+            vectorised = float(g.segment_exposure(list(start), list(end), threat))
+        assert math.isinf(vectorised)
+        assert g.chord_exposure(*start, *end, [threat]) == math.inf

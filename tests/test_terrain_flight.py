@@ -267,6 +267,9 @@ def _following(old: str, new: str) -> str:
      "below terrain.min_clearance; allowed: at least 100 m"),
     ('start = { east = -6000.0, north = 3000.0 }', 'start = { east = -60000.0, north = 3000.0 }', "vehicles[0].start",
      "lies beyond the terrain"),
+    # the start altitude this puts beyond the c172x's envelope was refused naming vehicles[0].altitude
+    ("above_ground = 150.0", "above_ground = 19999.0", "vehicles[0].above_ground",
+     "m above the terrain puts the start at"),
 ])
 def test_vehicle_height_refusals_name_the_field(old, new, field, reason):
     text = _following(old, new)
@@ -323,3 +326,19 @@ def test_the_default_gate_screens_once_the_ray_tests_would_have_paid_for_it(flow
     again = Visibility(scenario.threats, terrain, k)  # the next flight: the screen is cached, used at once
     again.seen(blocks[0])
     assert again.ray_tested < 0.2 * len(blocks[0])
+
+
+def test_a_goal_line_whose_plan_ends_beyond_the_terrain_is_refused(tmp_path, capsys):
+    # the load checks a goal line's nearest point to the start; the plan's best end lay 7.4 km beyond the
+    # elevation model, where the flight would have had no ground-strike check and no masking
+    text = _following("goal = { east = 6000.0, north = 3000.0 }", "goal_line = { east = 6000.0, north = 0.0, "
+                      "bearing = 0.0 }").replace("[run]", "[vehicles.plan]\nmax_length = 30000.0\n\n[run]", 1)
+    path = tmp_path / "line.toml"
+    path.write_text(text)
+    (task,) = plan_scenario(load_scenario(path))
+    east, north = task.plan.path[-1]
+    assert north > load_scenario(path).terrain.terrain.bounds[3]  # the best end is north of the grid
+    from rosefly.sim.cli import main
+
+    assert main(["plan", str(path)]) == 2
+    assert "vehicles[0].goal_line: " in capsys.readouterr().err

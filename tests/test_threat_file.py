@@ -142,6 +142,13 @@ BAD_FILES = [
     pytest.param('{"type": "FeatureCollection", "features": [{"type": "Feature", "geometry": {"type": "Point", '
                  '"coordinates": [NaN, 39.8]}, "properties": {"kind": "radar"}}]}', "threats.file", "NaN",
                  id="nan"),
+    # an integer too large for a float was an OverflowError out of math.isfinite (a traceback, exit 1)
+    pytest.param('{"type": "FeatureCollection", "features": [{"type": "Feature", "geometry": {"type": "Point", '
+                 '"coordinates": [1' + '0' * 320 + ', 39.8]}, "properties": {"kind": "radar"}}]}',
+                 "features[0].geometry.coordinates", "two finite numbers", id="huge-integer"),
+    # nesting deeper than the parser's recursion was a RecursionError out of json.loads
+    pytest.param('{"type": "FeatureCollection", "features": ' + '[' * 100_000 + ']' * 100_000 + '}',
+                 "threats.file", "too deeply", id="deep-nesting"),
 ]
 
 

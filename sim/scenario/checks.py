@@ -270,8 +270,15 @@ def check_aircraft(source: str, i: int, v: VehicleSpec, wind: Wind, run: RunOpti
         problems = measured_problems(v.aircraft, altitude=v.altitude, airspeed=v.speed, max_bank=v.max_bank)
     if problems:
         first = problems[0]
-        raise ScenarioError(source, _ENVELOPE_FIELDS[first.quantity].format(v=f"vehicles[{i}]"),
-                            f"{first.message} (vehicle {v.name!r})")
+        field = _ENVELOPE_FIELDS[first.quantity].format(v=f"vehicles[{i}]")
+        message = first.message
+        if first.quantity == "altitude" and v.above_ground is not None:
+            # a terrain-following vehicle's start altitude is the terrain under (ahead of) it plus above_ground
+            field = f"vehicles[{i}].above_ground"
+            message = (f"{v.above_ground:g} m above the terrain puts the start at {v.altitude:.1f} m above sea level "
+                       f"(the terrain {v.altitude - v.above_ground:.1f} m): {message}; allowed: an above_ground "
+                       f"that keeps the start within the model's envelope")
+        raise ScenarioError(source, field, f"{message} (vehicle {v.name!r})")
 
 
 def check_scan_periods(source: str, run: RunOptions, detectors: Sequence[object]) -> None:

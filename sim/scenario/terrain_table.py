@@ -204,11 +204,21 @@ def check_path(source: str, spec: TerrainSpec, index: int, vehicle, path) -> Non
     Raises
     ------
     ScenarioError
-        On ``vehicles[index].altitude``, naming the vehicle, where the path passes lowest and by how much.
+        On ``vehicles[index].altitude``, naming the vehicle, where the path passes lowest and by how much;
+        on the goal line or circle when the plan ends beyond the terrain's grid.
     """
+    p = np.asarray(path, dtype=float).reshape(-1, 2)
+    if vehicle.goal_curve is not None:
+        # a goal line's or circle's end is the plan's (the load checked the curve's nearest point): it lies
+        # over the terrain and, at a fixed altitude, min_clearance above it, as a goal point must
+        end = (float(p[-1, 0]), float(p[-1, 1]))
+        z = ground_height(source, f"vehicles[{index}].{vehicle.goal_field}", spec, *end)
+        if vehicle.above_ground is None and vehicle.altitude - z < spec.min_clearance:
+            raise ScenarioError(source, f"vehicles[{index}].altitude", f"{vehicle.altitude:g} m is "
+                                f"{vehicle.altitude - z:.1f} m above the terrain at the plan's end on the "
+                                f"{vehicle.goal_field} ({z:.1f} m); allowed: at least {z + spec.min_clearance:.1f} m")
     if vehicle.above_ground is not None:
         return
-    p = np.asarray(path, dtype=float).reshape(-1, 2)
     step = PATH_STEP * spec.terrain.spacing
     chords = np.hypot(*np.diff(p, axis=0).T)
     pieces = np.maximum(1, np.ceil(chords / step)).astype(int)

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import json
 import math
+import reprlib
 from pathlib import Path
 from typing import Any
 
@@ -56,10 +57,19 @@ def _read(path: Path, source: str) -> Any:
         raise ScenarioError(source, _FIELD, f"cannot read the threat file {str(path)!r}: {exc}") from None
     except ValueError as exc:  # json.JSONDecodeError names the line and column
         raise ScenarioError(source, _FIELD, f"the threat file {str(path)!r} is not JSON: {exc}") from None
+    except RecursionError:  # json parses nested arrays and objects recursively
+        raise ScenarioError(source, _FIELD, f"the threat file {str(path)!r} nests arrays or objects too deeply; a "
+                            "threat file nests a few levels at most") from None
 
 
 def _number(value: object) -> bool:
-    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+    """A finite JSON number (an integer too large for a float, e.g. 300 digits, is not one)."""
+    if not isinstance(value, (int, float)) or isinstance(value, bool):
+        return False
+    try:
+        return math.isfinite(value)
+    except OverflowError:
+        return False
 
 
 def _position(where: str, feature: dict[str, Any], label: str) -> tuple[float, float]:
@@ -75,7 +85,7 @@ def _position(where: str, feature: dict[str, Any], label: str) -> tuple[float, f
                             "[longitude, latitude] in deg, the threat's height in properties.up (m above sea level)")
     if not (isinstance(coords, list) and len(coords) == 2 and all(_number(c) for c in coords)):
         raise ScenarioError(label, f"{where}.geometry.coordinates", f"expected [longitude, latitude], two finite "
-                            f"numbers in deg, got {coords!r}")
+                            f"numbers in deg, got {reprlib.repr(coords)}")
     lon, lat = float(coords[0]), float(coords[1])
     if not (-180.0 <= lon <= 180.0 and -90.0 <= lat <= 90.0):
         raise ScenarioError(label, f"{where}.geometry.coordinates", f"[{lon!r}, {lat!r}] is out of range; allowed: "
