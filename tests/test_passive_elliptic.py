@@ -181,3 +181,13 @@ def test_the_radar_quadrature_is_hyperelliptic_for_a_solved_member():
     dtheta_dr = c * r**2 / np.sqrt(p)
     # tan(a) = r dtheta/dr along the path: the first integral in the form the derivation uses
     np.testing.assert_allclose(np.abs(np.tan(a[monotone])), (r * dtheta_dr)[monotone], rtol=1e-8)
+
+
+@pytest.mark.parametrize("length", [1.0 - 1e-10, 1.0 + 1e-6])
+def test_a_length_at_the_singular_member_is_refused_in_words(length):
+    # r0 = rf = 1 m, theta_f = 1 rad: the unconstrained optimum is the 1 m arc (multiplier 0), where the
+    # Legendre forms are singular; the march raised a bare ZeroDivisionError at 1 - 1e-10 m (the reviewer's
+    # case) and fails to converge within about 1e-4 of the arc: both are a PlanningError naming the remedy
+    with pytest.raises(PlanningError, match="constrained_extremal") as caught:
+        passive_elliptic_extremal(1.0, 1.0, 1.0, length)
+    assert caught.value.field == "length"

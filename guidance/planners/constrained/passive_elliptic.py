@@ -414,8 +414,21 @@ def passive_elliptic_extremal(r0: float, rf: float, theta_f: float, length: floa
         ``length`` not above the distance (Remark 5.3.1), or beyond the last minimising member the
         family reaches (the fold of Proposition 5.3.1, where ``lambda`` meets ``lambda_c``).
     PlanningError
-        Ranges or angle out of their domain.
+        Ranges or angle out of their domain; or a length so near the unconstrained optimum's (the
+        multiplier near 0, where the Legendre forms are singular: measured failing for r0 = rf = 1 m,
+        theta_f = 1 rad within about 1e-4 of the arc's 1 m) that Newton's march does not converge, with
+        the collocation planner (``constrained_extremal``) named, which solves it.
     """
+    try:
+        return _passive_elliptic(r0, rf, theta_f, length)
+    except (ZeroDivisionError, OverflowError) as exc:  # the march's arithmetic at a singular member
+        raise PlanningError(f"passive closed form: no member computed for length {length!r} m ({exc}); near the "
+                            "unconstrained optimum's length the elliptic forms are singular: use "
+                            "constrained_extremal (collocation)", field="length") from None
+
+
+def _passive_elliptic(r0: float, rf: float, theta_f: float, length: float) -> PassiveEllipticSolution:
+    """:func:`passive_elliptic_extremal`'s work (which words its arithmetic failures)."""
     for name, value in (("r0", r0), ("rf", rf), ("length", length)):
         if not (math.isfinite(value) and value > 0.0):
             raise PlanningError(f"{name} must be finite and > 0 m, got {value!r}")
@@ -468,7 +481,9 @@ def passive_elliptic_extremal(r0: float, rf: float, theta_f: float, length: floa
         got = _walk(members, b, uf, theta_f)
         if got is None:
             raise PlanningError(f"passive closed form: Newton failed at beta = {b!r} inside the bracket "
-                                f"[{lo!r}, {hi!r}] (rf/r0 = {rf / r0:.6g}, theta_f = {theta_f!r} rad)")
+                                f"[{lo!r}, {hi!r}] (rf/r0 = {rf / r0:.6g}, theta_f = {theta_f!r} rad); near the "
+                                "unconstrained optimum's length the elliptic forms are singular: use "
+                                "constrained_extremal (collocation)", field="length")
         return _ends(b, *got)[2] - target
 
     previous = max(k for k in members if k * direction < beta * direction) if direction > 0 \
