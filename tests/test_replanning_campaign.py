@@ -23,7 +23,7 @@ from rosefly.sim.scenario import load_scenario, parse_scenario
 from rosefly.sim.scenario.model import ScenarioError
 
 CAMPAIGN = Path(__file__).resolve().parents[1] / "campaigns" / "popup_transit.toml"
-RUNS = [0, 1]
+RUNS = [0]  # one run flown three times in make test (the shipped campaign flies 60: make campaigns)
 
 
 @pytest.fixture(scope="module")
@@ -39,6 +39,8 @@ def _final_exposure(path: Path) -> float:
     return float(read_flight_log(path).vehicles["c172"].states["exposure_planar"][-1])
 
 
+@pytest.mark.accept  # three flights (a, b, c) of run 0, ~8 s of CPU; make test flies the same run in
+# test_campaign's first run of every shipped campaign (its records, not its three logs)
 def test_the_fraction_of_each_run_is_that_of_its_three_logs(flown):
     s, records, logs = flown
     assert [r.run for r in records] == RUNS
@@ -56,7 +58,7 @@ def test_the_fraction_of_each_run_is_that_of_its_three_logs(flown):
         assert r.vehicle.extra["replans"] == 1.0
         fractions.append(fraction)
         assert c < b < a
-    # most of the clairvoyant saving (measured 0.998 and 0.999 on these two runs; 100 runs in the note)
+    # most of the clairvoyant saving (measured 0.998 on run 0; the 60-run campaign: P5 0.922, P50 0.995)
     assert min(fractions) >= 0.9, fractions
     stats = campaign_statistics(records)["metrics"]["replanning_fraction"]
     assert stats["count"] == len(RUNS)
@@ -64,6 +66,8 @@ def test_the_fraction_of_each_run_is_that_of_its_three_logs(flown):
         assert math.isclose(value, float(np.percentile(fractions, float(p[1:]))), rel_tol=1e-12)
 
 
+@pytest.mark.accept  # three flights (a, b, c) of run 0, ~8 s of CPU; make test flies the same run in
+# test_campaign's first run of every shipped campaign (its records, not its three logs)
 def test_each_run_s_pop_up_switches_on_where_it_was_drawn(flown):
     s, records, logs = flown
     for r in records:

@@ -52,7 +52,8 @@ def test_the_shadow_moves_with_the_radar_and_the_plan_does_not(scenario):
     assert np.ptp(received) > 0.1 * nominal
 
 
-@pytest.mark.slow  # two 692 s flights on JSBSim with the terrain meter: about 10 s of CPU
+@pytest.mark.accept  # two 692 s flights on JSBSim: about 10 s of CPU; make test flies run 0 in test_campaign's
+# first run of every shipped campaign
 def test_a_short_campaign_keeps_the_masked_exposure_of_every_run(tmp_path):
     result = run_campaign(CAMPAIGN, runs=2, jobs=1, logs_dir=tmp_path, report=False)
     assert result.failed == 0 and result.flown == 2
