@@ -174,12 +174,20 @@ def check_clearance(source: str, spec: TerrainSpec, vehicles: Sequence) -> None:
     """
     for i, v in enumerate(vehicles):
         for end, (east, north) in (("start", v.start), ("goal", v.goal)):
-            z = ground_height(source, f"vehicles[{i}].{end}", spec, east, north)
-            if v.above_ground is None and v.altitude - z < spec.min_clearance:
-                raise ScenarioError(source, f"vehicles[{i}].altitude", f"{v.altitude:g} m is {v.altitude - z:.1f} m "
-                                    f"above the terrain at the {end} ({z:.1f} m); allowed: at least "
-                                    f"{z + spec.min_clearance:.1f} m (terrain + terrain.min_clearance "
-                                    f"{spec.min_clearance:g} m)")
+            _check_end(source, spec, i, v, end, end, east, north)
+
+
+def _check_end(source: str, spec: TerrainSpec, i: int, v, field: str, where: str, east: float,
+               north: float) -> None:
+    """One end of vehicle ``i``'s path (m) lies over the terrain (else an error on ``vehicles[i].<field>``)
+    and, for an ``altitude`` vehicle, ``min_clearance`` above it (else on ``vehicles[i].altitude``, saying
+    ``where``: "start", "goal", the plan's end on a goal curve)."""
+    z = ground_height(source, f"vehicles[{i}].{field}", spec, east, north)
+    if v.above_ground is None and v.altitude - z < spec.min_clearance:
+        raise ScenarioError(source, f"vehicles[{i}].altitude", f"{v.altitude:g} m is {v.altitude - z:.1f} m "
+                            f"above the terrain at the {where} ({z:.1f} m); allowed: at least "
+                            f"{z + spec.min_clearance:.1f} m (terrain + terrain.min_clearance "
+                            f"{spec.min_clearance:g} m)")
 
 
 PATH_STEP = 0.5
@@ -211,12 +219,8 @@ def check_path(source: str, spec: TerrainSpec, index: int, vehicle, path) -> Non
     if vehicle.goal_curve is not None:
         # a goal line's or circle's end is the plan's (the load checked the curve's nearest point): it lies
         # over the terrain and, at a fixed altitude, min_clearance above it, as a goal point must
-        end = (float(p[-1, 0]), float(p[-1, 1]))
-        z = ground_height(source, f"vehicles[{index}].{vehicle.goal_field}", spec, *end)
-        if vehicle.above_ground is None and vehicle.altitude - z < spec.min_clearance:
-            raise ScenarioError(source, f"vehicles[{index}].altitude", f"{vehicle.altitude:g} m is "
-                                f"{vehicle.altitude - z:.1f} m above the terrain at the plan's end on the "
-                                f"{vehicle.goal_field} ({z:.1f} m); allowed: at least {z + spec.min_clearance:.1f} m")
+        _check_end(source, spec, index, vehicle, vehicle.goal_field, f"plan's end on the {vehicle.goal_field}",
+                   float(p[-1, 0]), float(p[-1, 1]))
     if vehicle.above_ground is not None:
         return
     step = PATH_STEP * spec.terrain.spacing
