@@ -15,13 +15,12 @@ import numpy as np
 import pytest
 
 from rosefly import guidance
-from rosefly.sim.flight import fly
-from rosefly.sim.logs.reader import read_flight_log
 from rosefly.sim.logs.status import Status
-from rosefly.sim.missions import VehicleTask
-from rosefly.sim.missions.replanning import clairvoyant_plan, ignoring_plan, known_threats
+from rosefly.sim.missions.replanning import known_threats
 from rosefly.sim.scenario import load_scenario, parse_scenario
 from rosefly.sim.scenario.model import MAX_REFINEMENTS, Appearance, ScenarioError
+
+from replanning_flights import fly_three
 
 REFINED = Path(__file__).resolve().parents[1] / "scenarios" / "refined_positions.toml"
 TRUE = (0.0, 2000.0)       # the north radar's true position, m
@@ -31,13 +30,7 @@ REPORTED = (0.0, 4000.0)   # its known_position, m
 @pytest.fixture(scope="module")
 def flights(tmp_path_factory):
     s = load_scenario(REFINED)
-    logs = tmp_path_factory.mktemp("refined")
-    out = {}
-    for name, tasks in (("b", None), ("a", (VehicleTask(ignoring_plan(s, 0)),)),
-                        ("c", (VehicleTask(clairvoyant_plan(s, 0)),))):
-        result = fly(s, logs_dir=logs, log_name=f"{name}.mcap", tasks=tasks)
-        out[name] = (result, read_flight_log(result.log_path).vehicles["c172"])
-    return s, out
+    return s, fly_three(s, tmp_path_factory.mktemp("refined"))
 
 
 def test_the_error_halves_at_each_halving_of_the_range():

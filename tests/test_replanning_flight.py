@@ -16,10 +16,11 @@ import pytest
 from rosefly.sim.flight import fly
 from rosefly.sim.logs.reader import read_flight_log
 from rosefly.sim.logs.status import Status
-from rosefly.sim.missions import VehicleTask
-from rosefly.sim.missions.replanning import REPLANNING, clairvoyant_plan, ignoring_plan
+from rosefly.sim.missions.replanning import REPLANNING
 from rosefly.sim.scenario import load_scenario, parse_scenario
 from rosefly.sim.scenario.model import ScenarioError
+
+from replanning_flights import fly_three
 
 POPUP = Path(__file__).resolve().parents[1] / "scenarios" / "popup_transit.toml"
 
@@ -27,13 +28,7 @@ POPUP = Path(__file__).resolve().parents[1] / "scenarios" / "popup_transit.toml"
 @pytest.fixture(scope="module")
 def flights(tmp_path_factory):
     s = load_scenario(POPUP)
-    logs = tmp_path_factory.mktemp("replanning")
-    out = {}
-    for name, tasks in (("b", None), ("a", (VehicleTask(ignoring_plan(s, 0)),)),
-                        ("c", (VehicleTask(clairvoyant_plan(s, 0)),))):
-        result = fly(s, logs_dir=logs, log_name=f"{name}.mcap", tasks=tasks)
-        out[name] = (result, read_flight_log(result.log_path).vehicles["c172"])
-    return s, out
+    return s, fly_three(s, tmp_path_factory.mktemp("replanning"))
 
 
 def test_pop_up_fields_imply_the_replanning_mission():
