@@ -175,6 +175,38 @@ def _vector(vector, actions: list[np.ndarray]) -> tuple:
     return (lambda: vector.reset(seed=0), lambda i: vector.step(batches[i]), vector.num_envs)
 
 
+class _NullEnv:
+    """An environment that does nothing, with a rosefly environment's spaces and step info: AsyncVectorEnv's own
+    round trip (a module-level class: spawned workers import it)."""
+
+    def __init__(self) -> None:
+        from gymnasium import spaces
+
+        self.observation_space = spaces.Box(-np.inf, np.inf, (9,), np.float64)
+        self.action_space = spaces.Box(-1.0, 1.0, (1,), np.float32)
+        self.metadata, self.render_mode, self.spec = {}, None, None
+        self._obs = np.zeros(9)
+
+    def reset(self, *, seed=None, options=None):
+        return self._obs, {}
+
+    def step(self, action):
+        return self._obs, 0.0, False, False, {"optimum": 1.0, "exposure": 0.0, "regret": -1.0, "status": None}
+
+    def close(self) -> None:
+        pass
+
+
+def _round_trip(vector, steps: int = 2000) -> float:
+    """Wall-clock us a step of a vector environment of :class:`_NullEnv`: its machinery alone."""
+    batch = np.zeros((vector.num_envs, 1), dtype=np.float32)
+    vector.reset(seed=0)
+    began = time.perf_counter()
+    for _ in range(steps):
+        vector.step(batch)
+    return 1e6 * (time.perf_counter() - began) / steps
+
+
 def _processes_cpu(pids: list[int]) -> float:
     """CPU seconds (user + system) used so far by the processes ``pids`` (Linux: /proc/<pid>/stat, 10 ms ticks)."""
     import os
@@ -217,25 +249,29 @@ def vector_interleaved(pairs: int = VECTOR_PAIRS, sync_envs: int = SYNC_ENVS) ->
     envs = [RoseflyEnv(path) for _ in range(sync_envs)]
     sync = gymnasium.make_vec(env_id, num_envs=sync_envs, vectorization_mode="sync")
     parallel = gymnasium.make_vec(env_id, num_envs=2, vectorization_mode="async")
+    ours = gymnasium.make_vec(env_id, num_envs=2, vectorization_mode="vector_entry_point")  # ParallelVectorEnv
+    nothing = gymnasium.vector.AsyncVectorEnv([_NullEnv, _NullEnv])
     cpu_variants = [_one(env, actions), _in_turn(envs, actions), _vector(sync, actions)]
-    wall_variants = [_one(env, actions), _vector(parallel, actions)]
+    wall_variants = [_one(env, actions), _vector(parallel, actions), _vector(ours, actions)]
     rows = []
     try:
         for _ in range(pairs):
             one_cpu, turns, vector = _chunked_rates(cpu_variants, steps, time.process_time)
-            one_wall, two = _chunked_rates(wall_variants, steps, time.perf_counter)
+            one_wall, two, our_two = _chunked_rates(wall_variants, steps, time.perf_counter)
             worker, main = _async_cpu(parallel, actions, steps)
             # on 2 quiet cores a vector step takes a worker's step and the main process's share in series
             projected = 2.0 * (1.0 / one_cpu) / (worker + main)
-            rows.append((one_cpu, turns, vector, one_wall, two, _burn_ratio(), worker, main, projected))
+            rows.append((one_cpu, turns, vector, one_wall, two, our_two, _burn_ratio(), worker, main, projected,
+                         _round_trip(nothing)))
     finally:
-        for closing in (sync, parallel, env, *envs):
+        for closing in (sync, parallel, ours, nothing, env, *envs):
             closing.close()
-    one_cpu, turns, vector, one_wall, two, burn, worker, main, projected = (list(c) for c in zip(*rows))
+    one_cpu, turns, vector, one_wall, two, our_two, burn, worker, main, projected, trip = (list(c) for c in zip(*rows))
     return {"sync_over": [o / v - 1.0 for o, v in zip(one_cpu, vector)],
             "sync_over_turns": [t / v - 1.0 for t, v in zip(turns, vector)],  # the vector's own machinery
             "turns_over_one": [o / t - 1.0 for o, t in zip(one_cpu, turns)],  # n FDMs in memory instead of one
             "async_speedup": [t / o for t, o in zip(two, one_wall)], "burn_speedup": burn,
+            "parallel_speedup": [t / o for t, o in zip(our_two, one_wall)], "round_trip_us": statistics.median(trip),
             "one_cpu": statistics.median(one_cpu), "sync_cpu": statistics.median(vector),
             "one_wall": statistics.median(one_wall), "async_wall": statistics.median(two),
             "worker_us": 1e6 * statistics.median(worker), "main_us": 1e6 * statistics.median(main),
@@ -340,6 +376,11 @@ def main(pairs: int = PAIRS, vector_pairs: int = VECTOR_PAIRS) -> None:
     speedup, burn = statistics.median(v["async_speedup"]), statistics.median(v["burn_speedup"])
     print(f"  AsyncVectorEnv(2): {v['async_wall']:.0f} env steps per wall s against one env's {v['one_wall']:.0f}: "
           f"{speedup:.2f}x ({_trust(v['async_speedup'], percent=False)})   target >= {TARGET_ASYNC}x on 2 quiet cores")
+    ours = statistics.median(v["parallel_speedup"])
+    print(f"  rosefly's ParallelVectorEnv(2) (this process steps one, a worker the other; shared memory): {ours:.2f}x "
+          f"({_trust(v['parallel_speedup'], percent=False)})   target >= {TARGET_ASYNC}x on 2 quiet cores; its speed-up / "
+          f"the burn's: {ours / burn:.2f}")
+    print(f"    AsyncVectorEnv(2)'s own round trip, over environments that do nothing: {v['round_trip_us']:.0f} us a step")
     print(f"    reference, a pure-Python CPU burn on a 2-process pool in the same pairs: {burn:.2f}x "
           f"(the second core this machine had to give); the env's speed-up / the burn's: {speedup / burn:.2f}")
     print(f"    CPU time a step: a worker's {v['worker_us']:.0f} us a sub-env step (one env in this process "

@@ -1,0 +1,401 @@
+"""n rosefly environments stepped in parallel: this process steps its share, worker processes the rest.
+
+:class:`ParallelVectorEnv` is a Gymnasium vector environment (:class:`gymnasium.vector.VectorEnv`) of
+one scenario's :class:`~rosefly.sim.gym.env.RoseflyEnv`, made for what Gymnasium's
+:class:`~gymnasium.vector.AsyncVectorEnv` cannot do at a rosefly step's cost. A step of a rosefly
+environment is one guidance tick, about 300 us of JSBSim; AsyncVectorEnv's own round trip (actions
+pickled down a pipe, every worker woken from its sleep, the infos pickled back and batched key by
+key) costs 150-210 us a step on this project's 2-core machine with an environment that does nothing
+(``python -m benchmarks gym``), so two of its workers step two rosefly environments at about one
+environment's speed. Here:
+
+* the calling process steps the first share of the sub-environments itself, while the workers step
+  theirs: n environments on n cores need n - 1 worker processes, and nothing waits for a process to
+  be scheduled to step share 0;
+* the actions, observations, rewards, ends and the infos of the steps in between (the four scalars
+  of :meth:`RoseflyEnv._info <rosefly.sim.gym.env.RoseflyEnv>`) pass through shared memory; a step's
+  message down each worker's pipe is one byte, and so is its answer, unless a sub-environment's
+  episode ended or began (its whole info is then pickled, the final ``flight`` among it);
+* between steps a worker, and the calling process waiting for it, poll their pipe for up to
+  ``spin`` seconds (default 2 ms) before they sleep in it: a worker stays on its core between two
+  steps of a training loop, with its caches warm, instead of being woken for each. (That is CPU
+  time: a worker idles busily for at most ``spin`` s at a time, then sleeps.)
+
+The pipe's system calls order the shared memory's writes and reads between the processes (a write
+before the byte is sent is seen after it is received, on every architecture), so no lock is needed.
+
+What it returns is what :class:`~gymnasium.vector.SyncVectorEnv` over the same environments returns,
+value for value and key for key, in each of Gymnasium's autoreset modes (tests: ``tests/test_gym_vector.py``).
+It is also the ids' vector entry point: ``gymnasium.make_vec("rosefly/radar_symmetric-v0", 2,
+vectorization_mode="vector_entry_point")``.
+"""
+
+from __future__ import annotations
+
+import math
+import multiprocessing
+import os
+import pickle
+import time
+import traceback
+from collections.abc import Sequence
+from multiprocessing.connection import Connection
+from pathlib import Path
+from typing import Any
+
+import gymnasium
+import numpy as np
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
+
+from ..scenario.model import Scenario
+from .env import RoseflyEnv
+
+__all__ = ["ParallelVectorEnv"]
+
+_STEP, _CLOSE = b"s", b"c"  # a step's and a close's one-byte messages; every other message is pickled
+_QUIET = b""  # a worker's answer to a step at which no sub-environment's episode ended or began
+_FAST_KEYS = ("optimum", "exposure", "regret", "status")  # the info of a step in between, status None
+_SCALARS = 6  # a sub-environment's row of shared memory: reward, terminated, truncated, then _FAST_KEYS' floats
+
+
+def _shares(num_envs: int, processes: int) -> list[range]:
+    """The sub-environments of each process, as even as can be, the calling process's first."""
+    bounds = np.linspace(0, num_envs, processes + 1).round().astype(int)
+    return [range(int(a), int(b)) for a, b in zip(bounds[:-1], bounds[1:])]
+
+
+def _wait(conn: Connection, spin: float) -> bytes:
+    """The next message of ``conn``: polled for up to ``spin`` s, then waited for asleep."""
+    if not conn.poll():
+        deadline = time.perf_counter() + spin
+        while not conn.poll():
+            if time.perf_counter() >= deadline:
+                break  # recv_bytes sleeps until it comes
+    return conn.recv_bytes()
+
+
+class _Share:
+    """The sub-environments one process steps, over the shared arrays (in either process)."""
+
+    def __init__(self, envs: Sequence[gymnasium.Env], first: int, actions: np.ndarray, observations: np.ndarray,
+                 scalars: np.ndarray, autoreset_mode: AutoresetMode) -> None:
+        self.envs, self.first, self.mode = list(envs), first, autoreset_mode
+        self.actions, self.observations, self.scalars = actions, observations, scalars
+        self.autoreset = [False] * len(self.envs)
+
+    def step(self) -> dict[int, list[dict]] | None:
+        """Step every sub-environment with its row of the shared actions; the infos that are not a step in
+        between's (index -> the dicts SyncVectorEnv batches for it, in order), None when all are."""
+        infos: dict[int, list[dict]] | None = None
+        for k, env in enumerate(self.envs):
+            i = self.first + k
+            if self.mode == AutoresetMode.NEXT_STEP and self.autoreset[k]:
+                obs, info = env.reset()
+                reward, terminated, truncated = 0.0, False, False
+                parts = [info]
+            else:
+                obs, reward, terminated, truncated, info = env.step(self.actions[i].copy())
+                parts = [info]
+                if self.mode == AutoresetMode.SAME_STEP and (terminated or truncated):
+                    parts = [{"final_obs": obs, "final_info": info}]
+                    obs, reset_info = env.reset()
+                    parts.append(reset_info)
+            if self.mode == AutoresetMode.NEXT_STEP:
+                self.autoreset[k] = bool(terminated or truncated)
+            self.observations[i] = obs
+            row = self.scalars[i]
+            row[0], row[1], row[2] = reward, terminated, truncated
+            if len(parts) == 1 and tuple(info) == _FAST_KEYS and info["status"] is None:
+                row[3], row[4], row[5] = info["optimum"], info["exposure"], info["regret"]
+            else:
+                if infos is None:
+                    infos = {}
+                infos[i] = parts
+        return infos
+
+    def reset(self, seeds: Sequence[int | None], options: dict | None, mask: Sequence[bool]) -> dict[int, dict]:
+        """Reset the sub-environments of ``mask`` (one flag and one seed each); their infos by index."""
+        infos = {}
+        for k, env in enumerate(self.envs):
+            if mask[k]:
+                i = self.first + k
+                self.observations[i], infos[i] = env.reset(seed=seeds[k], options=options)
+                self.scalars[i, 1:3] = 0.0
+                self.autoreset[k] = False
+        return infos
+
+    def close(self) -> None:
+        for env in self.envs:
+            env.close()
+
+
+def _make_envs(scenario, indices: range, logs_dir: Path | None, env_kwargs: dict) -> list[RoseflyEnv]:
+    """The sub-environments ``indices`` (each logging into its own folder ``env-<i>``, if it logs)."""
+    return [RoseflyEnv(scenario, logs_dir=None if logs_dir is None else logs_dir / f"env-{i}", **env_kwargs)
+            for i in indices]
+
+
+def _worker(conn: Connection, scenario, indices: range, logs_dir: Path | None, env_kwargs: dict,
+            buffers: tuple, shapes: tuple, autoreset_mode: str, spin: float) -> None:
+    """A worker process: make its share, answer ``ready`` (or the error), then serve until ``close``."""
+    share = None
+    try:
+        arrays = [np.frombuffer(b, dtype=np.float64).reshape(s) for b, s in zip(buffers, shapes)]
+        share = _Share(_make_envs(scenario, indices, logs_dir, env_kwargs), indices.start, *arrays,
+                       AutoresetMode(autoreset_mode))
+        conn.send_bytes(pickle.dumps(("ready", None)))
+        while True:
+            message = _wait(conn, spin)
+            try:
+                if message == _STEP:
+                    infos = share.step()
+                    conn.send_bytes(_QUIET if infos is None else pickle.dumps(("infos", infos)))
+                    continue
+                if message == _CLOSE:
+                    break
+                command, arguments = pickle.loads(message)
+                if command == "reset":
+                    conn.send_bytes(pickle.dumps(("infos", share.reset(*arguments))))
+                elif command == "call":
+                    name, args, kwargs = arguments
+                    values = []
+                    for env in share.envs:
+                        attribute = getattr(env, name)
+                        values.append(attribute(*args, **kwargs) if callable(attribute) else attribute)
+                    conn.send_bytes(pickle.dumps(("values", values)))
+            except Exception as error:  # the parent raises it, naming the sub-environments of this worker
+                conn.send_bytes(_pickled_error(error))
+    except (EOFError, BrokenPipeError, KeyboardInterrupt):
+        pass  # the parent has gone (or an interrupt reached the whole process group): nothing to answer
+    except Exception as error:  # making the environments failed
+        try:
+            conn.send_bytes(_pickled_error(error))
+        except (BrokenPipeError, OSError):
+            pass
+    finally:
+        if share is not None:
+            share.close()
+        conn.close()
+
+
+def _pickled_error(error: Exception) -> bytes:
+    """An exception as a worker's answer: the exception itself when it pickles, else its text; and the traceback."""
+    text = "".join(traceback.format_exception(error))
+    try:
+        return pickle.dumps(("error", (error, text)))
+    except Exception:
+        return pickle.dumps(("error", (RuntimeError(f"{type(error).__name__}: {error}"), text)))
+
+
+class ParallelVectorEnv(VectorEnv):
+    """``num_envs`` :class:`~rosefly.sim.gym.env.RoseflyEnv` of one scenario, stepped in parallel (see the module).
+
+    Parameters
+    ----------
+    scenario : str, Path or Scenario
+        The scenario every sub-environment flies (each its own episodes).
+    num_envs : int
+        Sub-environments (>= 1).
+    workers : int, optional
+        Worker processes (0 to ``num_envs - 1``); default one fewer than this machine's cores
+        (``os.sched_getaffinity``), at most ``num_envs - 1``: this process steps a share too.
+    spin : float
+        s that a worker polls its pipe between two steps (and this process a worker's answer)
+        before it sleeps (>= 0; default 2 ms).
+    autoreset_mode : AutoresetMode or str
+        Gymnasium's autoreset mode, or its value (``"NextStep"``, the default as SyncVectorEnv's; ``"SameStep"``,
+        ``"Disabled"``).
+    context : str, optional
+        The :mod:`multiprocessing` start method of the workers (default ``spawn``: a worker imports
+        rosefly anew, whatever threads this process runs).
+    logs_dir : str or Path, optional
+        Each sub-environment ``i`` logs its episodes into ``logs_dir/env-<i>`` (default: no logs).
+    **env_kwargs
+        The other options of :class:`~rosefly.sim.gym.env.RoseflyEnv` (``action``, ``miss_penalty``).
+
+    Raises
+    ------
+    ValueError
+        Bad arguments, or a scenario the environment refuses (raised here, from whichever process made it).
+    RuntimeError
+        A worker that failed or died (named by its process id, exit status and sub-environments).
+    """
+
+    def __init__(self, scenario: str | Path | Scenario, num_envs: int = 2, *, workers: int | None = None,
+                 spin: float = 0.002, autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
+                 context: str | None = None, logs_dir: str | Path | None = None, **env_kwargs: Any) -> None:
+        self.closed = True  # until there is something to close
+        self._conns: list[Connection] = []
+        self._processes: list[multiprocessing.process.BaseProcess] = []
+        if isinstance(num_envs, bool) or not isinstance(num_envs, int) or num_envs < 1:
+            raise ValueError(f"num_envs must be an int >= 1, got {num_envs!r}")
+        cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+        workers = min(num_envs, max(1, cores)) - 1 if workers is None else workers
+        if isinstance(workers, bool) or not isinstance(workers, int) or not 0 <= workers < num_envs:
+            raise ValueError(f"workers must be an int in [0, num_envs - 1 = {num_envs - 1}], got {workers!r}")
+        if not (isinstance(spin, (int, float)) and math.isfinite(spin) and spin >= 0.0):
+            raise ValueError(f"spin must be a finite number of seconds >= 0, got {spin!r}")
+        try:
+            self.autoreset_mode = AutoresetMode(autoreset_mode)
+        except ValueError:
+            raise ValueError(f"autoreset_mode must be one of {[m.value for m in AutoresetMode]}, "
+                             f"got {autoreset_mode!r}") from None
+        self.metadata = {"autoreset_mode": self.autoreset_mode}
+        self.num_envs, self.spin = num_envs, float(spin)
+        shares = _shares(num_envs, workers + 1)
+        logs = None if logs_dir is None else Path(logs_dir)
+        local = _make_envs(scenario, shares[0], logs, env_kwargs)
+        self.closed = False
+        first = local[0]
+        self.single_observation_space, self.single_action_space = first.observation_space, first.action_space
+        self.observation_space = batch_space(self.single_observation_space, num_envs)
+        self.action_space = batch_space(self.single_action_space, num_envs)
+        self._shapes = ((num_envs, *self.single_action_space.shape), (num_envs, *self.single_observation_space.shape),
+                        (num_envs, _SCALARS))
+        ctx = multiprocessing.get_context(context or "spawn")
+        buffers = tuple(ctx.RawArray("d", int(np.prod(s))) for s in self._shapes)
+        arrays = [np.frombuffer(b, dtype=np.float64).reshape(s) for b, s in zip(buffers, self._shapes)]
+        self._actions, self._observations, self._scalars = arrays
+        self._local = _Share(local, 0, *arrays, self.autoreset_mode)
+        self._shares = shares
+        try:
+            for indices in shares[1:]:
+                parent, child = ctx.Pipe()
+                process = ctx.Process(target=_worker, name=f"rosefly-vector-{indices.start}", daemon=True,
+                                      args=(child, scenario, indices, logs, env_kwargs, buffers, self._shapes,
+                                            self.autoreset_mode.value, self.spin))
+                process.start()
+                child.close()
+                self._conns.append(parent)
+                self._processes.append(process)
+            for w in range(len(self._conns)):
+                self._answer(w, math.inf)  # "ready", or the worker's error raised here
+        except BaseException:
+            self.close()
+            raise
+
+    def _answer(self, w: int, spin: float | None = None) -> tuple[str, Any] | None:
+        """Worker ``w``'s answer (None: a quiet step); its error raised here, its death said."""
+        try:
+            message = _wait(self._conns[w], self.spin if spin is None else spin)
+        except (EOFError, ConnectionResetError, OSError):
+            process = self._processes[w]
+            process.join(1.0)
+            indices = self._shares[w + 1]
+            raise RuntimeError(f"the worker of sub-environments {indices.start}-{indices.stop - 1} (pid {process.pid}) "
+                               f"ended with exit status {process.exitcode}: its environments are lost; close this "
+                               "vector environment and make a new one") from None
+        if message == _QUIET:
+            return None
+        kind, value = pickle.loads(message)
+        if kind == "error":
+            error, text = value
+            indices = self._shares[w + 1]
+            raise RuntimeError(f"sub-environments {indices.start}-{indices.stop - 1} (worker pid "
+                               f"{self._processes[w].pid}) raised {type(error).__name__}: {error}\n{text}") from error
+        return kind, value
+
+    def reset(self, *, seed: int | Sequence[int | None] | None = None,
+              options: dict | None = None) -> tuple[np.ndarray, dict[str, Any]]:
+        """Reset the sub-environments (as SyncVectorEnv: ``seed`` an int gives ``seed + i`` to sub-environment ``i``,
+        a list one each; ``options`` to every one, its ``reset_mask`` choosing which)."""
+        self._check_open()
+        n = self.num_envs
+        seeds = [None] * n if seed is None else [seed + i for i in range(n)] if isinstance(seed, int) else list(seed)
+        if len(seeds) != n:
+            raise ValueError(f"If seeds are passed as a list the length must match num_envs={n} but got length={len(seeds)}.")
+        mask = np.ones(n, dtype=bool)
+        if options is not None and "reset_mask" in options:
+            options = dict(options)
+            mask = options.pop("reset_mask")
+            if not (isinstance(mask, np.ndarray) and mask.shape == (n,) and mask.dtype == np.bool_ and mask.any()):
+                raise ValueError(f"options['reset_mask'] must be a bool array of shape ({n},) with a True value, "
+                                 f"got {mask!r}")
+        for w, conn in enumerate(self._conns):
+            part = self._shares[w + 1]
+            conn.send_bytes(pickle.dumps(("reset", ([seeds[i] for i in part], options, list(mask[part.start:part.stop])))))
+        infos_by_env = self._local.reset(seeds[:len(self._local.envs)], options, list(mask[:len(self._local.envs)]))
+        for w in range(len(self._conns)):
+            infos_by_env.update(self._answer(w, math.inf)[1])
+        infos: dict[str, Any] = {}
+        for i in sorted(infos_by_env):
+            infos = self._add_info(infos, infos_by_env[i], i)
+        return self._observations.copy(), infos
+
+    def step(self, actions) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
+        """Step every sub-environment with its row of ``actions`` (shape ``(num_envs, 1)``), this process's share
+        while the workers step theirs."""
+        self._check_open()
+        self._actions[:] = np.asarray(actions, dtype=np.float64).reshape(self._shapes[0])
+        for conn in self._conns:
+            conn.send_bytes(_STEP)
+        slow = self._local.step()
+        for w in range(len(self._conns)):
+            answer = self._answer(w)
+            if answer is not None:
+                slow = {**(slow or {}), **answer[1]}
+        scalars = self._scalars
+        rewards, terminations, truncations = scalars[:, 0].copy(), scalars[:, 1] > 0.5, scalars[:, 2] > 0.5
+        if slow is None:  # every sub-environment in the middle of its episode: its four scalars, as _add_info batches them
+            n = self.num_envs
+            infos = {"optimum": scalars[:, 3].copy(), "_optimum": np.ones(n, dtype=bool),
+                     "exposure": scalars[:, 4].copy(), "_exposure": np.ones(n, dtype=bool),
+                     "regret": scalars[:, 5].copy(), "_regret": np.ones(n, dtype=bool),
+                     "status": np.full(n, None, dtype=object), "_status": np.ones(n, dtype=bool)}
+        else:
+            infos = {}
+            for i in range(self.num_envs):
+                parts = slow.get(i) or [dict(zip(_FAST_KEYS, (float(scalars[i, 3]), float(scalars[i, 4]),
+                                                               float(scalars[i, 5]), None)))]
+                for part in parts:
+                    infos = self._add_info(infos, part, i)
+        return self._observations.copy(), rewards, terminations, truncations, infos
+
+    def call(self, name: str, *args: Any, **kwargs: Any) -> tuple[Any, ...]:
+        """Each sub-environment's attribute ``name``, called with the arguments when it is a method."""
+        self._check_open()
+        message = pickle.dumps(("call", (name, args, kwargs)))
+        for conn in self._conns:
+            conn.send_bytes(message)
+        values = []
+        for env in self._local.envs:
+            attribute = getattr(env, name)
+            values.append(attribute(*args, **kwargs) if callable(attribute) else attribute)
+        for w in range(len(self._conns)):
+            values += self._answer(w, math.inf)[1]
+        return tuple(values)
+
+    def get_attr(self, name: str) -> tuple[Any, ...]:
+        """Each sub-environment's attribute ``name`` (e.g. ``optimum``)."""
+        return self.call(name)
+
+    def _check_open(self) -> None:
+        if self.closed:
+            raise RuntimeError("this ParallelVectorEnv is closed: make a new one")
+
+    def close_extras(self, **kwargs: Any) -> None:
+        """End the workers (each closes its sub-environments) and close this process's."""
+        for conn in self._conns:
+            try:
+                conn.send_bytes(_CLOSE)
+            except (BrokenPipeError, OSError):
+                pass
+        for process in self._processes:
+            process.join(10.0)
+            if process.is_alive():
+                process.terminate()
+                process.join(1.0)
+        for conn in self._conns:
+            conn.close()
+        if hasattr(self, "_local"):
+            self._local.close()
+
+    @property
+    def worker_pids(self) -> tuple[int, ...]:
+        """The worker processes' ids."""
+        return tuple(p.pid for p in self._processes)
+
+    def __del__(self) -> None:
+        if not getattr(self, "closed", True):
+            self.close()

@@ -1,0 +1,152 @@
+"""rosefly.sim.gym.vector: ParallelVectorEnv against Gymnasium's SyncVectorEnv over the same environments.
+
+Real JSBSim flights of a copy of radar_symmetric cut short by its timeout (episodes of 40 steps), real worker
+processes (spawned: about 2 s each to import rosefly), a real SIGKILL.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+import signal
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+gymnasium = pytest.importorskip("gymnasium", reason="rosefly.sim.gym needs the gym extra (pip install 'rosefly[gym]')")
+
+from gymnasium.vector import AutoresetMode, SyncVectorEnv  # noqa: E402
+
+from rosefly.sim.flight import FlightResult  # noqa: E402
+from rosefly.sim.gym import ParallelVectorEnv, RoseflyEnv  # noqa: E402
+from rosefly.sim.logs.reader import read_flight_log  # noqa: E402
+
+SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
+
+
+@pytest.fixture(scope="module")
+def short(tmp_path_factory) -> Path:
+    """radar_symmetric with a timeout of 8 s: every episode is 40 steps, truncated."""
+    text = (SCENARIOS / "radar_symmetric.toml").read_text(encoding="utf-8")
+    text = text.replace("timeout = 400.0", "timeout = 8.0").replace("# check_feasibility = false",
+                                                                    "check_feasibility = false")
+    assert "timeout = 8.0" in text and "\ncheck_feasibility = false" in text
+    path = tmp_path_factory.mktemp("vector") / "short.toml"
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+def _same(a, b, where: str = "") -> None:
+    """``a`` equals ``b``: arrays value for value (and dtype), dicts key for key in order, a flight by its records."""
+    if isinstance(a, tuple):  # what reset and step return
+        assert isinstance(b, tuple) and len(a) == len(b), where
+        for k, (x, y) in enumerate(zip(a, b)):
+            _same(x, y, f"{where}[{k}]")
+    elif isinstance(a, dict):
+        assert isinstance(b, dict) and list(a) == list(b), f"{where}: keys {list(a)} != {list(b)}"
+        for key in a:
+            _same(a[key], b[key], f"{where}[{key!r}]")
+    elif isinstance(a, np.ndarray):
+        assert isinstance(b, np.ndarray) and a.dtype == b.dtype and a.shape == b.shape, where
+        if a.dtype == object:
+            for k, (x, y) in enumerate(zip(a, b)):
+                _same(x, y, f"{where}[{k}]")
+        else:
+            np.testing.assert_array_equal(a, b, err_msg=where)  # bit for bit: the same flights
+    elif isinstance(a, FlightResult):  # the loop's wall and CPU times differ from run to run, and the log's name
+        assert isinstance(b, FlightResult)
+        strip = [dataclasses.replace(v, log_path=None) for v in a.vehicles]
+        assert strip == [dataclasses.replace(v, log_path=None) for v in b.vehicles], where
+        assert a.fdm_steps == b.fdm_steps, where
+    else:
+        assert a == b, f"{where}: {a!r} != {b!r}"
+
+
+def _compare(parallel, sync, steps: int, seed: int = 3) -> int:
+    """Reset both with one seed and step both with the same random actions; returns the episodes that ended."""
+    _same(parallel.reset(seed=seed), sync.reset(seed=seed), "reset")
+    actions = np.random.default_rng(seed).uniform(-1.2, 1.2, (steps, parallel.num_envs, 1)).astype(np.float32)
+    ended = 0
+    for k, batch in enumerate(actions):
+        got, expected = parallel.step(batch), sync.step(batch)
+        _same(got, expected, f"step {k}")
+        ended += int(np.count_nonzero(got[2] | got[3]))
+    return ended
+
+
+def test_three_environments_step_as_sync_vector_env_does(short):
+    # num_envs 3 over one worker: this process steps sub-environments 0 and 1, the worker 2; 90 steps cross two
+    # episode ends of each (autoreset at the next step, Gymnasium's default)
+    parallel = ParallelVectorEnv(short, 3, workers=1)
+    sync = SyncVectorEnv([lambda: RoseflyEnv(short)] * 3)
+    try:
+        assert len(parallel.worker_pids) == 1
+        assert parallel.single_observation_space == sync.single_observation_space
+        assert parallel.action_space == sync.action_space and parallel.observation_space == sync.observation_space
+        assert _compare(parallel, sync, 90) == 6
+        assert parallel.get_attr("optimum") == sync.get_attr("optimum")
+        mask = np.array([False, True, True])  # the mask of Gymnasium's reset options: only these start again
+        _same(parallel.reset(seed=7, options={"reset_mask": mask}), sync.reset(seed=7, options={"reset_mask": mask}),
+              "masked reset")
+    finally:
+        parallel.close()
+        sync.close()
+    with pytest.raises(RuntimeError, match="closed"):
+        parallel.step(np.zeros((3, 1)))
+
+
+def test_same_step_autoreset_and_logs(short, tmp_path):
+    parallel = ParallelVectorEnv(short, 2, autoreset_mode="SameStep", logs_dir=tmp_path)
+    sync = SyncVectorEnv([lambda: RoseflyEnv(short)] * 2, autoreset_mode=AutoresetMode.SAME_STEP)
+    try:
+        assert _compare(parallel, sync, 45) == 2  # final_obs and final_info of the step that ends each episode
+    finally:
+        parallel.close()
+        sync.close()
+    for i in range(2):  # each sub-environment logs into its own folder: the worker's episodes too, replayable
+        (log,) = sorted((tmp_path / f"env-{i}").glob("*-1.mcap"))
+        states = read_flight_log(log).vehicles["c172"].states
+        assert len(states["time"]) == 41 and states["time"][-1] == pytest.approx(8.0, abs=1e-9)  # 40 steps of 0.2 s
+
+
+def test_make_vec_makes_it_for_every_rosefly_id():
+    vector = gymnasium.make_vec("rosefly/radar_symmetric-v0", num_envs=2, vectorization_mode="vector_entry_point")
+    try:
+        assert isinstance(vector, ParallelVectorEnv) and vector.num_envs == 2
+        observations, infos = vector.reset(seed=0)
+        assert observations.shape == (2, 9) and infos["method"].tolist() == ["closed-form"] * 2
+    finally:
+        vector.close()
+
+
+def test_a_worker_error_and_a_killed_worker_are_said(short):
+    parallel = ParallelVectorEnv(short, 2, workers=1)
+    try:
+        parallel.reset(seed=0)
+        (pid,) = parallel.worker_pids
+        with pytest.raises(RuntimeError, match=rf"sub-environments 1-1 \(worker pid {pid}\) raised ValueError: the action "
+                                               "must be finite"):
+            parallel.step(np.array([[0.0], [np.nan]]))  # sub-environment 1, in the worker, refuses it
+        parallel.step(np.zeros((2, 1)))  # the worker serves on after an error
+        os.kill(pid, signal.SIGKILL)
+        with pytest.raises(RuntimeError, match=rf"\(pid {pid}\) ended with exit status -9"):
+            parallel.step(np.zeros((2, 1)))
+    finally:
+        parallel.close()
+
+
+@pytest.mark.parametrize("arguments, match", [
+    ({"num_envs": 0}, "num_envs must be an int >= 1"),
+    ({"num_envs": 2, "workers": 2}, r"workers must be an int in \[0, num_envs - 1 = 1\]"),
+    ({"num_envs": 2, "spin": -1.0}, "spin must be a finite number"),
+    ({"num_envs": 2, "autoreset_mode": "sometimes"}, "autoreset_mode must be one of"),
+])
+def test_bad_arguments_are_refused(arguments, match):
+    with pytest.raises(ValueError, match=match):
+        ParallelVectorEnv(SCENARIOS / "radar_symmetric.toml", **arguments)
+
+
+def test_a_scenario_the_environment_refuses_is_refused_before_any_worker_starts():
+    with pytest.raises(ValueError, match="has 2 vehicles"):
+        ParallelVectorEnv(SCENARIOS / "two_vehicles.toml", 2)
