@@ -197,6 +197,31 @@ class _NullEnv:
         pass
 
 
+class _BurnEnv(_NullEnv):
+    """An environment whose step is a pure-Python CPU burn of ``iterations`` loop turns (calibrated to a rosefly
+    step's CPU time): :class:`rosefly.sim.gym.vector.ParallelVectorEnv` over it is the same machinery over work that
+    is not JSBSim's, the reference of its speed-up on the machine it runs on."""
+
+    def __init__(self, iterations: int = 10_000) -> None:
+        super().__init__()
+        self.iterations = iterations
+
+    def step(self, action):
+        total = 0
+        for k in range(self.iterations):
+            total += k * k
+        return super().step(action)
+
+
+def _burn_iterations(seconds: float) -> int:
+    """Loop turns of :class:`_BurnEnv` that take ``seconds`` of CPU here, now."""
+    env = _BurnEnv(100_000)
+    began = time.process_time()
+    for _ in range(10):
+        env.step(None)
+    return max(1, round(100_000 * seconds / ((time.process_time() - began) / 10)))
+
+
 def _round_trip(vector, steps: int = 2000) -> float:
     """Wall-clock us a step of a vector environment of :class:`_NullEnv`: its machinery alone."""
     batch = np.zeros((vector.num_envs, 1), dtype=np.float32)
@@ -205,6 +230,15 @@ def _round_trip(vector, steps: int = 2000) -> float:
     for _ in range(steps):
         vector.step(batch)
     return 1e6 * (time.perf_counter() - began) / steps
+
+
+def _step_cpu(env, actions: list[np.ndarray], steps: int = 200) -> float:
+    """CPU seconds of one of ``env``'s steps, now (the first ``steps`` of an episode)."""
+    env.reset()
+    began = time.process_time()
+    for action in actions[:steps]:
+        env.step(action)
+    return (time.process_time() - began) / min(steps, len(actions))
 
 
 def _processes_cpu(pids: list[int]) -> float:
@@ -239,7 +273,7 @@ def vector_interleaved(pairs: int = VECTOR_PAIRS, sync_envs: int = SYNC_ENVS) ->
     import gymnasium
 
     from benchmarks.bench_campaign import _burn_ratio
-    from rosefly.sim.gym import RoseflyEnv
+    from rosefly.sim.gym import ParallelVectorEnv, RoseflyEnv
 
     env_id = f"rosefly/{SCENARIO}-v0"
     path = SCENARIO_DIR / f"{SCENARIO}.toml"
@@ -251,27 +285,32 @@ def vector_interleaved(pairs: int = VECTOR_PAIRS, sync_envs: int = SYNC_ENVS) ->
     parallel = gymnasium.make_vec(env_id, num_envs=2, vectorization_mode="async")
     ours = gymnasium.make_vec(env_id, num_envs=2, vectorization_mode="vector_entry_point")  # ParallelVectorEnv
     nothing = gymnasium.vector.AsyncVectorEnv([_NullEnv, _NullEnv])
+    burn = _BurnEnv(_burn_iterations(_step_cpu(env, actions)))
+    burns = ParallelVectorEnv(_BurnEnv, 2, iterations=burn.iterations)
     cpu_variants = [_one(env, actions), _in_turn(envs, actions), _vector(sync, actions)]
-    wall_variants = [_one(env, actions), _vector(parallel, actions), _vector(ours, actions)]
+    wall_variants = [_one(env, actions), _vector(parallel, actions), _vector(ours, actions), _one(burn, actions),
+                     _vector(burns, actions)]
     rows = []
     try:
         for _ in range(pairs):
             one_cpu, turns, vector = _chunked_rates(cpu_variants, steps, time.process_time)
-            one_wall, two, our_two = _chunked_rates(wall_variants, steps, time.perf_counter)
+            one_wall, two, our_two, one_burn, two_burns = _chunked_rates(wall_variants, steps, time.perf_counter)
             worker, main = _async_cpu(parallel, actions, steps)
             # on 2 quiet cores a vector step takes a worker's step and the main process's share in series
             projected = 2.0 * (1.0 / one_cpu) / (worker + main)
             rows.append((one_cpu, turns, vector, one_wall, two, our_two, _burn_ratio(), worker, main, projected,
-                         _round_trip(nothing)))
+                         _round_trip(nothing), two_burns / one_burn))
     finally:
-        for closing in (sync, parallel, ours, nothing, env, *envs):
+        for closing in (sync, parallel, ours, nothing, burns, env, *envs):
             closing.close()
-    one_cpu, turns, vector, one_wall, two, our_two, burn, worker, main, projected, trip = (list(c) for c in zip(*rows))
+    one_cpu, turns, vector, one_wall, two, our_two, burn, worker, main, projected, trip, lockstep = (
+        list(c) for c in zip(*rows))
     return {"sync_over": [o / v - 1.0 for o, v in zip(one_cpu, vector)],
             "sync_over_turns": [t / v - 1.0 for t, v in zip(turns, vector)],  # the vector's own machinery
             "turns_over_one": [o / t - 1.0 for o, t in zip(one_cpu, turns)],  # n FDMs in memory instead of one
             "async_speedup": [t / o for t, o in zip(two, one_wall)], "burn_speedup": burn,
             "parallel_speedup": [t / o for t, o in zip(our_two, one_wall)], "round_trip_us": statistics.median(trip),
+            "lockstep_burn": lockstep, "burn_step_us": 1e6 / statistics.median(one_cpu),
             "one_cpu": statistics.median(one_cpu), "sync_cpu": statistics.median(vector),
             "one_wall": statistics.median(one_wall), "async_wall": statistics.median(two),
             "worker_us": 1e6 * statistics.median(worker), "main_us": 1e6 * statistics.median(main),
@@ -380,6 +419,10 @@ def main(pairs: int = PAIRS, vector_pairs: int = VECTOR_PAIRS) -> None:
     print(f"  rosefly's ParallelVectorEnv(2) (this process steps one, a worker the other; shared memory): {ours:.2f}x "
           f"({_trust(v['parallel_speedup'], percent=False)})   target >= {TARGET_ASYNC}x on 2 quiet cores; its speed-up / "
           f"the burn's: {ours / burn:.2f}")
+    lockstep = statistics.median(v["lockstep_burn"])
+    print(f"    the same ParallelVectorEnv(2) over a pure-Python burn of one env step's CPU ({v['burn_step_us']:.0f} us) "
+          f"a step: {lockstep:.2f}x ({_trust(v['lockstep_burn'], percent=False)}): what lockstep steps of that length "
+          f"get from this machine's second core; the env's / the burn's: {ours / lockstep:.2f}")
     print(f"    AsyncVectorEnv(2)'s own round trip, over environments that do nothing: {v['round_trip_us']:.0f} us a step")
     print(f"    reference, a pure-Python CPU burn on a 2-process pool in the same pairs: {burn:.2f}x "
           f"(the second core this machine had to give); the env's speed-up / the burn's: {speedup / burn:.2f}")

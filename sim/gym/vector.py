@@ -66,13 +66,21 @@ def _shares(num_envs: int, processes: int) -> list[range]:
 
 
 def _wait(conn: Connection, spin: float) -> bytes:
-    """The next message of ``conn``: polled for up to ``spin`` s, then waited for asleep."""
+    """The next message of ``conn``: polled for up to ``spin`` s, then waited for asleep.
+
+    Each poll yields the core (``sched_yield``): a process woken from its sleep is often placed on the core
+    of the process that woke it, and a poll that did not yield would keep it from running there until the
+    scheduler's next tick (4 ms a step, measured, in place of 0.3 ms)."""
     if not conn.poll():
         deadline = time.perf_counter() + spin
         while not conn.poll():
             if time.perf_counter() >= deadline:
                 break  # recv_bytes sleeps until it comes
+            _yield()
     return conn.recv_bytes()
+
+
+_yield = getattr(os, "sched_yield", lambda: time.sleep(0))
 
 
 class _Share:
@@ -130,8 +138,11 @@ class _Share:
             env.close()
 
 
-def _make_envs(scenario, indices: range, logs_dir: Path | None, env_kwargs: dict) -> list[RoseflyEnv]:
-    """The sub-environments ``indices`` (each logging into its own folder ``env-<i>``, if it logs)."""
+def _make_envs(scenario, indices: range, logs_dir: Path | None, env_kwargs: dict) -> list[gymnasium.Env]:
+    """The sub-environments ``indices`` (each logging into its own folder ``env-<i>``, if it logs); ``scenario``
+    called with ``env_kwargs`` when it is a callable."""
+    if callable(scenario):
+        return [scenario(**env_kwargs) for _ in indices]
     return [RoseflyEnv(scenario, logs_dir=None if logs_dir is None else logs_dir / f"env-{i}", **env_kwargs)
             for i in indices]
 
@@ -193,8 +204,10 @@ class ParallelVectorEnv(VectorEnv):
 
     Parameters
     ----------
-    scenario : str, Path or Scenario
-        The scenario every sub-environment flies (each its own episodes).
+    scenario : str, Path, Scenario or callable
+        The scenario every sub-environment flies (each its own episodes); or a callable that makes one
+        environment (of a Box action space), called with ``env_kwargs`` in each process (picklable: a
+        module-level function or class, or a ``functools.partial`` of one).
     num_envs : int
         Sub-environments (>= 1).
     workers : int, optional
@@ -210,7 +223,7 @@ class ParallelVectorEnv(VectorEnv):
         The :mod:`multiprocessing` start method of the workers (default ``spawn``: a worker imports
         rosefly anew, whatever threads this process runs).
     logs_dir : str or Path, optional
-        Each sub-environment ``i`` logs its episodes into ``logs_dir/env-<i>`` (default: no logs).
+        Each sub-environment ``i`` logs its episodes into ``logs_dir/env-<i>`` (default: no logs; not with a callable).
     **env_kwargs
         The other options of :class:`~rosefly.sim.gym.env.RoseflyEnv` (``action``, ``miss_penalty``).
 
@@ -243,6 +256,8 @@ class ParallelVectorEnv(VectorEnv):
                              f"got {autoreset_mode!r}") from None
         self.metadata = {"autoreset_mode": self.autoreset_mode}
         self.num_envs, self.spin = num_envs, float(spin)
+        if callable(scenario) and logs_dir is not None:
+            raise ValueError("logs_dir is an option of a scenario's environments; a callable makes its own environments")
         shares = _shares(num_envs, workers + 1)
         logs = None if logs_dir is None else Path(logs_dir)
         local = _make_envs(scenario, shares[0], logs, env_kwargs)
