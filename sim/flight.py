@@ -73,7 +73,8 @@ from .scenario.terrain_table import check_paths
 LawState, turn_rate_command = guidance.LawState, guidance.turn_rate_command  # called at every tick
 CourseCommand, TurnRateCommand = guidance.CourseCommand, guidance.TurnRateCommand
 
-__all__ = ["VehicleReport", "FlightResult", "ClosedLoop", "fly", "meter_context", "TerrainFollowing"]
+__all__ = ["VehicleReport", "FlightResult", "ClosedLoop", "fly", "meter_context", "visibility_gate",
+           "TerrainFollowing"]
 
 VehicleReport = VehicleRecord
 """What one vehicle planned and what it realised: the :class:`rosefly.sim.logs.summary.VehicleRecord` that
@@ -216,8 +217,10 @@ def _law(laws, plan: guidance.Plan, preference: str, turn_radius: float) -> guid
 
 
 def meter_context(scenario: Scenario, index: int, plan: guidance.Plan,
-                  schedule: Schedule | None = None) -> MeterContext:
-    """What the meters of vehicle ``index`` of ``scenario``, flying ``plan`` (to ``schedule``), are made from."""
+                  schedule: Schedule | None = None, *, screen: bool | None = None) -> MeterContext:
+    """What the meters of vehicle ``index`` of ``scenario``, flying ``plan`` (to ``schedule``), are made from;
+    ``screen`` is the visibility gate's (:class:`~rosefly.sim.meters.visibility.Visibility`: None, its default,
+    screens once a screen is cached or paid for)."""
     spec, run = scenario.vehicles[index], scenario.run
     signature = spec.signature
     if signature is None and (scenario.detectors or any(v.signature is not None for v in scenario.vehicles)):
@@ -225,14 +228,29 @@ def meter_context(scenario: Scenario, index: int, plan: guidance.Plan,
     goal = spec.goal if spec.goal_curve is None else _plan_end(plan)
     terrain = None if scenario.terrain is None else scenario.terrain.terrain
     refraction = STANDARD_REFRACTION if scenario.terrain is None else scenario.terrain.refraction
-    gate = None  # the vehicle's one gate of what each threat sees, shared by its meters
-    if needs_visibility(terrain, scenario.appearances):
-        gate = Visibility(scenario.threats, terrain, refraction, scenario.appearances)
+    gate = visibility_gate(scenario, screen=screen)  # the vehicle's one gate of what each threat sees, shared by its meters
     return MeterContext(vehicle=spec.name, threats=tuple(scenario.threats), plan=plan, goal=goal,
                         altitude=spec.altitude if spec.above_ground is None else math.nan,
                         airspeed=spec.speed, tick=run.steps_per_guidance * run.dt,
                         origin=(scenario.origin_lat, scenario.origin_lon), schedule=schedule, signature=signature,
                         detectors=tuple(scenario.detectors), terrain=terrain, refraction=refraction, visibility=gate)
+
+
+def visibility_gate(scenario: Scenario, *, screen: bool | None = None) -> Visibility | None:
+    """A new visibility gate of one vehicle of ``scenario`` (the world flown: a run's true threats), as its
+    meters get it (:func:`meter_context`), or None when the scenario has neither terrain nor pop-up threats.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    screen : bool or None
+        The gate's screen (:class:`~rosefly.sim.meters.visibility.Visibility`).
+    """
+    terrain = None if scenario.terrain is None else scenario.terrain.terrain
+    if not needs_visibility(terrain, scenario.appearances):
+        return None
+    refraction = STANDARD_REFRACTION if scenario.terrain is None else scenario.terrain.refraction
+    return Visibility(scenario.threats, terrain, refraction, scenario.appearances, screen=screen)
 
 
 def _log_map_layers(log: FlightLogWriter, scenario: Scenario, tasks: Sequence[VehicleTask]) -> None:
@@ -266,12 +284,15 @@ class ClosedLoop:
     has arrived, missed, timed out or failed) then :meth:`command` (each vehicle's command, from its
     law or given, is buffered with its state, and the vehicles still flying run the FDM steps up to
     the next tick); :meth:`close` (or leaving the ``with``) flushes the meters and the log, and
-    :attr:`result` holds the :class:`FlightResult`. The parameters are :func:`fly`'s.
+    :attr:`result` holds the :class:`FlightResult`. The parameters are :func:`fly`'s, and ``screen``: the
+    ``screen`` of the meters' visibility gates (:class:`~rosefly.sim.meters.visibility.Visibility`; None, the
+    default, is :func:`fly`'s), for a caller that runs a gate of its own beside them and needs the same
+    answers at every tick (:mod:`rosefly.sim.gym`).
     """
 
     def __init__(self, scenario: Scenario, *, logs_dir: Path | str = "logs", log_name: str | None = None,
                  realisation: Realisation | None = None, log: bool = True,
-                 tasks: Sequence[VehicleTask] | None = None) -> None:
+                 tasks: Sequence[VehicleTask] | None = None, screen: bool | None = None) -> None:
         if tasks is None:
             tasks = plan_scenario(scenario)
             check_paths(scenario, tasks)  # a planned path at the vehicle's altitude clears the terrain
@@ -282,7 +303,7 @@ class ClosedLoop:
                              "(rosefly.sim.missions.plan_scenario)")
         self.scenario, self.tasks, self.realisation = scenario, tasks, realisation
         self.world = scenario if realisation is None else realisation.world(scenario)  # the true threats and wind
-        self._meters = [build_meters(meter_context(self.world, i, t.plan, t.schedule), t.meters)
+        self._meters = [build_meters(meter_context(self.world, i, t.plan, t.schedule, screen=screen), t.meters)
                         for i, t in enumerate(tasks)]
         self.logs_dir = Path(logs_dir)
         self.log_path = self.logs_dir / (log_name or f"{scenario.name}.mcap") if log else None

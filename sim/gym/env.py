@@ -22,29 +22,45 @@ Action
         a direction, the flight-control system turns to it.
 
 Observation
-    ``Box(float64)`` of ``7 + 2 * n_threats`` values, SI, in the scenario's east-north plane:
+    ``Box(float64)`` of ``7 + 2 * n + p`` values (``n`` threats, ``p`` of them pop-up threats), SI, in
+    the scenario's east-north plane:
 
     ====================  ======  ================================================================
     index                 unit    what
     ====================  ======  ================================================================
     0, 1                  m       the goal's east, north minus the aircraft's
     2 + 2i, 3 + 2i        m       threat i's east, north minus the aircraft's (the threats of the
-                                  task: the file's, or a drawn task's true ones)
+                                  task: the file's, or a drawn task's true ones); 0, 0 for a
+                                  pop-up threat not yet switched on
     2 + 2n                rad     course over ground, true, in (-pi, pi]
     3 + 2n                m/s     ground speed
     4 + 2n                m/s     true airspeed
     5 + 2n                1       planar exposure received so far / the optimum's cost
     6 + 2n                s       time since the start of the flight
+    7 + 2n + k            1       pop-up threat k (the k-th threat with ``appears_at`` or
+                                  ``appears_within``, in file order): 1 once switched on, else 0
     ====================  ======  ================================================================
+
+    A pop-up threat is not given away before it switches on: its position reads 0, 0 and its flag 0
+    until the tick at which the flight's re-planner learns of it (the visibility gate's switch-on,
+    :mod:`rosefly.sim.meters.visibility`), its true relative position and 1 from then on. A scenario
+    without pop-up threats has no flags (``p = 0``). Over terrain nothing more is observed: whether
+    the terrain hides the aircraft from a threat is the reward's business, not the observation's.
 
 Reward
     ``-(planar exposure received this step) / J*``, with ``J*`` the cost of the plan the scenario's
     planners make for the same problem (:func:`rosefly.sim.missions.plan_scenario`: the closed form,
-    the constrained optimum, the global plan). The exposure of a step is the exact integral over the
-    chord between two ticks (:func:`rosefly.guidance.chord_exposure`: the exposure meter's
+    the constrained optimum, the global plan; the take-off plan, which knows no pop-up threat). The
+    exposure of a step is the exact integral over the chord between two ticks
+    (:func:`rosefly.guidance.chord_exposure`: the exposure meter's
     :func:`~rosefly.guidance.segment_exposure` for one chord, in scalar arithmetic), in the true
-    threats. On arrival ``+1``: the return of an episode that arrives is then ``-regret``, with
-    ``regret = realised / J* - 1``. On a miss, a failure (crash, stall) or the
+    threats. Over terrain or with pop-up threats a threat counts only while it sees the aircraft, as
+    in the exposure meter (:mod:`rosefly.sim.meters.exposure`): threat j's integral over the chord is
+    weighted by ``(seen_j(last tick) + seen_j(this tick)) / 2`` (0, 1/2 or 1), with ``seen_j`` the
+    visibility gate's (:class:`rosefly.sim.meters.visibility.Visibility`: switched on and in line of
+    sight over the terrain), so that the episode's exposure is the flight's ``realised_planar``
+    whatever the scenario. On arrival ``+1``: the return of an episode that arrives is then
+    ``-regret``, with ``regret = realised / J* - 1``. On a miss, a failure (crash, stall) or the
     timeout, ``-miss_penalty`` (default 10: worse than an arrival with a regret up to 1000 %).
 
 Randomised tasks
@@ -81,8 +97,9 @@ from gymnasium import spaces
 from rosefly.guidance import CourseCommand, chord_exposure
 from rosefly.aircraft.state import RECORD_FIELDS
 
-from ..flight import ClosedLoop, FlightResult
+from ..flight import ClosedLoop, FlightResult, visibility_gate
 from ..logs.status import Status
+from ..meters.visibility import Visibility, needs_visibility
 from ..missions.plan import plan_scenario
 from ..scenario.loading import load_scenario
 from ..scenario.model import Scenario
@@ -93,13 +110,15 @@ __all__ = ["RoseflyEnv", "ACTIONS", "open_ground"]
 ACTIONS = ("course_rate", "course")
 """What an environment's action can command (the option ``action``): a turn rate, or a course."""
 
-_AIRSPEED = RECORD_FIELDS.index("airspeed")
+_AIRSPEED, _UP = RECORD_FIELDS.index("airspeed"), RECORD_FIELDS.index("height")
 
 
 def open_ground(scenario: Scenario) -> bool:
-    """Whether every threat of ``scenario`` sees its vehicle all the time: no ``[terrain]`` and no pop-up threat
-    (the environment's reward, the chords' exposure of every threat, is then the exposure meter's)."""
-    return scenario.terrain is None and not any(a is not None and a.pops_up for a in scenario.appearances)
+    """Whether every threat of ``scenario`` sees its vehicle all the time: no ``[terrain]`` and no pop-up threat.
+
+    The reward of such a scenario is every threat's chord exposure, with no visibility gate to ask."""
+    terrain = None if scenario.terrain is None else scenario.terrain.terrain
+    return not needs_visibility(terrain, scenario.appearances)
 
 
 class RoseflyEnv(gymnasium.Env):
@@ -147,13 +166,6 @@ class RoseflyEnv(gymnasium.Env):
             raise ValueError(f"{name!r} has {len(self.scenario.vehicles)} vehicles; a rosefly environment flies one")
         if not self.scenario.threats:
             raise ValueError(f"{name!r} has no threats: no exposure to score")
-        if not open_ground(self.scenario):
-            # the reward sums every threat's chord exposure; the meters count a threat only while it sees
-            # the aircraft (rosefly.sim.meters.visibility), which the reward does not yet follow
-            raise ValueError(f"{name!r} has a [terrain] table or a pop-up threat; a rosefly environment scores "
-                             "over open ground with every threat on from take-off, so its reward would not be the "
-                             "exposure meter's; allowed: a scenario without [terrain] and without appears_at or "
-                             "appears_within")
         if not (math.isfinite(miss_penalty) and miss_penalty > 0.0):
             raise ValueError(f"miss_penalty must be a finite number > 0, got {miss_penalty!r}")
         if render_mode is not None:
@@ -175,9 +187,14 @@ class RoseflyEnv(gymnasium.Env):
         self._work = Path(tempfile.mkdtemp(prefix=f"rosefly-gym-{name}-"))  # JSBSim's folder when nothing is logged
         self._targets: tuple[tuple[float, float], ...] = ()  # the goal's and the threats' east, north (m)
         n = len(self.scenario.threats)
-        low = np.full(7 + 2 * n, -np.inf)
-        high = np.full(7 + 2 * n, np.inf)
-        low[2 + 2 * n:], high[2 + 2 * n] = (-math.pi, 0.0, 0.0, 0.0, 0.0), math.pi
+        # the pop-up threats' indices: hidden from the observation until they switch on, each with a flag
+        self._pop_ups = tuple(j for j, a in enumerate(self.scenario.appearances) if a is not None and a.pops_up)
+        size = 7 + 2 * n + len(self._pop_ups)
+        low = np.full(size, -np.inf)
+        high = np.full(size, np.inf)
+        low[2 + 2 * n:7 + 2 * n], high[2 + 2 * n] = (-math.pi, 0.0, 0.0, 0.0, 0.0), math.pi
+        low[7 + 2 * n:], high[7 + 2 * n:] = 0.0, 1.0
+        self._time = 6 + 2 * n  # the observation's index of the time
         self.observation_space = spaces.Box(low, high, dtype=np.float64)
         self.action_space = spaces.Box(-1.0, 1.0, shape=(1,), dtype=np.float32)
         self._loop: ClosedLoop | None = None
@@ -185,8 +202,11 @@ class RoseflyEnv(gymnasium.Env):
         self._threats: tuple = ()
         # the action's scale (rad/s) and the aircraft's minimum turn radius (m), known from the first reset
         self.max_turn_rate = self.turn_radius = self._exposure = 0.0
-        self._obs = np.zeros(7 + 2 * n)
+        self._obs = np.zeros(size)
         self._position: tuple[float, float] | None = None
+        self._gate: Visibility | None = None  # the episode's own visibility gate (terrain or pop-ups), else None
+        self._seen: tuple[bool, ...] = ()  # each threat's visibility at the last tick (with a gate)
+        self._take = self._take_open
         self.result: FlightResult | None = None
 
     def _start(self, task: DrawnTask | None) -> None:
@@ -200,20 +220,37 @@ class RoseflyEnv(gymnasium.Env):
         self._targets = ((*scenario.vehicles[0].goal,),) + tuple((t.east, t.north) for t in scenario.threats)
         name = self.scenario.name
         logs_dir = self._work if self.logs_dir is None else self.logs_dir
+        # The reward's gate and the meters' must answer alike at every tick. Their answers could differ
+        # only where one screens a tick with the masking raster and the other ray-tests it (the raster is
+        # designed to agree, not proven to), and a default gate (screen=None) starts screening at a block
+        # boundary, or as soon as another gate has cached a screen: so both are given the same fixed
+        # choice. The ray test and the lookup are per point (line_of_sight samples each ray on its own),
+        # so a tick's answer does not depend on the block it is asked in. Screened: the scenario's own
+        # threats, the same every episode (the raster, about 0.45 s a threat, is made once in the process
+        # and serves every later episode); ray-tested: a drawn task's (new positions at each draw: a
+        # raster would cost more than ray-testing the whole flight).
+        screen = task is None
         loop = ClosedLoop(scenario, logs_dir=logs_dir, log_name=f"{name}-{self._episodes}.mcap",
-                          log=self.logs_dir is not None, tasks=tasks, realisation=realisation)
+                          log=self.logs_dir is not None, tasks=tasks, realisation=realisation, screen=screen)
         loop.start()
         self._loop = loop
         self._threats = tuple(loop.world.threats)
+        # the reward's own gate over the world the loop flies (its meters' threats, terrain, refraction and
+        # pop-ups: rosefly.sim.flight.visibility_gate), asked once a tick; None over open ground, whose
+        # steps then run the open-ground _take and test nothing more (Env.step's overhead is benchmarked)
+        self._gate = visibility_gate(loop.world, screen=screen)
+        self._take = self._take_open if self._gate is None else self._take_gated
+        self._seen = ()
         self.max_turn_rate = loop.vehicles[0].max_turn_rate
         self.turn_radius = loop.vehicles[0].limits.min_turn_radius
         self._exposure = 0.0
         self._position = None
         self._take(loop.observe())
 
-    def _take(self, observed: list) -> float:
+    def _take_open(self, observed: list) -> float:
         """The observation of this tick (``observed``: :meth:`ClosedLoop.observe`'s), a new array; returns
-        the planar exposure of the chord flown since the last tick, in the true threats.
+        the planar exposure of the chord flown since the last tick, in the true threats (over open ground:
+        every threat sees the aircraft all the time).
 
         Scalar Python and one array made at the end: at every step this is most of the environment's
         own cost (issue 28 item 5: the step's overhead beyond the FDM steps it runs)."""
@@ -232,6 +269,36 @@ class RoseflyEnv(gymnasium.Env):
         for target_east, target_north in self._targets:
             values += (target_east - east, target_north - north)
         values += (state.course, state.ground_speed, v.record[_AIRSPEED], self._exposure / self.optimum, state.time)
+        self._obs = np.array(values)
+        return gained
+
+    def _take_gated(self, observed: list) -> float:
+        """:meth:`_take_open` with the episode's visibility gate: each threat's exposure of the chord weighted
+        by the mean of its visibility at the chord's two ends (the exposure meter's weighting:
+        :mod:`rosefly.sim.meters.exposure`), and the pop-up threats hidden until they switch on."""
+        if not observed:
+            return 0.0  # a non-finite position: the flight has failed, the last observation stands
+        v = observed[0]
+        state = v.state
+        east, north = state.east, state.north
+        # the tick's time, position and height as the meters' blocks hold them (state.time is the command's t)
+        seen = self._gate.seen_at(state.time, east, north, v.record[_UP])
+        gained = 0.0
+        last = self._position
+        if last is not None:
+            for threat, before, now in zip(self._threats, self._seen, seen):
+                weight = 0.5 * (before + now)  # 0, 1/2 or 1, as the meter's
+                if weight:
+                    gained += weight * chord_exposure(last[0], last[1], east, north, (threat,))
+            self._exposure += gained
+        self._position, self._seen = (east, north), seen
+        on = self._gate.switched_on
+        goal_east, goal_north = self._targets[0]
+        values: list[float] = [goal_east - east, goal_north - north]
+        for j, (target_east, target_north) in enumerate(self._targets[1:]):
+            values += (target_east - east, target_north - north) if on[j] else (0.0, 0.0)  # not given away
+        values += (state.course, state.ground_speed, v.record[_AIRSPEED], self._exposure / self.optimum, state.time)
+        values += [1.0 if on[j] else 0.0 for j in self._pop_ups]
         self._obs = np.array(values)
         return gained
 
@@ -298,7 +365,7 @@ class RoseflyEnv(gymnasium.Env):
         info = {"optimum": self.optimum, "exposure": self._exposure, "regret": self._exposure / self.optimum - 1.0,
                 "status": None if status is None else str(status)}
         if full:
-            info.update(method=self.method, time=float(self._obs[-1]), run=self.run)
+            info.update(method=self.method, time=float(self._obs[self._time]), run=self.run)
         return info
 
     def _end(self) -> None:

@@ -2,9 +2,9 @@
 
 A shipped scenario is a ``.toml`` file of the ``scenarios/`` folder beside the packages (a
 checkout's, or an editable install's); it is an environment when it has one vehicle and at least
-one threat, and flies over open ground with every threat on from take-off (no ``[terrain]``, no pop-up
-threat: :func:`rosefly.sim.gym.env.open_ground`). Registration reads only the files' TOML (no planning): an environment plans its scenario
-when it is made.
+one threat: over open ground, over terrain and with pop-up threats alike (the reward follows the
+flight's visibility gate: :mod:`rosefly.sim.gym.env`). Registration reads only the files' TOML (no
+planning): an environment plans its scenario when it is made.
 """
 
 from __future__ import annotations
@@ -32,11 +32,7 @@ def shipped_scenarios(folder: Path = SCENARIOS) -> dict[str, Path]:
         except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError):
             continue  # not a scenario this can read: loading it would say why
         name = table.get("name")
-        threats = table.get("threats")
-        popup = isinstance(threats, list) and any(isinstance(t, dict) and ("appears_at" in t or "appears_within" in t)
-                                                  for t in threats)
-        if (isinstance(name, str) and len(table.get("vehicles", ())) == 1 and threats and "terrain" not in table
-                and not popup):  # over terrain or with a pop-up, the reward would not be the meter's (env.open_ground)
+        if isinstance(name, str) and len(table.get("vehicles", ())) == 1 and table.get("threats"):
             found[name] = path
     return found
 

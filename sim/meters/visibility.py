@@ -119,12 +119,47 @@ class Visibility:
         """
         if block is self._block:
             return self._seen
-        n = len(block)
+        seen = self._gate(block.time, block.east, block.north, block.up)
+        self._block, self._seen = block, seen
+        return seen
+
+    def seen_at(self, time: float, east: float, north: float, up: float) -> tuple[bool, ...]:
+        """Whether each threat sees the vehicle at one tick: :meth:`seen` of a block of that one tick.
+
+        The same code as :meth:`seen` (so that the two cannot disagree), for a caller that needs each
+        tick's answer as it is flown (:class:`rosefly.sim.gym.env.RoseflyEnv`'s reward). Ticks come in
+        time order, each once, as blocks to :meth:`seen`: one gate is asked either per tick or per block.
+
+        Parameters
+        ----------
+        time : float
+            The tick's flight time, s.
+        east, north, up : float
+            The aircraft's position, m (planning plane; geodetic height above sea level).
+
+        Returns
+        -------
+        tuple of bool
+            One per threat, in scenario order.
+        """
+        seen = self._gate(np.array([time], dtype=float), np.array([east], dtype=float),
+                          np.array([north], dtype=float), np.array([up], dtype=float))
+        return tuple(seen[:, 0].tolist())
+
+    @property
+    def switched_on(self) -> tuple[bool, ...]:
+        """Whether each threat is on after the ticks asked so far (a pop-up from the first tick it appeared)."""
+        return tuple(self._on)
+
+    def _gate(self, time: np.ndarray, east: np.ndarray, north: np.ndarray, up: np.ndarray) -> np.ndarray:
+        """Whether each threat sees the vehicle at each of these ticks (s; m), shape (threats, ticks): the
+        ticks after those asked before (see the module)."""
+        n = len(time)
         seen = np.ones((len(self.threats), n), dtype=bool)
         for j in self._pop_ups:
-            seen[j] = self._switched_on(j, block)
+            seen[j] = self._switched_on(j, time, east, north)
         if self.terrain is not None and n:
-            here = np.column_stack((block.east, block.north, block.up)).astype(float).reshape(-1, 3)
+            here = np.column_stack((east, north, up)).astype(float).reshape(-1, 3)
             for j in range(len(self.threats)):
                 on = seen[j].copy()
                 self.ticks += n
@@ -142,17 +177,16 @@ class Visibility:
                     self._tested[j] += int(np.count_nonzero(on))
                     seen[j, on] = np.asarray(line_of_sight(self.terrain, self._positions[j], here[on],
                                                            k=self.refraction), dtype=bool).reshape(-1)
-        self._block, self._seen = block, seen
         return seen
 
-    def _switched_on(self, j: int, block: SampleBlock) -> np.ndarray:
-        """Pop-up threat j's switch over the block's ticks: the re-planner's own test, tick by tick until it holds."""
-        n = len(block)
+    def _switched_on(self, j: int, time: np.ndarray, east: np.ndarray, north: np.ndarray) -> np.ndarray:
+        """Pop-up threat j's switch over these ticks: the re-planner's own test, tick by tick until it holds."""
+        n = len(time)
         if self._on[j]:
             return np.ones(n, dtype=bool)
         appearance, threat = self._appearances[j], self.threats[j]
         for i in range(n):
-            if appearance.appeared(float(block.time[i]), float(block.east[i]), float(block.north[i]), threat):
+            if appearance.appeared(float(time[i]), float(east[i]), float(north[i]), threat):
                 self._on[j] = True
                 return np.arange(n) >= i
         return np.zeros(n, dtype=bool)
