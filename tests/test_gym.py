@@ -286,13 +286,110 @@ def test_reset_options_that_are_refused():
     campaign.close()
 
 
-@pytest.mark.parametrize("name", ["terrain_jacksboro_aware.toml", "popup_transit.toml"])
-def test_a_scenario_the_reward_cannot_follow_is_refused_and_not_registered(name):
-    # over terrain or with a pop-up radar the meters count a threat only while it sees the aircraft; the
-    # reward counts every threat all the time, so the environment refuses rather than score another quantity
-    from rosefly.sim.gym.registration import shipped_scenarios
+# the scenarios whose reward follows the visibility gate: a pop-up radar, a radar the hills hide (the
+# terrain-aware plan hides behind them; the blind plan, flown by the law, is seen all the way)
+_GATED = ("popup_transit", "terrain_jacksboro_aware")
 
-    path = Path(__file__).resolve().parent.parent / "scenarios" / name
-    with pytest.raises(ValueError, match="open ground"):
-        RoseflyEnv(path)
-    assert path not in shipped_scenarios().values()
+
+@pytest.fixture(scope="module", params=_GATED)
+def gated_episode(request, tmp_path_factory):
+    """A gated scenario flown by the feedback heading law as a policy, logged: about 2 and 4 s (the aware
+    plan, 2 s, and the radar's masking raster over the terrain, made once in the process; then 2490 or 3462 steps)."""
+    env = RoseflyEnv(SCENARIOS / f"{request.param}.toml", logs_dir=tmp_path_factory.mktemp(request.param))
+    env.reset()
+    episode = _episode(env, LawPolicy(env))
+    env.close()
+    states = read_flight_log(episode[2]["flight"].log_path).vehicles["c172"].states
+    return request.param, env, episode, states
+
+
+def _chords(states, threat) -> np.ndarray:
+    """Each logged chord's exact planar exposure to ``threat`` (guidance.segment_exposure: the meter's own
+    integral, in NumPy; the reward takes guidance.chord_exposure's scalar one)."""
+    from rosefly.guidance import segment_exposure
+
+    points = np.column_stack([states["east"], states["north"]])
+    return segment_exposure(points[:-1], points[1:], threat)
+
+
+def test_gated_summed_exposure_is_the_flight_meters(gated_episode):
+    # over terrain or with a pop-up the meters count a threat only while it sees the aircraft: the reward
+    # follows the same gate, so the episode's exposure is still the meter's, and step by step it is each
+    # threat's chord exposure weighted by the mean of the logged visibility at the chord's ends
+    name, env, (observations, rewards, info, terminated, truncated), states = gated_episode
+    assert terminated and not truncated and info["status"] == "arrived"
+    realised = info["flight"].vehicles[0].realised_planar
+    summed = (1.0 - rewards.sum()) * env.optimum  # every step's -exposure/J*, and +1 on arrival
+    # 1e-12: chord_exposure agrees with segment_exposure to a few ulp, and the sums run in other orders
+    assert summed == pytest.approx(realised, rel=1e-12, abs=0.0)
+    assert info["exposure"] == pytest.approx(realised, rel=1e-12, abs=0.0)
+    assert states["exposure_planar"][-1] == pytest.approx(realised, rel=1e-12, abs=0.0)
+    assert len(states["time"]) == len(observations)  # one logged sample per observation
+    expected = np.zeros(len(rewards))
+    ungated = np.zeros(len(rewards))
+    for j, threat in enumerate(env.scenario.threats):
+        seen = states[f"visible_{j}"]
+        chords = _chords(states, threat)
+        expected += 0.5 * (seen[:-1] + seen[1:]) * chords
+        ungated += chords
+    gained = -rewards * env.optimum
+    gained[-1] += env.optimum  # the arrival's +1
+    # rtol: the scalar and NumPy integrals agree to a few ulp; atol: the arrival's +1 taken off the last step
+    np.testing.assert_allclose(gained, expected, rtol=1e-12, atol=1e-12 * env.optimum)
+    # the gate matters: counting every threat everywhere gives more, by far more than the tolerances above
+    # (observed: popup_transit 0.24 %, the pop-up before it switches on; terrain_jacksboro_aware 213 %)
+    assert ungated.sum() > (1.0 + 1e-3) * realised, ungated.sum() / realised - 1.0
+    assert all(env.observation_space.contains(obs) for obs in observations)
+
+
+def test_a_pop_up_threat_counts_and_is_observed_only_once_it_switches_on(gated_episode):
+    name, env, (observations, rewards, info, _, _), states = gated_episode
+    if name != "popup_transit":
+        pytest.skip("popup_transit's pop-up radar")
+    known, popup = env.scenario.threats
+    assert observations.shape[1] == 7 + 2 * 2 + 1  # the pop-up's flag last
+    # the switch-on, found independently: the first tick within appears_within (5 km) of the second radar
+    east, north = np.asarray(states["east"]), np.asarray(states["north"])
+    on = int(np.argmax(np.hypot(east - popup.east, north - popup.north) <= 5000.0))
+    assert 100 < on < len(east) - 100
+    np.testing.assert_array_equal(states["visible_1"], np.arange(len(east)) >= on)
+    # before it: the pop-up radar gives nothing (though it would: its ungated exposure there is not 0), and
+    # its position and flag read 0
+    before = -rewards[:on - 1] * env.optimum  # the chords ending before tick `on`
+    np.testing.assert_allclose(before, _chords(states, known)[:on - 1], rtol=1e-12, atol=0.0)
+    assert _chords(states, popup)[:on - 1].sum() > 1e-3 * before.sum(), _chords(states, popup)[:on - 1].sum() / before.sum()
+    assert np.all(observations[:on, 4:6] == 0.0) and np.all(observations[:on, -1] == 0.0)
+    # from it: the true relative position, and the flag 1; the chord across the switch-on counts half
+    goal = np.asarray(env.scenario.vehicles[0].goal)
+    aircraft = goal - observations[on:, :2]
+    np.testing.assert_allclose(observations[on:, 4:6], np.array([popup.east, popup.north]) - aircraft, atol=1e-6)
+    assert np.all(observations[on:, -1] == 1.0)
+    across = 0.5 * _chords(states, popup)[on - 1] + _chords(states, known)[on - 1]
+    assert -rewards[on - 1] * env.optimum == pytest.approx(across, rel=1e-12, abs=0.0)
+    assert info["time"] == observations[-1, 10]  # the time: index 6 + 2n, before the flag
+
+
+def test_over_terrain_the_reward_follows_the_line_of_sight(gated_episode):
+    name, env, (observations, rewards, _, _, _), states = gated_episode
+    if name != "terrain_jacksboro_aware":
+        pytest.skip("terrain_jacksboro_aware's radar behind the hills")
+    seen = states["visible_0"]
+    assert 0.05 < seen.mean() < 0.95  # the hills hide part of the crossing, not all of it
+    hidden = (seen[:-1] == 0.0) & (seen[1:] == 0.0)
+    assert hidden.any() and np.all(rewards[:-1][hidden[:-1]] == 0.0)  # nothing while both ends are hidden
+    assert observations.shape[1] == 7 + 2  # no pop-up: no flag, the layout of open ground
+
+
+@pytest.mark.parametrize("env_id", ["rosefly/popup_transit-v0", "rosefly/terrain_jacksboro_blind-v0"])
+def test_check_env_passes_on_the_gated_ids(env_id):
+    # about 0.6 s each once the terrain's raster is made (the blind plan 0.3 s; the aware one, 2 s, is
+    # checked under make accept with every id)
+    assert env_id in register_environments()
+    _check_env_of(env_id, "course_rate")
+
+
+def test_every_single_vehicle_scenario_is_registered():
+    # over terrain and with a pop-up threat too: the reward follows the flight's visibility gate
+    ids = register_environments()
+    for name in ("terrain_jacksboro_aware", "terrain_jacksboro_blind", "popup_transit"):
+        assert f"rosefly/{name}-v0" in ids and (SCENARIOS / f"{name}.toml") in shipped_scenarios().values()
