@@ -36,9 +36,9 @@ def _short(tmp_path: Path, timeout: float = 20.0) -> Path:
     return path
 
 
-def _episode(env, policy, seed=None):
+def _episode(env, policy, seed=None, options=None):
     """(observations, rewards, last info, terminated, truncated) of one episode."""
-    obs, info = env.reset(seed=seed)
+    obs, info = env.reset(seed=seed, options=options)
     observations, rewards = [obs], []
     terminated = truncated = False
     while not (terminated or truncated):
@@ -393,3 +393,20 @@ def test_every_single_vehicle_scenario_is_registered():
     ids = register_environments()
     for name in ("terrain_jacksboro_aware", "terrain_jacksboro_blind", "popup_transit"):
         assert f"rosefly/{name}-v0" in ids and (SCENARIOS / f"{name}.toml") in shipped_scenarios().values()
+
+
+@pytest.mark.accept  # a drawn task's plan and flight: about 5 s (terrain: the aware plan, then every tick ray-tested)
+@pytest.mark.parametrize("campaign", ["terrain_jacksboro", "popup_transit"])
+def test_a_drawn_gated_task_scores_the_flight_meters(campaign):
+    # a drawn task's true threats: the reward's gate and the meters' are both over the realised world, and a
+    # drawn task ray-tests every tick in both (no raster made per draw)
+    env = RoseflyEnv(CAMPAIGNS / f"{campaign}.toml")
+    env.reset(options={"run": 0})
+    _, rewards, info, terminated, _ = _episode(env, LawPolicy(env), options={"run": 0})
+    v = info["flight"].vehicles[0]
+    assert terminated and info["status"] == "arrived"
+    assert info["exposure"] == pytest.approx(v.realised_planar, rel=1e-12, abs=0.0)
+    assert (1.0 - rewards.sum()) * env.optimum == pytest.approx(v.realised_planar, rel=1e-12, abs=0.0)
+    if campaign == "terrain_jacksboro":
+        assert 0.05 < v.extra["visible_fraction_0"] < 0.95  # the hills hide part of it
+    env.close()

@@ -189,6 +189,25 @@ def test_the_screened_gate_is_the_full_ray_test_at_every_tick(flown):
             assert screened.ray_tested < 0.2 * len(rows[0]), screened.ray_tested
 
 
+def test_asked_one_tick_at_a_time_the_gate_answers_as_for_a_block(flown):
+    # Visibility.seen_at (the Gymnasium environment's reward asks it at every tick) is seen of a one-tick
+    # block: on the logged track, lowered and raised through the shadow edges, screened and ray-tested alike
+    from rosefly.sim.meters import SampleBlock
+
+    scenario, _, st = flown
+    terrain, k = scenario.terrain.terrain, scenario.terrain.refraction
+    rows = [np.asarray(st[c])[::4] for c in ("time", "east", "north", "up")]  # every fourth tick: ~0.5 s
+    for lift in (0.0, -200.0, 400.0):
+        block = SampleBlock(time=rows[0], east=rows[1], north=rows[2], up=rows[3] + lift)
+        for screen in (True, False):
+            whole = Visibility(scenario.threats, terrain, k, screen=screen).seen(block)
+            gate = Visibility(scenario.threats, terrain, k, screen=screen)
+            ticks = np.array([gate.seen_at(*p) for p in zip(rows[0], rows[1], rows[2], rows[3] + lift)]).T
+            np.testing.assert_array_equal(ticks, whole)
+            assert gate.switched_on == (True,)
+        assert 0 < np.count_nonzero(whole) < len(rows[0])  # seen and hidden ticks alike
+
+
 def test_a_flight_into_a_hill_ends_in_a_ground_strike(tmp_path):
     # the crossing at 800 m (the start 152 m above the terrain): the plan (bending north, away from the
     # radar) meets the hills north of the start. Flown with the tasks given (the path check of a planned flight
