@@ -286,21 +286,29 @@ def test_reset_options_that_are_refused():
     campaign.close()
 
 
-# the scenarios whose reward follows the visibility gate: a pop-up radar, a radar the hills hide (the
-# terrain-aware plan hides behind them; the blind plan, flown by the law, is seen all the way)
-_GATED = ("popup_transit", "terrain_jacksboro_aware")
-
-
-@pytest.fixture(scope="module", params=_GATED)
-def gated_episode(request, tmp_path_factory):
-    """A gated scenario flown by the feedback heading law as a policy, logged: about 2 and 4 s (the aware
-    plan, 2 s, and the radar's masking raster over the terrain, made once in the process; then 2490 or 3462 steps)."""
-    env = RoseflyEnv(SCENARIOS / f"{request.param}.toml", logs_dir=tmp_path_factory.mktemp(request.param))
+# the scenarios whose reward follows the visibility gate: a pop-up radar (popup_transit), a radar the hills
+# hide (terrain_jacksboro_aware: its plan hides behind them; the blind plan, flown by the law, is seen all the way)
+def _gated_episode(name: str, logs: Path):
+    """A gated scenario flown by the feedback heading law as a policy, logged: (name, env, episode, states)."""
+    env = RoseflyEnv(SCENARIOS / f"{name}.toml", logs_dir=logs)
     env.reset()
     episode = _episode(env, LawPolicy(env))
     env.close()
     states = read_flight_log(episode[2]["flight"].log_path).vehicles["c172"].states
-    return request.param, env, episode, states
+    return name, env, episode, states
+
+
+@pytest.fixture(scope="module")
+def popup_episode(tmp_path_factory):
+    """popup_transit flown by the law: about 2 s (2490 steps)."""
+    return _gated_episode("popup_transit", tmp_path_factory.mktemp("popup"))
+
+
+@pytest.fixture(scope="module")
+def terrain_episode(tmp_path_factory):
+    """terrain_jacksboro_aware flown by the law: about 4 s (the aware plan, 2 s; the radar's masking raster
+    over the terrain, made once in the process; 3462 steps)."""
+    return _gated_episode("terrain_jacksboro_aware", tmp_path_factory.mktemp("terrain"))
 
 
 def _chords(states, threat) -> np.ndarray:
@@ -312,11 +320,12 @@ def _chords(states, threat) -> np.ndarray:
     return segment_exposure(points[:-1], points[1:], threat)
 
 
-def test_gated_summed_exposure_is_the_flight_meters(gated_episode):
+@pytest.mark.parametrize("episode", ["popup_episode", "terrain_episode"])
+def test_gated_summed_exposure_is_the_flight_meters(episode, request):
     # over terrain or with a pop-up the meters count a threat only while it sees the aircraft: the reward
     # follows the same gate, so the episode's exposure is still the meter's, and step by step it is each
     # threat's chord exposure weighted by the mean of the logged visibility at the chord's ends
-    name, env, (observations, rewards, info, terminated, truncated), states = gated_episode
+    name, env, (observations, rewards, info, terminated, truncated), states = request.getfixturevalue(episode)
     assert terminated and not truncated and info["status"] == "arrived"
     realised = info["flight"].vehicles[0].realised_planar
     summed = (1.0 - rewards.sum()) * env.optimum  # every step's -exposure/J*, and +1 on arrival
@@ -342,10 +351,8 @@ def test_gated_summed_exposure_is_the_flight_meters(gated_episode):
     assert all(env.observation_space.contains(obs) for obs in observations)
 
 
-def test_a_pop_up_threat_counts_and_is_observed_only_once_it_switches_on(gated_episode):
-    name, env, (observations, rewards, info, _, _), states = gated_episode
-    if name != "popup_transit":
-        pytest.skip("popup_transit's pop-up radar")
+def test_a_pop_up_threat_counts_and_is_observed_only_once_it_switches_on(popup_episode):
+    _, env, (observations, rewards, info, _, _), states = popup_episode
     known, popup = env.scenario.threats
     assert observations.shape[1] == 7 + 2 * 2 + 1  # the pop-up's flag last
     # the switch-on, found independently: the first tick within appears_within (5 km) of the second radar
@@ -369,10 +376,8 @@ def test_a_pop_up_threat_counts_and_is_observed_only_once_it_switches_on(gated_e
     assert info["time"] == observations[-1, 10]  # the time: index 6 + 2n, before the flag
 
 
-def test_over_terrain_the_reward_follows_the_line_of_sight(gated_episode):
-    name, env, (observations, rewards, _, _, _), states = gated_episode
-    if name != "terrain_jacksboro_aware":
-        pytest.skip("terrain_jacksboro_aware's radar behind the hills")
+def test_over_terrain_the_reward_follows_the_line_of_sight(terrain_episode):
+    _, env, (observations, rewards, _, _, _), states = terrain_episode
     seen = states["visible_0"]
     assert 0.05 < seen.mean() < 0.95  # the hills hide part of the crossing, not all of it
     hidden = (seen[:-1] == 0.0) & (seen[1:] == 0.0)
