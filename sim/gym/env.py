@@ -226,7 +226,7 @@ class RoseflyEnv(gymnasium.Env):
         # boundary, or as soon as another gate has cached a screen: so both are given the same fixed
         # choice. The ray test and the lookup are per point (line_of_sight samples each ray on its own),
         # so a tick's answer does not depend on the block it is asked in. Screened: the scenario's own
-        # threats, the same every episode (the raster, about 0.45 s a threat, is made once in the process
+        # threats, the same every episode (the raster, 0.45-1.5 s a threat, is made once in the process
         # and serves every later episode); ray-tested: a drawn task's (new positions at each draw: a
         # raster would cost more than ray-testing the whole flight).
         screen = task is None

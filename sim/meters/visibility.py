@@ -31,7 +31,10 @@ ray-tested, then makes its screen. ``Visibility(..., screen=True)`` screens from
 
 :class:`Visibility` holds that gate for one vehicle (its state: which pop-ups are on); the meters of
 the vehicle share it through :attr:`rosefly.sim.meters.MeterContext.visibility` and ask it once per
-block (:meth:`Visibility.seen`, memoised on the block). The exposure meter
+block (:meth:`Visibility.seen`, memoised on the block); a caller that needs each tick's answer as it is
+flown (the Gymnasium environment's reward, :mod:`rosefly.sim.gym.env`) keeps a gate of its own over the same
+threats and asks it tick by tick (:meth:`Visibility.seen_at`: the same code on a one-tick block, the
+raster's lookup in scalar arithmetic to the same bits). The exposure meter
 (:mod:`rosefly.sim.meters.exposure`) then counts a threat's rate only at the ticks it sees the
 vehicle, the detection meter (:mod:`rosefly.sim.meters.detection`) its signature-weighted rate and its
 scans. A scenario with neither terrain nor pop-up threats has no gate (``visibility`` None): every
@@ -168,7 +171,10 @@ class Visibility:
                     self._tested[j] >= SCREEN_AFTER or key in _SCREENS)
                 if screened and on.any():
                     mask, band = _screen(*key)
-                    lookup = mask.elevation(here[:, 0], here[:, 1])
+                    # one tick (seen_at): the raster's height_at, elevation's formula in scalar arithmetic
+                    # (the same bits: tests/test_terrain.py) without NumPy's per-call cost
+                    lookup = (mask.elevation(here[:, 0], here[:, 1]) if n > 1 else
+                              np.array([mask.height_at(float(here[0, 0]), float(here[0, 1]))]))
                     above, below = here[:, 2] >= lookup + band, here[:, 2] < lookup - band  # NaN: neither
                     seen[j] = on & above
                     on &= ~(above | below)  # near the shadow edge or off the raster: the ray decides
