@@ -76,7 +76,7 @@ Info
     At every step ``optimum`` (J*, m^-3 for a radar of power 1), ``exposure`` (received so far),
     ``regret`` (``exposure / optimum - 1`` so far) and ``status`` (None while flying, else the
     flight's status). From ``reset`` and at the end of an episode also ``method`` (the optimum's
-    planner), ``time`` (s; the observation's last value at every step) and ``run`` (a drawn task's
+    planner), ``time`` (s; the observation's value 6 + 2n at every step) and ``run`` (a drawn task's
     run index, else None); at the end also ``flight``, the :class:`~rosefly.sim.flight.FlightResult`
     (its meters' report, and its log if the environment logs). (The steps in between carry four keys,
     not seven: a vector environment batches every key of every sub-environment's info at every step,
@@ -116,7 +116,9 @@ _AIRSPEED, _UP = RECORD_FIELDS.index("airspeed"), RECORD_FIELDS.index("height")
 def open_ground(scenario: Scenario) -> bool:
     """Whether every threat of ``scenario`` sees its vehicle all the time: no ``[terrain]`` and no pop-up threat.
 
-    The reward of such a scenario is every threat's chord exposure, with no visibility gate to ask."""
+    The reward of such a scenario is every threat's chord exposure, with no visibility gate to ask
+    (:func:`rosefly.sim.flight.visibility_gate` gives None); otherwise each threat counts only while it
+    sees the aircraft (the module docstring's Reward)."""
     terrain = None if scenario.terrain is None else scenario.terrain.terrain
     return not needs_visibility(terrain, scenario.appearances)
 
