@@ -1,7 +1,8 @@
 """rosefly.sim.gym: the Gymnasium environment over the flight loop, scored against the optimum.
 
 Real JSBSim flights of the shipped radar_symmetric scenario (a closed-form flight is ~255 s simulated,
-about a second of CPU), or of a copy cut short by its timeout.
+about a second of CPU), or of a copy cut short by its timeout; and of the gated ones, popup_transit and
+terrain_jacksboro_aware (a pop-up radar, a radar the hills hide: the reward follows the visibility gate).
 """
 
 from __future__ import annotations
@@ -84,7 +85,7 @@ def test_check_env_passes_on_other_registered_ids(env_id):
     _check_env_of(env_id, "course_rate")
 
 
-@pytest.mark.accept  # every registered id with both actions: about 90 s of CPU (radar_field_direct plans for 24 s)
+@pytest.mark.accept  # every registered id with both actions: about 100 s of CPU (radar_field_direct plans for 24 s; the aware terrain plan 2 s a make)
 @pytest.mark.parametrize("env_id", register_environments())
 @pytest.mark.parametrize("action", ["course_rate", "course"])
 def test_check_env_passes_on_every_registered_id(env_id, action):
