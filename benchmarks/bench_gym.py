@@ -287,30 +287,31 @@ def vector_interleaved(pairs: int = VECTOR_PAIRS, sync_envs: int = SYNC_ENVS) ->
     nothing = gymnasium.vector.AsyncVectorEnv([_NullEnv, _NullEnv])
     burn = _BurnEnv(_burn_iterations(_step_cpu(env, actions)))
     burns = ParallelVectorEnv(_BurnEnv, 2, iterations=burn.iterations)
-    cpu_variants = [_one(env, actions), _in_turn(envs, actions), _vector(sync, actions)]
+    in_process = ParallelVectorEnv(path, sync_envs, workers=0)  # rosefly's vector machinery, no worker
+    cpu_variants = [_one(env, actions), _in_turn(envs, actions), _vector(sync, actions), _vector(in_process, actions)]
     wall_variants = [_one(env, actions), _vector(parallel, actions), _vector(ours, actions), _one(burn, actions),
                      _vector(burns, actions)]
     rows = []
     try:
         for _ in range(pairs):
-            one_cpu, turns, vector = _chunked_rates(cpu_variants, steps, time.process_time)
+            one_cpu, turns, vector, lean = _chunked_rates(cpu_variants, steps, time.process_time)
             one_wall, two, our_two, one_burn, two_burns = _chunked_rates(wall_variants, steps, time.perf_counter)
             worker, main = _async_cpu(parallel, actions, steps)
             # on 2 quiet cores a vector step takes a worker's step and the main process's share in series
             projected = 2.0 * (1.0 / one_cpu) / (worker + main)
             rows.append((one_cpu, turns, vector, one_wall, two, our_two, _burn_ratio(), worker, main, projected,
-                         _round_trip(nothing), two_burns / one_burn))
+                         _round_trip(nothing), two_burns / one_burn, lean))
     finally:
-        for closing in (sync, parallel, ours, nothing, burns, env, *envs):
+        for closing in (sync, in_process, parallel, ours, nothing, burns, env, *envs):
             closing.close()
-    one_cpu, turns, vector, one_wall, two, our_two, burn, worker, main, projected, trip, lockstep = (
+    one_cpu, turns, vector, one_wall, two, our_two, burn, worker, main, projected, trip, lockstep, lean = (
         list(c) for c in zip(*rows))
     return {"sync_over": [o / v - 1.0 for o, v in zip(one_cpu, vector)],
             "sync_over_turns": [t / v - 1.0 for t, v in zip(turns, vector)],  # the vector's own machinery
             "turns_over_one": [o / t - 1.0 for o, t in zip(one_cpu, turns)],  # n FDMs in memory instead of one
             "async_speedup": [t / o for t, o in zip(two, one_wall)], "burn_speedup": burn,
             "parallel_speedup": [t / o for t, o in zip(our_two, one_wall)], "round_trip_us": statistics.median(trip),
-            "lockstep_burn": lockstep, "burn_step_us": 1e6 / statistics.median(one_cpu),
+            "lockstep_burn": lockstep, "in_process_over": [o / v - 1.0 for o, v in zip(one_cpu, lean)], "burn_step_us": 1e6 / statistics.median(one_cpu),
             "one_cpu": statistics.median(one_cpu), "sync_cpu": statistics.median(vector),
             "one_wall": statistics.median(one_wall), "async_wall": statistics.median(two),
             "worker_us": 1e6 * statistics.median(worker), "main_us": 1e6 * statistics.median(main),
@@ -412,6 +413,9 @@ def main(pairs: int = PAIRS, vector_pairs: int = VECTOR_PAIRS) -> None:
           f"{100 * statistics.median(v['sync_over_turns']):.1f} % ({_trust(v['sync_over_turns'])}); "
           f"{v['sync_envs']} FDMs in memory instead of one (the loop against one env): "
           f"{100 * statistics.median(v['turns_over_one']):.1f} %")
+    print(f"  rosefly's ParallelVectorEnv({v['sync_envs']}, workers=0) (every sub-env in this process, its infos from its "
+          f"scalars): {100 * statistics.median(v['in_process_over']):.1f} % beyond the env's step "
+          f"({_trust(v['in_process_over'])})   target <= {100 * TARGET_SYNC:.0f} %")
     speedup, burn = statistics.median(v["async_speedup"]), statistics.median(v["burn_speedup"])
     print(f"  AsyncVectorEnv(2): {v['async_wall']:.0f} env steps per wall s against one env's {v['one_wall']:.0f}: "
           f"{speedup:.2f}x ({_trust(v['async_speedup'], percent=False)})   target >= {TARGET_ASYNC}x on 2 quiet cores")

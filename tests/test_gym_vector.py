@@ -136,6 +136,23 @@ def test_a_worker_error_and_a_killed_worker_are_said(short):
         parallel.close()
 
 
+def test_an_error_in_this_process_leaves_no_worker_a_step_behind(short):
+    # sub-environment 0 (this process's) refuses a NaN while the worker steps sub-environment 1: its answer is read
+    # before the error is raised, so the next reset and steps are SyncVectorEnv's again
+    parallel = ParallelVectorEnv(short, 2, workers=1)
+    sync = SyncVectorEnv([lambda: RoseflyEnv(short)] * 2)
+    try:
+        parallel.reset(seed=0)
+        with pytest.raises(ValueError, match="the action must be finite"):
+            parallel.step(np.array([[np.nan], [0.0]]))
+        with pytest.raises(ValueError, match=r"actions must be \(2, 1\) \(a row per sub-environment\), got shape \(3,\)"):
+            parallel.step(np.zeros(3))
+        assert _compare(parallel, sync, 5) == 0
+    finally:
+        parallel.close()
+        sync.close()
+
+
 @pytest.mark.parametrize("arguments, match", [
     ({"num_envs": 0}, "num_envs must be an int >= 1"),
     ({"num_envs": 2, "workers": 2}, r"workers must be an int in \[0, num_envs - 1 = 1\]"),

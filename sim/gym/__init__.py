@@ -13,7 +13,7 @@ try:
     import gymnasium  # noqa: F401  (the one place rosefly imports it)
 except ImportError as error:  # pragma: no cover - exercised without the extra
     raise ImportError("rosefly.sim.gym needs Gymnasium, the optional extra `gym`: "
-                      "pip install 'rosefly[gym]' (or pip install 'gymnasium>=1.0')") from error
+                      "pip install 'rosefly[gym]' (or pip install 'gymnasium>=1.1')") from error
 
 from .env import RoseflyEnv
 from .policies import LawPolicy, straight_policy

@@ -12,14 +12,17 @@ environment's speed. Here:
 * the calling process steps the first share of the sub-environments itself, while the workers step
   theirs: n environments on n cores need n - 1 worker processes, and nothing waits for a process to
   be scheduled to step share 0;
-* the actions, observations, rewards, ends and the infos of the steps in between (the four scalars
-  of :meth:`RoseflyEnv._info <rosefly.sim.gym.env.RoseflyEnv>`) pass through shared memory; a step's
+* the actions, observations, rewards, ends and the infos of the steps in between (an environment's
+  ``optimum``, ``exposure``, ``regret`` and ``status`` None) pass through shared memory; a step's
   message down each worker's pipe is one byte, and so is its answer, unless a sub-environment's
   episode ended or began (its whole info is then pickled, the final ``flight`` among it);
 * between steps a worker, and the calling process waiting for it, poll their pipe for up to
-  ``spin`` seconds (default 2 ms) before they sleep in it: a worker stays on its core between two
-  steps of a training loop, with its caches warm, instead of being woken for each. (That is CPU
-  time: a worker idles busily for at most ``spin`` s at a time, then sleeps.)
+  ``spin`` seconds (default 2 ms) before they sleep in it, yielding the core at each poll: a worker
+  stays on its core between two steps of a training loop, with its caches warm, instead of being
+  woken for each. (That is CPU time: a worker idles busily for at most ``spin`` s at a time, then sleeps.)
+
+``ParallelVectorEnv(scenario, n, workers=0)`` steps every sub-environment in the calling process: a
+SyncVectorEnv whose infos of the steps in between are made from the shared scalars, not batched key by key.
 
 The pipe's system calls order the shared memory's writes and reads between the processes (a write
 before the byte is sent is seen after it is received, on every architecture), so no lock is needed.
@@ -96,30 +99,33 @@ class _Share:
         """Step every sub-environment with its row of the shared actions; the infos that are not a step in
         between's (index -> the dicts SyncVectorEnv batches for it, in order), None when all are."""
         infos: dict[int, list[dict]] | None = None
+        observations, rows = [], []
+        first, actions, next_step = self.first, self.actions, self.mode == AutoresetMode.NEXT_STEP
         for k, env in enumerate(self.envs):
-            i = self.first + k
-            if self.mode == AutoresetMode.NEXT_STEP and self.autoreset[k]:
+            if next_step and self.autoreset[k]:
                 obs, info = env.reset()
                 reward, terminated, truncated = 0.0, False, False
                 parts = [info]
             else:
-                obs, reward, terminated, truncated, info = env.step(self.actions[i].copy())
+                obs, reward, terminated, truncated, info = env.step(actions[first + k].copy())
                 parts = [info]
                 if self.mode == AutoresetMode.SAME_STEP and (terminated or truncated):
                     parts = [{"final_obs": obs, "final_info": info}]
                     obs, reset_info = env.reset()
                     parts.append(reset_info)
-            if self.mode == AutoresetMode.NEXT_STEP:
+            if next_step:
                 self.autoreset[k] = bool(terminated or truncated)
-            self.observations[i] = obs
-            row = self.scalars[i]
-            row[0], row[1], row[2] = reward, terminated, truncated
+            observations.append(obs)
             if len(parts) == 1 and tuple(info) == _FAST_KEYS and info["status"] is None:
-                row[3], row[4], row[5] = info["optimum"], info["exposure"], info["regret"]
+                rows.append((reward, terminated, truncated, info["optimum"], info["exposure"], info["regret"]))
             else:
+                rows.append((reward, terminated, truncated, math.nan, math.nan, math.nan))
                 if infos is None:
                     infos = {}
-                infos[i] = parts
+                infos[first + k] = parts
+        # one write of each array for the share (a row's writes one by one cost more than the step's own Python)
+        self.observations[first:first + len(rows)] = observations
+        self.scalars[first:first + len(rows)] = rows
         return infos
 
     def reset(self, seeds: Sequence[int | None], options: dict | None, mask: Sequence[bool]) -> dict[int, dict]:
@@ -273,6 +279,7 @@ class ParallelVectorEnv(VectorEnv):
         arrays = [np.frombuffer(b, dtype=np.float64).reshape(s) for b, s in zip(buffers, self._shapes)]
         self._actions, self._observations, self._scalars = arrays
         self._local = _Share(local, 0, *arrays, self.autoreset_mode)
+        self._every, self._nobody = np.ones(num_envs, dtype=bool), np.full(num_envs, None, dtype=object)
         self._shares = shares
         try:
             for indices in shares[1:]:
@@ -284,16 +291,15 @@ class ParallelVectorEnv(VectorEnv):
                 child.close()
                 self._conns.append(parent)
                 self._processes.append(process)
-            for w in range(len(self._conns)):
-                self._answer(w, math.inf)  # "ready", or the worker's error raised here
+            self._answers()  # every worker "ready", or a worker's error raised here
         except BaseException:
             self.close()
             raise
 
-    def _answer(self, w: int, spin: float | None = None) -> tuple[str, Any] | None:
+    def _answer(self, w: int) -> tuple[str, Any] | None:
         """Worker ``w``'s answer (None: a quiet step); its error raised here, its death said."""
         try:
-            message = _wait(self._conns[w], self.spin if spin is None else spin)
+            message = _wait(self._conns[w], self.spin)
         except (EOFError, ConnectionResetError, OSError):
             process = self._processes[w]
             process.join(1.0)
@@ -310,6 +316,19 @@ class ParallelVectorEnv(VectorEnv):
             raise RuntimeError(f"sub-environments {indices.start}-{indices.stop - 1} (worker pid "
                                f"{self._processes[w].pid}) raised {type(error).__name__}: {error}\n{text}") from error
         return kind, value
+
+    def _answers(self) -> list[tuple[str, Any] | None]:
+        """Every worker's answer to the message just sent (the first error raised once all have answered)."""
+        answers, failure = [], None
+        for w in range(len(self._conns)):
+            try:
+                answers.append(self._answer(w))
+            except RuntimeError as error:
+                failure = failure or error
+                answers.append(None)
+        if failure is not None:
+            raise failure
+        return answers
 
     def reset(self, *, seed: int | Sequence[int | None] | None = None,
               options: dict | None = None) -> tuple[np.ndarray, dict[str, Any]]:
@@ -330,9 +349,15 @@ class ParallelVectorEnv(VectorEnv):
         for w, conn in enumerate(self._conns):
             part = self._shares[w + 1]
             conn.send_bytes(pickle.dumps(("reset", ([seeds[i] for i in part], options, list(mask[part.start:part.stop])))))
-        infos_by_env = self._local.reset(seeds[:len(self._local.envs)], options, list(mask[:len(self._local.envs)]))
-        for w in range(len(self._conns)):
-            infos_by_env.update(self._answer(w, math.inf)[1])
+        infos_by_env, failure = {}, None
+        try:
+            infos_by_env = self._local.reset(seeds[:len(self._local.envs)], options, list(mask[:len(self._local.envs)]))
+        except Exception as error:
+            failure = error
+        for answer in self._answers():
+            infos_by_env.update(answer[1])
+        if failure is not None:
+            raise failure
         infos: dict[str, Any] = {}
         for i in sorted(infos_by_env):
             infos = self._add_info(infos, infos_by_env[i], i)
@@ -342,27 +367,34 @@ class ParallelVectorEnv(VectorEnv):
         """Step every sub-environment with its row of ``actions`` (shape ``(num_envs, 1)``), this process's share
         while the workers step theirs."""
         self._check_open()
-        self._actions[:] = np.asarray(actions, dtype=np.float64).reshape(self._shapes[0])
+        batch = np.asarray(actions, dtype=np.float64)
+        if batch.size != self._actions.size:
+            raise ValueError(f"actions must be {self._shapes[0]} (a row per sub-environment), got shape {batch.shape}")
+        self._actions[:] = batch.reshape(self._shapes[0])
         for conn in self._conns:
             conn.send_bytes(_STEP)
-        slow = self._local.step()
-        for w in range(len(self._conns)):
-            answer = self._answer(w)
+        slow, failure = None, None
+        try:
+            slow = self._local.step()
+        except Exception as error:  # raised once every worker has answered this step: none is left a step behind
+            failure = error
+        for answer in self._answers():
             if answer is not None:
                 slow = {**(slow or {}), **answer[1]}
-        scalars = self._scalars
-        rewards, terminations, truncations = scalars[:, 0].copy(), scalars[:, 1] > 0.5, scalars[:, 2] > 0.5
+        if failure is not None:
+            raise failure
+        columns = self._scalars.T.copy()
+        rewards, terminations, truncations = columns[0], columns[1] > 0.5, columns[2] > 0.5
         if slow is None:  # every sub-environment in the middle of its episode: its four scalars, as _add_info batches them
-            n = self.num_envs
-            infos = {"optimum": scalars[:, 3].copy(), "_optimum": np.ones(n, dtype=bool),
-                     "exposure": scalars[:, 4].copy(), "_exposure": np.ones(n, dtype=bool),
-                     "regret": scalars[:, 5].copy(), "_regret": np.ones(n, dtype=bool),
-                     "status": np.full(n, None, dtype=object), "_status": np.ones(n, dtype=bool)}
+            every = self._every
+            infos = {"optimum": columns[3], "_optimum": every.copy(), "exposure": columns[4], "_exposure": every.copy(),
+                     "regret": columns[5], "_regret": every.copy(), "status": self._nobody.copy(),
+                     "_status": every.copy()}
         else:
             infos = {}
             for i in range(self.num_envs):
-                parts = slow.get(i) or [dict(zip(_FAST_KEYS, (float(scalars[i, 3]), float(scalars[i, 4]),
-                                                               float(scalars[i, 5]), None)))]
+                parts = slow.get(i) or [dict(zip(_FAST_KEYS, (float(columns[3, i]), float(columns[4, i]),
+                                                               float(columns[5, i]), None)))]
                 for part in parts:
                     infos = self._add_info(infos, part, i)
         return self._observations.copy(), rewards, terminations, truncations, infos
@@ -373,12 +405,17 @@ class ParallelVectorEnv(VectorEnv):
         message = pickle.dumps(("call", (name, args, kwargs)))
         for conn in self._conns:
             conn.send_bytes(message)
-        values = []
-        for env in self._local.envs:
-            attribute = getattr(env, name)
-            values.append(attribute(*args, **kwargs) if callable(attribute) else attribute)
-        for w in range(len(self._conns)):
-            values += self._answer(w, math.inf)[1]
+        values, failure = [], None
+        try:
+            for env in self._local.envs:
+                attribute = getattr(env, name)
+                values.append(attribute(*args, **kwargs) if callable(attribute) else attribute)
+        except Exception as error:
+            failure = error
+        for answer in self._answers():
+            values += answer[1]
+        if failure is not None:
+            raise failure
         return tuple(values)
 
     def get_attr(self, name: str) -> tuple[Any, ...]:
