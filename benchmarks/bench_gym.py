@@ -25,6 +25,7 @@ core there was to have.
 from __future__ import annotations
 
 import argparse
+import math
 import statistics
 import tempfile
 import time
@@ -76,6 +77,40 @@ def _bare(folder: Path, per_tick: int) -> tuple:
     return (reset, step, 1)
 
 
+def _minimal_step(folder: Path, per_tick: int) -> tuple:
+    """The least a Python step loop can do at each tick, as a variant of :func:`_chunked_rates`: on the bare stock
+    model, one command written, ``per_tick`` ``run()`` calls, six state values read through their nodes, one chord's
+    exposure (:func:`rosefly.guidance.chord_exposure`, a radar) and a 9-value observation array made: the floor of
+    any environment's step overhead at this rate, whatever it is written as."""
+    from rosefly.guidance import Radar, chord_exposure
+
+    names = ("position/lat-geod-rad", "position/long-gc-rad", "velocities/v-north-fps", "velocities/v-east-fps",
+             "velocities/vt-fps", "simulation/sim-time-sec")
+    radar = (Radar(0.0, 20_000.0),)
+    loop: dict = {}
+
+    def reset() -> None:
+        fdm = stock_executive(folder)
+        manager = fdm.get_property_manager()
+        loop.update(run=fdm.run, reads=tuple(manager.get_node(n).get_double_value for n in names),
+                    write=manager.get_node("fcs/aileron-cmd-norm").set_double_value, last=None, fdm=fdm)
+
+    def step(i: int) -> tuple:
+        loop["write"](0.0)
+        run = loop["run"]
+        for _ in range(per_tick):
+            run()
+        latitude, longitude, v_north, v_east, airspeed, t = [read() for read in loop["reads"]]
+        east, north = longitude * 6_371_000.0, latitude * 6_371_000.0  # a projection's cost is not the floor's
+        last = loop["last"]
+        gained = 0.0 if last is None else chord_exposure(last[0], last[1], east, north, radar)
+        loop["last"] = (east, north)
+        observation = np.array((1e4 - east, 2e4 - north, -east, 2e4 - north, math.atan2(v_east, v_north),
+                                math.hypot(v_east, v_north), airspeed, gained, t))
+        return observation, -gained, False, False, {}
+    return (reset, step, 1)
+
+
 def _fly_loop(scenario, folder: Path) -> tuple:
     """``fly``'s loop (:class:`rosefly.sim.flight.ClosedLoop` with the vehicle's law, no log) a tick at a time."""
     from rosefly.sim.flight import ClosedLoop
@@ -111,13 +146,14 @@ def interleaved(folder: Path, pairs: int = PAIRS) -> dict[str, object]:
     per_tick = scenario.run.steps_per_guidance
     ticks = fly(scenario, logs_dir=folder, log=False).fdm_steps // per_tick  # fly's own episode, the same law
     steps = min(len(actions), ticks) - 1
-    variants = [_bare(folder, per_tick), _one(env, actions), _fly_loop(scenario, folder)]
-    bare, envs, loops = [], [], []
+    variants = [_bare(folder, per_tick), _one(env, actions), _fly_loop(scenario, folder), _minimal_step(folder, per_tick)]
+    bare, envs, loops, floors = [], [], [], []
     for _ in range(pairs):
-        b, e, f = (rate * per_tick for rate in _chunked_rates(variants, steps, time.process_time))
+        b, e, f, m = (rate * per_tick for rate in _chunked_rates(variants, steps, time.process_time))
         bare.append(b)
         envs.append(e)
         loops.append(f)
+        floors.append(b / m - 1.0)
     variants[2][0]()  # the last loop closed
     env.close()
     return {"bare": statistics.median(bare), "env": statistics.median(envs), "loop": statistics.median(loops),
@@ -125,7 +161,7 @@ def interleaved(folder: Path, pairs: int = PAIRS) -> dict[str, object]:
             "loop_over_bare": statistics.median([b / f - 1.0 for b, f in zip(bare, loops)]),
             "env_over_loop": statistics.median([f / e - 1.0 for f, e in zip(loops, envs)]),
             "extra_us": statistics.median([per_tick * (1.0 / e - 1.0 / f) * 1e6 for e, f in zip(envs, loops)]),
-            "steps": steps, "per_tick": per_tick}
+            "floor_over_bare": floors, "steps": steps, "per_tick": per_tick}
 
 
 CHUNK = 25  # env steps of one variant before the next takes its turn (5 s of flight)
@@ -140,9 +176,12 @@ def _chunked_rates(variants: list, steps: int, clock) -> list[float]:
     for reset, _, _ in variants:
         reset()
     seconds = [0.0] * len(variants)
+    order = list(enumerate(variants))
     for first in range(0, steps, CHUNK):
         chunk = range(first, min(first + CHUNK, steps))
-        for k, (_, step, _) in enumerate(variants):
+        # the order reversed every other chunk (A B C, C B A, ...): a variant's place after another's costs
+        # all alike (measured: of two identical bare loops in a fixed order the second ran 1.6 % faster)
+        for k, (_, step, _) in order if first // CHUNK % 2 == 0 else reversed(order):
             began = clock()
             for i in chunk:
                 step(i)
@@ -396,6 +435,9 @@ def main(pairs: int = PAIRS, vector_pairs: int = VECTOR_PAIRS) -> None:
               f"{100 * TARGET_OVERHEAD:.0f} %")
         print(f"    of which fly's own loop (the holds inside JSBSim, state reads, meters): {100 * m['loop_over_bare']:.1f} %;"
               f" the environment beyond fly's loop: {100 * m['env_over_loop']:.1f} % ({m['extra_us']:.1f} us a step)")
+        print(f"    the floor, a minimal Python step on the bare model (one command written, six state reads, one chord's "
+              f"exposure, the observation array): {100 * statistics.median(m['floor_over_bare']):.1f} % beyond the bare "
+              f"steps ({_trust(m['floor_over_bare'])})")
         d = decomposition(pairs)
         print(f"  where a step's {d['step']:.0f} us go (CPU time, medians of {pairs} pairs in turns): the bare stock steps "
               f"{d['bare']:.0f} us; rosefly's holds inside JSBSim {d['holds']:+.1f} us; the step's Python alone (run() a "

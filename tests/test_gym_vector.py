@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import dataclasses
 import os
+import re
 import signal
 from pathlib import Path
 
@@ -125,12 +126,50 @@ def test_a_worker_error_and_a_killed_worker_are_said(short):
     try:
         parallel.reset(seed=0)
         (pid,) = parallel.worker_pids
-        with pytest.raises(RuntimeError, match=rf"sub-environments 1-1 \(worker pid {pid}\) raised ValueError: the action "
+        with pytest.raises(RuntimeError, match=rf"sub-environment 1 \(worker pid {pid}\) raised ValueError: the action "
                                                "must be finite"):
             parallel.step(np.array([[0.0], [np.nan]]))  # sub-environment 1, in the worker, refuses it
         parallel.step(np.zeros((2, 1)))  # the worker serves on after an error
         os.kill(pid, signal.SIGKILL)
         with pytest.raises(RuntimeError, match=rf"\(pid {pid}\) ended with exit status -9"):
+            parallel.step(np.zeros((2, 1)))
+    finally:
+        parallel.close()
+
+
+class _StubbornError(Exception):
+    """An exception that pickles but does not unpickle (its __init__ takes two arguments, its args hold one)."""
+
+    def __init__(self, what: str, why: str) -> None:
+        super().__init__(f"{what}: {why}")
+
+
+class _FailingEnv(gymnasium.Env):
+    """An environment (made by a factory in each process) whose step raises :class:`_StubbornError`."""
+
+    observation_space = gymnasium.spaces.Box(-1.0, 1.0, (2,), np.float64)
+    action_space = gymnasium.spaces.Box(-1.0, 1.0, (1,), np.float32)
+
+    def reset(self, *, seed=None, options=None):
+        super().reset(seed=seed)
+        return np.zeros(2), {}
+
+    def step(self, action):
+        raise _StubbornError("the rotor", "it fell off")
+
+
+def test_a_factory_an_exception_that_does_not_unpickle_and_sigint():
+    parallel = ParallelVectorEnv(_FailingEnv, 2, workers=1)
+    try:
+        (pid,) = parallel.worker_pids
+        os.kill(pid, signal.SIGINT)  # a Ctrl-C reaches the process group: the worker leaves it to this process
+        assert parallel.reset(seed=0)[0].shape == (2, 2)
+        worker_said = rf"sub-environment 1 \(worker pid {pid}\) raised _StubbornError: the rotor: it fell off"
+        with pytest.raises(_StubbornError) as raised:
+            parallel.step(np.zeros((2, 1)))  # both fail: this process's sub-environment 0 first, as it is
+        assert re.search(worker_said, " ".join(raised.value.__notes__))  # and the worker's, noted on it
+        parallel._local.envs[0].step = lambda action: (np.zeros(2), 0.0, False, False, {})
+        with pytest.raises(RuntimeError, match=worker_said):  # the worker's alone, which cannot come back whole
             parallel.step(np.zeros((2, 1)))
     finally:
         parallel.close()

@@ -39,6 +39,7 @@ import math
 import multiprocessing
 import os
 import pickle
+import signal
 import time
 import traceback
 from collections.abc import Sequence
@@ -155,7 +156,11 @@ def _make_envs(scenario, indices: range, logs_dir: Path | None, env_kwargs: dict
 
 def _worker(conn: Connection, scenario, indices: range, logs_dir: Path | None, env_kwargs: dict,
             buffers: tuple, shapes: tuple, autoreset_mode: str, spin: float) -> None:
-    """A worker process: make its share, answer ``ready`` (or the error), then serve until ``close``."""
+    """A worker process: make its share, answer ``ready`` (or the error), then serve until ``close``.
+
+    It ignores SIGINT: a Ctrl-C reaches the whole process group, and the calling process decides (its
+    KeyboardInterrupt is raised there; ``close`` then ends the workers)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     share = None
     try:
         arrays = [np.frombuffer(b, dtype=np.float64).reshape(s) for b, s in zip(buffers, shapes)]
@@ -183,8 +188,8 @@ def _worker(conn: Connection, scenario, indices: range, logs_dir: Path | None, e
                     conn.send_bytes(pickle.dumps(("values", values)))
             except Exception as error:  # the parent raises it, naming the sub-environments of this worker
                 conn.send_bytes(_pickled_error(error))
-    except (EOFError, BrokenPipeError, KeyboardInterrupt):
-        pass  # the parent has gone (or an interrupt reached the whole process group): nothing to answer
+    except (EOFError, BrokenPipeError):
+        pass  # the calling process has gone: nothing to answer
     except Exception as error:  # making the environments failed
         try:
             conn.send_bytes(_pickled_error(error))
@@ -197,12 +202,23 @@ def _worker(conn: Connection, scenario, indices: range, logs_dir: Path | None, e
 
 
 def _pickled_error(error: Exception) -> bytes:
-    """An exception as a worker's answer: the exception itself when it pickles, else its text; and the traceback."""
-    text = "".join(traceback.format_exception(error))
+    """An exception as a worker's answer: the exception pickled on its own (None if it does not pickle), its
+    type's name and text, and the traceback (an exception that pickles may still not unpickle)."""
     try:
-        return pickle.dumps(("error", (error, text)))
+        blob = pickle.dumps(error)
     except Exception:
-        return pickle.dumps(("error", (RuntimeError(f"{type(error).__name__}: {error}"), text)))
+        blob = None
+    return pickle.dumps(("error", (blob, type(error).__name__, str(error), "".join(traceback.format_exception(error)))))
+
+
+def _unpickled_error(blob: bytes | None) -> BaseException | None:
+    """A worker's exception, or None when it does not come back whole."""
+    if blob is None:
+        return None
+    try:
+        return pickle.loads(blob)
+    except Exception:
+        return None
 
 
 class ParallelVectorEnv(VectorEnv):
@@ -303,19 +319,24 @@ class ParallelVectorEnv(VectorEnv):
         except (EOFError, ConnectionResetError, OSError):
             process = self._processes[w]
             process.join(1.0)
-            indices = self._shares[w + 1]
-            raise RuntimeError(f"the worker of sub-environments {indices.start}-{indices.stop - 1} (pid {process.pid}) "
-                               f"ended with exit status {process.exitcode}: its environments are lost; close this "
-                               "vector environment and make a new one") from None
+            raise RuntimeError(f"the worker of {self._named(w)} (pid {process.pid}) ended with exit status "
+                               f"{process.exitcode}: its environments are lost; close this vector environment and "
+                               "make a new one") from None
         if message == _QUIET:
             return None
         kind, value = pickle.loads(message)
         if kind == "error":
-            error, text = value
-            indices = self._shares[w + 1]
-            raise RuntimeError(f"sub-environments {indices.start}-{indices.stop - 1} (worker pid "
-                               f"{self._processes[w].pid}) raised {type(error).__name__}: {error}\n{text}") from error
+            blob, name, text, trace = value
+            raise RuntimeError(f"{self._named(w)} (worker pid {self._processes[w].pid}) raised {name}: {text}\n"
+                               f"{trace}") from _unpickled_error(blob)
         return kind, value
+
+    def _named(self, w: int) -> str:
+        """Worker ``w``'s sub-environments, in words."""
+        indices = self._shares[w + 1]
+        if len(indices) == 1:
+            return f"sub-environment {indices.start}"
+        return f"sub-environments {indices.start}-{indices.stop - 1}"
 
     def _answers(self) -> list[tuple[str, Any] | None]:
         """Every worker's answer to the message just sent (the first error raised once all have answered)."""
@@ -378,9 +399,14 @@ class ParallelVectorEnv(VectorEnv):
             slow = self._local.step()
         except Exception as error:  # raised once every worker has answered this step: none is left a step behind
             failure = error
-        for answer in self._answers():
-            if answer is not None:
-                slow = {**(slow or {}), **answer[1]}
+        try:
+            for answer in self._answers():
+                if answer is not None:
+                    slow = {**(slow or {}), **answer[1]}
+        except RuntimeError as error:  # a worker's: said on this process's own error, which comes first
+            if failure is None:
+                raise
+            failure.add_note(str(error).split("\n", 1)[0])
         if failure is not None:
             raise failure
         columns = self._scalars.T.copy()
