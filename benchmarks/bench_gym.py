@@ -19,6 +19,13 @@ process (target >= 1.8x on 2 quiet cores), next to the same ratio for a pure-Pyt
 2-process pool measured after each pair: on a shared machine the burn shows how much of the second
 core there was to have.
 
+Beside them rosefly's own :class:`rosefly.sim.gym.vector.ParallelVectorEnv`: with ``workers=0`` against
+SyncVectorEnv(n) (CPU time), and with one worker against AsyncVectorEnv(2) (wall time), next to two references
+of its lock step: the same ParallelVectorEnv(2) over a pure-Python burn as long as one environment step, and
+AsyncVectorEnv(2)'s own round trip over environments that do nothing. The first part also times the floor of
+any Python step loop (:func:`_minimal_step`): on the bare model, one command, six state reads, a chord's
+exposure and the observation array a step.
+
 ``python -m benchmarks gym`` runs it; ``python -m benchmarks.bench_gym --pairs N --vector-pairs M`` sets the pairs.
 """
 
