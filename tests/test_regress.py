@@ -339,9 +339,31 @@ def test_shipped_scenarios_match_the_committed_baseline(tmp_path, capsys):
     out = capsys.readouterr().out
     assert status == 0, ("realised results moved against scenarios/baseline.json (if intended, regenerate "
                          "it with: rosefly regress --update scenarios/baseline.json):\n" + out)
-    # ... and every file's flown plans are the ones `rosefly plan` prints (a rendezvous's too)
+    # ... and every file's flown plans are the ones `rosefly plan` prints (a rendezvous's too): all but the four
+    # that take a second or more to plan (14 s of 24 s of planning; each of their missions has a cheaper file
+    # checked here), which the acceptance test below checks too
     flown = json.loads((tmp_path / "summary.json").read_text())["scenarios"]
     assert len(flown) == len(list((REPO / "scenarios").glob("*.toml")))
+    _plans_are_the_flown_ones([s for s in flown if Path(s["file"]).stem not in SLOW_TO_PLAN], capsys)
+
+
+# planned in 1.4-9.8 s each (radar_field_direct: a direct-method transit; the others have cheaper files of
+# their missions: rendezvous_two_ship, classify_two_looks, radar_field_minimax)
+SLOW_TO_PLAN = ("radar_field_direct", "rendezvous_three_two_radars", "classify_cooperative", "minimax_trap")
+
+
+@pytest.mark.accept  # plans the four slow files again (about 14 s) and flies them
+def test_the_slow_to_plan_scenarios_plan_as_they_fly(tmp_path, capsys):
+    files = [str(REPO / "scenarios" / f"{name}.toml") for name in SLOW_TO_PLAN]
+    assert rosefly(["batch", *files, "--jobs", "2", "--logs", str(tmp_path)]) == 0
+    capsys.readouterr()
+    flown = json.loads((tmp_path / "summary.json").read_text())["scenarios"]
+    assert sorted(Path(s["file"]).stem for s in flown) == sorted(SLOW_TO_PLAN)
+    _plans_are_the_flown_ones(flown, capsys)
+
+
+def _plans_are_the_flown_ones(flown: list[dict], capsys) -> None:
+    """Each flown scenario's plans (a run summary's records) are the ones ``rosefly plan --json`` prints."""
     for scenario in flown:
         assert rosefly(["plan", scenario["file"], "--json"]) == 0
         planned = json.loads(capsys.readouterr().out)
