@@ -319,7 +319,7 @@ def vector_interleaved(pairs: int = VECTOR_PAIRS, sync_envs: int = SYNC_ENVS) ->
     import gymnasium
 
     from benchmarks.bench_campaign import _burn_ratio
-    from rosefly.sim.gym import ParallelVectorEnv, RoseflyEnv
+    from rosefly.sim.gym import ParallelVectorEnv, RoseflyEnv, make_parallel
 
     env_id = f"rosefly/{SCENARIO}-v0"
     path = SCENARIO_DIR / f"{SCENARIO}.toml"
@@ -329,7 +329,7 @@ def vector_interleaved(pairs: int = VECTOR_PAIRS, sync_envs: int = SYNC_ENVS) ->
     envs = [RoseflyEnv(path) for _ in range(sync_envs)]
     sync = gymnasium.make_vec(env_id, num_envs=sync_envs, vectorization_mode="sync")
     parallel = gymnasium.make_vec(env_id, num_envs=2, vectorization_mode="async")
-    ours = gymnasium.make_vec(env_id, num_envs=2, vectorization_mode="vector_entry_point")  # ParallelVectorEnv
+    ours = make_parallel(env_id, 2)
     nothing = gymnasium.vector.AsyncVectorEnv([_NullEnv, _NullEnv])
     burn = _BurnEnv(_burn_iterations(_step_cpu(env, actions)))
     burns = ParallelVectorEnv(_BurnEnv, 2, iterations=burn.iterations)

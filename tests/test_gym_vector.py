@@ -10,6 +10,9 @@ import dataclasses
 import os
 import re
 import signal
+import subprocess
+import sys
+import types
 from pathlib import Path
 
 import numpy as np
@@ -20,7 +23,7 @@ gymnasium = pytest.importorskip("gymnasium", reason="rosefly.sim.gym needs the g
 from gymnasium.vector import AutoresetMode, SyncVectorEnv  # noqa: E402
 
 from rosefly.sim.flight import FlightResult  # noqa: E402
-from rosefly.sim.gym import ParallelVectorEnv, RoseflyEnv  # noqa: E402
+from rosefly.sim.gym import ParallelVectorEnv, RoseflyEnv, make_parallel  # noqa: E402
 from rosefly.sim.logs.reader import read_flight_log  # noqa: E402
 
 SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
@@ -111,14 +114,111 @@ def test_same_step_autoreset_and_logs(short, tmp_path):
         assert len(states["time"]) == 41 and states["time"][-1] == pytest.approx(8.0, abs=1e-9)  # 40 steps of 0.2 s
 
 
-def test_make_vec_makes_it_for_every_rosefly_id():
-    vector = gymnasium.make_vec("rosefly/radar_symmetric-v0", num_envs=2, vectorization_mode="vector_entry_point")
+def test_make_parallel_makes_it_of_an_id_and_make_vec_stays_gymnasiums():
+    assert isinstance(gymnasium.make_vec("rosefly/radar_symmetric-v0", num_envs=2), SyncVectorEnv)
+    vector = make_parallel("rosefly/radar_symmetric-v0", 2, action="course")
     try:
         assert isinstance(vector, ParallelVectorEnv) and vector.num_envs == 2
         observations, infos = vector.reset(seed=0)
         assert observations.shape == (2, 9) and infos["method"].tolist() == ["closed-form"] * 2
+        assert vector.get_attr("action") == ("course", "course")
+        vector.set_attr("miss_penalty", [3.0, 4.0])  # one value each, this process's and the worker's
+        assert vector.get_attr("miss_penalty") == (3.0, 4.0)
     finally:
         vector.close()
+    with pytest.raises(ValueError, match="takes its scenario file as scenario="):
+        make_parallel("rosefly/Scenario-v0", 2)
+    with pytest.raises(ValueError, match="'CartPole-v1' is not a rosefly environment"):
+        make_parallel("CartPole-v1", 2)
+
+
+class _CountingEnv(gymnasium.Env):
+    """A float32 environment that counts its steps (a desynchronised worker shows), made by a factory in each process.
+
+    An action of 7 raises KeyboardInterrupt (what a Ctrl-C raises), 9 a ValueError; ``reset(options={"fail": True})``
+    raises a ValueError."""
+
+    observation_space = gymnasium.spaces.Box(0.0, 1e6, (2,), np.float32)
+    action_space = gymnasium.spaces.Box(-10.0, 10.0, (1,), np.float32)
+
+    def __init__(self) -> None:
+        self.count = 0
+
+    def reset(self, *, seed=None, options=None):
+        super().reset(seed=seed)
+        if options and options.get("fail"):
+            raise ValueError(f"no reset today (pid {os.getpid()})")
+        self.count = 0
+        return np.array([0.0, os.getpid() % 1000], dtype=np.float32), {"count": 0}
+
+    def step(self, action):
+        if action[0] == 7.0:
+            raise KeyboardInterrupt
+        if action[0] == 9.0:
+            raise ValueError("nine")
+        self.count += 1
+        observation = np.array([self.count, os.getpid() % 1000], dtype=np.float32)
+        return observation, 0.5, False, False, {"count": self.count}
+
+
+def test_an_interrupted_step_leaves_no_worker_behind_and_a_factory_keeps_its_types():
+    parallel = ParallelVectorEnv(_CountingEnv, 2, workers=1)
+    try:
+        observations, _ = parallel.reset(seed=0)
+        assert observations.dtype == np.float32  # the observation space's type, as SyncVectorEnv returns it
+        parallel.step(np.zeros((2, 1)))
+        with pytest.raises(KeyboardInterrupt):  # caught by a training loop, which steps on
+            parallel.step(np.array([[7.0], [0.0]]))  # sub-environment 0 (here) interrupted, 1 (the worker) stepped
+        observations, rewards, _, _, infos = parallel.step(np.zeros((2, 1)))
+        assert observations[:, 0].tolist() == [2.0, 3.0]  # each its own count: the worker's answer was read first
+        assert infos["count"].tolist() == [2, 3] and infos["count"].dtype == np.int64 and rewards.tolist() == [0.5, 0.5]
+        with pytest.raises(ValueError, match=r"no reset today") as raised:  # both fail: this process's error first,
+            parallel.reset(options={"fail": True})
+        assert "sub-environment 1 (worker pid" in " ".join(raised.value.__notes__)  # the worker's noted on it
+        with pytest.raises(TypeError, match="must be a numpy array"):  # as SyncVectorEnv says it
+            parallel.reset(options={"reset_mask": [True, False]})
+        assert parallel.reset(seed=1)[0][:, 0].tolist() == [0.0, 0.0]
+    finally:
+        parallel.close()
+
+
+class _GhostModuleEnv(_CountingEnv):
+    """Defined in a module only this process has (a factory a spawned worker cannot import)."""
+
+
+def test_a_factory_a_worker_cannot_make_or_pickle_is_said():
+    ghost = types.ModuleType("rosefly_ghost_module")
+    ghost.Env = type("Env", (_CountingEnv,), {"__module__": "rosefly_ghost_module"})
+    sys.modules["rosefly_ghost_module"] = ghost
+    try:
+        with pytest.raises(RuntimeError, match=r"ended with exit status 1 while making its environments.*module-level"):
+            ParallelVectorEnv(ghost.Env, 2, workers=1)
+    finally:
+        del sys.modules["rosefly_ghost_module"]
+    with pytest.raises(ValueError, match="must pickle.*not a lambda"):
+        ParallelVectorEnv(lambda: _CountingEnv(), 2, workers=1)
+    with pytest.raises(ValueError, match="Box spaces through shared memory; the environments' observation space is Dict"):
+        ParallelVectorEnv(_DictEnv, 2, workers=1)
+
+
+class _DictEnv(_CountingEnv):
+    observation_space = gymnasium.spaces.Dict({"count": gymnasium.spaces.Box(0.0, 1.0, (1,))})
+
+
+def test_leaving_without_close_leaves_no_folder(short, tmp_path):
+    # the interpreter's exit ends the workers before multiprocessing ends its daemonic processes: each
+    # sub-environment's JSBSim folder (rosefly-gym-*) is removed, the workers' too
+    script = tmp_path / "leave.py"
+    script.write_text(f"from rosefly.sim.gym import ParallelVectorEnv\n"
+                      "if __name__ == '__main__':\n"
+                      f"    vector = ParallelVectorEnv({str(short)!r}, 2, workers=1)\n"
+                      "    vector.reset(seed=0)\n", encoding="utf-8")
+    folder = tmp_path / "tmp"
+    folder.mkdir()
+    run = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=120,
+                         env={**os.environ, "TMPDIR": str(folder)})
+    assert run.returncode == 0, run.stderr
+    assert not list(folder.iterdir())  # nor any other temporary file of theirs (rosefly-holds-*)
 
 
 def test_a_worker_error_and_a_killed_worker_are_said(short):
@@ -133,6 +233,9 @@ def test_a_worker_error_and_a_killed_worker_are_said(short):
         os.kill(pid, signal.SIGKILL)
         with pytest.raises(RuntimeError, match=rf"\(pid {pid}\) ended with exit status -9"):
             parallel.step(np.zeros((2, 1)))
+        for call in (lambda: parallel.step(np.zeros((2, 1))), lambda: parallel.reset(), lambda: parallel.get_attr("optimum")):
+            with pytest.raises(RuntimeError, match=rf"\(pid {pid}\) ended with exit status -9"):
+                call()  # said again at every call after it
     finally:
         parallel.close()
 

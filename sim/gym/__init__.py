@@ -3,8 +3,8 @@
 ``import rosefly.sim.gym`` registers ``rosefly/<scenario>-v0`` for every shipped single-vehicle
 scenario (the ``scenarios/`` folder of a checkout) and ``rosefly/Scenario-v0``, which takes any
 scenario file: ``gymnasium.make("rosefly/Scenario-v0", scenario="my.toml")``. The environment,
-its spaces and its reward: :mod:`rosefly.sim.gym.env`; several stepped in parallel:
-:mod:`rosefly.sim.gym.vector`.
+its spaces and its reward: :mod:`rosefly.sim.gym.env`; several stepped in parallel
+(``make_parallel("rosefly/radar_symmetric-v0", 4)``): :mod:`rosefly.sim.gym.vector`.
 """
 
 from __future__ import annotations
@@ -17,10 +17,10 @@ except ImportError as error:  # pragma: no cover - exercised without the extra
 
 from .env import RoseflyEnv
 from .policies import LawPolicy, straight_policy
-from .registration import ENTRY_POINT, VECTOR_ENTRY_POINT, register_environments, shipped_scenarios
-from .vector import ParallelVectorEnv
+from .registration import ENTRY_POINT, register_environments, shipped_scenarios
+from .vector import ParallelVectorEnv, make_parallel
 
-__all__ = ["RoseflyEnv", "ParallelVectorEnv", "LawPolicy", "straight_policy", "ENTRY_POINT", "VECTOR_ENTRY_POINT",
+__all__ = ["RoseflyEnv", "ParallelVectorEnv", "make_parallel", "LawPolicy", "straight_policy", "ENTRY_POINT",
            "register_environments", "shipped_scenarios"]
 
 register_environments()

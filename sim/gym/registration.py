@@ -14,14 +14,10 @@ from pathlib import Path
 
 import gymnasium
 
-__all__ = ["ENTRY_POINT", "VECTOR_ENTRY_POINT", "SCENARIOS", "shipped_scenarios", "register_environments"]
+__all__ = ["ENTRY_POINT", "SCENARIOS", "shipped_scenarios", "register_environments"]
 
 ENTRY_POINT = "rosefly.sim.gym.env:RoseflyEnv"
 """What every rosefly id makes."""
-
-VECTOR_ENTRY_POINT = "rosefly.sim.gym.vector:ParallelVectorEnv"
-"""What every rosefly id's ``gymnasium.make_vec(..., vectorization_mode="vector_entry_point")`` makes
-(:class:`rosefly.sim.gym.vector.ParallelVectorEnv`; ``"sync"`` and ``"async"`` make Gymnasium's own)."""
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
 """The shipped scenarios' folder (absent from a wheel: then only ``rosefly/Scenario-v0`` is registered)."""
@@ -47,11 +43,10 @@ def register_environments(folder: Path = SCENARIOS) -> list[str]:
     ids = []
     registry = gymnasium.envs.registration.registry
     if "rosefly/Scenario-v0" not in registry:
-        gymnasium.register("rosefly/Scenario-v0", entry_point=ENTRY_POINT, vector_entry_point=VECTOR_ENTRY_POINT)
+        gymnasium.register("rosefly/Scenario-v0", entry_point=ENTRY_POINT)
     for name, path in shipped_scenarios(folder).items():
         env_id = f"rosefly/{name}-v0"
         if env_id not in registry:
-            gymnasium.register(env_id, entry_point=ENTRY_POINT, vector_entry_point=VECTOR_ENTRY_POINT,
-                               kwargs={"scenario": str(path)})
+            gymnasium.register(env_id, entry_point=ENTRY_POINT, kwargs={"scenario": str(path)})
         ids.append(env_id)
     return ids

@@ -29,17 +29,20 @@ before the byte is sent is seen after it is received, on every architecture), so
 
 What it returns is what :class:`~gymnasium.vector.SyncVectorEnv` over the same environments returns,
 value for value and key for key, in each of Gymnasium's autoreset modes (tests: ``tests/test_gym_vector.py``).
-It is also the ids' vector entry point: ``gymnasium.make_vec("rosefly/radar_symmetric-v0", 2,
-vectorization_mode="vector_entry_point")``.
+:func:`make_parallel` makes one of a registered id (``make_parallel("rosefly/radar_symmetric-v0", 4)``); it is
+not the ids' ``vector_entry_point``, so that ``gymnasium.make_vec(id, n)`` stays Gymnasium's SyncVectorEnv,
+with its wrappers and options.
 """
 
 from __future__ import annotations
 
 import math
 import multiprocessing
+import multiprocessing.util
 import os
 import pickle
 import signal
+import threading
 import time
 import traceback
 from collections.abc import Sequence
@@ -54,8 +57,9 @@ from gymnasium.vector.utils import batch_space
 
 from ..scenario.model import Scenario
 from .env import RoseflyEnv
+from .registration import ENTRY_POINT
 
-__all__ = ["ParallelVectorEnv"]
+__all__ = ["ParallelVectorEnv", "make_parallel"]
 
 _STEP, _CLOSE = b"s", b"c"  # a step's and a close's one-byte messages; every other message is pickled
 _QUIET = b""  # a worker's answer to a step at which no sub-environment's episode ended or began
@@ -117,7 +121,8 @@ class _Share:
             if next_step:
                 self.autoreset[k] = bool(terminated or truncated)
             observations.append(obs)
-            if len(parts) == 1 and tuple(info) == _FAST_KEYS and info["status"] is None:
+            if (len(parts) == 1 and tuple(info) == _FAST_KEYS and info["status"] is None and type(info["optimum"])
+                    is float and type(info["exposure"]) is float and type(info["regret"]) is float):
                 rows.append((reward, terminated, truncated, info["optimum"], info["exposure"], info["regret"]))
             else:
                 rows.append((reward, terminated, truncated, math.nan, math.nan, math.nan))
@@ -155,7 +160,7 @@ def _make_envs(scenario, indices: range, logs_dir: Path | None, env_kwargs: dict
 
 
 def _worker(conn: Connection, scenario, indices: range, logs_dir: Path | None, env_kwargs: dict,
-            buffers: tuple, shapes: tuple, autoreset_mode: str, spin: float) -> None:
+            buffers: tuple, layout: tuple, autoreset_mode: str, spin: float) -> None:
     """A worker process: make its share, answer ``ready`` (or the error), then serve until ``close``.
 
     It ignores SIGINT: a Ctrl-C reaches the whole process group, and the calling process decides (its
@@ -163,7 +168,8 @@ def _worker(conn: Connection, scenario, indices: range, logs_dir: Path | None, e
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     share = None
     try:
-        arrays = [np.frombuffer(b, dtype=np.float64).reshape(s) for b, s in zip(buffers, shapes)]
+        arrays = [np.frombuffer(b, dtype=t, count=int(np.prod(shape))).reshape(shape)
+                  for b, (t, shape) in zip(buffers, layout)]
         share = _Share(_make_envs(scenario, indices, logs_dir, env_kwargs), indices.start, *arrays,
                        AutoresetMode(autoreset_mode))
         conn.send_bytes(pickle.dumps(("ready", None)))
@@ -180,12 +186,12 @@ def _worker(conn: Connection, scenario, indices: range, logs_dir: Path | None, e
                 if command == "reset":
                     conn.send_bytes(pickle.dumps(("infos", share.reset(*arguments))))
                 elif command == "call":
-                    name, args, kwargs = arguments
-                    values = []
-                    for env in share.envs:
-                        attribute = getattr(env, name)
-                        values.append(attribute(*args, **kwargs) if callable(attribute) else attribute)
-                    conn.send_bytes(pickle.dumps(("values", values)))
+                    conn.send_bytes(pickle.dumps(("values", _call(share.envs, *arguments))))
+                elif command == "setattr":
+                    name, values = arguments
+                    for env, value in zip(share.envs, values):
+                        setattr(env, name, value)
+                    conn.send_bytes(pickle.dumps(("values", [])))
             except Exception as error:  # the parent raises it, naming the sub-environments of this worker
                 conn.send_bytes(_pickled_error(error))
     except (EOFError, BrokenPipeError):
@@ -199,6 +205,34 @@ def _worker(conn: Connection, scenario, indices: range, logs_dir: Path | None, e
         if share is not None:
             share.close()
         conn.close()
+
+
+def _call(envs: Sequence[gymnasium.Env], name: str, args: tuple, kwargs: dict) -> list:
+    """Each environment's attribute ``name``, called with the arguments when it is a method."""
+    values = []
+    for env in envs:
+        attribute = getattr(env, name)
+        values.append(attribute(*args, **kwargs) if callable(attribute) else attribute)
+    return values
+
+
+def _shutdown(conns: Sequence[Connection], processes: Sequence, share: _Share | None) -> None:
+    """End the workers (each closes its environments) and close this process's share: ``close``, and at the
+    interpreter's exit before multiprocessing ends its daemonic processes (``multiprocessing.util.Finalize``)."""
+    for conn in conns:
+        try:
+            conn.send_bytes(_CLOSE)
+        except (BrokenPipeError, OSError):
+            pass
+    for process in processes:
+        process.join(10.0)
+        if process.is_alive():
+            process.terminate()
+            process.join(1.0)
+    for conn in conns:
+        conn.close()
+    if share is not None:
+        share.close()
 
 
 def _pickled_error(error: Exception) -> bytes:
@@ -228,8 +262,9 @@ class ParallelVectorEnv(VectorEnv):
     ----------
     scenario : str, Path, Scenario or callable
         The scenario every sub-environment flies (each its own episodes); or a callable that makes one
-        environment (of a Box action space), called with ``env_kwargs`` in each process (picklable: a
-        module-level function or class, or a ``functools.partial`` of one).
+        environment (of Box observation and action spaces), called with ``env_kwargs`` in each process
+        (picklable, and importable by a spawned process: a module-level function or class, or a
+        ``functools.partial`` of one; not a lambda, nor one defined under ``if __name__ == "__main__"``).
     num_envs : int
         Sub-environments (>= 1).
     workers : int, optional
@@ -252,9 +287,17 @@ class ParallelVectorEnv(VectorEnv):
     Raises
     ------
     ValueError
-        Bad arguments, or a scenario the environment refuses (raised here, from whichever process made it).
+        Bad arguments, spaces that are not Box, a factory that does not pickle, or a scenario the environment
+        refuses (this process makes its own share first: the environment's own ValueError).
     RuntimeError
-        A worker that failed or died (named by its process id, exit status and sub-environments).
+        A worker that failed or died (named by its sub-environments, process id and exit status); after a
+        worker has died, every call says so again.
+
+    Notes
+    -----
+    A call interrupted in this process (a KeyboardInterrupt caught by a training loop) leaves the workers'
+    answers unread; the next call reads them first, so that no worker is left a step behind. The
+    sub-environments stepped before the interruption have made that step.
     """
 
     def __init__(self, scenario: str | Path | Scenario, num_envs: int = 2, *, workers: int | None = None,
@@ -263,6 +306,10 @@ class ParallelVectorEnv(VectorEnv):
         self.closed = True  # until there is something to close
         self._conns: list[Connection] = []
         self._processes: list[multiprocessing.process.BaseProcess] = []
+        self._pending: list[bool] = []  # each worker's answer to the last message, still to be read
+        self._dead: str | None = None  # a dead worker's error, said again at every call
+        self._ready = False  # every worker has made its environments
+        self._finalizer = None
         if isinstance(num_envs, bool) or not isinstance(num_envs, int) or num_envs < 1:
             raise ValueError(f"num_envs must be an int >= 1, got {num_envs!r}")
         cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
@@ -281,47 +328,81 @@ class ParallelVectorEnv(VectorEnv):
         if callable(scenario) and logs_dir is not None:
             raise ValueError("logs_dir is an option of a scenario's environments; a callable makes its own environments")
         shares = _shares(num_envs, workers + 1)
+        self._shares = shares
         logs = None if logs_dir is None else Path(logs_dir)
         local = _make_envs(scenario, shares[0], logs, env_kwargs)
-        self.closed = False
-        first = local[0]
-        self.single_observation_space, self.single_action_space = first.observation_space, first.action_space
-        self.observation_space = batch_space(self.single_observation_space, num_envs)
-        self.action_space = batch_space(self.single_action_space, num_envs)
-        self._shapes = ((num_envs, *self.single_action_space.shape), (num_envs, *self.single_observation_space.shape),
-                        (num_envs, _SCALARS))
-        ctx = multiprocessing.get_context(context or "spawn")
-        buffers = tuple(ctx.RawArray("d", int(np.prod(s))) for s in self._shapes)
-        arrays = [np.frombuffer(b, dtype=np.float64).reshape(s) for b, s in zip(buffers, self._shapes)]
-        self._actions, self._observations, self._scalars = arrays
-        self._local = _Share(local, 0, *arrays, self.autoreset_mode)
-        self._every, self._nobody = np.ones(num_envs, dtype=bool), np.full(num_envs, None, dtype=object)
-        self._shares = shares
+        share = None
         try:
-            for indices in shares[1:]:
-                parent, child = ctx.Pipe()
-                process = ctx.Process(target=_worker, name=f"rosefly-vector-{indices.start}", daemon=True,
-                                      args=(child, scenario, indices, logs, env_kwargs, buffers, self._shapes,
-                                            self.autoreset_mode.value, self.spin))
-                process.start()
-                child.close()
-                self._conns.append(parent)
-                self._processes.append(process)
-            self._answers()  # every worker "ready", or a worker's error raised here
+            first = local[0]
+            for what, space in (("observation", first.observation_space), ("action", first.action_space)):
+                if not isinstance(space, gymnasium.spaces.Box):
+                    raise ValueError(f"a ParallelVectorEnv passes Box spaces through shared memory; the environments' "
+                                     f"{what} space is {space}")
+            self.single_observation_space, self.single_action_space = first.observation_space, first.action_space
+            self.observation_space = batch_space(self.single_observation_space, num_envs)
+            self.action_space = batch_space(self.single_action_space, num_envs)
+            # actions in float64 (any float a caller gives reaches the environment as it was given, as
+            # SyncVectorEnv's rows do) or the space's own integer type; observations in the space's type
+            action_type = np.float64 if np.issubdtype(first.action_space.dtype, np.floating) else first.action_space.dtype
+            layout = ((action_type, (num_envs, *first.action_space.shape)),
+                      (first.observation_space.dtype, (num_envs, *first.observation_space.shape)),
+                      (np.float64, (num_envs, _SCALARS)))
+            ctx = multiprocessing.get_context(context or "spawn")
+            buffers = tuple(ctx.RawArray("b", max(1, np.dtype(t).itemsize * int(np.prod(shape)))) for t, shape in layout)
+            self._layout = layout
+            arrays = [np.frombuffer(b, dtype=t, count=int(np.prod(shape))).reshape(shape)
+                      for b, (t, shape) in zip(buffers, layout)]
+            self._actions, self._observations, self._scalars = arrays
+            share = self._local = _Share(local, 0, *arrays, self.autoreset_mode)
+            self._every, self._nobody = np.ones(num_envs, dtype=bool), np.full(num_envs, None, dtype=object)
+            self._finalizer = multiprocessing.util.Finalize(self, _shutdown, args=(self._conns, self._processes, share),
+                                                            exitpriority=10)
+            self.closed = False
+            self._start_workers(ctx, scenario, logs, env_kwargs, buffers)
         except BaseException:
+            if share is None:
+                for env in local:
+                    env.close()
             self.close()
             raise
 
+    def _start_workers(self, ctx, scenario, logs: Path | None, env_kwargs: dict, buffers: tuple) -> None:
+        """Start a worker per share but the first, SIGINT ignored (a Ctrl-C while they import is this process's to
+        take, and a spawned interpreter keeps an ignored SIGINT ignored); wait until each is ready."""
+        main = threading.current_thread() is threading.main_thread()
+        previous = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
+        try:
+            for indices in self._shares[1:]:
+                parent, child = ctx.Pipe()
+                process = ctx.Process(target=_worker, name=f"rosefly-vector-{indices.start}", daemon=True,
+                                      args=(child, scenario, indices, logs, env_kwargs, buffers, self._layout,
+                                            self.autoreset_mode.value, self.spin))
+                try:
+                    process.start()
+                except (pickle.PicklingError, AttributeError, TypeError) as error:
+                    child.close()
+                    parent.close()
+                    raise ValueError(f"what the worker processes are given must pickle (the environments' maker or "
+                                     f"scenario {scenario!r}: a module-level function or class, or a functools.partial "
+                                     f"of one, not a lambda): {error}") from None
+                child.close()
+                self._conns.append(parent)
+                self._processes.append(process)
+                self._pending.append(True)  # its "ready"
+        finally:
+            if main:
+                signal.signal(signal.SIGINT, previous)
+        self._gather(lambda: None)  # every worker "ready", or a worker's error raised here
+        self._ready = True
+
     def _answer(self, w: int) -> tuple[str, Any] | None:
-        """Worker ``w``'s answer (None: a quiet step); its error raised here, its death said."""
+        """Worker ``w``'s answer (None: a quiet step); its error raised here, its death said (and remembered)."""
         try:
             message = _wait(self._conns[w], self.spin)
         except (EOFError, ConnectionResetError, OSError):
-            process = self._processes[w]
-            process.join(1.0)
-            raise RuntimeError(f"the worker of {self._named(w)} (pid {process.pid}) ended with exit status "
-                               f"{process.exitcode}: its environments are lost; close this vector environment and "
-                               "make a new one") from None
+            self._pending[w] = False
+            raise self._died(w) from None
+        self._pending[w] = False
         if message == _QUIET:
             return None
         kind, value = pickle.loads(message)
@@ -331,6 +412,21 @@ class ParallelVectorEnv(VectorEnv):
                                f"{trace}") from _unpickled_error(blob)
         return kind, value
 
+    def _died(self, w: int) -> RuntimeError:
+        """The error of worker ``w`` found dead, remembered: every later call raises it again."""
+        process = self._processes[w]
+        process.join(1.0)
+        said = f"the worker of {self._named(w)} (pid {process.pid}) ended with exit status {process.exitcode}"
+        if not self._ready:
+            said += (" while making its environments (its error, if any, is on standard error above): a spawned "
+                     "worker imports the environments' maker by name and runs the calling script's module again, so "
+                     "the maker must be a module-level function or class (not one made in a notebook or under "
+                     "`if __name__ == '__main__':`) and the script's own work must be under that guard")
+        else:
+            said += ": its environments are lost; close this vector environment and make a new one"
+        self._dead = self._dead or said
+        return RuntimeError(self._dead)
+
     def _named(self, w: int) -> str:
         """Worker ``w``'s sub-environments, in words."""
         indices = self._shares[w + 1]
@@ -338,18 +434,50 @@ class ParallelVectorEnv(VectorEnv):
             return f"sub-environment {indices.start}"
         return f"sub-environments {indices.start}-{indices.stop - 1}"
 
-    def _answers(self) -> list[tuple[str, Any] | None]:
-        """Every worker's answer to the message just sent (the first error raised once all have answered)."""
-        answers, failure = [], None
+    def _send(self, messages: Sequence[bytes]) -> None:
+        """Message ``messages[w]`` to each worker ``w``, the answers of an interrupted call read (and dropped) first."""
+        for w, waiting in enumerate(self._pending):
+            if waiting:
+                try:
+                    self._answer(w)
+                except RuntimeError:
+                    if self._dead is not None:
+                        raise RuntimeError(self._dead) from None  # the interrupted call's error was an answer, read
+        for w, (conn, message) in enumerate(zip(self._conns, messages)):
+            try:
+                conn.send_bytes(message)
+            except (BrokenPipeError, ConnectionResetError, OSError):
+                raise self._died(w) from None
+            self._pending[w] = True
+
+    def _gather(self, local):
+        """``local()`` (this process's share of a call) while the workers make theirs; every worker's answer read
+        whatever happens, then this process's error raised first (a worker's noted on it), else a worker's."""
+        failure, mine = None, None
+        try:
+            mine = local()
+        except BaseException as error:  # an interruption too: the answers are read before it goes on
+            failure = error
+        answers, theirs = [], None
         for w in range(len(self._conns)):
             try:
-                answers.append(self._answer(w))
+                answers.append(self._answer(w) if self._pending[w] else None)
             except RuntimeError as error:
-                failure = failure or error
+                theirs = theirs or error
                 answers.append(None)
         if failure is not None:
+            if theirs is not None:
+                failure.add_note(str(theirs).split("\n", 1)[0])
             raise failure
-        return answers
+        if theirs is not None:
+            raise theirs
+        return mine, answers
+
+    def _check_open(self) -> None:
+        if self.closed:
+            raise RuntimeError("this ParallelVectorEnv is closed: make a new one")
+        if self._dead is not None:
+            raise RuntimeError(self._dead)
 
     def reset(self, *, seed: int | Sequence[int | None] | None = None,
               options: dict | None = None) -> tuple[np.ndarray, dict[str, Any]]:
@@ -363,52 +491,32 @@ class ParallelVectorEnv(VectorEnv):
         mask = np.ones(n, dtype=bool)
         if options is not None and "reset_mask" in options:
             options = dict(options)
-            mask = options.pop("reset_mask")
-            if not (isinstance(mask, np.ndarray) and mask.shape == (n,) and mask.dtype == np.bool_ and mask.any()):
-                raise ValueError(f"options['reset_mask'] must be a bool array of shape ({n},) with a True value, "
-                                 f"got {mask!r}")
-        for w, conn in enumerate(self._conns):
-            part = self._shares[w + 1]
-            conn.send_bytes(pickle.dumps(("reset", ([seeds[i] for i in part], options, list(mask[part.start:part.stop])))))
-        infos_by_env, failure = {}, None
-        try:
-            infos_by_env = self._local.reset(seeds[:len(self._local.envs)], options, list(mask[:len(self._local.envs)]))
-        except Exception as error:
-            failure = error
-        for answer in self._answers():
-            infos_by_env.update(answer[1])
-        if failure is not None:
-            raise failure
+            mask = _reset_mask(options.pop("reset_mask"), n)
+        self._send([pickle.dumps(("reset", ([seeds[i] for i in part], options, list(mask[part.start:part.stop]))))
+                    for part in self._shares[1:]])
+        count = len(self._local.envs)
+        mine, answers = self._gather(lambda: self._local.reset(seeds[:count], options, list(mask[:count])))
+        for answer in answers:
+            mine.update(answer[1])
         infos: dict[str, Any] = {}
-        for i in sorted(infos_by_env):
-            infos = self._add_info(infos, infos_by_env[i], i)
+        for i in sorted(mine):
+            infos = self._add_info(infos, mine[i], i)
         return self._observations.copy(), infos
 
     def step(self, actions) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
         """Step every sub-environment with its row of ``actions`` (shape ``(num_envs, 1)``), this process's share
         while the workers step theirs."""
         self._check_open()
-        batch = np.asarray(actions, dtype=np.float64)
+        batch = np.asarray(actions)
         if batch.size != self._actions.size:
-            raise ValueError(f"actions must be {self._shapes[0]} (a row per sub-environment), got shape {batch.shape}")
-        self._actions[:] = batch.reshape(self._shapes[0])
-        for conn in self._conns:
-            conn.send_bytes(_STEP)
-        slow, failure = None, None
-        try:
-            slow = self._local.step()
-        except Exception as error:  # raised once every worker has answered this step: none is left a step behind
-            failure = error
-        try:
-            for answer in self._answers():
-                if answer is not None:
-                    slow = {**(slow or {}), **answer[1]}
-        except RuntimeError as error:  # a worker's: said on this process's own error, which comes first
-            if failure is None:
-                raise
-            failure.add_note(str(error).split("\n", 1)[0])
-        if failure is not None:
-            raise failure
+            raise ValueError(f"actions must be {self._actions.shape} (a row per sub-environment), got shape {batch.shape}")
+        self._send([])  # an interrupted call's answers read before the actions are written
+        self._actions[:] = batch.reshape(self._actions.shape)
+        self._send([_STEP] * len(self._conns))
+        slow, answers = self._gather(self._local.step)
+        for answer in answers:
+            if answer is not None:
+                slow = {**(slow or {}), **answer[1]}
         columns = self._scalars.T.copy()
         rewards, terminations, truncations = columns[0], columns[1] > 0.5, columns[2] > 0.5
         if slow is None:  # every sub-environment in the middle of its episode: its four scalars, as _add_info batches them
@@ -428,46 +536,35 @@ class ParallelVectorEnv(VectorEnv):
     def call(self, name: str, *args: Any, **kwargs: Any) -> tuple[Any, ...]:
         """Each sub-environment's attribute ``name``, called with the arguments when it is a method."""
         self._check_open()
-        message = pickle.dumps(("call", (name, args, kwargs)))
-        for conn in self._conns:
-            conn.send_bytes(message)
-        values, failure = [], None
-        try:
-            for env in self._local.envs:
-                attribute = getattr(env, name)
-                values.append(attribute(*args, **kwargs) if callable(attribute) else attribute)
-        except Exception as error:
-            failure = error
-        for answer in self._answers():
-            values += answer[1]
-        if failure is not None:
-            raise failure
-        return tuple(values)
+        self._send([pickle.dumps(("call", (name, args, kwargs)))] * len(self._conns))
+        mine, answers = self._gather(lambda: _call(self._local.envs, name, args, kwargs))
+        for answer in answers:
+            mine += answer[1]
+        return tuple(mine)
 
     def get_attr(self, name: str) -> tuple[Any, ...]:
         """Each sub-environment's attribute ``name`` (e.g. ``optimum``)."""
         return self.call(name)
 
-    def _check_open(self) -> None:
-        if self.closed:
-            raise RuntimeError("this ParallelVectorEnv is closed: make a new one")
+    def set_attr(self, name: str, values: Any) -> None:
+        """Set attribute ``name`` of every sub-environment: to ``values[i]`` for sub-environment ``i`` given a list or
+        tuple of ``num_envs`` values, else to ``values`` itself (as SyncVectorEnv)."""
+        self._check_open()
+        if not isinstance(values, (list, tuple)):
+            values = [values] * self.num_envs
+        if len(values) != self.num_envs:
+            raise ValueError(f"values must be a list or tuple of num_envs = {self.num_envs} values, got {len(values)}")
+        self._send([pickle.dumps(("setattr", (name, list(values[part.start:part.stop])))) for part in self._shares[1:]])
+
+        def mine() -> None:
+            for env, value in zip(self._local.envs, values):
+                setattr(env, name, value)
+        self._gather(mine)
 
     def close_extras(self, **kwargs: Any) -> None:
         """End the workers (each closes its sub-environments) and close this process's."""
-        for conn in self._conns:
-            try:
-                conn.send_bytes(_CLOSE)
-            except (BrokenPipeError, OSError):
-                pass
-        for process in self._processes:
-            process.join(10.0)
-            if process.is_alive():
-                process.terminate()
-                process.join(1.0)
-        for conn in self._conns:
-            conn.close()
-        if hasattr(self, "_local"):
-            self._local.close()
+        if self._finalizer is not None:
+            self._finalizer()  # _shutdown, once
 
     @property
     def worker_pids(self) -> tuple[int, ...]:
@@ -477,3 +574,39 @@ class ParallelVectorEnv(VectorEnv):
     def __del__(self) -> None:
         if not getattr(self, "closed", True):
             self.close()
+
+
+def _reset_mask(mask: Any, n: int) -> np.ndarray:
+    """``options["reset_mask"]`` checked as SyncVectorEnv checks it (a TypeError for its type, a ValueError for its values)."""
+    if not isinstance(mask, np.ndarray):
+        raise TypeError(f"`options['reset_mask']` must be a numpy array, got {type(mask)}")
+    if mask.shape != (n,):
+        raise ValueError(f"`options['reset_mask']` must have shape `({n},)`, got {mask.shape}")
+    if mask.dtype != np.bool_:
+        raise TypeError(f"`options['reset_mask']` must have `dtype=np.bool_`, got {mask.dtype}")
+    if not np.any(mask):
+        raise ValueError(f"`options['reset_mask']` must contain a boolean array with at least one True value, got "
+                         f"reset_mask={mask}")
+    return mask
+
+
+def make_parallel(env_id: str, num_envs: int = 2, **kwargs: Any) -> ParallelVectorEnv:
+    """A :class:`ParallelVectorEnv` of a registered rosefly id: the id's registered options (its scenario file)
+    updated by ``kwargs`` (``workers``, ``spin``, the environment's options; ``scenario=`` for ``rosefly/Scenario-v0``).
+
+    Raises
+    ------
+    gymnasium.error.Error
+        An id that is not registered.
+    ValueError
+        An id that is not a rosefly environment, or ``rosefly/Scenario-v0`` without ``scenario``.
+    """
+    spec = gymnasium.spec(env_id)
+    if spec.entry_point != ENTRY_POINT:
+        raise ValueError(f"{env_id!r} is not a rosefly environment (its entry point is {spec.entry_point!r}); allowed: "
+                         "the ids rosefly.sim.gym registers, rosefly/<scenario>-v0 and rosefly/Scenario-v0")
+    arguments = {**spec.kwargs, **kwargs}
+    if "scenario" not in arguments:
+        raise ValueError(f"{env_id!r} takes its scenario file as scenario=... (make_parallel({env_id!r}, "
+                         f"{num_envs}, scenario='my.toml'))")
+    return ParallelVectorEnv(num_envs=num_envs, **arguments)
