@@ -15,21 +15,15 @@ from __future__ import annotations
 
 import math
 import statistics
-import time
-from collections.abc import Callable
 
 import numpy as np
+
+from benchmarks.timing import cpu_of
 
 __all__ = ["main", "measure"]
 
 _PAIRS = 2
 _TARGET = 10.0   # s of CPU: the figure's 15 x 8 map
-
-
-def _cpu(function: Callable[[], object]) -> tuple[float, object]:
-    start = time.process_time()
-    value = function()
-    return time.process_time() - start, value
 
 
 def _cold(start, threats, budget, east, north) -> tuple[np.ndarray, int]:
@@ -61,14 +55,14 @@ def measure() -> dict[str, float]:
     east, north, budget = np.linspace(-0.75, 1.75, 9), np.linspace(0.1, 1.0, 5), 4.0
     warm_times, cold_times = [], []
     for _ in range(_PAIRS):   # interleaved pairs
-        t, warm = _cpu(lambda: g.decision_map(start, threats, budget, east, north))
+        t, warm = cpu_of(lambda: g.decision_map(start, threats, budget, east, north))
         warm_times.append(t)
-        t, (cold, cold_unresolved) = _cpu(lambda: _cold(start, threats, budget, east, north))
+        t, (cold, cold_unresolved) = cpu_of(lambda: _cold(start, threats, budget, east, north))
         cold_times.append(t)
     both = np.isfinite(warm.costs) & np.isfinite(cold)
     tw, tc = statistics.median(warm_times), statistics.median(cold_times)
     goals = east.size * north.size
-    figure_s, figure = _cpu(lambda: g.decision_map(start, threats, budget, np.linspace(-0.75, 1.75, 15),
+    figure_s, figure = cpu_of(lambda: g.decision_map(start, threats, budget, np.linspace(-0.75, 1.75, 15),
                                                    np.linspace(0.1, 1.0, 8)))
     return {"goals": goals, "figure_s": figure_s, "figure_unresolved": figure.unresolved, "continued_s": tw, "cold_s": tc, "ratio": tc / tw,
             "per_goal_s": tw / goals, "largest_difference": float(np.max(np.abs(warm.costs[both] / cold[both] - 1.0))),

@@ -22,9 +22,10 @@ from __future__ import annotations
 import math
 import os
 import statistics
-import time
 
 import numpy as np
+
+from benchmarks.timing import cpu_of
 
 __all__ = ["main", "random_field", "multi_start", "fmm_alone"]
 
@@ -81,12 +82,6 @@ def fmm_alone(problem, points: int = 281) -> tuple[float, float]:
     return guidance.path_exposure(path, problem.threats), guidance.path_length(path)
 
 
-def _cpu(function):
-    start = time.process_time()
-    value = function()
-    return time.process_time() - start, value
-
-
 def main() -> None:
     """Print the side-by-side table and the ratios to the targets."""
     from rosefly import guidance
@@ -102,9 +97,9 @@ def main() -> None:
         times: dict[str, list[float]] = {"fmm": [], "global": [], "multi": []}
         ratios = []
         for _ in range(rounds):
-            t_fmm, (c_fmm, l_fmm) = _cpu(lambda: fmm_alone(problem))
-            t_global, p = _cpu(lambda: plan_global(problem))
-            t_multi, m = _cpu(lambda: multi_start(problem))
+            t_fmm, (c_fmm, l_fmm) = cpu_of(lambda: fmm_alone(problem))
+            t_global, p = cpu_of(lambda: plan_global(problem))
+            t_multi, m = cpu_of(lambda: multi_start(problem))
             for key, value in (("fmm", t_fmm), ("global", t_global), ("multi", t_multi)):
                 times[key].append(value)
             ratios.append(t_multi / t_global)

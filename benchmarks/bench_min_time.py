@@ -11,10 +11,10 @@ from __future__ import annotations
 
 import statistics
 import time
-from collections.abc import Callable
 
 import numpy as np
 
+from benchmarks.timing import cpu_time
 from rosefly.guidance.geometry import Pose
 from rosefly.guidance.kinematics import min_time as mt
 
@@ -25,12 +25,6 @@ SCALAR_TARGET = 10e-6  # s per query
 WIND_TARGET = 50e-6  # s per query
 
 N_VECTOR, N_SCALAR, N_WIND = 100_000, 5_000, 20_000
-
-
-def _cpu(fn: Callable[[], object]) -> float:
-    start = time.process_time()
-    fn()
-    return time.process_time() - start
 
 
 def main() -> None:
@@ -56,10 +50,10 @@ def main() -> None:
 
     rounds: dict[str, list[float]] = {"reference": [], "vector": [], "scalar": [], "wind": []}
     for _ in range(5):
-        rounds["reference"].append(_cpu(lambda: np.sin(ref_x)))
-        rounds["vector"].append(_cpu(vector) / N_VECTOR)
-        rounds["scalar"].append(_cpu(scalar) / N_SCALAR)
-        rounds["wind"].append(_cpu(wind) / N_WIND)
+        rounds["reference"].append(cpu_time(lambda: np.sin(ref_x)))
+        rounds["vector"].append(cpu_time(vector) / N_VECTOR)
+        rounds["scalar"].append(cpu_time(scalar) / N_SCALAR)
+        rounds["wind"].append(cpu_time(wind) / N_WIND)
     med = {k: statistics.median(v) for k, v in rounds.items()}
     ref = med["reference"]
     print("min_time (CPU time, median of 5 interleaved rounds):")

@@ -17,9 +17,10 @@ from __future__ import annotations
 
 import math
 import statistics
-import time
 
 import numpy as np
+
+from benchmarks.timing import cpu_of
 
 __all__ = ["main", "measure"]
 
@@ -27,12 +28,6 @@ _TARGET = 1.0  # s CPU: N = 8 vehicles with 50-point cost curves
 _RUNS = 3
 _VEHICLES = 8
 _POINTS = 50
-
-
-def _cpu(function) -> tuple[float, object]:
-    start = time.process_time()
-    value = function()
-    return time.process_time() - start, value
 
 
 def _problems():
@@ -60,8 +55,8 @@ def measure() -> dict[str, float]:
     for _ in range(_RUNS):  # interleaved: the reference and the measured call alternate
         p = problems[0]
         lengths = np.linspace(1.01, 1.3, _POINTS) * p.distance
-        references.append(_cpu(lambda: cost_length_curve(p.start, p.goal, radar, lengths))[0])
-        plans.append(_cpu(lambda: rendezvous(problems, speeds=speeds, curve_points=_POINTS)))
+        references.append(cpu_of(lambda: cost_length_curve(p.start, p.goal, radar, lengths))[0])
+        plans.append(cpu_of(lambda: rendezvous(problems, speeds=speeds, curve_points=_POINTS)))
     plan = plans[-1][1]
     return {"rendezvous": statistics.median(t for t, _ in plans), "reference": statistics.median(references),
             "arrival_time": plan.arrival_time, "composite": plan.total_cost,
@@ -78,7 +73,7 @@ def measure_two_radars() -> dict[str, float]:
     goal = (7071.068, 7071.068)
     problems = [guidance.PlanningProblem(s, goal, radars, max_length=15e3)
                 for s in ((10e3, 0.0), (14772.116, 2604.723), (-2e3, 14e3))]
-    seconds, plan = _cpu(lambda: rendezvous(problems, speeds=52.0))
+    seconds, plan = cpu_of(lambda: rendezvous(problems, speeds=52.0))
     return {"rendezvous": seconds, "arrival_time": plan.arrival_time, "composite": plan.total_cost,
             "baseline": plan.baseline.total_cost, "global_solves": sum(c.classes.global_solves
                                                                       for c in plan.vehicles)}

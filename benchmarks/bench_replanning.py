@@ -19,9 +19,10 @@ from __future__ import annotations
 
 import os
 import statistics
-import time
 
 import numpy as np
+
+from benchmarks.timing import cpu_of
 
 __all__ = ["main", "replan_cases", "POP_UP_RANGE", "TARGET"]
 
@@ -60,12 +61,6 @@ def replan_cases(seed: int = 10, count: int = 10, pop_ups=None):
     return cases
 
 
-def _cpu(function):
-    start = time.process_time()
-    value = function()
-    return time.process_time() - start, value
-
-
 def main() -> None:
     """Print each re-plan's cold and warm times and costs, and the median warm time against the target."""
     from rosefly.guidance.planners.global_planner import plan_global
@@ -77,8 +72,8 @@ def main() -> None:
     for j, takeoff, problem in replan_cases():
         cold_t, warm_t, ratios = [], [], []
         for _ in range(rounds):
-            tc, cold = _cpu(lambda: plan_global(problem))
-            tw, warm = _cpu(lambda: plan_global(problem, warm=takeoff))
+            tc, cold = cpu_of(lambda: plan_global(problem))
+            tw, warm = cpu_of(lambda: plan_global(problem, warm=takeoff))
             cold_t.append(tc)
             warm_t.append(tw)
             ratios.append(tc / tw)

@@ -31,6 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from benchmarks.bench_aircraft import bare_rate
+from benchmarks.timing import cpu_time
 from rosefly.guidance.line_of_sight import line_of_sight, masking_altitude, masking_band
 from rosefly.guidance.terrain_following import terrain_ahead
 from rosefly.sim.flight import TerrainFollowing, fly
@@ -46,12 +47,6 @@ RASTER_TARGET_S = 2.0
 LOOKUP_TARGET_US = 1.0
 REPEATS = 7
 _BLOCK = 512  # the loop's block of ticks (sim.flight._LOG_BLOCK)
-
-
-def _cpu(function) -> float:
-    start = time.process_time()
-    function()
-    return time.process_time() - start
 
 
 def main(repeats: int = REPEATS) -> None:
@@ -99,14 +94,14 @@ def main(repeats: int = REPEATS) -> None:
         gate()  # the screen's raster and band, made and cached for the gate's repeats
         steps = scenario.run.steps_per_guidance
         for i in range(repeats):
-            raster.append(_cpu(lambda: masking_altitude(terrain, position, k=k)))
-            bands.append(_cpu(lambda: masking_band(terrain, position, mask, k=k)))
-            lookup.append(_cpu(look) / ticks * 1e6)
-            gated.append(_cpu(gate) / ticks * 1e6)
+            raster.append(cpu_time(lambda: masking_altitude(terrain, position, k=k)))
+            bands.append(cpu_time(lambda: masking_band(terrain, position, mask, k=k)))
+            lookup.append(cpu_time(look) / ticks * 1e6)
+            gated.append(cpu_time(gate) / ticks * 1e6)
             if i < 3:  # the full ray test takes seconds a repeat
-                full.append(_cpu(rays) / ticks * 1e6)
-            strike.append(_cpu(strikes) / ticks * 1e6)
-            ahead.append(_cpu(follows) / ticks * 1e6)
+                full.append(cpu_time(rays) / ticks * 1e6)
+            strike.append(cpu_time(strikes) / ticks * 1e6)
+            ahead.append(cpu_time(follows) / ticks * 1e6)
             bare.append(steps / bare_rate(Path(folder), repeats=1, clock=time.process_time) * 1e6)
     med = statistics.median
     print(f"terrain masking ({SCENARIO.stem}: {ticks} ticks of a real flight in {len(blocks)} blocks, 1 radar, "

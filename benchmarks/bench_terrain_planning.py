@@ -17,21 +17,14 @@ from __future__ import annotations
 
 import os
 import statistics
-import time
 from pathlib import Path
 
-from benchmarks.timing import median_interval
+from benchmarks.timing import cpu_of, median_interval
 
 __all__ = ["main", "plan_times"]
 
 SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
 TARGET = 5.0  # s of CPU for the aware plan, raster included (issue 24)
-
-
-def _cpu(function) -> tuple[float, object]:
-    start = time.process_time()
-    value = function()
-    return time.process_time() - start, value
 
 
 def plan_times(rounds: int) -> dict[str, list[float]]:
@@ -45,11 +38,11 @@ def plan_times(rounds: int) -> dict[str, list[float]]:
     times: dict[str, list[float]] = {"cold": [], "warm": [], "reference": []}
     for _ in range(rounds):
         masking._rasters.cache_clear()
-        t, (task,) = _cpu(lambda: plan_scenario(aware))
+        t, (task,) = cpu_of(lambda: plan_scenario(aware))
         assert task.plan.method == "global"
         times["cold"].append(t)
-        times["warm"].append(_cpu(lambda: plan_scenario(aware))[0])
-        times["reference"].append(_cpu(lambda: plan_scenario(blind))[0])
+        times["warm"].append(cpu_of(lambda: plan_scenario(aware))[0])
+        times["reference"].append(cpu_of(lambda: plan_scenario(blind))[0])
     return times
 
 

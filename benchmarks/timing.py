@@ -11,7 +11,7 @@ from typing import TypeVar
 
 from scipy.stats import binom
 
-__all__ = ["best_of", "best_time", "median_interval"]
+__all__ = ["best_of", "best_time", "cpu_of", "cpu_time", "median_interval"]
 
 T = TypeVar("T")
 
@@ -29,6 +29,18 @@ def best_of(function: Callable[[], T], repeats: int = 3) -> tuple[float, T]:
 def best_time(function: Callable[[], object], repeats: int = 3) -> float:
     """Shortest wall time of ``repeats`` calls, s."""
     return best_of(function, repeats)[0]
+
+
+def cpu_of(function: Callable[[], T]) -> tuple[float, T]:
+    """CPU time of one call (s, ``time.process_time``: this process's, whatever else the machine runs) and its result."""
+    start = time.process_time()
+    value = function()
+    return time.process_time() - start, value
+
+
+def cpu_time(function: Callable[[], object]) -> float:
+    """CPU time of one call, s."""
+    return cpu_of(function)[0]
 
 
 def median_interval(values: Sequence[float], confidence: float = 0.95) -> tuple[float, float, float] | None:
