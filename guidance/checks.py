@@ -20,7 +20,7 @@ import numpy as np
 from .errors import PlanningError, PlanningTypeError
 
 __all__ = ["MAX_COORDINATE", "MAX_LENGTH", "POWER_RANGE", "finite", "positive", "non_negative", "coordinate",
-           "distance", "power", "east_north", "integer", "same_length", "instance", "place"]
+           "distance", "power", "east_north", "integer", "relative_tolerance", "same_length", "instance", "place"]
 
 MAX_COORDINATE = 1e7
 """Largest east or north coordinate the planners take, m (10 000 km: beyond it the local plane means
@@ -129,6 +129,13 @@ def integer(value: object, field: str, *, minimum: int, maximum: int | None = No
     if number < minimum or maximum is not None and number > maximum:
         raise PlanningError(f"{field} must be an integer {allowed}, got {value!r}", field=field)
     return number
+
+
+def relative_tolerance(value: object, field: str = "tolerance") -> float:
+    """A solver's relative tolerance (a real number > 0, finite), or a :class:`PlanningError` naming ``field``."""
+    if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0.0):
+        raise PlanningError(f"{field} must be a relative change > 0, got {value!r}")
+    return value
 
 
 def same_length(first: tuple[str, Sized], *others: tuple[str, Sized]) -> int:

@@ -269,8 +269,7 @@ def plan_global(problem: PlanningProblem, *, grid_points: int = GRID_POINTS,
     checks.instance(problem, PlanningProblem, "problem")
     grid_points = checks.integer(grid_points, "grid_points", minimum=21, maximum=MAX_GRID_POINTS)
     samples = checks.integer(samples, "samples", minimum=8, maximum=MAX_SAMPLES)
-    if not (isinstance(tolerance, (int, float)) and math.isfinite(tolerance) and tolerance > 0.0):
-        raise PlanningError(f"tolerance must be a relative change > 0, got {tolerance!r}")
+    checks.relative_tolerance(tolerance)
     if warm is not None and not isinstance(warm, Plan):
         raise PlanningError(f"warm must be the last Plan of a re-plan (or None), got {type(warm).__name__}",
                             field="warm")

@@ -104,6 +104,13 @@ def solve_direct(start: ArrayLike, goal: ArrayLike, threats: Threat | Iterable[T
 
 
 @single_blas_thread()  # the same plan whatever BLAS threads the caller runs (.blas_threads)
+def _checked_options(tolerance: object, samples: object, max_segments: object) -> tuple[int, int]:
+    """The options :func:`plan_direct` and :func:`plan_along` share, checked: ``samples`` and ``max_segments``."""
+    checks.relative_tolerance(tolerance)
+    return (checks.integer(samples, "samples", minimum=2, maximum=MAX_SAMPLES),
+            checks.integer(max_segments, "max_segments", minimum=2, maximum=MAX_SEGMENTS))
+
+
 def plan_direct(start: PlanningProblem | ArrayLike, goal: ArrayLike | None = None,
                 threats: Threat | Iterable[Threat] | None = None, *,
                 max_length: float | None = None, length: float | None = None,
@@ -170,10 +177,7 @@ def plan_direct(start: PlanningProblem | ArrayLike, goal: ArrayLike | None = Non
         ``max_range``). When the cheapest family is the polar one about a threat with
         ``k theta_f < pi`` and it converges (one threat dominates), the plan is returned.
     """
-    if not (isinstance(tolerance, (int, float)) and math.isfinite(tolerance) and tolerance > 0.0):
-        raise PlanningError(f"tolerance must be a relative change > 0, got {tolerance!r}")
-    samples = checks.integer(samples, "samples", minimum=2, maximum=MAX_SAMPLES)
-    max_segments = checks.integer(max_segments, "max_segments", minimum=2, maximum=MAX_SEGMENTS)
+    samples, max_segments = _checked_options(tolerance, samples, max_segments)
     if initial_segments is not None:
         initial_segments = checks.integer(initial_segments, "initial_segments", minimum=2, maximum=max_segments)
     posed = as_problem(start, goal, threats, max_length=max_length, length=length, max_range=max_range,
@@ -295,10 +299,7 @@ def plan_along(problem: PlanningProblem, guide: ArrayLike, *, method: str = METH
     """
     checks.instance(problem, PlanningProblem, "problem")
     check_well_posed(problem)
-    if not (isinstance(tolerance, (int, float)) and math.isfinite(tolerance) and tolerance > 0.0):
-        raise PlanningError(f"tolerance must be a relative change > 0, got {tolerance!r}")
-    samples = checks.integer(samples, "samples", minimum=2, maximum=MAX_SAMPLES)
-    max_segments = checks.integer(max_segments, "max_segments", minimum=2, maximum=MAX_SEGMENTS)
+    samples, max_segments = _checked_options(tolerance, samples, max_segments)
     initial_segments = checks.integer(initial_segments, "initial_segments", minimum=2, maximum=max_segments)
     if coarse_samples is not None:
         coarse_samples = checks.integer(coarse_samples, "coarse_samples", minimum=2, maximum=MAX_SAMPLES)
