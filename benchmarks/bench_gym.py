@@ -72,10 +72,15 @@ def _actions(env) -> list[np.ndarray]:
 
 def _bare(folder: Path, per_tick: int) -> tuple:
     """Bare ``fdm.run()`` of the stock model, ``per_tick`` steps a step, as a variant of :func:`_chunked_rates`."""
+    return _runs(lambda: stock_executive(folder).run, per_tick)
+
+
+def _runs(make_run, per_tick: int) -> tuple:
+    """``per_tick`` calls a step of the ``run()`` that ``make_run()`` gives at each reset, and nothing else."""
     runs = []
 
     def reset() -> None:
-        runs[:] = [stock_executive(folder).run]
+        runs[:] = [make_run()]
 
     def step(i: int) -> None:
         run = runs[0]
@@ -367,17 +372,10 @@ def vector_interleaved(pairs: int = VECTOR_PAIRS, sync_envs: int = SYNC_ENVS) ->
 def _model_bare(env, per_tick: int) -> tuple:
     """The environment's own JSBSim model (rosefly's holds inside it) run bare from the episode's start,
     ``per_tick`` ``run()`` calls a step and nothing else: the FDM steps' cost with the holds."""
-    runs = []
-
-    def reset() -> None:
+    def make_run():
         env.reset()
-        runs[:] = [env._loop.vehicles[0].plane._run]
-
-    def step(i: int) -> None:
-        run = runs[0]
-        for _ in range(per_tick):
-            run()
-    return (reset, step, 1)
+        return env._loop.vehicles[0].plane._run
+    return _runs(make_run, per_tick)
 
 
 def _nothing() -> bool:
